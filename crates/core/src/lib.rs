@@ -1,0 +1,9 @@
+//! airgem-core: the two-link impedance-controlled arm taking an air-hockey shot.
+//!
+//! Problem / algorithm / solution are kept apart as in DifferentialEquations.jl:
+//! [`model`] and [`torque`] define the right-hand side, [`ode`] integrates it
+//! (Dormand-Prince 8(5,3) with dense output and event location), [`goal`]
+//! turns one solve into the goal function f(q) = y_final, and [`gem`] does the
+//! goal-equivalent-manifold analysis on top of it.
+
+pub mod task;
