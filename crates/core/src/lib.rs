@@ -7,3 +7,6 @@
 //! goal-equivalent-manifold analysis on top of it.
 
 pub mod task;
+pub mod dual;
+pub mod ode;
+pub mod scalar;
