@@ -42,7 +42,10 @@ impl<T: Scalar, const N: usize> Add for Dual<T, N> {
         for (e, oe) in eps.iter_mut().zip(o.eps) {
             *e += oe;
         }
-        Dual { re: self.re + o.re, eps }
+        Dual {
+            re: self.re + o.re,
+            eps,
+        }
     }
 }
 
@@ -54,7 +57,10 @@ impl<T: Scalar, const N: usize> Sub for Dual<T, N> {
         for (e, oe) in eps.iter_mut().zip(o.eps) {
             *e -= oe;
         }
-        Dual { re: self.re - o.re, eps }
+        Dual {
+            re: self.re - o.re,
+            eps,
+        }
     }
 }
 
@@ -66,7 +72,10 @@ impl<T: Scalar, const N: usize> Mul for Dual<T, N> {
         for (e, oe) in eps.iter_mut().zip(o.eps) {
             *e = *e * o.re + self.re * oe;
         }
-        Dual { re: self.re * o.re, eps }
+        Dual {
+            re: self.re * o.re,
+            eps,
+        }
     }
 }
 
@@ -100,7 +109,10 @@ impl<T: Scalar, const N: usize> Add<f64> for Dual<T, N> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: f64) -> Self {
-        Dual { re: self.re + o, eps: self.eps }
+        Dual {
+            re: self.re + o,
+            eps: self.eps,
+        }
     }
 }
 
@@ -108,7 +120,10 @@ impl<T: Scalar, const N: usize> Sub<f64> for Dual<T, N> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: f64) -> Self {
-        Dual { re: self.re - o, eps: self.eps }
+        Dual {
+            re: self.re - o,
+            eps: self.eps,
+        }
     }
 }
 
@@ -120,7 +135,10 @@ impl<T: Scalar, const N: usize> Mul<f64> for Dual<T, N> {
         for e in eps.iter_mut() {
             *e = *e * o;
         }
-        Dual { re: self.re * o, eps }
+        Dual {
+            re: self.re * o,
+            eps,
+        }
     }
 }
 
@@ -218,7 +236,8 @@ mod tests {
         let v = f(D2::variable(x, 0), D2::variable(y, 1));
         assert!((v.re - f(x, y)).abs() < 1e-15);
         let dfdx = y * (x * y).cos() + 0.5 / (x * y).sqrt() * y.cos() + 3.0 * y / (x * x + y * y);
-        let dfdy = x * (x * y).cos() - 0.5 * x.sqrt() * y.powf(-1.5) * y.cos()
+        let dfdy = x * (x * y).cos()
+            - 0.5 * x.sqrt() * y.powf(-1.5) * y.cos()
             - (x / y).sqrt() * y.sin()
             - 3.0 * x / (x * x + y * y);
         assert!((v.eps[0] - dfdx).abs() < 1e-13, "{} vs {}", v.eps[0], dfdx);

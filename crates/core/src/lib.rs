@@ -6,7 +6,15 @@
 //! turns one solve into the goal function f(q) = y_final, and [`gem`] does the
 //! goal-equivalent-manifold analysis on top of it.
 
-pub mod task;
+pub mod arm;
 pub mod dual;
+pub mod error;
+pub mod goal;
+pub mod model;
 pub mod ode;
+pub mod puck;
 pub mod scalar;
+pub mod strike;
+pub mod task;
+pub mod torque;
+pub mod trajectory;

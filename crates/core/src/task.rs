@@ -159,9 +159,9 @@ impl TaskVector {
         }
         let mut q = [0.0; N_TASK];
         for (i, p) in parts.iter().enumerate() {
-            q[i] = p
-                .parse::<f64>()
-                .map_err(|_| format!("component {} ('{}') is not a number", Component::ALL[i], p))?;
+            q[i] = p.parse::<f64>().map_err(|_| {
+                format!("component {} ('{}') is not a number", Component::ALL[i], p)
+            })?;
         }
         Ok(TaskVector(q))
     }

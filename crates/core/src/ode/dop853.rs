@@ -97,7 +97,14 @@ pub struct DenseStep<S, const N: usize> {
 impl<S: Scalar, const N: usize> DenseStep<S, N> {
     /// Build the dense output of an accepted step (3 extra right-hand-side
     /// evaluations).
-    pub(crate) fn build<F>(f: &mut F, t0: f64, h: f64, y0: &[S; N], y1: &[S; N], k: &Stages<S, N>) -> Self
+    pub(crate) fn build<F>(
+        f: &mut F,
+        t0: f64,
+        h: f64,
+        y0: &[S; N],
+        y1: &[S; N],
+        k: &Stages<S, N>,
+    ) -> Self
     where
         F: FnMut(f64, &[S; N]) -> [S; N],
     {
@@ -125,7 +132,12 @@ impl<S: Scalar, const N: usize> DenseStep<S, N> {
                 coef[3 + r][i] = acc * h;
             }
         }
-        DenseStep { t0, h, y0: *y0, f: coef }
+        DenseStep {
+            t0,
+            h,
+            y0: *y0,
+            f: coef,
+        }
     }
 
     /// End of the step, s.
@@ -167,7 +179,13 @@ pub(crate) struct Hermite<const N: usize> {
 }
 
 impl<const N: usize> Hermite<N> {
-    pub(crate) fn new<S: Scalar>(h: f64, y0: &[S; N], y1: &[S; N], f0: &[S; N], f1: &[S; N]) -> Self {
+    pub(crate) fn new<S: Scalar>(
+        h: f64,
+        y0: &[S; N],
+        y1: &[S; N],
+        f0: &[S; N],
+        f1: &[S; N],
+    ) -> Self {
         Hermite {
             y0: y0.map(|v| v.re()),
             y1: y1.map(|v| v.re()),

@@ -164,7 +164,12 @@ fn re<S: Scalar, const N: usize>(y: &[S; N]) -> [f64; N] {
 }
 
 fn rms_scaled<const N: usize>(v: &[f64; N], scale: &[f64; N]) -> f64 {
-    (v.iter().zip(scale).map(|(a, s)| (a / s) * (a / s)).sum::<f64>() / N as f64).sqrt()
+    (v.iter()
+        .zip(scale)
+        .map(|(a, s)| (a / s) * (a / s))
+        .sum::<f64>()
+        / N as f64)
+        .sqrt()
 }
 
 /// Hairer's starting step size (as SciPy's `select_initial_step`, order 7).
@@ -185,7 +190,11 @@ where
     let scale = y0r.map(|v| opts.atol + v.abs() * opts.rtol);
     let d0 = rms_scaled(&y0r, &scale);
     let d1 = rms_scaled(&f0r, &scale);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
     let h0 = h0.min(span);
     let mut y1 = *y0;
     for i in 0..N {
@@ -243,7 +252,11 @@ where
         Some(h) => h.min(t_end - t0),
         None => initial_step(&mut f, t0, &y, &fy, t_end - t0, opts, &mut stats),
     };
-    let mut g_prev = if E::ACTIVE { event.value(t, &re(&y)) } else { 0.0 };
+    let mut g_prev = if E::ACTIVE {
+        event.value(t, &re(&y))
+    } else {
+        0.0
+    };
     let mut steps = 0usize;
     let mut rejected_last = false;
 
@@ -343,7 +356,11 @@ where
                     let x_ev = brent(gd, xa, xb, ga, gb, xtol);
                     let t_ev = t + x_ev * h_try;
                     let y_ev = d.eval_frac(S::cst(x_ev));
-                    events.push(EventHit { t: t_ev, y: y_ev, dense: d });
+                    events.push(EventHit {
+                        t: t_ev,
+                        y: y_ev,
+                        dense: d,
+                    });
                     if event.terminal() {
                         let view = StepView {
                             t0: t,

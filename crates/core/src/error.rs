@@ -1,0 +1,54 @@
+//! Why a shot could not be evaluated: typed, never a panic.
+
+use crate::ode::SolveError;
+
+/// A failed shot. [`ShotError::status`] is the string recorded in the
+/// `status` column of the output.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ShotError {
+    /// A non-finite or non-physical input.
+    #[error("invalid input: {field} = {value}: {reason}")]
+    InvalidInput {
+        /// Which input.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// The mallet never reached the puck distance r_P before the horizon.
+    #[error("no strike: the mallet never reached r_P = {r_p} m within {horizon} s (closest reach {max_reach:.6} m at step ends)")]
+    NoStrike {
+        /// Puck distance from O, m.
+        r_p: f64,
+        /// Time horizon, s.
+        horizon: f64,
+        /// Largest |r_B| seen at step ends, m.
+        max_reach: f64,
+    },
+    /// The arm's state blew up.
+    #[error("the arm diverged at t = {t} s")]
+    Diverged {
+        /// Time, s.
+        t: f64,
+    },
+    /// The integrator could not meet its tolerance.
+    #[error("solver failure: {0}")]
+    Solver(SolveError),
+}
+
+impl ShotError {
+    /// Failure class as recorded in the output's `status` column.
+    pub fn status(&self) -> &'static str {
+        match self {
+            ShotError::InvalidInput { .. } => "invalid_input",
+            ShotError::NoStrike { .. } => "no_strike",
+            ShotError::Diverged { .. } => "diverged",
+            ShotError::Solver(_) => "solver_failure",
+        }
+    }
+
+    /// Every status string a failed shot can carry, in a fixed order.
+    pub const STATUSES: [&'static str; 4] =
+        ["invalid_input", "no_strike", "diverged", "solver_failure"];
+}

@@ -1,0 +1,367 @@
+//! The goal function f(q) = y_final: one solve of the arm, the strike, the
+//! impact and the puck's slide.
+
+use crate::arm::{Arm, State, TABLE1_INITIAL};
+use crate::error::ShotError;
+use crate::model::{Dynamics, Lagrange, ModelKind, ThesisLiteral};
+use crate::ode::{solve, Dop853, NoEvent, SolveError, Stats, Termination};
+use crate::puck::Puck;
+use crate::scalar::Scalar;
+use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeRule};
+use crate::task::{TaskVector, N_TASK};
+use crate::torque::Impedance;
+
+/// The thesis's MATLAB output grid, `linspace(0, t_final, samples)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputGrid {
+    /// Last grid time, s (thesis: 100).
+    pub t_final: f64,
+    /// Number of samples including both ends (thesis: 100000).
+    pub samples: u64,
+}
+
+impl Default for OutputGrid {
+    fn default() -> Self {
+        OutputGrid {
+            t_final: 100.0,
+            samples: 100_000,
+        }
+    }
+}
+
+impl OutputGrid {
+    /// Grid spacing, s.
+    pub fn dt(&self) -> f64 {
+        self.t_final / (self.samples - 1) as f64
+    }
+}
+
+/// Everything besides q that a shot depends on. Defaults are the thesis's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShotConfig {
+    /// Equations of motion.
+    pub model: ModelKind,
+    /// Link length and mass.
+    pub arm: Arm,
+    /// Impact and friction.
+    pub puck: Puck,
+    /// Initial arm state `[th1, w1, th2, w2]` before any rotation (rad, rad/s).
+    pub initial: State<f64>,
+    /// Time horizon for the strike, s (thesis: 100).
+    pub horizon: f64,
+    /// Integrator settings (rtol = atol = 1e-10 by default).
+    pub solver: Dop853,
+    /// Target stopping position y_T, m (thesis: 7 L).
+    pub target: f64,
+    /// The thesis's output grid (used by [`StrikeRule::GridNearest`]).
+    pub grid: OutputGrid,
+    /// Diagnostics only: replace the model's own strike rule (e.g. the
+    /// thesis equations with exact event location). `None` for normal use.
+    pub strike_override: Option<StrikeRule>,
+}
+
+impl Default for ShotConfig {
+    fn default() -> Self {
+        ShotConfig {
+            model: ModelKind::Lagrange,
+            arm: Arm::default(),
+            puck: Puck::default(),
+            initial: TABLE1_INITIAL,
+            horizon: 100.0,
+            solver: Dop853::default(),
+            target: 7.0,
+            grid: OutputGrid::default(),
+            strike_override: None,
+        }
+    }
+}
+
+impl ShotConfig {
+    /// Default configuration for one model.
+    pub fn for_model(model: ModelKind) -> Self {
+        ShotConfig {
+            model,
+            ..ShotConfig::default()
+        }
+    }
+
+    /// The strike rule in force: the override, else the model's own.
+    pub fn strike_rule(&self) -> StrikeRule {
+        self.strike_override.unwrap_or(match self.model {
+            ModelKind::Lagrange => StrikeRule::Exact,
+            ModelKind::Thesis => StrikeRule::GridNearest,
+        })
+    }
+}
+
+/// One evaluated shot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shot {
+    /// Where the puck stops, y_Pf, m.
+    pub y_final: f64,
+    /// y_final - target, m.
+    pub goal_error: f64,
+    /// Time of the strike, s.
+    pub strike_time: f64,
+    /// Rotation angle beta of the strike point, clockwise from +y, rad.
+    pub beta: f64,
+    /// Mallet velocity at the strike after the -beta rotation, (vx, vy) m/s.
+    pub v_mallet: [f64; 2],
+    /// Puck launch speed V0, m/s.
+    pub puck_speed: f64,
+    /// Right-hand-side evaluations used.
+    pub rhs_evals: usize,
+    /// Accepted integration steps.
+    pub steps: usize,
+}
+
+/// A shot carried out in a generic scalar (derivatives ride along).
+#[derive(Clone, Copy, Debug)]
+pub struct ShotOf<S> {
+    /// Where the puck stops, m.
+    pub y_final: S,
+    /// Strike time, s.
+    pub strike_time: S,
+    /// Strike rotation angle, rad.
+    pub beta: S,
+    /// Rotated mallet velocity, m/s.
+    pub v_mallet: [S; 2],
+    /// Puck launch speed, m/s.
+    pub puck_speed: S,
+    /// Arm state at the strike (unrotated).
+    pub state: State<S>,
+    /// Integrator work counters.
+    pub stats: Stats,
+}
+
+fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), ShotError> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else if !value.is_finite() {
+        Err(ShotError::InvalidInput {
+            field,
+            value,
+            reason: "must be finite",
+        })
+    } else {
+        Err(ShotError::InvalidInput {
+            field,
+            value,
+            reason,
+        })
+    }
+}
+
+/// Reject non-finite or non-physical inputs before any integration.
+pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
+    let [k_o, c_o, k_a, c_a, th_o0, th_a0, y_p0] = q.0;
+    check("kappa_o", k_o, k_o >= 0.0, "stiffness must be >= 0")?;
+    check("c_o", c_o, c_o >= 0.0, "damping must be >= 0")?;
+    check("kappa_a", k_a, k_a >= 0.0, "stiffness must be >= 0")?;
+    check("c_a", c_a, c_a >= 0.0, "damping must be >= 0")?;
+    check("theta_o0", th_o0, true, "")?;
+    check("theta_a0", th_a0, true, "")?;
+    let arm = cfg.arm;
+    check(
+        "length",
+        arm.length,
+        arm.length > 0.0,
+        "link length must be > 0",
+    )?;
+    check("mass", arm.mass, arm.mass > 0.0, "link mass must be > 0")?;
+    check("y_p0", y_p0, y_p0 > 0.0, "puck distance r_P must be > 0")?;
+    check(
+        "y_p0",
+        y_p0,
+        y_p0 < arm.reach(),
+        "puck distance r_P must be below the reach 2L",
+    )?;
+    let p = cfg.puck;
+    check(
+        "restitution",
+        p.restitution,
+        (0.0..=1.0).contains(&p.restitution),
+        "must be in [0, 1]",
+    )?;
+    check("friction", p.friction, p.friction > 0.0, "must be > 0")?;
+    check("gravity", p.gravity, p.gravity > 0.0, "must be > 0")?;
+    check("horizon", cfg.horizon, cfg.horizon > 0.0, "must be > 0")?;
+    check(
+        "rtol",
+        cfg.solver.rtol,
+        cfg.solver.rtol > 0.0,
+        "must be > 0",
+    )?;
+    check(
+        "atol",
+        cfg.solver.atol,
+        cfg.solver.atol > 0.0,
+        "must be > 0",
+    )?;
+    check("target", cfg.target, true, "")?;
+    for (field, v) in ["th1(0)", "w1(0)", "th2(0)", "w2(0)"]
+        .into_iter()
+        .zip(cfg.initial)
+    {
+        check(field, v, true, "")?;
+    }
+    let r0 = arm.reach_sq(&cfg.initial).sqrt();
+    check(
+        "y_p0",
+        y_p0,
+        r0 < y_p0,
+        "the mallet starts at or beyond r_P: no outward crossing",
+    )?;
+    if cfg.strike_rule() == StrikeRule::GridNearest {
+        check(
+            "grid.t_final",
+            cfg.grid.t_final,
+            cfg.grid.t_final > 0.0,
+            "must be > 0",
+        )?;
+        let n = cfg.grid.samples as f64;
+        check("grid.samples", n, cfg.grid.samples >= 2, "must be >= 2")?;
+    }
+    Ok(())
+}
+
+/// Evaluate the goal function f(q) in plain floating point.
+pub fn shoot(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
+    let s = shoot_generic::<f64>(&q.0, cfg)?;
+    Ok(Shot {
+        y_final: s.y_final,
+        goal_error: s.y_final - cfg.target,
+        strike_time: s.strike_time,
+        beta: s.beta,
+        v_mallet: s.v_mallet,
+        puck_speed: s.puck_speed,
+        rhs_evals: s.stats.rhs_evals,
+        steps: s.stats.accepted,
+    })
+}
+
+/// Evaluate the goal function in any scalar type (`Dual` for derivatives).
+/// Inputs are validated on their real parts.
+pub fn shoot_generic<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<ShotOf<S>, ShotError> {
+    validate(&TaskVector(q.map(|v| v.re())), cfg)?;
+    match cfg.model {
+        ModelKind::Lagrange => shoot_with(Lagrange, q, cfg),
+        ModelKind::Thesis => shoot_with(ThesisLiteral, q, cfg),
+    }
+}
+
+/// The impedance law of a task vector.
+pub fn impedance<S: Scalar>(q: &[S; N_TASK]) -> Impedance<S> {
+    Impedance {
+        kappa_o: q[0],
+        c_o: q[1],
+        kappa_a: q[2],
+        c_a: q[3],
+        theta_o0: q[4],
+        theta_a0: q[5],
+    }
+}
+
+fn solver_error(e: SolveError) -> ShotError {
+    match e {
+        SolveError::NonFinite { t } => ShotError::Diverged { t },
+        other => ShotError::Solver(other),
+    }
+}
+
+fn shoot_with<S: Scalar, M: Dynamics>(
+    model: M,
+    q: &[S; N_TASK],
+    cfg: &ShotConfig,
+) -> Result<ShotOf<S>, ShotError> {
+    let arm = cfg.arm;
+    let law = impedance(q);
+    let y0: State<S> = cfg.initial.map(S::cst);
+    let y_p0 = q[6];
+    let r_p = y_p0.re();
+    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, t, y);
+    let no_strike = |max_reach: f64| ShotError::NoStrike {
+        r_p,
+        horizon: cfg.horizon,
+        max_reach,
+    };
+
+    let (t_strike, state, stats) = match cfg.strike_rule() {
+        StrikeRule::Exact => {
+            let two_l2 = 2.0 * arm.length * arm.length;
+            let event = StrikeEvent {
+                two_l2,
+                r_p2: r_p * r_p,
+            };
+            let mut guard = Guard {
+                max_cos: (cfg.initial[0] - cfg.initial[2]).cos(),
+                diverged_at: None,
+            };
+            let sol = solve(rhs, 0.0, y0, cfg.horizon, &cfg.solver, &event, &mut guard)
+                .map_err(solver_error)?;
+            match (sol.termination, sol.events.last()) {
+                (Termination::Event, Some(hit)) => {
+                    let (t, y) = if S::HAS_DERIVATIVES {
+                        // Implicit-function correction: Newton on
+                        // g(t, q) = |r_B(t; q)|^2 - y_P0^2 with the dense
+                        // output in S; each iteration doubles the order of
+                        // correct derivatives (2 suffice for Hessians).
+                        let d = &hit.dense;
+                        let mut t = S::cst(hit.t);
+                        for _ in 0..2 {
+                            let y = d.eval_frac((t - d.t0) / d.h);
+                            let (s, c) = (y[0] - y[2]).sin_cos();
+                            let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
+                            let g_dot = -(s * (y[1] - y[3])) * two_l2;
+                            t -= g / g_dot;
+                        }
+                        (t, d.eval_frac((t - d.t0) / d.h))
+                    } else {
+                        (S::cst(hit.t), hit.y)
+                    };
+                    (t, y, sol.stats)
+                }
+                _ => {
+                    if let Some(t) = guard.diverged_at {
+                        return Err(ShotError::Diverged { t });
+                    }
+                    return Err(no_strike((two_l2 * (1.0 + guard.max_cos)).max(0.0).sqrt()));
+                }
+            }
+        }
+        StrikeRule::GridNearest => {
+            let dt = cfg.grid.dt();
+            let last_k = ((cfg.horizon.min(cfg.grid.t_final)) / dt).floor() as u64;
+            let mut obs = GridStrike::new(arm, r_p, dt, last_k, &y0);
+            let t_end = (last_k as f64 * dt).min(cfg.horizon).max(dt);
+            let sol = solve(rhs, 0.0, y0, t_end, &cfg.solver, &NoEvent, &mut obs)
+                .map_err(solver_error)?;
+            match obs.found {
+                Some((t, y)) => (S::cst(t), y, sol.stats),
+                None => {
+                    if let Some(t) = obs.diverged_at {
+                        return Err(ShotError::Diverged { t });
+                    }
+                    return Err(no_strike(obs.max_reach));
+                }
+            }
+        }
+    };
+
+    // beta: the strike point's angle clockwise from +y; rotate by -beta.
+    let [x_b, y_b] = arm.mallet_position(&state);
+    let beta = x_b.atan2(y_b);
+    let rotated = [state[0] - beta, state[1], state[2] - beta, state[3]];
+    let v = arm.mallet_velocity(&rotated);
+    let v0 = cfg.puck.launch_speed(v[1]);
+    let y_final = cfg.puck.final_position(y_p0, v0);
+    Ok(ShotOf {
+        y_final,
+        strike_time: t_strike,
+        beta,
+        v_mallet: v,
+        puck_speed: v0,
+        state,
+        stats,
+    })
+}

@@ -1,0 +1,144 @@
+//! The arm's motion sampled on a uniform time grid (Figures 2-3, and for
+//! checking the dynamics against another simulator).
+
+use crate::arm::{Arm, State};
+use crate::error::ShotError;
+use crate::goal::{impedance, shoot, validate, ShotConfig};
+use crate::model::{Dynamics, Lagrange, ModelKind, ThesisLiteral};
+use crate::ode::{solve, Dop853, Flow, NoEvent, Observer, SolveError, StepView};
+use crate::task::TaskVector;
+use crate::torque::TorqueLaw;
+
+/// One sample of the motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// State `[th1, w1, th2, w2]`, rad and rad/s.
+    pub state: State<f64>,
+    /// Mallet position (x_B, y_B), m.
+    pub mallet: [f64; 2],
+}
+
+struct GridSampler {
+    arm: Arm,
+    dt: f64,
+    next_k: u64,
+    last_k: u64,
+    out: Vec<Sample>,
+}
+
+impl GridSampler {
+    fn push(&mut self, t: f64, y: State<f64>) {
+        self.out.push(Sample {
+            t,
+            state: y,
+            mallet: self.arm.mallet_position(&y),
+        });
+    }
+}
+
+impl Observer<f64, 4> for GridSampler {
+    const WANTS_DENSE: bool = true;
+    fn step(&mut self, step: &StepView<'_, f64, 4>) -> Flow {
+        if let Some(d) = step.dense {
+            while self.next_k <= self.last_k {
+                let t = self.next_k as f64 * self.dt;
+                if t > step.t1 {
+                    break;
+                }
+                let y = if t == step.t1 { *step.y1 } else { d.eval(t) };
+                self.push(t, y);
+                self.next_k += 1;
+            }
+        }
+        Flow::Continue
+    }
+}
+
+/// Integrate any torque law from `initial` and sample at t = k dt for
+/// k = 0..=floor(t_end/dt). `t_end` and `dt` in s, both > 0.
+pub fn sample<T: TorqueLaw<f64>>(
+    model: ModelKind,
+    arm: Arm,
+    law: &T,
+    initial: State<f64>,
+    t_end: f64,
+    dt: f64,
+    solver: &Dop853,
+) -> Result<Vec<Sample>, SolveError> {
+    match model {
+        ModelKind::Lagrange => sample_with(Lagrange, arm, law, initial, t_end, dt, solver),
+        ModelKind::Thesis => sample_with(ThesisLiteral, arm, law, initial, t_end, dt, solver),
+    }
+}
+
+fn sample_with<M: Dynamics, T: TorqueLaw<f64>>(
+    model: M,
+    arm: Arm,
+    law: &T,
+    initial: State<f64>,
+    t_end: f64,
+    dt: f64,
+    solver: &Dop853,
+) -> Result<Vec<Sample>, SolveError> {
+    let last_k = (t_end / dt + 1e-9).floor() as u64;
+    let mut obs = GridSampler {
+        arm,
+        dt,
+        next_k: 1,
+        last_k,
+        out: Vec::with_capacity(last_k as usize + 1),
+    };
+    obs.push(0.0, initial);
+    let t_stop = last_k as f64 * dt;
+    if t_stop > 0.0 {
+        let rhs = |t: f64, y: &State<f64>| model.rhs(&arm, law, t, y);
+        solve(rhs, 0.0, initial, t_stop, solver, &NoEvent, &mut obs)?;
+    }
+    Ok(obs.out)
+}
+
+/// The impedance-controlled motion for task vector `q` from the configured
+/// initial state, sampled every `dt` s up to `t_end` s. With `rotate`, the
+/// initial angles and theta_O0 are first rotated by -beta of the shot (the
+/// thesis's second solve), so the mallet's path passes through the puck.
+pub fn trajectory(
+    q: &TaskVector,
+    cfg: &ShotConfig,
+    t_end: f64,
+    dt: f64,
+    rotate: bool,
+) -> Result<Vec<Sample>, ShotError> {
+    validate(q, cfg)?;
+    for (field, v) in [("t_end", t_end), ("dt", dt)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(ShotError::InvalidInput {
+                field,
+                value: v,
+                reason: "must be finite and > 0",
+            });
+        }
+    }
+    let mut q = *q;
+    let mut initial = cfg.initial;
+    if rotate {
+        let beta = shoot(&q, cfg)?.beta;
+        initial[0] -= beta;
+        initial[2] -= beta;
+        q.0[4] -= beta;
+    }
+    sample(
+        cfg.model,
+        cfg.arm,
+        &impedance(&q.0),
+        initial,
+        t_end,
+        dt,
+        &cfg.solver,
+    )
+    .map_err(|e| match e {
+        SolveError::NonFinite { t } => ShotError::Diverged { t },
+        other => ShotError::Solver(other),
+    })
+}
