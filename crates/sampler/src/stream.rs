@@ -1,0 +1,163 @@
+//! Per-shot random streams: the draws of a shot depend only on (seed, level, shot).
+//!
+//! See [`shot_rng`] for the generator and the key derivation.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha12Rng;
+
+/// Domain-separation tag mixed into the first key word: ASCII `"airgem/1"` (little-endian).
+const DOMAIN: u64 = u64::from_le_bytes(*b"airgem/1");
+
+/// Domain-separation tag mixed into the last key word: ASCII `"sampler."` (little-endian).
+const DOMAIN_TAIL: u64 = u64::from_le_bytes(*b"sampler.");
+
+/// SplitMix64 finalizer (Stafford Mix13): a bijection of `u64` with full avalanche.
+const fn mix64(mut x: u64) -> u64 {
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// The 32-byte ChaCha key of a shot; see [`shot_rng`] for the construction.
+fn shot_key(seed: u64, level: u64, shot: u64) -> [u8; 32] {
+    let w0 = mix64(seed ^ DOMAIN);
+    let w1 = mix64(level ^ w0);
+    let w2 = mix64(shot ^ w1);
+    let w3 = mix64(w2 ^ DOMAIN_TAIL);
+    let mut key = [0u8; 32];
+    for (chunk, word) in key.chunks_exact_mut(8).zip([w0, w1, w2, w3]) {
+        chunk.copy_from_slice(&word.to_le_bytes());
+    }
+    key
+}
+
+/// The random generator of one shot.
+///
+/// `seed` is the experiment's master seed, `level` the index (0-based) of the noise level
+/// in the experiment's multiplier sweep, and `shot` the index (0-based) of the shot within
+/// that level. The returned generator is a fresh [`ChaCha12Rng`] keyed by an injective,
+/// well-mixed function of the triple, positioned at the start of its stream. Its output
+/// depends on nothing but the triple, and distinct triples give distinct streams.
+///
+/// # Generator
+///
+/// Every shot gets its own [`ChaCha12Rng`] (the 12-round ChaCha stream cipher from
+/// `rand_chacha`). ChaCha12 is the algorithm behind `rand`'s `StdRng`: its output is
+/// value-stable and portable across platforms (`rand_chacha` tests it against reference
+/// vectors), it passes the standard statistical batteries (TestU01 BigCrush, PractRand),
+/// and it keeps a wide margin over the best published attacks (7 rounds), while doing
+/// 12 rather than ChaCha20's 20 rounds per block: the extra rounds buy cryptographic
+/// margin that Monte-Carlo sampling does not need. The
+/// type is named explicitly (not `StdRng`) because `StdRng` may change algorithm between
+/// `rand` releases.
+///
+/// # Key derivation
+///
+/// The 32-byte ChaCha key is built from the triple (seed, level, shot) as four
+/// little-endian `u64` words `w0..w3` (bytes `8i..8i+8` hold `w_i`):
+///
+/// ```text
+/// w0 = mix64(seed  ^ DOMAIN)
+/// w1 = mix64(level ^ w0)
+/// w2 = mix64(shot  ^ w1)
+/// w3 = mix64(w2    ^ DOMAIN_TAIL)
+/// ```
+///
+/// where `mix64` is the SplitMix64 finalizer (Stafford's "Mix13": xor-shift 30, multiply
+/// by `0xbf58476d1ce4e5b9`, xor-shift 27, multiply by `0x94d049bb133111eb`, xor-shift 31),
+/// `DOMAIN` is the ASCII tag `"airgem/1"` and `DOMAIN_TAIL` the tag `"sampler."`, both
+/// read as little-endian `u64`. The ChaCha stream id and word position are left at 0.
+///
+/// * **Injective.** Each step of `mix64` (xor-shift right, multiplication by an odd
+///   constant modulo 2^64) is a bijection of `u64`, so the map
+///   (seed, level, shot) -> (w0, w1, w2) can be inverted:
+///   `seed = mix64⁻¹(w0) ^ DOMAIN`, `level = mix64⁻¹(w1) ^ w0`, `shot = mix64⁻¹(w2) ^ w1`.
+///   Distinct triples therefore get distinct keys (exactly, not just with high
+///   probability), and distinct ChaCha keys give unrelated (computationally independent)
+///   streams.
+/// * **Well mixed.** The chaining makes every key word after the first depend on all
+///   earlier inputs, and `mix64` has full avalanche, so neighbouring triples such as
+///   (s, l, k) and (s, l, k + 1) have unrelated keys even before ChaCha's own diffusion.
+/// * **No overlap.** Because every shot has its own key, a shot may consume any number of
+///   words (the ziggurat normal sampler rejects a variable number of times) without ever
+///   reading into another shot's stream, which a scheme partitioning one stream by word
+///   position could not guarantee.
+///
+/// Since nothing depends on any other shot, any thread count, shard split or resume
+/// point reproduces the same rows bit for bit.
+pub fn shot_rng(seed: u64, level: u64, shot: u64) -> ChaCha12Rng {
+    ChaCha12Rng::from_seed(shot_key(seed, level, shot))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Multiplicative inverse of an odd `a` modulo 2^64 (Newton iteration).
+    fn inverse_odd(a: u64) -> u64 {
+        let mut x = a; // correct to 3 bits for odd a
+        for _ in 0..6 {
+            x = x.wrapping_mul(2u64.wrapping_sub(a.wrapping_mul(x)));
+        }
+        assert_eq!(a.wrapping_mul(x), 1);
+        x
+    }
+
+    /// Inverse of `x ^= x >> s` for `s >= 1`.
+    fn unxorshift(y: u64, s: u32) -> u64 {
+        let mut x = y;
+        let mut shift = s;
+        while shift < 64 {
+            x ^= y >> shift;
+            shift += s;
+        }
+        x
+    }
+
+    fn unmix64(mut x: u64) -> u64 {
+        x = unxorshift(x, 31);
+        x = unxorshift(x.wrapping_mul(inverse_odd(0x94d0_49bb_1331_11eb)), 27);
+        unxorshift(x.wrapping_mul(inverse_odd(0xbf58_476d_1ce4_e5b9)), 30)
+    }
+
+    fn word(key: &[u8; 32], i: usize) -> u64 {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&key[8 * i..8 * i + 8]);
+        u64::from_le_bytes(b)
+    }
+
+    /// The documented inversion recovers the triple, which proves the key is injective.
+    #[test]
+    fn key_derivation_is_invertible() {
+        let values = [0, 1, 2, 3, 42, 1 << 32, u64::MAX - 1, u64::MAX, DOMAIN];
+        for &seed in &values {
+            for &level in &values {
+                for &shot in &values {
+                    let key = shot_key(seed, level, shot);
+                    let (w0, w1, w2, w3) =
+                        (word(&key, 0), word(&key, 1), word(&key, 2), word(&key, 3));
+                    assert_eq!(unmix64(w0) ^ DOMAIN, seed);
+                    assert_eq!(unmix64(w1) ^ w0, level);
+                    assert_eq!(unmix64(w2) ^ w1, shot);
+                    assert_eq!(w3, mix64(w2 ^ DOMAIN_TAIL));
+                }
+            }
+        }
+    }
+
+    /// Neighbouring shots differ in about half of the key bits (avalanche), in every word.
+    #[test]
+    fn neighbouring_keys_are_well_mixed() {
+        for shot in 0..256u64 {
+            let a = shot_key(7, 3, shot);
+            let b = shot_key(7, 3, shot + 1);
+            for i in 2..4 {
+                let flipped = (word(&a, i) ^ word(&b, i)).count_ones();
+                assert!(
+                    (12..=52).contains(&flipped),
+                    "word {i} of shot {shot}: {flipped} bits"
+                );
+            }
+        }
+    }
+}
