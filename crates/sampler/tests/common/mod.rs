@@ -1,0 +1,35 @@
+//! Helpers shared by the integration tests.
+
+use airgem_core::task::{TaskVector, N_TASK};
+use airgem_sampler::{Distribution, NoiseModel};
+use nalgebra::DMatrix;
+
+/// A Gaussian model perturbing all seven components with a full correlation matrix.
+pub fn gaussian_all_seven() -> NoiseModel {
+    let sigma = [
+        Some(0.5),
+        Some(0.25),
+        Some(0.5),
+        Some(0.25),
+        Some(0.01),
+        Some(0.02),
+        Some(0.005),
+    ];
+    let mut rho = DMatrix::<f64>::identity(N_TASK, N_TASK);
+    for (i, j, v) in [
+        (0, 1, 0.3),
+        (0, 2, 0.5),
+        (2, 3, -0.2),
+        (4, 5, 0.4),
+        (1, 6, 0.1),
+    ] {
+        rho[(i, j)] = v;
+        rho[(j, i)] = v;
+    }
+    NoiseModel::new(Distribution::Gaussian, sigma, Some(rho)).expect("valid model")
+}
+
+/// Bit patterns of a task vector, for exact comparisons and hashing.
+pub fn bits(q: &TaskVector) -> [u64; N_TASK] {
+    q.0.map(f64::to_bits)
+}
