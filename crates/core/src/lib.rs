@@ -9,6 +9,7 @@
 pub mod arm;
 pub mod dual;
 pub mod error;
+pub mod gem;
 pub mod goal;
 pub mod model;
 pub mod ode;

@@ -37,7 +37,8 @@ impl Event<4> for StrikeEvent {
 pub(crate) const DIVERGENCE_LIMIT: f64 = 1e8;
 
 fn diverged<S: Scalar>(y: &State<S>) -> bool {
-    y.iter().any(|v| !(v.re().abs() < DIVERGENCE_LIMIT))
+    y.iter()
+        .any(|v| !v.re().is_finite() || v.re().abs() >= DIVERGENCE_LIMIT)
 }
 
 /// Watches every step: records the largest reach and stops on divergence.

@@ -201,10 +201,8 @@ impl<const N: usize> Hermite<N> {
         let h10 = x3 - 2.0 * x2 + x;
         let h01 = -2.0 * x3 + 3.0 * x2;
         let h11 = x3 - x2;
-        let mut out = [0.0; N];
-        for i in 0..N {
-            out[i] = h00 * self.y0[i] + h10 * self.hf0[i] + h01 * self.y1[i] + h11 * self.hf1[i];
-        }
-        out
+        std::array::from_fn(|i| {
+            h00 * self.y0[i] + h10 * self.hf0[i] + h01 * self.y1[i] + h11 * self.hf1[i]
+        })
     }
 }

@@ -5,6 +5,9 @@
 //! Stage indices are 0-based: stages 0..=11 build the 8th-order solution,
 //! stage 12 is f(t + h, y_new) (first-same-as-last), stages 13..=15 exist only
 //! for the dense output.
+//!
+//! Coefficients are kept with all the digits of the published tables.
+#![allow(clippy::excessive_precision, clippy::unreadable_literal)]
 
 /// Nodes c_i (fraction of the step at which stage i is evaluated).
 pub const C: [f64; 16] = [

@@ -1,0 +1,196 @@
+//! GEM geometry at q*: sensitivity, unit normal, tangent basis, and the
+//! per-shot split of a deviation into normal and tangent parts.
+//!
+//! In scaled coordinates u = S^-1 (q - q*) restricted to a subset of the
+//! components, the goal function's Jacobian is the 1 x k row
+//! g = (s_i df/dq_i)_i. Its one singular value |g| is the sensitivity, the
+//! unit normal is n = g/|g|, and the tangent space of the GEM is n's
+//! orthogonal complement.
+
+use crate::task::{Component, TaskVector, N_TASK};
+
+/// The GEM's linear geometry at q* over a subset of the task components.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Geometry {
+    /// Components spanned, in task order.
+    pub subset: Vec<Component>,
+    /// The operating point q*.
+    pub q_star: TaskVector,
+    /// Full gradient df/dq in SI units (all 7 components).
+    pub gradient: [f64; N_TASK],
+    /// Scale vector s (SI units per unit of u).
+    pub scales: [f64; N_TASK],
+    /// Scaled gradient over the subset, g_i = s_i df/dq_i (m).
+    pub scaled_gradient: Vec<f64>,
+    /// Sensitivity |g|, m per unit of u.
+    pub sensitivity: f64,
+    /// Unit normal n = g / |g| over the subset.
+    pub normal: Vec<f64>,
+    /// Orthonormal basis of the (k-1)-dimensional tangent space, each vector
+    /// over the subset.
+    pub tangent_basis: Vec<Vec<f64>>,
+}
+
+/// A deviation split into its goal-relevant and goal-equivalent parts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Split {
+    /// Signed normal component u . n (dimensionless).
+    pub normal: f64,
+    /// Tangent magnitude |u - (u . n) n| (dimensionless).
+    pub tangent: f64,
+    /// Tangent vector u - (u . n) n over the subset (dimensionless).
+    pub tangent_vector: Vec<f64>,
+    /// Linear prediction of the goal error, grad f . (q - q*) over all 7
+    /// components, m.
+    pub linear_error: f64,
+}
+
+/// Why a geometry cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// The subset is empty or repeats a component.
+    #[error("the GEM subset must name at least one component, each once")]
+    BadSubset,
+    /// The gradient vanishes on the subset: no normal direction.
+    #[error("the scaled gradient vanishes on the subset: the GEM normal is undefined")]
+    ZeroGradient,
+}
+
+impl Geometry {
+    /// Build the geometry from the gradient at q* and the scales.
+    pub fn new(
+        q_star: TaskVector,
+        gradient: [f64; N_TASK],
+        scales: [f64; N_TASK],
+        subset: &[Component],
+    ) -> Result<Geometry, GeometryError> {
+        let mut sub: Vec<Component> = subset.to_vec();
+        sub.sort();
+        sub.dedup();
+        if sub.is_empty() || sub.len() != subset.len() {
+            return Err(GeometryError::BadSubset);
+        }
+        let g: Vec<f64> = sub
+            .iter()
+            .map(|c| scales[c.index()] * gradient[c.index()])
+            .collect();
+        let sensitivity = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(sensitivity > 0.0 && sensitivity.is_finite()) {
+            return Err(GeometryError::ZeroGradient);
+        }
+        let normal: Vec<f64> = g.iter().map(|v| v / sensitivity).collect();
+        let tangent_basis = complement(&normal);
+        Ok(Geometry {
+            subset: sub,
+            q_star,
+            gradient,
+            scales,
+            scaled_gradient: g,
+            sensitivity,
+            normal,
+            tangent_basis,
+        })
+    }
+
+    /// Scaled deviation u of `q` over the subset.
+    pub fn scaled_deviation(&self, q: &TaskVector) -> Vec<f64> {
+        self.subset
+            .iter()
+            .map(|c| (q.get(*c) - self.q_star.get(*c)) / self.scales[c.index()])
+            .collect()
+    }
+
+    /// Split the deviation q - q* into normal and tangent parts.
+    pub fn split(&self, q: &TaskVector) -> Split {
+        let u = self.scaled_deviation(q);
+        let normal: f64 = u.iter().zip(&self.normal).map(|(a, b)| a * b).sum();
+        let tangent_vector: Vec<f64> = u
+            .iter()
+            .zip(&self.normal)
+            .map(|(a, n)| a - normal * n)
+            .collect();
+        let tangent = tangent_vector.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let linear_error = (0..N_TASK)
+            .map(|i| self.gradient[i] * (q.0[i] - self.q_star.0[i]))
+            .sum();
+        Split {
+            normal,
+            tangent,
+            tangent_vector,
+            linear_error,
+        }
+    }
+
+    /// The tangent plane solved for one component of the subset, in SI units:
+    /// dq_c = -(df/dq_c)^-1 sum_{i != c} df/dq_i dq_i over the subset (the
+    /// thesis's eq 29 with its missing minus sign restored). `deltas` gives
+    /// dq_i for the other subset components in subset order (skipping c).
+    /// Returns `None` if c is not in the subset, the count is wrong, or
+    /// df/dq_c = 0.
+    pub fn plane_solve(&self, c: Component, deltas: &[f64]) -> Option<f64> {
+        let pos = self.subset.iter().position(|x| *x == c)?;
+        if deltas.len() + 1 != self.subset.len() || self.gradient[c.index()] == 0.0 {
+            return None;
+        }
+        let others = self
+            .subset
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != pos)
+            .map(|(_, x)| *x);
+        let s: f64 = others
+            .zip(deltas)
+            .map(|(x, d)| self.gradient[x.index()] * d)
+            .sum();
+        Some(-s / self.gradient[c.index()])
+    }
+}
+
+/// An orthonormal basis of the complement of unit vector n (length k): the
+/// columns 2..k of the Householder reflection that maps e1 to n.
+fn complement(n: &[f64]) -> Vec<Vec<f64>> {
+    let k = n.len();
+    // v = n - sign * e1 with the sign that avoids cancellation; H = I - 2 v v^T / v^T v
+    // maps e1 to +-n and its other columns span n's orthogonal complement.
+    let sign = if n[0] >= 0.0 { 1.0 } else { -1.0 };
+    let mut v = n.to_vec();
+    v[0] += sign;
+    let vv: f64 = v.iter().map(|x| x * x).sum();
+    (1..k)
+        .map(|j| {
+            (0..k)
+                .map(|i| f64::from(u8::from(i == j)) - 2.0 * v[i] * v[j] / vv)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dot(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    }
+
+    #[test]
+    fn complement_is_orthonormal_and_orthogonal_to_n() {
+        for n in [
+            vec![1.0],
+            vec![0.6, -0.8],
+            vec![-0.2, 0.3, 0.5, -0.1, 0.7, 0.2, 0.26],
+        ] {
+            let norm = dot(&n, &n).sqrt();
+            let n: Vec<f64> = n.iter().map(|x| x / norm).collect();
+            let b = complement(&n);
+            assert_eq!(b.len(), n.len() - 1);
+            for (i, bi) in b.iter().enumerate() {
+                assert!(dot(bi, &n).abs() < 1e-15);
+                for (j, bj) in b.iter().enumerate() {
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((dot(bi, bj) - want).abs() < 1e-15);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,14 @@
+//! Goal-equivalent-manifold analysis (thesis chapter 4, in all 7 dimensions):
+//! exact gradient and Hessian, scaling, the normal/tangent geometry, the
+//! per-shot split, delta-method moments and solving for q*.
+
+pub mod derivative;
+pub mod geometry;
+pub mod moments;
+pub mod scaling;
+pub mod solve;
+
+pub use derivative::{gradient, hessian, partial, Gradient, Hessian};
+pub use geometry::{Geometry, GeometryError, Split};
+pub use scaling::{ScaleError, Scaling};
+pub use solve::{default_range, solve_for_target, SolveForError, Solved};

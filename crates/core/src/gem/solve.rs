@@ -1,0 +1,267 @@
+//! Solving f(q*) = y_T for one free component by safeguarded Newton on the
+//! exact derivative, inside a bracket.
+
+use super::derivative::partial;
+use crate::error::ShotError;
+use crate::goal::ShotConfig;
+use crate::task::{Component, TaskVector};
+
+/// A solved operating point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solved {
+    /// q* with the free component replaced.
+    pub q_star: TaskVector,
+    /// f(q*), m.
+    pub y_final: f64,
+    /// Goal-function evaluations used (each with its derivative).
+    pub evaluations: usize,
+}
+
+/// Why no operating point was found.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SolveForError {
+    /// The target is not reached anywhere in the allowed range.
+    #[error("no {vary} in [{lo}, {hi}] gives y_final = {target}: f ranges over [{f_min:.6}, {f_max:.6}] on the points tried")]
+    NoSolution {
+        /// The free component.
+        vary: Component,
+        /// Lower end of the range searched.
+        lo: f64,
+        /// Upper end of the range searched.
+        hi: f64,
+        /// The target, m.
+        target: f64,
+        /// Smallest f seen, m.
+        f_min: f64,
+        /// Largest f seen, m.
+        f_max: f64,
+    },
+    /// The starting point itself cannot be evaluated.
+    #[error("the starting point cannot be evaluated: {0}")]
+    Start(ShotError),
+    /// The allowed range is empty or non-finite.
+    #[error("bad search range [{lo}, {hi}] for {vary}")]
+    BadRange {
+        /// The free component.
+        vary: Component,
+        /// Lower end.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+    },
+    /// The bracket shrank to rounding level around a jump of f (the thesis
+    /// model's grid-sampled strike makes f piecewise continuous).
+    #[error("f jumps across the target at {vary} = {at}: from {left:.9} to {right:.9} m; no exact solution")]
+    Discontinuous {
+        /// The free component.
+        vary: Component,
+        /// Where the jump is.
+        at: f64,
+        /// f just below, m.
+        left: f64,
+        /// f just above, m.
+        right: f64,
+    },
+    /// Newton did not meet the tolerance in the iteration budget.
+    #[error("no convergence: |f - target| = {residual:e} m after {evaluations} evaluations")]
+    NoConvergence {
+        /// Final residual, m.
+        residual: f64,
+        /// Evaluations used.
+        evaluations: usize,
+    },
+}
+
+/// The default search range of a component: physical limits around q0.
+pub fn default_range(c: Component, q0: f64, cfg: &ShotConfig) -> (f64, f64) {
+    match c {
+        Component::YP0 => (1e-9 * cfg.arm.reach(), cfg.arm.reach() * (1.0 - 1e-9)),
+        Component::KappaO | Component::KappaA | Component::CO | Component::CA => {
+            (0.0, (100.0 * q0.abs()).max(1e3))
+        }
+        Component::ThetaO0 | Component::ThetaA0 => {
+            (q0 - std::f64::consts::PI, q0 + std::f64::consts::PI)
+        }
+    }
+}
+
+/// Find q* = q0 with component `vary` changed so that |f(q*) - target| <= tol
+/// (m), with `vary` in `range` (default [`default_range`]).
+pub fn solve_for_target(
+    q0: &TaskVector,
+    cfg: &ShotConfig,
+    target: f64,
+    vary: Component,
+    range: Option<(f64, f64)>,
+    tol: f64,
+) -> Result<Solved, SolveForError> {
+    let i = vary.index();
+    let x0 = q0.0[i];
+    let (lo, hi) = range.unwrap_or_else(|| default_range(vary, x0, cfg));
+    if !(lo.is_finite() && hi.is_finite() && lo < hi && target.is_finite()) {
+        return Err(SolveForError::BadRange { vary, lo, hi });
+    }
+    let mut evals = 0usize;
+    let mut seen = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut eval = |x: f64| -> Result<(f64, f64), ShotError> {
+        let mut q = *q0;
+        q.0[i] = x;
+        evals += 1;
+        let (f, df) = partial(&q, cfg, i)?;
+        Ok((f - target, df))
+    };
+    let x0 = x0.clamp(lo, hi);
+    let (r0, d0) = eval(x0).map_err(SolveForError::Start)?;
+    let note = |r: f64, s: &mut (f64, f64)| {
+        s.0 = s.0.min(r + target);
+        s.1 = s.1.max(r + target);
+    };
+    note(r0, &mut seen);
+    if r0.abs() <= tol {
+        let mut q = *q0;
+        q.0[i] = x0;
+        return Ok(Solved {
+            q_star: q,
+            y_final: r0 + target,
+            evaluations: 1,
+        });
+    }
+
+    // 1. Bracket: march from x0 in the Newton direction (then the other),
+    //    doubling the step, until the residual changes sign; failing that,
+    //    scan the whole range.
+    let newton_dir = if d0 != 0.0 { -(r0 / d0).signum() } else { 1.0 };
+    let first = if d0 != 0.0 {
+        (r0 / d0).abs()
+    } else {
+        f64::INFINITY
+    };
+    let first = first.min(0.05 * (hi - lo)).max(1e-12 * (hi - lo));
+    let mut bracket = None;
+    let mut found = None;
+    'dirs: for dir in [newton_dir, -newton_dir] {
+        let mut step = first;
+        let (mut xa, mut ra) = (x0, r0);
+        for _ in 0..60 {
+            let xb = (xa + dir * step).clamp(lo, hi);
+            if xb == xa {
+                break;
+            }
+            let Ok((rb, _)) = eval(xb) else {
+                break; // a failing shot (e.g. no strike) ends this direction
+            };
+            note(rb, &mut seen);
+            if rb.abs() <= tol {
+                found = Some((xb, rb));
+                break 'dirs;
+            }
+            if (rb > 0.0) != (ra > 0.0) {
+                bracket = Some(if xa < xb {
+                    (xa, ra, xb, rb)
+                } else {
+                    (xb, rb, xa, ra)
+                });
+                break 'dirs;
+            }
+            xa = xb;
+            ra = rb;
+            step *= 2.0;
+        }
+    }
+    if bracket.is_none() && found.is_none() {
+        const SCAN: usize = 64;
+        let mut prev: Option<(f64, f64)> = None;
+        for k in 0..=SCAN {
+            let x = lo + (hi - lo) * k as f64 / SCAN as f64;
+            let Ok((r, _)) = eval(x) else {
+                prev = None;
+                continue;
+            };
+            note(r, &mut seen);
+            if let Some((xp, rp)) = prev {
+                if (r > 0.0) != (rp > 0.0) {
+                    bracket = Some((xp, rp, x, r));
+                    break;
+                }
+            }
+            prev = Some((x, r));
+        }
+    }
+    if let Some((x, r)) = found {
+        let mut q = *q0;
+        q.0[i] = x;
+        return Ok(Solved {
+            q_star: q,
+            y_final: r + target,
+            evaluations: evals,
+        });
+    }
+    let Some((mut a, mut ra, mut b, _rb)) = bracket else {
+        return Err(SolveForError::NoSolution {
+            vary,
+            lo,
+            hi,
+            target,
+            f_min: seen.0,
+            f_max: seen.1,
+        });
+    };
+
+    // 2. Safeguarded Newton (Numerical Recipes' rtsafe): a Newton step that
+    //    leaves the bracket or does not shrink fast enough becomes bisection.
+    let mut x = 0.5 * (a + b);
+    let mut dx_old = b - a;
+    let mut dx = dx_old;
+    for _ in 0..100 {
+        let (r, d) = match eval(x) {
+            Ok(v) => v,
+            Err(_) => {
+                // A failing interior point: shrink towards the upper end's
+                // opposite side and retry by bisection.
+                b = x;
+                x = 0.5 * (a + b);
+                continue;
+            }
+        };
+        if r.abs() <= tol {
+            let mut q = *q0;
+            q.0[i] = x;
+            return Ok(Solved {
+                q_star: q,
+                y_final: r + target,
+                evaluations: evals,
+            });
+        }
+        if (r > 0.0) == (ra > 0.0) {
+            a = x;
+            ra = r;
+        } else {
+            b = x;
+        }
+        let newton = x - r / d;
+        let slow = (2.0 * r).abs() > (dx_old * d).abs();
+        dx_old = dx;
+        if d == 0.0 || !(newton > a && newton < b) || slow {
+            dx = 0.5 * (b - a);
+            x = a + dx;
+        } else {
+            dx = r / d;
+            x = newton;
+        }
+        if b - a <= 4.0 * f64::EPSILON * x.abs().max(1.0) {
+            let left = eval(a).map(|(r, _)| r + target).unwrap_or(f64::NAN);
+            let right = eval(b).map(|(r, _)| r + target).unwrap_or(f64::NAN);
+            return Err(SolveForError::Discontinuous {
+                vary,
+                at: x,
+                left,
+                right,
+            });
+        }
+    }
+    let residual = eval(x).map(|(r, _)| r.abs()).unwrap_or(f64::INFINITY);
+    Err(SolveForError::NoConvergence {
+        residual,
+        evaluations: evals,
+    })
+}
