@@ -1,1 +1,7 @@
+//! airgem-runner: experiment manifests, seeded sharded parallel runs with
+//! Parquet output and resume, summaries, and the `airgem` command line.
 
+pub mod cli;
+pub mod commands;
+pub mod error;
+pub mod names;

@@ -1,0 +1,129 @@
+//! `airgem gem`: the GEM geometry at q*.
+
+use crate::cli::ModelArgs;
+use crate::error::CliError;
+use crate::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
+use airgem_core::gem::{hessian, Geometry, Scaling};
+use airgem_core::task::{Component, N_TASK};
+use clap::Args;
+use serde_json::json;
+use std::fmt::Write;
+
+/// `airgem gem` arguments.
+#[derive(Args, Debug)]
+pub struct GemArgs {
+    /// Model, task vector (q*), target, tolerances.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Axis scaling: nominal (s = |q*|, default), unit (raw SI), or sigma (needs --sigma).
+    #[arg(long, default_value = "nominal")]
+    pub scale: String,
+    /// Noise standard deviations per component (7 numbers), for --scale sigma.
+    #[arg(long, value_parser = airgem_core::task::TaskVector::parse_csv)]
+    pub sigma: Option<airgem_core::task::TaskVector>,
+    /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all 7).
+    #[arg(long)]
+    pub subset: Option<String>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Compute and format the GEM geometry.
+pub fn run(a: &GemArgs) -> Result<String, CliError> {
+    let q = a.model.q();
+    let cfg = a.model.config();
+    let subset = match &a.subset {
+        Some(s) => parse_subset(s).map_err(CliError::input)?,
+        None => Component::ALL.to_vec(),
+    };
+    let scaling = Scaling::parse_name(&a.scale).map_err(CliError::input)?;
+    let sigma = a.sigma.map(|s| s.0).unwrap_or([0.0; N_TASK]);
+    if scaling == Scaling::Sigma && a.sigma.is_none() {
+        return Err(CliError::input("--scale sigma needs --sigma s1,...,s7"));
+    }
+    let scales = scaling
+        .resolve(&q.0, &sigma, &subset)
+        .map_err(|e| CliError::input(e.to_string()))?;
+    let h = hessian(&q, &cfg).map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
+    let geo =
+        Geometry::new(q, h.grad, scales, &subset).map_err(|e| CliError::input(e.to_string()))?;
+    if a.json {
+        let v = json!({
+            "model": cfg.model.name(),
+            "q_star": by_name(&q.0),
+            "y_final": h.value,
+            "goal_error": h.value - cfg.target,
+            "target": cfg.target,
+            "scale": scaling.to_string(),
+            "scales": by_name(&scales),
+            "subset": geo.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "gradient": by_name(&h.grad),
+            "scaled_gradient": subset_by_name(&geo.subset, &geo.scaled_gradient),
+            "sensitivity": geo.sensitivity,
+            "normal": subset_by_name(&geo.subset, &geo.normal),
+            "tangent_basis": geo.tangent_basis.iter().map(|t| subset_by_name(&geo.subset, t)).collect::<Vec<_>>(),
+            "hessian": matrix_by_name(&h.hessian),
+        });
+        return Ok(format!("{v}\n"));
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "model {}   scale {}   y_final {:.12} m   goal_error {:+.6e} m",
+        cfg.model,
+        scaling,
+        h.value,
+        h.value - cfg.target
+    );
+    let _ = writeln!(out, "sensitivity |S grad f| = {:.9e} m", geo.sensitivity);
+    let _ = writeln!(
+        out,
+        "{:<10} {:>14} {:>16} {:>16} {:>12}",
+        "component", "q*", "df/dq (SI)", "s*df/dq (m)", "normal"
+    );
+    for (k, c) in geo.subset.iter().enumerate() {
+        let i = c.index();
+        let _ = writeln!(
+            out,
+            "{:<10} {:>14.6} {:>16.9e} {:>16.9e} {:>12.8}",
+            c.name(),
+            q.0[i],
+            h.grad[i],
+            geo.scaled_gradient[k],
+            geo.normal[k]
+        );
+    }
+    let _ = writeln!(
+        out,
+        "tangent basis ({} vectors, rows over {}):",
+        geo.tangent_basis.len(),
+        geo.subset
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    for t in &geo.tangent_basis {
+        let _ = writeln!(
+            out,
+            "  [{}]",
+            t.iter()
+                .map(|v| format!("{v:+.8}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(out, "hessian (SI):");
+    for row in &h.hessian {
+        let _ = writeln!(
+            out,
+            "  [{}]",
+            row.iter()
+                .map(|v| format!("{v:+.6e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(out)
+}

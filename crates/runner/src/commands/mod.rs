@@ -1,0 +1,6 @@
+//! One module per subcommand; each turns parsed arguments into output text.
+
+pub mod gem;
+pub mod shot;
+pub mod solve;
+pub mod trajectory;

@@ -1,0 +1,59 @@
+//! `airgem solve`: find q* with f(q*) = target by varying one component.
+
+use crate::cli::ModelArgs;
+use crate::error::CliError;
+use crate::names::by_name;
+use airgem_core::gem::solve_for_target;
+use airgem_core::task::Component;
+use clap::Args;
+use serde_json::json;
+
+/// `airgem solve` arguments.
+#[derive(Args, Debug)]
+pub struct SolveArgs {
+    /// Model, starting task vector, target, tolerances.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The free component (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0 or short forms).
+    #[arg(long)]
+    pub vary: Component,
+    /// Tolerance on |f(q*) - target|, m.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Solve and format the result.
+pub fn run(a: &SolveArgs) -> Result<String, CliError> {
+    let cfg = a.model.config();
+    let s = solve_for_target(&a.model.q(), &cfg, cfg.target, a.vary, None, a.tol)
+        .map_err(|e| CliError::input(e.to_string()))?;
+    if a.json {
+        let v = json!({
+            "model": cfg.model.name(),
+            "vary": a.vary.name(),
+            "target": cfg.target,
+            "q_star": by_name(&s.q_star.0),
+            "y_final": s.y_final,
+            "goal_error": s.y_final - cfg.target,
+            "evaluations": s.evaluations,
+        });
+        return Ok(format!("{v}\n"));
+    }
+    Ok(format!(
+        "{} = {:.15} gives y_final = {:.15} m (target {} m, {} evaluations)\nq* = {}\n",
+        a.vary,
+        s.q_star.get(a.vary),
+        s.y_final,
+        cfg.target,
+        s.evaluations,
+        s.q_star
+            .0
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    ))
+}
