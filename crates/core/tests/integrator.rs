@@ -657,8 +657,6 @@ fn grazing_crossing_with_adaptive_steps() {
 }
 
 #[test]
-#[ignore = "BUG: interior event checks use a cubic Hermite interpolant whose O(h^4) error (4e-3 at h = 1.13) \
-            flips the sign of g at a check point that lies inside the crossing window: grazing event missed"]
 fn grazing_crossing_with_long_adaptive_steps() {
     // Loose tolerances: one step (h = 1.13 at 1e-6, 0.85 at 1e-7) spans the
     // whole window and one of its 4 interior check points lies inside it
@@ -907,8 +905,6 @@ fn observer_stop_after_three_steps() {
 // ---------------------------------------------------------------- step-size limits
 
 #[test]
-#[ignore = "BUG: a user-given h_init is not clamped to h_max (solve.rs: `Some(h) => h.min(t_end - t0)`): \
-            with h_init 1.0, h_max 0.1 the first accepted step is 0.3585"]
 fn every_step_respects_h_max() {
     // `h_max` is the largest step size, including a user-given first step.
     for h_init in [None, Some(1.0)] {

@@ -1,7 +1,7 @@
 //! The adaptive DOP853 solve loop: step-size control, event screening and
 //! location, observers.
 
-use super::dop853::{attempt, DenseStep, Hermite};
+use super::dop853::{attempt, DenseStep};
 use super::event::{brent, Event};
 use crate::scalar::Scalar;
 
@@ -18,9 +18,10 @@ pub struct Dop853 {
     pub h_max: f64,
     /// Most steps (accepted + rejected) before giving up.
     pub max_steps: usize,
-    /// Interior points per step at which the event function is checked on a
-    /// cubic Hermite interpolant, to catch crossings that go across and back
-    /// within one step (0 = check step ends only).
+    /// Interior points per step at which the event function is checked on
+    /// the dense output, to catch crossings that go across and back within
+    /// one step (0 = check step ends only, and skip the dense output of steps
+    /// without a sign change at their ends).
     pub interior_checks: usize,
     /// Absolute tolerance of event times, s.
     pub event_xtol: f64,
@@ -249,7 +250,7 @@ where
         return Err(SolveError::NonFinite { t });
     }
     let mut h = match opts.h_init {
-        Some(h) => h.min(t_end - t0),
+        Some(h) => h.min(t_end - t0).min(opts.h_max),
         None => initial_step(&mut f, t0, &y, &fy, t_end - t0, opts, &mut stats),
     };
     let mut g_prev = if E::ACTIVE {
@@ -298,30 +299,11 @@ where
         if E::ACTIVE {
             let g_new = event.value(t_new, &re(&at.y_new));
             let dir = event.direction();
-            // Screen: step ends plus interior points of a Hermite interpolant.
-            let mut bracket: Option<(f64, f64, f64, f64)> = None;
             let n_int = opts.interior_checks;
-            if n_int > 0 {
-                let herm = Hermite::new(h_try, &y, &at.y_new, &fy, &f_new);
-                let (mut xa, mut ga) = (0.0, g_prev);
-                for j in 1..=n_int + 1 {
-                    let x = j as f64 / (n_int + 1) as f64;
-                    let gx = if j == n_int + 1 {
-                        g_new
-                    } else {
-                        event.value(t + x * h_try, &herm.eval(x))
-                    };
-                    if dir.crosses(ga, gx) {
-                        bracket = Some((xa, x, ga, gx));
-                        break;
-                    }
-                    xa = x;
-                    ga = gx;
-                }
-            } else if dir.crosses(g_prev, g_new) {
-                bracket = Some((0.0, 1.0, g_prev, g_new));
-            }
-            if let Some(br) = bracket {
+            // With interior checks, screen on the dense output (3 extra
+            // evaluations per step); without, only the step ends count and
+            // the dense output is built only for a step with a crossing.
+            if n_int > 0 || dir.crosses(g_prev, g_new) {
                 let d = DenseStep::build(&mut f, t, h_try, &y, &at.y_new, &at.k);
                 stats.rhs_evals += 3;
                 let gd = |x: f64| {
@@ -333,23 +315,17 @@ where
                         event.value(t + x * h_try, &re(&d.eval_frac(S::cst(x))))
                     }
                 };
-                // Confirm the bracket on the accurate interpolant, else rescan it.
                 let mut found = None;
-                let (ga, gb) = (gd(br.0), gd(br.1));
-                if dir.crosses(ga, gb) {
-                    found = Some((br.0, br.1, ga, gb));
-                } else {
-                    let (mut xa, mut ga) = (0.0, g_prev);
-                    for j in 1..=n_int + 1 {
-                        let x = j as f64 / (n_int + 1) as f64;
-                        let gx = gd(x);
-                        if dir.crosses(ga, gx) {
-                            found = Some((xa, x, ga, gx));
-                            break;
-                        }
-                        xa = x;
-                        ga = gx;
+                let (mut xa, mut ga) = (0.0, g_prev);
+                for j in 1..=n_int + 1 {
+                    let x = j as f64 / (n_int + 1) as f64;
+                    let gx = gd(x);
+                    if dir.crosses(ga, gx) {
+                        found = Some((xa, x, ga, gx));
+                        break;
                     }
+                    xa = x;
+                    ga = gx;
                 }
                 if let Some((xa, xb, ga, gb)) = found {
                     let xtol = opts.event_xtol / h_try;
@@ -377,8 +353,9 @@ where
                             stats,
                         });
                     }
-                    // Non-terminal: record and continue from the step end. A
-                    // second crossing inside the same step is not recorded.
+                    // Non-terminal: recorded; integration continues from the
+                    // step end. A second crossing inside the same step is not
+                    // recorded.
                 }
                 dense = Some(d);
             }
