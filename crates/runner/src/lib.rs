@@ -5,3 +5,7 @@ pub mod cli;
 pub mod commands;
 pub mod error;
 pub mod names;
+pub mod experiment;
+pub mod manifest;
+pub mod output;
+pub mod shots;

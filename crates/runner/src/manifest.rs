@@ -1,0 +1,454 @@
+//! Experiment manifests: parsing with field paths in every error, semantic
+//! validation, defaults, the canonical form and its hash.
+
+use airgem_core::gem::Scaling;
+use airgem_core::model::ModelKind;
+use airgem_core::task::{Component, TaskVector, N_TASK};
+use airgem_sampler::Distribution;
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+/// A manifest error: the offending field's path and what is wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("manifest field '{path}': {message}")]
+pub struct ManifestError {
+    /// Path of the field, e.g. `noise.sigma.kappa_o` or `levels[2]`.
+    pub path: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+fn err(path: impl Into<String>, message: impl Into<String>) -> ManifestError {
+    ManifestError {
+        path: path.into(),
+        message: message.into(),
+    }
+}
+
+/// Seven optional numbers keyed by component name (canonical or short).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawComponents {
+    #[serde(alias = "kO")]
+    kappa_o: Option<f64>,
+    #[serde(alias = "cO")]
+    c_o: Option<f64>,
+    #[serde(alias = "kA")]
+    kappa_a: Option<f64>,
+    #[serde(alias = "cA")]
+    c_a: Option<f64>,
+    #[serde(alias = "thO0")]
+    theta_o0: Option<f64>,
+    #[serde(alias = "thA0")]
+    theta_a0: Option<f64>,
+    #[serde(alias = "yP0")]
+    y_p0: Option<f64>,
+}
+
+impl RawComponents {
+    fn to_array(&self) -> [Option<f64>; N_TASK] {
+        [self.kappa_o, self.c_o, self.kappa_a, self.c_a, self.theta_o0, self.theta_a0, self.y_p0]
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSolve {
+    target: Option<f64>,
+    vary: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNoise {
+    #[serde(default = "default_distribution")]
+    distribution: Distribution,
+    sigma: RawComponents,
+    #[serde(default)]
+    relative: bool,
+    correlation: Option<Vec<Vec<f64>>>,
+}
+
+fn default_distribution() -> Distribution {
+    Distribution::Gaussian
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLogspace {
+    logspace: (f64, f64, f64),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawLevels {
+    List(Vec<f64>),
+    Logspace(RawLogspace),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawScale {
+    Name(String),
+    Vector(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawManifest {
+    name: String,
+    description: Option<String>,
+    model: Option<String>,
+    q_star: Option<RawComponents>,
+    solve: Option<RawSolve>,
+    target: Option<f64>,
+    noise: RawNoise,
+    levels: RawLevels,
+    shots: u64,
+    seed: u64,
+    scale: Option<RawScale>,
+    subset: Option<Vec<String>>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    chunk: Option<u64>,
+}
+
+/// Replace one component so that f(q*) = target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveSpec {
+    /// Target, m.
+    pub target: f64,
+    /// The free component.
+    pub vary: Component,
+}
+
+/// A validated manifest with every default filled in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Manifest {
+    /// Experiment name (also the default output folder name).
+    pub name: String,
+    /// Free-text description.
+    pub description: Option<String>,
+    /// Dynamics model.
+    pub model: ModelKind,
+    /// Operating point before any solve, SI.
+    pub q_star: TaskVector,
+    /// Optional solve for one component.
+    pub solve: Option<SolveSpec>,
+    /// Target stopping position y_T, m.
+    pub target: f64,
+    /// Noise distribution.
+    pub distribution: Distribution,
+    /// Noise std (or uniform width) per component as given; `None` = not perturbed.
+    pub sigma: [Option<f64>; N_TASK],
+    /// Whether `sigma` is a fraction of |q*_i|.
+    pub relative: bool,
+    /// Correlation over the perturbed components, in task order.
+    pub correlation: Option<Vec<Vec<f64>>>,
+    /// Noise multipliers, one per level.
+    pub levels: Vec<f64>,
+    /// Shots per level.
+    pub shots: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// Axis scaling for the GEM split.
+    pub scale: Scaling,
+    /// Components of the GEM split (default: the perturbed ones).
+    pub subset: Vec<Component>,
+    /// Integrator relative tolerance.
+    pub rtol: f64,
+    /// Integrator absolute tolerance.
+    pub atol: f64,
+    /// Shots per output file.
+    pub chunk: u64,
+}
+
+/// Default shots per output file.
+pub const DEFAULT_CHUNK: u64 = 2000;
+
+fn finite(path: &str, v: f64) -> Result<f64, ManifestError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(err(path, format!("{v} is not a finite number")))
+    }
+}
+
+impl Manifest {
+    /// Parse and validate a manifest from JSON text.
+    pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let raw: RawManifest = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            let msg = if inner.contains("did not match any variant of untagged enum RawLevels") {
+                "expected a list of multipliers or {\"logspace\": [from_exp, to_exp, count]}".to_string()
+            } else if inner.contains("did not match any variant of untagged enum RawScale") {
+                "expected \"nominal\", \"sigma\", \"unit\" or a list of 7 positive numbers".to_string()
+            } else {
+                inner
+            };
+            err(if path == "." { "(root)".to_string() } else { path }, msg)
+        })?;
+        Manifest::validate(raw)
+    }
+
+    fn validate(raw: RawManifest) -> Result<Manifest, ManifestError> {
+        let name = raw.name;
+        if name.is_empty() || name.len() > 100 || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) || name.starts_with('.') {
+            return Err(err("name", "must be 1-100 characters of [A-Za-z0-9._-], not starting with '.' (it names the output folder)"));
+        }
+        let model = match raw.model.as_deref() {
+            None => ModelKind::Lagrange,
+            Some(m) => m.parse().map_err(|e: String| err("model", e))?,
+        };
+        let mut q_star = TaskVector::TABLE3;
+        if let Some(q) = &raw.q_star {
+            for (c, v) in Component::ALL.iter().zip(q.to_array()) {
+                if let Some(v) = v {
+                    q_star.set(*c, finite(&format!("q_star.{}", c.name()), v)?);
+                }
+            }
+        }
+        let target = finite("target", raw.target.unwrap_or(7.0))?;
+        let solve = match raw.solve {
+            None => None,
+            Some(s) => Some(SolveSpec {
+                target: finite("solve.target", s.target.unwrap_or(target))?,
+                vary: s.vary.parse().map_err(|e: airgem_core::task::UnknownComponent| err("solve.vary", e.to_string()))?,
+            }),
+        };
+        let sigma = raw.noise.sigma.to_array();
+        for (c, s) in Component::ALL.iter().zip(sigma) {
+            if let Some(s) = s {
+                let path = format!("noise.sigma.{}", c.name());
+                if !(finite(&path, s)? >= 0.0) {
+                    return Err(err(path, format!("{s} is negative: a standard deviation must be >= 0")));
+                }
+            }
+        }
+        if sigma.iter().all(Option::is_none) {
+            return Err(err("noise.sigma", "no component is perturbed: give at least one sigma"));
+        }
+        if let Some(m) = &raw.noise.correlation {
+            for (i, row) in m.iter().enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    finite(&format!("noise.correlation[{i}][{j}]"), *v)?;
+                }
+            }
+        }
+        let levels = match raw.levels {
+            RawLevels::List(v) => {
+                if v.is_empty() {
+                    return Err(err("levels", "needs at least one noise level"));
+                }
+                for (i, x) in v.iter().enumerate() {
+                    let path = format!("levels[{i}]");
+                    if !(finite(&path, *x)? >= 0.0) {
+                        return Err(err(path, format!("{x} is negative: a noise multiplier must be >= 0")));
+                    }
+                }
+                v
+            }
+            RawLevels::Logspace(RawLogspace { logspace: (a, b, n) }) => {
+                finite("levels.logspace[0]", a)?;
+                finite("levels.logspace[1]", b)?;
+                if !(n.is_finite() && n >= 1.0 && n.fract() == 0.0 && n <= 10_000.0) {
+                    return Err(err("levels.logspace[2]", format!("{n} is not a whole number of levels in 1..=10000")));
+                }
+                let n = n as usize;
+                let out: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let e = if n == 1 { a } else { a + (b - a) * i as f64 / (n - 1) as f64 };
+                        10f64.powf(e)
+                    })
+                    .collect();
+                if let Some(i) = out.iter().position(|x| !x.is_finite() || *x == 0.0) {
+                    return Err(err("levels.logspace", format!("level {i} = {} is not a usable multiplier", out[i])));
+                }
+                out
+            }
+        };
+        if raw.shots == 0 {
+            return Err(err("shots", "must be > 0"));
+        }
+        if raw.shots > 1_000_000_000_000 {
+            return Err(err("shots", "more than 10^12 shots per level"));
+        }
+        let chunk = raw.chunk.unwrap_or_else(|| raw.shots.min(DEFAULT_CHUNK));
+        if chunk == 0 {
+            return Err(err("chunk", "must be > 0"));
+        }
+        let scale = match raw.scale {
+            None => Scaling::Nominal,
+            Some(RawScale::Name(s)) => Scaling::parse_name(&s).map_err(|e| err("scale", e))?,
+            Some(RawScale::Vector(v)) => {
+                if v.len() != N_TASK {
+                    return Err(err("scale", format!("an explicit scale needs 7 numbers, got {}", v.len())));
+                }
+                let mut s = [0.0; N_TASK];
+                for (i, x) in v.iter().enumerate() {
+                    let path = format!("scale[{i}]");
+                    if !(finite(&path, *x)? > 0.0) {
+                        return Err(err(path, format!("{x}: scales must be > 0")));
+                    }
+                    s[i] = *x;
+                }
+                Scaling::Explicit(s)
+            }
+        };
+        let subset = match raw.subset {
+            None => Component::ALL.into_iter().filter(|c| sigma[c.index()].is_some()).collect(),
+            Some(names) => {
+                let mut out = Vec::new();
+                for (i, n) in names.iter().enumerate() {
+                    let c: Component = n.parse().map_err(|e: airgem_core::task::UnknownComponent| err(format!("subset[{i}]"), e.to_string()))?;
+                    if out.contains(&c) {
+                        return Err(err(format!("subset[{i}]"), format!("{c} is listed twice")));
+                    }
+                    out.push(c);
+                }
+                if out.is_empty() {
+                    return Err(err("subset", "must name at least one component"));
+                }
+                out.sort();
+                out
+            }
+        };
+        let rtol = finite("rtol", raw.rtol.unwrap_or(1e-10))?;
+        if !(rtol > 0.0 && rtol < 1.0) {
+            return Err(err("rtol", format!("{rtol} must be in (0, 1)")));
+        }
+        let atol = finite("atol", raw.atol.unwrap_or(1e-10))?;
+        if atol <= 0.0 {
+            return Err(err("atol", format!("{atol} must be > 0")));
+        }
+        Ok(Manifest {
+            name,
+            description: raw.description,
+            model,
+            q_star,
+            solve,
+            target,
+            distribution: raw.noise.distribution,
+            sigma,
+            relative: raw.noise.relative,
+            correlation: raw.noise.correlation,
+            levels,
+            shots: raw.shots,
+            seed: raw.seed,
+            scale,
+            subset,
+            rtol,
+            atol,
+            chunk,
+        })
+    }
+
+    /// The canonical JSON form: every default filled in, levels expanded,
+    /// keys sorted. Two manifests that mean the same experiment have the same
+    /// canonical form (and hash).
+    pub fn canonical(&self) -> Value {
+        let comps = |v: &[Option<f64>; N_TASK]| -> Value {
+            Value::Object(
+                Component::ALL
+                    .iter()
+                    .filter_map(|c| v[c.index()].map(|x| (c.name().to_string(), Value::from(x))))
+                    .collect(),
+            )
+        };
+        let scale = match self.scale {
+            Scaling::Explicit(s) => json!(s),
+            other => json!(other.to_string()),
+        };
+        json!({
+            "name": self.name,
+            "description": self.description,
+            "model": self.model.name(),
+            "q_star": comps(&self.q_star.0.map(Some)),
+            "solve": self.solve.map(|s| json!({"target": s.target, "vary": s.vary.name()})),
+            "target": self.target,
+            "noise": {
+                "distribution": match self.distribution { Distribution::Gaussian => "gaussian", Distribution::Uniform01 => "uniform01" },
+                "sigma": comps(&self.sigma),
+                "relative": self.relative,
+                "correlation": self.correlation,
+            },
+            "levels": self.levels,
+            "shots": self.shots,
+            "seed": self.seed,
+            "scale": scale,
+            "subset": self.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "chunk": self.chunk,
+        })
+    }
+
+    /// Compact canonical JSON text.
+    pub fn canonical_text(&self) -> String {
+        self.canonical().to_string()
+    }
+
+    /// `fnv1a64:<16 hex digits>` of the canonical text.
+    pub fn hash(&self) -> String {
+        format!("fnv1a64:{:016x}", fnv1a64(self.canonical_text().as_bytes()))
+    }
+
+    /// Number of output files per level.
+    pub fn chunks_per_level(&self) -> u64 {
+        self.shots.div_ceil(self.chunk)
+    }
+}
+
+/// The 64-bit FNV-1a hash.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"{"name": "t", "noise": {"sigma": {"kO": 1e-4}}, "levels": [1], "shots": 10, "seed": 1}"#;
+
+    #[test]
+    fn minimal_manifest_gets_defaults() {
+        let m = Manifest::parse(MINIMAL).unwrap();
+        assert_eq!(m.model, ModelKind::Lagrange);
+        assert_eq!(m.q_star, TaskVector::TABLE3);
+        assert_eq!(m.subset, vec![Component::KappaO]);
+        assert_eq!(m.chunk, 10);
+        assert_eq!(m.target, 7.0);
+    }
+
+    #[test]
+    fn canonical_form_is_a_fixed_point_and_hash_is_stable() {
+        let m = Manifest::parse(MINIMAL).unwrap();
+        let again = Manifest::parse(&m.canonical_text()).unwrap();
+        assert_eq!(m, again);
+        assert_eq!(m.hash(), again.hash());
+        // Short and long names mean the same experiment.
+        let long = MINIMAL.replace("kO", "kappa_o");
+        assert_eq!(Manifest::parse(&long).unwrap().hash(), m.hash());
+    }
+
+    #[test]
+    fn fnv_reference_values() {
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+    }
+
+    #[test]
+    fn logspace_expands() {
+        let m = Manifest::parse(&MINIMAL.replace("[1]", r#"{"logspace": [-6, -1, 11]}"#)).unwrap();
+        assert_eq!(m.levels.len(), 11);
+        assert!((m.levels[0] - 1e-6).abs() < 1e-21 && (m.levels[10] - 0.1).abs() < 1e-16);
+        assert!((m.levels[2] - 1e-5).abs() < 1e-19);
+    }
+}
