@@ -73,8 +73,8 @@ impl Arm {
         ml2 * (2.0 / 3.0 * y[1] * y[1] + 0.5 * c * y[1] * y[3] + y[3] * y[3] / 6.0)
     }
 
-    /// Angular momentum of both rods about O (counter-clockwise-positive in
-    /// the angle convention, i.e. along d th/dt), kg m^2/s.
+    /// Angular momentum of both rods about O, positive along d th/dt (i.e.
+    /// clockwise in the x-y plane), kg m^2/s.
     pub fn angular_momentum(&self, y: &State<f64>) -> f64 {
         let ml2 = self.mass * self.length * self.length;
         let c = (y[0] - y[2]).cos();

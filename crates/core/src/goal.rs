@@ -220,7 +220,12 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
             "must be > 0",
         )?;
         let n = cfg.grid.samples as f64;
-        check("grid.samples", n, cfg.grid.samples >= 2, "must be >= 2")?;
+        check(
+            "grid.samples",
+            n,
+            (2..=1 << 40).contains(&cfg.grid.samples),
+            "must be in 2..=2^40",
+        )?;
     }
     Ok(())
 }

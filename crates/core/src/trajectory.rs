@@ -9,6 +9,9 @@ use crate::ode::{solve, Dop853, Flow, NoEvent, Observer, SolveError, StepView};
 use crate::task::TaskVector;
 use crate::torque::TorqueLaw;
 
+/// Most samples one call returns.
+pub const MAX_SAMPLES: u64 = 100_000_000;
+
 /// One sample of the motion.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
@@ -57,7 +60,8 @@ impl Observer<f64, 4> for GridSampler {
 }
 
 /// Integrate any torque law from `initial` and sample at t = k dt for
-/// k = 0..=floor(t_end/dt). `t_end` and `dt` in s, both > 0.
+/// k = 0..=floor(t_end/dt). `t_end` and `dt` in s, both > 0; callers bound
+/// the sample count (see [`MAX_SAMPLES`]).
 pub fn sample<T: TorqueLaw<f64>>(
     model: ModelKind,
     arm: Arm,
@@ -88,7 +92,7 @@ fn sample_with<M: Dynamics, T: TorqueLaw<f64>>(
         dt,
         next_k: 1,
         last_k,
-        out: Vec::with_capacity(last_k as usize + 1),
+        out: Vec::with_capacity(last_k.min(MAX_SAMPLES) as usize + 1),
     };
     obs.push(0.0, initial);
     let t_stop = last_k as f64 * dt;
@@ -119,6 +123,13 @@ pub fn trajectory(
                 reason: "must be finite and > 0",
             });
         }
+    }
+    if t_end / dt > MAX_SAMPLES as f64 {
+        return Err(ShotError::InvalidInput {
+            field: "t_end/dt",
+            value: t_end / dt,
+            reason: "more samples than the limit of 10^8",
+        });
     }
     let mut q = *q;
     let mut initial = cfg.initial;

@@ -629,7 +629,6 @@ fn wild_inputs_never_panic() {
 /// of returning a typed error (and a slightly coarser one, ~1e17 samples,
 /// aborts the process on the failed allocation).
 #[test]
-#[ignore = "BUG: trajectory()/sample() panic on capacity overflow for t_end/dt ~ 1e18 instead of returning ShotError::InvalidInput"]
 fn trajectory_with_an_absurd_sample_count_is_a_typed_error() {
     let cfg = ShotConfig::default();
     let r = std::panic::catch_unwind(|| trajectory(&TaskVector::TABLE3, &cfg, 100.0, 1e-16, false));

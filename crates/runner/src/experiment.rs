@@ -56,11 +56,20 @@ impl Experiment {
         cfg.solver.atol = manifest.atol;
         let mut q_star = manifest.q_star;
         if let Some(s) = manifest.solve {
-            let solved = solve_for_target(&q_star, &cfg, s.target, s.vary, None, 1e-10).map_err(|e| fail("solve")(e.to_string()))?;
+            let solved = solve_for_target(&q_star, &cfg, s.target, s.vary, None, 1e-10)
+                .map_err(|e| fail("solve")(e.to_string()))?;
             q_star = solved.q_star;
         }
         let sigma_given = manifest.sigma;
-        let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| sigma_given[i].map(|s| if manifest.relative { s * q_star.0[i].abs() } else { s }));
+        let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| {
+            sigma_given[i].map(|s| {
+                if manifest.relative {
+                    s * q_star.0[i].abs()
+                } else {
+                    s
+                }
+            })
+        });
         let sigma = sigma_opt.map(|s| s.unwrap_or(0.0));
         let correlation = manifest.correlation.as_ref().map(|rows| {
             let n = rows.len();
@@ -69,16 +78,25 @@ impl Experiment {
         });
         if let Some(rows) = &manifest.correlation {
             if rows.iter().any(|r| r.len() != rows.len()) {
-                return Err(fail("noise.correlation")("must be a square matrix (every row as long as the number of rows)".into()));
+                return Err(fail("noise.correlation")(
+                    "must be a square matrix (every row as long as the number of rows)".into(),
+                ));
             }
         }
-        let noise = NoiseModel::new(manifest.distribution, sigma_opt, correlation).map_err(|e| fail("noise")(e.to_string()))?;
-        let h = hessian(&q_star, &cfg).map_err(|e| fail("q_star")(format!("the operating point cannot be evaluated: {e} ({})", e.status())))?;
+        let noise = NoiseModel::new(manifest.distribution, sigma_opt, correlation)
+            .map_err(|e| fail("noise")(e.to_string()))?;
+        let h = hessian(&q_star, &cfg).map_err(|e| {
+            fail("q_star")(format!(
+                "the operating point cannot be evaluated: {e} ({})",
+                e.status()
+            ))
+        })?;
         let scales = manifest
             .scale
             .resolve(&q_star.0, &sigma, &manifest.subset)
             .map_err(|e| fail("scale")(e.to_string()))?;
-        let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset).map_err(|e| fail("subset")(e.to_string()))?;
+        let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset)
+            .map_err(|e| fail("subset")(e.to_string()))?;
         let hash = manifest.hash();
         Ok(Experiment {
             manifest,
@@ -102,7 +120,8 @@ impl Experiment {
     pub fn derived(&self) -> Value {
         let g = &self.geometry;
         let cov = self.noise.covariance();
-        let cov_arr: [[f64; N_TASK]; N_TASK] = std::array::from_fn(|i| std::array::from_fn(|j| cov[(i, j)]));
+        let cov_arr: [[f64; N_TASK]; N_TASK] =
+            std::array::from_fn(|i| std::array::from_fn(|j| cov[(i, j)]));
         json!({
             "q_star": by_name(&self.q_star.0),
             "y_star": self.y_star,

@@ -4,8 +4,8 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
-pub mod names;
 pub mod experiment;
 pub mod manifest;
+pub mod names;
 pub mod output;
 pub mod shots;

@@ -47,7 +47,15 @@ struct RawComponents {
 
 impl RawComponents {
     fn to_array(&self) -> [Option<f64>; N_TASK] {
-        [self.kappa_o, self.c_o, self.kappa_a, self.c_a, self.theta_o0, self.theta_a0, self.y_p0]
+        [
+            self.kappa_o,
+            self.c_o,
+            self.kappa_a,
+            self.c_a,
+            self.theta_o0,
+            self.theta_a0,
+            self.y_p0,
+        ]
     }
 }
 
@@ -182,20 +190,35 @@ impl Manifest {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
             let msg = if inner.contains("did not match any variant of untagged enum RawLevels") {
-                "expected a list of multipliers or {\"logspace\": [from_exp, to_exp, count]}".to_string()
+                "expected a list of multipliers or {\"logspace\": [from_exp, to_exp, count]}"
+                    .to_string()
             } else if inner.contains("did not match any variant of untagged enum RawScale") {
-                "expected \"nominal\", \"sigma\", \"unit\" or a list of 7 positive numbers".to_string()
+                "expected \"nominal\", \"sigma\", \"unit\" or a list of 7 positive numbers"
+                    .to_string()
             } else {
                 inner
             };
-            err(if path == "." { "(root)".to_string() } else { path }, msg)
+            err(
+                if path == "." {
+                    "(root)".to_string()
+                } else {
+                    path
+                },
+                msg,
+            )
         })?;
         Manifest::validate(raw)
     }
 
     fn validate(raw: RawManifest) -> Result<Manifest, ManifestError> {
         let name = raw.name;
-        if name.is_empty() || name.len() > 100 || !name.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)) || name.starts_with('.') {
+        if name.is_empty()
+            || name.len() > 100
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+            || name.starts_with('.')
+        {
             return Err(err("name", "must be 1-100 characters of [A-Za-z0-9._-], not starting with '.' (it names the output folder)"));
         }
         let model = match raw.model.as_deref() {
@@ -215,7 +238,12 @@ impl Manifest {
             None => None,
             Some(s) => Some(SolveSpec {
                 target: finite("solve.target", s.target.unwrap_or(target))?,
-                vary: s.vary.parse().map_err(|e: airgem_core::task::UnknownComponent| err("solve.vary", e.to_string()))?,
+                vary: s
+                    .vary
+                    .parse()
+                    .map_err(|e: airgem_core::task::UnknownComponent| {
+                        err("solve.vary", e.to_string())
+                    })?,
             }),
         };
         let sigma = raw.noise.sigma.to_array();
@@ -223,12 +251,18 @@ impl Manifest {
             if let Some(s) = s {
                 let path = format!("noise.sigma.{}", c.name());
                 if !(finite(&path, s)? >= 0.0) {
-                    return Err(err(path, format!("{s} is negative: a standard deviation must be >= 0")));
+                    return Err(err(
+                        path,
+                        format!("{s} is negative: a standard deviation must be >= 0"),
+                    ));
                 }
             }
         }
         if sigma.iter().all(Option::is_none) {
-            return Err(err("noise.sigma", "no component is perturbed: give at least one sigma"));
+            return Err(err(
+                "noise.sigma",
+                "no component is perturbed: give at least one sigma",
+            ));
         }
         if let Some(m) = &raw.noise.correlation {
             for (i, row) in m.iter().enumerate() {
@@ -245,26 +279,41 @@ impl Manifest {
                 for (i, x) in v.iter().enumerate() {
                     let path = format!("levels[{i}]");
                     if !(finite(&path, *x)? >= 0.0) {
-                        return Err(err(path, format!("{x} is negative: a noise multiplier must be >= 0")));
+                        return Err(err(
+                            path,
+                            format!("{x} is negative: a noise multiplier must be >= 0"),
+                        ));
                     }
                 }
                 v
             }
-            RawLevels::Logspace(RawLogspace { logspace: (a, b, n) }) => {
+            RawLevels::Logspace(RawLogspace {
+                logspace: (a, b, n),
+            }) => {
                 finite("levels.logspace[0]", a)?;
                 finite("levels.logspace[1]", b)?;
                 if !(n.is_finite() && n >= 1.0 && n.fract() == 0.0 && n <= 10_000.0) {
-                    return Err(err("levels.logspace[2]", format!("{n} is not a whole number of levels in 1..=10000")));
+                    return Err(err(
+                        "levels.logspace[2]",
+                        format!("{n} is not a whole number of levels in 1..=10000"),
+                    ));
                 }
                 let n = n as usize;
                 let out: Vec<f64> = (0..n)
                     .map(|i| {
-                        let e = if n == 1 { a } else { a + (b - a) * i as f64 / (n - 1) as f64 };
+                        let e = if n == 1 {
+                            a
+                        } else {
+                            a + (b - a) * i as f64 / (n - 1) as f64
+                        };
                         10f64.powf(e)
                     })
                     .collect();
                 if let Some(i) = out.iter().position(|x| !x.is_finite() || *x == 0.0) {
-                    return Err(err("levels.logspace", format!("level {i} = {} is not a usable multiplier", out[i])));
+                    return Err(err(
+                        "levels.logspace",
+                        format!("level {i} = {} is not a usable multiplier", out[i]),
+                    ));
                 }
                 out
             }
@@ -284,7 +333,10 @@ impl Manifest {
             Some(RawScale::Name(s)) => Scaling::parse_name(&s).map_err(|e| err("scale", e))?,
             Some(RawScale::Vector(v)) => {
                 if v.len() != N_TASK {
-                    return Err(err("scale", format!("an explicit scale needs 7 numbers, got {}", v.len())));
+                    return Err(err(
+                        "scale",
+                        format!("an explicit scale needs 7 numbers, got {}", v.len()),
+                    ));
                 }
                 let mut s = [0.0; N_TASK];
                 for (i, x) in v.iter().enumerate() {
@@ -298,11 +350,18 @@ impl Manifest {
             }
         };
         let subset = match raw.subset {
-            None => Component::ALL.into_iter().filter(|c| sigma[c.index()].is_some()).collect(),
+            None => Component::ALL
+                .into_iter()
+                .filter(|c| sigma[c.index()].is_some())
+                .collect(),
             Some(names) => {
                 let mut out = Vec::new();
                 for (i, n) in names.iter().enumerate() {
-                    let c: Component = n.parse().map_err(|e: airgem_core::task::UnknownComponent| err(format!("subset[{i}]"), e.to_string()))?;
+                    let c: Component =
+                        n.parse()
+                            .map_err(|e: airgem_core::task::UnknownComponent| {
+                                err(format!("subset[{i}]"), e.to_string())
+                            })?;
                     if out.contains(&c) {
                         return Err(err(format!("subset[{i}]"), format!("{c} is listed twice")));
                     }
@@ -415,7 +474,8 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 mod tests {
     use super::*;
 
-    const MINIMAL: &str = r#"{"name": "t", "noise": {"sigma": {"kO": 1e-4}}, "levels": [1], "shots": 10, "seed": 1}"#;
+    const MINIMAL: &str =
+        r#"{"name": "t", "noise": {"sigma": {"kO": 1e-4}}, "levels": [1], "shots": 10, "seed": 1}"#;
 
     #[test]
     fn minimal_manifest_gets_defaults() {

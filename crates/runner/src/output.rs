@@ -35,7 +35,10 @@ pub fn column_names() -> Vec<&'static str> {
 /// The Arrow schema of a shot file.
 pub fn schema() -> Arc<Schema> {
     let f = |n: &str, nullable: bool| Field::new(n, DataType::Float64, nullable);
-    let mut fields = vec![f("noise", false), Field::new("shot", DataType::UInt64, false)];
+    let mut fields = vec![
+        f("noise", false),
+        Field::new("shot", DataType::UInt64, false),
+    ];
     fields.extend(Component::ALL.iter().map(|c| f(c.name(), false)));
     fields.extend([
         f("y_final", true),
@@ -53,7 +56,10 @@ pub fn schema() -> Arc<Schema> {
 fn batch(rows: &Rows) -> Result<RecordBatch, arrow::error::ArrowError> {
     let f = |v: &Vec<f64>| Arc::new(Float64Array::from(v.clone())) as ArrayRef;
     let o = |v: &Vec<Option<f64>>| Arc::new(Float64Array::from(v.clone())) as ArrayRef;
-    let mut cols: Vec<ArrayRef> = vec![f(&rows.noise), Arc::new(UInt64Array::from(rows.shot.clone()))];
+    let mut cols: Vec<ArrayRef> = vec![
+        f(&rows.noise),
+        Arc::new(UInt64Array::from(rows.shot.clone())),
+    ];
     cols.extend(rows.q.iter().map(f));
     cols.extend([
         o(&rows.y_final),
@@ -63,19 +69,26 @@ fn batch(rows: &Rows) -> Result<RecordBatch, arrow::error::ArrowError> {
         f(&rows.linear_error),
         o(&rows.strike_time),
         o(&rows.puck_speed),
-        Arc::new(StringArray::from(rows.status.iter().map(String::as_str).collect::<Vec<_>>())),
+        Arc::new(StringArray::from(
+            rows.status.iter().map(String::as_str).collect::<Vec<_>>(),
+        )),
     ]);
     RecordBatch::try_new(schema(), cols)
 }
 
 /// Path of chunk `k` of level `level` under `OUT/shots`.
 pub fn part_path(shots_dir: &Path, level: usize, k: u64) -> PathBuf {
-    shots_dir.join(format!("level={level}")).join(format!("part-{k:05}.parquet"))
+    shots_dir
+        .join(format!("level={level}"))
+        .join(format!("part-{k:05}.parquet"))
 }
 
 /// The temporary name a chunk is written under before its rename.
 pub fn temp_path(final_path: &Path) -> PathBuf {
-    let name = final_path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = final_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     final_path.with_file_name(format!(".{name}.tmp"))
 }
 
@@ -91,10 +104,16 @@ pub fn write_atomic(path: &Path, rows: &Rows, metadata: &[(String, String)]) -> 
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .set_created_by(crate::experiment::ENGINE.to_string())
-            .set_key_value_metadata(Some(metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect()))
+            .set_key_value_metadata(Some(
+                metadata
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect(),
+            ))
             .build();
         let b = batch(rows).map_err(io::Error::other)?;
-        let mut w = ArrowWriter::try_new(file, b.schema(), Some(props)).map_err(io::Error::other)?;
+        let mut w =
+            ArrowWriter::try_new(file, b.schema(), Some(props)).map_err(io::Error::other)?;
         w.write(&b).map_err(to_io)?;
         let file = w.into_inner().map_err(to_io)?;
         file.sync_all()?;
@@ -133,7 +152,9 @@ pub fn is_complete(path: &Path, rows: u64, hash: &str) -> bool {
         .and_then(|kv| kv.iter().find(|k| k.key == "airgem.manifest_hash"))
         .and_then(|k| k.value.as_deref())
         == Some(hash);
-    meta.num_rows() as u64 == rows && hash_ok && builder.schema().fields().len() == schema().fields().len()
+    meta.num_rows() as u64 == rows
+        && hash_ok
+        && builder.schema().fields().len() == schema().fields().len()
 }
 
 /// An unreadable or foreign shot file.
@@ -160,14 +181,32 @@ pub fn read_rows(path: &Path) -> Result<Rows, ReadError> {
     let mut rows = Rows::default();
     for b in reader {
         let b = b.map_err(|x| e(x.to_string()))?;
-        let col = |name: &str| b.column_by_name(name).ok_or_else(|| e(format!("missing column {name}")));
+        let col = |name: &str| {
+            b.column_by_name(name)
+                .ok_or_else(|| e(format!("missing column {name}")))
+        };
         let f64s = |name: &str| -> Result<&Float64Array, ReadError> {
-            col(name)?.as_any().downcast_ref::<Float64Array>().ok_or_else(|| e(format!("column {name} is not f64")))
+            col(name)?
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .ok_or_else(|| e(format!("column {name} is not f64")))
         };
         let vals = |name: &str| f64s(name).map(|a| a.values().to_vec());
-        let opts = |name: &str| f64s(name).map(|a| (0..a.len()).map(|i| if a.is_null(i) { None } else { Some(a.value(i)) }).collect::<Vec<_>>());
-        let shot = col("shot")?.as_any().downcast_ref::<UInt64Array>().ok_or_else(|| e("column shot is not u64".into()))?;
-        let status = col("status")?.as_any().downcast_ref::<StringArray>().ok_or_else(|| e("column status is not utf8".into()))?;
+        let opts = |name: &str| {
+            f64s(name).map(|a| {
+                (0..a.len())
+                    .map(|i| if a.is_null(i) { None } else { Some(a.value(i)) })
+                    .collect::<Vec<_>>()
+            })
+        };
+        let shot = col("shot")?
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .ok_or_else(|| e("column shot is not u64".into()))?;
+        let status = col("status")?
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .ok_or_else(|| e("column status is not utf8".into()))?;
         let mut q: [Vec<f64>; N_TASK] = Default::default();
         for (c, v) in Component::ALL.iter().zip(q.iter_mut()) {
             *v = vals(c.name())?;
@@ -183,7 +222,9 @@ pub fn read_rows(path: &Path) -> Result<Rows, ReadError> {
             linear_error: vals("linear_error")?,
             strike_time: opts("strike_time")?,
             puck_speed: opts("puck_speed")?,
-            status: (0..status.len()).map(|i| status.value(i).to_string()).collect(),
+            status: (0..status.len())
+                .map(|i| status.value(i).to_string())
+                .collect(),
         });
     }
     Ok(rows)

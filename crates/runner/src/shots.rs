@@ -83,7 +83,9 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
     let mult = exp.manifest.levels[level];
     let mut rows = Rows::with_capacity((range.end - range.start) as usize);
     for j in range {
-        let q = exp.noise.draw(&exp.q_star, mult, exp.manifest.seed, level as u64, j);
+        let q = exp
+            .noise
+            .draw(&exp.q_star, mult, exp.manifest.seed, level as u64, j);
         let split = exp.geometry.split(&q);
         rows.noise.push(mult);
         rows.shot.push(j);

@@ -51,6 +51,9 @@ pub enum GeometryError {
     /// The subset is empty or repeats a component.
     #[error("the GEM subset must name at least one component, each once")]
     BadSubset,
+    /// A scale on the subset is zero or non-finite.
+    #[error("every scale on the GEM subset must be finite and non-zero")]
+    BadScale,
     /// The gradient vanishes on the subset: no normal direction.
     #[error("the scaled gradient vanishes on the subset: the GEM normal is undefined")]
     ZeroGradient,
