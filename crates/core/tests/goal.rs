@@ -241,8 +241,8 @@ fn thesis_grid_strike_is_the_nearest_grid_sample() {
         };
         assert_eq!(nearest, k, "{q:?}: chose sample {k}, nearest is {nearest}");
         let mine = grid[k].state;
-        for i in 0..4 {
-            assert!((mine[i] - s.state[i]).abs() < 1e-9);
+        for (a, b) in mine.iter().zip(s.state) {
+            assert!((a - b).abs() < 1e-9);
         }
         // Impact uses the grid sample's own beta and velocity.
         let b = cfg.arm.mallet_position(&s.state);

@@ -22,6 +22,13 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run an experiment manifest (default: the embedded experiments/sweep.json).
+    Run(commands::run::RunArgs),
+    /// Rebuild OUT/summary.parquet and summary.md from the shot files on disk.
+    Summarize {
+        /// The results folder.
+        out: std::path::PathBuf,
+    },
     /// Evaluate one shot f(q).
     Shot(ShotArgs),
     /// Print the arm's motion on a uniform time grid.
@@ -82,6 +89,8 @@ pub struct ShotArgs {
 /// Run the parsed command, returning its standard output.
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
+        Command::Run(a) => commands::run::run(&a),
+        Command::Summarize { out } => commands::summarize::run(&out),
         Command::Shot(a) => commands::shot::run(&a.model, a.json),
         Command::Trajectory(a) => commands::trajectory::run(&a),
         Command::Gem(a) => commands::gem::run(&a),

@@ -250,7 +250,7 @@ impl Manifest {
         for (c, s) in Component::ALL.iter().zip(sigma) {
             if let Some(s) = s {
                 let path = format!("noise.sigma.{}", c.name());
-                if !(finite(&path, s)? >= 0.0) {
+                if finite(&path, s)? < 0.0 {
                     return Err(err(
                         path,
                         format!("{s} is negative: a standard deviation must be >= 0"),
@@ -278,7 +278,7 @@ impl Manifest {
                 }
                 for (i, x) in v.iter().enumerate() {
                     let path = format!("levels[{i}]");
-                    if !(finite(&path, *x)? >= 0.0) {
+                    if finite(&path, *x)? < 0.0 {
                         return Err(err(
                             path,
                             format!("{x} is negative: a noise multiplier must be >= 0"),
@@ -341,7 +341,7 @@ impl Manifest {
                 let mut s = [0.0; N_TASK];
                 for (i, x) in v.iter().enumerate() {
                     let path = format!("scale[{i}]");
-                    if !(finite(&path, *x)? > 0.0) {
+                    if finite(&path, *x)? <= 0.0 {
                         return Err(err(path, format!("{x}: scales must be > 0")));
                     }
                     s[i] = *x;

@@ -1,6 +1,8 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
 pub mod gem;
+pub mod run;
 pub mod shot;
 pub mod solve;
+pub mod summarize;
 pub mod trajectory;

@@ -1,0 +1,91 @@
+//! Progress reporting: an indicatif bar on a terminal, plain periodic log
+//! lines otherwise, nothing with `--quiet`.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// How progress is shown.
+#[derive(Debug)]
+pub enum Progress {
+    /// Nothing.
+    Quiet,
+    /// A live bar (stderr is a terminal).
+    Bar(ProgressBar),
+    /// A log line every `every` (stderr is not a terminal).
+    Log {
+        /// Shots done.
+        done: AtomicU64,
+        /// Shots to do.
+        total: u64,
+        /// Start time.
+        start: Instant,
+        /// Time of the last line.
+        last: Mutex<Instant>,
+        /// Interval between lines.
+        every: Duration,
+    },
+}
+
+impl Progress {
+    /// Progress over `total` shots.
+    pub fn new(total: u64, quiet: bool) -> Progress {
+        if quiet {
+            Progress::Quiet
+        } else if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::new(total);
+            if let Ok(style) =
+                ProgressStyle::with_template("{bar:40} {pos}/{len} shots  {per_sec}  ETA {eta}")
+            {
+                bar.set_style(style);
+            }
+            Progress::Bar(bar)
+        } else {
+            let now = Instant::now();
+            Progress::Log {
+                done: AtomicU64::new(0),
+                total,
+                start: now,
+                last: Mutex::new(now),
+                every: Duration::from_secs(5),
+            }
+        }
+    }
+
+    /// Record `n` more shots done.
+    pub fn add(&self, n: u64) {
+        match self {
+            Progress::Quiet => {}
+            Progress::Bar(b) => b.inc(n),
+            Progress::Log {
+                done,
+                total,
+                start,
+                last,
+                every,
+            } => {
+                let d = done.fetch_add(n, Ordering::Relaxed) + n;
+                if let Ok(mut l) = last.try_lock() {
+                    if l.elapsed() >= *every || d == *total {
+                        *l = Instant::now();
+                        let secs = start.elapsed().as_secs_f64();
+                        let rate = d as f64 / secs.max(1e-9);
+                        let eta = (*total - d) as f64 / rate.max(1e-9);
+                        eprintln!(
+                            "progress: {d}/{total} shots ({rate:.0} shots/s, ETA {eta:.0} s)"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Finish the display.
+    pub fn finish(&self) {
+        if let Progress::Bar(b) = self {
+            b.finish();
+        }
+    }
+}
