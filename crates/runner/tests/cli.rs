@@ -1,0 +1,257 @@
+//! The `airgem` command line: output shapes, exit codes and one-line errors
+//! for shot, trajectory, gem and solve.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn airgem(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_airgem"))
+        .args(args)
+        .output()
+        .expect("run airgem")
+}
+
+fn json(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+/// A failure: exit code 2 and exactly one line on stderr that says `what`.
+fn assert_one_line_error(out: &Output, what: &str) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(what), "{err:?} does not mention {what:?}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn shot_json_has_the_documented_fields_and_reproduces_table3() {
+    let v = json(&airgem(&["shot", "--model", "thesis", "--json"]));
+    for key in [
+        "y_final",
+        "goal_error",
+        "strike_time",
+        "beta",
+        "v_mallet",
+        "puck_speed",
+        "rhs_evals",
+        "model",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["model"], "thesis");
+    assert!((v["y_final"].as_f64().unwrap() - 6.99672).abs() < 1e-5);
+    assert!(
+        (v["goal_error"].as_f64().unwrap() - (v["y_final"].as_f64().unwrap() - 7.0)).abs() < 1e-15
+    );
+    assert_eq!(v["v_mallet"].as_array().unwrap().len(), 2);
+    let lag = json(&airgem(&["shot", "--json"]));
+    assert_eq!(lag["model"], "lagrange");
+    assert!((lag["y_final"].as_f64().unwrap() - 5.648185637).abs() < 1e-8);
+}
+
+#[test]
+fn shot_accepts_q_target_and_tolerance() {
+    let v = json(&airgem(&[
+        "shot",
+        "--q",
+        "10,5,11.367038889775861,5,0.7227,-1.4454,0.4466",
+        "--target",
+        "7",
+        "--rtol",
+        "1e-12",
+        "--atol",
+        "1e-12",
+        "--json",
+    ]));
+    assert!(v["goal_error"].as_f64().unwrap().abs() < 1e-9);
+    assert_eq!(v["rtol"].as_f64().unwrap(), 1e-12);
+}
+
+#[test]
+fn every_failure_class_is_one_line_and_exit_2() {
+    // Beyond the reach 2L.
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "10,5,10,5,0.7227,-1.4454,3"]),
+        "invalid_input",
+    );
+    // Negative stiffness.
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "10,5,-1,5,0.7227,-1.4454,0.4466"]),
+        "kappa_a",
+    );
+    // Not a number.
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "10,5,NaN,5,0.7227,-1.4454,0.4466"]),
+        "must be finite",
+    );
+    // Settles short of the puck: rest reach 2 cos(1.5) = 0.14 m < 0.4466 m.
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "10,5,10,5,0.7227,-3,0.4466"]),
+        "no_strike",
+    );
+    // Zero stiffness: the arm never moves.
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "0,5,0,5,0.7227,-1.4454,0.4466"]),
+        "no_strike",
+    );
+    // A tolerance that cannot be met.
+    assert_one_line_error(
+        &airgem(&["shot", "--rtol", "1e-300", "--atol", "1e-300"]),
+        "solver_failure",
+    );
+    // Wrong number of components.
+    let out = airgem(&["shot", "--q", "1,2,3"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn trajectory_csv_and_json_agree_and_start_at_table1() {
+    let csv = airgem(&["trajectory", "--t-end", "0.01", "--dt", "0.001"]);
+    assert!(csv.status.success());
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,th1,w1,th2,w2,xB,yB"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 11);
+    assert_eq!(rows[0][1], std::f64::consts::FRAC_PI_2);
+    assert_eq!(rows[0][3], -std::f64::consts::FRAC_PI_2);
+    let v = json(&airgem(&[
+        "trajectory",
+        "--t-end",
+        "0.01",
+        "--dt",
+        "0.001",
+        "--format",
+        "json",
+    ]));
+    let th2: Vec<f64> = v["th2"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (r, j) in rows.iter().zip(&th2) {
+        assert_eq!(r[3], *j);
+    }
+    // The rotated path passes through the puck at (0, y_p0) at the strike time.
+    let shot = json(&airgem(&["shot", "--json"]));
+    let ts = shot["strike_time"].as_f64().unwrap();
+    let t_end = format!("{ts}");
+    let dt = format!("{}", ts / 100.0);
+    let rot = json(&airgem(&[
+        "trajectory",
+        "--rotate",
+        "--t-end",
+        &t_end,
+        "--dt",
+        &dt,
+        "--format",
+        "json",
+    ]));
+    let xb = rot["xB"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_f64()
+        .unwrap();
+    let yb = rot["yB"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_f64()
+        .unwrap();
+    assert!(
+        xb.abs() < 1e-8 && (yb - 0.4466).abs() < 1e-8,
+        "({xb}, {yb})"
+    );
+    assert_one_line_error(&airgem(&["trajectory", "--dt", "0"]), "--dt");
+}
+
+fn keyed(v: &Value, names: &[&str]) -> Vec<f64> {
+    names
+        .iter()
+        .map(|n| v[*n].as_f64().unwrap_or_else(|| panic!("no {n} in {v}")))
+        .collect()
+}
+
+#[test]
+fn gem_json_has_the_documented_keys_and_consistent_geometry() {
+    let v = json(&airgem(&[
+        "gem",
+        "--model",
+        "thesis",
+        "--subset",
+        "kO,kA,yP0",
+        "--scale",
+        "unit",
+        "--json",
+    ]));
+    for key in [
+        "q_star",
+        "y_final",
+        "gradient",
+        "scaled_gradient",
+        "sensitivity",
+        "normal",
+        "tangent_basis",
+        "hessian",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let all = [
+        "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "y_p0",
+    ];
+    let sub = ["kappa_o", "kappa_a", "y_p0"];
+    let g = keyed(&v["gradient"], &all);
+    let sg = keyed(&v["scaled_gradient"], &sub);
+    // Unit scaling: the scaled gradient is the raw one on the subset.
+    assert_eq!(sg, vec![g[0], g[2], g[6]]);
+    let n = keyed(&v["normal"], &sub);
+    let sens = v["sensitivity"].as_f64().unwrap();
+    assert!((sens - sg.iter().map(|x| x * x).sum::<f64>().sqrt()).abs() < 1e-12);
+    let basis = v["tangent_basis"].as_array().unwrap();
+    assert_eq!(basis.len(), 2);
+    for t in basis {
+        let t = keyed(t, &sub);
+        assert!(t.iter().zip(&n).map(|(a, b)| a * b).sum::<f64>().abs() < 1e-14);
+    }
+    let h = &v["hessian"];
+    for a in all {
+        for b in all {
+            assert_eq!(h[a][b], h[b][a]);
+        }
+    }
+    assert_one_line_error(&airgem(&["gem", "--scale", "sigma"]), "--sigma");
+    assert_one_line_error(&airgem(&["gem", "--subset", "kO,bogus"]), "bogus");
+}
+
+#[test]
+fn solve_hits_the_target_or_says_why_not() {
+    let v = json(&airgem(&["solve", "--vary", "kappa_a", "--json"]));
+    assert!((v["y_final"].as_f64().unwrap() - 7.0).abs() < 1e-10);
+    assert!((v["q_star"]["kappa_a"].as_f64().unwrap() - 11.367039).abs() < 1e-6);
+    assert_eq!(v["q_star"]["y_p0"].as_f64().unwrap(), 0.4466);
+    // f(y_p0) peaks at 5.77 m in the lagrange model: no solution.
+    assert_one_line_error(&airgem(&["solve", "--vary", "yP0"]), "no y_p0");
+    // The thesis model's grid-sampled strike makes f jump across 7 in y_p0.
+    assert_one_line_error(
+        &airgem(&["solve", "--vary", "yP0", "--model", "thesis"]),
+        "jumps",
+    );
+}
