@@ -6,6 +6,8 @@
 //! turns one solve into the goal function f(q) = y_final, and [`gem`] does the
 //! goal-equivalent-manifold analysis on top of it.
 
+#![warn(missing_docs)]
+
 pub mod arm;
 pub mod dual;
 pub mod error;

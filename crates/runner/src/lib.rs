@@ -1,6 +1,8 @@
 //! airgem-runner: experiment manifests, seeded sharded parallel runs with
 //! Parquet output and resume, summaries, and the `airgem` command line.
 
+#![warn(missing_docs)]
+
 pub mod cli;
 pub mod commands;
 pub mod error;
