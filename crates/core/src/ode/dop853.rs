@@ -7,6 +7,7 @@ use crate::scalar::Scalar;
 pub(crate) type Stages<S, const N: usize> = [[S; N]; 13];
 
 /// y + h * sum_j a_j k_j over the non-zero entries of one tableau row.
+/// The state index is innermost so the loop vectorizes for `f64`.
 #[inline(always)]
 fn combine<S: Scalar, const N: usize>(
     y: &[S; N],
@@ -14,13 +15,15 @@ fn combine<S: Scalar, const N: usize>(
     row: &[(usize, f64)],
     k: &[[S; N]],
 ) -> [S; N] {
-    let mut out = *y;
-    for (i, o) in out.iter_mut().enumerate() {
-        let mut acc = S::cst(0.0);
-        for &(j, a) in row {
-            acc += k[j][i] * a;
+    let mut acc = [S::cst(0.0); N];
+    for &(j, a) in row {
+        for (acc_i, k_ji) in acc.iter_mut().zip(&k[j]) {
+            *acc_i += *k_ji * a;
         }
-        *o += acc * h;
+    }
+    let mut out = *y;
+    for (o, a) in out.iter_mut().zip(acc) {
+        *o += a * h;
     }
     out
 }
@@ -122,14 +125,19 @@ impl<S: Scalar, const N: usize> DenseStep<S, N> {
             coef[0][i] = dy;
             coef[1][i] = f_old * h - dy;
             coef[2][i] = dy * 2.0 - (f_new + f_old) * h;
-            for (r, drow) in D.iter().enumerate() {
-                let mut acc = S::cst(0.0);
-                for (j, &d) in drow.iter().enumerate() {
-                    if d != 0.0 {
-                        acc += ke[j][i] * d;
-                    }
+        }
+        // Stages 1..=4 have zero weight in every dense-output row.
+        const USED: [usize; 12] = [0, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+        for (r, drow) in D.iter().enumerate() {
+            let mut acc = [S::cst(0.0); N];
+            for j in USED {
+                let d = drow[j];
+                for (acc_i, k_ji) in acc.iter_mut().zip(&ke[j]) {
+                    *acc_i += *k_ji * d;
                 }
-                coef[3 + r][i] = acc * h;
+            }
+            for (c, a) in coef[3 + r].iter_mut().zip(acc) {
+                *c = a * h;
             }
         }
         DenseStep {
