@@ -1,0 +1,1155 @@
+//! Acceptance tests of `airgem run` / `airgem summarize` through the binary:
+//! bit-identical output whatever the thread count or sharding, resume after
+//! SIGKILL, detection of truncated / corrupt / foreign part files, refusals
+//! (other experiment, foreign folder, held lock), failed shots recorded as
+//! rows, a full disk, and the summary statistics recomputed from the rows.
+
+use airgem_runner::manifest::Manifest;
+use airgem_runner::output::{column_names, is_complete, read_rows};
+use airgem_runner::shots::Rows;
+use arrow::array::{Array, Float64Array, UInt32Array, UInt64Array};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+use tempfile::TempDir;
+
+// ---------------------------------------------------------------- helpers
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_airgem")
+}
+
+/// Run the binary with `args`, capturing its output.
+fn airgem(args: &[&str]) -> Output {
+    Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("cannot start the airgem binary")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// `airgem run MANIFEST --out OUT --quiet EXTRA...`.
+fn run(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        manifest.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    airgem(&args)
+}
+
+/// Run and insist on success.
+fn run_ok(manifest: &Path, out: &Path, extra: &[&str]) -> String {
+    let o = run(manifest, out, extra);
+    assert!(
+        o.status.success(),
+        "airgem run {} --out {} {extra:?} failed ({}):\nstdout: {}\nstderr: {}",
+        manifest.display(),
+        out.display(),
+        o.status,
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    text(&o.stdout)
+}
+
+/// Write a manifest into `dir` and return its path.
+fn write_manifest(dir: &Path, file: &str, m: &Value) -> PathBuf {
+    let p = dir.join(file);
+    fs::write(&p, serde_json::to_string_pretty(m).unwrap()).unwrap();
+    p
+}
+
+/// The hash the binary will compute for this manifest.
+fn hash_of(m: &Value) -> String {
+    Manifest::parse(&m.to_string()).unwrap().hash()
+}
+
+/// Every file under `dir` (hidden ones too), relative path -> bytes.
+fn all_files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        let Ok(entries) = fs::read_dir(d) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// Every file under `dir` with its bytes and modification time.
+fn snapshot(dir: &Path) -> BTreeMap<String, (Vec<u8>, SystemTime)> {
+    all_files(dir)
+        .into_iter()
+        .map(|(rel, bytes)| {
+            let t = fs::metadata(dir.join(&rel)).unwrap().modified().unwrap();
+            (rel, (bytes, t))
+        })
+        .collect()
+}
+
+fn is_part(rel: &str) -> bool {
+    let name = rel.rsplit('/').next().unwrap_or("");
+    rel.starts_with("shots/level=") && name.starts_with("part-") && name.ends_with(".parquet")
+}
+
+/// `shots/level=*/part-*.parquet` files, relative path -> bytes.
+fn parts(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    all_files(dir)
+        .into_iter()
+        .filter(|(rel, _)| is_part(rel))
+        .collect()
+}
+
+/// Number of `part-*.parquet` files under `OUT/shots` (cheap, for polling).
+fn count_parts(out: &Path) -> usize {
+    let Ok(levels) = fs::read_dir(out.join("shots")) else {
+        return 0;
+    };
+    levels
+        .flatten()
+        .filter_map(|l| fs::read_dir(l.path()).ok())
+        .flat_map(|d| d.flatten())
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.starts_with("part-") && n.ends_with(".parquet")
+        })
+        .count()
+}
+
+/// Relative paths of leftover temporary files.
+fn tmp_files(dir: &Path) -> Vec<String> {
+    all_files(dir)
+        .into_keys()
+        .filter(|rel| rel.ends_with(".tmp"))
+        .collect()
+}
+
+/// The two results folders hold byte-identical shot files, summaries and
+/// manifest records.
+fn assert_same_dataset(a: &Path, b: &Path) {
+    let (pa, pb) = (parts(a), parts(b));
+    assert!(!pa.is_empty(), "{} holds no part files", a.display());
+    assert_eq!(
+        pa.keys().collect::<Vec<_>>(),
+        pb.keys().collect::<Vec<_>>(),
+        "different part files in {} and {}",
+        a.display(),
+        b.display()
+    );
+    for (rel, bytes) in &pa {
+        assert!(
+            *bytes == pb[rel],
+            "{rel} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+    for f in ["summary.parquet", "summary.md", "manifest.json"] {
+        let (x, y) = (fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
+        assert!(
+            x == y,
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+/// One column of `summary.parquet` as f64 (nulls as NaN) or u64 values.
+#[derive(Debug, Default)]
+struct SummaryTable {
+    names: Vec<String>,
+    f64s: BTreeMap<String, Vec<Option<f64>>>,
+    u64s: BTreeMap<String, Vec<u64>>,
+}
+
+fn read_summary(out: &Path) -> SummaryTable {
+    let file = fs::File::open(out.join("summary.parquet")).unwrap();
+    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut t = SummaryTable::default();
+    for b in reader {
+        let b = b.unwrap();
+        t.names = b
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        for (f, col) in b.schema().fields().iter().zip(b.columns()) {
+            let name = f.name().clone();
+            if let Some(a) = col.as_any().downcast_ref::<Float64Array>() {
+                t.f64s
+                    .entry(name)
+                    .or_default()
+                    .extend((0..a.len()).map(|i| (!a.is_null(i)).then(|| a.value(i))));
+            } else if let Some(a) = col.as_any().downcast_ref::<UInt64Array>() {
+                t.u64s.entry(name).or_default().extend(a.values().iter());
+            } else if let Some(a) = col.as_any().downcast_ref::<UInt32Array>() {
+                t.u64s
+                    .entry(name)
+                    .or_default()
+                    .extend(a.values().iter().map(|v| u64::from(*v)));
+            } else {
+                panic!(
+                    "summary column {name} has unexpected type {:?}",
+                    f.data_type()
+                );
+            }
+        }
+    }
+    t
+}
+
+/// All rows of one level, read back with `read_rows`, sorted by shot.
+fn level_rows(out: &Path, level: usize) -> Rows {
+    let dir = out.join("shots").join(format!("level={level}"));
+    let mut files: Vec<PathBuf> = fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().into_owned();
+            n.starts_with("part-") && n.ends_with(".parquet")
+        })
+        .collect();
+    files.sort();
+    let mut rows = Rows::default();
+    for f in files {
+        rows.extend(read_rows(&f).unwrap_or_else(|e| panic!("{e}")));
+    }
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by_key(|&i| rows.shot[i]);
+    assert!(
+        order.iter().enumerate().all(|(k, &i)| k == i),
+        "rows of level {level} are not in shot order across part-00000, part-00001, ..."
+    );
+    rows
+}
+
+/// Sample mean and (n-1) std, two-pass.
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let s = (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt();
+    (m, s)
+}
+
+fn rel_close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs())
+}
+
+/// A sleeping child that is killed (and reaped) on drop.
+struct Sleeper(std::process::Child);
+
+impl Drop for Sleeper {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+// ---------------------------------------------------------------- manifests
+
+/// 3 levels x 650 shots in chunks of 100: 7 files per level, the last one
+/// of 50 shots; four perturbed components, two pairs correlated.
+fn small_manifest() -> Value {
+    json!({
+        "name": "bit-identity",
+        "model": "lagrange",
+        "noise": {
+            "distribution": "gaussian",
+            "sigma": {"kappa_o": 1e-3, "c_o": 5e-4, "kappa_a": 1e-3, "y_p0": 1e-3},
+            "correlation": [
+                [1.0, 0.0, 0.4, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.4, 0.0, 1.0, 0.2],
+                [0.0, 0.0, 0.2, 1.0]
+            ]
+        },
+        "levels": [0.5, 1.0, 2.0],
+        "shots": 650,
+        "seed": 11,
+        "chunk": 100
+    })
+}
+
+/// 2 levels x 1000 shots in chunks of 200 (5 files per level).
+fn resume_manifest(seed: u64) -> Value {
+    json!({
+        "name": "resume",
+        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
+        "levels": [1.0, 3.0],
+        "shots": 1000,
+        "seed": seed,
+        "chunk": 200
+    })
+}
+
+// ---------------------------------------------------------------- 1. bit identity
+
+#[test]
+fn threads_and_shards_give_byte_identical_datasets() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &small_manifest());
+    let t1 = tmp.path().join("t1");
+    let t2 = tmp.path().join("t2");
+    let sh = tmp.path().join("sharded");
+    run_ok(&m, &t1, &["--threads", "1"]);
+    run_ok(&m, &t2, &["--threads", "2"]);
+    for k in 0..3 {
+        let s = format!("{k}/3");
+        run_ok(&m, &sh, &["--threads", "1", "--shard", &s]);
+    }
+    let o = airgem(&["summarize", sh.to_str().unwrap()]);
+    assert!(o.status.success(), "summarize failed: {}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("1950/1950 shots"),
+        "{}",
+        text(&o.stdout)
+    );
+
+    assert_eq!(parts(&t1).len(), 21, "3 levels x 7 chunks");
+    assert_same_dataset(&t1, &t2);
+    assert_same_dataset(&t1, &sh);
+
+    // The last chunk of a level is the short one.
+    let last = read_rows(&t1.join("shots/level=2/part-00006.parquet")).unwrap();
+    assert_eq!(last.shot, (600..650).collect::<Vec<u64>>());
+    let first = read_rows(&t1.join("shots/level=0/part-00000.parquet")).unwrap();
+    assert_eq!(first.shot, (0..100).collect::<Vec<u64>>());
+    assert!(first.noise.iter().all(|x| *x == 0.5));
+}
+
+#[test]
+fn a_shard_alone_writes_exactly_its_chunks() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &small_manifest());
+    let out = tmp.path().join("shard1");
+    run_ok(&m, &out, &["--threads", "2", "--shard", "1/3"]);
+    let cpl = 7u64;
+    let mut expected = Vec::new();
+    let mut rows_per_level = [0u64; 3];
+    for level in 0..3u64 {
+        for k in 0..cpl {
+            if (level * cpl + k) % 3 == 1 {
+                expected.push(format!("shots/level={level}/part-{k:05}.parquet"));
+                rows_per_level[level as usize] += if k == 6 { 50 } else { 100 };
+            }
+        }
+    }
+    let got: Vec<String> = parts(&out).into_keys().collect();
+    expected.sort();
+    assert_eq!(got, expected);
+    // Each file holds exactly its chunk's shots.
+    for rel in &got {
+        let k: u64 = rel[rel.len() - 13..rel.len() - 8].parse().unwrap();
+        let r = read_rows(&out.join(rel)).unwrap();
+        assert_eq!(
+            r.shot,
+            (k * 100..((k + 1) * 100).min(650)).collect::<Vec<_>>()
+        );
+    }
+    // The partial summary says what is there.
+    let s = read_summary(&out);
+    assert_eq!(s.u64s["present"], rows_per_level.to_vec());
+    assert_eq!(s.u64s["shots"], vec![650; 3]);
+    let md = fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("Incomplete"), "{md}");
+}
+
+// ---------------------------------------------------------------- 2. kill -9 and resume
+
+#[test]
+fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
+    let tmp = TempDir::new().unwrap();
+    // ~3 s at one thread on the reference machine (70k shots/s), 100 files.
+    let manifest = json!({
+        "name": "kill",
+        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
+        "levels": [1.0],
+        "shots": 200000,
+        "seed": 5,
+        "chunk": 2000
+    });
+    let total = 100usize;
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let out = tmp.path().join("killed");
+    let reference = tmp.path().join("reference");
+    let args = |o: &Path| {
+        vec![
+            "run".to_string(),
+            m.to_str().unwrap().to_string(),
+            "--out".into(),
+            o.to_str().unwrap().to_string(),
+            "--threads".into(),
+            "1".into(),
+            "--quiet".into(),
+        ]
+    };
+    // The uninterrupted reference runs meanwhile on the other core.
+    let mut ref_child = Command::new(bin())
+        .args(args(&reference))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut child = Command::new(bin())
+        .args(args(&out))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let t0 = Instant::now();
+    loop {
+        if count_parts(&out) >= 3 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before 3 part files were seen: make it bigger");
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no 3 part files after 120 s"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap(); // reap it, or /proc/<pid> would stay (zombie)
+    let at_kill = count_parts(&out);
+    let tmps_at_kill = tmp_files(&out).len();
+    eprintln!(
+        "killed pid {pid} after {:.3} s with {at_kill}/{total} part files and {tmps_at_kill} temporary files",
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(at_kill >= 3 && at_kill < total, "{at_kill} files at kill");
+    // Every file present at the kill is complete (atomic rename).
+    let hash = hash_of(&manifest);
+    for rel in parts(&out).keys() {
+        assert!(
+            is_complete(&out.join(rel), 2000, &hash),
+            "{rel} is incomplete after the kill"
+        );
+    }
+    // SIGKILL ran no destructor: the lock names the dead process.
+    let lock = fs::read_to_string(out.join(".lock")).expect("the killed run left no .lock");
+    assert_eq!(lock.trim(), pid.to_string());
+    // A leftover of an interrupted write (as a kill mid-write leaves) must go.
+    fs::write(out.join("shots/level=0/.part-00099.parquet.tmp"), b"half").unwrap();
+
+    let stdout = run_ok(&m, &out, &["--threads", "1"]);
+    assert!(
+        stdout.contains(&format!("wrote {} files", total - at_kill))
+            && stdout.contains(&format!("{at_kill} already complete")),
+        "resume did not redo exactly the missing files: {stdout}"
+    );
+    let status = ref_child.wait().unwrap();
+    assert!(status.success(), "reference run failed");
+    assert_same_dataset(&out, &reference);
+    assert_eq!(tmp_files(&out), Vec::<String>::new());
+    assert!(!out.join(".lock").exists(), "the resumed run left its lock");
+}
+
+// ---------------------------------------------------------------- 3. bad part files
+
+#[test]
+fn truncated_garbage_and_foreign_part_files_are_redone() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let other = write_manifest(tmp.path(), "other.json", &resume_manifest(22));
+    let reference = tmp.path().join("reference");
+    let out = tmp.path().join("out");
+    let foreign = tmp.path().join("foreign");
+    run_ok(&m, &reference, &["--threads", "2"]);
+    run_ok(&m, &out, &["--threads", "2"]);
+    run_ok(&other, &foreign, &["--threads", "2"]);
+
+    let truncated = out.join("shots/level=0/part-00001.parquet");
+    let garbage = out.join("shots/level=1/part-00003.parquet");
+    let alien = out.join("shots/level=0/part-00004.parquet");
+    let bytes = fs::read(&truncated).unwrap();
+    fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let n = fs::metadata(&garbage).unwrap().len() as usize;
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let junk: Vec<u8> = (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    fs::write(&garbage, junk).unwrap();
+    fs::copy(foreign.join("shots/level=0/part-00004.parquet"), &alien).unwrap();
+    assert_eq!(
+        read_rows(&alien).unwrap().len(),
+        200,
+        "the foreign file is a well-formed chunk of the right size"
+    );
+
+    // summarize skips them with a warning and counts their shots as missing.
+    let o = airgem(&["summarize", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stderr).matches("warning: skipping").count(), 3);
+    assert_eq!(read_summary(&out).u64s["present"], vec![600, 800]);
+
+    let before = snapshot(&out);
+    std::thread::sleep(Duration::from_millis(20));
+    let stdout = run_ok(&m, &out, &["--threads", "2"]);
+    assert!(
+        stdout.contains("wrote 3 files (600 shots)") && stdout.contains("7 already complete"),
+        "{stdout}"
+    );
+    assert_same_dataset(&out, &reference);
+    // The good files were not rewritten.
+    let after = snapshot(&out);
+    for (rel, (_, t)) in &before {
+        let redone = [
+            "shots/level=0/part-00001.parquet",
+            "shots/level=1/part-00003.parquet",
+            "shots/level=0/part-00004.parquet",
+        ]
+        .contains(&rel.as_str());
+        if is_part(rel) && !redone {
+            assert_eq!(after[rel].1, *t, "{rel} was rewritten");
+        }
+    }
+}
+
+#[test]
+#[ignore = "BUG: resume trusts a part file whose footer is intact: output::is_complete reads only \
+            the footer, so a file with corrupted data pages is kept ('already complete'), and the \
+            run exits 0 with a summary missing its rows"]
+fn a_part_file_with_corrupt_data_pages_is_redone() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let reference = tmp.path().join("reference");
+    let out = tmp.path().join("out");
+    run_ok(&m, &reference, &["--threads", "2"]);
+    run_ok(&m, &out, &["--threads", "2"]);
+    let p = out.join("shots/level=0/part-00001.parquet");
+    let mut bytes = fs::read(&p).unwrap();
+    // Bytes 2000..6000 are column data, far from the footer at the end.
+    assert!(bytes.len() > 12_000);
+    for b in &mut bytes[2000..6000] {
+        *b = 0x5a;
+    }
+    fs::write(&p, bytes).unwrap();
+    assert!(read_rows(&p).is_err(), "the file is unreadable now");
+    let stdout = run_ok(&m, &out, &["--threads", "2"]);
+    assert!(stdout.contains("wrote 1 files"), "{stdout}");
+    assert_same_dataset(&out, &reference);
+}
+
+// ---------------------------------------------------------------- 4. refusals
+
+#[test]
+fn a_different_experiment_is_refused_and_nothing_is_touched() {
+    let tmp = TempDir::new().unwrap();
+    let mut a = resume_manifest(21);
+    a["name"] = json!("refuse-a");
+    let mut b = resume_manifest(22);
+    b["name"] = json!("refuse-b");
+    let ma = write_manifest(tmp.path(), "a.json", &a);
+    let mb = write_manifest(tmp.path(), "b.json", &b);
+    let out = tmp.path().join("out");
+    run_ok(&ma, &out, &["--threads", "2"]);
+    let before = snapshot(&out);
+    std::thread::sleep(Duration::from_millis(20));
+
+    let o = run(&mb, &out, &["--threads", "2"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (ha, hb) = (hash_of(&a), hash_of(&b));
+    assert_ne!(ha, hb);
+    assert!(err.contains(&ha) && err.contains(&hb), "{err}");
+    assert!(err.contains("refuse-a"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        before == snapshot(&out),
+        "the refused run changed {}",
+        out.display()
+    );
+
+    // The same experiment again is a no-op that rewrites no shot file.
+    let stdout = run_ok(&ma, &out, &["--threads", "2"]);
+    assert!(stdout.contains("wrote 0 files") && stdout.contains("10 already complete"));
+    let after = snapshot(&out);
+    for (rel, v) in &before {
+        if is_part(rel) || rel == "manifest.json" {
+            assert!(after[rel] == *v, "{rel} was rewritten by a no-op resume");
+        }
+    }
+}
+
+#[test]
+fn a_non_empty_folder_without_manifest_json_is_refused() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let out = tmp.path().join("thesis-draft");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("notes.txt"), b"my notes").unwrap();
+    let before = snapshot(&out);
+    let o = run(&m, &out, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("manifest.json"));
+    assert!(before == snapshot(&out));
+    // A plain file in place of OUT is refused too.
+    let file = tmp.path().join("a-file");
+    fs::write(&file, b"x").unwrap();
+    let o = run(&m, &file, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert_eq!(fs::read(&file).unwrap(), b"x");
+}
+
+#[test]
+fn a_held_lock_refuses_with_exit_1_and_a_stale_one_is_taken_over() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let out = tmp.path().join("out");
+    run_ok(&m, &out, &["--threads", "2"]);
+    // Remove one file so that the run has work to do.
+    fs::remove_file(out.join("shots/level=1/part-00002.parquet")).unwrap();
+    let mut sleeper = Sleeper(Command::new("sleep").arg("30").spawn().unwrap());
+    let pid = sleeper.0.id();
+    fs::write(out.join(".lock"), format!("{pid}\n")).unwrap();
+    let before = snapshot(&out);
+
+    let o = run(&m, &out, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains(&pid.to_string()), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(before == snapshot(&out), "a refused run touched the folder");
+
+    sleeper.0.kill().unwrap();
+    sleeper.0.wait().unwrap();
+    let stdout = run_ok(&m, &out, &[]);
+    assert!(stdout.contains("wrote 1 files"), "{stdout}");
+    assert!(!out.join(".lock").exists());
+    assert_eq!(count_parts(&out), 10);
+}
+
+#[test]
+#[ignore = "BUG: a folder holding only airgem's own leftovers (a stale .lock, .manifest.json.tmp) \
+            from a run killed or out of space before manifest.json was written is refused with \
+            exit 2 'not empty and holds no manifest.json' (run::check_out runs before the lock \
+            and counts dot-files)"]
+fn a_folder_with_only_a_stale_lock_is_resumed() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let out = tmp.path().join("out");
+    fs::create_dir(&out).unwrap();
+    let mut dead = Command::new("true").spawn().unwrap();
+    let pid = dead.id();
+    dead.wait().unwrap();
+    fs::write(out.join(".lock"), format!("{pid}\n")).unwrap();
+    let o = run(&m, &out, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(count_parts(&out), 10);
+}
+
+#[test]
+fn bad_command_line_options_are_input_errors() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    for extra in [
+        &["--threads", "0"][..],
+        &["--shard", "3/3"],
+        &["--shard", "1/0"],
+        &["--shard", "x"],
+    ] {
+        let out = tmp.path().join("never");
+        let o = run(&m, &out, extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", text(&o.stderr));
+        assert!(!out.exists(), "{extra:?} created the output folder");
+    }
+    let o = airgem(&["summarize", tmp.path().join("nothing").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}
+
+#[test]
+fn default_output_folder_is_results_slash_name() {
+    let tmp = TempDir::new().unwrap();
+    let mut man = resume_manifest(21);
+    man["shots"] = json!(50);
+    man["chunk"] = json!(25);
+    let m = write_manifest(tmp.path(), "m.json", &man);
+    let o = Command::new(bin())
+        .args(["run", m.to_str().unwrap(), "--quiet"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = tmp.path().join("results/resume");
+    assert!(out.join("manifest.json").is_file());
+    assert_eq!(count_parts(&out), 4);
+}
+
+// ---------------------------------------------------------------- 5. failed shots
+
+#[test]
+fn failed_shots_are_rows_with_null_outcomes_and_counted() {
+    let tmp = TempDir::new().unwrap();
+    // y_p0 ~ N(0.4466, 0.3): ~7 % of the draws are <= 0 (invalid_input);
+    // theta_a0 ~ N(-1.4454, 0.5): some arms settle short of the puck (no_strike).
+    let manifest = json!({
+        "name": "failures",
+        "noise": {"sigma": {"theta_a0": 0.5, "y_p0": 0.3}},
+        "levels": [1.0, 0.0],
+        "shots": 1000,
+        "seed": 3,
+        "chunk": 250
+    });
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let out = tmp.path().join("out");
+    run_ok(&m, &out, &["--threads", "2"]);
+    let s = read_summary(&out);
+    for level in 0..2 {
+        let r = level_rows(&out, level);
+        assert_eq!(r.len(), 1000, "every planned shot is a row");
+        assert_eq!(r.shot, (0..1000).collect::<Vec<u64>>());
+        let mut counts: BTreeMap<&str, u64> = BTreeMap::new();
+        for i in 0..r.len() {
+            let st = r.status[i].as_str();
+            *counts.entry(st).or_default() += 1;
+            let outcome = [
+                r.y_final[i],
+                r.goal_error[i],
+                r.strike_time[i],
+                r.puck_speed[i],
+            ];
+            if st == "ok" {
+                assert!(
+                    outcome.iter().all(|v| v.is_some_and(f64::is_finite)),
+                    "row {i}"
+                );
+                assert!(r.q[6][i] > 0.0 && r.q[6][i] < 2.0);
+                let ge = r.goal_error[i].unwrap() - (r.y_final[i].unwrap() - 7.0);
+                assert!(ge.abs() < 1e-12);
+            } else {
+                assert!(
+                    ["invalid_input", "no_strike", "diverged", "solver_failure"].contains(&st),
+                    "unknown status {st}"
+                );
+                assert!(
+                    outcome.iter().all(Option::is_none),
+                    "row {i} ({st}) has outcomes"
+                );
+            }
+            if st == "invalid_input" {
+                let y = r.q[6][i];
+                assert!(y <= 0.0 || y >= 2.0, "invalid_input with y_p0 = {y}");
+            }
+            // Geometry columns depend only on q: filled for failures too.
+            assert!(r.normal[i].is_finite() && r.tangent[i].is_finite());
+            assert!(r.linear_error[i].is_finite());
+        }
+        let c = |k: &str| counts.get(k).copied().unwrap_or(0);
+        if level == 0 {
+            assert!(c("invalid_input") > 20, "{counts:?}");
+            assert!(c("no_strike") > 5, "{counts:?}");
+            assert!(c("ok") > 800, "{counts:?}");
+        } else {
+            assert_eq!(c("ok"), 1000, "multiplier 0 shoots q* every time");
+        }
+        for k in [
+            "ok",
+            "invalid_input",
+            "no_strike",
+            "diverged",
+            "solver_failure",
+        ] {
+            assert_eq!(s.u64s[k][level], c(k), "summary count {k} of level {level}");
+        }
+        assert_eq!(s.u64s["present"][level], 1000);
+        eprintln!("level {level}: {counts:?}");
+    }
+    let md = fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("invalid_input") && md.contains("no_strike"),
+        "{md}"
+    );
+}
+
+// ---------------------------------------------------------------- 6. full disk
+
+struct Mount(PathBuf);
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
+    let tmp = TempDir::new().unwrap();
+    let mnt = tmp.path().join("mnt");
+    fs::create_dir(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=200k", "tmpfs"])
+        .arg(&mnt)
+        .stderr(Stdio::piped())
+        .output();
+    let ok = matches!(&mounted, Ok(o) if o.status.success());
+    if !ok {
+        eprintln!(
+            "\n!!!!! SKIPPED a_full_disk_fails_cleanly...: cannot mount a tmpfs here ({:?}); \
+             run the tests as root to cover the full-disk case !!!!!\n",
+            mounted.map(|o| text(&o.stderr))
+        );
+        return;
+    }
+    let guard = Mount(mnt.clone());
+    // 2 levels x 5000 shots in 40 files of ~30 KB: 1.2 MB into 200 KB.
+    let manifest = json!({
+        "name": "disk",
+        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
+        "levels": [1.0, 2.0],
+        "shots": 5000,
+        "seed": 7,
+        "chunk": 250
+    });
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let out = mnt.join("out");
+    let o = run(&m, &out, &["--threads", "2"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
+    assert!(
+        err.contains("No space left") || err.contains(out.to_str().unwrap()),
+        "{err}"
+    );
+    let hash = hash_of(&manifest);
+    let present = parts(&out);
+    assert!(present.len() < 40);
+    for rel in present.keys() {
+        let p = out.join(rel);
+        assert!(is_complete(&p, 250, &hash), "{rel} is not a complete chunk");
+        assert_eq!(read_rows(&p).unwrap().len(), 250, "{rel}");
+    }
+    assert!(!out.join(".lock").exists(), "the failed run left its lock");
+    eprintln!(
+        "full disk: {} of 40 part files written before ENOSPC: {err}",
+        present.len()
+    );
+
+    // Room again: the same command completes the dataset bit-identically.
+    let st = Command::new("mount")
+        .args(["-o", "remount,size=8m"])
+        .arg(&mnt)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    run_ok(&m, &out, &["--threads", "2"]);
+    let reference = tmp.path().join("reference");
+    run_ok(&m, &reference, &["--threads", "2"]);
+    assert_same_dataset(&out, &reference);
+    assert_eq!(tmp_files(&out), Vec::<String>::new());
+    drop(guard);
+}
+
+#[test]
+#[ignore = "BUG: ENOSPC while writing manifest.json leaves OUT/.manifest.json.tmp \
+            (run::write_text_atomic does not remove it on error), and the folder is then \
+            refused forever with exit 2 'not empty and holds no manifest.json'"]
+fn no_room_even_for_manifest_json_fails_cleanly_and_resumes() {
+    let tmp = TempDir::new().unwrap();
+    let mnt = tmp.path().join("mnt");
+    fs::create_dir(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=8k", "tmpfs"])
+        .arg(&mnt)
+        .status();
+    if !matches!(mounted, Ok(s) if s.success()) {
+        eprintln!("\n!!!!! SKIPPED: cannot mount a tmpfs here !!!!!\n");
+        return;
+    }
+    let _guard = Mount(mnt.clone());
+    let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
+    let out = mnt.join("out");
+    let o = run(&m, &out, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert_eq!(
+        tmp_files(&out),
+        Vec::<String>::new(),
+        "temporary files left"
+    );
+    let st = Command::new("mount")
+        .args(["-o", "remount,size=8m"])
+        .arg(&mnt)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = run(&m, &out, &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+// ---------------------------------------------------------------- 7. summary values
+
+#[test]
+fn summary_statistics_match_the_rows_on_disk() {
+    let tmp = TempDir::new().unwrap();
+    let manifest = json!({
+        "name": "stats",
+        "noise": {"sigma": {"kappa_o": 2e-3, "kappa_a": 2e-3, "y_p0": 1e-3}},
+        "levels": [1.0],
+        "shots": 3000,
+        "seed": 99,
+        "chunk": 1000
+    });
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let out = tmp.path().join("out");
+    run_ok(&m, &out, &["--threads", "2"]);
+    let s = read_summary(&out);
+    let r = level_rows(&out, 0);
+    let ok: Vec<usize> = (0..r.len()).filter(|&i| r.status[i] == "ok").collect();
+    let goal: Vec<f64> = ok.iter().map(|&i| r.goal_error[i].unwrap()).collect();
+    let yf: Vec<f64> = ok.iter().map(|&i| r.y_final[i].unwrap()).collect();
+    let (mg, sg) = mean_std(&goal);
+    let (my, _) = mean_std(&yf);
+    let get = |k: &str| s.f64s[k][0].unwrap_or_else(|| panic!("{k} is null"));
+    assert!(
+        rel_close(get("std_goal_error"), sg, 1e-12),
+        "{} vs {sg}",
+        get("std_goal_error")
+    );
+    assert!(
+        rel_close(get("mean_goal_error"), mg, 1e-12),
+        "{} vs {mg}",
+        get("mean_goal_error")
+    );
+    assert!(rel_close(get("mean_y_final"), my, 1e-12));
+    assert_eq!(s.u64s["present"], vec![3000]);
+    assert_eq!(s.u64s["ok"], vec![ok.len() as u64]);
+    assert_eq!(s.u64s["shots"], vec![3000]);
+    assert_eq!(s.u64s["level"], vec![0]);
+    assert_eq!(s.f64s["noise"], vec![Some(1.0)]);
+    let (_, sn) = mean_std(&r.normal);
+    assert!(rel_close(get("std_normal"), sn, 1e-12));
+
+    // summary.parquet columns, as documented.
+    let mut expected: Vec<String> = [
+        "level",
+        "noise",
+        "shots",
+        "present",
+        "ok",
+        "invalid_input",
+        "no_strike",
+        "diverged",
+        "solver_failure",
+        "mean_goal_error",
+        "std_goal_error",
+        "mean_y_final",
+        "std_normal",
+        "tangent_var_kappa_o",
+        "tangent_var_kappa_a",
+        "tangent_var_y_p0",
+        "linear_std",
+        "linear_ratio",
+        "second_order_mean_shift",
+        "second_order_std",
+        "v_ucm",
+        "v_ort",
+        "dv",
+        "dvz",
+    ]
+    .map(String::from)
+    .to_vec();
+    assert_eq!(s.names, expected);
+
+    // The GEM split recomputed from q and manifest.json's derived section.
+    let rec: Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let d = &rec["derived"];
+    let subset = ["kappa_o", "kappa_a", "y_p0"];
+    let qi = [0usize, 2, 6];
+    let n: Vec<f64> = subset
+        .iter()
+        .map(|c| d["normal"][c].as_f64().unwrap())
+        .collect();
+    let qs: Vec<f64> = subset
+        .iter()
+        .map(|c| d["q_star"][c].as_f64().unwrap())
+        .collect();
+    let sc: Vec<f64> = subset
+        .iter()
+        .map(|c| d["scales"][c].as_f64().unwrap())
+        .collect();
+    let all = [
+        "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "y_p0",
+    ];
+    let g: Vec<f64> = all
+        .iter()
+        .map(|c| d["gradient"][c].as_f64().unwrap())
+        .collect();
+    let qstar_all: Vec<f64> = all
+        .iter()
+        .map(|c| d["q_star"][c].as_f64().unwrap())
+        .collect();
+    let us: Vec<Vec<f64>> = (0..r.len())
+        .map(|i| (0..3).map(|j| (r.q[qi[j]][i] - qs[j]) / sc[j]).collect())
+        .collect();
+    for (i, u) in us.iter().enumerate() {
+        let un: f64 = u.iter().zip(&n).map(|(a, b)| a * b).sum();
+        let t = u
+            .iter()
+            .zip(&n)
+            .map(|(a, b)| (a - un * b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let lin: f64 = (0..7).map(|c| g[c] * (r.q[c][i] - qstar_all[c])).sum();
+        assert!(
+            (r.normal[i] - un).abs() <= 1e-12 * un.abs().max(1e-3),
+            "row {i}"
+        );
+        assert!((r.tangent[i] - t).abs() <= 1e-12 * t.max(1e-3), "row {i}");
+        assert!(
+            (r.linear_error[i] - lin).abs() <= 1e-12 * lin.abs().max(1e-6),
+            "row {i}"
+        );
+    }
+    let nf = us.len() as f64;
+    let mean_u: Vec<f64> = (0..3)
+        .map(|j| us.iter().map(|u| u[j]).sum::<f64>() / nf)
+        .collect();
+    let (mut s_par, mut s_ort, mut s_tot) = (0.0, 0.0, 0.0);
+    for u in &us {
+        let e: Vec<f64> = (0..3).map(|j| u[j] - mean_u[j]).collect();
+        let en: f64 = e.iter().zip(&n).map(|(a, b)| a * b).sum();
+        let ee: f64 = e.iter().map(|a| a * a).sum();
+        s_ort += en * en;
+        s_par += ee - en * en;
+        s_tot += ee;
+    }
+    let v_ucm = s_par / (2.0 * (nf - 1.0));
+    let v_ort = s_ort / (nf - 1.0);
+    let dv = (v_ucm - v_ort) / (s_tot / (3.0 * (nf - 1.0)));
+    assert!(
+        rel_close(get("v_ucm"), v_ucm, 1e-9),
+        "{} vs {v_ucm}",
+        get("v_ucm")
+    );
+    assert!(
+        rel_close(get("v_ort"), v_ort, 1e-9),
+        "{} vs {v_ort}",
+        get("v_ort")
+    );
+    assert!(rel_close(get("dv"), dv, 1e-9), "{} vs {dv}", get("dv"));
+    // Linear prediction sqrt(g' Sigma g) from the recorded covariance.
+    let cov = |a: &str, b: &str| d["covariance"][a][b].as_f64().unwrap();
+    let mut var = 0.0;
+    for (i, a) in all.iter().enumerate() {
+        for (j, b) in all.iter().enumerate() {
+            var += g[i] * cov(a, b) * g[j];
+        }
+    }
+    assert!(rel_close(get("linear_std"), var.sqrt(), 1e-12));
+    assert!(rel_close(get("linear_ratio"), var.sqrt() / sg, 1e-12));
+    // The linear prediction is good at this noise level.
+    assert!(
+        (get("linear_ratio") - 1.0).abs() < 0.1,
+        "{}",
+        get("linear_ratio")
+    );
+
+    // Shot files: exactly the documented columns, no `level`, and the metadata.
+    let f = fs::File::open(out.join("shots/level=0/part-00002.parquet")).unwrap();
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
+    let names: Vec<String> = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    expected = [
+        "noise",
+        "shot",
+        "kappa_o",
+        "c_o",
+        "kappa_a",
+        "c_a",
+        "theta_o0",
+        "theta_a0",
+        "y_p0",
+        "y_final",
+        "goal_error",
+        "normal",
+        "tangent",
+        "linear_error",
+        "strike_time",
+        "puck_speed",
+        "status",
+    ]
+    .map(String::from)
+    .to_vec();
+    assert_eq!(names, expected);
+    assert_eq!(
+        column_names(),
+        expected.iter().map(String::as_str).collect::<Vec<_>>()
+    );
+    let kv: BTreeMap<String, String> = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap()
+        .iter()
+        .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+        .collect();
+    for key in [
+        "airgem.manifest",
+        "airgem.manifest_hash",
+        "airgem.engine",
+        "airgem.model",
+        "airgem.q_star",
+        "airgem.gradient",
+        "airgem.normal",
+        "airgem.scaling",
+        "airgem.scales",
+        "airgem.subset",
+        "airgem.level",
+        "airgem.chunk",
+    ] {
+        assert!(
+            kv.contains_key(key),
+            "metadata {key} missing: {:?}",
+            kv.keys()
+        );
+    }
+    assert_eq!(kv["airgem.manifest_hash"], hash_of(&manifest));
+    assert_eq!(
+        kv["airgem.manifest_hash"],
+        rec["manifest_hash"].as_str().unwrap()
+    );
+    assert_eq!(kv["airgem.level"], "0");
+    assert_eq!(kv["airgem.chunk"], "2");
+    assert_eq!(kv["airgem.model"], "lagrange");
+    let embedded = Manifest::parse(&kv["airgem.manifest"]).unwrap();
+    assert_eq!(embedded.hash(), hash_of(&manifest));
+    assert_eq!(rec["derived"]["chunks_per_level"], json!(3));
+}

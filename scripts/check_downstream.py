@@ -1,0 +1,285 @@
+#!/usr/bin/env python3
+"""Read an airgem results folder the way researchers would, and cross-check it.
+
+    python scripts/check_downstream.py OUT
+
+Reads OUT/shots (a Hive-partitioned Parquet dataset, partition key `level`)
+with pandas, DuckDB and polars; with each, checks the columns are exactly the
+documented ones (plus `level` from the path), that every planned shot is a
+row, and recomputes per level the number of `ok` shots and the sample std
+(ddof=1) of goal_error over them, comparing with OUT/summary.parquet
+(`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
+finishes with `N passed, M failed`; exits 1 if any check failed.
+
+Requirements: scripts/requirements.txt.
+"""
+
+import json
+import math
+import sys
+import traceback
+from pathlib import Path
+
+# The shot-file columns of docs/output-format.md, in file order.
+COLUMNS = [
+    "noise",
+    "shot",
+    "kappa_o",
+    "c_o",
+    "kappa_a",
+    "c_a",
+    "theta_o0",
+    "theta_a0",
+    "y_p0",
+    "y_final",
+    "goal_error",
+    "normal",
+    "tangent",
+    "linear_error",
+    "strike_time",
+    "puck_speed",
+    "status",
+]
+STATUSES = {"ok", "invalid_input", "no_strike", "diverged", "solver_failure"}
+OUTCOMES = ["y_final", "goal_error", "strike_time", "puck_speed"]
+RTOL = 1e-9
+
+
+class Checks:
+    def __init__(self):
+        self.passed = 0
+        self.failed = 0
+
+    def record(self, name, ok, detail=""):
+        if ok:
+            self.passed += 1
+        else:
+            self.failed += 1
+        print(f"{'PASS' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+
+    def run(self, name, fn):
+        """Run fn() -> (ok, detail); an exception is a failure."""
+        try:
+            ok, detail = fn()
+        except Exception as e:  # noqa: BLE001 - any reader error is a failed check
+            tb = traceback.format_exception_only(type(e), e)[-1].strip()
+            ok, detail = False, f"raised {tb}"
+        self.record(name, ok, detail)
+
+
+def close(a, b):
+    """Both undefined, or equal to RTOL relative."""
+    a_none = a is None or (isinstance(a, float) and math.isnan(a))
+    b_none = b is None or (isinstance(b, float) and math.isnan(b))
+    if a_none or b_none:
+        return a_none and b_none
+    return abs(a - b) <= RTOL * max(abs(a), abs(b))
+
+
+def compare_stats(reader, stats, summary, shots_per_level):
+    """stats: {level: (rows, ok, std)} from a reader; summary likewise from summary.parquet."""
+    problems = []
+    if sorted(stats) != sorted(summary):
+        problems.append(f"levels {sorted(stats)} vs summary {sorted(summary)}")
+    worst = 0.0
+    for level in sorted(summary):
+        if level not in stats:
+            continue
+        rows, ok, std = stats[level]
+        s_ok, s_std = summary[level]
+        if rows != shots_per_level:
+            problems.append(f"level {level}: {rows} rows, planned {shots_per_level}")
+        if ok != s_ok:
+            problems.append(f"level {level}: ok {ok} vs summary {s_ok}")
+        if not close(std, s_std):
+            problems.append(f"level {level}: std_goal_error {std!r} vs summary {s_std!r}")
+        elif std is not None and s_std is not None and s_std != 0:
+            worst = max(worst, abs(std - s_std) / abs(s_std))
+    if problems:
+        return False, "; ".join(problems)
+    return True, (
+        f"{len(stats)} levels x {shots_per_level} rows, ok counts equal, "
+        f"std_goal_error max rel diff {worst:.1e}"
+    )
+
+
+def check_columns(names):
+    want = COLUMNS + ["level"]
+    if list(names) == want:
+        return True, f"{len(COLUMNS)} documented columns + level"
+    extra = [n for n in names if n not in want]
+    missing = [n for n in want if n not in names]
+    return False, f"got {list(names)} (extra {extra}, missing {missing})"
+
+
+def main(argv):
+    if len(argv) != 2:
+        print("usage: check_downstream.py OUT", file=sys.stderr)
+        return 2
+    out = Path(argv[1])
+    shots = out / "shots"
+    checks = Checks()
+
+    import duckdb
+    import pandas as pd
+    import polars as pl
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    print(
+        f"reading {out} with pandas {pd.__version__}, pyarrow {pa.__version__}, "
+        f"duckdb {duckdb.__version__}, polars {pl.__version__}",
+        flush=True,
+    )
+
+    record = json.loads((out / "manifest.json").read_text())
+    derived = record["derived"]
+    shots_per_level = derived["shots_per_level"]
+    n_levels = len(derived["levels"])
+
+    # Layout: only part files (no leftovers) under shots/level=<i>/.
+    def layout():
+        files = sorted(p.relative_to(shots).as_posix() for p in shots.rglob("*") if p.is_file())
+        bad = [
+            f
+            for f in files
+            if not (f.startswith("level=") and f.split("/")[-1].startswith("part-") and f.endswith(".parquet"))
+        ]
+        want = n_levels * derived["chunks_per_level"]
+        ok = not bad and len(files) == want
+        return ok, f"{len(files)} part files (expected {want}){', unexpected ' + str(bad) if bad else ''}"
+
+    checks.run("layout OUT/shots/level=<i>/part-<k>.parquet", layout)
+
+    summary = {}
+
+    def read_summary():
+        df = pd.read_parquet(out / "summary.parquet")
+        for row in df.itertuples(index=False):
+            std = row.std_goal_error
+            summary[int(row.level)] = (int(row.ok), None if pd.isna(std) else float(std))
+        return len(summary) == n_levels, f"{len(summary)} levels, columns ok/std_goal_error present"
+
+    checks.run("summary.parquet (pandas)", read_summary)
+
+    # pyarrow: the key-value metadata ties every file to manifest.json.
+    def metadata():
+        files = sorted(shots.rglob("part-*.parquet"))
+        hashes = set()
+        for f in files:
+            kv = pq.read_metadata(f).metadata or {}
+            hashes.add(kv.get(b"airgem.manifest_hash", b"").decode())
+        ok = hashes == {record["manifest_hash"]}
+        return ok, f"airgem.manifest_hash of {len(files)} files = {sorted(hashes)}"
+
+    checks.run("pyarrow file metadata", metadata)
+
+    # pandas: pd.read_parquet on the folder (pyarrow dataset, Hive partitions).
+    def pandas_read():
+        df = pd.read_parquet(shots)
+        ok_cols, detail = check_columns(df.columns)
+        if not ok_cols:
+            return False, detail
+        df["level"] = df["level"].astype(int)
+        stats = {}
+        for level, g in df.groupby("level"):
+            okr = g[g["status"] == "ok"]
+            std = okr["goal_error"].std(ddof=1) if len(okr) > 1 else None
+            stats[int(level)] = (len(g), len(okr), None if std is None or pd.isna(std) else float(std))
+        return compare_stats("pandas", stats, summary, shots_per_level)
+
+    def pandas_columns():
+        return check_columns(pd.read_parquet(shots).columns)
+
+    def pandas_rows():
+        df = pd.read_parquet(shots)
+        statuses = set(df["status"].unique())
+        failed = df[df["status"] != "ok"]
+        okr = df[df["status"] == "ok"]
+        problems = []
+        if not statuses <= STATUSES:
+            problems.append(f"unknown statuses {statuses - STATUSES}")
+        if failed[OUTCOMES].notna().any().any():
+            problems.append("failed rows with outcomes")
+        if okr[OUTCOMES].isna().any().any():
+            problems.append("ok rows with null outcomes")
+        dup = df.duplicated(["level", "shot"]).sum()
+        if dup:
+            problems.append(f"{dup} duplicate (level, shot)")
+        return not problems, "; ".join(problems) or (
+            f"{len(df)} rows, statuses {sorted(statuses)}, {len(failed)} failed rows with null outcomes"
+        )
+
+    checks.run("pandas columns", pandas_columns)
+    checks.run("pandas rows (statuses, nulls, unique shots)", pandas_rows)
+    checks.run("pandas per-level ok count and std(goal_error) vs summary", pandas_read)
+
+    # DuckDB: read_parquet with a glob and hive_partitioning.
+    glob = str(shots / "**" / "*.parquet").replace("'", "''")
+
+    def duckdb_columns():
+        con = duckdb.connect()
+        names = [r[0] for r in con.execute(
+            f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
+        ).fetchall()]
+        return check_columns(names)
+
+    def duckdb_stats():
+        con = duckdb.connect()
+        rows = con.execute(
+            f"""
+            SELECT CAST(level AS INTEGER) AS level,
+                   count(*) AS n,
+                   count(*) FILTER (WHERE status = 'ok') AS ok,
+                   stddev_samp(goal_error) FILTER (WHERE status = 'ok') AS std
+            FROM read_parquet('{glob}', hive_partitioning = true)
+            GROUP BY level ORDER BY level
+            """
+        ).fetchall()
+        stats = {int(l): (int(n), int(k), None if s is None else float(s)) for l, n, k, s in rows}
+        return compare_stats("duckdb", stats, summary, shots_per_level)
+
+    checks.run("duckdb columns", duckdb_columns)
+    checks.run("duckdb per-level ok count and stddev_samp(goal_error) vs summary", duckdb_stats)
+
+    # polars: read_parquet with a glob and hive_partitioning.
+    def polars_frame():
+        return pl.read_parquet(str(shots / "**" / "*.parquet"), hive_partitioning=True)
+
+    def polars_columns():
+        return check_columns(polars_frame().columns)
+
+    def polars_stats():
+        df = polars_frame()
+        agg = (
+            df.with_columns(pl.col("level").cast(pl.Int64))
+            .group_by("level")
+            .agg(
+                pl.len().alias("n"),
+                (pl.col("status") == "ok").sum().alias("ok"),
+                pl.col("goal_error").filter(pl.col("status") == "ok").std(ddof=1).alias("std"),
+            )
+            .sort("level")
+        )
+        stats = {
+            int(r["level"]): (int(r["n"]), int(r["ok"]), None if r["std"] is None else float(r["std"]))
+            for r in agg.iter_rows(named=True)
+        }
+        return compare_stats("polars", stats, summary, shots_per_level)
+
+    def polars_lazy():
+        lf = pl.scan_parquet(str(shots / "**" / "*.parquet"), hive_partitioning=True)
+        n = lf.select(pl.len()).collect().item()
+        want = n_levels * shots_per_level
+        return n == want, f"scan_parquet sees {n} rows (expected {want})"
+
+    checks.run("polars columns", polars_columns)
+    checks.run("polars per-level ok count and std(goal_error) vs summary", polars_stats)
+    checks.run("polars scan_parquet row count", polars_lazy)
+
+    print(f"{checks.passed} passed, {checks.failed} failed")
+    return 1 if checks.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
