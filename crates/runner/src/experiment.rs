@@ -6,7 +6,7 @@ use crate::names::{by_name, matrix_by_name, subset_by_name};
 use airgem_core::gem::{hessian, solve_for_target, Geometry, Scaling};
 use airgem_core::goal::ShotConfig;
 use airgem_core::task::{TaskVector, N_TASK};
-use airgem_sampler::NoiseModel;
+use airgem_sampler::{NoiseError, NoiseModel};
 use serde_json::{json, Value};
 
 /// The engine's name and version, recorded with every output.
@@ -83,8 +83,14 @@ impl Experiment {
                 ));
             }
         }
-        let noise = NoiseModel::new(manifest.distribution, sigma_opt, correlation)
-            .map_err(|e| fail("noise")(e.to_string()))?;
+        let noise =
+            NoiseModel::new(manifest.distribution, sigma_opt, correlation).map_err(|e| {
+                let path = match e {
+                    NoiseError::InvalidSigma { .. } | NoiseError::NothingPerturbed => "noise.sigma",
+                    _ => "noise.correlation",
+                };
+                fail(path)(e.to_string())
+            })?;
         let h = hessian(&q_star, &cfg).map_err(|e| {
             fail("q_star")(format!(
                 "the operating point cannot be evaluated: {e} ({})",

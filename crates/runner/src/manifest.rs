@@ -174,6 +174,28 @@ pub struct Manifest {
 /// Default shots per output file.
 pub const DEFAULT_CHUNK: u64 = 2000;
 
+fn require_object(v: &Value, path: &str) -> Result<(), ManifestError> {
+    if v.is_object() {
+        Ok(())
+    } else {
+        Err(err(
+            path,
+            format!("expected a JSON object, found {}", kind(v)),
+        ))
+    }
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
 fn finite(path: &str, v: f64) -> Result<f64, ManifestError> {
     if v.is_finite() {
         Ok(v)
@@ -186,7 +208,7 @@ impl Manifest {
     /// Parse and validate a manifest from JSON text.
     pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let raw: RawManifest = serde_path_to_error::deserialize(de).map_err(|e| {
+        let raw: RawManifest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
             let msg = if inner.contains("did not match any variant of untagged enum RawLevels") {
@@ -207,6 +229,19 @@ impl Manifest {
                 msg,
             )
         })?;
+        de.end()
+            .map_err(|e| err("(root)", format!("unexpected text after the manifest: {e}")))?;
+        // serde's derive also reads structs from JSON arrays: insist on objects.
+        let value: Value = serde_json::from_str(text).map_err(|e| err("(root)", e.to_string()))?;
+        require_object(&value, "(root)")?;
+        for key in ["noise", "q_star", "solve"] {
+            if let Some(v) = value.get(key).filter(|v| !v.is_null()) {
+                require_object(v, key)?;
+            }
+        }
+        if let Some(v) = value.pointer("/noise/sigma") {
+            require_object(v, "noise.sigma")?;
+        }
         Manifest::validate(raw)
     }
 

@@ -127,6 +127,21 @@ pub fn write_atomic(path: &Path, rows: &Rows, metadata: &[(String, String)]) -> 
     result
 }
 
+/// Write a text file atomically (temporary file, fsync, rename); the
+/// temporary file is removed on error.
+pub fn write_text_atomic(path: &Path, text: &str) -> io::Result<()> {
+    let tmp = temp_path(path);
+    let result = (|| {
+        fs::write(&tmp, text)?;
+        File::open(&tmp)?.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
 fn to_io(e: parquet::errors::ParquetError) -> io::Error {
     match e {
         parquet::errors::ParquetError::External(inner) => match inner.downcast::<io::Error>() {
@@ -137,9 +152,10 @@ fn to_io(e: parquet::errors::ParquetError) -> io::Error {
     }
 }
 
-/// Is `path` a complete shot file of this experiment with `rows` rows? Checks
-/// the footer, the row count and the manifest hash in the metadata.
-pub fn is_complete(path: &Path, rows: u64, hash: &str) -> bool {
+/// Is `path` a complete shot file of this experiment holding exactly shots
+/// `shots` in order? Checks the manifest hash in the footer metadata, then
+/// decodes every page (a corrupt data page behind an intact footer fails).
+pub fn is_complete(path: &Path, shots: std::ops::Range<u64>, hash: &str) -> bool {
     let Ok(file) = File::open(path) else {
         return false;
     };
@@ -152,9 +168,21 @@ pub fn is_complete(path: &Path, rows: u64, hash: &str) -> bool {
         .and_then(|kv| kv.iter().find(|k| k.key == "airgem.manifest_hash"))
         .and_then(|k| k.value.as_deref())
         == Some(hash);
-    meta.num_rows() as u64 == rows
-        && hash_ok
-        && builder.schema().fields().len() == schema().fields().len()
+    if !hash_ok
+        || meta.num_rows() as u64 != shots.end - shots.start
+        || builder.schema().fields() != schema().fields()
+    {
+        return false;
+    }
+    match read_rows(path) {
+        Ok(rows) => {
+            rows.shot.iter().copied().eq(shots)
+                && rows.status.iter().all(|s| {
+                    s == "ok" || airgem_core::error::ShotError::STATUSES.contains(&s.as_str())
+                })
+        }
+        Err(_) => false,
+    }
 }
 
 /// An unreadable or foreign shot file.

@@ -256,16 +256,23 @@ pub fn write_parquet(path: &Path, rec: &Record, levels: &[LevelSummary]) -> std:
     cols.push(ocol(&|l| l.dv));
     cols.push(ocol(&|l| l.dvz));
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
-    let tmp = path.with_extension("parquet.tmp");
-    let file = std::fs::File::create(&tmp)?;
-    let props = WriterProperties::builder()
-        .set_created_by(crate::experiment::ENGINE.to_string())
-        .build();
-    let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(std::io::Error::other)?;
-    w.write(&batch).map_err(std::io::Error::other)?;
-    let file = w.into_inner().map_err(std::io::Error::other)?;
-    file.sync_all()?;
-    std::fs::rename(&tmp, path)
+    let tmp = crate::output::temp_path(path);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp)?;
+        let props = WriterProperties::builder()
+            .set_created_by(crate::experiment::ENGINE.to_string())
+            .build();
+        let mut w =
+            ArrowWriter::try_new(file, schema, Some(props)).map_err(std::io::Error::other)?;
+        w.write(&batch).map_err(std::io::Error::other)?;
+        let file = w.into_inner().map_err(std::io::Error::other)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 fn opt(v: Option<f64>) -> String {

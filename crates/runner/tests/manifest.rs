@@ -256,9 +256,6 @@ fn bad_correlation_matrices_are_rejected() {
 }
 
 #[test]
-#[ignore = "BUG: Experiment::prepare reports the noise model's correlation errors (symmetry, \
-            definiteness, dimension, diagonal, uniform01) under field 'noise' instead of \
-            'noise.correlation' (only the square-matrix check says 'noise.correlation')"]
 fn bad_correlation_matrices_name_noise_correlation() {
     for (what, text) in correlation_cases() {
         let (_, err, _) = run_text(&text);
@@ -270,9 +267,6 @@ fn bad_correlation_matrices_name_noise_correlation() {
 }
 
 #[test]
-#[ignore = "BUG: Manifest::parse ignores trailing characters after the JSON object \
-            (serde_json::Deserializer::end() is never called), so '{...} x' or two \
-            concatenated objects are accepted (the first one is run)"]
 fn trailing_characters_after_the_manifest_are_rejected() {
     let text = format!("{} x", base());
     assert!(Manifest::parse(&text).is_err(), "accepted {text}");
@@ -282,9 +276,6 @@ fn trailing_characters_after_the_manifest_are_rejected() {
 }
 
 #[test]
-#[ignore = "BUG: serde's derived Deserialize also accepts structs as JSON arrays, so a \
-            positional manifest ['t', null, ..., ['gaussian', {'kO': 1e-4}, false, null], \
-            [1], 10, 1, ...] is accepted and run"]
 fn a_manifest_must_be_an_object() {
     let positional = r#"["t", null, null, null, null, null, ["gaussian", {"kO": 1e-4}, false, null], [1], 10, 1, null, null, null, null, null]"#;
     assert!(

@@ -449,7 +449,7 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     let hash = hash_of(&manifest);
     for rel in parts(&out).keys() {
         assert!(
-            is_complete(&out.join(rel), 2000, &hash),
+            is_complete(&out.join(rel), chunk_range(rel, 2000, 200_000), &hash),
             "{rel} is incomplete after the kill"
         );
     }
@@ -539,9 +539,6 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
 }
 
 #[test]
-#[ignore = "BUG: resume trusts a part file whose footer is intact: output::is_complete reads only \
-            the footer, so a file with corrupted data pages is kept ('already complete'), and the \
-            run exits 0 with a summary missing its rows"]
 fn a_part_file_with_corrupt_data_pages_is_redone() {
     let tmp = TempDir::new().unwrap();
     let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
@@ -653,10 +650,6 @@ fn a_held_lock_refuses_with_exit_1_and_a_stale_one_is_taken_over() {
 }
 
 #[test]
-#[ignore = "BUG: a folder holding only airgem's own leftovers (a stale .lock, .manifest.json.tmp) \
-            from a run killed or out of space before manifest.json was written is refused with \
-            exit 2 'not empty and holds no manifest.json' (run::check_out runs before the lock \
-            and counts dot-files)"]
 fn a_folder_with_only_a_stale_lock_is_resumed() {
     let tmp = TempDir::new().unwrap();
     let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
@@ -849,7 +842,10 @@ fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
     assert!(present.len() < 40);
     for rel in present.keys() {
         let p = out.join(rel);
-        assert!(is_complete(&p, 250, &hash), "{rel} is not a complete chunk");
+        assert!(
+            is_complete(&p, chunk_range(rel, 250, u64::MAX), &hash),
+            "{rel} is not a complete chunk"
+        );
         assert_eq!(read_rows(&p).unwrap().len(), 250, "{rel}");
     }
     assert!(!out.join(".lock").exists(), "the failed run left its lock");
@@ -874,9 +870,6 @@ fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
 }
 
 #[test]
-#[ignore = "BUG: ENOSPC while writing manifest.json leaves OUT/.manifest.json.tmp \
-            (run::write_text_atomic does not remove it on error), and the folder is then \
-            refused forever with exit 2 'not empty and holds no manifest.json'"]
 fn no_room_even_for_manifest_json_fails_cleanly_and_resumes() {
     let tmp = TempDir::new().unwrap();
     let mnt = tmp.path().join("mnt");
@@ -1152,4 +1145,16 @@ fn summary_statistics_match_the_rows_on_disk() {
     let embedded = Manifest::parse(&kv["airgem.manifest"]).unwrap();
     assert_eq!(embedded.hash(), hash_of(&manifest));
     assert_eq!(rec["derived"]["chunks_per_level"], json!(3));
+}
+
+/// Shot range of the part file `level=<i>/part-<k>.parquet` for a chunk size
+/// and shots per level.
+fn chunk_range(rel: &str, chunk: u64, shots: u64) -> std::ops::Range<u64> {
+    let k: u64 = rel
+        .rsplit("part-")
+        .next()
+        .and_then(|s| s.strip_suffix(".parquet"))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("not a part file: {rel}"));
+    k * chunk..((k + 1) * chunk).min(shots)
 }

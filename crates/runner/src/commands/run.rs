@@ -2,9 +2,9 @@
 
 use crate::error::CliError;
 use crate::experiment::{Experiment, ENGINE};
-use crate::lock::{Lock, LockError};
+use crate::lock::Lock;
 use crate::manifest::Manifest;
-use crate::output::{is_complete, part_path, temp_path, write_atomic};
+use crate::output::{is_complete, part_path, write_atomic, write_text_atomic};
 use crate::progress::Progress;
 use crate::shots::compute;
 use clap::Args;
@@ -100,10 +100,15 @@ fn check_out(out: &Path, exp: &Experiment) -> Result<(), CliError> {
             out.display()
         )));
     }
+    // airgem's own leftovers (a stale lock, an interrupted temporary file)
+    // do not make a folder someone else's.
     let empty = fs::read_dir(out)
         .map_err(|e| CliError::runtime(format!("cannot list {}: {e}", out.display())))?
-        .next()
-        .is_none();
+        .flatten()
+        .all(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name == ".lock" || (name.starts_with('.') && name.ends_with(".tmp"))
+        });
     if empty {
         return Ok(());
     }
@@ -145,13 +150,6 @@ fn check_out(out: &Path, exp: &Experiment) -> Result<(), CliError> {
     Ok(())
 }
 
-fn write_text_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = temp_path(path);
-    fs::write(&tmp, text)?;
-    fs::File::open(&tmp)?.sync_all()?;
-    fs::rename(&tmp, path)
-}
-
 /// Run an experiment into `out`: only missing or unreadable chunks of the
 /// selected shard are computed; the summary is rebuilt from disk at the end.
 pub fn execute(
@@ -165,14 +163,15 @@ pub fn execute(
     check_out(out, exp)?;
     fs::create_dir_all(out)
         .map_err(|e| CliError::runtime(format!("cannot create {}: {e}", out.display())))?;
-    let _lock = Lock::acquire(out).map_err(|e| match e {
-        LockError::Held { .. } => CliError::runtime(e.to_string()),
-        other => CliError::runtime(other.to_string()),
-    })?;
+    let _lock = Lock::acquire(out).map_err(|e| CliError::runtime(e.to_string()))?;
+    // Re-check under the lock: another run may have claimed the folder
+    // between the first check and taking the lock.
+    check_out(out, exp)?;
     let rec_text = serde_json::to_string_pretty(&exp.record())
         .map_err(|e| CliError::runtime(e.to_string()))?
         + "\n";
     let rec_path = out.join("manifest.json");
+    let _ = fs::remove_file(crate::output::temp_path(&rec_path));
     if fs::read_to_string(&rec_path).ok().as_deref() != Some(rec_text.as_str()) {
         write_text_atomic(&rec_path, &rec_text)
             .map_err(|e| CliError::runtime(format!("cannot write {}: {e}", rec_path.display())))?;
@@ -202,7 +201,7 @@ pub fn execute(
             }
             let start = k * m.chunk;
             let end = ((k + 1) * m.chunk).min(m.shots);
-            if is_complete(&part_path(&shots_dir, level, k), end - start, &exp.hash) {
+            if is_complete(&part_path(&shots_dir, level, k), start..end, &exp.hash) {
                 skipped += 1;
             } else {
                 pending.push(Chunk {
@@ -235,7 +234,19 @@ pub fn execute(
         })
     })?;
     progress.finish();
-    crate::commands::summarize::summarize(out, true)?;
+    let levels = crate::commands::summarize::summarize(out, true)?;
+    if shard.is_none() {
+        let missing: u64 = levels
+            .iter()
+            .map(|l| l.shots.saturating_sub(l.present))
+            .sum();
+        if missing > 0 {
+            return Err(CliError::runtime(format!(
+                "{missing} shots are still missing from {} after the run (files changed underneath it?); rerun to redo them",
+                out.display()
+            )));
+        }
+    }
     Ok(RunReport {
         out: out.to_path_buf(),
         written: pending.len(),
@@ -269,7 +280,13 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         return Err(CliError::input("--threads must be >= 1"));
     }
     let manifest = load_manifest(a.manifest.as_deref())?;
-    let exp = Experiment::prepare(manifest).map_err(|e| CliError::input(e.to_string()))?;
+    let where_ = a
+        .manifest
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "embedded sweep.json".into());
+    let exp =
+        Experiment::prepare(manifest).map_err(|e| CliError::input(format!("{where_}: {e}")))?;
     let out = a
         .out
         .clone()

@@ -23,7 +23,7 @@ pub fn summarize(out: &Path, quiet: bool) -> Result<Vec<LevelSummary>, CliError>
             if !path.exists() {
                 continue;
             }
-            let expected = ((k + 1) * rec.chunk).min(rec.shots_per_level) - k * rec.chunk;
+            let expected = k * rec.chunk..((k + 1) * rec.chunk).min(rec.shots_per_level);
             if !is_complete(&path, expected, &rec.hash) {
                 if !quiet {
                     eprintln!(
