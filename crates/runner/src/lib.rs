@@ -13,5 +13,6 @@ pub mod names;
 pub mod output;
 pub mod progress;
 pub mod record;
+pub mod report;
 pub mod shots;
 pub mod summary;

@@ -1,0 +1,313 @@
+//! Figures 2 and 3: the arm's deterministic motion at q*, re-simulated from
+//! the manifest's model (the only thing the report computes anew).
+
+use super::plot::*;
+use super::util::{min_max, pad, tick};
+use airgem_core::goal::{shoot, ShotConfig};
+use airgem_core::model::ModelKind;
+use airgem_core::task::TaskVector;
+use airgem_core::trajectory::{trajectory, Sample};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Figure 2's time span, s.
+pub(crate) const FIG2_T_END: f64 = 3.0;
+/// Figure 2's sampling interval, s.
+pub(crate) const FIG2_DT: f64 = 1e-3;
+/// Figure 3's path length, in multiples of the strike time.
+pub(crate) const FIG3_STRIKE_FACTOR: f64 = 1.5;
+/// Figure 3's sampling interval, s.
+pub(crate) const FIG3_DT: f64 = 5e-4;
+
+/// Figure 2: th1(t), th2(t) from Table 1's initial state.
+pub(crate) struct AnglesFigure {
+    pub model: ModelKind,
+    pub samples: Result<Vec<Sample>, String>,
+    /// Rest angles thO0 and thO0 + thA0, rad.
+    pub rest: (f64, f64),
+}
+
+/// Figure 3: the mallet's path before and after the -beta rotation.
+pub(crate) struct PathFigure {
+    pub model: ModelKind,
+    pub r_p: f64,
+    /// Strike time and beta, or why the shot failed.
+    pub strike: Result<(f64, f64), String>,
+    pub t_end: f64,
+    pub unrotated: Result<Vec<Sample>, String>,
+    pub rotated: Result<Vec<Sample>, String>,
+}
+
+/// Simulate what Figures 2 and 3 need.
+pub(crate) fn prepare(model: ModelKind, q: &TaskVector) -> (AnglesFigure, PathFigure) {
+    let cfg = ShotConfig::for_model(model);
+    let samples = trajectory(q, &cfg, FIG2_T_END, FIG2_DT, false).map_err(|e| e.to_string());
+    let fig2 = AnglesFigure {
+        model,
+        samples,
+        rest: (q.theta_o0(), q.theta_o0() + q.theta_a0()),
+    };
+    let strike = shoot(q, &cfg)
+        .map(|s| (s.strike_time, s.beta))
+        .map_err(|e| e.to_string());
+    let t_end = match &strike {
+        Ok((t, _)) if t.is_finite() && *t > 0.0 => FIG3_STRIKE_FACTOR * t,
+        _ => FIG2_T_END,
+    };
+    let unrotated = trajectory(q, &cfg, t_end, FIG3_DT, false).map_err(|e| e.to_string());
+    let rotated = match &strike {
+        Ok(_) => trajectory(q, &cfg, t_end, FIG3_DT, true).map_err(|e| e.to_string()),
+        Err(e) => Err(format!("no strike to rotate to: {e}")),
+    };
+    let fig3 = PathFigure {
+        model,
+        r_p: q.y_p0(),
+        strike,
+        t_end,
+        unrotated,
+        rotated,
+    };
+    (fig2, fig3)
+}
+
+impl Figure for AnglesFigure {
+    fn name(&self) -> &'static str {
+        "fig2_angles"
+    }
+    fn size(&self) -> (u32, u32) {
+        (900, 600)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE)?;
+        let title = format!(
+            "Joint angles from Table 1's initial state to rest ({} model)",
+            self.model
+        );
+        let samples = match &self.samples {
+            Ok(s) if !s.is_empty() => s,
+            Ok(_) => return message_panel(root, &title, &["no samples".to_string()]),
+            Err(e) => {
+                return message_panel(
+                    root,
+                    &title,
+                    &[
+                        "the trajectory could not be computed:".to_string(),
+                        e.clone(),
+                    ],
+                )
+            }
+        };
+        let (ylo, yhi) = min_max(
+            samples
+                .iter()
+                .flat_map(|s| [s.state[0], s.state[2]])
+                .chain([self.rest.0, self.rest.1]),
+        )
+        .unwrap_or((-1.0, 1.0));
+        let (ylo, yhi) = pad(ylo, yhi, 0.06, 0.1);
+        let t_end = samples.last().map_or(FIG2_T_END, |s| s.t).max(1e-9);
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (FONT, CAPTION))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..t_end, ylo..yhi)?;
+        chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.035))
+            .bold_line_style(BLACK.mix(0.14))
+            .x_desc("time t [s]")
+            .y_desc("absolute link angle [rad], clockwise from +y")
+            .axis_desc_style((FONT, AXIS_DESC))
+            .label_style((FONT, TICKS))
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
+            .draw()?;
+        let specs = [
+            (0usize, C_BLUE, "θ₁(t), upper arm"),
+            (2usize, C_RED, "θ₂(t), forearm"),
+        ];
+        for (k, color, label) in specs {
+            chart
+                .draw_series(LineSeries::new(
+                    samples.iter().map(|s| (s.t, s.state[k])),
+                    color.stroke_width(2),
+                ))?
+                .label(label)
+                .legend(line_swatch(color, 2));
+        }
+        let rests = [
+            (
+                self.rest.0,
+                C_BLUE,
+                format!("rest θ_O0 = {} rad", tick(self.rest.0)),
+            ),
+            (
+                self.rest.1,
+                C_RED,
+                format!("rest θ_O0 + θ_A0 = {} rad", tick(self.rest.1)),
+            ),
+        ];
+        for (v, color, label) in rests {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(0.0, v), (t_end, v)],
+                    10,
+                    6,
+                    color.mix(0.8).stroke_width(2),
+                ))?
+                .label(label)
+                .legend(dashed_swatch(color, 2));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::MiddleRight)
+            .label_font((FONT, LEGEND))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.5))
+            .draw()?;
+        Ok(())
+    }
+}
+
+impl PathFigure {
+    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, rotated: bool) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        let beta = self.strike.as_ref().ok().map(|s| s.1);
+        let title = match (rotated, beta) {
+            (false, Some(b)) => format!("before rotation (strike at β = {:.2}°)", b.to_degrees()),
+            (false, None) => "before rotation".to_string(),
+            (true, Some(b)) => format!("after the −β rotation (β = {:.2}°)", b.to_degrees()),
+            (true, None) => "after the −β rotation".to_string(),
+        };
+        let samples = match if rotated {
+            &self.rotated
+        } else {
+            &self.unrotated
+        } {
+            Ok(s) if !s.is_empty() => s,
+            Ok(_) => return message_panel(area, &title, &["no samples".to_string()]),
+            Err(e) => {
+                return message_panel(area, &title, &["not available:".to_string(), e.clone()])
+            }
+        };
+        let r = self.r_p;
+        let strike_pt = beta.map(|b| {
+            if rotated {
+                (0.0, r)
+            } else {
+                (r * b.sin(), r * b.cos())
+            }
+        });
+        let xs = samples.iter().map(|s| s.mallet[0]).chain([-r, r, 0.0]);
+        let ys = samples.iter().map(|s| s.mallet[1]).chain([-r, r, 0.0]);
+        let (x0, x1) = min_max(xs).unwrap_or((-1.0, 1.0));
+        let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
+        // Room below the circle for the legend.
+        let y0 = y0 - 0.38 * (y1 - y0);
+        let (w, h) = area.dim_in_pixel();
+        let (margin, xl, yl, cap) = (12u32, 45u32, 60u32, CAPTION + 18);
+        let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
+        let ph = (h.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
+        let ((x0, x1), (y0, y1)) =
+            equal_aspect(pad(x0, x1, 0.08, 0.1), pad(y0, y1, 0.08, 0.1), pw, ph);
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, (FONT, CAPTION - 2))
+            .margin(margin)
+            .x_label_area_size(xl)
+            .y_label_area_size(yl)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.035))
+            .bold_line_style(BLACK.mix(0.14))
+            .x_desc("x_B [m]")
+            .y_desc("y_B [m]")
+            .axis_desc_style((FONT, AXIS_DESC))
+            .label_style((FONT, TICKS))
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
+            .draw()?;
+        if rotated {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(0.0, y0), (0.0, y1)],
+                    C_GREY.mix(0.5).stroke_width(1),
+                ))?
+                .label("line of impact (y-axis)")
+                .legend(line_swatch(C_GREY, 1));
+        }
+        let circle: Vec<(f64, f64)> = (0..=360)
+            .map(|k| {
+                let a = (k as f64).to_radians();
+                (r * a.sin(), r * a.cos())
+            })
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(circle, 6, 4, C_GREY.stroke_width(2)))?
+            .label(format!("|r_B| = r_P = y_P0 = {} m", tick(r)))
+            .legend(dashed_swatch(C_GREY, 2));
+        chart
+            .draw_series(LineSeries::new(
+                samples.iter().map(|s| (s.mallet[0], s.mallet[1])),
+                C_BLUE.stroke_width(2),
+            ))?
+            .label(format!("mallet path B(t), 0 to {} s", tick(self.t_end)))
+            .legend(line_swatch(C_BLUE, 2));
+        chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((0.0, 0.0))
+                + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
+        ))?;
+        chart
+            .draw_series(std::iter::once(Circle::new((0.0, r), 7, BLACK.filled())))?
+            .label(format!("puck at (0, y_P0) = (0, {}) m", tick(r)))
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
+        if let (Some(p), Ok((t, _))) = (strike_pt, &self.strike) {
+            chart
+                .draw_series(std::iter::once(Cross::new(p, 9, C_RED.stroke_width(3))))?
+                .label(format!("strike point (t = {} s)", tick(*t)))
+                .legend(|(x, y)| Cross::new((x + 10, y), 6, C_RED.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font((FONT, LEGEND))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.5))
+            .draw()?;
+        Ok(())
+    }
+}
+
+impl Figure for PathFigure {
+    fn name(&self) -> &'static str {
+        "fig3_mallet_path"
+    }
+    fn size(&self) -> (u32, u32) {
+        (1200, 620)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE)?;
+        let root = root.titled(
+            &format!(
+                "Mallet path at q* and the puck circle ({} model)",
+                self.model
+            ),
+            (FONT, CAPTION + 2),
+        )?;
+        let (w, _) = root.dim_in_pixel();
+        let (left, right) = root.split_horizontally(w / 2);
+        self.panel(&left, false)?;
+        self.panel(&right, true)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,1049 @@
+//! Figures and a one-page report from a results directory `OUT`
+//! (`docs/output-format.md`).
+//!
+//! [`report`] reads `OUT/manifest.json`, the shot files of one level and
+//! `OUT/summary.parquet`, draws the thesis's Figures 2-6 and, for runs with
+//! two or more levels, four sweep plots into `OUT/figures/` (each as PNG and
+//! SVG with the same basename), and writes `OUT/report.md` and
+//! `OUT/report.html` (the HTML embeds the SVGs inline, so it works offline).
+//!
+//! The report depends on OUT's content alone: Figures 2-3 re-simulate the
+//! deterministic motion at q* with the manifest's model; everything else is
+//! read. There are no timestamps or absolute paths in the output, shot files
+//! are read in (level, part) order and rows sorted by shot index, so the same
+//! content gives byte-identical `report.md`, `report.html` and SVGs, however
+//! the run was sharded or resumed.
+//!
+//! PNG text uses DejaVu Sans, bundled from `assets/fonts/` (license in
+//! `assets/fonts/LICENSE-DejaVu.txt`), so no system font library is needed.
+
+mod data;
+mod document;
+mod error;
+mod fig_arm;
+mod fig_gem;
+mod fig_sweep;
+mod plot;
+mod util;
+
+pub use error::ReportError;
+
+use airgem_core::task::{Component, N_TASK};
+use data::{RunInfo, ShotRow, SummaryRow};
+use document::{Block, DocFigure};
+use fig_gem::{dev, symbol, DensityPanel, GemView};
+use fig_sweep::{Look, SweepFigure, SweepSeries};
+use plot::{render, Figure};
+use std::path::{Path, PathBuf};
+use util::{fmt_g, fmt_opt, mean_std};
+
+/// The fixed 3-D camera of Figures 4 and 5 (plotters' projection
+/// parameters: rotations in rad about the horizontal and vertical screen
+/// axes, and the zoom factor).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Tilt of the view, rad.
+    pub pitch: f64,
+    /// Turn of the view about the vertical axis, rad.
+    pub yaw: f64,
+    /// Zoom factor (1 = the whole drawing area).
+    pub scale: f64,
+}
+
+/// The camera used for the 3-D views: pitch 0.35 rad, yaw 0.6 rad, scale 0.85.
+pub const CAMERA: Camera = Camera {
+    pitch: 0.35,
+    yaw: 0.6,
+    scale: 0.85,
+};
+
+/// Options of [`report_with`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ReportOptions {
+    /// Level index for Figures 4-6; `None` means [`default_level`].
+    pub level: Option<usize>,
+}
+
+/// One figure written by the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FigureFile {
+    /// Basename of both files (e.g. `fig2_angles`).
+    pub name: String,
+    /// The thesis figure it corresponds to (e.g. `Figure 2`), if any.
+    pub thesis: Option<String>,
+    /// What the figure shows, one line.
+    pub title: String,
+    /// Width in pixels (PNG) and SVG user units.
+    pub width: u32,
+    /// Height in pixels (PNG) and SVG user units.
+    pub height: u32,
+    /// `OUT/figures/<name>.png`.
+    pub png: PathBuf,
+    /// `OUT/figures/<name>.svg`.
+    pub svg: PathBuf,
+    /// What could not be drawn or is worth knowing (also in the report).
+    pub notes: Vec<String>,
+}
+
+/// What [`report`] produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The level shown in Figures 4-6.
+    pub level: usize,
+    /// Number of levels of the run.
+    pub levels: usize,
+    /// The figures written, in report order.
+    pub figures: Vec<FigureFile>,
+    /// Figures not drawn, with the reason (e.g. sweep plots of a one-level run).
+    pub skipped: Vec<String>,
+    /// `OUT/report.md`.
+    pub markdown: PathBuf,
+    /// `OUT/report.html`.
+    pub html: PathBuf,
+}
+
+/// Basenames of the sweep plots (drawn only for runs with >= 2 levels).
+pub const SWEEP_FIGURES: [&str; 4] = [
+    "sweep_goal_std",
+    "sweep_normal_tangent",
+    "sweep_dv",
+    "sweep_failures",
+];
+
+/// Basenames of the thesis figures, always drawn.
+pub const THESIS_FIGURES: [&str; 5] = [
+    "fig2_angles",
+    "fig3_mallet_path",
+    "fig4_gem_plane",
+    "fig5_shots",
+    "fig6_histograms",
+];
+
+/// The level Figures 4-6 show by default: the median level, (n - 1) / 2 for
+/// n levels (level 0 for a single-level run).
+pub fn default_level(levels: usize) -> usize {
+    levels.saturating_sub(1) / 2
+}
+
+/// Draw every figure and write the report for results directory `out`,
+/// showing the default level ([`default_level`]) in Figures 4-6.
+pub fn report(out: &Path) -> Result<Report, ReportError> {
+    report_with(out, &ReportOptions::default())
+}
+
+fn component_description(c: Component) -> &'static str {
+    match c {
+        Component::KappaO => "shoulder stiffness",
+        Component::CO => "shoulder damping",
+        Component::KappaA => "elbow stiffness",
+        Component::CA => "elbow damping",
+        Component::ThetaO0 => "shoulder rest angle",
+        Component::ThetaA0 => "elbow rest angle",
+        Component::YP0 => "initial puck position",
+    }
+}
+
+/// Linear-prediction std and predicted mean shift of the goal at one level.
+struct LevelPrediction {
+    linear_std: Option<f64>,
+    mean_shift: Option<f64>,
+}
+
+fn predict(run: &RunInfo, row: Option<&SummaryRow>, noise: f64) -> LevelPrediction {
+    let mut p = LevelPrediction {
+        linear_std: row.and_then(|r| r.linear_std),
+        mean_shift: row.and_then(|r| r.second_order_mean_shift),
+    };
+    // Without summary.parquet, recompute the delta-method moments from the
+    // manifest: Sigma = m^2 C, mu = m offset.
+    if let (None, Some(cov)) = (p.linear_std, &run.covariance) {
+        let g = &run.gradient;
+        let mut v = 0.0;
+        for i in 0..N_TASK {
+            for j in 0..N_TASK {
+                v += g[i] * cov[i][j] * g[j];
+            }
+        }
+        p.linear_std = Some(noise.abs() * v.max(0.0).sqrt());
+    }
+    if p.mean_shift.is_none() {
+        let mu: [f64; N_TASK] = run
+            .mean_offset
+            .map_or([0.0; N_TASK], |o| o.map(|x| noise * x));
+        let mut shift: f64 = (0..N_TASK).map(|i| run.gradient[i] * mu[i]).sum();
+        if let (Some(h), Some(cov)) = (&run.hessian, &run.covariance) {
+            for i in 0..N_TASK {
+                for j in 0..N_TASK {
+                    shift += 0.5 * h[i][j] * (noise * noise * cov[j][i] + mu[i] * mu[j]);
+                }
+            }
+            p.mean_shift = Some(shift);
+        } else if run.hessian.is_none() && run.mean_offset.is_some() {
+            p.mean_shift = Some(shift);
+        }
+    }
+    p
+}
+
+struct Built {
+    file: FigureFile,
+    doc: DocFigure,
+}
+
+fn build<F: Figure>(
+    fig: &F,
+    dir: &Path,
+    thesis: Option<&str>,
+    title: String,
+    paragraph: String,
+    notes: Vec<String>,
+) -> Result<Built, ReportError> {
+    let r = render(fig, dir)?;
+    let heading = match thesis {
+        Some(t) => format!("{title} (`{}`, thesis {t})", fig.name()),
+        None => format!("{title} (`{}`)", fig.name()),
+    };
+    Ok(Built {
+        file: FigureFile {
+            name: fig.name().to_string(),
+            thesis: thesis.map(str::to_string),
+            title: title.clone(),
+            width: r.size.0,
+            height: r.size.1,
+            png: r.png,
+            svg: r.svg_path,
+            notes: notes.clone(),
+        },
+        doc: DocFigure {
+            heading,
+            name: fig.name().to_string(),
+            alt: title,
+            paragraph,
+            notes,
+            svg: r.svg,
+        },
+    })
+}
+
+/// [`report`] with options (which level Figures 4-6 show).
+pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
+    if !out.is_dir() {
+        return Err(ReportError::NotADirectory {
+            path: out.to_path_buf(),
+        });
+    }
+    let run = data::read_manifest(out)?;
+    let summary = data::read_summary(out)?;
+    plot::ensure_font()?;
+    let n_levels = run.levels.len();
+    if n_levels == 0 {
+        return Err(ReportError::ManifestField {
+            field: "derived.levels".to_string(),
+            reason: "is empty: the run has no noise level".to_string(),
+        });
+    }
+    let level = opts.level.unwrap_or_else(|| default_level(n_levels));
+    if level >= n_levels {
+        return Err(ReportError::NoSuchLevel {
+            level,
+            count: n_levels,
+        });
+    }
+    let noise = run.levels[level];
+    let shots = data::read_level_shots(out, level)?;
+    let row = summary
+        .as_ref()
+        .and_then(|s| s.iter().find(|r| r.level == level as u64));
+    let prediction = predict(&run, row, noise);
+
+    let fig_dir = out.join("figures");
+    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
+        path: fig_dir.clone(),
+        source,
+    })?;
+
+    let mut built = Vec::new();
+    let mut skipped = Vec::new();
+    let level_label = format!("level {level} (noise ×{})", fmt_g(noise, 4));
+    let q = run.q_star;
+
+    // Figures 2 and 3.
+    let (f2, f3) = fig_arm::prepare(run.model, &q);
+    let mut notes = Vec::new();
+    if let Err(e) = &f2.samples {
+        notes.push(format!("the trajectory could not be computed: {e}"));
+    }
+    let final_angles = f2
+        .samples
+        .as_ref()
+        .ok()
+        .and_then(|s| s.last())
+        .map(|s| (s.state[0], s.state[2]));
+    let p2 = format!(
+        "The link angles θ₁(t) (upper arm) and θ₂(t) (forearm), absolute and clockwise from +y, from Table 1's initial state \
+(θ₁ = π/2, θ₂ = −π/2, at rest) over 0–{t} s sampled every {dt} ms, with the {model} model and the stiffness and damping of q* \
+(κ_O = {ko}, c_O = {co}, κ_A = {ka}, c_A = {ca}). The dashed lines are the rest angles θ_O0 = {r1} rad and θ_O0 + θ_A0 = {r2} rad \
+the arm must settle to (eqs 15-16); {end} Corresponds to thesis Figure 2. No puck or strike is involved.",
+        t = fmt_g(fig_arm::FIG2_T_END, 3),
+        dt = fmt_g(fig_arm::FIG2_DT * 1e3, 3),
+        model = run.model,
+        ko = fmt_g(q.kappa_o(), 6),
+        co = fmt_g(q.c_o(), 6),
+        ka = fmt_g(q.kappa_a(), 6),
+        ca = fmt_g(q.c_a(), 6),
+        r1 = fmt_g(f2.rest.0, 5),
+        r2 = fmt_g(f2.rest.1, 5),
+        end = match final_angles {
+            Some((a, b)) => format!(
+                "at t = {} s the angles are θ₁ = {} rad and θ₂ = {} rad.",
+                fmt_g(fig_arm::FIG2_T_END, 3),
+                fmt_g(a, 5),
+                fmt_g(b, 5)
+            ),
+            None => "the motion could not be computed (see the note).".to_string(),
+        }
+    );
+    built.push(build(
+        &f2,
+        &fig_dir,
+        Some("Figure 2"),
+        "Joint angles settling to the rest angles".to_string(),
+        p2,
+        notes,
+    )?);
+
+    let mut notes = Vec::new();
+    if let Err(e) = &f3.strike {
+        notes.push(format!(
+            "the shot at q* failed, so there is no strike point and no rotated path: {e}"
+        ));
+    }
+    if let Err(e) = &f3.unrotated {
+        notes.push(format!("the unrotated path could not be computed: {e}"));
+    }
+    let p3 = match &f3.strike {
+        Ok((t, beta)) => format!(
+            "Left: the path of the mallet B from Table 1's initial state with q* ({model} model), 0 to {te} s (1.5 × the strike time), \
+and the circle |r_B| = r_P = y_P0 = {rp} m; the mallet first reaches that circle at t = {t} s, at the angle β = {b} rad ({bd}°) clockwise \
+from +y (cross), so it misses the puck at (0, y_P0). Right: the same motion after rotating the initial angles and θ_O0 by −β (eq 18, \
+with θ_A0 left unrotated as in Appendix B): the path now strikes the puck with the y-axis as the line of impact. Corresponds to thesis \
+Figure 3 (which used a puck at 1.2 m; here the puck is at q*'s y_P0).",
+            model = run.model,
+            te = fmt_g(f3.t_end, 4),
+            rp = fmt_g(f3.r_p, 5),
+            t = fmt_g(*t, 5),
+            b = fmt_g(*beta, 5),
+            bd = fmt_g(beta.to_degrees(), 4),
+        ),
+        Err(_) => format!(
+            "The path of the mallet B from Table 1's initial state with q* ({} model) and the circle |r_B| = r_P = y_P0 = {} m. \
+The shot at q* did not strike (see the note), so the −β rotation of thesis Figure 3 cannot be shown.",
+            run.model,
+            fmt_g(f3.r_p, 5)
+        ),
+    };
+    built.push(build(
+        &f3,
+        &fig_dir,
+        Some("Figure 3"),
+        "Mallet path before and after the −β rotation".to_string(),
+        p3,
+        notes,
+    )?);
+
+    // Figures 4-6.
+    let ko = Component::KappaO.index();
+    let ka = Component::KappaA.index();
+    let yp = Component::YP0.index();
+    let half = |i: usize| {
+        let s = run.sigma[i] * noise;
+        if s.is_finite() && s != 0.0 {
+            fig_gem::MESH_SIGMAS * s.abs()
+        } else {
+            fig_gem::ZERO_SIGMA_HALF_WIDTH
+        }
+    };
+    let view = GemView {
+        g: [run.gradient[ko], run.gradient[ka], run.gradient[yp]],
+        q0: [q.0[ko], q.0[ka], q.0[yp]],
+        half: [half(ko), half(ka)],
+    };
+    let mut gem_notes = Vec::new();
+    if !view.plane_ok() {
+        gem_notes.push(format!(
+            "df/dy_P0 = {} at q*: the tangent plane cannot be solved for y_P0 and is not drawn",
+            fmt_g(view.g[2], 6)
+        ));
+    }
+    for (i, c) in [(ko, Component::KappaO), (ka, Component::KappaA)] {
+        if !(run.sigma[i] * noise != 0.0 && (run.sigma[i] * noise).is_finite()) {
+            gem_notes.push(format!(
+                "{} is not perturbed at this level: the mesh spans ±{} {} in that direction",
+                symbol(c),
+                fmt_g(fig_gem::ZERO_SIGMA_HALF_WIDTH, 3),
+                c.unit()
+            ));
+        }
+    }
+    let plane_text = format!(
+        "Δy_P0 = −(∂f/∂κ_O Δκ_O + ∂f/∂κ_A Δκ_A) / (∂f/∂y_P0) with ∂f/∂κ_O = {}, ∂f/∂κ_A = {}, ∂f/∂y_P0 = {} (SI, from `derived.gradient`)",
+        fmt_g(view.g[0], 6),
+        fmt_g(view.g[1], 6),
+        fmt_g(view.g[2], 6)
+    );
+    let camera_text = format!(
+        "pitch = {} rad, yaw = {} rad, scale = {}",
+        CAMERA.pitch, CAMERA.yaw, CAMERA.scale
+    );
+    let f4 = fig_gem::PlaneFigure {
+        view: view.clone(),
+        level_label: level_label.clone(),
+    };
+    let p4 = format!(
+        "The tangent plane of the goal-equivalent manifold at q* in the 3-D task space (κ_O, κ_A, y_P0), the other four components \
+held at q*: {plane_text}. This is the thesis's eq (29) with its missing minus sign restored (seed notes §3), so the plane is tilted the \
+opposite way to the thesis's Figure 4. Axes are deviations from q* (κ_O* = {k0}, κ_A* = {k1} N m/rad, y_P0* = {y0} m; q* is the red \
+dot at the origin), in SI units with the power of ten shown in each axis label; the mesh spans ±3σ of {level_label} in κ_O and κ_A (±{z} \
+where σ is zero). Every point of the plane gives f(q) = f(q*) to first order. Fixed camera: {camera_text}. Corresponds to thesis Figure 4.",
+        k0 = fmt_g(view.q0[0], 6),
+        k1 = fmt_g(view.q0[1], 6),
+        y0 = fmt_g(view.q0[2], 6),
+        z = fmt_g(fig_gem::ZERO_SIGMA_HALF_WIDTH, 3),
+    );
+    built.push(build(
+        &f4,
+        &fig_dir,
+        Some("Figure 4"),
+        "GEM tangent plane at q* (sign corrected)".to_string(),
+        p4,
+        gem_notes.clone(),
+    )?);
+
+    let finite_q = |r: &ShotRow| r.q.iter().all(|v| v.is_finite());
+    let to_dev = |r: &ShotRow| {
+        (
+            dev(&r.q, &q.0, Component::KappaO),
+            dev(&r.q, &q.0, Component::YP0),
+            dev(&r.q, &q.0, Component::KappaA),
+        )
+    };
+    let ok_rows: Vec<&ShotRow> = shots.iter().filter(|r| r.ok_y().is_some()).collect();
+    let failed_rows: Vec<&ShotRow> = shots.iter().filter(|r| r.ok_y().is_none()).collect();
+    let y_ok: Vec<f64> = ok_rows.iter().filter_map(|r| r.ok_y()).collect();
+    let (y_mean, y_std) = mean_std(&y_ok);
+    let f5 = fig_gem::ShotsFigure {
+        view: view.clone(),
+        level_label: level_label.clone(),
+        ok: ok_rows
+            .iter()
+            .copied()
+            .filter(|r| finite_q(r))
+            .map(to_dev)
+            .collect(),
+        failed: failed_rows
+            .iter()
+            .copied()
+            .filter(|r| finite_q(r))
+            .map(to_dev)
+            .collect(),
+        strip: ok_rows
+            .iter()
+            .filter_map(|r| r.ok_y().map(|y| (r.shot as f64, y - run.y_star)))
+            .collect(),
+        y_star: run.y_star,
+        linear: prediction
+            .linear_std
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .map(|s| (s, prediction.mean_shift.unwrap_or(0.0))),
+        present: shots.len(),
+    };
+    let mut notes5 = gem_notes.clone();
+    if shots.is_empty() {
+        notes5.push(format!("{level_label} has no shot files on disk"));
+    } else if !failed_rows.is_empty() {
+        notes5.push(format!(
+            "{} of {} shots failed (status other than `ok`): drawn as crosses on the left, left out of y_final",
+            failed_rows.len(),
+            shots.len()
+        ));
+    }
+    if y_ok.len() == 1 {
+        notes5.push("only one ok shot: no spread of y_final".to_string());
+    }
+    let p5 = format!(
+        "Left: the {n} shots of {level_label} as points (κ_O, κ_A, y_P0) − q* in the view and camera of Figure 4, over the same tangent \
+plane ({nok} ok, {nf} failed). Shots near the plane land near f(q*); the spread normal to it is what reaches the target. Right: y_final − f(q*) \
+of every ok shot against its shot index (thesis: a strip of y_Pf values), with f(q*) = {ys} m dashed, the mean of the ok shots ({mean} m, \
+sample std {sd} m; the thesis marks it with a red star) solid blue, and the linear prediction's mean ± 2σ_lin (σ_lin = {ls} m) as grey dashed \
+lines. Corresponds to thesis Figure 5.",
+        n = shots.len(),
+        nok = ok_rows.len(),
+        nf = failed_rows.len(),
+        ys = fmt_g(run.y_star, 7),
+        mean = fmt_opt(y_mean, 7),
+        sd = fmt_opt(y_std, 4),
+        ls = fmt_opt(prediction.linear_std, 4),
+    );
+    built.push(build(
+        &f5,
+        &fig_dir,
+        Some("Figure 5"),
+        format!("Shots of {level_label} in the GEM view and at the target"),
+        p5,
+        notes5,
+    )?);
+
+    let perturbed: Vec<Component> = Component::ALL
+        .into_iter()
+        .filter(|c| run.sigma[c.index()] != 0.0 && run.sigma[c.index()].is_finite())
+        .collect();
+    let mut panels: Vec<DensityPanel> = perturbed
+        .iter()
+        .map(|c| DensityPanel {
+            title: format!("{}, {}", symbol(*c), component_description(*c)),
+            axis: (
+                format!("{} − {}*", symbol(*c), symbol(*c)),
+                c.unit().to_string(),
+            ),
+            values: shots
+                .iter()
+                .map(|r| dev(&r.q, &q.0, *c))
+                .filter(|v| v.is_finite())
+                .collect(),
+            reference: format!("q*: {} = {} {}", symbol(*c), fmt_g(q.get(*c), 6), c.unit()),
+            normal: None,
+            width_hint: {
+                let s = (run.sigma[c.index()] * noise).abs();
+                if s.is_finite() && s > 0.0 {
+                    fig_gem::MESH_SIGMAS * s
+                } else {
+                    1e-6 * q.get(*c).abs().max(1.0)
+                }
+            },
+        })
+        .collect();
+    let normal_label = "linear prediction N(f(q*) + shift, σ_lin²)".to_string();
+    panels.push(DensityPanel {
+        title: "y_final, where the puck stops (ok shots)".to_string(),
+        axis: ("y_final − f(q*)".to_string(), "m".to_string()),
+        values: y_ok.iter().map(|y| y - run.y_star).collect(),
+        reference: format!("f(q*) = {} m", fmt_g(run.y_star, 7)),
+        normal: prediction
+            .linear_std
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .map(|s| (prediction.mean_shift.unwrap_or(0.0), s, normal_label)),
+        width_hint: prediction
+            .linear_std
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .map_or(1e-6, |s| fig_gem::MESH_SIGMAS * s),
+    });
+    let mut notes6 = Vec::new();
+    for p in &panels {
+        let n = p.values.len();
+        if n == 0 {
+            notes6.push(format!("{}: no values", p.title));
+        } else if util::density(&p.values).is_none() {
+            notes6.push(format!(
+                "{}: {} value(s) without spread, so no density; the value is drawn as a bar",
+                p.title, n
+            ));
+        }
+    }
+    if prediction
+        .linear_std
+        .is_none_or(|s| !(s.is_finite() && s > 0.0))
+    {
+        notes6.push(
+            "no positive linear-prediction std for this level: the normal density is not drawn"
+                .to_string(),
+        );
+    }
+    let comp_list = perturbed
+        .iter()
+        .map(|c| symbol(*c))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let f6 = fig_gem::DensityFigure {
+        level_label: level_label.clone(),
+        panels,
+    };
+    let p6 = format!(
+        "Empirical probability densities (histograms normalized to unit area) of {level_label}: one panel for each perturbed component \
+({comps}; all {n} shots, since q is drawn before the shot is evaluated) as deviations from q*, and one for y_final − f(q*) over the {nok} ok \
+shots. The red dashed line is the component's value in q* (or f(q*) = {ys} m). On y_final the green curve is the linear-prediction \
+density N(f(q*) + shift, σ_lin²) with shift = {shift} m (`second_order_mean_shift`) and σ_lin = {ls} m (`linear_std`, √(gᵀΣg)). \
+Corresponds to thesis Figure 6.",
+        comps = if comp_list.is_empty() { "none".to_string() } else { comp_list },
+        n = shots.len(),
+        nok = y_ok.len(),
+        ys = fmt_g(run.y_star, 7),
+        shift = fmt_opt(prediction.mean_shift, 4),
+        ls = fmt_opt(prediction.linear_std, 4),
+    );
+    built.push(build(
+        &f6,
+        &fig_dir,
+        Some("Figure 6"),
+        format!("Densities of the perturbed components and of y_final, {level_label}"),
+        p6,
+        notes6,
+    )?);
+
+    // Sweep plots.
+    match (&summary, n_levels) {
+        (_, n) if n < 2 => skipped.push(format!(
+            "sweep plots ({}) skipped: the run has only {n} level; they need at least 2",
+            SWEEP_FIGURES.join(", ")
+        )),
+        (None, _) => skipped.push(format!(
+            "sweep plots ({}) skipped: OUT/summary.parquet is missing",
+            SWEEP_FIGURES.join(", ")
+        )),
+        (Some(rows), _) if rows.len() < 2 => skipped.push(format!(
+            "sweep plots ({}) skipped: summary.parquet has {} row(s); they need at least 2",
+            SWEEP_FIGURES.join(", "),
+            rows.len()
+        )),
+        (Some(rows), _) => {
+            for (fig, title, paragraph) in sweep_figures(&run, rows) {
+                let mut notes = Vec::new();
+                let dropped = fig.dropped();
+                if dropped > 0 {
+                    notes.push(format!(
+                        "{dropped} value(s) that are not positive cannot be shown on the logarithmic axes"
+                    ));
+                }
+                built.push(build(&fig, &fig_dir, None, title, paragraph, notes)?);
+            }
+        }
+    }
+
+    let blocks = document_blocks(
+        &run,
+        summary.as_deref(),
+        level,
+        &level_label,
+        &built,
+        &skipped,
+    );
+    let title = format!(
+        "airgem report: {}",
+        run.name.as_deref().unwrap_or("unnamed run")
+    );
+    let md_path = out.join("report.md");
+    let html_path = out.join("report.html");
+    write(&md_path, &document::markdown(&blocks))?;
+    write(&html_path, &document::html(&blocks, &title))?;
+
+    Ok(Report {
+        level,
+        levels: n_levels,
+        figures: built.into_iter().map(|b| b.file).collect(),
+        skipped,
+        markdown: md_path,
+        html: html_path,
+    })
+}
+
+fn write(path: &Path, text: &str) -> Result<(), ReportError> {
+    std::fs::write(path, text).map_err(|source| ReportError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn level_noise(run: &RunInfo, r: &SummaryRow) -> f64 {
+    r.noise
+        .or_else(|| run.levels.get(r.level as usize).copied())
+        .unwrap_or(f64::NAN)
+}
+
+fn sweep_figures(run: &RunInfo, rows: &[SummaryRow]) -> Vec<(SweepFigure, String, String)> {
+    let pts = |f: &dyn Fn(&SummaryRow) -> Option<f64>| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| f(r).map(|y| (level_noise(run, r), y)))
+            .collect()
+    };
+    let mut out = Vec::new();
+
+    let goal = SweepFigure {
+        name: "sweep_goal_std",
+        title: "Std of the goal error vs noise: Monte Carlo and predictions".to_string(),
+        y_desc: "std of goal error y_final − y_T [m]".to_string(),
+        log_y: true,
+        y_include: Vec::new(),
+        series: vec![
+            SweepSeries {
+                label: "Monte Carlo, std of goal_error (ok shots)".to_string(),
+                points: pts(&|r| r.std_goal_error),
+                color: plot::C_BLUE,
+                look: Look::Measured,
+            },
+            SweepSeries {
+                label: "linear prediction √(gᵀΣg) (linear_std)".to_string(),
+                points: pts(&|r| r.linear_std),
+                color: plot::C_RED,
+                look: Look::Line,
+            },
+            SweepSeries {
+                label: "second-order prediction (second_order_std)".to_string(),
+                points: pts(&|r| r.second_order_std),
+                color: plot::C_GREEN,
+                look: Look::Dashed,
+            },
+        ],
+    };
+    out.push((
+        goal,
+        "Goal-error spread against the noise level".to_string(),
+        "The standard deviation of the goal error over the ok shots of each level against the level's noise multiplier (log-log), with \
+the delta-method predictions from `summary.parquet`: the linear one √(gᵀΣg), a straight line of slope 1, and the second-order one that \
+adds the Hessian's contribution. Where the Monte-Carlo points leave the linear line, the goal function's curvature matters at that noise. \
+No thesis counterpart (the thesis ran one noise level)."
+            .to_string(),
+    ));
+
+    let mut series = vec![SweepSeries {
+        label: "normal: std of u·n (std_normal)".to_string(),
+        points: pts(&|r| r.std_normal),
+        color: plot::C_BLUE,
+        look: Look::Measured,
+    }];
+    let names: Vec<String> = rows
+        .first()
+        .map(|r| r.tangent_var.iter().map(|(n, _)| n.clone()).collect())
+        .unwrap_or_default();
+    for (k, name) in names.iter().enumerate() {
+        let label = match name.parse::<Component>() {
+            Ok(c) => format!("tangent, {} component: √tangent_var_{name}", symbol(c)),
+            Err(_) => format!("tangent: √tangent_var_{name}"),
+        };
+        series.push(SweepSeries {
+            label,
+            points: pts(&|r| {
+                r.tangent_var
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .and_then(|(_, v)| *v)
+                    .map(|v| v.max(0.0).sqrt())
+            }),
+            color: plot::PALETTE[(k + 1) % plot::PALETTE.len()],
+            look: Look::Measured,
+        });
+    }
+    out.push((
+        SweepFigure {
+            name: "sweep_normal_tangent",
+            title: "Normal and tangent spread in scaled coordinates vs noise".to_string(),
+            y_desc: "std in scaled coordinates u = (q − q*)/s [-]".to_string(),
+            log_y: true,
+            y_include: Vec::new(),
+            series,
+        },
+        "Normal and tangent variability against noise".to_string(),
+        format!(
+            "The spread of the shots' deviations in the scaled coordinates u = (q − q*)/s over the GEM subset ({}), split into the \
+component along the unit normal n (std of u·n, `std_normal`) and each component of the tangent part u − (u·n)n (√`tangent_var_<c>`), \
+against the noise multiplier (log-log). The normal part is what changes the goal; the tangent part is goal-equivalent to first order. \
+No thesis counterpart.",
+            run.subset
+                .iter()
+                .map(|c| symbol(*c))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    ));
+
+    out.push((
+        SweepFigure {
+            name: "sweep_dv",
+            title: "Variance index dV vs noise".to_string(),
+            y_desc: "dV (the dv column of summary.parquet) [-]".to_string(),
+            log_y: false,
+            y_include: vec![0.0],
+            series: vec![SweepSeries {
+                label: "dV from V_UCM and V_ORT (dv)".to_string(),
+                points: pts(&|r| r.dv),
+                color: plot::C_BLUE,
+                look: Look::Measured,
+            }],
+        },
+        "Variance index dV against the noise level".to_string(),
+        "The index dV of `summary.parquet` (computed by the run from the per-dimension variances along the GEM, V_UCM, and normal to \
+it, V_ORT) against the noise multiplier (logarithmic x-axis). With the usual uncontrolled-manifold convention, positive values mean \
+the shots vary more per dimension along the goal-equivalent directions than across them. No thesis counterpart."
+            .to_string(),
+    ));
+
+    out.push((
+        SweepFigure {
+            name: "sweep_failures",
+            title: "Fraction of failed shots vs noise".to_string(),
+            y_desc: "failed fraction 1 − ok/present [-]".to_string(),
+            log_y: false,
+            y_include: vec![0.0],
+            series: vec![SweepSeries {
+                label: "failed shots / shots on disk".to_string(),
+                points: pts(&|r| match (r.ok, r.present) {
+                    (Some(ok), Some(p)) if p > 0 => Some(1.0 - ok as f64 / p as f64),
+                    _ => None,
+                }),
+                color: plot::C_RED,
+                look: Look::Measured,
+            }],
+        },
+        "Failed shots against the noise level".to_string(),
+        "The fraction of shots on disk whose status is not `ok` (invalid input, no strike, divergence or solver failure; see the \
+counts table) against the noise multiplier (logarithmic x-axis). Failed shots are left out of every goal statistic. No thesis counterpart."
+            .to_string(),
+    ));
+    out
+}
+
+fn document_blocks(
+    run: &RunInfo,
+    summary: Option<&[SummaryRow]>,
+    level: usize,
+    level_label: &str,
+    built: &[Built],
+    skipped: &[String],
+) -> Vec<Block> {
+    let mut b = Vec::new();
+    b.push(Block::Title(format!(
+        "airgem report: {}",
+        run.name.as_deref().unwrap_or("unnamed run")
+    )));
+    b.push(Block::Para(
+        "Generated from this results directory alone (`manifest.json`, `shots/`, `summary.parquet`); only the deterministic motion \
+of Figures 2-3 is re-simulated. Regenerating it from the same content gives the same files."
+            .to_string(),
+    ));
+
+    b.push(Block::Section("Run".to_string()));
+    let levels = run
+        .levels
+        .iter()
+        .map(|v| format!("×{}", fmt_g(*v, 4)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut rows = vec![
+        vec![
+            "name".to_string(),
+            run.name.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "engine".to_string(),
+            run.engine.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "manifest hash".to_string(),
+            run.manifest_hash
+                .clone()
+                .map_or("—".to_string(), |h| format!("`{h}`")),
+        ],
+        vec!["model".to_string(), run.model.to_string()],
+        vec![
+            "shots per level".to_string(),
+            run.shots_per_level
+                .map_or("—".to_string(), |n| n.to_string()),
+        ],
+        vec![
+            "levels (noise multipliers)".to_string(),
+            format!("{}: {levels}", run.levels.len()),
+        ],
+        vec![
+            "seed".to_string(),
+            run.seed.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "noise".to_string(),
+            run.noise
+                .clone()
+                .map_or("—".to_string(), |n| format!("`{n}`")),
+        ],
+    ];
+    if let Some(t) = run.target {
+        rows.push(vec!["target y_T".to_string(), format!("{} m", fmt_g(t, 7))]);
+    }
+    rows.push(vec![
+        "GEM scaling, subset".to_string(),
+        format!(
+            "{}; {}",
+            run.scaling.clone().unwrap_or_else(|| "—".to_string()),
+            if run.subset.is_empty() {
+                "—".to_string()
+            } else {
+                run.subset
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        ),
+    ]);
+    rows.push(vec![
+        "level in Figures 4-6".to_string(),
+        level_label.to_string(),
+    ]);
+    b.push(Block::Table {
+        header: vec!["item".to_string(), "value".to_string()],
+        rows,
+    });
+
+    b.push(Block::Section("Operating point q*".to_string()));
+    b.push(Block::Para(format!(
+        "f(q*) = {} m; sensitivity |g| = {} m per unit of the scaled coordinates (`derived.sensitivity`).",
+        fmt_g(run.y_star, 9),
+        fmt_opt(run.sensitivity, 6)
+    )));
+    let normal_of = |c: Component| {
+        run.normal
+            .iter()
+            .find(|(x, _)| *x == c)
+            .map_or("—".to_string(), |(_, v)| fmt_g(*v, 6))
+    };
+    b.push(Block::Table {
+        header: [
+            "component",
+            "unit",
+            "q*",
+            "∂f/∂q_i [m/unit]",
+            "σ at ×1",
+            "scale s_i",
+            "normal n_i",
+        ]
+        .map(str::to_string)
+        .to_vec(),
+        rows: Component::ALL
+            .iter()
+            .map(|c| {
+                vec![
+                    format!("`{}` ({})", c.name(), symbol(*c)),
+                    c.unit().to_string(),
+                    fmt_g(run.q_star.get(*c), 8),
+                    fmt_g(run.gradient[c.index()], 6),
+                    fmt_g(run.sigma[c.index()], 4),
+                    run.scales
+                        .map_or("—".to_string(), |s| fmt_g(s[c.index()], 6)),
+                    normal_of(*c),
+                ]
+            })
+            .collect(),
+    });
+
+    b.push(Block::Section("Summary per level".to_string()));
+    match summary {
+        None => b.push(Block::Para(
+            "`summary.parquet` is missing: no per-level summary (the run may be unfinished)."
+                .to_string(),
+        )),
+        Some(rows) => {
+            let u = |x: Option<u64>| x.map_or("—".to_string(), |v| v.to_string());
+            b.push(Block::Table {
+                header: [
+                    "level",
+                    "noise",
+                    "shots",
+                    "present",
+                    "ok",
+                    "invalid_input",
+                    "no_strike",
+                    "diverged",
+                    "solver_failure",
+                ]
+                .map(str::to_string)
+                .to_vec(),
+                rows: rows
+                    .iter()
+                    .map(|r| {
+                        vec![
+                            r.level.to_string(),
+                            fmt_opt(r.noise, 4),
+                            u(r.shots),
+                            u(r.present),
+                            u(r.ok),
+                            u(r.invalid_input),
+                            u(r.no_strike),
+                            u(r.diverged),
+                            u(r.solver_failure),
+                        ]
+                    })
+                    .collect(),
+            });
+            let tnames: Vec<String> = rows
+                .first()
+                .map(|r| {
+                    r.tangent_var
+                        .iter()
+                        .map(|(n, _)| format!("tangent_var_{n}"))
+                        .collect()
+                })
+                .unwrap_or_default();
+            let mut header: Vec<String> = [
+                "level",
+                "mean_goal_error [m]",
+                "std_goal_error [m]",
+                "mean_y_final [m]",
+                "std_normal",
+            ]
+            .map(str::to_string)
+            .to_vec();
+            header.extend(tnames);
+            header.extend(
+                [
+                    "linear_std [m]",
+                    "linear_ratio",
+                    "second_order_mean_shift [m]",
+                    "second_order_std [m]",
+                    "v_ucm",
+                    "v_ort",
+                    "dv",
+                    "dvz",
+                ]
+                .map(str::to_string),
+            );
+            b.push(Block::Table {
+                header,
+                rows: rows
+                    .iter()
+                    .map(|r| {
+                        let mut v = vec![
+                            r.level.to_string(),
+                            fmt_opt(r.mean_goal_error, 5),
+                            fmt_opt(r.std_goal_error, 5),
+                            fmt_opt(r.mean_y_final, 8),
+                            fmt_opt(r.std_normal, 5),
+                        ];
+                        v.extend(r.tangent_var.iter().map(|(_, x)| fmt_opt(*x, 5)));
+                        v.extend([
+                            fmt_opt(r.linear_std, 5),
+                            fmt_opt(r.linear_ratio, 5),
+                            fmt_opt(r.second_order_mean_shift, 5),
+                            fmt_opt(r.second_order_std, 5),
+                            fmt_opt(r.v_ucm, 5),
+                            fmt_opt(r.v_ort, 5),
+                            fmt_opt(r.dv, 5),
+                            fmt_opt(r.dvz, 5),
+                        ]);
+                        v
+                    })
+                    .collect(),
+            });
+        }
+    }
+
+    b.push(Block::Section("Figures".to_string()));
+    b.push(Block::Para(format!(
+        "Each figure is in `figures/` as PNG and SVG with the same basename. Figures 4-6 show level {level}. The 3-D views use a fixed \
+camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
+        CAMERA.pitch, CAMERA.yaw, CAMERA.scale
+    )));
+    for f in built {
+        b.push(Block::Figure(f.doc.clone()));
+    }
+    if !skipped.is_empty() {
+        b.push(Block::Section("Not drawn".to_string()));
+        b.push(Block::List(skipped.to_vec()));
+    }
+    b
+}

@@ -1,0 +1,247 @@
+//! Rendering one figure to both PNG (bitmap, bundled font) and SVG, and the
+//! small drawing helpers the figures share.
+
+use super::error::ReportError;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, RGBColor};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Font family name the figures use; the bundled DejaVu Sans is registered
+/// under it for the bitmap backend (SVG text names it for the viewer).
+pub(crate) const FONT: &str = "sans-serif";
+
+/// DejaVu Sans (Bitstream Vera license, see `assets/fonts/LICENSE-DejaVu.txt`).
+static DEJAVU_SANS: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
+
+/// Register the bundled font once; later calls return the first outcome.
+pub(crate) fn ensure_font() -> Result<(), ReportError> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(ReportError::Font)
+    }
+}
+
+/// Result of drawing onto one backend.
+pub(crate) type Drawn = Result<(), Box<dyn std::error::Error>>;
+
+/// A figure that can draw itself onto any backend.
+pub(crate) trait Figure {
+    /// Basename of the PNG and SVG files.
+    fn name(&self) -> &'static str;
+    /// Size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draw the whole figure onto `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
+    where
+        DB::ErrorType: 'static;
+}
+
+/// A figure written to disk.
+pub(crate) struct Rendered {
+    pub png: PathBuf,
+    pub svg_path: PathBuf,
+    pub svg: String,
+    pub size: (u32, u32),
+}
+
+fn plot_err(name: &str, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Plot {
+        figure: name.to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg`.
+pub(crate) fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Rendered, ReportError> {
+    let name = fig.name();
+    let size = fig.size();
+    let png = dir.join(format!("{name}.png"));
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        fig.draw(&root).map_err(|e| plot_err(name, e))?;
+        root.present().map_err(|e| plot_err(name, e))?;
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        fig.draw(&root).map_err(|e| plot_err(name, e))?;
+        root.present().map_err(|e| plot_err(name, e))?;
+    }
+    let svg_path = dir.join(format!("{name}.svg"));
+    std::fs::write(&svg_path, &svg).map_err(|source| ReportError::Write {
+        path: svg_path.clone(),
+        source,
+    })?;
+    Ok(Rendered {
+        png,
+        svg_path,
+        svg,
+        size,
+    })
+}
+
+/// Series colours (colour-blind-friendly Okabe-Ito palette).
+pub(crate) const C_BLUE: RGBColor = RGBColor(0, 114, 178);
+pub(crate) const C_ORANGE: RGBColor = RGBColor(230, 159, 0);
+pub(crate) const C_GREEN: RGBColor = RGBColor(0, 158, 115);
+pub(crate) const C_RED: RGBColor = RGBColor(213, 94, 0);
+pub(crate) const C_PURPLE: RGBColor = RGBColor(204, 121, 167);
+pub(crate) const C_SKY: RGBColor = RGBColor(86, 180, 233);
+pub(crate) const C_GREY: RGBColor = RGBColor(110, 110, 110);
+
+/// Cycle of series colours.
+pub(crate) const PALETTE: [RGBColor; 6] = [C_BLUE, C_RED, C_GREEN, C_ORANGE, C_PURPLE, C_SKY];
+
+/// Caption font size, px.
+pub(crate) const CAPTION: u32 = 20;
+/// Axis description font size, px.
+pub(crate) const AXIS_DESC: u32 = 16;
+/// Tick label font size, px.
+pub(crate) const TICKS: u32 = 14;
+/// Legend font size, px.
+pub(crate) const LEGEND: u32 = 14;
+
+/// A panel that only says why there is nothing to plot.
+pub(crate) fn message_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    lines: &[String],
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let (w, h) = area.dim_in_pixel();
+    area.draw(&Rectangle::new(
+        [(1, 1), (w as i32 - 2, h as i32 - 2)],
+        C_GREY.mix(0.6).stroke_width(1),
+    ))?;
+    let title_style = TextStyle::from((FONT, CAPTION).into_font())
+        .color(&BLACK)
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ));
+    area.draw(&Text::new(
+        title.to_string(),
+        (w as i32 / 2, 12),
+        title_style,
+    ))?;
+    let style = TextStyle::from((FONT, AXIS_DESC).into_font())
+        .color(&C_GREY)
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+    let n = lines.len() as i32;
+    for (i, l) in lines.iter().enumerate() {
+        let y = h as i32 / 2 + (i as i32 - n / 2) * (AXIS_DESC as i32 + 8);
+        area.draw(&Text::new(l.clone(), (w as i32 / 2, y), style.clone()))?;
+    }
+    Ok(())
+}
+
+/// A short horizontal legend swatch for line series.
+pub(crate) fn line_swatch(
+    color: RGBColor,
+    width: u32,
+) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(width))
+}
+
+/// A dashed legend swatch.
+pub(crate) fn dashed_swatch(
+    color: RGBColor,
+    width: u32,
+) -> impl Fn((i32, i32)) -> DashedPathElement<std::vec::IntoIter<(i32, i32)>, i32> {
+    move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 20, y)], 5, 3, color.stroke_width(width))
+}
+
+/// Extend (lo, hi) x (lo, hi) so that one data unit has the same length on
+/// both axes of a `pw` x `ph` pixel plotting area.
+pub(crate) fn equal_aspect(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    pw: f64,
+    ph: f64,
+) -> ((f64, f64), (f64, f64)) {
+    let (wx, wy) = (x1 - x0, y1 - y0);
+    let per_px = (wx / pw).max(wy / ph);
+    let (nx, ny) = (per_px * pw, per_px * ph);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    (
+        (cx - nx / 2.0, cx + nx / 2.0),
+        (cy - ny / 2.0, cy + ny / 2.0),
+    )
+}
+
+/// The marker of a hand-drawn legend entry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Swatch {
+    /// A filled rectangle.
+    Fill,
+    /// A filled dot of this radius.
+    Dot(i32),
+    /// A cross.
+    Cross,
+}
+
+/// Height of one row of [`legend_box`], px.
+pub(crate) const LEGEND_ROW: i32 = LEGEND as i32 + 8;
+
+/// A legend drawn directly on `area` with its top-left corner at (x, y),
+/// for charts (3-D views) whose own legend would cover the axes.
+pub(crate) fn legend_box<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    entries: &[(Swatch, RGBColor, String)],
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let style = TextStyle::from((FONT, LEGEND).into_font()).color(&BLACK);
+    let text_w = entries
+        .iter()
+        .map(|(_, _, t)| area.estimate_text_size(t, &style).map(|s| s.0 as i32))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+    let h = entries.len() as i32 * LEGEND_ROW + 8;
+    area.draw(&Rectangle::new(
+        [(x, y), (x + text_w + 48, y + h)],
+        WHITE.mix(0.9).filled(),
+    ))?;
+    area.draw(&Rectangle::new(
+        [(x, y), (x + text_w + 48, y + h)],
+        BLACK.mix(0.5).stroke_width(1),
+    ))?;
+    for (i, (kind, color, text)) in entries.iter().enumerate() {
+        let cy = y + 4 + i as i32 * LEGEND_ROW + LEGEND_ROW / 2;
+        let cx = x + 18;
+        match kind {
+            Swatch::Fill => area.draw(&Rectangle::new(
+                [(cx - 10, cy - 5), (cx + 10, cy + 5)],
+                color.mix(0.5).filled(),
+            ))?,
+            Swatch::Dot(r) => area.draw(&Circle::new((cx, cy), *r, color.filled()))?,
+            Swatch::Cross => area.draw(&Cross::new((cx, cy), 4, color.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(
+            text.clone(),
+            (x + 36, cy - LEGEND as i32 / 2 - 1),
+            style.clone(),
+        ))?;
+    }
+    Ok(())
+}

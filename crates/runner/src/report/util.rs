@@ -1,0 +1,302 @@
+//! Number formatting, axis scaling and small statistics shared by the figures
+//! and the report text. Everything is deterministic (no locale, no clock).
+
+/// Format like C's `%.{sig}g`: `sig` significant digits, exponent form for
+/// very small or large magnitudes, trailing zeros trimmed.
+pub(crate) fn fmt_g(x: f64, sig: usize) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    if x.is_nan() {
+        return "NaN".to_string();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf" } else { "-inf" }.to_string();
+    }
+    let sig = sig.max(1);
+    // Round first, then decide the form from the rounded exponent.
+    let s = format!("{:.*e}", sig - 1, x);
+    let (mant, exp) = s.split_once('e').unwrap_or((&s, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    if exp < -4 || exp >= sig as i32 {
+        format!("{}e{}", trim_zeros(mant), exp)
+    } else {
+        let dec = (sig as i32 - 1 - exp).max(0) as usize;
+        trim_zeros(&format!("{:.*}", dec, x))
+    }
+}
+
+fn trim_zeros(s: &str) -> String {
+    if s.contains('.') {
+        let t = s.trim_end_matches('0').trim_end_matches('.');
+        t.to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// `fmt_g` for an optional value; `—` for none.
+pub(crate) fn fmt_opt(x: Option<f64>, sig: usize) -> String {
+    x.map_or_else(|| "—".to_string(), |v| fmt_g(v, sig))
+}
+
+/// Superscript digits and minus sign for an integer exponent.
+pub(crate) fn superscript(n: i32) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| match c {
+            '-' => '⁻',
+            '0' => '⁰',
+            '1' => '¹',
+            '2' => '²',
+            '3' => '³',
+            '4' => '⁴',
+            '5' => '⁵',
+            '6' => '⁶',
+            '7' => '⁷',
+            '8' => '⁸',
+            '9' => '⁹',
+            other => other,
+        })
+        .collect()
+}
+
+/// A power-of-ten factor pulled out of an axis so its tick labels are short:
+/// the axis shows v / 10^exp and its label says `×10^exp`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct AxisScale {
+    pub exp: i32,
+}
+
+impl AxisScale {
+    /// Choose the exponent from the largest magnitude on the axis; factors
+    /// between 10^-2 and 10^3 are left in the numbers.
+    pub fn for_range(lo: f64, hi: f64) -> AxisScale {
+        let m = lo.abs().max(hi.abs());
+        if !(m.is_finite() && m > 0.0) {
+            return AxisScale { exp: 0 };
+        }
+        let e = m.log10().floor() as i32;
+        if (-2..=3).contains(&e) {
+            AxisScale { exp: 0 }
+        } else {
+            AxisScale { exp: e }
+        }
+    }
+
+    /// The factor 10^exp.
+    pub fn factor(&self) -> f64 {
+        10f64.powi(self.exp)
+    }
+
+    /// Value in axis units.
+    pub fn apply(&self, v: f64) -> f64 {
+        v / self.factor()
+    }
+
+    /// Axis label `name [×10^e unit]` (or `name [unit]`).
+    pub fn label(&self, name: &str, unit: &str) -> String {
+        match (self.exp, unit.is_empty()) {
+            (0, true) => name.to_string(),
+            (0, false) => format!("{name} [{unit}]"),
+            (e, true) => format!("{name} [×10{}]", superscript(e)),
+            (e, false) => format!("{name} [×10{} {unit}]", superscript(e)),
+        }
+    }
+}
+
+/// Tick label: up to 4 significant digits, no `-0`.
+pub(crate) fn tick(v: f64) -> String {
+    // Axis values here are O(1e-2..1e4) by construction (see AxisScale), so
+    // anything this small is a rounding residue of zero.
+    if v.abs() < 1e-9 {
+        return "0".to_string();
+    }
+    let s = fmt_g(v, 4);
+    if s.parse::<f64>() == Ok(0.0) {
+        "0".to_string()
+    } else {
+        s
+    }
+}
+
+/// Tick label for a logarithmic axis.
+pub(crate) fn log_tick(v: f64) -> String {
+    fmt_g(v, 2)
+}
+
+/// Tick positions for a logarithmic axis over [lo, hi] (both > 0): the
+/// 1-2-5 sequence, or 1..9 per decade when that gives fewer than three, or
+/// powers of ten only when there are many decades.
+pub(crate) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let pick = |ms: &[f64]| -> Vec<f64> {
+        (e0..=e1)
+            .flat_map(|e| ms.iter().map(move |m| m * 10f64.powi(e)))
+            .filter(|v| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12))
+            .collect()
+    };
+    let t = pick(&[1.0, 2.0, 5.0]);
+    if t.len() < 3 {
+        return pick(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+    }
+    if t.len() > 12 {
+        let p = pick(&[1.0]);
+        let step = p.len().div_ceil(10).max(1);
+        return p.into_iter().step_by(step).collect();
+    }
+    t
+}
+
+/// (min, max) of the finite values, if any.
+pub(crate) fn min_max(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    let mut r: Option<(f64, f64)> = None;
+    for v in values {
+        if !v.is_finite() {
+            continue;
+        }
+        r = Some(match r {
+            None => (v, v),
+            Some((a, b)) => (a.min(v), b.max(v)),
+        });
+    }
+    r
+}
+
+/// Widen (lo, hi) by `frac` of its width on each side; a zero-width range
+/// becomes +-`fallback` around its value (or +-1 when that is zero too).
+pub(crate) fn pad(lo: f64, hi: f64, frac: f64, fallback: f64) -> (f64, f64) {
+    let w = hi - lo;
+    if w > 0.0 && w.is_finite() {
+        (lo - frac * w, hi + frac * w)
+    } else {
+        let h = if fallback > 0.0 {
+            fallback
+        } else if lo != 0.0 {
+            lo.abs() * 1e-3
+        } else {
+            1.0
+        };
+        (lo - h, hi + h)
+    }
+}
+
+/// Sample mean and standard deviation (n - 1); std is `None` below 2 values.
+pub(crate) fn mean_std(values: &[f64]) -> (Option<f64>, Option<f64>) {
+    if values.is_empty() {
+        return (None, None);
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (Some(mean), None);
+    }
+    let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+    (Some(mean), Some(var.sqrt()))
+}
+
+/// A histogram normalized to a probability density.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Density {
+    /// Bin edges, `bins + 1` of them.
+    pub edges: Vec<f64>,
+    /// Density per bin (integrates to 1).
+    pub density: Vec<f64>,
+}
+
+/// Density histogram of finite values with about sqrt(n) bins (5..=50);
+/// `None` if fewer than 2 values or all values are equal.
+pub(crate) fn density(values: &[f64]) -> Option<Density> {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < 2 {
+        return None;
+    }
+    let (lo, hi) = min_max(v.iter().copied())?;
+    if hi <= lo {
+        return None;
+    }
+    let bins = ((v.len() as f64).sqrt().ceil() as usize).clamp(5, 50);
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0u64; bins];
+    for x in &v {
+        let k = (((x - lo) / w).floor() as usize).min(bins - 1);
+        counts[k] += 1;
+    }
+    let n = v.len() as f64;
+    Some(Density {
+        edges: (0..=bins).map(|k| lo + w * k as f64).collect(),
+        density: counts.iter().map(|c| *c as f64 / (n * w)).collect(),
+    })
+}
+
+/// Normal density N(mean, std^2) at x.
+pub(crate) fn normal_pdf(x: f64, mean: f64, std: f64) -> f64 {
+    let z = (x - mean) / std;
+    (-0.5 * z * z).exp() / (std * (2.0 * std::f64::consts::PI).sqrt())
+}
+
+/// Escape text for HTML.
+pub(crate) fn html_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&#39;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fmt_g_matches_printf() {
+        assert_eq!(fmt_g(6.996729465733, 7), "6.996729");
+        assert_eq!(fmt_g(1e-4, 3), "0.0001");
+        assert_eq!(fmt_g(1e-5, 3), "1e-5");
+        assert_eq!(fmt_g(0.00012345, 3), "0.000123");
+        assert_eq!(fmt_g(0.000012345, 3), "1.23e-5");
+        assert_eq!(fmt_g(123456.0, 3), "1.23e5");
+        assert_eq!(fmt_g(0.5, 3), "0.5");
+        assert_eq!(fmt_g(-1.4454, 5), "-1.4454");
+        assert_eq!(fmt_g(9.9999, 3), "10");
+        assert_eq!(fmt_g(0.0, 3), "0");
+    }
+
+    #[test]
+    fn axis_scale_pulls_out_powers() {
+        let s = AxisScale::for_range(-3e-4, 2e-4);
+        assert_eq!(s.exp, -4);
+        assert_eq!(s.label("Δκ_O", "N m/rad"), "Δκ_O [×10⁻⁴ N m/rad]");
+        assert_eq!(AxisScale::for_range(-1.0, 3.0).exp, 0);
+        assert_eq!(AxisScale::for_range(0.0, 0.0).exp, 0);
+    }
+
+    #[test]
+    fn log_ticks_pick_readable_values() {
+        assert_eq!(log_ticks(0.9, 11.0), vec![1.0, 2.0, 5.0, 10.0]);
+        assert_eq!(log_ticks(1.5, 4.5), vec![2.0, 3.0, 4.0]);
+        assert!(log_ticks(1e-12, 1.0).len() <= 13);
+        assert!(log_ticks(0.0, 1.0).is_empty());
+    }
+
+    #[test]
+    fn density_integrates_to_one() {
+        let v: Vec<f64> = (0..100).map(|i| (i as f64 * 0.37).sin()).collect();
+        let d = density(&v).unwrap();
+        let w = d.edges[1] - d.edges[0];
+        let total: f64 = d.density.iter().map(|p| p * w).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        assert!(density(&[1.0, 1.0]).is_none());
+        assert!(density(&[1.0]).is_none());
+    }
+}
