@@ -114,7 +114,7 @@ table{border-collapse:collapse;margin:0.5em 0 1.2em;font-size:0.9em}\
 th,td{border:1px solid #bbb;padding:0.25em 0.55em;text-align:right}\
 th{background:#eee}td:first-child,th:first-child{text-align:left}\
 figure{margin:1em 0 2em}figure svg{max-width:100%;height:auto;border:1px solid #ddd}\
-code{background:#f4f4f4;padding:0 0.2em}.note{color:#555}";
+code{background:#f4f4f4;padding:0 0.2em}.note{color:#555}.wide{overflow-x:auto}";
 
 /// Remove an XML declaration or doctype before the `<svg` root so the SVG
 /// can be inlined in HTML.
@@ -144,7 +144,7 @@ pub(crate) fn html(blocks: &[Block], title: &str) -> String {
                 o.push_str("</ul>\n");
             }
             Block::Table { header, rows } => {
-                o.push_str("<table>\n<tr>");
+                o.push_str("<div class=\"wide\"><table>\n<tr>");
                 for h in header {
                     o.push_str(&format!("<th>{}</th>", inline(h)));
                 }
@@ -156,7 +156,7 @@ pub(crate) fn html(blocks: &[Block], title: &str) -> String {
                     }
                     o.push_str("</tr>\n");
                 }
-                o.push_str("</table>\n");
+                o.push_str("</table></div>\n");
             }
             Block::Figure(f) => {
                 o.push_str(&format!(
