@@ -33,6 +33,8 @@ pub(crate) struct RunInfo {
     pub q_star: TaskVector,
     pub y_star: f64,
     pub target: Option<f64>,
+    /// Integrator tolerances of the run (`manifest.rtol`, `manifest.atol`).
+    pub tolerances: (Option<f64>, Option<f64>),
     pub gradient: [f64; N_TASK],
     pub hessian: Option<Mat7>,
     pub scales: Option<[f64; N_TASK]>,
@@ -288,6 +290,10 @@ pub(crate) fn read_manifest(out: &Path) -> Result<RunInfo, ReportError> {
         q_star,
         y_star,
         target: opt_f64(&v, &["manifest", "target"])?,
+        tolerances: (
+            opt_f64(&v, &["manifest", "rtol"])?,
+            opt_f64(&v, &["manifest", "atol"])?,
+        ),
         gradient,
         hessian: comp_mat(&v, &["derived", "hessian"])?,
         scales: comp_vec(&v, &["derived", "scales"], false, 0.0)?,

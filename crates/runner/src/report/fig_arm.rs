@@ -38,9 +38,21 @@ pub(crate) struct PathFigure {
     pub rotated: Result<Vec<Sample>, String>,
 }
 
-/// Simulate what Figures 2 and 3 need.
-pub(crate) fn prepare(model: ModelKind, q: &TaskVector) -> (AnglesFigure, PathFigure) {
-    let cfg = ShotConfig::for_model(model);
+/// Simulate what Figures 2 and 3 need, with the run's integrator
+/// tolerances where the manifest gives valid ones (else the defaults).
+pub(crate) fn prepare(
+    model: ModelKind,
+    q: &TaskVector,
+    (rtol, atol): (Option<f64>, Option<f64>),
+) -> (AnglesFigure, PathFigure) {
+    let mut cfg = ShotConfig::for_model(model);
+    let valid = |x: Option<f64>| x.filter(|v| v.is_finite() && *v > 0.0);
+    if let Some(r) = valid(rtol) {
+        cfg.solver.rtol = r;
+    }
+    if let Some(a) = valid(atol) {
+        cfg.solver.atol = a;
+    }
     let samples = trajectory(q, &cfg, FIG2_T_END, FIG2_DT, false).map_err(|e| e.to_string());
     let fig2 = AnglesFigure {
         model,

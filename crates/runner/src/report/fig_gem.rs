@@ -499,7 +499,7 @@ where
         .map_or(0.0, |(m, s, _)| normal_pdf(*m, *m, *s));
     let ymax = pdf_max.max(normal_max);
     let ymax = if ymax > 0.0 && ymax.is_finite() {
-        ymax * 1.12
+        ymax * 1.4
     } else {
         1.0
     };

@@ -268,7 +268,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
     let q = run.q_star;
 
     // Figures 2 and 3.
-    let (f2, f3) = fig_arm::prepare(run.model, &q);
+    let (f2, f3) = fig_arm::prepare(run.model, &q, run.tolerances);
     let mut notes = Vec::new();
     if let Err(e) = &f2.samples {
         notes.push(format!("the trajectory could not be computed: {e}"));
@@ -758,7 +758,7 @@ No thesis counterpart.",
         SweepFigure {
             name: "sweep_dv",
             title: "Variance index dV vs noise".to_string(),
-            y_desc: "dV (the dv column of summary.parquet) [-]".to_string(),
+            y_desc: "dV = (V_UCM − V_ORT) / V_TOT [-]".to_string(),
             log_y: false,
             y_include: vec![0.0],
             series: vec![SweepSeries {
@@ -769,9 +769,10 @@ No thesis counterpart.",
             }],
         },
         "Variance index dV against the noise level".to_string(),
-        "The index dV of `summary.parquet` (computed by the run from the per-dimension variances along the GEM, V_UCM, and normal to \
-it, V_ORT) against the noise multiplier (logarithmic x-axis). With the usual uncontrolled-manifold convention, positive values mean \
-the shots vary more per dimension along the goal-equivalent directions than across them. No thesis counterpart."
+        "The UCM index dV = (V_UCM − V_ORT)/V_TOT of `summary.parquet` against the noise multiplier (logarithmic x-axis), from the \
+per-dimension variances of the shots' deviations in scaled coordinates along the GEM's tangent space (V_UCM) and along its normal \
+(V_ORT), over every row of the level. Positive values mean more variance per dimension along the goal-equivalent directions than \
+across them. No thesis counterpart."
             .to_string(),
     ));
 
