@@ -24,6 +24,14 @@ pub struct Cli {
 pub enum Command {
     /// Run an experiment manifest (default: the embedded experiments/sweep.json).
     Run(commands::run::RunArgs),
+    /// Figures (PNG + SVG) and report.md/report.html from a results folder.
+    Report {
+        /// The results folder.
+        out: std::path::PathBuf,
+        /// Level shown in Figures 4-6 (default: the median level).
+        #[arg(long)]
+        level: Option<usize>,
+    },
     /// Rebuild OUT/summary.parquet and summary.md from the shot files on disk.
     Summarize {
         /// The results folder.
@@ -90,6 +98,7 @@ pub struct ShotArgs {
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Run(a) => commands::run::run(&a),
+        Command::Report { out, level } => commands::report::run(&out, level),
         Command::Summarize { out } => commands::summarize::run(&out),
         Command::Shot(a) => commands::shot::run(&a.model, a.json),
         Command::Trajectory(a) => commands::trajectory::run(&a),

@@ -1,6 +1,7 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
 pub mod gem;
+pub mod report;
 pub mod run;
 pub mod shot;
 pub mod solve;

@@ -33,6 +33,9 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Do not write figures and the report at the end.
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 /// Parse `K/N` with 0 <= K < N.
@@ -292,7 +295,7 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.manifest.name));
     let r = execute(&exp, &out, a.threads, a.shard, a.quiet)?;
-    Ok(format!(
+    let mut text = format!(
         "{}: wrote {} files ({} shots) in {:.2} s ({:.0} shots/s), {} already complete; summary in {}\n",
         exp.manifest.name,
         r.written,
@@ -301,5 +304,9 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         r.shots as f64 / r.seconds.max(1e-9),
         r.skipped,
         r.out.join("summary.md").display()
-    ))
+    );
+    if !a.no_report && a.shard.is_none() {
+        text += &crate::commands::report::write(&out, None)?;
+    }
+    Ok(text)
 }
