@@ -35,6 +35,7 @@ fn airgem_run(manifest: &Path, out: &Path, shard: Option<(u64, u64)>) {
         threads: Some(1),
         shard,
         quiet: true,
+        no_report: true,
     })
     .unwrap_or_else(|e| panic!("airgem run failed: {e}"));
 }
