@@ -174,13 +174,7 @@ impl Figure for AnglesFigure {
                 .label(label)
                 .legend(dashed_swatch(color, 2));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::MiddleRight)
-            .label_font((FONT, LEGEND))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.5))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     }
 }
@@ -286,13 +280,7 @@ impl PathFigure {
                 .label(format!("strike point (t = {} s)", tick(*t)))
                 .legend(|(x, y)| Cross::new((x + 10, y), 6, C_RED.stroke_width(3)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, LEGEND))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.5))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }

@@ -125,13 +125,7 @@ macro_rules! sweep_body {
                 }
             }
         }
-        $chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, LEGEND))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.5))
-            .draw()?;
+        draw_legend(&mut $chart, SeriesLabelPosition::UpperLeft)?;
     }};
 }
 
