@@ -5,7 +5,7 @@ mod common;
 
 use airgem_core::task::{Component, TaskVector, N_TASK};
 use airgem_sampler::{shot_rng, Distribution, NoiseModel};
-use common::{bits, gaussian_all_seven};
+use common::{bits, gaussian_all_seven, seven_correlation, seven_sigma};
 use nalgebra::{Cholesky, DMatrix, DVector};
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -98,26 +98,8 @@ fn uniform_moments_are_bias_and_width_squared_over_twelve() {
 /// nalgebra's Cholesky factor of the correlation (not the crate's own factorisation).
 #[test]
 fn gaussian_draw_matches_independent_computation() {
-    let sigma = [
-        Some(0.5),
-        Some(0.25),
-        Some(0.5),
-        Some(0.25),
-        Some(0.01),
-        Some(0.02),
-        Some(0.005),
-    ];
-    let mut rho = DMatrix::<f64>::identity(N_TASK, N_TASK);
-    for (i, j, v) in [
-        (0, 1, 0.3),
-        (0, 2, 0.5),
-        (2, 3, -0.2),
-        (4, 5, 0.4),
-        (1, 6, 0.1),
-    ] {
-        rho[(i, j)] = v;
-        rho[(j, i)] = v;
-    }
+    let sigma = seven_sigma();
+    let rho = seven_correlation();
     let model = gaussian_all_seven();
     let chol = Cholesky::new(rho).expect("positive definite").unpack();
     let s = DVector::from_iterator(N_TASK, sigma.map(|s| s.unwrap_or(0.0)));
