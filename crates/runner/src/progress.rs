@@ -37,9 +37,14 @@ impl Progress {
         } else if std::io::stderr().is_terminal() {
             let bar = ProgressBar::new(total);
             if let Ok(style) =
-                ProgressStyle::with_template("{bar:40} {pos}/{len} shots  {per_sec}  ETA {eta}")
+                ProgressStyle::with_template("{bar:40} {pos}/{len} shots  {rate}  ETA {eta}")
             {
-                bar.set_style(style);
+                bar.set_style(style.with_key(
+                    "rate",
+                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.0} shots/s", s.per_sec());
+                    },
+                ));
             }
             Progress::Bar(bar)
         } else {
