@@ -152,16 +152,14 @@ fn to_io(e: parquet::errors::ParquetError) -> io::Error {
     }
 }
 
-/// Is `path` a complete shot file of this experiment holding exactly shots
-/// `shots` in order? Checks the manifest hash in the footer metadata, then
-/// decodes every page (a corrupt data page behind an intact footer fails).
-pub fn is_complete(path: &Path, shots: std::ops::Range<u64>, hash: &str) -> bool {
-    let Ok(file) = File::open(path) else {
-        return false;
-    };
-    let Ok(builder) = ParquetRecordBatchReaderBuilder::try_new(file) else {
-        return false;
-    };
+/// The rows of `path` if it is a complete shot file of this experiment
+/// holding exactly shots `shots` in order: the manifest hash in the footer
+/// metadata, the schema and the row count are checked, then every page is
+/// decoded (a corrupt data page behind an intact footer fails) and the shot
+/// indices and status strings are checked. `None` otherwise.
+pub fn read_chunk(path: &Path, shots: std::ops::Range<u64>, hash: &str) -> Option<Rows> {
+    let file = File::open(path).ok()?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).ok()?;
     let meta = builder.metadata().file_metadata();
     let hash_ok = meta
         .key_value_metadata()
@@ -172,17 +170,19 @@ pub fn is_complete(path: &Path, shots: std::ops::Range<u64>, hash: &str) -> bool
         || meta.num_rows() as u64 != shots.end - shots.start
         || builder.schema().fields() != schema().fields()
     {
-        return false;
+        return None;
     }
-    match read_rows(path) {
-        Ok(rows) => {
-            rows.shot.iter().copied().eq(shots)
-                && rows.status.iter().all(|s| {
-                    s == "ok" || airgem_core::error::ShotError::STATUSES.contains(&s.as_str())
-                })
-        }
-        Err(_) => false,
-    }
+    let rows = read_rows(path).ok()?;
+    let statuses_ok = rows
+        .status
+        .iter()
+        .all(|s| s == "ok" || airgem_core::error::ShotError::STATUSES.contains(&s.as_str()));
+    (rows.shot.iter().copied().eq(shots) && statuses_ok).then_some(rows)
+}
+
+/// Is `path` a complete shot file of this experiment (see [`read_chunk`])?
+pub fn is_complete(path: &Path, shots: std::ops::Range<u64>, hash: &str) -> bool {
+    read_chunk(path, shots, hash).is_some()
 }
 
 /// An unreadable or foreign shot file.

@@ -2,7 +2,7 @@
 //! on disk (after sharded or interrupted runs).
 
 use crate::error::CliError;
-use crate::output::{is_complete, part_path, read_rows};
+use crate::output::{part_path, read_chunk};
 use crate::record::Record;
 use crate::shots::Rows;
 use crate::summary::{markdown, summarize_level, write_parquet, LevelSummary};
@@ -24,20 +24,14 @@ pub fn summarize(out: &Path, quiet: bool) -> Result<Vec<LevelSummary>, CliError>
                 continue;
             }
             let expected = k * rec.chunk..((k + 1) * rec.chunk).min(rec.shots_per_level);
-            if !is_complete(&path, expected, &rec.hash) {
-                if !quiet {
-                    eprintln!(
-                        "warning: skipping {} (incomplete, unreadable or from another experiment)",
-                        path.display()
-                    );
-                }
-                continue;
-            }
-            match read_rows(&path) {
-                Ok(r) => rows.extend(r),
-                Err(e) => {
+            match read_chunk(&path, expected, &rec.hash) {
+                Some(r) => rows.extend(r),
+                None => {
                     if !quiet {
-                        eprintln!("warning: skipping {e}");
+                        eprintln!(
+                            "warning: skipping {} (incomplete, unreadable or from another experiment)",
+                            path.display()
+                        );
                     }
                 }
             }
