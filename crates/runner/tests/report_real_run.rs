@@ -88,3 +88,65 @@ fn real_runs_give_identical_reports_however_written() {
     airgem_run(&manifest, &resumed, None);
     assert_eq!(outputs(&resumed), reference, "resumed run");
 }
+
+/// `airgem run experiments/thesis-fig5.json` (the binary, with its default
+/// report step) writes every thesis figure as a non-blank PNG and an SVG of
+/// the same stated size, and the report that names them.
+#[test]
+fn thesis_fig5_run_writes_every_figure() {
+    let out = fresh_dir("thesis-fig5").join("out");
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/thesis-fig5.json");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_airgem"))
+        .arg("run")
+        .arg(&manifest)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for name in THESIS_FIGURES {
+        let png_path = out.join("figures").join(format!("{name}.png"));
+        let decoder = png::Decoder::new(std::fs::File::open(&png_path).unwrap());
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let data = &buf[..info.buffer_size()];
+        let n = data.len() as f64;
+        let mean = data.iter().map(|b| f64::from(*b)).sum::<f64>() / n;
+        let var = data
+            .iter()
+            .map(|b| (f64::from(*b) - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        assert!(var > 50.0, "{name}.png looks blank (variance {var})");
+        let svg = std::fs::read_to_string(out.join("figures").join(format!("{name}.svg"))).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let root = doc.root_element();
+        assert_eq!(root.tag_name().name(), "svg");
+        assert_eq!(
+            root.attribute("width"),
+            Some(info.width.to_string().as_str()),
+            "{name}"
+        );
+        assert_eq!(
+            root.attribute("height"),
+            Some(info.height.to_string().as_str()),
+            "{name}"
+        );
+        assert!(
+            md.contains(name) && html.contains(name),
+            "{name} not in the report"
+        );
+    }
+    // One level only: the sweep plots are skipped, not drawn blank.
+    for name in SWEEP_FIGURES {
+        assert!(!out.join("figures").join(format!("{name}.png")).exists());
+    }
+}
