@@ -1,18 +1,21 @@
 //! airgem-runner: experiment manifests, seeded sharded parallel runs with
-//! Parquet output and resume, summaries, and the `airgem` command line.
+//! Parquet output and resume, summaries, reports, and the `airgem` command
+//! line.
+//!
+//! * [`dataset`] owns the results folder: manifest, experiment, plan,
+//!   schema, atomic writes with digests, the one validating reader, the
+//!   lock and the streaming summary.
+//! * [`compute`] turns one chunk of the plan into rows; [`execute`] runs a
+//!   whole experiment into a dataset.
+//! * [`report`] draws figures and the report, reading only through
+//!   [`dataset`].
+//! * [`cli`] is the thin command line over these libraries.
 
 #![warn(missing_docs)]
 
 pub mod cli;
-pub mod commands;
-pub mod error;
-pub mod experiment;
-pub mod lock;
-pub mod manifest;
+pub mod compute;
+pub mod dataset;
+pub mod execute;
 pub mod names;
-pub mod output;
-pub mod progress;
-pub mod record;
 pub mod report;
-pub mod shots;
-pub mod summary;

@@ -2,7 +2,8 @@
 //! of one level over it, and the per-component and goal densities.
 
 use super::plot::*;
-use super::util::{density, min_max, normal_pdf, pad, tick, AxisScale};
+use super::data::Sample;
+use super::util::{min_max, normal_pdf, pad, tick, AxisScale};
 use super::{Camera, CAMERA};
 use airgem_core::task::{Component, N_TASK};
 use plotters::coord::Shift;
@@ -439,8 +440,8 @@ pub(crate) struct DensityPanel {
     pub title: String,
     /// Axis name and SI unit of the deviation.
     pub axis: (String, String),
-    /// Deviations from the reference value, SI.
-    pub values: Vec<f64>,
+    /// Count, range and histogram of the deviations from the reference value, SI.
+    pub values: Sample,
     /// Label of the dashed reference line at 0 (q*_i or f(q*)).
     pub reference: String,
     /// Normal density (mean, std) of the deviation to overlay, with its label.
@@ -469,12 +470,12 @@ fn density_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &DensityP
 where
     DB::ErrorType: 'static,
 {
-    let finite: Vec<f64> = p.values.iter().copied().filter(|v| v.is_finite()).collect();
-    if finite.is_empty() {
+    let n = p.values.count;
+    if n == 0 {
         return message_panel(area, &p.title, &["no values to show".to_string()]);
     }
-    let hist = density(&finite);
-    let (v0, v1) = min_max(finite.iter().copied()).unwrap_or((0.0, 0.0));
+    let hist = p.values.hist.clone();
+    let (v0, v1) = p.values.range.unwrap_or((0.0, 0.0));
     let (mut x0, mut x1) = (v0.min(0.0), v1.max(0.0));
     if let Some((m, s, _)) = &p.normal {
         if s.is_finite() && *s > 0.0 {
@@ -535,16 +536,16 @@ where
                         C_SKY.mix(0.6).filled(),
                     )
                 }))?
-                .label(format!("empirical pdf ({} values)", finite.len()))
+                .label(format!("empirical pdf ({n} values)"))
                 .legend(|(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 20, y + 5)], C_SKY.mix(0.6).filled())
                 });
         }
         None => {
-            let label = if finite.len() == 1 {
+            let label = if n == 1 {
                 "one value: no density".to_string()
             } else {
-                format!("{} equal values: no spread", finite.len())
+                format!("{n} equal values: no spread")
             };
             chart
                 .draw_series(LineSeries::new(

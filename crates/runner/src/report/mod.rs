@@ -29,13 +29,15 @@ mod util;
 pub use error::ReportError;
 
 use airgem_core::task::{Component, N_TASK};
-use data::{RunInfo, ShotRow, SummaryRow};
+use crate::dataset::summary::summarize;
+use crate::dataset::Dataset;
+use data::{RunInfo, ShotRow, SummaryRow, SCATTER_MAX};
 use document::{Block, DocFigure};
 use fig_gem::{dev, symbol, DensityPanel, GemView};
 use fig_sweep::{Look, SweepFigure, SweepSeries};
 use plot::{render, Figure};
 use std::path::{Path, PathBuf};
-use util::{fmt_g, fmt_opt, mean_std};
+use util::{fmt_g, fmt_opt};
 
 /// The fixed 3-D camera of Figures 4 and 5 (plotters' projection
 /// parameters: rotations in rad about the horizontal and vertical screen
@@ -227,21 +229,16 @@ fn build<F: Figure>(
 
 /// [`report`] with options (which level Figures 4-6 show).
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
-    if !out.is_dir() {
-        return Err(ReportError::NotADirectory {
-            path: out.to_path_buf(),
-        });
-    }
-    let run = data::read_manifest(out)?;
-    let summary = data::read_summary(out)?;
+    let ds = Dataset::open(out)?;
+    let run = RunInfo::of(&ds);
+    let summary: Option<Vec<SummaryRow>> = Some(
+        summarize(&ds)?
+            .iter()
+            .map(|l| SummaryRow::of(l, &run.subset))
+            .collect(),
+    );
     plot::ensure_font()?;
     let n_levels = run.levels.len();
-    if n_levels == 0 {
-        return Err(ReportError::ManifestField {
-            field: "derived.levels".to_string(),
-            reason: "is empty: the run has no noise level".to_string(),
-        });
-    }
     let level = opts.level.unwrap_or_else(|| default_level(n_levels));
     if level >= n_levels {
         return Err(ReportError::NoSuchLevel {
@@ -250,7 +247,11 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
         });
     }
     let noise = run.levels[level];
-    let shots = data::read_level_shots(out, level)?;
+    let perturbed: Vec<Component> = Component::ALL
+        .into_iter()
+        .filter(|c| run.sigma[c.index()] != 0.0 && run.sigma[c.index()].is_finite())
+        .collect();
+    let shots = data::level_shots(&ds, level, &perturbed, &run.q_star, run.y_star)?;
     let row = summary
         .as_ref()
         .and_then(|s| s.iter().find(|r| r.level == level as u64));
@@ -427,10 +428,10 @@ where σ is zero). Every point of the plane gives f(q) = f(q*) to first order. F
             dev(&r.q, &q.0, Component::KappaA),
         )
     };
-    let ok_rows: Vec<&ShotRow> = shots.iter().filter(|r| r.ok_y().is_some()).collect();
-    let failed_rows: Vec<&ShotRow> = shots.iter().filter(|r| r.ok_y().is_none()).collect();
-    let y_ok: Vec<f64> = ok_rows.iter().filter_map(|r| r.ok_y()).collect();
-    let (y_mean, y_std) = mean_std(&y_ok);
+    let ok_rows: Vec<&ShotRow> = shots.first.iter().filter(|r| r.ok_y().is_some()).collect();
+    let failed_rows: Vec<&ShotRow> = shots.first.iter().filter(|r| r.ok_y().is_none()).collect();
+    let (y_mean, y_std) = (shots.y.mean(), shots.y.std());
+    let n_failed = shots.present - shots.ok;
     let f5 = fig_gem::ShotsFigure {
         view: view.clone(),
         level_label: level_label.clone(),
@@ -455,19 +456,24 @@ where σ is zero). Every point of the plane gives f(q) = f(q*) to first order. F
             .linear_std
             .filter(|s| s.is_finite() && *s > 0.0)
             .map(|s| (s, prediction.mean_shift.unwrap_or(0.0))),
-        present: shots.len(),
+        present: shots.present as usize,
     };
     let mut notes5 = gem_notes.clone();
-    if shots.is_empty() {
+    if shots.present == 0 {
         notes5.push(format!("{level_label} has no shot files on disk"));
-    } else if !failed_rows.is_empty() {
+    } else if n_failed > 0 {
         notes5.push(format!(
-            "{} of {} shots failed (status other than `ok`): drawn as crosses on the left, left out of y_final",
-            failed_rows.len(),
-            shots.len()
+            "{n_failed} of {} shots failed (status other than `ok`): drawn as crosses on the left, left out of y_final",
+            shots.present
         ));
     }
-    if y_ok.len() == 1 {
+    if shots.present as usize > SCATTER_MAX {
+        notes5.push(format!(
+            "the first {SCATTER_MAX} of the level's {} shots (by shot index) are drawn",
+            shots.present
+        ));
+    }
+    if shots.ok == 1 {
         notes5.push("only one ok shot: no spread of y_final".to_string());
     }
     let p5 = format!(
@@ -476,9 +482,9 @@ plane ({nok} ok, {nf} failed). Shots near the plane land near f(q*); the spread 
 of every ok shot against its shot index (thesis: a strip of y_Pf values), with f(q*) = {ys} m dashed, the mean of the ok shots ({mean} m, \
 sample std {sd} m; the thesis marks it with a red star) solid blue, and the linear prediction's mean ± 2σ_lin (σ_lin = {ls} m) as grey dashed \
 lines. Corresponds to thesis Figure 5.",
-        n = shots.len(),
-        nok = ok_rows.len(),
-        nf = failed_rows.len(),
+        n = shots.present,
+        nok = shots.ok,
+        nf = n_failed,
         ys = fmt_g(run.y_star, 7),
         mean = fmt_opt(y_mean, 7),
         sd = fmt_opt(y_std, 4),
@@ -493,23 +499,16 @@ lines. Corresponds to thesis Figure 5.",
         notes5,
     )?);
 
-    let perturbed: Vec<Component> = Component::ALL
-        .into_iter()
-        .filter(|c| run.sigma[c.index()] != 0.0 && run.sigma[c.index()].is_finite())
-        .collect();
     let mut panels: Vec<DensityPanel> = perturbed
         .iter()
-        .map(|c| DensityPanel {
+        .zip(&shots.deviations)
+        .map(|(c, values)| DensityPanel {
             title: format!("{}, {}", symbol(*c), component_description(*c)),
             axis: (
                 format!("{} − {}*", symbol(*c), symbol(*c)),
                 c.unit().to_string(),
             ),
-            values: shots
-                .iter()
-                .map(|r| dev(&r.q, &q.0, *c))
-                .filter(|v| v.is_finite())
-                .collect(),
+            values: values.clone(),
             reference: format!("q*: {} = {} {}", symbol(*c), fmt_g(q.get(*c), 6), c.unit()),
             normal: None,
             width_hint: {
@@ -526,7 +525,7 @@ lines. Corresponds to thesis Figure 5.",
     panels.push(DensityPanel {
         title: "y_final, where the puck stops (ok shots)".to_string(),
         axis: ("y_final − f(q*)".to_string(), "m".to_string()),
-        values: y_ok.iter().map(|y| y - run.y_star).collect(),
+        values: shots.y_dev.clone(),
         reference: format!("f(q*) = {} m", fmt_g(run.y_star, 7)),
         normal: prediction
             .linear_std
@@ -539,10 +538,10 @@ lines. Corresponds to thesis Figure 5.",
     });
     let mut notes6 = Vec::new();
     for p in &panels {
-        let n = p.values.len();
+        let n = p.values.count;
         if n == 0 {
             notes6.push(format!("{}: no values", p.title));
-        } else if util::density(&p.values).is_none() {
+        } else if p.values.hist.is_none() {
             notes6.push(format!(
                 "{}: {} value(s) without spread, so no density; the value is drawn as a bar",
                 p.title, n
@@ -574,8 +573,8 @@ shots. The red dashed line is the component's value in q* (or f(q*) = {ys} m). O
 density N(f(q*) + shift, σ_lin²) with shift = {shift} m (`second_order_mean_shift`) and σ_lin = {ls} m (`linear_std`, √(gᵀΣg)). \
 Corresponds to thesis Figure 6.",
         comps = if comp_list.is_empty() { "none".to_string() } else { comp_list },
-        n = shots.len(),
-        nok = y_ok.len(),
+        n = shots.present,
+        nok = shots.ok,
         ys = fmt_g(run.y_star, 7),
         shift = fmt_opt(prediction.mean_shift, 4),
         ls = fmt_opt(prediction.linear_std, 4),

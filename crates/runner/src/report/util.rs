@@ -184,20 +184,6 @@ pub(crate) fn pad(lo: f64, hi: f64, frac: f64, fallback: f64) -> (f64, f64) {
     }
 }
 
-/// Sample mean and standard deviation (n - 1); std is `None` below 2 values.
-pub(crate) fn mean_std(values: &[f64]) -> (Option<f64>, Option<f64>) {
-    if values.is_empty() {
-        return (None, None);
-    }
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    if values.len() < 2 {
-        return (Some(mean), None);
-    }
-    let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
-    (Some(mean), Some(var.sqrt()))
-}
-
 /// A histogram normalized to a probability density.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Density {
@@ -205,31 +191,6 @@ pub(crate) struct Density {
     pub edges: Vec<f64>,
     /// Density per bin (integrates to 1).
     pub density: Vec<f64>,
-}
-
-/// Density histogram of finite values with about sqrt(n) bins (5..=50);
-/// `None` if fewer than 2 values or all values are equal.
-pub(crate) fn density(values: &[f64]) -> Option<Density> {
-    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.len() < 2 {
-        return None;
-    }
-    let (lo, hi) = min_max(v.iter().copied())?;
-    if hi <= lo {
-        return None;
-    }
-    let bins = ((v.len() as f64).sqrt().ceil() as usize).clamp(5, 50);
-    let w = (hi - lo) / bins as f64;
-    let mut counts = vec![0u64; bins];
-    for x in &v {
-        let k = (((x - lo) / w).floor() as usize).min(bins - 1);
-        counts[k] += 1;
-    }
-    let n = v.len() as f64;
-    Some(Density {
-        edges: (0..=bins).map(|k| lo + w * k as f64).collect(),
-        density: counts.iter().map(|c| *c as f64 / (n * w)).collect(),
-    })
 }
 
 /// Normal density N(mean, std^2) at x.
@@ -287,16 +248,5 @@ mod tests {
         assert_eq!(log_ticks(1.5, 4.5), vec![2.0, 3.0, 4.0]);
         assert!(log_ticks(1e-12, 1.0).len() <= 13);
         assert!(log_ticks(0.0, 1.0).is_empty());
-    }
-
-    #[test]
-    fn density_integrates_to_one() {
-        let v: Vec<f64> = (0..100).map(|i| (i as f64 * 0.37).sin()).collect();
-        let d = density(&v).unwrap();
-        let w = d.edges[1] - d.edges[0];
-        let total: f64 = d.density.iter().map(|p| p * w).sum();
-        assert!((total - 1.0).abs() < 1e-12);
-        assert!(density(&[1.0, 1.0]).is_none());
-        assert!(density(&[1.0]).is_none());
     }
 }

@@ -1,7 +1,7 @@
 //! `airgem trajectory`: the motion on a uniform grid, as CSV or JSON.
 
-use crate::cli::ModelArgs;
-use crate::error::CliError;
+use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::error::CliError;
 use airgem_core::trajectory::trajectory;
 use clap::{Args, ValueEnum};
 use serde_json::json;

@@ -1,7 +1,7 @@
 //! `airgem solve`: find q* with f(q*) = target by varying one component.
 
-use crate::cli::ModelArgs;
-use crate::error::CliError;
+use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::gem::solve_for_target;
 use airgem_core::task::Component;

@@ -173,6 +173,12 @@ pub struct Manifest {
 
 /// Default shots per output file.
 pub const DEFAULT_CHUNK: u64 = 2000;
+/// Most shots per output file.
+pub const MAX_CHUNK: u64 = 1_000_000;
+/// Most noise levels.
+pub const MAX_LEVELS: usize = 10_000;
+/// Most part files in one experiment (levels × files per level).
+pub const MAX_PARTS: u64 = 1_000_000;
 
 fn require_object(v: &Value, path: &str) -> Result<(), ManifestError> {
     if v.is_object() {
@@ -311,6 +317,12 @@ impl Manifest {
                 if v.is_empty() {
                     return Err(err("levels", "needs at least one noise level"));
                 }
+                if v.len() > MAX_LEVELS {
+                    return Err(err(
+                        "levels",
+                        format!("{} levels is more than {MAX_LEVELS}", v.len()),
+                    ));
+                }
                 for (i, x) in v.iter().enumerate() {
                     let path = format!("levels[{i}]");
                     if finite(&path, *x)? < 0.0 {
@@ -327,10 +339,10 @@ impl Manifest {
             }) => {
                 finite("levels.logspace[0]", a)?;
                 finite("levels.logspace[1]", b)?;
-                if !(n.is_finite() && n >= 1.0 && n.fract() == 0.0 && n <= 10_000.0) {
+                if !(n.is_finite() && n >= 1.0 && n.fract() == 0.0 && n <= MAX_LEVELS as f64) {
                     return Err(err(
                         "levels.logspace[2]",
-                        format!("{n} is not a whole number of levels in 1..=10000"),
+                        format!("{n} is not a whole number of levels between 1 and {MAX_LEVELS}"),
                     ));
                 }
                 let n = n as usize;
@@ -362,6 +374,23 @@ impl Manifest {
         let chunk = raw.chunk.unwrap_or_else(|| raw.shots.min(DEFAULT_CHUNK));
         if chunk == 0 {
             return Err(err("chunk", "must be > 0"));
+        }
+        if chunk > MAX_CHUNK {
+            return Err(err(
+                "chunk",
+                format!("{chunk} shots per file is more than {MAX_CHUNK} (a part is held in memory while it is written)"),
+            ));
+        }
+        let parts = (levels.len() as u64).saturating_mul(raw.shots.div_ceil(chunk));
+        if parts > MAX_PARTS {
+            return Err(err(
+                if raw.chunk.is_some() { "chunk" } else { "shots" },
+                format!(
+                    "{} levels of {} shots in files of {chunk} make {parts} part files, more than {MAX_PARTS}: give a larger chunk",
+                    levels.len(),
+                    raw.shots
+                ),
+            ));
         }
         let scale = match raw.scale {
             None => Scaling::Nominal,

@@ -1,10 +1,22 @@
 //! `airgem shot`: one evaluation of the goal function.
 
-use crate::cli::ModelArgs;
-use crate::error::CliError;
+use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::goal::shoot;
+use clap::Args;
 use serde_json::json;
+
+/// `airgem shot` arguments.
+#[derive(Args, Debug)]
+pub struct ShotArgs {
+    /// Model, task vector, target, tolerances.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Evaluate the shot and format it as text or JSON.
 pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {

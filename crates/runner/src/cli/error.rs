@@ -1,5 +1,6 @@
 //! The command-line tool's error: a one-line message and an exit code.
 
+use crate::dataset::DatasetError;
 use std::fmt;
 
 /// Exit code for bad input (invalid arguments, manifests or parameters, and
@@ -15,6 +16,9 @@ pub struct CliError {
     pub code: u8,
     /// One-line message.
     pub message: String,
+    /// Text for standard output before the message (e.g. `verify`'s
+    /// findings, one per line).
+    pub stdout: String,
 }
 
 impl CliError {
@@ -23,6 +27,7 @@ impl CliError {
         CliError {
             code: EXIT_INPUT,
             message: message.into(),
+            stdout: String::new(),
         }
     }
 
@@ -31,6 +36,17 @@ impl CliError {
         CliError {
             code: EXIT_RUNTIME,
             message: message.into(),
+            stdout: String::new(),
+        }
+    }
+}
+
+impl From<DatasetError> for CliError {
+    fn from(e: DatasetError) -> CliError {
+        if e.is_input() {
+            CliError::input(e.to_string())
+        } else {
+            CliError::runtime(e.to_string())
         }
     }
 }

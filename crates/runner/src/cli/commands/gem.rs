@@ -1,7 +1,7 @@
 //! `airgem gem`: the GEM geometry at q*.
 
-use crate::cli::ModelArgs;
-use crate::error::CliError;
+use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::error::CliError;
 use crate::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use airgem_core::gem::{hessian, Geometry, Scaling};
 use airgem_core::task::{Component, N_TASK};

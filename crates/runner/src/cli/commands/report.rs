@@ -1,6 +1,6 @@
 //! `airgem report OUT`: figures and the one-page report from a results folder.
 
-use crate::error::CliError;
+use crate::cli::error::CliError;
 use crate::report::{report_with, ReportOptions};
 use std::fmt::Write;
 use std::path::Path;

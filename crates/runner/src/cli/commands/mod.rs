@@ -1,9 +1,11 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
 pub mod gem;
+pub mod model_args;
 pub mod report;
 pub mod run;
 pub mod shot;
 pub mod solve;
 pub mod summarize;
 pub mod trajectory;
+pub mod verify;

@@ -1,16 +1,16 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-use crate::manifest::Manifest;
-use crate::names::{by_name, matrix_by_name, subset_by_name};
+use crate::dataset::derived::Derived;
+use crate::dataset::manifest::Manifest;
 use airgem_core::gem::{hessian, solve_for_target, Geometry, Scaling};
 use airgem_core::goal::ShotConfig;
-use airgem_core::task::{TaskVector, N_TASK};
+use airgem_core::task::{Component, TaskVector, N_TASK};
 use airgem_sampler::{NoiseError, NoiseModel};
-use serde_json::{json, Value};
 
-/// The engine's name and version, recorded with every output.
-pub const ENGINE: &str = concat!("airgem ", env!("CARGO_PKG_VERSION"));
+/// The engine's name and version, recorded with every output. Part files
+/// written by another engine are never mixed with this one's.
+pub const ENGINE: &str = concat!("airgem ", env!("CARGO_PKG_VERSION"), " (dataset 2)");
 
 /// A manifest resolved for execution.
 #[derive(Clone, Debug)]
@@ -33,6 +33,8 @@ pub struct Experiment {
     pub geometry: Geometry,
     /// Hessian of f at q*, SI.
     pub hessian: [[f64; N_TASK]; N_TASK],
+    /// The derived quantities as recorded in `OUT/manifest.json`.
+    pub derived: Derived,
 }
 
 /// Why a manifest cannot be prepared (all are input errors).
@@ -47,7 +49,9 @@ pub struct PrepareError {
 
 impl Experiment {
     /// Resolve the manifest: solve for q*, build the noise model, compute
-    /// the gradient, Hessian and GEM geometry at q*.
+    /// the gradient, Hessian and GEM geometry at q*, and check that every
+    /// derived quantity is finite at every level, so nothing about an
+    /// accepted manifest can fail once its output folder exists.
     pub fn prepare(manifest: Manifest) -> Result<Experiment, PrepareError> {
         let fail = |path: &'static str| move |e: String| PrepareError { path, message: e };
         let mut cfg = ShotConfig::for_model(manifest.model);
@@ -104,6 +108,13 @@ impl Experiment {
         let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset)
             .map_err(|e| fail("subset")(e.to_string()))?;
         let hash = manifest.hash();
+        let derived = derive(&manifest, &q_star, h.value, &geometry, &h.hessian, &sigma, &noise);
+        check_levels(&manifest, &sigma)?;
+        if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(fail(blame(&path))(format!(
+                "{path} = {v} is not finite: the noise or operating point is out of range"
+            )));
+        }
         Ok(Experiment {
             manifest,
             hash,
@@ -114,6 +125,7 @@ impl Experiment {
             noise,
             geometry,
             hessian: h.hessian,
+            derived,
         })
     }
 
@@ -121,40 +133,72 @@ impl Experiment {
     pub fn scaling(&self) -> Scaling {
         self.manifest.scale
     }
+}
 
-    /// The `derived` section of `OUT/manifest.json`.
-    pub fn derived(&self) -> Value {
-        let g = &self.geometry;
-        let cov = self.noise.covariance();
-        let cov_arr: [[f64; N_TASK]; N_TASK] =
-            std::array::from_fn(|i| std::array::from_fn(|j| cov[(i, j)]));
-        json!({
-            "q_star": by_name(&self.q_star.0),
-            "y_star": self.y_star,
-            "gradient": by_name(&g.gradient),
-            "hessian": matrix_by_name(&self.hessian),
-            "scales": by_name(&g.scales),
-            "scaling": self.scaling().to_string(),
-            "subset": g.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
-            "normal": subset_by_name(&g.subset, &g.normal),
-            "sensitivity": g.sensitivity,
-            "levels": self.manifest.levels,
-            "sigma": by_name(&self.sigma),
-            "covariance": matrix_by_name(&cov_arr),
-            "mean_offset": by_name(&self.noise.mean_offset()),
-            "shots_per_level": self.manifest.shots,
-            "chunk": self.manifest.chunk,
-            "chunks_per_level": self.manifest.chunks_per_level(),
-        })
+/// The manifest field to blame for a non-finite derived quantity.
+fn blame(derived_path: &str) -> &'static str {
+    if derived_path.starts_with("derived.sigma") || derived_path.starts_with("derived.covariance") || derived_path.starts_with("derived.mean_offset") {
+        "noise.sigma"
+    } else if derived_path.starts_with("derived.scales") {
+        "scale"
+    } else {
+        "q_star"
     }
+}
 
-    /// The whole `OUT/manifest.json` document.
-    pub fn record(&self) -> Value {
-        json!({
-            "engine": ENGINE,
-            "manifest_hash": self.hash,
-            "manifest": self.manifest.canonical(),
-            "derived": self.derived(),
-        })
+/// Reject levels at which a perturbed component's noise scale or variance
+/// overflows, or underflows to zero or a subnormal number.
+fn check_levels(m: &Manifest, sigma: &[f64; N_TASK]) -> Result<(), PrepareError> {
+    for (i, &level) in m.levels.iter().enumerate() {
+        for c in Component::ALL {
+            let s = sigma[c.index()];
+            if s == 0.0 || level == 0.0 {
+                continue;
+            }
+            let sl = s * level;
+            let var = sl * sl;
+            if !var.is_normal() {
+                return Err(PrepareError {
+                    path: "levels",
+                    message: format!(
+                        "levels[{i}] = {level} gives {c} a noise scale of {sl:e} whose square {var:e} {}",
+                        if var.is_finite() { "underflows" } else { "overflows" }
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn derive(
+    m: &Manifest,
+    q_star: &TaskVector,
+    y_star: f64,
+    g: &Geometry,
+    hessian: &[[f64; N_TASK]; N_TASK],
+    sigma: &[f64; N_TASK],
+    noise: &NoiseModel,
+) -> Derived {
+    let cov = noise.covariance();
+    let cov_arr: [[f64; N_TASK]; N_TASK] =
+        std::array::from_fn(|i| std::array::from_fn(|j| cov[(i, j)]));
+    Derived {
+        q_star: q_star.0.into(),
+        y_star,
+        gradient: g.gradient.into(),
+        hessian: (*hessian).into(),
+        scales: g.scales.into(),
+        scaling: m.scale.to_string(),
+        subset: g.subset.iter().map(|c| c.name().to_string()).collect(),
+        normal: g.normal.clone(),
+        sensitivity: g.sensitivity,
+        levels: m.levels.clone(),
+        sigma: (*sigma).into(),
+        covariance: cov_arr.into(),
+        mean_offset: noise.mean_offset().into(),
+        shots_per_level: m.shots,
+        chunk: m.chunk,
+        chunks_per_level: m.chunks_per_level(),
     }
 }

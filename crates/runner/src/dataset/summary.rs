@@ -8,18 +8,20 @@
 //! dVz = 1/2 ln((k + dV) / (k/(k-1) - dV)) (Fisher-type z of dV, whose range
 //! is [-k, k/(k-1)]).
 
-use crate::record::Record;
-use crate::shots::Rows;
+use crate::dataset::write::write_bytes_atomic;
+use crate::dataset::{Dataset, DatasetError};
+use crate::dataset::record::Record;
+use crate::dataset::schema::Rows;
+use crate::dataset::stats::{CoMoments, Moments};
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, mean_shift, second_order_variance};
+use airgem_core::gem::Geometry;
 use airgem_core::task::{TaskVector, N_TASK};
-use arrow::array::{ArrayRef, Float64Array, UInt32Array, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
+use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt32Array, UInt64Array};
+use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::file::properties::WriterProperties;
 use std::fmt::Write as _;
-use std::path::Path;
 use std::sync::Arc;
 
 /// The summary of one level.
@@ -65,86 +67,91 @@ pub struct LevelSummary {
     pub dvz: Option<f64>,
 }
 
-fn mean_std(v: &[f64]) -> (Option<f64>, Option<f64>) {
-    let n = v.len();
-    if n == 0 {
-        return (None, None);
-    }
-    let m = v.iter().sum::<f64>() / n as f64;
-    let s = if n > 1 {
-        Some((v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64).sqrt())
-    } else {
-        None
-    };
-    (Some(m), s)
+/// The one-pass, mergeable state of one level's summary: fed part by part,
+/// merged in part order, finished into a [`LevelSummary`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelAccumulator {
+    present: u64,
+    ok: u64,
+    failures: [u64; 4],
+    goal: Moments,
+    y_final: Moments,
+    normal: Moments,
+    tangent: Vec<Moments>,
+    u: CoMoments,
 }
 
-/// Summarize the rows of one level (any order: they are sorted by shot).
-pub fn summarize_level(rec: &Record, level: usize, rows: &Rows) -> LevelSummary {
-    let noise = rec.levels[level];
-    let geo = &rec.geometry;
-    let k = geo.subset.len();
-    // Sort by shot so that sums are taken in one order whatever the file split.
-    let mut order: Vec<usize> = (0..rows.len()).collect();
-    order.sort_by_key(|&i| rows.shot[i]);
-    let mut ok = 0u64;
-    let mut failures = [0u64; 4];
-    let mut goal = Vec::new();
-    let mut yf = Vec::new();
-    let mut normals = Vec::with_capacity(order.len());
-    let mut us: Vec<Vec<f64>> = Vec::with_capacity(order.len());
-    for &i in &order {
-        if rows.status[i] == "ok" {
-            ok += 1;
-            if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
-                goal.push(g);
-                yf.push(y);
-            }
-        } else if let Some(j) = ShotError::STATUSES
-            .iter()
-            .position(|s| *s == rows.status[i])
-        {
-            failures[j] += 1;
+impl LevelAccumulator {
+    /// An empty accumulator for a GEM subset of `k` components.
+    pub fn new(k: usize) -> LevelAccumulator {
+        LevelAccumulator {
+            present: 0,
+            ok: 0,
+            failures: [0; 4],
+            goal: Moments::default(),
+            y_final: Moments::default(),
+            normal: Moments::default(),
+            tangent: vec![Moments::default(); k],
+            u: CoMoments::new(k),
         }
-        normals.push(rows.normal[i]);
-        let q = TaskVector(std::array::from_fn(|c| rows.q[c][i]));
-        us.push(geo.scaled_deviation(&q));
     }
-    let (mean_goal_error, std_goal_error) = mean_std(&goal);
-    let (mean_y_final, _) = mean_std(&yf);
-    let (_, std_normal) = mean_std(&normals);
-    let n = us.len();
-    let mut tangent_var = vec![None; k];
-    let (mut v_ucm, mut v_ort, mut dv, mut dvz) = (None, None, None, None);
-    if n > 1 {
-        let mean_u: Vec<f64> = (0..k)
-            .map(|j| us.iter().map(|u| u[j]).sum::<f64>() / n as f64)
-            .collect();
-        let (mut s_par, mut s_ort, mut s_tot) = (0.0, 0.0, 0.0);
-        let mut tan_sum = vec![0.0; k];
-        let mut tan_sq = vec![0.0; k];
-        for u in &us {
+
+    /// Add the rows of one part, in row order.
+    pub fn push_rows(&mut self, geo: &Geometry, rows: &Rows) {
+        for i in 0..rows.len() {
+            self.present += 1;
+            if rows.is_ok(i) {
+                self.ok += 1;
+                if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
+                    self.goal.push(g);
+                    self.y_final.push(y);
+                }
+            } else if let Some(j) = ShotError::STATUSES
+                .iter()
+                .position(|s| *s == rows.status[i])
+            {
+                self.failures[j] += 1;
+            }
+            self.normal.push(rows.normal[i]);
+            let u = geo.scaled_deviation(&TaskVector(rows.q_at(i)));
             // Per-DOF tangent variance uses the tangent vector of u itself.
             let un: f64 = u.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
-            for j in 0..k {
-                let t = u[j] - un * geo.normal[j];
-                tan_sum[j] += t;
-                tan_sq[j] += t * t;
+            for (j, t) in self.tangent.iter_mut().enumerate() {
+                t.push(u[j] - un * geo.normal[j]);
             }
-            let e: Vec<f64> = u.iter().zip(&mean_u).map(|(a, m)| a - m).collect();
-            let en: f64 = e.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
-            let ee: f64 = e.iter().map(|a| a * a).sum();
-            s_ort += en * en;
-            s_par += ee - en * en;
-            s_tot += ee;
+            self.u.push(&u);
         }
-        let nf = n as f64;
-        for j in 0..k {
-            let m = tan_sum[j] / nf;
-            tangent_var[j] = Some(((tan_sq[j] - nf * m * m) / (nf - 1.0)).max(0.0));
+    }
+
+    /// Merge the accumulator of the following parts into this one.
+    pub fn merge(&mut self, o: &LevelAccumulator) {
+        self.present += o.present;
+        self.ok += o.ok;
+        for (a, b) in self.failures.iter_mut().zip(o.failures) {
+            *a += b;
         }
-        if k >= 2 && s_tot > 0.0 {
-            let kf = k as f64;
+        self.goal.merge(&o.goal);
+        self.y_final.merge(&o.y_final);
+        self.normal.merge(&o.normal);
+        for (a, b) in self.tangent.iter_mut().zip(&o.tangent) {
+            a.merge(b);
+        }
+        self.u.merge(&o.u);
+    }
+
+    /// The level's summary.
+    pub fn finish(&self, rec: &Record, level: usize) -> LevelSummary {
+        let noise = rec.levels()[level];
+        let geo = &rec.geometry;
+        let k = geo.subset.len();
+        let n = self.u.count();
+        let tangent_var = self.tangent.iter().map(Moments::variance).collect();
+        let (mut v_ucm, mut v_ort, mut dv, mut dvz) = (None, None, None, None);
+        let s_tot = self.u.trace();
+        if n > 1 && k >= 2 && s_tot > 0.0 {
+            let s_ort = self.u.quadratic_form(&geo.normal);
+            let s_par = s_tot - s_ort;
+            let (kf, nf) = (k as f64, n as f64);
             let vu = s_par / ((kf - 1.0) * (nf - 1.0));
             let vo = s_ort / (nf - 1.0);
             let vt = s_tot / (kf * (nf - 1.0));
@@ -155,39 +162,71 @@ pub fn summarize_level(rec: &Record, level: usize, rows: &Rows) -> LevelSummary 
             let z = 0.5 * ((kf + d) / (kf / (kf - 1.0) - d)).ln();
             dvz = z.is_finite().then_some(z);
         }
-    }
-    let scale2 = noise * noise;
-    let cov: [[f64; N_TASK]; N_TASK] =
-        std::array::from_fn(|i| std::array::from_fn(|j| rec.covariance[i][j] * scale2));
-    let mu = rec.mean_offset.map(|m| m * noise);
-    let linear_std = linear_variance(&geo.gradient, &cov).sqrt();
-    LevelSummary {
-        level: level as u32,
-        noise,
-        shots: rec.shots_per_level,
-        present: n as u64,
-        ok,
-        failures,
-        mean_goal_error,
-        std_goal_error,
-        mean_y_final,
-        std_normal,
-        tangent_var,
-        linear_std,
-        linear_ratio: std_goal_error.filter(|s| *s > 0.0).map(|s| linear_std / s),
-        second_order_mean_shift: mean_shift(&geo.gradient, &rec.hessian, &cov, &mu),
-        second_order_std: second_order_variance(&geo.gradient, &rec.hessian, &cov)
-            .max(0.0)
-            .sqrt(),
-        v_ucm,
-        v_ort,
-        dv,
-        dvz,
+        let scale2 = noise * noise;
+        let cov0 = rec.covariance();
+        let cov: [[f64; N_TASK]; N_TASK] =
+            std::array::from_fn(|i| std::array::from_fn(|j| cov0[i][j] * scale2));
+        let mu = rec.mean_offset().map(|m| m * noise);
+        let hessian = rec.hessian();
+        let linear_std = linear_variance(&geo.gradient, &cov).sqrt();
+        let std_goal_error = self.goal.std();
+        LevelSummary {
+            level: level as u32,
+            noise,
+            shots: rec.manifest.shots,
+            present: self.present,
+            ok: self.ok,
+            failures: self.failures,
+            mean_goal_error: self.goal.mean(),
+            std_goal_error,
+            mean_y_final: self.y_final.mean(),
+            std_normal: self.normal.std(),
+            tangent_var,
+            linear_std,
+            linear_ratio: std_goal_error.filter(|s| *s > 0.0).map(|s| linear_std / s),
+            second_order_mean_shift: mean_shift(&geo.gradient, &hessian, &cov, &mu),
+            second_order_std: second_order_variance(&geo.gradient, &hessian, &cov)
+                .max(0.0)
+                .sqrt(),
+            v_ucm,
+            v_ort,
+            dv,
+            dvz,
+        }
     }
 }
 
-/// Write `summary.parquet` (one row per level).
-pub fn write_parquet(path: &Path, rec: &Record, levels: &[LevelSummary]) -> std::io::Result<()> {
+/// The summary of every level, streamed over the verified parts on disk
+/// (missing parts count as not present; a damaged or foreign part is an
+/// error, never skipped).
+pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
+    let rec = ds.record();
+    let k = rec.geometry.subset.len();
+    (0..rec.levels().len())
+        .map(|level| {
+            let acc = ds.fold_level(
+                level,
+                || LevelAccumulator::new(k),
+                |a, rows| a.push_rows(&rec.geometry, rows),
+                |a, b| a.merge(&b),
+            )?;
+            Ok(acc.finish(rec, level))
+        })
+        .collect()
+}
+
+/// Write `summary.parquet` and `summary.md` atomically.
+pub fn write_summary(ds: &Dataset, levels: &[LevelSummary]) -> Result<(), DatasetError> {
+    let rec = ds.record();
+    let pq = ds.layout().summary_parquet();
+    let bytes = encode_parquet(rec, levels).map_err(DatasetError::io(&pq))?;
+    write_bytes_atomic(&pq, &bytes).map_err(DatasetError::io(&pq))?;
+    let md = ds.layout().summary_md();
+    write_bytes_atomic(&md, markdown(rec, levels).as_bytes()).map_err(DatasetError::io(&md))
+}
+
+/// The bytes of `summary.parquet` (one row per level).
+pub fn encode_parquet(rec: &Record, levels: &[LevelSummary]) -> std::io::Result<Vec<u8>> {
     let f = |n: String, nullable: bool| Field::new(n, DataType::Float64, nullable);
     let u = |n: &str| Field::new(n, DataType::UInt64, false);
     let mut fields = vec![
@@ -256,23 +295,15 @@ pub fn write_parquet(path: &Path, rec: &Record, levels: &[LevelSummary]) -> std:
     cols.push(ocol(&|l| l.dv));
     cols.push(ocol(&|l| l.dvz));
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
-    let tmp = crate::output::temp_path(path);
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let props = WriterProperties::builder()
-            .set_created_by(crate::experiment::ENGINE.to_string())
-            .build();
-        let mut w =
-            ArrowWriter::try_new(file, schema, Some(props)).map_err(std::io::Error::other)?;
-        w.write(&batch).map_err(std::io::Error::other)?;
-        let file = w.into_inner().map_err(std::io::Error::other)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    let props = WriterProperties::builder()
+        .set_created_by(rec.engine.clone())
+        .build();
+    let mut buf = Vec::new();
+    let mut w =
+        ArrowWriter::try_new(&mut buf, schema, Some(props)).map_err(std::io::Error::other)?;
+    w.write(&batch).map_err(std::io::Error::other)?;
+    w.close().map_err(std::io::Error::other)?;
+    Ok(buf)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -281,22 +312,14 @@ fn opt(v: Option<f64>) -> String {
 
 /// The human-readable `summary.md`.
 pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
-    let name = rec
-        .json
-        .pointer("/manifest/name")
-        .and_then(|v| v.as_str())
-        .unwrap_or("?");
-    let model = rec
-        .json
-        .pointer("/manifest/model")
-        .and_then(|v| v.as_str())
-        .unwrap_or("?");
+    let name = &rec.manifest.name;
+    let model = rec.manifest.model.name();
     let mut s = String::new();
     let _ = writeln!(s, "# Summary: {name}\n");
     let _ = writeln!(
         s,
         "model `{model}`, f(q*) = {:.9} m, target {} m, sensitivity {:.6e} m, manifest {}, {}\n",
-        rec.y_star, rec.target, rec.geometry.sensitivity, rec.hash, rec.engine
+        rec.y_star(), rec.target(), rec.geometry.sensitivity, rec.hash, rec.engine
     );
     let _ = writeln!(s, "| level | noise | present/planned | ok | failed | mean goal error (m) | std goal error (m) | linear std (m) | ratio | 2nd-order shift (m) | std normal | dV | dVz |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");

@@ -1,0 +1,115 @@
+//! `airgem run`: execute a manifest into a results folder, resumably.
+
+use crate::cli::error::CliError;
+use crate::cli::progress::Progress;
+use crate::dataset::experiment::Experiment;
+use crate::dataset::manifest::Manifest;
+use crate::execute::{execute, planned_shots, RunOptions};
+use clap::Args;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// The embedded default experiment (`experiments/sweep.json`).
+pub const DEFAULT_MANIFEST: &str = include_str!("../../../../../experiments/sweep.json");
+
+/// `airgem run` arguments.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Manifest file (JSON); default: the embedded experiments/sweep.json.
+    pub manifest: Option<PathBuf>,
+    /// Output folder; default results/<name>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run only chunks whose global index % N == K, given as K/N.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(u64, u64)>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Do not write figures and the report at the end.
+    #[arg(long)]
+    pub no_report: bool,
+}
+
+/// Parse `K/N` with 0 <= K < N.
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/3")?;
+    let k: u64 = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard index '{k}' is not a whole number"))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard count '{n}' is not a whole number"))?;
+    if n == 0 || k >= n {
+        return Err(format!("need 0 <= K < N, got {k}/{n}"));
+    }
+    Ok((k, n))
+}
+
+/// Read a manifest file or the embedded default.
+pub fn load_manifest(path: Option<&Path>) -> Result<Manifest, CliError> {
+    let text = match path {
+        Some(p) => fs::read_to_string(p)
+            .map_err(|e| CliError::input(format!("cannot read manifest {}: {e}", p.display())))?,
+        None => DEFAULT_MANIFEST.to_string(),
+    };
+    let where_ = path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "embedded sweep.json".into());
+    Manifest::parse(&text).map_err(|e| CliError::input(format!("{where_}: {e}")))
+}
+
+/// The `airgem run` command.
+pub fn run(a: &RunArgs) -> Result<String, CliError> {
+    if a.threads == Some(0) {
+        return Err(CliError::input("--threads must be >= 1"));
+    }
+    let manifest = load_manifest(a.manifest.as_deref())?;
+    let where_ = a
+        .manifest
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "embedded sweep.json".into());
+    let exp =
+        Experiment::prepare(manifest).map_err(|e| CliError::input(format!("{where_}: {e}")))?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&exp.manifest.name));
+    let opts = RunOptions {
+        threads: a.threads,
+        shard: a.shard,
+    };
+    let progress = Progress::new(planned_shots(&exp, a.shard), a.quiet);
+    let r = execute(&exp, &out, opts, &|n| progress.add(n))?;
+    progress.finish();
+    let mut text = format!(
+        "{}: wrote {} files ({} shots) in {:.2} s ({:.0} shots/s), {} already complete",
+        exp.manifest.name,
+        r.written,
+        r.shots,
+        r.seconds,
+        r.shots as f64 / r.seconds.max(1e-9),
+        r.skipped,
+    );
+    if r.redone > 0 {
+        text += &format!(" ({} damaged or foreign files redone)", r.redone);
+    }
+    text += &match (&r.summary, a.shard) {
+        (Some(_), _) => format!("; summary in {}\n", r.out.join("summary.md").display()),
+        (None, Some((k, n))) => format!(
+            "; shard {k}/{n} done: run `airgem summarize {}` once every shard is\n",
+            r.out.display()
+        ),
+        (None, None) => "\n".to_string(),
+    };
+    if !a.no_report && a.shard.is_none() {
+        text += &super::report::write(&out, None)?;
+    }
+    Ok(text)
+}

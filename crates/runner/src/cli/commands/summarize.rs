@@ -1,0 +1,20 @@
+//! `airgem summarize OUT`: rebuild the summary from the verified part files
+//! on disk (after sharded or interrupted runs).
+
+use crate::cli::error::CliError;
+use crate::dataset::summary::{summarize, write_summary};
+use crate::dataset::Dataset;
+use std::path::Path;
+
+/// The `airgem summarize` command.
+pub fn run(out: &Path) -> Result<String, CliError> {
+    let ds = Dataset::open(out)?;
+    let levels = summarize(&ds)?;
+    write_summary(&ds, &levels)?;
+    let present: u64 = levels.iter().map(|l| l.present).sum();
+    let planned: u64 = levels.iter().map(|l| l.shots).sum();
+    Ok(format!(
+        "{}: {present}/{planned} shots summarized into summary.parquet and summary.md\n",
+        out.display()
+    ))
+}

@@ -1,0 +1,34 @@
+//! `airgem verify OUT`: check every planned part file against its digest,
+//! its footer and its rows, and look for files that do not belong.
+
+use crate::cli::error::{CliError, EXIT_RUNTIME};
+use crate::dataset::Dataset;
+use std::fmt::Write;
+use std::path::Path;
+
+/// The `airgem verify` command: exit 0 if every part is present and intact,
+/// otherwise exit 1 after one line per bad file on standard output.
+pub fn run(out: &Path) -> Result<String, CliError> {
+    let ds = Dataset::open(out)?;
+    let findings = ds.verify()?;
+    let total = ds.plan().total_chunks();
+    if findings.is_empty() {
+        return Ok(format!(
+            "{}: all {total} part files verified (SHA-256, footer, rows)\n",
+            out.display()
+        ));
+    }
+    let mut lines = String::new();
+    for f in &findings {
+        let _ = writeln!(lines, "{}: {}", f.path.display(), f.problem);
+    }
+    Err(CliError {
+        code: EXIT_RUNTIME,
+        message: format!(
+            "{}: {} of {total} part files (or strays) are bad or missing",
+            out.display(),
+            findings.len()
+        ),
+        stdout: lines,
+    })
+}

@@ -1,0 +1,222 @@
+//! The `derived` section of `OUT/manifest.json`: every quantity a run
+//! computes from its manifest before the first shot (the solved q*, the
+//! gradient, Hessian and GEM geometry at q*, the noise moments, the plan).
+//!
+//! It is a typed serde structure, written and read by the same code, and
+//! every part file records [`Derived::digest`] of the values it was computed
+//! with, so a part can never be combined with derived quantities that differ
+//! from its own.
+
+use crate::dataset::digest::sha256_hex;
+use airgem_core::task::{Component, N_TASK};
+use serde::{Deserialize, Serialize};
+
+/// Seven numbers keyed by component name (the Parquet column names), in SI.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Named {
+    /// Shoulder stiffness component.
+    pub kappa_o: f64,
+    /// Shoulder damping component.
+    pub c_o: f64,
+    /// Elbow stiffness component.
+    pub kappa_a: f64,
+    /// Elbow damping component.
+    pub c_a: f64,
+    /// Shoulder rest-angle component.
+    pub theta_o0: f64,
+    /// Elbow rest-angle component.
+    pub theta_a0: f64,
+    /// Puck-position component.
+    pub y_p0: f64,
+}
+
+impl From<[f64; N_TASK]> for Named {
+    fn from(v: [f64; N_TASK]) -> Named {
+        Named {
+            kappa_o: v[0],
+            c_o: v[1],
+            kappa_a: v[2],
+            c_a: v[3],
+            theta_o0: v[4],
+            theta_a0: v[5],
+            y_p0: v[6],
+        }
+    }
+}
+
+impl From<Named> for [f64; N_TASK] {
+    fn from(n: Named) -> [f64; N_TASK] {
+        [
+            n.kappa_o, n.c_o, n.kappa_a, n.c_a, n.theta_o0, n.theta_a0, n.y_p0,
+        ]
+    }
+}
+
+/// A 7 x 7 matrix as rows keyed by component name, each a [`Named`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NamedMatrix {
+    /// Row of the shoulder stiffness.
+    pub kappa_o: Named,
+    /// Row of the shoulder damping.
+    pub c_o: Named,
+    /// Row of the elbow stiffness.
+    pub kappa_a: Named,
+    /// Row of the elbow damping.
+    pub c_a: Named,
+    /// Row of the shoulder rest angle.
+    pub theta_o0: Named,
+    /// Row of the elbow rest angle.
+    pub theta_a0: Named,
+    /// Row of the puck position.
+    pub y_p0: Named,
+}
+
+impl From<[[f64; N_TASK]; N_TASK]> for NamedMatrix {
+    fn from(m: [[f64; N_TASK]; N_TASK]) -> NamedMatrix {
+        NamedMatrix {
+            kappa_o: m[0].into(),
+            c_o: m[1].into(),
+            kappa_a: m[2].into(),
+            c_a: m[3].into(),
+            theta_o0: m[4].into(),
+            theta_a0: m[5].into(),
+            y_p0: m[6].into(),
+        }
+    }
+}
+
+impl From<NamedMatrix> for [[f64; N_TASK]; N_TASK] {
+    fn from(m: NamedMatrix) -> [[f64; N_TASK]; N_TASK] {
+        [
+            m.kappa_o.into(),
+            m.c_o.into(),
+            m.kappa_a.into(),
+            m.c_a.into(),
+            m.theta_o0.into(),
+            m.theta_a0.into(),
+            m.y_p0.into(),
+        ]
+    }
+}
+
+/// Everything a run derives from its manifest (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Derived {
+    /// Operating point after the optional solve, SI.
+    pub q_star: Named,
+    /// f(q*), m.
+    pub y_star: f64,
+    /// Gradient of f at q*, m per SI unit of each component.
+    pub gradient: Named,
+    /// Hessian of f at q*, m per SI unit squared.
+    pub hessian: NamedMatrix,
+    /// Axis scales s (SI per unit of the scaled coordinate u).
+    pub scales: Named,
+    /// Name of the scaling rule (`nominal`, `sigma`, `unit`, `explicit`).
+    pub scaling: String,
+    /// Components of the GEM split, in task order.
+    pub subset: Vec<String>,
+    /// Unit normal of the GEM over the subset, in subset order (dimensionless).
+    pub normal: Vec<f64>,
+    /// Sensitivity |S grad f| over the subset, m per unit of u.
+    pub sensitivity: f64,
+    /// Noise multiplier of each level (dimensionless).
+    pub levels: Vec<f64>,
+    /// Absolute noise scale per component at multiplier 1, SI (the std for
+    /// Gaussian noise, the interval width for `uniform01`).
+    pub sigma: Named,
+    /// Noise covariance at multiplier 1, SI².
+    pub covariance: NamedMatrix,
+    /// Noise mean at multiplier 1, SI.
+    pub mean_offset: Named,
+    /// Planned shots per level.
+    pub shots_per_level: u64,
+    /// Shots per part file.
+    pub chunk: u64,
+    /// Part files per level.
+    pub chunks_per_level: u64,
+}
+
+impl Derived {
+    /// The compact JSON text the digest is taken of.
+    pub fn canonical_text(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// `sha256:<hex>` of [`Derived::canonical_text`].
+    pub fn digest(&self) -> String {
+        format!("sha256:{}", sha256_hex(self.canonical_text().as_bytes()))
+    }
+
+    /// The first quantity that differs between `self` (stored) and `other`
+    /// (computed), as `field: stored X, computed Y`; `None` if they agree to
+    /// the bit.
+    pub fn first_difference(&self, other: &Derived) -> Option<String> {
+        let a = serde_json::to_value(self).ok()?;
+        let b = serde_json::to_value(other).ok()?;
+        diff("derived", &a, &b)
+    }
+
+    /// Every number in the section, with its field path, for finiteness checks.
+    pub fn numbers(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        let v = serde_json::to_value(self).unwrap_or_default();
+        collect_numbers("derived", &v, &mut out);
+        out
+    }
+
+    /// The subset as components (names were validated when written).
+    pub fn subset_components(&self) -> Result<Vec<Component>, String> {
+        self.subset
+            .iter()
+            .map(|n| n.parse::<Component>().map_err(|e| e.to_string()))
+            .collect()
+    }
+}
+
+fn diff(path: &str, a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for (k, va) in x {
+                let p = format!("{path}.{k}");
+                match y.get(k) {
+                    Some(vb) => {
+                        if let Some(d) = diff(&p, va, vb) {
+                            return Some(d);
+                        }
+                    }
+                    None => return Some(format!("{p}: stored {va}, computed nothing")),
+                }
+            }
+            None
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (va, vb))| diff(&format!("{path}[{i}]"), va, vb)),
+        _ if a == b => None,
+        _ => Some(format!("{path}: stored {a}, computed {b}")),
+    }
+}
+
+fn collect_numbers(path: &str, v: &serde_json::Value, out: &mut Vec<(String, f64)>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => m
+            .iter()
+            .for_each(|(k, x)| collect_numbers(&format!("{path}.{k}"), x, out)),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, x)| collect_numbers(&format!("{path}[{i}]"), x, out)),
+        Value::Number(n) => out.push((path.to_string(), n.as_f64().unwrap_or(f64::NAN))),
+        // serde_json writes non-finite floats as null.
+        Value::Null => out.push((path.to_string(), f64::NAN)),
+        _ => {}
+    }
+}

@@ -1,0 +1,120 @@
+//! The dataset's typed errors.
+
+use crate::dataset::lock::LockError;
+use crate::dataset::read::PartProblem;
+use std::path::PathBuf;
+
+/// Why a results folder cannot be created, resumed, read or summarized.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// A file or folder could not be read, written or listed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The path exists and is not a folder.
+    #[error("{} exists and is not a folder", path.display())]
+    NotAFolder {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// The folder does not exist.
+    #[error("{} does not exist", path.display())]
+    NoSuchFolder {
+        /// The path given.
+        path: PathBuf,
+    },
+    /// The folder is not empty and holds no `manifest.json`.
+    #[error("{} is not empty and holds no manifest.json: it is not an airgem results folder", path.display())]
+    NotResults {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// `manifest.json` is missing.
+    #[error("{}: missing; not an airgem results folder (run `airgem run MANIFEST --out ...` first)", path.display())]
+    MissingRecord {
+        /// The path of the missing file.
+        path: PathBuf,
+    },
+    /// `manifest.json` is not a valid experiment record.
+    #[error("{}: {message}", path.display())]
+    BadRecord {
+        /// The record's path.
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// The folder holds another experiment.
+    #[error("{} holds a different experiment ('{name}', {stored}; this manifest is {this}): use another --out or remove it", path.display())]
+    DifferentExperiment {
+        /// The folder.
+        path: PathBuf,
+        /// The stored experiment's name.
+        name: String,
+        /// The stored manifest hash.
+        stored: String,
+        /// This manifest's hash.
+        this: String,
+    },
+    /// The folder was written by another engine version.
+    #[error("{} was written by {stored}, this is {this}: results would not be bit-identical; use another --out", path.display())]
+    OtherEngine {
+        /// The folder.
+        path: PathBuf,
+        /// The engine recorded in the folder.
+        stored: String,
+        /// This engine.
+        this: &'static str,
+    },
+    /// This binary computes different derived quantities than the folder's.
+    #[error("{}: this binary derives different quantities from the same manifest ({what}); the part files were computed with the stored ones, so resuming would mix them: use another --out", path.display())]
+    DerivedDiffers {
+        /// The folder.
+        path: PathBuf,
+        /// The first difference.
+        what: String,
+    },
+    /// A part file is damaged or does not belong where it is.
+    #[error("{}: {problem}", path.display())]
+    BadPart {
+        /// The part file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: PartProblem,
+    },
+    /// A file in `shots/` or `digests/` that the plan does not name.
+    #[error("{}: not a file of this experiment (readers of shots/ would pick it up): move it out of the folder", path.display())]
+    Stray {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The folder is locked by a live run.
+    #[error(transparent)]
+    Lock(#[from] LockError),
+}
+
+impl DatasetError {
+    /// Is this an error in what the user asked for (a wrong folder or a
+    /// foreign one), as opposed to a failure of the environment or the data?
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            DatasetError::NotAFolder { .. }
+                | DatasetError::NoSuchFolder { .. }
+                | DatasetError::NotResults { .. }
+                | DatasetError::MissingRecord { .. }
+                | DatasetError::DifferentExperiment { .. }
+                | DatasetError::OtherEngine { .. }
+                | DatasetError::DerivedDiffers { .. }
+        )
+    }
+
+    /// An I/O error at `path`.
+    pub fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> DatasetError {
+        let path = path.into();
+        move |source| DatasetError::Io { path, source }
+    }
+}

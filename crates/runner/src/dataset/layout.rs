@@ -1,0 +1,144 @@
+//! Where everything lives in a results folder `OUT`:
+//!
+//! ```text
+//! OUT/manifest.json                               the experiment (canonical manifest + derived quantities)
+//! OUT/shots/level=LL/part-KKKKK.parquet           the shot rows of chunk K of level L
+//! OUT/digests/level=LL/part-KKKKK.parquet.sha256  SHA-256 of that part (`sha256sum -c` format)
+//! OUT/summary.parquet, OUT/summary.md             per-level statistics
+//! OUT/.lock                                       held while a run writes
+//! ```
+//!
+//! `LL` is zero-padded to the width of the largest level index, so every
+//! reader sorts partitions in level order; `KKKKK` to at least five digits.
+
+use std::path::{Path, PathBuf};
+
+/// The paths of one results folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    root: PathBuf,
+    level_width: usize,
+    part_width: usize,
+}
+
+fn digits(n: u64) -> usize {
+    n.max(1).ilog10() as usize + 1
+}
+
+impl Layout {
+    /// The layout of `root` for `levels` levels of `chunks_per_level` parts.
+    pub fn new(root: &Path, levels: usize, chunks_per_level: u64) -> Layout {
+        Layout {
+            root: root.to_path_buf(),
+            level_width: digits(levels.saturating_sub(1) as u64),
+            part_width: digits(chunks_per_level.saturating_sub(1)).max(5),
+        }
+    }
+
+    /// The folder itself.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `OUT/manifest.json`.
+    pub fn manifest(&self) -> PathBuf {
+        self.root.join(MANIFEST_FILE)
+    }
+
+    /// `OUT/summary.parquet`.
+    pub fn summary_parquet(&self) -> PathBuf {
+        self.root.join("summary.parquet")
+    }
+
+    /// `OUT/summary.md`.
+    pub fn summary_md(&self) -> PathBuf {
+        self.root.join("summary.md")
+    }
+
+    /// `OUT/shots`.
+    pub fn shots_dir(&self) -> PathBuf {
+        self.root.join(SHOTS_DIR)
+    }
+
+    /// `OUT/digests`.
+    pub fn digests_dir(&self) -> PathBuf {
+        self.root.join(DIGESTS_DIR)
+    }
+
+    /// The partition folder name of `level`, e.g. `level=03`.
+    pub fn level_name(&self, level: usize) -> String {
+        format!("level={level:0w$}", w = self.level_width)
+    }
+
+    /// The file name of part `k`, e.g. `part-00012.parquet`.
+    pub fn part_name(&self, k: u64) -> String {
+        format!("part-{k:0w$}.parquet", w = self.part_width)
+    }
+
+    /// Path of part `k` of `level`, relative to OUT, with `/` separators (as
+    /// written in digest files).
+    pub fn part_rel(&self, level: usize, k: u64) -> String {
+        format!(
+            "{SHOTS_DIR}/{}/{}",
+            self.level_name(level),
+            self.part_name(k)
+        )
+    }
+
+    /// Path of part `k` of `level`.
+    pub fn part(&self, level: usize, k: u64) -> PathBuf {
+        self.shots_dir()
+            .join(self.level_name(level))
+            .join(self.part_name(k))
+    }
+
+    /// Path of the digest file of part `k` of `level`.
+    pub fn digest(&self, level: usize, k: u64) -> PathBuf {
+        self.digests_dir()
+            .join(self.level_name(level))
+            .join(format!("{}.sha256", self.part_name(k)))
+    }
+}
+
+/// Name of the experiment record in OUT.
+pub const MANIFEST_FILE: &str = "manifest.json";
+/// Name of the shot-file tree in OUT.
+pub const SHOTS_DIR: &str = "shots";
+/// Name of the digest tree in OUT.
+pub const DIGESTS_DIR: &str = "digests";
+
+/// The temporary name a file is written under before its rename: a hidden
+/// `.NAME.tmp` in the same folder (readers of `shots/` skip hidden files).
+pub fn temp_path(final_path: &Path) -> PathBuf {
+    let name = final_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    final_path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// Is `name` one of airgem's temporary files?
+pub fn is_temp_name(name: &str) -> bool {
+    name.starts_with('.') && name.ends_with(".tmp")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partitions_are_padded_to_sort_in_level_order() {
+        let l = Layout::new(Path::new("o"), 11, 3);
+        assert_eq!(l.level_name(0), "level=00");
+        assert_eq!(l.level_name(10), "level=10");
+        assert_eq!(l.part_rel(2, 1), "shots/level=02/part-00001.parquet");
+        let one = Layout::new(Path::new("o"), 1, 1);
+        assert_eq!(one.level_name(0), "level=0");
+        let many = Layout::new(Path::new("o"), 100, 1_000_000);
+        assert_eq!(many.level_name(7), "level=07");
+        assert_eq!(many.part_name(12), "part-000012.parquet");
+        let mut names: Vec<String> = (0..11).map(|i| l.level_name(i)).collect();
+        names.sort();
+        assert_eq!(names, (0..11).map(|i| l.level_name(i)).collect::<Vec<_>>());
+    }
+}

@@ -1,0 +1,388 @@
+//! The results folder `OUT` and everything about it: the manifest and the
+//! experiment it resolves to, the chunk plan, the shot-file schema, atomic
+//! writes with SHA-256 digests, the one validating reader, the lock, and the
+//! streaming summary. `run`, `summarize`, `report` and `verify` all go
+//! through [`Dataset`], so each check lives in one place.
+//!
+//! Layout: see [`layout`]. Guarantees:
+//! * a part is accepted only if its digest, its footer (engine, manifest
+//!   hash, derived digest, level, part, shot range) and its rows check out;
+//! * nothing about an accepted manifest can fail once OUT exists (every
+//!   derived quantity is computed and checked before the first write);
+//! * memory does not grow with the number of shots or chunks.
+
+pub mod derived;
+pub mod digest;
+pub mod error;
+pub mod experiment;
+pub mod layout;
+pub mod lock;
+pub mod manifest;
+pub mod plan;
+pub mod read;
+pub mod record;
+pub mod schema;
+pub mod stats;
+pub mod summary;
+pub mod write;
+
+pub use error::DatasetError;
+
+use crate::dataset::experiment::{Experiment, ENGINE};
+use crate::dataset::layout::{is_temp_name, Layout, MANIFEST_FILE};
+use crate::dataset::lock::Lock;
+use crate::dataset::plan::{Chunk, Plan};
+use crate::dataset::read::{read_part, Expect, PartProblem};
+use crate::dataset::record::Record;
+use crate::dataset::schema::Rows;
+use crate::dataset::write::{encode_part, write_bytes_atomic, write_part, PartMeta};
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// An opened results folder with a validated experiment record.
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    layout: Layout,
+    record: Record,
+    plan: Plan,
+    meta: PartMeta,
+}
+
+/// One problem found by [`Dataset::verify`].
+#[derive(Debug)]
+pub struct Finding {
+    /// The file at fault.
+    pub path: PathBuf,
+    /// What is wrong (a [`PartProblem`] or a stray file).
+    pub problem: String,
+}
+
+impl Dataset {
+    fn from_record(root: &Path, record: Record) -> Dataset {
+        let m = &record.manifest;
+        let plan = Plan::new(m.levels.len(), m.shots, m.chunk);
+        let meta = PartMeta {
+            engine: record.engine.clone(),
+            manifest_hash: record.hash.clone(),
+            derived_digest: record.derived_digest.clone(),
+        };
+        Dataset {
+            layout: Layout::new(root, m.levels.len(), plan.chunks_per_level()),
+            record,
+            plan,
+            meta,
+        }
+    }
+
+    /// Open an existing results folder for reading: `manifest.json` is read
+    /// back through the validating parsers and cross-checked.
+    pub fn open(out: &Path) -> Result<Dataset, DatasetError> {
+        if !out.exists() {
+            return Err(DatasetError::NoSuchFolder {
+                path: out.to_path_buf(),
+            });
+        }
+        if !out.is_dir() {
+            return Err(DatasetError::NotAFolder {
+                path: out.to_path_buf(),
+            });
+        }
+        let record = load_record(out)?;
+        Ok(Dataset::from_record(out, record))
+    }
+
+    /// Create `out` for `exp`, or resume it if it already holds `exp`, and
+    /// take its lock. Refuses a folder that holds anything else, another
+    /// engine's output, or derived quantities that differ from this
+    /// binary's, naming the difference.
+    pub fn create(out: &Path, exp: &Experiment) -> Result<(Dataset, Lock), DatasetError> {
+        let fresh = Record::of(exp);
+        check_resumable(out, &fresh)?;
+        fs::create_dir_all(out).map_err(DatasetError::io(out))?;
+        let lock = Lock::acquire(out)?;
+        // Re-check under the lock: another run may have claimed the folder
+        // between the first check and taking the lock.
+        check_resumable(out, &fresh)?;
+        let ds = Dataset::from_record(out, fresh);
+        let path = ds.layout.manifest();
+        let text = ds.record.to_text();
+        if fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            write_bytes_atomic(&path, text.as_bytes()).map_err(DatasetError::io(&path))?;
+        }
+        ds.remove_temp_files()?;
+        Ok((ds, lock))
+    }
+
+    /// The folder's paths.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// The experiment record.
+    pub fn record(&self) -> &Record {
+        &self.record
+    }
+
+    /// The chunk plan.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    fn expect(&self, c: &Chunk) -> Expect<'_> {
+        Expect {
+            meta: &self.meta,
+            chunk: *c,
+            noise: self.record.levels()[c.level],
+        }
+    }
+
+    /// Read and verify part `c`.
+    pub fn read_part(&self, c: &Chunk) -> Result<Rows, PartProblem> {
+        read_part(&self.layout, &self.expect(c))
+    }
+
+    /// Read part `c` as a summary or report must: `Ok(None)` if it is
+    /// missing (an incomplete run), an error if it is present but not
+    /// accepted.
+    pub fn read_present_part(&self, c: &Chunk) -> Result<Option<Rows>, DatasetError> {
+        match self.read_part(c) {
+            Ok(rows) => Ok(Some(rows)),
+            Err(PartProblem::Missing) => Ok(None),
+            Err(problem) => Err(DatasetError::BadPart {
+                path: self.layout.part(c.level, c.k),
+                problem,
+            }),
+        }
+    }
+
+    /// Fold the present parts of `level` in part order: each part's rows go
+    /// into a fresh state from `init` through `add`, and the states are
+    /// merged into the running one in part order with `merge`. Parts are read
+    /// in parallel windows of bounded size, so memory stays bounded and the
+    /// result does not depend on the thread count. Fails on the first part
+    /// that is present but not accepted.
+    pub fn fold_level<A: Send>(
+        &self,
+        level: usize,
+        init: impl Fn() -> A + Sync,
+        add: impl Fn(&mut A, &Rows) + Sync,
+        mut merge: impl FnMut(&mut A, A),
+    ) -> Result<A, DatasetError> {
+        use rayon::prelude::*;
+        const WINDOW: u64 = 64;
+        let mut acc = init();
+        let cpl = self.plan.chunks_per_level();
+        let mut k0 = 0;
+        while k0 < cpl {
+            let k1 = (k0 + WINDOW).min(cpl);
+            let states: Vec<Option<A>> = (k0..k1)
+                .into_par_iter()
+                .map(|k| {
+                    let c = self.plan.chunk(level, k);
+                    Ok(self.read_present_part(&c)?.map(|rows| {
+                        let mut a = init();
+                        add(&mut a, &rows);
+                        a
+                    }))
+                })
+                .collect::<Result<_, DatasetError>>()?;
+            for a in states.into_iter().flatten() {
+                merge(&mut acc, a);
+            }
+            k0 = k1;
+        }
+        Ok(acc)
+    }
+
+    /// Encode and atomically write part `c` with its digest.
+    pub fn write_part(&self, c: &Chunk, rows: &Rows) -> Result<(), DatasetError> {
+        let path = self.layout.part(c.level, c.k);
+        let bytes = encode_part(rows, c, &self.meta).map_err(DatasetError::io(&path))?;
+        write_part(&self.layout, c, &bytes).map_err(DatasetError::io(&path))
+    }
+
+    /// Remove airgem's own temporary files (left by an interrupted write).
+    fn remove_temp_files(&self) -> Result<(), DatasetError> {
+        let mut dirs = vec![self.layout.root().to_path_buf()];
+        for tree in [self.layout.shots_dir(), self.layout.digests_dir()] {
+            dirs.push(tree.clone());
+            dirs.extend((0..self.plan.levels()).map(|l| tree.join(self.layout.level_name(l))));
+        }
+        for dir in dirs {
+            let Ok(entries) = fs::read_dir(&dir) else {
+                continue;
+            };
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if is_temp_name(&name) && e.file_type().is_ok_and(|t| t.is_file()) {
+                    fs::remove_file(e.path()).map_err(DatasetError::io(e.path()))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Files under `shots/` and `digests/` that the plan does not name
+    /// (hidden files, which readers skip, excepted).
+    pub fn strays(&self) -> Result<Vec<PathBuf>, DatasetError> {
+        let mut out = Vec::new();
+        for (tree, suffix) in [
+            (self.layout.shots_dir(), ""),
+            (self.layout.digests_dir(), ".sha256"),
+        ] {
+            for (name, path, is_dir) in list(&tree)? {
+                let level = (0..self.plan.levels()).find(|l| self.layout.level_name(*l) == name);
+                match level {
+                    Some(_) if is_dir => {
+                        for (file, p, _) in list(&path)? {
+                            let known = file
+                                .strip_suffix(suffix)
+                                .and_then(|f| f.strip_prefix("part-"))
+                                .and_then(|f| f.strip_suffix(".parquet"))
+                                .and_then(|k| k.parse::<u64>().ok())
+                                .is_some_and(|k| {
+                                    k < self.plan.chunks_per_level()
+                                        && format!("{}{suffix}", self.layout.part_name(k)) == file
+                                });
+                            if !known {
+                                out.push(p);
+                            }
+                        }
+                    }
+                    _ => out.push(path),
+                }
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+
+    /// Check every planned part and look for stray files: one finding per
+    /// missing, damaged or foreign file, in path order.
+    pub fn verify(&self) -> Result<Vec<Finding>, DatasetError> {
+        use rayon::prelude::*;
+        let mut findings: Vec<Finding> = (0..self.plan.total_chunks())
+            .into_par_iter()
+            .filter_map(|g| {
+                let c = self.plan.chunk_at(g);
+                self.read_part(&c).err().map(|p| Finding {
+                    path: self.layout.part(c.level, c.k),
+                    problem: p.to_string(),
+                })
+            })
+            .collect();
+        findings.extend(self.strays()?.into_iter().map(|path| Finding {
+            path,
+            problem: "not a file of this experiment".to_string(),
+        }));
+        findings.sort_by(|a, b| a.path.cmp(&b.path));
+        Ok(findings)
+    }
+}
+
+/// The entries of `dir` that are not hidden (name, path, is a folder);
+/// nothing if `dir` does not exist.
+fn list(dir: &Path) -> Result<Vec<(String, PathBuf, bool)>, DatasetError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(DatasetError::io(dir)(e)),
+    };
+    let mut out = Vec::new();
+    for e in entries {
+        let e = e.map_err(DatasetError::io(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') || name.starts_with('_') {
+            continue;
+        }
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        out.push((name, e.path(), is_dir));
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn load_record(out: &Path) -> Result<Record, DatasetError> {
+    let path = out.join(MANIFEST_FILE);
+    let text = match fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            return Err(DatasetError::MissingRecord { path })
+        }
+        Err(e) => return Err(DatasetError::io(&path)(e)),
+    };
+    Record::parse(&text).map_err(|message| {
+        let engine = serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|v| v.get("engine").and_then(|e| e.as_str()).map(String::from));
+        match engine {
+            Some(e) if e != ENGINE => DatasetError::OtherEngine {
+                path: out.to_path_buf(),
+                stored: e,
+                this: ENGINE,
+            },
+            _ => DatasetError::BadRecord { path, message },
+        }
+    })
+}
+
+/// Is `out` absent, empty (but for airgem's own leftovers), or a folder of
+/// exactly this experiment, engine and derived quantities?
+fn check_resumable(out: &Path, fresh: &Record) -> Result<(), DatasetError> {
+    if !out.exists() {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        return Err(DatasetError::NotAFolder {
+            path: out.to_path_buf(),
+        });
+    }
+    let leftovers_only = fs::read_dir(out)
+        .map_err(DatasetError::io(out))?
+        .flatten()
+        .all(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name == ".lock" || is_temp_name(&name)
+        });
+    if leftovers_only {
+        return Ok(());
+    }
+    if !out.join(MANIFEST_FILE).exists() {
+        return Err(DatasetError::NotResults {
+            path: out.to_path_buf(),
+        });
+    }
+    let stored = match load_record(out) {
+        Ok(r) => r,
+        Err(DatasetError::BadRecord { path, message }) => {
+            return Err(DatasetError::BadRecord {
+                path,
+                message: format!("{message}; refusing to resume"),
+            })
+        }
+        Err(e) => return Err(e),
+    };
+    if stored.hash != fresh.hash {
+        return Err(DatasetError::DifferentExperiment {
+            path: out.to_path_buf(),
+            name: stored.manifest.name.clone(),
+            stored: stored.hash,
+            this: fresh.hash.clone(),
+        });
+    }
+    if stored.engine != fresh.engine {
+        return Err(DatasetError::OtherEngine {
+            path: out.to_path_buf(),
+            stored: stored.engine,
+            this: ENGINE,
+        });
+    }
+    if let Some(what) = stored.derived.first_difference(&fresh.derived) {
+        return Err(DatasetError::DerivedDiffers {
+            path: out.to_path_buf(),
+            what,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,165 @@
+//! `OUT/manifest.json`: the experiment record every reader starts from. It
+//! holds the engine, the canonical manifest and its hash, and the
+//! [`Derived`] section with its digest. It is read back through the same
+//! validating manifest parser as a manifest file, and every cross-check
+//! (hash, digest, plan, geometry) is made here, once.
+
+use crate::dataset::derived::Derived;
+use crate::dataset::experiment::{Experiment, ENGINE};
+use crate::dataset::manifest::Manifest;
+use airgem_core::gem::Geometry;
+use airgem_core::task::{TaskVector, N_TASK};
+use serde::{Deserialize, Serialize};
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecordFile {
+    engine: String,
+    manifest_hash: String,
+    derived_digest: String,
+    manifest: serde_json::Value,
+    derived: Derived,
+}
+
+/// A validated experiment record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// The engine that wrote the folder.
+    pub engine: String,
+    /// The manifest's hash ([`Manifest::hash`]).
+    pub hash: String,
+    /// The derived section's digest ([`Derived::digest`]).
+    pub derived_digest: String,
+    /// The canonical manifest.
+    pub manifest: Manifest,
+    /// The derived quantities.
+    pub derived: Derived,
+    /// The GEM geometry rebuilt from the derived quantities.
+    pub geometry: Geometry,
+}
+
+impl Record {
+    /// The record of a prepared experiment, as this engine writes it.
+    pub fn of(exp: &Experiment) -> Record {
+        Record {
+            engine: ENGINE.to_string(),
+            hash: exp.hash.clone(),
+            derived_digest: exp.derived.digest(),
+            manifest: exp.manifest.clone(),
+            derived: exp.derived.clone(),
+            geometry: exp.geometry.clone(),
+        }
+    }
+
+    /// The text of `manifest.json` (pretty JSON and a final newline).
+    pub fn to_text(&self) -> String {
+        let file = RecordFile {
+            engine: self.engine.clone(),
+            manifest_hash: self.hash.clone(),
+            derived_digest: self.derived_digest.clone(),
+            manifest: self.manifest.canonical(),
+            derived: self.derived.clone(),
+        };
+        serde_json::to_string_pretty(&file).unwrap_or_default() + "\n"
+    }
+
+    /// Parse and cross-check the text of `manifest.json`. The message of an
+    /// error names the field at fault.
+    pub fn parse(text: &str) -> Result<Record, String> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let file: RecordFile = serde_path_to_error::deserialize(&mut *de)
+            .map_err(|e| format!("field '{}': {}", e.path(), e.inner()))?;
+        de.end().map_err(|e| format!("unexpected text after the record: {e}"))?;
+        let manifest = Manifest::parse(&file.manifest.to_string())
+            .map_err(|e| format!("the recorded manifest is not valid: {e}"))?;
+        if manifest.hash() != file.manifest_hash {
+            return Err(format!(
+                "manifest_hash is {}, but the recorded manifest hashes to {}",
+                file.manifest_hash,
+                manifest.hash()
+            ));
+        }
+        let d = file.derived;
+        if d.digest() != file.derived_digest {
+            return Err(format!(
+                "derived_digest is {}, but the derived section digests to {}",
+                file.derived_digest,
+                d.digest()
+            ));
+        }
+        if let Some((path, v)) = d.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!("{path} = {v} is not a finite number"));
+        }
+        let plan_ok = d.levels == manifest.levels
+            && d.shots_per_level == manifest.shots
+            && d.chunk == manifest.chunk
+            && d.chunks_per_level == manifest.chunks_per_level()
+            && d.scaling == manifest.scale.to_string();
+        if !plan_ok {
+            return Err(
+                "derived levels, shots, chunk or scaling disagree with the recorded manifest"
+                    .into(),
+            );
+        }
+        let subset = d.subset_components()?;
+        if subset != manifest.subset {
+            return Err("derived.subset disagrees with the recorded manifest".into());
+        }
+        let geometry = Geometry::new(
+            TaskVector(d.q_star.into()),
+            d.gradient.into(),
+            d.scales.into(),
+            &subset,
+        )
+        .map_err(|e| format!("derived geometry: {e}"))?;
+        if geometry.normal != d.normal || geometry.sensitivity != d.sensitivity {
+            return Err(
+                "derived.normal or derived.sensitivity disagrees with the gradient and scales"
+                    .into(),
+            );
+        }
+        Ok(Record {
+            engine: file.engine,
+            hash: file.manifest_hash,
+            derived_digest: file.derived_digest,
+            manifest,
+            derived: d,
+            geometry,
+        })
+    }
+
+    /// Noise multipliers, one per level.
+    pub fn levels(&self) -> &[f64] {
+        &self.derived.levels
+    }
+
+    /// Target y_T, m.
+    pub fn target(&self) -> f64 {
+        self.manifest.target
+    }
+
+    /// f(q*), m.
+    pub fn y_star(&self) -> f64 {
+        self.derived.y_star
+    }
+
+    /// Hessian of f at q*, SI.
+    pub fn hessian(&self) -> [[f64; N_TASK]; N_TASK] {
+        self.derived.hessian.into()
+    }
+
+    /// Noise covariance at multiplier 1, SI².
+    pub fn covariance(&self) -> [[f64; N_TASK]; N_TASK] {
+        self.derived.covariance.into()
+    }
+
+    /// Noise mean at multiplier 1, SI.
+    pub fn mean_offset(&self) -> [f64; N_TASK] {
+        self.derived.mean_offset.into()
+    }
+
+    /// Noise scale per component at multiplier 1, SI.
+    pub fn sigma(&self) -> [f64; N_TASK] {
+        self.derived.sigma.into()
+    }
+}

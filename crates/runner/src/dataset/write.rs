@@ -1,0 +1,115 @@
+//! Atomic writes: a part file and its digest, and small text or binary
+//! files. Every file is written under a hidden temporary name in its own
+//! folder, fsynced, renamed into place, and the folder fsynced; on error the
+//! temporary file is removed and nothing is left at the final path.
+//!
+//! A part is renamed into place before its digest, and its old digest (if
+//! any) is removed before the new part is written, so after a crash at any
+//! instant a part either has a digest of exactly its bytes or counts as
+//! incomplete and is redone.
+
+use crate::dataset::digest::{digest_line, sha256_hex};
+use crate::dataset::layout::{temp_path, Layout};
+use crate::dataset::plan::Chunk;
+use crate::dataset::schema::{to_batch, Rows};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::fs::{self, File};
+use std::io::{self, Write};
+use std::path::Path;
+
+/// What every part file records about its place and its inputs (footer
+/// key-value metadata, keys `airgem.*`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartMeta {
+    /// The engine.
+    pub engine: String,
+    /// The manifest hash.
+    pub manifest_hash: String,
+    /// The digest of the derived quantities the rows were computed with.
+    pub derived_digest: String,
+}
+
+impl PartMeta {
+    /// The key-value pairs of part `c`.
+    pub fn pairs(&self, c: &Chunk) -> Vec<(String, String)> {
+        vec![
+            ("airgem.engine".into(), self.engine.clone()),
+            ("airgem.manifest_hash".into(), self.manifest_hash.clone()),
+            ("airgem.derived_digest".into(), self.derived_digest.clone()),
+            ("airgem.level".into(), c.level.to_string()),
+            ("airgem.chunk".into(), c.k.to_string()),
+            ("airgem.shots".into(), format!("{}..{}", c.start, c.end)),
+        ]
+    }
+}
+
+/// The Parquet bytes of `rows` with the metadata of part `c`.
+pub fn encode_part(rows: &Rows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_created_by(meta.engine.clone())
+        .set_key_value_metadata(Some(
+            meta.pairs(c)
+                .into_iter()
+                .map(|(k, v)| KeyValue::new(k, v))
+                .collect(),
+        ))
+        .build();
+    let b = to_batch(rows).map_err(io::Error::other)?;
+    let mut buf = Vec::with_capacity(64 * rows.len() + 4096);
+    let mut w = ArrowWriter::try_new(&mut buf, b.schema(), Some(props)).map_err(to_io)?;
+    w.write(&b).map_err(to_io)?;
+    w.close().map_err(to_io)?;
+    Ok(buf)
+}
+
+/// Write part `c` (already encoded as `bytes`) and then its digest.
+pub fn write_part(layout: &Layout, c: &Chunk, bytes: &[u8]) -> io::Result<()> {
+    let path = layout.part(c.level, c.k);
+    let digest = layout.digest(c.level, c.k);
+    match fs::remove_file(&digest) {
+        Ok(()) => {}
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+        Err(e) => return Err(e),
+    }
+    write_bytes_atomic(&path, bytes)?;
+    let line = digest_line(&sha256_hex(bytes), &layout.part_rel(c.level, c.k));
+    write_bytes_atomic(&digest, line.as_bytes())
+}
+
+/// Write `bytes` to `path` atomically (see the module docs), creating the
+/// folder if needed.
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(|e| with_path(e, dir))?;
+    let tmp = temp_path(path);
+    let result = (|| -> io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        fs::rename(&tmp, path)?;
+        File::open(dir)?.sync_all()
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn with_path(e: io::Error, p: &Path) -> io::Error {
+    io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+}
+
+fn to_io(e: parquet::errors::ParquetError) -> io::Error {
+    match e {
+        parquet::errors::ParquetError::External(inner) => match inner.downcast::<io::Error>() {
+            Ok(ioe) => *ioe,
+            Err(other) => io::Error::other(other),
+        },
+        other => io::Error::other(other),
+    }
+}
