@@ -3,8 +3,8 @@
 //! the accepted side (shipped manifests, short component names, canonical
 //! form as a fixed point).
 
-use airgem_runner::experiment::Experiment;
-use airgem_runner::manifest::Manifest;
+use airgem_runner::dataset::experiment::Experiment;
+use airgem_runner::dataset::manifest::Manifest;
 use serde_json::{json, Value};
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -155,6 +155,15 @@ rejected! {
     sigma_huge_1e999: with("/noise/sigma/kappa_o", json!(0)).replace("\"kappa_o\":0", "\"kappa_o\":1e999") => "noise.sigma.kappa_o";
     target_huge_1e999: with("/target", json!(0)).replace("\"target\":0", "\"target\":1e999") => "target";
     chunk_zero: with("/chunk", json!(0)) => "chunk";
+    // Caps: a part is held in memory while written, and the number of part
+    // files (levels x chunks per level) is bounded.
+    chunk_over_10_to_6: with("/chunk", json!(1_000_001)).replace("\"shots\":10", "\"shots\":2000000") => "chunk";
+    chunk_10_to_12: with("/chunk", json!(1_000_000_000_000u64)).replace("\"shots\":10", "\"shots\":1000000000000") => "chunk";
+    too_many_parts_by_default_chunk: with("/shots", json!(1_000_000_000_000u64)) => "shots";
+    too_many_parts_with_chunk_1: with("/shots", json!(1_000_000_000u64)).replace("\"seed\":1", "\"seed\":1,\"chunk\":1") => "chunk";
+    too_many_parts_over_levels: with("/levels", json!({"logspace": [-2, 2, 200]})).replace("\"seed\":1", "\"seed\":1,\"chunk\":1").replace("\"shots\":10", "\"shots\":5001") => "chunk";
+    more_than_10_to_4_levels_logspace: with("/levels", json!({"logspace": [-2, 2, 10_001]})) => "levels.logspace[2]";
+    more_than_10_to_4_levels_list: with("/levels", json!(vec![1.0; 10_001])) => "levels";
     sigma_negative: with("/noise/sigma/kappa_o", json!(-1e-4)) => "noise.sigma.kappa_o";
     sigma_negative_short_name: with("/noise/sigma", json!({"yP0": -1.0})) => "noise.sigma.y_p0";
     no_sigma_at_all: with("/noise/sigma", json!({})) => "noise.sigma";
@@ -449,8 +458,11 @@ fn edge_values_that_are_allowed() {
         with("/noise/sigma/kappa_o", json!(0.0)),
         with("/levels", json!([0.0, 1e-12, 1e3])),
         with("/levels", json!({"logspace": [-2, -2, 1]})),
-        with("/shots", json!(1_000_000_000_000u64)),
+        // 10^12 shots in files of 10^6: exactly the cap of 10^6 part files.
+        with("/shots", json!(1_000_000_000_000u64)).replace("\"seed\":1", "\"seed\":1,\"chunk\":1000000"),
         with("/chunk", json!(1_000_000)),
+        // 10^4 levels (the cap) of one shot: 10^4 part files.
+        with("/levels", json!({"logspace": [-2, 2, 10_000]})).replace("\"shots\":10", "\"shots\":1"),
         with("/name", json!("a.b_c-D9")),
         with("/noise/correlation", json!([[1.0]])),
         with("/rtol", json!(0.5)),
