@@ -151,6 +151,32 @@ def main(argv):
 
     checks.run("layout OUT/shots/level=<i>/part-<k>.parquet", layout)
 
+    # Digests: every part has OUT/digests/<same path>.sha256 in sha256sum format,
+    # and hashlib agrees with it (the route `sha256sum -c` takes).
+    def digests():
+        import hashlib
+
+        parts = sorted(shots.rglob("part-*.parquet"))
+        bad = []
+        for f in parts:
+            rel = f.relative_to(out).as_posix()
+            d = out / "digests" / f.relative_to(shots)
+            d = d.with_name(d.name + ".sha256")
+            want = f"{hashlib.sha256(f.read_bytes()).hexdigest()}  {rel}\n"
+            if not d.is_file() or d.read_text() != want:
+                bad.append(rel)
+        return not bad and bool(parts), f"{len(parts)} digests checked{', bad ' + str(bad) if bad else ''}"
+
+    checks.run("digests/ match the part files (hashlib, sha256sum format)", digests)
+
+    # Partition names sort in level order as strings (pandas reads them as a category).
+    def partition_order():
+        names = sorted(p.name for p in shots.iterdir() if p.is_dir())
+        levels = [int(n.split("=", 1)[1]) for n in names]
+        return levels == list(range(n_levels)), f"{names}"
+
+    checks.run("partition names sort in level order", partition_order)
+
     summary = {}
 
     def read_summary():
