@@ -4,10 +4,12 @@
 //! (other experiment, foreign folder, held lock), failed shots recorded as
 //! rows, a full disk, and the summary statistics recomputed from the rows.
 
-use airgem_runner::manifest::Manifest;
-use airgem_runner::output::{column_names, is_complete, read_rows};
-use airgem_runner::shots::Rows;
-use arrow::array::{Array, Float64Array, UInt32Array, UInt64Array};
+use airgem_runner::dataset::manifest::Manifest;
+use airgem_runner::dataset::read::PartProblem;
+use airgem_runner::dataset::schema::column_names;
+use airgem_runner::dataset::schema::Rows;
+use airgem_runner::dataset::Dataset;
+use arrow_array::{Array, Float64Array, UInt32Array, UInt64Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -143,26 +145,43 @@ fn tmp_files(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-/// The two results folders hold byte-identical shot files, summaries and
-/// manifest records.
+fn is_digest(rel: &str) -> bool {
+    rel.starts_with("digests/level=") && rel.ends_with(".parquet.sha256")
+}
+
+/// `digests/level=*/part-*.parquet.sha256` files, relative path -> bytes.
+fn digests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    all_files(dir)
+        .into_iter()
+        .filter(|(rel, _)| is_digest(rel))
+        .collect()
+}
+
+/// The two results folders hold byte-identical shot files, digest files,
+/// summaries and manifest records.
 fn assert_same_dataset(a: &Path, b: &Path) {
-    let (pa, pb) = (parts(a), parts(b));
-    assert!(!pa.is_empty(), "{} holds no part files", a.display());
-    assert_eq!(
-        pa.keys().collect::<Vec<_>>(),
-        pb.keys().collect::<Vec<_>>(),
-        "different part files in {} and {}",
-        a.display(),
-        b.display()
-    );
-    for (rel, bytes) in &pa {
-        assert!(
-            *bytes == pb[rel],
-            "{rel} differs between {} and {}",
+    for (what, pa, pb) in [
+        ("part", parts(a), parts(b)),
+        ("digest", digests(a), digests(b)),
+    ] {
+        assert!(!pa.is_empty(), "{} holds no {what} files", a.display());
+        assert_eq!(
+            pa.keys().collect::<Vec<_>>(),
+            pb.keys().collect::<Vec<_>>(),
+            "different {what} files in {} and {}",
             a.display(),
             b.display()
         );
+        for (rel, bytes) in &pa {
+            assert!(
+                *bytes == pb[rel],
+                "{rel} differs between {} and {}",
+                a.display(),
+                b.display()
+            );
+        }
     }
+    assert_eq!(parts(a).len(), digests(a).len(), "one digest per part");
     for f in ["summary.parquet", "summary.md", "manifest.json"] {
         let (x, y) = (fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
         assert!(
@@ -172,6 +191,50 @@ fn assert_same_dataset(a: &Path, b: &Path) {
             b.display()
         );
     }
+}
+
+/// Part `k` of `level` of the results folder `out`, read and verified by
+/// the dataset's reader (digest, footer, rows).
+fn try_part(out: &Path, level: usize, k: u64) -> Result<Rows, PartProblem> {
+    let ds = Dataset::open(out).unwrap_or_else(|e| panic!("{e}"));
+    ds.read_part(&ds.plan().chunk(level, k))
+}
+
+fn read_part(out: &Path, level: usize, k: u64) -> Rows {
+    try_part(out, level, k).unwrap_or_else(|e| panic!("{}: level {level} part {k}: {e}", out.display()))
+}
+
+/// (level, part) of a relative path `shots/level=L/part-K.parquet`.
+fn place(rel: &str) -> (usize, u64) {
+    let level = rel
+        .strip_prefix("shots/level=")
+        .and_then(|r| r.split('/').next())
+        .and_then(|l| l.parse().ok())
+        .unwrap_or_else(|| panic!("not a part file: {rel}"));
+    let k = rel
+        .rsplit("part-")
+        .next()
+        .and_then(|s| s.strip_suffix(".parquet"))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("not a part file: {rel}"));
+    (level, k)
+}
+
+/// Append `b`'s rows to `a`.
+fn extend_rows(a: &mut Rows, b: Rows) {
+    a.noise.extend(b.noise);
+    a.shot.extend(b.shot);
+    for (x, y) in a.q.iter_mut().zip(b.q) {
+        x.extend(y);
+    }
+    a.y_final.extend(b.y_final);
+    a.goal_error.extend(b.goal_error);
+    a.normal.extend(b.normal);
+    a.tangent.extend(b.tangent);
+    a.linear_error.extend(b.linear_error);
+    a.strike_time.extend(b.strike_time);
+    a.puck_speed.extend(b.puck_speed);
+    a.status.extend(b.status);
 }
 
 /// One column of `summary.parquet` as f64 (nulls as NaN) or u64 values.
@@ -222,27 +285,20 @@ fn read_summary(out: &Path) -> SummaryTable {
     t
 }
 
-/// All rows of one level, read back with `read_rows`, sorted by shot.
+/// All rows of one level, read back part by part through the dataset's
+/// verifying reader; they must come out in shot order.
 fn level_rows(out: &Path, level: usize) -> Rows {
-    let dir = out.join("shots").join(format!("level={level}"));
-    let mut files: Vec<PathBuf> = fs::read_dir(&dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            let n = p.file_name().unwrap().to_string_lossy().into_owned();
-            n.starts_with("part-") && n.ends_with(".parquet")
-        })
-        .collect();
-    files.sort();
+    let ds = Dataset::open(out).unwrap_or_else(|e| panic!("{e}"));
     let mut rows = Rows::default();
-    for f in files {
-        rows.extend(read_rows(&f).unwrap_or_else(|e| panic!("{e}")));
+    for c in ds.plan().level_chunks(level) {
+        extend_rows(
+            &mut rows,
+            ds.read_part(&c)
+                .unwrap_or_else(|e| panic!("level {level} part {}: {e}", c.k)),
+        );
     }
-    let mut order: Vec<usize> = (0..rows.len()).collect();
-    order.sort_by_key(|&i| rows.shot[i]);
     assert!(
-        order.iter().enumerate().all(|(k, &i)| k == i),
+        rows.shot.iter().copied().eq(0..rows.len() as u64),
         "rows of level {level} are not in shot order across part-00000, part-00001, ..."
     );
     rows
@@ -320,7 +376,10 @@ fn threads_and_shards_give_byte_identical_datasets() {
     run_ok(&m, &t2, &["--threads", "2"]);
     for k in 0..3 {
         let s = format!("{k}/3");
-        run_ok(&m, &sh, &["--threads", "1", "--shard", &s]);
+        let stdout = run_ok(&m, &sh, &["--threads", "1", "--shard", &s]);
+        assert!(stdout.contains("airgem summarize"), "{stdout}");
+        // A shard sees part of the data: it writes no summary.
+        assert!(!sh.join("summary.parquet").exists() && !sh.join("summary.md").exists());
     }
     let o = airgem(&["summarize", sh.to_str().unwrap()]);
     assert!(o.status.success(), "summarize failed: {}", text(&o.stderr));
@@ -335,9 +394,10 @@ fn threads_and_shards_give_byte_identical_datasets() {
     assert_same_dataset(&t1, &sh);
 
     // The last chunk of a level is the short one.
-    let last = read_rows(&t1.join("shots/level=2/part-00006.parquet")).unwrap();
+    assert!(t1.join("shots/level=2/part-00006.parquet").is_file());
+    let last = read_part(&t1, 2, 6);
     assert_eq!(last.shot, (600..650).collect::<Vec<u64>>());
-    let first = read_rows(&t1.join("shots/level=0/part-00000.parquet")).unwrap();
+    let first = read_part(&t1, 0, 0);
     assert_eq!(first.shot, (0..100).collect::<Vec<u64>>());
     assert!(first.noise.iter().all(|x| *x == 0.5));
 }
@@ -364,13 +424,38 @@ fn a_shard_alone_writes_exactly_its_chunks() {
     assert_eq!(got, expected);
     // Each file holds exactly its chunk's shots.
     for rel in &got {
-        let k: u64 = rel[rel.len() - 13..rel.len() - 8].parse().unwrap();
-        let r = read_rows(&out.join(rel)).unwrap();
+        let (level, k) = place(rel);
+        let r = read_part(&out, level, k);
         assert_eq!(
             r.shot,
             (k * 100..((k + 1) * 100).min(650)).collect::<Vec<_>>()
         );
     }
+    let got_digests: Vec<String> = digests(&out).into_keys().collect();
+    let expected_digests: Vec<String> = expected
+        .iter()
+        .map(|p| format!("{}.sha256", p.replacen("shots/", "digests/", 1)))
+        .collect();
+    assert_eq!(got_digests, expected_digests);
+    // A shard sees part of the data, so it writes no summary (it used to
+    // write a partial one); `airgem summarize` writes the partial summary.
+    assert!(!out.join("summary.parquet").exists());
+    assert!(!out.join("summary.md").exists());
+    let o = airgem(&["summarize", out.to_str().unwrap()]);
+    assert!(o.status.success(), "summarize failed: {}", text(&o.stderr));
+    let present: u64 = rows_per_level.iter().sum();
+    assert!(
+        text(&o.stdout).contains(&format!("{present}/1950 shots")),
+        "{}",
+        text(&o.stdout)
+    );
+    // verify names every missing part (exit 1).
+    let o = airgem(&["verify", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert_eq!(
+        text(&o.stdout).lines().filter(|l| l.ends_with(": missing")).count(),
+        21 - got.len()
+    );
     // The partial summary says what is there.
     let s = read_summary(&out);
     assert_eq!(s.u64s["present"], rows_per_level.to_vec());
@@ -445,13 +530,28 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
         t0.elapsed().as_secs_f64()
     );
     assert!(at_kill >= 3 && at_kill < total, "{at_kill} files at kill");
-    // Every file present at the kill is complete (atomic rename).
-    let hash = hash_of(&manifest);
+    // Every part present at the kill is complete (atomic rename) and
+    // either verified by its digest or, if the kill fell between the part's
+    // rename and its digest's, without a digest (incomplete, to be redone).
+    let mut complete = 0;
     for rel in parts(&out).keys() {
-        assert!(
-            is_complete(&out.join(rel), chunk_range(rel, 2000, 200_000), &hash),
-            "{rel} is incomplete after the kill"
-        );
+        let (level, k) = place(rel);
+        match try_part(&out, level, k) {
+            Ok(rows) => {
+                assert_eq!(rows.shot, (k * 2000..(k + 1) * 2000).collect::<Vec<_>>());
+                complete += 1;
+            }
+            Err(PartProblem::NoDigest) => {}
+            Err(e) => panic!("{rel} is damaged after the kill: {e}"),
+        }
+    }
+    // No digest without its part: the part is renamed into place first.
+    for rel in digests(&out).keys() {
+        let part = rel
+            .replacen("digests/", "shots/", 1)
+            .trim_end_matches(".sha256")
+            .to_string();
+        assert!(out.join(&part).is_file(), "{rel} without {part}");
     }
     // SIGKILL ran no destructor: the lock names the dead process.
     let lock = fs::read_to_string(out.join(".lock")).expect("the killed run left no .lock");
@@ -461,8 +561,8 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
 
     let stdout = run_ok(&m, &out, &["--threads", "1"]);
     assert!(
-        stdout.contains(&format!("wrote {} files", total - at_kill))
-            && stdout.contains(&format!("{at_kill} already complete")),
+        stdout.contains(&format!("wrote {} files", total - complete))
+            && stdout.contains(&format!("{complete} already complete")),
         "resume did not redo exactly the missing files: {stdout}"
     );
     let status = ref_child.wait().unwrap();
@@ -502,37 +602,71 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
         })
         .collect();
     fs::write(&garbage, junk).unwrap();
+    // The foreign part comes with its own (valid) digest file, so only its
+    // footer (another manifest hash) gives it away.
     fs::copy(foreign.join("shots/level=0/part-00004.parquet"), &alien).unwrap();
+    fs::copy(
+        foreign.join("digests/level=0/part-00004.parquet.sha256"),
+        out.join("digests/level=0/part-00004.parquet.sha256"),
+    )
+    .unwrap();
     assert_eq!(
-        read_rows(&alien).unwrap().len(),
+        read_part(&foreign, 0, 4).len(),
         200,
         "the foreign file is a well-formed chunk of the right size"
     );
+    let bad = [
+        "shots/level=0/part-00001.parquet",
+        "shots/level=0/part-00004.parquet",
+        "shots/level=1/part-00003.parquet",
+    ];
+    assert!(matches!(try_part(&out, 0, 4), Err(PartProblem::Foreign(m)) if m.contains("manifest_hash")));
 
-    // summarize skips them with a warning and counts their shots as missing.
-    let o = airgem(&["summarize", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    assert_eq!(text(&o.stderr).matches("warning: skipping").count(), 3);
-    assert_eq!(read_summary(&out).u64s["present"], vec![600, 800]);
+    // verify names exactly the three, one line each (in path order).
+    let o = airgem(&["verify", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let lines: Vec<String> = text(&o.stdout).lines().map(String::from).collect();
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    for (line, rel) in lines.iter().zip(bad) {
+        assert!(line.starts_with(&out.join(rel).display().to_string()), "{line} vs {rel}");
+    }
+    assert!(text(&o.stderr).starts_with("error: "), "{}", text(&o.stderr));
+
+    // summarize and report refuse (they used to skip bad parts with a
+    // warning and fold the rest): exit 1, naming a bad part, summary untouched.
+    let summary_before = fs::read(out.join("summary.parquet")).unwrap();
+    for cmd in ["summarize", "report"] {
+        let o = airgem(&[cmd, out.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(
+            bad.iter().any(|rel| err.contains(&out.join(rel).display().to_string())),
+            "{cmd} does not name a bad part: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{cmd}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    assert_eq!(fs::read(out.join("summary.parquet")).unwrap(), summary_before);
 
     let before = snapshot(&out);
     std::thread::sleep(Duration::from_millis(20));
     let stdout = run_ok(&m, &out, &["--threads", "2"]);
     assert!(
-        stdout.contains("wrote 3 files (600 shots)") && stdout.contains("7 already complete"),
+        stdout.contains("wrote 3 files (600 shots)")
+            && stdout.contains("7 already complete")
+            && stdout.contains("3 damaged or foreign files redone"),
         "{stdout}"
     );
+    let o = airgem(&["verify", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}{}", text(&o.stdout), text(&o.stderr));
     assert_same_dataset(&out, &reference);
     // The good files were not rewritten.
     let after = snapshot(&out);
     for (rel, (_, t)) in &before {
-        let redone = [
-            "shots/level=0/part-00001.parquet",
-            "shots/level=1/part-00003.parquet",
-            "shots/level=0/part-00004.parquet",
-        ]
-        .contains(&rel.as_str());
-        if is_part(rel) && !redone {
+        let redone = bad.iter().any(|b| {
+            rel == b || *rel == format!("{}.sha256", b.replacen("shots/", "digests/", 1))
+        });
+        if (is_part(rel) || is_digest(rel)) && !redone {
             assert_eq!(after[rel].1, *t, "{rel} was rewritten");
         }
     }
@@ -554,7 +688,7 @@ fn a_part_file_with_corrupt_data_pages_is_redone() {
         *b = 0x5a;
     }
     fs::write(&p, bytes).unwrap();
-    assert!(read_rows(&p).is_err(), "the file is unreadable now");
+    assert_eq!(try_part(&out, 0, 1), Err(PartProblem::DigestMismatch));
     let stdout = run_ok(&m, &out, &["--threads", "2"]);
     assert!(stdout.contains("wrote 1 files"), "{stdout}");
     assert_same_dataset(&out, &reference);
@@ -837,17 +971,24 @@ fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
         err.contains("No space left") || err.contains(out.to_str().unwrap()),
         "{err}"
     );
-    let hash = hash_of(&manifest);
     let present = parts(&out);
     assert!(present.len() < 40);
+    // Every part on disk is a complete chunk with its digest, or (when the
+    // disk filled up between the part and its digest) a part without one,
+    // which counts as incomplete.
+    let mut verified = 0;
     for rel in present.keys() {
-        let p = out.join(rel);
-        assert!(
-            is_complete(&p, chunk_range(rel, 250, u64::MAX), &hash),
-            "{rel} is not a complete chunk"
-        );
-        assert_eq!(read_rows(&p).unwrap().len(), 250, "{rel}");
+        let (level, k) = place(rel);
+        match try_part(&out, level, k) {
+            Ok(rows) => {
+                assert_eq!(rows.len(), 250, "{rel}");
+                verified += 1;
+            }
+            Err(PartProblem::NoDigest) => {}
+            Err(e) => panic!("{rel} is not a complete chunk: {e}"),
+        }
     }
+    eprintln!("full disk: {verified} parts verified");
     assert!(!out.join(".lock").exists(), "the failed run left its lock");
     eprintln!(
         "full disk: {} of 40 part files written before ENOSPC: {err}",
@@ -982,9 +1123,10 @@ fn summary_statistics_match_the_rows_on_disk() {
     let d = &rec["derived"];
     let subset = ["kappa_o", "kappa_a", "y_p0"];
     let qi = [0usize, 2, 6];
-    let n: Vec<f64> = subset
-        .iter()
-        .map(|c| d["normal"][c].as_f64().unwrap())
+    // derived.normal is a list in subset order.
+    assert_eq!(d["subset"], json!(subset));
+    let n: Vec<f64> = (0..3)
+        .map(|j| d["normal"][j].as_f64().unwrap())
         .collect();
     let qs: Vec<f64> = subset
         .iter()
@@ -1114,47 +1256,47 @@ fn summary_statistics_match_the_rows_on_disk() {
         .iter()
         .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
         .collect();
-    for key in [
-        "airgem.manifest",
-        "airgem.manifest_hash",
-        "airgem.engine",
-        "airgem.model",
-        "airgem.q_star",
-        "airgem.gradient",
-        "airgem.normal",
-        "airgem.scaling",
-        "airgem.scales",
-        "airgem.subset",
-        "airgem.level",
-        "airgem.chunk",
-    ] {
-        assert!(
-            kv.contains_key(key),
-            "metadata {key} missing: {:?}",
-            kv.keys()
-        );
-    }
+    // The footer carries the part's coordinates and the experiment's hashes
+    // only (no embedded manifest any more: that lives in manifest.json).
+    let airgem_keys: Vec<&str> = kv
+        .keys()
+        .filter(|k| k.starts_with("airgem."))
+        .map(String::as_str)
+        .collect();
+    assert_eq!(
+        airgem_keys,
+        [
+            "airgem.chunk",
+            "airgem.derived_digest",
+            "airgem.engine",
+            "airgem.level",
+            "airgem.manifest_hash",
+            "airgem.shots",
+        ]
+    );
     assert_eq!(kv["airgem.manifest_hash"], hash_of(&manifest));
     assert_eq!(
         kv["airgem.manifest_hash"],
         rec["manifest_hash"].as_str().unwrap()
     );
+    assert_eq!(
+        kv["airgem.derived_digest"],
+        rec["derived_digest"].as_str().unwrap()
+    );
+    assert!(kv["airgem.derived_digest"].starts_with("sha256:"));
+    assert_eq!(kv["airgem.engine"], rec["engine"].as_str().unwrap());
     assert_eq!(kv["airgem.level"], "0");
     assert_eq!(kv["airgem.chunk"], "2");
-    assert_eq!(kv["airgem.model"], "lagrange");
-    let embedded = Manifest::parse(&kv["airgem.manifest"]).unwrap();
-    assert_eq!(embedded.hash(), hash_of(&manifest));
+    assert_eq!(kv["airgem.shots"], "2000..3000");
+    // manifest.json holds the canonical manifest, which hashes to its hash.
+    let stored = Manifest::parse(&rec["manifest"].to_string()).unwrap();
+    assert_eq!(stored.hash(), hash_of(&manifest));
+    assert_eq!(stored.model.name(), "lagrange");
+    // The digest file is in `sha256sum -c` format, relative to OUT.
+    let line = fs::read_to_string(out.join("digests/level=0/part-00002.parquet.sha256")).unwrap();
+    let (hex, rel) = line.trim_end_matches('\n').split_once("  ").unwrap();
+    assert_eq!(rel, "shots/level=0/part-00002.parquet");
+    assert_eq!(hex.len(), 64);
+    assert!(line.ends_with('\n') && line.lines().count() == 1);
     assert_eq!(rec["derived"]["chunks_per_level"], json!(3));
-}
-
-/// Shot range of the part file `level=<i>/part-<k>.parquet` for a chunk size
-/// and shots per level.
-fn chunk_range(rel: &str, chunk: u64, shots: u64) -> std::ops::Range<u64> {
-    let k: u64 = rel
-        .rsplit("part-")
-        .next()
-        .and_then(|s| s.strip_suffix(".parquet"))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("not a part file: {rel}"));
-    k * chunk..((k + 1) * chunk).min(shots)
 }
