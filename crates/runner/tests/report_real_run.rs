@@ -2,7 +2,7 @@
 //! (single run, two shards, and a resumed run), to keep the reader in step
 //! with the writer's format.
 
-use airgem_runner::commands::run::{run, RunArgs};
+use airgem_runner::cli::commands::run::{run, RunArgs};
 use airgem_runner::report::{report, SWEEP_FIGURES, THESIS_FIGURES};
 use std::path::{Path, PathBuf};
 
@@ -79,6 +79,9 @@ fn real_runs_give_identical_reports_however_written() {
     let sharded = base.join("sharded");
     airgem_run(&manifest, &sharded, Some((1, 2)));
     airgem_run(&manifest, &sharded, Some((0, 2)));
+    // Shards write no summary.parquet: the report computes its summary
+    // table from the verified parts itself.
+    assert!(!sharded.join("summary.parquet").exists());
     assert_eq!(outputs(&sharded), reference, "sharded run");
 
     // A run that lost a chunk and was resumed.
