@@ -1,32 +1,32 @@
-//! Tests of `airgem_runner::report` on synthetic results directories built
-//! exactly per docs/output-format.md (manifest.json, Hive-partitioned shot
-//! files, summary.parquet), written with the arrow/parquet crates.
+//! Tests of `airgem_runner::report` on synthetic results folders. The
+//! fixtures are built through the dataset library (Manifest::parse ->
+//! Experiment::prepare -> Dataset::create -> write_part with synthetic rows),
+//! so every part carries a valid digest and footer; only the rows are made
+//! up (Gaussian deviations around Table 3's q* and a made-up goal model).
 
+use airgem_runner::dataset::experiment::Experiment;
+use airgem_runner::dataset::manifest::Manifest;
+use airgem_runner::dataset::plan::Chunk;
+use airgem_runner::dataset::read::PartProblem;
+use airgem_runner::dataset::schema::Rows;
+use airgem_runner::dataset::summary::{summarize, write_summary};
+use airgem_runner::dataset::{Dataset, DatasetError};
 use airgem_runner::report::{
     report, report_with, ReportError, ReportOptions, SWEEP_FIGURES, THESIS_FIGURES,
 };
-use arrow::array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
-use serde_json::{json, Value};
+use airgem_core::task::TaskVector;
+use serde_json::json;
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 const NAMES: [&str; 7] = [
     "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "y_p0",
 ];
 /// Table 3's q*.
 const Q_STAR: [f64; 7] = [10.0, 5.0, 10.0, 5.0, 0.7227, -1.4454, 0.4466];
-/// df/dq at q* (thesis model), SI.
-const GRAD: [f64; 7] = [0.24004, -0.28030, 0.68467, -1.73420, -3.26860, 5.51383, 1.0];
-const Y_STAR: f64 = 6.996729465733;
 const TARGET: f64 = 7.0;
 /// Perturbed components and their sigma at multiplier 1.
 const SIGMA: [f64; 7] = [1e-4, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4];
-const SUBSET: [usize; 3] = [0, 2, 6];
 
 /// How the synthetic shots of a fixture look.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +45,7 @@ struct Fixture {
     shots: u64,
     chunk: u64,
     kind: Shots,
+    /// Also write summary.parquet/summary.md (the report does not read them).
     summary: bool,
 }
 
@@ -80,317 +81,88 @@ impl Rng {
     }
 }
 
-/// One synthetic shot row.
-#[derive(Clone, Debug)]
-struct Row {
-    noise: f64,
-    shot: u64,
-    q: [f64; 7],
-    y_final: Option<f64>,
-    normal: f64,
-    tangent: f64,
-    tangent_vec: [f64; 3],
-    linear_error: f64,
-    status: &'static str,
+/// The fixture's experiment, prepared by the library (thesis model at
+/// Table 3's q*, so derived quantities are the real ones).
+fn experiment(fx: &Fixture) -> Experiment {
+    let q: serde_json::Map<String, serde_json::Value> = NAMES
+        .iter()
+        .zip(Q_STAR)
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
+    let m = json!({
+        "name": "table3-thesis",
+        "model": "thesis",
+        "seed": 20220501u64,
+        "shots": fx.shots,
+        "chunk": fx.chunk,
+        "levels": fx.levels,
+        "target": TARGET,
+        "noise": {"distribution": "gaussian", "sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4, "y_p0": 1e-4}},
+        "q_star": q,
+        "subset": ["kappa_o", "kappa_a", "y_p0"],
+    });
+    let m = Manifest::parse(&m.to_string()).unwrap_or_else(|e| panic!("{e}"));
+    Experiment::prepare(m).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn scaled_normal() -> [f64; 3] {
-    let g: Vec<f64> = SUBSET.iter().map(|&i| GRAD[i] * Q_STAR[i]).collect();
-    let n = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-    [g[0] / n, g[1] / n, g[2] / n]
-}
-
-fn make_rows(fx: &Fixture, level: usize) -> Vec<Row> {
+/// All synthetic rows of one level, in shot order.
+fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
     let m = fx.levels[level];
     let mut rng = Rng(0xA11CE ^ (level as u64) << 32);
-    let n = scaled_normal();
-    (0..fx.shots)
-        .map(|shot| {
-            let mut q = Q_STAR;
-            if fx.kind != Shots::AllAtQStar {
-                for i in 0..7 {
-                    q[i] += m * SIGMA[i] * rng.normal();
-                }
+    let geo = &exp.geometry;
+    let grad = geo.gradient;
+    let qs = exp.q_star.0;
+    let mut r = Rows::default();
+    for shot in 0..fx.shots {
+        let mut q = qs;
+        if fx.kind != Shots::AllAtQStar {
+            for i in 0..7 {
+                q[i] += m * SIGMA[i] * rng.normal();
             }
-            let lin: f64 = (0..7).map(|i| GRAD[i] * (q[i] - Q_STAR[i])).sum();
-            let curv = 40.0 * (q[0] - Q_STAR[0]) * (q[6] - Q_STAR[6]);
-            let failed = match fx.kind {
-                Shots::AllFailed => true,
-                Shots::Normal => shot % 29 == 7,
-                Shots::AllAtQStar => false,
-            };
-            let u: Vec<f64> = SUBSET
-                .iter()
-                .map(|&i| (q[i] - Q_STAR[i]) / Q_STAR[i])
-                .collect();
-            let un: f64 = (0..3).map(|k| u[k] * n[k]).sum();
-            let tv = [u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2]];
-            Row {
-                noise: m,
-                shot,
-                q,
-                y_final: (!failed).then_some(Y_STAR + lin + curv),
-                normal: un,
-                tangent: tv.iter().map(|v| v * v).sum::<f64>().sqrt(),
-                tangent_vec: tv,
-                linear_error: lin,
-                status: if failed { "no_strike" } else { "ok" },
-            }
-        })
-        .collect()
-}
-
-fn manifest_value(fx: &Fixture) -> Value {
-    let comp = |v: [f64; 7]| {
-        let mut o = serde_json::Map::new();
-        for (k, x) in NAMES.iter().zip(v) {
-            o.insert(k.to_string(), json!(x));
         }
-        Value::Object(o)
-    };
-    let mut cov = serde_json::Map::new();
-    let mut hess = serde_json::Map::new();
-    for (i, r) in NAMES.iter().enumerate() {
-        let mut crow = [0.0; 7];
-        crow[i] = SIGMA[i] * SIGMA[i];
-        cov.insert(r.to_string(), comp(crow));
-        let mut hrow = [0.0; 7];
-        if i == 0 {
-            hrow[6] = 40.0;
-        }
-        if i == 6 {
-            hrow[0] = 40.0;
-        }
-        hess.insert(r.to_string(), comp(hrow));
-    }
-    let n = scaled_normal();
-    let chunks = fx.shots.div_ceil(fx.chunk);
-    json!({
-        "engine": "airgem 0.1.0",
-        "manifest_hash": "fnv1a64:0123456789abcdef",
-        "manifest": {
-            "name": "table3-thesis",
-            "model": "thesis",
-            "seed": 20220501u64,
-            "shots": fx.shots,
-            "levels": fx.levels,
-            "target": TARGET,
-            "noise": {"distribution": "gaussian", "sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4, "y_p0": 1e-4}},
-            "q_star": comp(Q_STAR),
-        },
-        "derived": {
-            "q_star": comp(Q_STAR),
-            "y_star": Y_STAR,
-            "gradient": comp(GRAD),
-            "hessian": Value::Object(hess),
-            "scales": comp(Q_STAR.map(f64::abs)),
-            "scaling": "nominal",
-            "subset": ["kappa_o", "kappa_a", "y_p0"],
-            "normal": {"kappa_o": n[0], "kappa_a": n[1], "y_p0": n[2]},
-            "sensitivity": 0.9,
-            "levels": fx.levels,
-            "sigma": comp(SIGMA),
-            "covariance": Value::Object(cov),
-            "mean_offset": comp([0.0; 7]),
-            "shots_per_level": fx.shots,
-            "chunk": fx.chunk,
-            "chunks_per_level": chunks,
-        }
-    })
-}
-
-fn f64s(v: impl IntoIterator<Item = f64>) -> ArrayRef {
-    Arc::new(Float64Array::from_iter_values(v))
-}
-fn opt_f64s(v: impl IntoIterator<Item = Option<f64>>) -> ArrayRef {
-    Arc::new(Float64Array::from_iter(v))
-}
-
-fn write_parquet(path: &Path, batch: &RecordBatch, meta: Vec<KeyValue>) {
-    let props = WriterProperties::builder()
-        .set_key_value_metadata(Some(meta))
-        .build();
-    let file = File::create(path).unwrap();
-    let mut w = ArrowWriter::try_new(file, batch.schema(), Some(props)).unwrap();
-    w.write(batch).unwrap();
-    w.close().unwrap();
-}
-
-fn write_shot_file(path: &Path, rows: &[Row], manifest: &Value, level: usize, chunk: u64) {
-    let mut fields = vec![
-        Field::new("noise", DataType::Float64, false),
-        Field::new("shot", DataType::UInt64, false),
-    ];
-    for n in NAMES {
-        fields.push(Field::new(n, DataType::Float64, false));
-    }
-    for (n, nullable) in [
-        ("y_final", true),
-        ("goal_error", true),
-        ("normal", false),
-        ("tangent", false),
-        ("linear_error", false),
-        ("strike_time", true),
-        ("puck_speed", true),
-    ] {
-        fields.push(Field::new(n, DataType::Float64, nullable));
-    }
-    fields.push(Field::new("status", DataType::Utf8, false));
-    let mut cols: Vec<ArrayRef> = vec![
-        f64s(rows.iter().map(|r| r.noise)),
-        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.shot))),
-    ];
-    for i in 0..7 {
-        cols.push(f64s(rows.iter().map(|r| r.q[i])));
-    }
-    cols.push(opt_f64s(rows.iter().map(|r| r.y_final)));
-    cols.push(opt_f64s(rows.iter().map(|r| r.y_final.map(|y| y - TARGET))));
-    cols.push(f64s(rows.iter().map(|r| r.normal)));
-    cols.push(f64s(rows.iter().map(|r| r.tangent)));
-    cols.push(f64s(rows.iter().map(|r| r.linear_error)));
-    cols.push(opt_f64s(
-        rows.iter().map(|r| r.y_final.map(|_| 0.163001630016)),
-    ));
-    cols.push(opt_f64s(
-        rows.iter().map(|r| r.y_final.map(|_| 5.069783824)),
-    ));
-    cols.push(Arc::new(StringArray::from_iter_values(
-        rows.iter().map(|r| r.status),
-    )));
-    let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), cols).unwrap();
-    let d = &manifest["derived"];
-    let meta = vec![
-        KeyValue::new("airgem.manifest".into(), manifest["manifest"].to_string()),
-        KeyValue::new(
-            "airgem.manifest_hash".into(),
-            manifest["manifest_hash"].as_str().unwrap().to_string(),
-        ),
-        KeyValue::new("airgem.engine".into(), "airgem 0.1.0".to_string()),
-        KeyValue::new("airgem.model".into(), "thesis".to_string()),
-        KeyValue::new("airgem.q_star".into(), d["q_star"].to_string()),
-        KeyValue::new("airgem.gradient".into(), d["gradient"].to_string()),
-        KeyValue::new("airgem.normal".into(), d["normal"].to_string()),
-        KeyValue::new("airgem.scaling".into(), "\"nominal\"".to_string()),
-        KeyValue::new("airgem.scales".into(), d["scales"].to_string()),
-        KeyValue::new("airgem.subset".into(), d["subset"].to_string()),
-        KeyValue::new("airgem.level".into(), level.to_string()),
-        KeyValue::new("airgem.chunk".into(), chunk.to_string()),
-    ];
-    write_parquet(path, &batch, meta);
-}
-
-fn mean_std(v: &[f64]) -> (Option<f64>, Option<f64>) {
-    if v.is_empty() {
-        return (None, None);
-    }
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (Some(m), None);
-    }
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (Some(m), Some(var.sqrt()))
-}
-
-fn write_summary(path: &Path, fx: &Fixture, all: &[Vec<Row>]) {
-    let lin1: f64 = (0..7)
-        .map(|i| GRAD[i] * GRAD[i] * SIGMA[i] * SIGMA[i])
-        .sum::<f64>()
-        .sqrt();
-    let names = [
-        "level",
-        "noise",
-        "shots",
-        "present",
-        "ok",
-        "invalid_input",
-        "no_strike",
-        "diverged",
-        "solver_failure",
-        "mean_goal_error",
-        "std_goal_error",
-        "mean_y_final",
-        "std_normal",
-        "tangent_var_kappa_o",
-        "tangent_var_kappa_a",
-        "tangent_var_y_p0",
-        "linear_std",
-        "linear_ratio",
-        "second_order_mean_shift",
-        "second_order_std",
-        "v_ucm",
-        "v_ort",
-        "dv",
-        "dvz",
-    ];
-    let mut fields = Vec::new();
-    for (k, n) in names.iter().enumerate() {
-        let t = match k {
-            0 => DataType::UInt32,
-            2..=8 => DataType::UInt64,
-            _ => DataType::Float64,
+        let lin: f64 = (0..7).map(|i| grad[i] * (q[i] - qs[i])).sum();
+        let curv = 40.0 * (q[0] - qs[0]) * (q[6] - qs[6]);
+        let failed = match fx.kind {
+            Shots::AllFailed => true,
+            Shots::Normal => shot % 29 == 7,
+            Shots::AllAtQStar => false,
         };
-        fields.push(Field::new(*n, t, k > 8));
-    }
-    let mut stats: Vec<Vec<Option<f64>>> = vec![Vec::new(); names.len() - 9];
-    let mut counts: Vec<[u64; 7]> = Vec::new();
-    for (l, rows) in all.iter().enumerate() {
-        let m = fx.levels[l];
-        let ok: Vec<&Row> = rows.iter().filter(|r| r.status == "ok").collect();
-        let ge: Vec<f64> = ok.iter().map(|r| r.y_final.unwrap() - TARGET).collect();
-        let yf: Vec<f64> = ok.iter().map(|r| r.y_final.unwrap()).collect();
-        let nn: Vec<f64> = rows.iter().map(|r| r.normal).collect();
-        let (mge, sge) = mean_std(&ge);
-        let (_, sn) = mean_std(&nn);
-        let tv: Vec<Option<f64>> = (0..3)
-            .map(|k| {
-                let v: Vec<f64> = rows.iter().map(|r| r.tangent_vec[k]).collect();
-                mean_std(&v).1.map(|s| s * s)
-            })
-            .collect();
-        let ls = m * lin1;
-        let v_ucm = tv.iter().flatten().sum::<f64>() / 2.0;
-        let v_ort = sn.map(|s| s * s);
-        let dv = v_ort
-            .map(|o| (v_ucm - o) / ((2.0 * v_ucm + o) / 3.0))
-            .filter(|x| x.is_finite());
-        let vals = vec![
-            mge,
-            sge,
-            mean_std(&yf).0,
-            sn,
-            tv[0],
-            tv[1],
-            tv[2],
-            Some(ls),
-            sge.map(|s| ls / s),
-            Some(0.5 * m * m * 0.0),
-            Some(ls * (1.0 + 1e-4 * m * m)),
-            Some(v_ucm),
-            v_ort,
-            dv,
-            None,
-        ];
-        for (k, v) in vals.into_iter().enumerate() {
-            stats[k].push(v);
+        let split = geo.split(&TaskVector(q));
+        let y = (!failed).then_some(exp.y_star + lin + curv);
+        r.noise.push(m);
+        r.shot.push(shot);
+        for (c, v) in r.q.iter_mut().zip(q) {
+            c.push(v);
         }
-        let nfail = rows.len() as u64 - ok.len() as u64;
-        counts.push([fx.shots, rows.len() as u64, ok.len() as u64, 0, nfail, 0, 0]);
+        r.y_final.push(y);
+        r.goal_error.push(y.map(|y| y - TARGET));
+        r.normal.push(split.normal);
+        r.tangent.push(split.tangent);
+        r.linear_error.push(lin);
+        r.strike_time.push(y.map(|_| 0.163001630016));
+        r.puck_speed.push(y.map(|_| 5.069783824));
+        r.status
+            .push(if failed { "no_strike" } else { "ok" }.to_string());
     }
-    let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(UInt32Array::from_iter_values(0..fx.levels.len() as u32)),
-        f64s(fx.levels.iter().copied()),
-    ];
-    for k in 0..7 {
-        cols.push(Arc::new(UInt64Array::from_iter_values(
-            counts.iter().map(|c| c[k]),
-        )));
+    r
+}
+
+/// The rows of chunk `c` out of a level's rows.
+fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
+    let (a, b) = (c.start as usize, c.end as usize);
+    Rows {
+        noise: all.noise[a..b].to_vec(),
+        shot: all.shot[a..b].to_vec(),
+        q: std::array::from_fn(|i| all.q[i][a..b].to_vec()),
+        y_final: all.y_final[a..b].to_vec(),
+        goal_error: all.goal_error[a..b].to_vec(),
+        normal: all.normal[a..b].to_vec(),
+        tangent: all.tangent[a..b].to_vec(),
+        linear_error: all.linear_error[a..b].to_vec(),
+        strike_time: all.strike_time[a..b].to_vec(),
+        puck_speed: all.puck_speed[a..b].to_vec(),
+        status: all.status[a..b].to_vec(),
     }
-    for s in stats {
-        cols.push(opt_f64s(s));
-    }
-    let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), cols).unwrap();
-    write_parquet(path, &batch, Vec::new());
 }
 
 /// A fresh, empty directory under cargo's per-target temporary directory.
@@ -403,35 +175,45 @@ fn fresh_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Build a results directory per docs/output-format.md.
+/// Write the chunks `which` of the fixture into `out` in one session (as one
+/// run or one shard would), through the library, and release the lock.
+fn write_chunks(out: &Path, fx: &Fixture, exp: &Experiment, which: &[Chunk]) {
+    let (ds, lock) = Dataset::create(out, exp).unwrap_or_else(|e| panic!("{e}"));
+    let all: Vec<Rows> = (0..fx.levels.len())
+        .map(|l| make_rows(fx, exp, l))
+        .collect();
+    for c in which {
+        ds.write_part(c, &chunk_rows(&all[c.level], c))
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    drop(lock);
+}
+
+/// Every chunk of the plan, in plan order.
+fn all_chunks(exp: &Experiment) -> Vec<Chunk> {
+    let m = &exp.manifest;
+    let plan = airgem_runner::dataset::plan::Plan::new(m.levels.len(), m.shots, m.chunk);
+    (0..plan.total_chunks()).map(|g| plan.chunk_at(g)).collect()
+}
+
+/// Build a complete results folder for `fx` through the library.
 fn build_out(name: &str, fx: &Fixture) -> PathBuf {
     let out = fresh_dir(name);
-    let manifest = manifest_value(fx);
-    std::fs::write(
-        out.join("manifest.json"),
-        serde_json::to_string_pretty(&manifest).unwrap(),
-    )
-    .unwrap();
-    let mut all = Vec::new();
+    let exp = experiment(fx);
+    write_chunks(&out, fx, &exp, &all_chunks(&exp));
     for level in 0..fx.levels.len() {
-        let rows = make_rows(fx, level);
-        let dir = out.join("shots").join(format!("level={level}"));
-        std::fs::create_dir_all(&dir).unwrap();
-        for (k, part) in rows.chunks(fx.chunk as usize).enumerate() {
-            write_shot_file(
-                &dir.join(format!("part-{k:05}.parquet")),
-                part,
-                &manifest,
-                level,
-                fx.chunk,
-            );
-        }
-        // An in-progress chunk that readers must ignore.
-        std::fs::write(dir.join(".part-99999.parquet.tmp"), b"not parquet").unwrap();
-        all.push(rows);
+        // An in-progress write (hidden temporary file) that readers must ignore.
+        let ds = Dataset::open(&out).unwrap();
+        let dir = ds.layout().part(level, 0);
+        std::fs::write(
+            dir.with_file_name(".part-99999.parquet.tmp"),
+            b"not parquet",
+        )
+        .unwrap();
     }
     if fx.summary {
-        write_summary(&out.join("summary.parquet"), fx, &all);
+        let ds = Dataset::open(&out).unwrap();
+        write_summary(&ds, &summarize(&ds).unwrap()).unwrap();
     }
     out
 }
@@ -518,7 +300,7 @@ fn two_level_run_produces_every_figure() {
         "20220501",
         "gaussian",
         "6.99672947",
-        "0.24004",
+        "0.240039",
         "-1.7342",
         "5.51383",
         "std_goal_error",
@@ -531,50 +313,48 @@ fn two_level_run_produces_every_figure() {
     assert!(!md.contains(&abs) && !html.contains(&abs));
 }
 
+/// report.md, report.html and every SVG of the report of `out`.
+fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
+    let r = report(out).unwrap_or_else(|e| panic!("{e}"));
+    let mut v = vec![
+        ("report.md".to_string(), read(&r.markdown)),
+        ("report.html".to_string(), read(&r.html)),
+    ];
+    for f in &r.figures {
+        v.push((format!("{}.svg", f.name), read(&f.svg)));
+    }
+    v
+}
+
 #[test]
 fn report_is_byte_identical_when_rerun_and_when_resharded() {
     let fx = Fixture::two_levels();
     let a = build_out("determinism-a", &fx);
-    let ra = report(&a).unwrap();
-    let md1 = read(&ra.markdown);
-    let html1 = read(&ra.html);
-    let svgs1: Vec<Vec<u8>> = ra.figures.iter().map(|f| read(&f.svg)).collect();
-    let rb = report(&a).unwrap();
-    assert_eq!(md1, read(&rb.markdown));
-    assert_eq!(html1, read(&rb.html));
-    for (f, s) in rb.figures.iter().zip(&svgs1) {
-        assert_eq!(&read(&f.svg), s, "{} changed on rerun", f.name);
+    let reference = outputs(&a);
+    assert_eq!(outputs(&a), reference, "rerun");
+    // The same parts written in another order, by two sessions (as two
+    // shards would), each writing its half in reverse part order, and
+    // without summary.parquet: identical report.
+    let c = fresh_dir("determinism-c");
+    let exp = experiment(&fx);
+    let chunks = all_chunks(&exp);
+    for shard in [1, 0] {
+        let mine: Vec<Chunk> = chunks
+            .iter()
+            .enumerate()
+            .filter(|(g, _)| g % 2 == shard)
+            .map(|(_, c)| *c)
+            .rev()
+            .collect();
+        write_chunks(&c, &fx, &exp, &mine);
     }
-    // The same shots split into different part files: identical report
-    // (the fixture's manifest carries the chunk size, so use the same one
-    // and split the first level's files differently by hand).
-    let c = build_out("determinism-c", &fx);
-    let dir = c.join("shots").join("level=0");
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "parquet") {
-            std::fs::remove_file(p).unwrap();
-        }
-    }
-    let manifest = manifest_value(&fx);
-    let rows = make_rows(&fx, 0);
-    // Parts written in an order and with sizes unlike the original sharding.
-    let cuts = [(0usize, 10usize), (10, 100), (100, 150)];
-    for (k, (s, e)) in cuts.iter().enumerate().rev() {
-        write_shot_file(
-            &dir.join(format!("part-{k:05}.parquet")),
-            &rows[*s..*e],
-            &manifest,
-            0,
-            fx.chunk,
-        );
-    }
-    let rc = report(&c).unwrap();
-    assert_eq!(md1, read(&rc.markdown));
-    assert_eq!(html1, read(&rc.html));
-    for (f, s) in rc.figures.iter().zip(&svgs1) {
-        assert_eq!(&read(&f.svg), s, "{} differs after resharding", f.name);
-    }
+    assert!(!c.join("summary.parquet").exists());
+    assert_eq!(outputs(&c), reference, "resharded");
+    // The report never reads summary.parquet: a stale or damaged one
+    // changes nothing (it computes its table from the verified parts).
+    std::fs::write(a.join("summary.parquet"), b"stale").unwrap();
+    std::fs::write(a.join("summary.md"), b"stale").unwrap();
+    assert_eq!(outputs(&a), reference, "with a damaged summary.parquet");
 }
 
 #[test]
@@ -604,29 +384,79 @@ fn missing_manifest_is_a_typed_error() {
     let out = fresh_dir("no-manifest");
     let err = report(&out).unwrap_err();
     assert!(
-        matches!(err, ReportError::MissingManifest { .. }),
+        matches!(err, ReportError::Dataset(DatasetError::MissingRecord { .. })),
         "{err:?}"
     );
     assert!(err.to_string().contains("manifest.json"), "{err}");
     let err = report(&out.join("does-not-exist")).unwrap_err();
-    assert!(matches!(err, ReportError::NotADirectory { .. }), "{err:?}");
+    assert!(
+        matches!(err, ReportError::Dataset(DatasetError::NoSuchFolder { .. })),
+        "{err:?}"
+    );
 }
 
 #[test]
 fn bad_inputs_are_typed_errors() {
-    let out = build_out(
-        "bad-parquet",
-        &Fixture {
-            levels: vec![1.0],
-            shots: 20,
-            chunk: 20,
-            ..Fixture::two_levels()
-        },
-    );
+    let small = Fixture {
+        levels: vec![1.0],
+        shots: 20,
+        chunk: 20,
+        ..Fixture::two_levels()
+    };
+    // A damaged part is refused (it used to be skipped or read as is).
+    let out = build_out("bad-parquet", &small);
     std::fs::write(out.join("shots/level=0/part-00000.parquet"), b"garbage").unwrap();
     let err = report(&out).unwrap_err();
-    assert!(matches!(err, ReportError::Parquet { .. }), "{err:?}");
+    assert!(
+        matches!(
+            &err,
+            ReportError::Dataset(DatasetError::BadPart {
+                problem: PartProblem::DigestMismatch,
+                ..
+            })
+        ),
+        "{err:?}"
+    );
     assert!(err.to_string().contains("part-00000.parquet"), "{err}");
+
+    // A part without its digest file (an interrupted write) is not read.
+    let out = build_out("no-digest", &small);
+    std::fs::remove_file(out.join("digests/level=0/part-00000.parquet.sha256")).unwrap();
+    let err = report(&out).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            ReportError::Dataset(DatasetError::BadPart {
+                problem: PartProblem::NoDigest,
+                ..
+            })
+        ),
+        "{err:?}"
+    );
+
+    // A part of level 1 copied into level 0 with a digest file naming its
+    // new place: its footer gives it away.
+    let out = build_out("foreign-level", &Fixture::two_levels());
+    std::fs::copy(
+        out.join("shots/level=1/part-00000.parquet"),
+        out.join("shots/level=0/part-00000.parquet"),
+    )
+    .unwrap();
+    let line = std::fs::read_to_string(out.join("digests/level=1/part-00000.parquet.sha256"))
+        .unwrap()
+        .replace("level=1", "level=0");
+    std::fs::write(out.join("digests/level=0/part-00000.parquet.sha256"), line).unwrap();
+    let err = report(&out).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            ReportError::Dataset(DatasetError::BadPart {
+                problem: PartProblem::Foreign(m),
+                ..
+            }) if m.contains("airgem.level")
+        ),
+        "{err:?}"
+    );
 
     let out = build_out("bad-level", &Fixture::two_levels());
     let err = report_with(&out, &ReportOptions { level: Some(2) }).unwrap_err();
@@ -639,18 +469,24 @@ fn bad_inputs_are_typed_errors() {
     std::fs::write(out.join("manifest.json"), "{ not json").unwrap();
     assert!(matches!(
         report(&out).unwrap_err(),
-        ReportError::ManifestJson { .. }
+        ReportError::Dataset(DatasetError::BadRecord { .. })
     ));
 
-    let mut m = manifest_value(&Fixture::two_levels());
+    // A missing derived field is named (manifest.json is read back through
+    // the typed, validating record parser).
+    let good = build_out("bad-field", &small);
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(good.join("manifest.json")).unwrap())
+            .unwrap();
     m["derived"]["gradient"]
         .as_object_mut()
         .unwrap()
         .remove("y_p0");
-    std::fs::write(out.join("manifest.json"), m.to_string()).unwrap();
-    let err = report(&out).unwrap_err();
+    std::fs::write(good.join("manifest.json"), m.to_string()).unwrap();
+    let err = report(&good).unwrap_err();
     assert!(
-        matches!(&err, ReportError::ManifestField { field, .. } if field == "derived.gradient.y_p0"),
+        matches!(&err, ReportError::Dataset(DatasetError::BadRecord { message, .. })
+            if message.contains("derived.gradient") && message.contains("y_p0")),
         "{err:?}"
     );
 }
@@ -669,11 +505,16 @@ fn degenerate_levels_are_drawn_without_panicking() {
         },
     );
     let r = report(&out).unwrap();
-    assert_eq!(r.figures.len(), THESIS_FIGURES.len());
-    assert!(r
-        .skipped
-        .iter()
-        .any(|s| s.contains("summary.parquet is missing")));
+    // The report computes the per-level summary from the parts itself, so
+    // a folder without summary.parquet still gets its sweep plots (it used
+    // to skip them: "summary.parquet is missing").
+    assert!(!out.join("summary.parquet").exists());
+    assert_eq!(r.figures.len(), THESIS_FIGURES.len() + SWEEP_FIGURES.len());
+    assert!(
+        !r.skipped.iter().any(|s| s.contains("summary.parquet")),
+        "{:?}",
+        r.skipped
+    );
     let fig5 = r.figures.iter().find(|f| f.name == "fig5_shots").unwrap();
     assert!(
         fig5.notes
