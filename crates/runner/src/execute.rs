@@ -6,8 +6,9 @@
 
 use crate::compute::compute;
 use crate::dataset::experiment::Experiment;
+use crate::dataset::level::LevelSummary;
 use crate::dataset::read::PartProblem;
-use crate::dataset::summary::{summarize, write_summary, LevelSummary};
+use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::{Dataset, DatasetError};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

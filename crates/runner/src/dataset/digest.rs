@@ -31,7 +31,11 @@ pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, String> {
     let (hex, name) = line
         .split_once("  ")
         .ok_or("the digest file is not in sha256sum format")?;
-    if hex.len() != 64 || !hex.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+    if hex.len() != 64
+        || !hex
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    {
         return Err("the digest file does not hold a SHA-256 hex digest".into());
     }
     if name != rel {

@@ -108,7 +108,9 @@ impl Experiment {
         let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset)
             .map_err(|e| fail("subset")(e.to_string()))?;
         let hash = manifest.hash();
-        let derived = derive(&manifest, &q_star, h.value, &geometry, &h.hessian, &sigma, &noise);
+        let derived = derive(
+            &manifest, &q_star, h.value, &geometry, &h.hessian, &sigma, &noise,
+        );
         check_levels(&manifest, &sigma)?;
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(fail(blame(&path))(format!(
@@ -137,7 +139,10 @@ impl Experiment {
 
 /// The manifest field to blame for a non-finite derived quantity.
 fn blame(derived_path: &str) -> &'static str {
-    if derived_path.starts_with("derived.sigma") || derived_path.starts_with("derived.covariance") || derived_path.starts_with("derived.mean_offset") {
+    if derived_path.starts_with("derived.sigma")
+        || derived_path.starts_with("derived.covariance")
+        || derived_path.starts_with("derived.mean_offset")
+    {
         "noise.sigma"
     } else if derived_path.starts_with("derived.scales") {
         "scale"

@@ -11,11 +11,13 @@
 //!   derived quantity is computed and checked before the first write);
 //! * memory does not grow with the number of shots or chunks.
 
+pub mod bootstrap;
 pub mod derived;
 pub mod digest;
 pub mod error;
 pub mod experiment;
 pub mod layout;
+pub mod level;
 pub mod lock;
 pub mod manifest;
 pub mod plan;
@@ -156,39 +158,34 @@ impl Dataset {
         }
     }
 
-    /// Fold the present parts of `level` in part order: each part's rows go
-    /// into a fresh state from `init` through `add`, and the states are
-    /// merged into the running one in part order with `merge`. Parts are read
-    /// in parallel windows of bounded size, so memory stays bounded and the
-    /// result does not depend on the thread count. Fails on the first part
-    /// that is present but not accepted.
-    pub fn fold_level<A: Send>(
+    /// Fold the present parts of `level` in part order: each part's rows
+    /// are reduced by `part`, and the results are merged into `acc` in part
+    /// order by `merge`. Parts are read and reduced in parallel windows of
+    /// bounded size, so memory stays bounded and the result does not depend
+    /// on the thread count. Fails on the first part that is present but not
+    /// accepted.
+    pub fn fold_level<P: Send, A>(
         &self,
         level: usize,
-        init: impl Fn() -> A + Sync,
-        add: impl Fn(&mut A, &Rows) + Sync,
-        mut merge: impl FnMut(&mut A, A),
+        mut acc: A,
+        part: impl Fn(&Rows) -> P + Sync,
+        mut merge: impl FnMut(&mut A, P),
     ) -> Result<A, DatasetError> {
         use rayon::prelude::*;
         const WINDOW: u64 = 64;
-        let mut acc = init();
         let cpl = self.plan.chunks_per_level();
         let mut k0 = 0;
         while k0 < cpl {
             let k1 = (k0 + WINDOW).min(cpl);
-            let states: Vec<Option<A>> = (k0..k1)
+            let states: Vec<Option<P>> = (k0..k1)
                 .into_par_iter()
                 .map(|k| {
                     let c = self.plan.chunk(level, k);
-                    Ok(self.read_present_part(&c)?.map(|rows| {
-                        let mut a = init();
-                        add(&mut a, &rows);
-                        a
-                    }))
+                    Ok(self.read_present_part(&c)?.map(|rows| part(&rows)))
                 })
                 .collect::<Result<_, DatasetError>>()?;
-            for a in states.into_iter().flatten() {
-                merge(&mut acc, a);
+            for p in states.into_iter().flatten() {
+                merge(&mut acc, p);
             }
             k0 = k1;
         }

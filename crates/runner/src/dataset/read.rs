@@ -71,8 +71,9 @@ pub fn read_part(layout: &Layout, e: &Expect<'_>) -> Result<Rows, PartProblem> {
         Err(err) => return Err(PartProblem::Unreadable(err.to_string())),
     };
     let digest_text = match std::fs::read(layout.digest(c.level, c.k)) {
-        Ok(t) => String::from_utf8(t)
-            .map_err(|_| PartProblem::BadDigestFile("not UTF-8 text".into()))?,
+        Ok(t) => {
+            String::from_utf8(t).map_err(|_| PartProblem::BadDigestFile("not UTF-8 text".into()))?
+        }
         Err(err) if err.kind() == io::ErrorKind::NotFound => return Err(PartProblem::NoDigest),
         Err(err) => return Err(PartProblem::BadDigestFile(err.to_string())),
     };
@@ -88,8 +89,8 @@ pub fn read_part(layout: &Layout, e: &Expect<'_>) -> Result<Rows, PartProblem> {
 pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
     let c = e.chunk;
     let unreadable = |m: String| PartProblem::Unreadable(m);
-    let builder = ParquetRecordBatchReaderBuilder::try_new(bytes)
-        .map_err(|x| unreadable(x.to_string()))?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(bytes).map_err(|x| unreadable(x.to_string()))?;
     let meta = builder.metadata().file_metadata();
     let kv: Vec<(String, String)> = meta
         .key_value_metadata()
@@ -109,7 +110,9 @@ pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
                 let found = kv
                     .iter()
                     .find(|(fk, _)| fk == k)
-                    .map_or("nothing".to_string(), |(_, fv)| format!("'{}'", fv.escape_debug()));
+                    .map_or("nothing".to_string(), |(_, fv)| {
+                        format!("'{}'", fv.escape_debug())
+                    });
                 format!("{k} is {found}, expected '{v}'")
             })
             .unwrap_or_else(|| "unexpected airgem.* metadata".to_string());

@@ -69,7 +69,8 @@ impl Record {
         let de = &mut serde_json::Deserializer::from_str(text);
         let file: RecordFile = serde_path_to_error::deserialize(&mut *de)
             .map_err(|e| format!("field '{}': {}", e.path(), e.inner()))?;
-        de.end().map_err(|e| format!("unexpected text after the record: {e}"))?;
+        de.end()
+            .map_err(|e| format!("unexpected text after the record: {e}"))?;
         let manifest = Manifest::parse(&file.manifest.to_string())
             .map_err(|e| format!("the recorded manifest is not valid: {e}"))?;
         if manifest.hash() != file.manifest_hash {

@@ -4,21 +4,31 @@
 //! the same bits however the data were split, as long as the split is the
 //! same; summaries therefore always merge part by part in part order.
 
-/// Count, mean and sum of squared deviations of a stream of numbers.
+/// Count, mean and the sums of 2nd, 3rd and 4th powers of deviations of a
+/// stream of numbers (Pébay's one-pass formulas, which also merge).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Moments {
     n: u64,
     mean: f64,
     m2: f64,
+    m3: f64,
+    m4: f64,
 }
 
 impl Moments {
     /// Add one value.
     pub fn push(&mut self, x: f64) {
+        let n1 = self.n as f64;
         self.n += 1;
+        let n = self.n as f64;
         let d = x - self.mean;
-        self.mean += d / self.n as f64;
-        self.m2 += d * (x - self.mean);
+        let dn = d / n;
+        let dn2 = dn * dn;
+        let t = d * dn * n1;
+        self.mean += dn;
+        self.m4 += t * dn2 * (n * n - 3.0 * n + 3.0) + 6.0 * dn2 * self.m2 - 4.0 * dn * self.m3;
+        self.m3 += t * dn * (n - 2.0) - 3.0 * dn * self.m2;
+        self.m2 += t;
     }
 
     /// Merge another accumulator into this one.
@@ -33,8 +43,20 @@ impl Moments {
         let (na, nb) = (self.n as f64, o.n as f64);
         let n = na + nb;
         let d = o.mean - self.mean;
+        let d2 = d * d;
+        let m4 = self.m4
+            + o.m4
+            + d2 * d2 * na * nb * (na * na - na * nb + nb * nb) / (n * n * n)
+            + 6.0 * d2 * (na * na * o.m2 + nb * nb * self.m2) / (n * n)
+            + 4.0 * d * (na * o.m3 - nb * self.m3) / n;
+        let m3 = self.m3
+            + o.m3
+            + d2 * d * na * nb * (na - nb) / (n * n)
+            + 3.0 * d * (na * o.m2 - nb * self.m2) / n;
+        self.m2 += o.m2 + d2 * (na * nb / n);
+        self.m3 = m3;
+        self.m4 = m4;
         self.mean += d * (nb / n);
-        self.m2 += o.m2 + d * d * (na * nb / n);
         self.n += o.n;
     }
 
@@ -56,6 +78,34 @@ impl Moments {
     /// Sample standard deviation with n − 1 (`None` below two values).
     pub fn std(&self) -> Option<f64> {
         self.variance().map(f64::sqrt)
+    }
+
+    /// Fourth central moment m4/n (`None` without values).
+    pub fn central4(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.m4 / self.n as f64)
+    }
+
+    /// Large-sample `z`-interval of the variance from the fourth moment, on
+    /// the log scale (where a sample variance is nearly symmetric):
+    /// s² · exp(±z·se/s²) with se² = (m̂4 − s⁴(n−3)/(n−1))/n (`None` below
+    /// four values or without spread).
+    pub fn variance_interval(&self, z: f64) -> Option<(f64, f64)> {
+        if self.n < 4 {
+            return None;
+        }
+        let n = self.n as f64;
+        let s2 = self.variance().filter(|v| *v > 0.0)?;
+        let se = ((self.central4()? - s2 * s2 * (n - 3.0) / (n - 1.0)) / n)
+            .max(0.0)
+            .sqrt();
+        let h = (z * se / s2).exp();
+        Some((s2 / h, s2 * h))
+    }
+
+    /// The same interval for the standard deviation (square roots of the
+    /// variance interval's ends).
+    pub fn std_interval(&self, z: f64) -> Option<(f64, f64)> {
+        self.variance_interval(z).map(|(a, b)| (a.sqrt(), b.sqrt()))
     }
 }
 
@@ -94,9 +144,9 @@ impl CoMoments {
             *m += di / nf;
         }
         // C += d (x - mean_new)^T, the symmetric Welford update.
-        for i in 0..k {
-            for j in 0..k {
-                self.c[i * k + j] += d[i] * (x[j] - self.mean[j]);
+        for (row, di) in self.c.chunks_mut(k).zip(&d) {
+            for ((c, xj), mj) in row.iter_mut().zip(x).zip(&self.mean) {
+                *c += di * (xj - mj);
             }
         }
     }
@@ -182,9 +232,43 @@ mod tests {
             b.iter().for_each(|x| mb.push(*x));
             ma.merge(&mb);
             assert_eq!(ma.count(), 1000);
-            assert!((ma.variance().unwrap() - var).abs() <= 1e-10 * var, "split {split}");
+            assert!(
+                (ma.variance().unwrap() - var).abs() <= 1e-10 * var,
+                "split {split}"
+            );
         }
         assert_eq!(Moments::default().std(), None);
+    }
+
+    #[test]
+    fn fourth_moment_matches_two_pass_and_merges() {
+        let v = data();
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let m3 = v.iter().map(|x| (x - mean).powi(3)).sum::<f64>() / n;
+        let m4 = v.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n;
+        let (mut a, mut b) = (Moments::default(), Moments::default());
+        v[..333].iter().for_each(|x| a.push(*x));
+        v[333..].iter().for_each(|x| b.push(*x));
+        a.merge(&b);
+        assert!((a.central4().unwrap() - m4).abs() <= 1e-8 * m4);
+        assert!((a.m3 / n - m3).abs() <= 1e-6 * m4.sqrt() * m4.sqrt().sqrt());
+        // A symmetric two-point distribution has kurtosis 1, so Var(s²) is
+        // nearly zero; a uniform one has Var(s²) = (9/5 − 1)σ⁴/n.
+        let mut two = Moments::default();
+        (0..1000).for_each(|i| two.push(if i % 2 == 0 { 1.0 } else { -1.0 }));
+        let s2 = two.variance().unwrap();
+        let (lo, hi) = two.variance_interval(1.96).unwrap();
+        assert!(lo <= s2 && s2 <= hi && hi - lo < 1e-3 * s2);
+        let mut uni = Moments::default();
+        (0..10_000).for_each(|i| uni.push(((i * 7919) % 10_000) as f64 / 10_000.0));
+        let s2 = uni.variance().unwrap();
+        let (lo, hi) = uni.variance_interval(1.96).unwrap();
+        let want = 2.0 * 1.96 * (0.8f64 / 10_000.0).sqrt();
+        assert!(
+            ((hi / lo).ln() - want).abs() < 0.02 * want,
+            "{lo} {hi} {s2}"
+        );
     }
 
     #[test]

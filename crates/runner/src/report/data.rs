@@ -6,8 +6,8 @@
 
 use super::error::ReportError;
 use super::util::Density;
+use crate::dataset::level::LevelSummary;
 use crate::dataset::stats::Moments;
-use crate::dataset::summary::LevelSummary;
 use crate::dataset::Dataset;
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
@@ -211,8 +211,13 @@ impl Range1 {
     }
     fn bins(&self) -> Option<(f64, f64, usize)> {
         let (lo, hi) = self.range?;
-        (self.count >= 2 && hi > lo)
-            .then(|| (lo, hi, ((self.count as f64).sqrt().ceil() as usize).clamp(5, 50)))
+        (self.count >= 2 && hi > lo).then(|| {
+            (
+                lo,
+                hi,
+                ((self.count as f64).sqrt().ceil() as usize).clamp(5, 50),
+            )
+        })
     }
 }
 
@@ -286,13 +291,15 @@ pub(crate) fn level_shots(
             None
         }
     };
+    let new1 = || Pass1 {
+        ranges: vec![Range1::default(); nc],
+        ..Pass1::default()
+    };
     let p1 = ds.fold_level(
         level,
-        || Pass1 {
-            ranges: vec![Range1::default(); nc],
-            ..Pass1::default()
-        },
-        |a, r| {
+        new1(),
+        |r| {
+            let mut a = new1();
             for i in 0..r.len() {
                 a.present += 1;
                 if a.first.len() < SCATTER_MAX {
@@ -312,6 +319,7 @@ pub(crate) fn level_shots(
                     a.y_range.push(y - y_star);
                 }
             }
+            a
         },
         |a, b| {
             let room = SCATTER_MAX - a.first.len();
@@ -329,13 +337,15 @@ pub(crate) fn level_shots(
     let y_spec = p1.y_range.bins();
     let zeros = |s: &Option<(f64, f64, usize)>| vec![0u64; s.map_or(0, |s| s.2)];
     let p2 = if specs.iter().chain([&y_spec]).any(Option::is_some) {
+        let new2 = || Pass2 {
+            counts: specs.iter().map(zeros).collect(),
+            y_counts: zeros(&y_spec),
+        };
         ds.fold_level(
             level,
-            || Pass2 {
-                counts: specs.iter().map(zeros).collect(),
-                y_counts: zeros(&y_spec),
-            },
-            |a, r| {
+            new2(),
+            |r| {
+                let mut a = new2();
                 for i in 0..r.len() {
                     for (j, c) in components.iter().enumerate() {
                         if let Some(k) = specs[j].and_then(|s| bin(dev(r, i, *c), s)) {
@@ -348,12 +358,16 @@ pub(crate) fn level_shots(
                         }
                     }
                 }
+                a
             },
             |a, b| {
                 for (x, y) in a.counts.iter_mut().zip(&b.counts) {
                     x.iter_mut().zip(y).for_each(|(p, q)| *p += q);
                 }
-                a.y_counts.iter_mut().zip(&b.y_counts).for_each(|(p, q)| *p += q);
+                a.y_counts
+                    .iter_mut()
+                    .zip(&b.y_counts)
+                    .for_each(|(p, q)| *p += q);
             },
         )?
     } else {

@@ -1,8 +1,8 @@
 //! Figures 4-6: the GEM tangent plane in (kappa_o, kappa_a, y_p0), the shots
 //! of one level over it, and the per-component and goal densities.
 
-use super::plot::*;
 use super::data::Sample;
+use super::plot::*;
 use super::util::{min_max, normal_pdf, pad, tick, AxisScale};
 use super::{Camera, CAMERA};
 use airgem_core::task::{Component, N_TASK};

@@ -28,9 +28,9 @@ mod util;
 
 pub use error::ReportError;
 
-use airgem_core::task::{Component, N_TASK};
 use crate::dataset::summary::summarize;
 use crate::dataset::Dataset;
+use airgem_core::task::{Component, N_TASK};
 use data::{RunInfo, ShotRow, SummaryRow, SCATTER_MAX};
 use document::{Block, DocFigure};
 use fig_gem::{dev, symbol, DensityPanel, GemView};

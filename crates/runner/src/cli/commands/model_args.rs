@@ -40,5 +40,3 @@ impl ModelArgs {
         cfg
     }
 }
-
-

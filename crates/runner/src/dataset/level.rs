@@ -1,0 +1,350 @@
+//! One level's statistics: the mergeable per-block state, and the finished
+//! [`LevelSummary`] with its 95% confidence intervals and the population
+//! values that are known in advance.
+//!
+//! In scaled coordinates u over the subset (k components), with deviations
+//! from the level mean e = u − ū: V_UCM = Σ|e − (e·n)n|² / ((k−1)(N−1)),
+//! V_ORT = Σ(e·n)² / (N−1), V_TOT = Σ|e|² / (k(N−1)), ΔV = (V_UCM − V_ORT)/V_TOT
+//! and ΔVz = ½ ln((k + ΔV)/(k/(k−1) − ΔV)), the boundary-adapted Fisher z of
+//! ΔV (whose range is [−k, k/(k−1)]). ΔVz = ½ ln(k − 1) at ΔV = 0, so that,
+//! not 0, is "no synergy".
+//!
+//! Which rows count: goal-error statistics use ok shots (a failed shot has no
+//! outcome); q-based statistics (normal, tangent, UCM) use every row, since q
+//! is drawn before the shot is evaluated and does not depend on its outcome.
+//!
+//! Intervals: the variances of the goal error, the normal component and the
+//! tangent components use the large-sample interval of a sample variance
+//! from the fourth moment, and their standard deviations and the linear
+//! ratio the same interval transformed; V_UCM, V_ORT, ΔV and ΔVz use the
+//! deterministic block bootstrap of [`crate::dataset::bootstrap`].
+
+use crate::dataset::bootstrap::{intervals, Blocks};
+use crate::dataset::record::Record;
+use crate::dataset::schema::Rows;
+use crate::dataset::stats::{CoMoments, Moments};
+use airgem_core::error::ShotError;
+use airgem_core::gem::moments::{linear_variance, mean_shift, second_order_variance};
+use airgem_core::gem::Geometry;
+use airgem_core::task::{TaskVector, N_TASK};
+
+/// z of a two-sided 95% normal interval.
+pub const Z95: f64 = 1.959963984540054;
+
+/// A 95% confidence interval (low, high).
+pub type Interval = Option<(f64, f64)>;
+
+/// The summary of one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelSummary {
+    /// Level index.
+    pub level: u32,
+    /// Noise multiplier (dimensionless).
+    pub noise: f64,
+    /// Planned shots.
+    pub shots: u64,
+    /// Rows found on disk.
+    pub present: u64,
+    /// `ok` rows.
+    pub ok: u64,
+    /// Rows per failure class, in [`ShotError::STATUSES`] order.
+    pub failures: [u64; 4],
+    /// Mean goal error of ok shots, m.
+    pub mean_goal_error: Option<f64>,
+    /// Std of the goal error of ok shots, m.
+    pub std_goal_error: Option<f64>,
+    /// 95% interval of `std_goal_error`, m.
+    pub std_goal_error_ci: Interval,
+    /// Mean y_final of ok shots, m.
+    pub mean_y_final: Option<f64>,
+    /// Std of the normal component over all rows (dimensionless).
+    pub std_normal: Option<f64>,
+    /// 95% interval of `std_normal`.
+    pub std_normal_ci: Interval,
+    /// Variance of each subset component of the tangent vector (dimensionless).
+    pub tangent_var: Vec<Option<f64>>,
+    /// 95% interval of each `tangent_var`.
+    pub tangent_var_ci: Vec<Interval>,
+    /// Linear prediction of the goal-error std, sqrt(gᵀΣg), m.
+    pub linear_std: f64,
+    /// linear_std / std_goal_error.
+    pub linear_ratio: Option<f64>,
+    /// 95% interval of `linear_ratio`.
+    pub linear_ratio_ci: Interval,
+    /// Second-order mean shift of the goal error, m.
+    pub second_order_mean_shift: f64,
+    /// Second-order prediction of the goal-error std, m.
+    pub second_order_std: f64,
+    /// UCM variance per DOF (dimensionless).
+    pub v_ucm: Option<f64>,
+    /// 95% interval of `v_ucm`.
+    pub v_ucm_ci: Interval,
+    /// Orthogonal variance per DOF (dimensionless).
+    pub v_ort: Option<f64>,
+    /// 95% interval of `v_ort`.
+    pub v_ort_ci: Interval,
+    /// (V_UCM − V_ORT) / V_TOT.
+    pub dv: Option<f64>,
+    /// 95% interval of `dv`.
+    pub dv_ci: Interval,
+    /// ΔV of the injected noise, exact from Σ and n (no sampling error).
+    pub dv_population: Option<f64>,
+    /// Fisher-type z of ΔV.
+    pub dvz: Option<f64>,
+    /// 95% interval of `dvz`.
+    pub dvz_ci: Interval,
+    /// ΔVz at ΔV = 0, ½ ln(k − 1): the value that means no synergy.
+    pub dvz_baseline: Option<f64>,
+}
+
+/// The mergeable statistics of a set of rows of one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelStats {
+    present: u64,
+    ok: u64,
+    failures: [u64; 4],
+    goal: Moments,
+    y_final: Moments,
+    normal: Moments,
+    tangent: Vec<Moments>,
+    u: CoMoments,
+}
+
+impl LevelStats {
+    /// Empty statistics for a GEM subset of `k` components.
+    pub fn new(k: usize) -> LevelStats {
+        LevelStats {
+            present: 0,
+            ok: 0,
+            failures: [0; 4],
+            goal: Moments::default(),
+            y_final: Moments::default(),
+            normal: Moments::default(),
+            tangent: vec![Moments::default(); k],
+            u: CoMoments::new(k),
+        }
+    }
+
+    /// Add row `i` of `rows`.
+    pub fn push(&mut self, geo: &Geometry, rows: &Rows, i: usize) {
+        self.present += 1;
+        if rows.is_ok(i) {
+            self.ok += 1;
+            if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
+                self.goal.push(g);
+                self.y_final.push(y);
+            }
+        } else if let Some(j) = ShotError::STATUSES
+            .iter()
+            .position(|s| *s == rows.status[i])
+        {
+            self.failures[j] += 1;
+        }
+        self.normal.push(rows.normal[i]);
+        let u = geo.scaled_deviation(&TaskVector(rows.q_at(i)));
+        // Per-DOF tangent variance uses the tangent vector of u itself.
+        let un: f64 = u.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
+        for (j, t) in self.tangent.iter_mut().enumerate() {
+            t.push(u[j] - un * geo.normal[j]);
+        }
+        self.u.push(&u);
+    }
+
+    /// Merge the statistics of later rows into these.
+    pub fn merge(&mut self, o: &LevelStats) {
+        self.present += o.present;
+        self.ok += o.ok;
+        for (a, b) in self.failures.iter_mut().zip(o.failures) {
+            *a += b;
+        }
+        self.goal.merge(&o.goal);
+        self.y_final.merge(&o.y_final);
+        self.normal.merge(&o.normal);
+        for (a, b) in self.tangent.iter_mut().zip(&o.tangent) {
+            a.merge(b);
+        }
+        self.u.merge(&o.u);
+    }
+
+    /// No rows?
+    pub fn is_empty(&self) -> bool {
+        self.present == 0
+    }
+
+    /// (V_UCM, V_ORT, ΔV, ΔVz) over unit normal `n`.
+    fn ucm(&self, n: &[f64]) -> [Option<f64>; 4] {
+        let k = n.len();
+        let rows = self.u.count();
+        let s_tot = self.u.trace();
+        if rows < 2 || k < 2 || s_tot <= 0.0 {
+            return [None; 4];
+        }
+        let s_ort = self.u.quadratic_form(n);
+        let (kf, nf) = (k as f64, rows as f64);
+        let vu = (s_tot - s_ort) / ((kf - 1.0) * (nf - 1.0));
+        let vo = s_ort / (nf - 1.0);
+        let vt = s_tot / (kf * (nf - 1.0));
+        let d = (vu - vo) / vt;
+        [Some(vu), Some(vo), Some(d), dvz(d, k)]
+    }
+}
+
+/// ΔVz of ΔV for k components (`None` outside ΔV's range).
+pub fn dvz(dv: f64, k: usize) -> Option<f64> {
+    let kf = k as f64;
+    let z = 0.5 * ((kf + dv) / (kf / (kf - 1.0) - dv)).ln();
+    z.is_finite().then_some(z)
+}
+
+/// ΔV of a population with scaled covariance `c` (k x k) and unit normal `n`.
+pub fn population_dv(c: &[Vec<f64>], n: &[f64]) -> Option<f64> {
+    let k = n.len();
+    let tr: f64 = (0..k).map(|i| c[i][i]).sum();
+    if k < 2 || tr <= 0.0 {
+        return None;
+    }
+    let ort: f64 = (0..k)
+        .map(|i| (0..k).map(|j| n[i] * c[i][j] * n[j]).sum::<f64>())
+        .sum();
+    let kf = k as f64;
+    let vu = (tr - ort) / (kf - 1.0);
+    Some((vu - ort) / (tr / kf))
+}
+
+/// A level's statistics kept per bootstrap block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelAccumulator {
+    blocks: Blocks,
+    stats: Vec<LevelStats>,
+}
+
+/// The statistics of one part's rows, per block they touch (in block order).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PartStats(Vec<(usize, LevelStats)>);
+
+impl PartStats {
+    /// The statistics of `rows` (of one level), split by `blocks`.
+    pub fn of(geo: &Geometry, blocks: &Blocks, rows: &Rows) -> PartStats {
+        let mut out: Vec<(usize, LevelStats)> = Vec::new();
+        for i in 0..rows.len() {
+            let b = blocks.of(rows.shot[i]);
+            if out.last().is_none_or(|(lb, _)| *lb != b) {
+                out.push((b, LevelStats::new(geo.subset.len())));
+            }
+            if let Some((_, s)) = out.last_mut() {
+                s.push(geo, rows, i);
+            }
+        }
+        PartStats(out)
+    }
+}
+
+impl LevelAccumulator {
+    /// An empty accumulator for `shots` planned shots and a subset of `k`.
+    pub fn new(shots: u64, k: usize) -> LevelAccumulator {
+        let blocks = Blocks::new(shots);
+        LevelAccumulator {
+            blocks,
+            stats: vec![LevelStats::new(k); blocks.count()],
+        }
+    }
+
+    /// The block grouping.
+    pub fn blocks(&self) -> &Blocks {
+        &self.blocks
+    }
+
+    /// Merge one part's statistics (parts must come in part order).
+    pub fn merge_part(&mut self, p: &PartStats) {
+        for (b, s) in &p.0 {
+            if let Some(t) = self.stats.get_mut(*b) {
+                t.merge(s);
+            }
+        }
+    }
+
+    /// All rows merged, in block order.
+    pub fn total(&self) -> LevelStats {
+        let mut t = LevelStats::new(self.stats.first().map_or(0, |s| s.tangent.len()));
+        for s in &self.stats {
+            t.merge(s);
+        }
+        t
+    }
+
+    /// The level's summary, with intervals from `replicates` bootstrap
+    /// resamples seeded by (`seed`, level).
+    pub fn finish(&self, rec: &Record, level: usize, seed: u64, replicates: usize) -> LevelSummary {
+        let noise = rec.levels()[level];
+        let geo = &rec.geometry;
+        let k = geo.subset.len();
+        let t = self.total();
+        let [v_ucm, v_ort, dv, dvz_hat] = t.ucm(&geo.normal);
+        let boot = intervals(
+            &self.stats,
+            LevelStats::is_empty,
+            || LevelStats::new(k),
+            LevelStats::merge,
+            |s| s.ucm(&geo.normal).to_vec(),
+            (seed, level as u64),
+            replicates,
+        );
+        let scale2 = noise * noise;
+        let cov0 = rec.covariance();
+        let cov: [[f64; N_TASK]; N_TASK] =
+            std::array::from_fn(|i| std::array::from_fn(|j| cov0[i][j] * scale2));
+        let mu = rec.mean_offset().map(|m| m * noise);
+        let hessian = rec.hessian();
+        let linear_std = linear_variance(&geo.gradient, &cov).sqrt();
+        let std_goal_error = t.goal.std();
+        let std_goal_error_ci = t.goal.std_interval(Z95);
+        let positive = |x: f64| x > 0.0;
+        let scaled_cov: Vec<Vec<f64>> = geo
+            .subset
+            .iter()
+            .map(|a| {
+                geo.subset
+                    .iter()
+                    .map(|b| {
+                        cov0[a.index()][b.index()] / (geo.scales[a.index()] * geo.scales[b.index()])
+                    })
+                    .collect()
+            })
+            .collect();
+        LevelSummary {
+            level: level as u32,
+            noise,
+            shots: rec.manifest.shots,
+            present: t.present,
+            ok: t.ok,
+            failures: t.failures,
+            mean_goal_error: t.goal.mean(),
+            std_goal_error,
+            std_goal_error_ci,
+            mean_y_final: t.y_final.mean(),
+            std_normal: t.normal.std(),
+            std_normal_ci: t.normal.std_interval(Z95),
+            tangent_var: t.tangent.iter().map(Moments::variance).collect(),
+            tangent_var_ci: t.tangent.iter().map(|m| m.variance_interval(Z95)).collect(),
+            linear_std,
+            linear_ratio: std_goal_error.filter(|s| *s > 0.0).map(|s| linear_std / s),
+            linear_ratio_ci: std_goal_error_ci
+                .filter(|(lo, _)| positive(*lo))
+                .map(|(lo, hi)| (linear_std / hi, linear_std / lo)),
+            second_order_mean_shift: mean_shift(&geo.gradient, &hessian, &cov, &mu),
+            second_order_std: second_order_variance(&geo.gradient, &hessian, &cov)
+                .max(0.0)
+                .sqrt(),
+            v_ucm,
+            v_ucm_ci: boot[0],
+            v_ort,
+            v_ort_ci: boot[1],
+            dv,
+            dv_ci: boot[2],
+            dv_population: population_dv(&scaled_cov, &geo.normal),
+            dvz: dvz_hat,
+            dvz_ci: boot[3],
+            dvz_baseline: (k >= 2).then(|| 0.5 * ((k - 1) as f64).ln()),
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! Coverage of the summary's 95% intervals, through the same summary code
+//! as real runs, with a linear test double of the goal function (so every
+//! population value is known exactly): over 200 seeded replications, each
+//! interval covers its population value at least 93% of the time. A
+//! negative control shows the check can fail: intervals of half the width
+//! cover far less often.
+
+use airgem_runner::dataset::experiment::Experiment;
+use airgem_runner::dataset::level::{dvz, population_dv, LevelAccumulator, PartStats};
+use airgem_runner::dataset::manifest::Manifest;
+use airgem_runner::dataset::record::Record;
+use airgem_runner::dataset::schema::Rows;
+use airgem_runner::dataset::stats::Moments;
+
+const REPLICATIONS: u64 = 200;
+const SHOTS: u64 = 1000;
+const BOOTSTRAP: usize = 200;
+
+fn experiment() -> Experiment {
+    let m = Manifest::parse(
+        r#"{"name": "cov", "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 2e-3, "y_p0": 1e-3},
+            "relative": true, "correlation": [[1, 0.5, 0.2], [0.5, 1, -0.3], [0.2, -0.3, 1]]},
+            "levels": [1], "shots": 1000, "seed": 5}"#,
+    )
+    .unwrap();
+    Experiment::prepare(m).unwrap()
+}
+
+/// Rows of one replication: q from the real sampler, y_final from the
+/// linear test double f(q) = f(q*) + g·(q − q*).
+fn rows(exp: &Experiment, replication: u64) -> Rows {
+    let mut r = Rows::with_capacity(SHOTS as usize);
+    let g = exp.geometry.gradient;
+    for j in 0..SHOTS {
+        let q = exp.noise.draw(&exp.q_star, 1.0, 1000 + replication, 0, j);
+        let split = exp.geometry.split(&q);
+        let e: f64 = (0..7).map(|i| g[i] * (q.0[i] - exp.q_star.0[i])).sum();
+        r.noise.push(1.0);
+        r.shot.push(j);
+        for (c, v) in r.q.iter_mut().zip(q.0) {
+            c.push(v);
+        }
+        r.y_final.push(Some(exp.y_star + e));
+        r.goal_error
+            .push(Some(exp.y_star + e - exp.manifest.target));
+        r.normal.push(split.normal);
+        r.tangent.push(split.tangent);
+        r.linear_error.push(split.linear_error);
+        r.strike_time.push(Some(0.2));
+        r.puck_speed.push(Some(1.0));
+        r.status.push("ok".into());
+    }
+    r
+}
+
+fn covers(ci: Option<(f64, f64)>, v: f64) -> bool {
+    ci.is_some_and(|(lo, hi)| lo <= v && v <= hi)
+}
+
+#[test]
+fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() {
+    let exp = experiment();
+    let rec = Record::of(&exp);
+    let geo = &rec.geometry;
+    let k = geo.subset.len();
+    // Population values of the test double.
+    let cov = rec.covariance();
+    let c: Vec<Vec<f64>> = geo
+        .subset
+        .iter()
+        .map(|a| {
+            geo.subset
+                .iter()
+                .map(|b| {
+                    cov[a.index()][b.index()] / (geo.scales[a.index()] * geo.scales[b.index()])
+                })
+                .collect()
+        })
+        .collect();
+    let n = &geo.normal;
+    let ort: f64 = (0..k)
+        .map(|i| (0..k).map(|j| n[i] * c[i][j] * n[j]).sum::<f64>())
+        .sum();
+    let tr: f64 = (0..k).map(|i| c[i][i]).sum();
+    let p: Vec<Vec<f64>> = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| f64::from(u8::from(i == j)) - n[i] * n[j])
+                .collect()
+        })
+        .collect();
+    let tangent_var: Vec<f64> = (0..k)
+        .map(|j| {
+            (0..k)
+                .map(|a| (0..k).map(|b| p[j][a] * c[a][b] * p[b][j]).sum::<f64>())
+                .sum()
+        })
+        .collect();
+    let dv_pop = population_dv(&c, n).unwrap();
+    assert!(
+        dv_pop.abs() > 0.1,
+        "correlated noise gives a non-zero population dV ({dv_pop})"
+    );
+    let names = [
+        "std_goal_error",
+        "linear_ratio",
+        "std_normal",
+        "v_ucm",
+        "v_ort",
+        "dv",
+        "dvz",
+    ];
+    let mut hits = vec![0u64; names.len() + k];
+    let mut narrow_hits = 0u64;
+    for r in 0..REPLICATIONS {
+        let rows = rows(&exp, r);
+        let mut acc = LevelAccumulator::new(SHOTS, k);
+        acc.merge_part(&PartStats::of(geo, acc.blocks(), &rows));
+        let s = acc.finish(&rec, 0, 77 + r, BOOTSTRAP);
+        assert_eq!(s.dv_population.unwrap(), dv_pop);
+        assert!((s.linear_std - s.std_goal_error.unwrap()).abs() < 0.3 * s.linear_std);
+        let pops = [
+            s.linear_std,
+            1.0,
+            ort.sqrt(),
+            (tr - ort) / (k as f64 - 1.0),
+            ort,
+            dv_pop,
+            dvz(dv_pop, k).unwrap(),
+        ];
+        let cis = [
+            s.std_goal_error_ci,
+            s.linear_ratio_ci,
+            s.std_normal_ci,
+            s.v_ucm_ci,
+            s.v_ort_ci,
+            s.dv_ci,
+            s.dvz_ci,
+        ];
+        for (i, (ci, pop)) in cis.iter().zip(pops).enumerate() {
+            hits[i] += u64::from(covers(*ci, pop));
+        }
+        for j in 0..k {
+            hits[names.len() + j] += u64::from(covers(s.tangent_var_ci[j], tangent_var[j]));
+        }
+        // Negative control: the same statistic with half the interval width.
+        let mut m = Moments::default();
+        rows.goal_error.iter().flatten().for_each(|e| m.push(*e));
+        narrow_hits += u64::from(covers(m.std_interval(1.96 / 2.0), s.linear_std));
+    }
+    let min = (0.93 * REPLICATIONS as f64).ceil() as u64;
+    let report: Vec<String> = hits
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let name = names.get(i).map_or_else(
+                || format!("tangent_var[{}]", i - names.len()),
+                |n| n.to_string(),
+            );
+            format!("{name} {h}/{REPLICATIONS}")
+        })
+        .collect();
+    println!("coverage: {}", report.join(", "));
+    assert!(
+        hits.iter().all(|h| *h >= min),
+        "coverage below {min}: {}",
+        report.join(", ")
+    );
+    assert!(
+        narrow_hits < min - 20,
+        "the check discriminates: half-width intervals cover only {narrow_hits} of {REPLICATIONS}"
+    );
+}
