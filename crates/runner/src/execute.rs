@@ -71,9 +71,7 @@ pub fn execute(
             source: std::io::Error::other(format!("cannot start worker threads: {e}")),
         })?;
     let (ds, _lock) = Dataset::create(out, exp)?;
-    if let Some(path) = ds.strays()?.into_iter().next() {
-        return Err(DatasetError::Stray { path });
-    }
+    ds.refuse_strays()?;
     let (written, redone, skipped, shots) = (
         AtomicU64::new(0),
         AtomicU64::new(0),

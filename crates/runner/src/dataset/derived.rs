@@ -151,13 +151,32 @@ impl Derived {
         format!("sha256:{}", sha256_hex(self.canonical_text().as_bytes()))
     }
 
-    /// The first quantity that differs between `self` (stored) and `other`
-    /// (computed), as `field: stored X, computed Y`; `None` if they agree to
-    /// the bit.
+    /// The quantities the rows depend on: everything but the plan's extent
+    /// (`levels`, `shots_per_level`, `chunks_per_level`), as JSON.
+    fn row_inputs(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let Some(m) = v.as_object_mut() {
+            for k in ["levels", "shots_per_level", "chunks_per_level"] {
+                m.remove(k);
+            }
+        }
+        v
+    }
+
+    /// `sha256:<hex>` of the quantities the rows depend on; every part
+    /// records it, and it does not change when a dataset grows.
+    pub fn rows_digest(&self) -> String {
+        format!(
+            "sha256:{}",
+            sha256_hex(self.row_inputs().to_string().as_bytes())
+        )
+    }
+
+    /// The first quantity the rows depend on that differs between `self`
+    /// (stored) and `other` (computed), as `field: stored X, computed Y`;
+    /// `None` if they agree to the bit.
     pub fn first_difference(&self, other: &Derived) -> Option<String> {
-        let a = serde_json::to_value(self).ok()?;
-        let b = serde_json::to_value(other).ok()?;
-        diff("derived", &a, &b)
+        diff("derived", &self.row_inputs(), &other.row_inputs())
     }
 
     /// Every number in the section, with its field path, for finiteness checks.

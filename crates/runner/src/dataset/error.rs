@@ -47,17 +47,16 @@ pub enum DatasetError {
         /// What is wrong, naming the field.
         message: String,
     },
-    /// The folder holds another experiment.
-    #[error("{} holds a different experiment ('{name}', {stored}; this manifest is {this}): use another --out or remove it", path.display())]
+    /// The folder holds an experiment this manifest neither equals nor
+    /// extends.
+    #[error("{} holds a different experiment ('{name}'); this manifest differs in {fields}: use another --out or remove it", path.display())]
     DifferentExperiment {
         /// The folder.
         path: PathBuf,
         /// The stored experiment's name.
         name: String,
-        /// The stored manifest hash.
-        stored: String,
-        /// This manifest's hash.
-        this: String,
+        /// The fields that differ.
+        fields: String,
     },
     /// The folder was written by another engine version.
     #[error("{} was written by {stored}, this is {this}: results would not be bit-identical; use another --out", path.display())]

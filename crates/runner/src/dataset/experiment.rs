@@ -111,12 +111,12 @@ impl Experiment {
         let derived = derive(
             &manifest, &q_star, h.value, &geometry, &h.hessian, &sigma, &noise,
         );
-        check_levels(&manifest, &sigma)?;
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(fail(blame(&path))(format!(
                 "{path} = {v} is not finite: the noise or operating point is out of range"
             )));
         }
+        check_levels(&manifest, &sigma)?;
         Ok(Experiment {
             manifest,
             hash,

@@ -513,9 +513,67 @@ impl Manifest {
         self.canonical().to_string()
     }
 
-    /// `fnv1a64:<16 hex digits>` of the canonical text.
+    /// `fnv1a64:<16 hex digits>` of the canonical text without
+    /// `description` (free text never changes an experiment).
     pub fn hash(&self) -> String {
-        format!("fnv1a64:{:016x}", fnv1a64(self.canonical_text().as_bytes()))
+        let mut v = self.canonical();
+        if let Some(m) = v.as_object_mut() {
+            m.remove("description");
+        }
+        format!("fnv1a64:{:016x}", fnv1a64(v.to_string().as_bytes()))
+    }
+
+    /// The fields that determine the rows of every shot: the canonical form
+    /// without `name`, `description`, `levels` and `shots`. Two manifests
+    /// with the same identity produce the same rows for every (level
+    /// multiplier, shot index) they share, so a dataset can grow by more
+    /// shots per level or by levels appended to the list.
+    pub fn identity(&self) -> Value {
+        let mut v = self.canonical();
+        if let Some(m) = v.as_object_mut() {
+            for k in ["name", "description", "levels", "shots"] {
+                m.remove(k);
+            }
+        }
+        v
+    }
+
+    /// `fnv1a64:<16 hex digits>` of the compact [`Manifest::identity`].
+    pub fn identity_hash(&self) -> String {
+        format!(
+            "fnv1a64:{:016x}",
+            fnv1a64(self.identity().to_string().as_bytes())
+        )
+    }
+
+    /// How `self` (stored) differs from `other`, as far as extending a
+    /// dataset goes: `Ok(())` if `other` holds every row of `self` (same
+    /// identity, `self.levels` a prefix of `other.levels`, no fewer shots),
+    /// otherwise the differing fields.
+    pub fn extension_to(&self, other: &Manifest) -> Result<(), Vec<String>> {
+        let mut why = Vec::new();
+        let (a, b) = (self.identity(), other.identity());
+        let mut keys: Vec<&String> = a
+            .as_object()
+            .map(|m| m.keys().collect())
+            .unwrap_or_default();
+        keys.sort();
+        for k in keys {
+            if a.get(k) != b.get(k) {
+                why.push(k.clone());
+            }
+        }
+        if !other.levels.starts_with(&self.levels) {
+            why.push("levels (only appending levels extends a dataset)".into());
+        }
+        if other.shots < self.shots {
+            why.push("shots (only more shots per level extend a dataset)".into());
+        }
+        if why.is_empty() {
+            Ok(())
+        } else {
+            Err(why)
+        }
     }
 
     /// Number of output files per level.

@@ -66,8 +66,8 @@ impl Dataset {
         let plan = Plan::new(m.levels.len(), m.shots, m.chunk);
         let meta = PartMeta {
             engine: record.engine.clone(),
-            manifest_hash: record.hash.clone(),
-            derived_digest: record.derived_digest.clone(),
+            identity: record.manifest.identity_hash(),
+            rows_digest: record.derived.rows_digest(),
         };
         Dataset {
             layout: Layout::new(root, m.levels.len(), plan.chunks_per_level()),
@@ -94,10 +94,12 @@ impl Dataset {
         Ok(Dataset::from_record(out, record))
     }
 
-    /// Create `out` for `exp`, or resume it if it already holds `exp`, and
-    /// take its lock. Refuses a folder that holds anything else, another
-    /// engine's output, or derived quantities that differ from this
-    /// binary's, naming the difference.
+    /// Create `out` for `exp`, or resume it if it already holds `exp` or an
+    /// experiment that `exp` extends (more shots per level, levels appended;
+    /// see [`manifest::Manifest::extension_to`]), and take its lock. Refuses
+    /// a folder that holds anything else, another engine's output, or
+    /// derived quantities that differ from this binary's, naming the
+    /// difference.
     pub fn create(out: &Path, exp: &Experiment) -> Result<(Dataset, Lock), DatasetError> {
         let fresh = Record::of(exp);
         check_resumable(out, &fresh)?;
@@ -255,6 +257,15 @@ impl Dataset {
         Ok(out)
     }
 
+    /// Fail on the first stray file (see [`Dataset::strays`]): readers of
+    /// `shots/` would pick it up, so no summary is made beside one.
+    pub fn refuse_strays(&self) -> Result<(), DatasetError> {
+        match self.strays()?.into_iter().next() {
+            Some(path) => Err(DatasetError::Stray { path }),
+            None => Ok(()),
+        }
+    }
+
     /// Check every planned part and look for stray files: one finding per
     /// missing, damaged or foreign file, in path order.
     pub fn verify(&self) -> Result<Vec<Finding>, DatasetError> {
@@ -360,12 +371,11 @@ fn check_resumable(out: &Path, fresh: &Record) -> Result<(), DatasetError> {
         }
         Err(e) => return Err(e),
     };
-    if stored.hash != fresh.hash {
+    if let Err(fields) = stored.manifest.extension_to(&fresh.manifest) {
         return Err(DatasetError::DifferentExperiment {
             path: out.to_path_buf(),
             name: stored.manifest.name.clone(),
-            stored: stored.hash,
-            this: fresh.hash.clone(),
+            fields: fields.join(", "),
         });
     }
     if stored.engine != fresh.engine {

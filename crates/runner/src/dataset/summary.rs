@@ -20,6 +20,7 @@ use std::sync::Arc;
 /// (missing parts count as not present; a damaged or foreign part is an
 /// error, never skipped).
 pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
+    ds.refuse_strays()?;
     let rec = ds.record();
     let k = rec.geometry.subset.len();
     let blocks = *LevelAccumulator::new(rec.manifest.shots, k).blocks();

@@ -26,10 +26,11 @@ use std::path::Path;
 pub struct PartMeta {
     /// The engine.
     pub engine: String,
-    /// The manifest hash.
-    pub manifest_hash: String,
-    /// The digest of the derived quantities the rows were computed with.
-    pub derived_digest: String,
+    /// The manifest's identity hash ([`crate::dataset::manifest::Manifest::identity_hash`]).
+    pub identity: String,
+    /// The digest of the derived quantities the rows were computed with
+    /// ([`crate::dataset::derived::Derived::rows_digest`]).
+    pub rows_digest: String,
 }
 
 impl PartMeta {
@@ -37,8 +38,8 @@ impl PartMeta {
     pub fn pairs(&self, c: &Chunk) -> Vec<(String, String)> {
         vec![
             ("airgem.engine".into(), self.engine.clone()),
-            ("airgem.manifest_hash".into(), self.manifest_hash.clone()),
-            ("airgem.derived_digest".into(), self.derived_digest.clone()),
+            ("airgem.identity".into(), self.identity.clone()),
+            ("airgem.rows_digest".into(), self.rows_digest.clone()),
             ("airgem.level".into(), c.level.to_string()),
             ("airgem.chunk".into(), c.k.to_string()),
             ("airgem.shots".into(), format!("{}..{}", c.start, c.end)),

@@ -98,7 +98,10 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         r.skipped,
     );
     if r.redone > 0 {
-        text += &format!(" ({} damaged or foreign files redone)", r.redone);
+        text += &format!(
+            " ({} files on disk did not match their place and were redone: damaged, foreign, or the partial last part of a grown level)",
+            r.redone
+        );
     }
     text += &match (&r.summary, a.shard) {
         (Some(_), _) => format!("; summary in {}\n", r.out.join("summary.md").display()),
