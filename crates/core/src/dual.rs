@@ -83,8 +83,12 @@ impl<T: Scalar, const N: usize> Div for Dual<T, N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
+        // The real part is a true division, so that it equals the plain f64
+        // quotient bit for bit (re * (1 / o) rounds twice and differs in the
+        // last bit about 9 times in 10); the derivative parts may use the
+        // reciprocal, since they only need to be accurate.
+        let q = self.re / o.re;
         let inv = T::cst(1.0) / o.re;
-        let q = self.re * inv;
         let mut eps = self.eps;
         for (e, oe) in eps.iter_mut().zip(o.eps) {
             *e = (*e - q * oe) * inv;
@@ -146,7 +150,16 @@ impl<T: Scalar, const N: usize> Div<f64> for Dual<T, N> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: f64) -> Self {
-        self * (1.0 / o)
+        // Divide every part (not multiply by 1 / o): the real part must equal
+        // the f64 quotient bit for bit.
+        let mut eps = self.eps;
+        for e in eps.iter_mut() {
+            *e = *e / o;
+        }
+        Dual {
+            re: self.re / o,
+            eps,
+        }
     }
 }
 
@@ -201,9 +214,27 @@ impl<T: Scalar, const N: usize> Scalar for Dual<T, N> {
         (self.chain(s, c), self.chain(c, -s))
     }
     #[inline(always)]
+    /// Square root. At an argument of exactly 0 the derivative 1/(2 sqrt x)
+    /// is +inf: a derivative part that is exactly 0 (the argument does not
+    /// move in that direction) stays 0, and a non-zero part a becomes
+    /// a * inf = +-inf (the one-sided derivative from x > 0), never
+    /// 0 * inf = NaN. With nested duals the rule applies to whole inner
+    /// values, so zero parts inside a non-zero inner value still meet
+    /// 0 * inf. A negative argument gives NaN throughout, as f64 does.
     fn sqrt(self) -> Self {
         let r = self.re.sqrt();
-        self.chain(r, T::cst(0.5) / r)
+        let df = T::cst(0.5) / r;
+        if r.re() == 0.0 {
+            let zero = T::cst(0.0);
+            let mut eps = self.eps;
+            for e in eps.iter_mut() {
+                if *e != zero {
+                    *e *= df;
+                }
+            }
+            return Dual { re: r, eps };
+        }
+        self.chain(r, df)
     }
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
@@ -242,6 +273,46 @@ mod tests {
             - 3.0 * x / (x * x + y * y);
         assert!((v.eps[0] - dfdx).abs() < 1e-13, "{} vs {}", v.eps[0], dfdx);
         assert!((v.eps[1] - dfdy).abs() < 1e-13, "{} vs {}", v.eps[1], dfdy);
+    }
+
+    #[test]
+    fn division_real_part_is_the_f64_quotient_bit_for_bit() {
+        // re * (1 / o) differs from re / o in the last bit for most pairs;
+        // the dual's real part must be the plain quotient.
+        let mut x = 0.123_456_789_f64;
+        let mut differ = 0;
+        for _ in 0..200 {
+            x = (x * 3.7 + 0.31).fract() + 0.5;
+            let y = (x * 7.3 + 0.17).fract() + 0.25;
+            if x * (1.0 / y) != x / y {
+                differ += 1;
+            }
+            let d = D2::variable(x, 0) / D2::variable(y, 1);
+            assert_eq!(d.re.to_bits(), (x / y).to_bits(), "{x} / {y}");
+            assert!((d.eps[0] - 1.0 / y).abs() <= 1e-15 / y);
+            assert!((d.eps[1] + x / (y * y)).abs() <= 1e-15 * x / (y * y));
+            let c = D2::variable(x, 0) / y;
+            assert_eq!(c.re.to_bits(), (x / y).to_bits());
+            assert_eq!(c.eps[0].to_bits(), (1.0 / y).to_bits());
+        }
+        // The probes do exercise the case where the two roundings differ.
+        assert!(differ > 50, "only {differ} of 200 probes round differently");
+    }
+
+    #[test]
+    fn sqrt_at_zero_has_no_nan_derivative() {
+        let z = Dual::<f64, 3> {
+            re: 0.0,
+            eps: [2.0, 0.0, -1.0],
+        }
+        .sqrt();
+        assert_eq!(z.re, 0.0);
+        assert_eq!(z.eps, [f64::INFINITY, 0.0, f64::NEG_INFINITY]);
+        // Away from 0 the ordinary chain rule: d sqrt(x) = dx / (2 sqrt(x)).
+        let w = D2::variable(4.0, 1).sqrt();
+        assert_eq!((w.re, w.eps), (2.0, [0.0, 0.25]));
+        // A constant zero has an all-zero derivative.
+        assert_eq!(D2::cst(0.0).sqrt().eps, [0.0, 0.0]);
     }
 
     #[test]

@@ -229,7 +229,7 @@ fn partial_agrees_with_gradient() {
         for q in test_points(&cfg, 0x1234_5678, 3) {
             let g = gradient(&q, &cfg).unwrap();
             for i in 0..N_TASK {
-                let (v, d) = partial(&q, &cfg, i).unwrap();
+                let (v, d) = partial(&q, &cfg, Component::ALL[i]).unwrap();
                 assert_same_value(v, g.value, i);
                 assert!(
                     (d - g.grad[i]).abs() <= 1e-12 * g.grad[i].abs().max(1e-3),
@@ -316,7 +316,7 @@ fn thesis_grid_jump_is_detected_and_exact_derivative_is_the_pieces() {
     assert!((fa - 7.0251).abs() < 1e-3 && (fb - 6.9964).abs() < 1e-3);
     // On either side, the exact df/dy_p0 is 1.
     for x in [a - 1e-5, b + 1e-5] {
-        let (_, d) = partial(&with(&Q_STAR, 6, x), &cfg, 6).unwrap();
+        let (_, d) = partial(&with(&Q_STAR, 6, x), &cfg, Component::YP0).unwrap();
         assert_eq!(d, 1.0);
     }
     // A difference straddling the jump: flagged, and wildly off.

@@ -5,7 +5,7 @@
 use crate::dual::Dual;
 use crate::error::ShotError;
 use crate::goal::{shoot_generic, ShotConfig};
-use crate::task::{TaskVector, N_TASK};
+use crate::task::{Component, TaskVector, N_TASK};
 
 /// f(q) and its gradient.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,8 +72,18 @@ pub fn hessian(q: &TaskVector, cfg: &ShotConfig) -> Result<Hessian, ShotError> {
     })
 }
 
-/// d f / d q_c for one component only (cheap: one derivative direction).
-pub fn partial(q: &TaskVector, cfg: &ShotConfig, index: usize) -> Result<(f64, f64), ShotError> {
+/// f(q) (m) and d f / d q_c (m per SI unit of component c) for one
+/// component only (cheap: one derivative direction).
+///
+/// The component is a [`Component`], not a raw index, so an out-of-range
+/// direction cannot be asked for (an index >= 7 used to return a silent
+/// zero derivative).
+pub fn partial(
+    q: &TaskVector,
+    cfg: &ShotConfig,
+    component: Component,
+) -> Result<(f64, f64), ShotError> {
+    let index = component.index();
     let qd: [Dual<f64, 1>; N_TASK] = std::array::from_fn(|i| {
         if i == index {
             Dual::variable(q.0[i], 0)

@@ -107,7 +107,7 @@ pub fn solve_for_target(
         let mut q = *q0;
         q.0[i] = x;
         evals += 1;
-        let (f, df) = partial(&q, cfg, i)?;
+        let (f, df) = partial(&q, cfg, vary)?;
         Ok((f - target, df))
     };
     let x0 = x0.clamp(lo, hi);
