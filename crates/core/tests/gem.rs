@@ -844,7 +844,6 @@ fn delta_method_moments_match_monte_carlo() {
     let shift = mean_shift(&g, &hm, &cov, &zero);
     let var2 = second_order_variance(&g, &hm, &cov);
     let var1 = linear_variance(&g, &cov);
-    assert!(var2 >= var1);
 
     const N: usize = 4000;
     let mut rng = Rng::new(0x5EED_1234);
@@ -852,6 +851,7 @@ fn delta_method_moments_match_monte_carlo() {
     // Antithetic pairs: (f(q+d) + f(q-d))/2 - f0 = 1/2 d'Hd + O(d^4) cancels
     // the linear term and tests the mean shift sharply.
     let (mut a1, mut a2) = (0.0, 0.0);
+    let mut anti = Vec::with_capacity(N);
     for _ in 0..N {
         let z: [f64; N_TASK] = std::array::from_fn(|_| rng.normal());
         let qp = TaskVector(std::array::from_fn(|i| q.0[i] + sd[i] * z[i]));
@@ -862,6 +862,7 @@ fn delta_method_moments_match_monte_carlo() {
         let a = 0.5 * (fp + fm);
         a1 += a;
         a2 += a * a;
+        anti.push(a);
     }
     let n = N as f64;
     let mean = s1 / n;
@@ -885,6 +886,29 @@ fn delta_method_moments_match_monte_carlo() {
         "antithetic {amean} vs {shift} (se {ase})"
     );
     assert!((var / var2 - 1.0).abs() <= 0.1, "MC var {var} vs {var2}");
+    // The second-order term on its own: the antithetic average is
+    // 1/2 d'Hd + O(d^4), whose variance is 1/4 Var(d'Hd) = 1/2 tr((H Sigma)^2)
+    // = var2 - var1 for Gaussian d. (This replaces `var2 >= var1`, which holds
+    // for any positive semi-definite Sigma whatever the term's value.) The
+    // term is required to be many standard errors from 0, so that dropping,
+    // halving or doubling it fails.
+    let am = a1 / n;
+    let (m2, m4) = anti.iter().fold((0.0, 0.0), |(s2, s4), a| {
+        let c = (a - am) * (a - am);
+        (s2 + c, s4 + c * c)
+    });
+    let avar = m2 / (n - 1.0);
+    let avar_se = ((m4 / n - avar * avar) / n).sqrt();
+    let term = var2 - var1;
+    eprintln!("second-order term 1/2 tr((H Sigma)^2) = {term:.4e} | antithetic variance {avar:.4e} +- {avar_se:.1e}");
+    assert!(
+        term > 10.0 * avar_se,
+        "the test has no power: {term} vs SE {avar_se}"
+    );
+    assert!(
+        (avar - term).abs() <= 4.0 * avar_se,
+        "antithetic variance {avar} vs 1/2 tr((H Sigma)^2) = {term} (SE {avar_se})"
+    );
 
     // With a mean offset mu: f(q + mu) - f0 = g.mu + 1/2 mu'H mu + O(mu^3).
     let mu = q.0.map(|v| 1e-3 * v.abs());

@@ -10,5 +10,8 @@ pub mod solve;
 
 pub use derivative::{gradient, hessian, partial, Gradient, Hessian};
 pub use geometry::{Geometry, GeometryError, Split};
+pub use moments::{
+    expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
+};
 pub use scaling::{ScaleError, Scaling};
 pub use solve::{default_range, solve_for_target, SolveForError, Solved};
