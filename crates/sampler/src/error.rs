@@ -25,6 +25,15 @@ pub enum NoiseError {
     #[error("a correlation matrix was given with the uniform01 distribution, which draws every component independently; correlation is only supported for gaussian")]
     CorrelationWithUniform,
 
+    /// A correlation matrix was supplied with a distribution other than Gaussian and
+    /// Uniform01 (which has its own variant): Lognormal and TruncatedGaussian draw every
+    /// component independently.
+    #[error("a correlation matrix was given with the {} distribution, which draws every component independently; correlation is only supported for gaussian", .distribution.name())]
+    CorrelationNotSupported {
+        /// The distribution.
+        distribution: crate::Distribution,
+    },
+
     /// The correlation matrix is not n x n for n perturbed components.
     #[error("correlation matrix is {rows}x{cols} but {} components are perturbed ({}): it must be {0}x{0}", .perturbed.len(), names(.perturbed))]
     CorrelationDimension {

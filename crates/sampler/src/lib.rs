@@ -15,6 +15,7 @@
 mod distribution;
 mod error;
 mod noise;
+mod shapes;
 mod stream;
 
 pub use distribution::Distribution;

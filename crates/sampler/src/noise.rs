@@ -1,12 +1,15 @@
 //! The noise model: which task components are perturbed, by how much, and how they
 //! co-vary; and the per-shot draw q = q* + multiplier · noise.
 
+use airgem_core::gem::NoiseMoments;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 use nalgebra::{DMatrix, SMatrix};
-use rand::RngExt;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
 
 use crate::error::NoiseError;
+use crate::shapes;
 use crate::stream::shot_rng;
 use crate::Distribution;
 
@@ -46,11 +49,13 @@ impl NoiseModel {
     /// Validate and build a noise model.
     ///
     /// * `distribution`: shape of the noise (see [`Distribution`]).
-    /// * `sigma`: per component, indexed by [`Component::index`], in the component's SI
-    ///   unit ([`Component::unit`]): `Some(s)` perturbs the component with absolute scale
-    ///   `s` (the standard deviation for Gaussian, the interval width for Uniform01),
-    ///   `None` leaves it at q*. `s` must be finite and >= 0; 0 is allowed (the component
-    ///   still consumes its draw, so other components' draws are unaffected).
+    /// * `sigma`: per component, indexed by [`Component::index`]: `Some(s)` perturbs the
+    ///   component with scale `s`, `None` leaves it at q*. `s` is, in the component's SI
+    ///   unit ([`Component::unit`]), the standard deviation for Gaussian, the interval
+    ///   width for Uniform01 and the std before truncation for TruncatedGaussian; for
+    ///   Lognormal it is the dimensionless std of ln|q_i|. `s` must be finite and >= 0;
+    ///   0 is allowed (the component still consumes its draw, so other components' draws
+    ///   are unaffected).
     /// * `correlation`: optional correlation matrix (dimensionless) over the perturbed
     ///   components in task order; `None` means independent components. It must be n x n
     ///   for n perturbed components, finite, symmetric and with unit diagonal within
@@ -96,6 +101,17 @@ impl NoiseModel {
                     mean_offset[c.index()] = s / 2.0;
                 }
             }
+            Distribution::Lognormal | Distribution::TruncatedGaussian => {
+                if correlation.is_some() {
+                    return Err(NoiseError::CorrelationNotSupported { distribution });
+                }
+                // The moments depend on q* and, non-linearly, on the multiplier: no fixed
+                // matrix exists (see `covariance`).
+                for &c in perturbed_slice {
+                    covariance[(c.index(), c.index())] = f64::NAN;
+                    mean_offset[c.index()] = f64::NAN;
+                }
+            }
             Distribution::Gaussian => {
                 let rho = match correlation {
                     Some(m) => validate_correlation(&m, perturbed_slice)?,
@@ -136,9 +152,11 @@ impl NoiseModel {
         &self.perturbed[..self.n_perturbed]
     }
 
-    /// Sigma per component (indexed by [`Component::index`]) in SI units, 0 for
-    /// unperturbed components: the standard deviation for Gaussian, the interval width
-    /// for Uniform01.
+    /// Sigma per component (indexed by [`Component::index`]) as given, 0 for unperturbed
+    /// components: the standard deviation (SI) for Gaussian, the interval width (SI) for
+    /// Uniform01, the std before truncation (SI) for TruncatedGaussian, the std of
+    /// ln|q_i| (dimensionless) for Lognormal. It is a standard deviation of q_i only for
+    /// Gaussian; [`NoiseModel::moments`]`(..).std()` gives the std of every shape.
     pub fn sigma(&self) -> [f64; N_TASK] {
         self.sigma
     }
@@ -147,16 +165,71 @@ impl NoiseModel {
     /// [`Component::index`], in products of the components' SI units. Rows and columns of
     /// unperturbed components are zero. Gaussian: sigma_i sigma_j rho_ij. Uniform01:
     /// diagonal sigma_i^2 / 12 (the covariance of sigma · U). At multiplier m it scales
-    /// by m^2.
+    /// by m^2. Lognormal and TruncatedGaussian have no such fixed matrix (their moments
+    /// depend on q* and not as m^2 on the multiplier): their perturbed diagonal entries
+    /// are NaN; use [`NoiseModel::moments`].
     pub fn covariance(&self) -> SMatrix<f64, N_TASK, N_TASK> {
         self.covariance
     }
 
     /// Mean of the noise q - q* at multiplier 1, per component in SI units: 0 for
     /// Gaussian, sigma_i / 2 for Uniform01 (the thesis's bias). At multiplier m it scales
-    /// by m.
+    /// by m. NaN on the perturbed components of Lognormal and TruncatedGaussian (see
+    /// [`NoiseModel::covariance`]); use [`NoiseModel::moments`].
     pub fn mean_offset(&self) -> [f64; N_TASK] {
         self.mean_offset
+    }
+
+    /// The exact mean, covariance factor, skewness and excess kurtosis of the noise
+    /// d = q - q* at `multiplier` around `q_star` (SI units), for every distribution: the
+    /// input of the delta method ([`airgem_core::gem::moments`]).
+    ///
+    /// * Gaussian: mean 0, factor multiplier · L (L the scaled Cholesky factor, its
+    ///   column j in the column of the j-th perturbed component), no skewness or excess
+    ///   kurtosis; `q_star` is not used.
+    /// * Uniform01: mean m sigma_i / 2, std m sigma_i / sqrt 12, excess kurtosis -6/5.
+    /// * Lognormal: with s = m sigma_i and x = exp(s^2) - 1: mean q*_i (exp(s^2/2) - 1),
+    ///   std |q*_i| sqrt(x (1 + x)), skewness sign(q*_i) (3 + x) sqrt(x), excess
+    ///   kurtosis exp(4s^2) + 2 exp(3s^2) + 3 exp(2s^2) - 6.
+    /// * TruncatedGaussian: the normal q*_i + m sigma_i Z truncated at 0 (alpha =
+    ///   -|q*_i| / (m sigma_i), lambda = phi(alpha) / (1 - Phi(alpha))): mean
+    ///   sign(q*_i) m sigma_i lambda, variance (m sigma_i)^2 (1 + alpha lambda -
+    ///   lambda^2), and the third and fourth central moments from the raw moments
+    ///   m_k = (k - 1) m_{k-2} + alpha^{k-1} lambda of the truncated standard normal.
+    ///
+    /// The non-Gaussian shapes are independent per component, so their factor is the
+    /// diagonal of the stds. A component that does not move (sigma 0, or q*_i = 0 for
+    /// Lognormal) has std 0 and zero skewness and kurtosis.
+    pub fn moments(&self, q_star: &TaskVector, multiplier: f64) -> NoiseMoments {
+        let mut out = NoiseMoments::gaussian([[0.0; N_TASK]; N_TASK]);
+        let per_component = |shape: fn(f64, f64) -> shapes::Shape, out: &mut NoiseMoments| {
+            for c in self.perturbed() {
+                let i = c.index();
+                let sh = shape(q_star.0[i], multiplier * self.sigma[i]);
+                out.mean[i] = sh.mean;
+                out.factor[i][i] = sh.std;
+                out.skewness[i] = sh.skewness;
+                out.excess_kurtosis[i] = sh.excess_kurtosis;
+            }
+        };
+        match self.distribution {
+            Distribution::Gaussian => {
+                let perturbed = self.perturbed();
+                for (i, ci) in perturbed.iter().enumerate() {
+                    for (j, cj) in perturbed.iter().enumerate().take(i + 1) {
+                        out.factor[ci.index()][cj.index()] = multiplier * self.scale_tril[(i, j)];
+                    }
+                }
+            }
+            Distribution::Uniform01 => {
+                per_component(|_, width| shapes::uniform(width), &mut out);
+            }
+            Distribution::Lognormal => per_component(shapes::lognormal, &mut out),
+            Distribution::TruncatedGaussian => {
+                per_component(shapes::truncated_gaussian, &mut out);
+            }
+        }
+        out
     }
 
     /// The task vector of one shot, a pure function of (q*, multiplier, seed, level, shot).
@@ -172,6 +245,12 @@ impl NoiseModel {
     /// q_i = q*_i + (multiplier · sigma_i) · U_i, with U_i the first n standard uniform
     /// draws on [0, 1) (`rand`'s 53-bit `StandardUniform`). Unperturbed components are
     /// returned exactly as in q*. Does not allocate.
+    ///
+    /// Lognormal: q_i = q*_i · exp(multiplier · sigma_i · z_i) with z_i the first n
+    /// standard-normal draws. TruncatedGaussian: for each perturbed component in task
+    /// order, a 32-byte key drawn from the shot's stream seeds a ChaCha12 stream on which
+    /// q*_i + multiplier · sigma_i · z is proposed until it has the sign of q*_i (> 0 for
+    /// q*_i >= 0); one key per component whatever the number of proposals.
     ///
     /// Normals come from `rand_distr`'s ziggurat [`StandardNormal`], whose algorithm is not
     /// guaranteed value-stable across `rand_distr` releases; the crate's pinned-stream tests
@@ -203,8 +282,40 @@ impl NoiseModel {
                     q.0[c.index()] += multiplier * self.sigma[c.index()] * u;
                 }
             }
+            Distribution::Lognormal => {
+                for c in self.perturbed() {
+                    let z: f64 = rng.sample(StandardNormal);
+                    q.0[c.index()] *= (multiplier * self.sigma[c.index()] * z).exp();
+                }
+            }
+            Distribution::TruncatedGaussian => {
+                for c in self.perturbed() {
+                    // Each component takes one 256-bit key from the shot's stream and
+                    // rejects on its own ChaCha12 stream, so the variable number of
+                    // proposals never shifts another component's draws.
+                    let key: [u8; 32] = rng.random();
+                    let mut own = ChaCha12Rng::from_seed(key);
+                    let (center, scale) = (q_star.0[c.index()], multiplier * self.sigma[c.index()]);
+                    q.0[c.index()] = truncated_draw(center, scale, &mut own);
+                }
+            }
         }
         q
+    }
+}
+
+/// One draw of center + scale · z truncated to the sign of `center` (> 0 if center >= 0,
+/// < 0 otherwise), by rejection: at least half the proposals are kept, since the cut lies
+/// on the far side of the mean. A scale that is not finite and positive (0, or a NaN or
+/// infinite multiplier) takes one proposal as is, as the Gaussian would.
+fn truncated_draw(center: f64, scale: f64, rng: &mut ChaCha12Rng) -> f64 {
+    loop {
+        let z: f64 = rng.sample(StandardNormal);
+        let x = center + scale * z;
+        let kept = if center >= 0.0 { x > 0.0 } else { x < 0.0 };
+        if kept || !(scale > 0.0 && scale.is_finite()) {
+            return x;
+        }
     }
 }
 
