@@ -221,6 +221,22 @@ fn real_goal_at_sweep_level_0_1() {
         full.moments.mean_shift,
         full.higher_order_mean
     );
+    // The finite-difference step: a third of and three times RELATIVE_STEP change the
+    // third- and fourth-derivative terms by a small fraction of themselves.
+    for step in [RELATIVE_STEP / 3.0, RELATIVE_STEP * 3.0] {
+        let other = expand_with(
+            |q| hessian(&TaskVector(*q), &cfg).map(|h| (h.value, h.grad, h.hessian)),
+            &q_star.0,
+            &noise,
+            step,
+        )
+        .unwrap()
+        .moments(h.value);
+        let rel_t = other.third_derivative_variance / full.third_derivative_variance - 1.0;
+        let rel_m = other.higher_order_mean / full.higher_order_mean - 1.0;
+        eprintln!("step {step:e}: third-derivative variance term {rel_t:+.2e}, higher-order mean term {rel_m:+.2e} (relative change)");
+        assert!(rel_t.abs() < 1e-3 && rel_m.abs() < 1e-3, "step {step}");
+    }
     assert_eq!(mc.failed, 0);
     assert!(
         (sd(old) - sd(mc.var)).abs() > 6.0 * se_std,

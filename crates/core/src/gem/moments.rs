@@ -201,12 +201,13 @@ pub fn quadratic_moments(grad: &[f64; N_TASK], hess: &Mat, noise: &NoiseMoments)
 
 /// Default relative finite-difference step of [`expand`]: the step along a
 /// source direction moves the component that moves most (relative to its
-/// |q_i|, or to 1 SI unit where q_i = 0) by this fraction. The exact Hessian
-/// has a relative error of about 1e-9 (the integrator tolerance 1e-10
-/// amplified by the solve); at 3e-3 the O(h^2) truncation error of the
-/// differences (about 1e-5 relative) and the amplified Hessian error
-/// (1e-9/h^2, about 1e-4 relative, in the fourth derivatives; 3e-7 in the
-/// third) are both far below the size of the terms they enter.
+/// |q_i|, or to 1 SI unit where q_i = 0) by this fraction. It balances the
+/// O(h^2) truncation error of the differences against the exact Hessian's
+/// own error (about the integrator tolerance) amplified by 1/h (third
+/// derivatives) and 1/h^2 (fourth). Measured at the sweep's operating point:
+/// steps of 1e-3 and 9e-3 change the third-derivative variance term by
+/// 6e-6 and 5e-5 of itself and the higher-order mean term by 4e-7 and 7e-6
+/// (`crates/sampler/tests/delta.rs`).
 pub const RELATIVE_STEP: f64 = 3e-3;
 
 /// Derivatives of f at the noise mean q* + mu, up to the contractions of the
