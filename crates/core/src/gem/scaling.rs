@@ -1,8 +1,26 @@
 //! Dimensionless coordinates u_i = (q_i - q*_i) / s_i for the GEM geometry.
 //!
 //! The normal and tangent directions of a manifold depend on how the axes
-//! are scaled (the components have different units), so the scale is always
-//! stated. `nominal` (s_i = |q*_i|, operating-point scaling) is the default.
+//! are scaled (the components have different units, and a GEM's geometry is
+//! not invariant under a change of coordinates: Cusumano & Cesari 2006,
+//! Cusumano & Dingwell 2013), so the scale is always stated. What each
+//! scaling means for the geometry:
+//!
+//! * `nominal` (the default), s_i = |q*_i|: u is the relative deviation, so
+//!   the sensitivity is the elasticity-like dy per 100 % change of each
+//!   parameter. Natural for ratio-scale quantities with a true zero
+//!   (stiffness, damping, distance); for an angle, whose zero is a choice of
+//!   reference direction, the scale changes with that choice and vanishes as
+//!   theta* -> 0.
+//! * `nominal_angles_rad`: s_i = |q*_i| for stiffness, damping and y_p0, and
+//!   s_i = 1 rad for theta_o0 and theta_a0. The angles' scale no longer
+//!   depends on where their zero is; the others are as in `nominal`.
+//! * `sigma`, s_i = the noise std of component i: u is in units of the
+//!   injected noise, so isotropic noise is isotropic in u and the normal
+//!   weighs each component by how much its noise moves f.
+//! * `unit`, s_i = 1 SI unit: raw units (what the thesis plotted), so the
+//!   geometry mixes N m/rad, N m s/rad, rad and m.
+//! * An explicit vector of scales, SI units.
 
 use crate::task::{Component, N_TASK};
 use std::fmt;
@@ -13,6 +31,9 @@ pub enum Scaling {
     /// s_i = |q*_i| (relative deviations); the default.
     #[default]
     Nominal,
+    /// s_i = |q*_i| for stiffness, damping and y_p0, s_i = 1 rad for the rest
+    /// angles theta_o0 and theta_a0 (whose zero is arbitrary).
+    NominalAnglesRad,
     /// s_i = the noise standard deviation of component i.
     Sigma,
     /// s_i = 1 in SI units (raw units, what the thesis plotted).
@@ -25,6 +46,7 @@ impl fmt::Display for Scaling {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Scaling::Nominal => f.write_str("nominal"),
+            Scaling::NominalAnglesRad => f.write_str("nominal_angles_rad"),
             Scaling::Sigma => f.write_str("sigma"),
             Scaling::Unit => f.write_str("unit"),
             Scaling::Explicit(s) => write!(f, "explicit{s:?}"),
@@ -45,20 +67,23 @@ pub struct ScaleError {
 }
 
 impl Scaling {
-    /// Parse `nominal`, `sigma` or `unit`.
+    /// Parse `nominal`, `nominal_angles_rad`, `sigma` or `unit`.
     pub fn parse_name(s: &str) -> Result<Scaling, String> {
         match s {
             "nominal" => Ok(Scaling::Nominal),
+            "nominal_angles_rad" => Ok(Scaling::NominalAnglesRad),
             "sigma" => Ok(Scaling::Sigma),
             "unit" => Ok(Scaling::Unit),
             other => Err(format!(
-                "unknown scaling '{other}' (expected nominal, sigma, unit or a list of 7 numbers)"
+                "unknown scaling '{other}' (expected nominal, nominal_angles_rad, sigma, unit or a list of 7 numbers)"
             )),
         }
     }
 
-    /// The scale vector s for operating point `q_star` and noise stds `sigma`,
-    /// checked on the components in `subset` (others may be zero).
+    /// The scale vector s (SI units per unit of u) for operating point
+    /// `q_star` and noise standard deviations `sigma` (SI; for uniform01 noise
+    /// that is width / sqrt 12, not the width), checked on the components in
+    /// `subset` (others may be zero).
     pub fn resolve(
         &self,
         q_star: &[f64; N_TASK],
@@ -67,6 +92,10 @@ impl Scaling {
     ) -> Result<[f64; N_TASK], ScaleError> {
         let s: [f64; N_TASK] = match self {
             Scaling::Nominal => q_star.map(f64::abs),
+            Scaling::NominalAnglesRad => std::array::from_fn(|i| match Component::ALL[i] {
+                Component::ThetaO0 | Component::ThetaA0 => 1.0,
+                _ => q_star[i].abs(),
+            }),
             Scaling::Sigma => *sigma,
             Scaling::Unit => [1.0; N_TASK],
             Scaling::Explicit(s) => *s,
