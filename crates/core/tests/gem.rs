@@ -9,8 +9,8 @@
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, mean_shift, second_order_variance};
 use airgem_core::gem::{
-    default_range, gradient, hessian, partial, solve_for_target, Geometry, GeometryError, Scaling,
-    SolveForError, Split,
+    default_range, default_tolerance, gradient, hessian, partial, solve_for_target, Geometry,
+    GeometryError, Scaling, SolveForError, Split,
 };
 use airgem_core::goal::{shoot, Shot, ShotConfig};
 use airgem_core::model::ModelKind;
@@ -1010,12 +1010,20 @@ fn solve_y_p0_lagrange_no_solution_at_7_and_solution_at_5() {
             target,
             f_min,
             f_max,
+            max_at,
+            ..
         }) => {
-            eprintln!("y_p0 -> 7: NoSolution on [{lo}, {hi}], f in [{f_min}, {f_max}]");
+            eprintln!(
+                "y_p0 -> 7: NoSolution on [{lo}, {hi}], f in [{f_min}, {f_max}], max at {max_at}"
+            );
             assert_eq!(vary, Component::YP0);
             assert_eq!(target, 7.0);
             assert_eq!((lo, hi), default_range(Component::YP0, Q_STAR.y_p0(), &cfg));
-            assert!(f_max > 5.7 && f_max < 5.8, "f_max {f_max}");
+            // The refined maximum: f there, and a vanishing derivative.
+            assert!((f_max - f(&with(&Q_STAR, 6, max_at), &cfg)).abs() < 1e-12);
+            let (_, d) = partial(&with(&Q_STAR, 6, max_at), &cfg, Component::YP0).unwrap();
+            assert!(d.abs() < 1e-6, "df/dy_p0 = {d} at the reported maximum");
+            assert!(f_max > 5.7733 && f_max < 5.7734, "f_max {f_max}");
             assert!(f_min < f_max);
         }
         other => panic!("expected NoSolution, got {other:?}"),
@@ -1035,6 +1043,23 @@ fn solve_y_p0_lagrange_no_solution_at_7_and_solution_at_5() {
         best.1, best.0
     );
     assert!(best.1 < 5.8 && best.1 > 5.7 && (best.0 - 0.35).abs() < 0.05);
+
+    // Just below the peak: the 64-point scan's samples all lie below 5.772
+    // (its largest is 5.771858), so only the refinement around the largest
+    // sample finds the roots on either side of the peak (f(0.354) = 5.77332).
+    let s = solve_for_target(&Q_STAR, &cfg, 5.772, Component::YP0, None, 1e-10).unwrap();
+    let y = f(&s.q_star, &cfg);
+    eprintln!(
+        "y_p0 -> 5.772: y_p0* = {:.9} (f = {y:.12}, {} evaluations)",
+        s.q_star.y_p0(),
+        s.evaluations
+    );
+    assert!((y - 5.772).abs() < 1e-10);
+    assert!(
+        (s.q_star.y_p0() - 0.354).abs() < 0.02,
+        "{}",
+        s.q_star.y_p0()
+    );
 
     let s = solve_for_target(&Q_STAR, &cfg, 5.0, Component::YP0, None, 1e-10).unwrap();
     let y = f(&s.q_star, &cfg);
@@ -1091,10 +1116,32 @@ fn solve_rejects_bad_ranges_and_failing_start() {
             other => panic!("range ({lo}, {hi}): expected BadRange, got {other:?}"),
         }
     }
-    assert!(matches!(
-        solve_for_target(&Q_STAR, &cfg, f64::NAN, Component::KappaA, None, 1e-10),
-        Err(SolveForError::BadRange { .. })
-    ));
+    for target in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let e = solve_for_target(&Q_STAR, &cfg, target, Component::KappaA, None, 1e-10);
+        match e {
+            Err(SolveForError::BadTarget { target: t }) => {
+                assert_eq!(t.to_bits(), target.to_bits())
+            }
+            other => panic!("target {target}: expected BadTarget, got {other:?}"),
+        }
+    }
+    // A tolerance must be finite and > 0: inf used to accept the start
+    // (y_final 5.648 for a target of 7), 0, -1 and NaN to end in a bogus
+    // "jump" report.
+    for tol in [f64::INFINITY, 0.0, -1.0, f64::NAN, -0.0] {
+        match solve_for_target(&Q_STAR, &cfg, 7.0, Component::KappaA, None, tol) {
+            Err(SolveForError::BadTolerance { tol: t }) => {
+                assert_eq!(t.to_bits(), tol.to_bits());
+                assert!(SolveForError::BadTolerance { tol }
+                    .to_string()
+                    .contains("finite and > 0"));
+            }
+            other => panic!("tol {tol}: expected BadTolerance, got {other:?}"),
+        }
+    }
+    // The default tolerance is the integrator's accuracy at the target.
+    assert_eq!(default_tolerance(&cfg, 7.0), 7.0 * cfg.solver.rtol);
+    assert_eq!(default_tolerance(&cfg, 0.0), cfg.solver.atol);
     // y_p0 = 3 m is beyond the reach 2 L: the start cannot be evaluated.
     let far = with(&Q_STAR, 6, 3.0);
     match solve_for_target(&far, &cfg, 7.0, Component::KappaA, None, 1e-10) {

@@ -14,4 +14,4 @@ pub use moments::{
     expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
 };
 pub use scaling::{ScaleError, Scaling};
-pub use solve::{default_range, solve_for_target, SolveForError, Solved};
+pub use solve::{default_range, default_tolerance, solve_for_target, SolveForError, Solved};

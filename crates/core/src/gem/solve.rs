@@ -20,8 +20,12 @@ pub struct Solved {
 /// Why no operating point was found.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SolveForError {
-    /// The target is not reached anywhere in the allowed range.
-    #[error("no {vary} in [{lo}, {hi}] gives y_final = {target}: f ranges over [{f_min:.6}, {f_max:.6}] on the points tried")]
+    /// The target is not reached anywhere in the allowed range. The extremes
+    /// are refined on the exact derivative around the scan's smallest and
+    /// largest samples, so they are the range of f over [lo, hi] (up to
+    /// extrema narrower than the scan spacing elsewhere, or inside regions
+    /// where f cannot be evaluated).
+    #[error("no {vary} in [{lo}, {hi}] gives y_final = {target}: f ranges over [{f_min:.6}, {f_max:.6}] (minimum at {vary} = {min_at}, maximum at {vary} = {max_at})")]
     NoSolution {
         /// The free component.
         vary: Component,
@@ -35,6 +39,22 @@ pub enum SolveForError {
         f_min: f64,
         /// Largest f seen, m.
         f_max: f64,
+        /// Where f_min is, in the unit of `vary`.
+        min_at: f64,
+        /// Where f_max is, in the unit of `vary`.
+        max_at: f64,
+    },
+    /// The tolerance is not finite and > 0.
+    #[error("bad tolerance {tol} m: it must be finite and > 0")]
+    BadTolerance {
+        /// The rejected tolerance, m.
+        tol: f64,
+    },
+    /// The target is not finite.
+    #[error("bad target y_final = {target} m: it must be finite")]
+    BadTarget {
+        /// The rejected target, m.
+        target: f64,
     },
     /// The starting point itself cannot be evaluated.
     #[error("the starting point cannot be evaluated: {0}")]
@@ -85,8 +105,25 @@ pub fn default_range(c: Component, q0: f64, cfg: &ShotConfig) -> (f64, f64) {
     }
 }
 
+/// The default tolerance on |f(q*) - target|, m: max(rtol |target|, atol)
+/// of the integrator (7e-10 m for the defaults rtol = atol = 1e-10 and a
+/// 7 m target). f itself is only that accurate (its error against a much
+/// tighter solve is about 7e-10 m at rtol 1e-10), so a tighter tolerance is
+/// met by the discrete solution but means nothing more about the true f.
+pub fn default_tolerance(cfg: &ShotConfig, target: f64) -> f64 {
+    (cfg.solver.rtol * target.abs()).max(cfg.solver.atol)
+}
+
 /// Find q* = q0 with component `vary` changed so that |f(q*) - target| <= tol
 /// (m), with `vary` in `range` (default [`default_range`]).
+///
+/// `target` must be finite and `tol` finite and > 0 ([`default_tolerance`]
+/// is the natural choice). The search brackets a root by marching from q0,
+/// then by a 64-point scan of the range; if neither brackets one, the scan's
+/// largest and smallest samples are refined on the exact derivative
+/// (Brent's method on df/dq_vary = 0 between their neighbours), which finds
+/// a root just beyond an extremum the scan missed, or else reports the
+/// extremes of f.
 pub fn solve_for_target(
     q0: &TaskVector,
     cfg: &ShotConfig,
@@ -98,7 +135,13 @@ pub fn solve_for_target(
     let i = vary.index();
     let x0 = q0.0[i];
     let (lo, hi) = range.unwrap_or_else(|| default_range(vary, x0, cfg));
-    if !(lo.is_finite() && hi.is_finite() && lo < hi && target.is_finite()) {
+    if !target.is_finite() {
+        return Err(SolveForError::BadTarget { target });
+    }
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(SolveForError::BadTolerance { tol });
+    }
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
         return Err(SolveForError::BadRange { vary, lo, hi });
     }
     let mut evals = 0usize;
@@ -168,15 +211,20 @@ pub fn solve_for_target(
             step *= 2.0;
         }
     }
+    // Where the extremes are, once the scan and refinement have run.
+    let mut extremes = None;
     if bracket.is_none() && found.is_none() {
         const SCAN: usize = 64;
+        let mut samples: Vec<Option<(f64, f64, f64)>> = Vec::with_capacity(SCAN + 1);
         let mut prev: Option<(f64, f64)> = None;
         for k in 0..=SCAN {
             let x = lo + (hi - lo) * k as f64 / SCAN as f64;
-            let Ok((r, _)) = eval(x) else {
+            let Ok((r, d)) = eval(x) else {
                 prev = None;
+                samples.push(None);
                 continue;
             };
+            samples.push(Some((x, r, d)));
             note(r, &mut seen);
             if let Some((xp, rp)) = prev {
                 if (r > 0.0) != (rp > 0.0) {
@@ -185,6 +233,33 @@ pub fn solve_for_target(
                 }
             }
             prev = Some((x, r));
+        }
+        if bracket.is_none() {
+            // 2. No sign change among the samples: refine the largest and the
+            //    smallest on the exact derivative.
+            let mut ext = [(f64::NAN, f64::NAN); 2];
+            for (slot, sign) in [(0, -1.0), (1, 1.0)] {
+                let Some(k) =
+                    (0..samples.len())
+                        .filter(|&k| samples[k].is_some())
+                        .max_by(|&a, &b| {
+                            let (ra, rb) = (samples[a].map(|v| v.1), samples[b].map(|v| v.1));
+                            (sign * ra.unwrap_or(0.0)).total_cmp(&(sign * rb.unwrap_or(0.0)))
+                        })
+                else {
+                    continue;
+                };
+                let (xk, rk, _) = samples[k].expect("filtered");
+                let left = k.checked_sub(1).and_then(|j| samples[j]);
+                let right = samples.get(k + 1).copied().flatten();
+                let (best, crossing) = refine_extremum(&mut eval, left, right, sign, (xk, rk));
+                note(best.1, &mut seen);
+                ext[slot] = (best.0, best.1 + target);
+                if bracket.is_none() {
+                    bracket = crossing;
+                }
+            }
+            extremes = Some(ext);
         }
     }
     if let Some((x, r)) = found {
@@ -197,6 +272,7 @@ pub fn solve_for_target(
         });
     }
     let Some((mut a, mut ra, mut b, _rb)) = bracket else {
+        let [(min_at, _), (max_at, _)] = extremes.unwrap_or([(f64::NAN, f64::NAN); 2]);
         return Err(SolveForError::NoSolution {
             vary,
             lo,
@@ -204,6 +280,8 @@ pub fn solve_for_target(
             target,
             f_min: seen.0,
             f_max: seen.1,
+            min_at,
+            max_at,
         });
     };
 
@@ -264,4 +342,71 @@ pub fn solve_for_target(
         residual,
         evaluations: evals,
     })
+}
+
+/// A scan sample: (x, f(x) - target, df/dx).
+type Sample = (f64, f64, f64);
+
+/// A bracket of the target: (x_a, f(x_a) - target, x_b, f(x_b) - target), x_a < x_b.
+type Bracket = (f64, f64, f64, f64);
+
+/// Refine an extremum of f (a maximum for `sign` = 1, a minimum for -1) that
+/// the scan put at sample `at` = (x, r), between its neighbours `left` and
+/// `right` (None where there is none or f failed): Brent's method on the
+/// exact derivative, when it changes sign between them. Returns the most
+/// extreme point seen, (x, f - target), and the first bracket of the target
+/// (x_a, r_a, x_b, r_b with x_a < x_b) met on the way, if any.
+fn refine_extremum(
+    eval: &mut impl FnMut(f64) -> Result<(f64, f64), ShotError>,
+    left: Option<Sample>,
+    right: Option<Sample>,
+    sign: f64,
+    at: (f64, f64),
+) -> ((f64, f64), Option<Bracket>) {
+    let mut best = at;
+    let (Some((xa, ra, da)), Some((xb, rb, db))) = (left, right) else {
+        return (best, None);
+    };
+    // An interior extremum: sign * f' > 0 on the left, < 0 on the right.
+    if !(sign * da > 0.0 && sign * db < 0.0) {
+        return (best, None);
+    }
+    let mut crossing = None;
+    let base = at.1;
+    let mut visit = |x: f64, r: f64| {
+        if sign * r > sign * best.1 {
+            best = (x, r);
+        }
+        if crossing.is_none() && (r > 0.0) != (base > 0.0) {
+            // The target lies between the scan's extreme sample and x.
+            crossing = Some(if x < at.0 {
+                (x, r, at.0, base)
+            } else {
+                (at.0, base, x, r)
+            });
+        }
+    };
+    visit(xa, ra);
+    visit(xb, rb);
+    let xtol = 1e-12 * (xb - xa).abs().max(xa.abs().max(xb.abs()) * 1e-4);
+    let x = crate::ode::event::brent(
+        |x| match eval(x) {
+            Ok((r, d)) => {
+                visit(x, r);
+                d
+            }
+            // A failing point: treat it as beyond the extremum on the
+            // right, so that the bracket shrinks away from it.
+            Err(_) => -sign,
+        },
+        xa,
+        xb,
+        da,
+        db,
+        xtol,
+    );
+    if let Ok((r, _)) = eval(x) {
+        visit(x, r);
+    }
+    (best, crossing)
 }

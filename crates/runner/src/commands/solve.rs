@@ -3,7 +3,7 @@
 use crate::cli::ModelArgs;
 use crate::error::CliError;
 use crate::names::by_name;
-use airgem_core::gem::solve_for_target;
+use airgem_core::gem::{default_tolerance, solve_for_target};
 use airgem_core::task::Component;
 use clap::Args;
 use serde_json::json;
@@ -17,9 +17,10 @@ pub struct SolveArgs {
     /// The free component (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0 or short forms).
     #[arg(long)]
     pub vary: Component,
-    /// Tolerance on |f(q*) - target|, m.
-    #[arg(long, default_value_t = 1e-10)]
-    pub tol: f64,
+    /// Tolerance on |f(q*) - target|, m; finite and > 0. Default: the integrator's
+    /// accuracy at the target, max(rtol |target|, atol) (7e-10 m at the defaults).
+    #[arg(long, allow_hyphen_values = true)]
+    pub tol: Option<f64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -28,7 +29,8 @@ pub struct SolveArgs {
 /// Solve and format the result.
 pub fn run(a: &SolveArgs) -> Result<String, CliError> {
     let cfg = a.model.config();
-    let s = solve_for_target(&a.model.q(), &cfg, cfg.target, a.vary, None, a.tol)
+    let tol = a.tol.unwrap_or_else(|| default_tolerance(&cfg, cfg.target));
+    let s = solve_for_target(&a.model.q(), &cfg, cfg.target, a.vary, None, tol)
         .map_err(|e| CliError::input(e.to_string()))?;
     if a.json {
         let v = json!({
