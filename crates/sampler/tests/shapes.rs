@@ -183,3 +183,39 @@ fn sample_moments_match_the_exact_moments() {
         }
     }
 }
+
+/// `moments` agrees with the fixed moments where those exist (Gaussian, uniform01: mean
+/// m mu_1, covariance m^2 Sigma_1), and its `std` is the standard deviation, not the
+/// uniform01 width: what `scale: "sigma"` must use.
+#[test]
+fn moments_agree_with_the_fixed_moments_and_std_is_a_std() {
+    let q_star = TaskVector::TABLE3;
+    let rho = DMatrix::from_row_slice(2, 2, &[1.0, 0.4, 0.4, 1.0]);
+    let mut sigma = [None; N_TASK];
+    sigma[Component::KappaO.index()] = Some(0.5);
+    sigma[Component::YP0.index()] = Some(0.01);
+    let gaussian = NoiseModel::new(Distribution::Gaussian, sigma, Some(rho)).unwrap();
+    let uniform = NoiseModel::new(Distribution::Uniform01, sigma, None).unwrap();
+    let m = 1.7;
+    for model in [&gaussian, &uniform] {
+        let mo = model.moments(&q_star, m);
+        let cov = mo.covariance();
+        for i in 0..N_TASK {
+            assert!((mo.mean[i] - m * model.mean_offset()[i]).abs() <= 1e-15);
+            for j in 0..N_TASK {
+                let want = m * m * model.covariance()[(i, j)];
+                assert!(
+                    (cov[i][j] - want).abs() <= 1e-15 * want.abs().max(1e-30),
+                    "{i},{j}"
+                );
+            }
+        }
+    }
+    let std = uniform.moments(&q_star, 1.0).std();
+    assert_eq!(std[Component::KappaO.index()], 0.5 / 12f64.sqrt());
+    assert_eq!(std[Component::YP0.index()], 0.01 / 12f64.sqrt());
+    assert_eq!(std[Component::CO.index()], 0.0);
+    let std = gaussian.moments(&q_star, 1.0).std();
+    assert!((std[Component::KappaO.index()] - 0.5).abs() < 1e-15);
+    assert!((std[Component::YP0.index()] - 0.01).abs() < 1e-17);
+}
