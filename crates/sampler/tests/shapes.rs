@@ -200,14 +200,11 @@ fn moments_agree_with_the_fixed_moments_and_std_is_a_std() {
     for model in [&gaussian, &uniform] {
         let mo = model.moments(&q_star, m);
         let cov = mo.covariance();
-        for i in 0..N_TASK {
+        for (i, row) in cov.iter().enumerate() {
             assert!((mo.mean[i] - m * model.mean_offset()[i]).abs() <= 1e-15);
-            for j in 0..N_TASK {
+            for (j, c) in row.iter().enumerate() {
                 let want = m * m * model.covariance()[(i, j)];
-                assert!(
-                    (cov[i][j] - want).abs() <= 1e-15 * want.abs().max(1e-30),
-                    "{i},{j}"
-                );
+                assert!((c - want).abs() <= 1e-15 * want.abs().max(1e-30), "{i},{j}");
             }
         }
     }
