@@ -149,6 +149,102 @@ impl Geometry {
     }
 }
 
+/// The population values of the UCM variance split that the summary
+/// estimates from the shots, for noise of covariance Sigma: with
+/// Sigma_u = S^-1 Sigma S^-1 restricted to the subset (k components),
+/// V_ORT = n^T Sigma_u n, V_TOT = tr(Sigma_u) / k,
+/// V_UCM = (tr(Sigma_u) - V_ORT) / (k - 1), dV = (V_UCM - V_ORT) / V_TOT and
+/// dVz = 1/2 ln((k + dV) / (k/(k-1) - dV)). They depend only on the injected
+/// noise and the normal, never on the simulated outcomes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PopulationUcm {
+    /// V_UCM per tangent DOF (dimensionless, scaled coordinates).
+    pub v_ucm: f64,
+    /// V_ORT, the variance along the normal (dimensionless).
+    pub v_ort: f64,
+    /// V_TOT per DOF (dimensionless).
+    pub v_tot: f64,
+    /// dV = (V_UCM - V_ORT) / V_TOT; k/(k-1) (1 - k V_ORT / tr Sigma_u).
+    pub dv: f64,
+    /// dVz of `dv`.
+    pub dvz: f64,
+    /// dVz at dV = 0, 1/2 ln(k - 1): the value of "no synergy".
+    pub dvz_baseline: f64,
+    /// Standard deviation of the sample dV over `shots` Gaussian shots (delta
+    /// method on the Wishart sample covariance): with a = n^T S n and
+    /// b = tr S, dV = k/(k-1) - k^2/(k-1) a/b and
+    /// Var(tr(A S), tr(B S)) = 2 tr(A Sigma_u B Sigma_u) / (N - 1). For
+    /// isotropic Sigma_u it is sqrt(2k / ((k-1)(N-1))). For other shapes the
+    /// fourth cumulant adds to it.
+    pub dv_sd: f64,
+}
+
+impl Geometry {
+    /// The population UCM split for noise covariance `cov` (7 x 7, products
+    /// of SI units, indexed by [`Component::index`]) and `shots` shots per
+    /// level. `None` for a one-component subset (no tangent space) or a
+    /// covariance with no variance on the subset.
+    pub fn population_ucm(
+        &self,
+        cov: &[[f64; N_TASK]; N_TASK],
+        shots: u64,
+    ) -> Option<PopulationUcm> {
+        let k = self.subset.len();
+        if k < 2 || shots < 2 {
+            return None;
+        }
+        let idx: Vec<usize> = self.subset.iter().map(|c| c.index()).collect();
+        let su: Vec<Vec<f64>> = idx
+            .iter()
+            .map(|&i| {
+                idx.iter()
+                    .map(|&j| cov[i][j] / (self.scales[i] * self.scales[j]))
+                    .collect()
+            })
+            .collect();
+        let n = &self.normal;
+        let mat_vec = |m: &[Vec<f64>], v: &[f64]| -> Vec<f64> {
+            m.iter()
+                .map(|row| row.iter().zip(v).map(|(a, b)| a * b).sum())
+                .collect()
+        };
+        let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+        let sn = mat_vec(&su, n);
+        let a = dot(n, &sn);
+        let b: f64 = (0..k).map(|i| su[i][i]).sum();
+        if b.is_nan() || b <= 0.0 {
+            return None;
+        }
+        let kf = k as f64;
+        let v_tot = b / kf;
+        let v_ucm = (b - a) / (kf - 1.0);
+        let dv = (v_ucm - a) / v_tot;
+        let dvz = 0.5 * ((kf + dv) / (kf / (kf - 1.0) - dv)).ln();
+        // tr(A S A S) = a^2, tr(A S I S) = |S n|^2, tr(S S) = |S|_F^2.
+        let dof = shots as f64 - 1.0;
+        let var_a = 2.0 * a * a / dof;
+        let cov_ab = 2.0 * dot(&sn, &sn) / dof;
+        let var_b = 2.0 * su.iter().flatten().map(|v| v * v).sum::<f64>() / dof;
+        let r = a / b;
+        let var_ratio = (var_a - 2.0 * r * cov_ab + r * r * var_b) / (b * b);
+        Some(PopulationUcm {
+            v_ucm,
+            v_ort: a,
+            v_tot,
+            dv,
+            dvz,
+            dvz_baseline: 0.5 * (kf - 1.0).ln(),
+            // A rounding-level negative is 0; a NaN stays NaN.
+            dv_sd: kf * kf / (kf - 1.0)
+                * if var_ratio < 0.0 {
+                    0.0
+                } else {
+                    var_ratio.sqrt()
+                },
+        })
+    }
+}
+
 /// An orthonormal basis of the complement of unit vector n (length k): the
 /// columns 2..k of the Householder reflection that maps e1 to n.
 fn complement(n: &[f64]) -> Vec<Vec<f64>> {

@@ -9,7 +9,7 @@ pub mod scaling;
 pub mod solve;
 
 pub use derivative::{gradient, hessian, partial, Gradient, Hessian};
-pub use geometry::{Geometry, GeometryError, Split};
+pub use geometry::{Geometry, GeometryError, PopulationUcm, Split};
 pub use moments::{
     expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
 };
