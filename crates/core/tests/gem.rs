@@ -9,8 +9,8 @@
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, mean_shift, second_order_variance};
 use airgem_core::gem::{
-    default_range, gradient, hessian, partial, solve_for_target, Geometry, GeometryError, Scaling,
-    SolveForError, Split,
+    default_range, default_tolerance, gradient, hessian, partial, solve_for_target, Geometry,
+    GeometryError, Scaling, SolveForError, Split,
 };
 use airgem_core::goal::{shoot, Shot, ShotConfig};
 use airgem_core::model::ModelKind;
@@ -229,7 +229,7 @@ fn partial_agrees_with_gradient() {
         for q in test_points(&cfg, 0x1234_5678, 3) {
             let g = gradient(&q, &cfg).unwrap();
             for i in 0..N_TASK {
-                let (v, d) = partial(&q, &cfg, i).unwrap();
+                let (v, d) = partial(&q, &cfg, Component::ALL[i]).unwrap();
                 assert_same_value(v, g.value, i);
                 assert!(
                     (d - g.grad[i]).abs() <= 1e-12 * g.grad[i].abs().max(1e-3),
@@ -316,7 +316,7 @@ fn thesis_grid_jump_is_detected_and_exact_derivative_is_the_pieces() {
     assert!((fa - 7.0251).abs() < 1e-3 && (fb - 6.9964).abs() < 1e-3);
     // On either side, the exact df/dy_p0 is 1.
     for x in [a - 1e-5, b + 1e-5] {
-        let (_, d) = partial(&with(&Q_STAR, 6, x), &cfg, 6).unwrap();
+        let (_, d) = partial(&with(&Q_STAR, 6, x), &cfg, Component::YP0).unwrap();
         assert_eq!(d, 1.0);
     }
     // A difference straddling the jump: flagged, and wildly off.
@@ -844,7 +844,6 @@ fn delta_method_moments_match_monte_carlo() {
     let shift = mean_shift(&g, &hm, &cov, &zero);
     let var2 = second_order_variance(&g, &hm, &cov);
     let var1 = linear_variance(&g, &cov);
-    assert!(var2 >= var1);
 
     const N: usize = 4000;
     let mut rng = Rng::new(0x5EED_1234);
@@ -852,6 +851,7 @@ fn delta_method_moments_match_monte_carlo() {
     // Antithetic pairs: (f(q+d) + f(q-d))/2 - f0 = 1/2 d'Hd + O(d^4) cancels
     // the linear term and tests the mean shift sharply.
     let (mut a1, mut a2) = (0.0, 0.0);
+    let mut anti = Vec::with_capacity(N);
     for _ in 0..N {
         let z: [f64; N_TASK] = std::array::from_fn(|_| rng.normal());
         let qp = TaskVector(std::array::from_fn(|i| q.0[i] + sd[i] * z[i]));
@@ -862,6 +862,7 @@ fn delta_method_moments_match_monte_carlo() {
         let a = 0.5 * (fp + fm);
         a1 += a;
         a2 += a * a;
+        anti.push(a);
     }
     let n = N as f64;
     let mean = s1 / n;
@@ -885,6 +886,29 @@ fn delta_method_moments_match_monte_carlo() {
         "antithetic {amean} vs {shift} (se {ase})"
     );
     assert!((var / var2 - 1.0).abs() <= 0.1, "MC var {var} vs {var2}");
+    // The second-order term on its own: the antithetic average is
+    // 1/2 d'Hd + O(d^4), whose variance is 1/4 Var(d'Hd) = 1/2 tr((H Sigma)^2)
+    // = var2 - var1 for Gaussian d. (This replaces `var2 >= var1`, which holds
+    // for any positive semi-definite Sigma whatever the term's value.) The
+    // term is required to be many standard errors from 0, so that dropping,
+    // halving or doubling it fails.
+    let am = a1 / n;
+    let (m2, m4) = anti.iter().fold((0.0, 0.0), |(s2, s4), a| {
+        let c = (a - am) * (a - am);
+        (s2 + c, s4 + c * c)
+    });
+    let avar = m2 / (n - 1.0);
+    let avar_se = ((m4 / n - avar * avar) / n).sqrt();
+    let term = var2 - var1;
+    eprintln!("second-order term 1/2 tr((H Sigma)^2) = {term:.4e} | antithetic variance {avar:.4e} +- {avar_se:.1e}");
+    assert!(
+        term > 10.0 * avar_se,
+        "the test has no power: {term} vs SE {avar_se}"
+    );
+    assert!(
+        (avar - term).abs() <= 4.0 * avar_se,
+        "antithetic variance {avar} vs 1/2 tr((H Sigma)^2) = {term} (SE {avar_se})"
+    );
 
     // With a mean offset mu: f(q + mu) - f0 = g.mu + 1/2 mu'H mu + O(mu^3).
     let mu = q.0.map(|v| 1e-3 * v.abs());
@@ -986,12 +1010,20 @@ fn solve_y_p0_lagrange_no_solution_at_7_and_solution_at_5() {
             target,
             f_min,
             f_max,
+            max_at,
+            ..
         }) => {
-            eprintln!("y_p0 -> 7: NoSolution on [{lo}, {hi}], f in [{f_min}, {f_max}]");
+            eprintln!(
+                "y_p0 -> 7: NoSolution on [{lo}, {hi}], f in [{f_min}, {f_max}], max at {max_at}"
+            );
             assert_eq!(vary, Component::YP0);
             assert_eq!(target, 7.0);
             assert_eq!((lo, hi), default_range(Component::YP0, Q_STAR.y_p0(), &cfg));
-            assert!(f_max > 5.7 && f_max < 5.8, "f_max {f_max}");
+            // The refined maximum: f there, and a vanishing derivative.
+            assert!((f_max - f(&with(&Q_STAR, 6, max_at), &cfg)).abs() < 1e-12);
+            let (_, d) = partial(&with(&Q_STAR, 6, max_at), &cfg, Component::YP0).unwrap();
+            assert!(d.abs() < 1e-6, "df/dy_p0 = {d} at the reported maximum");
+            assert!(f_max > 5.7733 && f_max < 5.7734, "f_max {f_max}");
             assert!(f_min < f_max);
         }
         other => panic!("expected NoSolution, got {other:?}"),
@@ -1011,6 +1043,23 @@ fn solve_y_p0_lagrange_no_solution_at_7_and_solution_at_5() {
         best.1, best.0
     );
     assert!(best.1 < 5.8 && best.1 > 5.7 && (best.0 - 0.35).abs() < 0.05);
+
+    // Just below the peak: the 64-point scan's samples all lie below 5.772
+    // (its largest is 5.771858), so only the refinement around the largest
+    // sample finds the roots on either side of the peak (f(0.354) = 5.77332).
+    let s = solve_for_target(&Q_STAR, &cfg, 5.772, Component::YP0, None, 1e-10).unwrap();
+    let y = f(&s.q_star, &cfg);
+    eprintln!(
+        "y_p0 -> 5.772: y_p0* = {:.9} (f = {y:.12}, {} evaluations)",
+        s.q_star.y_p0(),
+        s.evaluations
+    );
+    assert!((y - 5.772).abs() < 1e-10);
+    assert!(
+        (s.q_star.y_p0() - 0.354).abs() < 0.02,
+        "{}",
+        s.q_star.y_p0()
+    );
 
     let s = solve_for_target(&Q_STAR, &cfg, 5.0, Component::YP0, None, 1e-10).unwrap();
     let y = f(&s.q_star, &cfg);
@@ -1067,10 +1116,32 @@ fn solve_rejects_bad_ranges_and_failing_start() {
             other => panic!("range ({lo}, {hi}): expected BadRange, got {other:?}"),
         }
     }
-    assert!(matches!(
-        solve_for_target(&Q_STAR, &cfg, f64::NAN, Component::KappaA, None, 1e-10),
-        Err(SolveForError::BadRange { .. })
-    ));
+    for target in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let e = solve_for_target(&Q_STAR, &cfg, target, Component::KappaA, None, 1e-10);
+        match e {
+            Err(SolveForError::BadTarget { target: t }) => {
+                assert_eq!(t.to_bits(), target.to_bits())
+            }
+            other => panic!("target {target}: expected BadTarget, got {other:?}"),
+        }
+    }
+    // A tolerance must be finite and > 0: inf used to accept the start
+    // (y_final 5.648 for a target of 7), 0, -1 and NaN to end in a bogus
+    // "jump" report.
+    for tol in [f64::INFINITY, 0.0, -1.0, f64::NAN, -0.0] {
+        match solve_for_target(&Q_STAR, &cfg, 7.0, Component::KappaA, None, tol) {
+            Err(SolveForError::BadTolerance { tol: t }) => {
+                assert_eq!(t.to_bits(), tol.to_bits());
+                assert!(SolveForError::BadTolerance { tol }
+                    .to_string()
+                    .contains("finite and > 0"));
+            }
+            other => panic!("tol {tol}: expected BadTolerance, got {other:?}"),
+        }
+    }
+    // The default tolerance is the integrator's accuracy at the target.
+    assert_eq!(default_tolerance(&cfg, 7.0), 7.0 * cfg.solver.rtol);
+    assert_eq!(default_tolerance(&cfg, 0.0), cfg.solver.atol);
     // y_p0 = 3 m is beyond the reach 2 L: the start cannot be evaluated.
     let far = with(&Q_STAR, 6, 3.0);
     match solve_for_target(&far, &cfg, 7.0, Component::KappaA, None, 1e-10) {

@@ -9,6 +9,9 @@ pub mod scaling;
 pub mod solve;
 
 pub use derivative::{gradient, hessian, partial, Gradient, Hessian};
-pub use geometry::{Geometry, GeometryError, Split};
+pub use geometry::{Geometry, GeometryError, PopulationUcm, Split};
+pub use moments::{
+    expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
+};
 pub use scaling::{ScaleError, Scaling};
-pub use solve::{default_range, solve_for_target, SolveForError, Solved};
+pub use solve::{default_range, default_tolerance, solve_for_target, SolveForError, Solved};
