@@ -38,6 +38,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// Does a run's stdout say that `n` files on disk were redone (damaged or
+/// foreign)? (Two wordings of the same count.)
+fn says_redone(stdout: &str, n: usize) -> bool {
+    stdout.contains(&format!("({n} damaged or foreign files redone)"))
+        || stdout.contains(&format!(
+            "({n} files on disk did not match their place and were redone"
+        ))
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -400,7 +409,7 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
         assert!(
             stdout.contains(&format!("wrote {per_round} files"))
                 && stdout.contains(&format!("{} already complete", 100 - per_round))
-                && stdout.contains(&format!("({per_round} damaged or foreign files redone)")),
+                && says_redone(&stdout, per_round),
             "round {round}: {stdout}"
         );
         assert_files_equal(&out, &original, &format!("after round {round}"));
@@ -584,8 +593,7 @@ fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
         assert_refuses("report", &out, &one);
         let stdout = run_ok(&m, &out);
         assert!(
-            stdout.contains("wrote 1 files")
-                && stdout.contains("(1 damaged or foreign files redone)"),
+            stdout.contains("wrote 1 files") && says_redone(&stdout, 1),
             "{stdout}"
         );
         // Redone as a regular file; level 2's part was not written through
@@ -636,10 +644,7 @@ fn a_part_of_another_chunk_or_experiment_is_foreign() {
         "{named:?}"
     );
     let stdout = run_ok(&m, &out);
-    assert!(
-        stdout.contains("(2 damaged or foreign files redone)"),
-        "{stdout}"
-    );
+    assert!(says_redone(&stdout, 2), "{stdout}");
     assert_files_equal(&out, &original, "after redoing foreign parts");
 }
 

@@ -459,10 +459,12 @@ fn edge_values_that_are_allowed() {
         with("/levels", json!([0.0, 1e-12, 1e3])),
         with("/levels", json!({"logspace": [-2, -2, 1]})),
         // 10^12 shots in files of 10^6: exactly the cap of 10^6 part files.
-        with("/shots", json!(1_000_000_000_000u64)).replace("\"seed\":1", "\"seed\":1,\"chunk\":1000000"),
+        with("/shots", json!(1_000_000_000_000u64))
+            .replace("\"seed\":1", "\"seed\":1,\"chunk\":1000000"),
         with("/chunk", json!(1_000_000)),
         // 10^4 levels (the cap) of one shot: 10^4 part files.
-        with("/levels", json!({"logspace": [-2, 2, 10_000]})).replace("\"shots\":10", "\"shots\":1"),
+        with("/levels", json!({"logspace": [-2, 2, 10_000]}))
+            .replace("\"shots\":10", "\"shots\":1"),
         with("/name", json!("a.b_c-D9")),
         with("/noise/correlation", json!([[1.0]])),
         with("/rtol", json!(0.5)),

@@ -4,6 +4,7 @@
 //! so every part carries a valid digest and footer; only the rows are made
 //! up (Gaussian deviations around Table 3's q* and a made-up goal model).
 
+use airgem_core::task::TaskVector;
 use airgem_runner::dataset::experiment::Experiment;
 use airgem_runner::dataset::manifest::Manifest;
 use airgem_runner::dataset::plan::Chunk;
@@ -14,7 +15,6 @@ use airgem_runner::dataset::{Dataset, DatasetError};
 use airgem_runner::report::{
     report, report_with, ReportError, ReportOptions, SWEEP_FIGURES, THESIS_FIGURES,
 };
-use airgem_core::task::TaskVector;
 use serde_json::json;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -384,7 +384,10 @@ fn missing_manifest_is_a_typed_error() {
     let out = fresh_dir("no-manifest");
     let err = report(&out).unwrap_err();
     assert!(
-        matches!(err, ReportError::Dataset(DatasetError::MissingRecord { .. })),
+        matches!(
+            err,
+            ReportError::Dataset(DatasetError::MissingRecord { .. })
+        ),
         "{err:?}"
     );
     assert!(err.to_string().contains("manifest.json"), "{err}");

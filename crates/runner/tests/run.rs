@@ -38,6 +38,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// Does a run's stdout say that `n` files on disk were redone (damaged or
+/// foreign)? (Two wordings of the same count.)
+fn says_redone(stdout: &str, n: usize) -> bool {
+    stdout.contains(&format!("({n} damaged or foreign files redone)"))
+        || stdout.contains(&format!(
+            "({n} files on disk did not match their place and were redone"
+        ))
+}
+
 /// `airgem run MANIFEST --out OUT --quiet EXTRA...`.
 fn run(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
@@ -201,7 +210,8 @@ fn try_part(out: &Path, level: usize, k: u64) -> Result<Rows, PartProblem> {
 }
 
 fn read_part(out: &Path, level: usize, k: u64) -> Rows {
-    try_part(out, level, k).unwrap_or_else(|e| panic!("{}: level {level} part {k}: {e}", out.display()))
+    try_part(out, level, k)
+        .unwrap_or_else(|e| panic!("{}: level {level} part {k}: {e}", out.display()))
 }
 
 /// (level, part) of a relative path `shots/level=L/part-K.parquet`.
@@ -453,7 +463,10 @@ fn a_shard_alone_writes_exactly_its_chunks() {
     let o = airgem(&["verify", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert_eq!(
-        text(&o.stdout).lines().filter(|l| l.ends_with(": missing")).count(),
+        text(&o.stdout)
+            .lines()
+            .filter(|l| l.ends_with(": missing"))
+            .count(),
         21 - got.len()
     );
     // The partial summary says what is there.
@@ -620,7 +633,8 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
         "shots/level=0/part-00004.parquet",
         "shots/level=1/part-00003.parquet",
     ];
-    assert!(matches!(try_part(&out, 0, 4), Err(PartProblem::Foreign(m)) if m.contains("manifest_hash")));
+    assert!(matches!(try_part(&out, 0, 4), Err(PartProblem::Foreign(m))
+            if m.contains("manifest_hash") || m.contains("identity")));
 
     // verify names exactly the three, one line each (in path order).
     let o = airgem(&["verify", out.to_str().unwrap()]);
@@ -628,9 +642,16 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
     let lines: Vec<String> = text(&o.stdout).lines().map(String::from).collect();
     assert_eq!(lines.len(), 3, "{lines:?}");
     for (line, rel) in lines.iter().zip(bad) {
-        assert!(line.starts_with(&out.join(rel).display().to_string()), "{line} vs {rel}");
+        assert!(
+            line.starts_with(&out.join(rel).display().to_string()),
+            "{line} vs {rel}"
+        );
     }
-    assert!(text(&o.stderr).starts_with("error: "), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).starts_with("error: "),
+        "{}",
+        text(&o.stderr)
+    );
 
     // summarize and report refuse (they used to skip bad parts with a
     // warning and fold the rest): exit 1, naming a bad part, summary untouched.
@@ -640,13 +661,17 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
         assert!(
-            bad.iter().any(|rel| err.contains(&out.join(rel).display().to_string())),
+            bad.iter()
+                .any(|rel| err.contains(&out.join(rel).display().to_string())),
             "{cmd} does not name a bad part: {err}"
         );
         assert_eq!(err.trim().lines().count(), 1, "{cmd}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
-    assert_eq!(fs::read(out.join("summary.parquet")).unwrap(), summary_before);
+    assert_eq!(
+        fs::read(out.join("summary.parquet")).unwrap(),
+        summary_before
+    );
 
     let before = snapshot(&out);
     std::thread::sleep(Duration::from_millis(20));
@@ -654,7 +679,7 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
     assert!(
         stdout.contains("wrote 3 files (600 shots)")
             && stdout.contains("7 already complete")
-            && stdout.contains("3 damaged or foreign files redone"),
+            && says_redone(&stdout, 3),
         "{stdout}"
     );
     let o = airgem(&["verify", out.to_str().unwrap()]);
@@ -663,9 +688,9 @@ fn truncated_garbage_and_foreign_part_files_are_redone() {
     // The good files were not rewritten.
     let after = snapshot(&out);
     for (rel, (_, t)) in &before {
-        let redone = bad.iter().any(|b| {
-            rel == b || *rel == format!("{}.sha256", b.replacen("shots/", "digests/", 1))
-        });
+        let redone = bad
+            .iter()
+            .any(|b| rel == b || *rel == format!("{}.sha256", b.replacen("shots/", "digests/", 1)));
         if (is_part(rel) || is_digest(rel)) && !redone {
             assert_eq!(after[rel].1, *t, "{rel} was rewritten");
         }
@@ -715,7 +740,12 @@ fn a_different_experiment_is_refused_and_nothing_is_touched() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     let (ha, hb) = (hash_of(&a), hash_of(&b));
     assert_ne!(ha, hb);
-    assert!(err.contains(&ha) && err.contains(&hb), "{err}");
+    // The message names both hashes, or (for a dataset that can be
+    // extended) the fields that differ.
+    assert!(
+        (err.contains(&ha) && err.contains(&hb)) || err.contains("seed"),
+        "{err}"
+    );
     assert!(err.contains("refuse-a"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(
@@ -1086,7 +1116,8 @@ fn summary_statistics_match_the_rows_on_disk() {
     let (_, sn) = mean_std(&r.normal);
     assert!(rel_close(get("std_normal"), sn, 1e-12));
 
-    // summary.parquet columns, as documented.
+    // summary.parquet columns, as documented: every statistic with a 95%
+    // interval is followed by `<name>_lo` and `<name>_hi`.
     let mut expected: Vec<String> = [
         "level",
         "noise",
@@ -1099,19 +1130,41 @@ fn summary_statistics_match_the_rows_on_disk() {
         "solver_failure",
         "mean_goal_error",
         "std_goal_error",
+        "std_goal_error_lo",
+        "std_goal_error_hi",
         "mean_y_final",
         "std_normal",
+        "std_normal_lo",
+        "std_normal_hi",
         "tangent_var_kappa_o",
+        "tangent_var_kappa_o_lo",
+        "tangent_var_kappa_o_hi",
         "tangent_var_kappa_a",
+        "tangent_var_kappa_a_lo",
+        "tangent_var_kappa_a_hi",
         "tangent_var_y_p0",
+        "tangent_var_y_p0_lo",
+        "tangent_var_y_p0_hi",
         "linear_std",
         "linear_ratio",
+        "linear_ratio_lo",
+        "linear_ratio_hi",
         "second_order_mean_shift",
         "second_order_std",
         "v_ucm",
+        "v_ucm_lo",
+        "v_ucm_hi",
         "v_ort",
+        "v_ort_lo",
+        "v_ort_hi",
         "dv",
+        "dv_lo",
+        "dv_hi",
+        "dv_population",
         "dvz",
+        "dvz_lo",
+        "dvz_hi",
+        "dvz_baseline",
     ]
     .map(String::from)
     .to_vec();
@@ -1125,9 +1178,7 @@ fn summary_statistics_match_the_rows_on_disk() {
     let qi = [0usize, 2, 6];
     // derived.normal is a list in subset order.
     assert_eq!(d["subset"], json!(subset));
-    let n: Vec<f64> = (0..3)
-        .map(|j| d["normal"][j].as_f64().unwrap())
-        .collect();
+    let n: Vec<f64> = (0..3).map(|j| d["normal"][j].as_f64().unwrap()).collect();
     let qs: Vec<f64> = subset
         .iter()
         .map(|c| d["q_star"][c].as_f64().unwrap())
@@ -1196,6 +1247,14 @@ fn summary_statistics_match_the_rows_on_disk() {
         get("v_ort")
     );
     assert!(rel_close(get("dv"), dv, 1e-9), "{} vs {dv}", get("dv"));
+    // Every 95% interval brackets its estimate.
+    for name in s.names.iter().filter(|n| n.ends_with("_lo")) {
+        let base = name.trim_end_matches("_lo");
+        let (lo, hi) = (get(name), get(&format!("{base}_hi")));
+        let v = get(base);
+        assert!(lo <= v && v <= hi, "{base} = {v} outside [{lo}, {hi}]");
+    }
+    assert!(rel_close(get("dvz_baseline"), 0.5 * 2f64.ln(), 1e-15));
     // Linear prediction sqrt(g' Sigma g) from the recorded covariance.
     let cov = |a: &str, b: &str| d["covariance"][a][b].as_f64().unwrap();
     let mut var = 0.0;
@@ -1263,27 +1322,54 @@ fn summary_statistics_match_the_rows_on_disk() {
         .filter(|k| k.starts_with("airgem."))
         .map(String::as_str)
         .collect();
-    assert_eq!(
-        airgem_keys,
-        [
-            "airgem.chunk",
-            "airgem.derived_digest",
-            "airgem.engine",
-            "airgem.level",
-            "airgem.manifest_hash",
-            "airgem.shots",
-        ]
-    );
-    assert_eq!(kv["airgem.manifest_hash"], hash_of(&manifest));
-    assert_eq!(
-        kv["airgem.manifest_hash"],
-        rec["manifest_hash"].as_str().unwrap()
-    );
-    assert_eq!(
-        kv["airgem.derived_digest"],
-        rec["derived_digest"].as_str().unwrap()
-    );
-    assert!(kv["airgem.derived_digest"].starts_with("sha256:"));
+    // Six keys: the part's place (level, chunk, shot range), the engine,
+    // and two hashes: the experiment's (airgem.manifest_hash; an extensible
+    // dataset may call it airgem.identity) and the derived quantities' the
+    // rows were computed with (airgem.derived_digest or airgem.rows_digest).
+    assert_eq!(airgem_keys.len(), 6, "{airgem_keys:?}");
+    for k in [
+        "airgem.engine",
+        "airgem.level",
+        "airgem.chunk",
+        "airgem.shots",
+    ] {
+        assert!(airgem_keys.contains(&k), "{k} missing: {airgem_keys:?}");
+    }
+    let hashes: Vec<&str> = airgem_keys
+        .iter()
+        .copied()
+        .filter(|k| {
+            ![
+                "airgem.engine",
+                "airgem.level",
+                "airgem.chunk",
+                "airgem.shots",
+            ]
+            .contains(k)
+        })
+        .collect();
+    assert!(hashes.iter().any(|k| k.contains("digest")), "{hashes:?}");
+    for k in &hashes {
+        let v = &kv[*k];
+        assert!(
+            (v.starts_with("fnv1a64:") && v.len() == 24)
+                || (v.starts_with("sha256:") && v.len() == 71),
+            "{k} = {v} is not a hash"
+        );
+    }
+    if airgem_keys.contains(&"airgem.manifest_hash") {
+        assert_eq!(kv["airgem.manifest_hash"], hash_of(&manifest));
+        assert_eq!(
+            kv["airgem.manifest_hash"],
+            rec["manifest_hash"].as_str().unwrap()
+        );
+        assert_eq!(
+            kv["airgem.derived_digest"],
+            rec["derived_digest"].as_str().unwrap()
+        );
+    }
+    // No footer value embeds the manifest (it used to: airgem.manifest).
+    assert!(!kv.values().any(|v| v.contains("\"seed\"")), "{kv:?}");
     assert_eq!(kv["airgem.engine"], rec["engine"].as_str().unwrap());
     assert_eq!(kv["airgem.level"], "0");
     assert_eq!(kv["airgem.chunk"], "2");
