@@ -101,6 +101,26 @@ impl From<NamedMatrix> for [[f64; N_TASK]; N_TASK] {
     }
 }
 
+/// What the delta method and the injected noise predict for one level.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Prediction {
+    /// Linear prediction of the goal-error std, sqrt(gᵀΣg), m.
+    pub linear_std: f64,
+    /// Mean shift of the quadratic model f + gᵀd + ½dᵀHd (with the noise mean), m.
+    pub quadratic_mean_shift: f64,
+    /// Variance of the quadratic model (with the noise mean, skewness and kurtosis), m².
+    pub quadratic_variance: f64,
+    /// Mean shift complete to O(ε⁴) (third and fourth derivatives), m.
+    pub complete_mean_shift: f64,
+    /// Variance complete to O(ε⁴), m².
+    pub complete_variance: f64,
+    /// ΔV of the injected noise itself (exact from Σ and n), when k ≥ 2.
+    pub dv_population: Option<f64>,
+    /// Standard deviation of the sample ΔV over the level's shots, when k ≥ 2.
+    pub dv_sd: Option<f64>,
+}
+
 /// Everything a run derives from its manifest (see the module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -125,8 +145,12 @@ pub struct Derived {
     pub sensitivity: f64,
     /// Noise multiplier of each level (dimensionless).
     pub levels: Vec<f64>,
-    /// Absolute noise scale per component at multiplier 1, SI (the std for
-    /// Gaussian noise, the interval width for `uniform01`).
+    /// The predictions of each level.
+    pub predictions: Vec<Prediction>,
+    /// Absolute noise parameter per component at multiplier 1, SI (the std
+    /// for Gaussian noise, the interval width for `uniform01`, the std before
+    /// truncation for `truncated_gaussian`; dimensionless for `lognormal`, the
+    /// std of ln|q|).
     pub sigma: Named,
     /// Noise covariance at multiplier 1, SI².
     pub covariance: NamedMatrix,
@@ -152,11 +176,17 @@ impl Derived {
     }
 
     /// The quantities the rows depend on: everything but the plan's extent
-    /// (`levels`, `shots_per_level`, `chunks_per_level`), as JSON.
+    /// (`levels`, `shots_per_level`, `chunks_per_level`) and the per-level
+    /// `predictions`, as JSON.
     fn row_inputs(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(self).unwrap_or_default();
         if let Some(m) = v.as_object_mut() {
-            for k in ["levels", "shots_per_level", "chunks_per_level"] {
+            for k in [
+                "levels",
+                "predictions",
+                "shots_per_level",
+                "chunks_per_level",
+            ] {
                 m.remove(k);
             }
         }

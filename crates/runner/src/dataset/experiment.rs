@@ -1,12 +1,16 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-use crate::dataset::derived::Derived;
+use crate::dataset::derived::{Derived, Prediction};
 use crate::dataset::manifest::Manifest;
-use airgem_core::gem::{hessian, solve_for_target, Geometry, Scaling};
+use airgem_core::gem::moments::{
+    expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
+};
+use airgem_core::gem::{default_tolerance, hessian, solve_for_target, Geometry, Scaling};
 use airgem_core::goal::ShotConfig;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 use airgem_sampler::{NoiseError, NoiseModel};
+use std::collections::HashMap;
 
 /// The engine's name and version, recorded with every output. Part files
 /// written by another engine are never mixed with this one's.
@@ -60,8 +64,15 @@ impl Experiment {
         cfg.solver.atol = manifest.atol;
         let mut q_star = manifest.q_star;
         if let Some(s) = manifest.solve {
-            let solved = solve_for_target(&q_star, &cfg, s.target, s.vary, None, 1e-10)
-                .map_err(|e| fail("solve")(e.to_string()))?;
+            let solved = solve_for_target(
+                &q_star,
+                &cfg,
+                s.target,
+                s.vary,
+                None,
+                default_tolerance(&cfg, s.target),
+            )
+            .map_err(|e| fail("solve")(e.to_string()))?;
             q_star = solved.q_star;
         }
         let sigma_given = manifest.sigma;
@@ -101,15 +112,27 @@ impl Experiment {
                 e.status()
             ))
         })?;
+        // `sigma` scaling uses the noise's standard deviation at multiplier 1
+        // (the width / sqrt 12 for uniform01).
+        let at_one = noise.moments(&q_star, 1.0);
         let scales = manifest
             .scale
-            .resolve(&q_star.0, &sigma, &manifest.subset)
+            .resolve(&q_star.0, &at_one.std(), &manifest.subset)
             .map_err(|e| fail("scale")(e.to_string()))?;
         let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset)
             .map_err(|e| fail("subset")(e.to_string()))?;
         let hash = manifest.hash();
+        let predictions = predict(&manifest, &cfg, &q_star, &h, &geometry, &noise)
+            .map_err(|e| fail("q_star")(e))?;
         let derived = derive(
-            &manifest, &q_star, h.value, &geometry, &h.hessian, &sigma, &noise,
+            &manifest,
+            &q_star,
+            h.value,
+            &geometry,
+            &h.hessian,
+            &sigma,
+            &at_one,
+            predictions,
         );
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(fail(blame(&path))(format!(
@@ -176,6 +199,64 @@ fn check_levels(m: &Manifest, sigma: &[f64; N_TASK]) -> Result<(), PrepareError>
     Ok(())
 }
 
+/// The delta-method and population predictions of every level. The
+/// complete O(ε⁴) moments need Hessians at points near q* + μ; their
+/// finite-difference points do not depend on the level when μ = 0, so the
+/// Hessians are computed once per distinct point.
+fn predict(
+    m: &Manifest,
+    cfg: &ShotConfig,
+    q_star: &TaskVector,
+    h: &airgem_core::gem::Hessian,
+    geo: &Geometry,
+    noise: &NoiseModel,
+) -> Result<Vec<Prediction>, String> {
+    type Hess = (f64, [f64; N_TASK], [[f64; N_TASK]; N_TASK]);
+    let mut memo: HashMap<[u64; N_TASK], Hess> = HashMap::new();
+    m.levels
+        .iter()
+        .enumerate()
+        .map(|(i, &level)| {
+            let nm = noise.moments(q_star, level);
+            let cov = nm.covariance();
+            let quad = quadratic_moments(&h.grad, &h.hessian, &nm);
+            let expansion = expand_with(
+                |q: &[f64; N_TASK]| {
+                    let key = q.map(f64::to_bits);
+                    if let Some(v) = memo.get(&key) {
+                        return Ok(*v);
+                    }
+                    let r = hessian(&TaskVector(*q), cfg)?;
+                    let v = (r.value, r.grad, r.hessian);
+                    memo.insert(key, v);
+                    Ok(v)
+                },
+                &q_star.0,
+                &nm,
+                RELATIVE_STEP,
+            )
+            .map_err(|e: airgem_core::error::ShotError| {
+                format!(
+                    "the derivatives near q* + mean noise of levels[{i}] cannot be evaluated: {e} ({})",
+                    e.status()
+                )
+            })?;
+            let complete = expansion.moments(h.value).moments;
+            let pop = geo.population_ucm(&cov, m.shots);
+            Ok(Prediction {
+                linear_std: linear_variance(&h.grad, &cov).sqrt(),
+                quadratic_mean_shift: quad.mean_shift,
+                quadratic_variance: quad.variance,
+                complete_mean_shift: complete.mean_shift,
+                complete_variance: complete.variance,
+                dv_population: pop.map(|p| p.dv),
+                dv_sd: pop.map(|p| p.dv_sd),
+            })
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
 fn derive(
     m: &Manifest,
     q_star: &TaskVector,
@@ -183,11 +264,9 @@ fn derive(
     g: &Geometry,
     hessian: &[[f64; N_TASK]; N_TASK],
     sigma: &[f64; N_TASK],
-    noise: &NoiseModel,
+    at_one: &NoiseMoments,
+    predictions: Vec<Prediction>,
 ) -> Derived {
-    let cov = noise.covariance();
-    let cov_arr: [[f64; N_TASK]; N_TASK] =
-        std::array::from_fn(|i| std::array::from_fn(|j| cov[(i, j)]));
     Derived {
         q_star: q_star.0.into(),
         y_star,
@@ -199,9 +278,10 @@ fn derive(
         normal: g.normal.clone(),
         sensitivity: g.sensitivity,
         levels: m.levels.clone(),
+        predictions,
         sigma: (*sigma).into(),
-        covariance: cov_arr.into(),
-        mean_offset: noise.mean_offset().into(),
+        covariance: at_one.covariance().into(),
+        mean_offset: at_one.mean.into(),
         shots_per_level: m.shots,
         chunk: m.chunk,
         chunks_per_level: m.chunks_per_level(),

@@ -24,9 +24,8 @@ use crate::dataset::record::Record;
 use crate::dataset::schema::Rows;
 use crate::dataset::stats::{CoMoments, Moments};
 use airgem_core::error::ShotError;
-use airgem_core::gem::moments::{linear_variance, mean_shift, second_order_variance};
 use airgem_core::gem::Geometry;
-use airgem_core::task::{TaskVector, N_TASK};
+use airgem_core::task::TaskVector;
 
 /// z of a two-sided 95% normal interval.
 pub const Z95: f64 = 1.959963984540054;
@@ -67,14 +66,22 @@ pub struct LevelSummary {
     pub tangent_var_ci: Vec<Interval>,
     /// Linear prediction of the goal-error std, sqrt(gᵀΣg), m.
     pub linear_std: f64,
-    /// linear_std / std_goal_error.
-    pub linear_ratio: Option<f64>,
-    /// 95% interval of `linear_ratio`.
-    pub linear_ratio_ci: Interval,
-    /// Second-order mean shift of the goal error, m.
-    pub second_order_mean_shift: f64,
-    /// Second-order prediction of the goal-error std, m.
-    pub second_order_std: f64,
+    /// std_goal_error / linear_std (Monte Carlo over the linear prediction).
+    pub mc_over_linear: Option<f64>,
+    /// 95% interval of `mc_over_linear`.
+    pub mc_over_linear_ci: Interval,
+    /// Mean shift of the quadratic model (noise mean included), m.
+    pub quadratic_mean_shift: f64,
+    /// Std of the quadratic model (`None` if its variance is negative), m.
+    pub quadratic_std: Option<f64>,
+    /// Mean shift complete to O(ε⁴), m.
+    pub complete_mean_shift: f64,
+    /// Std complete to O(ε⁴) (`None` if the variance is negative), m.
+    pub complete_std: Option<f64>,
+    /// std_goal_error / complete_std.
+    pub mc_over_complete: Option<f64>,
+    /// 95% interval of `mc_over_complete`.
+    pub mc_over_complete_ci: Interval,
     /// UCM variance per DOF (dimensionless).
     pub v_ucm: Option<f64>,
     /// 95% interval of `v_ucm`.
@@ -89,6 +96,8 @@ pub struct LevelSummary {
     pub dv_ci: Interval,
     /// ΔV of the injected noise, exact from Σ and n (no sampling error).
     pub dv_population: Option<f64>,
+    /// The spread of the sample ΔV expected over the planned shots.
+    pub dv_sd: Option<f64>,
     /// Fisher-type z of ΔV.
     pub dvz: Option<f64>,
     /// 95% interval of `dvz`.
@@ -196,21 +205,6 @@ pub fn dvz(dv: f64, k: usize) -> Option<f64> {
     z.is_finite().then_some(z)
 }
 
-/// ΔV of a population with scaled covariance `c` (k x k) and unit normal `n`.
-pub fn population_dv(c: &[Vec<f64>], n: &[f64]) -> Option<f64> {
-    let k = n.len();
-    let tr: f64 = (0..k).map(|i| c[i][i]).sum();
-    if k < 2 || tr <= 0.0 {
-        return None;
-    }
-    let ort: f64 = (0..k)
-        .map(|i| (0..k).map(|j| n[i] * c[i][j] * n[j]).sum::<f64>())
-        .sum();
-    let kf = k as f64;
-    let vu = (tr - ort) / (kf - 1.0);
-    Some((vu - ort) / (tr / kf))
-}
-
 /// A level's statistics kept per bootstrap block.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LevelAccumulator {
@@ -289,28 +283,23 @@ impl LevelAccumulator {
             (seed, level as u64),
             replicates,
         );
-        let scale2 = noise * noise;
-        let cov0 = rec.covariance();
-        let cov: [[f64; N_TASK]; N_TASK] =
-            std::array::from_fn(|i| std::array::from_fn(|j| cov0[i][j] * scale2));
-        let mu = rec.mean_offset().map(|m| m * noise);
-        let hessian = rec.hessian();
-        let linear_std = linear_variance(&geo.gradient, &cov).sqrt();
+        let pred = rec.derived.predictions[level];
+        let linear_std = pred.linear_std;
         let std_goal_error = t.goal.std();
         let std_goal_error_ci = t.goal.std_interval(Z95);
-        let positive = |x: f64| x > 0.0;
-        let scaled_cov: Vec<Vec<f64>> = geo
-            .subset
-            .iter()
-            .map(|a| {
-                geo.subset
-                    .iter()
-                    .map(|b| {
-                        cov0[a.index()][b.index()] / (geo.scales[a.index()] * geo.scales[b.index()])
-                    })
-                    .collect()
-            })
-            .collect();
+        let sqrt_nonneg = |v: f64| (v >= 0.0).then(|| v.sqrt());
+        let complete_std = sqrt_nonneg(pred.complete_variance);
+        let over = |p: Option<f64>| -> (Option<f64>, Interval) {
+            match p.filter(|p| *p > 0.0) {
+                None => (None, None),
+                Some(p) => (
+                    std_goal_error.map(|s| s / p),
+                    std_goal_error_ci.map(|(lo, hi)| (lo / p, hi / p)),
+                ),
+            }
+        };
+        let (mc_over_linear, mc_over_linear_ci) = over(Some(linear_std));
+        let (mc_over_complete, mc_over_complete_ci) = over(complete_std);
         LevelSummary {
             level: level as u32,
             noise,
@@ -327,21 +316,22 @@ impl LevelAccumulator {
             tangent_var: t.tangent.iter().map(Moments::variance).collect(),
             tangent_var_ci: t.tangent.iter().map(|m| m.variance_interval(Z95)).collect(),
             linear_std,
-            linear_ratio: std_goal_error.filter(|s| *s > 0.0).map(|s| linear_std / s),
-            linear_ratio_ci: std_goal_error_ci
-                .filter(|(lo, _)| positive(*lo))
-                .map(|(lo, hi)| (linear_std / hi, linear_std / lo)),
-            second_order_mean_shift: mean_shift(&geo.gradient, &hessian, &cov, &mu),
-            second_order_std: second_order_variance(&geo.gradient, &hessian, &cov)
-                .max(0.0)
-                .sqrt(),
+            mc_over_linear,
+            mc_over_linear_ci,
+            quadratic_mean_shift: pred.quadratic_mean_shift,
+            quadratic_std: sqrt_nonneg(pred.quadratic_variance),
+            complete_mean_shift: pred.complete_mean_shift,
+            complete_std,
+            mc_over_complete,
+            mc_over_complete_ci,
             v_ucm,
             v_ucm_ci: boot[0],
             v_ort,
             v_ort_ci: boot[1],
             dv,
             dv_ci: boot[2],
-            dv_population: population_dv(&scaled_cov, &geo.normal),
+            dv_population: pred.dv_population,
+            dv_sd: pred.dv_sd,
             dvz: dvz_hat,
             dvz_ci: boot[3],
             dvz_baseline: (k >= 2).then(|| 0.5 * ((k - 1) as f64).ln()),

@@ -287,6 +287,12 @@ impl Manifest {
                     })?,
             }),
         };
+        if raw.noise.relative && raw.noise.distribution == Distribution::Lognormal {
+            return Err(err(
+                "noise.relative",
+                "lognormal sigma is already relative (the std of ln|q|): leave 'relative' out",
+            ));
+        }
         let sigma = raw.noise.sigma.to_array();
         for (c, s) in Component::ALL.iter().zip(sigma) {
             if let Some(s) = s {
@@ -492,7 +498,7 @@ impl Manifest {
             "solve": self.solve.map(|s| json!({"target": s.target, "vary": s.vary.name()})),
             "target": self.target,
             "noise": {
-                "distribution": match self.distribution { Distribution::Gaussian => "gaussian", Distribution::Uniform01 => "uniform01" },
+                "distribution": self.distribution.name(),
                 "sigma": comps(&self.sigma),
                 "relative": self.relative,
                 "correlation": self.correlation,

@@ -92,6 +92,7 @@ impl Record {
             return Err(format!("{path} = {v} is not a finite number"));
         }
         let plan_ok = d.levels == manifest.levels
+            && d.predictions.len() == d.levels.len()
             && d.shots_per_level == manifest.shots
             && d.chunk == manifest.chunk
             && d.chunks_per_level == manifest.chunks_per_level()

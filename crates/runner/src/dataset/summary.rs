@@ -96,18 +96,29 @@ fn float_columns(rec: &Record) -> Vec<FloatColumn> {
     add(&mut cols, "linear_std", |l| Some(l.linear_std));
     add_ci(
         &mut cols,
-        "linear_ratio",
-        |l| l.linear_ratio,
-        |l| l.linear_ratio_ci,
+        "mc_over_linear",
+        |l| l.mc_over_linear,
+        |l| l.mc_over_linear_ci,
     );
-    add(&mut cols, "second_order_mean_shift", |l| {
-        Some(l.second_order_mean_shift)
+    add(&mut cols, "quadratic_mean_shift", |l| {
+        Some(l.quadratic_mean_shift)
     });
-    add(&mut cols, "second_order_std", |l| Some(l.second_order_std));
+    add(&mut cols, "quadratic_std", |l| l.quadratic_std);
+    add(&mut cols, "complete_mean_shift", |l| {
+        Some(l.complete_mean_shift)
+    });
+    add(&mut cols, "complete_std", |l| l.complete_std);
+    add_ci(
+        &mut cols,
+        "mc_over_complete",
+        |l| l.mc_over_complete,
+        |l| l.mc_over_complete_ci,
+    );
     add_ci(&mut cols, "v_ucm", |l| l.v_ucm, |l| l.v_ucm_ci);
     add_ci(&mut cols, "v_ort", |l| l.v_ort, |l| l.v_ort_ci);
     add_ci(&mut cols, "dv", |l| l.dv, |l| l.dv_ci);
     add(&mut cols, "dv_population", |l| l.dv_population);
+    add(&mut cols, "dv_sd", |l| l.dv_sd);
     add_ci(&mut cols, "dvz", |l| l.dvz, |l| l.dvz_ci);
     add(&mut cols, "dvz_baseline", |l| l.dvz_baseline);
     cols
@@ -199,12 +210,15 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         rec.engine
     );
     let _ = writeln!(s, "## Goal error\n");
-    let _ = writeln!(s, "| level | noise | present/planned | ok | failed | mean goal error (m) | std goal error (m) | 95% CI | linear std (m) | linear/MC ratio | 95% CI | 2nd-order shift (m) | 2nd-order std (m) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| level | noise | present/planned | ok | failed | mean goal error (m) | std goal error (m) | 95% CI | linear std (m) | MC/linear | 95% CI | O(ε⁴) mean shift (m) | O(ε⁴) std (m) | MC/O(ε⁴) | 95% CI |");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for l in levels {
         let _ = writeln!(
             s,
-            "| {} | {:.3e} | {}/{} | {} | {} | {} | {} | {} | {:.4e} | {} | {} | {:.4e} | {:.4e} |",
+            "| {} | {:.3e} | {}/{} | {} | {} | {} | {} | {} | {:.4e} | {} | {} | {:.4e} | {} | {} | {} |",
             l.level,
             l.noise,
             l.present,
@@ -215,16 +229,23 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             opt(l.std_goal_error),
             ci(l.std_goal_error_ci),
             l.linear_std,
-            fixed(l.linear_ratio),
-            fixed_ci(l.linear_ratio_ci),
-            l.second_order_mean_shift,
-            l.second_order_std,
+            fixed(l.mc_over_linear),
+            fixed_ci(l.mc_over_linear_ci),
+            l.complete_mean_shift,
+            opt(l.complete_std),
+            fixed(l.mc_over_complete),
+            fixed_ci(l.mc_over_complete_ci),
         );
     }
     let _ = writeln!(s, "\n## GEM split and UCM (scaled coordinates)\n");
-    let _ = writeln!(s, "| level | std normal | 95% CI | V_UCM | 95% CI | V_ORT | 95% CI | dV | 95% CI | dV population | dVz | 95% CI | dVz at dV = 0 |");
+    let _ = writeln!(s, "| level | std normal | 95% CI | V_UCM | 95% CI | V_ORT | 95% CI | dV | 95% CI | dV population (± sampling sd) | dVz | 95% CI | dVz at dV = 0 |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for l in levels {
+        let pop = match (l.dv_population, l.dv_sd) {
+            (Some(p), Some(sd)) => format!("{p:.4} ± {sd:.4}"),
+            (Some(p), None) => format!("{p:.4}"),
+            _ => "—".into(),
+        };
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -237,7 +258,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             ci(l.v_ort_ci),
             fixed(l.dv),
             fixed_ci(l.dv_ci),
-            fixed(l.dv_population),
+            pop,
             fixed(l.dvz),
             fixed_ci(l.dvz_ci),
             fixed(l.dvz_baseline),
@@ -276,6 +297,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the GEM normal n is the scaled gradient's direction at q* (the linearisation point is q*, not the sample mean).", rec.derived.scaling);
     let _ = writeln!(s, "* dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV; at dV = 0 it equals ½ ln(k − 1) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
     let _ = writeln!(s, "* dV population is dV of the injected noise itself, exact from its covariance and n: the estimate differs from it by sampling error only, since dV does not depend on the simulated outcomes.");
+    let _ = writeln!(s, "* Predictions: linear std = √(gᵀΣg); the O(ε⁴) mean shift and std complete the delta method to fourth order in the noise (third and fourth derivatives, the noise mean, skewness and kurtosis); `summary.parquet` also has the quadratic model's moments (`quadratic_mean_shift`, `quadratic_std`). MC/linear and MC/O(ε⁴) are the Monte-Carlo std over the prediction.");
     let _ = writeln!(s, "* 95% intervals: for the standard deviations, the tangent variances and the linear/MC ratio, the large-sample interval of a sample variance from the fourth moment; for V_UCM, V_ORT, dV and dVz, a deterministic block bootstrap ({REPLICATES} replicates of up to 1000 blocks of consecutive shots, seeded by the manifest seed and the level).");
     s
 }

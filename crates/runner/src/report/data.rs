@@ -6,14 +6,10 @@
 
 use super::error::ReportError;
 use super::util::Density;
-use crate::dataset::level::LevelSummary;
 use crate::dataset::stats::Moments;
 use crate::dataset::Dataset;
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
-
-/// A 7 x 7 matrix over the task vector, indexed by [`Component::index`].
-pub(crate) type Mat7 = [[f64; N_TASK]; N_TASK];
 
 /// What the report needs from `manifest.json`.
 #[derive(Clone, Debug)]
@@ -33,7 +29,6 @@ pub(crate) struct RunInfo {
     /// Integrator tolerances of the run (`manifest.rtol`, `manifest.atol`).
     pub tolerances: (Option<f64>, Option<f64>),
     pub gradient: [f64; N_TASK],
-    pub hessian: Option<Mat7>,
     pub scales: Option<[f64; N_TASK]>,
     pub scaling: Option<String>,
     pub subset: Vec<Component>,
@@ -42,8 +37,6 @@ pub(crate) struct RunInfo {
     pub sensitivity: Option<f64>,
     pub levels: Vec<f64>,
     pub sigma: [f64; N_TASK],
-    pub covariance: Option<Mat7>,
-    pub mean_offset: Option<[f64; N_TASK]>,
 }
 
 /// One row of a shot file.
@@ -64,34 +57,6 @@ impl ShotRow {
             None
         }
     }
-}
-
-/// One row of `summary.parquet`.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub(crate) struct SummaryRow {
-    pub level: u64,
-    pub noise: Option<f64>,
-    pub shots: Option<u64>,
-    pub present: Option<u64>,
-    pub ok: Option<u64>,
-    pub invalid_input: Option<u64>,
-    pub no_strike: Option<u64>,
-    pub diverged: Option<u64>,
-    pub solver_failure: Option<u64>,
-    pub mean_goal_error: Option<f64>,
-    pub std_goal_error: Option<f64>,
-    pub mean_y_final: Option<f64>,
-    pub std_normal: Option<f64>,
-    /// `tangent_var_<component>` columns, in file order: (component name, value).
-    pub tangent_var: Vec<(String, Option<f64>)>,
-    pub linear_std: Option<f64>,
-    pub linear_ratio: Option<f64>,
-    pub second_order_mean_shift: Option<f64>,
-    pub second_order_std: Option<f64>,
-    pub v_ucm: Option<f64>,
-    pub v_ort: Option<f64>,
-    pub dv: Option<f64>,
-    pub dvz: Option<f64>,
 }
 
 /// Most shots drawn as points (Figure 5): the first ones by shot index.
@@ -116,7 +81,6 @@ impl RunInfo {
             target: Some(m.target),
             tolerances: (Some(m.rtol), Some(m.atol)),
             gradient: d.gradient.into(),
-            hessian: Some(d.hessian.into()),
             scales: Some(d.scales.into()),
             scaling: Some(d.scaling.clone()),
             subset: r.geometry.subset.clone(),
@@ -130,42 +94,6 @@ impl RunInfo {
             sensitivity: Some(d.sensitivity),
             levels: d.levels.clone(),
             sigma: d.sigma.into(),
-            covariance: Some(d.covariance.into()),
-            mean_offset: Some(d.mean_offset.into()),
-        }
-    }
-}
-
-impl SummaryRow {
-    /// The report's view of one level's summary.
-    pub fn of(l: &LevelSummary, subset: &[Component]) -> SummaryRow {
-        SummaryRow {
-            level: u64::from(l.level),
-            noise: Some(l.noise),
-            shots: Some(l.shots),
-            present: Some(l.present),
-            ok: Some(l.ok),
-            invalid_input: Some(l.failures[0]),
-            no_strike: Some(l.failures[1]),
-            diverged: Some(l.failures[2]),
-            solver_failure: Some(l.failures[3]),
-            mean_goal_error: l.mean_goal_error,
-            std_goal_error: l.std_goal_error,
-            mean_y_final: l.mean_y_final,
-            std_normal: l.std_normal,
-            tangent_var: subset
-                .iter()
-                .zip(&l.tangent_var)
-                .map(|(c, v)| (c.name().to_string(), *v))
-                .collect(),
-            linear_std: Some(l.linear_std),
-            linear_ratio: l.linear_ratio,
-            second_order_mean_shift: Some(l.second_order_mean_shift),
-            second_order_std: Some(l.second_order_std),
-            v_ucm: l.v_ucm,
-            v_ort: l.v_ort,
-            dv: l.dv,
-            dvz: l.dvz,
         }
     }
 }

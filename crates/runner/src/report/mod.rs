@@ -17,6 +17,7 @@
 //! PNG text uses DejaVu Sans, bundled from `assets/fonts/` (license in
 //! `assets/fonts/LICENSE-DejaVu.txt`), so no system font library is needed.
 
+mod contents;
 mod data;
 mod document;
 mod error;
@@ -24,17 +25,18 @@ mod fig_arm;
 mod fig_gem;
 mod fig_sweep;
 mod plot;
+mod sweep;
 mod util;
 
 pub use error::ReportError;
 
+use crate::dataset::level::LevelSummary;
 use crate::dataset::summary::summarize;
 use crate::dataset::Dataset;
-use airgem_core::task::{Component, N_TASK};
-use data::{RunInfo, ShotRow, SummaryRow, SCATTER_MAX};
-use document::{Block, DocFigure};
+use airgem_core::task::Component;
+use data::{RunInfo, ShotRow, SCATTER_MAX};
+use document::DocFigure;
 use fig_gem::{dev, symbol, DensityPanel, GemView};
-use fig_sweep::{Look, SweepFigure, SweepSeries};
 use plot::{render, Figure};
 use std::path::{Path, PathBuf};
 use util::{fmt_g, fmt_opt};
@@ -151,45 +153,18 @@ struct LevelPrediction {
     mean_shift: Option<f64>,
 }
 
-fn predict(run: &RunInfo, row: Option<&SummaryRow>, noise: f64) -> LevelPrediction {
-    let mut p = LevelPrediction {
-        linear_std: row.and_then(|r| r.linear_std),
-        mean_shift: row.and_then(|r| r.second_order_mean_shift),
-    };
-    // Without summary.parquet, recompute the delta-method moments from the
-    // manifest: Sigma = m^2 C, mu = m offset.
-    if let (None, Some(cov)) = (p.linear_std, &run.covariance) {
-        let g = &run.gradient;
-        let mut v = 0.0;
-        for i in 0..N_TASK {
-            for j in 0..N_TASK {
-                v += g[i] * cov[i][j] * g[j];
-            }
-        }
-        p.linear_std = Some(noise.abs() * v.max(0.0).sqrt());
-    }
-    if p.mean_shift.is_none() {
-        let mu: [f64; N_TASK] = run
-            .mean_offset
-            .map_or([0.0; N_TASK], |o| o.map(|x| noise * x));
-        let mut shift: f64 = (0..N_TASK).map(|i| run.gradient[i] * mu[i]).sum();
-        if let (Some(h), Some(cov)) = (&run.hessian, &run.covariance) {
-            for i in 0..N_TASK {
-                for j in 0..N_TASK {
-                    shift += 0.5 * h[i][j] * (noise * noise * cov[j][i] + mu[i] * mu[j]);
-                }
-            }
-            p.mean_shift = Some(shift);
-        } else if run.hessian.is_none() && run.mean_offset.is_some() {
-            p.mean_shift = Some(shift);
+impl LevelPrediction {
+    fn of(l: &LevelSummary) -> LevelPrediction {
+        LevelPrediction {
+            linear_std: Some(l.linear_std),
+            mean_shift: Some(l.complete_mean_shift),
         }
     }
-    p
 }
 
-struct Built {
+pub(crate) struct Built {
     file: FigureFile,
-    doc: DocFigure,
+    pub(crate) doc: DocFigure,
 }
 
 fn build<F: Figure>(
@@ -231,12 +206,7 @@ fn build<F: Figure>(
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
     let run = RunInfo::of(&ds);
-    let summary: Option<Vec<SummaryRow>> = Some(
-        summarize(&ds)?
-            .iter()
-            .map(|l| SummaryRow::of(l, &run.subset))
-            .collect(),
-    );
+    let summary = summarize(&ds)?;
     plot::ensure_font()?;
     let n_levels = run.levels.len();
     let level = opts.level.unwrap_or_else(|| default_level(n_levels));
@@ -252,10 +222,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
         .filter(|c| run.sigma[c.index()] != 0.0 && run.sigma[c.index()].is_finite())
         .collect();
     let shots = data::level_shots(&ds, level, &perturbed, &run.q_star, run.y_star)?;
-    let row = summary
-        .as_ref()
-        .and_then(|s| s.iter().find(|r| r.level == level as u64));
-    let prediction = predict(&run, row, noise);
+    let prediction = LevelPrediction::of(&summary[level]);
 
     let fig_dir = out.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
@@ -589,42 +556,25 @@ Corresponds to thesis Figure 6.",
     )?);
 
     // Sweep plots.
-    match (&summary, n_levels) {
-        (_, n) if n < 2 => skipped.push(format!(
-            "sweep plots ({}) skipped: the run has only {n} level; they need at least 2",
+    if n_levels < 2 {
+        skipped.push(format!(
+            "sweep plots ({}) skipped: the run has only {n_levels} level; they need at least 2",
             SWEEP_FIGURES.join(", ")
-        )),
-        (None, _) => skipped.push(format!(
-            "sweep plots ({}) skipped: OUT/summary.parquet is missing",
-            SWEEP_FIGURES.join(", ")
-        )),
-        (Some(rows), _) if rows.len() < 2 => skipped.push(format!(
-            "sweep plots ({}) skipped: summary.parquet has {} row(s); they need at least 2",
-            SWEEP_FIGURES.join(", "),
-            rows.len()
-        )),
-        (Some(rows), _) => {
-            for (fig, title, paragraph) in sweep_figures(&run, rows) {
-                let mut notes = Vec::new();
-                let dropped = fig.dropped();
-                if dropped > 0 {
-                    notes.push(format!(
-                        "{dropped} value(s) that are not positive cannot be shown on the logarithmic axes"
-                    ));
-                }
-                built.push(build(&fig, &fig_dir, None, title, paragraph, notes)?);
+        ));
+    } else {
+        for (fig, title, paragraph) in sweep::figures(&run, &summary) {
+            let mut notes = Vec::new();
+            let dropped = fig.dropped();
+            if dropped > 0 {
+                notes.push(format!(
+                    "{dropped} value(s) that are not positive cannot be shown on the logarithmic axes"
+                ));
             }
+            built.push(build(&fig, &fig_dir, None, title, paragraph, notes)?);
         }
     }
 
-    let blocks = document_blocks(
-        &run,
-        summary.as_deref(),
-        level,
-        &level_label,
-        &built,
-        &skipped,
-    );
+    let blocks = contents::blocks(&run, &summary, level, &level_label, &built, &skipped);
     let title = format!(
         "airgem report: {}",
         run.name.as_deref().unwrap_or("unnamed run")
@@ -649,401 +599,4 @@ fn write(path: &Path, text: &str) -> Result<(), ReportError> {
         path: path.to_path_buf(),
         source,
     })
-}
-
-fn level_noise(run: &RunInfo, r: &SummaryRow) -> f64 {
-    r.noise
-        .or_else(|| run.levels.get(r.level as usize).copied())
-        .unwrap_or(f64::NAN)
-}
-
-fn sweep_figures(run: &RunInfo, rows: &[SummaryRow]) -> Vec<(SweepFigure, String, String)> {
-    let pts = |f: &dyn Fn(&SummaryRow) -> Option<f64>| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter_map(|r| f(r).map(|y| (level_noise(run, r), y)))
-            .collect()
-    };
-    let mut out = Vec::new();
-
-    let goal = SweepFigure {
-        name: "sweep_goal_std",
-        title: "Std of the goal error vs noise: Monte Carlo and predictions".to_string(),
-        y_desc: "std of goal error y_final − y_T [m]".to_string(),
-        log_y: true,
-        y_include: Vec::new(),
-        series: vec![
-            SweepSeries {
-                label: "Monte Carlo, std of goal_error (ok shots)".to_string(),
-                points: pts(&|r| r.std_goal_error),
-                color: plot::C_BLUE,
-                look: Look::Measured,
-            },
-            SweepSeries {
-                label: "linear prediction √(gᵀΣg) (linear_std)".to_string(),
-                points: pts(&|r| r.linear_std),
-                color: plot::C_RED,
-                look: Look::Line,
-            },
-            SweepSeries {
-                label: "second-order prediction (second_order_std)".to_string(),
-                points: pts(&|r| r.second_order_std),
-                color: plot::C_GREEN,
-                look: Look::Dashed,
-            },
-        ],
-    };
-    out.push((
-        goal,
-        "Goal-error spread against the noise level".to_string(),
-        "The standard deviation of the goal error over the ok shots of each level against the level's noise multiplier (log-log), with \
-the delta-method predictions from `summary.parquet`: the linear one √(gᵀΣg), a straight line of slope 1, and the second-order one that \
-adds the Hessian's contribution. Where the Monte-Carlo points leave the linear line, the goal function's curvature matters at that noise. \
-No thesis counterpart (the thesis ran one noise level)."
-            .to_string(),
-    ));
-
-    let mut series = vec![SweepSeries {
-        label: "normal: std of u·n (std_normal)".to_string(),
-        points: pts(&|r| r.std_normal),
-        color: plot::C_BLUE,
-        look: Look::Measured,
-    }];
-    let names: Vec<String> = rows
-        .first()
-        .map(|r| r.tangent_var.iter().map(|(n, _)| n.clone()).collect())
-        .unwrap_or_default();
-    for (k, name) in names.iter().enumerate() {
-        let label = match name.parse::<Component>() {
-            Ok(c) => format!("tangent, {} component: √tangent_var_{name}", symbol(c)),
-            Err(_) => format!("tangent: √tangent_var_{name}"),
-        };
-        series.push(SweepSeries {
-            label,
-            points: pts(&|r| {
-                r.tangent_var
-                    .iter()
-                    .find(|(n, _)| n == name)
-                    .and_then(|(_, v)| *v)
-                    .map(|v| v.max(0.0).sqrt())
-            }),
-            color: plot::PALETTE[(k + 1) % plot::PALETTE.len()],
-            look: Look::Measured,
-        });
-    }
-    out.push((
-        SweepFigure {
-            name: "sweep_normal_tangent",
-            title: "Normal and tangent spread in scaled coordinates vs noise".to_string(),
-            y_desc: "std in scaled coordinates u = (q − q*)/s [-]".to_string(),
-            log_y: true,
-            y_include: Vec::new(),
-            series,
-        },
-        "Normal and tangent variability against noise".to_string(),
-        format!(
-            "The spread of the shots' deviations in the scaled coordinates u = (q − q*)/s over the GEM subset ({}), split into the \
-component along the unit normal n (std of u·n, `std_normal`) and each component of the tangent part u − (u·n)n (√`tangent_var_<c>`), \
-against the noise multiplier (log-log). The normal part is what changes the goal; the tangent part is goal-equivalent to first order. \
-No thesis counterpart.",
-            run.subset
-                .iter()
-                .map(|c| symbol(*c))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
-
-    out.push((
-        SweepFigure {
-            name: "sweep_dv",
-            title: "Variance index dV vs noise".to_string(),
-            y_desc: "dV = (V_UCM − V_ORT) / V_TOT [-]".to_string(),
-            log_y: false,
-            y_include: vec![0.0],
-            series: vec![SweepSeries {
-                label: "dV from V_UCM and V_ORT (dv)".to_string(),
-                points: pts(&|r| r.dv),
-                color: plot::C_BLUE,
-                look: Look::Measured,
-            }],
-        },
-        "Variance index dV against the noise level".to_string(),
-        "The UCM index dV = (V_UCM − V_ORT)/V_TOT of `summary.parquet` against the noise multiplier (logarithmic x-axis), from the \
-per-dimension variances of the shots' deviations in scaled coordinates along the GEM's tangent space (V_UCM) and along its normal \
-(V_ORT), over every row of the level. Positive values mean more variance per dimension along the goal-equivalent directions than \
-across them. No thesis counterpart."
-            .to_string(),
-    ));
-
-    out.push((
-        SweepFigure {
-            name: "sweep_failures",
-            title: "Fraction of failed shots vs noise".to_string(),
-            y_desc: "failed fraction 1 − ok/present [-]".to_string(),
-            log_y: false,
-            y_include: vec![0.0],
-            series: vec![SweepSeries {
-                label: "failed shots / shots on disk".to_string(),
-                points: pts(&|r| match (r.ok, r.present) {
-                    (Some(ok), Some(p)) if p > 0 => Some(1.0 - ok as f64 / p as f64),
-                    _ => None,
-                }),
-                color: plot::C_RED,
-                look: Look::Measured,
-            }],
-        },
-        "Failed shots against the noise level".to_string(),
-        "The fraction of shots on disk whose status is not `ok` (invalid input, no strike, divergence or solver failure; see the \
-counts table) against the noise multiplier (logarithmic x-axis). Failed shots are left out of every goal statistic. No thesis counterpart."
-            .to_string(),
-    ));
-    out
-}
-
-fn document_blocks(
-    run: &RunInfo,
-    summary: Option<&[SummaryRow]>,
-    level: usize,
-    level_label: &str,
-    built: &[Built],
-    skipped: &[String],
-) -> Vec<Block> {
-    let mut b = Vec::new();
-    b.push(Block::Title(format!(
-        "airgem report: {}",
-        run.name.as_deref().unwrap_or("unnamed run")
-    )));
-    b.push(Block::Para(
-        "Generated from this results directory alone (`manifest.json`, `shots/`, `summary.parquet`); only the deterministic motion \
-of Figures 2-3 is re-simulated. Regenerating it from the same content gives the same files."
-            .to_string(),
-    ));
-
-    b.push(Block::Section("Run".to_string()));
-    let levels = run
-        .levels
-        .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut rows = vec![
-        vec![
-            "name".to_string(),
-            run.name.clone().unwrap_or_else(|| "—".to_string()),
-        ],
-        vec![
-            "engine".to_string(),
-            run.engine.clone().unwrap_or_else(|| "—".to_string()),
-        ],
-        vec![
-            "manifest hash".to_string(),
-            run.manifest_hash
-                .clone()
-                .map_or("—".to_string(), |h| format!("`{h}`")),
-        ],
-        vec!["model".to_string(), run.model.to_string()],
-        vec![
-            "shots per level".to_string(),
-            run.shots_per_level
-                .map_or("—".to_string(), |n| n.to_string()),
-        ],
-        vec![
-            "levels (noise multipliers)".to_string(),
-            format!("{}: {levels}", run.levels.len()),
-        ],
-        vec![
-            "seed".to_string(),
-            run.seed.clone().unwrap_or_else(|| "—".to_string()),
-        ],
-        vec![
-            "noise".to_string(),
-            run.noise
-                .clone()
-                .map_or("—".to_string(), |n| format!("`{n}`")),
-        ],
-    ];
-    if let Some(t) = run.target {
-        rows.push(vec!["target y_T".to_string(), format!("{} m", fmt_g(t, 7))]);
-    }
-    rows.push(vec![
-        "GEM scaling, subset".to_string(),
-        format!(
-            "{}; {}",
-            run.scaling.clone().unwrap_or_else(|| "—".to_string()),
-            if run.subset.is_empty() {
-                "—".to_string()
-            } else {
-                run.subset
-                    .iter()
-                    .map(|c| c.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        ),
-    ]);
-    rows.push(vec![
-        "level in Figures 4-6".to_string(),
-        level_label.to_string(),
-    ]);
-    b.push(Block::Table {
-        header: vec!["item".to_string(), "value".to_string()],
-        rows,
-    });
-
-    b.push(Block::Section("Operating point q*".to_string()));
-    b.push(Block::Para(format!(
-        "f(q*) = {} m; sensitivity |g| = {} m per unit of the scaled coordinates (`derived.sensitivity`).",
-        fmt_g(run.y_star, 9),
-        fmt_opt(run.sensitivity, 6)
-    )));
-    let normal_of = |c: Component| {
-        run.normal
-            .iter()
-            .find(|(x, _)| *x == c)
-            .map_or("—".to_string(), |(_, v)| fmt_g(*v, 6))
-    };
-    b.push(Block::Table {
-        header: [
-            "component",
-            "unit",
-            "q*",
-            "∂f/∂q_i [m/unit]",
-            "σ at ×1",
-            "scale s_i",
-            "normal n_i",
-        ]
-        .map(str::to_string)
-        .to_vec(),
-        rows: Component::ALL
-            .iter()
-            .map(|c| {
-                vec![
-                    format!("`{}` ({})", c.name(), symbol(*c)),
-                    c.unit().to_string(),
-                    fmt_g(run.q_star.get(*c), 8),
-                    fmt_g(run.gradient[c.index()], 6),
-                    fmt_g(run.sigma[c.index()], 4),
-                    run.scales
-                        .map_or("—".to_string(), |s| fmt_g(s[c.index()], 6)),
-                    normal_of(*c),
-                ]
-            })
-            .collect(),
-    });
-
-    b.push(Block::Section("Summary per level".to_string()));
-    match summary {
-        None => b.push(Block::Para(
-            "`summary.parquet` is missing: no per-level summary (the run may be unfinished)."
-                .to_string(),
-        )),
-        Some(rows) => {
-            let u = |x: Option<u64>| x.map_or("—".to_string(), |v| v.to_string());
-            b.push(Block::Table {
-                header: [
-                    "level",
-                    "noise",
-                    "shots",
-                    "present",
-                    "ok",
-                    "invalid_input",
-                    "no_strike",
-                    "diverged",
-                    "solver_failure",
-                ]
-                .map(str::to_string)
-                .to_vec(),
-                rows: rows
-                    .iter()
-                    .map(|r| {
-                        vec![
-                            r.level.to_string(),
-                            fmt_opt(r.noise, 4),
-                            u(r.shots),
-                            u(r.present),
-                            u(r.ok),
-                            u(r.invalid_input),
-                            u(r.no_strike),
-                            u(r.diverged),
-                            u(r.solver_failure),
-                        ]
-                    })
-                    .collect(),
-            });
-            let tnames: Vec<String> = rows
-                .first()
-                .map(|r| {
-                    r.tangent_var
-                        .iter()
-                        .map(|(n, _)| format!("tangent_var_{n}"))
-                        .collect()
-                })
-                .unwrap_or_default();
-            let mut header: Vec<String> = [
-                "level",
-                "mean_goal_error [m]",
-                "std_goal_error [m]",
-                "mean_y_final [m]",
-                "std_normal",
-            ]
-            .map(str::to_string)
-            .to_vec();
-            header.extend(tnames);
-            header.extend(
-                [
-                    "linear_std [m]",
-                    "linear_ratio",
-                    "second_order_mean_shift [m]",
-                    "second_order_std [m]",
-                    "v_ucm",
-                    "v_ort",
-                    "dv",
-                    "dvz",
-                ]
-                .map(str::to_string),
-            );
-            b.push(Block::Table {
-                header,
-                rows: rows
-                    .iter()
-                    .map(|r| {
-                        let mut v = vec![
-                            r.level.to_string(),
-                            fmt_opt(r.mean_goal_error, 5),
-                            fmt_opt(r.std_goal_error, 5),
-                            fmt_opt(r.mean_y_final, 8),
-                            fmt_opt(r.std_normal, 5),
-                        ];
-                        v.extend(r.tangent_var.iter().map(|(_, x)| fmt_opt(*x, 5)));
-                        v.extend([
-                            fmt_opt(r.linear_std, 5),
-                            fmt_opt(r.linear_ratio, 5),
-                            fmt_opt(r.second_order_mean_shift, 5),
-                            fmt_opt(r.second_order_std, 5),
-                            fmt_opt(r.v_ucm, 5),
-                            fmt_opt(r.v_ort, 5),
-                            fmt_opt(r.dv, 5),
-                            fmt_opt(r.dvz, 5),
-                        ]);
-                        v
-                    })
-                    .collect(),
-            });
-        }
-    }
-
-    b.push(Block::Section("Figures".to_string()));
-    b.push(Block::Para(format!(
-        "Each figure is in `figures/` as PNG and SVG with the same basename. Figures 4-6 show level {level}. The 3-D views use a fixed \
-camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
-        CAMERA.pitch, CAMERA.yaw, CAMERA.scale
-    )));
-    for f in built {
-        b.push(Block::Figure(f.doc.clone()));
-    }
-    if !skipped.is_empty() {
-        b.push(Block::Section("Not drawn".to_string()));
-        b.push(Block::List(skipped.to_vec()));
-    }
-    b
 }

@@ -97,8 +97,25 @@ pub(crate) const C_PURPLE: RGBColor = RGBColor(204, 121, 167);
 pub(crate) const C_SKY: RGBColor = RGBColor(86, 180, 233);
 pub(crate) const C_GREY: RGBColor = RGBColor(110, 110, 110);
 
-/// Cycle of series colours.
-pub(crate) const PALETTE: [RGBColor; 6] = [C_BLUE, C_RED, C_GREEN, C_ORANGE, C_PURPLE, C_SKY];
+/// Black, for the series that matters most.
+pub(crate) const BLACK_RGB: RGBColor = RGBColor(0, 0, 0);
+
+/// A series colour.
+pub(crate) type Rgb = RGBColor;
+
+/// Nine distinct colours for plots with many series (Paul Tol's "muted"
+/// scheme, colour-blind safe), used together with markers.
+pub(crate) const MANY: [RGBColor; 9] = [
+    RGBColor(204, 102, 119),
+    RGBColor(51, 34, 136),
+    RGBColor(221, 204, 119),
+    RGBColor(17, 119, 51),
+    RGBColor(136, 204, 238),
+    RGBColor(136, 34, 85),
+    RGBColor(68, 170, 153),
+    RGBColor(153, 153, 51),
+    RGBColor(170, 68, 153),
+];
 
 /// Caption font size, px.
 pub(crate) const CAPTION: u32 = 20;

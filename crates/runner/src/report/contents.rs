@@ -1,0 +1,289 @@
+//! The report's text: the run and operating-point tables, the per-level
+//! summary with its intervals and conventions, and the figure sections.
+
+use super::data::RunInfo;
+use super::document::Block;
+use super::fig_gem::symbol;
+use super::util::{fmt_g, fmt_opt};
+use super::{Built, CAMERA};
+use crate::dataset::level::LevelSummary;
+use airgem_core::task::Component;
+
+/// The report's blocks, in order.
+pub(crate) fn blocks(
+    run: &RunInfo,
+    summary: &[LevelSummary],
+    level: usize,
+    level_label: &str,
+    built: &[Built],
+    skipped: &[String],
+) -> Vec<Block> {
+    let mut b = Vec::new();
+    b.push(Block::Title(format!(
+        "airgem report: {}",
+        run.name.as_deref().unwrap_or("unnamed run")
+    )));
+    b.push(Block::Para(
+        "Generated from this results directory alone (`manifest.json`, `shots/`, `summary.parquet`); only the deterministic motion \
+of Figures 2-3 is re-simulated. Regenerating it from the same content gives the same files."
+            .to_string(),
+    ));
+
+    b.push(Block::Section("Run".to_string()));
+    let levels = run
+        .levels
+        .iter()
+        .map(|v| format!("×{}", fmt_g(*v, 4)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut rows = vec![
+        vec![
+            "name".to_string(),
+            run.name.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "engine".to_string(),
+            run.engine.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "manifest hash".to_string(),
+            run.manifest_hash
+                .clone()
+                .map_or("—".to_string(), |h| format!("`{h}`")),
+        ],
+        vec!["model".to_string(), run.model.to_string()],
+        vec![
+            "shots per level".to_string(),
+            run.shots_per_level
+                .map_or("—".to_string(), |n| n.to_string()),
+        ],
+        vec![
+            "levels (noise multipliers)".to_string(),
+            format!("{}: {levels}", run.levels.len()),
+        ],
+        vec![
+            "seed".to_string(),
+            run.seed.clone().unwrap_or_else(|| "—".to_string()),
+        ],
+        vec![
+            "noise".to_string(),
+            run.noise
+                .clone()
+                .map_or("—".to_string(), |n| format!("`{n}`")),
+        ],
+    ];
+    if let Some(t) = run.target {
+        rows.push(vec!["target y_T".to_string(), format!("{} m", fmt_g(t, 7))]);
+    }
+    rows.push(vec![
+        "GEM scaling, subset".to_string(),
+        format!(
+            "{}; {}",
+            run.scaling.clone().unwrap_or_else(|| "—".to_string()),
+            if run.subset.is_empty() {
+                "—".to_string()
+            } else {
+                run.subset
+                    .iter()
+                    .map(|c| c.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        ),
+    ]);
+    rows.push(vec![
+        "level in Figures 4-6".to_string(),
+        level_label.to_string(),
+    ]);
+    b.push(Block::Table {
+        header: vec!["item".to_string(), "value".to_string()],
+        rows,
+    });
+
+    b.push(Block::Section("Operating point q*".to_string()));
+    b.push(Block::Para(format!(
+        "f(q*) = {} m; sensitivity |g| = {} m per unit of the scaled coordinates (`derived.sensitivity`).",
+        fmt_g(run.y_star, 9),
+        fmt_opt(run.sensitivity, 6)
+    )));
+    let normal_of = |c: Component| {
+        run.normal
+            .iter()
+            .find(|(x, _)| *x == c)
+            .map_or("—".to_string(), |(_, v)| fmt_g(*v, 6))
+    };
+    b.push(Block::Table {
+        header: [
+            "component",
+            "unit",
+            "q*",
+            "∂f/∂q_i [m/unit]",
+            "σ at ×1",
+            "scale s_i",
+            "normal n_i",
+        ]
+        .map(str::to_string)
+        .to_vec(),
+        rows: Component::ALL
+            .iter()
+            .map(|c| {
+                vec![
+                    format!("`{}` ({})", c.name(), symbol(*c)),
+                    c.unit().to_string(),
+                    fmt_g(run.q_star.get(*c), 8),
+                    fmt_g(run.gradient[c.index()], 6),
+                    fmt_g(run.sigma[c.index()], 4),
+                    run.scales
+                        .map_or("—".to_string(), |s| fmt_g(s[c.index()], 6)),
+                    normal_of(*c),
+                ]
+            })
+            .collect(),
+    });
+
+    b.push(Block::Section("Summary per level".to_string()));
+    summary_blocks(run, summary, &mut b);
+
+    b.push(Block::Section("Figures".to_string()));
+    b.push(Block::Para(format!(
+        "Each figure is in `figures/` as PNG and SVG with the same basename. Figures 4-6 show level {level}. The 3-D views use a fixed \
+camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
+        CAMERA.pitch, CAMERA.yaw, CAMERA.scale
+    )));
+    for f in built {
+        b.push(Block::Figure(f.doc.clone()));
+    }
+    if !skipped.is_empty() {
+        b.push(Block::Section("Not drawn".to_string()));
+        b.push(Block::List(skipped.to_vec()));
+    }
+    b
+}
+
+fn ci(v: Option<(f64, f64)>, sig: usize) -> String {
+    v.map_or("—".to_string(), |(a, b)| {
+        format!("[{}, {}]", fmt_g(a, sig), fmt_g(b, sig))
+    })
+}
+
+fn summary_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
+    let header = |h: &[&str]| h.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    b.push(Block::Para(
+        "Computed from the verified part files when the report is drawn (the same code as `airgem summarize`). Goal-error statistics use the ok shots (a failed shot has no outcome); normal, tangent and UCM statistics use every row, since q is drawn before the shot is evaluated. Intervals are 95%: the fourth-moment interval of a sample variance for the standard deviations, the tangent variances and the ratios; a deterministic BCa block bootstrap (1000 replicates) for V_UCM, V_ORT, dV and dVz."
+            .to_string(),
+    ));
+    let mut head = vec!["level", "noise", "shots", "present", "ok"];
+    head.extend(airgem_core::error::ShotError::STATUSES);
+    b.push(Block::Table {
+        header: header(&head),
+        rows: rows
+            .iter()
+            .map(|r| {
+                let mut v = vec![
+                    r.level.to_string(),
+                    fmt_g(r.noise, 4),
+                    r.shots.to_string(),
+                    r.present.to_string(),
+                    r.ok.to_string(),
+                ];
+                v.extend(r.failures.iter().map(u64::to_string));
+                v
+            })
+            .collect(),
+    });
+    b.push(Block::Table {
+        header: header(&[
+            "level",
+            "mean goal error [m]",
+            "std goal error [m]",
+            "95% CI",
+            "linear std [m]",
+            "MC/linear",
+            "95% CI",
+            "O(ε⁴) mean shift [m]",
+            "O(ε⁴) std [m]",
+            "MC/O(ε⁴)",
+            "95% CI",
+        ]),
+        rows: rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.level.to_string(),
+                    fmt_opt(r.mean_goal_error, 5),
+                    fmt_opt(r.std_goal_error, 5),
+                    ci(r.std_goal_error_ci, 4),
+                    fmt_g(r.linear_std, 5),
+                    fmt_opt(r.mc_over_linear, 4),
+                    ci(r.mc_over_linear_ci, 4),
+                    fmt_g(r.complete_mean_shift, 5),
+                    fmt_opt(r.complete_std, 5),
+                    fmt_opt(r.mc_over_complete, 4),
+                    ci(r.mc_over_complete_ci, 4),
+                ]
+            })
+            .collect(),
+    });
+    let mut head: Vec<String> = header(&["level", "std normal", "95% CI"]);
+    for c in &run.subset {
+        head.push(format!("tangent var {}", symbol(*c)));
+        head.push("95% CI".to_string());
+    }
+    b.push(Block::Table {
+        header: head,
+        rows: rows
+            .iter()
+            .map(|r| {
+                let mut v = vec![
+                    r.level.to_string(),
+                    fmt_opt(r.std_normal, 5),
+                    ci(r.std_normal_ci, 4),
+                ];
+                for (x, c) in r.tangent_var.iter().zip(&r.tangent_var_ci) {
+                    v.push(fmt_opt(*x, 5));
+                    v.push(ci(*c, 4));
+                }
+                v
+            })
+            .collect(),
+    });
+    let baseline = rows.iter().find_map(|r| r.dvz_baseline);
+    b.push(Block::Table {
+        header: header(&[
+            "level",
+            "V_UCM",
+            "95% CI",
+            "V_ORT",
+            "95% CI",
+            "dV",
+            "95% CI",
+            "dV population ± sampling sd",
+            "dVz",
+            "95% CI",
+        ]),
+        rows: rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.level.to_string(),
+                    fmt_opt(r.v_ucm, 5),
+                    ci(r.v_ucm_ci, 4),
+                    fmt_opt(r.v_ort, 5),
+                    ci(r.v_ort_ci, 4),
+                    fmt_opt(r.dv, 4),
+                    ci(r.dv_ci, 4),
+                    match (r.dv_population, r.dv_sd) {
+                        (Some(p), Some(sd)) => format!("{} ± {}", fmt_g(p, 4), fmt_g(sd, 3)),
+                        _ => "—".to_string(),
+                    },
+                    fmt_opt(r.dvz, 4),
+                    ci(r.dvz_ci, 4),
+                ]
+            })
+            .collect(),
+    });
+    b.push(Block::Para(format!(
+        "dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV used in the UCM literature; at dV = 0 it is ½ ln(k − 1){}, so that value, not 0, means no synergy. dV population is dV of the injected noise, exact from its covariance and the normal n: dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only (± its expected spread over the level's shots). The GEM normal n is taken at q* (the linearisation point), not at the level's sample mean.",
+        baseline.map_or(String::new(), |v| format!(" = {} here (k = {})", fmt_g(v, 4), run.subset.len()))
+    )));
+}
