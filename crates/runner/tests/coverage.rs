@@ -6,7 +6,7 @@
 //! cover far less often.
 
 use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::level::{dvz, population_dv, LevelAccumulator, PartStats};
+use airgem_runner::dataset::level::{dvz, LevelAccumulator, PartStats};
 use airgem_runner::dataset::manifest::Manifest;
 use airgem_runner::dataset::record::Record;
 use airgem_runner::dataset::schema::Rows;
@@ -96,14 +96,17 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
                 .sum()
         })
         .collect();
-    let dv_pop = population_dv(&c, n).unwrap();
+    let dv_pop = rec.derived.predictions[0].dv_population.unwrap();
+    let kf = k as f64;
+    let dv_direct = ((tr - ort) / (kf - 1.0) - ort) / (tr / kf);
+    assert!((dv_pop - dv_direct).abs() < 1e-12, "{dv_pop} vs {dv_direct}");
     assert!(
         dv_pop.abs() > 0.1,
         "correlated noise gives a non-zero population dV ({dv_pop})"
     );
     let names = [
         "std_goal_error",
-        "linear_ratio",
+        "mc_over_linear",
         "std_normal",
         "v_ucm",
         "v_ort",
@@ -130,7 +133,7 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
         ];
         let cis = [
             s.std_goal_error_ci,
-            s.linear_ratio_ci,
+            s.mc_over_linear_ci,
             s.std_normal_ci,
             s.v_ucm_ci,
             s.v_ort_ci,
