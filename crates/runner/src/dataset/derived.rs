@@ -264,8 +264,11 @@ fn collect_numbers(path: &str, v: &serde_json::Value, out: &mut Vec<(String, f64
             .enumerate()
             .for_each(|(i, x)| collect_numbers(&format!("{path}[{i}]"), x, out)),
         Value::Number(n) => out.push((path.to_string(), n.as_f64().unwrap_or(f64::NAN))),
-        // serde_json writes non-finite floats as null.
-        Value::Null => out.push((path.to_string(), f64::NAN)),
+        // serde_json writes non-finite floats as null; the optional fields
+        // (`predictions[i].dv_population`, `.dv_sd`) are null when absent.
+        Value::Null if !(path.ends_with(".dv_population") || path.ends_with(".dv_sd")) => {
+            out.push((path.to_string(), f64::NAN))
+        }
         _ => {}
     }
 }

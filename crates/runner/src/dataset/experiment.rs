@@ -106,6 +106,7 @@ impl Experiment {
                 };
                 fail(path)(e.to_string())
             })?;
+        check_levels(&manifest, &sigma)?;
         let h = hessian(&q_star, &cfg).map_err(|e| {
             fail("q_star")(format!(
                 "the operating point cannot be evaluated: {e} ({})",
@@ -139,7 +140,6 @@ impl Experiment {
                 "{path} = {v} is not finite: the noise or operating point is out of range"
             )));
         }
-        check_levels(&manifest, &sigma)?;
         Ok(Experiment {
             manifest,
             hash,
@@ -174,9 +174,19 @@ fn blame(derived_path: &str) -> &'static str {
     }
 }
 
-/// Reject levels at which a perturbed component's noise scale or variance
-/// overflows, or underflows to zero or a subnormal number.
+/// Reject a perturbed component whose noise variance overflows at
+/// multiplier 1 (`noise.sigma`), or at a level, where it must also not
+/// underflow to zero or a subnormal number (`levels`).
 fn check_levels(m: &Manifest, sigma: &[f64; N_TASK]) -> Result<(), PrepareError> {
+    for c in Component::ALL {
+        let s = sigma[c.index()];
+        if s != 0.0 && !(s * s).is_finite() {
+            return Err(PrepareError {
+                path: "noise.sigma",
+                message: format!("{c} has a noise scale of {s:e} whose square overflows"),
+            });
+        }
+    }
     for (i, &level) in m.levels.iter().enumerate() {
         for c in Component::ALL {
             let s = sigma[c.index()];
@@ -249,8 +259,8 @@ fn predict(
                 quadratic_variance: quad.variance,
                 complete_mean_shift: complete.mean_shift,
                 complete_variance: complete.variance,
-                dv_population: pop.map(|p| p.dv),
-                dv_sd: pop.map(|p| p.dv_sd),
+                dv_population: pop.map(|p| p.dv).filter(|v| v.is_finite()),
+                dv_sd: pop.map(|p| p.dv_sd).filter(|v| v.is_finite()),
             })
         })
         .collect()
