@@ -476,3 +476,58 @@ fn edge_values_that_are_allowed() {
     assert_eq!(m.levels.len(), 11);
     assert_canonical_fixed_point(&m, "logspace");
 }
+
+/// Manifests at the edges of what is accepted are not only parsed but
+/// prepared and run: one perturbed component, a level of multiplier 0, one
+/// or two shots per level (nothing about an accepted manifest may fail
+/// later, and nothing that is valid may be refused while preparing it).
+#[test]
+fn edge_manifests_prepare_and_run() {
+    let three = |ptr: &str, v: Value| {
+        let mut m: Value = serde_json::from_str(&with(ptr, v)).unwrap();
+        m["noise"]["sigma"] = json!({"kO": 1e-3, "kA": 1e-3, "yP0": 1e-3});
+        m.to_string()
+    };
+    let cases = [
+        ("one perturbed component", base().to_string()),
+        (
+            "three components, a level of multiplier 0",
+            three("/levels", json!([1.0, 0.0])),
+        ),
+        ("three components, one shot", three("/shots", json!(1))),
+        ("three components, two shots", three("/shots", json!(2))),
+        ("three components, ten shots", three("/shots", json!(10))),
+    ];
+    let mut failed = Vec::new();
+    for (what, text) in &cases {
+        let m = Manifest::parse(text).unwrap_or_else(|e| panic!("{what}: {e}"));
+        if let Err(e) = Experiment::prepare(m) {
+            failed.push(format!("{what}: prepare: {e}"));
+            continue;
+        }
+        let tmp = TempDir::new().unwrap();
+        let p = tmp.path().join("m.json");
+        fs::write(&p, text).unwrap();
+        let out = tmp.path().join("out");
+        let o = Command::new(bin())
+            .arg("run")
+            .arg(&p)
+            .arg("--out")
+            .arg(&out)
+            .args(["--quiet", "--no-report"])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        if !o.status.success() {
+            failed.push(format!(
+                "{what}: airgem run: {}",
+                String::from_utf8_lossy(&o.stderr).trim()
+            ));
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "valid manifests refused:\n{}",
+        failed.join("\n")
+    );
+}

@@ -303,7 +303,7 @@ fn two_level_run_produces_every_figure() {
         "0.240039",
         "-1.7342",
         "5.51383",
-        "std_goal_error",
+        "std goal error [m]",
         "pitch = 0.35 rad, yaw = 0.6 rad, scale = 0.85",
     ] {
         assert!(md.contains(s), "report.md lacks {s:?}");
