@@ -58,10 +58,7 @@ impl Experiment {
     /// accepted manifest can fail once its output folder exists.
     pub fn prepare(manifest: Manifest) -> Result<Experiment, PrepareError> {
         let fail = |path: &'static str| move |e: String| PrepareError { path, message: e };
-        let mut cfg = ShotConfig::for_model(manifest.model);
-        cfg.target = manifest.target;
-        cfg.solver.rtol = manifest.rtol;
-        cfg.solver.atol = manifest.atol;
+        let cfg = manifest.shot_config();
         let mut q_star = manifest.q_star;
         if let Some(s) = manifest.solve {
             let solved = solve_for_target(

@@ -20,12 +20,14 @@
 //! deterministic block bootstrap of [`crate::dataset::bootstrap`].
 
 use crate::dataset::bootstrap::{intervals, Blocks};
+use crate::dataset::manifest::Linearization;
 use crate::dataset::record::Record;
 use crate::dataset::schema::Rows;
 use crate::dataset::stats::{CoMoments, Moments};
 use airgem_core::error::ShotError;
+use airgem_core::gem::gradient;
 use airgem_core::gem::Geometry;
-use airgem_core::task::TaskVector;
+use airgem_core::task::{TaskVector, N_TASK};
 
 /// z of a two-sided 95% normal interval.
 pub const Z95: f64 = 1.959963984540054;
@@ -104,11 +106,34 @@ pub struct LevelSummary {
     pub dvz_ci: Interval,
     /// ΔVz at ΔV = 0, ½ ln(k − 1): the value that means no synergy.
     pub dvz_baseline: Option<f64>,
+    /// With `"linearization": "sample_mean"`: the angle between the GEM
+    /// normals at q* and at the level's sample mean, degrees.
+    pub normal_tilt_deg: Option<f64>,
+}
+
+/// The unit GEM normal over the subset at the sample mean of q (scaled by
+/// the experiment's scales); `None` without rows or when the gradient there
+/// cannot be computed or vanishes.
+fn sample_mean_normal(rec: &Record, t: &LevelStats) -> Option<Vec<f64>> {
+    let mut q = [0.0; N_TASK];
+    for (qi, m) in q.iter_mut().zip(&t.q) {
+        *qi = m.mean()?;
+    }
+    let g = gradient(&TaskVector(q), &rec.manifest.shot_config()).ok()?;
+    let geo = &rec.geometry;
+    let gs: Vec<f64> = geo
+        .subset
+        .iter()
+        .map(|c| geo.scales[c.index()] * g.grad[c.index()])
+        .collect();
+    let norm = gs.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (norm > 0.0 && norm.is_finite()).then(|| gs.iter().map(|x| x / norm).collect())
 }
 
 /// The mergeable statistics of a set of rows of one level.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LevelStats {
+    q: [Moments; N_TASK],
     present: u64,
     ok: u64,
     failures: [u64; 4],
@@ -123,6 +148,7 @@ impl LevelStats {
     /// Empty statistics for a GEM subset of `k` components.
     pub fn new(k: usize) -> LevelStats {
         LevelStats {
+            q: [Moments::default(); N_TASK],
             present: 0,
             ok: 0,
             failures: [0; 4],
@@ -137,6 +163,9 @@ impl LevelStats {
     /// Add row `i` of `rows`.
     pub fn push(&mut self, geo: &Geometry, rows: &Rows, i: usize) {
         self.present += 1;
+        for (m, col) in self.q.iter_mut().zip(&rows.q) {
+            m.push(col[i]);
+        }
         if rows.is_ok(i) {
             self.ok += 1;
             if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
@@ -161,6 +190,9 @@ impl LevelStats {
 
     /// Merge the statistics of later rows into these.
     pub fn merge(&mut self, o: &LevelStats) {
+        for (a, b) in self.q.iter_mut().zip(&o.q) {
+            a.merge(b);
+        }
         self.present += o.present;
         self.ok += o.ok;
         for (a, b) in self.failures.iter_mut().zip(o.failures) {
@@ -273,13 +305,31 @@ impl LevelAccumulator {
         let geo = &rec.geometry;
         let k = geo.subset.len();
         let t = self.total();
-        let [v_ucm, v_ort, dv, dvz_hat] = t.ucm(&geo.normal);
+        let (normal, normal_tilt_deg) = match rec.manifest.linearization {
+            Linearization::QStar => (Some(geo.normal.clone()), None),
+            Linearization::SampleMean => match sample_mean_normal(rec, &t) {
+                Some(n) => {
+                    let cos: f64 = n.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
+                    (Some(n), Some(cos.clamp(-1.0, 1.0).acos().to_degrees()))
+                }
+                None => (None, None),
+            },
+        };
+        let n = normal.unwrap_or_default();
+        let ucm = |s: &LevelStats| {
+            if n.is_empty() {
+                [None; 4]
+            } else {
+                s.ucm(&n)
+            }
+        };
+        let [v_ucm, v_ort, dv, dvz_hat] = ucm(&t);
         let boot = intervals(
             &self.stats,
             LevelStats::is_empty,
             || LevelStats::new(k),
             LevelStats::merge,
-            |s| s.ucm(&geo.normal).to_vec(),
+            |s| ucm(s).to_vec(),
             (seed, level as u64),
             replicates,
         );
@@ -335,6 +385,7 @@ impl LevelAccumulator {
             dvz: dvz_hat,
             dvz_ci: boot[3],
             dvz_baseline: (k >= 2).then(|| 0.5 * ((k - 1) as f64).ln()),
+            normal_tilt_deg,
         }
     }
 }

@@ -116,6 +116,7 @@ struct RawManifest {
     seed: u64,
     scale: Option<RawScale>,
     subset: Option<Vec<String>>,
+    linearization: Option<String>,
     rtol: Option<f64>,
     atol: Option<f64>,
     chunk: Option<u64>,
@@ -128,6 +129,26 @@ pub struct SolveSpec {
     pub target: f64,
     /// The free component.
     pub vary: Component,
+}
+
+/// Where the GEM normal of the UCM split is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Linearization {
+    /// At the operating point q* (the default; the per-shot columns always use it).
+    QStar,
+    /// At each level's sample mean of q, as standard UCM does (one extra
+    /// exact gradient per level, in the summary).
+    SampleMean,
+}
+
+impl Linearization {
+    /// The manifest name: `q_star` or `sample_mean`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Linearization::QStar => "q_star",
+            Linearization::SampleMean => "sample_mean",
+        }
+    }
 }
 
 /// A validated manifest with every default filled in.
@@ -163,6 +184,8 @@ pub struct Manifest {
     pub scale: Scaling,
     /// Components of the GEM split (default: the perturbed ones).
     pub subset: Vec<Component>,
+    /// Where the UCM split's normal is taken.
+    pub linearization: Linearization,
     /// Integrator relative tolerance.
     pub rtol: f64,
     /// Integrator absolute tolerance.
@@ -444,6 +467,19 @@ impl Manifest {
                 out
             }
         };
+        let linearization = match raw.linearization.as_deref() {
+            None | Some("q_star") => Linearization::QStar,
+            Some("sample_mean") => Linearization::SampleMean,
+            Some(other) => {
+                return Err(err(
+                    "linearization",
+                    format!(
+                        "unknown value '{}' (expected \"q_star\" or \"sample_mean\")",
+                        other.escape_debug()
+                    ),
+                ))
+            }
+        };
         let rtol = finite("rtol", raw.rtol.unwrap_or(1e-10))?;
         if !(rtol > 0.0 && rtol < 1.0) {
             return Err(err("rtol", format!("{rtol} must be in (0, 1)")));
@@ -468,6 +504,7 @@ impl Manifest {
             seed: raw.seed,
             scale,
             subset,
+            linearization,
             rtol,
             atol,
             chunk,
@@ -508,6 +545,7 @@ impl Manifest {
             "seed": self.seed,
             "scale": scale,
             "subset": self.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "linearization": self.linearization.name(),
             "rtol": self.rtol,
             "atol": self.atol,
             "chunk": self.chunk,
@@ -530,14 +568,14 @@ impl Manifest {
     }
 
     /// The fields that determine the rows of every shot: the canonical form
-    /// without `name`, `description`, `levels` and `shots`. Two manifests
+    /// without `name`, `description`, `levels`, `shots` and `linearization`. Two manifests
     /// with the same identity produce the same rows for every (level
     /// multiplier, shot index) they share, so a dataset can grow by more
     /// shots per level or by levels appended to the list.
     pub fn identity(&self) -> Value {
         let mut v = self.canonical();
         if let Some(m) = v.as_object_mut() {
-            for k in ["name", "description", "levels", "shots"] {
+            for k in ["name", "description", "levels", "shots", "linearization"] {
                 m.remove(k);
             }
         }
@@ -580,6 +618,15 @@ impl Manifest {
         } else {
             Err(why)
         }
+    }
+
+    /// The shot configuration: model, target and integrator tolerances.
+    pub fn shot_config(&self) -> airgem_core::goal::ShotConfig {
+        let mut cfg = airgem_core::goal::ShotConfig::for_model(self.model);
+        cfg.target = self.target;
+        cfg.solver.rtol = self.rtol;
+        cfg.solver.atol = self.atol;
+        cfg
     }
 
     /// Number of output files per level.

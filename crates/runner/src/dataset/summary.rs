@@ -121,6 +121,7 @@ fn float_columns(rec: &Record) -> Vec<FloatColumn> {
     add(&mut cols, "dv_sd", |l| l.dv_sd);
     add_ci(&mut cols, "dvz", |l| l.dvz, |l| l.dvz_ci);
     add(&mut cols, "dvz_baseline", |l| l.dvz_baseline);
+    add(&mut cols, "normal_tilt_deg", |l| l.normal_tilt_deg);
     cols
 }
 
@@ -294,7 +295,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     let subset: Vec<&str> = rec.geometry.subset.iter().map(|c| c.name()).collect();
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
-    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the GEM normal n is the scaled gradient's direction at q* (the linearisation point is q*, not the sample mean).", rec.derived.scaling);
+    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::dataset::manifest::Linearization::QStar => "q* as well", crate::dataset::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });
     let _ = writeln!(s, "* dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV; at dV = 0 it equals ½ ln(k − 1) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
     let _ = writeln!(s, "* dV population is dV of the injected noise itself, exact from its covariance and n: the estimate differs from it by sampling error only, since dV does not depend on the simulated outcomes.");
     let _ = writeln!(s, "* Predictions: linear std = √(gᵀΣg); the O(ε⁴) mean shift and std complete the delta method to fourth order in the noise (third and fourth derivatives, the noise mean, skewness and kurtosis); `summary.parquet` also has the quadratic model's moments (`quadratic_mean_shift`, `quadratic_std`). MC/linear and MC/O(ε⁴) are the Monte-Carlo std over the prediction.");

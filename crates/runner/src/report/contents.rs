@@ -283,7 +283,12 @@ fn summary_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
             .collect(),
     });
     b.push(Block::Para(format!(
-        "dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV used in the UCM literature; at dV = 0 it is ½ ln(k − 1){}, so that value, not 0, means no synergy. dV population is dV of the injected noise, exact from its covariance and the normal n: dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only (± its expected spread over the level's shots). The GEM normal n is taken at q* (the linearisation point), not at the level's sample mean.",
-        baseline.map_or(String::new(), |v| format!(" = {} here (k = {})", fmt_g(v, 4), run.subset.len()))
+        "dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV used in the UCM literature; at dV = 0 it is ½ ln(k − 1){}, so that value, not 0, means no synergy. dV population is dV of the injected noise, exact from its covariance and the normal n: dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only (± its expected spread over the level's shots). The per-shot normal and tangent columns use the GEM normal at q*; the UCM split uses it {}.",
+        baseline.map_or(String::new(), |v| format!(" = {} here (k = {})", fmt_g(v, 4), run.subset.len())),
+        if run.sample_mean_normal {
+            "at each level's sample mean of q (`linearization: sample_mean`; the tilt from the q* normal is in `normal_tilt_deg`)"
+        } else {
+            "at q* too (`linearization: q_star`; standard UCM would take the level's sample mean, which at small noise agrees)"
+        }
     )));
 }

@@ -35,6 +35,8 @@ pub(crate) struct RunInfo {
     /// Unit normal over the subset, in subset order.
     pub normal: Vec<(Component, f64)>,
     pub sensitivity: Option<f64>,
+    /// Whether the UCM split's normal is taken at each level's sample mean.
+    pub sample_mean_normal: bool,
     pub levels: Vec<f64>,
     pub sigma: [f64; N_TASK],
 }
@@ -92,6 +94,8 @@ impl RunInfo {
                 .zip(r.geometry.normal.iter().copied())
                 .collect(),
             sensitivity: Some(d.sensitivity),
+            sample_mean_normal: m.linearization
+                == crate::dataset::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),
             sigma: d.sigma.into(),
         }
