@@ -303,6 +303,37 @@ def main(argv):
     checks.run("polars per-level ok count and std(goal_error) vs summary", polars_stats)
     checks.run("polars scan_parquet row count", polars_lazy)
 
+    # The README's one-liners, verbatim, with OUT replaced by this folder.
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    prefixes = ('pd.read_parquet("OUT/shots")', 'pl.scan_parquet("OUT/shots', 'duckdb.sql("SELECT level')
+    lines = [l.strip() for l in readme.splitlines() if l.strip().startswith(prefixes)]
+
+    def readme_lines():
+        if len(lines) != 3:
+            return False, f"found {len(lines)} one-liners in README.md, expected 3"
+        want = [summary[k][1] for k in sorted(summary)]
+        results = []
+        for line in lines:
+            code = line.replace("OUT/shots", str(shots).replace("\\", "/"))
+            value = eval(code, {"pd": pd, "pl": pl, "duckdb": duckdb})  # noqa: S307 - the README's own text
+            if line.startswith("pd."):
+                got = [float(v) for v in value.tolist()]
+                order = [int(x) for x in value.index.tolist()]
+            elif line.startswith("pl."):
+                got = [float(v) for v in value["goal_error"].to_list()]
+                order = [int(x) for x in value["level"].to_list()]
+            else:
+                got = [float(r[1]) for r in value]
+                order = [int(r[0]) for r in value]
+            if order != sorted(order) or order != list(range(n_levels)):
+                return False, f"{line[:20]}… gives levels in order {order}"
+            if not all(close(a, b) for a, b in zip(got, want)) or len(got) != len(want):
+                return False, f"{line[:20]}… gives {got}, summary {want}"
+            results.append(line[:14])
+        return True, f"{', '.join(results)}: levels in order, std(goal_error) equals summary.parquet"
+
+    checks.run("README one-liners (pandas, polars, DuckDB) verbatim", readme_lines)
+
     print(f"{checks.passed} passed, {checks.failed} failed")
     return 1 if checks.failed else 0
 

@@ -68,9 +68,51 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
     }
 }
 
-/// Entry point of the binary: parse, run, print, map errors to exit codes.
+impl Command {
+    /// Did the user ask for JSON output (`--json`, `--format json`)?
+    pub fn wants_json(&self) -> bool {
+        match self {
+            Command::Shot(a) => a.json,
+            Command::Gem(a) => a.json,
+            Command::Solve(a) => a.json,
+            Command::Trajectory(a) => a.format == commands::trajectory::Format::Json,
+            _ => false,
+        }
+    }
+}
+
+/// A command-line parse error as one line on stderr and exit code 2; help
+/// and version requests print as clap renders them and exit 0.
+fn parse_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        _ => {
+            let rendered = e.render().to_string();
+            let first = rendered
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid arguments");
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            eprintln!("error: {first} (see `airgem --help`)");
+            ExitCode::from(error::EXIT_INPUT)
+        }
+    }
+}
+
+/// Entry point of the binary: parse, run, print, map errors to exit codes
+/// (the table in the README: 0 success, 1 runtime failure, 2 bad input).
+/// With `--json` an error is a JSON object `{"error": .., "exit_code": ..}`
+/// on standard output.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => return parse_error(e),
+    };
+    let json = cli.command.wants_json();
     match run(cli) {
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();
@@ -85,6 +127,13 @@ pub fn main() -> ExitCode {
                     ExitCode::from(error::EXIT_RUNTIME)
                 }
             }
+        }
+        Err(e) if json => {
+            println!(
+                "{}",
+                serde_json::json!({"error": e.message, "exit_code": e.code})
+            );
+            ExitCode::from(e.code)
         }
         Err(e) => {
             print!("{}", e.stdout);

@@ -72,7 +72,14 @@ impl Progress {
                 every,
             } => {
                 let d = done.fetch_add(n, Ordering::Relaxed) + n;
-                if let Ok(mut l) = last.try_lock() {
+                // The last call always prints (it waits for the lock); the
+                // others skip a line rather than wait.
+                let guard = if d == *total {
+                    last.lock().ok()
+                } else {
+                    last.try_lock().ok()
+                };
+                if let Some(mut l) = guard {
                     if l.elapsed() >= *every || d == *total {
                         *l = Instant::now();
                         let secs = start.elapsed().as_secs_f64();

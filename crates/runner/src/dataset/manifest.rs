@@ -20,9 +20,23 @@ pub struct ManifestError {
 
 fn err(path: impl Into<String>, message: impl Into<String>) -> ManifestError {
     ManifestError {
-        path: path.into(),
-        message: message.into(),
+        path: one_line(&path.into()),
+        message: one_line(&message.into()),
     }
+}
+
+/// `s` with control characters (a newline inside a manifest string, say)
+/// escaped, so every error stays on one line.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Seven optional numbers keyed by component name (canonical or short).
@@ -298,6 +312,14 @@ impl Manifest {
             }
         }
         let target = finite("target", raw.target.unwrap_or(7.0))?;
+        if let (Some(t), Some(st)) = (raw.target, raw.solve.as_ref().and_then(|s| s.target)) {
+            if t != st {
+                return Err(err(
+                    "solve.target",
+                    format!("{st} differs from target {t}: q* is solved for the experiment's target, so give it once (as 'target')"),
+                ));
+            }
+        }
         let solve = match raw.solve {
             None => None,
             Some(s) => Some(SolveSpec {
@@ -360,6 +382,9 @@ impl Manifest {
                             format!("{x} is negative: a noise multiplier must be >= 0"),
                         ));
                     }
+                    if let Some(j) = v[..i].iter().position(|y| y == x) {
+                        return Err(err(path, format!("{x} repeats levels[{j}]")));
+                    }
                 }
                 v
             }
@@ -385,6 +410,12 @@ impl Manifest {
                         10f64.powf(e)
                     })
                     .collect();
+                if out.windows(2).any(|w| w[0] == w[1]) {
+                    return Err(err(
+                        "levels.logspace",
+                        "the exponents give repeated levels (from = to with more than one level?)",
+                    ));
+                }
                 if let Some(i) = out.iter().position(|x| !x.is_finite() || *x == 0.0) {
                     return Err(err(
                         "levels.logspace",
@@ -462,6 +493,16 @@ impl Manifest {
                 }
                 if out.is_empty() {
                     return Err(err("subset", "must name at least one component"));
+                }
+                if let Some((i, c)) = out
+                    .iter()
+                    .enumerate()
+                    .find(|(_, c)| sigma[c.index()].is_none())
+                {
+                    return Err(err(
+                        format!("subset[{i}]"),
+                        format!("{c} is not perturbed (it has no noise.sigma), so it has no spread to split"),
+                    ));
                 }
                 out.sort();
                 out

@@ -369,7 +369,7 @@ The shot at q* did not strike (see the note), so the −β rotation of thesis Fi
     };
     let p4 = format!(
         "The tangent plane of the goal-equivalent manifold at q* in the 3-D task space (κ_O, κ_A, y_P0), the other four components \
-held at q*: {plane_text}. This is the thesis's eq (29) with its missing minus sign restored (seed notes §3), so the plane is tilted the \
+held at q*: {plane_text}. This is the thesis's eq (29) with its missing minus sign restored (README, \"Errata\"), so the plane is tilted the \
 opposite way to the thesis's Figure 4. Axes are deviations from q* (κ_O* = {k0}, κ_A* = {k1} N m/rad, y_P0* = {y0} m; q* is the red \
 dot at the origin), in SI units with the power of ten shown in each axis label; the mesh spans ±3σ of {level_label} in κ_O and κ_A (±{z} \
 where σ is zero). Every point of the plane gives f(q) = f(q*) to first order. Fixed camera: {camera_text}. Corresponds to thesis Figure 4.",

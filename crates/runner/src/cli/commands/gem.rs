@@ -11,6 +11,7 @@ use std::fmt::Write;
 
 /// `airgem gem` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct GemArgs {
     /// Model, task vector (q*), target, tolerances.
     #[command(flatten)]

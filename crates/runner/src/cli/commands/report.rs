@@ -1,15 +1,18 @@
 //! `airgem report OUT`: figures and the one-page report from a results folder.
 
 use crate::cli::error::CliError;
-use crate::report::{report_with, ReportOptions};
+use crate::report::{report_with, ReportError, ReportOptions};
 use std::fmt::Write;
 use std::path::Path;
 
 /// Write `OUT/figures/*`, `OUT/report.md` and `OUT/report.html`; returns a
 /// listing of what was written.
 pub fn write(out: &Path, level: Option<usize>) -> Result<String, CliError> {
-    let r = report_with(out, &ReportOptions { level })
-        .map_err(|e| CliError::runtime(format!("report: {e}")))?;
+    let r = report_with(out, &ReportOptions { level }).map_err(|e| match e {
+        ReportError::Dataset(d) => CliError::from(d),
+        ReportError::NoSuchLevel { .. } => CliError::input(format!("report: {e}")),
+        other => CliError::runtime(format!("report: {other}")),
+    })?;
     let mut s = String::new();
     for f in &r.figures {
         let thesis = f.thesis.as_deref().unwrap_or("sweep plot");

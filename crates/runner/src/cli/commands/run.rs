@@ -9,6 +9,9 @@ use clap::Args;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// Most worker threads per core that `--threads` accepts.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
 /// The embedded default experiment (`experiments/sweep.json`).
 pub const DEFAULT_MANIFEST: &str = include_str!("../../../../../experiments/sweep.json");
 
@@ -68,6 +71,13 @@ pub fn load_manifest(path: Option<&Path>) -> Result<Manifest, CliError> {
 pub fn run(a: &RunArgs) -> Result<String, CliError> {
     if a.threads == Some(0) {
         return Err(CliError::input("--threads must be >= 1"));
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(t) = a.threads.filter(|t| *t > MAX_THREADS_PER_CORE * cores) {
+        return Err(CliError::input(format!(
+            "--threads {t} is more than {MAX_THREADS_PER_CORE} per core ({cores} cores here): give at most {}",
+            MAX_THREADS_PER_CORE * cores
+        )));
     }
     let manifest = load_manifest(a.manifest.as_deref())?;
     let where_ = a

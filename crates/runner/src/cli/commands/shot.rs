@@ -9,6 +9,7 @@ use serde_json::json;
 
 /// `airgem shot` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct ShotArgs {
     /// Model, task vector, target, tolerances.
     #[command(flatten)]

@@ -10,6 +10,7 @@ use serde_json::json;
 
 /// `airgem solve` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct SolveArgs {
     /// Model, starting task vector, target, tolerances.
     #[command(flatten)]

@@ -8,7 +8,7 @@ use serde_json::json;
 use std::fmt::Write;
 
 /// Output format of the trajectory.
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Format {
     /// Comma-separated values with a header line.
     Csv,
@@ -18,6 +18,7 @@ pub enum Format {
 
 /// `airgem trajectory` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct TrajectoryArgs {
     /// Model, task vector, target, tolerances.
     #[command(flatten)]
