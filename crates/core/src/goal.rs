@@ -7,7 +7,7 @@ use crate::model::{Dynamics, Lagrange, ModelKind, ThesisLiteral};
 use crate::ode::{solve, Dop853, NoEvent, SolveError, Stats, Termination};
 use crate::puck::Puck;
 use crate::scalar::Scalar;
-use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeRule};
+use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeGap, StrikeRule};
 use crate::task::{TaskVector, N_TASK};
 use crate::torque::Impedance;
 
@@ -231,18 +231,15 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
 }
 
 /// Evaluate the goal function f(q) in plain floating point.
+///
+/// The lagrange model with the exact strike runs the batched integrator of
+/// [`crate::batch`] on one lane, so [`crate::batch::shoot_batch`] gives the
+/// same bits; other configurations run [`shoot_generic`].
 pub fn shoot(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
-    let s = shoot_generic::<f64>(&q.0, cfg)?;
-    Ok(Shot {
-        y_final: s.y_final,
-        goal_error: s.y_final - cfg.target,
-        strike_time: s.strike_time,
-        beta: s.beta,
-        v_mallet: s.v_mallet,
-        puck_speed: s.puck_speed,
-        rhs_evals: s.stats.rhs_evals,
-        steps: s.stats.accepted,
-    })
+    if crate::batch::batched(cfg) {
+        return crate::batch::shoot_one(q, cfg);
+    }
+    Ok(shoot_generic::<f64>(&q.0, cfg)?.shot(cfg.target))
 }
 
 /// Evaluate the goal function in any scalar type (`Dual` for derivatives).
@@ -256,7 +253,7 @@ pub fn shoot_generic<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<Sho
 }
 
 /// The impedance law of a task vector.
-pub fn impedance<S: Scalar>(q: &[S; N_TASK]) -> Impedance<S> {
+pub fn impedance<S: Copy>(q: &[S; N_TASK]) -> Impedance<S> {
     Impedance {
         kappa_o: q[0],
         c_o: q[1],
@@ -265,6 +262,21 @@ pub fn impedance<S: Scalar>(q: &[S; N_TASK]) -> Impedance<S> {
         theta_o0: q[4],
         theta_a0: q[5],
     }
+}
+
+/// |g'| below this fraction of 2 L^2 (|w1| + |w2|) counts as a tangential
+/// strike in the derivative correction (dimensionless).
+const TANGENT_TOL: f64 = 1e-10;
+
+/// The gap of th1 - th2 in which the shot starts (see [`StrikeGap`]).
+pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotError> {
+    StrikeGap::new(cfg.arm.length, r_p, cfg.initial[0] - cfg.initial[2]).ok_or(
+        ShotError::InvalidInput {
+            field: "y_p0",
+            value: r_p,
+            reason: "the mallet starts at or beyond r_P: no outward crossing",
+        },
+    )
 }
 
 fn solver_error(e: SolveError) -> ShotError {
@@ -294,9 +306,11 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let (t_strike, state, stats) = match cfg.strike_rule() {
         StrikeRule::Exact => {
             let two_l2 = 2.0 * arm.length * arm.length;
+            let gap = strike_gap(cfg, r_p)?;
             let event = StrikeEvent {
                 two_l2,
                 r_p2: r_p * r_p,
+                gap,
             };
             let mut guard = Guard {
                 max_cos: (cfg.initial[0] - cfg.initial[2]).cos(),
@@ -318,6 +332,15 @@ fn shoot_with<S: Scalar, M: Dynamics>(
                             let (s, c) = (y[0] - y[2]).sin_cos();
                             let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
                             let g_dot = -(s * (y[1] - y[3])) * two_l2;
+                            // A tangential strike (g' ~ 0): t has no
+                            // derivative; never divide by ~0.
+                            let rate = two_l2 * (y[1].re().abs() + y[3].re().abs());
+                            let gd = g_dot.re();
+                            if !gd.is_finite() || gd.abs() <= TANGENT_TOL * rate {
+                                return Err(ShotError::Solver(SolveError::TangentialEvent {
+                                    t: hit.t,
+                                }));
+                            }
                             t -= g / g_dot;
                         }
                         (t, d.eval_frac((t - d.t0) / d.h))
@@ -353,6 +376,18 @@ fn shoot_with<S: Scalar, M: Dynamics>(
         }
     };
 
+    Ok(impact(cfg, y_p0, t_strike, state, stats))
+}
+
+/// The impact and the slide after a strike at `t_strike` (s) in `state`.
+pub(crate) fn impact<S: Scalar>(
+    cfg: &ShotConfig,
+    y_p0: S,
+    t_strike: S,
+    state: State<S>,
+    stats: Stats,
+) -> ShotOf<S> {
+    let arm = cfg.arm;
     // beta: the strike point's angle clockwise from +y; rotate by -beta.
     let [x_b, y_b] = arm.mallet_position(&state);
     let beta = x_b.atan2(y_b);
@@ -360,7 +395,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let v = arm.mallet_velocity(&rotated);
     let v0 = cfg.puck.launch_speed(v[1]);
     let y_final = cfg.puck.final_position(y_p0, v0);
-    Ok(ShotOf {
+    ShotOf {
         y_final,
         strike_time: t_strike,
         beta,
@@ -368,5 +403,21 @@ fn shoot_with<S: Scalar, M: Dynamics>(
         puck_speed: v0,
         state,
         stats,
-    })
+    }
+}
+
+impl ShotOf<f64> {
+    /// The plain record of this shot for target y_T (m).
+    pub(crate) fn shot(&self, target: f64) -> Shot {
+        Shot {
+            y_final: self.y_final,
+            goal_error: self.y_final - target,
+            strike_time: self.strike_time,
+            beta: self.beta,
+            v_mallet: self.v_mallet,
+            puck_speed: self.puck_speed,
+            rhs_evals: self.stats.rhs_evals,
+            steps: self.stats.accepted,
+        }
+    }
 }

@@ -9,14 +9,17 @@
 #![warn(missing_docs)]
 
 pub mod arm;
+pub mod batch;
 pub mod dual;
 pub mod error;
 pub mod gem;
 pub mod goal;
+pub mod lanes;
 pub mod model;
 pub mod ode;
 pub mod puck;
 pub mod scalar;
+pub mod sincos;
 pub mod strike;
 pub mod task;
 pub mod torque;

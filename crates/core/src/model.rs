@@ -6,7 +6,7 @@
 //!   printed (seed-notes §2), kept to reproduce its published numbers.
 
 use crate::arm::{Arm, State};
-use crate::scalar::Scalar;
+use crate::lanes::Real;
 use crate::torque::TorqueLaw;
 use std::fmt;
 use std::str::FromStr;
@@ -54,17 +54,11 @@ impl FromStr for ModelKind {
 /// Angular accelerations (th1'', th2'') from the joint moments.
 pub trait Dynamics: Copy {
     /// (th1'', th2''), rad/s^2, given the state and (M_O, M_A) in N m.
-    fn accel<S: Scalar>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S);
+    fn accel<S: Real>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S);
 
     /// The full right-hand side y' = (w1, th1'', w2, th2'').
     #[inline(always)]
-    fn rhs<S: Scalar, T: TorqueLaw<S>>(
-        &self,
-        arm: &Arm,
-        law: &T,
-        t: f64,
-        y: &State<S>,
-    ) -> State<S> {
+    fn rhs<S: Real, T: TorqueLaw<S>>(&self, arm: &Arm, law: &T, t: f64, y: &State<S>) -> State<S> {
         let (mo, ma) = law.moments(t, y);
         let (a1, a2) = self.accel(arm, y, mo, ma);
         [y[1], a1, y[3], a2]
@@ -79,16 +73,17 @@ pub struct Lagrange;
 
 impl Dynamics for Lagrange {
     #[inline(always)]
-    fn accel<S: Scalar>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S) {
+    fn accel<S: Real>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S) {
         let ml2 = arm.mass * arm.length * arm.length;
         let (s, c) = (y[0] - y[2]).sin_cos();
         // Right-hand sides Q - C, and the mass matrix divided by m L^2.
         let r1 = ma - mo - s * y[3] * y[3] * (0.5 * ml2);
         let r2 = -ma + s * y[1] * y[1] * (0.5 * ml2);
         let m12 = c * 0.5;
-        let det = (-(m12 * m12) + 4.0 / 9.0) * ml2;
-        let a1 = (r1 * (1.0 / 3.0) - m12 * r2) / det;
-        let a2 = (r2 * (4.0 / 3.0) - m12 * r1) / det;
+        // One division: 1 / det, det = (4/9 - m12^2) m L^2 >= 7/36 m L^2.
+        let inv_det = S::from_f64(1.0) / ((-(m12 * m12) + 4.0 / 9.0) * ml2);
+        let a1 = (r1 * (1.0 / 3.0) - m12 * r2) * inv_det;
+        let a2 = (r2 * (4.0 / 3.0) - m12 * r1) * inv_det;
         (a1, a2)
     }
 }
@@ -101,7 +96,7 @@ pub struct ThesisLiteral;
 
 impl Dynamics for ThesisLiteral {
     #[inline(always)]
-    fn accel<S: Scalar>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S) {
+    fn accel<S: Real>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S) {
         let (l2, m) = (arm.length * arm.length, arm.mass);
         let d = y[0] - y[2];
         let (s, c) = d.sin_cos();

@@ -6,6 +6,9 @@
 //! the real part [`Scalar::re`], so a dual solve takes exactly the step
 //! sequence of the plain solve and its derivative parts are the derivatives of
 //! that discrete solution.
+//!
+//! `f64`'s sine and cosine are [`crate::sincos::sin_cos`] (IEEE operations
+//! only, the same bits on every machine), not the platform library's.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -68,15 +71,15 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        f64::sin(self)
+        crate::sincos::sin_cos(self).0
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        f64::cos(self)
+        crate::sincos::sin_cos(self).1
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        crate::sincos::sin_cos(self)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

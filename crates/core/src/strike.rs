@@ -3,7 +3,8 @@
 //! thesis model, at the nearest sample of the thesis's output grid.
 
 use crate::arm::{Arm, State};
-use crate::ode::{Direction, Event, Flow, Observer, StepView};
+use crate::ode::event::brent;
+use crate::ode::{DenseStep, Direction, Event, Flow, Observer, StepView};
 use crate::scalar::Scalar;
 
 /// How the strike instant is chosen.
@@ -16,20 +17,203 @@ pub enum StrikeRule {
     GridNearest,
 }
 
-/// |r_B|^2 - r_P^2 = 2 L^2 (1 + cos(th1 - th2)) - r_P^2, rising.
+/// |r_B|^2 - r_P^2 = 2 L^2 (1 + cos(th1 - th2)) - r_P^2, rising, located
+/// exactly on every step (see [`StrikeGap`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct StrikeEvent {
     pub two_l2: f64,
     pub r_p2: f64,
+    /// The gap of d = th1 - th2 that the shot starts in.
+    pub gap: StrikeGap,
 }
 
 impl Event<4> for StrikeEvent {
+    const EXACT: bool = true;
     #[inline(always)]
     fn value(&self, _t: f64, y: &[f64; 4]) -> f64 {
         self.two_l2 * (1.0 + (y[0] - y[2]).cos()) - self.r_p2
     }
     fn direction(&self) -> Direction {
         Direction::Rising
+    }
+    fn first_crossing(&self, dense: &DenseStep<f64, 4>, xtol: f64) -> Option<f64> {
+        self.gap.first_exit(&d_polynomial(dense), xtol)
+    }
+}
+
+/// The values of d = th1 - th2 at which the mallet is short of the puck.
+///
+/// With two links of length L, |r_B|^2 = 2 L^2 (1 + cos d) = 4 L^2
+/// cos^2(d/2), so |r_B| < r_P exactly when d lies in one of the open gaps
+/// (2 pi k + d*, 2 pi (k+1) - d*), d* = 2 acos(r_P / (2 L)) in (0, pi).
+/// A shot starts inside one gap; its strike is the first time d leaves it.
+/// Over one step d's dense output is a polynomial of degree 7 in the step
+/// fraction, so whether it leaves the gap inside the step is decided from
+/// the polynomial itself ([`StrikeGap::first_exit`]), not from samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct StrikeGap {
+    /// Lower end of the gap, rad.
+    pub lo: f64,
+    /// Upper end of the gap, rad.
+    pub hi: f64,
+}
+
+/// Largest subdivision depth of the Bernstein search (pieces of 2^-40 of a
+/// step; at that width the polynomial is within rounding of the threshold).
+const MAX_DEPTH: u32 = 40;
+
+/// BERNSTEIN[i][j] = C(i, j) / C(7, j): Bernstein coefficient i of a degree-7
+/// polynomial is sum_j BERNSTEIN[i][j] a_j from its power coefficients a.
+pub(crate) const BERNSTEIN: [[f64; 8]; 8] = {
+    let binom = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 3.0, 3.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [1.0, 4.0, 6.0, 4.0, 1.0, 0.0, 0.0, 0.0],
+        [1.0, 5.0, 10.0, 10.0, 5.0, 1.0, 0.0, 0.0],
+        [1.0, 6.0, 15.0, 20.0, 15.0, 6.0, 1.0, 0.0],
+        [1.0, 7.0, 21.0, 35.0, 35.0, 21.0, 7.0, 1.0],
+    ];
+    let mut m = [[0.0; 8]; 8];
+    let mut i = 0;
+    while i < 8 {
+        let mut j = 0;
+        while j <= i {
+            m[i][j] = binom[i][j] / binom[7][j];
+            j += 1;
+        }
+        i += 1;
+    }
+    m
+};
+
+/// Power-basis coefficients (in the step fraction x) of d(x) = th1(x) -
+/// th2(x) on a step's dense output.
+pub(crate) fn d_polynomial(dense: &DenseStep<f64, 4>) -> [f64; 8] {
+    let f = dense.coefficients();
+    let fd = |r: usize| f[r][0] - f[r][2];
+    // Nested form y0 + x (F0 + (1-x)(F1 + x(F2 + (1-x)(F3 + x(F4 + (1-x)(F5 + x F6))))));
+    // p holds the inner polynomial, lowest power first.
+    let mut p = [0.0; 8];
+    p[0] = fd(6);
+    for (deg, r) in (0..6).rev().enumerate() {
+        let mut q = [0.0; 8];
+        for i in 0..=deg {
+            if r % 2 == 1 {
+                // F_r + x p
+                q[i + 1] = p[i];
+            } else {
+                // F_r + (1 - x) p
+                q[i] += p[i];
+                q[i + 1] -= p[i];
+            }
+        }
+        q[0] += fd(r);
+        p = q;
+    }
+    let y0 = dense.y0;
+    let mut a = [0.0; 8];
+    a[0] = y0[0] - y0[2];
+    a[1..8].copy_from_slice(&p[..7]);
+    a
+}
+
+impl StrikeGap {
+    /// The gap around d0 = th1(0) - th2(0) for an arm of link length L (m)
+    /// and a puck at r_P (m), 0 < r_P < 2 L; `None` if the mallet does not
+    /// start short of the puck.
+    pub fn new(length: f64, r_p: f64, d0: f64) -> Option<StrikeGap> {
+        let d_star = 2.0 * (r_p / (2.0 * length)).acos();
+        let k = ((d0 - d_star) / std::f64::consts::TAU).floor();
+        let lo = k * std::f64::consts::TAU + d_star;
+        let hi = (k + 1.0) * std::f64::consts::TAU - d_star;
+        (lo < d0 && d0 < hi).then_some(StrikeGap { lo, hi })
+    }
+
+    /// The first step fraction x in [0, 1] at which the polynomial d(x)
+    /// (power coefficients `a`) leaves the gap, located to `xtol` (at or
+    /// just past the crossing), or `None` if it stays inside.
+    ///
+    /// Bernstein coefficients bound a polynomial's range on an interval; a
+    /// piece whose coefficients lie inside the gap (with a margin for
+    /// rounding) is excluded, a piece with a monotone control polygon
+    /// crosses at most once and is bracketed for Brent's method, any other
+    /// piece is halved (de Casteljau), left half first.
+    pub fn first_exit(&self, a: &[f64; 8], xtol: f64) -> Option<f64> {
+        if a[0] <= self.lo || a[0] >= self.hi {
+            // Already outside at the step's start (rounding between steps).
+            return Some(0.0);
+        }
+        let mut b = [0.0; 8];
+        for (i, bi) in b.iter_mut().enumerate() {
+            for j in 0..=i {
+                *bi += BERNSTEIN[i][j] * a[j];
+            }
+        }
+        let scale: f64 = a.iter().map(|v| v.abs()).sum::<f64>() + self.lo.abs().max(self.hi.abs());
+        let margin = 64.0 * f64::EPSILON * scale;
+        self.search(a, &b, 0.0, 1.0, 0, margin, xtol)
+    }
+
+    /// Value of d(x) by Horner's rule.
+    fn eval(a: &[f64; 8], x: f64) -> f64 {
+        a.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn search(
+        &self,
+        a: &[f64; 8],
+        b: &[f64; 8],
+        x0: f64,
+        w: f64,
+        depth: u32,
+        margin: f64,
+        xtol: f64,
+    ) -> Option<f64> {
+        let (mn, mx) = b
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        if mn > self.lo + margin && mx < self.hi - margin {
+            return None;
+        }
+        let up = b.windows(2).all(|p| p[1] >= p[0]);
+        let down = b.windows(2).all(|p| p[1] <= p[0]);
+        if up || down || depth == MAX_DEPTH {
+            let x1 = x0 + w;
+            // g >= 0 outside the gap on the side the piece heads to.
+            let g = |x: f64| {
+                let d = Self::eval(a, x);
+                if up || (!down && b[7] >= b[0]) {
+                    d - self.hi
+                } else {
+                    self.lo - d
+                }
+            };
+            let (ga, gb) = (g(x0), g(x1));
+            return if ga >= 0.0 {
+                Some(x0)
+            } else if gb >= 0.0 {
+                Some(brent(g, x0, x1, ga, gb, xtol))
+            } else {
+                None
+            };
+        }
+        // de Casteljau at the midpoint.
+        let mut left = [0.0; 8];
+        let mut right = *b;
+        for (i, l) in left.iter_mut().enumerate() {
+            *l = right[0];
+            for j in 0..7 - i {
+                right[j] = (right[j] + right[j + 1]) * 0.5;
+            }
+        }
+        let half = w * 0.5;
+        self.search(a, &left, x0, half, depth + 1, margin, xtol)
+            .or_else(|| self.search(a, &right, x0 + half, half, depth + 1, margin, xtol))
     }
 }
 

@@ -9,10 +9,10 @@
 //! series, the thesis's future work) is another law, not another model.
 
 use crate::arm::State;
-use crate::scalar::Scalar;
+use crate::lanes::Real;
 
 /// A joint-moment law (M_O, M_A), N m.
-pub trait TorqueLaw<S: Scalar> {
+pub trait TorqueLaw<S: Real> {
     /// Joint moments at time t (s) and state y.
     fn moments(&self, t: f64, y: &State<S>) -> (S, S);
 }
@@ -36,7 +36,7 @@ pub struct Impedance<S> {
     pub theta_a0: S,
 }
 
-impl<S: Scalar> TorqueLaw<S> for Impedance<S> {
+impl<S: Real> TorqueLaw<S> for Impedance<S> {
     #[inline(always)]
     fn moments(&self, _t: f64, y: &State<S>) -> (S, S) {
         let mo = self.kappa_o * (y[0] - self.theta_o0) + self.c_o * y[1];
@@ -45,7 +45,7 @@ impl<S: Scalar> TorqueLaw<S> for Impedance<S> {
     }
 }
 
-impl<S: Scalar> Impedance<S> {
+impl<S: Real> Impedance<S> {
     /// Spring potential energy 1/2 kO (th1 - thO0)^2 + 1/2 kA (th2 - th1 - thA0)^2, J.
     pub fn spring_energy(&self, y: &State<S>) -> S {
         let a = y[0] - self.theta_o0;
@@ -58,9 +58,9 @@ impl<S: Scalar> Impedance<S> {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ZeroTorque;
 
-impl<S: Scalar> TorqueLaw<S> for ZeroTorque {
+impl<S: Real> TorqueLaw<S> for ZeroTorque {
     #[inline(always)]
     fn moments(&self, _t: f64, _y: &State<S>) -> (S, S) {
-        (S::cst(0.0), S::cst(0.0))
+        (S::from_f64(0.0), S::from_f64(0.0))
     }
 }

@@ -148,6 +148,23 @@ impl<S: Scalar, const N: usize> DenseStep<S, N> {
         }
     }
 
+    /// Interpolation coefficients F0..F6 (SciPy's notation): the state at
+    /// fraction x is y0 + x (F0 + (1-x)(F1 + x(F2 + (1-x)(F3 + x(F4 +
+    /// (1-x)(F5 + x F6)))))).
+    pub fn coefficients(&self) -> &[[S; N]; 7] {
+        &self.f
+    }
+
+    /// The same step with every number replaced by its real part.
+    pub fn re(&self) -> DenseStep<f64, N> {
+        DenseStep {
+            t0: self.t0,
+            h: self.h,
+            y0: self.y0.map(|v| v.re()),
+            f: self.f.map(|r| r.map(|v| v.re())),
+        }
+    }
+
     /// End of the step, s.
     pub fn t1(&self) -> f64 {
         self.t0 + self.h

@@ -1,6 +1,8 @@
 //! Event functions with SciPy `solve_ivp` semantics (direction, terminal) and
 //! the bracketed root finder that locates them on the dense output.
 
+use super::dop853::DenseStep;
+
 /// Which sign changes of an event function count (SciPy's `direction`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
@@ -33,8 +35,21 @@ impl Direction {
 pub trait Event<const N: usize> {
     /// False only for [`NoEvent`]: lets the solver compile the event checks out.
     const ACTIVE: bool = true;
+    /// True if [`Event::first_crossing`] decides exactly, from each step's
+    /// dense output, whether and where the event occurs in the step. False
+    /// (the default): the solver screens `value` at the step ends and at
+    /// `Dop853::interior_checks` interior points, and a crossing that goes
+    /// across and back between two of them is missed.
+    const EXACT: bool = false;
     /// The event function's value at time t (s) and state y.
     fn value(&self, t: f64, y: &[f64; N]) -> f64;
+    /// For an exact event: the first step fraction x in [0, 1] at which the
+    /// event occurs on the dense output `dense` (real parts), located to
+    /// `xtol` (a fraction of the step) at or just past the crossing; `None`
+    /// if it does not occur in the step. Unused when `EXACT` is false.
+    fn first_crossing(&self, _dense: &DenseStep<f64, N>, _xtol: f64) -> Option<f64> {
+        None
+    }
     /// Which crossings count.
     fn direction(&self) -> Direction {
         Direction::Either

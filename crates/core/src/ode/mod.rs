@@ -14,6 +14,7 @@ pub mod tableau;
 
 pub use dop853::DenseStep;
 pub use event::{Direction, Event, NoEvent};
+pub(crate) use solve::{initial_step, step_factor, MAX_FACTOR, MIN_FACTOR};
 pub use solve::{
     solve, Dop853, EventHit, Flow, NoObserver, Observer, Solution, SolveError, Stats, StepView,
     Termination,

@@ -3,6 +3,7 @@
 
 use super::dop853::{attempt, DenseStep};
 use super::event::{brent, Event};
+use crate::lanes::Lane;
 use crate::scalar::Scalar;
 
 /// Settings of the Dormand-Prince 8(5,3) algorithm.
@@ -64,6 +65,13 @@ pub enum SolveError {
     #[error("the state became non-finite at t = {t} s")]
     NonFinite {
         /// Time, s.
+        t: f64,
+    },
+    /// An event function crosses zero with (nearly) zero slope, so the
+    /// event time has no derivative with respect to the parameters.
+    #[error("the event at t = {t} s is tangential (its rate is ~0): the event time is not differentiable")]
+    TangentialEvent {
+        /// Event time, s.
         t: f64,
     },
 }
@@ -159,6 +167,21 @@ impl<S, const N: usize> Observer<S, N> for NoObserver {
     }
 }
 
+/// Safety factor of the step-size control.
+pub(crate) const SAFETY: f64 = 0.9;
+/// Smallest step-size ratio after a rejected step.
+pub(crate) const MIN_FACTOR: f64 = 0.2;
+/// Largest step-size ratio after an accepted step.
+pub(crate) const MAX_FACTOR: f64 = 10.0;
+
+/// SAFETY * err^(-1/8), the step-size ratio for an error norm `err` > 0,
+/// with the eighth root taken by three correctly rounded square roots (the
+/// same bits on every machine and in every lane; `powf` is the platform's).
+#[inline(always)]
+pub(crate) fn step_factor<V: Lane>(err: V) -> V {
+    V::splat(SAFETY) / err.sqrt().sqrt().sqrt()
+}
+
 #[inline(always)]
 fn re<S: Scalar, const N: usize>(y: &[S; N]) -> [f64; N] {
     y.map(|v| v.re())
@@ -174,7 +197,7 @@ fn rms_scaled<const N: usize>(v: &[f64; N], scale: &[f64; N]) -> f64 {
 }
 
 /// Hairer's starting step size (as SciPy's `select_initial_step`, order 7).
-fn initial_step<S: Scalar, const N: usize, F>(
+pub(crate) fn initial_step<S: Scalar, const N: usize, F>(
     f: &mut F,
     t0: f64,
     y0: &[S; N],
@@ -211,7 +234,7 @@ where
     let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
         (h0 * 1e-3).max(1e-6)
     } else {
-        (0.01 / d1.max(d2)).powf(1.0 / 8.0)
+        (0.01 / d1.max(d2)).sqrt().sqrt().sqrt()
     };
     (100.0 * h0).min(h1).min(span).min(opts.h_max)
 }
@@ -236,10 +259,6 @@ where
     E: Event<N>,
     O: Observer<S, N>,
 {
-    const SAFETY: f64 = 0.9;
-    const MIN_FACTOR: f64 = 0.2;
-    const MAX_FACTOR: f64 = 10.0;
-
     let mut stats = Stats::default();
     let mut events = Vec::new();
     let mut t = t0;
@@ -253,7 +272,7 @@ where
         Some(h) => h.min(t_end - t0).min(opts.h_max),
         None => initial_step(&mut f, t0, &y, &fy, t_end - t0, opts, &mut stats),
     };
-    let mut g_prev = if E::ACTIVE {
+    let mut g_prev = if E::ACTIVE && !E::EXACT {
         event.value(t, &re(&y))
     } else {
         0.0
@@ -286,7 +305,7 @@ where
         }
         if at.err > 1.0 {
             stats.rejected += 1;
-            h = h_try * (SAFETY * at.err.powf(-1.0 / 8.0)).max(MIN_FACTOR);
+            h = h_try * Lane::max(step_factor(at.err), MIN_FACTOR);
             rejected_last = true;
             continue;
         }
@@ -297,69 +316,77 @@ where
         let mut dense: Option<DenseStep<S, N>> = None;
 
         if E::ACTIVE {
-            let g_new = event.value(t_new, &re(&at.y_new));
-            let dir = event.direction();
-            let n_int = opts.interior_checks;
-            // With interior checks, screen on the dense output (3 extra
-            // evaluations per step); without, only the step ends count and
-            // the dense output is built only for a step with a crossing.
-            if n_int > 0 || dir.crosses(g_prev, g_new) {
+            // The step fraction of the first counted crossing, if any.
+            let mut hit = None;
+            if E::EXACT {
                 let d = DenseStep::build(&mut f, t, h_try, &y, &at.y_new, &at.k);
                 stats.rhs_evals += 3;
-                let gd = |x: f64| {
-                    if x == 0.0 {
-                        g_prev
-                    } else if x == 1.0 {
-                        g_new
-                    } else {
-                        event.value(t + x * h_try, &re(&d.eval_frac(S::cst(x))))
+                hit = event.first_crossing(&d.re(), opts.event_xtol / h_try);
+                dense = Some(d);
+            } else {
+                let g_new = event.value(t_new, &re(&at.y_new));
+                let dir = event.direction();
+                let n_int = opts.interior_checks;
+                // With interior checks, screen on the dense output (3 extra
+                // evaluations per step); without, only the step ends count
+                // and the dense output is built only for a step with a
+                // crossing.
+                if n_int > 0 || dir.crosses(g_prev, g_new) {
+                    let d = DenseStep::build(&mut f, t, h_try, &y, &at.y_new, &at.k);
+                    stats.rhs_evals += 3;
+                    let gd = |x: f64| {
+                        if x == 0.0 {
+                            g_prev
+                        } else if x == 1.0 {
+                            g_new
+                        } else {
+                            event.value(t + x * h_try, &re(&d.eval_frac(S::cst(x))))
+                        }
+                    };
+                    let (mut xa, mut ga) = (0.0, g_prev);
+                    for j in 1..=n_int + 1 {
+                        let x = j as f64 / (n_int + 1) as f64;
+                        let gx = gd(x);
+                        if dir.crosses(ga, gx) {
+                            let xtol = opts.event_xtol / h_try;
+                            hit = Some(brent(gd, xa, x, ga, gx, xtol));
+                            break;
+                        }
+                        xa = x;
+                        ga = gx;
                     }
-                };
-                let mut found = None;
-                let (mut xa, mut ga) = (0.0, g_prev);
-                for j in 1..=n_int + 1 {
-                    let x = j as f64 / (n_int + 1) as f64;
-                    let gx = gd(x);
-                    if dir.crosses(ga, gx) {
-                        found = Some((xa, x, ga, gx));
-                        break;
-                    }
-                    xa = x;
-                    ga = gx;
+                    dense = Some(d);
                 }
-                if let Some((xa, xb, ga, gb)) = found {
-                    let xtol = opts.event_xtol / h_try;
-                    let x_ev = brent(gd, xa, xb, ga, gb, xtol);
-                    let t_ev = t + x_ev * h_try;
-                    let y_ev = d.eval_frac(S::cst(x_ev));
-                    events.push(EventHit {
+                g_prev = g_new;
+            }
+            if let (Some(x_ev), Some(d)) = (hit, dense) {
+                let t_ev = t + x_ev * h_try;
+                let y_ev = d.eval_frac(S::cst(x_ev));
+                events.push(EventHit {
+                    t: t_ev,
+                    y: y_ev,
+                    dense: d,
+                });
+                if event.terminal() {
+                    let view = StepView {
+                        t0: t,
+                        t1: t_ev,
+                        y1: &y_ev,
+                        dense: if O::WANTS_DENSE { Some(&d) } else { None },
+                    };
+                    observer.step(&view);
+                    return Ok(Solution {
                         t: t_ev,
                         y: y_ev,
-                        dense: d,
+                        termination: Termination::Event,
+                        events,
+                        stats,
                     });
-                    if event.terminal() {
-                        let view = StepView {
-                            t0: t,
-                            t1: t_ev,
-                            y1: &y_ev,
-                            dense: if O::WANTS_DENSE { Some(&d) } else { None },
-                        };
-                        observer.step(&view);
-                        return Ok(Solution {
-                            t: t_ev,
-                            y: y_ev,
-                            termination: Termination::Event,
-                            events,
-                            stats,
-                        });
-                    }
-                    // Non-terminal: recorded; integration continues from the
-                    // step end. A second crossing inside the same step is not
-                    // recorded.
                 }
-                dense = Some(d);
+                // Non-terminal: recorded; integration continues from the
+                // step end. A second crossing inside the same step is not
+                // recorded.
             }
-            g_prev = g_new;
         }
 
         if O::WANTS_DENSE && dense.is_none() {
@@ -390,13 +417,13 @@ where
         let mut factor = if at.err == 0.0 {
             MAX_FACTOR
         } else {
-            (SAFETY * at.err.powf(-1.0 / 8.0)).min(MAX_FACTOR)
+            Lane::min(step_factor(at.err), MAX_FACTOR)
         };
         if rejected_last {
-            factor = factor.min(1.0);
+            factor = Lane::min(factor, 1.0);
         }
         rejected_last = false;
-        h = (h_try * factor).min(opts.h_max);
+        h = Lane::min(h_try * factor, opts.h_max);
     }
     Ok(Solution {
         t,

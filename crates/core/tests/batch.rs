@@ -1,0 +1,184 @@
+//! The batched integrator gives the bits of the one-shot path, for every
+//! lane layout this CPU has.
+
+use airgem_core::batch::{shoot_batch, shoot_batch_width, Width};
+use airgem_core::error::ShotError;
+use airgem_core::goal::{shoot, Shot, ShotConfig};
+use airgem_core::task::TaskVector;
+
+/// q* of experiments/sweep.json (kappa_a solved for y_final = 7 m).
+const Q_STAR: [f64; 7] = [10.0, 5.0, 11.367039, 5.0, 0.7227, -1.4454, 0.4466];
+
+/// A chunk of 600 shots: relative Gaussian noise from 1e-6 to 0.3 on all
+/// components (some of the widest miss the puck, strike late or are
+/// invalid), plus hand-made failures of every kind.
+fn chunk() -> Vec<TaskVector> {
+    let mut s = 0x00C0_FFEE_u64;
+    let mut u = move || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut qs: Vec<TaskVector> = (0..580)
+        .map(|i| {
+            let sigma = 10f64.powf(-6.0 + 5.5 * (i % 12) as f64 / 11.0);
+            let mut q = Q_STAR;
+            for v in q.iter_mut() {
+                let z = (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos();
+                *v *= 1.0 + sigma * z;
+            }
+            TaskVector(q)
+        })
+        .collect();
+    let mut odd = |f: &dyn Fn(&mut [f64; 7])| {
+        let mut q = Q_STAR;
+        f(&mut q);
+        qs.insert(qs.len() / 2, TaskVector(q));
+    };
+    odd(&|q| q[5] = -3.0); // never reaches the puck
+    odd(&|q| q[6] = -1.0); // invalid input
+    odd(&|q| q[0] = f64::NAN); // invalid input
+    odd(&|q| q[2] = f64::MAX); // diverges at t = 0
+    odd(&|q| {
+        q[0] = 0.0;
+        q[2] = 0.0;
+    }); // no stiffness: no strike
+    odd(&|q| q[6] = 1.99); // nearly full reach
+    odd(&|q| q[0] = 1e6); // stiff
+    odd(&|q| {
+        q[4] = 40.0;
+        q[1] = 0.0;
+        q[3] = 0.0;
+    }); // spins up: large angles, sincos fallback lanes
+    qs
+}
+
+/// Every bit of a result.
+fn bits(r: &Result<Shot, ShotError>) -> String {
+    match r {
+        Ok(s) => format!(
+            "{:x} {:x} {:x} {:x} {:x} {:x} {:x} {} {}",
+            s.y_final.to_bits(),
+            s.goal_error.to_bits(),
+            s.strike_time.to_bits(),
+            s.beta.to_bits(),
+            s.v_mallet[0].to_bits(),
+            s.v_mallet[1].to_bits(),
+            s.puck_speed.to_bits(),
+            s.rhs_evals,
+            s.steps
+        ),
+        Err(e) => format!("{e:?}"),
+    }
+}
+
+fn configs() -> Vec<(&'static str, ShotConfig)> {
+    let short = ShotConfig {
+        horizon: 0.15,
+        ..ShotConfig::default()
+    };
+    let mut tight = ShotConfig::default();
+    tight.solver.rtol = 1e-12;
+    tight.solver.atol = 1e-12;
+    let mut budget = ShotConfig::default();
+    budget.solver.max_steps = 9;
+    // th1 - th2 starts at 41 pi, beyond the own sine's range: every lane
+    // takes the platform fallback.
+    let far = ShotConfig {
+        initial: [41.0 * std::f64::consts::PI, 0.0, 0.0, 0.0],
+        ..ShotConfig::default()
+    };
+    let mut stepped = ShotConfig::default();
+    stepped.solver.h_init = Some(1e-3);
+    stepped.solver.h_max = 0.01;
+    vec![
+        ("default", ShotConfig::default()),
+        ("horizon 0.15 s", short),
+        ("rtol 1e-12", tight),
+        ("max_steps 9", budget),
+        ("h_init, h_max", stepped),
+        ("initial d = 41 pi", far),
+    ]
+}
+
+#[test]
+fn every_width_gives_the_bits_of_shoot() {
+    let qs = chunk();
+    let widths = Width::available();
+    eprintln!(
+        "lane layouts on this CPU: {:?}",
+        widths.iter().map(|w| w.name()).collect::<Vec<_>>()
+    );
+    for (name, cfg) in configs() {
+        let one: Vec<String> = qs.iter().map(|q| bits(&shoot(q, &cfg))).collect();
+        let mut statuses = std::collections::BTreeMap::new();
+        for r in qs.iter().map(|q| shoot(q, &cfg)) {
+            *statuses
+                .entry(r.map_or_else(|e| e.status(), |_| "ok"))
+                .or_insert(0) += 1;
+        }
+        eprintln!("{name}: {statuses:?}");
+        for &w in &widths {
+            let mut out = Vec::new();
+            shoot_batch_width(&cfg, &qs, &mut out, w);
+            assert_eq!(out.len(), qs.len());
+            for (i, r) in out.iter().enumerate() {
+                assert_eq!(
+                    bits(r),
+                    one[i],
+                    "{name}, {}: shot {i} ({:?})",
+                    w.name(),
+                    qs[i]
+                );
+            }
+        }
+        // The default entry point appends after what is already there.
+        let mut out = vec![Err(ShotError::Diverged { t: -1.0 })];
+        shoot_batch(&cfg, &qs, &mut out);
+        assert_eq!(out.len(), qs.len() + 1);
+        assert!(out[1..].iter().zip(&one).all(|(r, b)| bits(r) == *b));
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_neighbours() {
+    // The same shots in reverse order, and each shot alone, on the widest
+    // layout: the same bits as in order.
+    let qs = chunk();
+    let cfg = ShotConfig::default();
+    let w = *Width::available().last().unwrap();
+    let mut fwd = Vec::new();
+    shoot_batch_width(&cfg, &qs, &mut fwd, w);
+    let rev_qs: Vec<TaskVector> = qs.iter().rev().copied().collect();
+    let mut rev = Vec::new();
+    shoot_batch_width(&cfg, &rev_qs, &mut rev, w);
+    for (i, r) in rev.iter().rev().enumerate() {
+        assert_eq!(bits(r), bits(&fwd[i]), "shot {i}");
+    }
+    for (i, q) in qs.iter().enumerate().step_by(37) {
+        let mut alone = Vec::new();
+        shoot_batch_width(&cfg, std::slice::from_ref(q), &mut alone, w);
+        assert_eq!(bits(&alone[0]), bits(&fwd[i]), "shot {i} alone");
+    }
+}
+
+#[test]
+fn other_configurations_are_shot_one_by_one() {
+    let qs = &chunk()[..40];
+    for cfg in [
+        ShotConfig::for_model(airgem_core::model::ModelKind::Thesis),
+        ShotConfig {
+            strike_override: Some(airgem_core::strike::StrikeRule::Exact),
+            ..ShotConfig::for_model(airgem_core::model::ModelKind::Thesis)
+        },
+    ] {
+        let mut out = Vec::new();
+        shoot_batch(&cfg, qs, &mut out);
+        for (q, r) in qs.iter().zip(&out) {
+            assert_eq!(bits(r), bits(&shoot(q, &cfg)));
+        }
+    }
+}
