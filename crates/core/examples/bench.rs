@@ -12,6 +12,7 @@
 //! y_final as CSV (for the SciPy peer).
 
 use airgem_core::arm::State;
+use airgem_core::batch::{shoot_batch_width, Width};
 use airgem_core::goal::{impedance, shoot, ShotConfig};
 use airgem_core::model::{Dynamics, Lagrange};
 use airgem_core::task::TaskVector;
@@ -46,8 +47,16 @@ fn sample(n: usize, sigma: f64) -> Vec<TaskVector> {
         .collect()
 }
 
-/// Shots per second of `shoot` over `qs` on `threads` threads (best of `reps`).
-fn rate(qs: &[TaskVector], cfg: &ShotConfig, threads: usize, reps: usize) -> f64 {
+/// Shots per second over `qs` on `threads` threads (best of `reps`), one
+/// `shoot` per shot (`width` None) or `shoot_batch_width` on chunks of
+/// 2000 shots.
+fn rate(
+    qs: &[TaskVector],
+    cfg: &ShotConfig,
+    threads: usize,
+    width: Option<Width>,
+    reps: usize,
+) -> f64 {
     let mut best = f64::INFINITY;
     for _ in 0..reps {
         let t0 = Instant::now();
@@ -55,8 +64,23 @@ fn rate(qs: &[TaskVector], cfg: &ShotConfig, threads: usize, reps: usize) -> f64
             for part in qs.chunks(qs.len().div_ceil(threads)) {
                 sc.spawn(move || {
                     let mut acc = 0.0;
-                    for q in part {
-                        acc += shoot(q, cfg).map_or(0.0, |s| s.y_final);
+                    match width {
+                        None => {
+                            for q in part {
+                                acc += shoot(q, cfg).map_or(0.0, |s| s.y_final);
+                            }
+                        }
+                        Some(w) => {
+                            let mut out = Vec::with_capacity(2000);
+                            for chunk in part.chunks(2000) {
+                                out.clear();
+                                shoot_batch_width(cfg, chunk, &mut out, w);
+                                acc += out
+                                    .iter()
+                                    .map(|r| r.as_ref().map_or(0.0, |s| s.y_final))
+                                    .sum::<f64>();
+                            }
+                        }
                     }
                     black_box(acc)
                 });
@@ -128,11 +152,30 @@ fn main() {
             writeln!(f, "{}", cols.join(",")).unwrap();
         }
     }
+    let rhs_per_shot = evals as f64 / ok.max(1) as f64;
+    let ns_rhs = ns_per_rhs(&cfg);
     println!("shots {shots}");
     println!("ok_shots {ok}");
     println!("threads {threads}");
-    println!("rhs_per_shot {:.2}", evals as f64 / ok.max(1) as f64);
-    println!("ns_per_rhs {:.2}", ns_per_rhs(&cfg));
-    println!("scalar_1t {:.0}", rate(&qs, &cfg, 1, 3));
-    println!("scalar_all {:.0}", rate(&qs, &cfg, threads, 3));
+    println!("rhs_per_shot {rhs_per_shot:.2}");
+    println!("ns_per_rhs {ns_rhs:.2}");
+    let scalar_1t = rate(&qs, &cfg, 1, None, 3);
+    println!("scalar_1t {scalar_1t:.0}");
+    println!(
+        "overhead_scalar {:.2}",
+        1e9 / scalar_1t / (rhs_per_shot * ns_rhs)
+    );
+    println!("scalar_all {:.0}", rate(&qs, &cfg, threads, None, 3));
+    for w in Width::available()
+        .into_iter()
+        .filter(|&w| w != Width::Scalar)
+    {
+        println!("{}_1t {:.0}", w.name(), rate(&qs, &cfg, 1, Some(w), 3));
+        println!(
+            "{}_all {:.0}",
+            w.name(),
+            rate(&qs, &cfg, threads, Some(w), 3)
+        );
+    }
+    println!("best_width {}", Width::best().name());
 }

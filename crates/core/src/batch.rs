@@ -13,10 +13,10 @@
 //! this integrator on one lane).
 //!
 //! The strike is located as in [`crate::strike::StrikeGap`] on each step's
-//! dense output. Building that output costs 3 extra right-hand-side
-//! evaluations, so a step first gets a bound on the range of th1 - th2 over
-//! the step that needs no extra evaluation ([`may_strike`]); only a step
-//! whose bound reaches the edge of the gap builds its dense output.
+//! dense output. For th1 - th2 alone that output needs only 2 of the 3
+//! extra stage evaluations ([`may_strike`]), and its Bernstein bound tells
+//! whether the step can hold the strike; only such a step builds the full
+//! dense output (3 more evaluations) and locates the crossing.
 
 use crate::arm::{Arm, State};
 use crate::error::ShotError;
@@ -29,7 +29,7 @@ use crate::strike::{
     d_polynomial, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS, DIVERGENCE_LIMIT,
 };
 use crate::task::TaskVector;
-use crate::torque::{Impedance, TorqueLaw};
+use crate::torque::Impedance;
 
 /// A lane layout of the batched integrator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -100,9 +100,10 @@ impl Width {
             .collect()
     }
 
-    /// The layout [`shoot_batch`] uses: the fastest this CPU can run.
+    /// The layout [`shoot_batch`] uses: the fastest this CPU can run (one
+    /// register per lane group measured fastest; `examples/bench.rs`).
     pub fn best() -> Width {
-        [Width::Avx512x16, Width::Avx2x8]
+        [Width::Avx512x8, Width::Avx2x4]
             .into_iter()
             .find(|w| w.is_available())
             .unwrap_or(Width::Scalar)
@@ -223,42 +224,10 @@ const TAU: f64 = std::f64::consts::TAU;
 /// 1.5 * 2^52: adding and subtracting it rounds to an integer.
 const TOINT: f64 = 1.5 / f64::EPSILON;
 
-/// The coefficient of stage `j` in row `s` of the Runge-Kutta matrix.
-const fn a_coef(s: usize, j: usize) -> f64 {
-    let row = A[s];
-    let mut i = 0;
-    while i < row.len() {
-        if row[i].0 == j {
-            return row[i].1;
-        }
-        i += 1;
-    }
-    0.0
-}
-
-/// max over [0, 1] of x^2(1-x)^2, x^3(1-x)^2, x^3(1-x)^3, x^4(1-x)^3: the
-/// weights of the dense coefficients F3..F6 in the dense output.
-const PHI_MAX: [f64; 4] = [1.0 / 16.0, 108.0 / 3125.0, 1.0 / 64.0, 6912.0 / 823_543.0];
-
-/// Bound factors G13, G14 of the part of the dense output of th1 - th2 that
-/// depends on the relative accelerations alpha_s = a1 - a2 at stages 13 and
-/// 14: |that part| <= h^2 (G13 |alpha_13| + G14 |alpha_14|) (with a relative
-/// safety of 1e-9 for the rounding of this sum).
-const G: [f64; 2] = {
-    let (a14_13, a15_13, a15_14) = (a_coef(14, 13), a_coef(15, 13), a_coef(15, 14));
-    let mut g = [0.0, 0.0];
-    let mut r = 0;
-    while r < 4 {
-        g[0] += (D[r][14] * a14_13 + D[r][15] * a15_13).abs() * PHI_MAX[r];
-        g[1] += (D[r][15] * a15_14).abs() * PHI_MAX[r];
-        r += 1;
-    }
-    [g[0] * (1.0 + 1e-9), g[1] * (1.0 + 1e-9)]
-};
-
-/// Absolute margin (rad) added to the bound of [`may_strike`] for the
-/// rounding of the dense output and of the bound itself.
-const SCREEN_MARGIN: f64 = 1e-11;
+/// Relative margin of [`may_strike`]'s exclusion, for the different rounding
+/// of its coefficients and of the dense output's (a sum of n terms is
+/// within n eps of the sum of their magnitudes; this is ~500 times that).
+const SCREEN_MARGIN: f64 = 1e-12;
 
 /// |d - 2 pi k| for the nearest k: how close d = th1 - th2 is to full
 /// extension (rad).
@@ -268,46 +237,36 @@ fn wrap_abs<V: Lane>(d: V) -> V {
     (d - k * TAU).abs()
 }
 
-/// y + h sum_j a_j k_j over row `s` of the Runge-Kutta matrix, for one
-/// state component `c` and the stages j < `below` (the same operations as
-/// the dense output's stage combination).
+/// y + h sum_j a_j k_j over row `s` of the Runge-Kutta matrix (the
+/// operations of `ode::dop853`'s stage combination).
 #[inline(always)]
-fn row_part<V: Lane>(s: usize, c: usize, below: usize, k: &[[V; 4]]) -> V {
-    let mut acc = V::splat(0.0);
+fn combine<V: Lane>(y: &[V; 4], h: V, s: usize, k: &[[V; 4]]) -> [V; 4] {
+    let zero = V::splat(0.0);
+    let mut acc = [zero; 4];
     for &(j, a) in A[s] {
-        if j < below {
-            acc = acc + k[j][c] * a;
+        for c in 0..4 {
+            acc[c] = acc[c] + k[j][c] * a;
         }
     }
-    acc
-}
-
-/// Bounds on |a1|, |a2| and |a1 - a2| (rad/s^2) of the lagrange model, from
-/// bounds on |M_A - M_O|, |M_A| (N m), w1^2 and w2^2 ((rad/s)^2): with
-/// r1 = M_A - M_O - sin d w2^2 mL^2/2, r2 = -M_A + sin d w1^2 mL^2/2 and
-/// det = (4/9 - cos^2 d / 4) m L^2 >= 7/36 m L^2.
-#[inline(always)]
-fn accel_bounds<V: Lane>(ml2: f64, dm: V, ma: V, w1sq: V, w2sq: V) -> (V, V, V) {
-    let r1 = dm + w2sq * (0.5 * ml2);
-    let r2 = ma + w1sq * (0.5 * ml2);
-    let c = 36.0 / 7.0 / ml2 * (1.0 + 1e-9);
-    (
-        (r1 * (1.0 / 3.0) + r2 * 0.5) * c,
-        (r2 * (4.0 / 3.0) + r1 * 0.5) * c,
-        (r1 * (5.0 / 6.0) + r2 * (11.0 / 6.0)) * c,
-    )
+    let mut out = *y;
+    for c in 0..4 {
+        out[c] = out[c] + acc[c] * h;
+    }
+    out
 }
 
 /// Can th1 - th2 leave the gap (lo, hi) during the step from y to y1 of
-/// size h with stages k, on the dense output that step would have?
+/// size h with stages k, on the dense output of that step?
 ///
-/// The dense output of d = th1 - th2 is linear in the stage derivatives.
-/// Its position components of stages 13 to 15 are velocities of their
-/// stage states, known without evaluating those stages, except for the
-/// parts that the accelerations of stages 13 and 14 contribute. Those are
-/// bounded from the stage states (|sin d| <= 1, det >= 7/36 m L^2), the
-/// known part's range comes from its Bernstein coefficients. False only if
-/// the whole range stays inside the gap: then the dense output is not built.
+/// The dense output of d = th1 - th2 is linear in the d-components of the
+/// 16 stage derivatives, and the d-component of a stage derivative is the
+/// relative angular velocity of its stage state, w1 - w2. So stages 13 and
+/// 14 are evaluated (their accelerations enter the velocities of stages 14
+/// and 15) and stage 15's velocities are combined without evaluating it:
+/// d's dense output is then known exactly, with 2 evaluations instead of 3.
+/// Its range on the step is bounded by its Bernstein coefficients. False
+/// only if that range lies inside the gap with a margin for rounding: then
+/// the step cannot hold the strike and its full dense output is not built.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn may_strike<V: Lane>(
@@ -320,58 +279,44 @@ fn may_strike<V: Lane>(
     lo: V,
     hi: V,
 ) -> V::Mask {
-    let ml2 = arm.mass * arm.length * arm.length;
-    // Stage 13's state, entirely known.
-    let ys13: [V; 4] = std::array::from_fn(|c| y[c] + row_part(13, c, 13, k) * h);
-    let (mo, ma) = law.moments(0.0, &ys13);
-    let (a1b, a2b, alpha13) = accel_bounds(
-        ml2,
-        (ma - mo).abs(),
-        ma.abs(),
-        ys13[1] * ys13[1],
-        ys13[3] * ys13[3],
-    );
-    // Stage 14: positions known, velocities known up to h |A14,13| |a|.
-    let a14_13 = a_coef(14, 13);
-    let p14 = |c: usize| y[c] + (row_part(14, c, 13, k) + ys13[c + 1] * a14_13) * h;
-    let v14 = |c: usize| y[c] + row_part(14, c, 13, k) * h;
-    let (d1, d2) = (h * a14_13.abs() * a1b, h * a14_13.abs() * a2b);
-    let s14 = [p14(0), v14(1), p14(2), v14(3)];
-    let (mo, ma) = law.moments(0.0, &s14);
-    let cd = law.c_a * (d1 + d2);
-    let w1 = s14[1].abs() + d1;
-    let w2 = s14[3].abs() + d2;
-    let (_, _, alpha14) = accel_bounds(
-        ml2,
-        (ma - mo).abs() + cd + law.c_o * d1,
-        ma.abs() + cd,
-        w1 * w1,
-        w2 * w2,
-    );
-    // Known parts of the d-components of stages 13..15.
-    let v15 = |c: usize| y[c] + row_part(15, c, 13, k) * h;
-    let kd: [V; 13] = std::array::from_fn(|j| k[j][0] - k[j][2]);
-    let k13 = ys13[1] - ys13[3];
-    let k14 = s14[1] - s14[3];
-    let k15 = v15(1) - v15(3);
-    // Dense coefficients of d (known parts).
+    let zero = V::splat(0.0);
+    let mut ke = [[zero; 4]; 15];
+    ke[..13].copy_from_slice(k);
+    let ys = combine(y, h, 13, &ke);
+    ke[13] = Lagrange.rhs(arm, law, 0.0, &ys);
+    let ys = combine(y, h, 14, &ke);
+    ke[14] = Lagrange.rhs(arm, law, 0.0, &ys);
+    let ys15 = combine(y, h, 15, &ke);
+    // d-components of the 16 stage derivatives.
+    let mut kd = [zero; 16];
+    for j in 0..15 {
+        kd[j] = ke[j][0] - ke[j][2];
+    }
+    kd[15] = ys15[1] - ys15[3];
+    // Dense coefficients F0..F6 of d, and the sum of the magnitudes of
+    // their terms.
     let f0 = (y1[0] - y[0]) - (y1[2] - y[2]);
     let mut fd = [f0; 7];
     fd[1] = kd[0] * h - f0;
     fd[2] = f0 * 2.0 - (kd[12] + kd[0]) * h;
+    let d0 = y[0] - y[2];
+    let mut mag = d0.abs() + f0.abs() * 4.0 + (kd[0].abs() * 2.0 + kd[12].abs()) * h;
     for (r, drow) in D.iter().enumerate() {
-        let mut acc = V::splat(0.0);
-        for j in [0, 5, 6, 7, 8, 9, 10, 11, 12] {
-            acc = acc + kd[j] * drow[j];
+        let mut acc = zero;
+        let mut abs = zero;
+        for j in [0, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15] {
+            let term = kd[j] * drow[j];
+            acc = acc + term;
+            abs = abs + term.abs();
         }
-        acc = acc + k13 * drow[13] + k14 * drow[14] + k15 * drow[15];
         fd[3 + r] = acc * h;
+        mag = mag + abs * h;
     }
     // Power coefficients of the nested form, then Bernstein coefficients.
-    let mut p = [V::splat(0.0); 8];
+    let mut p = [zero; 8];
     p[0] = fd[6];
     for (deg, r) in (0..6).rev().enumerate() {
-        let mut q = [V::splat(0.0); 8];
+        let mut q = [zero; 8];
         for i in 0..=deg {
             if r % 2 == 1 {
                 q[i + 1] = p[i];
@@ -383,18 +328,18 @@ fn may_strike<V: Lane>(
         q[0] = q[0] + fd[r];
         p = q;
     }
-    let mut a = [y[0] - y[2]; 8];
+    let mut a = [d0; 8];
     a[1..8].copy_from_slice(&p[..7]);
-    let (mut bmin, mut bmax) = (a[0], a[0]);
+    let (mut bmin, mut bmax) = (d0, d0);
     for row in &BERNSTEIN_ROWS[1..] {
-        let mut b = V::splat(0.0);
+        let mut b = zero;
         for (aj, m) in a.iter().zip(row) {
             b = b + *aj * *m;
         }
         bmin = bmin.min(b);
         bmax = bmax.max(b);
     }
-    let slack = h * h * (alpha13 * G[0] + alpha14 * G[1]) + SCREEN_MARGIN;
+    let slack = (mag + lo.abs().max(hi.abs())) * SCREEN_MARGIN;
     let inside = V::and((lo + slack).lt(bmin), bmax.lt(hi - slack));
     V::not(inside)
 }
@@ -636,7 +581,13 @@ fn run<V: Lane>(
         let t_new = V::select(last, t_end, ln.t + h_try);
 
         // Lanes that need a look of their own.
-        let maybe = may_strike(&arm, &ln.law, &ln.y, &y1, &k, h_try, ln.lo, ln.hi);
+        // An accepted step evaluates 2 stages more for d's dense output.
+        let maybe = if V::any(accept) {
+            ln.rhs = ln.rhs + V::select(accept, V::splat(2.0), zero);
+            may_strike(&arm, &ln.law, &ln.y, &y1, &k, h_try, ln.lo, ln.hi)
+        } else {
+            V::mask_from(|_| false)
+        };
         let limit = V::splat(DIVERGENCE_LIMIT);
         let big = V::or(
             V::or(limit.le(y1[0].abs()), limit.le(y1[1].abs())),
@@ -730,20 +681,11 @@ fn attempt<V: Lane>(
     let zero = V::splat(0.0);
     let mut k = [[zero; 4]; 13];
     k[0] = *f0;
-    let combine = |k: &[[V; 4]; 13], s: usize| -> [V; 4] {
-        let mut acc = [zero; 4];
-        for &(j, a) in A[s] {
-            for c in 0..4 {
-                acc[c] = acc[c] + k[j][c] * a;
-            }
-        }
-        std::array::from_fn(|c| y[c] + acc[c] * h)
-    };
     for s in 1..12 {
-        let ys = combine(&k, s);
+        let ys = combine(y, h, s, &k);
         k[s] = Lagrange.rhs(arm, law, 0.0, &ys);
     }
-    let y1 = combine(&k, 12);
+    let y1 = combine(y, h, 12, &k);
     k[12] = Lagrange.rhs(arm, law, 0.0, &y1);
 
     let mut e5 = zero;
