@@ -12,9 +12,9 @@
 //! [`shoot_batch`] gives the same bits as [`crate::goal::shoot`] (which runs
 //! this integrator on one lane).
 //!
-//! The strike is located as in [`crate::strike::StrikeGap`] on each step's
-//! dense output. For th1 - th2 alone that output needs only 2 of the 3
-//! extra stage evaluations ([`may_strike`]), and its Bernstein bound tells
+//! The strike is the first exit of th1 - th2 from its gap on each step's
+//! dense output, as in [`crate::goal::shoot_generic`]. For th1 - th2 alone that output needs only 2 of the 3
+//! extra stage evaluations (`may_strike`), and its Bernstein bound tells
 //! whether the step can hold the strike; only such a step builds the full
 //! dense output (3 more evaluations) and locates the crossing.
 

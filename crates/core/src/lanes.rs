@@ -446,19 +446,18 @@ pub mod x86 {
         }
         #[inline(always)]
         fn get(self, i: usize) -> f64 {
-            let mut a = [0.0; 4];
-            // SAFETY: as above; `a` holds 4 doubles.
-            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            // SAFETY: the register is 4 doubles (a plain copy, no
+            // intrinsic, so it also compiles outside the feature).
+            let a: [f64; 4] = unsafe { std::mem::transmute(self.0) };
             a[i]
         }
         #[inline(always)]
         fn set(&mut self, i: usize, v: f64) {
-            let mut a = [0.0; 4];
-            // SAFETY: as above.
-            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            // SAFETY: as in `get`.
+            let mut a: [f64; 4] = unsafe { std::mem::transmute(self.0) };
             a[i] = v;
-            // SAFETY: as above.
-            self.0 = unsafe { _mm256_loadu_pd(a.as_ptr()) };
+            // SAFETY: as in `get`.
+            self.0 = unsafe { std::mem::transmute::<[f64; 4], _>(a) };
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
@@ -545,8 +544,8 @@ pub mod x86 {
         #[inline(always)]
         fn mask_from(mut v: impl FnMut(usize) -> bool) -> __m256d {
             let a: [i64; 4] = std::array::from_fn(|i| if v(i) { -1 } else { 0 });
-            // SAFETY: as above; `a` holds 4 64-bit integers.
-            unsafe { _mm256_castsi256_pd(_mm256_loadu_si256(a.as_ptr().cast())) }
+            // SAFETY: the register is 4 64-bit lanes (a plain copy).
+            unsafe { std::mem::transmute::<[i64; 4], __m256d>(a) }
         }
     }
 
@@ -562,19 +561,18 @@ pub mod x86 {
         }
         #[inline(always)]
         fn get(self, i: usize) -> f64 {
-            let mut a = [0.0; 8];
-            // SAFETY: as above; `a` holds 8 doubles.
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
+            // SAFETY: the register is 8 doubles (a plain copy, no
+            // intrinsic, so it also compiles outside the feature).
+            let a: [f64; 8] = unsafe { std::mem::transmute(self.0) };
             a[i]
         }
         #[inline(always)]
         fn set(&mut self, i: usize, v: f64) {
-            let mut a = [0.0; 8];
-            // SAFETY: as above.
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
+            // SAFETY: as in `get`.
+            let mut a: [f64; 8] = unsafe { std::mem::transmute(self.0) };
             a[i] = v;
-            // SAFETY: as above.
-            self.0 = unsafe { _mm512_loadu_pd(a.as_ptr()) };
+            // SAFETY: as in `get`.
+            self.0 = unsafe { std::mem::transmute::<[f64; 8], _>(a) };
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
