@@ -457,7 +457,7 @@ pub mod x86 {
             let mut a: [f64; 4] = unsafe { std::mem::transmute(self.0) };
             a[i] = v;
             // SAFETY: as in `get`.
-            self.0 = unsafe { std::mem::transmute::<[f64; 4], _>(a) };
+            self.0 = unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) };
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
@@ -572,7 +572,7 @@ pub mod x86 {
             let mut a: [f64; 8] = unsafe { std::mem::transmute(self.0) };
             a[i] = v;
             // SAFETY: as in `get`.
-            self.0 = unsafe { std::mem::transmute::<[f64; 8], _>(a) };
+            self.0 = unsafe { std::mem::transmute::<[f64; 8], __m512d>(a) };
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
