@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod arm;
+pub mod atan;
 pub mod batch;
 pub mod dual;
 pub mod error;

@@ -7,8 +7,9 @@
 //! sequence of the plain solve and its derivative parts are the derivatives of
 //! that discrete solution.
 //!
-//! `f64`'s sine and cosine are [`crate::sincos::sin_cos`] (IEEE operations
-//! only, the same bits on every machine), not the platform library's.
+//! `f64`'s sine, cosine and arctangent are [`crate::sincos::sin_cos`] and
+//! [`crate::atan::atan2`] (IEEE operations only, the same bits on every
+//! machine), not the platform library's.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -87,6 +88,6 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
-        f64::atan2(self, x)
+        crate::atan::atan2(self, x)
     }
 }

@@ -124,7 +124,7 @@ impl StrikeGap {
     /// and a puck at r_P (m), 0 < r_P < 2 L; `None` if the mallet does not
     /// start short of the puck.
     pub fn new(length: f64, r_p: f64, d0: f64) -> Option<StrikeGap> {
-        let d_star = 2.0 * (r_p / (2.0 * length)).acos();
+        let d_star = 2.0 * crate::atan::acos(r_p / (2.0 * length));
         let k = ((d0 - d_star) / std::f64::consts::TAU).floor();
         let lo = k * std::f64::consts::TAU + d_star;
         let hi = (k + 1.0) * std::f64::consts::TAU - d_star;

@@ -193,3 +193,34 @@ fn platform_fallback_outside_the_range() {
     assert_eq!(sin_cos(0.0), (0.0, 1.0));
     assert!(sin_cos(-0.0).0.is_sign_negative());
 }
+
+#[test]
+fn atan2_and_acos_against_the_platform() {
+    use airgem_core::atan::{acos, atan2};
+    let mut u = uniform(13, -3.0, 3.0);
+    let mut worst = 0;
+    for _ in 0..1_000_000 {
+        let (y, x) = (u(), u());
+        worst = worst.max(ulps(atan2(y, x), y.atan2(x)));
+    }
+    for (y, x) in [
+        (0.0, -1.0),
+        (-0.0, -1.0),
+        (0.0, 1.0),
+        (1.0, 0.0),
+        (-1.0, 0.0),
+        (1e-300, -1.0),
+        (1e300, 1e-10),
+    ] {
+        worst = worst.max(ulps(atan2(y, x), y.atan2(x)));
+    }
+    let mut u = uniform(17, -1.0, 1.0);
+    let mut worst_acos = 0;
+    for _ in 0..1_000_000 {
+        let c = u();
+        worst_acos = worst_acos.max(ulps(acos(c), c.acos()));
+    }
+    eprintln!("atan2: max {worst} ulp from the platform on 1e6 points of [-3, 3]^2; acos: max {worst_acos} ulp on 1e6 points of [-1, 1]");
+    assert!(worst <= 1, "atan2 {worst} ulp");
+    assert!(worst_acos <= 4, "acos {worst_acos} ulp");
+}
