@@ -4,7 +4,7 @@
 use crate::arm::{Arm, State, TABLE1_INITIAL};
 use crate::error::ShotError;
 use crate::model::{Dynamics, Lagrange, ModelKind, ThesisLiteral};
-use crate::ode::{solve, Dop853, NoEvent, SolveError, Stats, Termination};
+use crate::ode::{solve, DenseStep, Dop853, NoEvent, SolveError, Stats, Termination};
 use crate::puck::Puck;
 use crate::scalar::Scalar;
 use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeGap, StrikeRule};
@@ -268,6 +268,33 @@ pub fn impedance<S: Copy>(q: &[S; N_TASK]) -> Impedance<S> {
 /// strike in the derivative correction (dimensionless).
 const TANGENT_TOL: f64 = 1e-10;
 
+/// Implicit-function correction of a strike at `t_hit` (s) on the dense step
+/// `d`: Newton on g(t, q) = |r_B(t; q)|^2 - y_P0^2 with the dense output in
+/// S; each iteration doubles the order of correct derivatives (2 suffice
+/// for Hessians). A tangential strike (|g'| ~ 0: the strike time has no
+/// derivative) is a typed error, never a division by ~0.
+fn strike_time_correction<S: Scalar>(
+    d: &DenseStep<S, 4>,
+    t_hit: f64,
+    two_l2: f64,
+    y_p0: S,
+) -> Result<(S, State<S>), ShotError> {
+    let mut t = S::cst(t_hit);
+    for _ in 0..2 {
+        let y = d.eval_frac((t - d.t0) / d.h);
+        let (s, c) = (y[0] - y[2]).sin_cos();
+        let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
+        let g_dot = -(s * (y[1] - y[3])) * two_l2;
+        let rate = two_l2 * (y[1].re().abs() + y[3].re().abs());
+        let gd = g_dot.re();
+        if !gd.is_finite() || gd.abs() <= TANGENT_TOL * rate {
+            return Err(ShotError::Solver(SolveError::TangentialEvent { t: t_hit }));
+        }
+        t -= g / g_dot;
+    }
+    Ok((t, d.eval_frac((t - d.t0) / d.h)))
+}
+
 /// The gap of th1 - th2 in which the shot starts (see [`StrikeGap`]).
 pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotError> {
     StrikeGap::new(cfg.arm.length, r_p, cfg.initial[0] - cfg.initial[2]).ok_or(
@@ -321,29 +348,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
             match (sol.termination, sol.events.last()) {
                 (Termination::Event, Some(hit)) => {
                     let (t, y) = if S::HAS_DERIVATIVES {
-                        // Implicit-function correction: Newton on
-                        // g(t, q) = |r_B(t; q)|^2 - y_P0^2 with the dense
-                        // output in S; each iteration doubles the order of
-                        // correct derivatives (2 suffice for Hessians).
-                        let d = &hit.dense;
-                        let mut t = S::cst(hit.t);
-                        for _ in 0..2 {
-                            let y = d.eval_frac((t - d.t0) / d.h);
-                            let (s, c) = (y[0] - y[2]).sin_cos();
-                            let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
-                            let g_dot = -(s * (y[1] - y[3])) * two_l2;
-                            // A tangential strike (g' ~ 0): t has no
-                            // derivative; never divide by ~0.
-                            let rate = two_l2 * (y[1].re().abs() + y[3].re().abs());
-                            let gd = g_dot.re();
-                            if !gd.is_finite() || gd.abs() <= TANGENT_TOL * rate {
-                                return Err(ShotError::Solver(SolveError::TangentialEvent {
-                                    t: hit.t,
-                                }));
-                            }
-                            t -= g / g_dot;
-                        }
-                        (t, d.eval_frac((t - d.t0) / d.h))
+                        strike_time_correction(&hit.dense, hit.t, two_l2, y_p0)?
                     } else {
                         (S::cst(hit.t), hit.y)
                     };
@@ -419,5 +424,43 @@ impl ShotOf<f64> {
             rhs_evals: self.stats.rhs_evals,
             steps: self.stats.accepted,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dual::Dual;
+
+    #[test]
+    fn tangential_strike_time_is_a_typed_error() {
+        // A rigid rotation (w1 = w2): d, hence |r_B|, is constant, so
+        // g' = 0 exactly at a strike with |r_B| = r_P.
+        type D1 = Dual<f64, 1>;
+        let mut f = |_t: f64, y: &State<D1>| [y[1], D1::cst(0.0), y[3], D1::cst(0.0)];
+        let y0: State<D1> = [2.5, 1.0, 0.0, 1.0].map(D1::cst);
+        let y1: State<D1> = [2.51, 1.0, 0.01, 1.0].map(D1::cst);
+        let mut k = [y0.map(|_| D1::cst(0.0)); 13];
+        for kj in k.iter_mut() {
+            *kj = f(0.0, &y0);
+        }
+        let d = DenseStep::build(&mut f, 0.0, 0.01, &y0, &y1, &k);
+        let r_p = (2.0 * (1.0 + 2.5f64.cos())).sqrt();
+        let r = strike_time_correction(&d, 0.005, 2.0, D1::variable(r_p, 0));
+        assert!(
+            matches!(r, Err(ShotError::Solver(SolveError::TangentialEvent { t })) if t == 0.005),
+            "{r:?}"
+        );
+        // A transversal crossing is corrected (finite derivative parts).
+        let y1: State<D1> = [2.51, 1.0, 0.0, 0.0].map(D1::cst);
+        let y0: State<D1> = [2.5, 1.0, 0.0, 0.0].map(D1::cst);
+        let mut k = [y0; 13];
+        for kj in k.iter_mut() {
+            *kj = f(0.0, &y0);
+        }
+        let d = DenseStep::build(&mut f, 0.0, 0.01, &y0, &y1, &k);
+        let r_p = (2.0 * (1.0 + 2.505f64.cos())).sqrt();
+        let (t, _) = strike_time_correction(&d, 0.005, 2.0, D1::variable(r_p, 0)).unwrap();
+        assert!((t.re - 0.005).abs() < 1e-12 && t.eps[0].is_finite() && t.eps[0] != 0.0);
     }
 }
