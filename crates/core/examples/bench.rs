@@ -3,13 +3,14 @@
 //! with relative Gaussian noise), for `scripts/bench.sh`.
 //!
 //! ```sh
-//! cargo run --release -p airgem-core --example bench -- [--shots N] [--sigma S] [--sample PATH M]
+//! cargo run --release -p airgem-core --example bench -- [--shots N] [--sigma S] [--sample PATH M] [--only LAYOUT]
 //! ```
 //!
 //! Prints one `key value` line per measurement (shots/s for the scalar path
 //! on 1 and on all threads, RHS evaluations per shot, ns per RHS evaluation).
 //! With `--sample PATH M` it also writes the first M task vectors and their
-//! y_final as CSV (for the SciPy peer).
+//! y_final as CSV (for the SciPy peer). `--only LAYOUT` (e.g. `avx512x8`)
+//! times that layout alone on one thread, for profiling.
 
 use airgem_core::arm::State;
 use airgem_core::batch::{shoot_batch_width, Width};
@@ -112,11 +113,13 @@ fn main() {
     let mut shots = 200_000usize;
     let mut sigma = 1e-4;
     let mut sample_out: Option<(String, usize)> = None;
+    let mut only: Option<String> = None;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
             "--shots" => shots = args[i + 1].parse().expect("--shots N"),
             "--sigma" => sigma = args[i + 1].parse().expect("--sigma S"),
+            "--only" => only = Some(args[i + 1].clone()),
             "--sample" => {
                 sample_out = Some((
                     args[i + 1].clone(),
@@ -130,6 +133,15 @@ fn main() {
     }
     let cfg = ShotConfig::default();
     let qs = sample(shots, sigma);
+    if let Some(name) = only {
+        // Profiling aid: one layout on one thread, nothing else.
+        let w = Width::ALL
+            .into_iter()
+            .find(|w| w.name() == name)
+            .expect("--only LAYOUT");
+        println!("{}_1t {:.0}", w.name(), rate(&qs, &cfg, 1, Some(w), 3));
+        return;
+    }
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
 
     let (mut evals, mut ok) = (0usize, 0usize);

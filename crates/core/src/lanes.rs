@@ -446,18 +446,16 @@ pub mod x86 {
         }
         #[inline(always)]
         fn get(self, i: usize) -> f64 {
-            // SAFETY: the register is 4 doubles (a plain copy, no
-            // intrinsic, so it also compiles outside the feature).
-            let a: [f64; 4] = unsafe { std::mem::transmute(self.0) };
-            a[i]
+            assert!(i < 4);
+            // SAFETY: the register is 4 doubles in memory order and i < 4
+            // (a plain load, no intrinsic, so it compiles anywhere).
+            unsafe { *(&self.0 as *const __m256d as *const f64).add(i) }
         }
         #[inline(always)]
         fn set(&mut self, i: usize, v: f64) {
-            // SAFETY: as in `get`.
-            let mut a: [f64; 4] = unsafe { std::mem::transmute(self.0) };
-            a[i] = v;
-            // SAFETY: as in `get`.
-            self.0 = unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) };
+            assert!(i < 4);
+            // SAFETY: as in `get`; a plain store into lane i.
+            unsafe { *(&mut self.0 as *mut __m256d as *mut f64).add(i) = v }
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
@@ -561,18 +559,16 @@ pub mod x86 {
         }
         #[inline(always)]
         fn get(self, i: usize) -> f64 {
-            // SAFETY: the register is 8 doubles (a plain copy, no
-            // intrinsic, so it also compiles outside the feature).
-            let a: [f64; 8] = unsafe { std::mem::transmute(self.0) };
-            a[i]
+            assert!(i < 8);
+            // SAFETY: the register is 8 doubles in memory order and i < 8
+            // (a plain load, no intrinsic, so it compiles anywhere).
+            unsafe { *(&self.0 as *const __m512d as *const f64).add(i) }
         }
         #[inline(always)]
         fn set(&mut self, i: usize, v: f64) {
-            // SAFETY: as in `get`.
-            let mut a: [f64; 8] = unsafe { std::mem::transmute(self.0) };
-            a[i] = v;
-            // SAFETY: as in `get`.
-            self.0 = unsafe { std::mem::transmute::<[f64; 8], __m512d>(a) };
+            assert!(i < 8);
+            // SAFETY: as in `get`; a plain store into lane i.
+            unsafe { *(&mut self.0 as *mut __m512d as *mut f64).add(i) = v }
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
