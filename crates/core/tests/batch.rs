@@ -182,3 +182,33 @@ fn other_configurations_are_shot_one_by_one() {
         }
     }
 }
+
+#[test]
+fn skipping_dense_output_changes_no_result() {
+    // shoot_generic builds every step's dense output and tests it exactly;
+    // shoot (the batched integrator) builds it only where d's range reaches
+    // the gap edge. Same bits for every strike, same status otherwise.
+    use airgem_core::goal::shoot_generic;
+    let qs = chunk();
+    for (name, cfg) in configs() {
+        let mut same = 0;
+        for q in &qs {
+            match (shoot(q, &cfg), shoot_generic::<f64>(&q.0, &cfg)) {
+                (Ok(a), Ok(b)) => {
+                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
+                    assert_eq!(
+                        bits([a.y_final, a.strike_time, a.beta, a.puck_speed]),
+                        bits([b.y_final, b.strike_time, b.beta, b.puck_speed]),
+                        "{name}: {q:?}"
+                    );
+                    assert_eq!(a.steps, b.stats.accepted);
+                    assert!(a.rhs_evals <= b.stats.rhs_evals);
+                    same += 1;
+                }
+                (Err(a), Err(b)) => assert_eq!(a.status(), b.status(), "{name}: {q:?}"),
+                (a, b) => panic!("{name}: {q:?}: {a:?} vs {b:?}"),
+            }
+        }
+        eprintln!("{name}: {same} strikes bit-identical");
+    }
+}
