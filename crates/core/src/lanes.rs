@@ -9,7 +9,9 @@
 //! scalar `f64` implementation computes for the same inputs.
 //!
 //! Implementations: `f64` (1 lane, the portable path), and on x86-64
-//! [`x86::F64x4`] (AVX2, 4 lanes) and [`x86::F64x8`] (AVX-512F, 8 lanes).
+//! `F64x4` (AVX2, 4 lanes) and `F64x8` (AVX-512F, 8 lanes). Those two are
+//! private to the crate: their safe methods execute vector instructions, so
+//! only `crate::batch`, which checks the CPU first, may use them.
 //! [`Pair`] puts two of any of them side by side, for more independent work
 //! per instruction stream.
 
@@ -347,7 +349,7 @@ impl<V: Lane> Lane for Pair<V> {
 /// feature: callers check with `is_x86_feature_detected!` and call them from
 /// a `#[target_feature]` function, into which everything here inlines.
 #[cfg(target_arch = "x86_64")]
-pub mod x86 {
+pub(crate) mod x86 {
     use super::{Lane, Real};
     use crate::sincos::sin_cos_lanes;
     use std::arch::x86_64::*;
