@@ -4,10 +4,10 @@
 use crate::arm::{Arm, State, TABLE1_INITIAL};
 use crate::error::ShotError;
 use crate::model::{Dynamics, Lagrange, ModelKind, ThesisLiteral};
-use crate::ode::{solve, Dop853, NoEvent, SolveError, Stats, Termination};
+use crate::ode::{solve, DenseStep, Dop853, NoEvent, SolveError, Stats, Termination};
 use crate::puck::Puck;
 use crate::scalar::Scalar;
-use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeRule};
+use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeGap, StrikeRule};
 use crate::task::{TaskVector, N_TASK};
 use crate::torque::Impedance;
 
@@ -231,18 +231,15 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
 }
 
 /// Evaluate the goal function f(q) in plain floating point.
+///
+/// The lagrange model with the exact strike runs the batched integrator of
+/// [`crate::batch`] on one lane, so [`crate::batch::shoot_batch`] gives the
+/// same bits; other configurations run [`shoot_generic`].
 pub fn shoot(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
-    let s = shoot_generic::<f64>(&q.0, cfg)?;
-    Ok(Shot {
-        y_final: s.y_final,
-        goal_error: s.y_final - cfg.target,
-        strike_time: s.strike_time,
-        beta: s.beta,
-        v_mallet: s.v_mallet,
-        puck_speed: s.puck_speed,
-        rhs_evals: s.stats.rhs_evals,
-        steps: s.stats.accepted,
-    })
+    if crate::batch::batched(cfg) {
+        return crate::batch::shoot_one(q, cfg);
+    }
+    Ok(shoot_generic::<f64>(&q.0, cfg)?.shot(cfg.target))
 }
 
 /// Evaluate the goal function in any scalar type (`Dual` for derivatives).
@@ -256,7 +253,7 @@ pub fn shoot_generic<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<Sho
 }
 
 /// The impedance law of a task vector.
-pub fn impedance<S: Scalar>(q: &[S; N_TASK]) -> Impedance<S> {
+pub fn impedance<S: Copy>(q: &[S; N_TASK]) -> Impedance<S> {
     Impedance {
         kappa_o: q[0],
         c_o: q[1],
@@ -265,6 +262,48 @@ pub fn impedance<S: Scalar>(q: &[S; N_TASK]) -> Impedance<S> {
         theta_o0: q[4],
         theta_a0: q[5],
     }
+}
+
+/// |g'| below this fraction of 2 L^2 (|w1| + |w2|) counts as a tangential
+/// strike in the derivative correction (dimensionless).
+const TANGENT_TOL: f64 = 1e-10;
+
+/// Implicit-function correction of a strike at `t_hit` (s) on the dense step
+/// `d`: Newton on g(t, q) = |r_B(t; q)|^2 - y_P0^2 with the dense output in
+/// S; each iteration doubles the order of correct derivatives (2 suffice
+/// for Hessians). A tangential strike (|g'| ~ 0: the strike time has no
+/// derivative) is a typed error, never a division by ~0.
+fn strike_time_correction<S: Scalar>(
+    d: &DenseStep<S, 4>,
+    t_hit: f64,
+    two_l2: f64,
+    y_p0: S,
+) -> Result<(S, State<S>), ShotError> {
+    let mut t = S::cst(t_hit);
+    for _ in 0..2 {
+        let y = d.eval_frac((t - d.t0) / d.h);
+        let (s, c) = (y[0] - y[2]).sin_cos();
+        let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
+        let g_dot = -(s * (y[1] - y[3])) * two_l2;
+        let rate = two_l2 * (y[1].re().abs() + y[3].re().abs());
+        let gd = g_dot.re();
+        if !gd.is_finite() || gd.abs() <= TANGENT_TOL * rate {
+            return Err(ShotError::Solver(SolveError::TangentialEvent { t: t_hit }));
+        }
+        t -= g / g_dot;
+    }
+    Ok((t, d.eval_frac((t - d.t0) / d.h)))
+}
+
+/// The gap of th1 - th2 in which the shot starts (see [`StrikeGap`]).
+pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotError> {
+    StrikeGap::new(cfg.arm.length, r_p, cfg.initial[0] - cfg.initial[2]).ok_or(
+        ShotError::InvalidInput {
+            field: "y_p0",
+            value: r_p,
+            reason: "the mallet starts at or beyond r_P: no outward crossing",
+        },
+    )
 }
 
 fn solver_error(e: SolveError) -> ShotError {
@@ -294,9 +333,11 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let (t_strike, state, stats) = match cfg.strike_rule() {
         StrikeRule::Exact => {
             let two_l2 = 2.0 * arm.length * arm.length;
+            let gap = strike_gap(cfg, r_p)?;
             let event = StrikeEvent {
                 two_l2,
                 r_p2: r_p * r_p,
+                gap,
             };
             let mut guard = Guard {
                 max_cos: (cfg.initial[0] - cfg.initial[2]).cos(),
@@ -307,20 +348,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
             match (sol.termination, sol.events.last()) {
                 (Termination::Event, Some(hit)) => {
                     let (t, y) = if S::HAS_DERIVATIVES {
-                        // Implicit-function correction: Newton on
-                        // g(t, q) = |r_B(t; q)|^2 - y_P0^2 with the dense
-                        // output in S; each iteration doubles the order of
-                        // correct derivatives (2 suffice for Hessians).
-                        let d = &hit.dense;
-                        let mut t = S::cst(hit.t);
-                        for _ in 0..2 {
-                            let y = d.eval_frac((t - d.t0) / d.h);
-                            let (s, c) = (y[0] - y[2]).sin_cos();
-                            let g = (c + 1.0) * two_l2 - y_p0 * y_p0;
-                            let g_dot = -(s * (y[1] - y[3])) * two_l2;
-                            t -= g / g_dot;
-                        }
-                        (t, d.eval_frac((t - d.t0) / d.h))
+                        strike_time_correction(&hit.dense, hit.t, two_l2, y_p0)?
                     } else {
                         (S::cst(hit.t), hit.y)
                     };
@@ -353,6 +381,18 @@ fn shoot_with<S: Scalar, M: Dynamics>(
         }
     };
 
+    Ok(impact(cfg, y_p0, t_strike, state, stats))
+}
+
+/// The impact and the slide after a strike at `t_strike` (s) in `state`.
+pub(crate) fn impact<S: Scalar>(
+    cfg: &ShotConfig,
+    y_p0: S,
+    t_strike: S,
+    state: State<S>,
+    stats: Stats,
+) -> ShotOf<S> {
+    let arm = cfg.arm;
     // beta: the strike point's angle clockwise from +y; rotate by -beta.
     let [x_b, y_b] = arm.mallet_position(&state);
     let beta = x_b.atan2(y_b);
@@ -360,7 +400,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let v = arm.mallet_velocity(&rotated);
     let v0 = cfg.puck.launch_speed(v[1]);
     let y_final = cfg.puck.final_position(y_p0, v0);
-    Ok(ShotOf {
+    ShotOf {
         y_final,
         strike_time: t_strike,
         beta,
@@ -368,5 +408,59 @@ fn shoot_with<S: Scalar, M: Dynamics>(
         puck_speed: v0,
         state,
         stats,
-    })
+    }
+}
+
+impl ShotOf<f64> {
+    /// The plain record of this shot for target y_T (m).
+    pub(crate) fn shot(&self, target: f64) -> Shot {
+        Shot {
+            y_final: self.y_final,
+            goal_error: self.y_final - target,
+            strike_time: self.strike_time,
+            beta: self.beta,
+            v_mallet: self.v_mallet,
+            puck_speed: self.puck_speed,
+            rhs_evals: self.stats.rhs_evals,
+            steps: self.stats.accepted,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dual::Dual;
+
+    #[test]
+    fn tangential_strike_time_is_a_typed_error() {
+        // A rigid rotation (w1 = w2): d, hence |r_B|, is constant, so
+        // g' = 0 exactly at a strike with |r_B| = r_P.
+        type D1 = Dual<f64, 1>;
+        let mut f = |_t: f64, y: &State<D1>| [y[1], D1::cst(0.0), y[3], D1::cst(0.0)];
+        let y0: State<D1> = [2.5, 1.0, 0.0, 1.0].map(D1::cst);
+        let y1: State<D1> = [2.51, 1.0, 0.01, 1.0].map(D1::cst);
+        let mut k = [y0.map(|_| D1::cst(0.0)); 13];
+        for kj in k.iter_mut() {
+            *kj = f(0.0, &y0);
+        }
+        let d = DenseStep::build(&mut f, 0.0, 0.01, &y0, &y1, &k);
+        let r_p = (2.0 * (1.0 + 2.5f64.cos())).sqrt();
+        let r = strike_time_correction(&d, 0.005, 2.0, D1::variable(r_p, 0));
+        assert!(
+            matches!(r, Err(ShotError::Solver(SolveError::TangentialEvent { t })) if t == 0.005),
+            "{r:?}"
+        );
+        // A transversal crossing is corrected (finite derivative parts).
+        let y1: State<D1> = [2.51, 1.0, 0.0, 0.0].map(D1::cst);
+        let y0: State<D1> = [2.5, 1.0, 0.0, 0.0].map(D1::cst);
+        let mut k = [y0; 13];
+        for kj in k.iter_mut() {
+            *kj = f(0.0, &y0);
+        }
+        let d = DenseStep::build(&mut f, 0.0, 0.01, &y0, &y1, &k);
+        let r_p = (2.0 * (1.0 + 2.505f64.cos())).sqrt();
+        let (t, _) = strike_time_correction(&d, 0.005, 2.0, D1::variable(r_p, 0)).unwrap();
+        assert!((t.re - 0.005).abs() < 1e-12 && t.eps[0].is_finite() && t.eps[0] != 0.0);
+    }
 }

@@ -6,6 +6,10 @@
 //! the real part [`Scalar::re`], so a dual solve takes exactly the step
 //! sequence of the plain solve and its derivative parts are the derivatives of
 //! that discrete solution.
+//!
+//! `f64`'s sine, cosine and arctangent are [`crate::sincos::sin_cos`] and
+//! [`crate::atan::atan2`] (IEEE operations only, the same bits on every
+//! machine), not the platform library's.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -68,15 +72,15 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        f64::sin(self)
+        crate::sincos::sin_cos(self).0
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        f64::cos(self)
+        crate::sincos::sin_cos(self).1
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        crate::sincos::sin_cos(self)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -84,6 +88,6 @@ impl Scalar for f64 {
     }
     #[inline(always)]
     fn atan2(self, x: Self) -> Self {
-        f64::atan2(self, x)
+        crate::atan::atan2(self, x)
     }
 }
