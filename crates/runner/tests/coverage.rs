@@ -99,7 +99,10 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
     let dv_pop = rec.derived.predictions[0].dv_population.unwrap();
     let kf = k as f64;
     let dv_direct = ((tr - ort) / (kf - 1.0) - ort) / (tr / kf);
-    assert!((dv_pop - dv_direct).abs() < 1e-12, "{dv_pop} vs {dv_direct}");
+    assert!(
+        (dv_pop - dv_direct).abs() < 1e-12,
+        "{dv_pop} vs {dv_direct}"
+    );
     assert!(
         dv_pop.abs() > 0.1,
         "correlated noise gives a non-zero population dV ({dv_pop})"
