@@ -67,6 +67,9 @@ fn main() {
     println!("| interval | covered | share |");
     println!("|---|---|---|");
     for (n, h) in names.iter().zip(hits) {
-        println!("| {n} | {h}/{reps} | {:.1}% |", 100.0 * h as f64 / reps as f64);
+        println!(
+            "| {n} | {h}/{reps} | {:.1}% |",
+            100.0 * h as f64 / reps as f64
+        );
     }
 }

@@ -48,7 +48,7 @@ fn rows(exp: &Experiment, replication: u64) -> Rows {
         r.linear_error.push(split.linear_error);
         r.strike_time.push(Some(0.2));
         r.puck_speed.push(Some(1.0));
-        r.status.push("ok".into());
+        r.status.push("ok");
     }
     r
 }

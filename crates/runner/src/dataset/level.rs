@@ -237,6 +237,67 @@ pub fn dvz(dv: f64, k: usize) -> Option<f64> {
     z.is_finite().then_some(z)
 }
 
+/// Raw sums (count, Σu, Σuuᵀ) of a block's scaled deviations: what the
+/// bootstrap of the UCM split needs, merged by plain addition, so a
+/// replicate costs k² additions per block drawn.
+#[derive(Clone, Debug, PartialEq)]
+struct RawSums {
+    n: f64,
+    s: Vec<f64>,
+    ss: Vec<f64>,
+}
+
+impl RawSums {
+    fn zero(k: usize) -> RawSums {
+        RawSums {
+            n: 0.0,
+            s: vec![0.0; k],
+            ss: vec![0.0; k * k],
+        }
+    }
+
+    fn of(u: &CoMoments) -> RawSums {
+        let k = u.dim();
+        let n = u.count() as f64;
+        let m = u.mean();
+        RawSums {
+            n,
+            s: m.iter().map(|x| n * x).collect(),
+            ss: (0..k * k)
+                .map(|ij| u.comoment(ij / k, ij % k) + n * m[ij / k] * m[ij % k])
+                .collect(),
+        }
+    }
+
+    fn merge(&mut self, o: &RawSums) {
+        self.n += o.n;
+        self.s.iter_mut().zip(&o.s).for_each(|(a, b)| *a += b);
+        self.ss.iter_mut().zip(&o.ss).for_each(|(a, b)| *a += b);
+    }
+
+    /// (V_UCM, V_ORT, ΔV, ΔVz) over unit normal `nrm`.
+    fn ucm(&self, nrm: &[f64]) -> [Option<f64>; 4] {
+        let k = nrm.len();
+        if self.n < 2.0 || k < 2 {
+            return [None; 4];
+        }
+        let c = |i: usize, j: usize| self.ss[i * k + j] - self.s[i] * self.s[j] / self.n;
+        let s_tot: f64 = (0..k).map(|i| c(i, i)).sum();
+        if s_tot <= 0.0 {
+            return [None; 4];
+        }
+        let s_ort: f64 = (0..k)
+            .map(|i| (0..k).map(|j| nrm[i] * c(i, j) * nrm[j]).sum::<f64>())
+            .sum();
+        let (kf, nf) = (k as f64, self.n);
+        let vu = (s_tot - s_ort) / ((kf - 1.0) * (nf - 1.0));
+        let vo = s_ort / (nf - 1.0);
+        let vt = s_tot / (kf * (nf - 1.0));
+        let d = (vu - vo) / vt;
+        [Some(vu), Some(vo), Some(d), dvz(d, k)]
+    }
+}
+
 /// A level's statistics kept per bootstrap block.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LevelAccumulator {
@@ -324,12 +385,19 @@ impl LevelAccumulator {
             }
         };
         let [v_ucm, v_ort, dv, dvz_hat] = ucm(&t);
+        let raw: Vec<RawSums> = self.stats.iter().map(|s| RawSums::of(&s.u)).collect();
         let boot = intervals(
-            &self.stats,
-            LevelStats::is_empty,
-            || LevelStats::new(k),
-            LevelStats::merge,
-            |s| ucm(s).to_vec(),
+            &raw,
+            |r| r.n == 0.0,
+            || RawSums::zero(k),
+            RawSums::merge,
+            |r| {
+                if n.is_empty() {
+                    vec![None; 4]
+                } else {
+                    r.ucm(&n).to_vec()
+                }
+            },
             (seed, level as u64),
             replicates,
         );

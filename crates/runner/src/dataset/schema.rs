@@ -31,7 +31,7 @@ pub struct Rows {
     /// Puck launch speed, m/s (None if the shot failed).
     pub puck_speed: Vec<Option<f64>>,
     /// `ok` or the failure class ([`ShotError::STATUSES`]).
-    pub status: Vec<String>,
+    pub status: Vec<&'static str>,
 }
 
 impl Rows {
@@ -121,9 +121,7 @@ pub fn to_batch(rows: &Rows) -> Result<RecordBatch, arrow_schema::ArrowError> {
         f(&rows.linear_error),
         o(&rows.strike_time),
         o(&rows.puck_speed),
-        Arc::new(StringArray::from(
-            rows.status.iter().map(String::as_str).collect::<Vec<_>>(),
-        )),
+        Arc::new(StringArray::from(rows.status.clone())),
     ]);
     RecordBatch::try_new(schema(), cols)
 }
@@ -178,10 +176,11 @@ pub fn append_batch(rows: &mut Rows, b: &RecordBatch) -> Result<(), String> {
     rows.puck_speed.extend(opts("puck_speed")?);
     for i in 0..status.len() {
         let s = status.value(i);
-        if s != "ok" && !ShotError::STATUSES.contains(&s) {
-            return Err(format!("unknown status '{}'", s.escape_debug()));
-        }
-        rows.status.push(s.to_string());
+        let known = std::iter::once("ok")
+            .chain(ShotError::STATUSES)
+            .find(|k| *k == s)
+            .ok_or_else(|| format!("unknown status '{}'", s.escape_debug()))?;
+        rows.status.push(known);
     }
     Ok(())
 }

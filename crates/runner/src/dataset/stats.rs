@@ -181,6 +181,11 @@ impl CoMoments {
         self.n
     }
 
+    /// The mean vector (zeros without vectors).
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
     /// Co-moment entry (i, j): the sum over vectors of (x_i − mean_i)(x_j − mean_j).
     pub fn comoment(&self, i: usize, j: usize) -> f64 {
         self.c[i * self.dim() + j]

@@ -47,7 +47,7 @@ pub(crate) struct ShotRow {
     pub shot: u64,
     pub q: [f64; N_TASK],
     pub y_final: Option<f64>,
-    pub status: String,
+    pub status: &'static str,
 }
 
 impl ShotRow {
@@ -239,7 +239,7 @@ pub(crate) fn level_shots(
                         shot: r.shot[i],
                         q: r.q_at(i),
                         y_final: r.y_final[i],
-                        status: r.status[i].clone(),
+                        status: r.status[i],
                     });
                 }
                 for (j, c) in components.iter().enumerate() {
