@@ -7,6 +7,7 @@
 use crate::compute::compute;
 use crate::dataset::experiment::Experiment;
 use crate::dataset::level::LevelSummary;
+use crate::dataset::lock::Claim;
 use crate::dataset::read::PartProblem;
 use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::{Dataset, DatasetError};
@@ -70,7 +71,7 @@ pub fn execute(
             path: out.to_path_buf(),
             source: std::io::Error::other(format!("cannot start worker threads: {e}")),
         })?;
-    let (ds, _lock) = Dataset::create(out, exp)?;
+    let (ds, lock) = Dataset::create_for(out, exp, Claim::of(opts.shard))?;
     if let Some(path) = ds.strays()?.into_iter().next() {
         return Err(DatasetError::Stray { path });
     }
@@ -96,6 +97,8 @@ pub fn execute(
                         redone.fetch_add(1, Ordering::Relaxed);
                     }
                     let rows = compute(exp, c.level, c.shots());
+                    // A run whose lease was taken over stops writing.
+                    lock.check()?;
                     ds.write_part(&c, &rows)?;
                     written.fetch_add(1, Ordering::Relaxed);
                     shots.fetch_add(c.len(), Ordering::Relaxed);

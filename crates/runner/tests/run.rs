@@ -316,16 +316,6 @@ fn rel_close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * a.abs().max(b.abs())
 }
 
-/// A sleeping child that is killed (and reaped) on drop.
-struct Sleeper(std::process::Child);
-
-impl Drop for Sleeper {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 // ---------------------------------------------------------------- manifests
 
 /// 3 levels x 650 shots in chunks of 100: 7 files per level, the last one
@@ -553,9 +543,9 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
             .to_string();
         assert!(out.join(&part).is_file(), "{rel} without {part}");
     }
-    // SIGKILL ran no destructor: the lock names the dead process.
-    let lock = fs::read_to_string(out.join(".lock")).expect("the killed run left no .lock");
-    assert_eq!(lock.trim(), pid.to_string());
+    // SIGKILL ran no destructor: the lease names the dead process.
+    let lease = fs::read_to_string(out.join(".locks/all.lease")).expect("no lease left");
+    assert!(lease.contains(&format!("\npid {pid}\n")), "{lease}");
     // A leftover of an interrupted write (as a kill mid-write leaves) must go.
     fs::write(out.join("shots/level=0/.part-00099.parquet.tmp"), b"half").unwrap();
 
@@ -569,7 +559,7 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     assert!(status.success(), "reference run failed");
     assert_same_dataset(&out, &reference);
     assert_eq!(tmp_files(&out), Vec::<String>::new());
-    assert!(!out.join(".lock").exists(), "the resumed run left its lock");
+    assert!(!out.join(".locks/all.lease").exists(), "the resumed run left its lease");
 }
 
 // ---------------------------------------------------------------- 3. bad part files
@@ -756,30 +746,36 @@ fn a_non_empty_folder_without_manifest_json_is_refused() {
 }
 
 #[test]
-fn a_held_lock_refuses_with_exit_1_and_a_stale_one_is_taken_over() {
+fn a_held_lease_refuses_with_exit_1_and_a_stale_one_is_taken_over() {
     let tmp = TempDir::new().unwrap();
     let m = write_manifest(tmp.path(), "m.json", &resume_manifest(21));
     let out = tmp.path().join("out");
     run_ok(&m, &out, &["--threads", "2"]);
     // Remove one file so that the run has work to do.
     fs::remove_file(out.join("shots/level=1/part-00002.parquet")).unwrap();
-    let mut sleeper = Sleeper(Command::new("sleep").arg("30").spawn().unwrap());
-    let pid = sleeper.0.id();
-    fs::write(out.join(".lock"), format!("{pid}\n")).unwrap();
+    // A live run on another host (renewed just now) holds the folder.
+    let lease = out.join(".locks/all.lease");
+    fs::write(
+        &lease,
+        "airgem-lease 1\nclaim the whole folder\ncommand run\nhost far-node\npid 4242\nstarted 0\ntimeout 60\nnonce far-node.4242.0.0\n",
+    )
+    .unwrap();
     let before = snapshot(&out);
 
     let o = run(&m, &out, &[]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains(&pid.to_string()), "{err}");
+    assert!(err.contains("pid 4242 on host far-node"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(before == snapshot(&out), "a refused run touched the folder");
 
-    sleeper.0.kill().unwrap();
-    sleeper.0.wait().unwrap();
+    // Not renewed for longer than its lease: stale, taken over.
+    let old = SystemTime::now() - Duration::from_secs(600);
+    let file = fs::File::options().write(true).open(&lease).unwrap();
+    file.set_modified(old).unwrap();
     let stdout = run_ok(&m, &out, &[]);
     assert!(stdout.contains("wrote 1 files"), "{stdout}");
-    assert!(!out.join(".lock").exists());
+    assert!(!lease.exists());
     assert_eq!(count_parts(&out), 10);
 }
 
@@ -989,7 +985,7 @@ fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
         }
     }
     eprintln!("full disk: {verified} parts verified");
-    assert!(!out.join(".lock").exists(), "the failed run left its lock");
+    assert!(!out.join(".locks/all.lease").exists(), "the failed run left its lease");
     eprintln!(
         "full disk: {} of 40 part files written before ENOSPC: {err}",
         present.len()

@@ -1,79 +1,739 @@
-//! One run per results folder: a lock file holding the owner's pid.
+//! Who may write into a results folder, and when: one lease per claim.
+//!
+//! A run claims either the whole folder ([`Claim::All`]: an unsharded run,
+//! `summarize`) or one shard K/N ([`Claim::Shard`]). Shards of one split
+//! (the same N, distinct K) own disjoint chunks and may run at the same
+//! time, on one host or many, over a shared file system. Two claims
+//! conflict if either is the whole folder, if their N differ, or if they
+//! are the same shard; a conflicting live claim refuses the run.
+//!
+//! Each claim is a lease file `OUT/.locks/all.lease` or
+//! `OUT/.locks/shard-K-of-N.lease`. Its text (host, pid, command, start,
+//! lease timeout, a unique nonce) is written and fsynced under a unique
+//! temporary name, which is then hard-linked to the lease name. The link
+//! fails if the name exists (atomically, on NFS and Lustre too), so a lease
+//! appears complete or not at all. The holder keeps an exclusive `flock` on
+//! it from before the link until it is gone.
+//!
+//! A lease is live, and refuses a conflicting run, unless it is stale:
+//! * **same host** (the lease names this host): stale if no process holds
+//!   its `flock`. The kernel drops a dead process's lock, so a killed run's
+//!   lease is taken over at once, and a reused pid cannot keep it.
+//! * **another host**: `flock` is not trustworthy on every shared file
+//!   system, so the lease rule decides: the holder renews the lease by
+//!   setting its modification time every timeout/4 (default timeout
+//!   [`DEFAULT_TIMEOUT`], set by `AIRGEM_LEASE_TIMEOUT` in seconds), and the
+//!   lease is stale once it has not been renewed for longer than the
+//!   timeout it states. A live holder is never taken over while its host is
+//!   up and its clock agrees with the others' to well within the timeout.
+//!   (Where the file system does propagate `flock`, a held lock also counts
+//!   as live.)
+//!
+//! A stale lease is taken over without a remove-then-create race: it is
+//! renamed to a unique name, its text is compared with the text judged
+//! stale (a different file is put back), and only then removed. A holder
+//! releases its lease the same way, comparing inodes, so it never removes a
+//! lease that is no longer its own. A holder that finds at a renewal that
+//! its lease is no longer at its path has lost it: [`Lock::check`] fails,
+//! and the run stops before writing another part. Claims on one host are
+//! also serialized by a `flock` on `OUT/.locks/mutex`, so two conflicting
+//! claims made at the same instant cannot both refuse each other.
+//!
+//! Every sharded run records its N in `OUT/.locks/shards`, which
+//! `airgem status` reads to compute per-shard progress.
 
-use std::fs::{self, OpenOptions};
-use std::io::{self, Write};
+use std::fmt;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, Read, Write};
+use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread::JoinHandle;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-/// A held lock; the file is removed when this is dropped.
-#[derive(Debug)]
-pub struct Lock {
-    path: PathBuf,
+use rustix::fs::{flock, FlockOperation};
+
+/// The folder of lease files in OUT.
+pub const LOCKS_DIR: &str = ".locks";
+/// The lease timeout when `AIRGEM_LEASE_TIMEOUT` is not set.
+pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(60);
+/// The environment variable that sets the lease timeout, in whole seconds.
+pub const TIMEOUT_ENV: &str = "AIRGEM_LEASE_TIMEOUT";
+/// The file (in [`LOCKS_DIR`]) that records the N of the last sharded run.
+pub const SHARDS_FILE: &str = "shards";
+
+const LEASE_SUFFIX: &str = ".lease";
+const MAGIC: &str = "airgem-lease 1";
+
+/// What a run writes: the whole folder, or one shard K/N of its chunks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Claim {
+    /// Every chunk and the summary (an unsharded run, `summarize`).
+    All,
+    /// The chunks with global index mod `n` = `k`.
+    Shard {
+        /// Shard index, 0 <= k < n.
+        k: u64,
+        /// Number of shards.
+        n: u64,
+    },
 }
 
-/// Why the lock could not be taken.
+impl Claim {
+    /// The claim of a run with `--shard K/N` (given as (K, N)) or without.
+    pub fn of(shard: Option<(u64, u64)>) -> Claim {
+        match shard {
+            None => Claim::All,
+            Some((k, n)) => Claim::Shard { k, n },
+        }
+    }
+
+    /// May runs holding `self` and `other` not run at the same time?
+    pub fn conflicts(&self, other: &Claim) -> bool {
+        match (self, other) {
+            (Claim::Shard { k, n }, Claim::Shard { k: k2, n: n2 }) => n != n2 || k == k2,
+            _ => true,
+        }
+    }
+
+    /// The lease file's name in [`LOCKS_DIR`].
+    pub fn file_name(&self) -> String {
+        match self {
+            Claim::All => format!("all{LEASE_SUFFIX}"),
+            Claim::Shard { k, n } => format!("shard-{k}-of-{n}{LEASE_SUFFIX}"),
+        }
+    }
+
+    /// The claim named by a lease file name, if it is one.
+    pub fn from_file_name(name: &str) -> Option<Claim> {
+        let stem = name.strip_suffix(LEASE_SUFFIX)?;
+        if stem == "all" {
+            return Some(Claim::All);
+        }
+        let (k, n) = stem.strip_prefix("shard-")?.split_once("-of-")?;
+        let (k, n) = (k.parse().ok()?, n.parse().ok()?);
+        (k < n && Claim::Shard { k, n }.file_name() == name).then_some(Claim::Shard { k, n })
+    }
+}
+
+impl fmt::Display for Claim {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Claim::All => f.write_str("the whole folder"),
+            Claim::Shard { k, n } => write!(f, "shard {k}/{n}"),
+        }
+    }
+}
+
+/// Who holds a lease: the text of its file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Holder {
+    /// The airgem command (`run`, `summarize`).
+    pub command: String,
+    /// Host name of the holder.
+    pub host: String,
+    /// Process id on that host.
+    pub pid: u32,
+    /// When the lease was taken, seconds since the Unix epoch.
+    pub started: u64,
+    /// The lease timeout the holder renews within, seconds.
+    pub timeout: u64,
+    /// Unique to this lease (host, pid, time, counter).
+    pub nonce: String,
+}
+
+impl Holder {
+    fn to_text(&self, claim: Claim) -> String {
+        format!(
+            "{MAGIC}\nclaim {claim}\ncommand {}\nhost {}\npid {}\nstarted {}\ntimeout {}\nnonce {}\n",
+            self.command, self.host, self.pid, self.started, self.timeout, self.nonce
+        )
+    }
+
+    /// Parse a lease file's text.
+    pub fn parse(text: &str) -> Option<Holder> {
+        let mut lines = text.lines();
+        if lines.next()? != MAGIC {
+            return None;
+        }
+        let mut get = |key: &str| -> Option<String> {
+            let line = lines.next()?;
+            line.strip_prefix(key)?
+                .strip_prefix(' ')
+                .map(|v| v.to_string())
+        };
+        let _claim = get("claim")?;
+        Some(Holder {
+            command: get("command")?,
+            host: get("host")?,
+            pid: get("pid")?.parse().ok()?,
+            started: get("started")?.parse().ok()?,
+            timeout: get("timeout")?.parse().ok()?,
+            nonce: get("nonce")?,
+        })
+    }
+}
+
+impl fmt::Display for Holder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "`airgem {}` (pid {} on host {})",
+            self.command, self.pid, self.host
+        )
+    }
+}
+
+/// A lease file found in OUT, judged live or stale.
+#[derive(Clone, Debug)]
+pub struct Lease {
+    /// The lease file.
+    pub path: PathBuf,
+    /// What it claims.
+    pub claim: Claim,
+    /// Its holder (None if the file is not a readable lease).
+    pub holder: Option<Holder>,
+    /// Seconds since it was last renewed.
+    pub age: u64,
+    /// Live (refuses a conflicting run) or stale (may be taken over).
+    pub live: bool,
+    /// Why it is live or stale, e.g. "renewed 3 s ago, lease 60 s".
+    pub reason: String,
+}
+
+impl Lease {
+    /// Who holds it, for messages.
+    pub fn who(&self) -> String {
+        match &self.holder {
+            Some(h) => h.to_string(),
+            None => "an unreadable lease".to_string(),
+        }
+    }
+}
+
+/// Why a claim could not be taken or kept.
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
-    /// Another live process holds it.
-    #[error("{path} is held by running process {pid}: another airgem run is using this folder")]
+    /// A live run holds a conflicting claim.
+    #[error("{}: {} is held by {} ({}), so {mine} cannot start: {}", lease.path.display(), lease.claim, lease.who(), lease.reason, hint(*mine, &lease.claim))]
     Held {
-        /// Lock file.
-        path: String,
-        /// Holder's pid.
-        pid: u32,
+        /// The claim that was refused.
+        mine: Claim,
+        /// The live lease in the way.
+        lease: Box<Lease>,
     },
-    /// The lock file could not be created or read.
-    #[error("cannot take lock {path}: {source}")]
+    /// This run's lease was taken over (it was not renewed in time).
+    #[error("{}: this run's lease was taken over by another run (it was not renewed within its timeout); stopping before writing another part", path.display())]
+    Lost {
+        /// The lease file.
+        path: PathBuf,
+    },
+    /// The lease kept changing hands while it was being taken.
+    #[error("{}: the lease keeps changing hands; try again", path.display())]
+    Contended {
+        /// The lease file.
+        path: PathBuf,
+    },
+    /// `AIRGEM_LEASE_TIMEOUT` is not a whole number of seconds >= 1.
+    #[error("{TIMEOUT_ENV}={value}: expected a whole number of seconds >= 1")]
+    BadTimeout {
+        /// The variable's value.
+        value: String,
+    },
+    /// A lock file could not be created, read, renamed or removed.
+    #[error("{}: {source}", path.display())]
     Io {
-        /// Lock file.
-        path: String,
+        /// The file or folder.
+        path: PathBuf,
         /// The I/O error.
         source: io::Error,
     },
 }
 
-fn alive(pid: u32) -> bool {
-    // Linux: a live process has /proc/<pid>. A stale lock left by a killed
-    // run names a pid that no longer exists.
-    Path::new(&format!("/proc/{pid}")).exists()
+fn hint(mine: Claim, theirs: &Claim) -> &'static str {
+    match (mine, theirs) {
+        (a, b) if a == *b => "the same claim never runs twice",
+        (Claim::All, _) => "a whole-folder run or summarize waits until no shard runs",
+        (_, Claim::All) => "shards wait until the whole-folder run or summarize is done",
+        _ => "shards that run at the same time must use the same N",
+    }
+}
+
+fn io_at(path: &Path) -> impl FnOnce(io::Error) -> LockError + '_ {
+    move |source| LockError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The lease timeout: `AIRGEM_LEASE_TIMEOUT` seconds, or [`DEFAULT_TIMEOUT`].
+pub fn lease_timeout() -> Result<Duration, LockError> {
+    match std::env::var(TIMEOUT_ENV) {
+        Err(_) => Ok(DEFAULT_TIMEOUT),
+        Ok(v) => match v.trim().parse::<u64>() {
+            Ok(s) if s >= 1 => Ok(Duration::from_secs(s)),
+            _ => Err(LockError::BadTimeout { value: v }),
+        },
+    }
+}
+
+/// This machine's host name (as `uname -n`).
+pub fn host_name() -> String {
+    rustix::system::uname()
+        .nodename()
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn unix_now() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+fn new_nonce(host: &str) -> String {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let host: String = host
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!(
+        "{host}.{}.{nanos}.{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+fn would_block(e: &rustix::io::Errno) -> bool {
+    *e == rustix::io::Errno::WOULDBLOCK || *e == rustix::io::Errno::AGAIN
+}
+
+/// A lease file's text, inode, and live/stale verdict; None if it is gone.
+struct Judged {
+    lease: Lease,
+    text: String,
+}
+
+fn judge(path: &Path, claim: Claim, this_host: &str) -> io::Result<Option<Judged>> {
+    let mut file = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let mut text = String::new();
+    (&mut file).take(4096).read_to_string(&mut text)?;
+    let holder = Holder::parse(&text);
+    let modified = file.metadata()?.modified()?;
+    let age = SystemTime::now()
+        .duration_since(modified)
+        .map_or(0, |d| d.as_secs());
+    let timeout = holder
+        .as_ref()
+        .map_or(DEFAULT_TIMEOUT.as_secs(), |h| h.timeout);
+    let same_host = holder.as_ref().is_some_and(|h| h.host == this_host);
+    // A shared lock is refused while the holder keeps its exclusive lock;
+    // probing this way never disturbs another prober.
+    let probe = flock(&file, FlockOperation::NonBlockingLockShared);
+    let (live, reason) = match probe {
+        Err(e) if would_block(&e) => (true, "its holder holds its lock".to_string()),
+        Ok(()) if same_host => (
+            false,
+            "no process on this host holds its lock: the holder is gone".to_string(),
+        ),
+        _ if age > timeout => (
+            false,
+            format!("not renewed for {age} s, longer than its {timeout} s lease"),
+        ),
+        _ => (
+            true,
+            format!(
+                "renewed {age} s ago, lease {timeout} s; if that run is gone, the lease expires in {} s",
+                timeout + 1 - age
+            ),
+        ),
+    };
+    Ok(Some(Judged {
+        lease: Lease {
+            path: path.to_path_buf(),
+            claim,
+            holder,
+            age,
+            live,
+            reason,
+        },
+        text,
+    }))
+}
+
+/// Rename `path` to the unique `grave`, keep it removed if `is_it` says the
+/// renamed file is the expected one, and put it back otherwise. True if a
+/// file was removed. Never removes a file it did not check.
+fn remove_checked(
+    path: &Path,
+    grave: &Path,
+    is_it: impl FnOnce(&Path) -> io::Result<bool>,
+) -> io::Result<bool> {
+    match fs::rename(path, grave) {
+        Ok(()) => {}
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+        Err(e) => return Err(e),
+    }
+    let ours = is_it(grave);
+    if !matches!(ours, Ok(true)) {
+        match fs::hard_link(grave, path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {}
+            Err(e) => return Err(e),
+        }
+    }
+    fs::remove_file(grave)?;
+    ours
+}
+
+/// A `flock` on `OUT/.locks/mutex` that serializes claims on one host
+/// (released on drop). Where the file system refuses `flock`, claims go
+/// ahead without it: the lease protocol does not depend on it.
+struct Mutex {
+    _held: Option<File>,
+}
+
+impl Mutex {
+    fn take(dir: &Path) -> Result<Mutex, LockError> {
+        let path = dir.join("mutex");
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(io_at(&path))?;
+        loop {
+            match flock(&file, FlockOperation::LockExclusive) {
+                Ok(()) => return Ok(Mutex { _held: Some(file) }),
+                Err(rustix::io::Errno::INTR) => continue,
+                Err(_) => return Ok(Mutex { _held: None }),
+            }
+        }
+    }
+}
+
+/// The leases in `out` (none if it has no `.locks` folder), in name order,
+/// each judged live or stale.
+pub fn leases(out: &Path) -> Result<Vec<Lease>, LockError> {
+    let dir = out.join(LOCKS_DIR);
+    let host = host_name();
+    let mut found = Vec::new();
+    for (claim, path) in lease_files(&dir)? {
+        if let Some(j) = judge(&path, claim, &host).map_err(io_at(&path))? {
+            found.push(j.lease);
+        }
+    }
+    Ok(found)
+}
+
+fn lease_files(dir: &Path) -> Result<Vec<(Claim, PathBuf)>, LockError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io_at(dir)(e)),
+    };
+    let mut out = Vec::new();
+    for e in entries {
+        let e = e.map_err(io_at(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if let Some(c) = Claim::from_file_name(&name) {
+            out.push((c, e.path()));
+        }
+    }
+    out.sort_by(|a, b| a.1.cmp(&b.1));
+    Ok(out)
+}
+
+/// Record `n` as the shard count of `out` (atomically).
+pub fn record_shards(out: &Path, n: u64) -> Result<(), LockError> {
+    let dir = out.join(LOCKS_DIR);
+    fs::create_dir_all(&dir).map_err(io_at(&dir))?;
+    let path = dir.join(SHARDS_FILE);
+    if fs::read_to_string(&path).ok().as_deref() == Some(format!("{n}\n").as_str()) {
+        return Ok(());
+    }
+    let tmp = dir.join(format!(".{}.tmp", new_nonce(&host_name())));
+    let result = (|| {
+        let mut f = File::create(&tmp)?;
+        writeln!(f, "{n}")?;
+        f.sync_all()?;
+        fs::rename(&tmp, &path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(io_at(&path))
+}
+
+/// The shard count recorded by the last sharded run (or `airgem slurm`).
+pub fn recorded_shards(out: &Path) -> Result<Option<u64>, LockError> {
+    let path = out.join(LOCKS_DIR).join(SHARDS_FILE);
+    match fs::read_to_string(&path) {
+        Ok(t) => Ok(t.trim().parse().ok().filter(|n| *n >= 1)),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(io_at(&path)(e)),
+    }
+}
+
+/// A held claim on a results folder: its lease is renewed by a background
+/// thread and released (if it is still this run's) when this is dropped.
+#[derive(Debug)]
+pub struct Lock {
+    claim: Claim,
+    path: PathBuf,
+    nonce: String,
+    file: Arc<File>,
+    lost: Arc<AtomicBool>,
+    stop: Option<mpsc::Sender<()>>,
+    renewer: Option<JoinHandle<()>>,
 }
 
 impl Lock {
-    /// Take `dir/.lock`, replacing a stale one (whose holder is gone).
-    pub fn acquire(dir: &Path) -> Result<Lock, LockError> {
-        let path = dir.join(".lock");
-        let io_err = |source| LockError::Io {
-            path: path.display().to_string(),
-            source,
+    /// Take `claim` on `out` for `airgem command`, taking over stale
+    /// conflicting leases; refused with [`LockError::Held`] if a live run
+    /// holds a conflicting claim.
+    pub fn acquire(out: &Path, claim: Claim, command: &str) -> Result<Lock, LockError> {
+        let timeout = lease_timeout()?;
+        let dir = out.join(LOCKS_DIR);
+        fs::create_dir_all(&dir).map_err(io_at(&dir))?;
+        let _mutex = Mutex::take(&dir)?;
+        let host = host_name();
+        let me = Holder {
+            command: command.to_string(),
+            host: host.clone(),
+            pid: std::process::id(),
+            started: unix_now(),
+            timeout: timeout.as_secs(),
+            nonce: new_nonce(&host),
         };
-        for _ in 0..2 {
-            match OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut f) => {
-                    writeln!(f, "{}", std::process::id()).map_err(io_err)?;
-                    f.sync_all().map_err(io_err)?;
-                    return Ok(Lock { path });
-                }
-                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
-                    let text = fs::read_to_string(&path).unwrap_or_default();
-                    match text.trim().parse::<u32>() {
-                        Ok(pid) if pid != std::process::id() && alive(pid) => {
-                            return Err(LockError::Held {
-                                path: path.display().to_string(),
-                                pid,
-                            })
-                        }
-                        // Stale (holder gone) or unreadable: take it over.
-                        _ => fs::remove_file(&path).map_err(io_err)?,
+        let tmp = dir.join(format!(".{}.tmp", me.nonce));
+        let file = write_lease(&tmp, &me.to_text(claim)).map_err(io_at(&tmp))?;
+        let path = dir.join(claim.file_name());
+        let taken = take(&dir, &path, &tmp, claim, &me, &file);
+        let _ = fs::remove_file(&tmp);
+        taken?;
+        let lock = Lock::hold(claim, path, me.nonce, file, timeout);
+        if let Claim::Shard { n, .. } = claim {
+            record_shards(out, n)?;
+        }
+        Ok(lock)
+    }
+
+    fn hold(claim: Claim, path: PathBuf, nonce: String, file: File, timeout: Duration) -> Lock {
+        let file = Arc::new(file);
+        let lost = Arc::new(AtomicBool::new(false));
+        let (stop, rx) = mpsc::channel::<()>();
+        let renewer = {
+            let (file, lost, path) = (file.clone(), lost.clone(), path.clone());
+            std::thread::spawn(move || {
+                while let Err(mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(timeout / 4) {
+                    let _ = file.set_modified(SystemTime::now());
+                    if !is_same_file(&path, &file) {
+                        lost.store(true, Ordering::SeqCst);
                     }
                 }
-                Err(e) => return Err(io_err(e)),
+            })
+        };
+        Lock {
+            claim,
+            path,
+            nonce,
+            file,
+            lost,
+            stop: Some(stop),
+            renewer: Some(renewer),
+        }
+    }
+
+    /// The claim held.
+    pub fn claim(&self) -> Claim {
+        self.claim
+    }
+
+    /// The lease file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Fail if the lease has been lost (found at a renewal to be no longer
+    /// at its path): the run must stop writing.
+    pub fn check(&self) -> Result<(), LockError> {
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(LockError::Lost {
+                path: self.path.clone(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Is the file at `path` the open `file` (same device and inode)?
+fn is_same_file(path: &Path, file: &File) -> bool {
+    match (fs::metadata(path), file.metadata()) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        (Err(e), _) if e.kind() == io::ErrorKind::NotFound => false,
+        // Cannot tell (an I/O error): do not call the lease lost.
+        _ => true,
+    }
+}
+
+/// Create the temporary lease `tmp` holding `text`, fsynced and locked.
+fn write_lease(tmp: &Path, text: &str) -> io::Result<File> {
+    let mut f = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create_new(true)
+        .open(tmp)?;
+    // A fresh file: only an unsupported flock can fail here, and then the
+    // lease rule alone decides.
+    let _ = flock(&f, FlockOperation::NonBlockingLockExclusive);
+    f.write_all(text.as_bytes())?;
+    f.sync_all()?;
+    Ok(f)
+}
+
+/// Link `tmp` to `path` unless a live conflicting lease is in the way.
+fn take(
+    dir: &Path,
+    path: &Path,
+    tmp: &Path,
+    claim: Claim,
+    me: &Holder,
+    file: &File,
+) -> Result<(), LockError> {
+    let grave = dir.join(format!(".{}.stale.tmp", me.nonce));
+    for _ in 0..8 {
+        check_conflicts(dir, path, &grave, claim, &me.host)?;
+        match fs::hard_link(tmp, path) {
+            Ok(()) => {
+                // Re-check after linking: a conflicting claim made at the
+                // same instant on another host is seen by one side at least.
+                if let Err(e) = check_conflicts(dir, path, &grave, claim, &me.host) {
+                    let _ = remove_checked(path, &grave, |p| Ok(is_same_file(p, file)));
+                    return Err(e);
+                }
+                return Ok(());
+            }
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                match judge(path, claim, &me.host).map_err(io_at(path))? {
+                    None => continue,
+                    Some(j) if j.lease.live => {
+                        return Err(LockError::Held {
+                            mine: claim,
+                            lease: Box::new(j.lease),
+                        })
+                    }
+                    Some(j) => {
+                        remove_checked(path, &grave, |p| Ok(fs::read_to_string(p)? == j.text))
+                            .map_err(io_at(path))?;
+                    }
+                }
+            }
+            Err(e) => return Err(io_at(path)(e)),
+        }
+    }
+    Err(LockError::Contended {
+        path: path.to_path_buf(),
+    })
+}
+
+/// Refuse if a live lease other than `own` conflicts with `claim`; remove
+/// the stale conflicting ones.
+fn check_conflicts(
+    dir: &Path,
+    own: &Path,
+    grave: &Path,
+    claim: Claim,
+    host: &str,
+) -> Result<(), LockError> {
+    for (other, path) in lease_files(dir)? {
+        if path == own || !claim.conflicts(&other) {
+            continue;
+        }
+        match judge(&path, other, host).map_err(io_at(&path))? {
+            None => {}
+            Some(j) if j.lease.live => {
+                return Err(LockError::Held {
+                    mine: claim,
+                    lease: Box::new(j.lease),
+                })
+            }
+            Some(j) => {
+                remove_checked(&path, grave, |p| Ok(fs::read_to_string(p)? == j.text))
+                    .map_err(io_at(&path))?;
             }
         }
-        Err(io_err(io::Error::other("lock file keeps reappearing")))
     }
+    Ok(())
 }
 
 impl Drop for Lock {
     fn drop(&mut self) {
-        let _ = fs::remove_file(&self.path);
+        drop(self.stop.take());
+        if let Some(t) = self.renewer.take() {
+            let _ = t.join();
+        }
+        let grave = self
+            .path
+            .with_file_name(format!(".{}.release.tmp", self.nonce));
+        let _ = remove_checked(&self.path, &grave, |p| Ok(is_same_file(p, &self.file)));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn claims_conflict_unless_distinct_shards_of_one_split() {
+        let s = |k, n| Claim::Shard { k, n };
+        assert!(!s(0, 4).conflicts(&s(1, 4)));
+        assert!(s(1, 4).conflicts(&s(1, 4)));
+        assert!(s(0, 4).conflicts(&s(1, 3)));
+        assert!(Claim::All.conflicts(&s(0, 2)));
+        assert!(s(0, 2).conflicts(&Claim::All));
+        assert!(Claim::All.conflicts(&Claim::All));
+        for c in [Claim::All, s(0, 1), s(12, 100)] {
+            assert_eq!(Claim::from_file_name(&c.file_name()), Some(c));
+        }
+        for bad in [
+            "shard-4-of-4.lease",
+            "shard-01-of-4.lease",
+            "all",
+            "x.lease",
+        ] {
+            assert_eq!(Claim::from_file_name(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn lease_text_round_trips() {
+        let h = Holder {
+            command: "run".into(),
+            host: "node-7".into(),
+            pid: 42,
+            started: 1_700_000_000,
+            timeout: 60,
+            nonce: "node-7.42.1.0".into(),
+        };
+        let text = h.to_text(Claim::Shard { k: 1, n: 4 });
+        assert_eq!(Holder::parse(&text), Some(h));
+        assert_eq!(Holder::parse(""), None);
+        assert_eq!(Holder::parse("1234\n"), None);
     }
 }

@@ -25,6 +25,7 @@ pub mod read;
 pub mod record;
 pub mod schema;
 pub mod stats;
+pub mod status;
 pub mod summary;
 pub mod write;
 
@@ -32,7 +33,7 @@ pub use error::DatasetError;
 
 use crate::dataset::experiment::{Experiment, ENGINE};
 use crate::dataset::layout::{is_temp_name, Layout, MANIFEST_FILE};
-use crate::dataset::lock::Lock;
+use crate::dataset::lock::{Claim, Lock};
 use crate::dataset::plan::{Chunk, Plan};
 use crate::dataset::read::{read_part, Expect, PartProblem};
 use crate::dataset::record::Record;
@@ -95,27 +96,74 @@ impl Dataset {
     }
 
     /// Create `out` for `exp`, or resume it if it already holds `exp`, and
-    /// take its lock. Refuses a folder that holds anything else, another
-    /// engine's output, or derived quantities that differ from this
-    /// binary's, naming the difference.
+    /// take the whole folder (see [`Dataset::create_for`]).
     pub fn create(out: &Path, exp: &Experiment) -> Result<(Dataset, Lock), DatasetError> {
+        Dataset::create_for(out, exp, Claim::All)
+    }
+
+    /// Create `out` for `exp`, or resume it if it already holds `exp`, and
+    /// take `claim` on it ([`lock`]). Refuses a folder that holds anything
+    /// else, another engine's output, or derived quantities that differ
+    /// from this binary's, naming the difference. Runs of one experiment
+    /// with distinct shards may create the folder at the same time.
+    pub fn create_for(
+        out: &Path,
+        exp: &Experiment,
+        claim: Claim,
+    ) -> Result<(Dataset, Lock), DatasetError> {
         let fresh = Record::of(exp);
         check_resumable(out, &fresh)?;
         fs::create_dir_all(out).map_err(DatasetError::io(out))?;
-        let lock = Lock::acquire(out)?;
+        let lock = Lock::acquire(out, claim, "run")?;
         // Re-check under the lock: another run may have claimed the folder
         // between the first check and taking the lock.
         check_resumable(out, &fresh)?;
         let ds = Dataset::from_record(out, fresh);
-        let path = ds.layout.manifest();
-        let text = ds.record.to_text();
-        if fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
-            write_bytes_atomic(&path, text.as_bytes()).map_err(DatasetError::io(&path))?;
-        }
-        ds.remove_temp_files()?;
+        ds.publish_record()?;
+        ds.remove_temp_files(claim)?;
         Ok((ds, lock))
     }
 
+    /// Take `claim` on this folder for `airgem command` (e.g. `summarize`
+    /// takes [`Claim::All`], so it never runs while a shard does).
+    pub fn lock(&self, claim: Claim, command: &str) -> Result<Lock, DatasetError> {
+        Ok(Lock::acquire(self.layout.root(), claim, command)?)
+    }
+
+    /// Write `manifest.json` unless it already holds this record's text.
+    /// A new record is published by hard-linking a uniquely named temporary
+    /// file, which fails if the name exists (atomically, on NFS too): of
+    /// two runs of different experiments creating one folder at the same
+    /// time, exactly one wins and the other is refused.
+    fn publish_record(&self) -> Result<(), DatasetError> {
+        let path = self.layout.manifest();
+        let text = self.record.to_text();
+        if fs::read_to_string(&path).ok().as_deref() == Some(text.as_str()) {
+            return Ok(());
+        }
+        let tmp = path.with_file_name(format!(
+            ".{MANIFEST_FILE}.{}.{}.tmp",
+            lock::host_name(),
+            std::process::id()
+        ));
+        let result = (|| -> io::Result<()> {
+            write_bytes_atomic(&tmp, text.as_bytes())?;
+            match fs::hard_link(&tmp, &path) {
+                Ok(()) => Ok(()),
+                // A record of the same experiment in another layout of its
+                // text (check_resumable compared hashes): rewrite it.
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => fs::rename(&tmp, &path),
+                Err(e) => Err(e),
+            }
+        })();
+        let _ = fs::remove_file(&tmp);
+        result.map_err(DatasetError::io(&path))?;
+        // Another run may have published its record first.
+        check_resumable(self.layout.root(), &self.record)?;
+        fs::File::open(self.layout.root())
+            .and_then(|d| d.sync_all())
+            .map_err(DatasetError::io(self.layout.root()))
+    }
     /// The folder's paths.
     pub fn layout(&self) -> &Layout {
         &self.layout
@@ -199,20 +247,42 @@ impl Dataset {
         write_part(&self.layout, c, &bytes).map_err(DatasetError::io(&path))
     }
 
-    /// Remove airgem's own temporary files (left by an interrupted write).
-    fn remove_temp_files(&self) -> Result<(), DatasetError> {
-        let mut dirs = vec![self.layout.root().to_path_buf()];
-        for tree in [self.layout.shots_dir(), self.layout.digests_dir()] {
-            dirs.push(tree.clone());
-            dirs.extend((0..self.plan.levels()).map(|l| tree.join(self.layout.level_name(l))));
+    /// Remove airgem's own temporary files (left by an interrupted write)
+    /// that belong to `claim`: all of them for the whole folder, only those
+    /// of its own parts for a shard (other shards may be writing theirs).
+    fn remove_temp_files(&self, claim: Claim) -> Result<(), DatasetError> {
+        let shard = match claim {
+            Claim::All => None,
+            Claim::Shard { k, n } => Some((k, n)),
+        };
+        let mut dirs = Vec::new();
+        if shard.is_none() {
+            dirs.push((None, self.layout.root().to_path_buf()));
         }
-        for dir in dirs {
+        for tree in [self.layout.shots_dir(), self.layout.digests_dir()] {
+            if shard.is_none() {
+                dirs.push((None, tree.clone()));
+            }
+            dirs.extend(
+                (0..self.plan.levels()).map(|l| (Some(l), tree.join(self.layout.level_name(l)))),
+            );
+        }
+        for (level, dir) in dirs {
             let Ok(entries) = fs::read_dir(&dir) else {
                 continue;
             };
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
-                if is_temp_name(&name) && e.file_type().is_ok_and(|t| t.is_file()) {
+                if !is_temp_name(&name) || !e.file_type().is_ok_and(|t| t.is_file()) {
+                    continue;
+                }
+                let owned = match (shard, level) {
+                    (None, _) => true,
+                    (Some(_), None) => false,
+                    (Some(sh), Some(l)) => temp_part_index(&name)
+                        .is_some_and(|k| self.plan.in_shard(&self.plan.chunk(l, k), Some(sh))),
+                };
+                if owned {
                     fs::remove_file(e.path()).map_err(DatasetError::io(e.path()))?;
                 }
             }
@@ -300,6 +370,16 @@ fn list(dir: &Path) -> Result<Vec<(String, PathBuf, bool)>, DatasetError> {
     Ok(out)
 }
 
+/// The part index named by a temporary file of a part or of its digest
+/// (`.part-K.parquet.tmp`, `.part-K.parquet.sha256.tmp`).
+fn temp_part_index(name: &str) -> Option<u64> {
+    let k = name.strip_prefix(".part-")?;
+    let k = k
+        .strip_suffix(".parquet.tmp")
+        .or_else(|| k.strip_suffix(".parquet.sha256.tmp"))?;
+    k.parse().ok()
+}
+
 fn load_record(out: &Path) -> Result<Record, DatasetError> {
     let path = out.join(MANIFEST_FILE);
     let text = match fs::read_to_string(&path) {
@@ -340,7 +420,7 @@ fn check_resumable(out: &Path, fresh: &Record) -> Result<(), DatasetError> {
         .flatten()
         .all(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
-            name == ".lock" || is_temp_name(&name)
+            name == ".lock" || name == lock::LOCKS_DIR || is_temp_name(&name)
         });
     if leftovers_only {
         return Ok(());

@@ -6,12 +6,14 @@ use crate::dataset::bootstrap::REPLICATES;
 pub use crate::dataset::level::LevelSummary;
 use crate::dataset::level::{Interval, LevelAccumulator, PartStats};
 use crate::dataset::record::Record;
+use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
 use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt32Array, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
+use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use std::fmt::Write as _;
 use std::sync::Arc;
@@ -36,11 +38,15 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
         .collect()
 }
 
-/// Write `summary.parquet` and `summary.md` atomically.
+/// Write `summary.parquet` and `summary.md` atomically. `summary.parquet`
+/// records the digest of the parts it is computed from (see
+/// [`status`](crate::dataset::status)), so `airgem status` can tell whether
+/// it is current.
 pub fn write_summary(ds: &Dataset, levels: &[LevelSummary]) -> Result<(), DatasetError> {
     let rec = ds.record();
     let pq = ds.layout().summary_parquet();
-    let bytes = encode_parquet(rec, levels).map_err(DatasetError::io(&pq))?;
+    let parts = summarized_parts_digest(ds)?;
+    let bytes = encode_parquet(rec, levels, &parts).map_err(DatasetError::io(&pq))?;
     write_bytes_atomic(&pq, &bytes).map_err(DatasetError::io(&pq))?;
     let md = ds.layout().summary_md();
     write_bytes_atomic(&md, markdown(rec, levels).as_bytes()).map_err(DatasetError::io(&md))
@@ -112,8 +118,13 @@ fn float_columns(rec: &Record) -> Vec<FloatColumn> {
     cols
 }
 
-/// The bytes of `summary.parquet` (one row per level).
-pub fn encode_parquet(rec: &Record, levels: &[LevelSummary]) -> std::io::Result<Vec<u8>> {
+/// The bytes of `summary.parquet` (one row per level), recording
+/// `parts_digest` under the footer key [`PARTS_DIGEST_KEY`].
+pub fn encode_parquet(
+    rec: &Record,
+    levels: &[LevelSummary],
+    parts_digest: &str,
+) -> std::io::Result<Vec<u8>> {
     let u = |n: &str| Field::new(n, DataType::UInt64, false);
     let mut fields = vec![
         Field::new("level", DataType::UInt32, false),
@@ -155,6 +166,10 @@ pub fn encode_parquet(rec: &Record, levels: &[LevelSummary]) -> std::io::Result<
     let batch = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
     let props = WriterProperties::builder()
         .set_created_by(rec.engine.clone())
+        .set_key_value_metadata(Some(vec![KeyValue::new(
+            PARTS_DIGEST_KEY.to_string(),
+            parts_digest.to_string(),
+        )]))
         .build();
     let mut buf = Vec::new();
     let mut w =

@@ -2,6 +2,7 @@
 //! on disk (after sharded or interrupted runs).
 
 use crate::cli::error::CliError;
+use crate::dataset::lock::Claim;
 use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::Dataset;
 use std::path::Path;
@@ -9,6 +10,8 @@ use std::path::Path;
 /// The `airgem summarize` command.
 pub fn run(out: &Path) -> Result<String, CliError> {
     let ds = Dataset::open(out)?;
+    // The whole folder: never while a shard runs, never two summaries.
+    let _lock = ds.lock(Claim::All, "summarize")?;
     let levels = summarize(&ds)?;
     write_summary(&ds, &levels)?;
     let present: u64 = levels.iter().map(|l| l.present).sum();
