@@ -44,6 +44,12 @@ pub enum Command {
         /// The results folder.
         out: std::path::PathBuf,
     },
+    /// Where a run stands: parts per level and shard, summary, resubmit list
+    /// (exit 0 complete, 3 incomplete, 1 error).
+    Status(commands::status::StatusArgs),
+    /// Write (and with --submit, submit) a Slurm job array of N shards and a
+    /// dependent summarize/report job; --resubmit DIR submits what is missing.
+    Slurm(commands::slurm::SlurmArgs),
     /// Evaluate one shot f(q).
     Shot(commands::shot::ShotArgs),
     /// Print the arm's motion on a uniform time grid.
@@ -61,6 +67,8 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Report { out, level } => commands::report::run(&out, level),
         Command::Summarize { out } => commands::summarize::run(&out),
         Command::Verify { out } => commands::verify::run(&out),
+        Command::Status(a) => commands::status::run(&a),
+        Command::Slurm(a) => commands::slurm::run(&a),
         Command::Shot(a) => commands::shot::run(&a.model, a.json),
         Command::Trajectory(a) => commands::trajectory::run(&a),
         Command::Gem(a) => commands::gem::run(&a),

@@ -1,0 +1,200 @@
+//! `airgem status OUT [--shards N] [--json]`: where a local or cluster run
+//! stands. Exit 0 when every part is complete and the summary is current,
+//! 3 when not (the text names what is missing and, for a sharded run, the
+//! `--array=` list to resubmit), 1 on error.
+
+use crate::cli::error::CliError;
+use crate::dataset::lock::Claim;
+use crate::dataset::status::{array_list, status, Counts, ShardSource, Status};
+use clap::Args;
+use std::fmt::Write;
+use std::num::NonZeroU64;
+use std::path::PathBuf;
+
+/// Exit code of `airgem status` for a folder that is not complete.
+pub const EXIT_INCOMPLETE: u8 = 3;
+
+/// `airgem status` arguments.
+#[derive(Args, Debug)]
+pub struct StatusArgs {
+    /// The results folder.
+    pub out: PathBuf,
+    /// Report per shard of a split into N (default: the N recorded by the
+    /// last sharded run).
+    #[arg(long)]
+    pub shards: Option<NonZeroU64>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The `airgem status` command.
+pub fn run(a: &StatusArgs) -> Result<String, CliError> {
+    // Any failure to tell is exit 1 (3 is reserved for "incomplete").
+    let s = status(&a.out, a.shards).map_err(|e| CliError::runtime(e.to_string()))?;
+    let text = if a.json {
+        serde_json::to_string_pretty(&s)
+            .map_err(|e| CliError::runtime(format!("cannot encode the status: {e}")))?
+            + "\n"
+    } else {
+        render(&s)
+    };
+    if s.is_complete() {
+        return Ok(text);
+    }
+    Err(CliError {
+        code: EXIT_INCOMPLETE,
+        message: incomplete_message(&s),
+        stdout: text,
+    })
+}
+
+/// The one-line message of an incomplete folder.
+pub fn incomplete_message(s: &Status) -> String {
+    let t = &s.total;
+    let mut m = format!("{}: incomplete", s.out.display());
+    if !t.is_complete() {
+        let _ = write!(
+            m,
+            ": {} of {} parts missing, {} bad",
+            t.missing, t.parts, t.bad
+        );
+        if let Some(sh) = &s.shards {
+            if !sh.resubmit.is_empty() {
+                let _ = write!(m, "; resubmit --array={}", array_list(&sh.resubmit));
+            }
+        }
+    } else {
+        let _ = write!(m, ": the summary is {}", s.summary.describe());
+    }
+    m
+}
+
+fn counts_row(label: &str, c: &Counts) -> String {
+    format!(
+        "{label:<8} {:>7} {:>9} {:>8} {:>5} {:>14}/{}",
+        c.parts, c.complete, c.missing, c.bad, c.shots_done, c.shots_planned
+    )
+}
+
+fn header(first: &str) -> String {
+    format!(
+        "{first:<8} {:>7} {:>9} {:>8} {:>5} {:>14}",
+        "parts", "complete", "missing", "bad", "shots done/planned"
+    )
+}
+
+/// The text report.
+pub fn render(s: &Status) -> String {
+    let mut o = String::new();
+    let out = s.out.display();
+    let _ = writeln!(
+        o,
+        "{out}: experiment '{}' ({}), {} levels, {} parts, {} shots",
+        s.name,
+        s.manifest_hash,
+        s.levels.len(),
+        s.total.parts,
+        s.total.shots_planned
+    );
+    let _ = writeln!(o, "{}", header("level"));
+    for l in &s.levels {
+        let _ = writeln!(o, "{}", counts_row(&l.level.to_string(), &l.counts));
+    }
+    let _ = writeln!(o, "{}", counts_row("all", &s.total));
+    if let Some(sh) = &s.shards {
+        let source = match sh.source {
+            ShardSource::Given => "--shards",
+            ShardSource::Recorded => "recorded by the last sharded run",
+        };
+        let done = sh.shards.iter().filter(|x| x.counts.is_complete()).count();
+        let _ = writeln!(
+            o,
+            "shards: N = {} ({source}); {done} of {} shards owning parts complete",
+            sh.n,
+            sh.shards.len()
+        );
+        let open: Vec<_> = sh
+            .shards
+            .iter()
+            .filter(|x| !x.counts.is_complete() || x.lease.as_ref().is_some_and(|l| l.live))
+            .collect();
+        if !open.is_empty() {
+            let _ = writeln!(o, "{}  lease", header("shard"));
+            for x in open {
+                let lease = match &x.lease {
+                    None => "none".to_string(),
+                    Some(l) => format!(
+                        "{}: {} pid {} on {} ({})",
+                        if l.live { "running" } else { "stale" },
+                        l.command.as_deref().unwrap_or("?"),
+                        l.pid.map_or("?".to_string(), |p| p.to_string()),
+                        l.host.as_deref().unwrap_or("?"),
+                        l.reason
+                    ),
+                };
+                let _ = writeln!(
+                    o,
+                    "{}  {lease}",
+                    counts_row(&format!("{}/{}", x.shard, sh.n), &x.counts)
+                );
+            }
+        }
+    }
+    let whole = Claim::All.to_string();
+    for l in s.leases.iter().filter(|l| l.live && l.claim == whole) {
+        let _ = writeln!(
+            o,
+            "running: `airgem {}` pid {} on {} holds {} ({})",
+            l.command.as_deref().unwrap_or("?"),
+            l.pid.map_or("?".to_string(), |p| p.to_string()),
+            l.host.as_deref().unwrap_or("?"),
+            l.claim,
+            l.reason
+        );
+    }
+    for b in &s.bad {
+        let _ = writeln!(o, "bad: {}: {}", b.path.display(), b.problem);
+    }
+    if s.total.bad > s.bad.len() as u64 {
+        let _ = writeln!(
+            o,
+            "bad: … {} more (airgem verify lists all)",
+            s.total.bad - s.bad.len() as u64
+        );
+    }
+    let _ = writeln!(o, "summary: {}", s.summary.describe());
+    let _ = writeln!(o, "{}", verdict(s));
+    o
+}
+
+/// The last line: complete, or what to do.
+fn verdict(s: &Status) -> String {
+    let out = s.out.display();
+    if s.is_complete() {
+        return "complete".to_string();
+    }
+    if s.total.is_complete() {
+        return if s.is_running() {
+            "incomplete: every part is done; a run is still at work".to_string()
+        } else {
+            format!("incomplete: every part is done; run `airgem summarize {out}`")
+        };
+    }
+    match &s.shards {
+        Some(sh) if !sh.resubmit.is_empty() => {
+            let list = array_list(&sh.resubmit);
+            let one = sh.resubmit[0];
+            format!(
+                "incomplete: shards to resubmit: --array={list}\n  \
+                 (`airgem slurm --resubmit {out}`, or `airgem run MANIFEST --out {out} --shard K/{}` for K in {list}, e.g. K = {one})",
+                sh.n
+            )
+        }
+        Some(_) => "incomplete: every unfinished shard is running".to_string(),
+        None if s.is_running() => "incomplete: a run is at work".to_string(),
+        None => format!(
+            "incomplete: run `airgem run MANIFEST --out {out}` again to finish (it redoes only what is missing or bad)"
+        ),
+    }
+}
