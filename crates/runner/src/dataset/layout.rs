@@ -5,7 +5,7 @@
 //! OUT/shots/level=LL/part-KKKKK.parquet           the shot rows of chunk K of level L
 //! OUT/digests/level=LL/part-KKKKK.parquet.sha256  SHA-256 of that part (`sha256sum -c` format)
 //! OUT/summary.parquet, OUT/summary.md             per-level statistics
-//! OUT/.lock                                       held while a run writes
+//! OUT/.locks/                                    leases of the runs at work (see [`crate::dataset::lock`])
 //! ```
 //!
 //! `LL` is zero-padded to the width of the largest level index, so every

@@ -401,11 +401,15 @@ fn remove_checked(
 }
 
 /// A `flock` on `OUT/.locks/mutex` that serializes claims on one host
-/// (released on drop). Where the file system refuses `flock`, claims go
+/// (released on drop). Where the file system refuses `flock`, or a holder
+/// keeps it for longer than [`MUTEX_WAIT`] (a stopped process), claims go
 /// ahead without it: the lease protocol does not depend on it.
 struct Mutex {
     _held: Option<File>,
 }
+
+/// How long a claim waits for the claim mutex.
+const MUTEX_WAIT: Duration = Duration::from_secs(10);
 
 impl Mutex {
     fn take(dir: &Path) -> Result<Mutex, LockError> {
@@ -417,10 +421,14 @@ impl Mutex {
             .truncate(false)
             .open(&path)
             .map_err(io_at(&path))?;
+        let t0 = std::time::Instant::now();
         loop {
-            match flock(&file, FlockOperation::LockExclusive) {
+            match flock(&file, FlockOperation::NonBlockingLockExclusive) {
                 Ok(()) => return Ok(Mutex { _held: Some(file) }),
-                Err(rustix::io::Errno::INTR) => continue,
+                Err(e) if would_block(&e) && t0.elapsed() < MUTEX_WAIT => {
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                Err(rustix::io::Errno::INTR) => {}
                 Err(_) => return Ok(Mutex { _held: None }),
             }
         }

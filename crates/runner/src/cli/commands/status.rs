@@ -182,15 +182,12 @@ fn verdict(s: &Status) -> String {
         };
     }
     match &s.shards {
-        Some(sh) if !sh.resubmit.is_empty() => {
-            let list = array_list(&sh.resubmit);
-            let one = sh.resubmit[0];
-            format!(
-                "incomplete: shards to resubmit: --array={list}\n  \
-                 (`airgem slurm --resubmit {out}`, or `airgem run MANIFEST --out {out} --shard K/{}` for K in {list}, e.g. K = {one})",
-                sh.n
-            )
-        }
+        Some(sh) if !sh.resubmit.is_empty() => format!(
+            "incomplete: shards to resubmit: --array={}\n  \
+             (`airgem slurm --resubmit {out}`, or `airgem run MANIFEST --out {out} --shard K/{}` for each K listed)",
+            array_list(&sh.resubmit),
+            sh.n
+        ),
         Some(_) => "incomplete: every unfinished shard is running".to_string(),
         None if s.is_running() => "incomplete: a run is at work".to_string(),
         None => format!(
