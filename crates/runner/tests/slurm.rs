@@ -155,6 +155,8 @@ fn status_counts_levels_and_shards_lists_the_array_and_exits_0_or_3() {
     assert_eq!(v["levels"][1]["missing"], 4);
     assert_eq!(v["shards"]["n"], 4);
     assert_eq!(v["shards"]["resubmit"], json!([1, 3]));
+    assert_eq!(v["array"], "1,3");
+    assert_eq!(v["complete"], false);
     assert_eq!(v["shards"]["shards"][2]["complete"], 4);
     assert_eq!(v["summary"], "absent");
     // Another split on request.

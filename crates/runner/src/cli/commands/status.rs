@@ -7,6 +7,7 @@ use crate::cli::error::CliError;
 use crate::dataset::lock::Claim;
 use crate::dataset::status::{array_list, status, Counts, ShardSource, Status};
 use clap::Args;
+use serde::Serialize;
 use std::fmt::Write;
 use std::num::NonZeroU64;
 use std::path::PathBuf;
@@ -28,12 +29,29 @@ pub struct StatusArgs {
     pub json: bool,
 }
 
+/// The JSON form: the status with its verdict and the `--array=` list.
+#[derive(Serialize)]
+struct Json<'a> {
+    /// Exit code 0 (every part complete, summary current).
+    complete: bool,
+    /// The `--array=` list of shards to resubmit, if any.
+    array: Option<String>,
+    #[serde(flatten)]
+    status: &'a Status,
+}
+
 /// The `airgem status` command.
 pub fn run(a: &StatusArgs) -> Result<String, CliError> {
     // Any failure to tell is exit 1 (3 is reserved for "incomplete").
     let s = status(&a.out, a.shards).map_err(|e| CliError::runtime(e.to_string()))?;
     let text = if a.json {
-        serde_json::to_string_pretty(&s)
+        let array = s.shards.as_ref().map(|sh| array_list(&sh.resubmit));
+        let v = Json {
+            complete: s.is_complete(),
+            array: array.filter(|l| !l.is_empty()),
+            status: &s,
+        };
+        serde_json::to_string_pretty(&v)
             .map_err(|e| CliError::runtime(format!("cannot encode the status: {e}")))?
             + "\n"
     } else {
