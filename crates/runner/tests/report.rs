@@ -142,7 +142,7 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         r.strike_time.push(y.map(|_| 0.163001630016));
         r.puck_speed.push(y.map(|_| 5.069783824));
         r.status
-            .push(if failed { "no_strike" } else { "ok" }.to_string());
+            .push(if failed { "no_strike" } else { "ok" });
     }
     r
 }
