@@ -38,8 +38,10 @@ pub struct RunReport {
     pub skipped: u64,
     /// Shots computed by this run.
     pub shots: u64,
-    /// Wall time, s.
+    /// Wall time of computing and writing the parts, s.
     pub seconds: f64,
+    /// Wall time of the summary (reading every part back, bootstrap), s.
+    pub summary_seconds: f64,
     /// The summary (unsharded runs only: a shard sees part of the data).
     pub summary: Option<Vec<LevelSummary>>,
 }
@@ -63,7 +65,6 @@ pub fn execute(
     opts: RunOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<RunReport, DatasetError> {
-    let t0 = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
@@ -73,6 +74,7 @@ pub fn execute(
         })?;
     let (ds, lock) = Dataset::create_for(out, exp, Claim::of(opts.shard))?;
     ds.refuse_strays()?;
+    let t0 = Instant::now();
     let (written, redone, skipped, shots) = (
         AtomicU64::new(0),
         AtomicU64::new(0),
@@ -106,6 +108,8 @@ pub fn execute(
             Ok::<(), DatasetError>(())
         })
     })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
     let summary = if opts.shard.is_none() {
         let levels = pool.install(|| summarize(&ds))?;
         write_summary(&ds, &levels)?;
@@ -119,7 +123,8 @@ pub fn execute(
         redone: redone.into_inner(),
         skipped: skipped.into_inner(),
         shots: shots.into_inner(),
-        seconds: t0.elapsed().as_secs_f64(),
+        seconds,
+        summary_seconds: t1.elapsed().as_secs_f64(),
         summary,
     })
 }

@@ -198,9 +198,19 @@ rejected! {
         m.to_string()
     } => "noise.correlation";
     solve_without_solution: with("/solve", json!({"vary": "y_p0", "target": 7.0})) => "solve";
-    sigma_scaling_with_unperturbed_subset_component:
-        with("/subset", json!(["kO", "cO"])).replace("\"seed\":1", "\"seed\":1,\"scale\":\"sigma\"")
+    sigma_scaling_with_a_zero_sigma_subset_component:
+        with("/noise/sigma", json!({"kappa_o": 1e-4, "c_o": 0.0}))
+            .replace("\"seed\":1", "\"seed\":1,\"scale\":\"sigma\"")
         => "scale";
+    subset_on_an_unperturbed_component: with("/subset", json!(["kO", "cO"])) => "subset[1]";
+    duplicate_levels: with("/levels", json!([1.0, 2.0, 1.0])) => "levels[2]";
+    repeated_logspace_levels: with("/levels", json!({"logspace": [-1, -1, 3]})) => "levels.logspace";
+    conflicting_targets: with("/solve", json!({"vary": "kappa_a", "target": 7.0}))
+        .replace("\"seed\":1", "\"seed\":1,\"target\":6")
+        => "solve.target";
+    unknown_linearization: with("/linearization", json!("mean")) => "linearization";
+    lognormal_with_relative_sigma: with("/noise", json!({"distribution": "lognormal", "relative": true, "sigma": {"kappa_o": 0.1}}))
+        => "noise.relative";
     q_star_that_cannot_be_shot: with("/q_star/y_p0", json!(2.5)) => "q_star";
 }
 

@@ -141,8 +141,7 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         r.linear_error.push(lin);
         r.strike_time.push(y.map(|_| 0.163001630016));
         r.puck_speed.push(y.map(|_| 5.069783824));
-        r.status
-            .push(if failed { "no_strike" } else { "ok" });
+        r.status.push(if failed { "no_strike" } else { "ok" });
     }
     r
 }

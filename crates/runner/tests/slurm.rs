@@ -619,7 +619,18 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
     // The dependent job never ran: no summary, and it waits forever.
     assert!(!out.join("summary.parquet").exists());
     assert!(!out.join(format!("slurm/logs/finish-{finish}.out")).exists());
-    let state = c.cmd("squeue", &["-h", "-j", &finish, "-o", "%T %r"]);
+    // slurmctld marks the dependency as never satisfiable on its next
+    // scheduling pass; until then the reason reads "Dependency".
+    let t1 = Instant::now();
+    let state = loop {
+        let state = c.cmd("squeue", &["-h", "-j", &finish, "-o", "%T %r"]);
+        if !state.starts_with("PENDING Dependency\n") && state.trim() != "PENDING Dependency"
+            || t1.elapsed() > Duration::from_secs(60)
+        {
+            break state;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    };
     assert!(
         state.starts_with("PENDING DependencyNeverSatisfied"),
         "{state}"

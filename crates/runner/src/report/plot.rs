@@ -59,16 +59,36 @@ fn plot_err(name: &str, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
+/// An 8-bit RGB image as PNG bytes (the `png` crate: plotters' own encoder
+/// would pull in the whole `image` crate with its JPEG decoder).
+fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgb)?;
+    }
+    Ok(out)
+}
+
 /// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg`.
 pub(crate) fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Rendered, ReportError> {
     let name = fig.name();
     let size = fig.size();
     let png = dir.join(format!("{name}.png"));
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         fig.draw(&root).map_err(|e| plot_err(name, e))?;
         root.present().map_err(|e| plot_err(name, e))?;
     }
+    let bytes = encode_png(&rgb, size).map_err(|e| plot_err(name, e))?;
+    std::fs::write(&png, bytes).map_err(|source| ReportError::Write {
+        path: png.clone(),
+        source,
+    })?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();

@@ -114,9 +114,13 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         );
     }
     text += &match (&r.summary, a.shard) {
-        (Some(_), _) => format!("; summary in {}\n", r.out.join("summary.md").display()),
+        (Some(_), _) => format!(
+            "; summary in {} ({:.2} s)\n",
+            r.out.join("summary.md").display(),
+            r.summary_seconds
+        ),
         (None, Some((k, n))) => format!(
-            "; shard {k}/{n} done: run `airgem summarize {}` once every shard is\n",
+            "; shard {k}/{n} done: run `airgem summarize {}` once every shard has finished\n",
             r.out.display()
         ),
         (None, None) => "\n".to_string(),
