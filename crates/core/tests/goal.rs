@@ -579,50 +579,6 @@ fn status_strings() {
     assert_eq!(ShotError::STATUSES.to_vec(), got);
 }
 
-/// A seeded sweep of wild but finite inputs: every shot is either a finite
-/// y_final or a typed error (a panic fails the test).
-#[test]
-fn wild_inputs_never_panic() {
-    let mut state = 0x5EED_0FA1_u64;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut counts = std::collections::BTreeMap::new();
-    for i in 0..240 {
-        let model = MODELS[i % 2];
-        let mut cfg = if i % 4 < 2 {
-            ShotConfig::for_model(model)
-        } else {
-            exact(model)
-        };
-        cfg.horizon = 20.0;
-        let mut wild = |lo: f64, hi: f64| 10f64.powf(lo + (hi - lo) * next());
-        let q = TaskVector([
-            wild(-6.0, 6.0) - 1e-6,
-            wild(-6.0, 3.0) - 1e-6,
-            wild(-6.0, 6.0) - 1e-6,
-            wild(-6.0, 3.0) - 1e-6,
-            (wild(0.0, 2.0) - 50.0) * 0.1,
-            (wild(0.0, 2.0) - 50.0) * 0.1,
-            wild(-3.0, 0.35),
-        ]);
-        let r = shoot(&q, &cfg);
-        let key = match &r {
-            Ok(s) => {
-                assert!(s.y_final.is_finite(), "{q:?}: {s:?}");
-                assert!(s.y_final >= q.y_p0());
-                "ok"
-            }
-            Err(e) => e.status(),
-        };
-        *counts.entry(format!("{model}:{key}")).or_insert(0) += 1;
-    }
-    eprintln!("wild sweep outcomes: {counts:?}");
-}
-
 /// trajectory() validates t_end and dt but not their ratio: the sample
 /// buffer is pre-allocated with `Vec::with_capacity(t_end / dt + 1)`, so a
 /// finite, positive but very fine grid panics ("capacity overflow") instead

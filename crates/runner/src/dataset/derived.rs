@@ -218,7 +218,7 @@ impl Derived {
     }
 
     /// The subset as components (names were validated when written).
-    pub fn subset_components(&self) -> Result<Vec<Component>, String> {
+    pub(crate) fn subset_components(&self) -> Result<Vec<Component>, String> {
         self.subset
             .iter()
             .map(|n| n.parse::<Component>().map_err(|e| e.to_string()))

@@ -21,6 +21,12 @@ struct RecordFile {
     derived: Derived,
 }
 
+/// Why the text of `manifest.json` is not a valid experiment record: the
+/// field at fault and what is wrong with it.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct RecordError(pub String);
+
 /// A validated experiment record.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Record {
@@ -65,7 +71,11 @@ impl Record {
 
     /// Parse and cross-check the text of `manifest.json`. The message of an
     /// error names the field at fault.
-    pub fn parse(text: &str) -> Result<Record, String> {
+    pub fn parse(text: &str) -> Result<Record, RecordError> {
+        Record::parse_text(text).map_err(RecordError)
+    }
+
+    fn parse_text(text: &str) -> Result<Record, String> {
         let de = &mut serde_json::Deserializer::from_str(text);
         let file: RecordFile = serde_path_to_error::deserialize(&mut *de)
             .map_err(|e| format!("field '{}': {}", e.path(), e.inner()))?;

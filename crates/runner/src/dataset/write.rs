@@ -51,6 +51,8 @@ impl PartMeta {
 pub fn encode_part(rows: &Rows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
+        // Measured floats never repeat: dictionary pages would only cost time.
+        .set_dictionary_enabled(false)
         .set_created_by(meta.engine.clone())
         .set_key_value_metadata(Some(
             meta.pairs(c)

@@ -251,6 +251,26 @@ where
     Ok(())
 }
 
+/// Mesh, series and legend of a built panel chart; `$fmt_y` formats the
+/// y ticks (the x-axis is always logarithmic).
+macro_rules! finish_panel {
+    ($chart:ident, $p:expr, $xr:expr, $fmt_y:path) => {{
+        $chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.035))
+            .bold_line_style(BLACK.mix(0.14))
+            .x_desc("noise multiplier of the level (× σ of the manifest) [-]")
+            .y_desc($p.y_desc.clone())
+            .axis_desc_style((FONT, AXIS_DESC))
+            .label_style((FONT, TICKS))
+            .x_label_formatter(&|v| log_tick(*v))
+            .y_label_formatter(&|v| $fmt_y(*v))
+            .draw()?;
+        body(&mut $chart, $p, $xr)?;
+        draw_legend(&mut $chart, SeriesLabelPosition::UpperLeft)?;
+    }};
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &SweepPanel) -> Drawn
 where
     DB::ErrorType: 'static,
@@ -283,7 +303,6 @@ where
         .margin(12)
         .x_label_area_size(46)
         .y_label_area_size(80);
-    let x_desc = "noise multiplier of the level (× σ of the manifest) [-]";
     if p.log_y {
         let (ya, yb) = min_max(ys.iter().copied()).unwrap_or((1.0, 10.0));
         let (y0, y1) = if yb > ya {
@@ -296,19 +315,7 @@ where
             (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
             (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
         )?;
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.035))
-            .bold_line_style(BLACK.mix(0.14))
-            .x_desc(x_desc)
-            .y_desc(p.y_desc.clone())
-            .axis_desc_style((FONT, AXIS_DESC))
-            .label_style((FONT, TICKS))
-            .x_label_formatter(&|v| log_tick(*v))
-            .y_label_formatter(&|v| log_tick(*v))
-            .draw()?;
-        body(&mut chart, p, (x0, x1))?;
-        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        finish_panel!(chart, p, (x0, x1), log_tick);
     } else {
         let (ya, yb) =
             min_max(ys.iter().copied().chain(p.y_include.iter().copied())).unwrap_or((0.0, 1.0));
@@ -319,19 +326,7 @@ where
             (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
             y0..y1,
         )?;
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.035))
-            .bold_line_style(BLACK.mix(0.14))
-            .x_desc(x_desc)
-            .y_desc(p.y_desc.clone())
-            .axis_desc_style((FONT, AXIS_DESC))
-            .label_style((FONT, TICKS))
-            .x_label_formatter(&|v| log_tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .draw()?;
-        body(&mut chart, p, (x0, x1))?;
-        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        finish_panel!(chart, p, (x0, x1), tick);
     }
     Ok(())
 }
