@@ -54,8 +54,8 @@ fn biased_noise_tilts_the_sample_mean_normal_and_q_star_linearization_reports_no
     };
     let ds = run(&m("sample_mean", "uniform01", 0.1), &tmp.path().join("u"));
     let s = summarize(&ds).unwrap();
-    for level in 0..2 {
-        let tilt = s[level].normal_tilt_deg.unwrap();
+    for (level, sl) in s.iter().enumerate() {
+        let tilt = sl.normal_tilt_deg.unwrap();
         let want = tilt_from_rows(&ds, level);
         assert!(
             (tilt - want).abs() < 1e-9,
