@@ -191,12 +191,14 @@ def main(argv):
     # pyarrow: the key-value metadata ties every file to manifest.json.
     def metadata():
         files = sorted(shots.rglob("part-*.parquet"))
-        hashes = set()
+        keys = [b"airgem.engine", b"airgem.identity", b"airgem.rows_digest"]
+        want = (record["engine"], record["identity"], record["rows_digest"])
+        seen = set()
         for f in files:
             kv = pq.read_metadata(f).metadata or {}
-            hashes.add(kv.get(b"airgem.manifest_hash", b"").decode())
-        ok = hashes == {record["manifest_hash"]}
-        return ok, f"airgem.manifest_hash of {len(files)} files = {sorted(hashes)}"
+            seen.add(tuple(kv.get(k, b"").decode() for k in keys))
+        ok = seen == {want}
+        return ok, f"airgem.engine/identity/rows_digest of {len(files)} files = {sorted(seen)}"
 
     checks.run("pyarrow file metadata", metadata)
 

@@ -16,7 +16,11 @@ use serde::{Deserialize, Serialize};
 struct RecordFile {
     engine: String,
     manifest_hash: String,
+    /// What every part's `airgem.identity` holds.
+    identity: String,
     derived_digest: String,
+    /// What every part's `airgem.rows_digest` holds.
+    rows_digest: String,
     manifest: serde_json::Value,
     derived: Derived,
 }
@@ -62,7 +66,9 @@ impl Record {
         let file = RecordFile {
             engine: self.engine.clone(),
             manifest_hash: self.hash.clone(),
+            identity: self.manifest.identity_hash(),
             derived_digest: self.derived_digest.clone(),
+            rows_digest: self.derived.rows_digest(),
             manifest: self.manifest.canonical(),
             derived: self.derived.clone(),
         };
@@ -90,12 +96,26 @@ impl Record {
                 manifest.hash()
             ));
         }
+        if manifest.identity_hash() != file.identity {
+            return Err(format!(
+                "identity is {}, but the recorded manifest's identity hashes to {}",
+                file.identity,
+                manifest.identity_hash()
+            ));
+        }
         let d = file.derived;
         if d.digest() != file.derived_digest {
             return Err(format!(
                 "derived_digest is {}, but the derived section digests to {}",
                 file.derived_digest,
                 d.digest()
+            ));
+        }
+        if d.rows_digest() != file.rows_digest {
+            return Err(format!(
+                "rows_digest is {}, but the derived row inputs digest to {}",
+                file.rows_digest,
+                d.rows_digest()
             ));
         }
         if let Some((path, v)) = d.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
