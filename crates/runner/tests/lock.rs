@@ -16,21 +16,8 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tempfile::TempDir;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_airgem")
-}
-
-fn airgem(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("cannot start the airgem binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+mod common;
+use common::{airgem, bin, text};
 
 fn run_args<'a>(m: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec!["run", m, "--out", out, "--quiet", "--no-report"];

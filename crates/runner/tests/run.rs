@@ -19,24 +19,10 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 use tempfile::TempDir;
 
+mod common;
+use common::{airgem, bin, text};
+
 // ---------------------------------------------------------------- helpers
-
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_airgem")
-}
-
-/// Run the binary with `args`, capturing its output.
-fn airgem(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("cannot start the airgem binary")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 /// Does a run's stdout say that `n` files on disk were redone (damaged or
 /// foreign)? (Two wordings of the same count.)
