@@ -134,6 +134,71 @@ struct RawManifest {
     rtol: Option<f64>,
     atol: Option<f64>,
     chunk: Option<u64>,
+    report: Option<RawReport>,
+}
+
+/// The manifest's optional `report` section: how the report draws the
+/// experiment. Not part of the experiment's hash or identity.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawReport {
+    gem_view: Option<Vec<String>>,
+}
+
+/// How the report draws the experiment (the manifest's `report` section).
+/// Presentation only: it is left out of [`Manifest::hash`] and
+/// [`Manifest::identity`], so changing it never changes the rows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ReportSpec {
+    /// The three subset components of the GEM view (Figures 4-5), in task
+    /// order; `None`: the report chooses.
+    pub gem_view: Option<[Component; 3]>,
+}
+
+impl ReportSpec {
+    /// Validate the raw section against the GEM subset: `gem_view` names
+    /// exactly three distinct known components, each in `subset`.
+    fn validate(raw: RawReport, subset: &[Component]) -> Result<ReportSpec, ManifestError> {
+        let Some(names) = raw.gem_view else {
+            return Ok(ReportSpec::default());
+        };
+        if names.len() != 3 {
+            return Err(err(
+                "report.gem_view",
+                format!(
+                    "needs exactly 3 components of the subset, got {}",
+                    names.len()
+                ),
+            ));
+        }
+        let mut view = Vec::with_capacity(3);
+        for (i, n) in names.iter().enumerate() {
+            let path = format!("report.gem_view[{i}]");
+            let c: Component = n
+                .parse()
+                .map_err(|e: airgem_core::task::UnknownComponent| err(&path, e.to_string()))?;
+            if view.contains(&c) {
+                return Err(err(path, format!("{c} is listed twice")));
+            }
+            if !subset.contains(&c) {
+                return Err(err(
+                    path,
+                    format!("{c} is not in the subset, so the GEM view cannot show it"),
+                ));
+            }
+            view.push(c);
+        }
+        view.sort();
+        Ok(ReportSpec {
+            gem_view: Some([view[0], view[1], view[2]]),
+        })
+    }
+
+    /// The canonical JSON of the section; `None` when nothing is set.
+    fn canonical(&self) -> Option<Value> {
+        self.gem_view
+            .map(|v| json!({"gem_view": v.iter().map(|c| c.name()).collect::<Vec<_>>()}))
+    }
 }
 
 /// Replace one component so that f(q*) = target.
@@ -206,6 +271,8 @@ pub struct Manifest {
     pub atol: f64,
     /// Shots per output file.
     pub chunk: u64,
+    /// How the report draws the experiment (not part of its identity).
+    pub report: ReportSpec,
 }
 
 /// Default shots per output file.
@@ -529,6 +596,10 @@ impl Manifest {
         if atol <= 0.0 {
             return Err(err("atol", format!("{atol} must be > 0")));
         }
+        let report = match raw.report {
+            Some(r) => ReportSpec::validate(r, &subset)?,
+            None => ReportSpec::default(),
+        };
         Ok(Manifest {
             name,
             description: raw.description,
@@ -549,6 +620,7 @@ impl Manifest {
             rtol,
             atol,
             chunk,
+            report,
         })
     }
 
@@ -568,7 +640,7 @@ impl Manifest {
             Scaling::Explicit(s) => json!(s),
             other => json!(other.to_string()),
         };
-        json!({
+        let mut v = json!({
             "name": self.name,
             "description": self.description,
             "model": self.model.name(),
@@ -590,7 +662,11 @@ impl Manifest {
             "rtol": self.rtol,
             "atol": self.atol,
             "chunk": self.chunk,
-        })
+        });
+        if let (Some(r), Some(m)) = (self.report.canonical(), v.as_object_mut()) {
+            m.insert("report".to_string(), r);
+        }
+        v
     }
 
     /// Compact canonical JSON text.
@@ -599,24 +675,33 @@ impl Manifest {
     }
 
     /// `fnv1a64:<16 hex digits>` of the canonical text without
-    /// `description` (free text never changes an experiment).
+    /// `description` and `report` (free text and presentation never change
+    /// an experiment).
     pub fn hash(&self) -> String {
         let mut v = self.canonical();
         if let Some(m) = v.as_object_mut() {
             m.remove("description");
+            m.remove("report");
         }
         format!("fnv1a64:{:016x}", fnv1a64(v.to_string().as_bytes()))
     }
 
     /// The fields that determine the rows of every shot: the canonical form
-    /// without `name`, `description`, `levels`, `shots` and `linearization`. Two manifests
+    /// without `name`, `description`, `report`, `levels`, `shots` and `linearization`. Two manifests
     /// with the same identity produce the same rows for every (level
     /// multiplier, shot index) they share, so a dataset can grow by more
     /// shots per level or by levels appended to the list.
     pub fn identity(&self) -> Value {
         let mut v = self.canonical();
         if let Some(m) = v.as_object_mut() {
-            for k in ["name", "description", "levels", "shots", "linearization"] {
+            for k in [
+                "name",
+                "description",
+                "report",
+                "levels",
+                "shots",
+                "linearization",
+            ] {
                 m.remove(k);
             }
         }
