@@ -13,7 +13,8 @@ use airgem_runner::dataset::schema::Rows;
 use airgem_runner::dataset::summary::{summarize, write_summary};
 use airgem_runner::dataset::{Dataset, DatasetError};
 use airgem_runner::report::{
-    report, report_with, ReportError, ReportOptions, SWEEP_FIGURES, THESIS_FIGURES,
+    report, report_state, report_with, FigureFile, ReportError, ReportOptions, ReportRecord,
+    ReportState, REPORT_RECORD, SWEEP_FIGURES, THESIS_FIGURES,
 };
 use serde_json::json;
 use std::fs::File;
@@ -25,7 +26,7 @@ const NAMES: [&str; 7] = [
 /// Table 3's q*.
 const Q_STAR: [f64; 7] = [10.0, 5.0, 10.0, 5.0, 0.7227, -1.4454, 0.4466];
 const TARGET: f64 = 7.0;
-/// Perturbed components and their sigma at multiplier 1.
+/// Perturbed components and their sigma at multiplier 1 (the thesis run's).
 const SIGMA: [f64; 7] = [1e-4, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4];
 
 /// How the synthetic shots of a fixture look.
@@ -47,6 +48,12 @@ struct Fixture {
     kind: Shots,
     /// Also write summary.parquet/summary.md (the report does not read them).
     summary: bool,
+    /// Noise std per component at multiplier 1 (0: not perturbed).
+    sigma: [f64; 7],
+    /// The GEM subset (None: the perturbed components).
+    subset: Option<Vec<&'static str>>,
+    /// The manifest's `report` section.
+    report: Option<serde_json::Value>,
 }
 
 impl Fixture {
@@ -57,6 +64,22 @@ impl Fixture {
             chunk: 60,
             kind: Shots::Normal,
             summary: true,
+            sigma: SIGMA,
+            subset: Some(vec!["kappa_o", "kappa_a", "y_p0"]),
+            report: None,
+        }
+    }
+
+    /// One level of `shots` shots with noise `sigma` on the components
+    /// of the GEM subset `subset` (None: the perturbed ones).
+    fn with_noise(sigma: [f64; 7], subset: Option<Vec<&'static str>>) -> Fixture {
+        Fixture {
+            levels: vec![1.0],
+            shots: 150,
+            chunk: 50,
+            sigma,
+            subset,
+            ..Fixture::two_levels()
         }
     }
 }
@@ -89,7 +112,13 @@ fn experiment(fx: &Fixture) -> Experiment {
         .zip(Q_STAR)
         .map(|(k, v)| (k.to_string(), json!(v)))
         .collect();
-    let m = json!({
+    let sigma: serde_json::Map<String, serde_json::Value> = NAMES
+        .iter()
+        .zip(fx.sigma)
+        .filter(|(_, s)| *s != 0.0)
+        .map(|(k, s)| (k.to_string(), json!(s)))
+        .collect();
+    let mut m = json!({
         "name": "table3-thesis",
         "model": "thesis",
         "seed": 20220501u64,
@@ -97,10 +126,15 @@ fn experiment(fx: &Fixture) -> Experiment {
         "chunk": fx.chunk,
         "levels": fx.levels,
         "target": TARGET,
-        "noise": {"distribution": "gaussian", "sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4, "y_p0": 1e-4}},
+        "noise": {"distribution": "gaussian", "sigma": sigma},
         "q_star": q,
-        "subset": ["kappa_o", "kappa_a", "y_p0"],
     });
+    if let Some(subset) = &fx.subset {
+        m["subset"] = json!(subset);
+    }
+    if let Some(r) = &fx.report {
+        m["report"] = r.clone();
+    }
     let m = Manifest::parse(&m.to_string()).unwrap_or_else(|e| panic!("{e}"));
     Experiment::prepare(m).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -116,8 +150,8 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
     for shot in 0..fx.shots {
         let mut q = qs;
         if fx.kind != Shots::AllAtQStar {
-            for i in 0..7 {
-                q[i] += m * SIGMA[i] * rng.normal();
+            for (v, s) in q.iter_mut().zip(fx.sigma) {
+                *v += m * s * rng.normal();
             }
         }
         let lin: f64 = (0..7).map(|i| grad[i] * (q[i] - qs[i])).sum();
@@ -312,12 +346,13 @@ fn two_level_run_produces_every_figure() {
     assert!(!md.contains(&abs) && !html.contains(&abs));
 }
 
-/// report.md, report.html and every SVG of the report of `out`.
+/// report.md, report.html, report.json and every SVG of the report of `out`.
 fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
     let r = report(out).unwrap_or_else(|e| panic!("{e}"));
     let mut v = vec![
         ("report.md".to_string(), read(&r.markdown)),
         ("report.html".to_string(), read(&r.html)),
+        ("report.json".to_string(), read(&r.record)),
     ];
     for f in &r.figures {
         v.push((format!("{}.svg", f.name), read(&f.svg)));
@@ -572,4 +607,513 @@ fn degenerate_levels_are_drawn_without_panicking() {
         "{:?}",
         fig5.notes
     );
+}
+
+/// One `<text>` of an SVG: x, font size, anchor and its text.
+struct SvgText {
+    x: f64,
+    size: f64,
+    anchor: String,
+    text: String,
+}
+
+fn svg_doc_text(p: &Path) -> String {
+    String::from_utf8(read(p)).unwrap()
+}
+
+fn svg_texts(p: &Path) -> Vec<SvgText> {
+    let text = svg_doc_text(p);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .map(|n| SvgText {
+            x: n.attribute("x").and_then(|v| v.parse().ok()).unwrap_or(0.0),
+            size: n
+                .attribute("font-size")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0),
+            anchor: n.attribute("text-anchor").unwrap_or("start").to_string(),
+            text: n.text().unwrap_or("").trim().to_string(),
+        })
+        .collect()
+}
+
+/// A `<polyline>` of an SVG: its index among them, stroke and points.
+type Polyline = (usize, String, Vec<(f64, f64)>);
+
+/// Every `<circle>` of an SVG: (cx, cy, r, fill, opacity).
+fn svg_circles(p: &Path) -> Vec<(f64, f64, f64, String, f64)> {
+    let text = svg_doc_text(p);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let num = |n: &roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.parse().ok());
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "circle")
+        .map(|n| {
+            (
+                num(&n, "cx").unwrap_or(0.0),
+                num(&n, "cy").unwrap_or(0.0),
+                num(&n, "r").unwrap_or(0.0),
+                n.attribute("fill").unwrap_or("").to_string(),
+                num(&n, "opacity").unwrap_or(1.0),
+            )
+        })
+        .collect()
+}
+
+fn figure<'a>(r: &'a airgem_runner::report::Report, name: &str) -> &'a FigureFile {
+    r.figures.iter().find(|f| f.name == name).unwrap()
+}
+
+fn spread(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// Shots drawn in fig5's left panel (x < 760 px): circles of radius `r`
+/// that are not legend swatches (grey) or q* (radius 6).
+fn left_shots(svg: &Path, r: f64) -> Vec<(f64, f64, String, f64)> {
+    svg_circles(svg)
+        .into_iter()
+        .filter(|c| c.0 < 760.0 && c.2 == r && c.3 != "#6E6E6E")
+        .map(|c| (c.0, c.1, c.3, c.4))
+        .collect()
+}
+
+/// Noise on c_o and c_a only, subset ["c_o", "c_a"]: a 2-D view with the
+/// tangent line, and the shots spread over it (they used to pile on the q*
+/// dot of a (kappa_o, kappa_a, y_p0) view).
+#[test]
+fn a_two_component_subset_draws_a_2d_view_with_the_shots_spread() {
+    let mut sigma = [0.0; 7];
+    sigma[1] = 1e-3;
+    sigma[3] = 1e-3;
+    let fx = Fixture::with_noise(sigma, Some(vec!["c_o", "c_a"]));
+    let out = build_out("subset-2", &fx);
+    let r = report(&out).unwrap();
+    let f4 = figure(&r, "fig4_gem_plane");
+    let f5 = figure(&r, "fig5_shots");
+    assert!(
+        f4.title.contains("tangent line") && f4.title.contains("(c_O, c_A)"),
+        "{}",
+        f4.title
+    );
+    assert!(f5.title.contains("(c_O, c_A)"), "{}", f5.title);
+    let texts: Vec<String> = svg_texts(&f5.svg).into_iter().map(|t| t.text).collect();
+    assert!(texts.iter().any(|t| t.contains("Δc_O")) && texts.iter().any(|t| t.contains("Δc_A")));
+    assert!(
+        !texts
+            .iter()
+            .any(|t| t.contains("Δκ_O") || t.contains("Δy_P0")),
+        "{texts:?}"
+    );
+    let pts = left_shots(&f5.svg, 3.0);
+    assert!(pts.len() >= 140, "{} shots drawn", pts.len());
+    let xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    assert!(
+        spread(&xs) > 20.0 && spread(&ys) > 20.0,
+        "the shots pile up: {} {}",
+        spread(&xs),
+        spread(&ys)
+    );
+    let md = String::from_utf8(read(&r.markdown)).unwrap();
+    assert!(
+        md.contains("tangent line of the goal-equivalent manifold"),
+        "report.md"
+    );
+}
+
+#[test]
+fn a_one_component_subset_draws_no_plane_and_says_why() {
+    let mut sigma = [0.0; 7];
+    sigma[0] = 1e-4;
+    let fx = Fixture::with_noise(sigma, None);
+    let out = build_out("subset-1", &fx);
+    let r = report(&out).unwrap();
+    let why = "one perturbed component: the GEM is the point q*, there is no plane";
+    for name in ["fig4_gem_plane", "fig5_shots"] {
+        let f = figure(&r, name);
+        assert!(
+            f.notes.iter().any(|n| n.contains(why)),
+            "{name}: {:?}",
+            f.notes
+        );
+        let texts: Vec<String> = svg_texts(&f.svg).into_iter().map(|t| t.text).collect();
+        assert!(texts.iter().any(|t| t.contains(why)), "{name}: {texts:?}");
+    }
+    // The strip of y_final is still drawn.
+    assert!(left_shots(&figure(&r, "fig5_shots").svg, 2.0).is_empty());
+    let strip = svg_circles(&figure(&r, "fig5_shots").svg)
+        .into_iter()
+        .filter(|c| c.0 > 760.0 && c.2 == 2.0)
+        .count();
+    assert!(strip >= 140, "{strip}");
+    let md = String::from_utf8(read(&r.markdown)).unwrap();
+    assert!(md.contains(why));
+}
+
+/// The three components of largest |g_s,i| in task order, computed from
+/// the experiment's own geometry.
+fn most_sensitive(exp: &Experiment) -> Vec<&'static str> {
+    let g = &exp.geometry;
+    let mut idx: Vec<usize> = (0..g.subset.len()).collect();
+    idx.sort_by(|&a, &b| {
+        g.scaled_gradient[b]
+            .abs()
+            .total_cmp(&g.scaled_gradient[a].abs())
+    });
+    let mut top: Vec<_> = idx[..3].iter().map(|&i| g.subset[i]).collect();
+    top.sort();
+    top.iter().map(|c| c.name()).collect()
+}
+
+fn symbols(names: &[&str]) -> String {
+    let sym = |n: &str| match n {
+        "kappa_o" => "κ_O",
+        "c_o" => "c_O",
+        "kappa_a" => "κ_A",
+        "c_a" => "c_A",
+        "theta_o0" => "θ_O0",
+        "theta_a0" => "θ_A0",
+        _ => "y_P0",
+    };
+    format!(
+        "({})",
+        names.iter().map(|n| sym(n)).collect::<Vec<_>>().join(", ")
+    )
+}
+
+/// Every x-axis tick label of fig6 lies inside its own panel (kappa_a's
+/// "0.015" used to be cut at the panel's right edge).
+fn assert_ticks_inside_panels(svg: &Path, width: f64, cols: f64) {
+    let pw = width / cols;
+    for t in svg_texts(svg) {
+        if t.anchor != "middle" || t.text.is_empty() || t.text.parse::<f64>().is_err() {
+            continue;
+        }
+        // DejaVu Sans digits are 0.64 em wide.
+        let half = 0.32 * t.size * t.text.chars().count() as f64;
+        let (a, b) = ((t.x - half) / pw, (t.x + half) / pw);
+        assert_eq!(
+            a.floor(),
+            b.floor(),
+            "tick {:?} at x = {} crosses a panel edge",
+            t.text,
+            t.x
+        );
+    }
+}
+
+#[test]
+fn a_larger_subset_draws_the_most_sensitive_three_or_the_named_ones() {
+    // Sigmas of 5e-3 make the stiffness axes span ±0.015 (3σ).
+    let fx = Fixture::with_noise([5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3], None);
+    let out = build_out("subset-7", &fx);
+    let exp = experiment(&fx);
+    let top = most_sensitive(&exp);
+    let r = report(&out).unwrap();
+    let f4 = figure(&r, "fig4_gem_plane");
+    assert!(f4.title.contains(&symbols(&top)), "{} vs {top:?}", f4.title);
+    let md = String::from_utf8(read(&r.markdown)).unwrap();
+    assert!(md.contains("three of largest scaled sensitivity"));
+    // Figure 6: 7 components, y_final and u·n fill the 3 x 3 grid, and no
+    // tick label is cut.
+    let f6 = figure(&r, "fig6_histograms");
+    let texts: Vec<String> = svg_texts(&f6.svg).into_iter().map(|t| t.text).collect();
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("u·n, the shots' normal component")),
+        "{texts:?}"
+    );
+    assert!(texts.iter().any(|t| t.contains("injected noise")));
+    assert_ticks_inside_panels(&f6.svg, f6.width as f64, 3.0);
+
+    // report.gem_view names three others (given out of task order).
+    let mut named: Vec<&str> = NAMES
+        .iter()
+        .copied()
+        .filter(|n| !top.contains(n))
+        .take(3)
+        .collect();
+    let in_task_order = symbols(&named);
+    named.reverse();
+    let fx = Fixture {
+        report: Some(json!({"gem_view": named})),
+        ..fx
+    };
+    let out = build_out("subset-7-named", &fx);
+    let r = report(&out).unwrap();
+    let f4 = figure(&r, "fig4_gem_plane");
+    assert!(
+        f4.title.contains(&in_task_order),
+        "{} vs {in_task_order}",
+        f4.title
+    );
+    let md = String::from_utf8(read(&r.markdown)).unwrap();
+    assert!(md.contains("`report.gem_view` names these three"));
+}
+
+fn manifest_with(report: serde_json::Value) -> Result<Manifest, String> {
+    let m = json!({
+        "name": "v",
+        "noise": {"sigma": {"kappa_o": 1e-4, "c_o": 1e-4, "kappa_a": 1e-4, "y_p0": 1e-4}},
+        "levels": [1.0],
+        "shots": 10,
+        "seed": 1,
+        "subset": ["kappa_o", "c_o", "kappa_a", "y_p0"],
+        "report": report,
+    });
+    Manifest::parse(&m.to_string()).map_err(|e| e.to_string())
+}
+
+#[test]
+fn gem_view_is_validated_and_not_part_of_the_identity() {
+    for (report, path, what) in [
+        (
+            json!({"gem_view": ["kappa_o", "c_o"]}),
+            "report.gem_view",
+            "exactly 3",
+        ),
+        (
+            json!({"gem_view": ["kappa_o", "c_o", "kappa_a", "y_p0"]}),
+            "report.gem_view",
+            "got 4",
+        ),
+        (
+            json!({"gem_view": ["kappa_o", "nope", "y_p0"]}),
+            "report.gem_view[1]",
+            "nope",
+        ),
+        (
+            json!({"gem_view": ["kappa_o", "c_o", "kO"]}),
+            "report.gem_view[2]",
+            "listed twice",
+        ),
+        (
+            json!({"gem_view": ["c_a", "c_o", "kappa_a"]}),
+            "report.gem_view[0]",
+            "not in the subset",
+        ),
+        (
+            json!({"gem_view": "kappa_o"}),
+            "report.gem_view",
+            "sequence",
+        ),
+        (json!({"view": ["kappa_o"]}), "report.view", "unknown field"),
+    ] {
+        let e = manifest_with(report.clone()).unwrap_err();
+        assert!(
+            e.contains(&format!("manifest field '{path}'")) && e.contains(what),
+            "{report}: {e}"
+        );
+    }
+    let plain = manifest_with(json!({})).unwrap();
+    let named = manifest_with(json!({"gem_view": ["y_p0", "kappa_o", "c_o"]})).unwrap();
+    use airgem_core::task::Component::*;
+    assert_eq!(named.report.gem_view, Some([KappaO, CO, YP0]), "task order");
+    assert_eq!(plain.report.gem_view, None);
+    assert_eq!(named.identity_hash(), plain.identity_hash());
+    assert_eq!(named.hash(), plain.hash());
+    assert_ne!(named.canonical_text(), plain.canonical_text());
+    assert!(
+        !plain.canonical_text().contains("report"),
+        "no section when unset"
+    );
+    assert_eq!(Manifest::parse(&named.canonical_text()).unwrap(), named);
+    assert!(plain.extension_to(&named).is_ok());
+}
+
+/// Every SVG of a report and report.md, as text.
+fn report_texts(r: &airgem_runner::report::Report) -> Vec<(String, String)> {
+    let mut v = vec![(
+        "report.md".to_string(),
+        String::from_utf8(read(&r.markdown)).unwrap(),
+    )];
+    for f in &r.figures {
+        let texts: Vec<String> = svg_texts(&f.svg).into_iter().map(|t| t.text).collect();
+        v.push((f.name.clone(), texts.join("\n")));
+    }
+    v
+}
+
+#[test]
+fn partial_data_is_labelled_in_the_title_and_on_every_figure() {
+    let out = build_out("partial", &Fixture::two_levels());
+    let complete = report(&out).unwrap();
+    assert!(!complete.coverage.is_partial());
+    for (name, text) in report_texts(&complete) {
+        assert!(!text.contains("PARTIAL"), "{name}");
+    }
+    let json: serde_json::Value = serde_json::from_slice(&read(&complete.record)).unwrap();
+    assert_eq!(json["partial"], json!(false));
+
+    // 150 shots per level in parts of 60, 60, 30: one part of level 1 gone.
+    std::fs::remove_file(out.join("shots/level=1/part-00001.parquet")).unwrap();
+    let r = report(&out).unwrap();
+    assert!(r.coverage.is_partial());
+    assert_eq!((r.coverage.present, r.coverage.planned), (240, 300));
+    let md = String::from_utf8(read(&r.markdown)).unwrap();
+    assert!(
+        md.starts_with("# airgem report: table3-thesis (PARTIAL: 240 of 300 shots)"),
+        "{}",
+        &md[..100]
+    );
+    let html = String::from_utf8(read(&r.html)).unwrap();
+    assert!(
+        html.contains("<title>airgem report: table3-thesis (PARTIAL: 240 of 300 shots)</title>")
+    );
+    assert_eq!(r.figures.len(), THESIS_FIGURES.len() + SWEEP_FIGURES.len());
+    for (name, text) in report_texts(&r).into_iter().skip(1) {
+        assert!(
+            text.contains("PARTIAL (240 of 300 shots)"),
+            "{name} has no PARTIAL label"
+        );
+    }
+    for f in &r.figures {
+        let (_, h, _) = png_stats(&f.png);
+        assert_eq!(h, f.height, "{}", f.name);
+    }
+    let json: serde_json::Value = serde_json::from_slice(&read(&r.record)).unwrap();
+    assert_eq!(json["partial"], json!(true));
+    assert_eq!(json["shots_present"], json!(240));
+}
+
+#[test]
+fn report_state_follows_the_parts_on_disk() {
+    let fx = Fixture::two_levels();
+    let exp = experiment(&fx);
+    let chunks = all_chunks(&exp);
+    let out = fresh_dir("state");
+    // Every part but the last, as an interrupted run leaves it.
+    write_chunks(&out, &fx, &exp, &chunks[..chunks.len() - 1]);
+    assert_eq!(report_state(&out).unwrap(), ReportState::Absent);
+    let r = report(&out).unwrap();
+    assert!(r.coverage.is_partial());
+    assert_eq!(report_state(&out).unwrap(), ReportState::Current);
+    let rec: ReportRecord = serde_json::from_slice(&read(&r.record)).unwrap();
+    assert_eq!(rec.parts_digest, r.parts_digest);
+    let ds = Dataset::open(&out).unwrap();
+    assert_eq!(
+        rec.parts_digest,
+        airgem_runner::dataset::status::summarized_parts_digest(&ds).unwrap()
+    );
+
+    // The run is resumed and adds the last part.
+    write_chunks(&out, &fx, &exp, &chunks[chunks.len() - 1..]);
+    assert_eq!(report_state(&out).unwrap(), ReportState::Stale);
+    let text = airgem_runner::cli::commands::report::write(&out, None).unwrap();
+    assert!(
+        text.starts_with("report: the previous report was drawn from other parts"),
+        "{text}"
+    );
+    assert_eq!(report_state(&out).unwrap(), ReportState::Current);
+    let text = airgem_runner::cli::commands::report::write(&out, None).unwrap();
+    assert!(!text.contains("previous report"), "{text}");
+
+    // A part is deleted.
+    std::fs::remove_file(out.join("shots/level=0/part-00002.parquet")).unwrap();
+    assert_eq!(report_state(&out).unwrap(), ReportState::Stale);
+    report(&out).unwrap();
+    assert_eq!(report_state(&out).unwrap(), ReportState::Current);
+
+    // A report without its record (an older engine, or interrupted).
+    std::fs::remove_file(out.join(REPORT_RECORD)).unwrap();
+    assert_eq!(report_state(&out).unwrap(), ReportState::Unrecorded);
+    std::fs::write(out.join(REPORT_RECORD), "{").unwrap();
+    assert_eq!(report_state(&out).unwrap(), ReportState::Unrecorded);
+    report(&out).unwrap();
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    assert_eq!(report_state(&out).unwrap(), ReportState::Stale);
+}
+
+#[test]
+fn figure_fixes_are_in_the_drawings() {
+    let out = build_out("fixes", &Fixture::two_levels());
+    let r = report(&out).unwrap();
+
+    // fig2 names its time span; it does not claim to reach rest.
+    let f2: Vec<String> = svg_texts(&figure(&r, "fig2_angles").svg)
+        .into_iter()
+        .map(|t| t.text)
+        .collect();
+    assert!(f2.iter().any(|t| t.contains("over 3 s")), "{f2:?}");
+    assert!(!f2.iter().any(|t| t.contains("to rest")));
+
+    // fig3: axes fitted to the circle of r_P = 0.4466 m, the path and the
+    // arm (they used to run to -1 m); the arm's links are drawn.
+    let f3 = svg_texts(&figure(&r, "fig3_mallet_path").svg);
+    let ticks: Vec<f64> = f3
+        .iter()
+        .filter_map(|t| t.text.parse::<f64>().ok())
+        .collect();
+    let low = ticks.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(low > -0.65, "fig3's axes reach {low} m");
+    assert!(f3.iter().any(|t| t.text.contains("the arm at the strike")));
+
+    // fig5: translucent shots in several goal-error colours, with a colour
+    // bar; the f(q*) line drawn over the mean line.
+    let f5 = &figure(&r, "fig5_shots").svg;
+    let pts = left_shots(f5, 2.0);
+    assert!(pts.len() > 100);
+    assert!(pts.iter().all(|p| p.3 < 1.0), "opaque shots");
+    let mut fills: Vec<&str> = pts.iter().map(|p| p.2.as_str()).collect();
+    fills.sort();
+    fills.dedup();
+    assert!(fills.len() >= 10, "{} colours", fills.len());
+    let texts: Vec<String> = svg_texts(f5).into_iter().map(|t| t.text).collect();
+    assert!(
+        texts.iter().any(|t| t.contains("goal error y_final − y_T")),
+        "no colour bar"
+    );
+    let doc_text = svg_doc_text(f5);
+    let doc = roxmltree::Document::parse(&doc_text).unwrap();
+    let lines: Vec<Polyline> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .enumerate()
+        .map(|(i, n)| {
+            let pts = n
+                .attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| {
+                    let (x, y) = p.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect();
+            (i, n.attribute("stroke").unwrap_or("").to_string(), pts)
+        })
+        .collect();
+    let (i_mean, _, mean_pts) = lines
+        .iter()
+        .find(|(_, c, p)| {
+            c == "#0072B2" && p.len() == 2 && p[0].0 > 800.0 && (p[1].0 - p[0].0).abs() > 300.0
+        })
+        .expect("the mean line");
+    let y_mean = mean_pts[0].1;
+    assert!(
+        lines.iter().any(|(i, c, p)| i > i_mean
+            && c == "#D55E00"
+            && p.iter().all(|q| q.0 > 800.0 && (q.1 - y_mean).abs() < 40.0)),
+        "the dashed f(q*) line is not drawn over the mean line"
+    );
+}
+
+#[test]
+fn shot_index_ticks_are_whole_numbers() {
+    let fx = Fixture {
+        levels: vec![1.0],
+        shots: 10_001,
+        chunk: 10_001,
+        ..Fixture::two_levels()
+    };
+    let out = build_out("ticks", &fx);
+    let r = report(&out).unwrap();
+    let texts: Vec<String> = svg_texts(&figure(&r, "fig5_shots").svg)
+        .into_iter()
+        .map(|t| t.text)
+        .collect();
+    assert!(texts.iter().any(|t| t == "10000"), "{texts:?}");
+    assert!(!texts.iter().any(|t| t == "1e4"), "{texts:?}");
 }

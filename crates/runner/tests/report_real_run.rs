@@ -153,3 +153,124 @@ fn thesis_fig5_run_writes_every_figure() {
         assert!(!out.join("figures").join(format!("{name}.png")).exists());
     }
 }
+
+/// A thesis-model run with four components in the GEM subset, and
+/// optionally a `report` section.
+fn four_component_manifest(report: Option<serde_json::Value>) -> String {
+    let mut m = serde_json::json!({
+        "name": "gem-view",
+        "model": "thesis",
+        "noise": {"sigma": {"kappa_o": 1e-4, "c_o": 1e-4, "kappa_a": 1e-4, "y_p0": 1e-4}},
+        "levels": [1.0],
+        "shots": 40,
+        "seed": 5,
+        "scale": "unit",
+        "chunk": 20
+    });
+    if let Some(r) = report {
+        m["report"] = r;
+    }
+    m.to_string()
+}
+
+/// The parts of a results folder, by path, with their bytes.
+fn parts(out: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut v = Vec::new();
+    for tree in ["shots", "digests"] {
+        for level in std::fs::read_dir(out.join(tree)).unwrap() {
+            for f in std::fs::read_dir(level.unwrap().path()).unwrap() {
+                let p = f.unwrap().path();
+                v.push((p.clone(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// The per-level summary section of report.md.
+fn summary_section(md: &str) -> &str {
+    let a = md.find("## Summary per level").unwrap();
+    let b = md.find("## Figures").unwrap();
+    &md[a..b]
+}
+
+/// `report.gem_view` is presentation: adding it to the manifest of an
+/// existing folder resumes it without recomputing a part, and the report
+/// then draws the named components from the same data.
+#[test]
+fn changing_the_gem_view_resumes_and_reports_the_same_data() {
+    let base = fresh_dir("gem-view");
+    let out = base.join("out");
+    let plain = base.join("plain.json");
+    std::fs::write(&plain, four_component_manifest(None)).unwrap();
+    airgem_run(&plain, &out, None);
+    let before = parts(&out);
+    let r = report(&out).unwrap();
+    let md_before = std::fs::read_to_string(&r.markdown).unwrap();
+    let fig4 = r
+        .figures
+        .iter()
+        .find(|f| f.name == "fig4_gem_plane")
+        .unwrap();
+    // Of four components, the three of largest scaled sensitivity; not
+    // the three named below.
+    assert!(fig4.title.contains("GEM tangent plane"), "{}", fig4.title);
+    assert!(!fig4.title.contains("(κ_O, c_O, y_P0)"), "{}", fig4.title);
+
+    let named = base.join("named.json");
+    let view = serde_json::json!({"gem_view": ["kappa_o", "c_o", "y_p0"]});
+    std::fs::write(&named, four_component_manifest(Some(view))).unwrap();
+    let text = run(&RunArgs {
+        manifest: Some(named.clone()),
+        out: Some(out.clone()),
+        threads: Some(1),
+        shard: None,
+        quiet: true,
+        no_report: true,
+    })
+    .unwrap();
+    assert!(text.contains("wrote 0 files"), "{text}");
+    assert_eq!(parts(&out), before, "the parts changed");
+    let stored = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(stored.contains("gem_view"), "the record keeps the new view");
+    let r2 = report(&out).unwrap();
+    let fig4 = r2
+        .figures
+        .iter()
+        .find(|f| f.name == "fig4_gem_plane")
+        .unwrap();
+    assert!(fig4.title.contains("(κ_O, c_O, y_P0)"), "{}", fig4.title);
+    assert_eq!(r2.parts_digest, r.parts_digest);
+    let md_after = std::fs::read_to_string(&r2.markdown).unwrap();
+    assert_eq!(summary_section(&md_after), summary_section(&md_before));
+    assert!(md_after.contains("`report.gem_view` names these three"));
+}
+
+/// A bad `report.gem_view` is a manifest error: one line naming the field,
+/// exit code 2, nothing written.
+#[test]
+fn a_bad_gem_view_is_refused_with_exit_code_2() {
+    let base = fresh_dir("bad-gem-view");
+    let manifest = base.join("bad.json");
+    let view = serde_json::json!({"gem_view": ["kappa_o", "c_a", "y_p0"]});
+    std::fs::write(&manifest, four_component_manifest(Some(view))).unwrap();
+    let out = base.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_airgem"))
+        .arg("run")
+        .arg(&manifest)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("manifest field 'report.gem_view[1]'")
+            && stderr.contains("not in the subset"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(!out.exists());
+}

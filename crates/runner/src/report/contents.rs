@@ -3,29 +3,57 @@
 
 use super::data::RunInfo;
 use super::document::Block;
-use super::fig_gem::symbol;
+use super::symbols::symbol;
 use super::util::{fmt_g, fmt_opt};
-use super::{Built, CAMERA};
+use super::{Built, Coverage, CAMERA};
 use crate::dataset::level::LevelSummary;
 use airgem_core::task::Component;
 
+/// What was drawn, for the report's text.
+pub(crate) struct Drawn<'a> {
+    /// The report's title ([`title`]).
+    pub title: &'a str,
+    /// Shots on disk against shots planned.
+    pub coverage: &'a Coverage,
+    /// The level of Figures 4-6, and its label.
+    pub level: usize,
+    pub level_label: &'a str,
+    /// The figures, in report order.
+    pub figures: &'a [Built],
+    /// What was not drawn, and why.
+    pub skipped: &'a [String],
+}
+
+/// The report's title: `airgem report: NAME`, with `PARTIAL: N of M shots`
+/// when fewer shots than planned are on disk.
+pub(crate) fn title(run: &RunInfo, coverage: &Coverage) -> String {
+    let name = run.name.as_deref().unwrap_or("unnamed run");
+    if coverage.is_partial() {
+        format!(
+            "airgem report: {name} (PARTIAL: {} of {} shots)",
+            coverage.present, coverage.planned
+        )
+    } else {
+        format!("airgem report: {name}")
+    }
+}
+
 /// The report's blocks, in order.
-pub(crate) fn blocks(
-    run: &RunInfo,
-    summary: &[LevelSummary],
-    level: usize,
-    level_label: &str,
-    built: &[Built],
-    skipped: &[String],
-) -> Vec<Block> {
+pub(crate) fn blocks(run: &RunInfo, summary: &[LevelSummary], d: &Drawn) -> Vec<Block> {
     let mut b = Vec::new();
-    b.push(Block::Title(format!(
-        "airgem report: {}",
-        run.name.as_deref().unwrap_or("unnamed run")
-    )));
+    b.push(Block::Title(d.title.to_string()));
+    if d.coverage.is_partial() {
+        b.push(Block::Para(format!(
+            "PARTIAL: {} of {} planned shots are on disk. The run is interrupted, still running, or sharded with shards left \
+to run: every statistic and figure here describes only the shots on disk (each figure says so in a red banner). Finish the run \
+(rerun the same command, or the missing shards), then draw the report again.",
+            d.coverage.present, d.coverage.planned
+        )));
+    }
     b.push(Block::Para(
-        "Generated from this results directory alone (`manifest.json`, `shots/`, `summary.parquet`); only the deterministic motion \
-of Figures 2-3 is re-simulated. Regenerating it from the same content gives the same files."
+        "Generated from this results directory alone (`manifest.json`, `shots/`); only the deterministic motion \
+of Figures 2-3 is re-simulated. Regenerating it from the same content gives the same files; `report.json` records the digest of the \
+parts it was drawn from."
             .to_string(),
     ));
 
@@ -93,7 +121,7 @@ of Figures 2-3 is re-simulated. Regenerating it from the same content gives the 
     ]);
     rows.push(vec![
         "level in Figures 4-6".to_string(),
-        level_label.to_string(),
+        d.level_label.to_string(),
     ]);
     b.push(Block::Table {
         header: vec!["item".to_string(), "value".to_string()],
@@ -146,16 +174,16 @@ of Figures 2-3 is re-simulated. Regenerating it from the same content gives the 
 
     b.push(Block::Section("Figures".to_string()));
     b.push(Block::Para(format!(
-        "Each figure is in `figures/` as PNG and SVG with the same basename. Figures 4-6 show level {level}. The 3-D views use a fixed \
+        "Each figure is in `figures/` as PNG and SVG with the same basename. Figures 4-6 show level {}. The 3-D views use a fixed \
 camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
-        CAMERA.pitch, CAMERA.yaw, CAMERA.scale
+        d.level, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
     )));
-    for f in built {
+    for f in d.figures {
         b.push(Block::Figure(f.doc.clone()));
     }
-    if !skipped.is_empty() {
+    if !d.skipped.is_empty() {
         b.push(Block::Section("Not drawn".to_string()));
-        b.push(Block::List(skipped.to_vec()));
+        b.push(Block::List(d.skipped.to_vec()));
     }
     b
 }

@@ -2,7 +2,8 @@
 //! [`Dataset`]: the run's record, the per-level summary (computed from the
 //! verified parts, so it is never stale), and one level's shots streamed in
 //! part order into bounded state (the first [`SCATTER_MAX`] shots for the
-//! scatter figures, counts and moments, and fixed-bin histograms).
+//! scatter figures, counts and moments, and fixed-bin histograms of the
+//! deviations, of y_final and of the normal component).
 
 use super::error::ReportError;
 use super::util::Density;
@@ -34,11 +35,18 @@ pub(crate) struct RunInfo {
     pub subset: Vec<Component>,
     /// Unit normal over the subset, in subset order.
     pub normal: Vec<(Component, f64)>,
+    /// Scaled gradient g_s,i = s_i ∂f/∂q_i over the subset, in subset order, m.
+    pub scaled_gradient: Vec<f64>,
+    /// The manifest's `report.gem_view`.
+    pub gem_view: Option<[Component; 3]>,
     pub sensitivity: Option<f64>,
     /// Whether the UCM split's normal is taken at each level's sample mean.
     pub sample_mean_normal: bool,
     pub levels: Vec<f64>,
     pub sigma: [f64; N_TASK],
+    /// The noise covariance at multiplier 1 when the noise is Gaussian (its
+    /// covariance then scales with the multiplier squared), SI².
+    pub gaussian_covariance: Option<[[f64; N_TASK]; N_TASK]>,
 }
 
 /// One row of a shot file.
@@ -93,11 +101,15 @@ impl RunInfo {
                 .copied()
                 .zip(r.geometry.normal.iter().copied())
                 .collect(),
+            scaled_gradient: r.geometry.scaled_gradient.clone(),
+            gem_view: m.report.gem_view,
             sensitivity: Some(d.sensitivity),
             sample_mean_normal: m.linearization
                 == crate::dataset::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),
             sigma: d.sigma.into(),
+            gaussian_covariance: (m.distribution == airgem_sampler::Distribution::Gaussian)
+                .then(|| r.covariance()),
         }
     }
 }
@@ -168,6 +180,8 @@ pub(crate) struct LevelShots {
     pub deviations: Vec<Sample>,
     /// y_final − f(q*) of the ok shots, m.
     pub y_dev: Sample,
+    /// The normal component u·n of every row (scaled coordinates, [-]).
+    pub normal: Sample,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -178,12 +192,14 @@ struct Pass1 {
     y: Moments,
     ranges: Vec<Range1>,
     y_range: Range1,
+    normal_range: Range1,
 }
 
 #[derive(Clone, Debug, Default)]
 struct Pass2 {
     counts: Vec<Vec<u64>>,
     y_counts: Vec<u64>,
+    normal_counts: Vec<u64>,
 }
 
 fn bin(x: f64, (lo, hi, bins): (f64, f64, usize)) -> Option<usize> {
@@ -245,6 +261,7 @@ pub(crate) fn level_shots(
                 for (j, c) in components.iter().enumerate() {
                     a.ranges[j].push(dev(r, i, *c));
                 }
+                a.normal_range.push(r.normal[i]);
                 if let Some(y) = ok_y(r, i) {
                     a.ok += 1;
                     a.y.push(y);
@@ -263,15 +280,22 @@ pub(crate) fn level_shots(
                 x.merge(y);
             }
             a.y_range.merge(&b.y_range);
+            a.normal_range.merge(&b.normal_range);
         },
     )?;
     let specs: Vec<Option<(f64, f64, usize)>> = p1.ranges.iter().map(Range1::bins).collect();
     let y_spec = p1.y_range.bins();
+    let normal_spec = p1.normal_range.bins();
     let zeros = |s: &Option<(f64, f64, usize)>| vec![0u64; s.map_or(0, |s| s.2)];
-    let p2 = if specs.iter().chain([&y_spec]).any(Option::is_some) {
+    let p2 = if specs
+        .iter()
+        .chain([&y_spec, &normal_spec])
+        .any(Option::is_some)
+    {
         let new2 = || Pass2 {
             counts: specs.iter().map(zeros).collect(),
             y_counts: zeros(&y_spec),
+            normal_counts: zeros(&normal_spec),
         };
         ds.fold_level(
             level,
@@ -289,6 +313,9 @@ pub(crate) fn level_shots(
                             a.y_counts[k] += 1;
                         }
                     }
+                    if let Some(k) = normal_spec.and_then(|s| bin(r.normal[i], s)) {
+                        a.normal_counts[k] += 1;
+                    }
                 }
                 a
             },
@@ -299,6 +326,10 @@ pub(crate) fn level_shots(
                 a.y_counts
                     .iter_mut()
                     .zip(&b.y_counts)
+                    .for_each(|(p, q)| *p += q);
+                a.normal_counts
+                    .iter_mut()
+                    .zip(&b.normal_counts)
                     .for_each(|(p, q)| *p += q);
             },
         )?
@@ -319,6 +350,7 @@ pub(crate) fn level_shots(
             .map(|j| sample(&p1.ranges[j], specs[j], p2.counts.get(j).map_or(&[], |v| v)))
             .collect(),
         y_dev: sample(&p1.y_range, y_spec, &p2.y_counts),
+        normal: sample(&p1.normal_range, normal_spec, &p2.normal_counts),
     })
 }
 

@@ -30,6 +30,15 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// A file of the previous report could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
     /// The results folder cannot be opened or one of its files is not accepted.
     #[error(transparent)]
     Dataset(#[from] crate::dataset::DatasetError),

@@ -36,6 +36,21 @@ pub(crate) struct PathFigure {
     pub t_end: f64,
     pub unrotated: Result<Vec<Sample>, String>,
     pub rotated: Result<Vec<Sample>, String>,
+    /// The arm at the strike, unrotated and rotated: shoulder O, elbow A
+    /// and mallet B, m (None without a strike).
+    pub links: [Option<[[f64; 2]; 3]>; 2],
+}
+
+/// Samples per strike time used to find the arm at the strike.
+const STRIKE_STEPS: f64 = 1000.0;
+
+/// O, A and B at the end of the motion up to the strike time `t`.
+fn arm_at(q: &TaskVector, cfg: &ShotConfig, t: f64, rotate: bool) -> Option<[[f64; 2]; 3]> {
+    let s = trajectory(q, cfg, t, t / STRIKE_STEPS, rotate).ok()?;
+    let last = s.last()?;
+    let l = cfg.arm.length;
+    let (s1, c1) = last.state[0].sin_cos();
+    Some([[0.0, 0.0], [l * s1, l * c1], last.mallet])
 }
 
 /// Simulate what Figures 2 and 3 need, with the run's integrator
@@ -71,6 +86,12 @@ pub(crate) fn prepare(
         Ok(_) => trajectory(q, &cfg, t_end, FIG3_DT, true).map_err(|e| e.to_string()),
         Err(e) => Err(format!("no strike to rotate to: {e}")),
     };
+    let links = match &strike {
+        Ok((t, _)) if t.is_finite() && *t > 0.0 => {
+            [arm_at(q, &cfg, *t, false), arm_at(q, &cfg, *t, true)]
+        }
+        _ => [None, None],
+    };
     let fig3 = PathFigure {
         model,
         r_p: q.y_p0(),
@@ -78,6 +99,7 @@ pub(crate) fn prepare(
         t_end,
         unrotated,
         rotated,
+        links,
     };
     (fig2, fig3)
 }
@@ -95,7 +117,8 @@ impl Figure for AnglesFigure {
     {
         root.fill(&WHITE)?;
         let title = format!(
-            "Joint angles from Table 1's initial state to rest ({} model)",
+            "Joint angles from Table 1's initial state over {} s ({} model)",
+            tick(FIG2_T_END),
             self.model
         );
         let samples = match &self.samples {
@@ -180,6 +203,49 @@ impl Figure for AnglesFigure {
 }
 
 impl PathFigure {
+    /// The legend of one panel.
+    fn legend(&self, rotated: bool, links: bool) -> Vec<(Swatch, Rgb, String)> {
+        let r = self.r_p;
+        let mut l = Vec::new();
+        if rotated {
+            l.push((
+                Swatch::Line(1),
+                C_GREY,
+                "line of impact (y-axis)".to_string(),
+            ));
+        }
+        l.push((
+            Swatch::Dashed(2),
+            C_GREY,
+            format!("|r_B| = r_P = y_P0 = {} m", tick(r)),
+        ));
+        l.push((
+            Swatch::Line(2),
+            C_BLUE,
+            format!("mallet path B(t), 0 to {} s", tick(self.t_end)),
+        ));
+        if links {
+            l.push((
+                Swatch::Line(4),
+                C_ARM,
+                "the arm at the strike: O–A upper arm, A–B forearm".to_string(),
+            ));
+        }
+        l.push((
+            Swatch::Dot(5),
+            BLACK_RGB,
+            format!("puck at (0, y_P0) = (0, {}) m", tick(r)),
+        ));
+        if let Ok((t, _)) = &self.strike {
+            l.push((
+                Swatch::Cross,
+                C_RED,
+                format!("strike point (t = {} s)", tick(*t)),
+            ));
+        }
+        l
+    }
+
     fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, rotated: bool) -> Drawn
     where
         DB::ErrorType: 'static,
@@ -202,6 +268,7 @@ impl PathFigure {
                 return message_panel(area, &title, &["not available:".to_string(), e.clone()])
             }
         };
+        let links = self.links[usize::from(rotated)];
         let r = self.r_p;
         let strike_pt = beta.map(|b| {
             if rotated {
@@ -210,19 +277,35 @@ impl PathFigure {
                 (r * b.sin(), r * b.cos())
             }
         });
-        let xs = samples.iter().map(|s| s.mallet[0]).chain([-r, r, 0.0]);
-        let ys = samples.iter().map(|s| s.mallet[1]).chain([-r, r, 0.0]);
+        // Fit the axes to what is drawn: the path, the circle, the arm.
+        let arm_pts = links.map_or(Vec::new(), |l| l.to_vec());
+        let xs = samples
+            .iter()
+            .map(|s| s.mallet[0])
+            .chain(arm_pts.iter().map(|p| p[0]))
+            .chain([-r, r, 0.0]);
+        let ys = samples
+            .iter()
+            .map(|s| s.mallet[1])
+            .chain(arm_pts.iter().map(|p| p[1]))
+            .chain([-r, r, 0.0]);
         let (x0, x1) = min_max(xs).unwrap_or((-1.0, 1.0));
         let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
-        // Room below the circle for the legend.
-        let y0 = y0 - 0.38 * (y1 - y0);
+        // The legend goes below the chart, never over the data.
+        let legend = self.legend(rotated, links.is_some());
+        // Both panels reserve the rows of the longer legend, so their
+        // charts line up.
+        let rows = self.legend(true, links.is_some()).len() as i32;
+        let legend_h = rows * LEGEND_ROW + 8;
         let (w, h) = area.dim_in_pixel();
+        let (chart_area, legend_area) = area.split_vertically(h as i32 - legend_h - 12);
         let (margin, xl, yl, cap) = (12u32, 45u32, 60u32, CAPTION + 18);
+        let ch = h.saturating_sub(legend_h as u32 + 12);
         let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
-        let ph = (h.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
+        let ph = (ch.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
         let ((x0, x1), (y0, y1)) =
-            equal_aspect(pad(x0, x1, 0.08, 0.1), pad(y0, y1, 0.08, 0.1), pw, ph);
-        let mut chart = ChartBuilder::on(area)
+            equal_aspect(pad(x0, x1, 0.05, 0.1), pad(y0, y1, 0.05, 0.1), pw, ph);
+        let mut chart = ChartBuilder::on(&chart_area)
             .caption(title, (FONT, CAPTION - 2))
             .margin(margin)
             .x_label_area_size(xl)
@@ -240,13 +323,10 @@ impl PathFigure {
             .y_label_formatter(&|v| tick(*v))
             .draw()?;
         if rotated {
-            chart
-                .draw_series(LineSeries::new(
-                    vec![(0.0, y0), (0.0, y1)],
-                    C_GREY.mix(0.5).stroke_width(1),
-                ))?
-                .label("line of impact (y-axis)")
-                .legend(line_swatch(C_GREY, 1));
+            chart.draw_series(LineSeries::new(
+                vec![(0.0, y0), (0.0, y1)],
+                C_GREY.mix(0.5).stroke_width(1),
+            ))?;
         }
         let circle: Vec<(f64, f64)> = (0..=360)
             .map(|k| {
@@ -254,33 +334,34 @@ impl PathFigure {
                 (r * a.sin(), r * a.cos())
             })
             .collect();
-        chart
-            .draw_series(DashedLineSeries::new(circle, 6, 4, C_GREY.stroke_width(2)))?
-            .label(format!("|r_B| = r_P = y_P0 = {} m", tick(r)))
-            .legend(dashed_swatch(C_GREY, 2));
-        chart
-            .draw_series(LineSeries::new(
-                samples.iter().map(|s| (s.mallet[0], s.mallet[1])),
-                C_BLUE.stroke_width(2),
-            ))?
-            .label(format!("mallet path B(t), 0 to {} s", tick(self.t_end)))
-            .legend(line_swatch(C_BLUE, 2));
+        chart.draw_series(DashedLineSeries::new(circle, 6, 4, C_GREY.stroke_width(2)))?;
+        if let Some(l) = links {
+            let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
+            chart.draw_series(LineSeries::new(pts.clone(), C_ARM.stroke_width(4)))?;
+            chart.draw_series(
+                pts.iter()
+                    .skip(1)
+                    .map(|p| Circle::new(*p, 5, C_ARM.filled())),
+            )?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(pts[1])
+                    + Text::new("A", (8, -16), (FONT, LEGEND).into_font().color(&C_ARM)),
+            ))?;
+        }
+        chart.draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.mallet[0], s.mallet[1])),
+            C_BLUE.stroke_width(2),
+        ))?;
         chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
         chart.draw_series(std::iter::once(
             EmptyElement::at((0.0, 0.0))
                 + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
         ))?;
-        chart
-            .draw_series(std::iter::once(Circle::new((0.0, r), 7, BLACK.filled())))?
-            .label(format!("puck at (0, y_P0) = (0, {}) m", tick(r)))
-            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
-        if let (Some(p), Ok((t, _))) = (strike_pt, &self.strike) {
-            chart
-                .draw_series(std::iter::once(Cross::new(p, 9, C_RED.stroke_width(3))))?
-                .label(format!("strike point (t = {} s)", tick(*t)))
-                .legend(|(x, y)| Cross::new((x + 10, y), 6, C_RED.stroke_width(3)));
+        chart.draw_series(std::iter::once(Circle::new((0.0, r), 7, BLACK.filled())))?;
+        if let Some(p) = strike_pt {
+            chart.draw_series(std::iter::once(Cross::new(p, 9, C_RED.stroke_width(3))))?;
         }
-        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
         Ok(())
     }
 }
@@ -290,7 +371,7 @@ impl Figure for PathFigure {
         "fig3_mallet_path"
     }
     fn size(&self) -> (u32, u32) {
-        (1200, 620)
+        (1200, 720)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where

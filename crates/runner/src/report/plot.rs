@@ -2,6 +2,7 @@
 //! small drawing helpers the figures share.
 
 use super::error::ReportError;
+use crate::dataset::write::write_bytes_atomic;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -73,33 +74,72 @@ fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, png::EncodingEr
     Ok(out)
 }
 
-/// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg`.
-pub(crate) fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Rendered, ReportError> {
+/// Height of the banner above a figure of partial data, px.
+pub(crate) const BANNER: u32 = 30;
+
+/// Draw `fig` on `root`, below a red `banner` line if one is given.
+fn draw_with<F: Figure, DB: DrawingBackend>(
+    fig: &F,
+    root: &DrawingArea<DB, Shift>,
+    banner: Option<&str>,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let Some(text) = banner else {
+        return fig.draw(root);
+    };
+    let (top, body) = root.split_vertically(BANNER);
+    top.fill(&RGBColor(255, 236, 230))?;
+    let (w, h) = top.dim_in_pixel();
+    let style = TextStyle::from((FONT, CAPTION).into_font())
+        .color(&C_RED)
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+    top.draw(&Text::new(
+        text.to_string(),
+        (w as i32 / 2, h as i32 / 2),
+        style,
+    ))?;
+    fig.draw(&body)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    write_bytes_atomic(path, bytes).map_err(|source| ReportError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg` (each written
+/// atomically), under `banner` if one is given.
+pub(crate) fn render<F: Figure>(
+    fig: &F,
+    dir: &Path,
+    banner: Option<&str>,
+) -> Result<Rendered, ReportError> {
     let name = fig.name();
-    let size = fig.size();
+    let (w, h) = fig.size();
+    let size = (w, h + if banner.is_some() { BANNER } else { 0 });
     let png = dir.join(format!("{name}.png"));
     let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
-        fig.draw(&root).map_err(|e| plot_err(name, e))?;
+        draw_with(fig, &root, banner).map_err(|e| plot_err(name, e))?;
         root.present().map_err(|e| plot_err(name, e))?;
     }
     let bytes = encode_png(&rgb, size).map_err(|e| plot_err(name, e))?;
-    std::fs::write(&png, bytes).map_err(|source| ReportError::Write {
-        path: png.clone(),
-        source,
-    })?;
+    write_file(&png, &bytes)?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        fig.draw(&root).map_err(|e| plot_err(name, e))?;
+        draw_with(fig, &root, banner).map_err(|e| plot_err(name, e))?;
         root.present().map_err(|e| plot_err(name, e))?;
     }
     let svg_path = dir.join(format!("{name}.svg"));
-    std::fs::write(&svg_path, &svg).map_err(|source| ReportError::Write {
-        path: svg_path.clone(),
-        source,
-    })?;
+    write_file(&svg_path, svg.as_bytes())?;
     Ok(Rendered {
         png,
         svg_path,
@@ -116,6 +156,8 @@ pub(crate) const C_RED: RGBColor = RGBColor(213, 94, 0);
 pub(crate) const C_PURPLE: RGBColor = RGBColor(204, 121, 167);
 pub(crate) const C_SKY: RGBColor = RGBColor(86, 180, 233);
 pub(crate) const C_GREY: RGBColor = RGBColor(110, 110, 110);
+/// The arm's links in Figure 3.
+pub(crate) const C_ARM: RGBColor = RGBColor(90, 70, 50);
 
 /// Black, for the series that matters most.
 pub(crate) const BLACK_RGB: RGBColor = RGBColor(0, 0, 0);
@@ -228,6 +270,10 @@ pub(crate) enum Swatch {
     Dot(i32),
     /// A cross.
     Cross,
+    /// A solid line of this width.
+    Line(u32),
+    /// A dashed line of this width.
+    Dashed(u32),
 }
 
 /// Height of one row of [`legend_box`], px.
@@ -273,6 +319,16 @@ where
             ))?,
             Swatch::Dot(r) => area.draw(&Circle::new((cx, cy), *r, color.filled()))?,
             Swatch::Cross => area.draw(&Cross::new((cx, cy), 4, color.stroke_width(2)))?,
+            Swatch::Line(w) => area.draw(&PathElement::new(
+                vec![(cx - 12, cy), (cx + 12, cy)],
+                color.stroke_width(*w),
+            ))?,
+            Swatch::Dashed(w) => area.draw(&DashedPathElement::new(
+                vec![(cx - 12, cy), (cx + 12, cy)],
+                5,
+                3,
+                color.stroke_width(*w),
+            ))?,
         }
         area.draw(&Text::new(
             text.clone(),

@@ -2,9 +2,9 @@
 //! with 95% intervals as bands.
 
 use super::data::RunInfo;
-use super::fig_gem::symbol;
 use super::fig_sweep::{Look, Marker, RefLine, SweepFigure, SweepPanel, SweepSeries};
 use super::plot;
+use super::symbols::symbol;
 use crate::dataset::level::{Interval, LevelSummary};
 use airgem_core::error::ShotError;
 

@@ -69,15 +69,17 @@ pub(crate) struct AxisScale {
 }
 
 impl AxisScale {
-    /// Choose the exponent from the largest magnitude on the axis; factors
-    /// between 10^-2 and 10^3 are left in the numbers.
+    /// Choose the exponent from the largest magnitude on the axis: every
+    /// axis states its power of ten unless its largest magnitude lies in
+    /// [1, 1000), so axes side by side are labelled alike and tick labels
+    /// stay short (at most 4 significant digits, no leading zeros).
     pub fn for_range(lo: f64, hi: f64) -> AxisScale {
         let m = lo.abs().max(hi.abs());
         if !(m.is_finite() && m > 0.0) {
             return AxisScale { exp: 0 };
         }
         let e = m.log10().floor() as i32;
-        if (-2..=3).contains(&e) {
+        if (0..=2).contains(&e) {
             AxisScale { exp: 0 }
         } else {
             AxisScale { exp: e }
@@ -107,8 +109,9 @@ impl AxisScale {
 
 /// Tick label: up to 4 significant digits, no `-0`.
 pub(crate) fn tick(v: f64) -> String {
-    // Axis values here are O(1e-2..1e4) by construction (see AxisScale), so
-    // anything this small is a rounding residue of zero.
+    // Every axis the report draws spans values of order 1e-2 or more (an
+    // AxisScale'd axis, or a physical range of order 1), so anything this
+    // small is a rounding residue of zero.
     if v.abs() < 1e-9 {
         return "0".to_string();
     }
@@ -239,6 +242,12 @@ mod tests {
         assert_eq!(s.exp, -4);
         assert_eq!(s.label("Δκ_O", "N m/rad"), "Δκ_O [×10⁻⁴ N m/rad]");
         assert_eq!(AxisScale::for_range(-1.0, 3.0).exp, 0);
+        assert_eq!(AxisScale::for_range(-999.0, 3.0).exp, 0);
+        // Small axes state their factor too (fig4 used to show κ_A's raw
+        // 0.01 beside κ_O's ×10⁻³).
+        assert_eq!(AxisScale::for_range(-0.0108, 0.0108).exp, -2);
+        assert_eq!(AxisScale::for_range(-0.0095, 0.0095).exp, -3);
+        assert_eq!(AxisScale::for_range(0.0, 4000.0).exp, 3);
         assert_eq!(AxisScale::for_range(0.0, 0.0).exp, 0);
     }
 
