@@ -11,18 +11,34 @@ use crate::dataset::lock::Claim;
 use crate::dataset::read::PartProblem;
 use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::{Dataset, DatasetError};
+use crate::interrupt::Stop;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// How to run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct RunOptions {
     /// Worker threads (None: all cores).
     pub threads: Option<usize>,
     /// Run only the chunks with global index mod N = K, given as (K, N).
     pub shard: Option<(u64, u64)>,
+    /// When requested, no new chunk starts and the run returns
+    /// [`DatasetError::Interrupted`] once the chunks in flight are written.
+    pub stop: Stop,
+}
+
+/// Why the loop over chunks ended early.
+enum Halt {
+    Failed(DatasetError),
+    Stopped(i32),
+}
+
+impl From<DatasetError> for Halt {
+    fn from(e: DatasetError) -> Halt {
+        Halt::Failed(e)
+    }
 }
 
 /// What a run did.
@@ -57,6 +73,16 @@ pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
         .sum()
 }
 
+/// Part files in the chunks that `shard` owns.
+fn planned_parts(plan: &crate::dataset::plan::Plan, shard: Option<(u64, u64)>) -> u64 {
+    let total = plan.total_chunks();
+    match shard {
+        None => total,
+        // Global indices g < total with g mod n = k.
+        Some((k, n)) => (total + n - 1 - k) / n,
+    }
+}
+
 /// Run `exp` into `out`, calling `progress(n)` as n more shots of the
 /// shard are done (computed, or found complete).
 pub fn execute(
@@ -82,11 +108,14 @@ pub fn execute(
         AtomicU64::new(0),
     );
     let plan = *ds.plan();
-    pool.install(|| {
+    let halted = pool.install(|| {
         (0..plan.total_chunks()).into_par_iter().try_for_each(|g| {
             let c = plan.chunk_at(g);
             if !plan.in_shard(&c, opts.shard) {
                 return Ok(());
+            }
+            if let Some(signal) = opts.stop.requested() {
+                return Err(Halt::Stopped(signal));
             }
             match ds.read_part(&c) {
                 Ok(_) => {
@@ -98,16 +127,27 @@ pub fn execute(
                     }
                     let rows = compute(exp, c.level, c.shots());
                     // A run whose lease was taken over stops writing.
-                    lock.check()?;
+                    lock.check().map_err(DatasetError::from)?;
                     ds.write_part(&c, &rows)?;
                     written.fetch_add(1, Ordering::Relaxed);
                     shots.fetch_add(c.len(), Ordering::Relaxed);
                 }
             }
             progress(c.len());
-            Ok::<(), DatasetError>(())
+            Ok::<(), Halt>(())
         })
-    })?;
+    });
+    match halted {
+        Ok(()) => {}
+        Err(Halt::Failed(e)) => return Err(e),
+        Err(Halt::Stopped(signal)) => {
+            return Err(DatasetError::Interrupted {
+                signal,
+                done: written.into_inner() + skipped.into_inner(),
+                total: planned_parts(&plan, opts.shard),
+            })
+        }
+    }
     let seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let summary = if opts.shard.is_none() {

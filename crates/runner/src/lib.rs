@@ -6,7 +6,8 @@
 //!   schema, atomic writes with digests, the one validating reader, the
 //!   lock and the streaming summary.
 //! * [`compute`] turns one chunk of the plan into rows; [`execute`] runs a
-//!   whole experiment into a dataset.
+//!   whole experiment into a dataset; [`interrupt`] stops it cleanly on a
+//!   signal.
 //! * [`report`] draws figures and the report, reading only through
 //!   [`dataset`].
 //! * [`cli`] is the thin command line over these libraries.
@@ -17,5 +18,6 @@ pub mod cli;
 pub mod compute;
 pub mod dataset;
 pub mod execute;
+pub mod interrupt;
 pub mod names;
 pub mod report;

@@ -564,6 +564,77 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     );
 }
 
+#[test]
+fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
+    let tmp = TempDir::new().unwrap();
+    let manifest = json!({
+        "name": "signal",
+        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
+        "levels": [1.0],
+        "shots": 200000,
+        "seed": 6,
+        "chunk": 2000
+    });
+    let total = 100usize;
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let reference = tmp.path().join("reference");
+    run_ok(&m, &reference, &["--threads", "1"]);
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let out = tmp.path().join(signal);
+        let mut child = Command::new(bin())
+            .args(["run", m.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args(["--threads", "1", "--quiet"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        while count_parts(&out) < 3 {
+            if let Some(status) = child.try_wait().unwrap() {
+                panic!("the run ended ({status}) before 3 part files were seen: make it bigger");
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(120),
+                "no 3 part files after 120 s"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let sent = Command::new("kill")
+            .args(["-s", signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let done = child.wait_with_output().unwrap();
+        let stderr = text(&done.stderr);
+        assert_eq!(done.status.code(), Some(code), "SIG{signal}: {stderr}");
+        // Every part on disk is complete, with its digest: the chunk in
+        // flight was finished, none was left half-written.
+        let on_disk = count_parts(&out);
+        assert!(on_disk >= 3 && on_disk < total, "{on_disk} files");
+        for rel in parts(&out).keys() {
+            let (level, k) = place(rel);
+            assert!(try_part(&out, level, k).is_ok(), "{rel} is not complete");
+        }
+        assert_eq!(
+            stderr.trim_end(),
+            format!(
+                "error: interrupted by SIG{signal} after {on_disk} of {total} files; rerun the same command to resume"
+            )
+        );
+        assert_eq!(tmp_files(&out), Vec::<String>::new());
+        assert!(
+            !out.join(".locks/all.lease").exists(),
+            "the lease was not released"
+        );
+        let stdout = run_ok(&m, &out, &["--threads", "1"]);
+        assert!(
+            stdout.contains(&format!("{on_disk} already complete")),
+            "{stdout}"
+        );
+        assert_same_dataset(&out, &reference);
+    }
+}
+
 // ---------------------------------------------------------------- 3. bad part files
 
 #[test]

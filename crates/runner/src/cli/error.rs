@@ -43,7 +43,13 @@ impl CliError {
 
 impl From<DatasetError> for CliError {
     fn from(e: DatasetError) -> CliError {
-        if e.is_input() {
+        if let DatasetError::Interrupted { signal, .. } = e {
+            CliError {
+                code: 128 + signal as u8,
+                message: e.to_string(),
+                stdout: String::new(),
+            }
+        } else if e.is_input() {
             CliError::input(e.to_string())
         } else {
             CliError::runtime(e.to_string())

@@ -93,6 +93,16 @@ pub enum DatasetError {
     /// The folder is locked by a live run.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// A run stopped on a signal; every part it wrote is complete.
+    #[error("interrupted by {} after {done} of {total} files; rerun the same command to resume", crate::interrupt::signal_name(*signal))]
+    Interrupted {
+        /// The signal number.
+        signal: i32,
+        /// Part files of the run's share complete on disk.
+        done: u64,
+        /// Part files of the run's share.
+        total: u64,
+    },
 }
 
 impl DatasetError {

@@ -5,6 +5,7 @@ use crate::cli::progress::Progress;
 use crate::dataset::experiment::Experiment;
 use crate::dataset::manifest::Manifest;
 use crate::execute::{execute, planned_shots, RunOptions};
+use crate::interrupt::Stop;
 use clap::Args;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -91,13 +92,17 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(&exp.manifest.name));
+    let stop = Stop::on_signals()
+        .map_err(|e| CliError::runtime(format!("cannot install signal handlers: {e}")))?;
     let opts = RunOptions {
         threads: a.threads,
         shard: a.shard,
+        stop,
     };
     let progress = Progress::new(planned_shots(&exp, a.shard), a.quiet);
-    let r = execute(&exp, &out, opts, &|n| progress.add(n))?;
+    let r = execute(&exp, &out, opts, &|n| progress.add(n));
     progress.finish();
+    let r = r?;
     let mut text = format!(
         "{}: wrote {} files ({} shots) in {:.2} s ({:.0} shots/s), {} already complete",
         exp.manifest.name,
