@@ -121,8 +121,8 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
     for r in 0..REPLICATIONS {
         let rows = rows(&exp, r);
         let mut acc = LevelAccumulator::new(SHOTS, k);
-        acc.merge_part(&PartStats::of(geo, acc.blocks(), &rows));
-        let s = acc.finish(&rec, 0, 77 + r, BOOTSTRAP);
+        acc.merge_part(&PartStats::of(geo, None, acc.blocks(), &rows));
+        let s = acc.finish(&rec, None, 0, 77 + r, BOOTSTRAP);
         assert_eq!(s.dv_population.unwrap(), dv_pop);
         assert!((s.linear_std - s.std_goal_error.unwrap()).abs() < 0.3 * s.linear_std);
         let pops = [

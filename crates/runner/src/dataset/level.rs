@@ -27,6 +27,7 @@ use crate::dataset::stats::{CoMoments, Moments};
 use airgem_core::error::ShotError;
 use airgem_core::gem::gradient;
 use airgem_core::gem::Geometry;
+use airgem_core::strike::StrikeRule;
 use airgem_core::task::{TaskVector, N_TASK};
 
 /// z of a two-sided 95% normal interval.
@@ -109,6 +110,38 @@ pub struct LevelSummary {
     /// With `"linearization": "sample_mean"`: the angle between the GEM
     /// normals at q* and at the level's sample mean, degrees.
     pub normal_tilt_deg: Option<f64>,
+    /// With a strike sampled on a grid (the thesis model): ok shots that
+    /// struck at another grid sample than q* did, so lie on another smooth
+    /// piece of f than q* (see [`Piece`]); `None` for the exact strike.
+    pub off_piece: Option<u64>,
+}
+
+/// The smooth piece of f that q* lies on, when f has pieces.
+///
+/// With the thesis model's strike rule (the strike taken at the nearest
+/// sample of the output grid) f is piecewise smooth: it jumps where the grid
+/// sample of the strike changes. The gradient and Hessian at q*, and so the
+/// linear and second-order predictions, are those of q*'s piece. A shot is
+/// on that piece when it struck at the same grid time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Piece {
+    /// The strike time at q*, s (a grid sample).
+    pub strike_time: f64,
+}
+
+impl Piece {
+    /// q*'s piece for `rec`'s experiment: `None` for the exact strike
+    /// (f is smooth) or if the shot at q* fails.
+    pub fn of(rec: &Record) -> Option<Piece> {
+        let cfg = rec.manifest.shot_config();
+        if cfg.strike_rule() == StrikeRule::Exact {
+            return None;
+        }
+        let shot = airgem_core::goal::shoot(&rec.geometry.q_star, &cfg).ok()?;
+        Some(Piece {
+            strike_time: shot.strike_time,
+        })
+    }
 }
 
 /// The unit GEM normal over the subset at the sample mean of q (scaled by
@@ -142,6 +175,7 @@ pub struct LevelStats {
     normal: Moments,
     tangent: Vec<Moments>,
     u: CoMoments,
+    off_piece: u64,
 }
 
 impl LevelStats {
@@ -157,11 +191,13 @@ impl LevelStats {
             normal: Moments::default(),
             tangent: vec![Moments::default(); k],
             u: CoMoments::new(k),
+            off_piece: 0,
         }
     }
 
-    /// Add row `i` of `rows`.
-    pub fn push(&mut self, geo: &Geometry, rows: &Rows, i: usize) {
+    /// Add row `i` of `rows`, counting it off q*'s `piece` (if f has pieces)
+    /// when it struck at another time.
+    pub fn push(&mut self, geo: &Geometry, piece: Option<Piece>, rows: &Rows, i: usize) {
         self.present += 1;
         for (m, col) in self.q.iter_mut().zip(&rows.q) {
             m.push(col[i]);
@@ -171,6 +207,9 @@ impl LevelStats {
             if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
                 self.goal.push(g);
                 self.y_final.push(y);
+            }
+            if piece.is_some_and(|p| rows.strike_time[i] != Some(p.strike_time)) {
+                self.off_piece += 1;
             }
         } else if let Some(j) = ShotError::STATUSES
             .iter()
@@ -205,6 +244,7 @@ impl LevelStats {
             a.merge(b);
         }
         self.u.merge(&o.u);
+        self.off_piece += o.off_piece;
     }
 
     /// No rows?
@@ -310,8 +350,9 @@ pub struct LevelAccumulator {
 pub struct PartStats(Vec<(usize, LevelStats)>);
 
 impl PartStats {
-    /// The statistics of `rows` (of one level), split by `blocks`.
-    pub fn of(geo: &Geometry, blocks: &Blocks, rows: &Rows) -> PartStats {
+    /// The statistics of `rows` (of one level), split by `blocks`, with
+    /// q*'s `piece` of f if it has pieces.
+    pub fn of(geo: &Geometry, piece: Option<Piece>, blocks: &Blocks, rows: &Rows) -> PartStats {
         let mut out: Vec<(usize, LevelStats)> = Vec::new();
         for i in 0..rows.len() {
             let b = blocks.of(rows.shot[i]);
@@ -319,7 +360,7 @@ impl PartStats {
                 out.push((b, LevelStats::new(geo.subset.len())));
             }
             if let Some((_, s)) = out.last_mut() {
-                s.push(geo, rows, i);
+                s.push(geo, piece, rows, i);
             }
         }
         PartStats(out)
@@ -361,7 +402,15 @@ impl LevelAccumulator {
 
     /// The level's summary, with intervals from `replicates` bootstrap
     /// resamples seeded by (`seed`, level).
-    pub fn finish(&self, rec: &Record, level: usize, seed: u64, replicates: usize) -> LevelSummary {
+    /// `piece` is the one the rows were counted against ([`PartStats::of`]).
+    pub fn finish(
+        &self,
+        rec: &Record,
+        piece: Option<Piece>,
+        level: usize,
+        seed: u64,
+        replicates: usize,
+    ) -> LevelSummary {
         let noise = rec.levels()[level];
         let geo = &rec.geometry;
         let k = geo.subset.len();
@@ -454,6 +503,7 @@ impl LevelAccumulator {
             dvz_ci: boot[3],
             dvz_baseline: (k >= 2).then(|| 0.5 * ((k - 1) as f64).ln()),
             normal_tilt_deg,
+            off_piece: piece.map(|_| t.off_piece),
         }
     }
 }

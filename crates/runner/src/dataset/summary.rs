@@ -4,7 +4,7 @@
 
 use crate::dataset::bootstrap::REPLICATES;
 pub use crate::dataset::level::LevelSummary;
-use crate::dataset::level::{Interval, LevelAccumulator, PartStats};
+use crate::dataset::level::{Interval, LevelAccumulator, PartStats, Piece};
 use crate::dataset::record::Record;
 use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
 use crate::dataset::write::write_bytes_atomic;
@@ -26,15 +26,16 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     let rec = ds.record();
     let k = rec.geometry.subset.len();
     let blocks = *LevelAccumulator::new(rec.manifest.shots, k).blocks();
+    let piece = Piece::of(rec);
     (0..rec.levels().len())
         .map(|level| {
             let acc = ds.fold_level(
                 level,
                 LevelAccumulator::new(rec.manifest.shots, k),
-                |rows| PartStats::of(&rec.geometry, &blocks, rows),
+                |rows| PartStats::of(&rec.geometry, piece, &blocks, rows),
                 |a, p| a.merge_part(&p),
             )?;
-            Ok(acc.finish(rec, level, rec.manifest.seed, REPLICATES))
+            Ok(acc.finish(rec, piece, level, rec.manifest.seed, REPLICATES))
         })
         .collect()
 }
@@ -210,6 +211,32 @@ fn fixed_ci(v: Interval) -> String {
         .unwrap_or_else(|| "—".into())
 }
 
+/// What a reader of the summary must know before comparing its numbers
+/// with the predictions, one sentence each (empty when nothing applies).
+///
+/// Today: levels where ok shots struck at another grid sample than q* did
+/// (the thesis model, [`Piece`]): those shots lie on another smooth piece
+/// of f, while the gradient and Hessian behind the predictions are those of
+/// q*'s piece.
+pub fn warnings(rec: &Record, levels: &[LevelSummary]) -> Vec<String> {
+    let Some(piece) = Piece::of(rec) else {
+        return Vec::new();
+    };
+    levels
+        .iter()
+        .filter_map(|l| {
+            let off = l.off_piece.filter(|n| *n > 0)?;
+            Some(format!(
+                "level {}: {off} of {} ok shots struck at another grid sample than q* (t = {:.6} s). The `{}` model takes the strike at the nearest sample of its output grid, so f is piecewise smooth and jumps where that sample changes; its gradient and Hessian at q* are those of q*'s piece. The linear and O(ε⁴) predictions describe only the shots on that piece, so MC/linear and MC/O(ε⁴) here measure the jumps, not the linearisation.",
+                l.level,
+                l.ok,
+                piece.strike_time,
+                rec.manifest.model.name()
+            ))
+        })
+        .collect()
+}
+
 /// The human-readable `summary.md`.
 pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     let name = &rec.manifest.name;
@@ -304,6 +331,13 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         .iter()
         .map(|l| l.shots.saturating_sub(l.present))
         .sum();
+    let warn = warnings(rec, levels);
+    if !warn.is_empty() {
+        let _ = writeln!(s, "\n## Warnings\n");
+        for w in warn {
+            let _ = writeln!(s, "* {w}");
+        }
+    }
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete**: {missing} planned shots are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
     }
