@@ -541,3 +541,114 @@ fn edge_manifests_prepare_and_run() {
         failed.join("\n")
     );
 }
+
+/// Noise on y_p0, kappa_a and c_a, with the sigma keys written in that
+/// (non-task) order and `correlation` as given.
+fn correlated(corr: Value) -> String {
+    let mut m = base();
+    m["noise"] = json!({
+        "sigma": {"y_p0": 1e-4, "kappa_a": 1e-4, "c_a": 1e-4},
+        "correlation": corr
+    });
+    m.to_string()
+}
+
+#[test]
+fn a_keyed_correlation_names_its_pair_whatever_the_order_of_the_sigma_keys() {
+    let keyed = Manifest::parse(&correlated(json!({"y_p0": {"kappa_a": 0.8}}))).unwrap();
+    // Task order is kappa_a, c_a, y_p0: the pair sits in slots (0, 2).
+    let matrix = vec![
+        vec![1.0, 0.0, 0.8],
+        vec![0.0, 1.0, 0.0],
+        vec![0.8, 0.0, 1.0],
+    ];
+    assert_eq!(keyed.correlation, Some(matrix.clone()));
+    let named: Vec<&str> = keyed.perturbed().iter().map(|c| c.name()).collect();
+    assert_eq!(named, ["kappa_a", "c_a", "y_p0"]);
+    // The same experiment as the matrix form: same canonical form and hash.
+    let m = Manifest::parse(&correlated(json!(matrix))).unwrap();
+    assert_eq!(keyed.canonical_text(), m.canonical_text());
+    // The drawn noise has that correlation (independently of the parser:
+    // sample correlations of the drawn task vectors).
+    let exp = Experiment::prepare(keyed).unwrap();
+    let n = 20000;
+    let draws: Vec<[f64; 7]> = (0..n)
+        .map(|j| exp.noise.draw(&exp.q_star, 1.0, 1, 0, j).0)
+        .collect();
+    let corr = |a: usize, b: usize| {
+        let mean = |c: usize| draws.iter().map(|q| q[c]).sum::<f64>() / n as f64;
+        let (ma, mb) = (mean(a), mean(b));
+        let cov = |x: usize, mx: f64, y: usize, my: f64| {
+            draws.iter().map(|q| (q[x] - mx) * (q[y] - my)).sum::<f64>()
+        };
+        cov(a, ma, b, mb) / (cov(a, ma, a, ma) * cov(b, mb, b, mb)).sqrt()
+    };
+    // kappa_a = 2, c_a = 3, y_p0 = 6; sampling sd of r ~ (1 - r²)/sqrt(n).
+    assert!(
+        (corr(6, 2) - 0.8).abs() < 0.01,
+        "y_p0-kappa_a {}",
+        corr(6, 2)
+    );
+    assert!(corr(2, 3).abs() < 0.03, "kappa_a-c_a {}", corr(2, 3));
+}
+
+#[test]
+fn bad_keyed_correlations_name_their_field() {
+    for (corr, path) in [
+        (
+            json!({"y_p0": {"kappa_x": 0.5}}),
+            "noise.correlation.y_p0.kappa_x",
+        ),
+        (
+            json!({"kappa_o": {"y_p0": 0.5}}),
+            "noise.correlation.kappa_o",
+        ),
+        (json!({"y_p0": {"c_o": 0.5}}), "noise.correlation.y_p0.c_o"),
+        (
+            json!({"y_p0": {"y_p0": 0.5}}),
+            "noise.correlation.y_p0.y_p0",
+        ),
+        (
+            json!({"y_p0": {"kappa_a": 0.5}, "kappa_a": {"y_p0": 0.4}}),
+            "noise.correlation.y_p0.kappa_a",
+        ),
+        (json!({"y_p0": {"kappa_a": 1.5}}), "noise.correlation"),
+    ] {
+        let text = correlated(corr.clone());
+        let (code, err, exists) = run_text(&text);
+        assert_eq!(code, Some(2), "{corr}: {err}");
+        assert!(
+            err.contains(&format!("manifest field '{path}'")),
+            "{corr}: {err}"
+        );
+        assert!(!exists, "{corr}");
+    }
+}
+
+#[test]
+fn run_prints_the_task_order_of_a_correlation() {
+    let tmp = TempDir::new().unwrap();
+    let m = tmp.path().join("m.json");
+    fs::write(
+        &m,
+        correlated(json!([[1.0, 0.0, 0.8], [0.0, 1.0, 0.0], [0.8, 0.0, 1.0]])),
+    )
+    .unwrap();
+    let o = Command::new(bin())
+        .args([
+            "run",
+            m.to_str().unwrap(),
+            "--quiet",
+            "--no-report",
+            "--out",
+        ])
+        .arg(tmp.path().join("out"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("noise.correlation: rows and columns in task order kappa_a, c_a, y_p0"),
+        "{stdout}"
+    );
+}

@@ -3,7 +3,7 @@
 
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::{Component, TaskVector, N_TASK};
+use airgem_core::task::{Component, TaskVector, UnknownComponent, N_TASK};
 use airgem_sampler::Distribution;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -88,7 +88,67 @@ struct RawNoise {
     sigma: RawComponents,
     #[serde(default)]
     relative: bool,
-    correlation: Option<Vec<Vec<f64>>>,
+    correlation: Option<RawCorrelation>,
+}
+
+/// `noise.correlation`: a matrix over the perturbed components in task
+/// order, or pairs keyed by name (`{"kappa_o": {"kappa_a": 0.8}}`).
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawCorrelation {
+    Matrix(Vec<Vec<f64>>),
+    Keyed(std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>),
+}
+
+/// The keyed correlation as the matrix over the `perturbed` components in
+/// task order: 1 on the diagonal, 0 for pairs not named, each named pair
+/// in both triangles (a pair named twice must agree).
+fn keyed_correlation(
+    keyed: &std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>,
+    perturbed: &[Component],
+) -> Result<Vec<Vec<f64>>, ManifestError> {
+    let n = perturbed.len();
+    let mut m = vec![vec![0.0; n]; n];
+    for (i, row) in m.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let mut set = vec![vec![false; n]; n];
+    let slot = |path: &str, name: &str| -> Result<usize, ManifestError> {
+        let c: Component = name
+            .parse()
+            .map_err(|e: UnknownComponent| err(path, e.to_string()))?;
+        perturbed.iter().position(|p| *p == c).ok_or_else(|| {
+            err(
+                path,
+                format!("{c} is not perturbed (no noise.sigma for it), so it has no correlation"),
+            )
+        })
+    };
+    for (a, row) in keyed {
+        let i = slot(&format!("noise.correlation.{a}"), a)?;
+        for (b, v) in row {
+            let path = format!("noise.correlation.{a}.{b}");
+            let j = slot(&path, b)?;
+            finite(&path, *v)?;
+            if i == j {
+                return Err(err(
+                    path,
+                    "a component's correlation with itself is 1: give pairs of distinct components",
+                ));
+            }
+            if set[i][j] && m[i][j] != *v {
+                return Err(err(
+                    path,
+                    format!("{v} contradicts {} given for the same pair", m[i][j]),
+                ));
+            }
+            m[i][j] = *v;
+            m[j][i] = *v;
+            set[i][j] = true;
+            set[j][i] = true;
+        }
+    }
+    Ok(m)
 }
 
 fn default_distribution() -> Distribution {
@@ -356,13 +416,22 @@ impl Manifest {
                 "no component is perturbed: give at least one sigma",
             ));
         }
-        if let Some(m) = &raw.noise.correlation {
-            for (i, row) in m.iter().enumerate() {
-                for (j, v) in row.iter().enumerate() {
-                    finite(&format!("noise.correlation[{i}][{j}]"), *v)?;
+        let perturbed: Vec<Component> = Component::ALL
+            .into_iter()
+            .filter(|c| sigma[c.index()].is_some())
+            .collect();
+        let correlation = match &raw.noise.correlation {
+            None => None,
+            Some(RawCorrelation::Matrix(m)) => {
+                for (i, row) in m.iter().enumerate() {
+                    for (j, v) in row.iter().enumerate() {
+                        finite(&format!("noise.correlation[{i}][{j}]"), *v)?;
+                    }
                 }
+                Some(m.clone())
             }
-        }
+            Some(RawCorrelation::Keyed(k)) => Some(keyed_correlation(k, &perturbed)?),
+        };
         let levels = match raw.levels {
             RawLevels::List(v) => {
                 if v.is_empty() {
@@ -539,7 +608,7 @@ impl Manifest {
             distribution: raw.noise.distribution,
             sigma,
             relative: raw.noise.relative,
-            correlation: raw.noise.correlation,
+            correlation,
             levels,
             shots: raw.shots,
             seed: raw.seed,
@@ -591,6 +660,15 @@ impl Manifest {
             "atol": self.atol,
             "chunk": self.chunk,
         })
+    }
+
+    /// The perturbed components (those with a sigma), in task order: the
+    /// order of `correlation`'s rows and columns.
+    pub fn perturbed(&self) -> Vec<Component> {
+        Component::ALL
+            .into_iter()
+            .filter(|c| self.sigma[c.index()].is_some())
+            .collect()
     }
 
     /// Compact canonical JSON text.

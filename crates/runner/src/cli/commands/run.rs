@@ -103,7 +103,15 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     let r = execute(&exp, &out, opts, &|n| progress.add(n));
     progress.finish();
     let r = r?;
-    let mut text = format!(
+    let mut text = String::new();
+    if exp.manifest.correlation.is_some() {
+        let order: Vec<&str> = exp.manifest.perturbed().iter().map(|c| c.name()).collect();
+        text += &format!(
+            "noise.correlation: rows and columns in task order {}\n",
+            order.join(", ")
+        );
+    }
+    text += &format!(
         "{}: wrote {} files ({} shots) in {:.2} s ({:.0} shots/s), {} already complete",
         exp.manifest.name,
         r.written,
