@@ -7,7 +7,7 @@ use crate::ode::SolveError;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ShotError {
     /// A non-finite or non-physical input.
-    #[error("invalid input: {field} = {value}: {reason}")]
+    #[error("invalid input: {field} = {}: {reason}", crate::numfmt::exact(*value))]
     InvalidInput {
         /// Which input.
         field: &'static str,
@@ -17,7 +17,7 @@ pub enum ShotError {
         reason: &'static str,
     },
     /// The mallet never reached the puck distance r_P before the horizon.
-    #[error("no strike: the mallet never reached r_P = {r_p} m within {horizon} s (closest reach {max_reach:.6} m at step ends)")]
+    #[error("no strike: the mallet never reached r_P = {} m within {} s (closest reach {} m at step ends)", crate::numfmt::exact(*r_p), crate::numfmt::exact(*horizon), crate::numfmt::sig(*max_reach, 6))]
     NoStrike {
         /// Puck distance from O, m.
         r_p: f64,
@@ -27,7 +27,7 @@ pub enum ShotError {
         max_reach: f64,
     },
     /// The arm's state blew up.
-    #[error("the arm diverged at t = {t} s")]
+    #[error("the arm diverged at t = {} s", crate::numfmt::sig(*t, 6))]
     Diverged {
         /// Time, s.
         t: f64,

@@ -152,6 +152,10 @@ fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Res
     }
 }
 
+/// Largest |rest angle| accepted, rad: one full turn. A larger θ_O0 or θ_A0
+/// winds the spring by more than a turn, which no arm does.
+pub const MAX_REST_ANGLE: f64 = std::f64::consts::TAU;
+
 /// Reject non-finite or non-physical inputs before any integration.
 pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     let [k_o, c_o, k_a, c_a, th_o0, th_a0, y_p0] = q.0;
@@ -159,8 +163,10 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     check("c_o", c_o, c_o >= 0.0, "damping must be >= 0")?;
     check("kappa_a", k_a, k_a >= 0.0, "stiffness must be >= 0")?;
     check("c_a", c_a, c_a >= 0.0, "damping must be >= 0")?;
-    check("theta_o0", th_o0, true, "")?;
-    check("theta_a0", th_a0, true, "")?;
+    let turn = |th: f64| th.abs() <= MAX_REST_ANGLE;
+    let why = "rest angle must be within [-2 pi, 2 pi] rad (one turn either way)";
+    check("theta_o0", th_o0, turn(th_o0), why)?;
+    check("theta_a0", th_a0, turn(th_a0), why)?;
     let arm = cfg.arm;
     check(
         "length",

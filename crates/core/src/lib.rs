@@ -17,6 +17,7 @@ pub mod gem;
 pub mod goal;
 pub mod lanes;
 pub mod model;
+pub mod numfmt;
 pub mod ode;
 pub mod puck;
 pub mod scalar;

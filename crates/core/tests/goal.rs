@@ -364,6 +364,23 @@ fn non_physical_inputs_are_invalid_input() {
         for bad in [0.0, -0.0, -0.3, 2.0, 2.0 + 1e-15, 2.5, 1e300] {
             expect_invalid(&q_with(Component::YP0, bad), &cfg, "y_p0");
         }
+        // Rest angles within one turn either way.
+        for c in [Component::ThetaO0, Component::ThetaA0] {
+            for bad in [1e10, -7.0, std::f64::consts::TAU * (1.0 + 1e-15)] {
+                expect_invalid(&q_with(c, bad), &cfg, c.name());
+            }
+            for ok in [std::f64::consts::TAU, -std::f64::consts::TAU] {
+                assert!(validate(&q_with(c, ok), &cfg).is_ok(), "{c} = {ok}");
+            }
+        }
+        // A message echoes the value exactly and briefly, never as hundreds
+        // of digits. (The lagrange model refuses a puck inside the folded
+        // start; the thesis model's grid rule strikes it at t = 0.)
+        if model == ModelKind::Lagrange {
+            let e = shoot(&q_with(Component::YP0, 1e-300), &cfg).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains("y_p0 = 1e-300") && msg.len() < 200, "{msg}");
+        }
         // The reach scales with L: y_P0 = 2.1 is fine for L = 1.5 (rest
         // reach 3 cos(0.7227) = 2.25 m).
         let mut long = cfg;

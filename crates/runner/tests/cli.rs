@@ -255,3 +255,37 @@ fn solve_hits_the_target_or_says_why_not() {
         "jumps",
     );
 }
+
+#[test]
+fn a_missing_required_argument_is_named_on_the_one_line() {
+    // clap lists the missing argument on a line below its sentence.
+    assert_one_line_error(&airgem(&["solve"]), "not provided: --vary <VARY>");
+}
+
+#[test]
+fn numbers_print_with_significant_digits_never_hundreds_of_zeros() {
+    let o = airgem(&["shot", "--q", "10,5,10,5,0.7227,-1.4454,1e-300"]);
+    assert_one_line_error(&o, "y_p0 = 1e-300");
+    assert!(String::from_utf8_lossy(&o.stderr).len() < 200);
+    // The text form of an ordinary shot: 12 significant digits.
+    let o = airgem(&["shot"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("y_final      5.64818563737 m"), "{out}");
+    assert!(
+        out.contains("goal_error   -1.35181436263 m (target 7 m)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn rest_angles_beyond_one_turn_are_refused() {
+    for q in [
+        "10,5,10,5,1e10,-1.4454,0.4466",
+        "10,5,10,5,0.7227,-6.3,0.4466",
+    ] {
+        assert_one_line_error(
+            &airgem(&["shot", "--q", q]),
+            "rest angle must be within [-2 pi, 2 pi] rad",
+        );
+    }
+}

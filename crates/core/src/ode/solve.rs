@@ -46,7 +46,7 @@ impl Default for Dop853 {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SolveError {
     /// The step size needed for the tolerance fell below rounding level.
-    #[error("step size {h:e} s at t = {t} s is below rounding level: tolerance cannot be met")]
+    #[error("step size {} s at t = {} s is below rounding level: tolerance cannot be met", crate::numfmt::sig(*h, 6), crate::numfmt::sig(*t, 6))]
     StepSizeUnderflow {
         /// Time, s.
         t: f64,
@@ -54,7 +54,7 @@ pub enum SolveError {
         h: f64,
     },
     /// The step budget ran out.
-    #[error("{steps} steps taken by t = {t} s without reaching the end: tolerance cannot be met in the step budget")]
+    #[error("{steps} steps taken by t = {} s without reaching the end: tolerance cannot be met in the step budget", crate::numfmt::sig(*t, 6))]
     MaxSteps {
         /// Time, s.
         t: f64,
@@ -62,14 +62,14 @@ pub enum SolveError {
         steps: usize,
     },
     /// The state became NaN or infinite.
-    #[error("the state became non-finite at t = {t} s")]
+    #[error("the state became non-finite at t = {} s", crate::numfmt::sig(*t, 6))]
     NonFinite {
         /// Time, s.
         t: f64,
     },
     /// An event function crosses zero with (nearly) zero slope, so the
     /// event time has no derivative with respect to the parameters.
-    #[error("the event at t = {t} s is tangential (its rate is ~0): the event time is not differentiable")]
+    #[error("the event at t = {} s is tangential (its rate is ~0): the event time is not differentiable", crate::numfmt::sig(*t, 6))]
     TangentialEvent {
         /// Event time, s.
         t: f64,

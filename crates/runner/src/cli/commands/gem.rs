@@ -4,6 +4,7 @@ use crate::cli::commands::model_args::ModelArgs;
 use crate::cli::error::CliError;
 use crate::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use airgem_core::gem::{hessian, Geometry, Scaling};
+use airgem_core::numfmt::sig;
 use airgem_core::task::{Component, N_TASK};
 use clap::Args;
 use serde_json::json;
@@ -71,13 +72,17 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "model {}   scale {}   y_final {:.12} m   goal_error {:+.6e} m",
+        "model {}   scale {}   y_final {} m   goal_error {} m",
         cfg.model,
         scaling,
-        h.value,
-        h.value - cfg.target
+        sig(h.value, 12),
+        sig(h.value - cfg.target, 7)
     );
-    let _ = writeln!(out, "sensitivity |S grad f| = {:.9e} m", geo.sensitivity);
+    let _ = writeln!(
+        out,
+        "sensitivity |S grad f| = {} m",
+        sig(geo.sensitivity, 10)
+    );
     let _ = writeln!(
         out,
         "{:<10} {:>14} {:>16} {:>16} {:>12}",

@@ -4,6 +4,7 @@ use crate::cli::commands::model_args::ModelArgs;
 use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::goal::shoot;
+use airgem_core::numfmt::{exact, sig};
 use clap::Args;
 use serde_json::json;
 
@@ -42,24 +43,31 @@ pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
         });
         return Ok(format!("{v}\n"));
     }
+    let signed = |x: f64| {
+        if x >= 0.0 {
+            format!("+{}", sig(x, 12))
+        } else {
+            sig(x, 12)
+        }
+    };
     Ok(format!(
         "model        {}\n\
-         y_final      {:.12} m\n\
-         goal_error   {:+.12e} m (target {} m)\n\
-         strike_time  {:.12} s\n\
-         beta         {:.12} rad\n\
-         v_mallet     ({:.9}, {:.9}) m/s\n\
-         puck_speed   {:.9} m/s\n\
+         y_final      {} m\n\
+         goal_error   {} m (target {} m)\n\
+         strike_time  {} s\n\
+         beta         {} rad\n\
+         v_mallet     ({}, {}) m/s\n\
+         puck_speed   {} m/s\n\
          rhs_evals    {} ({} steps)\n",
         cfg.model,
-        s.y_final,
-        s.goal_error,
-        cfg.target,
-        s.strike_time,
-        s.beta,
-        s.v_mallet[0],
-        s.v_mallet[1],
-        s.puck_speed,
+        sig(s.y_final, 12),
+        signed(s.goal_error),
+        exact(cfg.target),
+        sig(s.strike_time, 12),
+        sig(s.beta, 12),
+        sig(s.v_mallet[0], 9),
+        sig(s.v_mallet[1], 9),
+        sig(s.puck_speed, 9),
         s.rhs_evals,
         s.steps
     ))

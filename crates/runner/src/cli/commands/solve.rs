@@ -4,6 +4,7 @@ use crate::cli::commands::model_args::ModelArgs;
 use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::gem::{default_tolerance, solve_for_target};
+use airgem_core::numfmt::{exact, sig};
 use airgem_core::task::Component;
 use clap::Args;
 use serde_json::json;
@@ -46,16 +47,16 @@ pub fn run(a: &SolveArgs) -> Result<String, CliError> {
         return Ok(format!("{v}\n"));
     }
     Ok(format!(
-        "{} = {:.15} gives y_final = {:.15} m (target {} m, {} evaluations)\nq* = {}\n",
+        "{} = {} gives y_final = {} m (target {} m, {} evaluations)\nq* = {}\n",
         a.vary,
-        s.q_star.get(a.vary),
-        s.y_final,
-        cfg.target,
+        exact(s.q_star.get(a.vary)),
+        sig(s.y_final, 15),
+        exact(cfg.target),
         s.evaluations,
         s.q_star
             .0
             .iter()
-            .map(|v| format!("{v}"))
+            .map(|v| exact(*v))
             .collect::<Vec<_>>()
             .join(",")
     ))
