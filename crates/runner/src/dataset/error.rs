@@ -90,6 +90,15 @@ pub enum DatasetError {
         /// The file.
         path: PathBuf,
     },
+    /// Something that is not a folder where the layout needs one, or a
+    /// folder where airgem writes a temporary file.
+    #[error("{}: {what} is in the way: move it out of the results folder", path.display())]
+    InTheWay {
+        /// The path.
+        path: PathBuf,
+        /// What is there (`a file`, `a folder`).
+        what: &'static str,
+    },
     /// The folder is locked by a live run.
     #[error(transparent)]
     Lock(#[from] LockError),

@@ -121,6 +121,7 @@ impl Dataset {
         check_resumable(out, &fresh)?;
         let ds = Dataset::from_record(out, fresh);
         ds.publish_record()?;
+        ds.check_folders()?;
         ds.remove_temp_files(claim)?;
         Ok((ds, lock))
     }
@@ -248,6 +249,29 @@ impl Dataset {
         write_part(&self.layout, c, &bytes).map_err(DatasetError::io(&path))
     }
 
+    /// Refuse a file where the layout needs a folder (`shots/`, `digests/`
+    /// or a level's partition), before any part is computed.
+    fn check_folders(&self) -> Result<(), DatasetError> {
+        let trees = [self.layout.shots_dir(), self.layout.digests_dir()];
+        let levels = trees
+            .iter()
+            .flat_map(|t| (0..self.plan.levels()).map(move |l| t.join(self.layout.level_name(l))));
+        for dir in trees.iter().cloned().chain(levels) {
+            match fs::metadata(&dir) {
+                Ok(m) if !m.is_dir() => {
+                    return Err(DatasetError::InTheWay {
+                        path: dir,
+                        what: "a file where a folder belongs",
+                    })
+                }
+                Ok(_) => {}
+                Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+                Err(e) => return Err(DatasetError::io(&dir)(e)),
+            }
+        }
+        Ok(())
+    }
+
     /// Remove airgem's own temporary files (left by an interrupted write)
     /// that belong to `claim`: all of them for the whole folder, only those
     /// of its own parts for a shard (other shards may be writing theirs).
@@ -274,8 +298,14 @@ impl Dataset {
             };
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
-                if !is_temp_name(&name) || !e.file_type().is_ok_and(|t| t.is_file()) {
+                if !is_temp_name(&name) {
                     continue;
+                }
+                if !e.file_type().is_ok_and(|t| t.is_file()) {
+                    return Err(DatasetError::InTheWay {
+                        path: e.path(),
+                        what: "a folder named like airgem's temporary files",
+                    });
                 }
                 let owned = match (shard, level) {
                     (None, _) => true,
