@@ -23,17 +23,17 @@ pub struct Sample {
     pub mallet: [f64; 2],
 }
 
-struct GridSampler {
+struct GridSampler<'a> {
     arm: Arm,
     dt: f64,
     next_k: u64,
     last_k: u64,
-    out: Vec<Sample>,
+    sink: &'a mut dyn FnMut(Sample),
 }
 
-impl GridSampler {
+impl GridSampler<'_> {
     fn push(&mut self, t: f64, y: State<f64>) {
-        self.out.push(Sample {
+        (self.sink)(Sample {
             t,
             state: y,
             mallet: self.arm.mallet_position(&y),
@@ -41,7 +41,7 @@ impl GridSampler {
     }
 }
 
-impl Observer<f64, 4> for GridSampler {
+impl Observer<f64, 4> for GridSampler<'_> {
     const WANTS_DENSE: bool = true;
     fn step(&mut self, step: &StepView<'_, f64, 4>) -> Flow {
         if let Some(d) = step.dense {
@@ -59,9 +59,29 @@ impl Observer<f64, 4> for GridSampler {
     }
 }
 
-/// Integrate any torque law from `initial` and sample at t = k dt for
-/// k = 0..=floor(t_end/dt). `t_end` and `dt` in s, both > 0; callers bound
-/// the sample count (see [`MAX_SAMPLES`]).
+/// Integrate any torque law from `initial` and pass each sample at
+/// t = k dt, k = 0..=floor(t_end/dt), to `sink` in time order, as it is
+/// computed (nothing is kept). `t_end` and `dt` in s, both > 0. On an error
+/// `sink` has seen the samples before it.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_each<T: TorqueLaw<f64>>(
+    model: ModelKind,
+    arm: Arm,
+    law: &T,
+    initial: State<f64>,
+    t_end: f64,
+    dt: f64,
+    solver: &Dop853,
+    sink: &mut dyn FnMut(Sample),
+) -> Result<(), SolveError> {
+    match model {
+        ModelKind::Lagrange => sample_with(Lagrange, arm, law, initial, t_end, dt, solver, sink),
+        ModelKind::Thesis => sample_with(ThesisLiteral, arm, law, initial, t_end, dt, solver, sink),
+    }
+}
+
+/// [`sample_each`] collected into a vector; callers bound the sample count
+/// (see [`MAX_SAMPLES`]).
 pub fn sample<T: TorqueLaw<f64>>(
     model: ModelKind,
     arm: Arm,
@@ -71,12 +91,14 @@ pub fn sample<T: TorqueLaw<f64>>(
     dt: f64,
     solver: &Dop853,
 ) -> Result<Vec<Sample>, SolveError> {
-    match model {
-        ModelKind::Lagrange => sample_with(Lagrange, arm, law, initial, t_end, dt, solver),
-        ModelKind::Thesis => sample_with(ThesisLiteral, arm, law, initial, t_end, dt, solver),
-    }
+    let mut out = Vec::with_capacity(((t_end / dt) as u64).min(MAX_SAMPLES) as usize + 1);
+    sample_each(model, arm, law, initial, t_end, dt, solver, &mut |s| {
+        out.push(s)
+    })?;
+    Ok(out)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn sample_with<M: Dynamics, T: TorqueLaw<f64>>(
     model: M,
     arm: Arm,
@@ -85,14 +107,15 @@ fn sample_with<M: Dynamics, T: TorqueLaw<f64>>(
     t_end: f64,
     dt: f64,
     solver: &Dop853,
-) -> Result<Vec<Sample>, SolveError> {
+    sink: &mut dyn FnMut(Sample),
+) -> Result<(), SolveError> {
     let last_k = (t_end / dt + 1e-9).floor() as u64;
     let mut obs = GridSampler {
         arm,
         dt,
         next_k: 1,
         last_k,
-        out: Vec::with_capacity(last_k.min(MAX_SAMPLES) as usize + 1),
+        sink,
     };
     obs.push(0.0, initial);
     let t_stop = last_k as f64 * dt;
@@ -100,20 +123,24 @@ fn sample_with<M: Dynamics, T: TorqueLaw<f64>>(
         let rhs = |t: f64, y: &State<f64>| model.rhs(&arm, law, t, y);
         solve(rhs, 0.0, initial, t_stop, solver, &NoEvent, &mut obs)?;
     }
-    Ok(obs.out)
+    Ok(())
 }
 
 /// The impedance-controlled motion for task vector `q` from the configured
-/// initial state, sampled every `dt` s up to `t_end` s. With `rotate`, the
-/// initial angles and theta_O0 are first rotated by -beta of the shot (the
-/// thesis's second solve), so the mallet's path passes through the puck.
-pub fn trajectory(
+/// initial state, sampled every `dt` s up to `t_end` s and passed to `sink`
+/// in time order as computed (so memory does not grow with the sample
+/// count). With `rotate`, the initial angles and theta_O0 are first rotated
+/// by -beta of the shot (the thesis's second solve), so the mallet's path
+/// passes through the puck. Inputs are checked before the first sample; on
+/// a later failure `sink` has seen the samples before it.
+pub fn trajectory_each(
     q: &TaskVector,
     cfg: &ShotConfig,
     t_end: f64,
     dt: f64,
     rotate: bool,
-) -> Result<Vec<Sample>, ShotError> {
+    sink: &mut dyn FnMut(Sample),
+) -> Result<(), ShotError> {
     validate(q, cfg)?;
     for (field, v) in [("t_end", t_end), ("dt", dt)] {
         if !(v.is_finite() && v > 0.0) {
@@ -139,7 +166,7 @@ pub fn trajectory(
         initial[2] -= beta;
         q.0[4] -= beta;
     }
-    sample(
+    sample_each(
         cfg.model,
         cfg.arm,
         &impedance(&q.0),
@@ -147,9 +174,23 @@ pub fn trajectory(
         t_end,
         dt,
         &cfg.solver,
+        sink,
     )
     .map_err(|e| match e {
         SolveError::NonFinite { t } => ShotError::Diverged { t },
         other => ShotError::Solver(other),
     })
+}
+
+/// [`trajectory_each`] collected into a vector.
+pub fn trajectory(
+    q: &TaskVector,
+    cfg: &ShotConfig,
+    t_end: f64,
+    dt: f64,
+    rotate: bool,
+) -> Result<Vec<Sample>, ShotError> {
+    let mut out = Vec::new();
+    trajectory_each(q, cfg, t_end, dt, rotate, &mut |s| out.push(s))?;
+    Ok(out)
 }

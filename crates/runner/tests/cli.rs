@@ -289,3 +289,48 @@ fn rest_angles_beyond_one_turn_are_refused() {
         );
     }
 }
+
+#[test]
+fn a_long_trajectory_streams_within_a_small_address_space() {
+    // 5e6 samples are ~680 MB of text; under a 400 MB address-space limit
+    // the output must stream (it used to be built in memory first).
+    for format in ["csv", "json"] {
+        let cmd = format!(
+            "ulimit -v 400000; exec {} trajectory --t-end 1000 --dt 2e-4 --format {format}",
+            env!("CARGO_BIN_EXE_airgem")
+        );
+        let mut child = Command::new("sh")
+            .args(["-c", &cmd])
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdout = child.stdout.take().unwrap();
+        let mut buf = vec![0u8; 1 << 20];
+        let (mut bytes, mut lines, mut last) = (0usize, 0usize, 0u8);
+        loop {
+            let n = std::io::Read::read(&mut stdout, &mut buf).unwrap();
+            if n == 0 {
+                break;
+            }
+            bytes += n;
+            lines += buf[..n].iter().filter(|b| **b == b'\n').count();
+            last = buf[n - 1];
+        }
+        let status = child.wait().unwrap();
+        assert!(status.success(), "{format}: {status}");
+        assert!(
+            bytes > 600_000_000 && last == b'\n',
+            "{format}: {bytes} bytes"
+        );
+        let expect = if format == "csv" { 5_000_002 } else { 1 };
+        assert_eq!(lines, expect, "{format}");
+    }
+}
+
+#[test]
+fn a_trajectory_with_invalid_input_writes_nothing_to_stdout() {
+    // Checked before the first sample (and a motion that fails later is
+    // integrated once without output first).
+    let o = airgem(&["trajectory", "--q", "10,5,10,5,0.7227,-1.4454,-1"]);
+    assert_one_line_error(&o, "y_p0");
+}

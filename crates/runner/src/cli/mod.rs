@@ -70,7 +70,11 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Status(a) => commands::status::run(&a),
         Command::Slurm(a) => commands::slurm::run(&a),
         Command::Shot(a) => commands::shot::run(&a.model, a.json),
-        Command::Trajectory(a) => commands::trajectory::run(&a),
+        Command::Trajectory(a) => {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            commands::trajectory::run(&a, &mut out)?;
+            Ok(String::new())
+        }
         Command::Gem(a) => commands::gem::run(&a),
         Command::Solve(a) => commands::solve::run(&a),
     }

@@ -2,10 +2,10 @@
 
 use crate::cli::commands::model_args::ModelArgs;
 use crate::cli::error::CliError;
-use airgem_core::trajectory::trajectory;
+use airgem_core::numfmt::{exact, sig};
+use airgem_core::trajectory::{trajectory_each, Sample};
 use clap::{Args, ValueEnum};
-use serde_json::json;
-use std::fmt::Write;
+use std::io::{self, Write};
 
 /// Output format of the trajectory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -37,52 +37,107 @@ pub struct TrajectoryArgs {
     pub rotate: bool,
 }
 
-/// Sample and format the trajectory: columns t, th1, w1, th2, w2, xB, yB.
-pub fn run(a: &TrajectoryArgs) -> Result<String, CliError> {
+/// A trajectory column: its name and how to read it off a sample.
+type Column = (&'static str, fn(&Sample) -> f64);
+
+/// The columns, in CSV order.
+const COLUMNS: [Column; 7] = [
+    ("t", |s| s.t),
+    ("th1", |s| s.state[0]),
+    ("w1", |s| s.state[1]),
+    ("th2", |s| s.state[2]),
+    ("w2", |s| s.state[3]),
+    ("xB", |s| s.mallet[0]),
+    ("yB", |s| s.mallet[1]),
+];
+
+/// Sample the trajectory and write it to `w` as it is computed, so memory
+/// stays flat however many samples there are: columns t, th1, w1, th2, w2,
+/// xB, yB. A first pass integrates without output, so a failing motion
+/// writes nothing; JSON, one array per column, integrates once per column
+/// (the motion is deterministic, so every pass gives the same samples).
+pub fn run(a: &TrajectoryArgs, w: &mut dyn Write) -> Result<(), CliError> {
     if !(a.dt.is_finite() && a.dt > 0.0 && a.t_end.is_finite() && a.t_end > 0.0) {
         return Err(CliError::input(format!(
             "--t-end ({}) and --dt ({}) must be finite and > 0",
-            a.t_end, a.dt
+            exact(a.t_end),
+            exact(a.dt)
         )));
     }
     if a.t_end / a.dt > 1e7 {
         return Err(CliError::input(format!(
-            "--t-end/--dt = {:.0} samples is more than 10^7",
-            a.t_end / a.dt
+            "--t-end/--dt = {} samples is more than 10^7",
+            sig(a.t_end / a.dt, 6)
         )));
     }
     let cfg = a.model.config();
-    let samples = trajectory(&a.model.q(), &cfg, a.t_end, a.dt, a.rotate)
-        .map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
+    let q = a.model.q();
+    let pass = |sink: &mut dyn FnMut(Sample)| {
+        trajectory_each(&q, &cfg, a.t_end, a.dt, a.rotate, sink)
+            .map_err(|e| CliError::input(format!("{} ({})", e, e.status())))
+    };
+    pass(&mut |_| {})?;
+    let mut out = Output { w, failed: None };
     match a.format {
         Format::Csv => {
-            let mut out = String::from("t,th1,w1,th2,w2,xB,yB\n");
-            for s in &samples {
-                let [th1, w1, th2, w2] = s.state;
-                let _ = writeln!(
-                    out,
-                    "{},{},{},{},{},{},{}",
-                    s.t, th1, w1, th2, w2, s.mallet[0], s.mallet[1]
-                );
-            }
-            Ok(out)
+            let names: Vec<&str> = COLUMNS.iter().map(|c| c.0).collect();
+            out.put(format_args!("{}\n", names.join(",")));
+            pass(&mut |s| {
+                if out.failed.is_none() {
+                    let v = COLUMNS.map(|c| exact(c.1(&s)));
+                    out.put(format_args!("{}\n", v.join(",")));
+                }
+            })?;
         }
         Format::Json => {
-            let col = |f: &dyn Fn(&airgem_core::trajectory::Sample) -> f64| {
-                samples.iter().map(f).collect::<Vec<f64>>()
-            };
-            let v = json!({
-                "model": cfg.model.name(),
-                "rotated": a.rotate,
-                "t": col(&|s| s.t),
-                "th1": col(&|s| s.state[0]),
-                "w1": col(&|s| s.state[1]),
-                "th2": col(&|s| s.state[2]),
-                "w2": col(&|s| s.state[3]),
-                "xB": col(&|s| s.mallet[0]),
-                "yB": col(&|s| s.mallet[1]),
-            });
-            Ok(format!("{v}\n"))
+            out.put(format_args!(
+                "{{\"model\":\"{}\",\"rotated\":{}",
+                cfg.model.name(),
+                a.rotate
+            ));
+            for (name, get) in COLUMNS {
+                out.put(format_args!(",\"{name}\":["));
+                let mut first = true;
+                pass(&mut |s| {
+                    if out.failed.is_none() {
+                        let sep = if first { "" } else { "," };
+                        first = false;
+                        out.put(format_args!("{sep}{}", exact(get(&s))));
+                    }
+                })?;
+                out.put(format_args!("]"));
+            }
+            out.put(format_args!("}}\n"));
+        }
+    }
+    out.finish()
+}
+
+/// The output stream; the first write error stops it (later samples are
+/// not formatted).
+struct Output<'a> {
+    w: &'a mut dyn Write,
+    failed: Option<io::Error>,
+}
+
+impl Output<'_> {
+    fn put(&mut self, text: std::fmt::Arguments) {
+        if self.failed.is_none() {
+            self.failed = self.w.write_fmt(text).err();
+        }
+    }
+
+    /// Flush; a reader that closed the pipe (`| head`) ended the output,
+    /// which is fine.
+    fn finish(mut self) -> Result<(), CliError> {
+        if self.failed.is_none() {
+            self.failed = self.w.flush().err();
+        }
+        match self.failed {
+            Some(e) if e.kind() != io::ErrorKind::BrokenPipe => {
+                Err(CliError::runtime(format!("cannot write output: {e}")))
+            }
+            _ => Ok(()),
         }
     }
 }
