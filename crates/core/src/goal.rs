@@ -36,6 +36,13 @@ impl OutputGrid {
     }
 }
 
+/// Most integrator steps (accepted and rejected) one shot may take: a shot
+/// that needs more is a `solver_failure`. Well-posed shots take tens of steps
+/// (lagrange) to a few thousand (the thesis model at extreme stiffness); the
+/// bound keeps a failing shot to ~20k steps of work (about 4 ms), where the
+/// integrator's general budget of 10^5 let it take 50-150 ms.
+pub const SHOT_MAX_STEPS: usize = 20_000;
+
 /// Everything besides q that a shot depends on. Defaults are the thesis's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShotConfig {
@@ -68,7 +75,10 @@ impl Default for ShotConfig {
             puck: Puck::default(),
             initial: TABLE1_INITIAL,
             horizon: 100.0,
-            solver: Dop853::default(),
+            solver: Dop853 {
+                max_steps: SHOT_MAX_STEPS,
+                ..Dop853::default()
+            },
             target: 7.0,
             grid: OutputGrid::default(),
             strike_override: None,

@@ -611,3 +611,21 @@ fn trajectory_with_an_absurd_sample_count_is_a_typed_error() {
         Err(_) => panic!("trajectory() panicked for t_end = 100 s, dt = 1e-16 s"),
     }
 }
+
+#[test]
+fn a_failing_shot_stops_at_the_shot_step_budget() {
+    // Damping 1e9 makes the motion too stiff for the explicit integrator at
+    // rtol 1e-10: the shot gives up after SHOT_MAX_STEPS steps (not the
+    // integrator's general 10^5), for both models and the batched path.
+    let q = q_with(Component::CO, 1e9);
+    for model in MODELS {
+        let cfg = ShotConfig::for_model(model);
+        assert_eq!(cfg.solver.max_steps, airgem_core::goal::SHOT_MAX_STEPS);
+        match shoot(&q, &cfg) {
+            Err(ShotError::Solver(SolveError::MaxSteps { steps, .. })) => {
+                assert_eq!(steps, airgem_core::goal::SHOT_MAX_STEPS, "{model:?}")
+            }
+            other => panic!("{model:?}: {other:?}"),
+        }
+    }
+}
