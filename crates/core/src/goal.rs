@@ -36,6 +36,13 @@ impl OutputGrid {
     }
 }
 
+/// Most integrator steps (accepted and rejected) one shot may take: a shot
+/// that needs more is a `solver_failure`. Well-posed shots take tens of steps
+/// (lagrange) to a few thousand (the thesis model at extreme stiffness); the
+/// bound keeps a failing shot to ~20k steps of work (about 4 ms), where the
+/// integrator's general budget of 10^5 let it take 50-150 ms.
+pub const SHOT_MAX_STEPS: usize = 20_000;
+
 /// Everything besides q that a shot depends on. Defaults are the thesis's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShotConfig {
@@ -68,7 +75,10 @@ impl Default for ShotConfig {
             puck: Puck::default(),
             initial: TABLE1_INITIAL,
             horizon: 100.0,
-            solver: Dop853::default(),
+            solver: Dop853 {
+                max_steps: SHOT_MAX_STEPS,
+                ..Dop853::default()
+            },
             target: 7.0,
             grid: OutputGrid::default(),
             strike_override: None,
@@ -152,6 +162,10 @@ fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Res
     }
 }
 
+/// Largest |rest angle| accepted, rad: one full turn. A larger θ_O0 or θ_A0
+/// winds the spring by more than a turn, which no arm does.
+pub const MAX_REST_ANGLE: f64 = std::f64::consts::TAU;
+
 /// Reject non-finite or non-physical inputs before any integration.
 pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     let [k_o, c_o, k_a, c_a, th_o0, th_a0, y_p0] = q.0;
@@ -159,8 +173,10 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     check("c_o", c_o, c_o >= 0.0, "damping must be >= 0")?;
     check("kappa_a", k_a, k_a >= 0.0, "stiffness must be >= 0")?;
     check("c_a", c_a, c_a >= 0.0, "damping must be >= 0")?;
-    check("theta_o0", th_o0, true, "")?;
-    check("theta_a0", th_a0, true, "")?;
+    let turn = |th: f64| th.abs() <= MAX_REST_ANGLE;
+    let why = "rest angle must be within [-2 pi, 2 pi] rad (one turn either way)";
+    check("theta_o0", th_o0, turn(th_o0), why)?;
+    check("theta_a0", th_a0, turn(th_a0), why)?;
     let arm = cfg.arm;
     check(
         "length",

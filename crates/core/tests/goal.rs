@@ -364,6 +364,23 @@ fn non_physical_inputs_are_invalid_input() {
         for bad in [0.0, -0.0, -0.3, 2.0, 2.0 + 1e-15, 2.5, 1e300] {
             expect_invalid(&q_with(Component::YP0, bad), &cfg, "y_p0");
         }
+        // Rest angles within one turn either way.
+        for c in [Component::ThetaO0, Component::ThetaA0] {
+            for bad in [1e10, -7.0, std::f64::consts::TAU * (1.0 + 1e-15)] {
+                expect_invalid(&q_with(c, bad), &cfg, c.name());
+            }
+            for ok in [std::f64::consts::TAU, -std::f64::consts::TAU] {
+                assert!(validate(&q_with(c, ok), &cfg).is_ok(), "{c} = {ok}");
+            }
+        }
+        // A message echoes the value exactly and briefly, never as hundreds
+        // of digits. (The lagrange model refuses a puck inside the folded
+        // start; the thesis model's grid rule strikes it at t = 0.)
+        if model == ModelKind::Lagrange {
+            let e = shoot(&q_with(Component::YP0, 1e-300), &cfg).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains("y_p0 = 1e-300") && msg.len() < 200, "{msg}");
+        }
         // The reach scales with L: y_P0 = 2.1 is fine for L = 1.5 (rest
         // reach 3 cos(0.7227) = 2.25 m).
         let mut long = cfg;
@@ -592,5 +609,23 @@ fn trajectory_with_an_absurd_sample_count_is_a_typed_error() {
         Ok(Err(ShotError::InvalidInput { .. })) => {}
         Ok(other) => panic!("expected InvalidInput, got {:?}", other.map(|v| v.len())),
         Err(_) => panic!("trajectory() panicked for t_end = 100 s, dt = 1e-16 s"),
+    }
+}
+
+#[test]
+fn a_failing_shot_stops_at_the_shot_step_budget() {
+    // Damping 1e9 makes the motion too stiff for the explicit integrator at
+    // rtol 1e-10: the shot gives up after SHOT_MAX_STEPS steps (not the
+    // integrator's general 10^5), for both models and the batched path.
+    let q = q_with(Component::CO, 1e9);
+    for model in MODELS {
+        let cfg = ShotConfig::for_model(model);
+        assert_eq!(cfg.solver.max_steps, airgem_core::goal::SHOT_MAX_STEPS);
+        match shoot(&q, &cfg) {
+            Err(ShotError::Solver(SolveError::MaxSteps { steps, .. })) => {
+                assert_eq!(steps, airgem_core::goal::SHOT_MAX_STEPS, "{model:?}")
+            }
+            other => panic!("{model:?}: {other:?}"),
+        }
     }
 }

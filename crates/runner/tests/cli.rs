@@ -255,3 +255,82 @@ fn solve_hits_the_target_or_says_why_not() {
         "jumps",
     );
 }
+
+#[test]
+fn a_missing_required_argument_is_named_on_the_one_line() {
+    // clap lists the missing argument on a line below its sentence.
+    assert_one_line_error(&airgem(&["solve"]), "not provided: --vary <VARY>");
+}
+
+#[test]
+fn numbers_print_with_significant_digits_never_hundreds_of_zeros() {
+    let o = airgem(&["shot", "--q", "10,5,10,5,0.7227,-1.4454,1e-300"]);
+    assert_one_line_error(&o, "y_p0 = 1e-300");
+    assert!(String::from_utf8_lossy(&o.stderr).len() < 200);
+    // The text form of an ordinary shot: 12 significant digits.
+    let o = airgem(&["shot"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("y_final      5.64818563737 m"), "{out}");
+    assert!(
+        out.contains("goal_error   -1.35181436263 m (target 7 m)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn rest_angles_beyond_one_turn_are_refused() {
+    for q in [
+        "10,5,10,5,1e10,-1.4454,0.4466",
+        "10,5,10,5,0.7227,-6.3,0.4466",
+    ] {
+        assert_one_line_error(
+            &airgem(&["shot", "--q", q]),
+            "rest angle must be within [-2 pi, 2 pi] rad",
+        );
+    }
+}
+
+#[test]
+fn a_long_trajectory_streams_within_a_small_address_space() {
+    // 5e6 samples are ~680 MB of text; under a 400 MB address-space limit
+    // the output must stream (it used to be built in memory first).
+    for format in ["csv", "json"] {
+        let cmd = format!(
+            "ulimit -v 400000; exec {} trajectory --t-end 1000 --dt 2e-4 --format {format}",
+            env!("CARGO_BIN_EXE_airgem")
+        );
+        let mut child = Command::new("sh")
+            .args(["-c", &cmd])
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdout = child.stdout.take().unwrap();
+        let mut buf = vec![0u8; 1 << 20];
+        let (mut bytes, mut lines, mut last) = (0usize, 0usize, 0u8);
+        loop {
+            let n = std::io::Read::read(&mut stdout, &mut buf).unwrap();
+            if n == 0 {
+                break;
+            }
+            bytes += n;
+            lines += buf[..n].iter().filter(|b| **b == b'\n').count();
+            last = buf[n - 1];
+        }
+        let status = child.wait().unwrap();
+        assert!(status.success(), "{format}: {status}");
+        assert!(
+            bytes > 600_000_000 && last == b'\n',
+            "{format}: {bytes} bytes"
+        );
+        let expect = if format == "csv" { 5_000_002 } else { 1 };
+        assert_eq!(lines, expect, "{format}");
+    }
+}
+
+#[test]
+fn a_trajectory_with_invalid_input_writes_nothing_to_stdout() {
+    // Checked before the first sample (and a motion that fails later is
+    // integrated once without output first).
+    let o = airgem(&["trajectory", "--q", "10,5,10,5,0.7227,-1.4454,-1"]);
+    assert_one_line_error(&o, "y_p0");
+}

@@ -90,9 +90,28 @@ pub enum DatasetError {
         /// The file.
         path: PathBuf,
     },
+    /// Something that is not a folder where the layout needs one, or a
+    /// folder where airgem writes a temporary file.
+    #[error("{}: {what} is in the way: move it out of the results folder", path.display())]
+    InTheWay {
+        /// The path.
+        path: PathBuf,
+        /// What is there (`a file`, `a folder`).
+        what: &'static str,
+    },
     /// The folder is locked by a live run.
     #[error(transparent)]
     Lock(#[from] LockError),
+    /// A run stopped on a signal; every part it wrote is complete.
+    #[error("interrupted by {} after {done} of {total} files; rerun the same command to resume", crate::interrupt::signal_name(*signal))]
+    Interrupted {
+        /// The signal number.
+        signal: i32,
+        /// Part files of the run's share complete on disk.
+        done: u64,
+        /// Part files of the run's share.
+        total: u64,
+    },
 }
 
 impl DatasetError {
