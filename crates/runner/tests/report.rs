@@ -146,6 +146,11 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
     let geo = &exp.geometry;
     let grad = geo.gradient;
     let qs = exp.q_star.0;
+    // Every synthetic shot strikes where q* does (on q*'s piece of the
+    // thesis model's f).
+    let t_strike = airgem_core::goal::shoot(&exp.q_star, &exp.manifest.shot_config())
+        .unwrap()
+        .strike_time;
     let mut r = Rows::default();
     for shot in 0..fx.shots {
         let mut q = qs;
@@ -173,7 +178,7 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         r.normal.push(split.normal);
         r.tangent.push(split.tangent);
         r.linear_error.push(lin);
-        r.strike_time.push(y.map(|_| 0.163001630016));
+        r.strike_time.push(y.map(|_| t_strike));
         r.puck_speed.push(y.map(|_| 5.069783824));
         r.status.push(if failed { "no_strike" } else { "ok" });
     }
@@ -341,6 +346,8 @@ fn two_level_run_produces_every_figure() {
     ] {
         assert!(md.contains(s), "report.md lacks {s:?}");
     }
+    // Every synthetic shot strikes on q*'s grid sample: nothing to warn about.
+    assert!(!md.contains("## Warnings"));
     // No absolute paths.
     let abs = out.to_string_lossy().to_string();
     assert!(!md.contains(&abs) && !html.contains(&abs));

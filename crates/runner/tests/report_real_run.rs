@@ -148,10 +148,34 @@ fn thesis_fig5_run_writes_every_figure() {
             "{name} not in the report"
         );
     }
+    // The summary's warnings (a shot on another piece of the thesis
+    // model's f) are in the report too, under their own heading.
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let warned: Vec<&str> = summary
+        .lines()
+        .filter_map(|l| l.strip_prefix("* level "))
+        .collect();
+    assert!(!warned.is_empty(), "{summary}");
+    assert!(md.contains("## Warnings") && html.contains("<h2>Warnings</h2>"));
+    for w in warned {
+        assert!(md.contains(&format!("- level {w}")), "{w}");
+    }
+    // That shot's jump (0.028 m, some 200 σ) no longer squeezes the rest:
+    // the y_final axes of Figures 5 and 6 show the bulk and say so.
+    assert!(
+        svg_text(&out, "fig5_shots").contains("1 shot(s) beyond the axis"),
+        "fig5"
+    );
+    assert!(md.contains("values lie beyond the axis"), "fig6 note");
     // One level only: the sweep plots are skipped, not drawn blank.
     for name in SWEEP_FIGURES {
         assert!(!out.join("figures").join(format!("{name}.png")).exists());
     }
+}
+
+/// The text of `OUT/figures/<name>.svg`.
+fn svg_text(out: &Path, name: &str) -> String {
+    std::fs::read_to_string(out.join("figures").join(format!("{name}.svg"))).unwrap()
 }
 
 /// A thesis-model run with four components in the GEM subset, and

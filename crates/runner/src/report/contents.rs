@@ -22,6 +22,8 @@ pub(crate) struct Drawn<'a> {
     pub figures: &'a [Built],
     /// What was not drawn, and why.
     pub skipped: &'a [String],
+    /// The summary's warnings ([`crate::dataset::summary::warnings`]).
+    pub warnings: &'a [String],
 }
 
 /// The report's title: `airgem report: NAME`, with `PARTIAL: N of M shots`
@@ -56,6 +58,11 @@ of Figures 2-3 is re-simulated. Regenerating it from the same content gives the 
 parts it was drawn from."
             .to_string(),
     ));
+
+    if !d.warnings.is_empty() {
+        b.push(Block::Section("Warnings".to_string()));
+        b.push(Block::List(d.warnings.to_vec()));
+    }
 
     b.push(Block::Section("Run".to_string()));
     let levels = run

@@ -6,7 +6,7 @@
 //! deviations, of y_final and of the normal component).
 
 use super::error::ReportError;
-use super::util::Density;
+use super::util::{clipped_range, Density};
 use crate::dataset::stats::Moments;
 use crate::dataset::Dataset;
 use airgem_core::model::ModelKind;
@@ -125,6 +125,10 @@ pub(crate) struct Sample {
     pub range: Option<(f64, f64)>,
     /// The density histogram (None below two values or without spread).
     pub hist: Option<Density>,
+    /// Finite values beyond the histogram's range (a clipped axis, see
+    /// [`super::util::clipped_range`]); the density is normalized by
+    /// `count`, so its area is the share inside.
+    pub beyond: u64,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -154,7 +158,11 @@ impl Range1 {
         }
     }
     fn bins(&self) -> Option<(f64, f64, usize)> {
-        let (lo, hi) = self.range?;
+        self.bins_within(self.range?)
+    }
+
+    /// Bins over `(lo, hi)` (all of the range, or a clipped part of it).
+    fn bins_within(&self, (lo, hi): (f64, f64)) -> Option<(f64, f64, usize)> {
         (self.count >= 2 && hi > lo).then(|| {
             (
                 lo,
@@ -199,11 +207,13 @@ struct Pass1 {
 struct Pass2 {
     counts: Vec<Vec<u64>>,
     y_counts: Vec<u64>,
+    y_beyond: u64,
     normal_counts: Vec<u64>,
 }
 
+/// The bin of `x`; `None` if it is not finite or outside [lo, hi].
 fn bin(x: f64, (lo, hi, bins): (f64, f64, usize)) -> Option<usize> {
-    if !x.is_finite() {
+    if !(x.is_finite() && (lo..=hi).contains(&x)) {
         return None;
     }
     let w = (hi - lo) / bins as f64;
@@ -284,7 +294,19 @@ pub(crate) fn level_shots(
         },
     )?;
     let specs: Vec<Option<(f64, f64, usize)>> = p1.ranges.iter().map(Range1::bins).collect();
-    let y_spec = p1.y_range.bins();
+    // y_final may jump far (the thesis model's pieces of f): clip its
+    // axis to the bulk of the first shots when a few stretch it.
+    let mut first_y: Vec<f64> = p1
+        .first
+        .iter()
+        .filter_map(|r| r.ok_y().map(|y| y - y_star))
+        .collect();
+    let y_spec = match p1.y_range.range {
+        Some(full) => p1
+            .y_range
+            .bins_within(clipped_range(&mut first_y, full).unwrap_or(full)),
+        None => None,
+    };
     let normal_spec = p1.normal_range.bins();
     let zeros = |s: &Option<(f64, f64, usize)>| vec![0u64; s.map_or(0, |s| s.2)];
     let p2 = if specs
@@ -295,6 +317,7 @@ pub(crate) fn level_shots(
         let new2 = || Pass2 {
             counts: specs.iter().map(zeros).collect(),
             y_counts: zeros(&y_spec),
+            y_beyond: 0,
             normal_counts: zeros(&normal_spec),
         };
         ds.fold_level(
@@ -309,8 +332,9 @@ pub(crate) fn level_shots(
                         }
                     }
                     if let (Some(y), Some(s)) = (ok_y(r, i), y_spec) {
-                        if let Some(k) = bin(y - y_star, s) {
-                            a.y_counts[k] += 1;
+                        match bin(y - y_star, s) {
+                            Some(k) => a.y_counts[k] += 1,
+                            None => a.y_beyond += u64::from((y - y_star).is_finite()),
                         }
                     }
                     if let Some(k) = normal_spec.and_then(|s| bin(r.normal[i], s)) {
@@ -327,6 +351,7 @@ pub(crate) fn level_shots(
                     .iter_mut()
                     .zip(&b.y_counts)
                     .for_each(|(p, q)| *p += q);
+                a.y_beyond += b.y_beyond;
                 a.normal_counts
                     .iter_mut()
                     .zip(&b.normal_counts)
@@ -340,6 +365,7 @@ pub(crate) fn level_shots(
         count: r.count,
         range: r.range,
         hist: spec.map(|s| density_of(counts, s, r.count)),
+        beyond: 0,
     };
     Ok(LevelShots {
         first: p1.first,
@@ -349,7 +375,10 @@ pub(crate) fn level_shots(
         deviations: (0..nc)
             .map(|j| sample(&p1.ranges[j], specs[j], p2.counts.get(j).map_or(&[], |v| v)))
             .collect(),
-        y_dev: sample(&p1.y_range, y_spec, &p2.y_counts),
+        y_dev: Sample {
+            beyond: p2.y_beyond,
+            ..sample(&p1.y_range, y_spec, &p2.y_counts)
+        },
         normal: sample(&p1.normal_range, normal_spec, &p2.normal_counts),
     })
 }

@@ -49,7 +49,12 @@ where
     }
     let hist = p.values.hist.clone();
     let (v0, v1) = p.values.range.unwrap_or((0.0, 0.0));
-    let (mut x0, mut x1) = (v0.min(0.0), v1.max(0.0));
+    // A clipped histogram spans less than the full range.
+    let (a, b) = hist
+        .as_ref()
+        .and_then(|h| Some((*h.edges.first()?, *h.edges.last()?)))
+        .unwrap_or((v0, v1));
+    let (mut x0, mut x1) = (a.min(0.0), b.max(0.0));
     if let Some((m, s, _)) = &p.normal {
         if s.is_finite() && *s > 0.0 {
             x0 = x0.min(m - 3.5 * s);
@@ -113,7 +118,10 @@ where
                         C_SKY.mix(0.6).filled(),
                     )
                 }))?
-                .label(format!("empirical pdf ({n} values)"))
+                .label(match p.values.beyond {
+                    0 => format!("empirical pdf ({n} values)"),
+                    k => format!("empirical pdf ({n} values, {k} beyond the axis)"),
+                })
                 .legend(|(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 20, y + 5)], C_SKY.mix(0.6).filled())
                 });

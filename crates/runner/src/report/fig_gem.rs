@@ -7,7 +7,7 @@ use super::fig_line::line_2d;
 use super::fig_plane::{plane_3d, ViewShot};
 use super::gem_view::GemView;
 use super::plot::*;
-use super::util::{fmt_g, min_max, pad, tick, AxisScale};
+use super::util::{clipped_range, fmt_g, min_max, pad, tick, AxisScale};
 use super::{Camera, CAMERA};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -157,11 +157,19 @@ impl ShotsFigure {
         }
         let mean = self.strip.iter().map(|p| p.1).sum::<f64>() / self.strip.len() as f64;
         let band = self.linear.map(|(s, m)| (m - 2.0 * s, m + 2.0 * s));
-        let ys = self
+        // A few far jumps (the thesis model's pieces of f) would squeeze
+        // the rest into a line: clip the axis to the bulk, and draw the
+        // shots beyond at its edge.
+        let mut values: Vec<f64> = self.strip.iter().map(|p| p.1).collect();
+        let full = min_max(values.iter().copied()).unwrap_or((0.0, 0.0));
+        let (lo, hi) = clipped_range(&mut values, full).unwrap_or(full);
+        let beyond = self
             .strip
             .iter()
-            .map(|p| p.1)
-            .chain([0.0, mean])
+            .filter(|p| !(lo..=hi).contains(&p.1))
+            .count();
+        let ys = [lo, hi, 0.0, mean]
+            .into_iter()
             .chain(band.map_or(Vec::new(), |(a, b)| vec![a, b]));
         let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
         let (y0, y1) = pad(y0, y1, 0.08, (self.y_star.abs() * 1e-9).max(1e-12));
@@ -187,6 +195,13 @@ impl ShotsFigure {
                 format!("ok shots ({})", self.strip.len()),
             ),
         }];
+        if beyond > 0 {
+            legend.push((
+                Swatch::Triangle,
+                C_RED,
+                format!("{beyond} shot(s) beyond the axis, drawn at its edge"),
+            ));
+        }
         if band.is_some() {
             legend.push((
                 Swatch::Dashed(1),
@@ -229,10 +244,24 @@ impl ShotsFigure {
             .x_label_formatter(&|v| format!("{}", v.round() as i64))
             .y_label_formatter(&|v| tick(*v))
             .draw()?;
-        chart.draw_series(self.strip.iter().map(|p| {
-            let c = colours.map_or(C_ORANGE, |s| s.colour(p.2));
-            Circle::new((p.0, sy.apply(p.1)), 2, c.mix(0.55).filled())
-        }))?;
+        chart.draw_series(
+            self.strip
+                .iter()
+                .filter(|p| (lo..=hi).contains(&p.1))
+                .map(|p| {
+                    let c = colours.map_or(C_ORANGE, |s| s.colour(p.2));
+                    Circle::new((p.0, sy.apply(p.1)), 2, c.mix(0.55).filled())
+                }),
+        )?;
+        chart.draw_series(
+            self.strip
+                .iter()
+                .filter(|p| !(lo..=hi).contains(&p.1))
+                .map(|p| {
+                    let edge = if p.1 > hi { y1 } else { y0 };
+                    TriangleMarker::new((p.0, sy.apply(edge)), 6, C_RED.filled())
+                }),
+        )?;
         if let Some((a, b)) = band {
             for v in [a, b] {
                 chart.draw_series(DashedLineSeries::new(

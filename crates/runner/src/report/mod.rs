@@ -15,6 +15,8 @@
 //!   2-D with the tangent line, one not at all (its GEM is the point q*);
 //!   of a larger subset the three of largest scaled sensitivity, or the
 //!   three the manifest's `report.gem_view` names.
+//! * **Warnings.** What `summary.md` warns about (e.g. thesis-model shots
+//!   on another piece of f) is printed under a "Warnings" heading.
 //! * **Partial data.** When fewer shots than planned are on disk, the
 //!   report's title says `PARTIAL: N of M shots` and every figure carries a
 //!   red `PARTIAL (N of M shots)` banner above its title ([`Coverage`]).
@@ -54,7 +56,7 @@ pub use state::{report_state, ReportRecord, ReportState, REPORT_RECORD};
 
 use crate::dataset::level::LevelSummary;
 use crate::dataset::status::summarized_parts_digest;
-use crate::dataset::summary::summarize;
+use crate::dataset::summary::{summarize, warnings};
 use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::Dataset;
 use airgem_core::task::Component;
@@ -330,6 +332,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
         }
     }
 
+    let warnings = warnings(ds.record(), &summary);
     let title = contents::title(&run, &coverage);
     let blocks = contents::blocks(
         &run,
@@ -341,6 +344,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
             level_label: &level_label,
             figures: &built,
             skipped: &skipped,
+            warnings: &warnings,
         },
     );
     let md_path = out.join("report.md");

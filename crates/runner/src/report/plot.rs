@@ -270,6 +270,8 @@ pub(crate) enum Swatch {
     Dot(i32),
     /// A cross.
     Cross,
+    /// A filled triangle.
+    Triangle,
     /// A solid line of this width.
     Line(u32),
     /// A dashed line of this width.
@@ -319,6 +321,7 @@ where
             ))?,
             Swatch::Dot(r) => area.draw(&Circle::new((cx, cy), *r, color.filled()))?,
             Swatch::Cross => area.draw(&Cross::new((cx, cy), 4, color.stroke_width(2)))?,
+            Swatch::Triangle => area.draw(&TriangleMarker::new((cx, cy), 6, color.filled()))?,
             Swatch::Line(w) => area.draw(&PathElement::new(
                 vec![(cx - 12, cy), (cx + 12, cy)],
                 color.stroke_width(*w),

@@ -87,6 +87,14 @@ pub(crate) fn figure(
         let n = p.values.count;
         if n == 0 {
             notes.push(format!("{}: no values", p.title));
+        } else if let (k @ 1.., Some((lo, hi))) = (p.values.beyond, p.values.range) {
+            notes.push(format!(
+                "{}: {k} of {n} values lie beyond the axis, which shows the bulk (the full range is {} to {} {}); the density is per all {n} values",
+                p.title,
+                fmt_g(lo, 4),
+                fmt_g(hi, 4),
+                p.axis.1
+            ));
         } else if p.values.hist.is_none() {
             notes.push(format!(
                 "{}: {} value(s) without spread, so no density; the value is drawn as a bar",

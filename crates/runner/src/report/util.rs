@@ -187,6 +187,30 @@ pub(crate) fn pad(lo: f64, hi: f64, frac: f64, fallback: f64) -> (f64, f64) {
     }
 }
 
+/// Share of a sample on each side that may fall beyond a clipped axis.
+const TAIL: f64 = 0.005;
+/// An axis is clipped when the full range is this many times wider than
+/// the central 1 − 2·[`TAIL`] of the sample.
+const CLIP_RATIO: f64 = 4.0;
+
+/// The axis range for a sample whose full range `(lo, hi)` is stretched by
+/// a few far outliers (the thesis model's jumps of f, say): the central
+/// 99% of `sample` widened by half its width on each side, when the full
+/// range is more than [`CLIP_RATIO`] times wider than that central part;
+/// `None` when the full range is fine. Sorts `sample`.
+pub(crate) fn clipped_range(sample: &mut [f64], (lo, hi): (f64, f64)) -> Option<(f64, f64)> {
+    sample.sort_by(f64::total_cmp);
+    let n = sample.len();
+    if n < 20 {
+        return None;
+    }
+    let at = |q: f64| sample[((n - 1) as f64 * q).round() as usize];
+    let (a, b) = (at(TAIL), at(1.0 - TAIL));
+    let w = b - a;
+    (w > 0.0 && w.is_finite() && hi - lo > CLIP_RATIO * w)
+        .then(|| ((a - 0.5 * w).max(lo), (b + 0.5 * w).min(hi)))
+}
+
 /// A histogram normalized to a probability density.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Density {
@@ -249,6 +273,20 @@ mod tests {
         assert_eq!(AxisScale::for_range(-0.0095, 0.0095).exp, -3);
         assert_eq!(AxisScale::for_range(0.0, 4000.0).exp, 3);
         assert_eq!(AxisScale::for_range(0.0, 0.0).exp, 0);
+    }
+
+    #[test]
+    fn far_outliers_clip_the_axis_and_a_normal_sample_does_not() {
+        let mut v: Vec<f64> = (0..1000)
+            .map(|i| ((i as f64 + 0.5) / 1000.0) - 0.5)
+            .collect();
+        assert_eq!(clipped_range(&mut v.clone(), (-0.5, 0.5)), None);
+        v.push(30.0);
+        // The bulk ±0.495 widened by half its width, within the full range.
+        let (a, b) = clipped_range(&mut v, (-0.5, 30.0)).unwrap();
+        assert_eq!(a, -0.5);
+        assert!((0.98..1.0).contains(&b), "{b}");
+        assert_eq!(clipped_range(&mut [1.0; 5], (1.0, 1.0)), None);
     }
 
     #[test]
