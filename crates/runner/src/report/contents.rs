@@ -15,8 +15,9 @@ pub(crate) struct Drawn<'a> {
     pub title: &'a str,
     /// Shots on disk against shots planned.
     pub coverage: &'a Coverage,
-    /// The level of Figures 4-6, and its label.
+    /// The level of Figures 4-6.
     pub level: usize,
+    /// Its label, e.g. `level 5 (noise ×0.0003162)`.
     pub level_label: &'a str,
     /// The figures, in report order.
     pub figures: &'a [Built],

@@ -9,6 +9,7 @@ use plotters::prelude::*;
 
 /// One density panel of Figure 6.
 pub(crate) struct DensityPanel {
+    /// The panel's caption.
     pub title: String,
     /// Axis name and SI unit of the deviation.
     pub axis: (String, String),
@@ -25,7 +26,9 @@ pub(crate) struct DensityPanel {
 /// Figure 6: densities of the perturbed components, of y_final and of the
 /// normal component.
 pub(crate) struct DensityFigure {
+    /// E.g. `level 5 (noise ×0.0003162)`.
     pub level_label: String,
+    /// The panels, in grid order (row by row).
     pub panels: Vec<DensityPanel>,
 }
 

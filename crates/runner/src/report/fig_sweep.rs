@@ -252,9 +252,9 @@ where
 }
 
 /// Mesh, series and legend of a built panel chart; `$fmt_y` formats the
-/// y ticks (the x-axis is always logarithmic).
+/// y ticks (the x-axis over `$xr` is always logarithmic).
 macro_rules! finish_panel {
-    ($chart:ident, $p:expr, $xr:expr, $fmt_y:path) => {{
+    ($chart:ident, $p:expr, $xr:expr, $fmt_y:expr) => {{
         $chart
             .configure_mesh()
             .light_line_style(BLACK.mix(0.035))
@@ -263,8 +263,8 @@ macro_rules! finish_panel {
             .y_desc($p.y_desc.clone())
             .axis_desc_style((FONT, AXIS_DESC))
             .label_style((FONT, TICKS))
-            .x_label_formatter(&|v| log_tick(*v))
-            .y_label_formatter(&|v| $fmt_y(*v))
+            .x_label_formatter(&|v| log_tick(*v, $xr))
+            .y_label_formatter(&$fmt_y)
             .draw()?;
         body(&mut $chart, $p, $xr)?;
         draw_legend(&mut $chart, SeriesLabelPosition::UpperLeft)?;
@@ -315,7 +315,7 @@ where
             (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
             (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
         )?;
-        finish_panel!(chart, p, (x0, x1), log_tick);
+        finish_panel!(chart, p, (x0, x1), |v: &f64| log_tick(*v, (y0, y1)));
     } else {
         let (ya, yb) =
             min_max(ys.iter().copied().chain(p.y_include.iter().copied())).unwrap_or((0.0, 1.0));
@@ -326,7 +326,7 @@ where
             (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
             y0..y1,
         )?;
-        finish_panel!(chart, p, (x0, x1), tick);
+        finish_panel!(chart, p, (x0, x1), |v: &f64| tick(*v));
     }
     Ok(())
 }

@@ -225,14 +225,14 @@ impl GemView {
         match self {
             GemView::None(why) => why.clone(),
             GemView::Line([a, b]) => format!(
-                "line: ∂f/∂{x} Δ{x} + ∂f/∂{y} Δ{y} = 0 with {} and {} (SI, from `derived.gradient`)",
+                "∂f/∂{x} Δ{x} + ∂f/∂{y} Δ{y} = 0 with {} and {} (SI, from `derived.gradient`)",
                 d(a),
                 d(b),
                 x = symbol(a.c),
                 y = symbol(b.c)
             ),
             GemView::Plane { axes: [x, z, y], .. } => format!(
-                "plane: Δ{v} = −(∂f/∂{a} Δ{a} + ∂f/∂{b} Δ{b}) / (∂f/∂{v}) with {}, {}, {} (SI, from `derived.gradient`)",
+                "Δ{v} = −(∂f/∂{a} Δ{a} + ∂f/∂{b} Δ{b}) / (∂f/∂{v}) with {}, {}, {} (SI, from `derived.gradient`)",
                 d(x),
                 d(z),
                 d(y),
@@ -277,12 +277,12 @@ impl GemView {
                 source: Source::Largest(k),
                 ..
             } => format!(
-                "The GEM subset has {k} components; the view draws the three of largest scaled sensitivity |g_s,i| = |s_i ∂f/∂q_i| (the manifest's `report.gem_view` can name others), with the other components held at q*."
+                "The GEM subset has {k} components; the view draws the three of largest scaled sensitivity |g_s,i| = |s_i ∂f/∂q_i| (the manifest's `report.gem_view` can name others)."
             ),
             GemView::Plane {
                 source: Source::Named,
                 ..
-            } => "The manifest's `report.gem_view` names these three components of the GEM subset; the others are held at q*.".to_string(),
+            } => "The manifest's `report.gem_view` names these three components of the GEM subset.".to_string(),
             _ => String::new(),
         }
     }

@@ -47,7 +47,7 @@ fn view_text(view: &GemView, level_label: &str) -> String {
         .collect::<Vec<_>>()
         .join(", ");
     let span = format!(
-        "the view spans ±3σ of {level_label} along each axis (±{} where σ is zero)",
+        "the view spans ±3σ of {level_label} along each axis (±{} SI units where σ is zero)",
         fmt_g(ZERO_SIGMA_HALF_WIDTH, 3)
     );
     match view {

@@ -123,9 +123,18 @@ pub(crate) fn tick(v: f64) -> String {
     }
 }
 
-/// Tick label for a logarithmic axis.
-pub(crate) fn log_tick(v: f64) -> String {
-    fmt_g(v, 2)
+/// Tick label for a logarithmic axis over [lo, hi]. When the axis reaches
+/// beyond 10⁻³..10⁴, where plain numbers would give way to exponent forms
+/// part of the way along, every power of ten is written 10ⁿ (an axis never
+/// mixes `0.001` with `1e-5`); otherwise plain numbers.
+pub(crate) fn log_tick(v: f64, (lo, hi): (f64, f64)) -> String {
+    let e = v.log10().round();
+    let power = v > 0.0 && (v / 10f64.powf(e) - 1.0).abs() < 1e-9;
+    if power && (lo < 1e-3 || hi >= 1e4) {
+        format!("10{}", superscript(e as i32))
+    } else {
+        fmt_g(v, 2)
+    }
 }
 
 /// Tick positions for a logarithmic axis over [lo, hi] (both > 0): the
@@ -287,6 +296,23 @@ mod tests {
         assert_eq!(a, -0.5);
         assert!((0.98..1.0).contains(&b), "{b}");
         assert_eq!(clipped_range(&mut [1.0; 5], (1.0, 1.0)), None);
+    }
+
+    #[test]
+    fn log_tick_labels_keep_one_form_per_axis() {
+        let wide = (1e-6, 0.2);
+        let labels: Vec<String> = [1e-6, 1e-4, 0.001, 0.1]
+            .iter()
+            .map(|v| log_tick(*v, wide))
+            .collect();
+        assert_eq!(labels, ["10⁻⁶", "10⁻⁴", "10⁻³", "10⁻¹"]);
+        assert_eq!(log_tick(100.0, (1e-5, 200.0)), "10²");
+        assert_eq!(log_tick(1.0, (1e-5, 200.0)), "10⁰");
+        let narrow = (0.9, 11.0);
+        assert_eq!(log_tick(1.0, narrow), "1");
+        assert_eq!(log_tick(10.0, narrow), "10");
+        assert_eq!(log_tick(5.0, narrow), "5");
+        assert_eq!(log_tick(0.01, (0.005, 12.0)), "0.01");
     }
 
     #[test]
