@@ -334,3 +334,16 @@ fn a_trajectory_with_invalid_input_writes_nothing_to_stdout() {
     let o = airgem(&["trajectory", "--q", "10,5,10,5,0.7227,-1.4454,-1"]);
     assert_one_line_error(&o, "y_p0");
 }
+
+#[test]
+fn gem_takes_seven_explicit_scales() {
+    let ones = json(&airgem(&["gem", "--scale", "1,1,1,1,1,1,1", "--json"]));
+    let unit = json(&airgem(&["gem", "--scale", "unit", "--json"]));
+    assert_eq!(ones["scales"], unit["scales"]);
+    assert_eq!(ones["normal"], unit["normal"]);
+    let bad = airgem(&["gem", "--scale", "foo"]);
+    assert_one_line_error(
+        &bad,
+        "expected nominal, nominal_angles_rad, sigma or unit, or 7 comma-separated scales",
+    );
+}

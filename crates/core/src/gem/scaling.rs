@@ -75,7 +75,7 @@ impl Scaling {
             "sigma" => Ok(Scaling::Sigma),
             "unit" => Ok(Scaling::Unit),
             other => Err(format!(
-                "unknown scaling '{other}' (expected nominal, nominal_angles_rad, sigma, unit or a list of 7 numbers)"
+                "unknown scaling '{other}': expected nominal, nominal_angles_rad, sigma or unit"
             )),
         }
     }

@@ -523,7 +523,8 @@ impl Manifest {
         }
         let scale = match raw.scale {
             None => Scaling::Nominal,
-            Some(RawScale::Name(s)) => Scaling::parse_name(&s).map_err(|e| err("scale", e))?,
+            Some(RawScale::Name(s)) => Scaling::parse_name(&s)
+                .map_err(|e| err("scale", format!("{e}, or a list of 7 numbers")))?,
             Some(RawScale::Vector(v)) => {
                 if v.len() != N_TASK {
                     return Err(err(

@@ -10,6 +10,15 @@ use clap::Args;
 use serde_json::json;
 use std::fmt::Write;
 
+/// `--scale`: a scaling's name or 7 comma-separated scales.
+fn parse_scale(s: &str) -> Result<Scaling, String> {
+    if s.contains(',') {
+        let v = airgem_core::task::TaskVector::parse_csv(s)?;
+        return Ok(Scaling::Explicit(v.0));
+    }
+    Scaling::parse_name(s).map_err(|e| format!("{e}, or 7 comma-separated scales"))
+}
+
 /// `airgem gem` arguments.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -17,9 +26,10 @@ pub struct GemArgs {
     /// Model, task vector (q*), target, tolerances.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Axis scaling: nominal (s = |q*|, default), unit (raw SI), or sigma (needs --sigma).
-    #[arg(long, default_value = "nominal")]
-    pub scale: String,
+    /// Axis scaling: nominal (s = |q*|, default), nominal_angles_rad, unit
+    /// (raw SI), sigma (needs --sigma), or 7 comma-separated scales (SI).
+    #[arg(long, default_value = "nominal", value_parser = parse_scale)]
+    pub scale: Scaling,
     /// Noise standard deviations per component (7 numbers), for --scale sigma.
     #[arg(long, value_parser = airgem_core::task::TaskVector::parse_csv)]
     pub sigma: Option<airgem_core::task::TaskVector>,
@@ -39,7 +49,7 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
         Some(s) => parse_subset(s).map_err(CliError::input)?,
         None => Component::ALL.to_vec(),
     };
-    let scaling = Scaling::parse_name(&a.scale).map_err(CliError::input)?;
+    let scaling = a.scale;
     let sigma = a.sigma.map(|s| s.0).unwrap_or([0.0; N_TASK]);
     if scaling == Scaling::Sigma && a.sigma.is_none() {
         return Err(CliError::input("--scale sigma needs --sigma s1,...,s7"));
