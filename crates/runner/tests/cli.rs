@@ -347,3 +347,79 @@ fn gem_takes_seven_explicit_scales() {
         "expected nominal, nominal_angles_rad, sigma or unit, or 7 comma-separated scales",
     );
 }
+
+#[test]
+fn from_out_uses_the_runs_operating_point_and_settings() {
+    let tmp = tempfile::TempDir::new().unwrap();
+    let m = tmp.path().join("m.json");
+    std::fs::write(
+        &m,
+        serde_json::json!({
+            "name": "from",
+            "q_star": {"kappa_o": 10.0, "c_o": 5.0, "kappa_a": 10.0, "c_a": 5.0,
+                       "theta_o0": 0.7227, "theta_a0": -1.4454, "y_p0": 0.4466},
+            "solve": {"target": 6.5, "vary": "kappa_a"},
+            "target": 6.5,
+            "noise": {"sigma": {"kappa_o": 1e-3, "c_a": 1e-3}, "relative": true},
+            "levels": [1.0],
+            "shots": 20,
+            "seed": 2,
+            "scale": "sigma",
+            "rtol": 1e-11
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = airgem(&[
+        "run",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-report",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let d = &rec["derived"];
+    let from = out.to_str().unwrap();
+    let shot = json(&airgem(&["shot", "--from", from, "--json"]));
+    assert_eq!(shot["q"], d["q_star"]);
+    // y* was evaluated with derivatives (dual numbers), the shot without:
+    // the same to rounding.
+    let y_star = d["y_star"].as_f64().unwrap();
+    assert!((shot["y_final"].as_f64().unwrap() - y_star).abs() < 1e-12);
+    assert_eq!(shot["target"].as_f64(), Some(6.5));
+    assert_eq!(shot["rtol"].as_f64(), Some(1e-11));
+    // An option given as well overrides the run's value.
+    let six = json(&airgem(&[
+        "shot", "--from", from, "--target", "6", "--json",
+    ]));
+    assert_eq!(six["target"].as_f64(), Some(6.0));
+    assert_eq!(six["y_final"], shot["y_final"]);
+    // gem: the run's subset and its sigma scales, hence its normal.
+    let gem = json(&airgem(&["gem", "--from", from, "--json"]));
+    assert_eq!(gem["subset"], d["subset"]);
+    assert_eq!(gem["scales"], d["scales"]);
+    let (a, b) = (
+        gem["normal"].as_object().unwrap(),
+        d["normal"].as_array().unwrap(),
+    );
+    for (i, c) in ["kappa_o", "c_a"].iter().enumerate() {
+        let (x, y) = (a[*c].as_f64().unwrap(), b[i].as_f64().unwrap());
+        assert!((x - y).abs() < 1e-12, "{c}: {x} vs {y}");
+    }
+    // solve from the solved q* needs no move; trajectory starts there.
+    let s = json(&airgem(&[
+        "solve", "--from", from, "--vary", "kappa_a", "--json",
+    ]));
+    assert_eq!(s["q_star"], d["q_star"]);
+    let t = airgem(&["trajectory", "--from", from, "--t-end", "0.01"]);
+    assert!(t.status.success());
+    // A folder that does not exist: one line, exit 2.
+    assert_one_line_error(
+        &airgem(&["shot", "--from", "/nonexistent/airgem"]),
+        "does not exist",
+    );
+}

@@ -1,6 +1,6 @@
 //! `airgem gem`: the GEM geometry at q*.
 
-use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
 use crate::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use airgem_core::gem::{hessian, Geometry, Scaling};
@@ -28,12 +28,14 @@ pub struct GemArgs {
     pub model: ModelArgs,
     /// Axis scaling: nominal (s = |q*|, default), nominal_angles_rad, unit
     /// (raw SI), sigma (needs --sigma), or 7 comma-separated scales (SI).
-    #[arg(long, default_value = "nominal", value_parser = parse_scale)]
-    pub scale: Scaling,
+    /// With --from OUT: the run's scaling (its noise std for sigma).
+    #[arg(long, value_parser = parse_scale)]
+    pub scale: Option<Scaling>,
     /// Noise standard deviations per component (7 numbers), for --scale sigma.
     #[arg(long, value_parser = airgem_core::task::TaskVector::parse_csv)]
     pub sigma: Option<airgem_core::task::TaskVector>,
-    /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all 7).
+    /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all 7,
+    /// or the run's subset with --from OUT).
     #[arg(long)]
     pub subset: Option<String>,
     /// Print one JSON object instead of text.
@@ -43,15 +45,26 @@ pub struct GemArgs {
 
 /// Compute and format the GEM geometry.
 pub fn run(a: &GemArgs) -> Result<String, CliError> {
-    let q = a.model.q();
-    let cfg = a.model.config();
-    let subset = match &a.subset {
-        Some(s) => parse_subset(s).map_err(CliError::input)?,
-        None => Component::ALL.to_vec(),
+    let Resolved { q, cfg, run } = a.model.resolve()?;
+    let subset = match (&a.subset, &run) {
+        (Some(s), _) => parse_subset(s).map_err(CliError::input)?,
+        (None, Some(rec)) => rec.geometry.subset.clone(),
+        (None, None) => Component::ALL.to_vec(),
     };
-    let scaling = a.scale;
-    let sigma = a.sigma.map(|s| s.0).unwrap_or([0.0; N_TASK]);
-    if scaling == Scaling::Sigma && a.sigma.is_none() {
+    let scaling = match (a.scale, &run) {
+        (Some(s), _) => s,
+        (None, Some(rec)) => rec.manifest.scale,
+        (None, None) => Scaling::Nominal,
+    };
+    // The run's sigma scales are its noise std at multiplier 1.
+    let sigma = match (a.sigma, &run) {
+        (Some(s), _) => Some(s.0),
+        (None, Some(rec)) if scaling == Scaling::Sigma => Some(rec.geometry.scales),
+        _ => None,
+    };
+    let sigma_given = sigma.is_some();
+    let sigma = sigma.unwrap_or([0.0; N_TASK]);
+    if scaling == Scaling::Sigma && !sigma_given {
         return Err(CliError::input("--scale sigma needs --sigma s1,...,s7"));
     }
     let scales = scaling

@@ -1,6 +1,6 @@
 //! `airgem shot`: one evaluation of the goal function.
 
-use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::goal::shoot;
@@ -22,8 +22,7 @@ pub struct ShotArgs {
 
 /// Evaluate the shot and format it as text or JSON.
 pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
-    let q = args.q();
-    let cfg = args.config();
+    let Resolved { q, cfg, .. } = args.resolve()?;
     let s = shoot(&q, &cfg).map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
     if as_json {
         let v = json!({

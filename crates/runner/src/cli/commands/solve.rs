@@ -1,6 +1,6 @@
 //! `airgem solve`: find q* with f(q*) = target by varying one component.
 
-use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
 use crate::names::by_name;
 use airgem_core::gem::{default_tolerance, solve_for_target};
@@ -30,9 +30,9 @@ pub struct SolveArgs {
 
 /// Solve and format the result.
 pub fn run(a: &SolveArgs) -> Result<String, CliError> {
-    let cfg = a.model.config();
+    let Resolved { q, cfg, .. } = a.model.resolve()?;
     let tol = a.tol.unwrap_or_else(|| default_tolerance(&cfg, cfg.target));
-    let s = solve_for_target(&a.model.q(), &cfg, cfg.target, a.vary, None, tol)
+    let s = solve_for_target(&q, &cfg, cfg.target, a.vary, None, tol)
         .map_err(|e| CliError::input(e.to_string()))?;
     if a.json {
         let v = json!({

@@ -1,6 +1,6 @@
 //! `airgem trajectory`: the motion on a uniform grid, as CSV or JSON.
 
-use crate::cli::commands::model_args::ModelArgs;
+use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
 use airgem_core::numfmt::{exact, sig};
 use airgem_core::trajectory::{trajectory_each, Sample};
@@ -70,8 +70,7 @@ pub fn run(a: &TrajectoryArgs, w: &mut dyn Write) -> Result<(), CliError> {
             sig(a.t_end / a.dt, 6)
         )));
     }
-    let cfg = a.model.config();
-    let q = a.model.q();
+    let Resolved { q, cfg, .. } = a.model.resolve()?;
     let pass = |sink: &mut dyn FnMut(Sample)| {
         trajectory_each(&q, &cfg, a.t_end, a.dt, a.rotate, sink)
             .map_err(|e| CliError::input(format!("{} ({})", e, e.status())))
