@@ -423,3 +423,32 @@ fn from_out_uses_the_runs_operating_point_and_settings() {
         "does not exist",
     );
 }
+
+#[test]
+fn with_json_output_every_error_is_one_json_object() {
+    for args in [
+        // Refused by the argument parser.
+        &["shot", "--q", "1,2", "--json"][..],
+        &["trajectory", "--format", "json", "--dt", "x"],
+        &["gem", "--scale", "foo", "--json"],
+        // Refused after parsing.
+        &["shot", "--q", "10,5,10,5,0.7227,-1.4454,-1", "--json"],
+        &["trajectory", "--format=json", "--dt", "-1"],
+        &["solve", "--vary", "yP0", "--target", "100", "--json"],
+    ] {
+        let o = airgem(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            o.stderr.is_empty(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: Value = serde_json::from_slice(&o.stdout)
+            .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&o.stdout)));
+        assert_eq!(v["exit_code"], 2, "{args:?}");
+        assert!(
+            v["error"].as_str().is_some_and(|m| !m.is_empty()),
+            "{args:?}"
+        );
+    }
+}

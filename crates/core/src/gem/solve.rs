@@ -4,6 +4,7 @@
 use super::derivative::partial;
 use crate::error::ShotError;
 use crate::goal::ShotConfig;
+use crate::numfmt::{exact, sig};
 use crate::task::{Component, TaskVector};
 
 /// A solved operating point.
@@ -25,7 +26,7 @@ pub enum SolveForError {
     /// largest samples, so they are the range of f over [lo, hi] (up to
     /// extrema narrower than the scan spacing elsewhere, or inside regions
     /// where f cannot be evaluated).
-    #[error("no {vary} in [{lo}, {hi}] gives y_final = {target}: f ranges over [{f_min:.6}, {f_max:.6}] (minimum at {vary} = {min_at}, maximum at {vary} = {max_at})")]
+    #[error("no {vary} in [{}, {}] gives y_final = {}: f ranges over [{}, {}] (minimum at {vary} = {}, maximum at {vary} = {})", exact(*lo), exact(*hi), exact(*target), sig(*f_min, 7), sig(*f_max, 7), sig(*min_at, 9), sig(*max_at, 9))]
     NoSolution {
         /// The free component.
         vary: Component,
@@ -45,13 +46,13 @@ pub enum SolveForError {
         max_at: f64,
     },
     /// The tolerance is not finite and > 0.
-    #[error("bad tolerance {tol} m: it must be finite and > 0")]
+    #[error("bad tolerance {} m: it must be finite and > 0", exact(*tol))]
     BadTolerance {
         /// The rejected tolerance, m.
         tol: f64,
     },
     /// The target is not finite.
-    #[error("bad target y_final = {target} m: it must be finite")]
+    #[error("bad target y_final = {} m: it must be finite", exact(*target))]
     BadTarget {
         /// The rejected target, m.
         target: f64,
@@ -60,7 +61,7 @@ pub enum SolveForError {
     #[error("the starting point cannot be evaluated: {0}")]
     Start(ShotError),
     /// The allowed range is empty or non-finite.
-    #[error("bad search range [{lo}, {hi}] for {vary}")]
+    #[error("bad search range [{}, {}] for {vary}", exact(*lo), exact(*hi))]
     BadRange {
         /// The free component.
         vary: Component,
@@ -71,7 +72,7 @@ pub enum SolveForError {
     },
     /// The bracket shrank to rounding level around a jump of f (the thesis
     /// model's grid-sampled strike makes f piecewise continuous).
-    #[error("f jumps across the target at {vary} = {at}: from {left:.9} to {right:.9} m; no exact solution")]
+    #[error("f jumps across the target at {vary} = {}: from {} to {} m; no exact solution", sig(*at, 12), sig(*left, 10), sig(*right, 10))]
     Discontinuous {
         /// The free component.
         vary: Component,
@@ -83,7 +84,7 @@ pub enum SolveForError {
         right: f64,
     },
     /// Newton did not meet the tolerance in the iteration budget.
-    #[error("no convergence: |f - target| = {residual:e} m after {evaluations} evaluations")]
+    #[error("no convergence: |f - target| = {} m after {evaluations} evaluations", sig(*residual, 6))]
     NoConvergence {
         /// Final residual, m.
         residual: f64,

@@ -93,7 +93,19 @@ impl Command {
     }
 }
 
-/// A command-line parse error as one line on stderr and exit code 2; help
+/// Do the raw arguments ask for JSON output (`--json`, `--format json`,
+/// `--format=json`)? For errors found before the arguments parse.
+fn asks_for_json(args: impl Iterator<Item = String>) -> bool {
+    let args: Vec<String> = args.collect();
+    args.iter().enumerate().any(|(i, a)| {
+        a == "--json"
+            || a == "--format=json"
+            || (a == "--format" && args.get(i + 1).is_some_and(|v| v == "json"))
+    })
+}
+
+/// A command-line parse error as one line on stderr and exit code 2 (a
+/// JSON object on stdout if the arguments ask for JSON); help
 /// and version requests print as clap renders them and exit 0.
 fn parse_error(e: clap::Error) -> ExitCode {
     use clap::error::ErrorKind;
@@ -119,7 +131,15 @@ fn parse_error(e: clap::Error) -> ExitCode {
             } else {
                 first
             };
-            eprintln!("error: {first} (see `airgem --help`)");
+            let message = format!("{first} (see `airgem --help`)");
+            if asks_for_json(std::env::args()) {
+                println!(
+                    "{}",
+                    serde_json::json!({"error": message, "exit_code": error::EXIT_INPUT})
+                );
+            } else {
+                eprintln!("error: {message}");
+            }
             ExitCode::from(error::EXIT_INPUT)
         }
     }
