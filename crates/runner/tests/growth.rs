@@ -122,3 +122,51 @@ fn changes_that_alter_rows_are_refused_naming_the_field() {
         assert_eq!(files(&out), before, "{ptr}: the folder was touched");
     }
 }
+
+#[test]
+fn status_and_run_say_when_the_report_is_stale() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    let os = out.to_str().unwrap();
+    run_ok(tmp.path(), &base(), &out);
+    let o = airgem(&["status", os]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("report: current"),
+        "{}",
+        text(&o.stdout)
+    );
+    // Grown without a report: the old report no longer describes the data.
+    let mut more = base();
+    more["shots"] = json!(300);
+    let p = tmp.path().join("more.json");
+    fs::write(&p, more.to_string()).unwrap();
+    let o = airgem(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        os,
+        "--quiet",
+        "--no-report",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("the report is not current")
+            && text(&o.stdout).contains(&format!("airgem report {os}")),
+        "{}",
+        text(&o.stdout)
+    );
+    let o = airgem(&["status", os, "--json"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["report"], "stale");
+    assert_eq!(v["summary"], "current");
+    let o = airgem(&["report", os]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("the previous report was drawn from other parts"));
+    let o = airgem(&["status", os]);
+    assert!(
+        text(&o.stdout).contains("report: current"),
+        "{}",
+        text(&o.stdout)
+    );
+}

@@ -230,6 +230,10 @@ fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_r
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("waits until no shard runs"));
     assert!(!out.join("summary.parquet").exists());
+    let o = airgem(&["report", os]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("waits until no shard runs"));
+    assert!(!out.join("report.md").exists() && !out.join("figures").exists());
     // A different manifest into the same folder is refused too.
     let o = airgem(&run_args(other.to_str().unwrap(), os, &["--shard", "1/2"]));
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));

@@ -612,7 +612,17 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
     );
     assert_eq!(o.status.code(), Some(3));
     assert!(report.contains("\n1/4 "), "{report}");
-    assert!(report.contains("stale"), "{report}");
+    // scancel sends SIGTERM: the task finished the parts in flight, released
+    // its lease (no stale lease is left) and said so in its log.
+    assert!(!report.contains("stale"), "{report}");
+    let log = std::fs::read_to_string(out.join(format!("slurm/logs/array-{array}_1.out")))
+        .unwrap_or_default()
+        + &std::fs::read_to_string(out.join(format!("slurm/logs/array-{array}_1.err")))
+            .unwrap_or_default();
+    assert!(
+        log.contains("interrupted by SIGTERM after") && log.contains("of 12 files"),
+        "{log}"
+    );
     assert!(report.contains("--array=1\n"), "{report}");
     let (_, v) = status_json(&out, &[]);
     assert_eq!(v["shards"]["resubmit"], json!([1]));

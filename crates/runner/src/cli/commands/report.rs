@@ -1,6 +1,8 @@
 //! `airgem report OUT`: figures and the one-page report from a results folder.
 
 use crate::cli::error::CliError;
+use crate::dataset::lock::Claim;
+use crate::dataset::Dataset;
 use crate::report::{report_state, report_with, ReportError, ReportOptions, ReportState};
 use std::fmt::Write;
 use std::path::Path;
@@ -48,7 +50,10 @@ pub fn write(out: &Path, level: Option<usize>) -> Result<String, CliError> {
     Ok(s)
 }
 
-/// The `airgem report` command.
+/// The `airgem report` command: refused while a run or a summary holds the
+/// folder (it would draw data that is still being written).
 pub fn run(out: &Path, level: Option<usize>) -> Result<String, CliError> {
+    let ds = Dataset::open(out)?;
+    let _lock = ds.lock(Claim::All, "report")?;
     write(out, level)
 }

@@ -140,6 +140,17 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     };
     if !a.no_report && a.shard.is_none() {
         text += &super::report::write(&out, None)?;
+    } else if a.shard.is_none() {
+        let state = crate::report::report_state(&out)
+            .map_err(|e| CliError::runtime(format!("report: {e}")))?;
+        if state == crate::report::ReportState::Stale {
+            text += &format!(
+                "report: {}: the report is {}; draw it again with `airgem report {}`\n",
+                out.join("report.md").display(),
+                state.describe(),
+                out.display()
+            );
+        }
     }
     Ok(text)
 }

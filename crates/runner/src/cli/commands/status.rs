@@ -6,6 +6,7 @@
 use crate::cli::error::CliError;
 use crate::dataset::lock::Claim;
 use crate::dataset::status::{array_list, status, Counts, ShardSource, Status};
+use crate::report::{report_state, ReportState};
 use clap::Args;
 use serde::Serialize;
 use std::fmt::Write;
@@ -38,24 +39,29 @@ struct Json<'a> {
     array: Option<String>,
     #[serde(flatten)]
     status: &'a Status,
+    /// Whether the report describes the parts on disk (informational: it
+    /// does not change the exit code).
+    report: ReportState,
 }
 
 /// The `airgem status` command.
 pub fn run(a: &StatusArgs) -> Result<String, CliError> {
     // Any failure to tell is exit 1 (3 is reserved for "incomplete").
     let s = status(&a.out, a.shards).map_err(|e| CliError::runtime(e.to_string()))?;
+    let report = report_state(&a.out).map_err(|e| CliError::runtime(e.to_string()))?;
     let text = if a.json {
         let array = s.shards.as_ref().map(|sh| array_list(&sh.resubmit));
         let v = Json {
             complete: s.is_complete(),
             array: array.filter(|l| !l.is_empty()),
             status: &s,
+            report,
         };
         serde_json::to_string_pretty(&v)
             .map_err(|e| CliError::runtime(format!("cannot encode the status: {e}")))?
             + "\n"
     } else {
-        render(&s)
+        render(&s) + &format!("report: {}\n", report.describe())
     };
     if s.is_complete() {
         return Ok(text);
