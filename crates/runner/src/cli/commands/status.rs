@@ -61,7 +61,7 @@ pub fn run(a: &StatusArgs) -> Result<String, CliError> {
             .map_err(|e| CliError::runtime(format!("cannot encode the status: {e}")))?
             + "\n"
     } else {
-        render(&s) + &format!("report: {}\n", report.describe())
+        render(&s, report)
     };
     if s.is_complete() {
         return Ok(text);
@@ -108,8 +108,9 @@ fn header(first: &str) -> String {
     )
 }
 
-/// The text report.
-pub fn render(s: &Status) -> String {
+/// The text form: per-level counts, shards, leases, the summary and report
+/// states, and the verdict last.
+pub fn render(s: &Status, report: ReportState) -> String {
     let mut o = String::new();
     let out = s.out.display();
     let _ = writeln!(
@@ -188,6 +189,7 @@ pub fn render(s: &Status) -> String {
         );
     }
     let _ = writeln!(o, "summary: {}", s.summary.describe());
+    let _ = writeln!(o, "report: {}", report.describe());
     let _ = writeln!(o, "{}", verdict(s));
     o
 }
