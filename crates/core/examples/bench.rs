@@ -6,10 +6,11 @@
 //! cargo run --release -p airgem-core --example bench -- [--shots N] [--sigma S] [--sample PATH M] [--only LAYOUT]
 //! ```
 //!
-//! Prints one `key value` line per measurement (shots/s for the scalar path
-//! on 1 and on all threads, RHS evaluations per shot, ns per RHS evaluation).
+//! Prints one `key value` line per measurement (the lane layouts this CPU
+//! has; shots/s for the scalar path and for every other layout on 1 and on
+//! all threads; RHS evaluations per shot, ns per RHS evaluation).
 //! With `--sample PATH M` it also writes the first M task vectors and their
-//! y_final as CSV (for the SciPy peer). `--only LAYOUT` (e.g. `avx512x8`)
+//! y_final as CSV (for the SciPy peer). `--only LAYOUT` (e.g. `portable2`)
 //! times that layout alone on one thread, for profiling.
 
 use airgem_core::arm::State;
@@ -167,6 +168,8 @@ fn main() {
     let rhs_per_shot = evals as f64 / ok.max(1) as f64;
     let ns_rhs = ns_per_rhs(&cfg);
     println!("shots {shots}");
+    let names: Vec<&str> = Width::available().iter().map(|w| w.name()).collect();
+    println!("widths {}", names.join(","));
     println!("ok_shots {ok}");
     println!("threads {threads}");
     println!("rhs_per_shot {rhs_per_shot:.2}");

@@ -21,7 +21,7 @@
 use crate::arm::{Arm, State};
 use crate::error::ShotError;
 use crate::goal::{impact, impedance, strike_gap, validate, Shot, ShotConfig};
-use crate::lanes::Lane;
+use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
 use crate::ode::tableau::{A, D, E3, E5};
 use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
@@ -36,6 +36,13 @@ use crate::torque::Impedance;
 pub enum Width {
     /// One lane, portable `f64` code (what [`crate::goal::shoot`] runs).
     Scalar,
+    /// 2 lanes in a plain `[f64; 2]` ([`Portable`]): portable code that the
+    /// compiler lowers to one SSE2 register on x86-64 and one NEON register
+    /// on aarch64. Runs on every CPU.
+    Portable2,
+    /// 4 lanes in a plain `[f64; 4]` ([`Portable`]): two SSE2 or NEON
+    /// registers. Runs on every CPU.
+    Portable4,
     /// 4 lanes in one AVX2 register (x86-64).
     Avx2x4,
     /// 8 lanes in two AVX2 registers (x86-64).
@@ -48,8 +55,10 @@ pub enum Width {
 
 impl Width {
     /// Every layout, narrowest first.
-    pub const ALL: [Width; 5] = [
+    pub const ALL: [Width; 7] = [
         Width::Scalar,
+        Width::Portable2,
+        Width::Portable4,
         Width::Avx2x4,
         Width::Avx2x8,
         Width::Avx512x8,
@@ -60,16 +69,20 @@ impl Width {
     pub fn lanes(self) -> usize {
         match self {
             Width::Scalar => 1,
-            Width::Avx2x4 => 4,
+            Width::Portable2 => 2,
+            Width::Portable4 | Width::Avx2x4 => 4,
             Width::Avx2x8 | Width::Avx512x8 => 8,
             Width::Avx512x16 => 16,
         }
     }
 
-    /// Short name (`scalar`, `avx2x4`, `avx2x8`, `avx512x8`, `avx512x16`).
+    /// Short name (`scalar`, `portable2`, `portable4`, `avx2x4`, `avx2x8`,
+    /// `avx512x8`, `avx512x16`).
     pub fn name(self) -> &'static str {
         match self {
             Width::Scalar => "scalar",
+            Width::Portable2 => "portable2",
+            Width::Portable4 => "portable4",
             Width::Avx2x4 => "avx2x4",
             Width::Avx2x8 => "avx2x8",
             Width::Avx512x8 => "avx512x8",
@@ -80,7 +93,7 @@ impl Width {
     /// Can this layout run on this CPU (checked at run time)?
     pub fn is_available(self) -> bool {
         match self {
-            Width::Scalar => true,
+            Width::Scalar | Width::Portable2 | Width::Portable4 => true,
             #[cfg(target_arch = "x86_64")]
             Width::Avx2x4 | Width::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
@@ -100,10 +113,17 @@ impl Width {
             .collect()
     }
 
-    /// The layout [`shoot_batch`] uses: the fastest this CPU can run (one
-    /// register per lane group measured fastest; `examples/bench.rs`).
+    /// The layout [`shoot_batch`] uses: on x86-64 the fastest this CPU can
+    /// run (AVX-512 x 8, else AVX2 x 4, else portable x 2 on SSE2: one
+    /// register per lane group measured fastest, `examples/bench.rs`); on
+    /// every other architecture portable x 2 (one NEON register on aarch64;
+    /// not measured, see docs/performance.md).
     pub fn best() -> Width {
-        [Width::Avx512x8, Width::Avx2x4]
+        #[cfg(target_arch = "x86_64")]
+        let order = [Width::Avx512x8, Width::Avx2x4, Width::Portable2];
+        #[cfg(not(target_arch = "x86_64"))]
+        let order = [Width::Portable2];
+        order
             .into_iter()
             .find(|w| w.is_available())
             .unwrap_or(Width::Scalar)
@@ -152,6 +172,8 @@ pub fn shoot_batch_width(
     };
     match width {
         Width::Scalar => run::<f64>(cfg, qs, &mut emit),
+        Width::Portable2 => run::<Portable<2>>(cfg, qs, &mut emit),
+        Width::Portable4 => run::<Portable<4>>(cfg, qs, &mut emit),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked by `is_available` above).
         Width::Avx2x4 => unsafe { x86::avx2x4(cfg, qs, &mut emit) },
@@ -165,7 +187,7 @@ pub fn shoot_batch_width(
         // SAFETY: as above.
         Width::Avx512x16 => unsafe { x86::avx512x16(cfg, qs, &mut emit) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => unreachable!("only the scalar layout is available"),
+        _ => unreachable!("only the scalar and portable layouts are available"),
     }
 }
 

@@ -8,12 +8,14 @@
 //! multiply-add, no reassociation), so a lane computes bit for bit what the
 //! scalar `f64` implementation computes for the same inputs.
 //!
-//! Implementations: `f64` (1 lane, the portable path), and on x86-64
-//! `F64x4` (AVX2, 4 lanes) and `F64x8` (AVX-512F, 8 lanes). Those two are
-//! private to the crate: their safe methods execute vector instructions, so
-//! only `crate::batch`, which checks the CPU first, may use them.
-//! [`Pair`] puts two of any of them side by side, for more independent work
-//! per instruction stream.
+//! Implementations: `f64` (1 lane, the scalar path); [`Portable`] (N lanes
+//! in a plain `[f64; N]`, every operation written lane by lane in portable
+//! Rust, which the compiler lowers to the target's base vector instructions:
+//! SSE2 on x86-64, NEON on aarch64); and on x86-64 `F64x4` (AVX2, 4 lanes)
+//! and `F64x8` (AVX-512F, 8 lanes). Those two are private to the crate:
+//! their safe methods execute vector instructions, so only `crate::batch`,
+//! which checks the CPU first, may use them. [`Pair`] puts two of any of
+//! them side by side, for more independent work per instruction stream.
 
 use crate::scalar::Scalar;
 use std::fmt::Debug;
@@ -196,6 +198,200 @@ impl Lane for f64 {
     #[inline(always)]
     fn mask_from(mut v: impl FnMut(usize) -> bool) -> bool {
         v(0)
+    }
+}
+
+/// `N` lanes in a plain array: every operation is the `f64` operation of
+/// the same name applied lane by lane, written in portable Rust (no
+/// intrinsics, no `unsafe`). Rust never contracts `a * b + c` into a fused
+/// multiply-add nor reassociates, so each lane is bit for bit the `f64`
+/// path by construction; the loops over `N` are lowered to the target's base
+/// vector instructions (SSE2 on x86-64, NEON on aarch64, both part of the
+/// base instruction set, so no run-time check is needed). Masks are one
+/// `u64` per lane, all ones (true) or zero (false).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub struct Portable<const N: usize>(pub [f64; N]);
+
+/// All ones (true) or zero (false).
+#[inline(always)]
+fn mask_bit(b: bool) -> u64 {
+    if b {
+        u64::MAX
+    } else {
+        0
+    }
+}
+
+impl<const N: usize> Portable<N> {
+    /// `f(a_i, b_i)` in every lane.
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let mut r = self.0;
+        for (a, b) in r.iter_mut().zip(o.0) {
+            *a = f(*a, b);
+        }
+        Portable(r)
+    }
+
+    /// `f(a_i)` in every lane.
+    #[inline(always)]
+    fn each(self, f: impl Fn(f64) -> f64) -> Self {
+        let mut r = self.0;
+        for v in r.iter_mut() {
+            *v = f(*v);
+        }
+        Portable(r)
+    }
+
+    /// The mask of `f(a_i, b_i)`.
+    #[inline(always)]
+    fn cmp(self, o: Self, f: impl Fn(f64, f64) -> bool) -> [u64; N] {
+        let mut m = [0; N];
+        for ((m, a), b) in m.iter_mut().zip(self.0).zip(o.0) {
+            *m = mask_bit(f(a, b));
+        }
+        m
+    }
+
+    /// `f(m_i, n_i)` on two masks.
+    #[inline(always)]
+    fn mask_zip(a: [u64; N], b: [u64; N], f: impl Fn(u64, u64) -> u64) -> [u64; N] {
+        let mut m = a;
+        for (x, y) in m.iter_mut().zip(b) {
+            *x = f(*x, y);
+        }
+        m
+    }
+}
+
+macro_rules! portable_binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const N: usize> $tr for Portable<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl<const N: usize> $tr<f64> for Portable<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: f64) -> Self {
+                self.each(|a| a $op o)
+            }
+        }
+    };
+}
+portable_binop!(Add, add, +);
+portable_binop!(Sub, sub, -);
+portable_binop!(Mul, mul, *);
+portable_binop!(Div, div, /);
+
+impl<const N: usize> Neg for Portable<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.each(|a| -a)
+    }
+}
+
+impl<const N: usize> Real for Portable<N> {
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        Portable([x; N])
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        crate::sincos::sin_cos_lanes(self)
+    }
+}
+
+impl<const N: usize> Lane for Portable<N> {
+    const W: usize = N;
+    type Mask = [u64; N];
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Portable([x; N])
+    }
+    #[inline(always)]
+    fn get(self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, v: f64) {
+        self.0[i] = v;
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.each(f64::sqrt)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.each(f64::abs)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.zip(o, |a, b| if a > b { a } else { b })
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        self.zip(o, |a, b| if a < b { a } else { b })
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> [u64; N] {
+        self.cmp(o, |a, b| a < b)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> [u64; N] {
+        self.cmp(o, |a, b| a <= b)
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> [u64; N] {
+        self.cmp(o, |a, b| a == b)
+    }
+    #[inline(always)]
+    fn select(m: [u64; N], a: Self, b: Self) -> Self {
+        let mut r = b.0;
+        for ((r, a), m) in r.iter_mut().zip(a.0).zip(m) {
+            *r = f64::from_bits((a.to_bits() & m) | (r.to_bits() & !m));
+        }
+        Portable(r)
+    }
+    #[inline(always)]
+    fn low_bits(self) -> ([u64; N], [u64; N]) {
+        let b0 = std::array::from_fn(|i| mask_bit(self.0[i].to_bits() & 1 != 0));
+        let b1 = std::array::from_fn(|i| mask_bit(self.0[i].to_bits() & 2 != 0));
+        (b0, b1)
+    }
+    #[inline(always)]
+    fn and(a: [u64; N], b: [u64; N]) -> [u64; N] {
+        Self::mask_zip(a, b, |x, y| x & y)
+    }
+    #[inline(always)]
+    fn or(a: [u64; N], b: [u64; N]) -> [u64; N] {
+        Self::mask_zip(a, b, |x, y| x | y)
+    }
+    #[inline(always)]
+    fn xor(a: [u64; N], b: [u64; N]) -> [u64; N] {
+        Self::mask_zip(a, b, |x, y| x ^ y)
+    }
+    #[inline(always)]
+    fn not(a: [u64; N]) -> [u64; N] {
+        Self::mask_zip(a, a, |x, _| !x)
+    }
+    #[inline(always)]
+    fn any(m: [u64; N]) -> bool {
+        m.iter().fold(0, |acc, &x| acc | x) != 0
+    }
+    #[inline(always)]
+    fn test(m: [u64; N], i: usize) -> bool {
+        m[i] != 0
+    }
+    #[inline(always)]
+    fn mask_from(mut v: impl FnMut(usize) -> bool) -> [u64; N] {
+        std::array::from_fn(|i| mask_bit(v(i)))
     }
 }
 

@@ -144,6 +144,20 @@ fn every_width_gives_the_bits_of_shoot() {
 }
 
 #[test]
+fn the_portable_layouts_run_everywhere_and_best_is_available() {
+    // Portable x 2 and x 4 are plain Rust (SSE2 on x86-64, NEON on
+    // aarch64): every CPU runs them, so the bit-identity test above always
+    // covers them, and they are what `best` picks off x86-64.
+    assert!(Width::Portable2.is_available() && Width::Portable4.is_available());
+    assert!(Width::best().is_available());
+    #[cfg(not(target_arch = "x86_64"))]
+    assert_eq!(Width::best(), Width::Portable2);
+    let names: std::collections::BTreeSet<&str> = Width::ALL.iter().map(|w| w.name()).collect();
+    assert_eq!(names.len(), Width::ALL.len());
+    assert!(Width::ALL.windows(2).all(|p| p[0].lanes() <= p[1].lanes()));
+}
+
+#[test]
 fn results_do_not_depend_on_the_neighbours() {
     // The same shots in reverse order, and each shot alone, on the widest
     // layout: the same bits as in order.
