@@ -1,21 +1,44 @@
 //! Executing an experiment into a results folder: every chunk of the
-//! selected shard that is not already on disk and verified is computed on
-//! the rayon pool and written atomically; an unsharded run then writes the
-//! summary. Chunks are taken from the plan by index, never listed, so memory
-//! does not grow with their number.
+//! selected shard that is not already on disk and verified is computed and
+//! encoded on the rayon pool, and written atomically by a writer thread;
+//! an unsharded run then writes the summary. Chunks are taken from the plan
+//! by index, never listed, so memory does not grow with their number.
+//!
+//! The compute threads never wait for the disk: a finished chunk's Parquet
+//! bytes go into a bounded queue ([`QUEUED_PER_WORKER`] per compute thread,
+//! so memory stays flat), from which writer threads ([`WORKERS_PER_WRITER`]
+//! compute threads per writer) store each part and then its digest, each
+//! atomically (fsync, rename, fsync of the folder), after checking that the
+//! run still holds its lease. After the first failed write (a full disk, a
+//! lost lease) nothing more is written: the chunks still queued are
+//! dropped, no new chunk starts, and the run returns that error. On a stop
+//! request no new chunk starts, and every chunk already computed is
+//! written before the run returns [`DatasetError::Interrupted`].
 
 use crate::compute::compute;
 use crate::dataset::experiment::Experiment;
 use crate::dataset::level::LevelSummary;
-use crate::dataset::lock::Claim;
+use crate::dataset::lock::{Claim, Lock};
+use crate::dataset::plan::Chunk;
 use crate::dataset::read::PartProblem;
 use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::{Dataset, DatasetError};
 use crate::interrupt::Stop;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver};
+use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
+
+/// Compute threads per writer thread (at least one writer). A writer spends
+/// its time waiting for fsync, not computing.
+pub const WORKERS_PER_WRITER: usize = 4;
+
+/// Encoded parts that may wait for a writer, per compute thread. When the
+/// queue is full a compute thread waits before handing over its next part,
+/// so at most (2 x compute threads + writers) chunks are in memory at once.
+pub const QUEUED_PER_WORKER: usize = 1;
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -31,13 +54,74 @@ pub struct RunOptions {
 
 /// Why the loop over chunks ended early.
 enum Halt {
-    Failed(DatasetError),
+    /// Encoding or writing failed; the error is in [`Writers::error`].
+    Failed,
+    /// A stop was requested by this signal.
     Stopped(i32),
 }
 
-impl From<DatasetError> for Halt {
-    fn from(e: DatasetError) -> Halt {
-        Halt::Failed(e)
+/// A part ready to be written: its chunk and its Parquet bytes.
+type Encoded = (Chunk, Vec<u8>);
+
+/// What the writer threads share.
+struct Writers<'a> {
+    ds: &'a Dataset,
+    lock: &'a Lock,
+    queue: Mutex<Receiver<Encoded>>,
+    /// Set by the first failure: from then on nothing is written.
+    failed: AtomicBool,
+    /// The first failure.
+    error: Mutex<Option<DatasetError>>,
+    /// Parts written, and their shots.
+    written: AtomicU64,
+    shots: AtomicU64,
+    progress: &'a (dyn Fn(u64) + Sync),
+}
+
+impl Writers<'_> {
+    /// Record `e` unless an earlier failure was recorded, and stop writing.
+    fn fail(&self, e: DatasetError) {
+        let mut first = self.error.lock().unwrap_or_else(PoisonError::into_inner);
+        if first.is_none() {
+            *first = Some(e);
+        }
+        self.failed.store(true, Ordering::SeqCst);
+    }
+
+    /// Has anything failed?
+    fn has_failed(&self) -> bool {
+        self.failed.load(Ordering::SeqCst)
+    }
+
+    /// One writer thread: store every queued part until the queue closes
+    /// (after a failure, take and drop them, so no compute thread waits on
+    /// a full queue).
+    fn run(&self) {
+        loop {
+            let next = self
+                .queue
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .recv();
+            let Ok((c, bytes)) = next else { return };
+            if self.has_failed() {
+                continue;
+            }
+            // A run whose lease was taken over stops writing.
+            let stored = self
+                .lock
+                .check()
+                .map_err(DatasetError::from)
+                .and_then(|()| self.ds.store_part(&c, &bytes));
+            match stored {
+                Ok(()) => {
+                    self.written.fetch_add(1, Ordering::Relaxed);
+                    self.shots.fetch_add(c.len(), Ordering::Relaxed);
+                    (self.progress)(c.len());
+                }
+                Err(e) => self.fail(e),
+            }
+        }
     }
 }
 
@@ -101,52 +185,101 @@ pub fn execute(
     let (ds, lock) = Dataset::create_for(out, exp, Claim::of(opts.shard))?;
     ds.refuse_strays()?;
     let t0 = Instant::now();
-    let (written, redone, skipped, shots) = (
-        AtomicU64::new(0),
-        AtomicU64::new(0),
-        AtomicU64::new(0),
-        AtomicU64::new(0),
-    );
+    let (redone, skipped) = (AtomicU64::new(0), AtomicU64::new(0));
     let plan = *ds.plan();
-    let halted = pool.install(|| {
-        (0..plan.total_chunks()).into_par_iter().try_for_each(|g| {
-            let c = plan.chunk_at(g);
-            if !plan.in_shard(&c, opts.shard) {
-                return Ok(());
+    let workers = pool.current_num_threads();
+    let (tx, rx) = sync_channel::<Encoded>(workers * QUEUED_PER_WORKER);
+    let writers = Writers {
+        ds: &ds,
+        lock: &lock,
+        queue: Mutex::new(rx),
+        failed: AtomicBool::new(false),
+        error: Mutex::new(None),
+        written: AtomicU64::new(0),
+        shots: AtomicU64::new(0),
+        progress,
+    };
+    let halted = std::thread::scope(|s| {
+        for i in 0..workers.div_ceil(WORKERS_PER_WRITER) {
+            let spawned = std::thread::Builder::new()
+                .name(format!("airgem-writer-{i}"))
+                .spawn_scoped(s, || writers.run());
+            if let Err(e) = spawned {
+                writers.fail(DatasetError::Io {
+                    path: out.to_path_buf(),
+                    source: std::io::Error::other(format!("cannot start a writer thread: {e}")),
+                });
             }
-            if let Some(signal) = opts.stop.requested() {
-                return Err(Halt::Stopped(signal));
-            }
-            match ds.read_part(&c) {
-                Ok(_) => {
-                    skipped.fetch_add(1, Ordering::Relaxed);
-                }
-                Err(problem) => {
-                    if problem != PartProblem::Missing && problem != PartProblem::NoDigest {
-                        redone.fetch_add(1, Ordering::Relaxed);
+        }
+        // Returns once every chunk is computed and queued; the queue's
+        // senders are dropped then, and the writers end after storing
+        // what is queued.
+        pool.install(|| {
+            (0..plan.total_chunks())
+                .into_par_iter()
+                .try_for_each_with(tx, |tx, g| {
+                    let c = plan.chunk_at(g);
+                    if !plan.in_shard(&c, opts.shard) {
+                        return Ok(());
                     }
-                    let rows = compute(exp, c.level, c.shots());
-                    // A run whose lease was taken over stops writing.
-                    lock.check().map_err(DatasetError::from)?;
-                    ds.write_part(&c, &rows)?;
-                    written.fetch_add(1, Ordering::Relaxed);
-                    shots.fetch_add(c.len(), Ordering::Relaxed);
-                }
-            }
-            progress(c.len());
-            Ok::<(), Halt>(())
+                    if writers.has_failed() {
+                        return Err(Halt::Failed);
+                    }
+                    if let Some(signal) = opts.stop.requested() {
+                        return Err(Halt::Stopped(signal));
+                    }
+                    match ds.read_part(&c) {
+                        Ok(_) => {
+                            skipped.fetch_add(1, Ordering::Relaxed);
+                            progress(c.len());
+                        }
+                        Err(problem) => {
+                            if problem != PartProblem::Missing && problem != PartProblem::NoDigest {
+                                redone.fetch_add(1, Ordering::Relaxed);
+                            }
+                            let rows = compute(exp, c.level, c.shots());
+                            match ds.encode_part(&c, &rows) {
+                                Ok(bytes) => tx.send((c, bytes)).map_err(|_| {
+                                    // Not expected: the receiver outlives
+                                    // every sender.
+                                    writers.fail(DatasetError::Io {
+                                        path: out.to_path_buf(),
+                                        source: std::io::Error::other("the writer queue closed"),
+                                    });
+                                    Halt::Failed
+                                })?,
+                                Err(e) => {
+                                    writers.fail(e);
+                                    return Err(Halt::Failed);
+                                }
+                            }
+                        }
+                    }
+                    Ok::<(), Halt>(())
+                })
         })
     });
-    match halted {
-        Ok(()) => {}
-        Err(Halt::Failed(e)) => return Err(e),
-        Err(Halt::Stopped(signal)) => {
+    let Writers {
+        error,
+        written,
+        shots,
+        ..
+    } = writers;
+    // A failure outranks a stop request that came at the same time.
+    match (
+        error.into_inner().unwrap_or_else(PoisonError::into_inner),
+        halted,
+    ) {
+        (Some(e), _) => return Err(e),
+        (None, Err(Halt::Stopped(signal))) => {
             return Err(DatasetError::Interrupted {
                 signal,
                 done: written.into_inner() + skipped.into_inner(),
                 total: planned_parts(&plan, opts.shard),
             })
         }
+        (None, Err(Halt::Failed)) => unreachable!("every failure records its error"),
+        (None, Ok(())) => {}
     }
     let seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();

@@ -241,11 +241,22 @@ impl Dataset {
         Ok(acc)
     }
 
-    /// Encode and atomically write part `c` with its digest.
+    /// Encode and atomically write part `c` with its digest
+    /// ([`Dataset::encode_part`], then [`Dataset::store_part`]).
     pub fn write_part(&self, c: &Chunk, rows: &Rows) -> Result<(), DatasetError> {
-        let path = self.layout.part(c.level, c.k);
-        let bytes = encode_part(rows, c, &self.meta).map_err(DatasetError::io(&path))?;
-        write_part(&self.layout, c, &bytes).map_err(DatasetError::io(&path))
+        self.store_part(c, &self.encode_part(c, rows)?)
+    }
+
+    /// The Parquet bytes of part `c` (rows and footer metadata): CPU work
+    /// only, nothing is written.
+    pub fn encode_part(&self, c: &Chunk, rows: &Rows) -> Result<Vec<u8>, DatasetError> {
+        encode_part(rows, c, &self.meta).map_err(DatasetError::io(self.layout.part(c.level, c.k)))
+    }
+
+    /// Atomically write part `c`, already encoded as `bytes` by
+    /// [`Dataset::encode_part`], and then its digest.
+    pub fn store_part(&self, c: &Chunk, bytes: &[u8]) -> Result<(), DatasetError> {
+        write_part(&self.layout, c, bytes).map_err(DatasetError::io(self.layout.part(c.level, c.k)))
     }
 
     /// Remove airgem's own temporary files (left by an interrupted write)
