@@ -6,8 +6,8 @@
 //!
 //! The compute threads never wait for the disk: a finished chunk's Parquet
 //! bytes go into a bounded queue ([`QUEUED_PER_WORKER`] per compute thread,
-//! so memory stays flat), from which writer threads ([`WORKERS_PER_WRITER`]
-//! compute threads per writer) store each part and then its digest, each
+//! so memory stays flat), from which writer threads ([`WRITERS_PER_WORKER`]
+//! per compute thread) store each part and then its digest, each
 //! atomically (fsync, rename, fsync of the folder), after checking that the
 //! run still holds its lease. After the first failed write (a full disk, a
 //! lost lease) nothing more is written: the chunks still queued are
@@ -25,20 +25,26 @@ use crate::dataset::summary::{summarize, write_summary};
 use crate::dataset::{Dataset, DatasetError};
 use crate::interrupt::Stop;
 use rayon::prelude::*;
+use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver};
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
-/// Compute threads per writer thread (at least one writer). A writer spends
-/// its time waiting for fsync, not computing.
-pub const WORKERS_PER_WRITER: usize = 4;
+/// Writer threads per compute thread. A writer spends most of its time
+/// waiting for fsync (4 per part: the part, its digest and their folders);
+/// one writer for two compute threads was the bottleneck on 2 cores
+/// (docs/performance.md).
+pub const WRITERS_PER_WORKER: usize = 1;
 
-/// Encoded parts that may wait for a writer, per compute thread. When the
-/// queue is full a compute thread waits before handing over its next part,
-/// so at most (2 x compute threads + writers) chunks are in memory at once.
-pub const QUEUED_PER_WORKER: usize = 1;
+/// Encoded parts (about 100 bytes per shot) that may wait for a writer, per
+/// compute thread: enough to ride out an fsync that takes tens of
+/// milliseconds. When the queue is full a compute thread waits before
+/// handing over its next part, so at most 1 + 4 + 1 chunks per compute
+/// thread are in memory at once (its rows, the queued parts, the part its
+/// writer stores).
+pub const QUEUED_PER_WORKER: usize = 4;
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -107,12 +113,21 @@ impl Writers<'_> {
             if self.has_failed() {
                 continue;
             }
-            // A run whose lease was taken over stops writing.
-            let stored = self
-                .lock
-                .check()
-                .map_err(DatasetError::from)
-                .and_then(|()| self.ds.store_part(&c, &bytes));
+            // A run whose lease was taken over stops writing. A panic is
+            // caught and recorded as a failure, so that this thread keeps
+            // draining the queue and no compute thread waits forever.
+            let stored = std::panic::catch_unwind(AssertUnwindSafe(|| {
+                self.lock
+                    .check()
+                    .map_err(DatasetError::from)
+                    .and_then(|()| self.ds.store_part(&c, &bytes))
+            }))
+            .unwrap_or_else(|_| {
+                Err(DatasetError::Io {
+                    path: self.ds.layout().part(c.level, c.k),
+                    source: std::io::Error::other("the writer thread panicked"),
+                })
+            });
             match stored {
                 Ok(()) => {
                     self.written.fetch_add(1, Ordering::Relaxed);
@@ -200,7 +215,7 @@ pub fn execute(
         progress,
     };
     let halted = std::thread::scope(|s| {
-        for i in 0..workers.div_ceil(WORKERS_PER_WRITER) {
+        for i in 0..workers * WRITERS_PER_WORKER {
             let spawned = std::thread::Builder::new()
                 .name(format!("airgem-writer-{i}"))
                 .spawn_scoped(s, || writers.run());
