@@ -5,7 +5,8 @@
 
 Reads OUT/shots (a Hive-partitioned Parquet dataset, partition key `level`)
 with pandas, DuckDB and polars; with each, checks the columns are exactly the
-documented ones (plus `level` from the path), that every planned shot is a
+documented ones (plus `level` from the path) with the documented types (`shot`
+an unsigned 64-bit integer, `status` a string, the rest 64-bit floats), that every planned shot is a
 row, and recomputes per level the number of `ok` shots and the sample std
 (ddof=1) of goal_error over them, comparing with OUT/summary.parquet
 (`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
@@ -112,7 +113,21 @@ def check_columns(names):
     return False, f"got {list(names)} (extra {extra}, missing {missing})"
 
 
+def check_types(reader, types, want_u64, want_str, want_f64):
+    """types: {column: type name as the reader reports it}; `shot` must read
+    as the reader's unsigned 64-bit integer, `status` as its string type and
+    every other documented column as its 64-bit float."""
+    want = {c: want_u64 if c == "shot" else want_str if c == "status" else want_f64 for c in COLUMNS}
+    bad = {c: types.get(c) for c in COLUMNS if types.get(c) != want[c]}
+    if bad:
+        return False, f"{reader}: {bad} (expected shot {want_u64}, status {want_str}, others {want_f64})"
+    return True, f"shot {want_u64}, status {want_str}, {len(COLUMNS) - 2} columns {want_f64}"
+
+
 def main(argv):
+    if len(argv) == 2 and argv[1] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0
     if len(argv) != 2:
         print("usage: check_downstream.py OUT", file=sys.stderr)
         return 2
@@ -219,6 +234,11 @@ def main(argv):
     def pandas_columns():
         return check_columns(pd.read_parquet(shots).columns)
 
+    def pandas_types():
+        df = pd.read_parquet(shots)
+        types = {c: "string" if pd.api.types.is_string_dtype(t) else str(t) for c, t in df.dtypes.items()}
+        return check_types("pandas", types, "uint64", "string", "float64")
+
     def pandas_rows():
         df = pd.read_parquet(shots)
         statuses = set(df["status"].unique())
@@ -239,6 +259,7 @@ def main(argv):
         )
 
     checks.run("pandas columns", pandas_columns)
+    checks.run("pandas column types", pandas_types)
     checks.run("pandas rows (statuses, nulls, unique shots)", pandas_rows)
     checks.run("pandas per-level ok count and std(goal_error) vs summary", pandas_read)
 
@@ -251,6 +272,13 @@ def main(argv):
             f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
         ).fetchall()]
         return check_columns(names)
+
+    def duckdb_types():
+        con = duckdb.connect()
+        rows = con.execute(
+            f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
+        ).fetchall()
+        return check_types("duckdb", {r[0]: r[1] for r in rows}, "UBIGINT", "VARCHAR", "DOUBLE")
 
     def duckdb_stats():
         con = duckdb.connect()
@@ -268,6 +296,7 @@ def main(argv):
         return compare_stats("duckdb", stats, summary, shots_per_level)
 
     checks.run("duckdb columns", duckdb_columns)
+    checks.run("duckdb column types", duckdb_types)
     checks.run("duckdb per-level ok count and stddev_samp(goal_error) vs summary", duckdb_stats)
 
     # polars: read_parquet with a glob and hive_partitioning.
@@ -276,6 +305,10 @@ def main(argv):
 
     def polars_columns():
         return check_columns(polars_frame().columns)
+
+    def polars_types():
+        schema = polars_frame().schema
+        return check_types("polars", {c: str(t) for c, t in schema.items()}, "UInt64", "String", "Float64")
 
     def polars_stats():
         df = polars_frame()
@@ -302,6 +335,7 @@ def main(argv):
         return n == want, f"scan_parquet sees {n} rows (expected {want})"
 
     checks.run("polars columns", polars_columns)
+    checks.run("polars column types", polars_types)
     checks.run("polars per-level ok count and std(goal_error) vs summary", polars_stats)
     checks.run("polars scan_parquet row count", polars_lazy)
 

@@ -10,7 +10,6 @@ use airgem_runner::dataset::manifest::Manifest;
 use airgem_runner::dataset::record::Record;
 use airgem_runner::dataset::Dataset;
 use bytes::Bytes;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, BTreeSet};
@@ -285,19 +284,22 @@ fn corrupt(bytes: &mut [u8], at: usize, max: usize, rng: &mut Rng) -> usize {
 }
 
 /// Does a raw Parquet decoder (no digest) still read every row of `bytes`?
+/// (The parquet crate's row reader, which decodes every column.)
 fn decodes(bytes: &[u8]) -> bool {
-    let Ok(b) = ParquetRecordBatchReaderBuilder::try_new(Bytes::copy_from_slice(bytes)) else {
+    let Ok(reader) = SerializedFileReader::new(Bytes::copy_from_slice(bytes)) else {
         return false;
     };
-    let Ok(r) = b.build() else { return false };
-    let mut rows = 0;
-    for batch in r {
-        match batch {
-            Ok(b) => rows += b.num_rows(),
-            Err(_) => return false,
+    let Ok(rows) = reader.get_row_iter(None) else {
+        return false;
+    };
+    let mut n = 0;
+    for row in rows {
+        if row.is_err() {
+            return false;
         }
+        n += 1;
     }
-    rows > 0
+    n > 0
 }
 
 fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {

@@ -9,8 +9,9 @@ use airgem_runner::dataset::read::PartProblem;
 use airgem_runner::dataset::schema::column_names;
 use airgem_runner::dataset::schema::Rows;
 use airgem_runner::dataset::Dataset;
-use arrow_array::{Array, Float64Array, UInt32Array, UInt64Array};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::Field;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fs;
@@ -233,7 +234,7 @@ fn extend_rows(a: &mut Rows, b: Rows) {
     a.status.extend(b.status);
 }
 
-/// One column of `summary.parquet` as f64 (nulls as NaN) or u64 values.
+/// The columns of `summary.parquet`: f64 (nulls as None) or u64 values.
 #[derive(Debug, Default)]
 struct SummaryTable {
     names: Vec<String>,
@@ -241,40 +242,32 @@ struct SummaryTable {
     u64s: BTreeMap<String, Vec<u64>>,
 }
 
+/// `summary.parquet` read by the parquet crate's row reader, which maps
+/// each column by its Parquet logical type (as pandas or DuckDB do): floats
+/// must be DOUBLE, counts unsigned integers.
 fn read_summary(out: &Path) -> SummaryTable {
     let file = fs::File::open(out.join("summary.parquet")).unwrap();
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .unwrap()
-        .build()
-        .unwrap();
-    let mut t = SummaryTable::default();
-    for b in reader {
-        let b = b.unwrap();
-        t.names = b
-            .schema()
-            .fields()
+    let reader = SerializedFileReader::new(file).unwrap();
+    let mut t = SummaryTable {
+        names: reader
+            .metadata()
+            .file_metadata()
+            .schema_descr()
+            .columns()
             .iter()
-            .map(|f| f.name().clone())
-            .collect();
-        for (f, col) in b.schema().fields().iter().zip(b.columns()) {
-            let name = f.name().clone();
-            if let Some(a) = col.as_any().downcast_ref::<Float64Array>() {
-                t.f64s
-                    .entry(name)
-                    .or_default()
-                    .extend((0..a.len()).map(|i| (!a.is_null(i)).then(|| a.value(i))));
-            } else if let Some(a) = col.as_any().downcast_ref::<UInt64Array>() {
-                t.u64s.entry(name).or_default().extend(a.values().iter());
-            } else if let Some(a) = col.as_any().downcast_ref::<UInt32Array>() {
-                t.u64s
-                    .entry(name)
-                    .or_default()
-                    .extend(a.values().iter().map(|v| u64::from(*v)));
-            } else {
-                panic!(
-                    "summary column {name} has unexpected type {:?}",
-                    f.data_type()
-                );
+            .map(|c| c.name().to_string())
+            .collect(),
+        ..SummaryTable::default()
+    };
+    for row in reader.get_row_iter(None).unwrap() {
+        for (name, field) in row.unwrap().get_column_iter() {
+            let name = name.clone();
+            match field {
+                Field::Double(v) => t.f64s.entry(name).or_default().push(Some(*v)),
+                Field::Null => t.f64s.entry(name).or_default().push(None),
+                Field::ULong(v) => t.u64s.entry(name).or_default().push(*v),
+                Field::UInt(v) => t.u64s.entry(name).or_default().push(u64::from(*v)),
+                other => panic!("summary column {name} holds {other:?}"),
             }
         }
     }
@@ -742,6 +735,44 @@ fn a_different_experiment_is_refused_and_nothing_is_touched() {
             assert!(after[rel] == *v, "{rel} was rewritten by a no-op resume");
         }
     }
+}
+
+/// A copy of `tests/fixtures/old-engine-0.2.0`, the folder that airgem
+/// 0.2.0 (dataset 2, Arrow-written parts) wrote for
+/// `tests/fixtures/old-engine.json`.
+fn old_engine_folder(tmp: &Path) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine-0.2.0");
+    let out = tmp.join("old");
+    for (rel, bytes) in all_files(&src) {
+        let p = out.join(rel);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(p, bytes).unwrap();
+    }
+    out
+}
+
+#[test]
+fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
+    let tmp = TempDir::new().unwrap();
+    let out = old_engine_folder(tmp.path());
+    let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine.json");
+    let before = snapshot(&out);
+    let o = run(&m, &out, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let this = airgem_runner::dataset::experiment::ENGINE;
+    assert_ne!(this, "airgem 0.2.0 (dataset 2)");
+    assert!(
+        err.contains(&format!(
+            "was written by airgem 0.2.0 (dataset 2), this is {this}"
+        )),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        before == snapshot(&out),
+        "the refused run changed the folder"
+    );
 }
 
 #[test]
@@ -1281,12 +1312,12 @@ fn summary_statistics_match_the_rows_on_disk() {
 
     // Shot files: exactly the documented columns, no `level`, and the metadata.
     let f = fs::File::open(out.join("shots/level=0/part-00002.parquet")).unwrap();
-    let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
-    let names: Vec<String> = b
-        .schema()
-        .fields()
+    let b = SerializedFileReader::new(f).unwrap();
+    let schema = b.metadata().file_metadata().schema_descr();
+    let names: Vec<String> = schema
+        .columns()
         .iter()
-        .map(|f| f.name().clone())
+        .map(|c| c.name().to_string())
         .collect();
     expected = [
         "noise",
@@ -1314,6 +1345,29 @@ fn summary_statistics_match_the_rows_on_disk() {
         column_names(),
         expected.iter().map(String::as_str).collect::<Vec<_>>()
     );
+    // The types readers see: shot an unsigned INT64, status a UTF-8
+    // string, every other column a DOUBLE; only a shot's outcomes nullable.
+    let outcomes = ["y_final", "goal_error", "strike_time", "puck_speed"];
+    for c in schema.columns() {
+        let (physical, logical) = match c.name() {
+            "shot" => (PhysicalType::INT64, Some(LogicalType::integer(64, false))),
+            "status" => (PhysicalType::BYTE_ARRAY, Some(LogicalType::String)),
+            _ => (PhysicalType::DOUBLE, None),
+        };
+        assert_eq!(c.physical_type(), physical, "{}", c.name());
+        assert_eq!(c.logical_type_ref(), logical.as_ref(), "{}", c.name());
+        let repetition = if outcomes.contains(&c.name()) {
+            Repetition::OPTIONAL
+        } else {
+            Repetition::REQUIRED
+        };
+        assert_eq!(
+            c.self_type().get_basic_info().repetition(),
+            repetition,
+            "{}",
+            c.name()
+        );
+    }
     let kv: BTreeMap<String, String> = b
         .metadata()
         .file_metadata()

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 /// The engine's name and version, recorded with every output. Part files
 /// written by another engine are never mixed with this one's.
-pub const ENGINE: &str = concat!("airgem ", env!("CARGO_PKG_VERSION"), " (dataset 2)");
+pub const ENGINE: &str = concat!("airgem ", env!("CARGO_PKG_VERSION"), " (dataset 3)");
 
 /// A manifest resolved for execution.
 #[derive(Clone, Debug)]

@@ -20,6 +20,7 @@ pub mod layout;
 pub mod level;
 pub mod lock;
 pub mod manifest;
+pub mod parquet_file;
 pub mod plan;
 pub mod read;
 pub mod record;

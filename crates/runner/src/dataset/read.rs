@@ -6,11 +6,11 @@
 
 use crate::dataset::digest::{parse_digest_line, sha256_hex};
 use crate::dataset::layout::Layout;
+use crate::dataset::parquet_file::{ParquetFile, ReadError};
 use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{append_batch, Rows};
+use crate::dataset::schema::{columns, from_columns, Rows};
 use crate::dataset::write::PartMeta;
 use bytes::Bytes;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::fmt;
 use std::io;
 
@@ -88,19 +88,17 @@ pub fn read_part(layout: &Layout, e: &Expect<'_>) -> Result<Rows, PartProblem> {
 /// Decode verified bytes of part `e.chunk` and check them against `e`.
 pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
     let c = e.chunk;
-    let unreadable = |m: String| PartProblem::Unreadable(m);
-    let builder =
-        ParquetRecordBatchReaderBuilder::try_new(bytes).map_err(|x| unreadable(x.to_string()))?;
-    let meta = builder.metadata().file_metadata();
-    let kv: Vec<(String, String)> = meta
-        .key_value_metadata()
-        .map(|kv| {
-            kv.iter()
-                .filter(|k| k.key.starts_with("airgem."))
-                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
+    let problem = |r: ReadError| match r {
+        ReadError::Undecodable(m) => PartProblem::Unreadable(m),
+        ReadError::Unexpected(m) => PartProblem::BadRows(m),
+    };
+    let file = ParquetFile::parse(bytes).map_err(problem)?;
+    let kv: Vec<(String, String)> = file
+        .key_values()
+        .into_iter()
+        .filter(|(k, _)| k.starts_with("airgem."))
+        .map(|(k, v)| (k.to_string(), v.unwrap_or_default().to_string()))
+        .collect();
     let expected = e.meta.pairs(&c);
     if kv != expected {
         let what = expected
@@ -118,19 +116,15 @@ pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
             .unwrap_or_else(|| "unexpected airgem.* metadata".to_string());
         return Err(PartProblem::Foreign(what));
     }
-    if meta.num_rows() != c.len() as i64 {
+    if file.num_rows() != c.len() as i64 {
         return Err(PartProblem::BadRows(format!(
             "{} rows, expected {}",
-            meta.num_rows(),
+            file.num_rows(),
             c.len()
         )));
     }
-    let reader = builder.build().map_err(|x| unreadable(x.to_string()))?;
-    let mut rows = Rows::with_capacity(c.len() as usize);
-    for b in reader {
-        let b = b.map_err(|x| unreadable(x.to_string()))?;
-        append_batch(&mut rows, &b).map_err(PartProblem::BadRows)?;
-    }
+    let cols = file.read(&columns(), c.len() as usize).map_err(problem)?;
+    let rows = from_columns(cols).map_err(PartProblem::BadRows)?;
     if !rows.shot.iter().copied().eq(c.shots()) {
         return Err(PartProblem::BadRows(format!(
             "shot indices are not {}..{}",
@@ -144,4 +138,119 @@ pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
         )));
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::parquet_file::DECODER_PANIC;
+    use crate::dataset::plan::Plan;
+    use crate::dataset::write::encode_part;
+
+    fn part() -> (Vec<u8>, PartMeta, Chunk) {
+        let c = Plan::new(1, 40, 40).chunk(0, 0);
+        let meta = PartMeta {
+            engine: "test engine".into(),
+            identity: "fnv1a64:0000000000000000".into(),
+            rows_digest: "sha256:00".into(),
+        };
+        let mut r = Rows::with_capacity(40);
+        for j in 0..40u64 {
+            let x = j as f64;
+            let ok = j % 7 != 3;
+            r.noise.push(0.5);
+            r.shot.push(j);
+            for (i, q) in r.q.iter_mut().enumerate() {
+                q.push(1.0 + 1e-3 * x * (i as f64 + 1.0));
+            }
+            let some = |v: f64| ok.then_some(v);
+            r.y_final.push(some(7.0 + 1e-4 * x));
+            r.goal_error.push(some(1e-4 * x));
+            r.normal.push(0.1 * x);
+            r.tangent.push(0.2 * x);
+            r.linear_error.push(1e-4 * x);
+            r.strike_time.push(some(0.16));
+            r.puck_speed.push(some(5.0));
+            r.status.push(if ok { "ok" } else { "no_strike" });
+        }
+        (encode_part(&r, &c, &meta).unwrap(), meta, c)
+    }
+
+    #[test]
+    fn an_intact_part_decodes_to_its_rows_and_a_relabelled_one_is_refused() {
+        let (bytes, meta, c) = part();
+        let e = Expect {
+            meta: &meta,
+            chunk: c,
+            noise: 0.5,
+        };
+        let rows = decode_part(Bytes::from(bytes.clone()), &e).unwrap();
+        assert_eq!(rows.len(), 40);
+        assert_eq!(rows.status[3], "no_strike");
+        assert_eq!(rows.y_final[3], None);
+        assert_eq!(rows.y_final[4], Some(7.0 + 4e-4));
+        let other = Expect {
+            noise: 0.25,
+            ..e.clone()
+        };
+        assert!(matches!(
+            decode_part(Bytes::from(bytes.clone()), &other),
+            Err(PartProblem::BadRows(_))
+        ));
+        let foreign = PartMeta {
+            engine: "another engine".into(),
+            ..meta.clone()
+        };
+        let e = Expect {
+            meta: &foreign,
+            ..e
+        };
+        assert!(matches!(
+            decode_part(Bytes::from(bytes), &e),
+            Err(PartProblem::Foreign(m)) if m.contains("airgem.engine")
+        ));
+    }
+
+    /// Bytes that reach the decoder are digest-checked, but a foreign file
+    /// with its own digest can still be anything: corrupted parts must give
+    /// a [`PartProblem`] (or, if the damage is invisible to Parquet, rows),
+    /// never a panic, not even one the reader catches. (Without the byte
+    /// range check, about 1 in 700 of these corruptions made the parquet
+    /// crate panic on a negative column offset.)
+    #[test]
+    fn corrupted_bytes_never_panic_the_decoder() {
+        let (bytes, meta, c) = part();
+        let e = Expect {
+            meta: &meta,
+            chunk: c,
+            noise: 0.5,
+        };
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut refused, mut decoded) = (0, 0);
+        for round in 0..3000 {
+            let mut b = bytes.clone();
+            let n = 1 + (next() % 8) as usize;
+            for _ in 0..n {
+                let at = (next() % b.len() as u64) as usize;
+                b[at] ^= 1 + (next() % 255) as u8;
+            }
+            if round % 10 == 0 {
+                b.truncate((next() % b.len() as u64) as usize);
+            }
+            match decode_part(Bytes::from(b), &e) {
+                Ok(_) => decoded += 1,
+                Err(PartProblem::Unreadable(m)) if m.starts_with(DECODER_PANIC) => {
+                    panic!("round {round}: the decoder panicked: {m}")
+                }
+                Err(_) => refused += 1,
+            }
+        }
+        assert!(refused > 1000, "{refused} refused, {decoded} decoded");
+    }
 }

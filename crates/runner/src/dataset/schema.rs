@@ -1,11 +1,10 @@
 //! The shot-file schema: the columns of a part file, the in-memory rows of
-//! one chunk, and their conversion to and from Arrow record batches.
+//! one chunk, and their conversion to and from Parquet columns
+//! ([`parquet_file`](crate::dataset::parquet_file)).
 
+use crate::dataset::parquet_file::{Column, Kind, Values};
 use airgem_core::error::ShotError;
 use airgem_core::task::{Component, N_TASK};
-use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
-use arrow_schema::{DataType, Field, Schema};
-use std::sync::Arc;
 
 /// The rows of one part file, column by column.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -75,112 +74,112 @@ impl Rows {
 
 /// Column names in file order.
 pub fn column_names() -> Vec<&'static str> {
-    let mut v = vec!["noise", "shot"];
-    v.extend(Component::ALL.iter().map(|c| c.name()));
+    columns().into_iter().map(|(n, _)| n).collect()
+}
+
+/// The columns of a part file in file order: name and kind (`shot` is a
+/// u64, `status` a string, the outcomes of a shot nullable floats, every
+/// other column a float that is never null).
+pub fn columns() -> Vec<(&'static str, Kind)> {
+    let mut v = vec![("noise", Kind::F64), ("shot", Kind::U64)];
+    v.extend(Component::ALL.iter().map(|c| (c.name(), Kind::F64)));
     v.extend([
-        "y_final",
-        "goal_error",
-        "normal",
-        "tangent",
-        "linear_error",
-        "strike_time",
-        "puck_speed",
-        "status",
+        ("y_final", Kind::OptionalF64),
+        ("goal_error", Kind::OptionalF64),
+        ("normal", Kind::F64),
+        ("tangent", Kind::F64),
+        ("linear_error", Kind::F64),
+        ("strike_time", Kind::OptionalF64),
+        ("puck_speed", Kind::OptionalF64),
+        ("status", Kind::Utf8),
     ]);
     v
 }
 
-/// The Arrow schema of a part file.
-pub fn schema() -> Arc<Schema> {
-    let nullable = ["y_final", "goal_error", "strike_time", "puck_speed"];
-    let fields: Vec<Field> = column_names()
-        .into_iter()
-        .map(|n| match n {
-            "shot" => Field::new(n, DataType::UInt64, false),
-            "status" => Field::new(n, DataType::Utf8, false),
-            _ => Field::new(n, DataType::Float64, nullable.contains(&n)),
-        })
-        .collect();
-    Arc::new(Schema::new(fields))
-}
-
-/// The rows as one record batch of [`schema`].
-pub fn to_batch(rows: &Rows) -> Result<RecordBatch, arrow_schema::ArrowError> {
-    let f = |v: &Vec<f64>| Arc::new(Float64Array::from(v.clone())) as ArrayRef;
-    let o = |v: &Vec<Option<f64>>| Arc::new(Float64Array::from(v.clone())) as ArrayRef;
-    let mut cols: Vec<ArrayRef> = vec![
-        f(&rows.noise),
-        Arc::new(UInt64Array::from(rows.shot.clone())),
+/// The rows as the columns of [`columns`], in file order.
+pub fn values(rows: &Rows) -> Vec<(&'static str, Values<'_>)> {
+    let mut v = vec![
+        ("noise", Values::F64(&rows.noise)),
+        ("shot", Values::U64(&rows.shot)),
     ];
-    cols.extend(rows.q.iter().map(f));
-    cols.extend([
-        o(&rows.y_final),
-        o(&rows.goal_error),
-        f(&rows.normal),
-        f(&rows.tangent),
-        f(&rows.linear_error),
-        o(&rows.strike_time),
-        o(&rows.puck_speed),
-        Arc::new(StringArray::from(rows.status.clone())),
+    v.extend(
+        Component::ALL
+            .iter()
+            .zip(&rows.q)
+            .map(|(c, q)| (c.name(), Values::F64(q))),
+    );
+    v.extend([
+        ("y_final", Values::OptionalF64(&rows.y_final)),
+        ("goal_error", Values::OptionalF64(&rows.goal_error)),
+        ("normal", Values::F64(&rows.normal)),
+        ("tangent", Values::F64(&rows.tangent)),
+        ("linear_error", Values::F64(&rows.linear_error)),
+        ("strike_time", Values::OptionalF64(&rows.strike_time)),
+        ("puck_speed", Values::OptionalF64(&rows.puck_speed)),
+        ("status", Values::Utf8(&rows.status)),
     ]);
-    RecordBatch::try_new(schema(), cols)
+    v
 }
 
-/// Append the rows of a record batch of [`schema`] to `rows`. Fails with a
-/// message when a column is missing, has the wrong type, holds a null where
-/// the schema forbids one, or a status that is not a known class.
-pub fn append_batch(rows: &mut Rows, b: &RecordBatch) -> Result<(), String> {
-    if b.schema().fields() != schema().fields() {
-        return Err("the columns differ from the shot-file schema".into());
-    }
-    let col = |name: &str| {
-        b.column_by_name(name)
-            .ok_or_else(|| format!("missing column {name}"))
+/// The rows of the columns of a part file, read as [`columns`] in file
+/// order. Fails with a message when a column is not of its kind or a status
+/// is not a known class.
+pub fn from_columns(columns: Vec<Column>) -> Result<Rows, String> {
+    let names = column_names();
+    let mut it = names.into_iter().zip(columns);
+    let mut next = || it.next().ok_or_else(|| "too few columns".to_string());
+    let f64s = |(name, c): (&str, Column)| match c {
+        Column::F64(v) => Ok(v),
+        _ => Err(format!("column {name} is not a float column")),
     };
-    let f64s = |name: &str| -> Result<&Float64Array, String> {
-        col(name)?
-            .as_any()
-            .downcast_ref::<Float64Array>()
-            .ok_or_else(|| format!("column {name} is not f64"))
+    let opts = |(name, c): (&str, Column)| match c {
+        Column::OptionalF64(v) => Ok(v),
+        _ => Err(format!("column {name} is not a nullable float column")),
     };
-    let vals = |name: &str| -> Result<Vec<f64>, String> {
-        let a = f64s(name)?;
-        if a.null_count() > 0 {
-            return Err(format!("column {name} holds nulls"));
-        }
-        Ok(a.values().to_vec())
+    let noise = f64s(next()?)?;
+    let shot = match next()? {
+        (_, Column::U64(v)) => v,
+        _ => return Err("column shot is not u64".into()),
     };
-    let opts = |name: &str| f64s(name).map(|a| a.iter().collect::<Vec<_>>());
-    let shot = col("shot")?
-        .as_any()
-        .downcast_ref::<UInt64Array>()
-        .ok_or("column shot is not u64")?;
-    let status = col("status")?
-        .as_any()
-        .downcast_ref::<StringArray>()
-        .ok_or("column status is not utf8")?;
-    if shot.null_count() > 0 || status.null_count() > 0 {
-        return Err("column shot or status holds nulls".into());
+    let mut q: [Vec<f64>; N_TASK] = Default::default();
+    for col in &mut q {
+        *col = f64s(next()?)?;
     }
-    rows.noise.extend(vals("noise")?);
-    rows.shot.extend(shot.values().iter().copied());
-    for (c, v) in Component::ALL.iter().zip(rows.q.iter_mut()) {
-        v.extend(vals(c.name())?);
-    }
-    rows.y_final.extend(opts("y_final")?);
-    rows.goal_error.extend(opts("goal_error")?);
-    rows.normal.extend(vals("normal")?);
-    rows.tangent.extend(vals("tangent")?);
-    rows.linear_error.extend(vals("linear_error")?);
-    rows.strike_time.extend(opts("strike_time")?);
-    rows.puck_speed.extend(opts("puck_speed")?);
-    for i in 0..status.len() {
-        let s = status.value(i);
-        let known = std::iter::once("ok")
-            .chain(ShotError::STATUSES)
-            .find(|k| *k == s)
-            .ok_or_else(|| format!("unknown status '{}'", s.escape_debug()))?;
-        rows.status.push(known);
-    }
-    Ok(())
+    let y_final = opts(next()?)?;
+    let goal_error = opts(next()?)?;
+    let normal = f64s(next()?)?;
+    let tangent = f64s(next()?)?;
+    let linear_error = f64s(next()?)?;
+    let strike_time = opts(next()?)?;
+    let puck_speed = opts(next()?)?;
+    let status = match next()? {
+        (_, Column::Utf8(v)) => v
+            .iter()
+            .map(|s| {
+                std::iter::once("ok")
+                    .chain(ShotError::STATUSES)
+                    .find(|k| k.as_bytes() == s.data())
+                    .ok_or_else(|| {
+                        format!(
+                            "unknown status '{}'",
+                            String::from_utf8_lossy(s.data()).escape_debug()
+                        )
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        _ => return Err("column status is not utf8".into()),
+    };
+    Ok(Rows {
+        noise,
+        shot,
+        q,
+        y_final,
+        goal_error,
+        normal,
+        tangent,
+        linear_error,
+        strike_time,
+        puck_speed,
+        status,
+    })
 }

@@ -11,10 +11,10 @@
 
 use crate::dataset::layout::Layout;
 use crate::dataset::lock::{self, Claim, Lease};
+use crate::dataset::parquet_file::ParquetFile;
 use crate::dataset::read::PartProblem;
 use crate::dataset::{Dataset, DatasetError};
 use bytes::Bytes;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rayon::prelude::*;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -304,15 +304,14 @@ fn recorded_parts_digest(path: &Path) -> Result<Option<Option<String>>, DatasetE
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(DatasetError::io(path)(e)),
     };
-    let Ok(builder) = ParquetRecordBatchReaderBuilder::try_new(Bytes::from(bytes)) else {
+    let Ok(file) = ParquetFile::parse(Bytes::from(bytes)) else {
         return Ok(Some(None));
     };
-    let value = builder
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .and_then(|kv| kv.iter().find(|k| k.key == PARTS_DIGEST_KEY))
-        .and_then(|k| k.value.clone());
+    let value = file
+        .key_values()
+        .into_iter()
+        .find(|(k, _)| *k == PARTS_DIGEST_KEY)
+        .and_then(|(_, v)| v.map(String::from));
     Ok(Some(value))
 }
 

@@ -5,18 +5,13 @@
 use crate::dataset::bootstrap::REPLICATES;
 pub use crate::dataset::level::LevelSummary;
 use crate::dataset::level::{Interval, LevelAccumulator, PartStats};
+use crate::dataset::parquet_file::{encode, Values};
 use crate::dataset::record::Record;
 use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
 use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
-use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt32Array, UInt64Array};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
 use std::fmt::Write as _;
-use std::sync::Arc;
 
 /// The summary of every level, streamed over the verified parts on disk
 /// (missing parts count as not present; a damaged or foreign part is an
@@ -132,64 +127,45 @@ fn float_columns(rec: &Record) -> Vec<FloatColumn> {
 }
 
 /// The bytes of `summary.parquet` (one row per level), recording
-/// `parts_digest` under the footer key [`PARTS_DIGEST_KEY`].
+/// `parts_digest` under the footer key [`PARTS_DIGEST_KEY`]. Columns:
+/// `level` (u32), `noise` (f64), `shots`, `present`, `ok` and one count per
+/// failure class (u64), then the nullable floats of [`float_columns`].
 pub fn encode_parquet(
     rec: &Record,
     levels: &[LevelSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    let u = |n: &str| Field::new(n, DataType::UInt64, false);
-    let mut fields = vec![
-        Field::new("level", DataType::UInt32, false),
-        Field::new("noise", DataType::Float64, false),
-        u("shots"),
-        u("present"),
-        u("ok"),
+    let level: Vec<u32> = levels.iter().map(|l| l.level).collect();
+    let noise: Vec<f64> = levels.iter().map(|l| l.noise).collect();
+    let count = |g: &dyn Fn(&LevelSummary) -> u64| levels.iter().map(g).collect::<Vec<u64>>();
+    let mut counts = vec![
+        ("shots".to_string(), count(&|l| l.shots)),
+        ("present".to_string(), count(&|l| l.present)),
+        ("ok".to_string(), count(&|l| l.ok)),
     ];
-    fields.extend(ShotError::STATUSES.iter().map(|s| u(s)));
-    let floats = float_columns(rec);
-    fields.extend(
+    for (j, s) in ShotError::STATUSES.iter().enumerate() {
+        counts.push((s.to_string(), count(&|l| l.failures[j])));
+    }
+    let floats: Vec<(String, Vec<Option<f64>>)> = float_columns(rec)
+        .into_iter()
+        .map(|(n, f)| (n, levels.iter().map(f).collect()))
+        .collect();
+    let mut cols = vec![
+        ("level", Values::U32(&level)),
+        ("noise", Values::F64(&noise)),
+    ];
+    cols.extend(counts.iter().map(|(n, v)| (n.as_str(), Values::U64(v))));
+    cols.extend(
         floats
             .iter()
-            .map(|(n, _)| Field::new(n, DataType::Float64, true)),
+            .map(|(n, v)| (n.as_str(), Values::OptionalF64(v))),
     );
-    let schema = Arc::new(Schema::new(fields));
-    let ucol = |g: &dyn Fn(&LevelSummary) -> u64| {
-        Arc::new(UInt64Array::from(levels.iter().map(g).collect::<Vec<_>>())) as ArrayRef
-    };
-    let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(UInt32Array::from(
-            levels.iter().map(|l| l.level).collect::<Vec<_>>(),
-        )),
-        Arc::new(Float64Array::from(
-            levels.iter().map(|l| l.noise).collect::<Vec<_>>(),
-        )),
-        ucol(&|l| l.shots),
-        ucol(&|l| l.present),
-        ucol(&|l| l.ok),
-    ];
-    for j in 0..ShotError::STATUSES.len() {
-        cols.push(ucol(&|l| l.failures[j]));
-    }
-    for (_, f) in &floats {
-        cols.push(Arc::new(Float64Array::from(
-            levels.iter().map(f).collect::<Vec<_>>(),
-        )));
-    }
-    let batch = RecordBatch::try_new(schema.clone(), cols).map_err(std::io::Error::other)?;
-    let props = WriterProperties::builder()
-        .set_created_by(rec.engine.clone())
-        .set_key_value_metadata(Some(vec![KeyValue::new(
-            PARTS_DIGEST_KEY.to_string(),
-            parts_digest.to_string(),
-        )]))
-        .build();
-    let mut buf = Vec::new();
-    let mut w =
-        ArrowWriter::try_new(&mut buf, schema, Some(props)).map_err(std::io::Error::other)?;
-    w.write(&batch).map_err(std::io::Error::other)?;
-    w.close().map_err(std::io::Error::other)?;
-    Ok(buf)
+    encode(
+        &cols,
+        &rec.engine,
+        vec![(PARTS_DIGEST_KEY.to_string(), parts_digest.to_string())],
+    )
+    .map_err(std::io::Error::other)
 }
 
 fn opt(v: Option<f64>) -> String {

@@ -10,12 +10,9 @@
 
 use crate::dataset::digest::{digest_line, sha256_hex};
 use crate::dataset::layout::{temp_path, Layout};
+use crate::dataset::parquet_file::encode;
 use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{to_batch, Rows};
-use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use crate::dataset::schema::{values, Rows};
 use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::Path;
@@ -47,26 +44,11 @@ impl PartMeta {
     }
 }
 
-/// The Parquet bytes of `rows` with the metadata of part `c`.
+/// The Parquet bytes of `rows` with the metadata of part `c` (snappy pages,
+/// no dictionary, `created_by` the engine; see
+/// [`parquet_file`](crate::dataset::parquet_file)).
 pub fn encode_part(rows: &Rows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        // Measured floats never repeat: dictionary pages would only cost time.
-        .set_dictionary_enabled(false)
-        .set_created_by(meta.engine.clone())
-        .set_key_value_metadata(Some(
-            meta.pairs(c)
-                .into_iter()
-                .map(|(k, v)| KeyValue::new(k, v))
-                .collect(),
-        ))
-        .build();
-    let b = to_batch(rows).map_err(io::Error::other)?;
-    let mut buf = Vec::with_capacity(64 * rows.len() + 4096);
-    let mut w = ArrowWriter::try_new(&mut buf, b.schema(), Some(props)).map_err(to_io)?;
-    w.write(&b).map_err(to_io)?;
-    w.close().map_err(to_io)?;
-    Ok(buf)
+    encode(&values(rows), &meta.engine, meta.pairs(c)).map_err(to_io)
 }
 
 /// Write part `c` (already encoded as `bytes`) and then its digest.
