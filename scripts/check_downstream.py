@@ -6,7 +6,9 @@
 Reads OUT/shots (a Hive-partitioned Parquet dataset, partition key `level`)
 with pandas, DuckDB and polars; with each, checks the columns are exactly the
 documented ones (plus `level` from the path) with the documented types (`shot`
-an unsigned 64-bit integer, `status` a string, the rest 64-bit floats), that every planned shot is a
+an unsigned 64-bit integer, `status` a string, the rest 64-bit floats), that the
+tangent coordinates t1..t{k-1} are the scaled deviation in manifest.json's
+tangent_basis (with pandas), that every planned shot is a
 row, and recomputes per level the number of `ok` shots and the sample std
 (ddof=1) of goal_error over them, comparing with OUT/summary.parquet
 (`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
@@ -21,8 +23,10 @@ import sys
 import traceback
 from pathlib import Path
 
-# The shot-file columns of docs/output-format.md, in file order.
-COLUMNS = [
+# The shot-file columns of docs/output-format.md, in file order; the signed
+# tangent coordinates t1..t{k-1} of a k-component subset follow "tangent"
+# (see columns_for).
+BASE_COLUMNS = [
     "noise",
     "shot",
     "kappa_o",
@@ -41,6 +45,15 @@ COLUMNS = [
     "puck_speed",
     "status",
 ]
+COLUMNS = list(BASE_COLUMNS)
+
+
+def columns_for(tangent_dims):
+    """The shot-file columns for a subset with tangent_dims = k - 1."""
+    i = BASE_COLUMNS.index("tangent") + 1
+    return BASE_COLUMNS[:i] + [f"t{j + 1}" for j in range(tangent_dims)] + BASE_COLUMNS[i:]
+
+
 STATUSES = {"ok", "invalid_input", "no_strike", "diverged", "solver_failure"}
 OUTCOMES = ["y_final", "goal_error", "strike_time", "puck_speed"]
 RTOL = 1e-9
@@ -149,6 +162,8 @@ def main(argv):
 
     record = json.loads((out / "manifest.json").read_text())
     derived = record["derived"]
+    basis = derived["tangent_basis"]
+    COLUMNS[:] = columns_for(len(basis))
     shots_per_level = derived["shots_per_level"]
     n_levels = len(derived["levels"])
 
@@ -258,9 +273,33 @@ def main(argv):
             f"{len(df)} rows, statuses {sorted(statuses)}, {len(failed)} failed rows with null outcomes"
         )
 
+    def pandas_tangent_coordinates():
+        # t_i = b_i . u with u the scaled deviation over the subset: the t's
+        # hold the whole tangent part (sum t_i^2 = tangent^2).
+        df = pd.read_parquet(shots)
+        subset = derived["subset"]
+        u = {c: (df[c] - derived["q_star"][c]) / derived["scales"][c] for c in subset}
+        uu = sum(u[c] ** 2 for c in subset)
+        uu = uu.where(uu > 0, 1)
+        worst_t, worst_sq = 0.0, 0.0
+        for i, b in enumerate(basis):
+            if sorted(b) != sorted(subset):
+                return False, f"tangent_basis[{i}] is keyed by {sorted(b)}, not the subset {subset}"
+            want = sum(b[c] * u[c] for c in subset)
+            worst_t = max(worst_t, float(((df[f"t{i + 1}"] - want).abs() / uu**0.5).max()))
+        if basis:
+            tt = sum(df[f"t{i + 1}"] ** 2 for i in range(len(basis)))
+            worst_sq = float(((tt - df["tangent"] ** 2).abs() / uu).max())
+        ok = worst_t <= 1e-9 and worst_sq <= 1e-9
+        return ok, (
+            f"{len(basis)} columns t1..t{len(basis)}: t_i = b_i . u to {worst_t:.1e} |u|, "
+            f"sum t_i^2 = tangent^2 to {worst_sq:.1e} |u|^2"
+        )
+
     checks.run("pandas columns", pandas_columns)
     checks.run("pandas column types", pandas_types)
     checks.run("pandas rows (statuses, nulls, unique shots)", pandas_rows)
+    checks.run("pandas tangent coordinates vs manifest.json tangent_basis", pandas_tangent_coordinates)
     checks.run("pandas per-level ok count and std(goal_error) vs summary", pandas_read)
 
     # DuckDB: read_parquet with a glob and hive_partitioning.

@@ -615,6 +615,30 @@ fn check_split(geo: &Geometry, q: &TaskVector) -> Split {
     );
     assert!(dot(&sp.tangent_vector, &geo.normal).abs() <= 1e-14 * uu.sqrt());
     assert!((norm(&sp.tangent_vector) - sp.tangent).abs() <= 1e-14 * uu.sqrt());
+    // The signed tangent coordinates: t_i = b_i . u, sum t_i^2 = tangent^2,
+    // and sum t_i b_i rebuilds the tangent vector.
+    assert_eq!(sp.tangent_coordinates.len(), geo.subset.len() - 1);
+    for (t, b) in sp.tangent_coordinates.iter().zip(&geo.tangent_basis) {
+        assert_eq!(*t, dot(b, &u));
+    }
+    // To 1e-12 relative; where the tangent part is tiny against u (u along
+    // n), both sides carry the rounding of a projection of u, a few ulps of
+    // |u|, so the bound is 2 tangent (64 eps |u|) there.
+    let tt = dot(&sp.tangent_coordinates, &sp.tangent_coordinates);
+    let tan2 = sp.tangent * sp.tangent;
+    assert!(
+        (tt - tan2).abs() <= 1e-12 * tan2 + 128.0 * f64::EPSILON * uu.sqrt() * sp.tangent,
+        "sum t^2 {tt} vs tangent^2 {tan2}"
+    );
+    for (c, want) in sp.tangent_vector.iter().enumerate() {
+        let rebuilt: f64 = sp
+            .tangent_coordinates
+            .iter()
+            .zip(&geo.tangent_basis)
+            .map(|(t, b)| t * b[c])
+            .sum();
+        assert!((rebuilt - want).abs() <= 1e-14 * uu.sqrt());
+    }
     let dq: [f64; N_TASK] = std::array::from_fn(|i| q.0[i] - geo.q_star.0[i]);
     let lin = dot(&geo.gradient, &dq);
     let scale: f64 = (0..N_TASK).map(|i| (geo.gradient[i] * dq[i]).abs()).sum();

@@ -22,17 +22,14 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
         .collect();
     let mut shots = Vec::with_capacity(n);
     shoot_batch(&exp.cfg, &qs, &mut shots);
-    let mut rows = Rows::with_capacity(n);
+    let mut rows = Rows::with_capacity(n, exp.geometry.tangent_basis.len());
     for ((j, q), shot) in range.zip(&qs).zip(shots) {
-        let split = exp.geometry.split(q);
         rows.noise.push(mult);
         rows.shot.push(j);
         for (col, v) in rows.q.iter_mut().zip(q.0) {
             col.push(v);
         }
-        rows.normal.push(split.normal);
-        rows.tangent.push(split.tangent);
-        rows.linear_error.push(split.linear_error);
+        rows.push_split(&exp.geometry.split(q));
         match shot {
             Ok(s) => {
                 rows.y_final.push(Some(s.y_final));

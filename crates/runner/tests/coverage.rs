@@ -29,7 +29,7 @@ fn experiment() -> Experiment {
 /// Rows of one replication: q from the real sampler, y_final from the
 /// linear test double f(q) = f(q*) + g·(q − q*).
 fn rows(exp: &Experiment, replication: u64) -> Rows {
-    let mut r = Rows::with_capacity(SHOTS as usize);
+    let mut r = Rows::with_capacity(SHOTS as usize, exp.geometry.tangent_basis.len());
     let g = exp.geometry.gradient;
     for j in 0..SHOTS {
         let q = exp.noise.draw(&exp.q_star, 1.0, 1000 + replication, 0, j);
@@ -43,9 +43,7 @@ fn rows(exp: &Experiment, replication: u64) -> Rows {
         r.y_final.push(Some(exp.y_star + e));
         r.goal_error
             .push(Some(exp.y_star + e - exp.manifest.target));
-        r.normal.push(split.normal);
-        r.tangent.push(split.tangent);
-        r.linear_error.push(split.linear_error);
+        r.push_split(&split);
         r.strike_time.push(Some(0.2));
         r.puck_speed.push(Some(1.0));
         r.status.push("ok");

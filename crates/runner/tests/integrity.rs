@@ -845,6 +845,41 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
     assert_refuses("report", &out, &all);
 }
 
+#[test]
+fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_covers_it() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), &three_levels());
+    let out = tmp.path().join("out");
+    run_ok(&m, &out);
+    let path = out.join("manifest.json");
+    let text_ = fs::read_to_string(&path).unwrap();
+    let mut rec = Record::parse(&text_).unwrap();
+    let rows_digest = rec.derived.rows_digest();
+    assert_eq!(rec.derived.tangent_basis.len(), 2);
+    // One ulp off in one entry, with every digest recomputed: only the
+    // cross-check against the basis built from the normal can tell.
+    let b = rec.derived.tangent_basis[1].kappa_a.unwrap();
+    rec.derived.tangent_basis[1].kappa_a = Some(f64::from_bits(b.to_bits() + 1));
+    rec.derived_digest = rec.derived.digest();
+    assert_ne!(rec.derived.rows_digest(), rows_digest);
+    fs::write(&path, rec.to_text()).unwrap();
+    for cmd in ["verify", "summarize", "report"] {
+        let o = airgem(&[cmd, s(&out)]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(err.contains("derived.tangent_basis"), "{cmd}: {err}");
+    }
+    let parts_before = files_under(&out, "shots");
+    let o = run(&m, &out);
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "run resumed a tampered folder");
+    assert!(
+        err.contains("derived.tangent_basis") && err.contains("refusing to resume"),
+        "{err}"
+    );
+    assert_eq!(files_under(&out, "shots"), parts_before);
+}
+
 // ---------------------------------------------------------------- e. fuzz-found manifests
 
 /// `airgem run` on `text` into a fresh OUT: exit 2 within `limit`, a

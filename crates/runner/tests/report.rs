@@ -136,9 +136,8 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         }
         r.y_final.push(y);
         r.goal_error.push(y.map(|y| y - TARGET));
-        r.normal.push(split.normal);
-        r.tangent.push(split.tangent);
-        r.linear_error.push(lin);
+        assert_eq!(split.linear_error, lin);
+        r.push_split(&split);
         r.strike_time.push(y.map(|_| 0.163001630016));
         r.puck_speed.push(y.map(|_| 5.069783824));
         r.status.push(if failed { "no_strike" } else { "ok" });
@@ -157,6 +156,11 @@ fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
         goal_error: all.goal_error[a..b].to_vec(),
         normal: all.normal[a..b].to_vec(),
         tangent: all.tangent[a..b].to_vec(),
+        tangent_coords: all
+            .tangent_coords
+            .iter()
+            .map(|t| t[a..b].to_vec())
+            .collect(),
         linear_error: all.linear_error[a..b].to_vec(),
         strike_time: all.strike_time[a..b].to_vec(),
         puck_speed: all.puck_speed[a..b].to_vec(),

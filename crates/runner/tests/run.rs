@@ -228,6 +228,12 @@ fn extend_rows(a: &mut Rows, b: Rows) {
     a.goal_error.extend(b.goal_error);
     a.normal.extend(b.normal);
     a.tangent.extend(b.tangent);
+    if a.tangent_coords.is_empty() {
+        a.tangent_coords = vec![Vec::new(); b.tangent_coords.len()];
+    }
+    for (x, y) in a.tangent_coords.iter_mut().zip(b.tangent_coords) {
+        x.extend(y);
+    }
     a.linear_error.extend(b.linear_error);
     a.strike_time.extend(b.strike_time);
     a.puck_speed.extend(b.puck_speed);
@@ -769,9 +775,26 @@ fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // Its manifest.json has no derived.tangent_basis, so no reader opens it
+    // either: each names the engine (an input error, exit 2; `status`
+    // exits 1 on any error).
+    for (cmd, code) in [
+        ("verify", 2),
+        ("summarize", 2),
+        ("report", 2),
+        ("status", 1),
+    ] {
+        let o = airgem(&[cmd, out.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{cmd}: {err}");
+        assert!(
+            err.contains("was written by airgem 0.2.0 (dataset 2)"),
+            "{cmd}: {err}"
+        );
+    }
     assert!(
         before == snapshot(&out),
-        "the refused run changed the folder"
+        "a refused command changed the folder"
     );
 }
 
@@ -1092,6 +1115,49 @@ fn no_room_even_for_manifest_json_fails_cleanly_and_resumes() {
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
 
+#[test]
+fn a_one_component_subset_has_no_tangent_coordinate_columns() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(
+        tmp.path(),
+        "one.json",
+        &json!({
+            "name": "one",
+            "noise": {"sigma": {"kappa_o": 1e-3}},
+            "levels": [1.0],
+            "shots": 40,
+            "seed": 3,
+            "chunk": 20
+        }),
+    );
+    let out = tmp.path().join("out");
+    run_ok(&m, &out, &["--no-report"]);
+    let rec: Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(rec["derived"]["subset"], json!(["kappa_o"]));
+    assert_eq!(rec["derived"]["tangent_basis"], json!([]));
+    let f = fs::File::open(out.join("shots/level=0/part-00001.parquet")).unwrap();
+    let names: Vec<String> = SerializedFileReader::new(f)
+        .unwrap()
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, column_names(0));
+    assert!(!names
+        .iter()
+        .any(|n| n.len() == 2 && n.starts_with('t') && n[1..].parse::<u8>().is_ok()));
+    let rows = level_rows(&out, 0);
+    assert!(rows.tangent_coords.is_empty());
+    // The deviation is all normal: no tangent part.
+    assert!(rows.tangent.iter().all(|t| *t == 0.0), "{:?}", rows.tangent);
+    let o = airgem(&["verify", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
 // ---------------------------------------------------------------- 7. summary values
 
 #[test]
@@ -1237,6 +1303,52 @@ fn summary_statistics_match_the_rows_on_disk() {
     let us: Vec<Vec<f64>> = (0..r.len())
         .map(|i| (0..3).map(|j| (r.q[qi[j]][i] - qs[j]) / sc[j]).collect())
         .collect();
+    // derived.tangent_basis: k - 1 = 2 vectors keyed by the subset's
+    // components, orthonormal and orthogonal to the normal.
+    let basis: Vec<Vec<f64>> = d["tangent_basis"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            let b = b.as_object().unwrap();
+            assert_eq!(b.keys().map(String::as_str).collect::<Vec<_>>(), {
+                let mut k = subset.to_vec();
+                k.sort();
+                k
+            });
+            subset.iter().map(|c| b[*c].as_f64().unwrap()).collect()
+        })
+        .collect();
+    assert_eq!(basis.len(), 2);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    for (a, ba) in basis.iter().enumerate() {
+        assert!(dot(ba, &n).abs() < 1e-15);
+        for (b, bb) in basis.iter().enumerate() {
+            assert!((dot(ba, bb) - f64::from(u8::from(a == b))).abs() < 1e-15);
+        }
+    }
+    assert_eq!(r.tangent_coords.len(), 2);
+    for (i, u) in us.iter().enumerate() {
+        // t_j = b_j . u; the t's hold the whole tangent part:
+        // sum t_j^2 = tangent^2 and sum t_j b_j = u - (u . n) n.
+        let t: Vec<f64> = (0..2).map(|j| r.tangent_coords[j][i]).collect();
+        for (j, b) in basis.iter().enumerate() {
+            let want = dot(b, u);
+            assert!(
+                (t[j] - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                "row {i}"
+            );
+        }
+        let tt = dot(&t, &t);
+        let tan2 = r.tangent[i] * r.tangent[i];
+        assert!((tt - tan2).abs() <= 1e-12 * tan2, "row {i}: {tt} vs {tan2}");
+        let un = dot(u, &n);
+        for c in 0..3 {
+            let rebuilt: f64 = (0..2).map(|j| t[j] * basis[j][c]).sum();
+            let want = u[c] - un * n[c];
+            assert!((rebuilt - want).abs() <= 1e-12 * r.tangent[i], "row {i}");
+        }
+    }
     for (i, u) in us.iter().enumerate() {
         let un: f64 = u.iter().zip(&n).map(|(a, b)| a * b).sum();
         let t = u
@@ -1333,6 +1445,8 @@ fn summary_statistics_match_the_rows_on_disk() {
         "goal_error",
         "normal",
         "tangent",
+        "t1",
+        "t2",
         "linear_error",
         "strike_time",
         "puck_speed",
@@ -1342,7 +1456,7 @@ fn summary_statistics_match_the_rows_on_disk() {
     .to_vec();
     assert_eq!(names, expected);
     assert_eq!(
-        column_names(),
+        column_names(2),
         expected.iter().map(String::as_str).collect::<Vec<_>>()
     );
     // The types readers see: shot an unsigned INT64, status a UTF-8

@@ -26,8 +26,11 @@ pub struct Geometry {
     pub sensitivity: f64,
     /// Unit normal n = g / |g| over the subset.
     pub normal: Vec<f64>,
-    /// Orthonormal basis of the (k-1)-dimensional tangent space, each vector
-    /// over the subset.
+    /// Orthonormal basis b_1..b_{k-1} of the (k-1)-dimensional tangent
+    /// space, each vector over the subset (dimensionless): columns 2..k of
+    /// the Householder reflection H = I - 2 v v^T / (v^T v),
+    /// v = n + sign(n_1) e_1, which maps e_1 to -sign(n_1) n. Empty for a
+    /// one-component subset.
     pub tangent_basis: Vec<Vec<f64>>,
 }
 
@@ -40,6 +43,10 @@ pub struct Split {
     pub tangent: f64,
     /// Tangent vector u - (u . n) n over the subset (dimensionless).
     pub tangent_vector: Vec<f64>,
+    /// Signed tangent coordinates t_i = b_i . u of u in
+    /// [`Geometry::tangent_basis`] (k - 1 numbers, dimensionless), so that
+    /// sum_i t_i b_i = u - (u . n) n and sum_i t_i^2 = tangent^2.
+    pub tangent_coordinates: Vec<f64>,
     /// Linear prediction of the goal error, grad f . (q - q*) over all 7
     /// components, m.
     pub linear_error: f64,
@@ -113,6 +120,11 @@ impl Geometry {
             .map(|(a, n)| a - normal * n)
             .collect();
         let tangent = tangent_vector.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let tangent_coordinates = self
+            .tangent_basis
+            .iter()
+            .map(|b| b.iter().zip(&u).map(|(x, y)| x * y).sum())
+            .collect();
         let linear_error = (0..N_TASK)
             .map(|i| self.gradient[i] * (q.0[i] - self.q_star.0[i]))
             .sum();
@@ -120,6 +132,7 @@ impl Geometry {
             normal,
             tangent,
             tangent_vector,
+            tangent_coordinates,
             linear_error,
         }
     }

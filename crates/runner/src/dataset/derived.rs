@@ -53,6 +53,55 @@ impl From<Named> for [f64; N_TASK] {
     }
 }
 
+/// A vector over the GEM subset keyed by component name: exactly the
+/// subset's components are present (in task order), the others absent.
+/// Dimensionless (scaled coordinates u).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubsetVector {
+    /// Shoulder stiffness component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa_o: Option<f64>,
+    /// Shoulder damping component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_o: Option<f64>,
+    /// Elbow stiffness component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa_a: Option<f64>,
+    /// Elbow damping component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_a: Option<f64>,
+    /// Shoulder rest-angle component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_o0: Option<f64>,
+    /// Elbow rest-angle component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_a0: Option<f64>,
+    /// Puck-position component.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_p0: Option<f64>,
+}
+
+impl SubsetVector {
+    /// The vector with entry `v[j]` for component `subset[j]`.
+    pub fn of(subset: &[Component], v: &[f64]) -> SubsetVector {
+        let mut out = SubsetVector::default();
+        for (c, x) in subset.iter().zip(v) {
+            let slot = match c {
+                Component::KappaO => &mut out.kappa_o,
+                Component::CO => &mut out.c_o,
+                Component::KappaA => &mut out.kappa_a,
+                Component::CA => &mut out.c_a,
+                Component::ThetaO0 => &mut out.theta_o0,
+                Component::ThetaA0 => &mut out.theta_a0,
+                Component::YP0 => &mut out.y_p0,
+            };
+            *slot = Some(*x);
+        }
+        out
+    }
+}
+
 /// A 7 x 7 matrix as rows keyed by component name, each a [`Named`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,6 +190,14 @@ pub struct Derived {
     pub subset: Vec<String>,
     /// Unit normal of the GEM over the subset, in subset order (dimensionless).
     pub normal: Vec<f64>,
+    /// Orthonormal basis b_1..b_{k-1} of the GEM's tangent space over the
+    /// subset, orthogonal to `normal` (dimensionless, scaled coordinates):
+    /// entry i is b_{i+1}, the direction of the shot column `t{i+1}` =
+    /// b_{i+1} . u. Columns 2..k of the Householder reflection
+    /// I - 2 v v^T / (v^T v), v = n + sign(n_1) e_1 (see
+    /// [`airgem_core::gem::Geometry::tangent_basis`]); empty for a
+    /// one-component subset.
+    pub tangent_basis: Vec<SubsetVector>,
     /// Sensitivity |S grad f| over the subset, m per unit of u.
     pub sensitivity: f64,
     /// Noise multiplier of each level (dimensionless).

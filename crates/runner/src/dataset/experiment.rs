@@ -1,7 +1,7 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-use crate::dataset::derived::{Derived, Prediction};
+use crate::dataset::derived::{Derived, Prediction, SubsetVector};
 use crate::dataset::manifest::Manifest;
 use airgem_core::gem::moments::{
     expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
@@ -283,6 +283,11 @@ fn derive(
         scaling: m.scale.to_string(),
         subset: g.subset.iter().map(|c| c.name().to_string()).collect(),
         normal: g.normal.clone(),
+        tangent_basis: g
+            .tangent_basis
+            .iter()
+            .map(|b| SubsetVector::of(&g.subset, b))
+            .collect(),
         sensitivity: g.sensitivity,
         levels: m.levels.clone(),
         predictions,

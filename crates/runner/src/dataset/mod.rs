@@ -186,6 +186,7 @@ impl Dataset {
             meta: &self.meta,
             chunk: *c,
             noise: self.record.levels()[c.level],
+            tangent_dims: self.record.geometry.tangent_basis.len(),
         }
     }
 

@@ -60,6 +60,8 @@ pub struct Expect<'a> {
     pub chunk: Chunk,
     /// The level's noise multiplier.
     pub noise: f64,
+    /// Number of tangent-coordinate columns (k - 1 for a k-component subset).
+    pub tangent_dims: usize,
 }
 
 /// Read, verify and decode part `e.chunk`.
@@ -123,8 +125,10 @@ pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
             c.len()
         )));
     }
-    let cols = file.read(&columns(), c.len() as usize).map_err(problem)?;
-    let rows = from_columns(cols).map_err(PartProblem::BadRows)?;
+    let cols = file
+        .read(&columns(e.tangent_dims), c.len() as usize)
+        .map_err(problem)?;
+    let rows = from_columns(cols, e.tangent_dims).map_err(PartProblem::BadRows)?;
     if !rows.shot.iter().copied().eq(c.shots()) {
         return Err(PartProblem::BadRows(format!(
             "shot indices are not {}..{}",
@@ -154,7 +158,7 @@ mod tests {
             identity: "fnv1a64:0000000000000000".into(),
             rows_digest: "sha256:00".into(),
         };
-        let mut r = Rows::with_capacity(40);
+        let mut r = Rows::with_capacity(40, 2);
         for j in 0..40u64 {
             let x = j as f64;
             let ok = j % 7 != 3;
@@ -167,7 +171,9 @@ mod tests {
             r.y_final.push(some(7.0 + 1e-4 * x));
             r.goal_error.push(some(1e-4 * x));
             r.normal.push(0.1 * x);
-            r.tangent.push(0.2 * x);
+            r.tangent.push(0.5 * x);
+            r.tangent_coords[0].push(0.3 * x);
+            r.tangent_coords[1].push(-0.4 * x);
             r.linear_error.push(1e-4 * x);
             r.strike_time.push(some(0.16));
             r.puck_speed.push(some(5.0));
@@ -183,12 +189,14 @@ mod tests {
             meta: &meta,
             chunk: c,
             noise: 0.5,
+            tangent_dims: 2,
         };
         let rows = decode_part(Bytes::from(bytes.clone()), &e).unwrap();
         assert_eq!(rows.len(), 40);
         assert_eq!(rows.status[3], "no_strike");
         assert_eq!(rows.y_final[3], None);
         assert_eq!(rows.y_final[4], Some(7.0 + 4e-4));
+        assert_eq!(rows.tangent_coords[1][5], -0.4 * 5.0);
         let other = Expect {
             noise: 0.25,
             ..e.clone()
@@ -197,6 +205,17 @@ mod tests {
             decode_part(Bytes::from(bytes.clone()), &other),
             Err(PartProblem::BadRows(_))
         ));
+        // A part of a subset with another number of tangent coordinates.
+        for dims in [0, 1, 3] {
+            let other = Expect {
+                tangent_dims: dims,
+                ..e.clone()
+            };
+            assert!(matches!(
+                decode_part(Bytes::from(bytes.clone()), &other),
+                Err(PartProblem::BadRows(_))
+            ));
+        }
         let foreign = PartMeta {
             engine: "another engine".into(),
             ..meta.clone()
@@ -224,6 +243,7 @@ mod tests {
             meta: &meta,
             chunk: c,
             noise: 0.5,
+            tangent_dims: 2,
         };
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
         let mut next = move || {

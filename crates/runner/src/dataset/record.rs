@@ -4,7 +4,7 @@
 //! validating manifest parser as a manifest file, and every cross-check
 //! (hash, digest, plan, geometry) is made here, once.
 
-use crate::dataset::derived::Derived;
+use crate::dataset::derived::{Derived, SubsetVector};
 use crate::dataset::experiment::{Experiment, ENGINE};
 use crate::dataset::manifest::Manifest;
 use airgem_core::gem::Geometry;
@@ -148,6 +148,16 @@ impl Record {
             return Err(
                 "derived.normal or derived.sensitivity disagrees with the gradient and scales"
                     .into(),
+            );
+        }
+        let basis: Vec<SubsetVector> = geometry
+            .tangent_basis
+            .iter()
+            .map(|b| SubsetVector::of(&geometry.subset, b))
+            .collect();
+        if basis != d.tangent_basis {
+            return Err(
+                "derived.tangent_basis disagrees with the basis built from the normal".into(),
             );
         }
         Ok(Record {

@@ -4,7 +4,12 @@
 
 use crate::dataset::parquet_file::{Column, Kind, Values};
 use airgem_core::error::ShotError;
+use airgem_core::gem::Split;
 use airgem_core::task::{Component, N_TASK};
+
+/// Names of the signed tangent-coordinate columns `t1`..`t6`: a subset of
+/// k components has the first k - 1 of them.
+pub const TANGENT_COLUMNS: [&str; N_TASK - 1] = ["t1", "t2", "t3", "t4", "t5", "t6"];
 
 /// The rows of one part file, column by column.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -23,6 +28,10 @@ pub struct Rows {
     pub normal: Vec<f64>,
     /// Tangent magnitude of the scaled deviation (dimensionless).
     pub tangent: Vec<f64>,
+    /// Signed tangent coordinates, one column per tangent basis vector:
+    /// `tangent_coords[i][r]` = b_{i+1} . u of row r (column `t{i+1}`,
+    /// dimensionless; k - 1 columns for a k-component subset).
+    pub tangent_coords: Vec<Vec<f64>>,
     /// Linear prediction of the goal error, m.
     pub linear_error: Vec<f64>,
     /// Strike time, s (None if the shot failed).
@@ -44,8 +53,9 @@ impl Rows {
         self.shot.is_empty()
     }
 
-    /// Empty rows with room for `n`.
-    pub fn with_capacity(n: usize) -> Rows {
+    /// Empty rows with room for `n`, with `tangent_dims` tangent-coordinate
+    /// columns (k - 1 for a k-component subset).
+    pub fn with_capacity(n: usize, tangent_dims: usize) -> Rows {
         Rows {
             noise: Vec::with_capacity(n),
             shot: Vec::with_capacity(n),
@@ -54,11 +64,27 @@ impl Rows {
             goal_error: Vec::with_capacity(n),
             normal: Vec::with_capacity(n),
             tangent: Vec::with_capacity(n),
+            tangent_coords: (0..tangent_dims).map(|_| Vec::with_capacity(n)).collect(),
             linear_error: Vec::with_capacity(n),
             strike_time: Vec::with_capacity(n),
             puck_speed: Vec::with_capacity(n),
             status: Vec::with_capacity(n),
         }
+    }
+
+    /// Append the split of one row's deviation: its `normal`, `tangent`,
+    /// tangent coordinates and `linear_error`. The tangent-coordinate
+    /// columns are created by the first push into rows without any.
+    pub fn push_split(&mut self, s: &Split) {
+        self.normal.push(s.normal);
+        self.tangent.push(s.tangent);
+        if self.tangent_coords.is_empty() {
+            self.tangent_coords = vec![Vec::new(); s.tangent_coordinates.len()];
+        }
+        for (col, t) in self.tangent_coords.iter_mut().zip(&s.tangent_coordinates) {
+            col.push(*t);
+        }
+        self.linear_error.push(s.linear_error);
     }
 
     /// The task vector of row `i` (SI).
@@ -72,15 +98,16 @@ impl Rows {
     }
 }
 
-/// Column names in file order.
-pub fn column_names() -> Vec<&'static str> {
-    columns().into_iter().map(|(n, _)| n).collect()
+/// Column names in file order, for `tangent_dims` tangent coordinates.
+pub fn column_names(tangent_dims: usize) -> Vec<&'static str> {
+    columns(tangent_dims).into_iter().map(|(n, _)| n).collect()
 }
 
 /// The columns of a part file in file order: name and kind (`shot` is a
 /// u64, `status` a string, the outcomes of a shot nullable floats, every
-/// other column a float that is never null).
-pub fn columns() -> Vec<(&'static str, Kind)> {
+/// other column a float that is never null), with the tangent coordinates
+/// `t1..t{tangent_dims}` after `tangent`.
+pub fn columns(tangent_dims: usize) -> Vec<(&'static str, Kind)> {
     let mut v = vec![("noise", Kind::F64), ("shot", Kind::U64)];
     v.extend(Component::ALL.iter().map(|c| (c.name(), Kind::F64)));
     v.extend([
@@ -88,6 +115,13 @@ pub fn columns() -> Vec<(&'static str, Kind)> {
         ("goal_error", Kind::OptionalF64),
         ("normal", Kind::F64),
         ("tangent", Kind::F64),
+    ]);
+    v.extend(
+        TANGENT_COLUMNS[..tangent_dims]
+            .iter()
+            .map(|n| (*n, Kind::F64)),
+    );
+    v.extend([
         ("linear_error", Kind::F64),
         ("strike_time", Kind::OptionalF64),
         ("puck_speed", Kind::OptionalF64),
@@ -96,7 +130,8 @@ pub fn columns() -> Vec<(&'static str, Kind)> {
     v
 }
 
-/// The rows as the columns of [`columns`], in file order.
+/// The rows as the columns of [`columns`]`(rows.tangent_coords.len())`, in
+/// file order.
 pub fn values(rows: &Rows) -> Vec<(&'static str, Values<'_>)> {
     let mut v = vec![
         ("noise", Values::F64(&rows.noise)),
@@ -113,6 +148,14 @@ pub fn values(rows: &Rows) -> Vec<(&'static str, Values<'_>)> {
         ("goal_error", Values::OptionalF64(&rows.goal_error)),
         ("normal", Values::F64(&rows.normal)),
         ("tangent", Values::F64(&rows.tangent)),
+    ]);
+    v.extend(
+        TANGENT_COLUMNS
+            .iter()
+            .zip(&rows.tangent_coords)
+            .map(|(n, t)| (*n, Values::F64(t))),
+    );
+    v.extend([
         ("linear_error", Values::F64(&rows.linear_error)),
         ("strike_time", Values::OptionalF64(&rows.strike_time)),
         ("puck_speed", Values::OptionalF64(&rows.puck_speed)),
@@ -121,11 +164,11 @@ pub fn values(rows: &Rows) -> Vec<(&'static str, Values<'_>)> {
     v
 }
 
-/// The rows of the columns of a part file, read as [`columns`] in file
-/// order. Fails with a message when a column is not of its kind or a status
-/// is not a known class.
-pub fn from_columns(columns: Vec<Column>) -> Result<Rows, String> {
-    let names = column_names();
+/// The rows of the columns of a part file, read as
+/// [`columns`]`(tangent_dims)` in file order. Fails with a message when a
+/// column is not of its kind or a status is not a known class.
+pub fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<Rows, String> {
+    let names = column_names(tangent_dims);
     let mut it = names.into_iter().zip(columns);
     let mut next = || it.next().ok_or_else(|| "too few columns".to_string());
     let f64s = |(name, c): (&str, Column)| match c {
@@ -149,6 +192,9 @@ pub fn from_columns(columns: Vec<Column>) -> Result<Rows, String> {
     let goal_error = opts(next()?)?;
     let normal = f64s(next()?)?;
     let tangent = f64s(next()?)?;
+    let tangent_coords = (0..tangent_dims)
+        .map(|_| f64s(next()?))
+        .collect::<Result<Vec<_>, _>>()?;
     let linear_error = f64s(next()?)?;
     let strike_time = opts(next()?)?;
     let puck_speed = opts(next()?)?;
@@ -177,6 +223,7 @@ pub fn from_columns(columns: Vec<Column>) -> Result<Rows, String> {
         goal_error,
         normal,
         tangent,
+        tangent_coords,
         linear_error,
         strike_time,
         puck_speed,
