@@ -69,7 +69,7 @@ pub enum Values<'a> {
 
 impl Values<'_> {
     /// The column's kind.
-    pub fn kind(&self) -> Kind {
+    fn kind(&self) -> Kind {
         match self {
             Values::F64(_) => Kind::F64,
             Values::OptionalF64(_) => Kind::OptionalF64,
@@ -80,7 +80,7 @@ impl Values<'_> {
     }
 
     /// Number of rows.
-    pub fn len(&self) -> usize {
+    fn len(&self) -> usize {
         match self {
             Values::F64(v) => v.len(),
             Values::OptionalF64(v) => v.len(),
@@ -88,11 +88,6 @@ impl Values<'_> {
             Values::U32(v) => v.len(),
             Values::Utf8(v) => v.len(),
         }
-    }
-
-    /// True if the column has no rows.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 }
 
@@ -142,7 +137,7 @@ fn field(name: &str, kind: Kind) -> Result<TypePtr, ParquetError> {
 }
 
 /// The message schema of `columns` (name and kind, in file order).
-pub fn message_type(columns: &[(&str, Kind)]) -> Result<Type, ParquetError> {
+fn message_type(columns: &[(&str, Kind)]) -> Result<Type, ParquetError> {
     let fields = columns
         .iter()
         .map(|(n, k)| field(n, *k))
