@@ -5,7 +5,10 @@
 
 Reads OUT/shots (a Hive-partitioned Parquet dataset, partition key `level`)
 with pandas, DuckDB and polars; with each, checks the columns are exactly the
-documented ones (plus `level` from the path), that every planned shot is a
+documented ones (plus `level` from the path) with the documented types (`shot`
+an unsigned 64-bit integer, `status` a string, the rest 64-bit floats), that the
+tangent coordinates t1..t{k-1} are the scaled deviation in manifest.json's
+tangent_basis (with pandas), that every planned shot is a
 row, and recomputes per level the number of `ok` shots and the sample std
 (ddof=1) of goal_error over them, comparing with OUT/summary.parquet
 (`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
@@ -20,8 +23,10 @@ import sys
 import traceback
 from pathlib import Path
 
-# The shot-file columns of docs/output-format.md, in file order.
-COLUMNS = [
+# The shot-file columns of docs/output-format.md, in file order; the signed
+# tangent coordinates t1..t{k-1} of a k-component subset follow "tangent"
+# (see columns_for).
+BASE_COLUMNS = [
     "noise",
     "shot",
     "kappa_o",
@@ -40,6 +45,15 @@ COLUMNS = [
     "puck_speed",
     "status",
 ]
+COLUMNS = list(BASE_COLUMNS)
+
+
+def columns_for(tangent_dims):
+    """The shot-file columns for a subset with tangent_dims = k - 1."""
+    i = BASE_COLUMNS.index("tangent") + 1
+    return BASE_COLUMNS[:i] + [f"t{j + 1}" for j in range(tangent_dims)] + BASE_COLUMNS[i:]
+
+
 STATUSES = {"ok", "invalid_input", "no_strike", "diverged", "solver_failure"}
 OUTCOMES = ["y_final", "goal_error", "strike_time", "puck_speed"]
 RTOL = 1e-9
@@ -112,7 +126,21 @@ def check_columns(names):
     return False, f"got {list(names)} (extra {extra}, missing {missing})"
 
 
+def check_types(reader, types, want_u64, want_str, want_f64):
+    """types: {column: type name as the reader reports it}; `shot` must read
+    as the reader's unsigned 64-bit integer, `status` as its string type and
+    every other documented column as its 64-bit float."""
+    want = {c: want_u64 if c == "shot" else want_str if c == "status" else want_f64 for c in COLUMNS}
+    bad = {c: types.get(c) for c in COLUMNS if types.get(c) != want[c]}
+    if bad:
+        return False, f"{reader}: {bad} (expected shot {want_u64}, status {want_str}, others {want_f64})"
+    return True, f"shot {want_u64}, status {want_str}, {len(COLUMNS) - 2} columns {want_f64}"
+
+
 def main(argv):
+    if len(argv) == 2 and argv[1] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0
     if len(argv) != 2:
         print("usage: check_downstream.py OUT", file=sys.stderr)
         return 2
@@ -134,6 +162,8 @@ def main(argv):
 
     record = json.loads((out / "manifest.json").read_text())
     derived = record["derived"]
+    basis = derived["tangent_basis"]
+    COLUMNS[:] = columns_for(len(basis))
     shots_per_level = derived["shots_per_level"]
     n_levels = len(derived["levels"])
 
@@ -219,6 +249,11 @@ def main(argv):
     def pandas_columns():
         return check_columns(pd.read_parquet(shots).columns)
 
+    def pandas_types():
+        df = pd.read_parquet(shots)
+        types = {c: "string" if pd.api.types.is_string_dtype(t) else str(t) for c, t in df.dtypes.items()}
+        return check_types("pandas", types, "uint64", "string", "float64")
+
     def pandas_rows():
         df = pd.read_parquet(shots)
         statuses = set(df["status"].unique())
@@ -238,8 +273,33 @@ def main(argv):
             f"{len(df)} rows, statuses {sorted(statuses)}, {len(failed)} failed rows with null outcomes"
         )
 
+    def pandas_tangent_coordinates():
+        # t_i = b_i . u with u the scaled deviation over the subset: the t's
+        # hold the whole tangent part (sum t_i^2 = tangent^2).
+        df = pd.read_parquet(shots)
+        subset = derived["subset"]
+        u = {c: (df[c] - derived["q_star"][c]) / derived["scales"][c] for c in subset}
+        uu = sum(u[c] ** 2 for c in subset)
+        uu = uu.where(uu > 0, 1)
+        worst_t, worst_sq = 0.0, 0.0
+        for i, b in enumerate(basis):
+            if sorted(b) != sorted(subset):
+                return False, f"tangent_basis[{i}] is keyed by {sorted(b)}, not the subset {subset}"
+            want = sum(b[c] * u[c] for c in subset)
+            worst_t = max(worst_t, float(((df[f"t{i + 1}"] - want).abs() / uu**0.5).max()))
+        if basis:
+            tt = sum(df[f"t{i + 1}"] ** 2 for i in range(len(basis)))
+            worst_sq = float(((tt - df["tangent"] ** 2).abs() / uu).max())
+        ok = worst_t <= 1e-9 and worst_sq <= 1e-9
+        return ok, (
+            f"{len(basis)} columns t1..t{len(basis)}: t_i = b_i . u to {worst_t:.1e} |u|, "
+            f"sum t_i^2 = tangent^2 to {worst_sq:.1e} |u|^2"
+        )
+
     checks.run("pandas columns", pandas_columns)
+    checks.run("pandas column types", pandas_types)
     checks.run("pandas rows (statuses, nulls, unique shots)", pandas_rows)
+    checks.run("pandas tangent coordinates vs manifest.json tangent_basis", pandas_tangent_coordinates)
     checks.run("pandas per-level ok count and std(goal_error) vs summary", pandas_read)
 
     # DuckDB: read_parquet with a glob and hive_partitioning.
@@ -251,6 +311,13 @@ def main(argv):
             f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
         ).fetchall()]
         return check_columns(names)
+
+    def duckdb_types():
+        con = duckdb.connect()
+        rows = con.execute(
+            f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
+        ).fetchall()
+        return check_types("duckdb", {r[0]: r[1] for r in rows}, "UBIGINT", "VARCHAR", "DOUBLE")
 
     def duckdb_stats():
         con = duckdb.connect()
@@ -268,6 +335,7 @@ def main(argv):
         return compare_stats("duckdb", stats, summary, shots_per_level)
 
     checks.run("duckdb columns", duckdb_columns)
+    checks.run("duckdb column types", duckdb_types)
     checks.run("duckdb per-level ok count and stddev_samp(goal_error) vs summary", duckdb_stats)
 
     # polars: read_parquet with a glob and hive_partitioning.
@@ -276,6 +344,10 @@ def main(argv):
 
     def polars_columns():
         return check_columns(polars_frame().columns)
+
+    def polars_types():
+        schema = polars_frame().schema
+        return check_types("polars", {c: str(t) for c, t in schema.items()}, "UInt64", "String", "Float64")
 
     def polars_stats():
         df = polars_frame()
@@ -302,6 +374,7 @@ def main(argv):
         return n == want, f"scan_parquet sees {n} rows (expected {want})"
 
     checks.run("polars columns", polars_columns)
+    checks.run("polars column types", polars_types)
     checks.run("polars per-level ok count and std(goal_error) vs summary", polars_stats)
     checks.run("polars scan_parquet row count", polars_lazy)
 

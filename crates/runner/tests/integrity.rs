@@ -10,7 +10,6 @@ use airgem_runner::dataset::manifest::Manifest;
 use airgem_runner::dataset::record::Record;
 use airgem_runner::dataset::Dataset;
 use bytes::Bytes;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use serde_json::{json, Value};
 use std::collections::{BTreeMap, BTreeSet};
@@ -285,19 +284,22 @@ fn corrupt(bytes: &mut [u8], at: usize, max: usize, rng: &mut Rng) -> usize {
 }
 
 /// Does a raw Parquet decoder (no digest) still read every row of `bytes`?
+/// (The parquet crate's row reader, which decodes every column.)
 fn decodes(bytes: &[u8]) -> bool {
-    let Ok(b) = ParquetRecordBatchReaderBuilder::try_new(Bytes::copy_from_slice(bytes)) else {
+    let Ok(reader) = SerializedFileReader::new(Bytes::copy_from_slice(bytes)) else {
         return false;
     };
-    let Ok(r) = b.build() else { return false };
-    let mut rows = 0;
-    for batch in r {
-        match batch {
-            Ok(b) => rows += b.num_rows(),
-            Err(_) => return false,
+    let Ok(rows) = reader.get_row_iter(None) else {
+        return false;
+    };
+    let mut n = 0;
+    for row in rows {
+        if row.is_err() {
+            return false;
         }
+        n += 1;
     }
-    rows > 0
+    n > 0
 }
 
 fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {
@@ -841,6 +843,41 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
     );
     assert_refuses("summarize", &out, &all);
     assert_refuses("report", &out, &all);
+}
+
+#[test]
+fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_covers_it() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), &three_levels());
+    let out = tmp.path().join("out");
+    run_ok(&m, &out);
+    let path = out.join("manifest.json");
+    let text_ = fs::read_to_string(&path).unwrap();
+    let mut rec = Record::parse(&text_).unwrap();
+    let rows_digest = rec.derived.rows_digest();
+    assert_eq!(rec.derived.tangent_basis.len(), 2);
+    // One ulp off in one entry, with every digest recomputed: only the
+    // cross-check against the basis built from the normal can tell.
+    let b = rec.derived.tangent_basis[1].kappa_a.unwrap();
+    rec.derived.tangent_basis[1].kappa_a = Some(f64::from_bits(b.to_bits() + 1));
+    rec.derived_digest = rec.derived.digest();
+    assert_ne!(rec.derived.rows_digest(), rows_digest);
+    fs::write(&path, rec.to_text()).unwrap();
+    for cmd in ["verify", "summarize", "report"] {
+        let o = airgem(&[cmd, s(&out)]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {err}");
+        assert!(err.contains("derived.tangent_basis"), "{cmd}: {err}");
+    }
+    let parts_before = files_under(&out, "shots");
+    let o = run(&m, &out);
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "run resumed a tampered folder");
+    assert!(
+        err.contains("derived.tangent_basis") && err.contains("refusing to resume"),
+        "{err}"
+    );
+    assert_eq!(files_under(&out, "shots"), parts_before);
 }
 
 // ---------------------------------------------------------------- e. fuzz-found manifests

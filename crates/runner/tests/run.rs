@@ -9,8 +9,9 @@ use airgem_runner::dataset::read::PartProblem;
 use airgem_runner::dataset::schema::column_names;
 use airgem_runner::dataset::schema::Rows;
 use airgem_runner::dataset::Dataset;
-use arrow_array::{Array, Float64Array, UInt32Array, UInt64Array};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::record::Field;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fs;
@@ -227,13 +228,19 @@ fn extend_rows(a: &mut Rows, b: Rows) {
     a.goal_error.extend(b.goal_error);
     a.normal.extend(b.normal);
     a.tangent.extend(b.tangent);
+    if a.tangent_coords.is_empty() {
+        a.tangent_coords = vec![Vec::new(); b.tangent_coords.len()];
+    }
+    for (x, y) in a.tangent_coords.iter_mut().zip(b.tangent_coords) {
+        x.extend(y);
+    }
     a.linear_error.extend(b.linear_error);
     a.strike_time.extend(b.strike_time);
     a.puck_speed.extend(b.puck_speed);
     a.status.extend(b.status);
 }
 
-/// One column of `summary.parquet` as f64 (nulls as NaN) or u64 values.
+/// The columns of `summary.parquet`: f64 (nulls as None) or u64 values.
 #[derive(Debug, Default)]
 struct SummaryTable {
     names: Vec<String>,
@@ -241,40 +248,32 @@ struct SummaryTable {
     u64s: BTreeMap<String, Vec<u64>>,
 }
 
+/// `summary.parquet` read by the parquet crate's row reader, which maps
+/// each column by its Parquet logical type (as pandas or DuckDB do): floats
+/// must be DOUBLE, counts unsigned integers.
 fn read_summary(out: &Path) -> SummaryTable {
     let file = fs::File::open(out.join("summary.parquet")).unwrap();
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .unwrap()
-        .build()
-        .unwrap();
-    let mut t = SummaryTable::default();
-    for b in reader {
-        let b = b.unwrap();
-        t.names = b
-            .schema()
-            .fields()
+    let reader = SerializedFileReader::new(file).unwrap();
+    let mut t = SummaryTable {
+        names: reader
+            .metadata()
+            .file_metadata()
+            .schema_descr()
+            .columns()
             .iter()
-            .map(|f| f.name().clone())
-            .collect();
-        for (f, col) in b.schema().fields().iter().zip(b.columns()) {
-            let name = f.name().clone();
-            if let Some(a) = col.as_any().downcast_ref::<Float64Array>() {
-                t.f64s
-                    .entry(name)
-                    .or_default()
-                    .extend((0..a.len()).map(|i| (!a.is_null(i)).then(|| a.value(i))));
-            } else if let Some(a) = col.as_any().downcast_ref::<UInt64Array>() {
-                t.u64s.entry(name).or_default().extend(a.values().iter());
-            } else if let Some(a) = col.as_any().downcast_ref::<UInt32Array>() {
-                t.u64s
-                    .entry(name)
-                    .or_default()
-                    .extend(a.values().iter().map(|v| u64::from(*v)));
-            } else {
-                panic!(
-                    "summary column {name} has unexpected type {:?}",
-                    f.data_type()
-                );
+            .map(|c| c.name().to_string())
+            .collect(),
+        ..SummaryTable::default()
+    };
+    for row in reader.get_row_iter(None).unwrap() {
+        for (name, field) in row.unwrap().get_column_iter() {
+            let name = name.clone();
+            match field {
+                Field::Double(v) => t.f64s.entry(name).or_default().push(Some(*v)),
+                Field::Null => t.f64s.entry(name).or_default().push(None),
+                Field::ULong(v) => t.u64s.entry(name).or_default().push(*v),
+                Field::UInt(v) => t.u64s.entry(name).or_default().push(u64::from(*v)),
+                other => panic!("summary column {name} holds {other:?}"),
             }
         }
     }
@@ -815,6 +814,61 @@ fn a_different_experiment_is_refused_and_nothing_is_touched() {
     }
 }
 
+/// A copy of `tests/fixtures/old-engine-0.2.0`, the folder that airgem
+/// 0.2.0 (dataset 2, Arrow-written parts) wrote for
+/// `tests/fixtures/old-engine.json`.
+fn old_engine_folder(tmp: &Path) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine-0.2.0");
+    let out = tmp.join("old");
+    for (rel, bytes) in all_files(&src) {
+        let p = out.join(rel);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(p, bytes).unwrap();
+    }
+    out
+}
+
+#[test]
+fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
+    let tmp = TempDir::new().unwrap();
+    let out = old_engine_folder(tmp.path());
+    let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine.json");
+    let before = snapshot(&out);
+    let o = run(&m, &out, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let this = airgem_runner::dataset::experiment::ENGINE;
+    assert_ne!(this, "airgem 0.2.0 (dataset 2)");
+    assert!(
+        err.contains(&format!(
+            "was written by airgem 0.2.0 (dataset 2), this is {this}"
+        )),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // Its manifest.json has no derived.tangent_basis, so no reader opens it
+    // either: each names the engine (an input error, exit 2; `status`
+    // exits 1 on any error).
+    for (cmd, code) in [
+        ("verify", 2),
+        ("summarize", 2),
+        ("report", 2),
+        ("status", 1),
+    ] {
+        let o = airgem(&[cmd, out.to_str().unwrap()]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{cmd}: {err}");
+        assert!(
+            err.contains("was written by airgem 0.2.0 (dataset 2)"),
+            "{cmd}: {err}"
+        );
+    }
+    assert!(
+        before == snapshot(&out),
+        "a refused command changed the folder"
+    );
+}
+
 #[test]
 fn a_non_empty_folder_without_manifest_json_is_refused() {
     let tmp = TempDir::new().unwrap();
@@ -1132,6 +1186,49 @@ fn no_room_even_for_manifest_json_fails_cleanly_and_resumes() {
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
 
+#[test]
+fn a_one_component_subset_has_no_tangent_coordinate_columns() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(
+        tmp.path(),
+        "one.json",
+        &json!({
+            "name": "one",
+            "noise": {"sigma": {"kappa_o": 1e-3}},
+            "levels": [1.0],
+            "shots": 40,
+            "seed": 3,
+            "chunk": 20
+        }),
+    );
+    let out = tmp.path().join("out");
+    run_ok(&m, &out, &["--no-report"]);
+    let rec: Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(rec["derived"]["subset"], json!(["kappa_o"]));
+    assert_eq!(rec["derived"]["tangent_basis"], json!([]));
+    let f = fs::File::open(out.join("shots/level=0/part-00001.parquet")).unwrap();
+    let names: Vec<String> = SerializedFileReader::new(f)
+        .unwrap()
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .columns()
+        .iter()
+        .map(|c| c.name().to_string())
+        .collect();
+    assert_eq!(names, column_names(0));
+    assert!(!names
+        .iter()
+        .any(|n| n.len() == 2 && n.starts_with('t') && n[1..].parse::<u8>().is_ok()));
+    let rows = level_rows(&out, 0);
+    assert!(rows.tangent_coords.is_empty());
+    // The deviation is all normal: no tangent part.
+    assert!(rows.tangent.iter().all(|t| *t == 0.0), "{:?}", rows.tangent);
+    let o = airgem(&["verify", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
 // ---------------------------------------------------------------- 7. summary values
 
 #[test]
@@ -1277,6 +1374,52 @@ fn summary_statistics_match_the_rows_on_disk() {
     let us: Vec<Vec<f64>> = (0..r.len())
         .map(|i| (0..3).map(|j| (r.q[qi[j]][i] - qs[j]) / sc[j]).collect())
         .collect();
+    // derived.tangent_basis: k - 1 = 2 vectors keyed by the subset's
+    // components, orthonormal and orthogonal to the normal.
+    let basis: Vec<Vec<f64>> = d["tangent_basis"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            let b = b.as_object().unwrap();
+            assert_eq!(b.keys().map(String::as_str).collect::<Vec<_>>(), {
+                let mut k = subset.to_vec();
+                k.sort();
+                k
+            });
+            subset.iter().map(|c| b[*c].as_f64().unwrap()).collect()
+        })
+        .collect();
+    assert_eq!(basis.len(), 2);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    for (a, ba) in basis.iter().enumerate() {
+        assert!(dot(ba, &n).abs() < 1e-15);
+        for (b, bb) in basis.iter().enumerate() {
+            assert!((dot(ba, bb) - f64::from(u8::from(a == b))).abs() < 1e-15);
+        }
+    }
+    assert_eq!(r.tangent_coords.len(), 2);
+    for (i, u) in us.iter().enumerate() {
+        // t_j = b_j . u; the t's hold the whole tangent part:
+        // sum t_j^2 = tangent^2 and sum t_j b_j = u - (u . n) n.
+        let t: Vec<f64> = (0..2).map(|j| r.tangent_coords[j][i]).collect();
+        for (j, b) in basis.iter().enumerate() {
+            let want = dot(b, u);
+            assert!(
+                (t[j] - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                "row {i}"
+            );
+        }
+        let tt = dot(&t, &t);
+        let tan2 = r.tangent[i] * r.tangent[i];
+        assert!((tt - tan2).abs() <= 1e-12 * tan2, "row {i}: {tt} vs {tan2}");
+        let un = dot(u, &n);
+        for c in 0..3 {
+            let rebuilt: f64 = (0..2).map(|j| t[j] * basis[j][c]).sum();
+            let want = u[c] - un * n[c];
+            assert!((rebuilt - want).abs() <= 1e-12 * r.tangent[i], "row {i}");
+        }
+    }
     for (i, u) in us.iter().enumerate() {
         let un: f64 = u.iter().zip(&n).map(|(a, b)| a * b).sum();
         let t = u
@@ -1352,12 +1495,12 @@ fn summary_statistics_match_the_rows_on_disk() {
 
     // Shot files: exactly the documented columns, no `level`, and the metadata.
     let f = fs::File::open(out.join("shots/level=0/part-00002.parquet")).unwrap();
-    let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
-    let names: Vec<String> = b
-        .schema()
-        .fields()
+    let b = SerializedFileReader::new(f).unwrap();
+    let schema = b.metadata().file_metadata().schema_descr();
+    let names: Vec<String> = schema
+        .columns()
         .iter()
-        .map(|f| f.name().clone())
+        .map(|c| c.name().to_string())
         .collect();
     expected = [
         "noise",
@@ -1373,6 +1516,8 @@ fn summary_statistics_match_the_rows_on_disk() {
         "goal_error",
         "normal",
         "tangent",
+        "t1",
+        "t2",
         "linear_error",
         "strike_time",
         "puck_speed",
@@ -1382,9 +1527,32 @@ fn summary_statistics_match_the_rows_on_disk() {
     .to_vec();
     assert_eq!(names, expected);
     assert_eq!(
-        column_names(),
+        column_names(2),
         expected.iter().map(String::as_str).collect::<Vec<_>>()
     );
+    // The types readers see: shot an unsigned INT64, status a UTF-8
+    // string, every other column a DOUBLE; only a shot's outcomes nullable.
+    let outcomes = ["y_final", "goal_error", "strike_time", "puck_speed"];
+    for c in schema.columns() {
+        let (physical, logical) = match c.name() {
+            "shot" => (PhysicalType::INT64, Some(LogicalType::integer(64, false))),
+            "status" => (PhysicalType::BYTE_ARRAY, Some(LogicalType::String)),
+            _ => (PhysicalType::DOUBLE, None),
+        };
+        assert_eq!(c.physical_type(), physical, "{}", c.name());
+        assert_eq!(c.logical_type_ref(), logical.as_ref(), "{}", c.name());
+        let repetition = if outcomes.contains(&c.name()) {
+            Repetition::OPTIONAL
+        } else {
+            Repetition::REQUIRED
+        };
+        assert_eq!(
+            c.self_type().get_basic_info().repetition(),
+            repetition,
+            "{}",
+            c.name()
+        );
+    }
     let kv: BTreeMap<String, String> = b
         .metadata()
         .file_metadata()

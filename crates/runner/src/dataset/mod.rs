@@ -20,6 +20,7 @@ pub mod layout;
 pub mod level;
 pub mod lock;
 pub mod manifest;
+pub mod parquet_file;
 pub mod plan;
 pub mod read;
 pub mod record;
@@ -186,6 +187,7 @@ impl Dataset {
             meta: &self.meta,
             chunk: *c,
             noise: self.record.levels()[c.level],
+            tangent_dims: self.record.geometry.tangent_basis.len(),
         }
     }
 
