@@ -1,9 +1,9 @@
 //! The two dynamics models, selected by name. They are never blended.
 //!
 //! * [`ModelKind::Lagrange`] (default): two uniform thin rods from first
-//!   principles (seed-notes §1).
+//!   principles (README, "The two models").
 //! * [`ModelKind::Thesis`]: the thesis's Appendix A right-hand side exactly as
-//!   printed (seed-notes §2), kept to reproduce its published numbers.
+//!   printed (README, "Errata in the thesis"), kept to reproduce its published numbers.
 
 use crate::arm::{Arm, State};
 use crate::lanes::Real;
@@ -88,7 +88,7 @@ impl Dynamics for Lagrange {
     }
 }
 
-/// The Appendix A right-hand side exactly as printed (seed-notes §2),
+/// The Appendix A right-hand side exactly as printed (README, "Errata in the thesis"),
 /// including its sign and parenthesis errors and the missing m in the w2^2
 /// term of th1''.
 #[derive(Clone, Copy, Debug, Default)]

@@ -13,7 +13,7 @@ pub enum StrikeRule {
     /// The exact crossing |r_B| = r_P (rising), located on the dense output.
     Exact,
     /// The sample of the thesis's output grid t_k = k T/(n-1) nearest to the
-    /// first outward crossing (argmin of ||r_B(t_k)| - r_P|; seed-notes §2).
+    /// first outward crossing (argmin of ||r_B(t_k)| - r_P|; README, "The two models").
     GridNearest,
 }
 

@@ -1,4 +1,4 @@
-//! Acceptance tests of the goal function f(q) = y_final (seed-notes §2-3):
+//! Acceptance tests of the goal function f(q) = y_final (README, "The two models" and "Errata in the thesis"):
 //! published numbers, strike geometry, the one-solve-plus-rotation shortcut
 //! against the thesis's two-solve procedure, and typed failures.
 

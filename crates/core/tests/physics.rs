@@ -1,4 +1,4 @@
-//! Physics acceptance tests of the arm dynamics (seed-notes §1).
+//! Physics acceptance tests of the arm dynamics (README, "The two models").
 //!
 //! Every expectation here is computed independently of the model code:
 //! the equilibrium from the spring rest angles, energy and angular momentum

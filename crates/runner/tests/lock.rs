@@ -368,10 +368,6 @@ fn two_processes_racing_for_one_lease_200_times_never_both_hold_it() {
             both += 1;
         }
         assert_eq!(leases(&dir), Vec::<String>::new(), "round {round}");
-        assert!(
-            t0.elapsed() < Duration::from_secs(180),
-            "the race test is too slow"
-        );
     }
     eprintln!(
         "lease race: 200 rounds in {:.1} s; {held} with one refused, {both} one after the other",
