@@ -125,15 +125,24 @@ pub(crate) fn tick(v: f64) -> String {
 
 /// Tick label for a logarithmic axis over [lo, hi]. When the axis reaches
 /// beyond 10⁻³..10⁴, where plain numbers would give way to exponent forms
-/// part of the way along, every power of ten is written 10ⁿ (an axis never
-/// mixes `0.001` with `1e-5`); otherwise plain numbers.
+/// part of the way along, every tick is written in powers of ten (10ⁿ, or
+/// m·10ⁿ between them), so an axis never mixes `0.001` with `1e-5`, nor
+/// `10⁻³` with `0.002`; otherwise plain numbers.
 pub(crate) fn log_tick(v: f64, (lo, hi): (f64, f64)) -> String {
-    let e = v.log10().round();
-    let power = v > 0.0 && (v / 10f64.powf(e) - 1.0).abs() < 1e-9;
-    if power && (lo < 1e-3 || hi >= 1e4) {
-        format!("10{}", superscript(e as i32))
+    if !(v > 0.0 && v.is_finite()) || !(lo < 1e-3 || hi >= 1e4) {
+        return fmt_g(v, 2);
+    }
+    let mut e = v.log10().floor();
+    let mut m = v / 10f64.powf(e);
+    if m >= 10.0 - 1e-9 {
+        e += 1.0;
+        m /= 10.0;
+    }
+    let power = format!("10{}", superscript(e as i32));
+    if (m - 1.0).abs() < 1e-9 {
+        power
     } else {
-        fmt_g(v, 2)
+        format!("{}·{power}", fmt_g(m, 2))
     }
 }
 
@@ -313,6 +322,14 @@ mod tests {
         assert_eq!(log_tick(10.0, narrow), "10");
         assert_eq!(log_tick(5.0, narrow), "5");
         assert_eq!(log_tick(0.01, (0.005, 12.0)), "0.01");
+        // An axis padded just below 10⁻³ writes its 2 and 5 ticks in the
+        // same form as its powers of ten.
+        let padded = (9e-4, 0.011);
+        let labels: Vec<String> = [0.001, 0.002, 0.005, 0.01]
+            .iter()
+            .map(|v| log_tick(*v, padded))
+            .collect();
+        assert_eq!(labels, ["10⁻³", "2·10⁻³", "5·10⁻³", "10⁻²"]);
     }
 
     #[test]
