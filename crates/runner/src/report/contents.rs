@@ -30,7 +30,7 @@ pub(crate) struct Drawn<'a> {
 /// The report's title: `airgem report: NAME`, with `PARTIAL: N of M shots`
 /// when fewer shots than planned are on disk.
 pub(crate) fn title(run: &RunInfo, coverage: &Coverage) -> String {
-    let name = run.name.as_deref().unwrap_or("unnamed run");
+    let name = &run.name;
     if coverage.is_partial() {
         format!(
             "airgem report: {name} (PARTIAL: {} of {} shots)",
@@ -73,49 +73,33 @@ parts it was drawn from."
         .collect::<Vec<_>>()
         .join(", ");
     let mut rows = vec![
-        vec![
-            "name".to_string(),
-            run.name.clone().unwrap_or_else(|| "—".to_string()),
-        ],
-        vec![
-            "engine".to_string(),
-            run.engine.clone().unwrap_or_else(|| "—".to_string()),
-        ],
+        vec!["name".to_string(), run.name.clone()],
+        vec!["engine".to_string(), run.engine.clone()],
         vec![
             "manifest hash".to_string(),
-            run.manifest_hash
-                .clone()
-                .map_or("—".to_string(), |h| format!("`{h}`")),
+            format!("`{}`", run.manifest_hash),
         ],
         vec!["model".to_string(), run.model.to_string()],
         vec![
             "shots per level".to_string(),
-            run.shots_per_level
-                .map_or("—".to_string(), |n| n.to_string()),
+            run.shots_per_level.to_string(),
         ],
         vec![
             "levels (noise multipliers)".to_string(),
             format!("{}: {levels}", run.levels.len()),
         ],
+        vec!["seed".to_string(), run.seed.clone()],
+        vec!["noise".to_string(), format!("`{}`", run.noise)],
         vec![
-            "seed".to_string(),
-            run.seed.clone().unwrap_or_else(|| "—".to_string()),
-        ],
-        vec![
-            "noise".to_string(),
-            run.noise
-                .clone()
-                .map_or("—".to_string(), |n| format!("`{n}`")),
+            "target y_T".to_string(),
+            format!("{} m", fmt_g(run.target, 7)),
         ],
     ];
-    if let Some(t) = run.target {
-        rows.push(vec!["target y_T".to_string(), format!("{} m", fmt_g(t, 7))]);
-    }
     rows.push(vec![
         "GEM scaling, subset".to_string(),
         format!(
             "{}; {}",
-            run.scaling.clone().unwrap_or_else(|| "—".to_string()),
+            run.scaling,
             if run.subset.is_empty() {
                 "—".to_string()
             } else {
@@ -140,7 +124,7 @@ parts it was drawn from."
     b.push(Block::Para(format!(
         "f(q*) = {} m; sensitivity |g| = {} m per unit of the scaled coordinates (`derived.sensitivity`).",
         fmt_g(run.y_star, 9),
-        fmt_opt(run.sensitivity, 6)
+        fmt_g(run.sensitivity, 6)
     )));
     let normal_of = |c: Component| {
         run.normal
@@ -169,8 +153,7 @@ parts it was drawn from."
                     fmt_g(run.q_star.get(*c), 8),
                     fmt_g(run.gradient[c.index()], 6),
                     fmt_g(run.sigma[c.index()], 4),
-                    run.scales
-                        .map_or("—".to_string(), |s| fmt_g(s[c.index()], 6)),
+                    fmt_g(run.scales[c.index()], 6),
                     normal_of(*c),
                 ]
             })

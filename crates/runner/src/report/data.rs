@@ -15,23 +15,34 @@ use airgem_core::task::{Component, TaskVector, N_TASK};
 /// What the report needs from `manifest.json`.
 #[derive(Clone, Debug)]
 pub(crate) struct RunInfo {
-    pub name: Option<String>,
-    pub engine: Option<String>,
-    pub manifest_hash: Option<String>,
+    /// `manifest.name`.
+    pub name: String,
+    /// The engine that wrote the folder (`manifest.json`'s `engine`).
+    pub engine: String,
+    /// The manifest's identity hash.
+    pub manifest_hash: String,
+    /// The dynamics model.
     pub model: ModelKind,
     /// `manifest.seed` as JSON text.
-    pub seed: Option<String>,
+    pub seed: String,
     /// `manifest.noise` as compact JSON text.
-    pub noise: Option<String>,
-    pub shots_per_level: Option<u64>,
+    pub noise: String,
+    /// Shots planned per level.
+    pub shots_per_level: u64,
+    /// The operating point q* (SI units per component).
     pub q_star: TaskVector,
+    /// f(q*), m.
     pub y_star: f64,
-    pub target: Option<f64>,
+    /// The target y_T, m.
+    pub target: f64,
     /// Integrator tolerances of the run (`manifest.rtol`, `manifest.atol`).
-    pub tolerances: (Option<f64>, Option<f64>),
+    pub tolerances: (f64, f64),
+    /// ∂f/∂q_i at q*, m per unit of each component.
     pub gradient: [f64; N_TASK],
-    pub scales: Option<[f64; N_TASK]>,
-    pub scaling: Option<String>,
+    /// GEM scales s_i, in each component's unit.
+    pub scales: [f64; N_TASK],
+    /// The manifest's scaling name.
+    pub scaling: String,
     pub subset: Vec<Component>,
     /// Unit normal over the subset, in subset order.
     pub normal: Vec<(Component, f64)>,
@@ -39,7 +50,8 @@ pub(crate) struct RunInfo {
     pub scaled_gradient: Vec<f64>,
     /// The manifest's `report.gem_view`.
     pub gem_view: Option<[Component; 3]>,
-    pub sensitivity: Option<f64>,
+    /// |g_s|, m per unit of the scaled coordinates.
+    pub sensitivity: f64,
     /// Whether the UCM split's normal is taken at each level's sample mean.
     pub sample_mean_normal: bool,
     pub levels: Vec<f64>,
@@ -79,20 +91,20 @@ impl RunInfo {
         let m = &r.manifest;
         let d = &r.derived;
         RunInfo {
-            name: Some(m.name.clone()),
-            engine: Some(r.engine.clone()),
-            manifest_hash: Some(r.hash.clone()),
+            name: m.name.clone(),
+            engine: r.engine.clone(),
+            manifest_hash: r.hash.clone(),
             model: m.model,
-            seed: Some(m.seed.to_string()),
-            noise: m.canonical().get("noise").map(|v| v.to_string()),
-            shots_per_level: Some(m.shots),
+            seed: m.seed.to_string(),
+            noise: m.canonical()["noise"].to_string(),
+            shots_per_level: m.shots,
             q_star: TaskVector(d.q_star.into()),
             y_star: d.y_star,
-            target: Some(m.target),
-            tolerances: (Some(m.rtol), Some(m.atol)),
+            target: m.target,
+            tolerances: (m.rtol, m.atol),
             gradient: d.gradient.into(),
-            scales: Some(d.scales.into()),
-            scaling: Some(d.scaling.clone()),
+            scales: d.scales.into(),
+            scaling: d.scaling.clone(),
             subset: r.geometry.subset.clone(),
             normal: r
                 .geometry
@@ -103,7 +115,7 @@ impl RunInfo {
                 .collect(),
             scaled_gradient: r.geometry.scaled_gradient.clone(),
             gem_view: m.report.gem_view,
-            sensitivity: Some(d.sensitivity),
+            sensitivity: d.sensitivity,
             sample_mean_normal: m.linearization
                 == crate::dataset::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),

@@ -54,20 +54,15 @@ fn arm_at(q: &TaskVector, cfg: &ShotConfig, t: f64, rotate: bool) -> Option<[[f6
 }
 
 /// Simulate what Figures 2 and 3 need, with the run's integrator
-/// tolerances where the manifest gives valid ones (else the defaults).
+/// tolerances (validated with the manifest).
 pub(crate) fn prepare(
     model: ModelKind,
     q: &TaskVector,
-    (rtol, atol): (Option<f64>, Option<f64>),
+    (rtol, atol): (f64, f64),
 ) -> (AnglesFigure, PathFigure) {
     let mut cfg = ShotConfig::for_model(model);
-    let valid = |x: Option<f64>| x.filter(|v| v.is_finite() && *v > 0.0);
-    if let Some(r) = valid(rtol) {
-        cfg.solver.rtol = r;
-    }
-    if let Some(a) = valid(atol) {
-        cfg.solver.atol = a;
-    }
+    cfg.solver.rtol = rtol;
+    cfg.solver.atol = atol;
     let samples = trajectory(q, &cfg, FIG2_T_END, FIG2_DT, false).map_err(|e| e.to_string());
     let fig2 = AnglesFigure {
         model,

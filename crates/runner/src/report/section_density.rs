@@ -14,7 +14,7 @@ use airgem_core::task::Component;
 /// variance noise² nᵀ S⁻¹ Σ S⁻¹ n over the subset); `None` otherwise.
 fn normal_prediction(run: &RunInfo, noise: f64) -> Option<(f64, f64)> {
     let cov = run.gaussian_covariance?;
-    let s = run.scales?;
+    let s = run.scales;
     let mut var = 0.0;
     for (a, na) in &run.normal {
         for (b, nb) in &run.normal {

@@ -115,7 +115,7 @@ there is no tangent line or plane to draw. Corresponds to thesis Figure 4.",
     };
     let b4 = canvas.build(&f4, Some("Figure 4"), f4.title(), p4, notes.clone())?;
 
-    let target = run.target.unwrap_or(run.y_star);
+    let target = run.target;
     let q0 = run.q_star.0;
     let finite_q = |r: &&ShotRow| r.q.iter().all(|v| v.is_finite());
     let drawn: Vec<ViewShot> = match view {
