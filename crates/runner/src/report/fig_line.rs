@@ -3,7 +3,7 @@
 //! deviations from q* (as the 3-D view's axes).
 
 use super::colour::{colour_bar, ColourScale, BAR_WIDTH};
-use super::fig_plane::{axis_label, view_legend, ViewShot};
+use super::fig_plane::{axis_label, shot_marks, view_legend, ViewShot};
 use super::gem_view::GemView;
 use super::plot::*;
 use super::util::{pad, tick, AxisScale};
@@ -77,17 +77,9 @@ where
         }
     }
     let at = |p: &ViewShot| (sx.apply(p.d[0]), sy.apply(p.d[1]));
-    chart.draw_series(shots.iter().filter_map(|p| {
-        let g = p.goal?;
-        let c = colours.map_or(C_ORANGE, |s| s.colour(g));
-        Some(Circle::new(at(p), 3, c.mix(0.55).filled()))
-    }))?;
-    chart.draw_series(
-        shots
-            .iter()
-            .filter(|p| p.goal.is_none())
-            .map(|p| Cross::new(at(p), 4, C_PURPLE.stroke_width(2))),
-    )?;
+    let (ok, failed) = shot_marks(shots, colours, 3, at);
+    chart.draw_series(ok)?;
+    chart.draw_series(failed)?;
     chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 6, C_RED.filled())))?;
     legend_box(area, (14, 6), &legend)?;
     if let Some(s) = colours {

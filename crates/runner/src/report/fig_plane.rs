@@ -25,6 +25,31 @@ pub(crate) struct ViewShot {
     pub goal: Option<f64>,
 }
 
+/// The marks of `shots` in a GEM view, each at `at(shot)` in the chart's
+/// coordinates: ok shots as translucent filled circles of `radius` pixels,
+/// coloured by goal error with `colours` (orange without), and failed shots
+/// as purple crosses. Drawn in that order, the crosses stay visible.
+pub(crate) fn shot_marks<'a, C: 'a>(
+    shots: &'a [ViewShot],
+    colours: Option<&'a ColourScale>,
+    radius: i32,
+    at: impl Fn(&ViewShot) -> C + Copy + 'a,
+) -> (
+    impl Iterator<Item = Circle<C, i32>> + 'a,
+    impl Iterator<Item = Cross<C, i32>> + 'a,
+) {
+    let ok = shots.iter().filter_map(move |p| {
+        let g = p.goal?;
+        let c = colours.map_or(C_ORANGE, |s| s.colour(g));
+        Some(Circle::new(at(p), radius, c.mix(0.55).filled()))
+    });
+    let failed = shots
+        .iter()
+        .filter(|p| p.goal.is_none())
+        .map(move |p| Cross::new(at(p), 4, C_PURPLE.stroke_width(2)));
+    (ok, failed)
+}
+
 fn lin(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n)
         .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
@@ -202,17 +227,9 @@ where
         }
     }
     let to_axes = |p: &ViewShot| (sx.apply(p.d[0]), sy.apply(p.d[2]), sz.apply(p.d[1]));
-    chart.draw_series(shots.iter().filter_map(|p| {
-        let g = p.goal?;
-        let c = colours.map_or(C_ORANGE, |s| s.colour(g));
-        Some(Circle::new(to_axes(p), 2, c.mix(0.55).filled()))
-    }))?;
-    chart.draw_series(
-        shots
-            .iter()
-            .filter(|p| p.goal.is_none())
-            .map(|p| Cross::new(to_axes(p), 4, C_PURPLE.stroke_width(2))),
-    )?;
+    let (ok, failed) = shot_marks(shots, colours, 2, to_axes);
+    chart.draw_series(ok)?;
+    chart.draw_series(failed)?;
     chart.draw_series(std::iter::once(Circle::new(
         (0.0, 0.0, 0.0),
         6,
