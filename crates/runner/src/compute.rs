@@ -1,7 +1,11 @@
-//! Computing the rows of one chunk: draw, shoot, split.
+//! Computing the rows of one chunk: draw, shoot, split (shots), or run its
+//! sequences ([`crate::sequence`]); and encoding them as the chunk's part.
 
 use crate::dataset::experiment::Experiment;
+use crate::dataset::plan::Chunk;
 use crate::dataset::schema::Rows;
+use crate::dataset::{Dataset, DatasetError};
+use crate::sequence::compute_trials;
 use airgem_core::batch::shoot_batch;
 use airgem_core::task::TaskVector;
 use std::ops::Range;
@@ -48,4 +52,16 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
         }
     }
     rows
+}
+
+/// The Parquet bytes of chunk `c` of `exp` in `ds`: its shot rows, or the
+/// trial rows of its sequences.
+pub fn compute_part(exp: &Experiment, ds: &Dataset, c: &Chunk) -> Result<Vec<u8>, DatasetError> {
+    match (exp.manifest.sequence(), &exp.derived.sequence) {
+        (Some(spec), Some(d)) => ds.encode_part(
+            c,
+            &compute_trials(exp, spec.trials, &d.gains[c.controller], c),
+        ),
+        _ => ds.encode_part(c, &compute(exp, c.level, c.shots())),
+    }
 }

@@ -15,13 +15,12 @@
 //! request no new chunk starts, and every chunk already computed is
 //! written before the run returns [`DatasetError::Interrupted`].
 
-use crate::compute::compute;
+use crate::compute::compute_part;
 use crate::dataset::experiment::Experiment;
-use crate::dataset::level::LevelSummary;
 use crate::dataset::lock::{Claim, Lock};
 use crate::dataset::plan::Chunk;
 use crate::dataset::read::PartProblem;
-use crate::dataset::summary::{summarize, write_summary};
+use crate::dataset::summary::{summarize_dataset, write_dataset_summary, Summary};
 use crate::dataset::{Dataset, DatasetError};
 use crate::interrupt::Stop;
 use rayon::prelude::*;
@@ -78,9 +77,11 @@ struct Writers<'a> {
     failed: AtomicBool,
     /// The first failure.
     error: Mutex<Option<DatasetError>>,
-    /// Parts written, and their shots.
+    /// Parts written, and their rows (shots or trials).
     written: AtomicU64,
     shots: AtomicU64,
+    /// Rows per unit of the plan: 1 for a shot, the trials of a sequence.
+    rows_per_unit: u64,
     progress: &'a (dyn Fn(u64) + Sync),
 }
 
@@ -124,15 +125,16 @@ impl Writers<'_> {
             }))
             .unwrap_or_else(|_| {
                 Err(DatasetError::Io {
-                    path: self.ds.layout().part(c.level, c.k),
+                    path: self.ds.layout().part(&c),
                     source: std::io::Error::other("the writer thread panicked"),
                 })
             });
             match stored {
                 Ok(()) => {
                     self.written.fetch_add(1, Ordering::Relaxed);
-                    self.shots.fetch_add(c.len(), Ordering::Relaxed);
-                    (self.progress)(c.len());
+                    let rows = c.len() * self.rows_per_unit;
+                    self.shots.fetch_add(rows, Ordering::Relaxed);
+                    (self.progress)(rows);
                 }
                 Err(e) => self.fail(e),
             }
@@ -151,25 +153,30 @@ pub struct RunReport {
     pub redone: u64,
     /// Part files already complete and verified on disk.
     pub skipped: u64,
-    /// Shots computed by this run.
+    /// Rows (shots, or trials) computed by this run.
     pub shots: u64,
     /// Wall time of computing and writing the parts, s.
     pub seconds: f64,
     /// Wall time of the summary (reading every part back, bootstrap), s.
     pub summary_seconds: f64,
     /// The summary (unsharded runs only: a shard sees part of the data).
-    pub summary: Option<Vec<LevelSummary>>,
+    pub summary: Option<Summary>,
 }
 
-/// Shots in the chunks that `shard` owns.
+/// Rows per unit of the plan: 1 for a shot, the trials of a sequence.
+fn rows_per_unit(exp: &Experiment) -> u64 {
+    exp.manifest.sequence().map_or(1, |q| q.trials)
+}
+
+/// Rows (shots, or trials) in the chunks that `shard` owns.
 pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
-    let m = &exp.manifest;
-    let plan = crate::dataset::plan::Plan::new(m.levels.len(), m.shots, m.chunk);
+    let plan = exp.manifest.plan();
     (0..plan.total_chunks())
         .map(|g| plan.chunk_at(g))
         .filter(|c| plan.in_shard(c, shard))
         .map(|c| c.len())
-        .sum()
+        .sum::<u64>()
+        * rows_per_unit(exp)
 }
 
 /// Part files in the chunks that `shard` owns.
@@ -202,6 +209,7 @@ pub fn execute(
     let t0 = Instant::now();
     let (redone, skipped) = (AtomicU64::new(0), AtomicU64::new(0));
     let plan = *ds.plan();
+    let rows_per_unit = rows_per_unit(exp);
     let workers = pool.current_num_threads();
     let (tx, rx) = sync_channel::<Encoded>(workers * QUEUED_PER_WORKER);
     let writers = Writers {
@@ -212,6 +220,7 @@ pub fn execute(
         error: Mutex::new(None),
         written: AtomicU64::new(0),
         shots: AtomicU64::new(0),
+        rows_per_unit,
         progress,
     };
     let halted = std::thread::scope(|s| {
@@ -243,17 +252,16 @@ pub fn execute(
                     if let Some(signal) = opts.stop.requested() {
                         return Err(Halt::Stopped(signal));
                     }
-                    match ds.read_part(&c) {
-                        Ok(_) => {
+                    match ds.check_part(&c) {
+                        Ok(()) => {
                             skipped.fetch_add(1, Ordering::Relaxed);
-                            progress(c.len());
+                            progress(c.len() * rows_per_unit);
                         }
                         Err(problem) => {
                             if problem != PartProblem::Missing && problem != PartProblem::NoDigest {
                                 redone.fetch_add(1, Ordering::Relaxed);
                             }
-                            let rows = compute(exp, c.level, c.shots());
-                            match ds.encode_part(&c, &rows) {
+                            match compute_part(exp, &ds, &c) {
                                 Ok(bytes) => tx.send((c, bytes)).map_err(|_| {
                                     // Not expected: the receiver outlives
                                     // every sender.
@@ -299,9 +307,9 @@ pub fn execute(
     let seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let summary = if opts.shard.is_none() {
-        let levels = pool.install(|| summarize(&ds))?;
-        write_summary(&ds, &levels)?;
-        Some(levels)
+        let summary = pool.install(|| summarize_dataset(&ds))?;
+        write_dataset_summary(&ds, &summary)?;
+        Some(summary)
     } else {
         None
     };

@@ -5,7 +5,8 @@
 //! * [`dataset`] owns the results folder: manifest, experiment, plan,
 //!   schema, atomic writes with digests, the one validating reader, the
 //!   lock and the streaming summary.
-//! * [`compute`] turns one chunk of the plan into rows; [`execute`] runs a
+//! * [`compute`] turns one chunk of the plan into rows ([`sequence`] the
+//!   chunks of a sequence experiment); [`execute`] runs a
 //!   whole experiment into a dataset; [`interrupt`] stops it cleanly on a
 //!   signal.
 //! * [`report`] draws figures and the report, reading only through
@@ -21,3 +22,4 @@ pub mod execute;
 pub mod interrupt;
 pub mod names;
 pub mod report;
+pub mod sequence;

@@ -21,4 +21,4 @@ mod stream;
 pub use distribution::Distribution;
 pub use error::NoiseError;
 pub use noise::{NoiseModel, CORRELATION_TOLERANCE};
-pub use stream::shot_rng;
+pub use stream::{shot_rng, trial_rng, TrialNoise};

@@ -263,7 +263,18 @@ impl NoiseModel {
         level: u64,
         shot: u64,
     ) -> TaskVector {
-        let mut rng = shot_rng(seed, level, shot);
+        self.draw_from(q_star, multiplier, &mut shot_rng(seed, level, shot))
+    }
+
+    /// [`NoiseModel::draw`] from the stream `rng` (positioned at its start:
+    /// [`shot_rng`] for a shot, [`crate::trial_rng`] for a trial of a
+    /// sequence).
+    pub fn draw_from(
+        &self,
+        q_star: &TaskVector,
+        multiplier: f64,
+        rng: &mut ChaCha12Rng,
+    ) -> TaskVector {
         let mut q = *q_star;
         match self.distribution {
             Distribution::Gaussian => {

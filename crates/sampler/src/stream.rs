@@ -89,6 +89,48 @@ pub fn shot_rng(seed: u64, level: u64, shot: u64) -> ChaCha12Rng {
     ChaCha12Rng::from_seed(shot_key(seed, level, shot))
 }
 
+/// Domain-separation tag of trial keys: ASCII `"airgem/T"` (little-endian).
+const TRIAL_DOMAIN: u64 = u64::from_le_bytes(*b"airgem/T");
+
+/// Which noise of a trial a [`trial_rng`] stream draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrialNoise {
+    /// The process noise w_k, carried to the next trial.
+    Process,
+    /// The execution noise η_k, executed and observed but not carried.
+    Execution,
+}
+
+/// The random generator of one noise of trial `trial` of sequence
+/// `sequence` of level `level` (all 0-based) in a sequence experiment with
+/// master seed `seed`.
+///
+/// The key is four chained words as in [`shot_rng`], over the four inputs:
+/// `w0 = mix64(seed ^ "airgem/T")`, `w1 = mix64(level ^ w0)`,
+/// `w2 = mix64(sequence ^ w1)`, `w3 = mix64(trial ^ w2)`, which is
+/// injective in (seed, level, sequence, trial) by the same inversion. The
+/// ChaCha stream id is 1 for [`TrialNoise::Process`] and 2 for
+/// [`TrialNoise::Execution`]; every shot stream has id 0, so no trial
+/// stream is ever a shot stream and the two noises of a trial are
+/// independent. The stream does not depend on the controller, so every
+/// controller of an experiment sees the same noise (common random numbers).
+pub fn trial_rng(seed: u64, level: u64, sequence: u64, trial: u64, noise: TrialNoise) -> ChaCha12Rng {
+    let w0 = mix64(seed ^ TRIAL_DOMAIN);
+    let w1 = mix64(level ^ w0);
+    let w2 = mix64(sequence ^ w1);
+    let w3 = mix64(trial ^ w2);
+    let mut key = [0u8; 32];
+    for (chunk, word) in key.chunks_exact_mut(8).zip([w0, w1, w2, w3]) {
+        chunk.copy_from_slice(&word.to_le_bytes());
+    }
+    let mut rng = ChaCha12Rng::from_seed(key);
+    rng.set_stream(match noise {
+        TrialNoise::Process => 1,
+        TrialNoise::Execution => 2,
+    });
+    rng
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,5 +201,27 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Trial streams depend on every key input and on the noise, and never
+    /// equal a shot stream of the same words.
+    #[test]
+    fn trial_streams_are_distinct_per_input_and_noise() {
+        use rand::RngExt;
+        let first = |mut r: ChaCha12Rng| -> [u64; 4] { std::array::from_fn(|_| r.random()) };
+        let base = first(trial_rng(1, 2, 3, 4, TrialNoise::Process));
+        assert_eq!(base, first(trial_rng(1, 2, 3, 4, TrialNoise::Process)));
+        for other in [
+            trial_rng(0, 2, 3, 4, TrialNoise::Process),
+            trial_rng(1, 3, 3, 4, TrialNoise::Process),
+            trial_rng(1, 2, 4, 4, TrialNoise::Process),
+            trial_rng(1, 2, 3, 5, TrialNoise::Process),
+            trial_rng(1, 2, 3, 4, TrialNoise::Execution),
+            shot_rng(1, 2, 3),
+        ] {
+            assert_ne!(base, first(other));
+        }
+        // Swapping sequence and trial gives another stream.
+        assert_ne!(base, first(trial_rng(1, 2, 4, 3, TrialNoise::Process)));
     }
 }

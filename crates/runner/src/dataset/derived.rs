@@ -8,6 +8,8 @@
 //! from its own.
 
 use crate::dataset::digest::sha256_hex;
+use crate::dataset::sequence_spec::SequenceSpec;
+use airgem_core::gem::{Geometry, NoiseMoments};
 use airgem_core::task::{Component, N_TASK};
 use serde::{Deserialize, Serialize};
 
@@ -219,6 +221,72 @@ pub struct Derived {
     pub chunk: u64,
     /// Part files per level.
     pub chunks_per_level: u64,
+    /// A sequence experiment's own quantities (absent for shots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sequence: Option<SequenceDerived>,
+}
+
+/// The gains one controller applies between trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerGains {
+    /// The controller's name.
+    pub controller: String,
+    /// Its law (`gem`, `lq` or `none`).
+    pub law: String,
+    /// γ_P, the gain on the goal error (dimensionless).
+    pub normal_gain: f64,
+    /// γ_T, the gain along the GEM (dimensionless).
+    pub tangent_gain: f64,
+}
+
+/// What a sequence experiment derives beyond a shot experiment: the gains
+/// of every controller (an `lq` controller's implied by its weights and
+/// the sensitivity) and the execution noise's moments.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SequenceDerived {
+    /// The gains, in manifest order.
+    pub gains: Vec<ControllerGains>,
+    /// The execution noise's absolute parameter per component at
+    /// multiplier 1, SI (as `sigma`); absent without execution noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution_sigma: Option<Named>,
+    /// The execution noise's covariance at multiplier 1, SI².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution_covariance: Option<NamedMatrix>,
+    /// The execution noise's mean at multiplier 1, SI.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution_mean_offset: Option<Named>,
+}
+
+impl SequenceDerived {
+    /// The quantities of sequence section `q` over geometry `geo`, with the
+    /// execution noise's absolute parameters and moments at multiplier 1.
+    pub fn of(
+        q: &SequenceSpec,
+        geo: &Geometry,
+        execution: Option<(&[f64; N_TASK], NoiseMoments)>,
+    ) -> SequenceDerived {
+        SequenceDerived {
+            gains: q
+                .controllers
+                .iter()
+                .map(|c| {
+                    let (normal_gain, tangent_gain) = c.law.gains(geo.sensitivity);
+                    ControllerGains {
+                        controller: c.name.clone(),
+                        law: c.law.name().to_string(),
+                        normal_gain,
+                        tangent_gain,
+                    }
+                })
+                .collect(),
+            execution_sigma: execution.as_ref().map(|(s, _)| (**s).into()),
+            execution_covariance: execution.as_ref().map(|(_, m)| m.covariance().into()),
+            execution_mean_offset: execution.as_ref().map(|(_, m)| m.mean.into()),
+        }
+    }
 }
 
 impl Derived {

@@ -1,7 +1,7 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-use crate::dataset::derived::{Derived, Prediction, SubsetVector};
+use crate::dataset::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
 use crate::dataset::manifest::Manifest;
 use airgem_core::gem::moments::{
     expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
@@ -9,7 +9,7 @@ use airgem_core::gem::moments::{
 use airgem_core::gem::{default_tolerance, hessian, solve_for_target, Geometry, Scaling};
 use airgem_core::goal::ShotConfig;
 use airgem_core::task::{Component, TaskVector, N_TASK};
-use airgem_sampler::{NoiseError, NoiseModel};
+use airgem_sampler::NoiseModel;
 use std::collections::HashMap;
 
 /// The engine's name and version, recorded with every output. Part files
@@ -31,8 +31,10 @@ pub struct Experiment {
     pub y_star: f64,
     /// Absolute noise std (or uniform width) per component at multiplier 1.
     pub sigma: [f64; N_TASK],
-    /// The noise model.
+    /// The noise model (of each shot, or the process noise w of each trial).
     pub noise: NoiseModel,
+    /// A sequence experiment's execution noise η, if any.
+    pub execution: Option<NoiseModel>,
     /// GEM geometry at q* over the subset.
     pub geometry: Geometry,
     /// Hessian of f at q*, SI.
@@ -72,38 +74,16 @@ impl Experiment {
             .map_err(|e| fail("solve")(e.to_string()))?;
             q_star = solved.q_star;
         }
-        let sigma_given = manifest.sigma;
-        let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| {
-            sigma_given[i].map(|s| {
-                if manifest.relative {
-                    s * q_star.0[i].abs()
-                } else {
-                    s
-                }
-            })
-        });
-        let sigma = sigma_opt.map(|s| s.unwrap_or(0.0));
-        let correlation = manifest.correlation.as_ref().map(|rows| {
-            let n = rows.len();
-            let m = rows.iter().map(Vec::len).max().unwrap_or(0);
-            nalgebra::DMatrix::from_fn(n, m, |i, j| rows[i].get(j).copied().unwrap_or(f64::NAN))
-        });
-        if let Some(rows) = &manifest.correlation {
-            if rows.iter().any(|r| r.len() != rows.len()) {
-                return Err(fail("noise.correlation")(
-                    "must be a square matrix (every row as long as the number of rows)".into(),
-                ));
+        let (noise, sigma) = manifest.noise.resolve(&q_star.0, "noise")?;
+        check_levels(&manifest, &sigma, "noise.sigma")?;
+        let execution = match &manifest.execution_noise {
+            None => None,
+            Some(e) => {
+                let (model, s) = e.resolve(&q_star.0, "execution_noise")?;
+                check_levels(&manifest, &s, "execution_noise.sigma")?;
+                Some((model, s))
             }
-        }
-        let noise =
-            NoiseModel::new(manifest.distribution, sigma_opt, correlation).map_err(|e| {
-                let path = match e {
-                    NoiseError::InvalidSigma { .. } | NoiseError::NothingPerturbed => "noise.sigma",
-                    _ => "noise.correlation",
-                };
-                fail(path)(e.to_string())
-            })?;
-        check_levels(&manifest, &sigma)?;
+        };
         let h = hessian(&q_star, &cfg).map_err(|e| {
             fail("q_star")(format!(
                 "the operating point cannot be evaluated: {e} ({})",
@@ -122,7 +102,7 @@ impl Experiment {
         let hash = manifest.hash();
         let predictions = predict(&manifest, &cfg, &q_star, &h, &geometry, &noise)
             .map_err(|e| fail("q_star")(e))?;
-        let derived = derive(
+        let mut derived = derive(
             &manifest,
             &q_star,
             h.value,
@@ -132,6 +112,9 @@ impl Experiment {
             &at_one,
             predictions,
         );
+        derived.sequence = manifest.sequence().map(|q| {
+            SequenceDerived::of(q, &geometry, execution.as_ref().map(|(model, s)| (s, model.moments(&q_star, 1.0))))
+        });
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(fail(blame(&path))(format!(
                 "{path} = {v} is not finite: the noise or operating point is out of range"
@@ -145,6 +128,7 @@ impl Experiment {
             y_star: h.value,
             sigma,
             noise,
+            execution: execution.map(|(model, _)| model),
             geometry,
             hessian: h.hessian,
             derived,
@@ -174,12 +158,16 @@ fn blame(derived_path: &str) -> &'static str {
 /// Reject a perturbed component whose noise variance overflows at
 /// multiplier 1 (`noise.sigma`), or at a level, where it must also not
 /// underflow to zero or a subnormal number (`levels`).
-fn check_levels(m: &Manifest, sigma: &[f64; N_TASK]) -> Result<(), PrepareError> {
+fn check_levels(
+    m: &Manifest,
+    sigma: &[f64; N_TASK],
+    sigma_path: &'static str,
+) -> Result<(), PrepareError> {
     for c in Component::ALL {
         let s = sigma[c.index()];
         if s != 0.0 && !(s * s).is_finite() {
             return Err(PrepareError {
-                path: "noise.sigma",
+                path: sigma_path,
                 message: format!("{c} has a noise scale of {s:e} whose square overflows"),
             });
         }
@@ -249,7 +237,7 @@ fn predict(
                 )
             })?;
             let complete = expansion.moments(h.value).moments;
-            let pop = geo.population_ucm(&cov, m.shots);
+            let pop = geo.population_ucm(&cov, m.units());
             Ok(Prediction {
                 linear_std: linear_variance(&h.grad, &cov).sqrt(),
                 quadratic_mean_shift: quad.mean_shift,
@@ -294,8 +282,9 @@ fn derive(
         sigma: (*sigma).into(),
         covariance: at_one.covariance().into(),
         mean_offset: at_one.mean.into(),
-        shots_per_level: m.shots,
+        shots_per_level: m.units(),
         chunk: m.chunk,
         chunks_per_level: m.chunks_per_level(),
+        sequence: None,
     }
 }

@@ -3,20 +3,31 @@
 //! ```text
 //! OUT/manifest.json                               the experiment (canonical manifest + derived quantities)
 //! OUT/shots/level=LL/part-KKKKK.parquet           the shot rows of chunk K of level L
-//! OUT/digests/level=LL/part-KKKKK.parquet.sha256  SHA-256 of that part (`sha256sum -c` format)
-//! OUT/summary.parquet, OUT/summary.md             per-level statistics
+//! OUT/trials/controller=C/level=LL/part-KKKKK.parquet
+//!                                                 a sequence experiment's trial rows (whole sequences)
+//! OUT/digests/<partition>/part-KKKKK.parquet.sha256
+//!                                                 SHA-256 of that part (`sha256sum -c` format)
+//! OUT/summary.parquet, OUT/summary.md             per-partition statistics
 //! OUT/.locks/                                    leases of the runs at work (see [`crate::dataset::lock`])
 //! ```
 //!
+//! A partition is `level=LL` in a shot experiment and
+//! `controller=C/level=LL` in a sequence experiment (C the controller's
+//! name); its digests live under the same partition path in `digests/`.
 //! `LL` is zero-padded to the width of the largest level index, so every
 //! reader sorts partitions in level order; `KKKKK` to at least five digits.
 
+use crate::dataset::plan::Chunk;
 use std::path::{Path, PathBuf};
 
 /// The paths of one results folder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layout {
     root: PathBuf,
+    /// `shots` or `trials`.
+    tree: &'static str,
+    /// Controller names of a sequence experiment (empty for shots).
+    controllers: Vec<String>,
     level_width: usize,
     part_width: usize,
 }
@@ -26,12 +37,31 @@ fn digits(n: u64) -> usize {
 }
 
 impl Layout {
-    /// The layout of `root` for `levels` levels of `chunks_per_level` parts.
+    /// The layout of a shot experiment in `root`: `levels` levels of
+    /// `chunks_per_level` parts.
     pub fn new(root: &Path, levels: usize, chunks_per_level: u64) -> Layout {
         Layout {
             root: root.to_path_buf(),
+            tree: SHOTS_DIR,
+            controllers: Vec::new(),
             level_width: digits(levels.saturating_sub(1) as u64),
             part_width: digits(chunks_per_level.saturating_sub(1)).max(5),
+        }
+    }
+
+    /// The layout of a sequence experiment in `root`: the controllers
+    /// named `controllers`, each with `levels` levels of `chunks_per_level`
+    /// parts.
+    pub fn for_trials(
+        root: &Path,
+        controllers: Vec<String>,
+        levels: usize,
+        chunks_per_level: u64,
+    ) -> Layout {
+        Layout {
+            tree: TRIALS_DIR,
+            controllers,
+            ..Layout::new(root, levels, chunks_per_level)
         }
     }
 
@@ -55,9 +85,14 @@ impl Layout {
         self.root.join("summary.md")
     }
 
-    /// `OUT/shots`.
-    pub fn shots_dir(&self) -> PathBuf {
-        self.root.join(SHOTS_DIR)
+    /// The name of the data tree: `shots` or `trials`.
+    pub fn tree(&self) -> &'static str {
+        self.tree
+    }
+
+    /// `OUT/shots` (or `OUT/trials` for a sequence experiment).
+    pub fn data_dir(&self) -> PathBuf {
+        self.root.join(self.tree)
     }
 
     /// `OUT/digests`.
@@ -65,9 +100,29 @@ impl Layout {
         self.root.join(DIGESTS_DIR)
     }
 
+    /// The controller names (empty for a shot experiment).
+    pub fn controllers(&self) -> &[String] {
+        &self.controllers
+    }
+
+    /// The folder name of controller `i`, e.g. `controller=mip`.
+    pub fn controller_name(&self, i: usize) -> String {
+        format!("controller={}", self.controllers[i])
+    }
+
     /// The partition folder name of `level`, e.g. `level=03`.
     pub fn level_name(&self, level: usize) -> String {
         format!("level={level:0w$}", w = self.level_width)
+    }
+
+    /// The partition of (`controller`, `level`) relative to its tree, with
+    /// `/` separators: `level=03`, or `controller=mip/level=03`.
+    pub fn partition(&self, controller: usize, level: usize) -> String {
+        if self.controllers.is_empty() {
+            self.level_name(level)
+        } else {
+            format!("{}/{}", self.controller_name(controller), self.level_name(level))
+        }
     }
 
     /// The file name of part `k`, e.g. `part-00012.parquet`.
@@ -75,28 +130,29 @@ impl Layout {
         format!("part-{k:0w$}.parquet", w = self.part_width)
     }
 
-    /// Path of part `k` of `level`, relative to OUT, with `/` separators (as
-    /// written in digest files).
-    pub fn part_rel(&self, level: usize, k: u64) -> String {
+    /// Path of part `c` relative to OUT, with `/` separators (as written in
+    /// digest files).
+    pub fn part_rel(&self, c: &Chunk) -> String {
         format!(
-            "{SHOTS_DIR}/{}/{}",
-            self.level_name(level),
-            self.part_name(k)
+            "{}/{}/{}",
+            self.tree,
+            self.partition(c.controller, c.level),
+            self.part_name(c.k)
         )
     }
 
-    /// Path of part `k` of `level`.
-    pub fn part(&self, level: usize, k: u64) -> PathBuf {
-        self.shots_dir()
-            .join(self.level_name(level))
-            .join(self.part_name(k))
+    /// Path of part `c`.
+    pub fn part(&self, c: &Chunk) -> PathBuf {
+        self.data_dir()
+            .join(self.partition(c.controller, c.level))
+            .join(self.part_name(c.k))
     }
 
-    /// Path of the digest file of part `k` of `level`.
-    pub fn digest(&self, level: usize, k: u64) -> PathBuf {
+    /// Path of the digest file of part `c`.
+    pub fn digest(&self, c: &Chunk) -> PathBuf {
         self.digests_dir()
-            .join(self.level_name(level))
-            .join(format!("{}.sha256", self.part_name(k)))
+            .join(self.partition(c.controller, c.level))
+            .join(format!("{}.sha256", self.part_name(c.k)))
     }
 }
 
@@ -104,6 +160,8 @@ impl Layout {
 pub const MANIFEST_FILE: &str = "manifest.json";
 /// Name of the shot-file tree in OUT.
 pub const SHOTS_DIR: &str = "shots";
+/// Name of the trial-file tree in OUT (a sequence experiment).
+pub const TRIALS_DIR: &str = "trials";
 /// Name of the digest tree in OUT.
 pub const DIGESTS_DIR: &str = "digests";
 
@@ -131,7 +189,15 @@ mod tests {
         let l = Layout::new(Path::new("o"), 11, 3);
         assert_eq!(l.level_name(0), "level=00");
         assert_eq!(l.level_name(10), "level=10");
-        assert_eq!(l.part_rel(2, 1), "shots/level=02/part-00001.parquet");
+        let c = crate::dataset::plan::Plan::new(1, 11, 3, 1).chunk(2, 1);
+        assert_eq!(l.part_rel(&c), "shots/level=02/part-00001.parquet");
+        let t = Layout::for_trials(Path::new("o"), vec!["mip".into(), "lq".into()], 11, 3);
+        let c = crate::dataset::plan::Plan::new(2, 11, 3, 1).chunk_of(1, 2, 1);
+        assert_eq!(t.part_rel(&c), "trials/controller=lq/level=02/part-00001.parquet");
+        assert_eq!(
+            t.digest(&c),
+            Path::new("o/digests/controller=lq/level=02/part-00001.parquet.sha256")
+        );
         let one = Layout::new(Path::new("o"), 1, 1);
         assert_eq!(one.level_name(0), "level=0");
         let many = Layout::new(Path::new("o"), 100, 1_000_000);

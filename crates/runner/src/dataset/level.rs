@@ -470,7 +470,7 @@ impl LevelAccumulator {
         LevelSummary {
             level: level as u32,
             noise,
-            shots: rec.manifest.shots,
+            shots: rec.manifest.units(),
             present: t.present,
             ok: t.ok,
             failures: t.failures,

@@ -1,10 +1,11 @@
 //! Experiment manifests: parsing with field paths in every error, semantic
 //! validation, defaults, the canonical form and its hash.
 
+use crate::dataset::noise_spec::{NoiseSpec, RawNoise};
+use crate::dataset::sequence_spec::{Controller, RawSequence, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::{Component, TaskVector, UnknownComponent, N_TASK};
-use airgem_sampler::Distribution;
+use airgem_core::task::{Component, TaskVector, N_TASK};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -18,7 +19,7 @@ pub struct ManifestError {
     pub message: String,
 }
 
-fn err(path: impl Into<String>, message: impl Into<String>) -> ManifestError {
+pub(crate) fn err(path: impl Into<String>, message: impl Into<String>) -> ManifestError {
     ManifestError {
         path: one_line(&path.into()),
         message: one_line(&message.into()),
@@ -42,7 +43,7 @@ fn one_line(s: &str) -> String {
 /// Seven optional numbers keyed by component name (canonical or short).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawComponents {
+pub(crate) struct RawComponents {
     #[serde(alias = "kO")]
     kappa_o: Option<f64>,
     #[serde(alias = "cO")]
@@ -60,7 +61,7 @@ struct RawComponents {
 }
 
 impl RawComponents {
-    fn to_array(&self) -> [Option<f64>; N_TASK] {
+    pub(crate) fn to_array(&self) -> [Option<f64>; N_TASK] {
         [
             self.kappa_o,
             self.c_o,
@@ -78,81 +79,6 @@ impl RawComponents {
 struct RawSolve {
     target: Option<f64>,
     vary: String,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawNoise {
-    #[serde(default = "default_distribution")]
-    distribution: Distribution,
-    sigma: RawComponents,
-    #[serde(default)]
-    relative: bool,
-    correlation: Option<RawCorrelation>,
-}
-
-/// `noise.correlation`: a matrix over the perturbed components in task
-/// order, or pairs keyed by name (`{"kappa_o": {"kappa_a": 0.8}}`).
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-enum RawCorrelation {
-    Matrix(Vec<Vec<f64>>),
-    Keyed(std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>),
-}
-
-/// The keyed correlation as the matrix over the `perturbed` components in
-/// task order: 1 on the diagonal, 0 for pairs not named, each named pair
-/// in both triangles (a pair named twice must agree).
-fn keyed_correlation(
-    keyed: &std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>,
-    perturbed: &[Component],
-) -> Result<Vec<Vec<f64>>, ManifestError> {
-    let n = perturbed.len();
-    let mut m = vec![vec![0.0; n]; n];
-    for (i, row) in m.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
-    let mut set = vec![vec![false; n]; n];
-    let slot = |path: &str, name: &str| -> Result<usize, ManifestError> {
-        let c: Component = name
-            .parse()
-            .map_err(|e: UnknownComponent| err(path, e.to_string()))?;
-        perturbed.iter().position(|p| *p == c).ok_or_else(|| {
-            err(
-                path,
-                format!("{c} is not perturbed (no noise.sigma for it), so it has no correlation"),
-            )
-        })
-    };
-    for (a, row) in keyed {
-        let i = slot(&format!("noise.correlation.{a}"), a)?;
-        for (b, v) in row {
-            let path = format!("noise.correlation.{a}.{b}");
-            let j = slot(&path, b)?;
-            finite(&path, *v)?;
-            if i == j {
-                return Err(err(
-                    path,
-                    "a component's correlation with itself is 1: give pairs of distinct components",
-                ));
-            }
-            if set[i][j] && m[i][j] != *v {
-                return Err(err(
-                    path,
-                    format!("{v} contradicts {} given for the same pair", m[i][j]),
-                ));
-            }
-            m[i][j] = *v;
-            m[j][i] = *v;
-            set[i][j] = true;
-            set[j][i] = true;
-        }
-    }
-    Ok(m)
-}
-
-fn default_distribution() -> Distribution {
-    Distribution::Gaussian
 }
 
 #[derive(Debug, Deserialize)]
@@ -185,8 +111,10 @@ struct RawManifest {
     solve: Option<RawSolve>,
     target: Option<f64>,
     noise: RawNoise,
+    execution_noise: Option<RawNoise>,
     levels: RawLevels,
-    shots: u64,
+    shots: Option<u64>,
+    sequence: Option<RawSequence>,
     seed: u64,
     scale: Option<RawScale>,
     subset: Option<Vec<String>>,
@@ -305,18 +233,15 @@ pub struct Manifest {
     pub solve: Option<SolveSpec>,
     /// Target stopping position y_T, m.
     pub target: f64,
-    /// Noise distribution.
-    pub distribution: Distribution,
-    /// Noise std (or uniform width) per component as given; `None` = not perturbed.
-    pub sigma: [Option<f64>; N_TASK],
-    /// Whether `sigma` is a fraction of |q*_i|.
-    pub relative: bool,
-    /// Correlation over the perturbed components, in task order.
-    pub correlation: Option<Vec<Vec<f64>>>,
-    /// Noise multipliers, one per level.
+    /// The noise of every shot, or the process noise w of every trial.
+    pub noise: NoiseSpec,
+    /// A sequence experiment's execution noise η (executed and observed,
+    /// not carried to the next trial); `None`: none.
+    pub execution_noise: Option<NoiseSpec>,
+    /// Noise multipliers, one per level (of both noises).
     pub levels: Vec<f64>,
-    /// Shots per level.
-    pub shots: u64,
+    /// Independent shots, or trial sequences.
+    pub design: Design,
     /// Master seed.
     pub seed: u64,
     /// Axis scaling for the GEM split.
@@ -329,10 +254,19 @@ pub struct Manifest {
     pub rtol: f64,
     /// Integrator absolute tolerance.
     pub atol: f64,
-    /// Shots per output file.
+    /// Units per output file: shots, or whole sequences.
     pub chunk: u64,
     /// How the report draws the experiment (not part of its identity).
     pub report: ReportSpec,
+}
+
+/// What an experiment runs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Design {
+    /// This many independent shots per level.
+    Shots(u64),
+    /// Closed-loop trial sequences under each controller at each level.
+    Sequence(SequenceSpec),
 }
 
 /// Default shots per output file.
@@ -366,7 +300,7 @@ fn kind(v: &Value) -> &'static str {
     }
 }
 
-fn finite(path: &str, v: f64) -> Result<f64, ManifestError> {
+pub(crate) fn finite(path: &str, v: f64) -> Result<f64, ManifestError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -459,46 +393,8 @@ impl Manifest {
                     })?,
             }),
         };
-        if raw.noise.relative && raw.noise.distribution == Distribution::Lognormal {
-            return Err(err(
-                "noise.relative",
-                "lognormal sigma is already relative (the std of ln|q|): leave 'relative' out",
-            ));
-        }
-        let sigma = raw.noise.sigma.to_array();
-        for (c, s) in Component::ALL.iter().zip(sigma) {
-            if let Some(s) = s {
-                let path = format!("noise.sigma.{}", c.name());
-                if finite(&path, s)? < 0.0 {
-                    return Err(err(
-                        path,
-                        format!("{s} is negative: a standard deviation must be >= 0"),
-                    ));
-                }
-            }
-        }
-        if sigma.iter().all(Option::is_none) {
-            return Err(err(
-                "noise.sigma",
-                "no component is perturbed: give at least one sigma",
-            ));
-        }
-        let perturbed: Vec<Component> = Component::ALL
-            .into_iter()
-            .filter(|c| sigma[c.index()].is_some())
-            .collect();
-        let correlation = match &raw.noise.correlation {
-            None => None,
-            Some(RawCorrelation::Matrix(m)) => {
-                for (i, row) in m.iter().enumerate() {
-                    for (j, v) in row.iter().enumerate() {
-                        finite(&format!("noise.correlation[{i}][{j}]"), *v)?;
-                    }
-                }
-                Some(m.clone())
-            }
-            Some(RawCorrelation::Keyed(k)) => Some(keyed_correlation(k, &perturbed)?),
-        };
+        let noise = NoiseSpec::validate(&raw.noise, "noise")?;
+        let sigma = noise.sigma;
         let levels = match raw.levels {
             RawLevels::List(v) => {
                 if v.is_empty() {
@@ -561,30 +457,54 @@ impl Manifest {
                 out
             }
         };
-        if raw.shots == 0 {
-            return Err(err("shots", "must be > 0"));
-        }
-        if raw.shots > 1_000_000_000_000 {
-            return Err(err("shots", "more than 10^12 shots per level"));
-        }
-        let chunk = raw.chunk.unwrap_or_else(|| raw.shots.min(DEFAULT_CHUNK));
+        let design = match (raw.shots, &raw.sequence) {
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    "sequence",
+                    "give either shots (independent shots) or a sequence section (trial sequences), not both",
+                ))
+            }
+            (None, None) => {
+                return Err(err(
+                    "shots",
+                    "missing: give shots (independent shots per level) or a sequence section",
+                ))
+            }
+            (Some(0), None) => return Err(err("shots", "must be > 0")),
+            (Some(n), None) if n > 1_000_000_000_000 => {
+                return Err(err("shots", "more than 10^12 shots per level"))
+            }
+            (Some(n), None) => Design::Shots(n),
+            (None, Some(seq)) => Design::Sequence(SequenceSpec::validate(seq)?),
+        };
+        let (units, rows_per_unit, unit, units_field) = match &design {
+            Design::Shots(n) => (*n, 1, "shots", "shots"),
+            Design::Sequence(q) => (q.sequences, q.trials, "sequences", "sequence.sequences"),
+        };
+        let groups = levels.len() as u64
+            * match &design {
+                Design::Shots(_) => 1,
+                Design::Sequence(q) => q.controllers.len() as u64,
+            };
+        let chunk = raw.chunk.unwrap_or_else(|| match &design {
+            Design::Shots(n) => (*n).min(DEFAULT_CHUNK),
+            Design::Sequence(q) => q.default_chunk(),
+        });
         if chunk == 0 {
             return Err(err("chunk", "must be > 0"));
         }
-        if chunk > MAX_CHUNK {
+        if chunk.saturating_mul(rows_per_unit) > MAX_CHUNK {
             return Err(err(
                 "chunk",
-                format!("{chunk} shots per file is more than {MAX_CHUNK} (a part is held in memory while it is written)"),
+                format!("{chunk} {unit} per file make more than {MAX_CHUNK} rows (a part is held in memory while it is written)"),
             ));
         }
-        let parts = (levels.len() as u64).saturating_mul(raw.shots.div_ceil(chunk));
+        let parts = groups.saturating_mul(units.div_ceil(chunk));
         if parts > MAX_PARTS {
             return Err(err(
-                if raw.chunk.is_some() { "chunk" } else { "shots" },
+                if raw.chunk.is_some() { "chunk" } else { units_field },
                 format!(
-                    "{} levels of {} shots in files of {chunk} make {parts} part files, more than {MAX_PARTS}: give a larger chunk",
-                    levels.len(),
-                    raw.shots
+                    "{groups} partitions of {units} {unit} in files of {chunk} make {parts} part files, more than {MAX_PARTS}: give a larger chunk",
                 ),
             ));
         }
@@ -645,6 +565,18 @@ impl Manifest {
                 out
             }
         };
+        let execution_noise = match &raw.execution_noise {
+            None => None,
+            Some(r) => Some(NoiseSpec::validate(r, "execution_noise")?),
+        };
+        if let Design::Sequence(_) = design {
+            check_sequence_subset(&noise, execution_noise.as_ref(), &subset)?;
+        } else if execution_noise.is_some() {
+            return Err(err(
+                "execution_noise",
+                "only a sequence experiment has execution noise (an independent shot's noise is all in 'noise')",
+            ));
+        }
         let linearization = match raw.linearization.as_deref() {
             None | Some("q_star") => Linearization::QStar,
             Some("sample_mean") => Linearization::SampleMean,
@@ -658,6 +590,12 @@ impl Manifest {
                 ))
             }
         };
+        if matches!(design, Design::Sequence(_)) && linearization == Linearization::SampleMean {
+            return Err(err(
+                "linearization",
+                "a sequence experiment splits every trial at q* (its controllers use the GEM normal at q*): leave 'linearization' out",
+            ));
+        }
         let rtol = finite("rtol", raw.rtol.unwrap_or(1e-10))?;
         if !(rtol > 0.0 && rtol < 1.0) {
             return Err(err("rtol", format!("{rtol} must be in (0, 1)")));
@@ -677,12 +615,10 @@ impl Manifest {
             q_star,
             solve,
             target,
-            distribution: raw.noise.distribution,
-            sigma,
-            relative: raw.noise.relative,
-            correlation,
+            noise,
+            execution_noise,
             levels,
-            shots: raw.shots,
+            design,
             seed: raw.seed,
             scale,
             subset,
@@ -717,14 +653,8 @@ impl Manifest {
             "q_star": comps(&self.q_star.0.map(Some)),
             "solve": self.solve.map(|s| json!({"target": s.target, "vary": s.vary.name()})),
             "target": self.target,
-            "noise": {
-                "distribution": self.distribution.name(),
-                "sigma": comps(&self.sigma),
-                "relative": self.relative,
-                "correlation": self.correlation,
-            },
+            "noise": self.noise.canonical(),
             "levels": self.levels,
-            "shots": self.shots,
             "seed": self.seed,
             "scale": scale,
             "subset": self.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
@@ -733,8 +663,21 @@ impl Manifest {
             "atol": self.atol,
             "chunk": self.chunk,
         });
-        if let (Some(r), Some(m)) = (self.report.canonical(), v.as_object_mut()) {
-            m.insert("report".to_string(), r);
+        if let Some(m) = v.as_object_mut() {
+            if let Some(r) = self.report.canonical() {
+                m.insert("report".to_string(), r);
+            }
+            match &self.design {
+                Design::Shots(n) => {
+                    m.insert("shots".to_string(), json!(n));
+                }
+                Design::Sequence(q) => {
+                    m.insert("sequence".to_string(), q.canonical());
+                }
+            }
+            if let Some(e) = &self.execution_noise {
+                m.insert("execution_noise".to_string(), e.canonical());
+            }
         }
         v
     }
@@ -742,10 +685,39 @@ impl Manifest {
     /// The perturbed components (those with a sigma), in task order: the
     /// order of `correlation`'s rows and columns.
     pub fn perturbed(&self) -> Vec<Component> {
-        Component::ALL
-            .into_iter()
-            .filter(|c| self.sigma[c.index()].is_some())
-            .collect()
+        self.noise.perturbed()
+    }
+
+    /// The units per partition that the plan tiles into part files: shots
+    /// per level, or sequences per controller and level.
+    pub fn units(&self) -> u64 {
+        match &self.design {
+            Design::Shots(n) => *n,
+            Design::Sequence(q) => q.sequences,
+        }
+    }
+
+    /// The sequence section of a sequence experiment.
+    pub fn sequence(&self) -> Option<&SequenceSpec> {
+        match &self.design {
+            Design::Shots(_) => None,
+            Design::Sequence(q) => Some(q),
+        }
+    }
+
+    /// The controllers of a sequence experiment (none for shots).
+    pub fn controllers(&self) -> &[Controller] {
+        self.sequence().map_or(&[], |q| &q.controllers)
+    }
+
+    /// The plan of the experiment's part files.
+    pub fn plan(&self) -> crate::dataset::plan::Plan {
+        crate::dataset::plan::Plan::new(
+            self.controllers().len().max(1),
+            self.levels.len(),
+            self.units(),
+            self.chunk,
+        )
     }
 
     /// Compact canonical JSON text.
@@ -765,8 +737,9 @@ impl Manifest {
         format!("fnv1a64:{:016x}", fnv1a64(v.to_string().as_bytes()))
     }
 
-    /// The fields that determine the rows of every shot: the canonical form
-    /// without `name`, `description`, `report`, `levels`, `shots` and `linearization`. Two manifests
+    /// The fields that determine the rows of every shot or trial: the
+    /// canonical form without `name`, `description`, `report`, `levels`,
+    /// `shots`, `sequence.sequences` and `linearization`. Two manifests
     /// with the same identity produce the same rows for every (level
     /// multiplier, shot index) they share, so a dataset can grow by more
     /// shots per level or by levels appended to the list.
@@ -782,6 +755,9 @@ impl Manifest {
                 "linearization",
             ] {
                 m.remove(k);
+            }
+            if let Some(Value::Object(q)) = m.get_mut("sequence") {
+                q.remove("sequences");
             }
         }
         v
@@ -815,8 +791,13 @@ impl Manifest {
         if !other.levels.starts_with(&self.levels) {
             why.push("levels (only appending levels extends a dataset)".into());
         }
-        if other.shots < self.shots {
-            why.push("shots (only more shots per level extend a dataset)".into());
+        if other.units() < self.units() {
+            why.push(match self.design {
+                Design::Shots(_) => "shots (only more shots per level extend a dataset)".into(),
+                Design::Sequence(_) => {
+                    "sequence.sequences (only more sequences extend a dataset)".into()
+                }
+            });
         }
         if why.is_empty() {
             Ok(())
@@ -834,10 +815,30 @@ impl Manifest {
         cfg
     }
 
-    /// Number of output files per level.
+    /// Number of output files per partition (level, or controller and level).
     pub fn chunks_per_level(&self) -> u64 {
-        self.shots.div_ceil(self.chunk)
+        self.units().div_ceil(self.chunk)
     }
+}
+
+/// In a sequence experiment the controller acts on the subset's scaled
+/// coordinates, so every component either noise perturbs must be in it:
+/// noise outside it would accumulate from trial to trial, uncorrected.
+fn check_sequence_subset(
+    noise: &NoiseSpec,
+    execution: Option<&NoiseSpec>,
+    subset: &[Component],
+) -> Result<(), ManifestError> {
+    let sections = std::iter::once(("noise", noise)).chain(execution.map(|e| ("execution_noise", e)));
+    for (section, spec) in sections {
+        if let Some(c) = spec.perturbed().into_iter().find(|c| !subset.contains(c)) {
+            return Err(err(
+                format!("{section}.sigma.{}", c.name()),
+                format!("{c} is not in the subset: in a sequence experiment the controller corrects the subset's coordinates only, so noise on {c} would accumulate uncorrected"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The 64-bit FNV-1a hash.

@@ -18,16 +18,23 @@ pub mod error;
 pub mod experiment;
 pub mod layout;
 pub mod level;
+pub mod linear_theory;
 pub mod lock;
 pub mod manifest;
+pub mod noise_spec;
 pub mod parquet_file;
 pub mod plan;
 pub mod read;
 pub mod record;
 pub mod schema;
+pub mod sequence_spec;
+pub mod series;
 pub mod stats;
 pub mod status;
 pub mod summary;
+pub mod trial_schema;
+pub mod trial_summary;
+pub mod trial_tables;
 pub mod write;
 
 pub use error::DatasetError;
@@ -38,7 +45,8 @@ use crate::dataset::lock::{Claim, Lock};
 use crate::dataset::plan::{Chunk, Plan};
 use crate::dataset::read::{read_part, Expect, PartProblem};
 use crate::dataset::record::Record;
-use crate::dataset::schema::Rows;
+use crate::dataset::schema::{PartRows, Rows};
+use crate::dataset::trial_schema::TrialRows;
 use crate::dataset::write::{encode_part, write_bytes_atomic, write_part, PartMeta};
 use std::fs;
 use std::io;
@@ -65,14 +73,26 @@ pub struct Finding {
 impl Dataset {
     fn from_record(root: &Path, record: Record) -> Dataset {
         let m = &record.manifest;
-        let plan = Plan::new(m.levels.len(), m.shots, m.chunk);
+        let plan = m.plan();
+        let controllers: Vec<String> = m.controllers().iter().map(|c| c.name.clone()).collect();
+        let layout = if m.sequence().is_some() {
+            Layout::for_trials(
+                root,
+                controllers.clone(),
+                m.levels.len(),
+                plan.chunks_per_level(),
+            )
+        } else {
+            Layout::new(root, m.levels.len(), plan.chunks_per_level())
+        };
         let meta = PartMeta {
             engine: record.engine.clone(),
             identity: record.manifest.identity_hash(),
             rows_digest: record.derived.rows_digest(),
+            controllers,
         };
         Dataset {
-            layout: Layout::new(root, m.levels.len(), plan.chunks_per_level()),
+            layout,
             record,
             plan,
             meta,
@@ -188,39 +208,72 @@ impl Dataset {
             chunk: *c,
             noise: self.record.levels()[c.level],
             tangent_dims: self.record.geometry.tangent_basis.len(),
+            rows_per_unit: self.record.manifest.sequence().map_or(1, |q| q.trials),
         }
     }
 
-    /// Read and verify part `c`.
+    /// Is this a sequence experiment (trial parts rather than shot parts)?
+    pub fn is_sequence(&self) -> bool {
+        self.record.manifest.sequence().is_some()
+    }
+
+    /// Read and verify shot part `c`.
     pub fn read_part(&self, c: &Chunk) -> Result<Rows, PartProblem> {
+        self.read_part_as(c)
+    }
+
+    /// Read and verify part `c` as rows of kind `R` ([`Rows`] of a shot
+    /// experiment, [`TrialRows`] of a sequence experiment).
+    pub fn read_part_as<R: PartRows>(&self, c: &Chunk) -> Result<R, PartProblem> {
         read_part(&self.layout, &self.expect(c))
+    }
+
+    /// Verify part `c`, whatever the experiment's kind.
+    pub fn check_part(&self, c: &Chunk) -> Result<(), PartProblem> {
+        if self.is_sequence() {
+            self.read_part_as::<TrialRows>(c).map(drop)
+        } else {
+            self.read_part_as::<Rows>(c).map(drop)
+        }
     }
 
     /// Read part `c` as a summary or report must: `Ok(None)` if it is
     /// missing (an incomplete run), an error if it is present but not
     /// accepted.
-    pub fn read_present_part(&self, c: &Chunk) -> Result<Option<Rows>, DatasetError> {
-        match self.read_part(c) {
+    pub fn read_present_part<R: PartRows>(&self, c: &Chunk) -> Result<Option<R>, DatasetError> {
+        match self.read_part_as(c) {
             Ok(rows) => Ok(Some(rows)),
             Err(PartProblem::Missing) => Ok(None),
             Err(problem) => Err(DatasetError::BadPart {
-                path: self.layout.part(c.level, c.k),
+                path: self.layout.part(c),
                 problem,
             }),
         }
     }
 
-    /// Fold the present parts of `level` in part order: each part's rows
-    /// are reduced by `part`, and the results are merged into `acc` in part
-    /// order by `merge`. Parts are read and reduced in parallel windows of
-    /// bounded size, so memory stays bounded and the result does not depend
-    /// on the thread count. Fails on the first part that is present but not
-    /// accepted.
+    /// [`Dataset::fold_partition`] of `level` of a shot experiment.
     pub fn fold_level<P: Send, A>(
         &self,
         level: usize,
-        mut acc: A,
+        acc: A,
         part: impl Fn(&Rows) -> P + Sync,
+        merge: impl FnMut(&mut A, P),
+    ) -> Result<A, DatasetError> {
+        self.fold_partition(0, level, acc, part, merge)
+    }
+
+    /// Fold the present parts of the partition (`controller`, `level`) in
+    /// part order: each part's rows are reduced by `part`, and the results
+    /// are merged into `acc` in part order by `merge`. Parts are read and
+    /// reduced in parallel windows of bounded size, so memory stays bounded
+    /// and the result does not depend on the thread count. Fails on the
+    /// first part that is present but not accepted.
+    pub fn fold_partition<R: PartRows, P: Send, A>(
+        &self,
+        controller: usize,
+        level: usize,
+        mut acc: A,
+        part: impl Fn(&R) -> P + Sync,
         mut merge: impl FnMut(&mut A, P),
     ) -> Result<A, DatasetError> {
         use rayon::prelude::*;
@@ -232,7 +285,7 @@ impl Dataset {
             let states: Vec<Option<P>> = (k0..k1)
                 .into_par_iter()
                 .map(|k| {
-                    let c = self.plan.chunk(level, k);
+                    let c = self.plan.chunk_of(controller, level, k);
                     Ok(self.read_present_part(&c)?.map(|rows| part(&rows)))
                 })
                 .collect::<Result<_, DatasetError>>()?;
@@ -246,30 +299,50 @@ impl Dataset {
 
     /// Encode and atomically write part `c` with its digest
     /// ([`Dataset::encode_part`], then [`Dataset::store_part`]).
-    pub fn write_part(&self, c: &Chunk, rows: &Rows) -> Result<(), DatasetError> {
+    pub fn write_part(&self, c: &Chunk, rows: &impl PartRows) -> Result<(), DatasetError> {
         self.store_part(c, &self.encode_part(c, rows)?)
     }
 
     /// The Parquet bytes of part `c` (rows and footer metadata): CPU work
     /// only, nothing is written.
-    pub fn encode_part(&self, c: &Chunk, rows: &Rows) -> Result<Vec<u8>, DatasetError> {
-        encode_part(rows, c, &self.meta).map_err(DatasetError::io(self.layout.part(c.level, c.k)))
+    pub fn encode_part(&self, c: &Chunk, rows: &impl PartRows) -> Result<Vec<u8>, DatasetError> {
+        encode_part(rows, c, &self.meta).map_err(DatasetError::io(self.layout.part(c)))
     }
 
     /// Atomically write part `c`, already encoded as `bytes` by
     /// [`Dataset::encode_part`], and then its digest.
     pub fn store_part(&self, c: &Chunk, bytes: &[u8]) -> Result<(), DatasetError> {
-        write_part(&self.layout, c, bytes).map_err(DatasetError::io(self.layout.part(c.level, c.k)))
+        write_part(&self.layout, c, bytes).map_err(DatasetError::io(self.layout.part(c)))
     }
 
-    /// Refuse a file where the layout needs a folder (`shots/`, `digests/`
-    /// or a level's partition), before any part is computed.
+    /// Every partition (controller, level) with its folder under `tree`.
+    fn partition_dirs<'a>(
+        &'a self,
+        tree: &'a Path,
+    ) -> impl Iterator<Item = (usize, usize, PathBuf)> + 'a {
+        (0..self.plan.controllers()).flat_map(move |ci| {
+            (0..self.plan.levels())
+                .map(move |l| (ci, l, tree.join(self.layout.partition(ci, l))))
+        })
+    }
+
+    /// The data tree (`shots/` or `trials/`) and `digests/`.
+    fn trees(&self) -> [PathBuf; 2] {
+        [self.layout.data_dir(), self.layout.digests_dir()]
+    }
+
+    /// Refuse a file where the layout needs a folder (`shots/` or
+    /// `trials/`, `digests/`, a controller's folder or a partition), before
+    /// any part is computed.
     fn check_folders(&self) -> Result<(), DatasetError> {
-        let trees = [self.layout.shots_dir(), self.layout.digests_dir()];
-        let levels = trees
+        let trees = self.trees();
+        let controllers = trees.iter().flat_map(|t| {
+            (0..self.layout.controllers().len()).map(move |ci| t.join(self.layout.controller_name(ci)))
+        });
+        let partitions = trees
             .iter()
-            .flat_map(|t| (0..self.plan.levels()).map(move |l| t.join(self.layout.level_name(l))));
-        for dir in trees.iter().cloned().chain(levels) {
+            .flat_map(|t| self.partition_dirs(t).map(|(_, _, d)| d));
+        for dir in trees.iter().cloned().chain(controllers).chain(partitions) {
             match fs::metadata(&dir) {
                 Ok(m) if !m.is_dir() => {
                     return Err(DatasetError::InTheWay {
@@ -293,19 +366,18 @@ impl Dataset {
             Claim::All => None,
             Claim::Shard { k, n } => Some((k, n)),
         };
-        let mut dirs = Vec::new();
+        let trees = self.trees();
+        let mut tops: Vec<PathBuf> = Vec::new();
         if shard.is_none() {
-            dirs.push((None, self.layout.root().to_path_buf()));
+            tops.push(self.layout.root().to_path_buf());
+            tops.extend(trees.iter().cloned());
         }
-        for tree in [self.layout.shots_dir(), self.layout.digests_dir()] {
-            if shard.is_none() {
-                dirs.push((None, tree.clone()));
-            }
-            dirs.extend(
-                (0..self.plan.levels()).map(|l| (Some(l), tree.join(self.layout.level_name(l)))),
-            );
-        }
-        for (level, dir) in dirs {
+        let dirs = tops.into_iter().map(|d| (None, d)).chain(
+            trees
+                .iter()
+                .flat_map(|t| self.partition_dirs(t).map(|(ci, l, d)| (Some((ci, l)), d))),
+        );
+        for (partition, dir) in dirs {
             let Ok(entries) = fs::read_dir(&dir) else {
                 continue;
             };
@@ -320,11 +392,12 @@ impl Dataset {
                         what: "a folder named like airgem's temporary files",
                     });
                 }
-                let owned = match (shard, level) {
+                let owned = match (shard, partition) {
                     (None, _) => true,
                     (Some(_), None) => false,
-                    (Some(sh), Some(l)) => temp_part_index(&name)
-                        .is_some_and(|k| self.plan.in_shard(&self.plan.chunk(l, k), Some(sh))),
+                    (Some(sh), Some((ci, l))) => temp_part_index(&name).is_some_and(|k| {
+                        self.plan.in_shard(&self.plan.chunk_of(ci, l, k), Some(sh))
+                    }),
                 };
                 if owned {
                     fs::remove_file(e.path()).map_err(DatasetError::io(e.path()))?;
@@ -334,39 +407,60 @@ impl Dataset {
         Ok(())
     }
 
-    /// Files under `shots/` and `digests/` that the plan does not name
-    /// (hidden files, which readers skip, excepted).
+    /// Files under the data tree (`shots/` or `trials/`) and `digests/`
+    /// that the plan does not name (hidden files, which readers skip,
+    /// excepted).
     pub fn strays(&self) -> Result<Vec<PathBuf>, DatasetError> {
         let mut out = Vec::new();
-        for (tree, suffix) in [
-            (self.layout.shots_dir(), ""),
-            (self.layout.digests_dir(), ".sha256"),
-        ] {
-            for (name, path, is_dir) in list(&tree)? {
-                let level = (0..self.plan.levels()).find(|l| self.layout.level_name(*l) == name);
-                match level {
-                    Some(_) if is_dir => {
-                        for (file, p, _) in list(&path)? {
-                            let known = file
-                                .strip_suffix(suffix)
-                                .and_then(|f| f.strip_prefix("part-"))
-                                .and_then(|f| f.strip_suffix(".parquet"))
-                                .and_then(|k| k.parse::<u64>().ok())
-                                .is_some_and(|k| {
-                                    k < self.plan.chunks_per_level()
-                                        && format!("{}{suffix}", self.layout.part_name(k)) == file
-                                });
-                            if !known {
-                                out.push(p);
+        let [data, digests] = self.trees();
+        for (tree, suffix) in [(data, ""), (digests, ".sha256")] {
+            // A sequence experiment's tree holds controller folders first.
+            let mut partitions: Vec<PathBuf> = Vec::new();
+            if self.layout.controllers().is_empty() {
+                partitions.push(tree.clone());
+            } else {
+                for (name, path, is_dir) in list(&tree)? {
+                    let known = (0..self.layout.controllers().len())
+                        .any(|ci| self.layout.controller_name(ci) == name);
+                    if known && is_dir {
+                        partitions.push(path);
+                    } else {
+                        out.push(path);
+                    }
+                }
+            }
+            for dir in partitions {
+                for (name, path, is_dir) in list(&dir)? {
+                    let level =
+                        (0..self.plan.levels()).find(|l| self.layout.level_name(*l) == name);
+                    match level {
+                        Some(_) if is_dir => {
+                            for (file, p, _) in list(&path)? {
+                                if !self.is_part_file(&file, suffix) {
+                                    out.push(p);
+                                }
                             }
                         }
+                        _ => out.push(path),
                     }
-                    _ => out.push(path),
                 }
             }
         }
         out.sort();
         Ok(out)
+    }
+
+    /// Is `file` the name of a planned part (with `suffix`: `""` for the
+    /// part, `".sha256"` for its digest)?
+    fn is_part_file(&self, file: &str, suffix: &str) -> bool {
+        file.strip_suffix(suffix)
+            .and_then(|f| f.strip_prefix("part-"))
+            .and_then(|f| f.strip_suffix(".parquet"))
+            .and_then(|k| k.parse::<u64>().ok())
+            .is_some_and(|k| {
+                k < self.plan.chunks_per_level()
+                    && format!("{}{suffix}", self.layout.part_name(k)) == file
+            })
     }
 
     /// Fail on the first stray file (see [`Dataset::strays`]): readers of
@@ -386,8 +480,8 @@ impl Dataset {
             .into_par_iter()
             .filter_map(|g| {
                 let c = self.plan.chunk_at(g);
-                self.read_part(&c).err().map(|p| Finding {
-                    path: self.layout.part(c.level, c.k),
+                self.check_part(&c).err().map(|p| Finding {
+                    path: self.layout.part(&c),
                     problem: p.to_string(),
                 })
             })

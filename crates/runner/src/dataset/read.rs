@@ -8,7 +8,7 @@ use crate::dataset::digest::{parse_digest_line, sha256_hex};
 use crate::dataset::layout::Layout;
 use crate::dataset::parquet_file::{ParquetFile, ReadError};
 use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{columns, from_columns, Rows};
+use crate::dataset::schema::PartRows;
 use crate::dataset::write::PartMeta;
 use bytes::Bytes;
 use std::fmt;
@@ -62,24 +62,26 @@ pub struct Expect<'a> {
     pub noise: f64,
     /// Number of tangent-coordinate columns (k - 1 for a k-component subset).
     pub tangent_dims: usize,
+    /// Rows per unit: 1 for a shot, the trials of a sequence.
+    pub rows_per_unit: u64,
 }
 
 /// Read, verify and decode part `e.chunk`.
-pub fn read_part(layout: &Layout, e: &Expect<'_>) -> Result<Rows, PartProblem> {
+pub fn read_part<R: PartRows>(layout: &Layout, e: &Expect<'_>) -> Result<R, PartProblem> {
     let c = e.chunk;
-    let bytes = match std::fs::read(layout.part(c.level, c.k)) {
+    let bytes = match std::fs::read(layout.part(&c)) {
         Ok(b) => b,
         Err(err) if err.kind() == io::ErrorKind::NotFound => return Err(PartProblem::Missing),
         Err(err) => return Err(PartProblem::Unreadable(err.to_string())),
     };
-    let digest_text = match std::fs::read(layout.digest(c.level, c.k)) {
+    let digest_text = match std::fs::read(layout.digest(&c)) {
         Ok(t) => {
             String::from_utf8(t).map_err(|_| PartProblem::BadDigestFile("not UTF-8 text".into()))?
         }
         Err(err) if err.kind() == io::ErrorKind::NotFound => return Err(PartProblem::NoDigest),
         Err(err) => return Err(PartProblem::BadDigestFile(err.to_string())),
     };
-    let want = parse_digest_line(&digest_text, &layout.part_rel(c.level, c.k))
+    let want = parse_digest_line(&digest_text, &layout.part_rel(&c))
         .map_err(PartProblem::BadDigestFile)?;
     if sha256_hex(&bytes) != want {
         return Err(PartProblem::DigestMismatch);
@@ -88,7 +90,7 @@ pub fn read_part(layout: &Layout, e: &Expect<'_>) -> Result<Rows, PartProblem> {
 }
 
 /// Decode verified bytes of part `e.chunk` and check them against `e`.
-pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
+pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartProblem> {
     let c = e.chunk;
     let problem = |r: ReadError| match r {
         ReadError::Undecodable(m) => PartProblem::Unreadable(m),
@@ -118,29 +120,19 @@ pub fn decode_part(bytes: Bytes, e: &Expect<'_>) -> Result<Rows, PartProblem> {
             .unwrap_or_else(|| "unexpected airgem.* metadata".to_string());
         return Err(PartProblem::Foreign(what));
     }
-    if file.num_rows() != c.len() as i64 {
+    let want_rows = c.len() * e.rows_per_unit;
+    if file.num_rows() != want_rows as i64 {
         return Err(PartProblem::BadRows(format!(
-            "{} rows, expected {}",
+            "{} rows, expected {want_rows}",
             file.num_rows(),
-            c.len()
         )));
     }
     let cols = file
-        .read(&columns(e.tangent_dims), c.len() as usize)
+        .read(&R::columns(e.tangent_dims), want_rows as usize)
         .map_err(problem)?;
-    let rows = from_columns(cols, e.tangent_dims).map_err(PartProblem::BadRows)?;
-    if !rows.shot.iter().copied().eq(c.shots()) {
-        return Err(PartProblem::BadRows(format!(
-            "shot indices are not {}..{}",
-            c.start, c.end
-        )));
-    }
-    if rows.noise.iter().any(|n| n.to_bits() != e.noise.to_bits()) {
-        return Err(PartProblem::BadRows(format!(
-            "noise column is not the level's multiplier {}",
-            e.noise
-        )));
-    }
+    let rows = R::from_columns(cols, e.tangent_dims).map_err(PartProblem::BadRows)?;
+    rows.check(&c, e.rows_per_unit, e.noise)
+        .map_err(PartProblem::BadRows)?;
     Ok(rows)
 }
 
@@ -149,14 +141,16 @@ mod tests {
     use super::*;
     use crate::dataset::parquet_file::DECODER_PANIC;
     use crate::dataset::plan::Plan;
+    use crate::dataset::schema::Rows;
     use crate::dataset::write::encode_part;
 
     fn part() -> (Vec<u8>, PartMeta, Chunk) {
-        let c = Plan::new(1, 40, 40).chunk(0, 0);
+        let c = Plan::new(1, 1, 40, 40).chunk(0, 0);
         let meta = PartMeta {
             engine: "test engine".into(),
             identity: "fnv1a64:0000000000000000".into(),
             rows_digest: "sha256:00".into(),
+            controllers: Vec::new(),
         };
         let mut r = Rows::with_capacity(40, 2);
         for j in 0..40u64 {
@@ -190,8 +184,9 @@ mod tests {
             chunk: c,
             noise: 0.5,
             tangent_dims: 2,
+            rows_per_unit: 1,
         };
-        let rows = decode_part(Bytes::from(bytes.clone()), &e).unwrap();
+        let rows = decode_part::<Rows>(Bytes::from(bytes.clone()), &e).unwrap();
         assert_eq!(rows.len(), 40);
         assert_eq!(rows.status[3], "no_strike");
         assert_eq!(rows.y_final[3], None);
@@ -202,7 +197,7 @@ mod tests {
             ..e.clone()
         };
         assert!(matches!(
-            decode_part(Bytes::from(bytes.clone()), &other),
+            decode_part::<Rows>(Bytes::from(bytes.clone()), &other),
             Err(PartProblem::BadRows(_))
         ));
         // A part of a subset with another number of tangent coordinates.
@@ -212,7 +207,7 @@ mod tests {
                 ..e.clone()
             };
             assert!(matches!(
-                decode_part(Bytes::from(bytes.clone()), &other),
+                decode_part::<Rows>(Bytes::from(bytes.clone()), &other),
                 Err(PartProblem::BadRows(_))
             ));
         }
@@ -225,7 +220,7 @@ mod tests {
             ..e
         };
         assert!(matches!(
-            decode_part(Bytes::from(bytes), &e),
+            decode_part::<Rows>(Bytes::from(bytes), &e),
             Err(PartProblem::Foreign(m)) if m.contains("airgem.engine")
         ));
     }
@@ -244,6 +239,7 @@ mod tests {
             chunk: c,
             noise: 0.5,
             tangent_dims: 2,
+            rows_per_unit: 1,
         };
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
         let mut next = move || {
@@ -263,7 +259,7 @@ mod tests {
             if round % 10 == 0 {
                 b.truncate((next() % b.len() as u64) as usize);
             }
-            match decode_part(Bytes::from(b), &e) {
+            match decode_part::<Rows>(Bytes::from(b), &e) {
                 Ok(_) => decoded += 1,
                 Err(PartProblem::Unreadable(m)) if m.starts_with(DECODER_PANIC) => {
                     panic!("round {round}: the decoder panicked: {m}")

@@ -123,7 +123,7 @@ impl Record {
         }
         let plan_ok = d.levels == manifest.levels
             && d.predictions.len() == d.levels.len()
-            && d.shots_per_level == manifest.shots
+            && d.shots_per_level == manifest.units()
             && d.chunk == manifest.chunk
             && d.chunks_per_level == manifest.chunks_per_level()
             && d.scaling == manifest.scale.to_string();

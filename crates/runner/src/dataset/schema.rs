@@ -1,8 +1,11 @@
 //! The shot-file schema: the columns of a part file, the in-memory rows of
 //! one chunk, and their conversion to and from Parquet columns
-//! ([`parquet_file`](crate::dataset::parquet_file)).
+//! ([`parquet_file`](crate::dataset::parquet_file)); and [`PartRows`], what
+//! every kind of part file (shots, or [trials](crate::dataset::trial_schema))
+//! provides to the one writer and the one validating reader.
 
 use crate::dataset::parquet_file::{Column, Kind, Values};
+use crate::dataset::plan::Chunk;
 use airgem_core::error::ShotError;
 use airgem_core::gem::Split;
 use airgem_core::task::{Component, N_TASK};
@@ -96,6 +99,57 @@ impl Rows {
     pub fn is_ok(&self, i: usize) -> bool {
         self.status[i] == "ok"
     }
+}
+
+/// What a kind of part file provides to the writer and the validating
+/// reader ([`crate::dataset::read`]): its columns, its values, its decoding,
+/// and the check of its rows' own indices against their chunk.
+pub trait PartRows: Sized {
+    /// The columns in file order (name and kind) with `tangent_dims`
+    /// tangent-coordinate columns.
+    fn columns(tangent_dims: usize) -> Vec<(&'static str, Kind)>;
+    /// The rows as those columns, in file order.
+    fn values(&self) -> Vec<(&'static str, Values<'_>)>;
+    /// Decode the columns read as [`PartRows::columns`]; a message when a
+    /// column is not of its kind or a value is not allowed.
+    fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<Self, String>;
+    /// Check the rows' indices against chunk `c` (and a shot file's noise
+    /// column against the level's multiplier `noise`).
+    fn check(&self, c: &Chunk, rows_per_unit: u64, noise: f64) -> Result<(), String>;
+}
+
+impl PartRows for Rows {
+    fn columns(tangent_dims: usize) -> Vec<(&'static str, Kind)> {
+        columns(tangent_dims)
+    }
+
+    fn values(&self) -> Vec<(&'static str, Values<'_>)> {
+        values(self)
+    }
+
+    fn from_columns(cols: Vec<Column>, tangent_dims: usize) -> Result<Rows, String> {
+        from_columns(cols, tangent_dims)
+    }
+
+    fn check(&self, c: &Chunk, _rows_per_unit: u64, noise: f64) -> Result<(), String> {
+        if !self.shot.iter().copied().eq(c.shots()) {
+            return Err(format!("shot indices are not {}..{}", c.start, c.end));
+        }
+        if self.noise.iter().any(|n| n.to_bits() != noise.to_bits()) {
+            return Err(format!(
+                "noise column is not the level's multiplier {noise}"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The status of a row as read: `ok` or a known failure class.
+pub fn known_status(s: &[u8]) -> Result<&'static str, String> {
+    std::iter::once("ok")
+        .chain(ShotError::STATUSES)
+        .find(|k| k.as_bytes() == s)
+        .ok_or_else(|| format!("unknown status '{}'", String::from_utf8_lossy(s).escape_debug()))
 }
 
 /// Column names in file order, for `tangent_dims` tangent coordinates.
@@ -201,17 +255,7 @@ pub fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<Rows, S
     let status = match next()? {
         (_, Column::Utf8(v)) => v
             .iter()
-            .map(|s| {
-                std::iter::once("ok")
-                    .chain(ShotError::STATUSES)
-                    .find(|k| k.as_bytes() == s.data())
-                    .ok_or_else(|| {
-                        format!(
-                            "unknown status '{}'",
-                            String::from_utf8_lossy(s.data()).escape_debug()
-                        )
-                    })
-            })
+            .map(|s| known_status(s.data()))
             .collect::<Result<Vec<_>, _>>()?,
         _ => return Err("column status is not utf8".into()),
     };

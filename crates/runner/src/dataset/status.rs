@@ -12,6 +12,7 @@
 use crate::dataset::layout::Layout;
 use crate::dataset::lock::{self, Claim, Lease};
 use crate::dataset::parquet_file::ParquetFile;
+use crate::dataset::plan::Chunk;
 use crate::dataset::read::PartProblem;
 use crate::dataset::{Dataset, DatasetError};
 use bytes::Bytes;
@@ -256,8 +257,8 @@ enum State {
     Bad(PartProblem),
 }
 
-fn digest_text(layout: &Layout, level: usize, k: u64) -> Result<Option<String>, DatasetError> {
-    let path = layout.digest(level, k);
+fn digest_text(layout: &Layout, c: &Chunk) -> Result<Option<String>, DatasetError> {
+    let path = layout.digest(c);
     match fs::read_to_string(&path) {
         Ok(t) => Ok(Some(t)),
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
@@ -278,10 +279,10 @@ pub fn summarized_parts_digest(ds: &Dataset) -> Result<String, DatasetError> {
             .into_par_iter()
             .map(|g| {
                 let c = plan.chunk_at(g);
-                if !layout.part(c.level, c.k).is_file() {
+                if !layout.part(&c).is_file() {
                     return Ok(None);
                 }
-                digest_text(layout, c.level, c.k)
+                digest_text(layout, &c)
             })
             .collect::<Result<_, DatasetError>>()?;
         for t in texts.into_iter().flatten() {
@@ -349,8 +350,8 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
             .into_par_iter()
             .map(|g| {
                 let c = plan.chunk_at(g);
-                Ok(match ds.read_part(&c) {
-                    Ok(_) => match digest_text(layout, c.level, c.k)? {
+                Ok(match ds.check_part(&c) {
+                    Ok(()) => match digest_text(layout, &c)? {
                         Some(t) => State::Complete(t),
                         // Removed since it was verified.
                         None => State::Missing,
@@ -370,7 +371,7 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
             match state {
                 State::Complete(t) => h.update(t.as_bytes()),
                 State::Bad(p) if bad.len() < BAD_LISTED => bad.push(BadPart {
-                    path: layout.part(c.level, c.k),
+                    path: layout.part(&c),
                     problem: p.to_string(),
                 }),
                 _ => {}

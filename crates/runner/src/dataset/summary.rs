@@ -8,6 +8,8 @@ use crate::dataset::level::{Interval, LevelAccumulator, PartStats, Piece};
 use crate::dataset::parquet_file::{encode, Values};
 use crate::dataset::record::Record;
 use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
+use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
+use crate::dataset::trial_tables;
 use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
@@ -20,19 +22,79 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     ds.refuse_strays()?;
     let rec = ds.record();
     let k = rec.geometry.subset.len();
-    let blocks = *LevelAccumulator::new(rec.manifest.shots, k).blocks();
+    let blocks = *LevelAccumulator::new(rec.manifest.units(), k).blocks();
     let piece = Piece::of(rec);
     (0..rec.levels().len())
         .map(|level| {
             let acc = ds.fold_level(
                 level,
-                LevelAccumulator::new(rec.manifest.shots, k),
+                LevelAccumulator::new(rec.manifest.units(), k),
                 |rows| PartStats::of(&rec.geometry, piece, &blocks, rows),
                 |a, p| a.merge_part(&p),
             )?;
             Ok(acc.finish(rec, piece, level, rec.manifest.seed, REPLICATES))
         })
         .collect()
+}
+
+/// A dataset's summary: per level of a shot experiment, or per controller
+/// and level of a sequence experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Summary {
+    /// A shot experiment's levels.
+    Shots(Vec<LevelSummary>),
+    /// A sequence experiment's controllers × levels.
+    Trials(Vec<TrialSummary>),
+}
+
+impl Summary {
+    /// Units (shots, or sequences) found on disk, and planned.
+    pub fn counts(&self) -> (u64, u64) {
+        match self {
+            Summary::Shots(l) => (
+                l.iter().map(|l| l.present).sum(),
+                l.iter().map(|l| l.shots).sum(),
+            ),
+            Summary::Trials(t) => (
+                t.iter().map(|t| t.present).sum(),
+                t.iter().map(|t| t.sequences).sum(),
+            ),
+        }
+    }
+
+    /// What a unit is: `shots` or `sequences`.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Summary::Shots(_) => "shots",
+            Summary::Trials(_) => "sequences",
+        }
+    }
+}
+
+/// The summary of `ds`, of its kind ([`summarize`] or [`summarize_trials`]).
+pub fn summarize_dataset(ds: &Dataset) -> Result<Summary, DatasetError> {
+    Ok(if ds.is_sequence() {
+        Summary::Trials(summarize_trials(ds)?)
+    } else {
+        Summary::Shots(summarize(ds)?)
+    })
+}
+
+/// Write `summary.parquet` and `summary.md` of either kind atomically,
+/// recording the parts digest as [`write_summary`] does.
+pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), DatasetError> {
+    let rows = match summary {
+        Summary::Shots(levels) => return write_summary(ds, levels),
+        Summary::Trials(rows) => rows,
+    };
+    let rec = ds.record();
+    let pq = ds.layout().summary_parquet();
+    let parts = summarized_parts_digest(ds)?;
+    let bytes = trial_tables::encode_parquet(rec, rows, &parts).map_err(DatasetError::io(&pq))?;
+    write_bytes_atomic(&pq, &bytes).map_err(DatasetError::io(&pq))?;
+    let md = ds.layout().summary_md();
+    write_bytes_atomic(&md, trial_tables::markdown(rec, rows).as_bytes())
+        .map_err(DatasetError::io(&md))
 }
 
 /// Write `summary.parquet` and `summary.md` atomically. `summary.parquet`

@@ -12,13 +12,15 @@ use crate::dataset::digest::{digest_line, sha256_hex};
 use crate::dataset::layout::{temp_path, Layout};
 use crate::dataset::parquet_file::encode;
 use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{values, Rows};
+use crate::dataset::schema::PartRows;
 use std::fs::{self, File};
 use std::io::{self, Write};
 use std::path::Path;
 
 /// What every part file records about its place and its inputs (footer
-/// key-value metadata, keys `airgem.*`).
+/// key-value metadata, keys `airgem.*`): engine, identity, rows digest,
+/// (a trial part's controller,) level, part index, and its range of shots
+/// (`airgem.shots`) or sequences (`airgem.sequences`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PartMeta {
     /// The engine.
@@ -28,40 +30,48 @@ pub struct PartMeta {
     /// The digest of the derived quantities the rows were computed with
     /// ([`crate::dataset::derived::Derived::rows_digest`]).
     pub rows_digest: String,
+    /// The controller names of a sequence experiment (empty for shots).
+    pub controllers: Vec<String>,
 }
 
 impl PartMeta {
     /// The key-value pairs of part `c`.
     pub fn pairs(&self, c: &Chunk) -> Vec<(String, String)> {
-        vec![
+        let mut v = vec![
             ("airgem.engine".into(), self.engine.clone()),
             ("airgem.identity".into(), self.identity.clone()),
             ("airgem.rows_digest".into(), self.rows_digest.clone()),
             ("airgem.level".into(), c.level.to_string()),
             ("airgem.chunk".into(), c.k.to_string()),
             ("airgem.shots".into(), format!("{}..{}", c.start, c.end)),
-        ]
+        ];
+        if let Some(name) = self.controllers.get(c.controller) {
+            // A trial part: its controller, and its units are sequences.
+            v.insert(3, ("airgem.controller".into(), name.clone()));
+            v[6] = ("airgem.sequences".into(), format!("{}..{}", c.start, c.end));
+        }
+        v
     }
 }
 
 /// The Parquet bytes of `rows` with the metadata of part `c` (snappy pages,
 /// no dictionary, `created_by` the engine; see
 /// [`parquet_file`](crate::dataset::parquet_file)).
-pub fn encode_part(rows: &Rows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
-    encode(&values(rows), &meta.engine, meta.pairs(c)).map_err(to_io)
+pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
+    encode(&rows.values(), &meta.engine, meta.pairs(c)).map_err(to_io)
 }
 
 /// Write part `c` (already encoded as `bytes`) and then its digest.
 pub fn write_part(layout: &Layout, c: &Chunk, bytes: &[u8]) -> io::Result<()> {
-    let path = layout.part(c.level, c.k);
-    let digest = layout.digest(c.level, c.k);
+    let path = layout.part(c);
+    let digest = layout.digest(c);
     match fs::remove_file(&digest) {
         Ok(()) => {}
         Err(e) if e.kind() == io::ErrorKind::NotFound => {}
         Err(e) => return Err(e),
     }
     write_bytes_atomic(&path, bytes)?;
-    let line = digest_line(&sha256_hex(bytes), &layout.part_rel(c.level, c.k));
+    let line = digest_line(&sha256_hex(bytes), &layout.part_rel(c));
     write_bytes_atomic(&digest, line.as_bytes())
 }
 

@@ -97,7 +97,7 @@ impl RunInfo {
             model: m.model,
             seed: m.seed.to_string(),
             noise: m.canonical()["noise"].to_string(),
-            shots_per_level: m.shots,
+            shots_per_level: m.units(),
             q_star: TaskVector(d.q_star.into()),
             y_star: d.y_star,
             target: m.target,
@@ -120,7 +120,7 @@ impl RunInfo {
                 == crate::dataset::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),
             sigma: d.sigma.into(),
-            gaussian_covariance: (m.distribution == airgem_sampler::Distribution::Gaussian)
+            gaussian_covariance: (m.noise.distribution == airgem_sampler::Distribution::Gaussian)
                 .then(|| r.covariance()),
         }
     }

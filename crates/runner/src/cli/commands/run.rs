@@ -104,15 +104,20 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     progress.finish();
     let r = r?;
     let mut text = String::new();
-    if exp.manifest.correlation.is_some() {
+    if exp.manifest.noise.correlation.is_some() {
         let order: Vec<&str> = exp.manifest.perturbed().iter().map(|c| c.name()).collect();
         text += &format!(
             "noise.correlation: rows and columns in task order {}\n",
             order.join(", ")
         );
     }
+    let rows = if exp.manifest.sequence().is_some() {
+        "trials"
+    } else {
+        "shots"
+    };
     text += &format!(
-        "{}: wrote {} files ({} shots) in {:.2} s ({:.0} shots/s), {} already complete",
+        "{}: wrote {} files ({} {rows}) in {:.2} s ({:.0} {rows}/s), {} already complete",
         exp.manifest.name,
         r.written,
         r.shots,

@@ -21,7 +21,6 @@ use crate::cli::error::CliError;
 use crate::dataset::experiment::Experiment;
 use crate::dataset::lock::record_shards;
 use crate::dataset::manifest::Manifest;
-use crate::dataset::plan::Plan;
 use crate::dataset::status::{array_list, status};
 use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
@@ -200,7 +199,7 @@ fn generate(a: &SlurmArgs, manifest: &Path, n: NonZeroU64) -> Result<String, Cli
         .map_err(|e| CliError::input(format!("{}: {e}", manifest.display())))?;
     let n = n.get();
     let mm = &exp.manifest;
-    let parts = Plan::new(mm.levels.len(), mm.shots, mm.chunk).total_chunks();
+    let parts = mm.plan().total_chunks();
     if n > parts {
         return Err(CliError::input(format!(
             "--tasks {n} is more than the {parts} part files of '{}': tasks beyond {parts} would have nothing to do",

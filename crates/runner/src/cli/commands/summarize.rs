@@ -3,7 +3,7 @@
 
 use crate::cli::error::CliError;
 use crate::dataset::lock::Claim;
-use crate::dataset::summary::{summarize, write_summary};
+use crate::dataset::summary::{summarize_dataset, write_dataset_summary};
 use crate::dataset::Dataset;
 use std::path::Path;
 
@@ -12,12 +12,12 @@ pub fn run(out: &Path) -> Result<String, CliError> {
     let ds = Dataset::open(out)?;
     // The whole folder: never while a shard runs, never two summaries.
     let _lock = ds.lock(Claim::All, "summarize")?;
-    let levels = summarize(&ds)?;
-    write_summary(&ds, &levels)?;
-    let present: u64 = levels.iter().map(|l| l.present).sum();
-    let planned: u64 = levels.iter().map(|l| l.shots).sum();
+    let summary = summarize_dataset(&ds)?;
+    write_dataset_summary(&ds, &summary)?;
+    let (present, planned) = summary.counts();
     Ok(format!(
-        "{}: {present}/{planned} shots summarized into summary.parquet and summary.md\n",
-        out.display()
+        "{}: {present}/{planned} {} summarized into summary.parquet and summary.md\n",
+        out.display(),
+        summary.unit()
     ))
 }

@@ -1,0 +1,224 @@
+//! A manifest's noise section (`noise`, and `execution_noise` of a sequence
+//! experiment): parsing with field paths, validation, the canonical form,
+//! and its resolution into a [`NoiseModel`] at the operating point.
+
+use crate::dataset::experiment::PrepareError;
+use crate::dataset::manifest::{err, finite, ManifestError, RawComponents};
+use airgem_core::task::{Component, UnknownComponent, N_TASK};
+use airgem_sampler::{Distribution, NoiseError, NoiseModel};
+use serde::Deserialize;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+
+/// The raw JSON of a noise section.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawNoise {
+    #[serde(default = "default_distribution")]
+    distribution: Distribution,
+    sigma: RawComponents,
+    #[serde(default)]
+    relative: bool,
+    correlation: Option<RawCorrelation>,
+}
+
+/// `noise.correlation`: a matrix over the perturbed components in task
+/// order, or pairs keyed by name (`{"kappa_o": {"kappa_a": 0.8}}`).
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawCorrelation {
+    Matrix(Vec<Vec<f64>>),
+    Keyed(BTreeMap<String, BTreeMap<String, f64>>),
+}
+
+fn default_distribution() -> Distribution {
+    Distribution::Gaussian
+}
+
+/// A validated noise section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseSpec {
+    /// Noise distribution.
+    pub distribution: Distribution,
+    /// Noise std (or uniform width) per component as given (SI, or a
+    /// fraction of |q*_i| when `relative`); `None` = not perturbed.
+    pub sigma: [Option<f64>; N_TASK],
+    /// Whether `sigma` is a fraction of |q*_i|.
+    pub relative: bool,
+    /// Correlation over the perturbed components, in task order.
+    pub correlation: Option<Vec<Vec<f64>>>,
+}
+
+impl NoiseSpec {
+    /// Validate the section found at field path `path` (`noise` or
+    /// `execution_noise`); every error names the field at fault.
+    pub(crate) fn validate(raw: &RawNoise, path: &str) -> Result<NoiseSpec, ManifestError> {
+        if raw.relative && raw.distribution == Distribution::Lognormal {
+            return Err(err(
+                format!("{path}.relative"),
+                "lognormal sigma is already relative (the std of ln|q|): leave 'relative' out",
+            ));
+        }
+        let sigma = raw.sigma.to_array();
+        for (c, s) in Component::ALL.iter().zip(sigma) {
+            if let Some(s) = s {
+                let p = format!("{path}.sigma.{}", c.name());
+                if finite(&p, s)? < 0.0 {
+                    return Err(err(
+                        p,
+                        format!("{s} is negative: a standard deviation must be >= 0"),
+                    ));
+                }
+            }
+        }
+        if sigma.iter().all(Option::is_none) {
+            return Err(err(
+                format!("{path}.sigma"),
+                "no component is perturbed: give at least one sigma",
+            ));
+        }
+        let perturbed: Vec<Component> = Component::ALL
+            .into_iter()
+            .filter(|c| sigma[c.index()].is_some())
+            .collect();
+        let correlation = match &raw.correlation {
+            None => None,
+            Some(RawCorrelation::Matrix(m)) => {
+                for (i, row) in m.iter().enumerate() {
+                    for (j, v) in row.iter().enumerate() {
+                        finite(&format!("{path}.correlation[{i}][{j}]"), *v)?;
+                    }
+                }
+                Some(m.clone())
+            }
+            Some(RawCorrelation::Keyed(k)) => {
+                Some(keyed_correlation(k, &perturbed, &format!("{path}.correlation"))?)
+            }
+        };
+        Ok(NoiseSpec {
+            distribution: raw.distribution,
+            sigma,
+            relative: raw.relative,
+            correlation,
+        })
+    }
+
+    /// The perturbed components (those with a sigma), in task order: the
+    /// order of `correlation`'s rows and columns.
+    pub fn perturbed(&self) -> Vec<Component> {
+        Component::ALL
+            .into_iter()
+            .filter(|c| self.sigma[c.index()].is_some())
+            .collect()
+    }
+
+    /// The canonical JSON of the section.
+    pub fn canonical(&self) -> Value {
+        let sigma: serde_json::Map<String, Value> = Component::ALL
+            .iter()
+            .filter_map(|c| {
+                self.sigma[c.index()].map(|x| (c.name().to_string(), Value::from(x)))
+            })
+            .collect();
+        json!({
+            "distribution": self.distribution.name(),
+            "sigma": sigma,
+            "relative": self.relative,
+            "correlation": self.correlation,
+        })
+    }
+
+    /// The noise model at the operating point `q_star` and the absolute
+    /// noise scale per component at multiplier 1 (SI; 0 where not
+    /// perturbed). Errors name fields under `path`.
+    pub fn resolve(
+        &self,
+        q_star: &[f64; N_TASK],
+        path: &'static str,
+    ) -> Result<(NoiseModel, [f64; N_TASK]), PrepareError> {
+        let (sigma_path, corr_path) = match path {
+            "execution_noise" => ("execution_noise.sigma", "execution_noise.correlation"),
+            _ => ("noise.sigma", "noise.correlation"),
+        };
+        let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| {
+            self.sigma[i].map(|s| if self.relative { s * q_star[i].abs() } else { s })
+        });
+        if let Some(rows) = &self.correlation {
+            if rows.iter().any(|r| r.len() != rows.len()) {
+                return Err(PrepareError {
+                    path: corr_path,
+                    message: "must be a square matrix (every row as long as the number of rows)"
+                        .into(),
+                });
+            }
+        }
+        let correlation = self.correlation.as_ref().map(|rows| {
+            let n = rows.len();
+            nalgebra::DMatrix::from_fn(n, n, |i, j| rows[i][j])
+        });
+        let noise = NoiseModel::new(self.distribution, sigma_opt, correlation).map_err(|e| {
+            let path = match e {
+                NoiseError::InvalidSigma { .. } | NoiseError::NothingPerturbed => sigma_path,
+                _ => corr_path,
+            };
+            PrepareError {
+                path,
+                message: e.to_string(),
+            }
+        })?;
+        Ok((noise, sigma_opt.map(|s| s.unwrap_or(0.0))))
+    }
+}
+
+/// The keyed correlation as the matrix over the `perturbed` components in
+/// task order: 1 on the diagonal, 0 for pairs not named, each named pair
+/// in both triangles (a pair named twice must agree).
+fn keyed_correlation(
+    keyed: &BTreeMap<String, BTreeMap<String, f64>>,
+    perturbed: &[Component],
+    path: &str,
+) -> Result<Vec<Vec<f64>>, ManifestError> {
+    let n = perturbed.len();
+    let mut m = vec![vec![0.0; n]; n];
+    for (i, row) in m.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let mut set = vec![vec![false; n]; n];
+    let section = path.split('.').next().unwrap_or("noise");
+    let slot = |p: &str, name: &str| -> Result<usize, ManifestError> {
+        let c: Component = name
+            .parse()
+            .map_err(|e: UnknownComponent| err(p, e.to_string()))?;
+        perturbed.iter().position(|q| *q == c).ok_or_else(|| {
+            err(
+                p,
+                format!("{c} is not perturbed (no {section}.sigma for it), so it has no correlation"),
+            )
+        })
+    };
+    for (a, row) in keyed {
+        let i = slot(&format!("{path}.{a}"), a)?;
+        for (b, v) in row {
+            let p = format!("{path}.{a}.{b}");
+            let j = slot(&p, b)?;
+            finite(&p, *v)?;
+            if i == j {
+                return Err(err(
+                    p,
+                    "a component's correlation with itself is 1: give pairs of distinct components",
+                ));
+            }
+            if set[i][j] && m[i][j] != *v {
+                return Err(err(
+                    p,
+                    format!("{v} contradicts {} given for the same pair", m[i][j]),
+                ));
+            }
+            m[i][j] = *v;
+            m[j][i] = *v;
+            set[i][j] = true;
+            set[j][i] = true;
+        }
+    }
+    Ok(m)
+}

@@ -1,0 +1,293 @@
+//! A manifest's `sequence` section: closed-loop trial sequences instead of
+//! independent shots. S sequences of N trials run under each controller at
+//! each level; trial k + 1 starts from the trial k executed, corrected by
+//! the controller's law (the model is stated in the README, "Inter-trial
+//! error correction").
+
+use crate::dataset::linear_theory::lq_gains;
+use crate::dataset::manifest::{err, finite, ManifestError};
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+/// Most trials per sequence.
+pub const MAX_TRIALS: u64 = 1_000_000;
+/// Most sequences per controller and level.
+pub const MAX_SEQUENCES: u64 = 1_000_000_000;
+/// Most controllers.
+pub const MAX_CONTROLLERS: usize = 100;
+/// Rows (trials) a default part file holds at most: the default chunk is
+/// this many trials' worth of whole sequences (at least one).
+pub const DEFAULT_PART_TRIALS: u64 = 16_000;
+
+/// The raw JSON of the section.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSequence {
+    trials: u64,
+    sequences: u64,
+    controllers: Vec<RawController>,
+}
+
+/// The raw JSON of one controller: every law's fields are optional here,
+/// and [`Controller::validate`] insists on exactly those of its law.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    name: String,
+    law: String,
+    normal_gain: Option<f64>,
+    tangent_gain: Option<f64>,
+    alpha: Option<f64>,
+    beta: Option<f64>,
+    lambda: Option<f64>,
+}
+
+/// A controller's correction law between trials (d the scaled deviation
+/// of the executed trial from q*, e its goal error, g_s the scaled
+/// gradient, n = g_s/|g_s|, P_T = I − nnᵀ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Law {
+    /// u = −γ_P (e/|g_s|) n − γ_T P_T d, gains dimensionless in [0, 2).
+    Gem {
+        /// γ_P, the gain on the goal error (normal to the GEM).
+        normal_gain: f64,
+        /// γ_T, the gain on the deviation along the GEM.
+        tangent_gain: f64,
+    },
+    /// The one-step optimal control of the linearised model with weights
+    /// α on e², β on |u|² and λ on |d_next|²: the `gem` law with the gains
+    /// of [`Law::gains`].
+    Lq {
+        /// α, weight of the squared goal error (per m²).
+        alpha: f64,
+        /// β, weight of the squared correction (per unit of u squared).
+        beta: f64,
+        /// λ, weight of the squared next deviation (per unit of u squared).
+        lambda: f64,
+    },
+    /// No correction: u = 0, a random walk.
+    None,
+}
+
+impl Law {
+    /// The manifest name of the law.
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::Gem { .. } => "gem",
+            Law::Lq { .. } => "lq",
+            Law::None => "none",
+        }
+    }
+
+    /// The gains (γ_P, γ_T) the law applies, for sensitivity |g_s| (m per
+    /// unit of u): given for `gem`, zero for `none`, and for `lq`
+    /// γ_P = (α|g_s|² + λ)/(α|g_s|² + β + λ), γ_T = λ/(β + λ).
+    pub fn gains(self, sensitivity: f64) -> (f64, f64) {
+        match self {
+            Law::Gem {
+                normal_gain,
+                tangent_gain,
+            } => (normal_gain, tangent_gain),
+            Law::Lq {
+                alpha,
+                beta,
+                lambda,
+            } => lq_gains(alpha, beta, lambda, sensitivity),
+            Law::None => (0.0, 0.0),
+        }
+    }
+}
+
+/// One named controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Controller {
+    /// Name, 1-40 characters of [A-Za-z0-9._-] (it names the partition
+    /// `controller=<name>`).
+    pub name: String,
+    /// The correction law.
+    pub law: Law,
+}
+
+/// A validated `sequence` section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SequenceSpec {
+    /// Trials per sequence, N.
+    pub trials: u64,
+    /// Sequences per controller and level, S.
+    pub sequences: u64,
+    /// The controllers, in manifest order.
+    pub controllers: Vec<Controller>,
+}
+
+/// A gain must lie in [0, 2): beyond it the linear loop is unstable.
+fn gain(path: &str, v: Option<f64>) -> Result<f64, ManifestError> {
+    let v = v.ok_or_else(|| err(path, "missing: the gem law needs normal_gain and tangent_gain"))?;
+    if !(0.0..2.0).contains(&finite(path, v)?) {
+        return Err(err(
+            path,
+            format!("{v} is not in [0, 2): a gain outside it makes the trial-to-trial loop unstable"),
+        ));
+    }
+    Ok(v)
+}
+
+/// An lq weight must be finite and >= 0.
+fn weight(path: &str, v: Option<f64>) -> Result<f64, ManifestError> {
+    let v = v.ok_or_else(|| err(path, "missing: the lq law needs alpha, beta and lambda"))?;
+    if finite(path, v)? < 0.0 {
+        return Err(err(path, format!("{v} is negative: a weight must be >= 0")));
+    }
+    Ok(v)
+}
+
+impl Controller {
+    fn validate(raw: &RawController, path: &str) -> Result<Controller, ManifestError> {
+        let name = &raw.name;
+        if name.is_empty()
+            || name.len() > 40
+            || name.starts_with('.')
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
+        {
+            return Err(err(
+                format!("{path}.name"),
+                "must be 1-40 characters of [A-Za-z0-9._-], not starting with '.' (it names the folder controller=<name>)",
+            ));
+        }
+        let given = [
+            ("normal_gain", raw.normal_gain.is_some()),
+            ("tangent_gain", raw.tangent_gain.is_some()),
+            ("alpha", raw.alpha.is_some()),
+            ("beta", raw.beta.is_some()),
+            ("lambda", raw.lambda.is_some()),
+        ];
+        let allowed: &[&str] = match raw.law.as_str() {
+            "gem" => &["normal_gain", "tangent_gain"],
+            "lq" => &["alpha", "beta", "lambda"],
+            "none" => &[],
+            other => {
+                return Err(err(
+                    format!("{path}.law"),
+                    format!(
+                        "unknown law '{}' (expected \"gem\", \"lq\" or \"none\")",
+                        other.escape_debug()
+                    ),
+                ))
+            }
+        };
+        if let Some((field, _)) = given.iter().find(|(f, g)| *g && !allowed.contains(f)) {
+            return Err(err(
+                format!("{path}.{field}"),
+                format!("the {} law has no {field}", raw.law),
+            ));
+        }
+        let law = match raw.law.as_str() {
+            "gem" => Law::Gem {
+                normal_gain: gain(&format!("{path}.normal_gain"), raw.normal_gain)?,
+                tangent_gain: gain(&format!("{path}.tangent_gain"), raw.tangent_gain)?,
+            },
+            "lq" => {
+                let alpha = weight(&format!("{path}.alpha"), raw.alpha)?;
+                let beta = weight(&format!("{path}.beta"), raw.beta)?;
+                let lambda = weight(&format!("{path}.lambda"), raw.lambda)?;
+                if beta + lambda == 0.0 {
+                    return Err(err(
+                        format!("{path}.lambda"),
+                        "beta and lambda are both 0: the tangent gain lambda/(beta + lambda) is undefined",
+                    ));
+                }
+                Law::Lq {
+                    alpha,
+                    beta,
+                    lambda,
+                }
+            }
+            _ => Law::None,
+        };
+        Ok(Controller {
+            name: name.clone(),
+            law,
+        })
+    }
+
+    /// The canonical JSON of the controller.
+    fn canonical(&self) -> Value {
+        match self.law {
+            Law::Gem {
+                normal_gain,
+                tangent_gain,
+            } => json!({"name": self.name, "law": "gem", "normal_gain": normal_gain, "tangent_gain": tangent_gain}),
+            Law::Lq {
+                alpha,
+                beta,
+                lambda,
+            } => json!({"name": self.name, "law": "lq", "alpha": alpha, "beta": beta, "lambda": lambda}),
+            Law::None => json!({"name": self.name, "law": "none"}),
+        }
+    }
+}
+
+impl SequenceSpec {
+    /// Validate the raw section.
+    pub(crate) fn validate(raw: &RawSequence) -> Result<SequenceSpec, ManifestError> {
+        if !(2..=MAX_TRIALS).contains(&raw.trials) {
+            return Err(err(
+                "sequence.trials",
+                format!(
+                    "{} is not between 2 and {MAX_TRIALS} trials per sequence",
+                    raw.trials
+                ),
+            ));
+        }
+        if !(1..=MAX_SEQUENCES).contains(&raw.sequences) {
+            return Err(err(
+                "sequence.sequences",
+                format!("{} is not between 1 and {MAX_SEQUENCES}", raw.sequences),
+            ));
+        }
+        if raw.controllers.is_empty() || raw.controllers.len() > MAX_CONTROLLERS {
+            return Err(err(
+                "sequence.controllers",
+                format!(
+                    "needs 1 to {MAX_CONTROLLERS} controllers, got {}",
+                    raw.controllers.len()
+                ),
+            ));
+        }
+        let mut controllers: Vec<Controller> = Vec::with_capacity(raw.controllers.len());
+        for (i, c) in raw.controllers.iter().enumerate() {
+            let path = format!("sequence.controllers[{i}]");
+            let c = Controller::validate(c, &path)?;
+            if let Some(j) = controllers.iter().position(|o| o.name == c.name) {
+                return Err(err(
+                    format!("{path}.name"),
+                    format!("'{}' repeats the name of controllers[{j}]", c.name),
+                ));
+            }
+            controllers.push(c);
+        }
+        Ok(SequenceSpec {
+            trials: raw.trials,
+            sequences: raw.sequences,
+            controllers,
+        })
+    }
+
+    /// The canonical JSON of the section.
+    pub fn canonical(&self) -> Value {
+        json!({
+            "trials": self.trials,
+            "sequences": self.sequences,
+            "controllers": self.controllers.iter().map(Controller::canonical).collect::<Vec<_>>(),
+        })
+    }
+
+    /// The default sequences per part file: whole sequences worth at most
+    /// [`DEFAULT_PART_TRIALS`] trials (at least one), no more than there are.
+    pub fn default_chunk(&self) -> u64 {
+        (DEFAULT_PART_TRIALS / self.trials)
+            .max(1)
+            .min(self.sequences)
+    }
+}

@@ -1,0 +1,238 @@
+//! The two renderings of a sequence experiment's summary:
+//! `summary.parquet` (one row per controller and level) and `summary.md`.
+
+use crate::dataset::bootstrap::REPLICATES;
+use crate::dataset::parquet_file::{encode, Values};
+use crate::dataset::record::Record;
+use crate::dataset::status::PARTS_DIGEST_KEY;
+use crate::dataset::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use airgem_core::error::ShotError;
+use std::fmt::Write as _;
+
+/// A float column of `summary.parquet`: name and value per row.
+type FloatColumn = (String, Box<dyn Fn(&TrialSummary) -> Option<f64>>);
+
+/// The five columns of a [`Stat`] named `name`: the estimate, `_lo`,
+/// `_hi`, `_theory` and `_expected`.
+fn stat_columns(cols: &mut Vec<FloatColumn>, name: &str, f: impl Fn(&TrialSummary) -> Stat + Copy + 'static) {
+    cols.push((name.to_string(), Box::new(move |t| f(t).estimate)));
+    cols.push((format!("{name}_lo"), Box::new(move |t| f(t).ci.map(|c| c.0))));
+    cols.push((format!("{name}_hi"), Box::new(move |t| f(t).ci.map(|c| c.1))));
+    cols.push((format!("{name}_theory"), Box::new(move |t| f(t).theory)));
+    cols.push((format!("{name}_expected"), Box::new(move |t| f(t).expected)));
+}
+
+/// The four statistics of a coordinate, as `<prefix>_lag1`, `_slope`,
+/// `_dfa_alpha`, `_variance` (five columns each).
+fn coordinate_columns(
+    cols: &mut Vec<FloatColumn>,
+    prefix: &str,
+    f: impl Fn(&TrialSummary) -> &CoordinateStats + Copy + 'static,
+) {
+    stat_columns(cols, &format!("{prefix}_lag1"), move |t| f(t).lag1);
+    stat_columns(cols, &format!("{prefix}_slope"), move |t| f(t).slope);
+    stat_columns(cols, &format!("{prefix}_dfa_alpha"), move |t| f(t).dfa_alpha);
+    stat_columns(cols, &format!("{prefix}_variance"), move |t| f(t).variance);
+}
+
+/// The float columns after the counts, in file order.
+fn float_columns(dims: usize) -> Vec<FloatColumn> {
+    let mut cols: Vec<FloatColumn> = Vec::new();
+    coordinate_columns(&mut cols, "normal", |t| &t.normal);
+    coordinate_columns(&mut cols, "tangent", |t| &t.tangent_mean);
+    for i in 0..dims {
+        coordinate_columns(&mut cols, &format!("t{}", i + 1), move |t| &t.tangent[i]);
+    }
+    stat_columns(&mut cols, "mean_goal_error", |t| t.mean_goal_error);
+    stat_columns(&mut cols, "std_goal_error", |t| t.std_goal_error);
+    cols.push((
+        "body_goal_sensitivity".into(),
+        Box::new(|t| t.body_goal_sensitivity),
+    ));
+    cols
+}
+
+/// The bytes of a sequence experiment's `summary.parquet`, recording
+/// `parts_digest` under [`PARTS_DIGEST_KEY`]. Columns: `controller`, `law`
+/// (strings), `normal_gain`, `tangent_gain` (f64), `level` (u32), `noise`
+/// (f64), `sequences`, `present`, `trials`, `ok` and one count per failure
+/// class (u64), then the nullable floats: for δ_P (`normal_*`), the mean
+/// over the tangent basis (`tangent_*`) and each tangent direction
+/// (`t1_*`, ...) the lag-1 autocorrelation, slope, DFA α and variance, each
+/// with `_lo`, `_hi`, `_theory` and `_expected`; the goal error's mean and
+/// std likewise; `body_goal_sensitivity`.
+pub fn encode_parquet(rec: &Record, rows: &[TrialSummary], parts_digest: &str) -> std::io::Result<Vec<u8>> {
+    let names: Vec<&str> = rows.iter().map(|t| t.name.as_str()).collect();
+    let laws: Vec<&str> = rows.iter().map(|t| t.law.as_str()).collect();
+    let gp: Vec<f64> = rows.iter().map(|t| t.normal_gain).collect();
+    let gt: Vec<f64> = rows.iter().map(|t| t.tangent_gain).collect();
+    let level: Vec<u32> = rows.iter().map(|t| t.level).collect();
+    let noise: Vec<f64> = rows.iter().map(|t| t.noise).collect();
+    let count = |g: &dyn Fn(&TrialSummary) -> u64| rows.iter().map(g).collect::<Vec<u64>>();
+    let mut counts = vec![
+        ("sequences".to_string(), count(&|t| t.sequences)),
+        ("present".to_string(), count(&|t| t.present)),
+        ("trials".to_string(), count(&|t| t.trials)),
+        ("ok".to_string(), count(&|t| t.ok)),
+    ];
+    for (j, s) in ShotError::STATUSES.iter().enumerate() {
+        counts.push((s.to_string(), count(&|t| t.failures[j])));
+    }
+    let floats: Vec<(String, Vec<Option<f64>>)> = float_columns(rec.geometry.tangent_basis.len())
+        .into_iter()
+        .map(|(n, f)| (n, rows.iter().map(f).collect()))
+        .collect();
+    let mut cols = vec![
+        ("controller", Values::Utf8(&names)),
+        ("law", Values::Utf8(&laws)),
+        ("normal_gain", Values::F64(&gp)),
+        ("tangent_gain", Values::F64(&gt)),
+        ("level", Values::U32(&level)),
+        ("noise", Values::F64(&noise)),
+    ];
+    cols.extend(counts.iter().map(|(n, v)| (n.as_str(), Values::U64(v))));
+    cols.extend(floats.iter().map(|(n, v)| (n.as_str(), Values::OptionalF64(v))));
+    encode(
+        &cols,
+        &rec.engine,
+        vec![(PARTS_DIGEST_KEY.to_string(), parts_digest.to_string())],
+    )
+    .map_err(std::io::Error::other)
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map(|x| {
+        if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e4) {
+            format!("{x:.4e}")
+        } else {
+            format!("{x:.4}")
+        }
+    })
+    .unwrap_or_else(|| "—".into())
+}
+
+/// `estimate [lo, hi]`.
+fn with_ci(s: &Stat) -> String {
+    match s.ci {
+        Some((a, b)) => format!("{} [{}, {}]", num(s.estimate), num(Some(a)), num(Some(b))),
+        None => num(s.estimate),
+    }
+}
+
+/// Does the interval hold `v`? `✓`, `✗`, or nothing to compare.
+fn mark(s: &Stat, v: Option<f64>) -> &'static str {
+    match (s.ci, v) {
+        (Some((a, b)), Some(v)) if a <= v && v <= b => " ✓",
+        (Some(_), Some(_)) => " ✗",
+        _ => "",
+    }
+}
+
+/// `theory / expected` with marks for whether the interval holds them.
+fn predictions(s: &Stat) -> String {
+    format!(
+        "{}{} / {}{}",
+        num(s.theory),
+        mark(s, s.theory),
+        num(s.expected),
+        mark(s, s.expected)
+    )
+}
+
+fn coordinate_table(s: &mut String, title: &str, rows: &[TrialSummary], pick: impl Fn(&TrialSummary) -> &CoordinateStats) {
+    let _ = writeln!(s, "\n## {title}\n");
+    let _ = writeln!(s, "| controller | level | lag-1 [95% CI] | theory / expected | slope [95% CI] | theory / expected | DFA α [95% CI] | expected | variance [95% CI] | theory / expected |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for t in rows {
+        let c = pick(t);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {}{} | {} | {} |",
+            t.name,
+            t.level,
+            with_ci(&c.lag1),
+            predictions(&c.lag1),
+            with_ci(&c.slope),
+            predictions(&c.slope),
+            with_ci(&c.dfa_alpha),
+            num(c.dfa_alpha.expected),
+            mark(&c.dfa_alpha, c.dfa_alpha.expected),
+            with_ci(&c.variance),
+            predictions(&c.variance),
+        );
+    }
+}
+
+/// The human-readable `summary.md` of a sequence experiment.
+pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
+    let m = &rec.manifest;
+    let mut s = String::new();
+    let _ = writeln!(s, "# Summary: {}\n", m.name);
+    let trials = m.sequence().map_or(0, |q| q.trials);
+    let _ = writeln!(
+        s,
+        "model `{}`, f(q*) = {:.9} m, target {} m, sensitivity |g_s| = {:.6e} m, {} sequences of {trials} trials per controller and level, manifest {}, {}\n",
+        m.model.name(),
+        rec.y_star(),
+        rec.target(),
+        rec.geometry.sensitivity,
+        m.units(),
+        rec.hash,
+        rec.engine
+    );
+    let _ = writeln!(s, "## Controllers\n");
+    let _ = writeln!(s, "| controller | law | γ_P | γ_T | body-goal sensitivity \\|g_s\\|/√(γ_P(2−γ_P)) (m) |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for t in rows.iter().filter(|t| t.level == 0) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.6} | {:.6} | {} |",
+            t.name,
+            t.law,
+            t.normal_gain,
+            t.tangent_gain,
+            num(t.body_goal_sensitivity)
+        );
+    }
+    let _ = writeln!(s, "\n## Trials\n");
+    let _ = writeln!(s, "| controller | level | noise | sequences present/planned | ok trials | failed trials | mean goal error (m) [95% CI] | predicted | std goal error (m) [95% CI] | theory / expected |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for t in rows {
+        let failed: Vec<String> = ShotError::STATUSES
+            .iter()
+            .zip(t.failures)
+            .filter(|(_, c)| *c > 0)
+            .map(|(n, c)| format!("{n} {c}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3e} | {}/{} | {} | {} | {} | {} | {} | {} |",
+            t.name,
+            t.level,
+            t.noise,
+            t.present,
+            t.sequences,
+            t.ok,
+            if failed.is_empty() { "0".to_string() } else { failed.join(", ") },
+            with_ci(&t.mean_goal_error),
+            num(t.mean_goal_error.theory),
+            with_ci(&t.std_goal_error),
+            predictions(&t.std_goal_error),
+        );
+    }
+    coordinate_table(&mut s, "δ_P, normal to the GEM", rows, |t| &t.normal);
+    coordinate_table(&mut s, "δ_T, along the GEM (mean over the tangent basis)", rows, |t| &t.tangent_mean);
+    for i in 0..rec.geometry.tangent_basis.len() {
+        coordinate_table(&mut s, &format!("Tangent direction t{}", i + 1), rows, |t| &t.tangent[i]);
+    }
+    let missing: u64 = rows.iter().map(|t| t.sequences.saturating_sub(t.present)).sum();
+    if missing > 0 {
+        let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
+    }
+    let _ = writeln!(s, "\n## Conventions\n");
+    let _ = writeln!(s, "* Coordinates: d = S⁻¹(q − q*) over the subset, δ_P = n·d (`normal`), t_i = b_i·d (`t1`, ...) with the tangent basis of `manifest.json`; every trial counts (d is known before the shot), the goal error only where the trial is `ok`.");
+    let _ = writeln!(s, "* lag-1: pooled over sequences, each centred on its own mean. slope: the pooled within-sequence least-squares slope of δ_{{k+1}} − δ_k on δ_k. DFA α: DFA1 over log-spaced windows from 4 to N/4 trials. variance: over all trials of all sequences.");
+    let _ = writeln!(s, "* theory: the linear model's stationary value (lag-1 1 − γ, slope −γ, Var δ_P = nᵀΣ_w n/(γ_P(2 − γ_P)), std(e) = |g_s|·√Var δ_P; with execution noise the biased forms of the README). expected: the linear model's exact expectation of the same estimator for N trials from d_0 = 0, which includes the estimators' finite-N bias. ✓/✗: whether the 95% interval holds the prediction.");
+    let _ = writeln!(s, "* 95% intervals: BCa bootstrap over sequences ({REPLICATES} replicates, seeded by the manifest seed and the controller and level).");
+    s
+}
