@@ -75,7 +75,7 @@ fn parts_on_disk(out: &Path) -> (u64, u64) {
     let (mut complete, mut present) = (0, 0);
     for g in 0..plan.total_chunks() {
         let c = plan.chunk_at(g);
-        present += u64::from(ds.layout().part(c.level, c.k).exists());
+        present += u64::from(ds.layout().part(&c).exists());
         complete += u64::from(ds.read_part(&c).is_ok());
     }
     (complete, present)
@@ -130,11 +130,11 @@ fn a_failed_write_on_the_writer_thread_is_the_runs_error_and_leaves_nothing_dama
     // a non-empty folder, which no rename can replace.
     execute(&exp, &out, options(2, &Stop::never()), &|_| {}).unwrap();
     let ds = Dataset::open(&out).unwrap();
-    let blocked = ds.layout().part(0, 7);
+    let blocked = ds.layout().part(&ds.plan().chunk(0, 7));
     fs::remove_file(&blocked).unwrap();
     fs::create_dir_all(blocked.join("in-the-way")).unwrap();
     for k in 20..PARTS {
-        fs::remove_file(ds.layout().part(0, k)).unwrap();
+        fs::remove_file(ds.layout().part(&ds.plan().chunk(0, k))).unwrap();
     }
 
     let r = execute(&exp, &out, options(2, &Stop::never()), &|_| {});
@@ -148,7 +148,7 @@ fn a_failed_write_on_the_writer_thread_is_the_runs_error_and_leaves_nothing_dama
     let plan = *ds.plan();
     for g in 0..plan.total_chunks() {
         let c = plan.chunk_at(g);
-        let p = ds.layout().part(c.level, c.k);
+        let p = ds.layout().part(&c);
         if p.is_file() {
             assert!(ds.read_part(&c).is_ok(), "{} is damaged", p.display());
         }

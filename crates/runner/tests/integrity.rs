@@ -336,7 +336,7 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
     let part_paths: Vec<PathBuf> = (0..plan.total_chunks())
         .map(|g| {
             let c = plan.chunk_at(g);
-            ds.layout().part(c.level, c.k)
+            ds.layout().part(&c)
         })
         .collect();
     assert_verified(&out);
@@ -450,7 +450,7 @@ fn damaged_digest_files_are_detected_and_redone() {
     let original = dataset_files(&out);
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
-    let digest = |level, k| l.digest(level, k);
+    let digest = |level, k| l.digest(&ds.plan().chunk(level, k));
     let read = |p: &Path| fs::read_to_string(p).unwrap();
     // Each damage: (part, what to do with its digest file, expected reason).
     type Damage = Box<dyn Fn(&str) -> String>;
@@ -500,11 +500,11 @@ fn damaged_digest_files_are_detected_and_redone() {
         let new = f(&read(&p));
         assert_ne!(new, read(&p));
         fs::write(&p, new).unwrap();
-        damaged.insert(l.part(*level, *k));
+        damaged.insert(l.part(&ds.plan().chunk(*level, *k)));
     }
     let named = assert_verify_names(&out, &damaged);
     for ((level, k), _, why) in &damages {
-        let reason = &named[&l.part(*level, *k).display().to_string()];
+        let reason = &named[&l.part(&ds.plan().chunk(*level, *k)).display().to_string()];
         assert!(
             reason.contains(why),
             "level {level} part {k}: {reason} lacks {why:?}"
@@ -539,21 +539,21 @@ fn three_levels() -> Value {
 fn plant_level2_part_at_level0(out: &Path, symlink: bool) {
     let ds = Dataset::open(out).unwrap();
     let l = ds.layout();
-    let (src, dst) = (l.part(2, 0), l.part(0, 0));
+    let (src, dst) = (l.part(&ds.plan().chunk(2, 0)), l.part(&ds.plan().chunk(0, 0)));
     fs::remove_file(&dst).unwrap();
     if symlink {
         std::os::unix::fs::symlink("../level=2/part-00000.parquet", &dst).unwrap();
     } else {
         fs::copy(&src, &dst).unwrap();
     }
-    let line = fs::read_to_string(l.digest(2, 0)).unwrap();
-    let edited = line.replace(&l.part_rel(2, 0), &l.part_rel(0, 0));
+    let line = fs::read_to_string(l.digest(&ds.plan().chunk(2, 0))).unwrap();
+    let edited = line.replace(&l.part_rel(&ds.plan().chunk(2, 0)), &l.part_rel(&ds.plan().chunk(0, 0)));
     assert_ne!(line, edited);
-    fs::write(l.digest(0, 0), edited).unwrap();
+    fs::write(l.digest(&ds.plan().chunk(0, 0)), edited).unwrap();
     // The planted part is what a digest check alone would accept.
     let sums = Command::new("sha256sum")
         .args(["-c", "--quiet", "--strict"])
-        .arg(l.digest(0, 0))
+        .arg(l.digest(&ds.plan().chunk(0, 0)))
         .current_dir(out)
         .output()
         .unwrap();
@@ -570,7 +570,7 @@ fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
         let original = dataset_files(&out);
         plant_level2_part_at_level0(&out, symlink);
         let ds = Dataset::open(&out).unwrap();
-        let dst = ds.layout().part(0, 0);
+        let dst = ds.layout().part(&ds.plan().chunk(0, 0));
         let named = assert_verify_names(&out, &BTreeSet::from([dst.clone()]));
         let reason = &named[&dst.display().to_string()];
         assert!(
@@ -609,24 +609,24 @@ fn a_part_of_another_chunk_or_experiment_is_foreign() {
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
     // Part 1 of level 1 at part 0 of level 1 (digest path edited).
-    fs::copy(l.part(1, 1), l.part(1, 0)).unwrap();
-    let line = fs::read_to_string(l.digest(1, 1))
+    fs::copy(l.part(&ds.plan().chunk(1, 1)), l.part(&ds.plan().chunk(1, 0))).unwrap();
+    let line = fs::read_to_string(l.digest(&ds.plan().chunk(1, 1)))
         .unwrap()
-        .replace(&l.part_rel(1, 1), &l.part_rel(1, 0));
-    fs::write(l.digest(1, 0), line).unwrap();
+        .replace(&l.part_rel(&ds.plan().chunk(1, 1)), &l.part_rel(&ds.plan().chunk(1, 0)));
+    fs::write(l.digest(&ds.plan().chunk(1, 0)), line).unwrap();
     // The same place of another experiment, with its own digest file.
     let fl = Dataset::open(&foreign).unwrap();
-    fs::copy(fl.layout().part(2, 1), l.part(2, 1)).unwrap();
-    fs::copy(fl.layout().digest(2, 1), l.digest(2, 1)).unwrap();
-    let bad = BTreeSet::from([l.part(1, 0), l.part(2, 1)]);
+    fs::copy(fl.layout().part(&fl.plan().chunk(2, 1)), l.part(&ds.plan().chunk(2, 1))).unwrap();
+    fs::copy(fl.layout().digest(&fl.plan().chunk(2, 1)), l.digest(&ds.plan().chunk(2, 1))).unwrap();
+    let bad = BTreeSet::from([l.part(&ds.plan().chunk(1, 0)), l.part(&ds.plan().chunk(2, 1))]);
     let named = assert_verify_names(&out, &bad);
     assert!(
-        named[&l.part(1, 0).display().to_string()].contains("airgem.chunk"),
+        named[&l.part(&ds.plan().chunk(1, 0)).display().to_string()].contains("airgem.chunk"),
         "{named:?}"
     );
     // The footer key naming the experiment (manifest hash, or the identity
     // hash of an extensible dataset).
-    let r = &named[&l.part(2, 1).display().to_string()];
+    let r = &named[&l.part(&ds.plan().chunk(2, 1)).display().to_string()];
     assert!(
         r.starts_with("not this part of this experiment")
             && (r.contains("airgem.manifest_hash") || r.contains("airgem.identity")),
@@ -651,13 +651,13 @@ fn a_part_without_its_digest_is_incomplete_and_redone() {
     // A crash between the part's rename and its digest's: the part is in
     // place, the digest only as a hidden temporary file, or not at all.
     fs::rename(
-        l.digest(1, 1),
-        l.digest(1, 1)
+        l.digest(&ds.plan().chunk(1, 1)),
+        l.digest(&ds.plan().chunk(1, 1))
             .with_file_name(".part-00001.parquet.sha256.tmp"),
     )
     .unwrap();
-    fs::remove_file(l.digest(2, 0)).unwrap();
-    let bad = BTreeSet::from([l.part(1, 1), l.part(2, 0)]);
+    fs::remove_file(l.digest(&ds.plan().chunk(2, 0))).unwrap();
+    let bad = BTreeSet::from([l.part(&ds.plan().chunk(1, 1)), l.part(&ds.plan().chunk(2, 0))]);
     let named = assert_verify_names(&out, &bad);
     assert!(named.values().all(|r| r.contains("no digest")), "{named:?}");
     assert_refuses("summarize", &out, &bad);
@@ -829,7 +829,7 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
     let all: BTreeSet<PathBuf> = (0..ds.plan().total_chunks())
         .map(|g| {
             let c = ds.plan().chunk_at(g);
-            ds.layout().part(c.level, c.k)
+            ds.layout().part(&c)
         })
         .collect();
     let named = assert_verify_names(&out, &all);

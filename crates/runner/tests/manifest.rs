@@ -378,7 +378,7 @@ fn ci_small_is_what_ci_expects() {
     assert_eq!(m.name, "ci-small");
     assert_eq!(m.model.name(), "lagrange");
     assert_eq!(m.levels.len(), 3);
-    assert_eq!((m.shots, m.chunk), (2000, 500));
+    assert_eq!((m.units(), m.chunk), (2000, 500));
 }
 
 #[test]
@@ -413,7 +413,7 @@ fn short_component_names_mean_the_same_experiment() {
     let b = Manifest::parse(&long.to_string()).unwrap();
     assert_eq!(a, b);
     assert_eq!(a.hash(), b.hash());
-    assert!(a.sigma.iter().all(|s| *s == Some(1e-4)));
+    assert!(a.noise.sigma.iter().all(|s| *s == Some(1e-4)));
     assert_eq!(
         a.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
         ["kappa_o", "kappa_a", "y_p0"]
@@ -562,7 +562,7 @@ fn a_keyed_correlation_names_its_pair_whatever_the_order_of_the_sigma_keys() {
         vec![0.0, 1.0, 0.0],
         vec![0.8, 0.0, 1.0],
     ];
-    assert_eq!(keyed.correlation, Some(matrix.clone()));
+    assert_eq!(keyed.noise.correlation, Some(matrix.clone()));
     let named: Vec<&str> = keyed.perturbed().iter().map(|c| c.name()).collect();
     assert_eq!(named, ["kappa_a", "c_a", "y_p0"]);
     // The same experiment as the matrix form: same canonical form and hash.

@@ -234,7 +234,7 @@ fn write_chunks(out: &Path, fx: &Fixture, exp: &Experiment, which: &[Chunk]) {
 /// Every chunk of the plan, in plan order.
 fn all_chunks(exp: &Experiment) -> Vec<Chunk> {
     let m = &exp.manifest;
-    let plan = airgem_runner::dataset::plan::Plan::new(m.levels.len(), m.shots, m.chunk);
+    let plan = m.plan();
     (0..plan.total_chunks()).map(|g| plan.chunk_at(g)).collect()
 }
 
@@ -246,7 +246,7 @@ fn build_out(name: &str, fx: &Fixture) -> PathBuf {
     for level in 0..fx.levels.len() {
         // An in-progress write (hidden temporary file) that readers must ignore.
         let ds = Dataset::open(&out).unwrap();
-        let dir = ds.layout().part(level, 0);
+        let dir = ds.layout().part(&ds.plan().chunk(level, 0));
         std::fs::write(
             dir.with_file_name(".part-99999.parquet.tmp"),
             b"not parquet",

@@ -28,17 +28,17 @@
 //! **Expected estimates.** Each estimator is a ratio of two quadratic forms
 //! yᵀAy / yᵀBy per series (centring on the series mean, the intercepts and
 //! the DFA detrending are linear maps), pooled over S independent series as
-//! Σ yᵀAy / Σ yᵀBy. [`LinearModel::expected`] gives E[num]/E[den] with
-//! E[yᵀAy] = tr(AΓ), accurate to O(1/(S·N)). The pooled variance over all
+//! Σ yᵀAy / Σ yᵀBy. [`LinearModel::expected`] gives E\[num\]/E\[den\] with
+//! E\[yᵀAy\] = tr(AΓ), accurate to O(1/(S·N)). The pooled variance over all
 //! S·N points is a quadratic form over a constant, so its expectation is
 //! exact: (S·tr Γ − 1ᵀΓ1/N)/(S·N − 1) (cross-series covariances vanish).
 //! DFA1: the detrended residual of a window's profile is (I − H)·C·y_w, with
 //! C the n×n lower-triangular matrix of ones and H the hat matrix of the
 //! columns [1, j]; the series-mean term and the profile's starting value
 //! are linear in j and removed by the detrending. So
-//! E[F²_w(n)] = tr(Q Γ_w)/n with Q = Cᵀ(I − H)C, Γ_w the block of Γ of the
+//! E\[F²_w(n)\] = tr(Q Γ_w)/n with Q = Cᵀ(I − H)C, Γ_w the block of Γ of the
 //! window (not stationary, as x_0 = 0), averaged over the window positions;
-//! the expected F(n) is sqrt(E[F²]) and the expected α is the same fit of
+//! the expected F(n) is sqrt(E\[F²\]) and the expected α is the same fit of
 //! ln F on ln n as the estimator's. Cost: O(N²) for Γ and the ratios, and
 //! O(N·n) per window size n.
 
@@ -69,10 +69,23 @@ pub struct Expected {
     pub slope: Option<f64>,
     /// Variance of y over all points, with n − 1 (units squared; exact).
     pub variance: Option<f64>,
-    /// DFA1 F(n) = sqrt(E[F²(n)]) per window size (units; E[F²] exact).
+    /// DFA1 F(n) = sqrt(E\[F²(n)\]) per window size (units; E\[F²\] exact).
     pub fluctuation: Vec<Option<f64>>,
     /// DFA1 α fitted to `fluctuation` (dimensionless).
     pub dfa_alpha: Option<f64>,
+}
+
+impl Expected {
+    /// Every estimate undefined, for `windows` DFA window sizes.
+    fn undefined(windows: usize) -> Expected {
+        Expected {
+            lag1: None,
+            slope: None,
+            variance: None,
+            fluctuation: vec![None; windows],
+            dfa_alpha: None,
+        }
+    }
 }
 
 impl LinearModel {
@@ -131,19 +144,23 @@ impl LinearModel {
     pub fn covariance(&self, n: usize) -> Vec<f64> {
         let (phi, e, gain) = (self.phi(), self.execution_var, self.gain);
         let pw: Vec<f64> = std::iter::successors(Some(1.0), |p| Some(p * phi))
-            .take(n.max(1))
+            .take(n)
             .collect();
-        let mut g = vec![0.0; n * n];
-        let mut vx = 0.0;
+        let vx: Vec<f64> =
+            std::iter::successors(Some(0.0), |v| Some(phi * phi * v + self.innovation_var()))
+                .take(n)
+                .collect();
+        let mut g = Vec::with_capacity(n * n);
         for i in 0..n {
-            g[i * n + i] = vx + e;
-            for j in i + 1..n {
-                // Cov(x_i, x_j) + Cov(η_i, x_j); Cov(x_i, η_j) = 0 for i < j.
-                let c = pw[j - i] * vx - gain * e * pw[j - 1 - i];
-                g[i * n + j] = c;
-                g[j * n + i] = c;
+            for j in 0..n {
+                let (a, b) = (i.min(j), i.max(j));
+                // Cov(x_a, x_b) + Cov(η_a, x_b); Cov(x_a, η_b) = 0 for a < b.
+                g.push(if a == b {
+                    vx[a] + e
+                } else {
+                    pw[b - a] * vx[a] - gain * e * pw[b - 1 - a]
+                });
             }
-            vx = phi * phi * vx + self.innovation_var();
         }
         g
     }
@@ -152,20 +169,14 @@ impl LinearModel {
     /// `sequences` series of `n` points of this model, with DFA window
     /// sizes `windows` (numbers of points, at least 3 as for
     /// [`crate::dataset::series::SeriesStats::new`]). All `None` without
-    /// sequences.
+    /// sequences or points.
     pub fn expected(&self, n: usize, sequences: u64, windows: &[usize]) -> Expected {
         assert!(
             windows.iter().all(|w| *w >= 3),
             "DFA window sizes must be at least 3, got {windows:?}"
         );
-        if sequences == 0 {
-            return Expected {
-                lag1: None,
-                slope: None,
-                variance: None,
-                fluctuation: vec![None; windows.len()],
-                dfa_alpha: None,
-            };
+        if sequences == 0 || n == 0 {
+            return Expected::undefined(windows.len());
         }
         let g = self.covariance(n);
         let fluctuation: Vec<Option<f64>> = windows
@@ -187,7 +198,7 @@ fn ratio(num: f64, den: f64) -> Option<f64> {
     (den > 0.0).then(|| num / den)
 }
 
-/// E[Σ (y_k − m)(y_{k+1} − m)] / E[Σ (y_k − m)²] with m the series mean:
+/// E\[Σ (y_k − m)(y_{k+1} − m)\] / E\[Σ (y_k − m)²\] with m the series mean:
 /// the centred covariance is Γ_ij − r_i − r_j + r̄ with r the row means.
 fn expected_lag1(g: &[f64], n: usize) -> Option<f64> {
     let r: Vec<f64> = g
@@ -251,7 +262,7 @@ fn detrend_form(w: usize) -> Vec<f64> {
     q
 }
 
-/// E[F²(w)] averaged over the ⌊n/w⌋ windows: tr(Q Γ_w)/w per window
+/// E\[F²(w)\] averaged over the ⌊n/w⌋ windows: tr(Q Γ_w)/w per window
 /// (`None` without a window).
 fn expected_f2(g: &[f64], n: usize, w: usize) -> Option<f64> {
     let count = n / w;
@@ -322,7 +333,7 @@ mod tests {
         }
     }
 
-    /// The columns √var_c · M e_c of y = M z: E[yᵀAy] = Σ_c var_c (M e_c)ᵀA(M e_c).
+    /// The columns √var_c · M e_c of y = M z: E\[yᵀAy\] = Σ_c var_c (M e_c)ᵀA(M e_c).
     fn noise_columns(m: &LinearModel, n: usize) -> Vec<Vec<f64>> {
         let (sw, se) = (m.process_var.sqrt(), m.execution_var.sqrt());
         let mut x = vec![0.0; 2 * n];
@@ -458,9 +469,10 @@ mod tests {
 
     #[test]
     fn expected_without_data_is_none() {
-        let ex = model(0.5, 0.3).expected(100, 0, &[4, 8]);
-        assert_eq!((ex.lag1, ex.variance, ex.dfa_alpha), (None, None, None));
-        assert_eq!(ex.fluctuation, vec![None, None]);
+        let none = Expected::undefined(2);
+        assert_eq!(none.fluctuation, vec![None, None]);
+        assert_eq!(model(0.5, 0.3).expected(100, 0, &[4, 8]), none);
+        assert_eq!(model(0.5, 0.3).expected(0, 3, &[4, 8]), none);
         let one = model(0.5, 0.3).expected(1, 1, &[4]);
         assert_eq!((one.lag1, one.slope, one.variance), (None, None, None));
         assert_eq!(one.fluctuation, vec![None]);
