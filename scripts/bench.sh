@@ -22,7 +22,10 @@
 # 4. `airgem run` of sweep.json (11 levels x RUN_SHOTS shots, Parquet and digests
 #    written, --quiet --no-report) RUNS times on 1 thread and RUNS times on all
 #    threads, each into a fresh folder; the rate is the one `airgem run` prints
-#    (shots over the wall time of computing and writing the part files);
+#    (shots over the wall time of computing and writing the part files); in the
+#    same rotation, `airgem run` of experiments/inter-trial.json on all threads
+#    (200,000 closed-loop trials; issue 11's throughput check: trials/s over the
+#    sweep's shots/s);
 # 5. prints the table, with the machine and how busy it was.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -71,11 +74,15 @@ sed -e 's/"name": "sweep"/"name": "bench-sweep"/' -e "s/\"shots\": 10000/\"shots
 RUN_TOTAL=$((11 * RUN_SHOTS))
 # The shots/s that `airgem run` prints, once per run, into $TMP/run-THREADS.txt.
 # Runs of 1 and of all threads alternate, so a change in load hits both alike.
+# experiments/inter-trial.json (5 controllers x 40 sequences x 1000 trials,
+# closed-loop, Parquet) runs in the same rotation on all threads.
 for i in $(seq "$RUNS"); do
   for t in 1 "$THREADS"; do
     "$AIRGEM" run "$TMP/sweep.json" --out "$TMP/out-$t-$i" --threads "$t" --quiet --no-report \
       | sed -n 's/.* s (\([0-9]*\) shots\/s).*/\1/p' >> "$TMP/run-$t.txt"
   done
+  "$AIRGEM" run experiments/inter-trial.json --out "$TMP/trials-$i" --threads "$THREADS" --quiet --no-report \
+    | sed -n 's/.* s (\([0-9]*\) trials\/s).*/\1/p' >> "$TMP/trials.txt"
 done
 # median and (min-max) of a file of numbers
 stats() { sort -n "$1" | awk '{ v[NR] = $1 } END { m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "%.0f (%.0f-%.0f)", m, v[1], v[NR] }'; }
@@ -102,6 +109,8 @@ for w in $(get widths "$C" | tr ',' ' '); do
 done
 row "airgem run sweep.json ($RUN_TOTAL shots), 1 thread, Parquet (shots/s, median (min-max) of $RUNS)" "$(stats "$TMP/run-1.txt")"
 row "airgem run sweep.json ($RUN_TOTAL shots), $THREADS threads, Parquet (shots/s, median (min-max) of $RUNS)" "$(stats "$TMP/run-$THREADS.txt")"
+row "airgem run inter-trial.json (200000 trials), $THREADS threads, Parquet (trials/s, median (min-max) of $RUNS)" "$(stats "$TMP/trials.txt")"
+row "trials/s over the sweep's shots/s, $THREADS threads (medians)" "$(awk -v a="$(median "$TMP/trials.txt")" -v b="$(median "$TMP/run-$THREADS.txt")" 'BEGIN { printf "%.2f", a / b }')"
 row "airgem run, $THREADS threads / 1 thread (medians)" "$(awk -v a="$(median "$TMP/run-$THREADS.txt")" -v b="$(median "$TMP/run-1.txt")" 'BEGIN { printf "%.2f", a / b }')"
 if [ -n "$PY" ]; then
   row "per-core ratio, airgem scalar / SciPy" "$(awk -v a="$(get scalar_1t "$C")" -v b="$PEER" 'BEGIN { printf "%.0f", a / b }')"

@@ -14,6 +14,12 @@ row, and recomputes per level the number of `ok` shots and the sample std
 (`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
 finishes with `N passed, M failed`; exits 1 if any check failed.
 
+A sequence experiment's folder (OUT/trials, partition keys `controller` and
+`level`) gets the same checks for its trial columns, per (controller, level)
+against summary.parquet's `ok` and `std_goal_error`, and a recomputation with
+pandas of the pooled lag-1 autocorrelation of `normal` (each sequence centred
+on its own mean) against `normal_lag1`.
+
 Requirements: scripts/requirements.txt.
 """
 
@@ -145,6 +151,8 @@ def main(argv):
         print("usage: check_downstream.py OUT", file=sys.stderr)
         return 2
     out = Path(argv[1])
+    if (out / "trials").is_dir():
+        return main_trials(out)
     shots = out / "shots"
     checks = Checks()
 
@@ -409,6 +417,198 @@ def main(argv):
 
     checks.run("README one-liners (pandas, polars, DuckDB) verbatim", readme_lines)
 
+    print(f"{checks.passed} passed, {checks.failed} failed")
+    return 1 if checks.failed else 0
+
+
+# The trial-file columns of docs/output-format.md; t1..t{k-1} follow "tangent".
+TRIAL_BASE = [
+    "sequence",
+    "trial",
+    "kappa_o",
+    "c_o",
+    "kappa_a",
+    "c_a",
+    "theta_o0",
+    "theta_a0",
+    "y_p0",
+    "y_final",
+    "goal_error",
+    "normal",
+    "tangent",
+    "linear_error",
+    "correction",
+    "status",
+]
+
+
+def trial_columns(tangent_dims):
+    i = TRIAL_BASE.index("tangent") + 1
+    return TRIAL_BASE[:i] + [f"t{j + 1}" for j in range(tangent_dims)] + TRIAL_BASE[i:]
+
+
+def main_trials(out):
+    """The checks of a sequence experiment's folder."""
+    import hashlib
+
+    import duckdb
+    import pandas as pd
+    import polars as pl
+
+    checks = Checks()
+    trials_dir = out / "trials"
+    record = json.loads((out / "manifest.json").read_text())
+    derived = record["derived"]
+    spec = record["manifest"]["sequence"]
+    names = [c["name"] for c in spec["controllers"]]
+    n_levels = len(derived["levels"])
+    n_trials, n_seq = spec["trials"], spec["sequences"]
+    cols = trial_columns(len(derived["tangent_basis"]))
+    want_cols = cols + ["controller", "level"]
+    print(f"reading trials of {out} with pandas {pd.__version__}, duckdb {duckdb.__version__}, polars {pl.__version__}", flush=True)
+
+    def layout():
+        files = sorted(p.relative_to(trials_dir).as_posix() for p in trials_dir.rglob("*") if p.is_file())
+        bad = [
+            f
+            for f in files
+            if not (
+                f.split("/")[0].removeprefix("controller=") in names
+                and f.split("/")[1].startswith("level=")
+                and f.split("/")[-1].startswith("part-")
+                and f.endswith(".parquet")
+            )
+        ]
+        want = len(names) * n_levels * derived["chunks_per_level"]
+        return not bad and len(files) == want, f"{len(files)} part files (expected {want}){', unexpected ' + str(bad) if bad else ''}"
+
+    checks.run("layout OUT/trials/controller=<name>/level=<i>/part-<k>.parquet", layout)
+
+    def digests():
+        parts = sorted(trials_dir.rglob("part-*.parquet"))
+        bad = []
+        for f in parts:
+            rel = f.relative_to(out).as_posix()
+            d = out / "digests" / f.relative_to(trials_dir)
+            d = d.with_name(d.name + ".sha256")
+            if not d.is_file() or d.read_text() != f"{hashlib.sha256(f.read_bytes()).hexdigest()}  {rel}\n":
+                bad.append(rel)
+        return not bad and bool(parts), f"{len(parts)} digests checked{', bad ' + str(bad) if bad else ''}"
+
+    checks.run("digests/ match the trial part files (hashlib, sha256sum format)", digests)
+
+    summary = {}
+
+    def read_summary():
+        df = pd.read_parquet(out / "summary.parquet")
+        for r in df.itertuples(index=False):
+            std = None if pd.isna(r.std_goal_error) else float(r.std_goal_error)
+            lag = None if pd.isna(r.normal_lag1) else float(r.normal_lag1)
+            summary[(r.controller, int(r.level))] = (int(r.ok), std, lag)
+        return len(summary) == len(names) * n_levels, f"{len(summary)} rows (controller x level)"
+
+    checks.run("summary.parquet (pandas)", read_summary)
+
+    def compare(stats):
+        problems = []
+        worst = 0.0
+        if sorted(stats) != sorted(summary):
+            problems.append(f"partitions {sorted(stats)} vs summary {sorted(summary)}")
+        for key, (rows, ok, std) in stats.items():
+            if key not in summary:
+                continue
+            s_ok, s_std, _ = summary[key]
+            if rows != n_seq * n_trials:
+                problems.append(f"{key}: {rows} rows, planned {n_seq * n_trials}")
+            if ok != s_ok:
+                problems.append(f"{key}: ok {ok} vs summary {s_ok}")
+            if not close(std, s_std):
+                problems.append(f"{key}: std_goal_error {std!r} vs summary {s_std!r}")
+            elif std and s_std:
+                worst = max(worst, abs(std - s_std) / abs(s_std))
+        return not problems, "; ".join(problems) or f"{len(stats)} partitions, ok counts equal, std_goal_error max rel diff {worst:.1e}"
+
+    def pandas_frame():
+        df = pd.read_parquet(trials_dir)
+        df["level"] = df["level"].astype(int)
+        df["controller"] = df["controller"].astype(str)
+        return df
+
+    def pandas_checks():
+        df = pandas_frame()
+        if list(df.columns) != want_cols:
+            return False, f"columns {list(df.columns)}, expected {want_cols}"
+        types = {c: str(t) for c, t in df.dtypes.items()}
+        bad = {c: types[c] for c in cols if types[c] != ("uint64" if c in ("sequence", "trial") else "object" if c == "status" else "float64") and not (c == "status" and pd.api.types.is_string_dtype(df[c]))}
+        if bad:
+            return False, f"types {bad}"
+        if not set(df["status"].unique()) <= STATUSES:
+            return False, f"statuses {set(df['status'].unique())}"
+        stats = {}
+        for (c, l), g in df.groupby(["controller", "level"]):
+            okr = g[g["status"] == "ok"]
+            std = okr["goal_error"].std(ddof=1) if len(okr) > 1 else None
+            stats[(c, int(l))] = (len(g), len(okr), None if std is None or pd.isna(std) else float(std))
+        return compare(stats)
+
+    def pandas_lag1():
+        df = pandas_frame().sort_values(["controller", "level", "sequence", "trial"])
+        worst = 0.0
+        for (c, l), g in df.groupby(["controller", "level"]):
+            num = den = 0.0
+            for _, s in g.groupby("sequence"):
+                x = s["normal"].to_numpy()
+                x = x - x.mean()
+                num += float((x[:-1] * x[1:]).sum())
+                den += float((x * x).sum())
+            lag = num / den
+            want = summary[(c, int(l))][2]
+            if not abs(lag - want) <= 1e-9 * abs(want):
+                return False, f"({c}, {l}): pandas lag-1 {lag!r} vs summary {want!r}"
+            worst = max(worst, abs(lag - want) / abs(want))
+        return True, f"pooled lag-1 of normal equals normal_lag1, max rel diff {worst:.1e}"
+
+    checks.run("pandas columns, types, statuses, per-partition ok and std(goal_error) vs summary", pandas_checks)
+    checks.run("pandas lag-1 autocorrelation of normal vs summary", pandas_lag1)
+
+    glob = str(trials_dir / "**" / "*.parquet").replace("'", "''")
+
+    def duckdb_checks():
+        con = duckdb.connect()
+        desc = con.execute(f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)").fetchall()
+        types = {r[0]: r[1] for r in desc}
+        if [r[0] for r in desc] != want_cols:
+            return False, f"columns {[r[0] for r in desc]}"
+        bad = {c: types[c] for c in cols if types[c] != ("UBIGINT" if c in ("sequence", "trial") else "VARCHAR" if c == "status" else "DOUBLE")}
+        if bad:
+            return False, f"types {bad}"
+        rows = con.execute(
+            f"""
+            SELECT controller, CAST(level AS INTEGER), count(*),
+                   count(*) FILTER (WHERE status = 'ok'),
+                   stddev_samp(goal_error) FILTER (WHERE status = 'ok')
+            FROM read_parquet('{glob}', hive_partitioning = true)
+            GROUP BY ALL
+            """
+        ).fetchall()
+        return compare({(c, int(l)): (int(n), int(k), None if s is None else float(s)) for c, l, n, k, s in rows})
+
+    def polars_checks():
+        df = pl.read_parquet(str(trials_dir / "**" / "*.parquet"), hive_partitioning=True)
+        if df.columns != want_cols:
+            return False, f"columns {df.columns}"
+        bad = {c: str(t) for c, t in df.schema.items() if c in cols and str(t) != ("UInt64" if c in ("sequence", "trial") else "String" if c == "status" else "Float64")}
+        if bad:
+            return False, f"types {bad}"
+        agg = df.group_by("controller", "level").agg(
+            pl.len().alias("n"),
+            (pl.col("status") == "ok").sum().alias("ok"),
+            pl.col("goal_error").filter(pl.col("status") == "ok").std(ddof=1).alias("std"),
+        )
+        return compare({(r["controller"], int(r["level"])): (int(r["n"]), int(r["ok"]), r["std"]) for r in agg.iter_rows(named=True)})
+
+    checks.run("duckdb columns, types, per-partition ok and stddev_samp(goal_error) vs summary", duckdb_checks)
+    checks.run("polars columns, types, per-partition ok and std(goal_error) vs summary", polars_checks)
     print(f"{checks.passed} passed, {checks.failed} failed")
     return 1 if checks.failed else 0
 

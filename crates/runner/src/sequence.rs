@@ -56,7 +56,12 @@ fn planned(exp: &Experiment, x: &[f64]) -> TaskVector {
 /// The rows of chunk `c` of a sequence experiment of `trials` trials per
 /// sequence: its sequences, trial by trial, under the controller with
 /// `gains` (controller `c.controller`) at level `c.level`.
-pub fn compute_trials(exp: &Experiment, trials: u64, gains: &ControllerGains, c: &Chunk) -> TrialRows {
+pub fn compute_trials(
+    exp: &Experiment,
+    trials: u64,
+    gains: &ControllerGains,
+    c: &Chunk,
+) -> TrialRows {
     let (gp, gt) = (gains.normal_gain, gains.tangent_gain);
     let geo = &exp.geometry;
     let k = geo.subset.len();
@@ -120,7 +125,8 @@ pub fn compute_trials(exp: &Experiment, trials: u64, gains: &ControllerGains, c:
                 col.push(*v);
             }
             r.linear_error.push(split.linear_error);
-            r.correction.push(u.iter().map(|v| v * v).sum::<f64>().sqrt());
+            r.correction
+                .push(u.iter().map(|v| v * v).sum::<f64>().sqrt());
             if t + 1 < trials {
                 let w = scaled_draw(exp, &exp.noise, c, s, t, TrialNoise::Process);
                 for ((xj, uj), wj) in x[i].iter_mut().zip(&u).zip(w) {

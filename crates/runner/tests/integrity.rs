@@ -539,7 +539,10 @@ fn three_levels() -> Value {
 fn plant_level2_part_at_level0(out: &Path, symlink: bool) {
     let ds = Dataset::open(out).unwrap();
     let l = ds.layout();
-    let (src, dst) = (l.part(&ds.plan().chunk(2, 0)), l.part(&ds.plan().chunk(0, 0)));
+    let (src, dst) = (
+        l.part(&ds.plan().chunk(2, 0)),
+        l.part(&ds.plan().chunk(0, 0)),
+    );
     fs::remove_file(&dst).unwrap();
     if symlink {
         std::os::unix::fs::symlink("../level=2/part-00000.parquet", &dst).unwrap();
@@ -547,7 +550,10 @@ fn plant_level2_part_at_level0(out: &Path, symlink: bool) {
         fs::copy(&src, &dst).unwrap();
     }
     let line = fs::read_to_string(l.digest(&ds.plan().chunk(2, 0))).unwrap();
-    let edited = line.replace(&l.part_rel(&ds.plan().chunk(2, 0)), &l.part_rel(&ds.plan().chunk(0, 0)));
+    let edited = line.replace(
+        &l.part_rel(&ds.plan().chunk(2, 0)),
+        &l.part_rel(&ds.plan().chunk(0, 0)),
+    );
     assert_ne!(line, edited);
     fs::write(l.digest(&ds.plan().chunk(0, 0)), edited).unwrap();
     // The planted part is what a digest check alone would accept.
@@ -609,16 +615,34 @@ fn a_part_of_another_chunk_or_experiment_is_foreign() {
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
     // Part 1 of level 1 at part 0 of level 1 (digest path edited).
-    fs::copy(l.part(&ds.plan().chunk(1, 1)), l.part(&ds.plan().chunk(1, 0))).unwrap();
+    fs::copy(
+        l.part(&ds.plan().chunk(1, 1)),
+        l.part(&ds.plan().chunk(1, 0)),
+    )
+    .unwrap();
     let line = fs::read_to_string(l.digest(&ds.plan().chunk(1, 1)))
         .unwrap()
-        .replace(&l.part_rel(&ds.plan().chunk(1, 1)), &l.part_rel(&ds.plan().chunk(1, 0)));
+        .replace(
+            &l.part_rel(&ds.plan().chunk(1, 1)),
+            &l.part_rel(&ds.plan().chunk(1, 0)),
+        );
     fs::write(l.digest(&ds.plan().chunk(1, 0)), line).unwrap();
     // The same place of another experiment, with its own digest file.
     let fl = Dataset::open(&foreign).unwrap();
-    fs::copy(fl.layout().part(&fl.plan().chunk(2, 1)), l.part(&ds.plan().chunk(2, 1))).unwrap();
-    fs::copy(fl.layout().digest(&fl.plan().chunk(2, 1)), l.digest(&ds.plan().chunk(2, 1))).unwrap();
-    let bad = BTreeSet::from([l.part(&ds.plan().chunk(1, 0)), l.part(&ds.plan().chunk(2, 1))]);
+    fs::copy(
+        fl.layout().part(&fl.plan().chunk(2, 1)),
+        l.part(&ds.plan().chunk(2, 1)),
+    )
+    .unwrap();
+    fs::copy(
+        fl.layout().digest(&fl.plan().chunk(2, 1)),
+        l.digest(&ds.plan().chunk(2, 1)),
+    )
+    .unwrap();
+    let bad = BTreeSet::from([
+        l.part(&ds.plan().chunk(1, 0)),
+        l.part(&ds.plan().chunk(2, 1)),
+    ]);
     let named = assert_verify_names(&out, &bad);
     assert!(
         named[&l.part(&ds.plan().chunk(1, 0)).display().to_string()].contains("airgem.chunk"),
@@ -657,7 +681,10 @@ fn a_part_without_its_digest_is_incomplete_and_redone() {
     )
     .unwrap();
     fs::remove_file(l.digest(&ds.plan().chunk(2, 0))).unwrap();
-    let bad = BTreeSet::from([l.part(&ds.plan().chunk(1, 1)), l.part(&ds.plan().chunk(2, 0))]);
+    let bad = BTreeSet::from([
+        l.part(&ds.plan().chunk(1, 1)),
+        l.part(&ds.plan().chunk(2, 0)),
+    ]);
     let named = assert_verify_names(&out, &bad);
     assert!(named.values().all(|r| r.contains("no digest")), "{named:?}");
     assert_refuses("summarize", &out, &bad);

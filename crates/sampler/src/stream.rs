@@ -114,7 +114,13 @@ pub enum TrialNoise {
 /// stream is ever a shot stream and the two noises of a trial are
 /// independent. The stream does not depend on the controller, so every
 /// controller of an experiment sees the same noise (common random numbers).
-pub fn trial_rng(seed: u64, level: u64, sequence: u64, trial: u64, noise: TrialNoise) -> ChaCha12Rng {
+pub fn trial_rng(
+    seed: u64,
+    level: u64,
+    sequence: u64,
+    trial: u64,
+    noise: TrialNoise,
+) -> ChaCha12Rng {
     let w0 = mix64(seed ^ TRIAL_DOMAIN);
     let w1 = mix64(level ^ w0);
     let w2 = mix64(sequence ^ w1);

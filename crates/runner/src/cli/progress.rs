@@ -22,6 +22,8 @@ pub enum Progress {
         total: u64,
         /// Start time.
         start: Instant,
+        /// What a row is: `shots` or `trials`.
+        unit: &'static str,
         /// Time of the last line.
         last: Mutex<Instant>,
         /// Interval between lines.
@@ -30,19 +32,19 @@ pub enum Progress {
 }
 
 impl Progress {
-    /// Progress over `total` shots.
-    pub fn new(total: u64, quiet: bool) -> Progress {
+    /// Progress over `total` rows, named `unit` (`shots` or `trials`).
+    pub fn new(total: u64, quiet: bool, unit: &'static str) -> Progress {
         if quiet {
             Progress::Quiet
         } else if std::io::stderr().is_terminal() {
             let bar = ProgressBar::new(total);
-            if let Ok(style) =
-                ProgressStyle::with_template("{bar:40} {pos}/{len} shots  {rate}  ETA {eta}")
-            {
+            if let Ok(style) = ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {unit}  {{rate}}  ETA {{eta}}"
+            )) {
                 bar.set_style(style.with_key(
                     "rate",
-                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                        let _ = write!(w, "{:.0} shots/s", s.per_sec());
+                    move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.0} {unit}/s", s.per_sec());
                     },
                 ));
             }
@@ -52,6 +54,7 @@ impl Progress {
             Progress::Log {
                 done: AtomicU64::new(0),
                 total,
+                unit,
                 start: now,
                 last: Mutex::new(now),
                 every: Duration::from_secs(5),
@@ -59,7 +62,7 @@ impl Progress {
         }
     }
 
-    /// Record `n` more shots done.
+    /// Record `n` more rows done.
     pub fn add(&self, n: u64) {
         match self {
             Progress::Quiet => {}
@@ -67,6 +70,7 @@ impl Progress {
             Progress::Log {
                 done,
                 total,
+                unit,
                 start,
                 last,
                 every,
@@ -86,7 +90,7 @@ impl Progress {
                         let rate = d as f64 / secs.max(1e-9);
                         let eta = (*total - d) as f64 / rate.max(1e-9);
                         eprintln!(
-                            "progress: {d}/{total} shots ({rate:.0} shots/s, ETA {eta:.0} s)"
+                            "progress: {d}/{total} {unit} ({rate:.0} {unit}/s, ETA {eta:.0} s)"
                         );
                     }
                 }

@@ -113,7 +113,13 @@ impl Experiment {
             predictions,
         );
         derived.sequence = manifest.sequence().map(|q| {
-            SequenceDerived::of(q, &geometry, execution.as_ref().map(|(model, s)| (s, model.moments(&q_star, 1.0))))
+            SequenceDerived::of(
+                q,
+                &geometry,
+                execution
+                    .as_ref()
+                    .map(|(model, s)| (s, model.moments(&q_star, 1.0))),
+            )
         });
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
             return Err(fail(blame(&path))(format!(

@@ -121,7 +121,11 @@ impl Layout {
         if self.controllers.is_empty() {
             self.level_name(level)
         } else {
-            format!("{}/{}", self.controller_name(controller), self.level_name(level))
+            format!(
+                "{}/{}",
+                self.controller_name(controller),
+                self.level_name(level)
+            )
         }
     }
 
@@ -193,7 +197,10 @@ mod tests {
         assert_eq!(l.part_rel(&c), "shots/level=02/part-00001.parquet");
         let t = Layout::for_trials(Path::new("o"), vec!["mip".into(), "lq".into()], 11, 3);
         let c = crate::dataset::plan::Plan::new(2, 11, 3, 1).chunk_of(1, 2, 1);
-        assert_eq!(t.part_rel(&c), "trials/controller=lq/level=02/part-00001.parquet");
+        assert_eq!(
+            t.part_rel(&c),
+            "trials/controller=lq/level=02/part-00001.parquet"
+        );
         assert_eq!(
             t.digest(&c),
             Path::new("o/digests/controller=lq/level=02/part-00001.parquet.sha256")

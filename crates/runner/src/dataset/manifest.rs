@@ -829,7 +829,8 @@ fn check_sequence_subset(
     execution: Option<&NoiseSpec>,
     subset: &[Component],
 ) -> Result<(), ManifestError> {
-    let sections = std::iter::once(("noise", noise)).chain(execution.map(|e| ("execution_noise", e)));
+    let sections =
+        std::iter::once(("noise", noise)).chain(execution.map(|e| ("execution_noise", e)));
     for (section, spec) in sections {
         if let Some(c) = spec.perturbed().into_iter().find(|c| !subset.contains(c)) {
             return Err(err(

@@ -321,8 +321,7 @@ impl Dataset {
         tree: &'a Path,
     ) -> impl Iterator<Item = (usize, usize, PathBuf)> + 'a {
         (0..self.plan.controllers()).flat_map(move |ci| {
-            (0..self.plan.levels())
-                .map(move |l| (ci, l, tree.join(self.layout.partition(ci, l))))
+            (0..self.plan.levels()).map(move |l| (ci, l, tree.join(self.layout.partition(ci, l))))
         })
     }
 
@@ -337,7 +336,8 @@ impl Dataset {
     fn check_folders(&self) -> Result<(), DatasetError> {
         let trees = self.trees();
         let controllers = trees.iter().flat_map(|t| {
-            (0..self.layout.controllers().len()).map(move |ci| t.join(self.layout.controller_name(ci)))
+            (0..self.layout.controllers().len())
+                .map(move |ci| t.join(self.layout.controller_name(ci)))
         });
         let partitions = trees
             .iter()

@@ -91,9 +91,11 @@ impl NoiseSpec {
                 }
                 Some(m.clone())
             }
-            Some(RawCorrelation::Keyed(k)) => {
-                Some(keyed_correlation(k, &perturbed, &format!("{path}.correlation"))?)
-            }
+            Some(RawCorrelation::Keyed(k)) => Some(keyed_correlation(
+                k,
+                &perturbed,
+                &format!("{path}.correlation"),
+            )?),
         };
         Ok(NoiseSpec {
             distribution: raw.distribution,
@@ -116,9 +118,7 @@ impl NoiseSpec {
     pub fn canonical(&self) -> Value {
         let sigma: serde_json::Map<String, Value> = Component::ALL
             .iter()
-            .filter_map(|c| {
-                self.sigma[c.index()].map(|x| (c.name().to_string(), Value::from(x)))
-            })
+            .filter_map(|c| self.sigma[c.index()].map(|x| (c.name().to_string(), Value::from(x))))
             .collect();
         json!({
             "distribution": self.distribution.name(),
@@ -141,7 +141,13 @@ impl NoiseSpec {
             _ => ("noise.sigma", "noise.correlation"),
         };
         let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| {
-            self.sigma[i].map(|s| if self.relative { s * q_star[i].abs() } else { s })
+            self.sigma[i].map(|s| {
+                if self.relative {
+                    s * q_star[i].abs()
+                } else {
+                    s
+                }
+            })
         });
         if let Some(rows) = &self.correlation {
             if rows.iter().any(|r| r.len() != rows.len()) {
@@ -192,7 +198,9 @@ fn keyed_correlation(
         perturbed.iter().position(|q| *q == c).ok_or_else(|| {
             err(
                 p,
-                format!("{c} is not perturbed (no {section}.sigma for it), so it has no correlation"),
+                format!(
+                    "{c} is not perturbed (no {section}.sigma for it), so it has no correlation"
+                ),
             )
         })
     };

@@ -149,7 +149,12 @@ pub fn known_status(s: &[u8]) -> Result<&'static str, String> {
     std::iter::once("ok")
         .chain(ShotError::STATUSES)
         .find(|k| k.as_bytes() == s)
-        .ok_or_else(|| format!("unknown status '{}'", String::from_utf8_lossy(s).escape_debug()))
+        .ok_or_else(|| {
+            format!(
+                "unknown status '{}'",
+                String::from_utf8_lossy(s).escape_debug()
+            )
+        })
 }
 
 /// Column names in file order, for `tangent_dims` tangent coordinates.

@@ -121,11 +121,18 @@ pub struct SequenceSpec {
 
 /// A gain must lie in [0, 2): beyond it the linear loop is unstable.
 fn gain(path: &str, v: Option<f64>) -> Result<f64, ManifestError> {
-    let v = v.ok_or_else(|| err(path, "missing: the gem law needs normal_gain and tangent_gain"))?;
+    let v = v.ok_or_else(|| {
+        err(
+            path,
+            "missing: the gem law needs normal_gain and tangent_gain",
+        )
+    })?;
     if !(0.0..2.0).contains(&finite(path, v)?) {
         return Err(err(
             path,
-            format!("{v} is not in [0, 2): a gain outside it makes the trial-to-trial loop unstable"),
+            format!(
+                "{v} is not in [0, 2): a gain outside it makes the trial-to-trial loop unstable"
+            ),
         ));
     }
     Ok(v)
@@ -217,12 +224,16 @@ impl Controller {
             Law::Gem {
                 normal_gain,
                 tangent_gain,
-            } => json!({"name": self.name, "law": "gem", "normal_gain": normal_gain, "tangent_gain": tangent_gain}),
+            } => {
+                json!({"name": self.name, "law": "gem", "normal_gain": normal_gain, "tangent_gain": tangent_gain})
+            }
             Law::Lq {
                 alpha,
                 beta,
                 lambda,
-            } => json!({"name": self.name, "law": "lq", "alpha": alpha, "beta": beta, "lambda": lambda}),
+            } => {
+                json!({"name": self.name, "law": "lq", "alpha": alpha, "beta": beta, "lambda": lambda})
+            }
             Law::None => json!({"name": self.name, "law": "none"}),
         }
     }

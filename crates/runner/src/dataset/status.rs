@@ -204,6 +204,9 @@ pub struct Status {
     pub name: String,
     /// The manifest hash.
     pub manifest_hash: String,
+    /// What the counts of units are: `shots`, or `sequences` (a sequence
+    /// experiment's levels count the sequences of every controller).
+    pub unit: &'static str,
     /// Per level.
     pub levels: Vec<LevelStatus>,
     /// All levels together.
@@ -426,6 +429,11 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
         out: out.to_path_buf(),
         name: rec.manifest.name.clone(),
         manifest_hash: rec.hash.clone(),
+        unit: if ds.is_sequence() {
+            "sequences"
+        } else {
+            "shots"
+        },
         levels,
         total,
         shards,

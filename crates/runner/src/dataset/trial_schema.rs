@@ -79,7 +79,11 @@ impl TrialRows {
         self.goal_error.append(&mut other.goal_error);
         self.normal.append(&mut other.normal);
         self.tangent.append(&mut other.tangent);
-        for (a, b) in self.tangent_coords.iter_mut().zip(other.tangent_coords.iter_mut()) {
+        for (a, b) in self
+            .tangent_coords
+            .iter_mut()
+            .zip(other.tangent_coords.iter_mut())
+        {
             a.append(b);
         }
         self.linear_error.append(&mut other.linear_error);
@@ -201,9 +205,7 @@ impl PartRows for TrialRows {
     }
 
     fn check(&self, c: &Chunk, trials: u64, _noise: f64) -> Result<(), String> {
-        let expected = c
-            .shots()
-            .flat_map(|s| (0..trials).map(move |k| (s, k)));
+        let expected = c.shots().flat_map(|s| (0..trials).map(move |k| (s, k)));
         if !self
             .sequence
             .iter()

@@ -92,7 +92,8 @@ pub struct TrialSummary {
     /// Lag-1, slope and DFA α averaged over the tangent basis (`variance`
     /// is the mean variance per tangent direction).
     pub tangent_mean: CoordinateStats,
-    /// Mean goal error of ok trials, m (theory: f(q*) − y_T).
+    /// Mean goal error of ok trials, m (theory: 0 with normal correction,
+    /// which integrates the goal error away; f(q*) − y_T without).
     pub mean_goal_error: Stat,
     /// Std of the goal error of ok trials, m (theory: |g_s|·sqrt(Var δ_P)).
     pub std_goal_error: Stat,
@@ -190,7 +191,13 @@ fn mean_of(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
 /// The statistics of one part's sequences, per bootstrap block.
 type PartBlocks = Vec<(usize, BlockStats)>;
 
-fn part_blocks(rows: &TrialRows, trials: u64, blocks: &Blocks, windows: &[usize], dims: usize) -> PartBlocks {
+fn part_blocks(
+    rows: &TrialRows,
+    trials: u64,
+    blocks: &Blocks,
+    windows: &[usize],
+    dims: usize,
+) -> PartBlocks {
     let n = trials as usize;
     let mut out: PartBlocks = Vec::new();
     for start in (0..rows.len()).step_by(n.max(1)) {
@@ -232,9 +239,29 @@ fn quadratic(m: &[Vec<f64>], v: &[f64]) -> f64 {
         .sum()
 }
 
+/// The linear model's mean goal error: with γ_P > 0 the loop integrates
+/// the goal error (δ_P moves by −γ_P e/|g_s| every trial), so its mean is
+/// driven to 0 whatever f(q*) − y_T; without normal correction it stays at
+/// f(q*) − y_T (m).
+fn linear_mean_goal_error(rec: &Record, normal_gain: f64) -> f64 {
+    if normal_gain > 0.0 {
+        0.0
+    } else {
+        rec.y_star() - rec.target()
+    }
+}
+
 /// The predictions of one coordinate's estimators.
-fn predicted(model: LinearModel, trials: u64, sequences: u64, windows: &[usize]) -> (Expected, LinearModel) {
-    (model.expected(trials as usize, sequences.max(1), windows), model)
+fn predicted(
+    model: LinearModel,
+    trials: u64,
+    sequences: u64,
+    windows: &[usize],
+) -> (Expected, LinearModel) {
+    (
+        model.expected(trials as usize, sequences.max(1), windows),
+        model,
+    )
 }
 
 fn coordinate(
@@ -254,8 +281,16 @@ fn coordinate(
         expected,
     };
     CoordinateStats {
-        lag1: stat(0, m.and_then(|m| m.stationary_lag1()), e.as_ref().and_then(|e| e.lag1)),
-        slope: stat(1, m.and_then(|m| m.stationary_slope()), e.as_ref().and_then(|e| e.slope)),
+        lag1: stat(
+            0,
+            m.and_then(|m| m.stationary_lag1()),
+            e.as_ref().and_then(|e| e.lag1),
+        ),
+        slope: stat(
+            1,
+            m.and_then(|m| m.stationary_slope()),
+            e.as_ref().and_then(|e| e.slope),
+        ),
         dfa_alpha: stat(2, None, e.as_ref().and_then(|e| e.dfa_alpha)),
         variance: stat(
             3,
@@ -282,8 +317,7 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
     let windows = dfa_windows(spec.trials as usize);
     let blocks = Blocks::new(spec.sequences);
     let process = rec.covariance();
-    let execution: Option<[[f64; N_TASK]; N_TASK]> =
-        derived.execution_covariance.map(|c| c.into());
+    let execution: Option<[[f64; N_TASK]; N_TASK]> = derived.execution_covariance.map(|c| c.into());
     let mut out = Vec::new();
     for (ci, gains) in derived.gains.iter().enumerate() {
         for (level, &mult) in rec.levels().iter().enumerate() {
@@ -324,7 +358,12 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
             let present = total.sequences;
             let normal_model = predicted(along(&geo.normal, gp), spec.trials, present, &windows);
             let four = |j: usize| -> [Option<f64>; 4] { std::array::from_fn(|i| est[4 * j + i]) };
-            let normal = coordinate(four(0), &boot[0..4], Some(normal_model.clone()), &total.normal);
+            let normal = coordinate(
+                four(0),
+                &boot[0..4],
+                Some(normal_model.clone()),
+                &total.normal,
+            );
             let tangent: Vec<CoordinateStats> = geo
                 .tangent_basis
                 .iter()
@@ -368,8 +407,8 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
                 mean_goal_error: Stat {
                     estimate: est[base + 4],
                     ci: boot[base + 4],
-                    theory: Some(rec.y_star() - rec.target()),
-                    expected: Some(rec.y_star() - rec.target()),
+                    theory: Some(linear_mean_goal_error(rec, gp)),
+                    expected: Some(linear_mean_goal_error(rec, gp)),
                 },
                 std_goal_error: Stat {
                     estimate: est[base + 5],

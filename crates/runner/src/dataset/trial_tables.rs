@@ -14,10 +14,20 @@ type FloatColumn = (String, Box<dyn Fn(&TrialSummary) -> Option<f64>>);
 
 /// The five columns of a [`Stat`] named `name`: the estimate, `_lo`,
 /// `_hi`, `_theory` and `_expected`.
-fn stat_columns(cols: &mut Vec<FloatColumn>, name: &str, f: impl Fn(&TrialSummary) -> Stat + Copy + 'static) {
+fn stat_columns(
+    cols: &mut Vec<FloatColumn>,
+    name: &str,
+    f: impl Fn(&TrialSummary) -> Stat + Copy + 'static,
+) {
     cols.push((name.to_string(), Box::new(move |t| f(t).estimate)));
-    cols.push((format!("{name}_lo"), Box::new(move |t| f(t).ci.map(|c| c.0))));
-    cols.push((format!("{name}_hi"), Box::new(move |t| f(t).ci.map(|c| c.1))));
+    cols.push((
+        format!("{name}_lo"),
+        Box::new(move |t| f(t).ci.map(|c| c.0)),
+    ));
+    cols.push((
+        format!("{name}_hi"),
+        Box::new(move |t| f(t).ci.map(|c| c.1)),
+    ));
     cols.push((format!("{name}_theory"), Box::new(move |t| f(t).theory)));
     cols.push((format!("{name}_expected"), Box::new(move |t| f(t).expected)));
 }
@@ -31,7 +41,9 @@ fn coordinate_columns(
 ) {
     stat_columns(cols, &format!("{prefix}_lag1"), move |t| f(t).lag1);
     stat_columns(cols, &format!("{prefix}_slope"), move |t| f(t).slope);
-    stat_columns(cols, &format!("{prefix}_dfa_alpha"), move |t| f(t).dfa_alpha);
+    stat_columns(cols, &format!("{prefix}_dfa_alpha"), move |t| {
+        f(t).dfa_alpha
+    });
     stat_columns(cols, &format!("{prefix}_variance"), move |t| f(t).variance);
 }
 
@@ -61,7 +73,11 @@ fn float_columns(dims: usize) -> Vec<FloatColumn> {
 /// (`t1_*`, ...) the lag-1 autocorrelation, slope, DFA α and variance, each
 /// with `_lo`, `_hi`, `_theory` and `_expected`; the goal error's mean and
 /// std likewise; `body_goal_sensitivity`.
-pub fn encode_parquet(rec: &Record, rows: &[TrialSummary], parts_digest: &str) -> std::io::Result<Vec<u8>> {
+pub fn encode_parquet(
+    rec: &Record,
+    rows: &[TrialSummary],
+    parts_digest: &str,
+) -> std::io::Result<Vec<u8>> {
     let names: Vec<&str> = rows.iter().map(|t| t.name.as_str()).collect();
     let laws: Vec<&str> = rows.iter().map(|t| t.law.as_str()).collect();
     let gp: Vec<f64> = rows.iter().map(|t| t.normal_gain).collect();
@@ -91,7 +107,11 @@ pub fn encode_parquet(rec: &Record, rows: &[TrialSummary], parts_digest: &str) -
         ("noise", Values::F64(&noise)),
     ];
     cols.extend(counts.iter().map(|(n, v)| (n.as_str(), Values::U64(v))));
-    cols.extend(floats.iter().map(|(n, v)| (n.as_str(), Values::OptionalF64(v))));
+    cols.extend(
+        floats
+            .iter()
+            .map(|(n, v)| (n.as_str(), Values::OptionalF64(v))),
+    );
     encode(
         &cols,
         &rec.engine,
@@ -139,7 +159,12 @@ fn predictions(s: &Stat) -> String {
     )
 }
 
-fn coordinate_table(s: &mut String, title: &str, rows: &[TrialSummary], pick: impl Fn(&TrialSummary) -> &CoordinateStats) {
+fn coordinate_table(
+    s: &mut String,
+    title: &str,
+    rows: &[TrialSummary],
+    pick: impl Fn(&TrialSummary) -> &CoordinateStats,
+) {
     let _ = writeln!(s, "\n## {title}\n");
     let _ = writeln!(s, "| controller | level | lag-1 [95% CI] | theory / expected | slope [95% CI] | theory / expected | DFA α [95% CI] | expected | variance [95% CI] | theory / expected |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
@@ -181,7 +206,10 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         rec.engine
     );
     let _ = writeln!(s, "## Controllers\n");
-    let _ = writeln!(s, "| controller | law | γ_P | γ_T | body-goal sensitivity \\|g_s\\|/√(γ_P(2−γ_P)) (m) |");
+    let _ = writeln!(
+        s,
+        "| controller | law | γ_P | γ_T | body-goal sensitivity \\|g_s\\|/√(γ_P(2−γ_P)) (m) |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|");
     for t in rows.iter().filter(|t| t.level == 0) {
         let _ = writeln!(
@@ -213,7 +241,11 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
             t.present,
             t.sequences,
             t.ok,
-            if failed.is_empty() { "0".to_string() } else { failed.join(", ") },
+            if failed.is_empty() {
+                "0".to_string()
+            } else {
+                failed.join(", ")
+            },
             with_ci(&t.mean_goal_error),
             num(t.mean_goal_error.theory),
             with_ci(&t.std_goal_error),
@@ -221,11 +253,24 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         );
     }
     coordinate_table(&mut s, "δ_P, normal to the GEM", rows, |t| &t.normal);
-    coordinate_table(&mut s, "δ_T, along the GEM (mean over the tangent basis)", rows, |t| &t.tangent_mean);
+    coordinate_table(
+        &mut s,
+        "δ_T, along the GEM (mean over the tangent basis)",
+        rows,
+        |t| &t.tangent_mean,
+    );
     for i in 0..rec.geometry.tangent_basis.len() {
-        coordinate_table(&mut s, &format!("Tangent direction t{}", i + 1), rows, |t| &t.tangent[i]);
+        coordinate_table(
+            &mut s,
+            &format!("Tangent direction t{}", i + 1),
+            rows,
+            |t| &t.tangent[i],
+        );
     }
-    let missing: u64 = rows.iter().map(|t| t.sequences.saturating_sub(t.present)).sum();
+    let missing: u64 = rows
+        .iter()
+        .map(|t| t.sequences.saturating_sub(t.present))
+        .sum();
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
     }

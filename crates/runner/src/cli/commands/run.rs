@@ -99,7 +99,12 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         shard: a.shard,
         stop,
     };
-    let progress = Progress::new(planned_shots(&exp, a.shard), a.quiet);
+    let unit = if exp.manifest.sequence().is_some() {
+        "trials"
+    } else {
+        "shots"
+    };
+    let progress = Progress::new(planned_shots(&exp, a.shard), a.quiet, unit);
     let r = execute(&exp, &out, opts, &|n| progress.add(n));
     progress.finish();
     let r = r?;
@@ -111,11 +116,7 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
             order.join(", ")
         );
     }
-    let rows = if exp.manifest.sequence().is_some() {
-        "trials"
-    } else {
-        "shots"
-    };
+    let rows = unit;
     text += &format!(
         "{}: wrote {} files ({} {rows}) in {:.2} s ({:.0} {rows}/s), {} already complete",
         exp.manifest.name,

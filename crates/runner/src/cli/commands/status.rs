@@ -101,10 +101,14 @@ fn counts_row(label: &str, c: &Counts) -> String {
     )
 }
 
-fn header(first: &str) -> String {
+fn header(first: &str, unit: &str) -> String {
     format!(
         "{first:<8} {:>7} {:>9} {:>8} {:>5} {:>14}",
-        "parts", "complete", "missing", "bad", "shots done/planned"
+        "parts",
+        "complete",
+        "missing",
+        "bad",
+        format!("{unit} done/planned")
     )
 }
 
@@ -115,14 +119,15 @@ pub fn render(s: &Status, report: ReportState) -> String {
     let out = s.out.display();
     let _ = writeln!(
         o,
-        "{out}: experiment '{}' ({}), {} levels, {} parts, {} shots",
+        "{out}: experiment '{}' ({}), {} levels, {} parts, {} {}",
         s.name,
         s.manifest_hash,
         s.levels.len(),
         s.total.parts,
-        s.total.shots_planned
+        s.total.shots_planned,
+        s.unit
     );
-    let _ = writeln!(o, "{}", header("level"));
+    let _ = writeln!(o, "{}", header("level", s.unit));
     for l in &s.levels {
         let _ = writeln!(o, "{}", counts_row(&l.level.to_string(), &l.counts));
     }
@@ -145,7 +150,7 @@ pub fn render(s: &Status, report: ReportState) -> String {
             .filter(|x| !x.counts.is_complete() || x.lease.as_ref().is_some_and(|l| l.live))
             .collect();
         if !open.is_empty() {
-            let _ = writeln!(o, "{}  lease", header("shard"));
+            let _ = writeln!(o, "{}  lease", header("shard", s.unit));
             for x in open {
                 let lease = match &x.lease {
                     None => "none".to_string(),
