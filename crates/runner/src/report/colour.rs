@@ -1,6 +1,7 @@
-//! The colour scale of Figure 5's shots: goal error mapped onto viridis
-//! (perceptually uniform, readable in grey and by colour-blind readers),
-//! symmetric about the goal error of q* itself, and its colour bar.
+//! The colour scales of the GEM views, mapped onto viridis (perceptually
+//! uniform, readable in grey and by colour-blind readers), and their colour
+//! bar: Figure 5's shots by goal error, symmetric about the goal error of
+//! q* itself, and a sequence's trials by trial index.
 
 use super::plot::{Drawn, FONT, LEGEND};
 use super::util::{fmt_g, AxisScale};
@@ -27,16 +28,28 @@ const TOP: f64 = 0.92;
 /// is this quantile of |goal error − centre|.
 pub(crate) const QUANTILE: f64 = 0.99;
 
+/// What a colour scale shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ScaleKind {
+    /// Shots' goal errors about the goal error of q* (saturating beyond).
+    Goal,
+    /// The trial index of a sequence (whole numbers, nothing saturates).
+    Trial,
+}
+
 /// A linear colour scale over [centre − half, centre + half] (values
 /// outside saturate).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct ColourScale {
-    /// Value at the middle colour: the goal error of q*, f(q*) − y_T, m.
+    /// Value at the middle colour: the goal error of q*, f(q*) − y_T, m
+    /// (or the middle trial index).
     pub centre: f64,
-    /// Half-width of the scale, m (> 0).
+    /// Half-width of the scale, in the value's unit (> 0).
     pub half: f64,
     /// Axis name and unit of the value (for the bar's label).
     pub label: (String, String),
+    /// What the scale shows.
+    pub kind: ScaleKind,
 }
 
 impl ColourScale {
@@ -66,6 +79,18 @@ impl ColourScale {
             centre,
             half,
             label,
+            kind: ScaleKind::Goal,
+        }
+    }
+
+    /// The scale of trial indices 0..trials (the first trial darkest).
+    pub fn trials(trials: u64) -> Self {
+        let half = 0.5 * trials.saturating_sub(1) as f64;
+        ColourScale {
+            centre: half,
+            half: if half > 0.0 { half } else { 0.5 },
+            label: ("trial index k".to_string(), String::new()),
+            kind: ScaleKind::Trial,
         }
     }
 
@@ -112,7 +137,10 @@ where
 {
     let lo = scale.centre - scale.half;
     let hi = scale.centre + scale.half;
-    let s = AxisScale::for_range(lo, hi);
+    let s = match scale.kind {
+        ScaleKind::Goal => AxisScale::for_range(lo, hi),
+        ScaleKind::Trial => AxisScale { exp: 0 },
+    };
     let sig = tick_digits(lo, hi, scale.half);
     let style = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&BLACK);
     let (name, unit) = &scale.label;
@@ -137,14 +165,21 @@ where
         [(x, top), (x + w, top + steps)],
         BLACK.mix(0.6).stroke_width(1),
     ))?;
+    let centre_mark = match scale.kind {
+        ScaleKind::Goal => " (q*)",
+        ScaleKind::Trial => "",
+    };
     let ticks = [
         (hi, 0.0, String::new()),
         (scale.centre + 0.5 * scale.half, 0.25, String::new()),
-        (scale.centre, 0.5, " (q*)".to_string()),
+        (scale.centre, 0.5, centre_mark.to_string()),
         (scale.centre - 0.5 * scale.half, 0.75, String::new()),
         (lo, 1.0, String::new()),
     ];
     for (v, f, extra) in ticks {
+        if scale.kind == ScaleKind::Trial && f != 0.0 && f != 1.0 && f != 0.5 {
+            continue;
+        }
         // The centre may be a solver residue (f(q*) − y_T ~ 1e-11 m).
         let v = if v.abs() < 1e-6 * scale.half { 0.0 } else { v };
         let ty = top + (f * (steps - 1) as f64).round() as i32;
@@ -152,11 +187,18 @@ where
             vec![(x + w, ty), (x + w + 4, ty)],
             BLACK.stroke_width(1),
         ))?;
+        let text = match scale.kind {
+            ScaleKind::Goal => fmt_g(s.apply(v), sig),
+            ScaleKind::Trial => format!("{}", v.round() as i64),
+        };
         area.draw(&Text::new(
-            format!("{}{extra}", fmt_g(s.apply(v), sig)),
+            format!("{text}{extra}"),
             (x + w + 7, ty - LEGEND as i32 / 2),
             style.clone(),
         ))?;
+    }
+    if scale.kind == ScaleKind::Trial {
+        return Ok(());
     }
     let note = format!("clipped beyond q* ± {} {unit}", fmt_g(scale.half, 3));
     area.draw(&Text::new(

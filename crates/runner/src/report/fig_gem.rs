@@ -12,7 +12,8 @@ use super::{Camera, CAMERA};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-fn footer<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, lines: &[String]) -> Drawn
+/// Grey footer `lines` at the bottom left of `root`.
+pub(crate) fn footer<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, lines: &[String]) -> Drawn
 where
     DB::ErrorType: 'static,
 {
@@ -34,7 +35,7 @@ fn camera_line(c: Camera) -> String {
 }
 
 /// The footer lines under a view: its equation and, for 3-D, the camera.
-fn footer_lines(view: &GemView) -> Vec<String> {
+pub(crate) fn footer_lines(view: &GemView) -> Vec<String> {
     match view {
         GemView::None(_) => Vec::new(),
         GemView::Line(_) => vec![
@@ -47,7 +48,7 @@ fn footer_lines(view: &GemView) -> Vec<String> {
 
 /// Draw `view` with `shots` on `area` (a 3-D or 2-D view, or the reason
 /// there is none).
-fn view_panel<DB: DrawingBackend>(
+pub(crate) fn view_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &GemView,
     title: &str,

@@ -43,7 +43,7 @@ where
     let (y0, y1) = pad(-hy, hy, 0.06, 1e-12);
     let sx = AxisScale::for_range(x0, x1);
     let sy = AxisScale::for_range(y0, y1);
-    let legend = view_legend(view, shots);
+    let legend = view_legend(view, shots, colours);
     let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
     let area = &area.titled(title, (FONT, CAPTION))?;
     let right = if colours.is_some() {

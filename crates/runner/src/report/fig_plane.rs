@@ -2,7 +2,7 @@
 //! and solved for the vertical one, with the shots of a level, in a fixed
 //! camera.
 
-use super::colour::{colour_bar, ColourScale, BAR_WIDTH};
+use super::colour::{colour_bar, ColourScale, ScaleKind, BAR_WIDTH};
 use super::gem_view::{Axis, GemView};
 use super::plot::*;
 use super::symbols::symbol;
@@ -14,14 +14,15 @@ use plotters::prelude::*;
 /// Grid lines of the plane mesh per direction.
 const MESH_LINES: usize = 11;
 
-/// One shot in the GEM view: its deviations from q* along the view's axes
-/// (SI, in [`GemView::axes`] order; unused axes 0) and its goal error
-/// y_final − y_T in m (`None`: the shot failed).
+/// One shot (or trial) in the GEM view: its deviations from q* along the
+/// view's axes (SI, in [`GemView::axes`] order; unused axes 0) and the
+/// value its colour shows: the goal error y_final − y_T in m of a shot, the
+/// trial index of a trial (`None`: the shot or trial failed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct ViewShot {
     /// Deviations from q*, SI.
     pub d: [f64; 3],
-    /// Goal error, m; `None` for a failed shot.
+    /// Goal error, m, or trial index; `None` for a failed shot or trial.
     pub goal: Option<f64>,
 }
 
@@ -56,8 +57,14 @@ fn lin(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The legend entries shared by the 2-D and 3-D views.
-pub(crate) fn view_legend(view: &GemView, shots: &[ViewShot]) -> Vec<(Swatch, Rgb, String)> {
+/// The legend entries shared by the 2-D and 3-D views (the points are
+/// trials when `colours` shows trial indices, else shots).
+pub(crate) fn view_legend(
+    view: &GemView,
+    shots: &[ViewShot],
+    colours: Option<&ColourScale>,
+) -> Vec<(Swatch, Rgb, String)> {
+    let trials = colours.is_some_and(|c| c.kind == ScaleKind::Trial);
     let ok = shots.iter().filter(|s| s.goal.is_some()).count();
     let failed = shots.len() - ok;
     let mut legend = Vec::new();
@@ -79,11 +86,16 @@ pub(crate) fn view_legend(view: &GemView, shots: &[ViewShot]) -> Vec<(Swatch, Rg
         legend.push((
             Swatch::Dot(3),
             C_GREY,
-            format!("ok shots ({ok}), coloured by goal error"),
+            if trials {
+                format!("ok trials ({ok}), coloured by trial index")
+            } else {
+                format!("ok shots ({ok}), coloured by goal error")
+            },
         ));
     }
     if failed > 0 {
-        legend.push((Swatch::Cross, C_PURPLE, format!("failed shots ({failed})")));
+        let what = if trials { "trials" } else { "shots" };
+        legend.push((Swatch::Cross, C_PURPLE, format!("failed {what} ({failed})")));
     }
     let q = view
         .axes()
@@ -152,7 +164,7 @@ where
     let sz = AxisScale::for_range(-hz, hz);
     let (ax, ay, az) = (sx.apply(hx), (sy.apply(y0), sy.apply(y1)), sz.apply(hz));
 
-    let legend = view_legend(view, shots);
+    let legend = view_legend(view, shots, colours);
     let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
     let area = &area.titled(title, (FONT, CAPTION))?;
     let right = if colours.is_some() {

@@ -20,6 +20,12 @@
 //! * **Partial data.** When fewer shots than planned are on disk, the
 //!   report's title says `PARTIAL: N of M shots` and every figure carries a
 //!   red `PARTIAL (N of M shots)` banner above its title ([`Coverage`]).
+//! * **Sequence experiments.** A results folder of closed-loop trial
+//!   sequences gets its own report ([`TRIAL_FIGURES`]): sequence 0 of each
+//!   controller against the trial index, the lag-1 autocorrelations and
+//!   error-correction slopes against the linear theory, the DFA
+//!   fluctuation functions, and sequence 0's executed q in the GEM view,
+//!   coloured by trial index. Its coverage counts whole sequences.
 //! * **Deterministic.** The report depends on OUT's content alone: Figures
 //!   2-3 re-simulate the deterministic motion at q* with the manifest's
 //!   model; everything else is read. There are no timestamps or absolute
@@ -41,14 +47,21 @@ mod fig_gem;
 mod fig_line;
 mod fig_plane;
 mod fig_sweep;
+mod fig_trials_dfa;
+mod fig_trials_gem;
+mod fig_trials_series;
+mod fig_trials_stats;
 mod gem_view;
 mod plot;
 mod section_arm;
 mod section_density;
 mod section_gem;
+mod section_trials;
 mod state;
 mod sweep;
 mod symbols;
+mod text_trials;
+mod trials;
 mod util;
 
 pub use error::ReportError;
@@ -89,7 +102,9 @@ pub const CAMERA: Camera = Camera {
 /// Options of [`report_with`].
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ReportOptions {
-    /// Level index for Figures 4-6; `None` means [`default_level`].
+    /// Level index for Figures 4-6; `None` means [`default_level`]. For a
+    /// sequence experiment, the level of the per-sequence figures; `None`
+    /// means level 0.
     pub level: Option<usize>,
 }
 
@@ -117,33 +132,43 @@ pub struct FigureFile {
 /// How much of the planned data a report was drawn from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Coverage {
-    /// Shots on disk in accepted parts.
+    /// Units (shots, or whole sequences) on disk in accepted parts.
     pub present: u64,
-    /// Shots the plan has (levels × shots per level).
+    /// Units the plan has (levels × shots per level, or controllers ×
+    /// levels × sequences).
     pub planned: u64,
+    /// What is counted: `shots`, or `sequences` for a sequence experiment.
+    pub unit: &'static str,
 }
 
 impl Coverage {
-    /// Fewer shots than planned are on disk.
+    /// Fewer units than planned are on disk.
     pub fn is_partial(&self) -> bool {
         self.present < self.planned
     }
 
-    /// `PARTIAL (N of M shots)` for partial data (every figure's banner).
+    /// `PARTIAL (N of M shots)` (or `sequences`) for partial data (every
+    /// figure's banner).
     pub fn label(&self) -> Option<String> {
-        self.is_partial()
-            .then(|| format!("PARTIAL ({} of {} shots)", self.present, self.planned))
+        self.is_partial().then(|| {
+            format!(
+                "PARTIAL ({} of {} {})",
+                self.present, self.planned, self.unit
+            )
+        })
     }
 }
 
 /// What [`report`] produced.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
-    /// The level shown in Figures 4-6.
+    /// The level shown in Figures 4-6 (in the per-sequence figures of a
+    /// sequence experiment).
     pub level: usize,
     /// Number of levels of the run.
     pub levels: usize,
-    /// Shots on disk against shots planned; partial data is labelled.
+    /// Shots (or sequences) on disk against those planned; partial data is
+    /// labelled.
     pub coverage: Coverage,
     /// The parts digest of the data drawn (as recorded in `report.json`).
     pub parts_digest: String,
@@ -174,6 +199,15 @@ pub const THESIS_FIGURES: [&str; 5] = [
     "fig4_gem_plane",
     "fig5_shots",
     "fig6_histograms",
+];
+
+/// Basenames of the figures of a sequence experiment, in report order
+/// (`trials_gem` is not drawn for a one-component GEM subset).
+pub const TRIAL_FIGURES: [&str; 4] = [
+    "trials_series",
+    "trials_correction",
+    "trials_dfa",
+    "trials_gem",
 ];
 
 /// The level Figures 4-6 show by default: the median level, (n - 1) / 2 for
@@ -257,6 +291,9 @@ impl Canvas<'_> {
 /// [`report`] with options (which level Figures 4-6 show).
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
+    if ds.is_sequence() {
+        return trials::report_trials(&ds, out, opts);
+    }
     let run = RunInfo::of(&ds);
     let n_levels = run.levels.len();
     let level = opts.level.unwrap_or_else(|| default_level(n_levels));
@@ -275,6 +312,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
     let coverage = Coverage {
         present: summary.iter().map(|l| l.present).sum(),
         planned: summary.iter().map(|l| l.shots).sum(),
+        unit: "shots",
     };
     let noise = run.levels[level];
     let perturbed: Vec<Component> = Component::ALL

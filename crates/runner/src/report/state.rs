@@ -21,7 +21,10 @@
 //! in plan order, the digest `summary.parquet` records under
 //! [`PARTS_DIGEST_KEY`](crate::dataset::status::PARTS_DIGEST_KEY). `level`
 //! is the level of Figures 4-6; `partial` is whether fewer shots than
-//! planned were on disk (`shots_present` of `shots_planned`).
+//! planned were on disk (`shots_present` of `shots_planned`). For a
+//! sequence experiment the counts are whole sequences (controllers ×
+//! levels × sequences planned) and `level` is the level of the
+//! per-sequence figures.
 //!
 //! [`report_state`] compares the recorded digest with the parts on disk
 //! now. Like the summary's check it looks at the parts' digest files, not
@@ -48,13 +51,16 @@ pub struct ReportRecord {
     pub engine: String,
     /// The parts digest of the data the report was drawn from (64 hex digits).
     pub parts_digest: String,
-    /// The level of Figures 4-6.
+    /// The level of Figures 4-6 (of the per-sequence figures of a
+    /// sequence experiment).
     pub level: usize,
-    /// Whether fewer shots than planned were on disk.
+    /// Whether fewer shots (sequences) than planned were on disk.
     pub partial: bool,
-    /// Shots on disk and accepted when the report was drawn.
+    /// Shots on disk and accepted when the report was drawn; for a
+    /// sequence experiment, whole sequences.
     pub shots_present: u64,
-    /// Shots the plan has (levels × shots per level).
+    /// Shots the plan has (levels × shots per level); for a sequence
+    /// experiment, sequences (controllers × levels × sequences).
     pub shots_planned: u64,
 }
 

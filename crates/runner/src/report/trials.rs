@@ -1,0 +1,146 @@
+//! The report of a sequence experiment: the trial summary of every
+//! controller and level (computed from the verified trial parts, as
+//! `airgem summarize` does), sequence 0 of each controller at the chosen
+//! level read from its first part, four figures and their text.
+//!
+//! Coverage counts whole sequences (controllers × levels × sequences
+//! planned); parts are read in plan order, so the same content gives
+//! byte-identical files however the run was sharded or threaded.
+
+use super::data::RunInfo;
+use super::plot::{self, Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
+use super::section_trials::{self, Sequence0};
+use super::text_trials;
+use super::util::fmt_g;
+use super::ReportRecord;
+use super::{document, state, write, Canvas, Coverage, Report, ReportError, ReportOptions};
+use crate::dataset::status::summarized_parts_digest;
+use crate::dataset::trial_schema::TrialRows;
+use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
+use crate::dataset::Dataset;
+use std::path::Path;
+
+/// The colour of controller `i` (Okabe-Ito first, then Tol's muted).
+pub(crate) fn controller_colour(i: usize) -> Rgb {
+    const FIRST: [Rgb; 6] = [C_BLUE, C_ORANGE, C_GREEN, C_RED, C_PURPLE, C_SKY];
+    FIRST
+        .get(i)
+        .copied()
+        .unwrap_or_else(|| MANY[(i - FIRST.len()) % MANY.len()])
+}
+
+/// Sequence 0 of `controller` at `level`: the first `trials` rows of its
+/// first part whose sequence index is 0, or `None` when that part is not on
+/// disk.
+fn sequence0(
+    ds: &Dataset,
+    controller: usize,
+    level: usize,
+    trials: u64,
+) -> Result<Option<Sequence0>, ReportError> {
+    let chunk = ds.plan().chunk_of(controller, level, 0);
+    let Some(rows) = ds.read_present_part::<TrialRows>(&chunk)? else {
+        return Ok(None);
+    };
+    let mut idx: Vec<usize> = (0..rows.len()).filter(|&i| rows.sequence[i] == 0).collect();
+    idx.sort_by_key(|&i| rows.trial[i]);
+    idx.truncate(trials as usize);
+    Ok(Some(Sequence0 {
+        trial: idx.iter().map(|&i| rows.trial[i]).collect(),
+        normal: idx.iter().map(|&i| rows.normal[i]).collect(),
+        t1: rows
+            .tangent_coords
+            .first()
+            .map(|c| idx.iter().map(|&i| c[i]).collect()),
+        q: idx.iter().map(|&i| rows.q_at(i)).collect(),
+        ok: idx.iter().map(|&i| rows.status[i] == "ok").collect(),
+    }))
+}
+
+/// Draw the report of the sequence experiment in `ds` (results folder
+/// `out`): the figures at `opts.level` (default 0), `report.md`,
+/// `report.html` and, last, `report.json`.
+pub(super) fn report_trials(
+    ds: &Dataset,
+    out: &Path,
+    opts: &ReportOptions,
+) -> Result<Report, ReportError> {
+    let run = RunInfo::of(ds);
+    let n_levels = run.levels.len();
+    let level = opts.level.unwrap_or(0);
+    if level >= n_levels {
+        return Err(ReportError::NoSuchLevel {
+            level,
+            count: n_levels,
+        });
+    }
+    // The digest first, as for shots: parts changing while the report
+    // reads them leave it stale.
+    let parts_digest = summarized_parts_digest(ds)?;
+    let summary = summarize_trials(ds)?;
+    plot::ensure_font()?;
+    state::forget(out)?;
+    let coverage = Coverage {
+        present: summary.iter().map(|s| s.present).sum(),
+        planned: summary.iter().map(|s| s.sequences).sum(),
+        unit: "sequences",
+    };
+    let at_level: Vec<&TrialSummary> = summary
+        .iter()
+        .filter(|s| s.level as usize == level)
+        .collect();
+    let first = at_level
+        .iter()
+        .map(|s| sequence0(ds, s.controller, level, s.trials))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let fig_dir = out.join("figures");
+    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
+        path: fig_dir.clone(),
+        source,
+    })?;
+    let canvas = Canvas {
+        dir: &fig_dir,
+        banner: coverage.label(),
+    };
+    let noise = run.levels[level];
+    let level_label = format!("level {level} (noise ×{})", fmt_g(noise, 4));
+    let drawn = section_trials::figures(&run, &canvas, noise, &level_label, &at_level, &first)?;
+
+    let title = text_trials::title(&run.name, &coverage);
+    let blocks = text_trials::blocks(
+        &run,
+        &summary,
+        &text_trials::Drawn {
+            title: &title,
+            coverage: &coverage,
+            level_label: &level_label,
+            figures: &drawn.figures,
+            skipped: &drawn.skipped,
+        },
+    );
+    let md_path = out.join("report.md");
+    let html_path = out.join("report.html");
+    write(&md_path, &document::markdown(&blocks))?;
+    write(&html_path, &document::html(&blocks, &title))?;
+    let record = ReportRecord {
+        engine: ds.record().engine.clone(),
+        parts_digest: parts_digest.clone(),
+        level,
+        partial: coverage.is_partial(),
+        shots_present: coverage.present,
+        shots_planned: coverage.planned,
+    }
+    .write(out)?;
+    Ok(Report {
+        level,
+        levels: n_levels,
+        coverage,
+        parts_digest,
+        figures: drawn.figures.into_iter().map(|b| b.file).collect(),
+        skipped: drawn.skipped,
+        markdown: md_path,
+        html: html_path,
+        record,
+    })
+}

@@ -1,0 +1,276 @@
+//! The report of a sequence experiment, end to end through the `airgem`
+//! binary: small runs of a copy of `experiments/inter-trial.json` (3
+//! controllers, 2 levels, 4 sequences of 120 trials, parts of 2 sequences)
+//! and `airgem report` on them.
+
+mod common;
+
+use airgem_runner::report::{ReportRecord, TRIAL_FIGURES};
+use common::{airgem, text};
+use std::path::{Path, PathBuf};
+
+/// Sequences on disk in a complete small run: 3 controllers × 2 levels × 4.
+const PLANNED: u64 = 24;
+
+/// The small manifest, with noise `sigma` (the GEM subset follows it).
+fn manifest(name: &str, sigma: serde_json::Value) -> serde_json::Value {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/inter-trial.json"),
+    )
+    .unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["name"] = name.into();
+    m["levels"] = serde_json::json!([1e-3, 2e-3]);
+    m["noise"]["sigma"] = sigma;
+    m["chunk"] = 2.into();
+    let seq = &mut m["sequence"];
+    seq["trials"] = 120.into();
+    seq["sequences"] = 4.into();
+    let three: Vec<serde_json::Value> = seq["controllers"].as_array().unwrap()[..3].to_vec();
+    seq["controllers"] = three.into();
+    m
+}
+
+fn default_sigma() -> serde_json::Value {
+    serde_json::json!({"kappa_o": 1, "kappa_a": 1, "y_p0": 1})
+}
+
+/// Write `m` into a fresh directory and run it into `<dir>/out` with
+/// `extra` arguments; panics if the run fails.
+fn run(dir: &Path, m: &serde_json::Value, extra: &[&str]) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("manifest.json");
+    std::fs::write(&path, serde_json::to_string_pretty(m).unwrap()).unwrap();
+    let out = dir.join("out");
+    let mut args = vec![
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend(extra);
+    let o = airgem(&args);
+    assert!(o.status.success(), "run failed: {}", text(&o.stderr));
+    out
+}
+
+/// `airgem report OUT`; panics if it fails. Returns its standard output.
+fn report(out: &Path) -> String {
+    let o = airgem(&["report", out.to_str().unwrap()]);
+    assert!(o.status.success(), "report failed: {}", text(&o.stderr));
+    text(&o.stdout)
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn record(out: &Path) -> ReportRecord {
+    serde_json::from_slice(&read(&out.join("report.json"))).unwrap()
+}
+
+/// Every file of the report, by relative path, in name order.
+fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(out.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            let name = format!("figures/{}", p.file_name().unwrap().to_string_lossy());
+            (name, read(&p))
+        })
+        .collect();
+    for f in ["report.md", "report.html", "report.json"] {
+        v.push((f.to_string(), read(&out.join(f))));
+    }
+    v.sort();
+    v
+}
+
+/// The text content of an SVG (its `<text>` elements joined).
+fn svg_text(p: &Path) -> String {
+    let s = String::from_utf8(read(p)).unwrap();
+    let doc = roxmltree::Document::parse(&s)
+        .unwrap_or_else(|e| panic!("{} is not XML: {e}", p.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn check_png(p: &Path) {
+    let bytes = read(p);
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        p.display()
+    );
+    assert!(
+        bytes.len() > 20_000,
+        "{} is only {} bytes",
+        p.display(),
+        bytes.len()
+    );
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn a_sequence_run_reports_every_figure_with_its_paragraph() {
+    let dir = tmp();
+    let out = run(
+        dir.path(),
+        &manifest("seq-small", default_sigma()),
+        &["--no-report", "--threads", "1"],
+    );
+    assert!(!out.join("report.md").exists());
+    let listing = report(&out);
+    let md = String::from_utf8(read(&out.join("report.md"))).unwrap();
+    assert!(
+        md.starts_with("# airgem report: seq-small\n"),
+        "{}",
+        &md[..80]
+    );
+    // The paragraph that opens each figure's text.
+    let opening = [
+        "Sequence 0 of each controller at level 0",
+        "the lag-1 autocorrelation ρ and the error-correction slope",
+        "DFA1 of δ_P (left) and t1 (right) at level 0",
+        "Sequence 0's executed task vectors q_k − q*",
+    ];
+    for (name, para) in TRIAL_FIGURES.iter().zip(opening) {
+        assert!(listing.contains(name), "{name} not listed:\n{listing}");
+        check_png(&out.join(format!("figures/{name}.png")));
+        let t = svg_text(&out.join(format!("figures/{name}.svg")));
+        assert!(t.contains("level 0"), "{name}: {t}");
+        assert!(
+            md.contains(&format!("(figures/{name}.svg)")),
+            "{name} not in report.md"
+        );
+        assert!(md.contains(para), "{name}: no paragraph");
+    }
+    // The controllers' table and the minimum-intervention reading.
+    assert!(md.contains("| controller | law | γ_P | γ_T |"));
+    assert!(md.contains("| mip | gem | 0.5 | 0 |"));
+    assert!(md.contains("Minimum intervention (mip): δ_T wanders (α = "));
+    assert!(!md.contains("PARTIAL"));
+    let html = String::from_utf8(read(&out.join("report.html"))).unwrap();
+    assert_eq!(html.matches("<svg").count(), TRIAL_FIGURES.len());
+    let rec = record(&out);
+    assert_eq!(
+        (rec.shots_present, rec.shots_planned, rec.partial),
+        (PLANNED, PLANNED, false)
+    );
+    assert_eq!(rec.level, 0);
+    // Another level, and one that does not exist.
+    let o = airgem(&["report", out.to_str().unwrap(), "--level", "1"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(record(&out).level, 1);
+    let md = String::from_utf8(read(&out.join("report.md"))).unwrap();
+    assert!(md.contains("Sequence 0 of each controller at level 1 (noise ×0.002)"));
+    let o = airgem(&["report", out.to_str().unwrap(), "--level", "2"]);
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("level 2 does not exist"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn the_report_is_byte_identical_redrawn_and_across_thread_counts() {
+    let dir = tmp();
+    let m = manifest("seq-identical", default_sigma());
+    let one = run(&dir.path().join("one"), &m, &["--threads", "1"]);
+    let first = outputs(&one);
+    report(&one);
+    assert_eq!(outputs(&one), first, "redrawing changed the report");
+    let two = run(&dir.path().join("two"), &m, &["--threads", "2"]);
+    let second = outputs(&two);
+    assert_eq!(
+        first.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        second.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for (a, b) in first.iter().zip(&second) {
+        assert!(a.1 == b.1, "{} differs between 1 and 2 threads", a.0);
+    }
+}
+
+#[test]
+fn a_missing_trial_part_makes_the_report_partial_on_every_figure() {
+    let dir = tmp();
+    let out = run(
+        dir.path(),
+        &manifest("seq-partial", default_sigma()),
+        &["--threads", "1"],
+    );
+    assert!(!record(&out).partial);
+    // Sequences 2 and 3 of controller mip at level 1.
+    std::fs::remove_file(out.join("trials/controller=mip/level=1/part-00001.parquet")).unwrap();
+    report(&out);
+    let md = String::from_utf8(read(&out.join("report.md"))).unwrap();
+    assert!(
+        md.starts_with("# airgem report: seq-partial (PARTIAL: 22 of 24 sequences)"),
+        "{}",
+        &md[..100]
+    );
+    let html = String::from_utf8(read(&out.join("report.html"))).unwrap();
+    assert!(
+        html.contains("<title>airgem report: seq-partial (PARTIAL: 22 of 24 sequences)</title>")
+    );
+    for name in TRIAL_FIGURES {
+        let t = svg_text(&out.join(format!("figures/{name}.svg")));
+        assert!(
+            t.contains("PARTIAL (22 of 24 sequences)"),
+            "{name} has no banner"
+        );
+    }
+    let rec = record(&out);
+    assert_eq!(
+        (rec.shots_present, rec.shots_planned, rec.partial),
+        (22, PLANNED, true)
+    );
+}
+
+#[test]
+fn a_one_component_subset_gets_a_note_instead_of_the_gem_figure() {
+    let dir = tmp();
+    let out = run(
+        dir.path(),
+        &manifest("seq-point", serde_json::json!({"kappa_a": 1})),
+        &["--threads", "1"],
+    );
+    let md = String::from_utf8(read(&out.join("report.md"))).unwrap();
+    assert!(md.contains("## Not drawn"), "{md}");
+    assert!(md.contains("- trials_gem skipped: one perturbed component: the GEM is the point q*"));
+    assert!(!out.join("figures/trials_gem.png").exists());
+    assert!(!out.join("figures/trials_gem.svg").exists());
+    for name in &TRIAL_FIGURES[..3] {
+        check_png(&out.join(format!("figures/{name}.png")));
+    }
+    let t = svg_text(&out.join("figures/trials_series.svg"));
+    assert!(t.contains("there is no direction along the GEM"), "{t}");
+}
+
+#[test]
+fn airgem_run_of_a_sequence_manifest_writes_the_report() {
+    let dir = tmp();
+    let out = run(
+        dir.path(),
+        &manifest("seq-run", default_sigma()),
+        &["--threads", "1"],
+    );
+    for name in TRIAL_FIGURES {
+        assert!(out.join(format!("figures/{name}.svg")).is_file(), "{name}");
+    }
+    assert!(out.join("report.md").is_file());
+    assert!(out.join("report.html").is_file());
+    assert_eq!(
+        airgem_runner::report::report_state(&out).unwrap(),
+        airgem_runner::report::ReportState::Current
+    );
+}
