@@ -116,7 +116,7 @@ executed task vector: above δ_P = n·d, the deviation normal to the GEM (the go
 the first coordinate along the GEM, which leaves the goal unchanged. Read the upper panel for the correction of the goal error: \
 the linear loop keeps a share 1 − γ_P of δ_P from one trial to the next, so δ_P stays about 0 and changes sign often. Read the \
 lower panel for the deviation along the GEM: with γ_T = 0 (minimum intervention) nothing pulls it back and it wanders like a \
-random walk; with γ_T > 0 it is pulled back towards 0. Controllers with the same γ_P see the same noise, so their δ_P lines \
+random walk; with γ_T > 0 it is pulled back towards 0. Controllers with the same γ_P see the same noise, so their δ_P lines nearly \
 coincide (earlier controllers are drawn wider). Ranges over the sequence: {}.",
         if per.is_empty() {
             "no sequence 0 on disk".to_string()
