@@ -9,6 +9,10 @@ use crate::dataset::trial_summary::{CoordinateStats, Stat, TrialSummary};
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
 
+/// Below this many sequences per partition summary.md warns that the
+/// bootstrap intervals cannot be trusted.
+pub const FEW_SEQUENCES: u64 = 10;
+
 /// A float column of `summary.parquet`: name and value per row.
 type FloatColumn = (String, Box<dyn Fn(&TrialSummary) -> Option<f64>>);
 
@@ -273,6 +277,9 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         .sum();
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
+    }
+    if m.units() < FEW_SEQUENCES {
+        let _ = writeln!(s, "\n**Few sequences**: the intervals resample {} sequences; with fewer than {FEW_SEQUENCES} the bootstrap sees too few units to be trusted (intervals come out too narrow). Run more sequences before reading them.", m.units());
     }
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Coordinates: d = S⁻¹(q − q*) over the subset, δ_P = n·d (`normal`), t_i = b_i·d (`t1`, ...) with the tangent basis of `manifest.json`; every trial counts (d is known before the shot), the goal error only where the trial is `ok`.");

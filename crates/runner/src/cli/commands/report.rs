@@ -29,7 +29,12 @@ pub fn write(out: &Path, level: Option<usize>) -> Result<String, CliError> {
         );
     }
     for f in &r.figures {
-        let thesis = f.thesis.as_deref().unwrap_or("sweep plot");
+        let kind = if f.name.starts_with("trials_") {
+            "sequence figure"
+        } else {
+            "sweep plot"
+        };
+        let thesis = f.thesis.as_deref().unwrap_or(kind);
         let _ = writeln!(s, "  {} (.png, .svg): {thesis}", f.name);
     }
     for k in &r.skipped {
