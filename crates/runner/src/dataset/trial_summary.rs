@@ -162,9 +162,9 @@ impl BlockStats {
         }
     }
 
-    /// The bootstrapped statistics, in [`STAT_NAMES`]-like order: for δ_P
-    /// and then each tangent coordinate lag-1, slope, α and variance; then
-    /// the tangent means of those four; then the goal error's mean and std.
+    /// The bootstrapped statistics, in this order: for δ_P and then each
+    /// tangent coordinate its lag-1, slope, α and variance; then the
+    /// tangent means of those four; then the goal error's mean and std.
     fn stats(&self) -> Vec<Option<f64>> {
         let four = |s: &SeriesStats| [s.lag1(), s.slope(), s.dfa_alpha(), s.variance()];
         let mut v: Vec<Option<f64>> = four(&self.normal).to_vec();
@@ -251,29 +251,16 @@ fn linear_mean_goal_error(rec: &Record, normal_gain: f64) -> f64 {
     }
 }
 
-/// The predictions of one coordinate's estimators.
-fn predicted(
-    model: LinearModel,
-    trials: u64,
-    sequences: u64,
-    windows: &[usize],
-) -> (Expected, LinearModel) {
-    (
-        model.expected(trials as usize, sequences.max(1), windows),
-        model,
-    )
-}
-
+/// One coordinate's statistics: the estimates `est` (lag-1, slope, α,
+/// variance) with their intervals `ci`, beside what `model` predicts for
+/// its estimators (`expected` from [`LinearModel::expected`]).
 fn coordinate(
     est: [Option<f64>; 4],
     ci: &[Interval],
-    model: Option<(Expected, LinearModel)>,
+    model: LinearModel,
+    expected: Expected,
     s: &SeriesStats,
 ) -> CoordinateStats {
-    let (e, m) = match model {
-        Some((e, m)) => (Some(e), Some(m)),
-        None => (None, None),
-    };
     let stat = |j: usize, theory: Option<f64>, expected: Option<f64>| Stat {
         estimate: est[j],
         ci: ci[j],
@@ -281,24 +268,12 @@ fn coordinate(
         expected,
     };
     CoordinateStats {
-        lag1: stat(
-            0,
-            m.and_then(|m| m.stationary_lag1()),
-            e.as_ref().and_then(|e| e.lag1),
-        ),
-        slope: stat(
-            1,
-            m.and_then(|m| m.stationary_slope()),
-            e.as_ref().and_then(|e| e.slope),
-        ),
-        dfa_alpha: stat(2, None, e.as_ref().and_then(|e| e.dfa_alpha)),
-        variance: stat(
-            3,
-            m.and_then(|m| m.stationary_variance()),
-            e.as_ref().and_then(|e| e.variance),
-        ),
+        lag1: stat(0, model.stationary_lag1(), expected.lag1),
+        slope: stat(1, model.stationary_slope(), expected.slope),
+        dfa_alpha: stat(2, None, expected.dfa_alpha),
+        variance: stat(3, model.stationary_variance(), expected.variance),
         fluctuation: s.fluctuation(),
-        fluctuation_expected: e.map(|e| e.fluctuation).unwrap_or_default(),
+        fluctuation_expected: expected.fluctuation,
     }
 }
 
@@ -356,22 +331,21 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
             };
             let (gp, gt) = (gains.normal_gain, gains.tangent_gain);
             let present = total.sequences;
-            let normal_model = predicted(along(&geo.normal, gp), spec.trials, present, &windows);
+            let predict = |model: LinearModel| {
+                let expected = model.expected(spec.trials as usize, present.max(1), &windows);
+                (model, expected)
+            };
             let four = |j: usize| -> [Option<f64>; 4] { std::array::from_fn(|i| est[4 * j + i]) };
-            let normal = coordinate(
-                four(0),
-                &boot[0..4],
-                Some(normal_model.clone()),
-                &total.normal,
-            );
+            let (model, expected) = predict(along(&geo.normal, gp));
+            let normal = coordinate(four(0), &boot[0..4], model, expected, &total.normal);
             let tangent: Vec<CoordinateStats> = geo
                 .tangent_basis
                 .iter()
                 .zip(&total.tangent)
                 .enumerate()
                 .map(|(i, (b, s))| {
-                    let model = predicted(along(b, gt), spec.trials, present, &windows);
-                    coordinate(four(i + 1), &boot[4 * (i + 1)..4 * (i + 2)], Some(model), s)
+                    let (model, expected) = predict(along(b, gt));
+                    coordinate(four(i + 1), &boot[4 * (i + 1)..4 * (i + 2)], model, expected, s)
                 })
                 .collect();
             let base = 4 * (dims + 1);
