@@ -138,6 +138,15 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
     );
     let stdout = run_ok(&m, &t1, &["--threads", "1"]);
     assert!(stdout.contains("(1440 trials)"), "{stdout}");
+    // The lq controller's gains, printed as the manifest implies them.
+    let g = Dataset::open(&t1).unwrap().record().geometry.sensitivity;
+    let a = g * g;
+    let line = format!(
+        "controller opt (lq): implied gains gamma_P = {:.6}, gamma_T = {:.6}",
+        (a + 5.0) / (a + 50.0 + 5.0),
+        5.0 / 55.0
+    );
+    assert!(stdout.contains(&line), "{stdout}");
     run_ok(&m, &t2, &["--threads", "2"]);
     for k in 0..3 {
         run_ok(&m, &sh, &["--threads", "1", "--shard", &format!("{k}/3")]);

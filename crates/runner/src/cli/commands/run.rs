@@ -116,6 +116,14 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
             order.join(", ")
         );
     }
+    if let Some(d) = &exp.derived.sequence {
+        for g in d.gains.iter().filter(|g| g.law == "lq") {
+            text += &format!(
+                "controller {} (lq): implied gains gamma_P = {:.6}, gamma_T = {:.6}\n",
+                g.controller, g.normal_gain, g.tangent_gain
+            );
+        }
+    }
     let rows = unit;
     text += &format!(
         "{}: wrote {} files ({} {rows}) in {:.2} s ({:.0} {rows}/s), {} already complete",
