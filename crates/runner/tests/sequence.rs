@@ -240,10 +240,15 @@ fn sigkill_then_resume_of_a_sequence_run_is_byte_identical() {
     m["chunk"] = json!(1);
     let mp = write_manifest(tmp.path(), "m.json", &m);
     let (out, reference) = (tmp.path().join("killed"), tmp.path().join("ref"));
+    // Digest files written so far (each part's digest follows the part).
     let count = |o: &Path| {
-        files(o)
-            .keys()
-            .filter(|k| k.starts_with("digests/") && !k.contains("/."))
+        fs::read_dir(o.join("digests"))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .flat_map(|c| fs::read_dir(c.path()).into_iter().flatten().flatten())
+            .flat_map(|l| fs::read_dir(l.path()).into_iter().flatten().flatten())
+            .filter(|f| !f.file_name().to_string_lossy().starts_with('.'))
             .count()
     };
     let mut child = Command::new(bin())
@@ -262,7 +267,7 @@ fn sigkill_then_resume_of_a_sequence_run_is_byte_identical() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    while out.join("digests").is_dir() && count(&out) < 3 || !out.join("digests").is_dir() {
+    while count(&out) < 3 {
         if let Some(s) = child.try_wait().unwrap() {
             panic!("the run ended ({s}) before 3 parts were written: make it bigger");
         }
@@ -275,7 +280,7 @@ fn sigkill_then_resume_of_a_sequence_run_is_byte_identical() {
     child.kill().unwrap();
     child.wait().unwrap();
     let at_kill = count(&out);
-    assert!(at_kill >= 3 && at_kill < 120, "{at_kill} parts at the kill");
+    assert!((3..120).contains(&at_kill), "{at_kill} parts at the kill");
     run_ok(&mp, &out, &["--threads", "2"]);
     run_ok(&mp, &reference, &["--threads", "2"]);
     assert_same(&out, &reference);
@@ -497,7 +502,8 @@ fn error_path(edit: impl FnOnce(&mut Value)) -> String {
 #[test]
 fn every_sequence_rule_names_its_field() {
     let c = |v: Value| move |m: &mut Value| m["sequence"]["controllers"][0] = v;
-    let cases: Vec<(Box<dyn FnOnce(&mut Value)>, &str)> = vec![
+    type Edit = Box<dyn FnOnce(&mut Value)>;
+    let cases: Vec<(Edit, &str)> = vec![
         (Box::new(|m: &mut Value| m["shots"] = json!(10)), "sequence"),
         (
             Box::new(|m: &mut Value| {

@@ -345,7 +345,13 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
                 .enumerate()
                 .map(|(i, (b, s))| {
                     let (model, expected) = predict(along(b, gt));
-                    coordinate(four(i + 1), &boot[4 * (i + 1)..4 * (i + 2)], model, expected, s)
+                    coordinate(
+                        four(i + 1),
+                        &boot[4 * (i + 1)..4 * (i + 2)],
+                        model,
+                        expected,
+                        s,
+                    )
                 })
                 .collect();
             let base = 4 * (dims + 1);
