@@ -96,8 +96,13 @@ pub fn compute_trials(
             for (col, v) in r.q.iter_mut().zip(q.0) {
                 col.push(v);
             }
+            // The correction: from the observed goal error and the executed
+            // tangent deviation; none after a failed shot.
             let u: Vec<f64> = match shot {
                 Ok(sh) => {
+                    r.y_final.push(Some(sh.y_final));
+                    r.goal_error.push(Some(sh.goal_error));
+                    r.status.push("ok");
                     let along = gp * sh.goal_error / geo.sensitivity;
                     geo.normal
                         .iter()
@@ -105,20 +110,13 @@ pub fn compute_trials(
                         .map(|(n, tv)| -along * n - gt * tv)
                         .collect()
                 }
-                Err(_) => vec![0.0; k],
-            };
-            match shot {
-                Ok(sh) => {
-                    r.y_final.push(Some(sh.y_final));
-                    r.goal_error.push(Some(sh.goal_error));
-                    r.status.push("ok");
-                }
                 Err(e) => {
                     r.y_final.push(None);
                     r.goal_error.push(None);
                     r.status.push(e.status());
+                    vec![0.0; k]
                 }
-            }
+            };
             r.normal.push(split.normal);
             r.tangent.push(split.tangent);
             for (col, v) in r.tangent_coords.iter_mut().zip(&split.tangent_coordinates) {
