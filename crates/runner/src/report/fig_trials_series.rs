@@ -78,10 +78,11 @@ where
         vec![(x0, 0.0), (x1, 0.0)],
         BLACK.mix(0.4).stroke_width(1),
     ))?;
-    // Earlier controllers wider, so identical series stay visible.
+    // Earlier controllers wider (3 px at most, so 1000 trials stay a
+    // line), so identical series stay visible.
     let n = lines.len() as u32;
     for (i, (l, pts)) in lines.iter().enumerate() {
-        let (c, w) = (l.colour, (n - i as u32 + 1).min(6));
+        let (c, w) = (l.colour, (n - i as u32).clamp(1, 3));
         chart
             .draw_series(LineSeries::new(
                 pts.iter().map(|p| (p.0, sy.apply(p.1))),
