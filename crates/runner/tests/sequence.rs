@@ -455,6 +455,15 @@ fn execution_noise_biases_the_estimates_as_predicted() {
         !(lo <= -0.5 && -0.5 <= hi),
         "slope interval [{lo}, {hi}] holds −γ_P"
     );
+    // summary.md reports that bias against the true gain.
+    let md = fs::read_to_string(tmp.path().join("o/summary.md")).unwrap();
+    let gain = -t.normal.slope.estimate.unwrap();
+    assert!(
+        md.contains("## Gain estimates against the true gains"),
+        "{md}"
+    );
+    let row = format!("| c | 0 | 0.500000 | {:.4} | {:.4} [", gain, gain - 0.5);
+    assert!(md.contains(&row), "{row} not in {md}");
 }
 
 #[test]

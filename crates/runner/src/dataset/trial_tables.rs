@@ -192,6 +192,47 @@ fn coordinate_table(
     }
 }
 
+/// `v` − `truth` with its interval shifted alike: the bias of an estimate.
+fn bias(v: Option<f64>, ci: Option<(f64, f64)>, truth: f64) -> String {
+    let shifted = Stat {
+        estimate: v.map(|x| x - truth),
+        ci: ci.map(|(a, b)| (a - truth, b - truth)),
+        theory: None,
+        expected: None,
+    };
+    with_ci(&shifted)
+}
+
+/// The gains the error-correction slopes estimate, −slope, against the
+/// true gains the controllers applied: the estimate, its bias [95% CI] and
+/// the bias the linear model expects (execution noise biases it; more data
+/// does not remove that).
+fn gain_table(s: &mut String, rows: &[TrialSummary]) {
+    let _ = writeln!(s, "\n## Gain estimates against the true gains\n");
+    let _ = writeln!(s, "The least-squares gain estimate is −slope of δ_{{k+1}} − δ_k on δ_k. Bias = estimate − true gain, with its 95% interval; `expected` is the linear model's expectation of the bias.\n");
+    let _ = writeln!(s, "| controller | level | true γ_P | −slope of δ_P | bias [95% CI] | expected | true γ_T | −slope of δ_T | bias [95% CI] | expected |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let neg = |v: Option<f64>| v.map(|x| -x);
+    let neg_ci = |c: Option<(f64, f64)>| c.map(|(a, b)| (-b, -a));
+    for t in rows {
+        let (p, q) = (&t.normal.slope, &t.tangent_mean.slope);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.6} | {} | {} | {} | {:.6} | {} | {} | {} |",
+            t.name,
+            t.level,
+            t.normal_gain,
+            num(neg(p.estimate)),
+            bias(neg(p.estimate), neg_ci(p.ci), t.normal_gain),
+            num(neg(p.expected).map(|x| x - t.normal_gain)),
+            t.tangent_gain,
+            num(neg(q.estimate)),
+            bias(neg(q.estimate), neg_ci(q.ci), t.tangent_gain),
+            num(neg(q.expected).map(|x| x - t.tangent_gain)),
+        );
+    }
+}
+
 /// The human-readable `summary.md` of a sequence experiment.
 pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
     let m = &rec.manifest;
@@ -263,6 +304,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         rows,
         |t| &t.tangent_mean,
     );
+    gain_table(&mut s, rows);
     for i in 0..rec.geometry.tangent_basis.len() {
         coordinate_table(
             &mut s,
