@@ -163,11 +163,6 @@ pub struct RunReport {
     pub summary: Option<Summary>,
 }
 
-/// Rows per unit of the plan: 1 for a shot, the trials of a sequence.
-fn rows_per_unit(exp: &Experiment) -> u64 {
-    exp.manifest.sequence().map_or(1, |q| q.trials)
-}
-
 /// Rows (shots, or trials) in the chunks that `shard` owns.
 pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
     let plan = exp.manifest.plan();
@@ -176,7 +171,7 @@ pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
         .filter(|c| plan.in_shard(c, shard))
         .map(|c| c.len())
         .sum::<u64>()
-        * rows_per_unit(exp)
+        * exp.manifest.rows_per_unit()
 }
 
 /// Part files in the chunks that `shard` owns.
@@ -209,7 +204,7 @@ pub fn execute(
     let t0 = Instant::now();
     let (redone, skipped) = (AtomicU64::new(0), AtomicU64::new(0));
     let plan = *ds.plan();
-    let rows_per_unit = rows_per_unit(exp);
+    let rows_per_unit = exp.manifest.rows_per_unit();
     let workers = pool.current_num_threads();
     let (tx, rx) = sync_channel::<Encoded>(workers * QUEUED_PER_WORKER);
     let writers = Writers {

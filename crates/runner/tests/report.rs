@@ -10,7 +10,7 @@ use airgem_runner::dataset::manifest::Manifest;
 use airgem_runner::dataset::plan::Chunk;
 use airgem_runner::dataset::read::PartProblem;
 use airgem_runner::dataset::schema::Rows;
-use airgem_runner::dataset::summary::{summarize, write_summary};
+use airgem_runner::dataset::summary::{summarize_dataset, write_dataset_summary};
 use airgem_runner::dataset::{Dataset, DatasetError};
 use airgem_runner::report::{
     report, report_state, report_with, FigureFile, ReportError, ReportOptions, ReportRecord,
@@ -255,7 +255,7 @@ fn build_out(name: &str, fx: &Fixture) -> PathBuf {
     }
     if fx.summary {
         let ds = Dataset::open(&out).unwrap();
-        write_summary(&ds, &summarize(&ds).unwrap()).unwrap();
+        write_dataset_summary(&ds, &summarize_dataset(&ds).unwrap()).unwrap();
     }
     out
 }

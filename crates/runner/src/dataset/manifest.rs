@@ -697,6 +697,11 @@ impl Manifest {
         }
     }
 
+    /// Rows per unit of the plan: 1 for a shot, the trials of a sequence.
+    pub fn rows_per_unit(&self) -> u64 {
+        self.sequence().map_or(1, |q| q.trials)
+    }
+
     /// The sequence section of a sequence experiment.
     pub fn sequence(&self) -> Option<&SequenceSpec> {
         match &self.design {

@@ -208,7 +208,7 @@ impl Dataset {
             chunk: *c,
             noise: self.record.levels()[c.level],
             tangent_dims: self.record.geometry.tangent_basis.len(),
-            rows_per_unit: self.record.manifest.sequence().map_or(1, |q| q.trials),
+            rows_per_unit: self.record.manifest.rows_per_unit(),
         }
     }
 

@@ -80,35 +80,25 @@ pub fn summarize_dataset(ds: &Dataset) -> Result<Summary, DatasetError> {
     })
 }
 
-/// Write `summary.parquet` and `summary.md` of either kind atomically,
-/// recording the parts digest as [`write_summary`] does.
+/// Write `summary.parquet` and `summary.md` of either kind atomically.
+/// `summary.parquet` records the digest of the parts it is computed from
+/// (see [`status`](crate::dataset::status)), so `airgem status` can tell
+/// whether it is current.
 pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), DatasetError> {
-    let rows = match summary {
-        Summary::Shots(levels) => return write_summary(ds, levels),
-        Summary::Trials(rows) => rows,
+    let rec = ds.record();
+    let pq = ds.layout().summary_parquet();
+    let parts = summarized_parts_digest(ds)?;
+    let (bytes, text) = match summary {
+        Summary::Shots(levels) => (encode_parquet(rec, levels, &parts), markdown(rec, levels)),
+        Summary::Trials(rows) => (
+            trial_tables::encode_parquet(rec, rows, &parts),
+            trial_tables::markdown(rec, rows),
+        ),
     };
-    let rec = ds.record();
-    let pq = ds.layout().summary_parquet();
-    let parts = summarized_parts_digest(ds)?;
-    let bytes = trial_tables::encode_parquet(rec, rows, &parts).map_err(DatasetError::io(&pq))?;
-    write_bytes_atomic(&pq, &bytes).map_err(DatasetError::io(&pq))?;
+    write_bytes_atomic(&pq, &bytes.map_err(DatasetError::io(&pq))?)
+        .map_err(DatasetError::io(&pq))?;
     let md = ds.layout().summary_md();
-    write_bytes_atomic(&md, trial_tables::markdown(rec, rows).as_bytes())
-        .map_err(DatasetError::io(&md))
-}
-
-/// Write `summary.parquet` and `summary.md` atomically. `summary.parquet`
-/// records the digest of the parts it is computed from (see
-/// [`status`](crate::dataset::status)), so `airgem status` can tell whether
-/// it is current.
-pub fn write_summary(ds: &Dataset, levels: &[LevelSummary]) -> Result<(), DatasetError> {
-    let rec = ds.record();
-    let pq = ds.layout().summary_parquet();
-    let parts = summarized_parts_digest(ds)?;
-    let bytes = encode_parquet(rec, levels, &parts).map_err(DatasetError::io(&pq))?;
-    write_bytes_atomic(&pq, &bytes).map_err(DatasetError::io(&pq))?;
-    let md = ds.layout().summary_md();
-    write_bytes_atomic(&md, markdown(rec, levels).as_bytes()).map_err(DatasetError::io(&md))
+    write_bytes_atomic(&md, text.as_bytes()).map_err(DatasetError::io(&md))
 }
 
 /// A float column of `summary.parquet`: name and value per level.
