@@ -223,47 +223,90 @@ pub fn values(rows: &Rows) -> Vec<(&'static str, Values<'_>)> {
     v
 }
 
+/// The columns of a part file in file order, taken one at a time as the
+/// kind the schema expects; each error names the column.
+pub struct ColumnCursor {
+    columns: std::iter::Zip<std::vec::IntoIter<&'static str>, std::vec::IntoIter<Column>>,
+}
+
+impl ColumnCursor {
+    /// The `columns` read, named by `names` (the schema's, in file order).
+    pub fn new(names: Vec<&'static str>, columns: Vec<Column>) -> ColumnCursor {
+        ColumnCursor {
+            columns: names.into_iter().zip(columns),
+        }
+    }
+
+    fn next(&mut self) -> Result<(&'static str, Column), String> {
+        self.columns
+            .next()
+            .ok_or_else(|| "too few columns".to_string())
+    }
+
+    /// The next column, a float column.
+    pub fn f64s(&mut self) -> Result<Vec<f64>, String> {
+        match self.next()? {
+            (_, Column::F64(v)) => Ok(v),
+            (name, _) => Err(format!("column {name} is not a float column")),
+        }
+    }
+
+    /// The next column, a nullable float column.
+    pub fn optional_f64s(&mut self) -> Result<Vec<Option<f64>>, String> {
+        match self.next()? {
+            (_, Column::OptionalF64(v)) => Ok(v),
+            (name, _) => Err(format!("column {name} is not a nullable float column")),
+        }
+    }
+
+    /// The next column, a u64 column.
+    pub fn u64s(&mut self) -> Result<Vec<u64>, String> {
+        match self.next()? {
+            (_, Column::U64(v)) => Ok(v),
+            (name, _) => Err(format!("column {name} is not u64")),
+        }
+    }
+
+    /// The next seven columns, the task vector's in task order.
+    pub fn task(&mut self) -> Result<[Vec<f64>; N_TASK], String> {
+        let mut q: [Vec<f64>; N_TASK] = Default::default();
+        for col in &mut q {
+            *col = self.f64s()?;
+        }
+        Ok(q)
+    }
+
+    /// The next `n` float columns (the tangent coordinates).
+    pub fn f64_columns(&mut self, n: usize) -> Result<Vec<Vec<f64>>, String> {
+        (0..n).map(|_| self.f64s()).collect()
+    }
+
+    /// The next column, the status: each value `ok` or a known class.
+    pub fn statuses(&mut self) -> Result<Vec<&'static str>, String> {
+        match self.next()? {
+            (_, Column::Utf8(v)) => v.iter().map(|s| known_status(s.data())).collect(),
+            (name, _) => Err(format!("column {name} is not utf8")),
+        }
+    }
+}
+
 /// The rows of the columns of a part file, read as
 /// [`columns`]`(tangent_dims)` in file order. Fails with a message when a
 /// column is not of its kind or a status is not a known class.
 pub fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<Rows, String> {
-    let names = column_names(tangent_dims);
-    let mut it = names.into_iter().zip(columns);
-    let mut next = || it.next().ok_or_else(|| "too few columns".to_string());
-    let f64s = |(name, c): (&str, Column)| match c {
-        Column::F64(v) => Ok(v),
-        _ => Err(format!("column {name} is not a float column")),
-    };
-    let opts = |(name, c): (&str, Column)| match c {
-        Column::OptionalF64(v) => Ok(v),
-        _ => Err(format!("column {name} is not a nullable float column")),
-    };
-    let noise = f64s(next()?)?;
-    let shot = match next()? {
-        (_, Column::U64(v)) => v,
-        _ => return Err("column shot is not u64".into()),
-    };
-    let mut q: [Vec<f64>; N_TASK] = Default::default();
-    for col in &mut q {
-        *col = f64s(next()?)?;
-    }
-    let y_final = opts(next()?)?;
-    let goal_error = opts(next()?)?;
-    let normal = f64s(next()?)?;
-    let tangent = f64s(next()?)?;
-    let tangent_coords = (0..tangent_dims)
-        .map(|_| f64s(next()?))
-        .collect::<Result<Vec<_>, _>>()?;
-    let linear_error = f64s(next()?)?;
-    let strike_time = opts(next()?)?;
-    let puck_speed = opts(next()?)?;
-    let status = match next()? {
-        (_, Column::Utf8(v)) => v
-            .iter()
-            .map(|s| known_status(s.data()))
-            .collect::<Result<Vec<_>, _>>()?,
-        _ => return Err("column status is not utf8".into()),
-    };
+    let mut c = ColumnCursor::new(column_names(tangent_dims), columns);
+    let noise = c.f64s()?;
+    let shot = c.u64s()?;
+    let q = c.task()?;
+    let y_final = c.optional_f64s()?;
+    let goal_error = c.optional_f64s()?;
+    let normal = c.f64s()?;
+    let tangent = c.f64s()?;
+    let tangent_coords = c.f64_columns(tangent_dims)?;
+    let linear_error = c.f64s()?;
+    let strike_time = c.optional_f64s()?;
+    let puck_speed = c.optional_f64s()?;
+    let status = c.statuses()?;
     Ok(Rows {
         noise,
         shot,

@@ -6,7 +6,7 @@
 
 use crate::dataset::parquet_file::{Column, Kind, Values};
 use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{known_status, PartRows, TANGENT_COLUMNS};
+use crate::dataset::schema::{ColumnCursor, PartRows, TANGENT_COLUMNS};
 use airgem_core::task::{Component, N_TASK};
 
 /// The rows of one trial part file, column by column, sequence-major.
@@ -152,43 +152,22 @@ impl PartRows for TrialRows {
     }
 
     fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<TrialRows, String> {
-        let names = Self::columns(tangent_dims);
-        let mut it = names.into_iter().map(|(n, _)| n).zip(columns);
-        let mut next = || it.next().ok_or_else(|| "too few columns".to_string());
-        let f64s = |(name, c): (&str, Column)| match c {
-            Column::F64(v) => Ok(v),
-            _ => Err(format!("column {name} is not a float column")),
-        };
-        let opts = |(name, c): (&str, Column)| match c {
-            Column::OptionalF64(v) => Ok(v),
-            _ => Err(format!("column {name} is not a nullable float column")),
-        };
-        let u64s = |(name, c): (&str, Column)| match c {
-            Column::U64(v) => Ok(v),
-            _ => Err(format!("column {name} is not u64")),
-        };
-        let sequence = u64s(next()?)?;
-        let trial = u64s(next()?)?;
-        let mut q: [Vec<f64>; N_TASK] = Default::default();
-        for col in &mut q {
-            *col = f64s(next()?)?;
-        }
-        let y_final = opts(next()?)?;
-        let goal_error = opts(next()?)?;
-        let normal = f64s(next()?)?;
-        let tangent = f64s(next()?)?;
-        let tangent_coords = (0..tangent_dims)
-            .map(|_| f64s(next()?))
-            .collect::<Result<Vec<_>, _>>()?;
-        let linear_error = f64s(next()?)?;
-        let correction = f64s(next()?)?;
-        let status = match next()? {
-            (_, Column::Utf8(v)) => v
-                .iter()
-                .map(|s| known_status(s.data()))
-                .collect::<Result<Vec<_>, _>>()?,
-            _ => return Err("column status is not utf8".into()),
-        };
+        let names = Self::columns(tangent_dims)
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect();
+        let mut c = ColumnCursor::new(names, columns);
+        let sequence = c.u64s()?;
+        let trial = c.u64s()?;
+        let q = c.task()?;
+        let y_final = c.optional_f64s()?;
+        let goal_error = c.optional_f64s()?;
+        let normal = c.f64s()?;
+        let tangent = c.f64s()?;
+        let tangent_coords = c.f64_columns(tangent_dims)?;
+        let linear_error = c.f64s()?;
+        let correction = c.f64s()?;
+        let status = c.statuses()?;
         Ok(TrialRows {
             sequence,
             trial,
