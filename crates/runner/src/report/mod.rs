@@ -385,27 +385,67 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
             warnings: &warnings,
         },
     );
+    finish(
+        &ds,
+        out,
+        &blocks,
+        &title,
+        Drawing {
+            level,
+            levels: n_levels,
+            coverage,
+            parts_digest,
+            figures: built,
+            skipped,
+        },
+    )
+}
+
+/// What a report drew, before its documents are written.
+pub(crate) struct Drawing {
+    /// The level of the per-level figures.
+    pub(crate) level: usize,
+    /// Levels in the run.
+    pub(crate) levels: usize,
+    /// How much of the plan it was drawn from.
+    pub(crate) coverage: Coverage,
+    /// The parts digest it was drawn from.
+    pub(crate) parts_digest: String,
+    /// The figures written.
+    pub(crate) figures: Vec<Built>,
+    /// What was not drawn, and why.
+    pub(crate) skipped: Vec<String>,
+}
+
+/// Write `report.md` and `report.html` from `blocks`, then, last,
+/// `report.json`: the end of every report, of shots or of sequences.
+pub(crate) fn finish(
+    ds: &Dataset,
+    out: &Path,
+    blocks: &[document::Block],
+    title: &str,
+    d: Drawing,
+) -> Result<Report, ReportError> {
     let md_path = out.join("report.md");
     let html_path = out.join("report.html");
-    write(&md_path, &document::markdown(&blocks))?;
-    write(&html_path, &document::html(&blocks, &title))?;
+    write(&md_path, &document::markdown(blocks))?;
+    write(&html_path, &document::html(blocks, title))?;
     let record = ReportRecord {
         engine: ds.record().engine.clone(),
-        parts_digest: parts_digest.clone(),
-        level,
-        partial: coverage.is_partial(),
-        shots_present: coverage.present,
-        shots_planned: coverage.planned,
+        parts_digest: d.parts_digest.clone(),
+        level: d.level,
+        partial: d.coverage.is_partial(),
+        shots_present: d.coverage.present,
+        shots_planned: d.coverage.planned,
     }
     .write(out)?;
-
     Ok(Report {
-        level,
-        levels: n_levels,
-        coverage,
-        parts_digest,
-        figures: built.into_iter().map(|b| b.file).collect(),
-        skipped,
+        level: d.level,
+        levels: d.levels,
+        coverage: d.coverage,
+        parts_digest: d.parts_digest,
+        figures: d.figures.into_iter().map(|b| b.file).collect(),
+        skipped: d.skipped,
         markdown: md_path,
         html: html_path,
         record,

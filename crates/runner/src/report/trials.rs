@@ -12,8 +12,7 @@ use super::plot::{self, Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, 
 use super::section_trials::{self, Sequence0};
 use super::text_trials;
 use super::util::fmt_g;
-use super::ReportRecord;
-use super::{document, state, write, Canvas, Coverage, Report, ReportError, ReportOptions};
+use super::{finish, state, Canvas, Coverage, Drawing, Report, ReportError, ReportOptions};
 use crate::dataset::status::summarized_parts_digest;
 use crate::dataset::trial_schema::TrialRows;
 use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
@@ -119,28 +118,18 @@ pub(super) fn report_trials(
             skipped: &drawn.skipped,
         },
     );
-    let md_path = out.join("report.md");
-    let html_path = out.join("report.html");
-    write(&md_path, &document::markdown(&blocks))?;
-    write(&html_path, &document::html(&blocks, &title))?;
-    let record = ReportRecord {
-        engine: ds.record().engine.clone(),
-        parts_digest: parts_digest.clone(),
-        level,
-        partial: coverage.is_partial(),
-        shots_present: coverage.present,
-        shots_planned: coverage.planned,
-    }
-    .write(out)?;
-    Ok(Report {
-        level,
-        levels: n_levels,
-        coverage,
-        parts_digest,
-        figures: drawn.figures.into_iter().map(|b| b.file).collect(),
-        skipped: drawn.skipped,
-        markdown: md_path,
-        html: html_path,
-        record,
-    })
+    finish(
+        ds,
+        out,
+        &blocks,
+        &title,
+        Drawing {
+            level,
+            levels: n_levels,
+            coverage,
+            parts_digest,
+            figures: drawn.figures,
+            skipped: drawn.skipped,
+        },
+    )
 }
