@@ -40,29 +40,19 @@ pub enum Width {
     /// compiler lowers to one SSE2 register on x86-64 and one NEON register
     /// on aarch64. Runs on every CPU.
     Portable2,
-    /// 4 lanes in a plain `[f64; 4]` ([`Portable`]): two SSE2 or NEON
-    /// registers. Runs on every CPU.
-    Portable4,
     /// 4 lanes in one AVX2 register (x86-64).
     Avx2x4,
-    /// 8 lanes in two AVX2 registers (x86-64).
-    Avx2x8,
     /// 8 lanes in one AVX-512 register (x86-64).
     Avx512x8,
-    /// 16 lanes in two AVX-512 registers (x86-64).
-    Avx512x16,
 }
 
 impl Width {
     /// Every layout, narrowest first.
-    pub const ALL: [Width; 7] = [
+    pub const ALL: [Width; 4] = [
         Width::Scalar,
         Width::Portable2,
-        Width::Portable4,
         Width::Avx2x4,
-        Width::Avx2x8,
         Width::Avx512x8,
-        Width::Avx512x16,
     ];
 
     /// Number of lanes.
@@ -70,36 +60,29 @@ impl Width {
         match self {
             Width::Scalar => 1,
             Width::Portable2 => 2,
-            Width::Portable4 | Width::Avx2x4 => 4,
-            Width::Avx2x8 | Width::Avx512x8 => 8,
-            Width::Avx512x16 => 16,
+            Width::Avx2x4 => 4,
+            Width::Avx512x8 => 8,
         }
     }
 
-    /// Short name (`scalar`, `portable2`, `portable4`, `avx2x4`, `avx2x8`,
-    /// `avx512x8`, `avx512x16`).
+    /// Short name (`scalar`, `portable2`, `avx2x4`, `avx512x8`).
     pub fn name(self) -> &'static str {
         match self {
             Width::Scalar => "scalar",
             Width::Portable2 => "portable2",
-            Width::Portable4 => "portable4",
             Width::Avx2x4 => "avx2x4",
-            Width::Avx2x8 => "avx2x8",
             Width::Avx512x8 => "avx512x8",
-            Width::Avx512x16 => "avx512x16",
         }
     }
 
     /// Can this layout run on this CPU (checked at run time)?
     pub fn is_available(self) -> bool {
         match self {
-            Width::Scalar | Width::Portable2 | Width::Portable4 => true,
+            Width::Scalar | Width::Portable2 => true,
             #[cfg(target_arch = "x86_64")]
-            Width::Avx2x4 | Width::Avx2x8 => std::arch::is_x86_feature_detected!("avx2"),
+            Width::Avx2x4 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            Width::Avx512x8 | Width::Avx512x16 => {
-                std::arch::is_x86_feature_detected!("avx512f")
-            }
+            Width::Avx512x8 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -173,19 +156,12 @@ pub fn shoot_batch_width(
     match width {
         Width::Scalar => run::<f64>(cfg, qs, &mut emit),
         Width::Portable2 => run::<Portable<2>>(cfg, qs, &mut emit),
-        Width::Portable4 => run::<Portable<4>>(cfg, qs, &mut emit),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked by `is_available` above).
         Width::Avx2x4 => unsafe { x86::avx2x4(cfg, qs, &mut emit) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        Width::Avx2x8 => unsafe { x86::avx2x8(cfg, qs, &mut emit) },
-        #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX-512F (checked by `is_available` above).
         Width::Avx512x8 => unsafe { x86::avx512x8(cfg, qs, &mut emit) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        Width::Avx512x16 => unsafe { x86::avx512x16(cfg, qs, &mut emit) },
         #[cfg(not(target_arch = "x86_64"))]
         _ => unreachable!("only the scalar and portable layouts are available"),
     }
@@ -204,7 +180,6 @@ mod x86 {
     use crate::error::ShotError;
     use crate::goal::{Shot, ShotConfig};
     use crate::lanes::x86::{F64x4, F64x8};
-    use crate::lanes::Pair;
     use crate::task::TaskVector;
 
     type Emit<'a> = dyn FnMut(usize, Result<Shot, ShotError>) + 'a;
@@ -217,29 +192,15 @@ mod x86 {
     }
 
     /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn avx2x8(cfg: &ShotConfig, qs: &[TaskVector], emit: &mut Emit<'_>) {
-        run::<Pair<F64x4>>(cfg, qs, emit)
-    }
-
-    /// # Safety
     /// The CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn avx512x8(cfg: &ShotConfig, qs: &[TaskVector], emit: &mut Emit<'_>) {
         run::<F64x8>(cfg, qs, emit)
     }
-
-    /// # Safety
-    /// The CPU must have AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn avx512x16(cfg: &ShotConfig, qs: &[TaskVector], emit: &mut Emit<'_>) {
-        run::<Pair<F64x8>>(cfg, qs, emit)
-    }
 }
 
 /// Most lanes of any layout.
-const MAX_W: usize = 16;
+const MAX_W: usize = 8;
 
 /// 2 pi.
 const TAU: f64 = std::f64::consts::TAU;

@@ -144,11 +144,11 @@ fn every_width_gives_the_bits_of_shoot() {
 }
 
 #[test]
-fn the_portable_layouts_run_everywhere_and_best_is_available() {
-    // Portable x 2 and x 4 are plain Rust (SSE2 on x86-64, NEON on
-    // aarch64): every CPU runs them, so the bit-identity test above always
-    // covers them, and they are what `best` picks off x86-64.
-    assert!(Width::Portable2.is_available() && Width::Portable4.is_available());
+fn the_portable_layout_runs_everywhere_and_best_is_available() {
+    // Portable x 2 is plain Rust (SSE2 on x86-64, NEON on aarch64): every
+    // CPU runs it, so the bit-identity test above always covers it, and it
+    // is what `best` picks off x86-64.
+    assert!(Width::Portable2.is_available());
     assert!(Width::best().is_available());
     #[cfg(not(target_arch = "x86_64"))]
     assert_eq!(Width::best(), Width::Portable2);

@@ -4,6 +4,7 @@
 use crate::dataset::experiment::Experiment;
 use crate::dataset::plan::Chunk;
 use crate::dataset::schema::Rows;
+use crate::dataset::write::EncodedPart;
 use crate::dataset::{Dataset, DatasetError};
 use crate::sequence::compute_trials;
 use airgem_core::batch::shoot_batch;
@@ -54,9 +55,13 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
     rows
 }
 
-/// The Parquet bytes of chunk `c` of `exp` in `ds`: its shot rows, or the
-/// trial rows of its sequences.
-pub fn compute_part(exp: &Experiment, ds: &Dataset, c: &Chunk) -> Result<Vec<u8>, DatasetError> {
+/// Chunk `c` of `exp` in `ds`, encoded with its digest: its shot rows, or
+/// the trial rows of its sequences.
+pub fn compute_part(
+    exp: &Experiment,
+    ds: &Dataset,
+    c: &Chunk,
+) -> Result<EncodedPart, DatasetError> {
     match (exp.manifest.sequence(), &exp.derived.sequence) {
         (Some(spec), Some(d)) => ds.encode_part(
             c,

@@ -5,7 +5,8 @@
 //! by index, never listed, so memory does not grow with their number.
 //!
 //! The compute threads never wait for the disk: a finished chunk's Parquet
-//! bytes go into a bounded queue ([`QUEUED_PER_WORKER`] per compute thread,
+//! bytes and their SHA-256 (computed on the compute thread, so that a run's
+//! CPU work stays on the `--threads` it was given) go into a bounded queue ([`QUEUED_PER_WORKER`] per compute thread,
 //! so memory stays flat), from which writer threads ([`WRITERS_PER_WORKER`]
 //! per compute thread) store each part and then its digest, each
 //! atomically (fsync, rename, fsync of the folder), after checking that the
@@ -21,6 +22,7 @@ use crate::dataset::lock::{Claim, Lock};
 use crate::dataset::plan::Chunk;
 use crate::dataset::read::PartProblem;
 use crate::dataset::summary::{summarize_dataset, write_dataset_summary, Summary};
+use crate::dataset::write::EncodedPart;
 use crate::dataset::{Dataset, DatasetError};
 use crate::interrupt::Stop;
 use rayon::prelude::*;
@@ -31,8 +33,9 @@ use std::sync::mpsc::{sync_channel, Receiver};
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
-/// Writer threads per compute thread. A writer spends most of its time
-/// waiting for fsync (4 per part: the part, its digest and their folders);
+/// Writer threads per compute thread. A writer does I/O only and spends
+/// most of its time waiting for fsync (4 per part: the part, its digest and
+/// their folders);
 /// one writer for two compute threads was the bottleneck on 2 cores
 /// (docs/performance.md).
 pub const WRITERS_PER_WORKER: usize = 1;
@@ -65,8 +68,8 @@ enum Halt {
     Stopped(i32),
 }
 
-/// A part ready to be written: its chunk and its Parquet bytes.
-type Encoded = (Chunk, Vec<u8>);
+/// A part ready to be written: its chunk, its Parquet bytes and digest.
+type Encoded = (Chunk, EncodedPart);
 
 /// What the writer threads share.
 struct Writers<'a> {
@@ -110,7 +113,7 @@ impl Writers<'_> {
                 .lock()
                 .unwrap_or_else(PoisonError::into_inner)
                 .recv();
-            let Ok((c, bytes)) = next else { return };
+            let Ok((c, part)) = next else { return };
             if self.has_failed() {
                 continue;
             }
@@ -121,7 +124,7 @@ impl Writers<'_> {
                 self.lock
                     .check()
                     .map_err(DatasetError::from)
-                    .and_then(|()| self.ds.store_part(&c, &bytes))
+                    .and_then(|()| self.ds.store_part(&c, &part))
             }))
             .unwrap_or_else(|_| {
                 Err(DatasetError::Io {
@@ -257,7 +260,7 @@ pub fn execute(
                                 redone.fetch_add(1, Ordering::Relaxed);
                             }
                             match compute_part(exp, &ds, &c) {
-                                Ok(bytes) => tx.send((c, bytes)).map_err(|_| {
+                                Ok(part) => tx.send((c, part)).map_err(|_| {
                                     // Not expected: the receiver outlives
                                     // every sender.
                                     writers.fail(DatasetError::Io {

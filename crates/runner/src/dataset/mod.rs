@@ -47,7 +47,7 @@ use crate::dataset::read::{read_part, Expect, PartProblem};
 use crate::dataset::record::Record;
 use crate::dataset::schema::{PartRows, Rows};
 use crate::dataset::trial_schema::TrialRows;
-use crate::dataset::write::{encode_part, write_bytes_atomic, write_part, PartMeta};
+use crate::dataset::write::{encode_part, write_bytes_atomic, write_part, EncodedPart, PartMeta};
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -303,16 +303,20 @@ impl Dataset {
         self.store_part(c, &self.encode_part(c, rows)?)
     }
 
-    /// The Parquet bytes of part `c` (rows and footer metadata): CPU work
-    /// only, nothing is written.
-    pub fn encode_part(&self, c: &Chunk, rows: &impl PartRows) -> Result<Vec<u8>, DatasetError> {
+    /// The Parquet bytes of part `c` (rows and footer metadata) and their
+    /// digest: CPU work only, nothing is written.
+    pub fn encode_part(
+        &self,
+        c: &Chunk,
+        rows: &impl PartRows,
+    ) -> Result<EncodedPart, DatasetError> {
         encode_part(rows, c, &self.meta).map_err(DatasetError::io(self.layout.part(c)))
     }
 
-    /// Atomically write part `c`, already encoded as `bytes` by
-    /// [`Dataset::encode_part`], and then its digest.
-    pub fn store_part(&self, c: &Chunk, bytes: &[u8]) -> Result<(), DatasetError> {
-        write_part(&self.layout, c, bytes).map_err(DatasetError::io(self.layout.part(c)))
+    /// Atomically write part `c`, already encoded by
+    /// [`Dataset::encode_part`], and then its digest: I/O only.
+    pub fn store_part(&self, c: &Chunk, part: &EncodedPart) -> Result<(), DatasetError> {
+        write_part(&self.layout, c, part).map_err(DatasetError::io(self.layout.part(c)))
     }
 
     /// Every partition (controller, level) with its folder under `tree`.

@@ -173,7 +173,7 @@ mod tests {
             r.puck_speed.push(some(5.0));
             r.status.push(if ok { "ok" } else { "no_strike" });
         }
-        (encode_part(&r, &c, &meta).unwrap(), meta, c)
+        (encode_part(&r, &c, &meta).unwrap().bytes, meta, c)
     }
 
     #[test]

@@ -54,15 +54,28 @@ impl PartMeta {
     }
 }
 
-/// The Parquet bytes of `rows` with the metadata of part `c` (snappy pages,
-/// no dictionary, `created_by` the engine; see
-/// [`parquet_file`](crate::dataset::parquet_file)).
-pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Result<Vec<u8>> {
-    encode(&rows.values(), &meta.engine, meta.pairs(c)).map_err(to_io)
+/// A part ready to be written: its Parquet bytes and their SHA-256. Both
+/// are computed by the thread that encodes the part, so that writing it is
+/// I/O only and a run's CPU work stays on its compute threads.
+#[derive(Clone, Debug)]
+pub struct EncodedPart {
+    /// The Parquet file.
+    pub bytes: Vec<u8>,
+    /// The lowercase hex SHA-256 of `bytes`.
+    pub sha256: String,
 }
 
-/// Write part `c` (already encoded as `bytes`) and then its digest.
-pub fn write_part(layout: &Layout, c: &Chunk, bytes: &[u8]) -> io::Result<()> {
+/// The Parquet bytes of `rows` with the metadata of part `c` (snappy pages,
+/// no dictionary, `created_by` the engine; see
+/// [`parquet_file`](crate::dataset::parquet_file)), and their digest.
+pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Result<EncodedPart> {
+    let bytes = encode(&rows.values(), &meta.engine, meta.pairs(c)).map_err(to_io)?;
+    let sha256 = sha256_hex(&bytes);
+    Ok(EncodedPart { bytes, sha256 })
+}
+
+/// Write part `c` and then its digest.
+pub fn write_part(layout: &Layout, c: &Chunk, part: &EncodedPart) -> io::Result<()> {
     let path = layout.part(c);
     let digest = layout.digest(c);
     match fs::remove_file(&digest) {
@@ -70,8 +83,8 @@ pub fn write_part(layout: &Layout, c: &Chunk, bytes: &[u8]) -> io::Result<()> {
         Err(e) if e.kind() == io::ErrorKind::NotFound => {}
         Err(e) => return Err(e),
     }
-    write_bytes_atomic(&path, bytes)?;
-    let line = digest_line(&sha256_hex(bytes), &layout.part_rel(c));
+    write_bytes_atomic(&path, &part.bytes)?;
+    let line = digest_line(&part.sha256, &layout.part_rel(c));
     write_bytes_atomic(&digest, line.as_bytes())
 }
 
