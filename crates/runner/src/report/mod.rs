@@ -36,6 +36,7 @@
 //! PNG text uses DejaVu Sans, bundled from `assets/fonts/` (license in
 //! `assets/fonts/LICENSE-DejaVu.txt`), so no system font library is needed.
 
+mod backend;
 mod colour;
 mod contents;
 mod data;

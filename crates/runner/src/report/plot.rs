@@ -1,6 +1,7 @@
 //! Rendering one figure to both PNG (bitmap, bundled font) and SVG, and the
 //! small drawing helpers the figures share.
 
+use super::backend::Backend;
 use super::error::ReportError;
 use crate::dataset::write::write_bytes_atomic;
 use plotters::coord::Shift;
@@ -114,7 +115,8 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 }
 
 /// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg` (each written
-/// atomically), under `banner` if one is given.
+/// atomically), under `banner` if one is given. Both go through
+/// [`Backend`], so the figure's drawing code is instantiated once.
 pub(crate) fn render<F: Figure>(
     fig: &F,
     dir: &Path,
@@ -126,7 +128,7 @@ pub(crate) fn render<F: Figure>(
     let png = dir.join(format!("{name}.png"));
     let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        let root = Backend::Bitmap(BitMapBackend::with_buffer(&mut rgb, size)).into_drawing_area();
         draw_with(fig, &root, banner).map_err(|e| plot_err(name, e))?;
         root.present().map_err(|e| plot_err(name, e))?;
     }
@@ -134,7 +136,7 @@ pub(crate) fn render<F: Figure>(
     write_file(&png, &bytes)?;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        let root = Backend::Svg(SVGBackend::with_string(&mut svg, size)).into_drawing_area();
         draw_with(fig, &root, banner).map_err(|e| plot_err(name, e))?;
         root.present().map_err(|e| plot_err(name, e))?;
     }
