@@ -76,11 +76,24 @@ RUN_TOTAL=$((11 * RUN_SHOTS))
 # Runs of 1 and of all threads alternate, so a change in load hits both alike.
 # experiments/inter-trial.json (5 controllers x 40 sequences x 1000 trials,
 # closed-loop, Parquet) runs in the same rotation on all threads.
+# Each run's CPU time (user + system, summary included) goes into
+# $TMP/cpu-THREADS.txt as microseconds per shot. The same rotation runs two
+# 1-thread runs at once, in two processes: their summed shots/s is what the
+# machine gives two jobs that share nothing, the yardstick for the scaling of
+# one run over its threads.
+TIMEFORMAT='%U %S'
+rate_of() { sed -n 's/.* s (\([0-9]*\) shots\/s).*/\1/p'; }
 for i in $(seq "$RUNS"); do
   for t in 1 "$THREADS"; do
-    "$AIRGEM" run "$TMP/sweep.json" --out "$TMP/out-$t-$i" --threads "$t" --quiet --no-report \
-      | sed -n 's/.* s (\([0-9]*\) shots\/s).*/\1/p' >> "$TMP/run-$t.txt"
+    { time "$AIRGEM" run "$TMP/sweep.json" --out "$TMP/out-$t-$i" --threads "$t" --quiet --no-report \
+      | rate_of >> "$TMP/run-$t.txt"; } 2> "$TMP/time.txt"
+    tail -n 1 "$TMP/time.txt" | awk -v n="$RUN_TOTAL" '{ printf "%.3f\n", ($1 + $2) * 1e6 / n }' >> "$TMP/cpu-$t.txt"
   done
+  "$AIRGEM" run "$TMP/sweep.json" --out "$TMP/pair-a-$i" --threads 1 --quiet --no-report | rate_of > "$TMP/pair-a.txt" &
+  "$AIRGEM" run "$TMP/sweep.json" --out "$TMP/pair-b-$i" --threads 1 --quiet --no-report | rate_of > "$TMP/pair-b.txt"
+  wait
+  echo $(($(cat "$TMP/pair-a.txt") + $(cat "$TMP/pair-b.txt"))) >> "$TMP/pair.txt"
+  rm -rf "$TMP/out-1-$i" "$TMP/out-$THREADS-$i" "$TMP/pair-a-$i" "$TMP/pair-b-$i"
   "$AIRGEM" run experiments/inter-trial.json --out "$TMP/trials-$i" --threads "$THREADS" --quiet --no-report \
     | sed -n 's/.* s (\([0-9]*\) trials\/s).*/\1/p' >> "$TMP/trials.txt"
 done
@@ -109,9 +122,13 @@ for w in $(get widths "$C" | tr ',' ' '); do
 done
 row "airgem run sweep.json ($RUN_TOTAL shots), 1 thread, Parquet (shots/s, median (min-max) of $RUNS)" "$(stats "$TMP/run-1.txt")"
 row "airgem run sweep.json ($RUN_TOTAL shots), $THREADS threads, Parquet (shots/s, median (min-max) of $RUNS)" "$(stats "$TMP/run-$THREADS.txt")"
+row "two airgem runs of sweep.json at once, 1 thread each, summed (shots/s, median (min-max) of $RUNS)" "$(stats "$TMP/pair.txt")"
+row "CPU time per shot, airgem run 1 thread (us, user + system, summary included, median)" "$(sort -n "$TMP/cpu-1.txt" | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }')"
+row "CPU time per shot, airgem run $THREADS threads (us, user + system, summary included, median)" "$(sort -n "$TMP/cpu-$THREADS.txt" | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }')"
 row "airgem run inter-trial.json (200000 trials), $THREADS threads, Parquet (trials/s, median (min-max) of $RUNS)" "$(stats "$TMP/trials.txt")"
 row "trials/s over the sweep's shots/s, $THREADS threads (medians)" "$(awk -v a="$(median "$TMP/trials.txt")" -v b="$(median "$TMP/run-$THREADS.txt")" 'BEGIN { printf "%.2f", a / b }')"
 row "airgem run, $THREADS threads / 1 thread (medians)" "$(awk -v a="$(median "$TMP/run-$THREADS.txt")" -v b="$(median "$TMP/run-1.txt")" 'BEGIN { printf "%.2f", a / b }')"
+row "airgem run, two 1-thread runs at once / one 1-thread run (medians)" "$(awk -v a="$(median "$TMP/pair.txt")" -v b="$(median "$TMP/run-1.txt")" 'BEGIN { printf "%.2f", a / b }')"
 if [ -n "$PY" ]; then
   row "per-core ratio, airgem scalar / SciPy" "$(awk -v a="$(get scalar_1t "$C")" -v b="$PEER" 'BEGIN { printf "%.0f", a / b }')"
   row "per-core ratio, airgem $BEST (the layout picked at run time) / SciPy" "$(awk -v a="$(get "${BEST}_1t" "$C")" -v b="$PEER" 'BEGIN { printf "%.0f", a / b }')"
