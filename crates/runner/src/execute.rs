@@ -6,15 +6,16 @@
 //!
 //! The compute threads never wait for the disk: a finished chunk's Parquet
 //! bytes and their SHA-256 (computed on the compute thread, so that a run's
-//! CPU work stays on the `--threads` it was given) go into a bounded queue ([`QUEUED_PER_WORKER`] per compute thread,
-//! so memory stays flat), from which writer threads ([`WRITERS_PER_WORKER`]
-//! per compute thread) store each part and then its digest, each
-//! atomically (fsync, rename, fsync of the folder), after checking that the
-//! run still holds its lease. After the first failed write (a full disk, a
-//! lost lease) nothing more is written: the chunks still queued are
-//! dropped, no new chunk starts, and the run returns that error. On a stop
-//! request no new chunk starts, and every chunk already computed is
-//! written before the run returns [`DatasetError::Interrupted`].
+//! CPU work stays on the `--threads` it was given) go into a bounded queue
+//! ([`QUEUED_PER_WORKER`] per compute thread, so memory stays flat), from
+//! which writer threads ([`WRITERS_PER_WORKER`] per compute thread) store
+//! each part and then its digest, each atomically (fsync, rename, fsync of
+//! the folder), after checking that the run still holds its lease. After
+//! the first failed write (a full disk, a lost lease) nothing more is
+//! written: the chunks still queued are dropped, no new chunk starts, and
+//! the run returns that error. On a stop request no new chunk starts, and
+//! every chunk already computed is written before the run returns
+//! [`DatasetError::Interrupted`].
 
 use crate::compute::compute_part;
 use crate::dataset::experiment::Experiment;
@@ -35,9 +36,8 @@ use std::time::Instant;
 
 /// Writer threads per compute thread. A writer does I/O only and spends
 /// most of its time waiting for fsync (4 per part: the part, its digest and
-/// their folders);
-/// one writer for two compute threads was the bottleneck on 2 cores
-/// (docs/performance.md).
+/// their folders); one writer for two compute threads was the bottleneck on
+/// 2 cores (docs/performance.md).
 pub const WRITERS_PER_WORKER: usize = 1;
 
 /// Encoded parts (about 100 bytes per shot) that may wait for a writer, per
