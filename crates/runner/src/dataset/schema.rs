@@ -230,8 +230,13 @@ pub struct ColumnCursor {
 }
 
 impl ColumnCursor {
-    /// The `columns` read, named by `names` (the schema's, in file order).
-    pub fn new(names: Vec<&'static str>, columns: Vec<Column>) -> ColumnCursor {
+    /// The `columns` read from a part of rows `R` with `tangent_dims`
+    /// tangent coordinates, named as [`PartRows::columns`] names them.
+    pub fn of<R: PartRows>(tangent_dims: usize, columns: Vec<Column>) -> ColumnCursor {
+        let names: Vec<&'static str> = R::columns(tangent_dims)
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect();
         ColumnCursor {
             columns: names.into_iter().zip(columns),
         }
@@ -294,7 +299,7 @@ impl ColumnCursor {
 /// [`columns`]`(tangent_dims)` in file order. Fails with a message when a
 /// column is not of its kind or a status is not a known class.
 pub fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<Rows, String> {
-    let mut c = ColumnCursor::new(column_names(tangent_dims), columns);
+    let mut c = ColumnCursor::of::<Rows>(tangent_dims, columns);
     let noise = c.f64s()?;
     let shot = c.u64s()?;
     let q = c.task()?;

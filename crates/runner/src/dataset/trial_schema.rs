@@ -152,11 +152,7 @@ impl PartRows for TrialRows {
     }
 
     fn from_columns(columns: Vec<Column>, tangent_dims: usize) -> Result<TrialRows, String> {
-        let names = Self::columns(tangent_dims)
-            .into_iter()
-            .map(|(n, _)| n)
-            .collect();
-        let mut c = ColumnCursor::new(names, columns);
+        let mut c = ColumnCursor::of::<TrialRows>(tangent_dims, columns);
         let sequence = c.u64s()?;
         let trial = c.u64s()?;
         let q = c.task()?;
