@@ -85,7 +85,7 @@ struct Writers<'a> {
     shots: AtomicU64,
     /// Rows per unit of the plan: 1 for a shot, the trials of a sequence.
     rows_per_unit: u64,
-    progress: &'a (dyn Fn(u64) + Sync),
+    progress: &'a (dyn Fn(Done) + Sync),
 }
 
 impl Writers<'_> {
@@ -137,7 +137,7 @@ impl Writers<'_> {
                     self.written.fetch_add(1, Ordering::Relaxed);
                     let rows = c.len() * self.rows_per_unit;
                     self.shots.fetch_add(rows, Ordering::Relaxed);
-                    (self.progress)(rows);
+                    (self.progress)(Done::Computed(rows));
                 }
                 Err(e) => self.fail(e),
             }
@@ -152,8 +152,12 @@ pub struct RunReport {
     pub out: PathBuf,
     /// Part files this run wrote.
     pub written: u64,
-    /// Of those, files that were on disk but damaged or foreign, and redone.
+    /// Of those, files that were on disk but damaged, unreadable or
+    /// foreign, and redone.
     pub redone: u64,
+    /// The first [`REDONE_LISTED`] of them, in no particular order, with
+    /// what was wrong.
+    pub redone_parts: Vec<(PathBuf, String)>,
     /// Part files already complete and verified on disk.
     pub skipped: u64,
     /// Rows (shots, or trials) computed by this run.
@@ -164,6 +168,10 @@ pub struct RunReport {
     pub summary_seconds: f64,
     /// The summary (unsharded runs only: a shard sees part of the data).
     pub summary: Option<Summary>,
+    /// The run's claim, still held: the caller drops it when it is done
+    /// with the folder (after drawing the report), so no other run or
+    /// summary starts in between.
+    pub lock: Lock,
 }
 
 /// Rows (shots, or trials) in the chunks that `shard` owns.
@@ -187,13 +195,25 @@ fn planned_parts(plan: &crate::dataset::plan::Plan, shard: Option<(u64, u64)>) -
     }
 }
 
-/// Run `exp` into `out`, calling `progress(n)` as n more shots of the
-/// shard are done (computed, or found complete).
+/// How many redone parts a [`RunReport`] names.
+pub const REDONE_LISTED: usize = 20;
+
+/// Rows of the shard that are done, as reported to a run's progress.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Done {
+    /// This many rows were computed and written.
+    Computed(u64),
+    /// This many rows were found complete on disk (a resume).
+    Found(u64),
+}
+
+/// Run `exp` into `out`, calling `progress` as rows of the shard are done
+/// (computed, or found complete).
 pub fn execute(
     exp: &Experiment,
     out: &Path,
     opts: RunOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &(dyn Fn(Done) + Sync),
 ) -> Result<RunReport, DatasetError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
@@ -206,6 +226,7 @@ pub fn execute(
     ds.refuse_strays()?;
     let t0 = Instant::now();
     let (redone, skipped) = (AtomicU64::new(0), AtomicU64::new(0));
+    let redone_parts = Mutex::new(Vec::new());
     let plan = *ds.plan();
     let rows_per_unit = exp.manifest.rows_per_unit();
     let workers = pool.current_num_threads();
@@ -253,11 +274,16 @@ pub fn execute(
                     match ds.check_part(&c) {
                         Ok(()) => {
                             skipped.fetch_add(1, Ordering::Relaxed);
-                            progress(c.len() * rows_per_unit);
+                            progress(Done::Found(c.len() * rows_per_unit));
                         }
                         Err(problem) => {
                             if problem != PartProblem::Missing && problem != PartProblem::NoDigest {
                                 redone.fetch_add(1, Ordering::Relaxed);
+                                let mut listed =
+                                    redone_parts.lock().unwrap_or_else(PoisonError::into_inner);
+                                if listed.len() < REDONE_LISTED {
+                                    listed.push((ds.layout().part(&c), problem.to_string()));
+                                }
                             }
                             match compute_part(exp, &ds, &c) {
                                 Ok(part) => tx.send((c, part)).map_err(|_| {
@@ -304,6 +330,14 @@ pub fn execute(
     }
     let seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
+    // A stop that came as the last part was written: no summary.
+    if let Some(signal) = opts.stop.requested() {
+        return Err(DatasetError::Interrupted {
+            signal,
+            done: written.into_inner() + skipped.into_inner(),
+            total: planned_parts(&plan, opts.shard),
+        });
+    }
     let summary = if opts.shard.is_none() {
         let summary = pool.install(|| summarize_dataset(&ds))?;
         write_dataset_summary(&ds, &summary)?;
@@ -315,10 +349,14 @@ pub fn execute(
         out: out.to_path_buf(),
         written: written.into_inner(),
         redone: redone.into_inner(),
+        redone_parts: redone_parts
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner),
         skipped: skipped.into_inner(),
         shots: shots.into_inner(),
         seconds,
         summary_seconds: t1.elapsed().as_secs_f64(),
         summary,
+        lock,
     })
 }

@@ -579,16 +579,28 @@ fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
         let dst = ds.layout().part(&ds.plan().chunk(0, 0));
         let named = assert_verify_names(&out, &BTreeSet::from([dst.clone()]));
         let reason = &named[&dst.display().to_string()];
-        assert!(
-            reason.contains("not this part") && reason.contains("airgem.level"),
-            "{reason}"
-        );
+        if symlink {
+            // A link is never read or written through (issue 19): every
+            // command names it, and run refuses until it is removed.
+            assert!(reason.contains("symbolic link"), "{reason}");
+        } else {
+            assert!(
+                reason.contains("not this part") && reason.contains("airgem.level"),
+                "{reason}"
+            );
+        }
         let one = BTreeSet::from([dst.clone()]);
         assert_refuses("summarize", &out, &one);
         assert_refuses("report", &out, &one);
+        if symlink {
+            let o = airgem(&["run", s(&m), "--out", s(&out), "--quiet"]);
+            assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+            assert!(text(&o.stderr).contains(&format!("{}: a symbolic link", dst.display())));
+            fs::remove_file(&dst).unwrap();
+        }
         let stdout = run_ok(&m, &out);
         assert!(
-            stdout.contains("wrote 1 files") && says_redone(&stdout, 1),
+            stdout.contains("wrote 1 files") && (symlink || says_redone(&stdout, 1)),
             "{stdout}"
         );
         // Redone as a regular file; level 2's part was not written through

@@ -202,7 +202,12 @@ fn parts(out: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut v = Vec::new();
     for tree in ["shots", "digests"] {
         for level in std::fs::read_dir(out.join(tree)).unwrap() {
-            for f in std::fs::read_dir(level.unwrap().path()).unwrap() {
+            // digests/ also holds the summary's digest files.
+            let level = level.unwrap().path();
+            if !level.is_dir() {
+                continue;
+            }
+            for f in std::fs::read_dir(level).unwrap() {
                 let p = f.unwrap().path();
                 v.push((p.clone(), std::fs::read(&p).unwrap()));
             }

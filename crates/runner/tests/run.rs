@@ -847,13 +847,13 @@ fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     // Its manifest.json has no derived.tangent_basis, so no reader opens it
-    // either: each names the engine (an input error, exit 2; `status`
-    // exits 1 on any error).
+    // either: each names the engine (an input error, exit 2, `status`
+    // included: it follows the same table of exit codes).
     for (cmd, code) in [
         ("verify", 2),
         ("summarize", 2),
         ("report", 2),
-        ("status", 1),
+        ("status", 2),
     ] {
         let o = airgem(&[cmd, out.to_str().unwrap()]);
         let err = text(&o.stderr);

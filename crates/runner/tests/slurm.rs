@@ -195,9 +195,9 @@ fn status_counts_levels_and_shards_lists_the_array_and_exits_0_or_3() {
     assert_eq!(code, Some(3));
     assert_eq!(v["summary"], "stale");
     assert_eq!(v["shards"]["resubmit"], json!([3]));
-    // Errors are exit 1.
+    // A folder that does not exist is bad input, as for every command.
     let o = airgem(&["status", tmp.path().join("nothing").to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
 }
 
 #[test]

@@ -43,7 +43,7 @@ impl CliError {
 
 impl From<DatasetError> for CliError {
     fn from(e: DatasetError) -> CliError {
-        if let DatasetError::Interrupted { signal, .. } = e {
+        if let Some(signal) = e.signal() {
             CliError {
                 code: 128 + signal as u8,
                 message: e.to_string(),

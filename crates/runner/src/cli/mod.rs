@@ -3,6 +3,7 @@
 
 pub mod commands;
 pub mod error;
+pub mod parse;
 pub mod progress;
 
 use clap::{Parser, Subcommand};
@@ -26,11 +27,12 @@ pub enum Command {
     /// Run an experiment manifest (default: the embedded experiments/sweep.json).
     Run(commands::run::RunArgs),
     /// Figures (PNG + SVG) and report.md/report.html from a results folder.
+    #[command(allow_negative_numbers = true)]
     Report {
         /// The results folder.
         out: std::path::PathBuf,
         /// Level shown in Figures 4-6 (default: the median level).
-        #[arg(long)]
+        #[arg(long, value_parser = parse::index)]
         level: Option<usize>,
     },
     /// Rebuild OUT/summary.parquet and summary.md from the shot files on disk.
@@ -150,12 +152,31 @@ fn parse_error(e: clap::Error) -> ExitCode {
 /// With `--json` an error is a JSON object `{"error": .., "exit_code": ..}`
 /// on standard output.
 pub fn main() -> ExitCode {
+    // First, so that no phase of any command dies by the signal.
+    if let Err(e) = crate::interrupt::install() {
+        eprintln!("error: cannot install signal handlers: {e}");
+        return ExitCode::from(error::EXIT_RUNTIME);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => return parse_error(e),
     };
     let json = cli.command.wants_json();
-    match run(cli) {
+    let result = run(cli);
+    // A signal that came as the work finished still ends the command as a
+    // stop: its files are complete, but the user asked it to stop.
+    let result = match (result, crate::interrupt::signalled()) {
+        (Ok(_), Some(signal)) => Err(CliError {
+            code: 128 + signal as u8,
+            message: format!(
+                "interrupted by {} as it finished; every file it wrote is complete",
+                crate::interrupt::signal_name(signal)
+            ),
+            stdout: String::new(),
+        }),
+        (r, _) => r,
+    };
+    match result {
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();
             match stdout
@@ -179,7 +200,12 @@ pub fn main() -> ExitCode {
         }
         Err(e) => {
             print!("{}", e.stdout);
-            eprintln!("error: {e}");
+            // `status` of an unfinished folder is a verdict, not an error.
+            if e.code == commands::status::EXIT_INCOMPLETE {
+                eprintln!("{e}");
+            } else {
+                eprintln!("error: {e}");
+            }
             ExitCode::from(e.code)
         }
     }

@@ -18,8 +18,8 @@ pub enum Progress {
     Log {
         /// Shots done.
         done: AtomicU64,
-        /// Shots to do.
-        total: u64,
+        /// Shots to do (less those found complete on disk).
+        total: AtomicU64,
         /// Start time.
         start: Instant,
         /// What a row is: `shots` or `trials`.
@@ -53,7 +53,7 @@ impl Progress {
             let now = Instant::now();
             Progress::Log {
                 done: AtomicU64::new(0),
-                total,
+                total: AtomicU64::new(total),
                 unit,
                 start: now,
                 last: Mutex::new(now),
@@ -62,8 +62,23 @@ impl Progress {
         }
     }
 
-    /// Record `n` more rows done.
-    pub fn add(&self, n: u64) {
+    /// Record rows done. Rows found complete on disk (a resume) are taken
+    /// off the work instead, so the rate and the ETA count only the rows
+    /// this run computes.
+    pub fn add(&self, d: crate::execute::Done) {
+        use crate::execute::Done;
+        let n = match (self, d) {
+            (Progress::Quiet, _) => return,
+            (Progress::Bar(b), Done::Found(n)) => {
+                b.set_length(b.length().unwrap_or(0).saturating_sub(n));
+                return;
+            }
+            (Progress::Log { total, .. }, Done::Found(n)) => {
+                total.fetch_sub(n.min(total.load(Ordering::Relaxed)), Ordering::Relaxed);
+                return;
+            }
+            (_, Done::Computed(n)) => n,
+        };
         match self {
             Progress::Quiet => {}
             Progress::Bar(b) => b.inc(n),
@@ -76,6 +91,7 @@ impl Progress {
                 every,
             } => {
                 let d = done.fetch_add(n, Ordering::Relaxed) + n;
+                let total = &total.load(Ordering::Relaxed);
                 // The last call always prints (it waits for the lock); the
                 // others skip a line rather than wait.
                 let guard = if d == *total {

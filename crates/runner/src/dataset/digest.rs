@@ -1,10 +1,19 @@
-//! SHA-256 digests of part files, kept beside them in `OUT/digests/` as one
-//! small `sha256sum`-format file per part (`<64 hex>  shots/level=LL/part-K.parquet`),
-//! so `cd OUT && cat digests/*/*.sha256 | sha256sum -c` checks a dataset with
-//! standard tools. One file per part means concurrent shards never append to
-//! a shared file.
+//! SHA-256 digests of part files and of the summary, kept in `OUT/digests/`
+//! as one small `sha256sum`-format file per file
+//! (`<64 hex>  shots/level=LL/part-K.parquet`, `<64 hex>  summary.parquet`),
+//! so `cd OUT && find digests -name '*.sha256' -exec cat {} + | sha256sum -c`
+//! checks a dataset with standard tools. One file per file means concurrent
+//! shards never append to a shared file.
+//!
+//! Invariant: a file written by [`write_with_digest`] either has a digest
+//! file of exactly its bytes or no digest file at all (its old digest is
+//! removed before it is replaced, and the new one is written after it), so
+//! after a crash at any instant it is never taken for intact when it is not.
 
+use crate::dataset::confined::{read_nofollow, remove_file, write_atomic};
 use sha2::{Digest, Sha256};
+use std::io;
+use std::path::Path;
 
 /// The lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -47,6 +56,61 @@ pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, String> {
     Ok(hex.to_string())
 }
 
+/// Write `bytes` (whose SHA-256 is `sha256`) to `path` and then its digest
+/// line, naming it `rel` (relative to `root`, the results folder), to
+/// `digest`; both atomically, inside `root` (see the module docs).
+pub fn write_with_digest(
+    root: &Path,
+    path: &Path,
+    digest: &Path,
+    rel: &str,
+    bytes: &[u8],
+    sha256: &str,
+) -> io::Result<()> {
+    remove_file(root, digest)?;
+    write_atomic(root, path, bytes)?;
+    write_atomic(root, digest, digest_line(sha256, rel).as_bytes())
+}
+
+/// What [`check_with_digest`] found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FileCheck {
+    /// Neither the file nor its digest is there.
+    Absent,
+    /// The file is there without a digest (written by an older release, or
+    /// interrupted before its digest).
+    NoDigest,
+    /// The file's bytes match its digest.
+    Intact,
+    /// The file does not match its digest, or the digest is damaged, or
+    /// the file is gone: why.
+    Damaged(String),
+}
+
+/// Check the file at `path`, named `rel` in its digest file `digest`.
+pub fn check_with_digest(path: &Path, digest: &Path, rel: &str) -> io::Result<FileCheck> {
+    let read = |p: &Path| match read_nofollow(p) {
+        Ok(b) => Ok(Some(b)),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e),
+    };
+    Ok(match (read(path)?, read(digest)?) {
+        (None, None) => FileCheck::Absent,
+        (Some(_), None) => FileCheck::NoDigest,
+        (None, Some(_)) => FileCheck::Damaged("missing, though its digest file is there".into()),
+        (Some(bytes), Some(text)) => {
+            let text = String::from_utf8(text).unwrap_or_default();
+            match parse_digest_line(&text, rel) {
+                Err(m) => FileCheck::Damaged(format!("damaged digest file: {m}")),
+                Ok(want) if want == sha256_hex(&bytes) => FileCheck::Intact,
+                Ok(_) => FileCheck::Damaged(
+                    "SHA-256 of the file does not match its digest: the file is corrupt".into(),
+                ),
+            }
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,5 +137,28 @@ mod tests {
         assert!(parse_digest_line(&line, "shots/level=1/part-00000.parquet").is_err());
         assert!(parse_digest_line(&format!("g{}", &line[1..]), rel).is_err());
         assert!(parse_digest_line(&format!("{}  {rel}\n", &h[1..]), rel).is_err());
+    }
+
+    #[test]
+    fn a_file_with_its_digest_is_intact_until_one_bit_changes() {
+        let t = tempfile::tempdir().unwrap();
+        let root = t.path();
+        let (path, digest) = (root.join("s.bin"), root.join("digests/s.bin.sha256"));
+        let check = || check_with_digest(&path, &digest, "s.bin").unwrap();
+        assert_eq!(check(), FileCheck::Absent);
+        let bytes = b"some summary bytes".to_vec();
+        write_with_digest(root, &path, &digest, "s.bin", &bytes, &sha256_hex(&bytes)).unwrap();
+        assert_eq!(check(), FileCheck::Intact);
+        for bit in 0..bytes.len() * 8 {
+            let mut b = bytes.clone();
+            b[bit / 8] ^= 1 << (bit % 8);
+            std::fs::write(&path, &b).unwrap();
+            assert!(matches!(check(), FileCheck::Damaged(_)), "bit {bit}");
+        }
+        std::fs::remove_file(&path).unwrap();
+        assert!(matches!(check(), FileCheck::Damaged(_)));
+        std::fs::write(&path, &bytes).unwrap();
+        std::fs::remove_file(&digest).unwrap();
+        assert_eq!(check(), FileCheck::NoDigest);
     }
 }

@@ -99,6 +99,13 @@ pub enum DatasetError {
         /// What is there (`a file`, `a folder`).
         what: &'static str,
     },
+    /// A symbolic link inside the results folder, where airgem reads or
+    /// writes: never followed.
+    #[error("{}: a symbolic link inside the results folder: airgem never reads or writes through one (it could point outside the folder); remove it, or replace it with the real file or folder", path.display())]
+    Symlink {
+        /// The link.
+        path: PathBuf,
+    },
     /// The folder is locked by a live run.
     #[error(transparent)]
     Lock(#[from] LockError),
@@ -112,9 +119,25 @@ pub enum DatasetError {
         /// Part files of the run's share.
         total: u64,
     },
+    /// A command other than a run's computing phase stopped on a signal.
+    #[error("interrupted by {} before it finished; every file it wrote is complete and nothing half-written is left: rerun the same command", crate::interrupt::signal_name(*signal))]
+    Stopped {
+        /// The signal number.
+        signal: i32,
+    },
 }
 
 impl DatasetError {
+    /// The signal that stopped the command, if that is what this is.
+    pub fn signal(&self) -> Option<i32> {
+        match self {
+            DatasetError::Interrupted { signal, .. } | DatasetError::Stopped { signal } => {
+                Some(*signal)
+            }
+            _ => None,
+        }
+    }
+
     /// Is this an error in what the user asked for (a wrong folder or a
     /// foreign one), as opposed to a failure of the environment or the data?
     pub fn is_input(&self) -> bool {

@@ -8,6 +8,8 @@
 //! OUT/digests/<partition>/part-KKKKK.parquet.sha256
 //!                                                 SHA-256 of that part (`sha256sum -c` format)
 //! OUT/summary.parquet, OUT/summary.md             per-partition statistics
+//! OUT/digests/summary.parquet.sha256, OUT/digests/summary.md.sha256
+//!                                                 their SHA-256
 //! OUT/.locks/                                    leases of the runs at work (see [`crate::dataset::lock`])
 //! ```
 //!
@@ -85,6 +87,18 @@ impl Layout {
         self.root.join("summary.md")
     }
 
+    /// `OUT/digests/NAME.sha256`: the digest file of the top-level file
+    /// `NAME` (one of [`SUMMARY_FILES`]).
+    pub fn file_digest(&self, name: &str) -> PathBuf {
+        self.digests_dir().join(format!("{name}.sha256"))
+    }
+
+    /// The summary's files, each with its digest file and the name its
+    /// digest line records: `summary.parquet`, `summary.md`.
+    pub fn summary_files(&self) -> [(PathBuf, PathBuf, &'static str); 2] {
+        SUMMARY_FILES.map(|name| (self.root.join(name), self.file_digest(name), name))
+    }
+
     /// The name of the data tree: `shots` or `trials`.
     pub fn tree(&self) -> &'static str {
         self.tree
@@ -160,6 +174,8 @@ impl Layout {
     }
 }
 
+/// The summary's files in OUT, in the order they are written.
+pub const SUMMARY_FILES: [&str; 2] = ["summary.parquet", "summary.md"];
 /// Name of the experiment record in OUT.
 pub const MANIFEST_FILE: &str = "manifest.json";
 /// Name of the shot-file tree in OUT.

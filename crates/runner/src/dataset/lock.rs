@@ -45,19 +45,25 @@
 use std::fmt;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Read, Write};
-use std::os::unix::fs::MetadataExt;
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
+use crate::dataset::confined;
 use rustix::fs::{flock, FlockOperation};
 
 /// The folder of lease files in OUT.
 pub const LOCKS_DIR: &str = ".locks";
 /// The lease timeout when `AIRGEM_LEASE_TIMEOUT` is not set.
 pub const DEFAULT_TIMEOUT: Duration = Duration::from_secs(60);
+/// The longest lease timeout honoured, set or stated: a lease file that
+/// states a longer one (damaged, or written by hand) is judged by this, so
+/// no lease can block a folder for longer than this after its holder is
+/// gone.
+pub const MAX_TIMEOUT: Duration = Duration::from_secs(3600);
 /// The environment variable that sets the lease timeout, in whole seconds.
 pub const TIMEOUT_ENV: &str = "AIRGEM_LEASE_TIMEOUT";
 /// The file (in [`LOCKS_DIR`]) that records the N of the last sharded run.
@@ -235,8 +241,9 @@ pub enum LockError {
         /// The lease file.
         path: PathBuf,
     },
-    /// `AIRGEM_LEASE_TIMEOUT` is not a whole number of seconds >= 1.
-    #[error("{TIMEOUT_ENV}={value}: expected a whole number of seconds >= 1")]
+    /// `AIRGEM_LEASE_TIMEOUT` is not a whole number of seconds in
+    /// 1..=[`MAX_TIMEOUT`].
+    #[error("{TIMEOUT_ENV}={value}: expected a whole number of seconds from 1 to {}", MAX_TIMEOUT.as_secs())]
     BadTimeout {
         /// The variable's value.
         value: String,
@@ -267,12 +274,13 @@ fn io_at(path: &Path) -> impl FnOnce(io::Error) -> LockError + '_ {
     }
 }
 
-/// The lease timeout: `AIRGEM_LEASE_TIMEOUT` seconds, or [`DEFAULT_TIMEOUT`].
+/// The lease timeout: `AIRGEM_LEASE_TIMEOUT` seconds (at most
+/// [`MAX_TIMEOUT`]), or [`DEFAULT_TIMEOUT`].
 pub fn lease_timeout() -> Result<Duration, LockError> {
     match std::env::var(TIMEOUT_ENV) {
         Err(_) => Ok(DEFAULT_TIMEOUT),
         Ok(v) => match v.trim().parse::<u64>() {
-            Ok(s) if s >= 1 => Ok(Duration::from_secs(s)),
+            Ok(s) if (1..=MAX_TIMEOUT.as_secs()).contains(&s) => Ok(Duration::from_secs(s)),
             _ => Err(LockError::BadTimeout { value: v }),
         },
     }
@@ -318,28 +326,127 @@ fn would_block(e: &rustix::io::Errno) -> bool {
     *e == rustix::io::Errno::WOULDBLOCK || *e == rustix::io::Errno::AGAIN
 }
 
-/// A lease file's text, inode, and live/stale verdict; None if it is gone.
+/// What a judged lease file was, so that only that file is removed when
+/// it is taken over.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Seen {
+    /// A readable file with this text.
+    Text(String),
+    /// A file that cannot be read (device, inode, modification time).
+    Unreadable(u64, u64, i64),
+    /// A symbolic link (never an airgem lease: they are regular files).
+    Link,
+}
+
+impl Seen {
+    /// Is the file at `p` still the one judged?
+    fn is_at(&self, p: &Path) -> io::Result<bool> {
+        let m = fs::symlink_metadata(p)?;
+        Ok(match self {
+            Seen::Text(t) => !m.is_symlink() && fs::read_to_string(p)? == *t,
+            Seen::Unreadable(dev, ino, mtime) => {
+                (m.dev(), m.ino(), m.mtime()) == (*dev, *ino, *mtime)
+            }
+            Seen::Link => m.is_symlink(),
+        })
+    }
+}
+
+/// A lease file's verdict, and what it was; None if it is gone.
 struct Judged {
     lease: Lease,
-    text: String,
+    seen: Seen,
+}
+
+/// Seconds since `modified`. A time in the future (a clock ahead, or a
+/// file touched by hand) counts as now, and the file's time is set to now
+/// where that is allowed, so the lease expires a timeout from now unless
+/// its holder renews it.
+fn age_of(path: &Path, modified: SystemTime) -> u64 {
+    let now = SystemTime::now();
+    match now.duration_since(modified) {
+        Ok(d) => d.as_secs(),
+        Err(_) => {
+            let ts = rustix::fs::Timestamps {
+                last_access: rustix::fs::Timespec {
+                    tv_sec: 0,
+                    tv_nsec: rustix::fs::UTIME_OMIT,
+                },
+                last_modification: rustix::fs::Timespec {
+                    tv_sec: 0,
+                    tv_nsec: rustix::fs::UTIME_NOW,
+                },
+            };
+            let _ = rustix::fs::utimensat(
+                rustix::fs::CWD,
+                path,
+                &ts,
+                rustix::fs::AtFlags::SYMLINK_NOFOLLOW,
+            );
+            0
+        }
+    }
 }
 
 fn judge(path: &Path, claim: Claim, this_host: &str) -> io::Result<Option<Judged>> {
-    let mut file = match File::open(path) {
+    let meta = match fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let judged = |holder, age, live, reason: String, seen| {
+        Some(Judged {
+            lease: Lease {
+                path: path.to_path_buf(),
+                claim,
+                holder,
+                age,
+                live,
+                reason,
+            },
+            seen,
+        })
+    };
+    if meta.is_symlink() {
+        return Ok(judged(
+            None,
+            0,
+            false,
+            "a symbolic link, not a lease (airgem writes leases as regular files): never followed, and removed by the next claim".to_string(),
+            Seen::Link,
+        ));
+    }
+    let opened = OpenOptions::new()
+        .read(true)
+        .custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32)
+        .open(path);
+    let mut file = match opened {
         Ok(f) => f,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
+            // Who holds it cannot be told: the lease rule with the longest
+            // timeout decides.
+            let age = age_of(path, meta.modified()?);
+            let max = MAX_TIMEOUT.as_secs();
+            let live = age <= max;
+            let reason = if live {
+                format!("it cannot be read ({e}), so it counts as live until it is {max} s old ({age} s now); remove it if no run holds it")
+            } else {
+                format!("it cannot be read ({e}) and is {age} s old, more than the longest lease ({max} s)")
+            };
+            let seen = Seen::Unreadable(meta.dev(), meta.ino(), meta.mtime());
+            return Ok(judged(None, age, live, reason, seen));
+        }
         Err(e) => return Err(e),
     };
     let mut text = String::new();
     (&mut file).take(4096).read_to_string(&mut text)?;
     let holder = Holder::parse(&text);
-    let modified = file.metadata()?.modified()?;
-    let age = SystemTime::now()
-        .duration_since(modified)
-        .map_or(0, |d| d.as_secs());
+    let age = age_of(path, file.metadata()?.modified()?);
     let timeout = holder
         .as_ref()
-        .map_or(DEFAULT_TIMEOUT.as_secs(), |h| h.timeout);
+        .map_or(DEFAULT_TIMEOUT.as_secs(), |h| h.timeout)
+        .min(MAX_TIMEOUT.as_secs());
     let same_host = holder.as_ref().is_some_and(|h| h.host == this_host);
     // A shared lock is refused while the holder keeps its exclusive lock;
     // probing this way never disturbs another prober.
@@ -362,17 +469,7 @@ fn judge(path: &Path, claim: Claim, this_host: &str) -> io::Result<Option<Judged
             ),
         ),
     };
-    Ok(Some(Judged {
-        lease: Lease {
-            path: path.to_path_buf(),
-            claim,
-            holder,
-            age,
-            live,
-            reason,
-        },
-        text,
-    }))
+    Ok(judged(holder, age, live, reason, Seen::Text(text)))
 }
 
 /// Rename `path` to the unique `grave`, keep it removed if `is_it` says the
@@ -419,6 +516,7 @@ impl Mutex {
             .write(true)
             .create(true)
             .truncate(false)
+            .custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32)
             .open(&path)
             .map_err(io_at(&path))?;
         let t0 = std::time::Instant::now();
@@ -467,25 +565,24 @@ fn lease_files(dir: &Path) -> Result<Vec<(Claim, PathBuf)>, LockError> {
     Ok(out)
 }
 
+/// `OUT/.locks`, created if missing; a symbolic link or a file there is an
+/// error (leases are never written through a link).
+fn locks_dir(out: &Path) -> Result<PathBuf, LockError> {
+    let dir = out.join(LOCKS_DIR);
+    confined::open_dir(out, Path::new(LOCKS_DIR), true).map_err(io_at(&dir))?;
+    Ok(dir)
+}
+
 /// Record `n` as the shard count of `out` (atomically).
 pub fn record_shards(out: &Path, n: u64) -> Result<(), LockError> {
-    let dir = out.join(LOCKS_DIR);
-    fs::create_dir_all(&dir).map_err(io_at(&dir))?;
+    let dir = locks_dir(out)?;
     let path = dir.join(SHARDS_FILE);
-    if fs::read_to_string(&path).ok().as_deref() == Some(format!("{n}\n").as_str()) {
+    let text = format!("{n}\n");
+    if confined::read_nofollow(&path).ok().as_deref() == Some(text.as_bytes()) {
         return Ok(());
     }
-    let tmp = dir.join(format!(".{}.tmp", new_nonce(&host_name())));
-    let result = (|| {
-        let mut f = File::create(&tmp)?;
-        writeln!(f, "{n}")?;
-        f.sync_all()?;
-        fs::rename(&tmp, &path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(io_at(&path))
+    let tmp = format!(".{}.tmp", new_nonce(&host_name()));
+    confined::write_atomic_as(out, &path, &tmp, text.as_bytes()).map_err(io_at(&path))
 }
 
 /// The shard count recorded by the last sharded run (or `airgem slurm`).
@@ -517,8 +614,7 @@ impl Lock {
     /// holds a conflicting claim.
     pub fn acquire(out: &Path, claim: Claim, command: &str) -> Result<Lock, LockError> {
         let timeout = lease_timeout()?;
-        let dir = out.join(LOCKS_DIR);
-        fs::create_dir_all(&dir).map_err(io_at(&dir))?;
+        let dir = locks_dir(out)?;
         let _mutex = Mutex::take(&dir)?;
         let host = host_name();
         let me = Holder {
@@ -647,8 +743,7 @@ fn take(
                         })
                     }
                     Some(j) => {
-                        remove_checked(path, &grave, |p| Ok(fs::read_to_string(p)? == j.text))
-                            .map_err(io_at(path))?;
+                        remove_checked(path, &grave, |p| j.seen.is_at(p)).map_err(io_at(path))?;
                     }
                 }
             }
@@ -682,8 +777,7 @@ fn check_conflicts(
                 })
             }
             Some(j) => {
-                remove_checked(&path, grave, |p| Ok(fs::read_to_string(p)? == j.text))
-                    .map_err(io_at(&path))?;
+                remove_checked(&path, grave, |p| j.seen.is_at(p)).map_err(io_at(&path))?;
             }
         }
     }

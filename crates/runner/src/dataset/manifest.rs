@@ -11,12 +11,52 @@ use serde_json::{json, Value};
 
 /// A manifest error: the offending field's path and what is wrong.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("manifest field '{path}': {message}")]
+#[error("{}", if path.is_empty() { format!("manifest: {message}") } else { format!("manifest field '{path}': {message}") })]
 pub struct ManifestError {
-    /// Path of the field, e.g. `noise.sigma.kappa_o` or `levels[2]`.
+    /// Path of the field, e.g. `noise.sigma.kappa_o` or `levels[2]`;
+    /// empty for an error of the text itself (its encoding, its JSON
+    /// syntax).
     pub path: String,
     /// What is wrong with it.
     pub message: String,
+}
+
+/// The text of a manifest file (see [`Manifest::parse_bytes`]).
+fn decode_text(bytes: &[u8]) -> Result<&str, ManifestError> {
+    const BOMS: [(&[u8], &str); 4] = [
+        (&[0x00, 0x00, 0xFE, 0xFF], "UTF-32 (big-endian)"),
+        (&[0xFF, 0xFE, 0x00, 0x00], "UTF-32 (little-endian)"),
+        (&[0xFE, 0xFF], "UTF-16 (big-endian)"),
+        (&[0xFF, 0xFE], "UTF-16 (little-endian)"),
+    ];
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    if let Some((_, name)) = BOMS.iter().find(|(bom, _)| bytes.starts_with(bom)) {
+        return Err(err(
+            "",
+            format!("the file is {name} text: save it as UTF-8"),
+        ));
+    }
+    let line = |at: usize| 1 + bytes[..at].iter().filter(|b| **b == b'\n').count();
+    if let Some(at) = bytes.iter().position(|b| *b == 0) {
+        return Err(err(
+            "",
+            format!(
+                "the file holds a NUL byte at offset {at} (line {}): it looks like UTF-16 or binary, not UTF-8 text",
+                line(at)
+            ),
+        ));
+    }
+    std::str::from_utf8(bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        err(
+            "",
+            format!(
+                "the file is not UTF-8 text: byte 0x{:02X} at offset {at} (line {})",
+                bytes[at],
+                line(at)
+            ),
+        )
+    })
 }
 
 pub(crate) fn err(path: impl Into<String>, message: impl Into<String>) -> ManifestError {
@@ -311,6 +351,13 @@ pub(crate) fn finite(path: &str, v: f64) -> Result<f64, ManifestError> {
 impl Manifest {
     /// Parse and validate a manifest from JSON text.
     pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
+        // Syntax first, so a syntax error is reported as one, with its
+        // line and column, rather than against the field it interrupted.
+        if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(text) {
+            if e.is_syntax() || e.is_eof() {
+                return Err(err("", format!("not valid JSON: {e}")));
+            }
+        }
         let de = &mut serde_json::Deserializer::from_str(text);
         let raw: RawManifest = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
@@ -347,6 +394,13 @@ impl Manifest {
             require_object(v, "noise.sigma")?;
         }
         Manifest::validate(raw)
+    }
+
+    /// [`Manifest::parse`] of a file's bytes: UTF-8, with or without a
+    /// byte-order mark (which is skipped); UTF-16 and UTF-32 files and bytes
+    /// that are not UTF-8 are refused with what was found and where.
+    pub fn parse_bytes(bytes: &[u8]) -> Result<Manifest, ManifestError> {
+        Manifest::parse(decode_text(bytes)?)
     }
 
     fn validate(raw: RawManifest) -> Result<Manifest, ManifestError> {
@@ -793,15 +847,34 @@ impl Manifest {
                 why.push(k.clone());
             }
         }
+        // The hints on growing a dataset apply only when nothing else
+        // differs: another experiment cannot be grown into this one.
+        let same_identity = why.is_empty();
+        let hint = |h: &str| {
+            if same_identity {
+                format!(" ({h})")
+            } else {
+                String::new()
+            }
+        };
         if !other.levels.starts_with(&self.levels) {
-            why.push("levels (only appending levels extends a dataset)".into());
+            why.push(format!(
+                "levels{}",
+                hint("only appending levels extends a dataset")
+            ));
         }
         if other.units() < self.units() {
             why.push(match self.design {
-                Design::Shots(_) => "shots (only more shots per level extend a dataset)".into(),
-                Design::Sequence(_) => {
-                    "sequence.sequences (only more sequences extend a dataset)".into()
+                Design::Shots(_) => {
+                    format!(
+                        "shots{}",
+                        hint("only more shots per level extend a dataset")
+                    )
                 }
+                Design::Sequence(_) => format!(
+                    "sequence.sequences{}",
+                    hint("only more sequences extend a dataset")
+                ),
             });
         }
         if why.is_empty() {

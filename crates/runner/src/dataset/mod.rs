@@ -12,6 +12,7 @@
 //! * memory does not grow with the number of shots or chunks.
 
 pub mod bootstrap;
+pub mod confined;
 pub mod derived;
 pub mod digest;
 pub mod error;
@@ -39,15 +40,16 @@ pub mod write;
 
 pub use error::DatasetError;
 
+use crate::dataset::confined::write_atomic;
 use crate::dataset::experiment::{Experiment, ENGINE};
-use crate::dataset::layout::{is_temp_name, Layout, MANIFEST_FILE};
+use crate::dataset::layout::{is_temp_name, Layout, MANIFEST_FILE, SUMMARY_FILES};
 use crate::dataset::lock::{Claim, Lock};
 use crate::dataset::plan::{Chunk, Plan};
 use crate::dataset::read::{read_part, Expect, PartProblem};
 use crate::dataset::record::Record;
 use crate::dataset::schema::{PartRows, Rows};
 use crate::dataset::trial_schema::TrialRows;
-use crate::dataset::write::{encode_part, write_bytes_atomic, write_part, EncodedPart, PartMeta};
+use crate::dataset::write::{encode_part, write_part, EncodedPart, PartMeta};
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -161,7 +163,7 @@ impl Dataset {
     fn publish_record(&self) -> Result<(), DatasetError> {
         let path = self.layout.manifest();
         let text = self.record.to_text();
-        if fs::read_to_string(&path).ok().as_deref() == Some(text.as_str()) {
+        if confined::read_nofollow(&path).ok().as_deref() == Some(text.as_bytes()) {
             return Ok(());
         }
         let tmp = path.with_file_name(format!(
@@ -170,12 +172,17 @@ impl Dataset {
             std::process::id()
         ));
         let result = (|| -> io::Result<()> {
-            write_bytes_atomic(&tmp, text.as_bytes())?;
+            write_atomic(self.layout.root(), &tmp, text.as_bytes())?;
             match fs::hard_link(&tmp, &path) {
                 Ok(()) => Ok(()),
                 // A record of the same experiment in another layout of its
                 // text (check_resumable compared hashes): rewrite it.
-                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => fs::rename(&tmp, &path),
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                    if fs::symlink_metadata(&path)?.is_symlink() {
+                        return Err(confined::symlink_error(&path));
+                    }
+                    fs::rename(&tmp, &path)
+                }
                 Err(e) => Err(e),
             }
         })();
@@ -281,6 +288,7 @@ impl Dataset {
         let cpl = self.plan.chunks_per_level();
         let mut k0 = 0;
         while k0 < cpl {
+            crate::interrupt::check()?;
             let k1 = (k0 + WINDOW).min(cpl);
             let states: Vec<Option<P>> = (k0..k1)
                 .into_par_iter()
@@ -347,7 +355,8 @@ impl Dataset {
             .iter()
             .flat_map(|t| self.partition_dirs(t).map(|(_, _, d)| d));
         for dir in trees.iter().cloned().chain(controllers).chain(partitions) {
-            match fs::metadata(&dir) {
+            match fs::symlink_metadata(&dir) {
+                Ok(m) if m.is_symlink() => return Err(DatasetError::Symlink { path: dir }),
                 Ok(m) if !m.is_dir() => {
                     return Err(DatasetError::InTheWay {
                         path: dir,
@@ -390,11 +399,21 @@ impl Dataset {
                 if !is_temp_name(&name) {
                     continue;
                 }
-                if !e.file_type().is_ok_and(|t| t.is_file()) {
-                    return Err(DatasetError::InTheWay {
-                        path: e.path(),
-                        what: "a folder named like airgem's temporary files",
-                    });
+                match e.file_type() {
+                    Ok(t) if t.is_file() => {}
+                    Ok(t) if t.is_symlink() => return Err(DatasetError::Symlink { path: e.path() }),
+                    Ok(t) if t.is_dir() => {
+                        return Err(DatasetError::InTheWay {
+                            path: e.path(),
+                            what: "a folder named like airgem's temporary files",
+                        })
+                    }
+                    _ => {
+                        return Err(DatasetError::InTheWay {
+                            path: e.path(),
+                            what: "something that is not a regular file, named like airgem's temporary files,",
+                        })
+                    }
                 }
                 let owned = match (shard, partition) {
                     (None, _) => true,
@@ -418,12 +437,21 @@ impl Dataset {
         let mut out = Vec::new();
         let [data, digests] = self.trees();
         for (tree, suffix) in [(data, ""), (digests, ".sha256")] {
+            // The summary's digests sit at the top of digests/.
+            let summary_digest = |name: &str, is_dir: bool| {
+                !is_dir
+                    && suffix == ".sha256"
+                    && SUMMARY_FILES.iter().any(|f| format!("{f}.sha256") == name)
+            };
             // A sequence experiment's tree holds controller folders first.
             let mut partitions: Vec<PathBuf> = Vec::new();
             if self.layout.controllers().is_empty() {
                 partitions.push(tree.clone());
             } else {
                 for (name, path, is_dir) in list(&tree)? {
+                    if summary_digest(&name, is_dir) {
+                        continue;
+                    }
                     let known = (0..self.layout.controllers().len())
                         .any(|ci| self.layout.controller_name(ci) == name);
                     if known && is_dir {
@@ -433,8 +461,12 @@ impl Dataset {
                     }
                 }
             }
+            let top = tree.clone();
             for dir in partitions {
                 for (name, path, is_dir) in list(&dir)? {
+                    if dir == top && summary_digest(&name, is_dir) {
+                        continue;
+                    }
                     let level =
                         (0..self.plan.levels()).find(|l| self.layout.level_name(*l) == name);
                     match level {
@@ -467,9 +499,22 @@ impl Dataset {
             })
     }
 
-    /// Fail on the first stray file (see [`Dataset::strays`]): readers of
-    /// `shots/` would pick it up, so no summary is made beside one.
+    /// Every symbolic link under OUT (see [`confined`]): airgem never reads
+    /// or writes through one, so a folder holding one is not accepted.
+    pub fn symlinks(&self) -> Result<Vec<PathBuf>, DatasetError> {
+        let root = self.layout.root();
+        confined::symlinks_under(root).map_err(DatasetError::io(root))
+    }
+
+    /// Fail on the first symbolic link under OUT ([`Dataset::symlinks`]),
+    /// then on the first stray file ([`Dataset::strays`]): readers of
+    /// `shots/` would pick a stray up, so no summary is made beside one.
+    /// The one acceptance rule of `run`, `summarize`, `report` and
+    /// `status`.
     pub fn refuse_strays(&self) -> Result<(), DatasetError> {
+        if let Some(path) = self.symlinks()?.into_iter().next() {
+            return Err(DatasetError::Symlink { path });
+        }
         match self.strays()?.into_iter().next() {
             Some(path) => Err(DatasetError::Stray { path }),
             None => Ok(()),
@@ -483,6 +528,10 @@ impl Dataset {
         let mut findings: Vec<Finding> = (0..self.plan.total_chunks())
             .into_par_iter()
             .filter_map(|g| {
+                // After a signal the remaining parts are skipped quickly.
+                if crate::interrupt::signalled().is_some() {
+                    return None;
+                }
                 let c = self.plan.chunk_at(g);
                 self.check_part(&c).err().map(|p| Finding {
                     path: self.layout.part(&c),
@@ -490,14 +539,28 @@ impl Dataset {
                 })
             })
             .collect();
+        crate::interrupt::check()?;
         findings.extend(self.strays()?.into_iter().map(|path| Finding {
             path,
             problem: "not a file of this experiment".to_string(),
         }));
+        findings.extend(self.symlinks()?.into_iter().map(|path| Finding {
+            path,
+            problem: SYMLINK_PROBLEM.to_string(),
+        }));
+        for (path, check) in status::check_summary_files(&self.layout)? {
+            if let digest::FileCheck::Damaged(why) = check {
+                findings.push(Finding { path, problem: why });
+            }
+        }
         findings.sort_by(|a, b| a.path.cmp(&b.path));
         Ok(findings)
     }
 }
+
+/// What `verify` and `status` say of a symbolic link under OUT.
+pub const SYMLINK_PROBLEM: &str =
+    "a symbolic link: airgem never reads or writes through one (it could point outside the results folder); remove it";
 
 /// The entries of `dir` that are not hidden (name, path, is a folder);
 /// nothing if `dir` does not exist.
@@ -533,7 +596,10 @@ fn temp_part_index(name: &str) -> Option<u64> {
 
 fn load_record(out: &Path) -> Result<Record, DatasetError> {
     let path = out.join(MANIFEST_FILE);
-    let text = match fs::read_to_string(&path) {
+    let text = match confined::read_nofollow(&path).and_then(|b| {
+        String::from_utf8(b)
+            .map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "not UTF-8 text"))
+    }) {
         Ok(t) => t,
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
             return Err(DatasetError::MissingRecord { path })

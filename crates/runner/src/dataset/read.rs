@@ -4,6 +4,7 @@
 //! range), and every page decodes to rows of the schema with exactly the
 //! expected shot indices, noise multiplier and known statuses.
 
+use crate::dataset::confined::read_nofollow;
 use crate::dataset::digest::{parse_digest_line, sha256_hex};
 use crate::dataset::layout::Layout;
 use crate::dataset::parquet_file::{ParquetFile, ReadError};
@@ -69,12 +70,12 @@ pub struct Expect<'a> {
 /// Read, verify and decode part `e.chunk`.
 pub fn read_part<R: PartRows>(layout: &Layout, e: &Expect<'_>) -> Result<R, PartProblem> {
     let c = e.chunk;
-    let bytes = match std::fs::read(layout.part(&c)) {
+    let bytes = match read_nofollow(&layout.part(&c)) {
         Ok(b) => b,
         Err(err) if err.kind() == io::ErrorKind::NotFound => return Err(PartProblem::Missing),
         Err(err) => return Err(PartProblem::Unreadable(err.to_string())),
     };
-    let digest_text = match std::fs::read(layout.digest(&c)) {
+    let digest_text = match read_nofollow(&layout.digest(&c)) {
         Ok(t) => {
             String::from_utf8(t).map_err(|_| PartProblem::BadDigestFile("not UTF-8 text".into()))?
         }

@@ -9,6 +9,7 @@
 //! The parts digest is the SHA-256 of the digest files of the accepted
 //! parts, concatenated in plan order.
 
+use crate::dataset::digest::{check_with_digest, FileCheck};
 use crate::dataset::layout::Layout;
 use crate::dataset::lock::{self, Claim, Lease};
 use crate::dataset::parquet_file::ParquetFile;
@@ -168,8 +169,13 @@ pub enum SummaryState {
     Stale,
     /// Not written.
     Absent,
-    /// Written without a parts digest (or unreadable): cannot be told.
+    /// Written without a parts digest or without its own digest files (an
+    /// older release, or a summary interrupted before its digests), or
+    /// unreadable: cannot be told.
     Unrecorded,
+    /// `summary.parquet` or `summary.md` does not match its digest in
+    /// `digests/`: damaged since it was written.
+    Damaged,
 }
 
 impl SummaryState {
@@ -180,7 +186,10 @@ impl SummaryState {
             SummaryState::Stale => "not current (computed from other parts than those on disk)",
             SummaryState::Absent => "not written",
             SummaryState::Unrecorded => {
-                "not known to be current (it records no parts digest, or cannot be read)"
+                "not known to be current (it records no parts digest or has no digest of its own, or cannot be read): `airgem summarize` rewrites it"
+            }
+            SummaryState::Damaged => {
+                "damaged (its bytes do not match its digest in digests/): `airgem summarize` rewrites it"
             }
         }
     }
@@ -215,16 +224,28 @@ pub struct Status {
     pub shards: Option<ShardsStatus>,
     /// The summary.
     pub summary: SummaryState,
+    /// What is wrong with a damaged summary (its file and why).
+    pub summary_problem: Option<String>,
     /// The first [`BAD_LISTED`] bad parts, in plan order.
     pub bad: Vec<BadPart>,
+    /// Files under the data tree or `digests/` that the plan does not name:
+    /// `run`, `summarize` and `report` refuse the folder while one is there.
+    pub strays: Vec<PathBuf>,
+    /// Symbolic links anywhere under OUT: refused the same way.
+    pub symlinks: Vec<PathBuf>,
     /// Every lease in the folder.
     pub leases: Vec<LeaseView>,
 }
 
 impl Status {
-    /// Every part complete and the summary current.
+    /// Every part complete, the summary current, and nothing in the way:
+    /// exactly when `run` would have nothing to do and `summarize` and
+    /// `report` accept the folder.
     pub fn is_complete(&self) -> bool {
-        self.total.is_complete() && self.summary == SummaryState::Current
+        self.total.is_complete()
+            && self.summary == SummaryState::Current
+            && self.strays.is_empty()
+            && self.symlinks.is_empty()
     }
 
     /// A run holds a live lease on the folder.
@@ -277,6 +298,7 @@ pub fn summarized_parts_digest(ds: &Dataset) -> Result<String, DatasetError> {
     let mut h = Sha256::new();
     let mut g0 = 0;
     while g0 < plan.total_chunks() {
+        crate::interrupt::check()?;
         let g1 = (g0 + WINDOW).min(plan.total_chunks());
         let texts: Vec<Option<String>> = (g0..g1)
             .into_par_iter()
@@ -303,7 +325,7 @@ fn hex(bytes: &[u8]) -> String {
 /// The parts digest recorded in `summary.parquet`: None if it is absent,
 /// Some(None) if it records none or cannot be read.
 fn recorded_parts_digest(path: &Path) -> Result<Option<Option<String>>, DatasetError> {
-    let bytes = match fs::read(path) {
+    let bytes = match crate::dataset::confined::read_nofollow(path) {
         Ok(b) => b,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(DatasetError::io(path)(e)),
@@ -348,6 +370,7 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
     let mut h = Sha256::new();
     let mut g0 = 0;
     while g0 < plan.total_chunks() {
+        crate::interrupt::check()?;
         let g1 = (g0 + WINDOW).min(plan.total_chunks());
         let states: Vec<State> = (g0..g1)
             .into_par_iter()
@@ -383,14 +406,9 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
         g0 = g1;
     }
     let now = hex(&h.finalize());
-    let summary = match recorded_parts_digest(&layout.summary_parquet())? {
-        None => SummaryState::Absent,
-        Some(None) => SummaryState::Unrecorded,
-        Some(Some(d)) if d == now && total.bad == 0 && layout.summary_md().is_file() => {
-            SummaryState::Current
-        }
-        Some(Some(_)) => SummaryState::Stale,
-    };
+    let (summary, summary_problem) = summary_state(layout, &now, total.bad)?;
+    let strays = ds.strays()?;
+    let symlinks = ds.symlinks()?;
     let shards = split.map(|(n, source)| {
         let lease_of = |k: u64| {
             leases
@@ -438,8 +456,55 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
         total,
         shards,
         summary,
+        summary_problem,
         bad,
+        strays,
+        symlinks,
         leases: leases.iter().map(LeaseView::from).collect(),
+    })
+}
+
+/// The summary files' integrity: each checked against its digest; a
+/// damaged one named with its problem.
+pub fn check_summary_files(layout: &Layout) -> Result<Vec<(PathBuf, FileCheck)>, DatasetError> {
+    layout
+        .summary_files()
+        .into_iter()
+        .map(|(path, digest, rel)| {
+            let check = check_with_digest(&path, &digest, rel).map_err(DatasetError::io(&path))?;
+            Ok((path, check))
+        })
+        .collect()
+}
+
+/// Whether the summary describes the parts accepted now, whose parts
+/// digest is `now` (with `bad` parts on disk that are not accepted).
+fn summary_state(
+    layout: &Layout,
+    now: &str,
+    bad: u64,
+) -> Result<(SummaryState, Option<String>), DatasetError> {
+    let files = check_summary_files(layout)?;
+    if let Some((path, FileCheck::Damaged(why))) = files
+        .iter()
+        .find(|(_, c)| matches!(c, FileCheck::Damaged(_)))
+    {
+        return Ok((
+            SummaryState::Damaged,
+            Some(format!("{}: {why}", path.display())),
+        ));
+    }
+    if files[0].1 == FileCheck::Absent {
+        return Ok((SummaryState::Absent, None));
+    }
+    if files.iter().any(|(_, c)| *c != FileCheck::Intact) {
+        return Ok((SummaryState::Unrecorded, None));
+    }
+    Ok(match recorded_parts_digest(&layout.summary_parquet())? {
+        None => (SummaryState::Absent, None),
+        Some(None) => (SummaryState::Unrecorded, None),
+        Some(Some(d)) if d == now && bad == 0 => (SummaryState::Current, None),
+        Some(Some(_)) => (SummaryState::Stale, None),
     })
 }
 

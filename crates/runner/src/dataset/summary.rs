@@ -3,6 +3,7 @@
 //! `summary.md`.
 
 use crate::dataset::bootstrap::REPLICATES;
+use crate::dataset::digest::{sha256_hex, write_with_digest};
 pub use crate::dataset::level::LevelSummary;
 use crate::dataset::level::{Interval, LevelAccumulator, PartStats, Piece};
 use crate::dataset::parquet_file::{encode, Values};
@@ -10,7 +11,6 @@ use crate::dataset::record::Record;
 use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
 use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
 use crate::dataset::trial_tables;
-use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
@@ -80,10 +80,11 @@ pub fn summarize_dataset(ds: &Dataset) -> Result<Summary, DatasetError> {
     })
 }
 
-/// Write `summary.parquet` and `summary.md` of either kind atomically.
-/// `summary.parquet` records the digest of the parts it is computed from
-/// (see [`status`](crate::dataset::status)), so `airgem status` can tell
-/// whether it is current.
+/// Write `summary.parquet` and `summary.md` of either kind atomically, each
+/// with its SHA-256 in `digests/` ([`write_with_digest`]), so `verify` and
+/// `status` catch a damaged summary. `summary.parquet` records the digest of
+/// the parts it is computed from (see [`status`](crate::dataset::status)),
+/// so `airgem status` can tell whether it is current.
 pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), DatasetError> {
     let rec = ds.record();
     let pq = ds.layout().summary_parquet();
@@ -95,10 +96,24 @@ pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), Data
             trial_tables::markdown(rec, rows),
         ),
     };
-    write_bytes_atomic(&pq, &bytes.map_err(DatasetError::io(&pq))?)
-        .map_err(DatasetError::io(&pq))?;
-    let md = ds.layout().summary_md();
-    write_bytes_atomic(&md, text.as_bytes()).map_err(DatasetError::io(&md))
+    let bytes = bytes.map_err(DatasetError::io(&pq))?;
+    let layout = ds.layout();
+    for ((path, digest, rel), bytes) in layout
+        .summary_files()
+        .into_iter()
+        .zip([&bytes[..], text.as_bytes()])
+    {
+        write_with_digest(
+            layout.root(),
+            &path,
+            &digest,
+            rel,
+            bytes,
+            &sha256_hex(bytes),
+        )
+        .map_err(DatasetError::io(&path))?;
+    }
+    Ok(())
 }
 
 /// A float column of `summary.parquet`: name and value per level.

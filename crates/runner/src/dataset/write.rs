@@ -1,21 +1,18 @@
-//! Atomic writes: a part file and its digest, and small text or binary
-//! files. Every file is written under a hidden temporary name in its own
-//! folder, fsynced, renamed into place, and the folder fsynced; on error the
-//! temporary file is removed and nothing is left at the final path.
+//! Encoding a part and writing it with its digest
+//! ([`write_with_digest`]: each file atomically, never through a symbolic
+//! link).
 //!
 //! A part is renamed into place before its digest, and its old digest (if
 //! any) is removed before the new part is written, so after a crash at any
 //! instant a part either has a digest of exactly its bytes or counts as
 //! incomplete and is redone.
 
-use crate::dataset::digest::{digest_line, sha256_hex};
-use crate::dataset::layout::{temp_path, Layout};
+use crate::dataset::digest::{sha256_hex, write_with_digest};
+use crate::dataset::layout::Layout;
 use crate::dataset::parquet_file::encode;
 use crate::dataset::plan::Chunk;
 use crate::dataset::schema::PartRows;
-use std::fs::{self, File};
-use std::io::{self, Write};
-use std::path::Path;
+use std::io;
 
 /// What every part file records about its place and its inputs (footer
 /// key-value metadata, keys `airgem.*`): engine, identity, rows digest,
@@ -76,40 +73,14 @@ pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Resu
 
 /// Write part `c` and then its digest.
 pub fn write_part(layout: &Layout, c: &Chunk, part: &EncodedPart) -> io::Result<()> {
-    let path = layout.part(c);
-    let digest = layout.digest(c);
-    match fs::remove_file(&digest) {
-        Ok(()) => {}
-        Err(e) if e.kind() == io::ErrorKind::NotFound => {}
-        Err(e) => return Err(e),
-    }
-    write_bytes_atomic(&path, &part.bytes)?;
-    let line = digest_line(&part.sha256, &layout.part_rel(c));
-    write_bytes_atomic(&digest, line.as_bytes())
-}
-
-/// Write `bytes` to `path` atomically (see the module docs), creating the
-/// folder if needed.
-pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    fs::create_dir_all(dir).map_err(|e| with_path(e, dir))?;
-    let tmp = temp_path(path);
-    let result = (|| -> io::Result<()> {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)?;
-        File::open(dir)?.sync_all()
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn with_path(e: io::Error, p: &Path) -> io::Error {
-    io::Error::new(e.kind(), format!("{}: {e}", p.display()))
+    write_with_digest(
+        layout.root(),
+        &layout.part(c),
+        &layout.digest(c),
+        &layout.part_rel(c),
+        &part.bytes,
+        &part.sha256,
+    )
 }
 
 fn to_io(e: parquet::errors::ParquetError) -> io::Error {

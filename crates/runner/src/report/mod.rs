@@ -68,10 +68,10 @@ mod util;
 pub use error::ReportError;
 pub use state::{report_state, ReportRecord, ReportState, REPORT_RECORD};
 
+use crate::dataset::confined::write_atomic;
 use crate::dataset::level::LevelSummary;
 use crate::dataset::status::summarized_parts_digest;
 use crate::dataset::summary::{summarize, warnings};
-use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::Dataset;
 use airgem_core::task::Component;
 use data::RunInfo;
@@ -247,6 +247,7 @@ pub(crate) struct Built {
 
 /// Where the figures of one report go, and the banner they carry.
 pub(crate) struct Canvas<'a> {
+    out: &'a Path,
     dir: &'a Path,
     banner: Option<String>,
 }
@@ -261,7 +262,8 @@ impl Canvas<'_> {
         paragraph: String,
         notes: Vec<String>,
     ) -> Result<Built, ReportError> {
-        let r = render(fig, self.dir, self.banner.as_deref())?;
+        crate::interrupt::check()?;
+        let r = render(fig, self.out, self.dir, self.banner.as_deref())?;
         let heading = match thesis {
             Some(t) => format!("{title} (`{}`, thesis {t})", fig.name()),
             None => format!("{title} (`{}`)", fig.name()),
@@ -323,12 +325,9 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
     let shots = data::level_shots(&ds, level, &perturbed, &run.q_star, run.y_star)?;
     let prediction = LevelPrediction::of(&summary[level]);
 
-    let fig_dir = out.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
-        path: fig_dir.clone(),
-        source,
-    })?;
+    let fig_dir = figures_dir(out)?;
     let canvas = Canvas {
+        out,
         dir: &fig_dir,
         banner: coverage.label(),
     };
@@ -429,8 +428,8 @@ pub(crate) fn finish(
 ) -> Result<Report, ReportError> {
     let md_path = out.join("report.md");
     let html_path = out.join("report.html");
-    write(&md_path, &document::markdown(blocks))?;
-    write(&html_path, &document::html(blocks, title))?;
+    write(out, &md_path, &document::markdown(blocks))?;
+    write(out, &html_path, &document::html(blocks, title))?;
     let record = ReportRecord {
         engine: ds.record().engine.clone(),
         parts_digest: d.parts_digest.clone(),
@@ -453,8 +452,20 @@ pub(crate) fn finish(
     })
 }
 
-fn write(path: &Path, text: &str) -> Result<(), ReportError> {
-    write_bytes_atomic(path, text.as_bytes()).map_err(|source| ReportError::Write {
+/// `OUT/figures`, created if missing and checked to be a real folder.
+pub(crate) fn figures_dir(out: &Path) -> Result<std::path::PathBuf, ReportError> {
+    let dir = out.join("figures");
+    crate::dataset::confined::open_dir(out, Path::new("figures"), true).map_err(|source| {
+        ReportError::Write {
+            path: dir.clone(),
+            source,
+        }
+    })?;
+    Ok(dir)
+}
+
+fn write(out: &Path, path: &Path, text: &str) -> Result<(), ReportError> {
+    write_atomic(out, path, text.as_bytes()).map_err(|source| ReportError::Write {
         path: path.to_path_buf(),
         source,
     })

@@ -3,7 +3,7 @@
 
 use super::backend::Backend;
 use super::error::ReportError;
-use crate::dataset::write::write_bytes_atomic;
+use crate::dataset::confined::write_atomic;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -107,18 +107,20 @@ where
     fig.draw(&body)
 }
 
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    write_bytes_atomic(path, bytes).map_err(|source| ReportError::Write {
+fn write_file(out: &Path, path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    write_atomic(out, path, bytes).map_err(|source| ReportError::Write {
         path: path.to_path_buf(),
         source,
     })
 }
 
 /// Draw `fig` as `dir/<name>.png` and `dir/<name>.svg` (each written
-/// atomically), under `banner` if one is given. Both go through
+/// atomically, `dir` inside the results folder `out`), under `banner` if
+/// one is given. Both go through
 /// [`Backend`], so the figure's drawing code is instantiated once.
 pub(crate) fn render<F: Figure>(
     fig: &F,
+    out: &Path,
     dir: &Path,
     banner: Option<&str>,
 ) -> Result<Rendered, ReportError> {
@@ -133,7 +135,7 @@ pub(crate) fn render<F: Figure>(
         root.present().map_err(|e| plot_err(name, e))?;
     }
     let bytes = encode_png(&rgb, size).map_err(|e| plot_err(name, e))?;
-    write_file(&png, &bytes)?;
+    write_file(out, &png, &bytes)?;
     let mut svg = String::new();
     {
         let root = Backend::Svg(SVGBackend::with_string(&mut svg, size)).into_drawing_area();
@@ -141,7 +143,7 @@ pub(crate) fn render<F: Figure>(
         root.present().map_err(|e| plot_err(name, e))?;
     }
     let svg_path = dir.join(format!("{name}.svg"));
-    write_file(&svg_path, svg.as_bytes())?;
+    write_file(out, &svg_path, svg.as_bytes())?;
     Ok(Rendered {
         png,
         svg_path,

@@ -32,8 +32,8 @@
 //! `airgem status`, and `airgem report` refuses it.
 
 use super::error::ReportError;
+use crate::dataset::confined::{self, write_atomic};
 use crate::dataset::status::summarized_parts_digest;
-use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::Dataset;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -73,7 +73,7 @@ impl ReportRecord {
     /// Write the record to `OUT/report.json` atomically.
     pub(crate) fn write(&self, out: &Path) -> Result<PathBuf, ReportError> {
         let path = out.join(REPORT_RECORD);
-        write_bytes_atomic(&path, self.to_text().as_bytes()).map_err(|source| {
+        write_atomic(out, &path, self.to_text().as_bytes()).map_err(|source| {
             ReportError::Write {
                 path: path.clone(),
                 source,
@@ -86,11 +86,7 @@ impl ReportRecord {
 /// Remove `OUT/report.json` (before a report is drawn).
 pub(crate) fn forget(out: &Path) -> Result<(), ReportError> {
     let path = out.join(REPORT_RECORD);
-    match fs::remove_file(&path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(ReportError::Write { path, source }),
-    }
+    confined::remove_file(out, &path).map_err(|source| ReportError::Write { path, source })
 }
 
 /// Whether the report in a results folder describes the parts on disk

@@ -93,12 +93,9 @@ pub(super) fn report_trials(
         .map(|s| sequence0(ds, s.controller, level, s.trials))
         .collect::<Result<Vec<_>, _>>()?;
 
-    let fig_dir = out.join("figures");
-    std::fs::create_dir_all(&fig_dir).map_err(|source| ReportError::Write {
-        path: fig_dir.clone(),
-        source,
-    })?;
+    let fig_dir = super::figures_dir(out)?;
     let canvas = Canvas {
+        out,
         dir: &fig_dir,
         banner: coverage.label(),
     };

@@ -18,6 +18,7 @@ pub const DEFAULT_MANIFEST: &str = include_str!("../../../../../experiments/swee
 
 /// `airgem run` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// Manifest file (JSON); default: the embedded experiments/sweep.json.
     pub manifest: Option<PathBuf>,
@@ -25,10 +26,10 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::parse::count)]
     pub threads: Option<usize>,
     /// Run only chunks whose global index % N == K, given as K/N.
-    #[arg(long, value_parser = parse_shard)]
+    #[arg(long, value_parser = parse_shard, allow_hyphen_values = true)]
     pub shard: Option<(u64, u64)>,
     /// No progress output.
     #[arg(long)]
@@ -41,31 +42,30 @@ pub struct RunArgs {
 /// Parse `K/N` with 0 <= K < N.
 pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/3")?;
-    let k: u64 = k
-        .trim()
-        .parse()
-        .map_err(|_| format!("shard index '{k}' is not a whole number"))?;
-    let n: u64 = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("shard count '{n}' is not a whole number"))?;
-    if n == 0 || k >= n {
+    let whole = |v: &str, what: &str| -> Result<i128, String> {
+        v.trim()
+            .parse::<i128>()
+            .map_err(|_| format!("{what} '{v}' is not a whole number"))
+    };
+    let (k, n) = (whole(k, "shard index")?, whole(n, "shard count")?);
+    if n < 1 || k < 0 || k >= n {
         return Err(format!("need 0 <= K < N, got {k}/{n}"));
     }
-    Ok((k, n))
+    let n = u64::try_from(n).map_err(|_| format!("shard count {n} is too large"))?;
+    Ok((k as u64, n))
 }
 
 /// Read a manifest file or the embedded default.
 pub fn load_manifest(path: Option<&Path>) -> Result<Manifest, CliError> {
-    let text = match path {
-        Some(p) => fs::read_to_string(p)
+    let bytes = match path {
+        Some(p) => fs::read(p)
             .map_err(|e| CliError::input(format!("cannot read manifest {}: {e}", p.display())))?,
-        None => DEFAULT_MANIFEST.to_string(),
+        None => DEFAULT_MANIFEST.as_bytes().to_vec(),
     };
     let where_ = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "embedded sweep.json".into());
-    Manifest::parse(&text).map_err(|e| CliError::input(format!("{where_}: {e}")))
+    Manifest::parse_bytes(&bytes).map_err(|e| CliError::input(format!("{where_}: {e}")))
 }
 
 /// The `airgem run` command.
@@ -136,7 +136,7 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     );
     if r.redone > 0 {
         text += &format!(
-            " ({} files on disk did not match their place and were redone: damaged, foreign, or the partial last part of a grown level)",
+            " ({} files on disk did not match their place and were redone: damaged, unreadable, foreign, or the partial last part of a grown level; listed below)",
             r.redone
         );
     }
@@ -152,6 +152,15 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         ),
         (None, None) => "\n".to_string(),
     };
+    for (path, problem) in &r.redone_parts {
+        text += &format!("redone: {}: {problem}\n", path.display());
+    }
+    if r.redone > r.redone_parts.len() as u64 {
+        text += &format!(
+            "redone: … {} more\n",
+            r.redone - r.redone_parts.len() as u64
+        );
+    }
     if !a.no_report && a.shard.is_none() {
         text += &super::report::write(&out, None)?;
     } else if a.shard.is_none() {

@@ -18,11 +18,11 @@
 
 use crate::cli::commands::run::load_manifest;
 use crate::cli::error::CliError;
+use crate::dataset::confined::{open_dir, write_atomic};
 use crate::dataset::experiment::Experiment;
 use crate::dataset::lock::record_shards;
 use crate::dataset::manifest::Manifest;
 use crate::dataset::status::{array_list, status};
-use crate::dataset::write::write_bytes_atomic;
 use crate::dataset::{Dataset, DatasetError};
 use clap::Args;
 use std::fmt::Write as _;
@@ -35,12 +35,13 @@ use std::process::Command;
 
 /// `airgem slurm` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct SlurmArgs {
     /// Manifest file (JSON).
     #[arg(required_unless_present = "resubmit")]
     pub manifest: Option<PathBuf>,
     /// Number of array tasks N: task K runs shard K/N.
-    #[arg(long, required_unless_present = "resubmit")]
+    #[arg(long, required_unless_present = "resubmit", value_parser = crate::cli::parse::count_u64)]
     pub tasks: Option<NonZeroU64>,
     /// Output folder; default results/<name>.
     #[arg(long, value_name = "DIR")]
@@ -52,7 +53,7 @@ pub struct SlurmArgs {
     #[arg(long)]
     pub time: Option<String>,
     /// CPUs per task, also the task's --threads (default 1).
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", value_parser = crate::cli::parse::count_u32)]
     pub cpus_per_task: NonZeroU32,
     /// Memory per node (sbatch --mem), e.g. 4G.
     #[arg(long)]
@@ -187,8 +188,8 @@ fn finish_script(a: &SlurmArgs, exp: &Experiment, bin: &str, out: &str) -> Strin
     )
 }
 
-fn write_script(path: &Path, text: &str) -> Result<(), CliError> {
-    write_bytes_atomic(path, text.as_bytes()).map_err(io_err(path))?;
+fn write_script(out: &Path, path: &Path, text: &str) -> Result<(), CliError> {
+    write_atomic(out, path, text.as_bytes()).map_err(io_err(path))?;
     fs::set_permissions(path, fs::Permissions::from_mode(0o755)).map_err(io_err(path))
 }
 
@@ -218,7 +219,7 @@ fn generate(a: &SlurmArgs, manifest: &Path, n: NonZeroU64) -> Result<String, Cli
         .and_then(|p| p.canonicalize())
         .map_err(|e| CliError::runtime(format!("cannot find the airgem binary: {e}")))?;
     let dir = slurm_dir(&out);
-    fs::create_dir_all(dir.join("logs")).map_err(io_err(&dir))?;
+    open_dir(&out, Path::new("slurm/logs"), true).map_err(io_err(&dir))?;
     // The pinned manifest: the canonical form, which hashes the same.
     let text = serde_json::to_string_pretty(&mm.canonical()).unwrap_or_default() + "\n";
     if Manifest::parse(&text).map(|p| p.hash()).ok().as_deref() != Some(exp.hash.as_str()) {
@@ -227,14 +228,14 @@ fn generate(a: &SlurmArgs, manifest: &Path, n: NonZeroU64) -> Result<String, Cli
         ));
     }
     let pinned = dir.join("manifest.json");
-    write_bytes_atomic(&pinned, text.as_bytes()).map_err(io_err(&pinned))?;
+    write_atomic(&out, &pinned, text.as_bytes()).map_err(io_err(&pinned))?;
     record_shards(&out, n).map_err(DatasetError::from)?;
     let (bin, outs) = (bin.to_string_lossy(), out.to_string_lossy());
     let array = array_script(a, &exp, &bin, &outs, n);
     let finish = finish_script(a, &exp, &bin, &outs);
     let (array_path, finish_path) = (dir.join("array.sbatch"), dir.join("finish.sbatch"));
-    write_script(&array_path, &array)?;
-    write_script(&finish_path, &finish)?;
+    write_script(&out, &array_path, &array)?;
+    write_script(&out, &finish_path, &finish)?;
 
     let mut o = format!(
         "# {}\n{array}\n# {}\n{finish}\n",
@@ -312,7 +313,7 @@ fn record_job(out: &Path, line: &str) -> Result<(), CliError> {
     let mut text = fs::read_to_string(&path).unwrap_or_default();
     text += line;
     text += "\n";
-    write_bytes_atomic(&path, text.as_bytes()).map_err(io_err(&path))
+    write_atomic(out, &path, text.as_bytes()).map_err(io_err(&path))
 }
 
 /// The recorded job ids of `kind` (`array` or `finish`).

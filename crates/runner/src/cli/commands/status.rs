@@ -18,12 +18,13 @@ pub const EXIT_INCOMPLETE: u8 = 3;
 
 /// `airgem status` arguments.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct StatusArgs {
     /// The results folder.
     pub out: PathBuf,
     /// Report per shard of a split into N (default: the N recorded by the
     /// last sharded run).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::cli::parse::count_u64)]
     pub shards: Option<NonZeroU64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -46,9 +47,14 @@ struct Json<'a> {
 
 /// The `airgem status` command.
 pub fn run(a: &StatusArgs) -> Result<String, CliError> {
-    // Any failure to tell is exit 1 (3 is reserved for "incomplete").
-    let s = status(&a.out, a.shards).map_err(|e| CliError::runtime(e.to_string()))?;
-    let report = report_state(&a.out).map_err(|e| CliError::runtime(e.to_string()))?;
+    // The exit codes of every command: 2 for a folder that is not an
+    // airgem results folder, 1 for a failure of the environment; 3 is
+    // reserved for "incomplete".
+    let s = status(&a.out, a.shards)?;
+    let report = report_state(&a.out).map_err(|e| match e {
+        crate::report::ReportError::Dataset(d) => CliError::from(d),
+        other => CliError::runtime(other.to_string()),
+    })?;
     let text = if a.json {
         let array = s.shards.as_ref().map(|sh| array_list(&sh.resubmit));
         let v = Json {
@@ -77,7 +83,14 @@ pub fn run(a: &StatusArgs) -> Result<String, CliError> {
 pub fn incomplete_message(s: &Status) -> String {
     let t = &s.total;
     let mut m = format!("{}: incomplete", s.out.display());
-    if !t.is_complete() {
+    if !s.symlinks.is_empty() || !s.strays.is_empty() {
+        let _ = write!(
+            m,
+            ": {} symbolic link(s) and {} stray file(s) in the way",
+            s.symlinks.len(),
+            s.strays.len()
+        );
+    } else if !t.is_complete() {
         let _ = write!(
             m,
             ": {} of {} parts missing, {} bad",
@@ -193,7 +206,25 @@ pub fn render(s: &Status, report: ReportState) -> String {
             s.total.bad - s.bad.len() as u64
         );
     }
+    for p in &s.symlinks {
+        let _ = writeln!(
+            o,
+            "in the way: {}: {}",
+            p.display(),
+            crate::dataset::SYMLINK_PROBLEM
+        );
+    }
+    for p in &s.strays {
+        let _ = writeln!(
+            o,
+            "in the way: {}: not a file of this experiment (readers of the data would pick it up)",
+            p.display()
+        );
+    }
     let _ = writeln!(o, "summary: {}", s.summary.describe());
+    if let Some(why) = &s.summary_problem {
+        let _ = writeln!(o, "summary: {why}");
+    }
     let _ = writeln!(o, "report: {}", report.describe());
     let _ = writeln!(o, "{}", verdict(s));
     o
@@ -204,6 +235,11 @@ fn verdict(s: &Status) -> String {
     let out = s.out.display();
     if s.is_complete() {
         return "complete".to_string();
+    }
+    if !s.symlinks.is_empty() || !s.strays.is_empty() {
+        return format!(
+            "incomplete: remove the symbolic links and move the stray files listed above out of {out}; `run`, `summarize` and `report` refuse the folder until then"
+        );
     }
     if s.total.is_complete() {
         return if s.is_running() {

@@ -121,6 +121,11 @@ struct Output<'a> {
 
 impl Output<'_> {
     fn put(&mut self, text: std::fmt::Arguments) {
+        if self.failed.is_none() && crate::interrupt::signalled().is_some() {
+            // Stopped: no more output (the command exits with the signal's
+            // code).
+            self.failed = Some(io::ErrorKind::Interrupted.into());
+        }
         if self.failed.is_none() {
             self.failed = self.w.write_fmt(text).err();
         }
@@ -133,7 +138,12 @@ impl Output<'_> {
             self.failed = self.w.flush().err();
         }
         match self.failed {
-            Some(e) if e.kind() != io::ErrorKind::BrokenPipe => {
+            Some(e)
+                if !matches!(
+                    e.kind(),
+                    io::ErrorKind::BrokenPipe | io::ErrorKind::Interrupted
+                ) =>
+            {
                 Err(CliError::runtime(format!("cannot write output: {e}")))
             }
             _ => Ok(()),

@@ -2,6 +2,7 @@
 //! its footer and its rows, and look for files that do not belong.
 
 use crate::cli::error::{CliError, EXIT_RUNTIME};
+use crate::dataset::digest::FileCheck;
 use crate::dataset::Dataset;
 use std::fmt::Write;
 use std::path::Path;
@@ -13,8 +14,15 @@ pub fn run(out: &Path) -> Result<String, CliError> {
     let findings = ds.verify()?;
     let total = ds.plan().total_chunks();
     if findings.is_empty() {
+        let summary = match crate::dataset::status::check_summary_files(ds.layout())?[0].1 {
+            FileCheck::Intact => "; the summary matches its digests",
+            FileCheck::NoDigest => {
+                "; the summary has no digests (written by an older release): `airgem summarize` adds them"
+            }
+            _ => "",
+        };
         return Ok(format!(
-            "{}: all {total} part files verified (SHA-256, footer, rows)\n",
+            "{}: all {total} part files verified (SHA-256, footer, rows){summary}\n",
             out.display()
         ));
     }
@@ -25,7 +33,7 @@ pub fn run(out: &Path) -> Result<String, CliError> {
     Err(CliError {
         code: EXIT_RUNTIME,
         message: format!(
-            "{}: {} of {total} part files (or strays) are bad or missing",
+            "{}: {} problem(s) in {total} part files, the summary, strays and symbolic links",
             out.display(),
             findings.len()
         ),
