@@ -8,12 +8,12 @@
 //! * every other long loop (reading parts for `summarize`, `report`,
 //!   `verify`, `status`, drawing each figure, streaming a trajectory) calls
 //!   [`check`] between units of work, which fails with
-//!   [`DatasetError::Stopped`];
+//!   [`Stopped`] (which every command's error wraps);
 //! * a command that finished its work while a signal arrived still exits
 //!   with the signal's code.
 //!
 //! Files are only ever written whole (see
-//! [`confined`](crate::dataset::confined)), and the lease is released as the
+//! `store::confined`), and the lease is released as the
 //! error unwinds, so a stopped command leaves no lease and no temporary
 //! file, and exits with 128 + the signal number (130 for SIGINT, 143 for
 //! SIGTERM). A second signal ends the process at once with the same code;
@@ -22,8 +22,6 @@
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
-
-use crate::dataset::DatasetError;
 
 /// The process's stop, once [`install`] has run.
 static PROCESS: OnceLock<Stop> = OnceLock::new();
@@ -90,11 +88,19 @@ pub fn signalled() -> Option<i32> {
     PROCESS.get().and_then(Stop::requested)
 }
 
-/// Fail with [`DatasetError::Stopped`] if a signal asked this process to
-/// stop: the check between units of work of every long loop.
-pub fn check() -> Result<(), DatasetError> {
+/// A signal asked this process to stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("interrupted by {} before it finished; every file it wrote is complete and nothing half-written is left: rerun the same command", signal_name(*.signal))]
+pub struct Stopped {
+    /// The signal number.
+    pub signal: i32,
+}
+
+/// Fail with [`Stopped`] if a signal asked this process to stop: the check
+/// between units of work of every long loop.
+pub fn check() -> Result<(), Stopped> {
     match signalled() {
-        Some(signal) => Err(DatasetError::Stopped { signal }),
+        Some(signal) => Err(Stopped { signal }),
         None => Ok(()),
     }
 }

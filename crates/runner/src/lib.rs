@@ -2,24 +2,25 @@
 //! Parquet output and resume, summaries, reports, and the `airgem` command
 //! line.
 //!
-//! * [`dataset`] owns the results folder: manifest, experiment, plan,
-//!   schema, atomic writes with digests, the one validating reader, the
-//!   lock and the streaming summary.
-//! * [`compute`] turns one chunk of the plan into rows ([`sequence`] the
-//!   chunks of a sequence experiment); [`execute`] runs a
-//!   whole experiment into a dataset; [`interrupt`] stops it cleanly on a
-//!   signal.
-//! * [`report`] draws figures and the report, reading only through
-//!   [`dataset`].
-//! * [`cli`] is the thin command line over these libraries.
+//! The modules follow the data (docs/architecture.md):
+//! * [`experiment`]: the manifest, its validation, and the experiment it
+//!   resolves to (derived quantities, the record, the chunk plan);
+//! * [`store`]: the results folder: layout, Parquet, schema, atomic writes
+//!   with digests, the one validating reader, claims and leases;
+//! * [`exec`]: computing chunks into rows and running a whole experiment;
+//! * [`analysis`]: the statistics and the summary tables;
+//! * [`report`]: figures and the report, reading only through [`store`];
+//! * [`cluster`]: where a run stands, per shard;
+//! * [`interrupt`]: the process's stop on SIGINT/SIGTERM;
+//! * [`cli`]: the thin command line over these libraries.
 
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod cli;
-pub mod compute;
-pub mod dataset;
-pub mod execute;
+pub mod cluster;
+pub mod exec;
+pub mod experiment;
 pub mod interrupt;
-pub mod names;
 pub mod report;
-pub mod sequence;
+pub mod store;

@@ -5,12 +5,12 @@
 //! negative control shows the check can fail: intervals of half the width
 //! cover far less often.
 
-use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::level::{dvz, LevelAccumulator, PartStats};
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::record::Record;
-use airgem_runner::dataset::schema::Rows;
-use airgem_runner::dataset::stats::Moments;
+use airgem_runner::analysis::level::{dvz, LevelAccumulator, PartStats};
+use airgem_runner::analysis::moments::Moments;
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::experiment::record::Record;
+use airgem_runner::experiment::Experiment;
+use airgem_runner::store::schema::Rows;
 
 const REPLICATIONS: u64 = 200;
 const SHOTS: u64 = 1000;

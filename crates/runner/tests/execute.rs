@@ -1,15 +1,15 @@
-//! `airgem_runner::execute` with its writer threads, through the library:
+//! `airgem_runner::exec::execute` with its writer threads, through the library:
 //! a stop request on several compute threads writes every chunk already
 //! computed (and nothing half), and resuming gives the bytes of an
 //! uninterrupted run; a write that fails on a writer thread surfaces as the
 //! run's `DatasetError` and leaves no temporary file and no damaged part.
 
-use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::layout::is_temp_name;
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::{Dataset, DatasetError};
-use airgem_runner::execute::{execute, RunOptions};
+use airgem_runner::exec::execute::{execute, RunOptions};
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::experiment::Experiment;
 use airgem_runner::interrupt::Stop;
+use airgem_runner::store::layout::is_temp_name;
+use airgem_runner::store::{Dataset, DatasetError};
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::fs;

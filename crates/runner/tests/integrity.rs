@@ -5,10 +5,10 @@
 //! are refused before OUT exists; part files do not grow with the level
 //! count.
 
-use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::record::Record;
-use airgem_runner::dataset::Dataset;
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::experiment::record::Record;
+use airgem_runner::experiment::Experiment;
+use airgem_runner::store::Dataset;
 use bytes::Bytes;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use serde_json::{json, Value};

@@ -5,11 +5,11 @@
 
 use airgem_core::gem::gradient;
 use airgem_core::task::{TaskVector, N_TASK};
-use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::summary::summarize;
-use airgem_runner::dataset::Dataset;
-use airgem_runner::execute::{execute, RunOptions};
+use airgem_runner::analysis::summary::summarize;
+use airgem_runner::exec::execute::{execute, RunOptions};
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::experiment::Experiment;
+use airgem_runner::store::Dataset;
 use tempfile::TempDir;
 
 fn run(text: &str, dir: &std::path::Path) -> Dataset {

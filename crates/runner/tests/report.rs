@@ -5,17 +5,17 @@
 //! up (Gaussian deviations around Table 3's q* and a made-up goal model).
 
 use airgem_core::task::TaskVector;
-use airgem_runner::dataset::experiment::Experiment;
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::plan::Chunk;
-use airgem_runner::dataset::read::PartProblem;
-use airgem_runner::dataset::schema::Rows;
-use airgem_runner::dataset::summary::{summarize_dataset, write_dataset_summary};
-use airgem_runner::dataset::{Dataset, DatasetError};
+use airgem_runner::analysis::summary::{summarize_dataset, write_dataset_summary};
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::experiment::plan::Chunk;
+use airgem_runner::experiment::Experiment;
 use airgem_runner::report::{
     report, report_state, report_with, FigureFile, ReportError, ReportOptions, ReportRecord,
     ReportState, REPORT_RECORD, SWEEP_FIGURES, THESIS_FIGURES,
 };
+use airgem_runner::store::read::PartProblem;
+use airgem_runner::store::schema::Rows;
+use airgem_runner::store::{Dataset, DatasetError};
 use serde_json::json;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -1007,7 +1007,7 @@ fn report_state_follows_the_parts_on_disk() {
     let ds = Dataset::open(&out).unwrap();
     assert_eq!(
         rec.parts_digest,
-        airgem_runner::dataset::status::summarized_parts_digest(&ds).unwrap()
+        airgem_runner::store::parts_digest::summarized_parts_digest(&ds).unwrap()
     );
 
     // The run is resumed and adds the last part.

@@ -4,11 +4,11 @@
 //! (other experiment, foreign folder, held lock), failed shots recorded as
 //! rows, a full disk, and the summary statistics recomputed from the rows.
 
-use airgem_runner::dataset::manifest::Manifest;
-use airgem_runner::dataset::read::PartProblem;
-use airgem_runner::dataset::schema::column_names;
-use airgem_runner::dataset::schema::Rows;
-use airgem_runner::dataset::Dataset;
+use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::store::read::PartProblem;
+use airgem_runner::store::schema::column_names;
+use airgem_runner::store::schema::Rows;
+use airgem_runner::store::Dataset;
 use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;
@@ -837,7 +837,7 @@ fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
     let o = run(&m, &out, &[]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    let this = airgem_runner::dataset::experiment::ENGINE;
+    let this = airgem_runner::experiment::ENGINE;
     assert_ne!(this, "airgem 0.2.0 (dataset 2)");
     assert!(
         err.contains(&format!(

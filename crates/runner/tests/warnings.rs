@@ -3,7 +3,7 @@
 
 mod common;
 
-use airgem_runner::dataset::Dataset;
+use airgem_runner::store::Dataset;
 use common::{airgem, text};
 use std::fs;
 use std::path::Path;

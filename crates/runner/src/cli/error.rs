@@ -1,6 +1,6 @@
 //! The command-line tool's error: a one-line message and an exit code.
 
-use crate::dataset::DatasetError;
+use crate::store::DatasetError;
 use std::fmt;
 
 /// Exit code for bad input (invalid arguments, manifests or parameters, and

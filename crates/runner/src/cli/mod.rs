@@ -3,6 +3,7 @@
 
 pub mod commands;
 pub mod error;
+pub mod names;
 pub mod parse;
 pub mod progress;
 

@@ -65,8 +65,8 @@ impl Progress {
     /// Record rows done. Rows found complete on disk (a resume) are taken
     /// off the work instead, so the rate and the ETA count only the rows
     /// this run computes.
-    pub fn add(&self, d: crate::execute::Done) {
-        use crate::execute::Done;
+    pub fn add(&self, d: crate::exec::execute::Done) {
+        use crate::exec::execute::Done;
         let n = match (self, d) {
             (Progress::Quiet, _) => return,
             (Progress::Bar(b), Done::Found(n)) => {

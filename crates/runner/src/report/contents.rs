@@ -6,7 +6,7 @@ use super::document::Block;
 use super::symbols::symbol;
 use super::util::{fmt_g, fmt_opt};
 use super::{Built, Coverage, CAMERA};
-use crate::dataset::level::LevelSummary;
+use crate::analysis::level::LevelSummary;
 use airgem_core::task::Component;
 
 /// What was drawn, for the report's text.
@@ -23,7 +23,7 @@ pub(crate) struct Drawn<'a> {
     pub figures: &'a [Built],
     /// What was not drawn, and why.
     pub skipped: &'a [String],
-    /// The summary's warnings ([`crate::dataset::summary::warnings`]).
+    /// The summary's warnings ([`crate::analysis::summary::warnings`]).
     pub warnings: &'a [String],
 }
 

@@ -7,8 +7,8 @@
 
 use super::error::ReportError;
 use super::util::{clipped_range, Density};
-use crate::dataset::stats::Moments;
-use crate::dataset::Dataset;
+use crate::analysis::moments::Moments;
+use crate::store::Dataset;
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 
@@ -117,7 +117,7 @@ impl RunInfo {
             gem_view: m.report.gem_view,
             sensitivity: d.sensitivity,
             sample_mean_normal: m.linearization
-                == crate::dataset::manifest::Linearization::SampleMean,
+                == crate::experiment::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),
             sigma: d.sigma.into(),
             gaussian_covariance: (m.noise.distribution == airgem_sampler::Distribution::Gaussian)
@@ -251,10 +251,10 @@ pub(crate) fn level_shots(
     y_star: f64,
 ) -> Result<LevelShots, ReportError> {
     let nc = components.len();
-    let dev = |r: &crate::dataset::schema::Rows, i: usize, c: Component| {
+    let dev = |r: &crate::store::schema::Rows, i: usize, c: Component| {
         r.q[c.index()][i] - q_star.0[c.index()]
     };
-    let ok_y = |r: &crate::dataset::schema::Rows, i: usize| {
+    let ok_y = |r: &crate::store::schema::Rows, i: usize| {
         if r.is_ok(i) {
             r.y_final[i].filter(|y| y.is_finite())
         } else {

@@ -41,7 +41,7 @@ pub enum ReportError {
     },
     /// The results folder cannot be opened or one of its files is not accepted.
     #[error(transparent)]
-    Dataset(#[from] crate::dataset::DatasetError),
+    Dataset(#[from] crate::store::DatasetError),
     /// The bundled font could not be registered with the plotting library.
     #[error("the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
     Font,

@@ -4,7 +4,7 @@
 
 use super::plot::*;
 use super::util::{min_max, pad, tick};
-use crate::dataset::trial_summary::Stat;
+use crate::analysis::trial_summary::Stat;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -68,11 +68,11 @@ mod util;
 pub use error::ReportError;
 pub use state::{report_state, ReportRecord, ReportState, REPORT_RECORD};
 
-use crate::dataset::confined::write_atomic;
-use crate::dataset::level::LevelSummary;
-use crate::dataset::status::summarized_parts_digest;
-use crate::dataset::summary::{summarize, warnings};
-use crate::dataset::Dataset;
+use crate::analysis::level::LevelSummary;
+use crate::analysis::summary::{summarize, warnings};
+use crate::store::confined::write_atomic;
+use crate::store::parts_digest::summarized_parts_digest;
+use crate::store::Dataset;
 use airgem_core::task::Component;
 use data::RunInfo;
 use document::DocFigure;
@@ -262,7 +262,7 @@ impl Canvas<'_> {
         paragraph: String,
         notes: Vec<String>,
     ) -> Result<Built, ReportError> {
-        crate::interrupt::check()?;
+        crate::interrupt::check().map_err(crate::store::DatasetError::from)?;
         let r = render(fig, self.out, self.dir, self.banner.as_deref())?;
         let heading = match thesis {
             Some(t) => format!("{title} (`{}`, thesis {t})", fig.name()),
@@ -455,7 +455,7 @@ pub(crate) fn finish(
 /// `OUT/figures`, created if missing and checked to be a real folder.
 pub(crate) fn figures_dir(out: &Path) -> Result<std::path::PathBuf, ReportError> {
     let dir = out.join("figures");
-    crate::dataset::confined::open_dir(out, Path::new("figures"), true).map_err(|source| {
+    crate::store::confined::open_dir(out, Path::new("figures"), true).map_err(|source| {
         ReportError::Write {
             path: dir.clone(),
             source,

@@ -3,7 +3,7 @@
 
 use super::backend::Backend;
 use super::error::ReportError;
-use crate::dataset::confined::write_atomic;
+use crate::store::confined::write_atomic;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

@@ -13,7 +13,7 @@ use super::gem_view::GemView;
 use super::trials::controller_colour;
 use super::util::{fmt_g, fmt_opt, min_max};
 use super::{Built, Canvas, ReportError};
-use crate::dataset::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
 use airgem_core::task::N_TASK;
 
 /// Sequence 0 of one controller at the report's level, trial by trial.

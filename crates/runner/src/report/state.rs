@@ -19,7 +19,7 @@
 //! `parts_digest` is [`summarized_parts_digest`] of the folder when the
 //! report read it: the SHA-256 of the digest files of the parts on disk,
 //! in plan order, the digest `summary.parquet` records under
-//! [`PARTS_DIGEST_KEY`](crate::dataset::status::PARTS_DIGEST_KEY). `level`
+//! [`PARTS_DIGEST_KEY`](crate::store::parts_digest::PARTS_DIGEST_KEY). `level`
 //! is the level of Figures 4-6; `partial` is whether fewer shots than
 //! planned were on disk (`shots_present` of `shots_planned`). For a
 //! sequence experiment the counts are whole sequences (controllers ×
@@ -32,9 +32,9 @@
 //! `airgem status`, and `airgem report` refuses it.
 
 use super::error::ReportError;
-use crate::dataset::confined::{self, write_atomic};
-use crate::dataset::status::summarized_parts_digest;
-use crate::dataset::Dataset;
+use crate::store::confined::{self, write_atomic};
+use crate::store::parts_digest::summarized_parts_digest;
+use crate::store::Dataset;
 use serde::{Deserialize, Serialize};
 use std::fs;
 use std::io;
@@ -90,7 +90,7 @@ pub(crate) fn forget(out: &Path) -> Result<(), ReportError> {
 }
 
 /// Whether the report in a results folder describes the parts on disk
-/// (mirrors [`SummaryState`](crate::dataset::status::SummaryState)).
+/// (mirrors [`SummaryState`](crate::store::parts_digest::SummaryState)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ReportState {

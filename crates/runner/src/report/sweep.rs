@@ -5,7 +5,7 @@ use super::data::RunInfo;
 use super::fig_sweep::{Look, Marker, RefLine, SweepFigure, SweepPanel, SweepSeries};
 use super::plot;
 use super::symbols::symbol;
-use crate::dataset::level::{Interval, LevelSummary};
+use crate::analysis::level::{Interval, LevelSummary};
 use airgem_core::error::ShotError;
 
 fn pts(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Option<f64>) -> Vec<(f64, f64)> {

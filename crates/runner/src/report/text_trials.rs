@@ -7,7 +7,7 @@ use super::document::Block;
 use super::section_trials::fmt_stat;
 use super::util::{fmt_g, fmt_opt};
 use super::{Built, Coverage, CAMERA};
-use crate::dataset::trial_summary::TrialSummary;
+use crate::analysis::trial_summary::TrialSummary;
 
 /// What was drawn, for the report's text.
 pub(crate) struct Drawn<'a> {

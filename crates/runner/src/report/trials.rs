@@ -13,10 +13,10 @@ use super::section_trials::{self, Sequence0};
 use super::text_trials;
 use super::util::fmt_g;
 use super::{finish, state, Canvas, Coverage, Drawing, Report, ReportError, ReportOptions};
-use crate::dataset::status::summarized_parts_digest;
-use crate::dataset::trial_schema::TrialRows;
-use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
-use crate::dataset::Dataset;
+use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
+use crate::store::parts_digest::summarized_parts_digest;
+use crate::store::trial_schema::TrialRows;
+use crate::store::Dataset;
 use std::path::Path;
 
 /// The colour of controller `i` (Okabe-Ito first, then Tol's muted).

@@ -2,7 +2,7 @@
 
 use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
-use crate::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
+use crate::cli::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use airgem_core::gem::{hessian, Geometry, Scaling};
 use airgem_core::numfmt::sig;
 use airgem_core::task::{Component, N_TASK};

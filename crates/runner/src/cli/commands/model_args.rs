@@ -1,8 +1,8 @@
 //! Options shared by every command that evaluates the goal function.
 
 use crate::cli::error::CliError;
-use crate::dataset::record::Record;
-use crate::dataset::Dataset;
+use crate::experiment::record::Record;
+use crate::store::Dataset;
 use airgem_core::goal::ShotConfig;
 use airgem_core::model::ModelKind;
 use airgem_core::task::TaskVector;

@@ -1,9 +1,9 @@
 //! `airgem report OUT`: figures and the one-page report from a results folder.
 
 use crate::cli::error::CliError;
-use crate::dataset::lock::Claim;
-use crate::dataset::Dataset;
 use crate::report::{report_state, report_with, ReportError, ReportOptions, ReportState};
+use crate::store::lock::Claim;
+use crate::store::Dataset;
 use std::fmt::Write;
 use std::path::Path;
 

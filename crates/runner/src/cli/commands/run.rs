@@ -2,9 +2,9 @@
 
 use crate::cli::error::CliError;
 use crate::cli::progress::Progress;
-use crate::dataset::experiment::Experiment;
-use crate::dataset::manifest::Manifest;
-use crate::execute::{execute, planned_shots, RunOptions};
+use crate::exec::execute::{execute, planned_shots, RunOptions};
+use crate::experiment::manifest::Manifest;
+use crate::experiment::Experiment;
 use crate::interrupt::Stop;
 use clap::Args;
 use std::fs;

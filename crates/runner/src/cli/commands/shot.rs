@@ -2,7 +2,7 @@
 
 use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
-use crate::names::by_name;
+use crate::cli::names::by_name;
 use airgem_core::goal::shoot;
 use airgem_core::numfmt::{exact, sig};
 use clap::Args;

@@ -18,12 +18,12 @@
 
 use crate::cli::commands::run::load_manifest;
 use crate::cli::error::CliError;
-use crate::dataset::confined::{open_dir, write_atomic};
-use crate::dataset::experiment::Experiment;
-use crate::dataset::lock::record_shards;
-use crate::dataset::manifest::Manifest;
-use crate::dataset::status::{array_list, status};
-use crate::dataset::{Dataset, DatasetError};
+use crate::cluster::status::{array_list, status};
+use crate::experiment::manifest::Manifest;
+use crate::experiment::Experiment;
+use crate::store::confined::{open_dir, write_atomic};
+use crate::store::lock::record_shards;
+use crate::store::{Dataset, DatasetError};
 use clap::Args;
 use std::fmt::Write as _;
 use std::fs;

@@ -2,7 +2,7 @@
 
 use crate::cli::commands::model_args::{ModelArgs, Resolved};
 use crate::cli::error::CliError;
-use crate::names::by_name;
+use crate::cli::names::by_name;
 use airgem_core::gem::{default_tolerance, solve_for_target};
 use airgem_core::numfmt::{exact, sig};
 use airgem_core::task::Component;

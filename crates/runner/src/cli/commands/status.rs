@@ -4,9 +4,9 @@
 //! `--array=` list to resubmit), 1 on error.
 
 use crate::cli::error::CliError;
-use crate::dataset::lock::Claim;
-use crate::dataset::status::{array_list, status, Counts, ShardSource, Status};
+use crate::cluster::status::{array_list, status, Counts, ShardSource, Status};
 use crate::report::{report_state, ReportState};
+use crate::store::lock::Claim;
 use clap::Args;
 use serde::Serialize;
 use std::fmt::Write;
@@ -211,7 +211,7 @@ pub fn render(s: &Status, report: ReportState) -> String {
             o,
             "in the way: {}: {}",
             p.display(),
-            crate::dataset::SYMLINK_PROBLEM
+            crate::store::SYMLINK_PROBLEM
         );
     }
     for p in &s.strays {

@@ -1,10 +1,10 @@
 //! `airgem summarize OUT`: rebuild the summary from the verified part files
 //! on disk (after sharded or interrupted runs).
 
+use crate::analysis::summary::{summarize_dataset, write_dataset_summary};
 use crate::cli::error::CliError;
-use crate::dataset::lock::Claim;
-use crate::dataset::summary::{summarize_dataset, write_dataset_summary};
-use crate::dataset::Dataset;
+use crate::store::lock::Claim;
+use crate::store::Dataset;
 use std::path::Path;
 
 /// The `airgem summarize` command.

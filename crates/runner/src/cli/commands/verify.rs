@@ -2,8 +2,8 @@
 //! its footer and its rows, and look for files that do not belong.
 
 use crate::cli::error::{CliError, EXIT_RUNTIME};
-use crate::dataset::digest::FileCheck;
-use crate::dataset::Dataset;
+use crate::store::digest::FileCheck;
+use crate::store::Dataset;
 use std::fmt::Write;
 use std::path::Path;
 
@@ -14,7 +14,7 @@ pub fn run(out: &Path) -> Result<String, CliError> {
     let findings = ds.verify()?;
     let total = ds.plan().total_chunks();
     if findings.is_empty() {
-        let summary = match crate::dataset::status::check_summary_files(ds.layout())?[0].1 {
+        let summary = match crate::store::parts_digest::check_summary_files(ds.layout())?[0].1 {
             FileCheck::Intact => "; the summary matches its digests",
             FileCheck::NoDigest => {
                 "; the summary has no digests (written by an older release): `airgem summarize` adds them"

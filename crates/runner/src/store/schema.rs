@@ -1,11 +1,11 @@
 //! The shot-file schema: the columns of a part file, the in-memory rows of
 //! one chunk, and their conversion to and from Parquet columns
-//! ([`parquet_file`](crate::dataset::parquet_file)); and [`PartRows`], what
-//! every kind of part file (shots, or [trials](crate::dataset::trial_schema))
+//! ([`parquet_file`](crate::store::parquet_file)); and [`PartRows`], what
+//! every kind of part file (shots, or [trials](crate::store::trial_schema))
 //! provides to the one writer and the one validating reader.
 
-use crate::dataset::parquet_file::{Column, Kind, Values};
-use crate::dataset::plan::Chunk;
+use crate::experiment::plan::Chunk;
+use crate::store::parquet_file::{Column, Kind, Values};
 use airgem_core::error::ShotError;
 use airgem_core::gem::Split;
 use airgem_core::task::{Component, N_TASK};
@@ -102,7 +102,7 @@ impl Rows {
 }
 
 /// What a kind of part file provides to the writer and the validating
-/// reader ([`crate::dataset::read`]): its columns, its values, its decoding,
+/// reader ([`crate::store::read`]): its columns, its values, its decoding,
 /// and the check of its rows' own indices against their chunk.
 pub trait PartRows: Sized {
     /// The columns in file order (name and kind) with `tangent_dims`

@@ -10,20 +10,14 @@
 //! removed before it is replaced, and the new one is written after it), so
 //! after a crash at any instant it is never taken for intact when it is not.
 
-use crate::dataset::confined::{read_nofollow, remove_file, write_atomic};
+use crate::store::confined::{read_nofollow, remove_file, write_atomic};
 use sha2::{Digest, Sha256};
 use std::io;
 use std::path::Path;
 
 /// The lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    let mut s = String::with_capacity(64);
-    for b in d {
-        s.push(char::from_digit(u32::from(b >> 4), 16).unwrap_or('0'));
-        s.push(char::from_digit(u32::from(b & 15), 16).unwrap_or('0'));
-    }
-    s
+    format!("{:x}", Sha256::digest(bytes))
 }
 
 /// The digest line of a file with digest `hex` at `rel` (relative to OUT).

@@ -7,11 +7,11 @@
 //! instant a part either has a digest of exactly its bytes or counts as
 //! incomplete and is redone.
 
-use crate::dataset::digest::{sha256_hex, write_with_digest};
-use crate::dataset::layout::Layout;
-use crate::dataset::parquet_file::encode;
-use crate::dataset::plan::Chunk;
-use crate::dataset::schema::PartRows;
+use crate::experiment::plan::Chunk;
+use crate::store::digest::{sha256_hex, write_with_digest};
+use crate::store::layout::Layout;
+use crate::store::parquet_file::encode;
+use crate::store::schema::PartRows;
 use std::io;
 
 /// What every part file records about its place and its inputs (footer
@@ -22,10 +22,10 @@ use std::io;
 pub struct PartMeta {
     /// The engine.
     pub engine: String,
-    /// The manifest's identity hash ([`crate::dataset::manifest::Manifest::identity_hash`]).
+    /// The manifest's identity hash ([`crate::experiment::manifest::Manifest::identity_hash`]).
     pub identity: String,
     /// The digest of the derived quantities the rows were computed with
-    /// ([`crate::dataset::derived::Derived::rows_digest`]).
+    /// ([`crate::experiment::derived::Derived::rows_digest`]).
     pub rows_digest: String,
     /// The controller names of a sequence experiment (empty for shots).
     pub controllers: Vec<String>,
@@ -64,7 +64,7 @@ pub struct EncodedPart {
 
 /// The Parquet bytes of `rows` with the metadata of part `c` (snappy pages,
 /// no dictionary, `created_by` the engine; see
-/// [`parquet_file`](crate::dataset::parquet_file)), and their digest.
+/// [`parquet_file`](crate::store::parquet_file)), and their digest.
 pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Result<EncodedPart> {
     let bytes = encode(&rows.values(), &meta.engine, meta.pairs(c)).map_err(to_io)?;
     let sha256 = sha256_hex(&bytes);

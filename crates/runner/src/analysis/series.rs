@@ -34,7 +34,7 @@
 //! series' own accumulator, so the same series merged in the same order
 //! give the same bits however they were grouped.
 
-use crate::dataset::stats::Moments;
+use crate::analysis::moments::Moments;
 
 /// DFA1 window sizes (numbers of points) for series of `n` points:
 /// log-spaced at quarter-octave steps (4 · 2^(j/4), rounded to the nearest

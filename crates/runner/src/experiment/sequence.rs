@@ -4,8 +4,7 @@
 //! the controller's law (the model is stated in the README, "Inter-trial
 //! error correction").
 
-use crate::dataset::linear_theory::lq_gains;
-use crate::dataset::manifest::{err, finite, ManifestError};
+use crate::experiment::manifest::{err, finite, ManifestError};
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -300,5 +299,32 @@ impl SequenceSpec {
         (DEFAULT_PART_TRIALS / self.trials)
             .max(1)
             .min(self.sequences)
+    }
+}
+
+/// The gains (γ_P, γ_T) implied by the one-step optimal control of the
+/// linearised model for weights α on the squared goal error e², β on the
+/// squared correction |u|² and λ on the squared trial-to-trial change |d|²
+/// (each weight per unit of its squared quantity), with the sensitivity
+/// |g_s| (goal units per unit of the scaled coordinates):
+/// γ_P = (α|g_s|² + λ)/(α|g_s|² + β + λ) for the coordinate along g_s, and
+/// γ_T = λ/(β + λ) for a coordinate along the goal-equivalent manifold
+/// (both dimensionless; γ_T is NaN when β = λ = 0, where any tangent gain is
+/// optimal).
+pub fn lq_gains(alpha: f64, beta: f64, lambda: f64, sensitivity: f64) -> (f64, f64) {
+    let a = alpha * sensitivity * sensitivity;
+    ((a + lambda) / (a + beta + lambda), lambda / (beta + lambda))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lq_gains_limits_and_a_hand_case() {
+        assert_eq!(lq_gains(2.0, 0.0, 0.5, 3.0), (1.0, 1.0));
+        assert_eq!(lq_gains(2.0, 1.0, 0.0, 3.0), (18.0 / 19.0, 0.0));
+        let (p, t) = lq_gains(2.0, 1.0, 0.5, 3.0);
+        assert!((p - 18.5 / 19.5).abs() < 1e-15 && (t - 1.0 / 3.0).abs() < 1e-15);
     }
 }

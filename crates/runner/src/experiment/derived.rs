@@ -7,11 +7,11 @@
 //! with, so a part can never be combined with derived quantities that differ
 //! from its own.
 
-use crate::dataset::digest::sha256_hex;
-use crate::dataset::sequence_spec::SequenceSpec;
+use crate::experiment::sequence::SequenceSpec;
 use airgem_core::gem::{Geometry, NoiseMoments};
 use airgem_core::task::{Component, N_TASK};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 /// Seven numbers keyed by component name (the Parquet column names), in SI.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -297,7 +297,10 @@ impl Derived {
 
     /// `sha256:<hex>` of [`Derived::canonical_text`].
     pub fn digest(&self) -> String {
-        format!("sha256:{}", sha256_hex(self.canonical_text().as_bytes()))
+        format!(
+            "sha256:{:x}",
+            Sha256::digest(self.canonical_text().as_bytes())
+        )
     }
 
     /// The quantities the rows depend on: everything but the plan's extent
@@ -322,8 +325,8 @@ impl Derived {
     /// records it, and it does not change when a dataset grows.
     pub fn rows_digest(&self) -> String {
         format!(
-            "sha256:{}",
-            sha256_hex(self.row_inputs().to_string().as_bytes())
+            "sha256:{:x}",
+            Sha256::digest(self.row_inputs().to_string().as_bytes())
         )
     }
 

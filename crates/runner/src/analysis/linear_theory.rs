@@ -1,5 +1,5 @@
 //! Predictions of the linear inter-trial error-correction model for the
-//! estimators of [`crate::dataset::series`]: stationary (N → ∞) formulas,
+//! estimators of [`crate::analysis::series`]: stationary (N → ∞) formulas,
 //! and exact expectations for finite sequences.
 //!
 //! **The model** of one coordinate: x_0 = 0; y_k = x_k + η_k is executed
@@ -42,7 +42,7 @@
 //! ln F on ln n as the estimator's. Cost: O(N²) for Γ and the ratios, and
 //! O(N·n) per window size n.
 
-use crate::dataset::series::log_log_slope;
+use crate::analysis::series::log_log_slope;
 
 /// One coordinate's linear model: correction gain γ (dimensionless) and the
 /// process and execution noise variances σ_w², σ_η² (the coordinate's units
@@ -57,7 +57,7 @@ pub struct LinearModel {
     pub execution_var: f64,
 }
 
-/// Expected values of the [`crate::dataset::series::SeriesStats`]
+/// Expected values of the [`crate::analysis::series::SeriesStats`]
 /// estimators for `sequences` series of `n` points of a [`LinearModel`]:
 /// each a ratio of the exact expectations of its numerator and denominator,
 /// accurate to O(1/(S·N)). `None` where the estimator is undefined.
@@ -165,10 +165,10 @@ impl LinearModel {
         g
     }
 
-    /// Expected [`crate::dataset::series::SeriesStats`] estimates for
+    /// Expected [`crate::analysis::series::SeriesStats`] estimates for
     /// `sequences` series of `n` points of this model, with DFA window
     /// sizes `windows` (numbers of points, at least 3 as for
-    /// [`crate::dataset::series::SeriesStats::new`]). All `None` without
+    /// [`crate::analysis::series::SeriesStats::new`]). All `None` without
     /// sequences or points.
     pub fn expected(&self, n: usize, sequences: u64, windows: &[usize]) -> Expected {
         assert!(
@@ -280,25 +280,11 @@ fn expected_f2(g: &[f64], n: usize, w: usize) -> Option<f64> {
     Some(sum / (count * w) as f64)
 }
 
-/// The gains (γ_P, γ_T) implied by the one-step optimal control of the
-/// linearised model for weights α on the squared goal error e², β on the
-/// squared correction |u|² and λ on the squared trial-to-trial change |d|²
-/// (each weight per unit of its squared quantity), with the sensitivity
-/// |g_s| (goal units per unit of the scaled coordinates):
-/// γ_P = (α|g_s|² + λ)/(α|g_s|² + β + λ) for the coordinate along g_s, and
-/// γ_T = λ/(β + λ) for a coordinate along the goal-equivalent manifold
-/// (both dimensionless; γ_T is NaN when β = λ = 0, where any tangent gain is
-/// optimal).
-pub fn lq_gains(alpha: f64, beta: f64, lambda: f64, sensitivity: f64) -> (f64, f64) {
-    let a = alpha * sensitivity * sensitivity;
-    ((a + lambda) / (a + beta + lambda), lambda / (beta + lambda))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::series::tests::Normal;
-    use crate::dataset::series::{dfa_windows, SeriesStats};
+    use crate::analysis::series::tests::Normal;
+    use crate::analysis::series::{dfa_windows, SeriesStats};
 
     fn model(gain: f64, execution_var: f64) -> LinearModel {
         LinearModel {
@@ -395,7 +381,7 @@ mod tests {
                     for block in 0..s {
                         let mut v = vec![0.0; n * s];
                         v[block * n..(block + 1) * n].copy_from_slice(&col);
-                        let mut mo = crate::dataset::stats::Moments::default();
+                        let mut mo = crate::analysis::moments::Moments::default();
                         v.iter().for_each(|x| mo.push(*x));
                         want += mo.variance().unwrap();
                     }
@@ -539,14 +525,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn lq_gains_limits_and_a_hand_case() {
-        assert_eq!(lq_gains(2.0, 0.0, 0.5, 3.0), (1.0, 1.0));
-        assert_eq!(lq_gains(2.0, 1.0, 0.0, 3.0), (18.0 / 19.0, 0.0));
-        let (p, t) = lq_gains(2.0, 1.0, 0.5, 3.0);
-        assert!((p - 18.5 / 19.5).abs() < 1e-15 && (t - 1.0 / 3.0).abs() < 1e-15);
     }
 
     /// Timing of the brief's reference case; run with

@@ -4,13 +4,13 @@
 //! range), and every page decodes to rows of the schema with exactly the
 //! expected shot indices, noise multiplier and known statuses.
 
-use crate::dataset::confined::read_nofollow;
-use crate::dataset::digest::{parse_digest_line, sha256_hex};
-use crate::dataset::layout::Layout;
-use crate::dataset::parquet_file::{ParquetFile, ReadError};
-use crate::dataset::plan::Chunk;
-use crate::dataset::schema::PartRows;
-use crate::dataset::write::PartMeta;
+use crate::experiment::plan::Chunk;
+use crate::store::confined::read_nofollow;
+use crate::store::digest::{parse_digest_line, sha256_hex};
+use crate::store::layout::Layout;
+use crate::store::parquet_file::{ParquetFile, ReadError};
+use crate::store::schema::PartRows;
+use crate::store::write::PartMeta;
 use bytes::Bytes;
 use std::fmt;
 use std::io;
@@ -140,10 +140,10 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::parquet_file::DECODER_PANIC;
-    use crate::dataset::plan::Plan;
-    use crate::dataset::schema::Rows;
-    use crate::dataset::write::encode_part;
+    use crate::experiment::plan::Plan;
+    use crate::store::parquet_file::DECODER_PANIC;
+    use crate::store::schema::Rows;
+    use crate::store::write::encode_part;
 
     fn part() -> (Vec<u8>, PartMeta, Chunk) {
         let c = Plan::new(1, 1, 40, 40).chunk(0, 0);

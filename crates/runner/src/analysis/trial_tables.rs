@@ -1,11 +1,11 @@
 //! The two renderings of a sequence experiment's summary:
 //! `summary.parquet` (one row per controller and level) and `summary.md`.
 
-use crate::dataset::bootstrap::REPLICATES;
-use crate::dataset::parquet_file::{encode, Values};
-use crate::dataset::record::Record;
-use crate::dataset::status::PARTS_DIGEST_KEY;
-use crate::dataset::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::analysis::bootstrap::REPLICATES;
+use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::experiment::record::Record;
+use crate::store::parquet_file::{encode, Values};
+use crate::store::parts_digest::PARTS_DIGEST_KEY;
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
 

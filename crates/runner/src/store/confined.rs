@@ -140,7 +140,7 @@ fn split<'a>(root: &Path, path: &'a Path) -> io::Result<(&'a Path, &'a Path)> {
 ///
 /// The temporary name is fixed, so only one writer at a time may write a
 /// given file: the one holding the folder's claim (see
-/// [`lock`](crate::dataset::lock)). Files that several processes may write
+/// [`lock`](crate::store::lock)). Files that several processes may write
 /// at once use [`write_atomic_as`] with a unique temporary name.
 pub fn write_atomic(root: &Path, path: &Path, bytes: &[u8]) -> io::Result<()> {
     let name = path.file_name().map(Path::new).unwrap_or(Path::new(""));

@@ -2,16 +2,16 @@
 //! the verified parts, and its two renderings, `summary.parquet` and
 //! `summary.md`.
 
-use crate::dataset::bootstrap::REPLICATES;
-use crate::dataset::digest::{sha256_hex, write_with_digest};
-pub use crate::dataset::level::LevelSummary;
-use crate::dataset::level::{Interval, LevelAccumulator, PartStats, Piece};
-use crate::dataset::parquet_file::{encode, Values};
-use crate::dataset::record::Record;
-use crate::dataset::status::{summarized_parts_digest, PARTS_DIGEST_KEY};
-use crate::dataset::trial_summary::{summarize_trials, TrialSummary};
-use crate::dataset::trial_tables;
-use crate::dataset::{Dataset, DatasetError};
+use crate::analysis::bootstrap::REPLICATES;
+pub use crate::analysis::level::LevelSummary;
+use crate::analysis::level::{Interval, LevelAccumulator, PartStats, Piece};
+use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
+use crate::analysis::trial_tables;
+use crate::experiment::record::Record;
+use crate::store::digest::{sha256_hex, write_with_digest};
+use crate::store::parquet_file::{encode, Values};
+use crate::store::parts_digest::{summarized_parts_digest, PARTS_DIGEST_KEY};
+use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
 
@@ -83,7 +83,7 @@ pub fn summarize_dataset(ds: &Dataset) -> Result<Summary, DatasetError> {
 /// Write `summary.parquet` and `summary.md` of either kind atomically, each
 /// with its SHA-256 in `digests/` ([`write_with_digest`]), so `verify` and
 /// `status` catch a damaged summary. `summary.parquet` records the digest of
-/// the parts it is computed from (see [`status`](crate::dataset::status)),
+/// the parts it is computed from (see [`parts_digest`](crate::store::parts_digest)),
 /// so `airgem status` can tell whether it is current.
 pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), DatasetError> {
     let rec = ds.record();
@@ -387,7 +387,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     let subset: Vec<&str> = rec.geometry.subset.iter().map(|c| c.name()).collect();
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
-    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::dataset::manifest::Linearization::QStar => "q* as well", crate::dataset::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });
+    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::experiment::manifest::Linearization::QStar => "q* as well", crate::experiment::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });
     let _ = writeln!(s, "* dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV; at dV = 0 it equals ½ ln(k − 1) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
     let _ = writeln!(s, "* dV population is dV of the injected noise itself, exact from its covariance and n: the estimate differs from it by sampling error only, since dV does not depend on the simulated outcomes.");
     let _ = writeln!(s, "* Predictions: linear std = √(gᵀΣg); the O(ε⁴) mean shift and std complete the delta method to fourth order in the noise (third and fourth derivatives, the noise mean, skewness and kurtosis); `summary.parquet` also has the quadratic model's moments (`quadratic_mean_shift`, `quadratic_std`). MC/linear and MC/O(ε⁴) are the Monte-Carlo std over the prediction.");

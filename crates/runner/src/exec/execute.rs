@@ -17,15 +17,15 @@
 //! every chunk already computed is written before the run returns
 //! [`DatasetError::Interrupted`].
 
-use crate::compute::compute_part;
-use crate::dataset::experiment::Experiment;
-use crate::dataset::lock::{Claim, Lock};
-use crate::dataset::plan::Chunk;
-use crate::dataset::read::PartProblem;
-use crate::dataset::summary::{summarize_dataset, write_dataset_summary, Summary};
-use crate::dataset::write::EncodedPart;
-use crate::dataset::{Dataset, DatasetError};
+use crate::analysis::summary::{summarize_dataset, write_dataset_summary, Summary};
+use crate::exec::compute::compute_part;
+use crate::experiment::plan::Chunk;
+use crate::experiment::Experiment;
 use crate::interrupt::Stop;
+use crate::store::lock::{Claim, Lock};
+use crate::store::read::PartProblem;
+use crate::store::write::EncodedPart;
+use crate::store::{Dataset, DatasetError};
 use rayon::prelude::*;
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};
@@ -186,7 +186,7 @@ pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
 }
 
 /// Part files in the chunks that `shard` owns.
-fn planned_parts(plan: &crate::dataset::plan::Plan, shard: Option<(u64, u64)>) -> u64 {
+fn planned_parts(plan: &crate::experiment::plan::Plan, shard: Option<(u64, u64)>) -> u64 {
     let total = plan.total_chunks();
     match shard {
         None => total,

@@ -19,10 +19,10 @@
 //! results bit-identical to one shot at a time), then each sequence takes
 //! its correction.
 
-use crate::dataset::derived::ControllerGains;
-use crate::dataset::experiment::Experiment;
-use crate::dataset::plan::Chunk;
-use crate::dataset::trial_schema::TrialRows;
+use crate::experiment::derived::ControllerGains;
+use crate::experiment::plan::Chunk;
+use crate::experiment::Experiment;
+use crate::store::trial_schema::TrialRows;
 use airgem_core::batch::shoot_batch;
 use airgem_core::task::TaskVector;
 use airgem_sampler::{trial_rng, NoiseModel, TrialNoise};

@@ -4,9 +4,9 @@
 //! columns. The controller and level live in the path (and the footer)
 //! only.
 
-use crate::dataset::parquet_file::{Column, Kind, Values};
-use crate::dataset::plan::Chunk;
-use crate::dataset::schema::{ColumnCursor, PartRows, TANGENT_COLUMNS};
+use crate::experiment::plan::Chunk;
+use crate::store::parquet_file::{Column, Kind, Values};
+use crate::store::schema::{ColumnCursor, PartRows, TANGENT_COLUMNS};
 use airgem_core::task::{Component, N_TASK};
 
 /// The rows of one trial part file, column by column, sequence-major.

@@ -1,8 +1,8 @@
 //! Experiment manifests: parsing with field paths in every error, semantic
 //! validation, defaults, the canonical form and its hash.
 
-use crate::dataset::noise_spec::{NoiseSpec, RawNoise};
-use crate::dataset::sequence_spec::{Controller, RawSequence, SequenceSpec};
+use crate::experiment::noise::{NoiseSpec, RawNoise};
+use crate::experiment::sequence::{Controller, RawSequence, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
@@ -770,8 +770,8 @@ impl Manifest {
     }
 
     /// The plan of the experiment's part files.
-    pub fn plan(&self) -> crate::dataset::plan::Plan {
-        crate::dataset::plan::Plan::new(
+    pub fn plan(&self) -> crate::experiment::plan::Plan {
+        crate::experiment::plan::Plan::new(
             self.controllers().len().max(1),
             self.levels.len(),
             self.units(),

@@ -17,13 +17,13 @@
 //! tangent components use the large-sample interval of a sample variance
 //! from the fourth moment, and their standard deviations and the linear
 //! ratio the same interval transformed; V_UCM, V_ORT, ΔV and ΔVz use the
-//! deterministic block bootstrap of [`crate::dataset::bootstrap`].
+//! deterministic block bootstrap of [`crate::analysis::bootstrap`].
 
-use crate::dataset::bootstrap::{intervals, Blocks};
-use crate::dataset::manifest::Linearization;
-use crate::dataset::record::Record;
-use crate::dataset::schema::Rows;
-use crate::dataset::stats::{CoMoments, Moments};
+use crate::analysis::bootstrap::{intervals, Blocks};
+use crate::analysis::moments::{CoMoments, Moments};
+use crate::experiment::manifest::Linearization;
+use crate::experiment::record::Record;
+use crate::store::schema::Rows;
 use airgem_core::error::ShotError;
 use airgem_core::gem::gradient;
 use airgem_core::gem::Geometry;

@@ -5,9 +5,9 @@
 //! Every sequence is one series per coordinate: δ_P (the `normal` column)
 //! and each tangent coordinate `t{i}`. The estimators (lag-1
 //! autocorrelation, error-correction slope, DFA1 exponent, variance) are
-//! those of [`crate::dataset::series`]; the tangent estimates are also
+//! those of [`crate::analysis::series`]; the tangent estimates are also
 //! averaged over the tangent basis. Goal-error statistics use the ok
-//! trials. Intervals: the block bootstrap of [`crate::dataset::bootstrap`]
+//! trials. Intervals: the block bootstrap of [`crate::analysis::bootstrap`]
 //! with sequences as units (B = [`REPLICATES`], seeded by the manifest seed
 //! and the partition), so they are deterministic. Predictions: for each
 //! coordinate, the [`LinearModel`] with the controller's gain and the
@@ -15,14 +15,14 @@
 //! stationary (N → ∞) value and `expected` the exact expectation of the
 //! estimator for N trials from d_0 = 0.
 
-use crate::dataset::bootstrap::{intervals, Blocks, REPLICATES};
-use crate::dataset::level::Interval;
-use crate::dataset::linear_theory::{Expected, LinearModel};
-use crate::dataset::record::Record;
-use crate::dataset::series::{dfa_windows, SeriesStats};
-use crate::dataset::stats::Moments;
-use crate::dataset::trial_schema::TrialRows;
-use crate::dataset::{Dataset, DatasetError};
+use crate::analysis::bootstrap::{intervals, Blocks, REPLICATES};
+use crate::analysis::level::Interval;
+use crate::analysis::linear_theory::{Expected, LinearModel};
+use crate::analysis::moments::Moments;
+use crate::analysis::series::{dfa_windows, SeriesStats};
+use crate::experiment::record::Record;
+use crate::store::trial_schema::TrialRows;
+use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use airgem_core::task::N_TASK;
 

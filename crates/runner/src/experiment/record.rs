@@ -4,9 +4,9 @@
 //! validating manifest parser as a manifest file, and every cross-check
 //! (hash, digest, plan, geometry) is made here, once.
 
-use crate::dataset::derived::{Derived, SubsetVector};
-use crate::dataset::experiment::{Experiment, ENGINE};
-use crate::dataset::manifest::Manifest;
+use crate::experiment::derived::{Derived, SubsetVector};
+use crate::experiment::manifest::Manifest;
+use crate::experiment::{Experiment, ENGINE};
 use airgem_core::gem::Geometry;
 use airgem_core::task::{TaskVector, N_TASK};
 use serde::{Deserialize, Serialize};

@@ -1,8 +1,15 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-use crate::dataset::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
-use crate::dataset::manifest::Manifest;
+pub mod derived;
+pub mod manifest;
+pub mod noise;
+pub mod plan;
+pub mod record;
+pub mod sequence;
+
+use crate::experiment::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
+use crate::experiment::manifest::Manifest;
 use airgem_core::gem::moments::{
     expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
 };

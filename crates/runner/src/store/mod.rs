@@ -11,45 +11,30 @@
 //!   derived quantity is computed and checked before the first write);
 //! * memory does not grow with the number of shots or chunks.
 
-pub mod bootstrap;
 pub mod confined;
-pub mod derived;
 pub mod digest;
 pub mod error;
-pub mod experiment;
 pub mod layout;
-pub mod level;
-pub mod linear_theory;
 pub mod lock;
-pub mod manifest;
-pub mod noise_spec;
 pub mod parquet_file;
-pub mod plan;
+pub mod parts_digest;
 pub mod read;
-pub mod record;
 pub mod schema;
-pub mod sequence_spec;
-pub mod series;
-pub mod stats;
-pub mod status;
-pub mod summary;
 pub mod trial_schema;
-pub mod trial_summary;
-pub mod trial_tables;
 pub mod write;
 
 pub use error::DatasetError;
 
-use crate::dataset::confined::write_atomic;
-use crate::dataset::experiment::{Experiment, ENGINE};
-use crate::dataset::layout::{is_temp_name, Layout, MANIFEST_FILE, SUMMARY_FILES};
-use crate::dataset::lock::{Claim, Lock};
-use crate::dataset::plan::{Chunk, Plan};
-use crate::dataset::read::{read_part, Expect, PartProblem};
-use crate::dataset::record::Record;
-use crate::dataset::schema::{PartRows, Rows};
-use crate::dataset::trial_schema::TrialRows;
-use crate::dataset::write::{encode_part, write_part, EncodedPart, PartMeta};
+use crate::experiment::plan::{Chunk, Plan};
+use crate::experiment::record::Record;
+use crate::experiment::{Experiment, ENGINE};
+use crate::store::confined::write_atomic;
+use crate::store::layout::{is_temp_name, Layout, MANIFEST_FILE, SUMMARY_FILES};
+use crate::store::lock::{Claim, Lock};
+use crate::store::read::{read_part, Expect, PartProblem};
+use crate::store::schema::{PartRows, Rows};
+use crate::store::trial_schema::TrialRows;
+use crate::store::write::{encode_part, write_part, EncodedPart, PartMeta};
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -548,7 +533,7 @@ impl Dataset {
             path,
             problem: SYMLINK_PROBLEM.to_string(),
         }));
-        for (path, check) in status::check_summary_files(&self.layout)? {
+        for (path, check) in parts_digest::check_summary_files(&self.layout)? {
             if let digest::FileCheck::Damaged(why) = check {
                 findings.push(Finding { path, problem: why });
             }
@@ -606,7 +591,7 @@ fn load_record(out: &Path) -> Result<Record, DatasetError> {
         }
         Err(e) => return Err(DatasetError::io(&path)(e)),
     };
-    Record::parse(&text).map_err(|record::RecordError(message)| {
+    Record::parse(&text).map_err(|crate::experiment::record::RecordError(message)| {
         let engine = serde_json::from_str::<serde_json::Value>(&text)
             .ok()
             .and_then(|v| v.get("engine").and_then(|e| e.as_str()).map(String::from));

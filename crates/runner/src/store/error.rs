@@ -1,7 +1,7 @@
 //! The dataset's typed errors.
 
-use crate::dataset::lock::LockError;
-use crate::dataset::read::PartProblem;
+use crate::store::lock::LockError;
+use crate::store::read::PartProblem;
 use std::path::PathBuf;
 
 /// Why a results folder cannot be created, resumed, read or summarized.
@@ -120,20 +120,16 @@ pub enum DatasetError {
         total: u64,
     },
     /// A command other than a run's computing phase stopped on a signal.
-    #[error("interrupted by {} before it finished; every file it wrote is complete and nothing half-written is left: rerun the same command", crate::interrupt::signal_name(*signal))]
-    Stopped {
-        /// The signal number.
-        signal: i32,
-    },
+    #[error(transparent)]
+    Stopped(#[from] crate::interrupt::Stopped),
 }
 
 impl DatasetError {
     /// The signal that stopped the command, if that is what this is.
     pub fn signal(&self) -> Option<i32> {
         match self {
-            DatasetError::Interrupted { signal, .. } | DatasetError::Stopped { signal } => {
-                Some(*signal)
-            }
+            DatasetError::Interrupted { signal, .. } => Some(*signal),
+            DatasetError::Stopped(s) => Some(s.signal),
             _ => None,
         }
     }

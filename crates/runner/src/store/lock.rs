@@ -52,7 +52,7 @@ use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use crate::dataset::confined;
+use crate::store::confined;
 use rustix::fs::{flock, FlockOperation};
 
 /// The folder of lease files in OUT.

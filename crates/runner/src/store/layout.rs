@@ -10,7 +10,7 @@
 //! OUT/summary.parquet, OUT/summary.md             per-partition statistics
 //! OUT/digests/summary.parquet.sha256, OUT/digests/summary.md.sha256
 //!                                                 their SHA-256
-//! OUT/.locks/                                    leases of the runs at work (see [`crate::dataset::lock`])
+//! OUT/.locks/                                    leases of the runs at work (see [`crate::store::lock`])
 //! ```
 //!
 //! A partition is `level=LL` in a shot experiment and
@@ -19,7 +19,7 @@
 //! `LL` is zero-padded to the width of the largest level index, so every
 //! reader sorts partitions in level order; `KKKKK` to at least five digits.
 
-use crate::dataset::plan::Chunk;
+use crate::experiment::plan::Chunk;
 use std::path::{Path, PathBuf};
 
 /// The paths of one results folder.
@@ -209,10 +209,10 @@ mod tests {
         let l = Layout::new(Path::new("o"), 11, 3);
         assert_eq!(l.level_name(0), "level=00");
         assert_eq!(l.level_name(10), "level=10");
-        let c = crate::dataset::plan::Plan::new(1, 11, 3, 1).chunk(2, 1);
+        let c = crate::experiment::plan::Plan::new(1, 11, 3, 1).chunk(2, 1);
         assert_eq!(l.part_rel(&c), "shots/level=02/part-00001.parquet");
         let t = Layout::for_trials(Path::new("o"), vec!["mip".into(), "lq".into()], 11, 3);
-        let c = crate::dataset::plan::Plan::new(2, 11, 3, 1).chunk_of(1, 2, 1);
+        let c = crate::experiment::plan::Plan::new(2, 11, 3, 1).chunk_of(1, 2, 1);
         assert_eq!(
             t.part_rel(&c),
             "trials/controller=lq/level=02/part-00001.parquet"

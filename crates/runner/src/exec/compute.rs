@@ -1,12 +1,12 @@
 //! Computing the rows of one chunk: draw, shoot, split (shots), or run its
-//! sequences ([`crate::sequence`]); and encoding them as the chunk's part.
+//! sequences ([`crate::exec::sequence`]); and encoding them as the chunk's part.
 
-use crate::dataset::experiment::Experiment;
-use crate::dataset::plan::Chunk;
-use crate::dataset::schema::Rows;
-use crate::dataset::write::EncodedPart;
-use crate::dataset::{Dataset, DatasetError};
-use crate::sequence::compute_trials;
+use crate::exec::sequence::compute_trials;
+use crate::experiment::plan::Chunk;
+use crate::experiment::Experiment;
+use crate::store::schema::Rows;
+use crate::store::write::EncodedPart;
+use crate::store::{Dataset, DatasetError};
 use airgem_core::batch::shoot_batch;
 use airgem_core::task::TaskVector;
 use std::ops::Range;
