@@ -204,6 +204,7 @@ fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
         strike_time: all.strike_time[a..b].to_vec(),
         puck_speed: all.puck_speed[a..b].to_vec(),
         status: all.status[a..b].to_vec(),
+        ..Rows::default()
     }
 }
 

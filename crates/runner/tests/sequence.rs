@@ -8,7 +8,7 @@ mod common;
 
 use airgem_runner::analysis::trial_summary::{summarize_trials, Stat, TrialSummary};
 use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::store::trial_schema::TrialRows;
+use airgem_runner::store::schema::TrialRows;
 use airgem_runner::store::Dataset;
 use common::{airgem, bin, text};
 use serde_json::{json, Value};

@@ -21,7 +21,7 @@ use crate::analysis::linear_theory::{Expected, LinearModel};
 use crate::analysis::moments::Moments;
 use crate::analysis::series::{dfa_windows, SeriesStats};
 use crate::experiment::record::Record;
-use crate::store::trial_schema::TrialRows;
+use crate::store::schema::TrialRows;
 use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use airgem_core::task::N_TASK;

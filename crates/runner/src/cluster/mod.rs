@@ -1,4 +1,5 @@
-//! Where a run stands, per level and per shard ([`status`]), for `airgem
-//! status` and `airgem slurm --resubmit`.
+//! Runs on a cluster: where a run stands, per level and per shard
+//! ([`status`]), and Slurm job arrays of its shards ([`slurm`]).
 
+pub mod slurm;
 pub mod status;

@@ -22,7 +22,7 @@
 use crate::experiment::derived::ControllerGains;
 use crate::experiment::plan::Chunk;
 use crate::experiment::Experiment;
-use crate::store::trial_schema::TrialRows;
+use crate::store::schema::TrialRows;
 use airgem_core::batch::shoot_batch;
 use airgem_core::task::TaskVector;
 use airgem_sampler::{trial_rng, NoiseModel, TrialNoise};

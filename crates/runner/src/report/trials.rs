@@ -15,7 +15,7 @@ use super::util::fmt_g;
 use super::{finish, state, Canvas, Coverage, Drawing, Report, ReportError, ReportOptions};
 use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
 use crate::store::parts_digest::summarized_parts_digest;
-use crate::store::trial_schema::TrialRows;
+use crate::store::schema::TrialRows;
 use crate::store::Dataset;
 use std::path::Path;
 

@@ -20,7 +20,6 @@ pub mod parquet_file;
 pub mod parts_digest;
 pub mod read;
 pub mod schema;
-pub mod trial_schema;
 pub mod write;
 
 pub use error::DatasetError;
@@ -32,8 +31,7 @@ use crate::store::confined::write_atomic;
 use crate::store::layout::{is_temp_name, Layout, MANIFEST_FILE, SUMMARY_FILES};
 use crate::store::lock::{Claim, Lock};
 use crate::store::read::{read_part, Expect, PartProblem};
-use crate::store::schema::{PartRows, Rows};
-use crate::store::trial_schema::TrialRows;
+use crate::store::schema::{PartRows, Rows, TrialRows};
 use crate::store::write::{encode_part, write_part, EncodedPart, PartMeta};
 use std::fs;
 use std::io;

@@ -8,8 +8,9 @@ use crate::experiment::plan::Chunk;
 use crate::store::confined::read_nofollow;
 use crate::store::digest::{parse_digest_line, sha256_hex};
 use crate::store::layout::Layout;
+use crate::store::parquet_file::Kind;
 use crate::store::parquet_file::{ParquetFile, ReadError};
-use crate::store::schema::PartRows;
+use crate::store::schema::{PartRows, Rows, Schema};
 use crate::store::write::PartMeta;
 use bytes::Bytes;
 use std::fmt;
@@ -128,13 +129,14 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
             file.num_rows(),
         )));
     }
-    let cols = file
-        .read(&R::columns(e.tangent_dims), want_rows as usize)
-        .map_err(problem)?;
-    let rows = R::from_columns(cols, e.tangent_dims).map_err(PartProblem::BadRows)?;
+    let schema = Schema::new(R::LAYOUT, e.tangent_dims);
+    let columns = schema.columns();
+    let columns: Vec<(&str, Kind)> = columns.iter().map(|(n, k)| (n.as_str(), *k)).collect();
+    let cols = file.read(&columns, want_rows as usize).map_err(problem)?;
+    let rows = Rows::from_columns(&schema, cols).map_err(PartProblem::BadRows)?;
     rows.check(&c, e.rows_per_unit, e.noise)
         .map_err(PartProblem::BadRows)?;
-    Ok(rows)
+    Ok(R::from_rows(rows))
 }
 
 #[cfg(test)]

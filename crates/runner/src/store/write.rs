@@ -10,7 +10,7 @@
 use crate::experiment::plan::Chunk;
 use crate::store::digest::{sha256_hex, write_with_digest};
 use crate::store::layout::Layout;
-use crate::store::parquet_file::encode;
+use crate::store::parquet_file::{encode, Values};
 use crate::store::schema::PartRows;
 use std::io;
 
@@ -66,7 +66,9 @@ pub struct EncodedPart {
 /// no dictionary, `created_by` the engine; see
 /// [`parquet_file`](crate::store::parquet_file)), and their digest.
 pub fn encode_part(rows: &impl PartRows, c: &Chunk, meta: &PartMeta) -> io::Result<EncodedPart> {
-    let bytes = encode(&rows.values(), &meta.engine, meta.pairs(c)).map_err(to_io)?;
+    let values = rows.rows().values();
+    let columns: Vec<(&str, Values<'_>)> = values.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    let bytes = encode(&columns, &meta.engine, meta.pairs(c)).map_err(to_io)?;
     let sha256 = sha256_hex(&bytes);
     Ok(EncodedPart { bytes, sha256 })
 }
