@@ -263,7 +263,7 @@ pub fn generate(
         });
     }
     drop(Dataset::create(out, exp)?);
-    let out = out.canonicalize().map_err(io_err(&out))?;
+    let out = out.canonicalize().map_err(io_err(out))?;
     let bin = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .map_err(SlurmError::Binary)?;
