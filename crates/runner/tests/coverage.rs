@@ -5,8 +5,9 @@
 //! negative control shows the check can fail: intervals of half the width
 //! cover far less often.
 
-use airgem_runner::analysis::level::{dvz, LevelAccumulator, PartStats};
+use airgem_runner::analysis::level::{dvz, LevelAccumulator};
 use airgem_runner::analysis::moments::Moments;
+use airgem_runner::analysis::reduce::Accumulator;
 use airgem_runner::experiment::manifest::Manifest;
 use airgem_runner::experiment::record::Record;
 use airgem_runner::experiment::Experiment;
@@ -118,9 +119,9 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
     let mut narrow_hits = 0u64;
     for r in 0..REPLICATIONS {
         let rows = rows(&exp, r);
-        let mut acc = LevelAccumulator::new(SHOTS, k);
-        acc.merge_part(&PartStats::of(geo, None, acc.blocks(), &rows));
-        let s = acc.finish(&rec, None, 0, 77 + r, BOOTSTRAP);
+        let mut acc = LevelAccumulator::for_level(geo, None, SHOTS);
+        acc.merge(acc.of_part(&rows));
+        let s = acc.finish(&rec, 0, 77 + r, BOOTSTRAP);
         assert_eq!(s.dv_population.unwrap(), dv_pop);
         assert!((s.linear_std - s.std_goal_error.unwrap()).abs() < 0.3 * s.linear_std);
         let pops = [

@@ -19,8 +19,9 @@
 //! ratio the same interval transformed; V_UCM, V_ORT, ΔV and ΔVz use the
 //! deterministic block bootstrap of [`crate::analysis::bootstrap`].
 
-use crate::analysis::bootstrap::{intervals, Blocks};
+use crate::analysis::bootstrap::intervals;
 use crate::analysis::moments::{CoMoments, Moments};
+use crate::analysis::reduce::{Blocked, UnitStats};
 use crate::experiment::manifest::Linearization;
 use crate::experiment::record::Record;
 use crate::store::schema::Rows;
@@ -197,7 +198,7 @@ impl LevelStats {
 
     /// Add row `i` of `rows`, counting it off q*'s `piece` (if f has pieces)
     /// when it struck at another time.
-    pub fn push(&mut self, geo: &Geometry, piece: Option<Piece>, rows: &Rows, i: usize) {
+    fn push_row(&mut self, geo: &Geometry, piece: Option<Piece>, rows: &Rows, i: usize) {
         self.present += 1;
         for (m, col) in self.q.iter_mut().zip(&rows.q) {
             m.push(col[i]);
@@ -228,7 +229,7 @@ impl LevelStats {
     }
 
     /// Merge the statistics of later rows into these.
-    pub fn merge(&mut self, o: &LevelStats) {
+    fn merge_stats(&mut self, o: &LevelStats) {
         for (a, b) in self.q.iter_mut().zip(&o.q) {
             a.merge(b);
         }
@@ -338,79 +339,49 @@ impl RawSums {
     }
 }
 
-/// A level's statistics kept per bootstrap block.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LevelAccumulator {
-    blocks: Blocks,
-    stats: Vec<LevelStats>,
+/// What the statistics of a level's shots need besides the rows: the GEM
+/// geometry of the experiment and q*'s piece of f (if f has pieces).
+#[derive(Clone, Debug)]
+pub struct LevelContext {
+    /// The geometry of the split.
+    pub geometry: Geometry,
+    /// q*'s piece of f ([`Piece`]).
+    pub piece: Option<Piece>,
 }
 
-/// The statistics of one part's rows, per block they touch (in block order).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PartStats(Vec<(usize, LevelStats)>);
+impl UnitStats for LevelStats {
+    type Context = LevelContext;
 
-impl PartStats {
-    /// The statistics of `rows` (of one level), split by `blocks`, with
-    /// q*'s `piece` of f if it has pieces.
-    pub fn of(geo: &Geometry, piece: Option<Piece>, blocks: &Blocks, rows: &Rows) -> PartStats {
-        let mut out: Vec<(usize, LevelStats)> = Vec::new();
-        for i in 0..rows.len() {
-            let b = blocks.of(rows.shot[i]);
-            if out.last().is_none_or(|(lb, _)| *lb != b) {
-                out.push((b, LevelStats::new(geo.subset.len())));
-            }
-            if let Some((_, s)) = out.last_mut() {
-                s.push(geo, piece, rows, i);
-            }
+    fn push(&mut self, ctx: &LevelContext, rows: &Rows, r: std::ops::Range<usize>) {
+        for i in r {
+            self.push_row(&ctx.geometry, ctx.piece, rows, i);
         }
-        PartStats(out)
+    }
+
+    fn merge(&mut self, later: &LevelStats) {
+        self.merge_stats(later);
     }
 }
 
-impl LevelAccumulator {
-    /// An empty accumulator for `shots` planned shots and a subset of `k`.
-    pub fn new(shots: u64, k: usize) -> LevelAccumulator {
-        let blocks = Blocks::new(shots);
-        LevelAccumulator {
-            blocks,
-            stats: vec![LevelStats::new(k); blocks.count()],
-        }
-    }
+/// A level's statistics, per bootstrap block of shots.
+pub type LevelAccumulator = Blocked<LevelStats>;
 
-    /// The block grouping.
-    pub fn blocks(&self) -> &Blocks {
-        &self.blocks
-    }
-
-    /// Merge one part's statistics (parts must come in part order).
-    pub fn merge_part(&mut self, p: &PartStats) {
-        for (b, s) in &p.0 {
-            if let Some(t) = self.stats.get_mut(*b) {
-                t.merge(s);
-            }
-        }
-    }
-
-    /// All rows merged, in block order.
-    pub fn total(&self) -> LevelStats {
-        let mut t = LevelStats::new(self.stats.first().map_or(0, |s| s.tangent.len()));
-        for s in &self.stats {
-            t.merge(s);
-        }
-        t
+impl Blocked<LevelStats> {
+    /// No shots yet, of a level of `shots` planned shots, split by
+    /// `geometry`, counted against q*'s `piece` of f.
+    pub fn for_level(geometry: &Geometry, piece: Option<Piece>, shots: u64) -> LevelAccumulator {
+        let zero = LevelStats::new(geometry.subset.len());
+        let ctx = LevelContext {
+            geometry: geometry.clone(),
+            piece,
+        };
+        Blocked::new(ctx, shots, 1, zero)
     }
 
     /// The level's summary, with intervals from `replicates` bootstrap
     /// resamples seeded by (`seed`, level).
-    /// `piece` is the one the rows were counted against ([`PartStats::of`]).
-    pub fn finish(
-        &self,
-        rec: &Record,
-        piece: Option<Piece>,
-        level: usize,
-        seed: u64,
-        replicates: usize,
-    ) -> LevelSummary {
+    pub fn finish(&self, rec: &Record, level: usize, seed: u64, replicates: usize) -> LevelSummary {
+        let piece = self.context().piece;
         let noise = rec.levels()[level];
         let geo = &rec.geometry;
         let k = geo.subset.len();
@@ -434,7 +405,7 @@ impl LevelAccumulator {
             }
         };
         let [v_ucm, v_ort, dv, dvz_hat] = ucm(&t);
-        let raw: Vec<RawSums> = self.stats.iter().map(|s| RawSums::of(&s.u)).collect();
+        let raw: Vec<RawSums> = self.dense().iter().map(|s| RawSums::of(&s.u)).collect();
         let boot = intervals(
             &raw,
             |r| r.n == 0.0,

@@ -7,6 +7,7 @@ pub mod bootstrap;
 pub mod level;
 pub mod linear_theory;
 pub mod moments;
+pub mod reduce;
 pub mod series;
 pub mod summary;
 pub mod trial_summary;

@@ -4,13 +4,15 @@
 
 use crate::analysis::bootstrap::REPLICATES;
 pub use crate::analysis::level::LevelSummary;
-use crate::analysis::level::{Interval, LevelAccumulator, PartStats, Piece};
+use crate::analysis::level::{Interval, LevelAccumulator, Piece};
+use crate::analysis::reduce::reduce;
 use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
 use crate::analysis::trial_tables;
 use crate::experiment::record::Record;
 use crate::store::digest::{sha256_hex, write_with_digest};
 use crate::store::parquet_file::{encode, Values};
 use crate::store::parts_digest::{summarized_parts_digest, PARTS_DIGEST_KEY};
+use crate::store::schema::Rows;
 use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
@@ -21,18 +23,12 @@ use std::fmt::Write as _;
 pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     ds.refuse_strays()?;
     let rec = ds.record();
-    let k = rec.geometry.subset.len();
-    let blocks = *LevelAccumulator::new(rec.manifest.units(), k).blocks();
     let piece = Piece::of(rec);
     (0..rec.levels().len())
         .map(|level| {
-            let acc = ds.fold_level(
-                level,
-                LevelAccumulator::new(rec.manifest.units(), k),
-                |rows| PartStats::of(&rec.geometry, piece, &blocks, rows),
-                |a, p| a.merge_part(&p),
-            )?;
-            Ok(acc.finish(rec, piece, level, rec.manifest.seed, REPLICATES))
+            let empty = LevelAccumulator::for_level(&rec.geometry, piece, rec.manifest.units());
+            let acc = reduce::<Rows, _>(ds, 0, level, empty)?;
+            Ok(acc.finish(rec, level, rec.manifest.seed, REPLICATES))
         })
         .collect()
 }

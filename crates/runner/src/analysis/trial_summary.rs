@@ -15,13 +15,14 @@
 //! stationary (N → ∞) value and `expected` the exact expectation of the
 //! estimator for N trials from d_0 = 0.
 
-use crate::analysis::bootstrap::{intervals, Blocks, REPLICATES};
+use crate::analysis::bootstrap::{intervals, REPLICATES};
 use crate::analysis::level::Interval;
 use crate::analysis::linear_theory::{Expected, LinearModel};
 use crate::analysis::moments::Moments;
+use crate::analysis::reduce::{reduce, Blocked, UnitStats};
 use crate::analysis::series::{dfa_windows, SeriesStats};
 use crate::experiment::record::Record;
-use crate::store::schema::TrialRows;
+use crate::store::schema::{Rows, TrialRows};
 use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
 use airgem_core::task::N_TASK;
@@ -128,7 +129,7 @@ impl BlockStats {
     }
 
     /// Add the sequence in rows `r` of `rows`.
-    fn push(&mut self, rows: &TrialRows, r: std::ops::Range<usize>) {
+    fn push_sequence(&mut self, rows: &Rows, r: std::ops::Range<usize>) {
         self.sequences += 1;
         for i in r.clone() {
             match (rows.status[i], rows.goal_error[i]) {
@@ -149,7 +150,7 @@ impl BlockStats {
         }
     }
 
-    fn merge(&mut self, o: &BlockStats) {
+    fn merge_stats(&mut self, o: &BlockStats) {
         self.sequences += o.sequences;
         self.ok += o.ok;
         for (a, b) in self.failures.iter_mut().zip(o.failures) {
@@ -188,28 +189,16 @@ fn mean_of(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
     Some(v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// The statistics of one part's sequences, per bootstrap block.
-type PartBlocks = Vec<(usize, BlockStats)>;
+impl UnitStats for BlockStats {
+    type Context = ();
 
-fn part_blocks(
-    rows: &TrialRows,
-    trials: u64,
-    blocks: &Blocks,
-    windows: &[usize],
-    dims: usize,
-) -> PartBlocks {
-    let n = trials as usize;
-    let mut out: PartBlocks = Vec::new();
-    for start in (0..rows.len()).step_by(n.max(1)) {
-        let b = blocks.of(rows.sequence[start]);
-        if out.last().is_none_or(|(lb, _)| *lb != b) {
-            out.push((b, BlockStats::new(windows, dims)));
-        }
-        if let Some((_, s)) = out.last_mut() {
-            s.push(rows, start..start + n);
-        }
+    fn push(&mut self, _: &(), rows: &Rows, r: std::ops::Range<usize>) {
+        self.push_sequence(rows, r);
     }
-    out
+
+    fn merge(&mut self, later: &BlockStats) {
+        self.merge_stats(later);
+    }
 }
 
 /// The scaled covariance of a noise over the subset at `mult`:
@@ -290,33 +279,26 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
     let geo = &rec.geometry;
     let dims = geo.tangent_basis.len();
     let windows = dfa_windows(spec.trials as usize);
-    let blocks = Blocks::new(spec.sequences);
     let process = rec.covariance();
     let execution: Option<[[f64; N_TASK]; N_TASK]> = derived.execution_covariance.map(|c| c.into());
     let mut out = Vec::new();
     for (ci, gains) in derived.gains.iter().enumerate() {
         for (level, &mult) in rec.levels().iter().enumerate() {
-            let acc = ds.fold_partition(
-                ci,
-                level,
-                vec![BlockStats::new(&windows, dims); blocks.count()],
-                |rows: &TrialRows| part_blocks(rows, spec.trials, &blocks, &windows, dims),
-                |acc: &mut Vec<BlockStats>, part| {
-                    for (b, s) in part {
-                        if let Some(t) = acc.get_mut(b) {
-                            t.merge(&s);
-                        }
-                    }
-                },
-            )?;
+            let empty = Blocked::new(
+                (),
+                spec.sequences,
+                spec.trials as usize,
+                BlockStats::new(&windows, dims),
+            );
+            let acc = reduce::<TrialRows, _>(ds, ci, level, empty)?.dense();
             let mut total = BlockStats::new(&windows, dims);
-            acc.iter().for_each(|b| total.merge(b));
+            acc.iter().for_each(|b| total.merge_stats(b));
             let partition = (ci * rec.levels().len() + level) as u64;
             let boot = intervals(
                 &acc,
                 |b| b.sequences == 0,
                 || BlockStats::new(&windows, dims),
-                BlockStats::merge,
+                BlockStats::merge_stats,
                 BlockStats::stats,
                 (m.seed, partition),
                 REPLICATES,

@@ -8,9 +8,12 @@
 use super::error::ReportError;
 use super::util::{clipped_range, Density};
 use crate::analysis::moments::Moments;
+use crate::analysis::reduce::{reduce, Accumulator};
+use crate::store::schema::Rows;
 use crate::store::Dataset;
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
+use std::sync::Arc;
 
 /// What the report needs from `manifest.json`.
 #[derive(Clone, Debug)]
@@ -204,8 +207,35 @@ pub(crate) struct LevelShots {
     pub normal: Sample,
 }
 
-#[derive(Clone, Debug, Default)]
+/// What both passes over a level's rows compare the rows with.
+#[derive(Debug)]
+struct Reference {
+    components: Vec<Component>,
+    q_star: TaskVector,
+    y_star: f64,
+}
+
+impl Reference {
+    /// q_c − q*_c of row `i`, SI.
+    fn dev(&self, r: &Rows, i: usize, c: Component) -> f64 {
+        r.q[c.index()][i] - self.q_star.0[c.index()]
+    }
+}
+
+/// The y_final of row `i` if it is an ok shot with a finite outcome.
+fn ok_y(r: &Rows, i: usize) -> Option<f64> {
+    if r.is_ok(i) {
+        r.y_final[i].filter(|y| y.is_finite())
+    } else {
+        None
+    }
+}
+
+/// The first pass: the scatter sample, the counts, the moments of y_final
+/// and the ranges the histograms are binned over.
+#[derive(Clone, Debug)]
 struct Pass1 {
+    at: Arc<Reference>,
     first: Vec<ShotRow>,
     present: u64,
     ok: u64,
@@ -215,12 +245,135 @@ struct Pass1 {
     normal_range: Range1,
 }
 
-#[derive(Clone, Debug, Default)]
+impl Pass1 {
+    fn new(at: Arc<Reference>) -> Pass1 {
+        Pass1 {
+            first: Vec::new(),
+            present: 0,
+            ok: 0,
+            y: Moments::default(),
+            ranges: vec![Range1::default(); at.components.len()],
+            y_range: Range1::default(),
+            normal_range: Range1::default(),
+            at,
+        }
+    }
+}
+
+impl Accumulator for Pass1 {
+    fn empty(&self) -> Pass1 {
+        Pass1::new(self.at.clone())
+    }
+
+    fn update(&mut self, r: &Rows) {
+        for i in 0..r.len() {
+            self.present += 1;
+            if self.first.len() < SCATTER_MAX {
+                self.first.push(ShotRow {
+                    shot: r.shot[i],
+                    q: r.q_at(i),
+                    y_final: r.y_final[i],
+                    status: r.status[i],
+                });
+            }
+            for (j, c) in self.at.components.iter().enumerate() {
+                self.ranges[j].push(self.at.dev(r, i, *c));
+            }
+            self.normal_range.push(r.normal[i]);
+            if let Some(y) = ok_y(r, i) {
+                self.ok += 1;
+                self.y.push(y);
+                self.y_range.push(y - self.at.y_star);
+            }
+        }
+    }
+
+    fn merge(&mut self, b: Pass1) {
+        let room = SCATTER_MAX - self.first.len();
+        self.first.extend(b.first.into_iter().take(room));
+        self.present += b.present;
+        self.ok += b.ok;
+        self.y.merge(&b.y);
+        for (x, y) in self.ranges.iter_mut().zip(&b.ranges) {
+            x.merge(y);
+        }
+        self.y_range.merge(&b.y_range);
+        self.normal_range.merge(&b.normal_range);
+    }
+}
+
+/// The bins of the second pass: per component, y_final − f(q*), normal.
+#[derive(Debug)]
+struct Bins {
+    components: Vec<Option<(f64, f64, usize)>>,
+    y: Option<(f64, f64, usize)>,
+    normal: Option<(f64, f64, usize)>,
+}
+
+/// The second pass: the histogram counts over the first pass's bins.
+#[derive(Clone, Debug)]
 struct Pass2 {
+    at: Arc<Reference>,
+    bins: Arc<Bins>,
     counts: Vec<Vec<u64>>,
     y_counts: Vec<u64>,
     y_beyond: u64,
     normal_counts: Vec<u64>,
+}
+
+impl Pass2 {
+    fn new(at: Arc<Reference>, bins: Arc<Bins>) -> Pass2 {
+        let zeros = |s: &Option<(f64, f64, usize)>| vec![0u64; s.map_or(0, |s| s.2)];
+        Pass2 {
+            at,
+            counts: bins.components.iter().map(zeros).collect(),
+            y_counts: zeros(&bins.y),
+            y_beyond: 0,
+            normal_counts: zeros(&bins.normal),
+            bins,
+        }
+    }
+}
+
+impl Accumulator for Pass2 {
+    fn empty(&self) -> Pass2 {
+        Pass2::new(self.at.clone(), self.bins.clone())
+    }
+
+    fn update(&mut self, r: &Rows) {
+        let (at, bins) = (&self.at, &self.bins);
+        for i in 0..r.len() {
+            for (j, c) in at.components.iter().enumerate() {
+                if let Some(k) = bins.components[j].and_then(|s| bin(at.dev(r, i, *c), s)) {
+                    self.counts[j][k] += 1;
+                }
+            }
+            if let (Some(y), Some(s)) = (ok_y(r, i), bins.y) {
+                match bin(y - at.y_star, s) {
+                    Some(k) => self.y_counts[k] += 1,
+                    None => self.y_beyond += u64::from((y - at.y_star).is_finite()),
+                }
+            }
+            if let Some(k) = bins.normal.and_then(|s| bin(r.normal[i], s)) {
+                self.normal_counts[k] += 1;
+            }
+        }
+    }
+
+    fn merge(&mut self, b: Pass2) {
+        for (x, y) in self.counts.iter_mut().zip(&b.counts) {
+            x.iter_mut().zip(y).for_each(|(p, q)| *p += q);
+        }
+        self.y_counts
+            .iter_mut()
+            .zip(&b.y_counts)
+            .for_each(|(p, q)| *p += q);
+        self.y_beyond += b.y_beyond;
+        self.normal_counts
+            .iter_mut()
+            .zip(&b.normal_counts)
+            .for_each(|(p, q)| *p += q);
+    }
 }
 
 /// The bin of `x`; `None` if it is not finite or outside [lo, hi].
@@ -250,61 +403,12 @@ pub(crate) fn level_shots(
     q_star: &TaskVector,
     y_star: f64,
 ) -> Result<LevelShots, ReportError> {
-    let nc = components.len();
-    let dev = |r: &crate::store::schema::Rows, i: usize, c: Component| {
-        r.q[c.index()][i] - q_star.0[c.index()]
-    };
-    let ok_y = |r: &crate::store::schema::Rows, i: usize| {
-        if r.is_ok(i) {
-            r.y_final[i].filter(|y| y.is_finite())
-        } else {
-            None
-        }
-    };
-    let new1 = || Pass1 {
-        ranges: vec![Range1::default(); nc],
-        ..Pass1::default()
-    };
-    let p1 = ds.fold_level(
-        level,
-        new1(),
-        |r| {
-            let mut a = new1();
-            for i in 0..r.len() {
-                a.present += 1;
-                if a.first.len() < SCATTER_MAX {
-                    a.first.push(ShotRow {
-                        shot: r.shot[i],
-                        q: r.q_at(i),
-                        y_final: r.y_final[i],
-                        status: r.status[i],
-                    });
-                }
-                for (j, c) in components.iter().enumerate() {
-                    a.ranges[j].push(dev(r, i, *c));
-                }
-                a.normal_range.push(r.normal[i]);
-                if let Some(y) = ok_y(r, i) {
-                    a.ok += 1;
-                    a.y.push(y);
-                    a.y_range.push(y - y_star);
-                }
-            }
-            a
-        },
-        |a, b| {
-            let room = SCATTER_MAX - a.first.len();
-            a.first.extend(b.first.into_iter().take(room));
-            a.present += b.present;
-            a.ok += b.ok;
-            a.y.merge(&b.y);
-            for (x, y) in a.ranges.iter_mut().zip(&b.ranges) {
-                x.merge(y);
-            }
-            a.y_range.merge(&b.y_range);
-            a.normal_range.merge(&b.normal_range);
-        },
-    )?;
+    let at = Arc::new(Reference {
+        components: components.to_vec(),
+        q_star: *q_star,
+        y_star,
+    });
+    let p1 = reduce::<Rows, _>(ds, 0, level, Pass1::new(at.clone()))?;
     let specs: Vec<Option<(f64, f64, usize)>> = p1.ranges.iter().map(Range1::bins).collect();
     // y_final may jump far (the thesis model's pieces of f): clip its
     // axis to the bulk of the first shots when a few stretch it.
@@ -320,58 +424,20 @@ pub(crate) fn level_shots(
         None => None,
     };
     let normal_spec = p1.normal_range.bins();
-    let zeros = |s: &Option<(f64, f64, usize)>| vec![0u64; s.map_or(0, |s| s.2)];
+    let bins = Arc::new(Bins {
+        components: specs.clone(),
+        y: y_spec,
+        normal: normal_spec,
+    });
+    let none = Pass2::new(at, bins);
     let p2 = if specs
         .iter()
         .chain([&y_spec, &normal_spec])
         .any(Option::is_some)
     {
-        let new2 = || Pass2 {
-            counts: specs.iter().map(zeros).collect(),
-            y_counts: zeros(&y_spec),
-            y_beyond: 0,
-            normal_counts: zeros(&normal_spec),
-        };
-        ds.fold_level(
-            level,
-            new2(),
-            |r| {
-                let mut a = new2();
-                for i in 0..r.len() {
-                    for (j, c) in components.iter().enumerate() {
-                        if let Some(k) = specs[j].and_then(|s| bin(dev(r, i, *c), s)) {
-                            a.counts[j][k] += 1;
-                        }
-                    }
-                    if let (Some(y), Some(s)) = (ok_y(r, i), y_spec) {
-                        match bin(y - y_star, s) {
-                            Some(k) => a.y_counts[k] += 1,
-                            None => a.y_beyond += u64::from((y - y_star).is_finite()),
-                        }
-                    }
-                    if let Some(k) = normal_spec.and_then(|s| bin(r.normal[i], s)) {
-                        a.normal_counts[k] += 1;
-                    }
-                }
-                a
-            },
-            |a, b| {
-                for (x, y) in a.counts.iter_mut().zip(&b.counts) {
-                    x.iter_mut().zip(y).for_each(|(p, q)| *p += q);
-                }
-                a.y_counts
-                    .iter_mut()
-                    .zip(&b.y_counts)
-                    .for_each(|(p, q)| *p += q);
-                a.y_beyond += b.y_beyond;
-                a.normal_counts
-                    .iter_mut()
-                    .zip(&b.normal_counts)
-                    .for_each(|(p, q)| *p += q);
-            },
-        )?
+        reduce::<Rows, _>(ds, 0, level, none)?
     } else {
-        Pass2::default()
+        none
     };
     let sample = |r: &Range1, spec: Option<(f64, f64, usize)>, counts: &[u64]| Sample {
         count: r.count,
@@ -379,6 +445,7 @@ pub(crate) fn level_shots(
         hist: spec.map(|s| density_of(counts, s, r.count)),
         beyond: 0,
     };
+    let nc = components.len();
     Ok(LevelShots {
         first: p1.first,
         present: p1.present,

@@ -241,17 +241,6 @@ impl Dataset {
         }
     }
 
-    /// [`Dataset::fold_partition`] of `level` of a shot experiment.
-    pub fn fold_level<P: Send, A>(
-        &self,
-        level: usize,
-        acc: A,
-        part: impl Fn(&Rows) -> P + Sync,
-        merge: impl FnMut(&mut A, P),
-    ) -> Result<A, DatasetError> {
-        self.fold_partition(0, level, acc, part, merge)
-    }
-
     /// Fold the present parts of the partition (`controller`, `level`) in
     /// part order: each part's rows are reduced by `part`, and the results
     /// are merged into `acc` in part order by `merge`. Parts are read and

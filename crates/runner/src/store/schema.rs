@@ -286,6 +286,15 @@ impl Rows {
         std::array::from_fn(|c| self.q[c][i])
     }
 
+    /// The unit row `i` belongs to: its shot (shots), or its sequence
+    /// (trials), within the partition.
+    pub fn unit(&self, i: usize) -> u64 {
+        match self.layout {
+            RowLayout::Shots => self.shot[i],
+            RowLayout::Trials => self.sequence[i],
+        }
+    }
+
     /// Is row `i` an `ok` shot?
     pub fn is_ok(&self, i: usize) -> bool {
         self.status[i] == "ok"
