@@ -10,5 +10,6 @@ pub mod moments;
 pub mod reduce;
 pub mod series;
 pub mod summary;
+pub mod table;
 pub mod trial_summary;
 pub mod trial_tables;

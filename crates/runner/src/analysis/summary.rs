@@ -6,12 +6,12 @@ use crate::analysis::bootstrap::REPLICATES;
 pub use crate::analysis::level::LevelSummary;
 use crate::analysis::level::{Interval, LevelAccumulator, Piece};
 use crate::analysis::reduce::reduce;
+use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
 use crate::analysis::trial_tables;
 use crate::experiment::record::Record;
 use crate::store::digest::{sha256_hex, write_with_digest};
-use crate::store::parquet_file::{encode, Values};
-use crate::store::parts_digest::{summarized_parts_digest, PARTS_DIGEST_KEY};
+use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::schema::Rows;
 use crate::store::{Dataset, DatasetError};
 use airgem_core::error::ShotError;
@@ -112,124 +112,68 @@ pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), Data
     Ok(())
 }
 
-/// A float column of `summary.parquet`: name and value per level.
-type FloatColumn = (String, Box<dyn Fn(&LevelSummary) -> Option<f64>>);
-
-/// The float columns after the counts, in file order. Every statistic with
-/// an interval is followed by `<name>_lo` and `<name>_hi`.
-fn float_columns(rec: &Record) -> Vec<FloatColumn> {
-    let mut cols: Vec<FloatColumn> = Vec::new();
-    fn add(
-        cols: &mut Vec<FloatColumn>,
-        name: &str,
-        f: impl Fn(&LevelSummary) -> Option<f64> + 'static,
-    ) {
-        cols.push((name.to_string(), Box::new(f)));
-    }
-    fn add_ci(
-        cols: &mut Vec<FloatColumn>,
-        name: &str,
-        f: impl Fn(&LevelSummary) -> Option<f64> + 'static,
-        ci: impl Fn(&LevelSummary) -> Interval + Copy + 'static,
-    ) {
-        add(cols, name, f);
-        add(cols, &format!("{name}_lo"), move |l| ci(l).map(|c| c.0));
-        add(cols, &format!("{name}_hi"), move |l| ci(l).map(|c| c.1));
-    }
-    add(&mut cols, "mean_goal_error", |l| l.mean_goal_error);
-    add_ci(
-        &mut cols,
-        "std_goal_error",
-        |l| l.std_goal_error,
-        |l| l.std_goal_error_ci,
-    );
-    add(&mut cols, "mean_y_final", |l| l.mean_y_final);
-    add_ci(
-        &mut cols,
-        "std_normal",
-        |l| l.std_normal,
-        |l| l.std_normal_ci,
-    );
-    for (j, c) in rec.geometry.subset.iter().enumerate() {
-        add_ci(
-            &mut cols,
-            &format!("tangent_var_{}", c.name()),
+/// The columns of `summary.parquet` (one row per level), in file order:
+/// `level` (u32), `noise` (f64), `shots`, `present`, `ok` and one count per
+/// failure class (u64), then nullable floats; every statistic with an
+/// interval is followed by `<name>_lo` and `<name>_hi`.
+pub fn columns(rec: &Record) -> Columns<LevelSummary> {
+    let mut c: Columns<LevelSummary> = Columns::new();
+    c.u32("level", |l| l.level)
+        .f64("noise", |l| l.noise)
+        .u64("shots", |l| l.shots)
+        .u64("present", |l| l.present)
+        .u64("ok", |l| l.ok)
+        .failures(|l| l.failures)
+        .opt("mean_goal_error", |l| l.mean_goal_error)
+        .with_interval(
+            "std_goal_error",
+            |l| l.std_goal_error,
+            |l| l.std_goal_error_ci,
+        )
+        .opt("mean_y_final", |l| l.mean_y_final)
+        .with_interval("std_normal", |l| l.std_normal, |l| l.std_normal_ci);
+    for (j, comp) in rec.geometry.subset.iter().enumerate() {
+        c.with_interval(
+            &format!("tangent_var_{}", comp.name()),
             move |l| l.tangent_var[j],
             move |l| l.tangent_var_ci[j],
         );
     }
-    add(&mut cols, "linear_std", |l| Some(l.linear_std));
-    add_ci(
-        &mut cols,
-        "mc_over_linear",
-        |l| l.mc_over_linear,
-        |l| l.mc_over_linear_ci,
-    );
-    add(&mut cols, "quadratic_mean_shift", |l| {
-        Some(l.quadratic_mean_shift)
-    });
-    add(&mut cols, "quadratic_std", |l| l.quadratic_std);
-    add(&mut cols, "complete_mean_shift", |l| {
-        Some(l.complete_mean_shift)
-    });
-    add(&mut cols, "complete_std", |l| l.complete_std);
-    add_ci(
-        &mut cols,
-        "mc_over_complete",
-        |l| l.mc_over_complete,
-        |l| l.mc_over_complete_ci,
-    );
-    add_ci(&mut cols, "v_ucm", |l| l.v_ucm, |l| l.v_ucm_ci);
-    add_ci(&mut cols, "v_ort", |l| l.v_ort, |l| l.v_ort_ci);
-    add_ci(&mut cols, "dv", |l| l.dv, |l| l.dv_ci);
-    add(&mut cols, "dv_population", |l| l.dv_population);
-    add(&mut cols, "dv_sd", |l| l.dv_sd);
-    add_ci(&mut cols, "dvz", |l| l.dvz, |l| l.dvz_ci);
-    add(&mut cols, "dvz_baseline", |l| l.dvz_baseline);
-    add(&mut cols, "normal_tilt_deg", |l| l.normal_tilt_deg);
-    cols
+    c.opt("linear_std", |l| Some(l.linear_std))
+        .with_interval(
+            "mc_over_linear",
+            |l| l.mc_over_linear,
+            |l| l.mc_over_linear_ci,
+        )
+        .opt("quadratic_mean_shift", |l| Some(l.quadratic_mean_shift))
+        .opt("quadratic_std", |l| l.quadratic_std)
+        .opt("complete_mean_shift", |l| Some(l.complete_mean_shift))
+        .opt("complete_std", |l| l.complete_std)
+        .with_interval(
+            "mc_over_complete",
+            |l| l.mc_over_complete,
+            |l| l.mc_over_complete_ci,
+        )
+        .with_interval("v_ucm", |l| l.v_ucm, |l| l.v_ucm_ci)
+        .with_interval("v_ort", |l| l.v_ort, |l| l.v_ort_ci)
+        .with_interval("dv", |l| l.dv, |l| l.dv_ci)
+        .opt("dv_population", |l| l.dv_population)
+        .opt("dv_sd", |l| l.dv_sd)
+        .with_interval("dvz", |l| l.dvz, |l| l.dvz_ci)
+        .opt("dvz_baseline", |l| l.dvz_baseline)
+        .opt("normal_tilt_deg", |l| l.normal_tilt_deg);
+    c
 }
 
-/// The bytes of `summary.parquet` (one row per level), recording
-/// `parts_digest` under the footer key [`PARTS_DIGEST_KEY`]. Columns:
-/// `level` (u32), `noise` (f64), `shots`, `present`, `ok` and one count per
-/// failure class (u64), then the nullable floats of [`float_columns`].
+/// The bytes of `summary.parquet` ([`columns`]), recording `parts_digest`
+/// under the footer key
+/// [`PARTS_DIGEST_KEY`](crate::store::parts_digest::PARTS_DIGEST_KEY).
 pub fn encode_parquet(
     rec: &Record,
     levels: &[LevelSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    let level: Vec<u32> = levels.iter().map(|l| l.level).collect();
-    let noise: Vec<f64> = levels.iter().map(|l| l.noise).collect();
-    let count = |g: &dyn Fn(&LevelSummary) -> u64| levels.iter().map(g).collect::<Vec<u64>>();
-    let mut counts = vec![
-        ("shots".to_string(), count(&|l| l.shots)),
-        ("present".to_string(), count(&|l| l.present)),
-        ("ok".to_string(), count(&|l| l.ok)),
-    ];
-    for (j, s) in ShotError::STATUSES.iter().enumerate() {
-        counts.push((s.to_string(), count(&|l| l.failures[j])));
-    }
-    let floats: Vec<(String, Vec<Option<f64>>)> = float_columns(rec)
-        .into_iter()
-        .map(|(n, f)| (n, levels.iter().map(f).collect()))
-        .collect();
-    let mut cols = vec![
-        ("level", Values::U32(&level)),
-        ("noise", Values::F64(&noise)),
-    ];
-    cols.extend(counts.iter().map(|(n, v)| (n.as_str(), Values::U64(v))));
-    cols.extend(
-        floats
-            .iter()
-            .map(|(n, v)| (n.as_str(), Values::OptionalF64(v))),
-    );
-    encode(
-        &cols,
-        &rec.engine,
-        vec![(PARTS_DIGEST_KEY.to_string(), parts_digest.to_string())],
-    )
-    .map_err(std::io::Error::other)
+    columns(rec).encode(levels, &rec.engine, parts_digest)
 }
 
 fn opt(v: Option<f64>) -> String {

@@ -2,10 +2,9 @@
 //! `summary.parquet` (one row per controller and level) and `summary.md`.
 
 use crate::analysis::bootstrap::REPLICATES;
+use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
 use crate::experiment::record::Record;
-use crate::store::parquet_file::{encode, Values};
-use crate::store::parts_digest::PARTS_DIGEST_KEY;
 use airgem_core::error::ShotError;
 use std::fmt::Write as _;
 
@@ -13,33 +12,22 @@ use std::fmt::Write as _;
 /// bootstrap intervals cannot be trusted.
 pub const FEW_SEQUENCES: u64 = 10;
 
-/// A float column of `summary.parquet`: name and value per row.
-type FloatColumn = (String, Box<dyn Fn(&TrialSummary) -> Option<f64>>);
-
 /// The five columns of a [`Stat`] named `name`: the estimate, `_lo`,
 /// `_hi`, `_theory` and `_expected`.
 fn stat_columns(
-    cols: &mut Vec<FloatColumn>,
+    cols: &mut Columns<TrialSummary>,
     name: &str,
     f: impl Fn(&TrialSummary) -> Stat + Copy + 'static,
 ) {
-    cols.push((name.to_string(), Box::new(move |t| f(t).estimate)));
-    cols.push((
-        format!("{name}_lo"),
-        Box::new(move |t| f(t).ci.map(|c| c.0)),
-    ));
-    cols.push((
-        format!("{name}_hi"),
-        Box::new(move |t| f(t).ci.map(|c| c.1)),
-    ));
-    cols.push((format!("{name}_theory"), Box::new(move |t| f(t).theory)));
-    cols.push((format!("{name}_expected"), Box::new(move |t| f(t).expected)));
+    cols.with_interval(name, move |t| f(t).estimate, move |t| f(t).ci)
+        .opt(&format!("{name}_theory"), move |t| f(t).theory)
+        .opt(&format!("{name}_expected"), move |t| f(t).expected);
 }
 
 /// The four statistics of a coordinate, as `<prefix>_lag1`, `_slope`,
 /// `_dfa_alpha`, `_variance` (five columns each).
 fn coordinate_columns(
-    cols: &mut Vec<FloatColumn>,
+    cols: &mut Columns<TrialSummary>,
     prefix: &str,
     f: impl Fn(&TrialSummary) -> &CoordinateStats + Copy + 'static,
 ) {
@@ -51,77 +39,46 @@ fn coordinate_columns(
     stat_columns(cols, &format!("{prefix}_variance"), move |t| f(t).variance);
 }
 
-/// The float columns after the counts, in file order.
-fn float_columns(dims: usize) -> Vec<FloatColumn> {
-    let mut cols: Vec<FloatColumn> = Vec::new();
-    coordinate_columns(&mut cols, "normal", |t| &t.normal);
-    coordinate_columns(&mut cols, "tangent", |t| &t.tangent_mean);
+/// The columns of a sequence experiment's `summary.parquet`, in file
+/// order: `controller`, `law` (strings), `normal_gain`, `tangent_gain`
+/// (f64), `level` (u32), `noise` (f64), `sequences`, `present`, `trials`,
+/// `ok` and one count per failure class (u64), then the nullable floats:
+/// for δ_P (`normal_*`), the mean over the tangent basis (`tangent_*`) and
+/// each tangent direction (`t1_*`, ...) the lag-1 autocorrelation, slope,
+/// DFA α and variance, each with `_lo`, `_hi`, `_theory` and `_expected`;
+/// the goal error's mean and std likewise; `body_goal_sensitivity`.
+pub fn columns(dims: usize) -> Columns<TrialSummary> {
+    let mut c: Columns<TrialSummary> = Columns::new();
+    c.utf8("controller", |t| t.name.clone())
+        .utf8("law", |t| t.law.clone())
+        .f64("normal_gain", |t| t.normal_gain)
+        .f64("tangent_gain", |t| t.tangent_gain)
+        .u32("level", |t| t.level)
+        .f64("noise", |t| t.noise)
+        .u64("sequences", |t| t.sequences)
+        .u64("present", |t| t.present)
+        .u64("trials", |t| t.trials)
+        .u64("ok", |t| t.ok)
+        .failures(|t| t.failures);
+    coordinate_columns(&mut c, "normal", |t| &t.normal);
+    coordinate_columns(&mut c, "tangent", |t| &t.tangent_mean);
     for i in 0..dims {
-        coordinate_columns(&mut cols, &format!("t{}", i + 1), move |t| &t.tangent[i]);
+        coordinate_columns(&mut c, &format!("t{}", i + 1), move |t| &t.tangent[i]);
     }
-    stat_columns(&mut cols, "mean_goal_error", |t| t.mean_goal_error);
-    stat_columns(&mut cols, "std_goal_error", |t| t.std_goal_error);
-    cols.push((
-        "body_goal_sensitivity".into(),
-        Box::new(|t| t.body_goal_sensitivity),
-    ));
-    cols
+    stat_columns(&mut c, "mean_goal_error", |t| t.mean_goal_error);
+    stat_columns(&mut c, "std_goal_error", |t| t.std_goal_error);
+    c.opt("body_goal_sensitivity", |t| t.body_goal_sensitivity);
+    c
 }
 
-/// The bytes of a sequence experiment's `summary.parquet`, recording
-/// `parts_digest` under [`PARTS_DIGEST_KEY`]. Columns: `controller`, `law`
-/// (strings), `normal_gain`, `tangent_gain` (f64), `level` (u32), `noise`
-/// (f64), `sequences`, `present`, `trials`, `ok` and one count per failure
-/// class (u64), then the nullable floats: for δ_P (`normal_*`), the mean
-/// over the tangent basis (`tangent_*`) and each tangent direction
-/// (`t1_*`, ...) the lag-1 autocorrelation, slope, DFA α and variance, each
-/// with `_lo`, `_hi`, `_theory` and `_expected`; the goal error's mean and
-/// std likewise; `body_goal_sensitivity`.
+/// The bytes of a sequence experiment's `summary.parquet` ([`columns`]),
+/// recording `parts_digest`.
 pub fn encode_parquet(
     rec: &Record,
     rows: &[TrialSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    let names: Vec<&str> = rows.iter().map(|t| t.name.as_str()).collect();
-    let laws: Vec<&str> = rows.iter().map(|t| t.law.as_str()).collect();
-    let gp: Vec<f64> = rows.iter().map(|t| t.normal_gain).collect();
-    let gt: Vec<f64> = rows.iter().map(|t| t.tangent_gain).collect();
-    let level: Vec<u32> = rows.iter().map(|t| t.level).collect();
-    let noise: Vec<f64> = rows.iter().map(|t| t.noise).collect();
-    let count = |g: &dyn Fn(&TrialSummary) -> u64| rows.iter().map(g).collect::<Vec<u64>>();
-    let mut counts = vec![
-        ("sequences".to_string(), count(&|t| t.sequences)),
-        ("present".to_string(), count(&|t| t.present)),
-        ("trials".to_string(), count(&|t| t.trials)),
-        ("ok".to_string(), count(&|t| t.ok)),
-    ];
-    for (j, s) in ShotError::STATUSES.iter().enumerate() {
-        counts.push((s.to_string(), count(&|t| t.failures[j])));
-    }
-    let floats: Vec<(String, Vec<Option<f64>>)> = float_columns(rec.geometry.tangent_basis.len())
-        .into_iter()
-        .map(|(n, f)| (n, rows.iter().map(f).collect()))
-        .collect();
-    let mut cols = vec![
-        ("controller", Values::Utf8(&names)),
-        ("law", Values::Utf8(&laws)),
-        ("normal_gain", Values::F64(&gp)),
-        ("tangent_gain", Values::F64(&gt)),
-        ("level", Values::U32(&level)),
-        ("noise", Values::F64(&noise)),
-    ];
-    cols.extend(counts.iter().map(|(n, v)| (n.as_str(), Values::U64(v))));
-    cols.extend(
-        floats
-            .iter()
-            .map(|(n, v)| (n.as_str(), Values::OptionalF64(v))),
-    );
-    encode(
-        &cols,
-        &rec.engine,
-        vec![(PARTS_DIGEST_KEY.to_string(), parts_digest.to_string())],
-    )
-    .map_err(std::io::Error::other)
+    columns(rec.geometry.tangent_basis.len()).encode(rows, &rec.engine, parts_digest)
 }
 
 fn num(v: Option<f64>) -> String {
