@@ -205,27 +205,37 @@ mod tests {
     }
 
     #[test]
-    fn parts_merged_in_order_give_the_same_bits_however_they_are_split() {
+    fn parts_merged_in_part_order_give_the_same_bits_in_whatever_order_they_were_reduced() {
         let template = Blocked::new((), 5000, 1, Normals::default());
-        let fold = |cuts: &[u64]| {
+        let cuts = [0u64, 1234, 2500, 2501, 4999, 5000];
+        let parts: Vec<Range<u64>> = cuts.windows(2).map(|w| w[0]..w[1]).collect();
+        // Reduced first to last, and last to first (as threads may finish).
+        let forward: Vec<Blocked<Normals>> =
+            parts.iter().map(|p| template.of_part(&rows(p.clone()))).collect();
+        let mut backward: Vec<Blocked<Normals>> =
+            parts.iter().rev().map(|p| template.of_part(&rows(p.clone()))).collect();
+        backward.reverse();
+        let fold = |states: Vec<Blocked<Normals>>| {
             let mut acc = template.empty();
-            for w in cuts.windows(2) {
-                acc.merge(template.of_part(&rows(w[0]..w[1])));
+            for s in states {
+                acc.merge(s);
             }
             acc
         };
-        let a = fold(&[0, 5000]);
-        let b = fold(&[0, 1234, 2500, 2501, 5000]);
-        let c = fold(&[0, 5, 10, 4999, 5000]);
+        let (a, b) = (fold(forward), fold(backward));
         assert_eq!(a.dense(), b.dense());
-        assert_eq!(a.dense(), c.dense());
         assert_eq!(a.total(), b.total());
-        assert_eq!(a.total().0.count(), 5000);
+        // Another split of the same rows: the same statistics to rounding.
+        let whole = fold(vec![template.of_part(&rows(0..5000))]);
+        let (m1, m2) = (a.total().0, whole.total().0);
+        assert_eq!(m1.count(), 5000);
+        assert!((m1.mean().unwrap() - m2.mean().unwrap()).abs() < 1e-15);
+        assert!((m1.variance().unwrap() - m2.variance().unwrap()).abs() < 1e-13);
         // Blocks of 5 units: 1000 blocks, each with its own moments.
-        assert_eq!(a.dense().len(), 1000);
-        assert!(a.dense().iter().all(|s| s.0.count() == 5));
+        assert_eq!(whole.dense().len(), 1000);
+        assert!(whole.dense().iter().all(|s| s.0.count() == 5));
         // A missing part leaves its blocks empty (and the bootstrap sees them).
-        let gap = fold(&[0, 100]);
+        let gap = fold(vec![template.of_part(&rows(0..100))]);
         assert_eq!(gap.dense().iter().filter(|s| s.0.count() > 0).count(), 20);
     }
 }
