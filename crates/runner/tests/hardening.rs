@@ -800,3 +800,39 @@ fn status_and_refusals_say_only_what_applies() {
         "{err}"
     );
 }
+
+#[test]
+fn growth_that_would_rename_the_partitions_is_refused_before_anything_changes() {
+    let tmp = TempDir::new().unwrap();
+    let levels = |n: usize| (1..=n).map(|i| i as f64 * 0.1).collect::<Vec<f64>>();
+    let m = |n: usize| {
+        manifest(
+            tmp.path(),
+            &format!("l{n}.json"),
+            json!({
+                "name": "grow",
+                "noise": {"sigma": {"kappa_o": 1e-4}, "relative": true},
+                "levels": levels(n),
+                "shots": 4,
+                "seed": 3,
+                "chunk": 4
+            }),
+        )
+    };
+    let (ten, eleven) = (m(10), m(11));
+    let out = tmp.path().join("out");
+    ok(&run(&ten, &out, &["--no-report"]));
+    let before = tree(&out);
+    let o = run(&eleven, &out, &["--no-report"]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("level=0 → level=00") && err.contains("new --out"),
+        "{err}"
+    );
+    assert_eq!(tree(&out), before, "the folder changed");
+    // The folder still resumes with its own manifest, and the grown one
+    // runs into a new folder.
+    ok(&run(&ten, &out, &["--no-report"]));
+    ok(&run(&eleven, &tmp.path().join("new"), &["--no-report"]));
+}

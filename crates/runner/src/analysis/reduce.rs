@@ -210,10 +210,15 @@ mod tests {
         let cuts = [0u64, 1234, 2500, 2501, 4999, 5000];
         let parts: Vec<Range<u64>> = cuts.windows(2).map(|w| w[0]..w[1]).collect();
         // Reduced first to last, and last to first (as threads may finish).
-        let forward: Vec<Blocked<Normals>> =
-            parts.iter().map(|p| template.of_part(&rows(p.clone()))).collect();
-        let mut backward: Vec<Blocked<Normals>> =
-            parts.iter().rev().map(|p| template.of_part(&rows(p.clone()))).collect();
+        let forward: Vec<Blocked<Normals>> = parts
+            .iter()
+            .map(|p| template.of_part(&rows(p.clone())))
+            .collect();
+        let mut backward: Vec<Blocked<Normals>> = parts
+            .iter()
+            .rev()
+            .map(|p| template.of_part(&rows(p.clone())))
+            .collect();
         backward.reverse();
         let fold = |states: Vec<Blocked<Normals>>| {
             let mut acc = template.empty();

@@ -76,6 +76,16 @@ pub enum DatasetError {
         /// The first difference.
         what: String,
     },
+    /// Growing the dataset would rename its partitions or parts.
+    #[error("{}: growing it would rename what is on disk ({from} → {to}: names are padded to the widest index), which would orphan every existing part: run the grown manifest into a new --out (this folder is unchanged)", path.display())]
+    Renames {
+        /// The folder.
+        path: PathBuf,
+        /// The first name on disk.
+        from: String,
+        /// What it would become.
+        to: String,
+    },
     /// A part file is damaged or does not belong where it is.
     #[error("{}: {problem}", path.display())]
     BadPart {
@@ -146,6 +156,7 @@ impl DatasetError {
                 | DatasetError::DifferentExperiment { .. }
                 | DatasetError::OtherEngine { .. }
                 | DatasetError::DerivedDiffers { .. }
+                | DatasetError::Renames { .. }
         )
     }
 

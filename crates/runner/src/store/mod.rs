@@ -649,5 +649,24 @@ fn check_resumable(out: &Path, fresh: &Record) -> Result<(), DatasetError> {
             what,
         });
     }
+    // Growing may not rename what is on disk: the partition and part names
+    // are padded to the widest index, so crossing 10, 100, ... levels (or
+    // 10^5, ... parts per level) would orphan every existing part.
+    let (was, now) = (
+        Dataset::from_record(out, stored).layout,
+        Dataset::from_record(out, fresh.clone()).layout,
+    );
+    for (a, b) in [
+        (was.level_name(0), now.level_name(0)),
+        (was.part_name(0), now.part_name(0)),
+    ] {
+        if a != b {
+            return Err(DatasetError::Renames {
+                path: out.to_path_buf(),
+                from: a,
+                to: b,
+            });
+        }
+    }
     Ok(())
 }
