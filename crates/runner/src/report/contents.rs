@@ -29,19 +29,74 @@ pub(crate) struct Drawn<'a> {
 
 /// The report's title: `airgem report: NAME`, with `PARTIAL: N of M shots`
 /// when fewer shots than planned are on disk.
-pub(crate) fn title(run: &RunInfo, coverage: &Coverage) -> String {
-    let name = &run.name;
+/// The report's title, marked PARTIAL with the units on disk when some
+/// are missing (of either kind of experiment).
+pub(crate) fn title(name: &str, coverage: &Coverage) -> String {
     if coverage.is_partial() {
         format!(
-            "airgem report: {name} (PARTIAL: {} of {} shots)",
-            coverage.present, coverage.planned
+            "airgem report: {name} (PARTIAL: {} of {} {})",
+            coverage.present, coverage.planned, coverage.unit
         )
     } else {
         format!("airgem report: {name}")
     }
 }
 
-/// The report's blocks, in order.
+/// One row of the "Run" table.
+pub(crate) type Row = Vec<String>;
+
+fn row(item: &str, value: String) -> Row {
+    vec![item.to_string(), value]
+}
+
+/// The "Run" table of either kind of experiment: the run's identity, its
+/// `counts` rows, its levels, seed, noise and target, its `extra` rows,
+/// the GEM scaling and subset, and `level` (the row naming the level of
+/// the per-level figures).
+pub(crate) fn run_table(run: &RunInfo, counts: Vec<Row>, extra: Vec<Row>, level: Row) -> Block {
+    let levels = run
+        .levels
+        .iter()
+        .map(|v| format!("×{}", fmt_g(*v, 4)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let subset = if run.subset.is_empty() {
+        "—".to_string()
+    } else {
+        run.subset
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut rows = vec![
+        row("name", run.name.clone()),
+        row("engine", run.engine.clone()),
+        row("manifest hash", format!("`{}`", run.manifest_hash)),
+        row("model", run.model.to_string()),
+    ];
+    rows.extend(counts);
+    rows.extend([
+        row(
+            "levels (noise multipliers)",
+            format!("{}: {levels}", run.levels.len()),
+        ),
+        row("seed", run.seed.clone()),
+        row("noise", format!("`{}`", run.noise)),
+        row("target y_T", format!("{} m", fmt_g(run.target, 7))),
+    ]);
+    rows.extend(extra);
+    rows.push(row(
+        "GEM scaling, subset",
+        format!("{}; {subset}", run.scaling),
+    ));
+    rows.push(level);
+    Block::Table {
+        header: vec!["item".to_string(), "value".to_string()],
+        rows,
+    }
+}
+
 pub(crate) fn blocks(run: &RunInfo, summary: &[LevelSummary], d: &Drawn) -> Vec<Block> {
     let mut b = Vec::new();
     b.push(Block::Title(d.title.to_string()));
@@ -66,59 +121,12 @@ parts it was drawn from."
     }
 
     b.push(Block::Section("Run".to_string()));
-    let levels = run
-        .levels
-        .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut rows = vec![
-        vec!["name".to_string(), run.name.clone()],
-        vec!["engine".to_string(), run.engine.clone()],
-        vec![
-            "manifest hash".to_string(),
-            format!("`{}`", run.manifest_hash),
-        ],
-        vec!["model".to_string(), run.model.to_string()],
-        vec![
-            "shots per level".to_string(),
-            run.shots_per_level.to_string(),
-        ],
-        vec![
-            "levels (noise multipliers)".to_string(),
-            format!("{}: {levels}", run.levels.len()),
-        ],
-        vec!["seed".to_string(), run.seed.clone()],
-        vec!["noise".to_string(), format!("`{}`", run.noise)],
-        vec![
-            "target y_T".to_string(),
-            format!("{} m", fmt_g(run.target, 7)),
-        ],
-    ];
-    rows.push(vec![
-        "GEM scaling, subset".to_string(),
-        format!(
-            "{}; {}",
-            run.scaling,
-            if run.subset.is_empty() {
-                "—".to_string()
-            } else {
-                run.subset
-                    .iter()
-                    .map(|c| c.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            }
-        ),
-    ]);
-    rows.push(vec![
-        "level in Figures 4-6".to_string(),
-        d.level_label.to_string(),
-    ]);
-    b.push(Block::Table {
-        header: vec!["item".to_string(), "value".to_string()],
-        rows,
-    });
+    b.push(run_table(
+        run,
+        vec![row("shots per level", run.shots_per_level.to_string())],
+        Vec::new(),
+        row("level in Figures 4-6", d.level_label.to_string()),
+    ));
 
     b.push(Block::Section("Operating point q*".to_string()));
     b.push(Block::Para(format!(

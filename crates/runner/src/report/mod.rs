@@ -69,7 +69,7 @@ pub use error::ReportError;
 pub use state::{report_state, ReportRecord, ReportState, REPORT_RECORD};
 
 use crate::analysis::level::LevelSummary;
-use crate::analysis::summary::{summarize, warnings};
+use crate::analysis::summary::{summarize_dataset, warnings, Summary};
 use crate::store::confined::write_atomic;
 use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::Dataset;
@@ -291,62 +291,132 @@ impl Canvas<'_> {
     }
 }
 
-/// [`report`] with options (which level Figures 4-6 show).
+/// [`report`] with options (which level the per-level figures show).
+///
+/// Every report goes the same way: the parts digest first (if parts change
+/// while the report reads them, the recorded digest no longer matches the
+/// folder and the report is stale), then the summary of the experiment's
+/// kind, then the figures and the document of its sections, and last
+/// [`finish`].
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
-    if ds.is_sequence() {
-        return trials::report_trials(&ds, out, opts);
-    }
     let run = RunInfo::of(&ds);
     let n_levels = run.levels.len();
-    let level = opts.level.unwrap_or_else(|| default_level(n_levels));
+    let level = opts.level.unwrap_or_else(|| {
+        if ds.is_sequence() {
+            0
+        } else {
+            default_level(n_levels)
+        }
+    });
     if level >= n_levels {
         return Err(ReportError::NoSuchLevel {
             level,
             count: n_levels,
         });
     }
-    // The digest first: if parts change while the report reads them, the
-    // recorded digest no longer matches the folder and the report is stale.
     let parts_digest = summarized_parts_digest(&ds)?;
-    let summary = summarize(&ds)?;
+    let summary = summarize_dataset(&ds)?;
     plot::ensure_font()?;
     state::forget(out)?;
+    let (present, planned) = summary.counts();
     let coverage = Coverage {
-        present: summary.iter().map(|l| l.present).sum(),
-        planned: summary.iter().map(|l| l.shots).sum(),
-        unit: "shots",
+        present,
+        planned,
+        unit: summary.unit(),
     };
+    let at = At {
+        ds: &ds,
+        run: &run,
+        level,
+        level_label: format!("level {level} (noise ×{})", fmt_g(run.levels[level], 4)),
+        title: contents::title(&run.name, &coverage),
+        coverage: &coverage,
+    };
+    let drawn = match &summary {
+        Summary::Shots(levels) => sweep_report(&at, levels)?,
+        Summary::Trials(rows) => trials::report_trials(&at, rows)?,
+    };
+    let title = at.title.clone();
+    finish(
+        &ds,
+        out,
+        &drawn.blocks,
+        &title,
+        Drawing {
+            level,
+            levels: n_levels,
+            coverage,
+            parts_digest,
+            figures: drawn.figures,
+            skipped: drawn.skipped,
+        },
+    )
+}
+
+/// What every section of a report is drawn at.
+pub(crate) struct At<'a> {
+    pub(crate) ds: &'a Dataset,
+    pub(crate) run: &'a RunInfo,
+    /// The level of the per-level figures.
+    pub(crate) level: usize,
+    /// Its label, e.g. `level 5 (noise ×0.0003162)`.
+    pub(crate) level_label: String,
+    /// The report's title.
+    pub(crate) title: String,
+    /// Units on disk against units planned.
+    pub(crate) coverage: &'a Coverage,
+}
+
+impl At<'_> {
+    /// The canvas of the figures, in `OUT/figures`.
+    pub(crate) fn canvas(&self) -> Result<(std::path::PathBuf, Option<String>), ReportError> {
+        Ok((figures_dir(self.ds.layout().root())?, self.coverage.label()))
+    }
+}
+
+/// The document and figures of one kind of report.
+pub(crate) struct Drawn {
+    /// The document, in order.
+    pub(crate) blocks: Vec<document::Block>,
+    /// The figures written.
+    pub(crate) figures: Vec<Built>,
+    /// What was not drawn, and why.
+    pub(crate) skipped: Vec<String>,
+}
+
+/// The sections of a shot experiment's report: the arm (Figures 2-3), the
+/// GEM (4-5), the densities (6), the sweep across levels.
+fn sweep_report(at: &At, summary: &[LevelSummary]) -> Result<Drawn, ReportError> {
+    let (run, level, n_levels) = (at.run, at.level, at.run.levels.len());
     let noise = run.levels[level];
     let perturbed: Vec<Component> = Component::ALL
         .into_iter()
         .filter(|c| run.sigma[c.index()] != 0.0 && run.sigma[c.index()].is_finite())
         .collect();
-    let shots = data::level_shots(&ds, level, &perturbed, &run.q_star, run.y_star)?;
+    let shots = data::level_shots(at.ds, level, &perturbed, &run.q_star, run.y_star)?;
     let prediction = LevelPrediction::of(&summary[level]);
-
-    let fig_dir = figures_dir(out)?;
+    let (fig_dir, banner) = at.canvas()?;
     let canvas = Canvas {
-        out,
+        out: at.ds.layout().root(),
         dir: &fig_dir,
-        banner: coverage.label(),
+        banner,
     };
-    let level_label = format!("level {level} (noise ×{})", fmt_g(noise, 4));
-
-    let mut built = section_arm::figures(&run, &canvas)?;
+    let level_label = &at.level_label;
+    let mut built = section_arm::figures(run, &canvas)?;
     built.extend(section_gem::figures(
-        &run,
+        run,
         &canvas,
         noise,
-        &level_label,
+        level_label,
         &shots,
         &prediction,
     )?);
     built.push(section_density::figure(
-        &run,
+        run,
         &canvas,
         noise,
-        &level_label,
+        level_label,
         &perturbed,
         &shots,
         &prediction,
@@ -358,7 +428,7 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
             SWEEP_FIGURES.join(", ")
         ));
     } else {
-        for (fig, title, paragraph) in sweep::figures(&run, &summary) {
+        for (fig, title, paragraph) in sweep::figures(run, summary) {
             let mut notes = Vec::new();
             let dropped = fig.dropped();
             if dropped > 0 {
@@ -369,36 +439,25 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
             built.push(canvas.build(&fig, None, title, paragraph, notes)?);
         }
     }
-
-    let warnings = warnings(ds.record(), &summary);
-    let title = contents::title(&run, &coverage);
+    let warnings = warnings(at.ds.record(), summary);
     let blocks = contents::blocks(
-        &run,
-        &summary,
+        run,
+        summary,
         &contents::Drawn {
-            title: &title,
-            coverage: &coverage,
+            title: &at.title,
+            coverage: at.coverage,
             level,
-            level_label: &level_label,
+            level_label,
             figures: &built,
             skipped: &skipped,
             warnings: &warnings,
         },
     );
-    finish(
-        &ds,
-        out,
-        &blocks,
-        &title,
-        Drawing {
-            level,
-            levels: n_levels,
-            coverage,
-            parts_digest,
-            figures: built,
-            skipped,
-        },
-    )
+    Ok(Drawn {
+        blocks,
+        figures: built,
+        skipped,
+    })
 }
 
 /// What a report drew, before its documents are written.

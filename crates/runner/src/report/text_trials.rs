@@ -2,6 +2,7 @@
 //! controller tables, the summary per controller and level, and the
 //! figure sections.
 
+use super::contents;
 use super::data::RunInfo;
 use super::document::Block;
 use super::section_trials::fmt_stat;
@@ -25,81 +26,35 @@ pub(crate) struct Drawn<'a> {
 
 /// `airgem report: NAME`, with `PARTIAL: N of M sequences` when fewer
 /// sequences than planned are on disk.
-pub(crate) fn title(name: &str, coverage: &Coverage) -> String {
-    if coverage.is_partial() {
-        format!(
-            "airgem report: {name} (PARTIAL: {} of {} {})",
-            coverage.present, coverage.planned, coverage.unit
-        )
-    } else {
-        format!("airgem report: {name}")
-    }
-}
-
 fn strings(h: &[&str]) -> Vec<String> {
     h.iter().map(|s| s.to_string()).collect()
 }
 
 fn run_table(run: &RunInfo, rows: &[TrialSummary], level_label: &str) -> Block {
-    let levels = run
-        .levels
-        .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
-        .collect::<Vec<_>>()
-        .join(", ");
     let first = rows.first();
-    let subset = if run.subset.is_empty() {
-        "—".to_string()
-    } else {
-        run.subset
-            .iter()
-            .map(|c| c.name())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    Block::Table {
-        header: strings(&["item", "value"]),
-        rows: vec![
-            vec!["name".to_string(), run.name.clone()],
-            vec!["engine".to_string(), run.engine.clone()],
-            vec![
-                "manifest hash".to_string(),
-                format!("`{}`", run.manifest_hash),
-            ],
-            vec!["model".to_string(), run.model.to_string()],
-            vec![
-                "trials per sequence N".to_string(),
+    let row = |item: &str, value: String| vec![item.to_string(), value];
+    contents::run_table(
+        run,
+        vec![
+            row(
+                "trials per sequence N",
                 first.map_or("—".to_string(), |s| s.trials.to_string()),
-            ],
-            vec![
-                "sequences per controller and level S".to_string(),
+            ),
+            row(
+                "sequences per controller and level S",
                 run.shots_per_level.to_string(),
-            ],
-            vec![
-                "levels (noise multipliers)".to_string(),
-                format!("{}: {levels}", run.levels.len()),
-            ],
-            vec!["seed".to_string(), run.seed.clone()],
-            vec!["noise".to_string(), format!("`{}`", run.noise)],
-            vec![
-                "target y_T".to_string(),
-                format!("{} m", fmt_g(run.target, 7)),
-            ],
-            vec![
-                "f(q*), |g_s|".to_string(),
-                format!(
-                    "{} m, {} m",
-                    fmt_g(run.y_star, 9),
-                    fmt_g(run.sensitivity, 6)
-                ),
-            ],
-            vec![
-                "GEM scaling, subset".to_string(),
-                format!("{}; {subset}", run.scaling),
-            ],
-            vec!["level of the figures".to_string(), level_label.to_string()],
+            ),
         ],
-    }
+        vec![row(
+            "f(q*), |g_s|",
+            format!(
+                "{} m, {} m",
+                fmt_g(run.y_star, 9),
+                fmt_g(run.sensitivity, 6)
+            ),
+        )],
+        row("level of the figures", level_label.to_string()),
+    )
 }
 
 fn controller_table(rows: &[TrialSummary]) -> Block {

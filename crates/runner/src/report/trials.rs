@@ -7,17 +7,13 @@
 //! planned); parts are read in plan order, so the same content gives
 //! byte-identical files however the run was sharded or threaded.
 
-use super::data::RunInfo;
-use super::plot::{self, Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
+use super::plot::{Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
 use super::section_trials::{self, Sequence0};
 use super::text_trials;
-use super::util::fmt_g;
-use super::{finish, state, Canvas, Coverage, Drawing, Report, ReportError, ReportOptions};
-use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
-use crate::store::parts_digest::summarized_parts_digest;
+use super::{At, Canvas, Drawn, ReportError};
+use crate::analysis::trial_summary::TrialSummary;
 use crate::store::schema::TrialRows;
 use crate::store::Dataset;
-use std::path::Path;
 
 /// The colour of controller `i` (Okabe-Ito first, then Tol's muted).
 pub(crate) fn controller_colour(i: usize) -> Rgb {
@@ -56,34 +52,10 @@ fn sequence0(
     }))
 }
 
-/// Draw the report of the sequence experiment in `ds` (results folder
-/// `out`): the figures at `opts.level` (default 0), `report.md`,
-/// `report.html` and, last, `report.json`.
-pub(super) fn report_trials(
-    ds: &Dataset,
-    out: &Path,
-    opts: &ReportOptions,
-) -> Result<Report, ReportError> {
-    let run = RunInfo::of(ds);
-    let n_levels = run.levels.len();
-    let level = opts.level.unwrap_or(0);
-    if level >= n_levels {
-        return Err(ReportError::NoSuchLevel {
-            level,
-            count: n_levels,
-        });
-    }
-    // The digest first, as for shots: parts changing while the report
-    // reads them leave it stale.
-    let parts_digest = summarized_parts_digest(ds)?;
-    let summary = summarize_trials(ds)?;
-    plot::ensure_font()?;
-    state::forget(out)?;
-    let coverage = Coverage {
-        present: summary.iter().map(|s| s.present).sum(),
-        planned: summary.iter().map(|s| s.sequences).sum(),
-        unit: "sequences",
-    };
+/// The sections of a sequence experiment's report, at `at.level`: its
+/// figures and its document.
+pub(super) fn report_trials(at: &At, summary: &[TrialSummary]) -> Result<Drawn, ReportError> {
+    let (ds, run, level) = (at.ds, at.run, at.level);
     let at_level: Vec<&TrialSummary> = summary
         .iter()
         .filter(|s| s.level as usize == level)
@@ -92,41 +64,29 @@ pub(super) fn report_trials(
         .iter()
         .map(|s| sequence0(ds, s.controller, level, s.trials))
         .collect::<Result<Vec<_>, _>>()?;
-
-    let fig_dir = super::figures_dir(out)?;
+    let (fig_dir, banner) = at.canvas()?;
     let canvas = Canvas {
-        out,
+        out: ds.layout().root(),
         dir: &fig_dir,
-        banner: coverage.label(),
+        banner,
     };
     let noise = run.levels[level];
-    let level_label = format!("level {level} (noise ×{})", fmt_g(noise, 4));
-    let drawn = section_trials::figures(&run, &canvas, noise, &level_label, &at_level, &first)?;
-
-    let title = text_trials::title(&run.name, &coverage);
+    let level_label = &at.level_label;
+    let drawn = section_trials::figures(run, &canvas, noise, level_label, &at_level, &first)?;
     let blocks = text_trials::blocks(
-        &run,
-        &summary,
+        run,
+        summary,
         &text_trials::Drawn {
-            title: &title,
-            coverage: &coverage,
-            level_label: &level_label,
+            title: &at.title,
+            coverage: at.coverage,
+            level_label,
             figures: &drawn.figures,
             skipped: &drawn.skipped,
         },
     );
-    finish(
-        ds,
-        out,
-        &blocks,
-        &title,
-        Drawing {
-            level,
-            levels: n_levels,
-            coverage,
-            parts_digest,
-            figures: drawn.figures,
-            skipped: drawn.skipped,
-        },
-    )
+    Ok(Drawn {
+        blocks,
+        figures: drawn.figures,
+        skipped: drawn.skipped,
+    })
 }
