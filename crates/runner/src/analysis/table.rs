@@ -13,13 +13,16 @@ use crate::store::parquet_file::{encode, Values};
 use crate::store::parts_digest::PARTS_DIGEST_KEY;
 use airgem_core::error::ShotError;
 
+/// A value of type `V` read off a summary row of type `T`.
+type Get<T, V> = Box<dyn Fn(&T) -> V>;
+
 /// How one column is read off a summary row.
 enum Getter<T> {
-    U32(Box<dyn Fn(&T) -> u32>),
-    U64(Box<dyn Fn(&T) -> u64>),
-    F64(Box<dyn Fn(&T) -> f64>),
-    OptionalF64(Box<dyn Fn(&T) -> Option<f64>>),
-    Utf8(Box<dyn Fn(&T) -> String>),
+    U32(Get<T, u32>),
+    U64(Get<T, u64>),
+    F64(Get<T, f64>),
+    OptionalF64(Get<T, Option<f64>>),
+    Utf8(Get<T, String>),
 }
 
 /// The columns of a summary table over rows of type `T`, in file order.
