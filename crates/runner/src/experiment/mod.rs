@@ -2,11 +2,14 @@
 //! the (solved) operating point, the noise model and the GEM geometry.
 
 pub mod derived;
+pub mod error;
 pub mod manifest;
 pub mod noise;
 pub mod plan;
+mod raw;
 pub mod record;
 pub mod sequence;
+mod validate;
 
 use crate::experiment::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
 use crate::experiment::manifest::Manifest;

@@ -2,7 +2,8 @@
 //! experiment): parsing with field paths, validation, the canonical form,
 //! and its resolution into a [`NoiseModel`] at the operating point.
 
-use crate::experiment::manifest::{err, finite, ManifestError, RawComponents};
+use crate::experiment::error::{err, finite, ManifestError};
+use crate::experiment::raw::RawComponents;
 use crate::experiment::PrepareError;
 use airgem_core::task::{Component, UnknownComponent, N_TASK};
 use airgem_sampler::{Distribution, NoiseError, NoiseModel};

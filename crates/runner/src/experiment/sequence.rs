@@ -4,7 +4,9 @@
 //! the controller's law (the model is stated in the README, "Inter-trial
 //! error correction").
 
-use crate::experiment::manifest::{err, finite, ManifestError};
+use crate::experiment::error::{err, finite, ManifestError};
+use crate::experiment::noise::NoiseSpec;
+use airgem_core::task::Component;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -314,6 +316,27 @@ impl SequenceSpec {
 pub fn lq_gains(alpha: f64, beta: f64, lambda: f64, sensitivity: f64) -> (f64, f64) {
     let a = alpha * sensitivity * sensitivity;
     ((a + lambda) / (a + beta + lambda), lambda / (beta + lambda))
+}
+
+/// In a sequence experiment the controller acts on the subset's scaled
+/// coordinates, so every component either noise perturbs must be in it:
+/// noise outside it would accumulate from trial to trial, uncorrected.
+pub(crate) fn check_sequence_subset(
+    noise: &NoiseSpec,
+    execution: Option<&NoiseSpec>,
+    subset: &[Component],
+) -> Result<(), ManifestError> {
+    let sections =
+        std::iter::once(("noise", noise)).chain(execution.map(|e| ("execution_noise", e)));
+    for (section, spec) in sections {
+        if let Some(c) = spec.perturbed().into_iter().find(|c| !subset.contains(c)) {
+            return Err(err(
+                format!("{section}.sigma.{}", c.name()),
+                format!("{c} is not in the subset: in a sequence experiment the controller corrects the subset's coordinates only, so noise on {c} would accumulate uncorrected"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
