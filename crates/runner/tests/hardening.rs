@@ -836,3 +836,96 @@ fn growth_that_would_rename_the_partitions_is_refused_before_anything_changes() 
     ok(&run(&ten, &out, &["--no-report"]));
     ok(&run(&eleven, &tmp.path().join("new"), &["--no-report"]));
 }
+
+#[test]
+fn a_changed_report_file_is_never_called_current() {
+    let tmp = TempDir::new().unwrap();
+    let m = small(tmp.path());
+    let out = tmp.path().join("out");
+    ok(&run(&m, &out, &[]));
+    let state = |out: &Path| {
+        let o = airgem(&["status", s(out), "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["report"].as_str().unwrap().to_string()
+    };
+    assert_eq!(state(&out), "current");
+    let digests = fs::read_to_string(out.join("digests/report.sha256")).unwrap();
+    let files: Vec<&str> = digests
+        .lines()
+        .map(|l| l.split_once("  ").unwrap().1)
+        .collect();
+    assert!(files.contains(&"report.md") && files.contains(&"figures/fig2_angles.png"));
+    for rel in ["report.md", "report.html", "figures/fig5_shots.svg"] {
+        let p = out.join(rel);
+        let good = fs::read(&p).unwrap();
+        let mut bad = good.clone();
+        let i = bad.len() / 2;
+        bad[i] ^= 0x10;
+        fs::write(&p, &bad).unwrap();
+        assert_eq!(state(&out), "damaged", "{rel}");
+        fs::write(&p, &good).unwrap();
+        assert_eq!(state(&out), "current", "{rel}");
+    }
+    // Redrawn, it is current again, with the same bytes.
+    let before = tree(&out);
+    fs::write(out.join("report.md"), "edited").unwrap();
+    ok(&airgem(&["report", s(&out)]));
+    assert_eq!(tree(&out), before);
+}
+
+#[test]
+fn damaged_and_orphaned_lease_files_do_not_block_the_folder() {
+    let tmp = TempDir::new().unwrap();
+    let v = Victims::new(tmp.path());
+    let m = small(tmp.path());
+    let out = tmp.path().join("out");
+    ok(&run(&m, &out, &["--no-report"]));
+    // A lease that is not text, an hour old: stale, taken over.
+    let lease = out.join(".locks/all.lease");
+    fs::write(&lease, b"\xff\xfe garbage\n").unwrap();
+    set_mtime(&lease, -3700);
+    ok(&run(&m, &out, &["--no-report"]));
+    assert!(!lease.exists());
+    // A temporary lease left by a killed process of this host is removed.
+    let host = {
+        let o = Command::new("uname").arg("-n").output().unwrap();
+        text(&o.stdout)
+            .trim()
+            .replace(|c: char| !(c.is_ascii_alphanumeric() || c == '-'), "_")
+    };
+    let dead = {
+        let mut c = Command::new("true").spawn().unwrap();
+        let pid = c.id();
+        c.wait().unwrap();
+        pid
+    };
+    let orphan = out.join(format!(".locks/.{host}.{dead}.123.0.tmp"));
+    fs::write(&orphan, "half a lease").unwrap();
+    let live = out.join(format!(".locks/.{host}.{}.123.0.tmp", std::process::id()));
+    fs::write(&live, "a live process's").unwrap();
+    ok(&run(&m, &out, &["--no-report"]));
+    assert!(
+        !orphan.exists(),
+        "the orphaned temporary lease is still there"
+    );
+    assert!(live.exists(), "a live process's file was removed");
+    fs::remove_file(&live).unwrap();
+    // A link at the claim mutex is named, never followed.
+    let mutex = out.join(".locks/mutex");
+    fs::remove_file(&mutex).unwrap();
+    symlink(tmp.path().join("made-outside"), &mutex).unwrap();
+    let o = run(&m, &out, &["--no-report"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("mutex is a symbolic link"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(!tmp.path().join("made-outside").exists());
+    v.assert_untouched();
+    // status --json reports its errors as JSON too.
+    let o = airgem(&["status", s(&tmp.path().join("nothing")), "--json"]);
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e["exit_code"], 2);
+    assert_eq!(o.status.code(), Some(2));
+}

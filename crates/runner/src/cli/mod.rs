@@ -90,6 +90,7 @@ impl Command {
             Command::Shot(a) => a.json,
             Command::Gem(a) => a.json,
             Command::Solve(a) => a.json,
+            Command::Status(a) => a.json,
             Command::Trajectory(a) => a.format == commands::trajectory::Format::Json,
             _ => false,
         }

@@ -489,6 +489,11 @@ pub(crate) fn finish(
     let html_path = out.join("report.html");
     write(out, &md_path, &document::markdown(blocks))?;
     write(out, &html_path, &document::html(blocks, title))?;
+    let mut files = vec![md_path.clone(), html_path.clone()];
+    for f in &d.figures {
+        files.extend([f.file.png.clone(), f.file.svg.clone()]);
+    }
+    state::write_digests(out, &files)?;
     let record = ReportRecord {
         engine: ds.record().engine.clone(),
         parts_digest: d.parts_digest.clone(),

@@ -26,13 +26,20 @@
 //! levels × sequences planned) and `level` is the level of the
 //! per-sequence figures.
 //!
+//! Before `report.json`, the report writes `digests/report.sha256`: the
+//! SHA-256 of `report.md`, `report.html` and every figure file, one
+//! `sha256sum` line each (paths relative to OUT).
+//!
 //! [`report_state`] compares the recorded digest with the parts on disk
-//! now. Like the summary's check it looks at the parts' digest files, not
-//! their bytes: a part damaged in place is found by `airgem verify` and
-//! `airgem status`, and `airgem report` refuses it.
+//! now, and the report's files with their digests: a report whose files
+//! were changed since it was drawn is never current. Like the summary's
+//! check it looks at the parts' digest files, not their bytes: a part
+//! damaged in place is found by `airgem verify` and `airgem status`, and
+//! `airgem report` refuses it.
 
 use super::error::ReportError;
 use crate::store::confined::{self, write_atomic};
+use crate::store::digest::{digest_line, sha256_hex};
 use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::Dataset;
 use serde::{Deserialize, Serialize};
@@ -83,10 +90,60 @@ impl ReportRecord {
     }
 }
 
-/// Remove `OUT/report.json` (before a report is drawn).
+/// The report's digest file, relative to OUT.
+pub const REPORT_DIGESTS: &str = "digests/report.sha256";
+
+/// Remove `OUT/report.json` and the report's digests (before a report is
+/// drawn).
 pub(crate) fn forget(out: &Path) -> Result<(), ReportError> {
-    let path = out.join(REPORT_RECORD);
-    confined::remove_file(out, &path).map_err(|source| ReportError::Write { path, source })
+    for rel in [REPORT_RECORD, REPORT_DIGESTS] {
+        let path = out.join(rel);
+        confined::remove_file(out, &path).map_err(|source| ReportError::Write { path, source })?;
+    }
+    Ok(())
+}
+
+/// Write `digests/report.sha256`: the digest of each of `files` (inside
+/// `out`), in path order.
+pub(crate) fn write_digests(out: &Path, files: &[PathBuf]) -> Result<(), ReportError> {
+    let mut files = files.to_vec();
+    files.sort();
+    let mut text = String::new();
+    for f in &files {
+        let bytes = confined::read_nofollow(f).map_err(|source| ReportError::Read {
+            path: f.clone(),
+            source,
+        })?;
+        let rel = f
+            .strip_prefix(out)
+            .unwrap_or(f)
+            .to_string_lossy()
+            .into_owned();
+        text += &digest_line(&sha256_hex(&bytes), &rel);
+    }
+    let path = out.join(REPORT_DIGESTS);
+    write_atomic(out, &path, text.as_bytes()).map_err(|source| ReportError::Write { path, source })
+}
+
+/// Do the report's files match `digests/report.sha256`? `None` without
+/// the digest file (a report of an older release).
+fn files_intact(out: &Path) -> Result<Option<bool>, ReportError> {
+    let path = out.join(REPORT_DIGESTS);
+    let text = match confined::read_nofollow(&path) {
+        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(ReportError::Read { path, source }),
+    };
+    for line in text.lines() {
+        let Some((hex, rel)) = line.split_once("  ") else {
+            return Ok(Some(false));
+        };
+        match confined::read_nofollow(&out.join(rel)) {
+            Ok(bytes) if sha256_hex(&bytes) == hex => {}
+            _ => return Ok(Some(false)),
+        }
+    }
+    Ok(Some(!text.is_empty()))
 }
 
 /// Whether the report in a results folder describes the parts on disk
@@ -101,9 +158,13 @@ pub enum ReportState {
     Stale,
     /// No report.
     Absent,
-    /// `report.md` exists without a readable `report.json` (an older
-    /// engine, or a report interrupted while drawing): cannot be told.
+    /// `report.md` exists without a readable `report.json` or without its
+    /// digests (an older engine, or a report interrupted while drawing):
+    /// cannot be told.
     Unrecorded,
+    /// A file of the report does not match its digest: changed since it
+    /// was drawn.
+    Damaged,
 }
 
 impl ReportState {
@@ -114,7 +175,10 @@ impl ReportState {
             ReportState::Stale => "not current (drawn from other parts than those on disk)",
             ReportState::Absent => "not written",
             ReportState::Unrecorded => {
-                "not known to be current (it records no parts digest, or cannot be read)"
+                "not known to be current (it records no parts digest or no digests of its files, or cannot be read)"
+            }
+            ReportState::Damaged => {
+                "damaged (a file of it does not match digests/report.sha256): draw it again with `airgem report`"
             }
         }
     }
@@ -145,6 +209,11 @@ pub fn report_state(out: &Path) -> Result<ReportState, ReportError> {
     };
     if !drawn || !out.join("report.html").is_file() || rec.engine != ds.record().engine {
         return Ok(ReportState::Stale);
+    }
+    match files_intact(out)? {
+        None => return Ok(ReportState::Unrecorded),
+        Some(false) => return Ok(ReportState::Damaged),
+        Some(true) => {}
     }
     Ok(if rec.parts_digest == summarized_parts_digest(&ds)? {
         ReportState::Current

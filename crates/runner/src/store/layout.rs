@@ -176,6 +176,13 @@ impl Layout {
 
 /// The summary's files in OUT, in the order they are written.
 pub const SUMMARY_FILES: [&str; 2] = ["summary.parquet", "summary.md"];
+/// The digest files at the top of `OUT/digests`: the summary's two and the
+/// report's one (`digests/report.sha256`, every file of the report).
+pub const TOP_DIGESTS: [&str; 3] = [
+    "summary.parquet.sha256",
+    "summary.md.sha256",
+    "report.sha256",
+];
 /// Name of the experiment record in OUT.
 pub const MANIFEST_FILE: &str = "manifest.json";
 /// Name of the shot-file tree in OUT.

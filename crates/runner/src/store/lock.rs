@@ -300,13 +300,10 @@ fn unix_now() -> u64 {
         .map_or(0, |d| d.as_secs())
 }
 
-fn new_nonce(host: &str) -> String {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let nanos = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    let host: String = host
-        .chars()
+/// `host` as it stands in a nonce (characters other than [A-Za-z0-9-] as
+/// `_`).
+fn nonce_host(host: &str) -> String {
+    host.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' {
                 c
@@ -314,7 +311,15 @@ fn new_nonce(host: &str) -> String {
                 '_'
             }
         })
-        .collect();
+        .collect()
+}
+
+fn new_nonce(host: &str) -> String {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let host = nonce_host(host);
     format!(
         "{host}.{}.{nanos}.{}",
         std::process::id(),
@@ -343,7 +348,7 @@ impl Seen {
     fn is_at(&self, p: &Path) -> io::Result<bool> {
         let m = fs::symlink_metadata(p)?;
         Ok(match self {
-            Seen::Text(t) => !m.is_symlink() && fs::read_to_string(p)? == *t,
+            Seen::Text(t) => !m.is_symlink() && String::from_utf8_lossy(&fs::read(p)?) == *t,
             Seen::Unreadable(dev, ino, mtime) => {
                 (m.dev(), m.ino(), m.mtime()) == (*dev, *ino, *mtime)
             }
@@ -439,8 +444,11 @@ fn judge(path: &Path, claim: Claim, this_host: &str) -> io::Result<Option<Judged
         }
         Err(e) => return Err(e),
     };
-    let mut text = String::new();
-    (&mut file).take(4096).read_to_string(&mut text)?;
+    // Bytes, not text: a damaged lease is a lease nobody can be named for,
+    // judged by its age, never an error that blocks the folder.
+    let mut bytes = Vec::new();
+    (&mut file).take(4096).read_to_end(&mut bytes)?;
+    let text = String::from_utf8_lossy(&bytes).into_owned();
     let holder = Holder::parse(&text);
     let age = age_of(path, file.metadata()?.modified()?);
     let timeout = holder
@@ -518,7 +526,13 @@ impl Mutex {
             .truncate(false)
             .custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32)
             .open(&path)
-            .map_err(io_at(&path))?;
+            .map_err(|e| match e.raw_os_error() {
+                Some(code) if code == rustix::io::Errno::LOOP.raw_os_error() => LockError::Io {
+                    path: path.clone(),
+                    source: confined::symlink_error(&path),
+                },
+                _ => io_at(&path)(e),
+            })?;
         let t0 = std::time::Instant::now();
         loop {
             match flock(&file, FlockOperation::NonBlockingLockExclusive) {
@@ -563,6 +577,32 @@ fn lease_files(dir: &Path) -> Result<Vec<(Claim, PathBuf)>, LockError> {
     }
     out.sort_by(|a, b| a.1.cmp(&b.1));
     Ok(out)
+}
+
+/// Remove the temporary lease files (`.HOST.PID.*.tmp`) that processes of
+/// this host left when they were killed while taking a lease: their pid no
+/// longer runs. Files of live processes and of other hosts are left alone.
+fn remove_orphaned_temps(dir: &Path, host: &str) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{}.", nonce_host(host));
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name
+            .strip_prefix(&prefix)
+            .filter(|_| name.ends_with(".tmp"))
+        else {
+            continue;
+        };
+        let pid = rest.split('.').next().and_then(|p| p.parse::<i32>().ok());
+        let gone = pid
+            .and_then(rustix::process::Pid::from_raw)
+            .is_some_and(|p| rustix::process::test_kill_process(p) == Err(rustix::io::Errno::SRCH));
+        if gone && e.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = fs::remove_file(e.path());
+        }
+    }
 }
 
 /// `OUT/.locks`, created if missing; a symbolic link or a file there is an
@@ -617,6 +657,7 @@ impl Lock {
         let dir = locks_dir(out)?;
         let _mutex = Mutex::take(&dir)?;
         let host = host_name();
+        remove_orphaned_temps(&dir, &host);
         let me = Holder {
             command: command.to_string(),
             host: host.clone(),

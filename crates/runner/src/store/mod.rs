@@ -28,7 +28,7 @@ use crate::experiment::plan::{Chunk, Plan};
 use crate::experiment::record::Record;
 use crate::experiment::{Experiment, ENGINE};
 use crate::store::confined::write_atomic;
-use crate::store::layout::{is_temp_name, Layout, MANIFEST_FILE, SUMMARY_FILES};
+use crate::store::layout::{is_temp_name, Layout, MANIFEST_FILE, TOP_DIGESTS};
 use crate::store::lock::{Claim, Lock};
 use crate::store::read::{read_part, Expect, PartProblem};
 use crate::store::schema::{PartRows, Rows, TrialRows};
@@ -409,11 +409,9 @@ impl Dataset {
         let mut out = Vec::new();
         let [data, digests] = self.trees();
         for (tree, suffix) in [(data, ""), (digests, ".sha256")] {
-            // The summary's digests sit at the top of digests/.
-            let summary_digest = |name: &str, is_dir: bool| {
-                !is_dir
-                    && suffix == ".sha256"
-                    && SUMMARY_FILES.iter().any(|f| format!("{f}.sha256") == name)
+            // The summary's and the report's digests sit at the top of digests/.
+            let top_digest = |name: &str, is_dir: bool| {
+                !is_dir && suffix == ".sha256" && TOP_DIGESTS.contains(&name)
             };
             // A sequence experiment's tree holds controller folders first.
             let mut partitions: Vec<PathBuf> = Vec::new();
@@ -421,7 +419,7 @@ impl Dataset {
                 partitions.push(tree.clone());
             } else {
                 for (name, path, is_dir) in list(&tree)? {
-                    if summary_digest(&name, is_dir) {
+                    if top_digest(&name, is_dir) {
                         continue;
                     }
                     let known = (0..self.layout.controllers().len())
@@ -436,7 +434,7 @@ impl Dataset {
             let top = tree.clone();
             for dir in partitions {
                 for (name, path, is_dir) in list(&dir)? {
-                    if dir == top && summary_digest(&name, is_dir) {
+                    if dir == top && top_digest(&name, is_dir) {
                         continue;
                     }
                     let level =
