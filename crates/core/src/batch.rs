@@ -20,13 +20,14 @@
 
 use crate::arm::{Arm, State};
 use crate::error::ShotError;
-use crate::goal::{impact, impedance, strike_gap, validate, Shot, ShotConfig};
+use crate::goal::{impact, impedance, solver_error, strike_gap, validate, Shot, ShotConfig};
 use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
 use crate::ode::tableau::{A, D, E3, E5};
 use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
 use crate::strike::{
-    d_polynomial, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS, DIVERGENCE_LIMIT,
+    d_polynomial, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
+    DIVERGENCE_LIMIT,
 };
 use crate::task::TaskVector;
 use crate::torque::Impedance;
@@ -352,6 +353,8 @@ struct Lanes<V: Lane> {
     near: V,
     /// Which shot each lane carries (`None`: idle).
     shot: [Option<usize>; MAX_W],
+    /// What is left of each lane's strike-search work.
+    budget: [SearchBudget; MAX_W],
 }
 
 impl<V: Lane> Lanes<V> {
@@ -406,6 +409,7 @@ impl<V: Lane> Lanes<V> {
         let rl = self.rejected_last;
         self.rejected_last = V::mask_from(|l| l != i && V::test(rl, l));
         self.shot[i] = Some(j);
+        self.budget[i] = SearchBudget::default();
         Ok(())
     }
 
@@ -484,6 +488,7 @@ fn run<V: Lane>(
         rejected_last: V::mask_from(|_| false),
         near: zero,
         shot: [None; MAX_W],
+        budget: [SearchBudget::default(); MAX_W],
     };
     let mut next = 0usize;
     // Fill lane i with the next shot that does not end at its start.
@@ -616,13 +621,22 @@ fn run<V: Lane>(
                     lo: ln.lo.get(i),
                     hi: ln.hi.get(i),
                 };
-                if let Some(x) = gap.first_exit(&d_polynomial(&dense), opts.event_xtol / h) {
-                    let t_ev = t0 + x * h;
-                    let y_ev = dense.eval_frac(x);
-                    let s = impact(cfg, q.y_p0(), t_ev, y_ev, ln.stats(i));
-                    emit(j, Ok(s.shot(cfg.target)));
-                    refill(&mut ln, i, &mut next, emit);
-                    continue;
+                let exit = ln.budget[i].search(&gap, &d_polynomial(&dense), opts.event_xtol / h);
+                match exit.at(t0) {
+                    Ok(None) => {}
+                    Ok(Some(x)) => {
+                        let t_ev = t0 + x * h;
+                        let y_ev = dense.eval_frac(x);
+                        let s = impact(cfg, q.y_p0(), t_ev, y_ev, ln.stats(i));
+                        emit(j, Ok(s.shot(cfg.target)));
+                        refill(&mut ln, i, &mut next, emit);
+                        continue;
+                    }
+                    Err(e) => {
+                        emit(j, Err(solver_error(e)));
+                        refill(&mut ln, i, &mut next, emit);
+                        continue;
+                    }
                 }
             }
             if V::test(big, i) {

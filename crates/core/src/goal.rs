@@ -322,7 +322,9 @@ pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotEr
     )
 }
 
-fn solver_error(e: SolveError) -> ShotError {
+/// The shot's error for an integrator error: a non-finite state is
+/// `Diverged`, everything else a solver failure.
+pub(crate) fn solver_error(e: SolveError) -> ShotError {
     match e {
         SolveError::NonFinite { t } => ShotError::Diverged { t },
         other => ShotError::Solver(other),
@@ -354,6 +356,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
                 two_l2,
                 r_p2: r_p * r_p,
                 gap,
+                budget: Default::default(),
             };
             let mut guard = Guard {
                 max_cos: (cfg.initial[0] - cfg.initial[2]).cos(),

@@ -2,6 +2,7 @@
 //! the bracketed root finder that locates them on the dense output.
 
 use super::dop853::DenseStep;
+use super::solve::SolveError;
 
 /// Which sign changes of an event function count (SciPy's `direction`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,9 +47,15 @@ pub trait Event<const N: usize> {
     /// For an exact event: the first step fraction x in [0, 1] at which the
     /// event occurs on the dense output `dense` (real parts), located to
     /// `xtol` (a fraction of the step) at or just past the crossing; `None`
-    /// if it does not occur in the step. Unused when `EXACT` is false.
-    fn first_crossing(&self, _dense: &DenseStep<f64, N>, _xtol: f64) -> Option<f64> {
-        None
+    /// if it does not occur in the step. An error ends the solve (a dense
+    /// output that is not finite, or a search that cannot decide within its
+    /// bounded work). Unused when `EXACT` is false.
+    fn first_crossing(
+        &self,
+        _dense: &DenseStep<f64, N>,
+        _xtol: f64,
+    ) -> Result<Option<f64>, SolveError> {
+        Ok(None)
     }
     /// Which crossings count.
     fn direction(&self) -> Direction {

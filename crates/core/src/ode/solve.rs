@@ -67,6 +67,15 @@ pub enum SolveError {
         /// Time, s.
         t: f64,
     },
+    /// An exact event search could not decide, within its bounded work,
+    /// whether the event occurs in a step: the event function stays within
+    /// rounding of zero over a stretch of the step (a graze at rounding
+    /// level, or coefficients too large for the step's rounding).
+    #[error("the event search on the step at t = {} s is undecided within its bounded work: the event function stays within rounding of zero (a graze at rounding level)", crate::numfmt::sig(*t, 6))]
+    UndecidedEvent {
+        /// Start of the step, s.
+        t: f64,
+    },
     /// An event function crosses zero with (nearly) zero slope, so the
     /// event time has no derivative with respect to the parameters.
     #[error("the event at t = {} s is tangential (its rate is ~0): the event time is not differentiable", crate::numfmt::sig(*t, 6))]
@@ -321,7 +330,7 @@ where
             if E::EXACT {
                 let d = DenseStep::build(&mut f, t, h_try, &y, &at.y_new, &at.k);
                 stats.rhs_evals += 3;
-                hit = event.first_crossing(&d.re(), opts.event_xtol / h_try);
+                hit = event.first_crossing(&d.re(), opts.event_xtol / h_try)?;
                 dense = Some(d);
             } else {
                 let g_new = event.value(t_new, &re(&at.y_new));
