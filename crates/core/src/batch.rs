@@ -16,7 +16,11 @@
 //! dense output, as in [`crate::goal::shoot_generic`]. For th1 - th2 alone that output needs only 2 of the 3
 //! extra stage evaluations (`may_strike`), and its Bernstein bound tells
 //! whether the step can hold the strike; only such a step builds the full
-//! dense output (3 more evaluations) and locates the crossing.
+//! dense output (3 more evaluations) and locates the crossing. The search
+//! and the check of the located result ([`crate::bound`]) are the one-lane
+//! path's own functions, run on the lane's numbers, so a lane whose search
+//! gives up or whose result is impossible fails exactly as the one-lane shot
+//! does, whatever its neighbours.
 
 use crate::arm::{Arm, State};
 use crate::error::ShotError;
@@ -627,8 +631,8 @@ fn run<V: Lane>(
                     Ok(Some(x)) => {
                         let t_ev = t0 + x * h;
                         let y_ev = dense.eval_frac(x);
-                        let s = impact(cfg, q.y_p0(), t_ev, y_ev, ln.stats(i));
-                        emit(j, Ok(s.shot(cfg.target)));
+                        let s = impact(cfg, q, q.y_p0(), t_ev, y_ev, ln.stats(i));
+                        emit(j, s.map(|s| s.shot(cfg.target)));
                         refill(&mut ln, i, &mut next, emit);
                         continue;
                     }

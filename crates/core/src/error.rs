@@ -1,5 +1,9 @@
 //! Why a shot could not be evaluated: typed, never a panic.
+//!
+//! Every failure maps to one of four fixed status strings
+//! ([`ShotError::STATUSES`]), the columns of the output's failure counts.
 
+use crate::bound::Impossibility;
 use crate::ode::SolveError;
 
 /// A failed shot. [`ShotError::status`] is the string recorded in the
@@ -32,6 +36,16 @@ pub enum ShotError {
         /// Time, s.
         t: f64,
     },
+    /// The arm's state at the strike or the shot's result is not finite, or
+    /// the result breaks the energy bound ([`crate::bound`]). Recorded as
+    /// `diverged`.
+    #[error("impossible result at the strike (t = {} s): {what}", crate::numfmt::sig(*t, 6))]
+    Impossible {
+        /// Strike time, s.
+        t: f64,
+        /// What is impossible.
+        what: Impossibility,
+    },
     /// The integrator could not meet its tolerance.
     #[error("solver failure: {0}")]
     Solver(SolveError),
@@ -43,7 +57,7 @@ impl ShotError {
         match self {
             ShotError::InvalidInput { .. } => "invalid_input",
             ShotError::NoStrike { .. } => "no_strike",
-            ShotError::Diverged { .. } => "diverged",
+            ShotError::Diverged { .. } | ShotError::Impossible { .. } => "diverged",
             ShotError::Solver(_) => "solver_failure",
         }
     }

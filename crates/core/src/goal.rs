@@ -400,17 +400,21 @@ fn shoot_with<S: Scalar, M: Dynamics>(
         }
     };
 
-    Ok(impact(cfg, y_p0, t_strike, state, stats))
+    let q_re = TaskVector(q.map(|v| v.re()));
+    impact(cfg, &q_re, y_p0, t_strike, state, stats)
 }
 
-/// The impact and the slide after a strike at `t_strike` (s) in `state`.
+/// The impact and the slide after a strike at `t_strike` (s) in `state`,
+/// for task vector `q` (real parts) with puck position `y_p0`; the result
+/// is checked by [`crate::bound::check`] (the one check every path shares).
 pub(crate) fn impact<S: Scalar>(
     cfg: &ShotConfig,
+    q: &TaskVector,
     y_p0: S,
     t_strike: S,
     state: State<S>,
     stats: Stats,
-) -> ShotOf<S> {
+) -> Result<ShotOf<S>, ShotError> {
     let arm = cfg.arm;
     // beta: the strike point's angle clockwise from +y; rotate by -beta.
     let [x_b, y_b] = arm.mallet_position(&state);
@@ -419,7 +423,8 @@ pub(crate) fn impact<S: Scalar>(
     let v = arm.mallet_velocity(&rotated);
     let v0 = cfg.puck.launch_speed(v[1]);
     let y_final = cfg.puck.final_position(y_p0, v0);
-    ShotOf {
+    crate::bound::check(cfg, q, t_strike.re(), &state, v0, y_final)?;
+    Ok(ShotOf {
         y_final,
         strike_time: t_strike,
         beta,
@@ -427,7 +432,7 @@ pub(crate) fn impact<S: Scalar>(
         puck_speed: v0,
         state,
         stats,
-    }
+    })
 }
 
 impl ShotOf<f64> {

@@ -11,6 +11,7 @@
 pub mod arm;
 pub mod atan;
 pub mod batch;
+pub mod bound;
 pub mod dual;
 pub mod error;
 pub mod gem;
