@@ -1,5 +1,11 @@
 //! The goal function f(q) = y_final: one solve of the arm, the strike, the
 //! impact and the puck's slide.
+//!
+//! Invariant: a shot is `Ok` only if its inputs are inside their ranges
+//! ([`crate::ranges`], checked before any integration) and its result passes
+//! [`crate::bound::check`] (finite, V0 > 0, within the arm's energy); every
+//! other outcome is a typed [`ShotError`], reached within
+//! [`SHOT_MAX_STEPS`] steps of bounded work each.
 
 use crate::arm::{Arm, State, TABLE1_INITIAL};
 use crate::error::ShotError;
@@ -10,6 +16,8 @@ use crate::scalar::Scalar;
 use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeGap, StrikeRule};
 use crate::task::{TaskVector, N_TASK};
 use crate::torque::Impedance;
+
+pub use crate::ranges::{validate, MAX_REST_ANGLE};
 
 /// The thesis's MATLAB output grid, `linspace(0, t_final, samples)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,9 +46,12 @@ impl OutputGrid {
 
 /// Most integrator steps (accepted and rejected) one shot may take: a shot
 /// that needs more is a `solver_failure`. Well-posed shots take tens of steps
-/// (lagrange) to a few thousand (the thesis model at extreme stiffness); the
-/// bound keeps a failing shot to ~20k steps of work (about 4 ms), where the
-/// integrator's general budget of 10^5 let it take 50-150 ms.
+/// (lagrange) to a few thousand (the thesis model at extreme stiffness, the
+/// lagrange model at damping ~1e3-1e5); the bound keeps a failing shot to
+/// 20k steps of work, 12-17 ms in `f64` (measured with
+/// `examples/ranges.rs`; the integrator's general budget of 10^5 let it
+/// take 50-150 ms), and about 25 times that for a Hessian's nested dual
+/// numbers. Every step's work is bounded too (see [`crate::strike`]).
 pub const SHOT_MAX_STEPS: usize = 20_000;
 
 /// Everything besides q that a shot depends on. Defaults are the thesis's.
@@ -142,108 +153,6 @@ pub struct ShotOf<S> {
     pub state: State<S>,
     /// Integrator work counters.
     pub stats: Stats,
-}
-
-fn check(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), ShotError> {
-    if value.is_finite() && ok {
-        Ok(())
-    } else if !value.is_finite() {
-        Err(ShotError::InvalidInput {
-            field,
-            value,
-            reason: "must be finite",
-        })
-    } else {
-        Err(ShotError::InvalidInput {
-            field,
-            value,
-            reason,
-        })
-    }
-}
-
-/// Largest |rest angle| accepted, rad: one full turn. A larger θ_O0 or θ_A0
-/// winds the spring by more than a turn, which no arm does.
-pub const MAX_REST_ANGLE: f64 = std::f64::consts::TAU;
-
-/// Reject non-finite or non-physical inputs before any integration.
-pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
-    let [k_o, c_o, k_a, c_a, th_o0, th_a0, y_p0] = q.0;
-    check("kappa_o", k_o, k_o >= 0.0, "stiffness must be >= 0")?;
-    check("c_o", c_o, c_o >= 0.0, "damping must be >= 0")?;
-    check("kappa_a", k_a, k_a >= 0.0, "stiffness must be >= 0")?;
-    check("c_a", c_a, c_a >= 0.0, "damping must be >= 0")?;
-    let turn = |th: f64| th.abs() <= MAX_REST_ANGLE;
-    let why = "rest angle must be within [-2 pi, 2 pi] rad (one turn either way)";
-    check("theta_o0", th_o0, turn(th_o0), why)?;
-    check("theta_a0", th_a0, turn(th_a0), why)?;
-    let arm = cfg.arm;
-    check(
-        "length",
-        arm.length,
-        arm.length > 0.0,
-        "link length must be > 0",
-    )?;
-    check("mass", arm.mass, arm.mass > 0.0, "link mass must be > 0")?;
-    check("y_p0", y_p0, y_p0 > 0.0, "puck distance r_P must be > 0")?;
-    check(
-        "y_p0",
-        y_p0,
-        y_p0 < arm.reach(),
-        "puck distance r_P must be below the reach 2L",
-    )?;
-    let p = cfg.puck;
-    check(
-        "restitution",
-        p.restitution,
-        (0.0..=1.0).contains(&p.restitution),
-        "must be in [0, 1]",
-    )?;
-    check("friction", p.friction, p.friction > 0.0, "must be > 0")?;
-    check("gravity", p.gravity, p.gravity > 0.0, "must be > 0")?;
-    check("horizon", cfg.horizon, cfg.horizon > 0.0, "must be > 0")?;
-    check(
-        "rtol",
-        cfg.solver.rtol,
-        cfg.solver.rtol > 0.0,
-        "must be > 0",
-    )?;
-    check(
-        "atol",
-        cfg.solver.atol,
-        cfg.solver.atol > 0.0,
-        "must be > 0",
-    )?;
-    check("target", cfg.target, true, "")?;
-    for (field, v) in ["th1(0)", "w1(0)", "th2(0)", "w2(0)"]
-        .into_iter()
-        .zip(cfg.initial)
-    {
-        check(field, v, true, "")?;
-    }
-    let r0 = arm.reach_sq(&cfg.initial).sqrt();
-    check(
-        "y_p0",
-        y_p0,
-        r0 < y_p0,
-        "the mallet starts at or beyond r_P: no outward crossing",
-    )?;
-    if cfg.strike_rule() == StrikeRule::GridNearest {
-        check(
-            "grid.t_final",
-            cfg.grid.t_final,
-            cfg.grid.t_final > 0.0,
-            "must be > 0",
-        )?;
-        let n = cfg.grid.samples as f64;
-        check(
-            "grid.samples",
-            n,
-            (2..=1 << 40).contains(&cfg.grid.samples),
-            "must be in 2..=2^40",
-        )?;
-    }
-    Ok(())
 }
 
 /// Evaluate the goal function f(q) in plain floating point.

@@ -21,6 +21,7 @@ pub mod model;
 pub mod numfmt;
 pub mod ode;
 pub mod puck;
+pub mod ranges;
 pub mod scalar;
 pub mod sincos;
 pub mod strike;
