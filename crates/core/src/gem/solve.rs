@@ -5,6 +5,7 @@ use super::derivative::partial;
 use crate::error::ShotError;
 use crate::goal::ShotConfig;
 use crate::numfmt::{exact, sig};
+use crate::ranges::{MAX_DAMPING, MAX_REST_ANGLE};
 use crate::task::{Component, TaskVector};
 
 /// A solved operating point.
@@ -21,12 +22,13 @@ pub struct Solved {
 /// Why no operating point was found.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SolveForError {
-    /// The target is not reached anywhere in the allowed range. The extremes
-    /// are refined on the exact derivative around the scan's smallest and
-    /// largest samples, so they are the range of f over [lo, hi] (up to
-    /// extrema narrower than the scan spacing elsewhere, or inside regions
-    /// where f cannot be evaluated).
-    #[error("no {vary} in [{}, {}] gives y_final = {}: f ranges over [{}, {}] (minimum at {vary} = {}, maximum at {vary} = {})", exact(*lo), exact(*hi), exact(*target), sig(*f_min, 7), sig(*f_max, 7), sig(*min_at, 9), sig(*max_at, 9))]
+    /// The target is not reached anywhere in the allowed range. The range
+    /// reported is that of the values of f actually evaluated (the march
+    /// from q0, the scan and the refinement of its extremes on the exact
+    /// derivative), so it is the range of f over [lo, hi] up to extrema
+    /// narrower than the scan spacing, or inside regions where f cannot be
+    /// evaluated.
+    #[error("no {vary} in [{}, {}] gives y_final = {}: at the {evaluations} points evaluated f ranges over [{}, {}] m (minimum at {vary} = {}, maximum at {vary} = {}); closest to the target: {} m at {vary} = {}", exact(*lo), exact(*hi), exact(*target), sig(*f_min, 7), sig(*f_max, 7), sig(*min_at, 9), sig(*max_at, 9), sig(*closest, 7), sig(*closest_at, 9))]
     NoSolution {
         /// The free component.
         vary: Component,
@@ -36,14 +38,20 @@ pub enum SolveForError {
         hi: f64,
         /// The target, m.
         target: f64,
-        /// Smallest f seen, m.
+        /// Smallest f evaluated, m.
         f_min: f64,
-        /// Largest f seen, m.
+        /// Largest f evaluated, m.
         f_max: f64,
         /// Where f_min is, in the unit of `vary`.
         min_at: f64,
         /// Where f_max is, in the unit of `vary`.
         max_at: f64,
+        /// The value of f evaluated closest to the target, m.
+        closest: f64,
+        /// Where `closest` is, in the unit of `vary`.
+        closest_at: f64,
+        /// Points at which f was evaluated successfully.
+        evaluations: usize,
     },
     /// The tolerance is not finite and > 0.
     #[error("bad tolerance {} m: it must be finite and > 0", exact(*tol))]
@@ -93,16 +101,17 @@ pub enum SolveForError {
     },
 }
 
-/// The default search range of a component: physical limits around q0.
+/// The default search range of a component: physical limits around q0,
+/// within the component's accepted range ([`crate::ranges`]).
 pub fn default_range(c: Component, q0: f64, cfg: &ShotConfig) -> (f64, f64) {
     match c {
         Component::YP0 => (1e-9 * cfg.arm.reach(), cfg.arm.reach() * (1.0 - 1e-9)),
-        Component::KappaO | Component::KappaA | Component::CO | Component::CA => {
-            (0.0, (100.0 * q0.abs()).max(1e3))
-        }
-        Component::ThetaO0 | Component::ThetaA0 => {
-            (q0 - std::f64::consts::PI, q0 + std::f64::consts::PI)
-        }
+        Component::KappaO | Component::KappaA => (0.0, (100.0 * q0.abs()).max(1e3)),
+        Component::CO | Component::CA => (0.0, (100.0 * q0.abs()).clamp(1e3, MAX_DAMPING)),
+        Component::ThetaO0 | Component::ThetaA0 => (
+            (q0 - std::f64::consts::PI).max(-MAX_REST_ANGLE),
+            (q0 + std::f64::consts::PI).min(MAX_REST_ANGLE),
+        ),
     }
 }
 
@@ -146,21 +155,18 @@ pub fn solve_for_target(
         return Err(SolveForError::BadRange { vary, lo, hi });
     }
     let mut evals = 0usize;
-    let mut seen = (f64::INFINITY, f64::NEG_INFINITY);
+    // Every value of f evaluated (the range the search has explored).
+    let mut seen = Explored::default();
     let mut eval = |x: f64| -> Result<(f64, f64), ShotError> {
         let mut q = *q0;
         q.0[i] = x;
         evals += 1;
         let (f, df) = partial(&q, cfg, vary)?;
+        seen.note(x, f, target);
         Ok((f - target, df))
     };
     let x0 = x0.clamp(lo, hi);
     let (r0, d0) = eval(x0).map_err(SolveForError::Start)?;
-    let note = |r: f64, s: &mut (f64, f64)| {
-        s.0 = s.0.min(r + target);
-        s.1 = s.1.max(r + target);
-    };
-    note(r0, &mut seen);
     if r0.abs() <= tol {
         let mut q = *q0;
         q.0[i] = x0;
@@ -194,7 +200,6 @@ pub fn solve_for_target(
             let Ok((rb, _)) = eval(xb) else {
                 break; // a failing shot (e.g. no strike) ends this direction
             };
-            note(rb, &mut seen);
             if rb.abs() <= tol {
                 found = Some((xb, rb));
                 break 'dirs;
@@ -212,8 +217,6 @@ pub fn solve_for_target(
             step *= 2.0;
         }
     }
-    // Where the extremes are, once the scan and refinement have run.
-    let mut extremes = None;
     if bracket.is_none() && found.is_none() {
         const SCAN: usize = 64;
         let mut samples: Vec<Option<(f64, f64, f64)>> = Vec::with_capacity(SCAN + 1);
@@ -226,7 +229,6 @@ pub fn solve_for_target(
                 continue;
             };
             samples.push(Some((x, r, d)));
-            note(r, &mut seen);
             if let Some((xp, rp)) = prev {
                 if (r > 0.0) != (rp > 0.0) {
                     bracket = Some((xp, rp, x, r));
@@ -238,8 +240,7 @@ pub fn solve_for_target(
         if bracket.is_none() {
             // 2. No sign change among the samples: refine the largest and the
             //    smallest on the exact derivative.
-            let mut ext = [(f64::NAN, f64::NAN); 2];
-            for (slot, sign) in [(0, -1.0), (1, 1.0)] {
+            for sign in [-1.0, 1.0] {
                 let Some(k) =
                     (0..samples.len())
                         .filter(|&k| samples[k].is_some())
@@ -253,14 +254,11 @@ pub fn solve_for_target(
                 let (xk, rk, _) = samples[k].expect("filtered");
                 let left = k.checked_sub(1).and_then(|j| samples[j]);
                 let right = samples.get(k + 1).copied().flatten();
-                let (best, crossing) = refine_extremum(&mut eval, left, right, sign, (xk, rk));
-                note(best.1, &mut seen);
-                ext[slot] = (best.0, best.1 + target);
+                let crossing = refine_extremum(&mut eval, left, right, sign, (xk, rk));
                 if bracket.is_none() {
                     bracket = crossing;
                 }
             }
-            extremes = Some(ext);
         }
     }
     if let Some((x, r)) = found {
@@ -273,16 +271,18 @@ pub fn solve_for_target(
         });
     }
     let Some((mut a, mut ra, mut b, _rb)) = bracket else {
-        let [(min_at, _), (max_at, _)] = extremes.unwrap_or([(f64::NAN, f64::NAN); 2]);
         return Err(SolveForError::NoSolution {
             vary,
             lo,
             hi,
             target,
-            f_min: seen.0,
-            f_max: seen.1,
-            min_at,
-            max_at,
+            f_min: seen.min.1,
+            f_max: seen.max.1,
+            min_at: seen.min.0,
+            max_at: seen.max.0,
+            closest: seen.closest.1,
+            closest_at: seen.closest.0,
+            evaluations: seen.count,
         });
     };
 
@@ -354,30 +354,26 @@ type Bracket = (f64, f64, f64, f64);
 /// Refine an extremum of f (a maximum for `sign` = 1, a minimum for -1) that
 /// the scan put at sample `at` = (x, r), between its neighbours `left` and
 /// `right` (None where there is none or f failed): Brent's method on the
-/// exact derivative, when it changes sign between them. Returns the most
-/// extreme point seen, (x, f - target), and the first bracket of the target
-/// (x_a, r_a, x_b, r_b with x_a < x_b) met on the way, if any.
+/// exact derivative, when it changes sign between them. Returns the first
+/// bracket of the target (x_a, r_a, x_b, r_b with x_a < x_b) met on the way,
+/// if any (every point evaluated is also noted by `eval` itself).
 fn refine_extremum(
     eval: &mut impl FnMut(f64) -> Result<(f64, f64), ShotError>,
     left: Option<Sample>,
     right: Option<Sample>,
     sign: f64,
     at: (f64, f64),
-) -> ((f64, f64), Option<Bracket>) {
-    let mut best = at;
+) -> Option<Bracket> {
     let (Some((xa, ra, da)), Some((xb, rb, db))) = (left, right) else {
-        return (best, None);
+        return None;
     };
     // An interior extremum: sign * f' > 0 on the left, < 0 on the right.
     if !(sign * da > 0.0 && sign * db < 0.0) {
-        return (best, None);
+        return None;
     }
     let mut crossing = None;
     let base = at.1;
     let mut visit = |x: f64, r: f64| {
-        if sign * r > sign * best.1 {
-            best = (x, r);
-        }
         if crossing.is_none() && (r > 0.0) != (base > 0.0) {
             // The target lies between the scan's extreme sample and x.
             crossing = Some(if x < at.0 {
@@ -409,5 +405,48 @@ fn refine_extremum(
     if let Ok((r, _)) = eval(x) {
         visit(x, r);
     }
-    (best, crossing)
+    crossing
+}
+
+/// The values of f a search has evaluated: their number, the smallest, the
+/// largest and the one closest to the target, each as (x, f(x)).
+#[derive(Clone, Copy, Debug)]
+struct Explored {
+    count: usize,
+    min: (f64, f64),
+    max: (f64, f64),
+    closest: (f64, f64),
+}
+
+impl Default for Explored {
+    fn default() -> Self {
+        Explored {
+            count: 0,
+            min: (f64::NAN, f64::INFINITY),
+            max: (f64::NAN, f64::NEG_INFINITY),
+            closest: (f64::NAN, f64::NAN),
+        }
+    }
+}
+
+impl Explored {
+    /// Note f(x) = `f` (m) for target `target` (m). f is kept itself, never
+    /// recovered from a residual (f - target + target loses f entirely when
+    /// |target| >> |f|); of two values whose distances to the target round
+    /// to the same number, the one on the target's side is the closer.
+    fn note(&mut self, x: f64, f: f64, target: f64) {
+        self.count += 1;
+        if f < self.min.1 {
+            self.min = (x, f);
+        }
+        if f > self.max.1 {
+            self.max = (x, f);
+        }
+        let best = self.closest.1;
+        let (d, d_best) = ((f - target).abs(), (best - target).abs());
+        let towards = (f > best) == (target > best) && f != best;
+        if best.is_nan() || d < d_best || (d == d_best && towards) {
+            self.closest = (x, f);
+        }
+    }
 }
