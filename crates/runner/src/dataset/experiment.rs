@@ -3,11 +3,13 @@
 
 use crate::dataset::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
 use crate::dataset::manifest::Manifest;
+use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{
     expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
 };
 use airgem_core::gem::{default_tolerance, hessian, solve_for_target, Geometry, Scaling};
-use airgem_core::goal::ShotConfig;
+use airgem_core::goal::{validate, ShotConfig};
+use airgem_core::ranges::validate_components;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 use airgem_sampler::NoiseModel;
 use std::collections::HashMap;
@@ -54,14 +56,17 @@ pub struct PrepareError {
 }
 
 impl Experiment {
-    /// Resolve the manifest: solve for q*, build the noise model, compute
-    /// the gradient, Hessian and GEM geometry at q*, and check that every
-    /// derived quantity is finite at every level, so nothing about an
-    /// accepted manifest can fail once its output folder exists.
+    /// Resolve the manifest: check q* and the solver settings against the
+    /// core's accepted ranges ([`airgem_core::ranges`]) before anything is
+    /// computed, solve for q*, build the noise model, compute the gradient,
+    /// Hessian and GEM geometry at q*, and check that every derived quantity
+    /// is finite at every level, so nothing about an accepted manifest can
+    /// fail once its output folder exists.
     pub fn prepare(manifest: Manifest) -> Result<Experiment, PrepareError> {
         let fail = |path: &'static str| move |e: String| PrepareError { path, message: e };
         let cfg = manifest.shot_config();
         let mut q_star = manifest.q_star;
+        check_inputs(&q_star, &cfg, "q_star")?;
         if let Some(s) = manifest.solve {
             let solved = solve_for_target(
                 &q_star,
@@ -73,6 +78,7 @@ impl Experiment {
             )
             .map_err(|e| fail("solve")(e.to_string()))?;
             q_star = solved.q_star;
+            check_inputs(&q_star, &cfg, "solve")?;
         }
         let (noise, sigma) = manifest.noise.resolve(&q_star.0, "noise")?;
         check_levels(&manifest, &sigma, "noise.sigma")?;
@@ -144,6 +150,56 @@ impl Experiment {
     /// The scaling in force.
     pub fn scaling(&self) -> Scaling {
         self.manifest.scale
+    }
+}
+
+/// Reject an operating point `q` or a solver setting of `cfg` outside the
+/// core's accepted ranges ([`airgem_core::ranges`]), in microseconds, with
+/// one line that names the range. A component of the manifest's q* out of
+/// its own range is blamed on `q_star.<component>` (e.g. `q_star.c_o`); one
+/// that does not fit the arm (a puck beyond the reach), or a solved point,
+/// on `whole` (`q_star` or `solve`); a solver setting or the target on its
+/// own field.
+fn check_inputs(q: &TaskVector, cfg: &ShotConfig, whole: &'static str) -> Result<(), PrepareError> {
+    let error = |path: &'static str, e: ShotError| PrepareError {
+        path,
+        message: e.to_string(),
+    };
+    validate_components(q).map_err(|e| {
+        let path = match &e {
+            ShotError::InvalidInput { field, .. } => component_path(whole, field),
+            _ => whole,
+        };
+        error(path, e)
+    })?;
+    validate(q, cfg).map_err(|e| {
+        let path = match &e {
+            ShotError::InvalidInput { field, .. }
+                if Component::ALL.iter().all(|c| c.name() != *field) =>
+            {
+                field
+            }
+            _ => whole,
+        };
+        error(path, e)
+    })
+}
+
+/// `q_star.<component>` for a component of the manifest's q* (`whole`
+/// itself otherwise, e.g. for the solved point).
+fn component_path(whole: &'static str, field: &str) -> &'static str {
+    const Q_STAR: [&str; N_TASK] = [
+        "q_star.kappa_o",
+        "q_star.c_o",
+        "q_star.kappa_a",
+        "q_star.c_a",
+        "q_star.theta_o0",
+        "q_star.theta_a0",
+        "q_star.y_p0",
+    ];
+    match Component::ALL.iter().position(|c| c.name() == field) {
+        Some(i) if whole == "q_star" => Q_STAR[i],
+        _ => whole,
     }
 }
 
