@@ -226,3 +226,73 @@ fn skipping_dense_output_changes_no_result() {
         eprintln!("{name}: {same} strikes bit-identical");
     }
 }
+
+#[test]
+fn a_failing_lane_among_good_lanes_fails_alone_and_as_one_shot_does() {
+    // A puck that barely slides (mu_k = 1e-306): q*'s shot still stops at
+    // a finite y_final (~1.3e306 m), a stiffer shoulder's does not (V0 ~
+    // 100 m/s: y_final overflows), so the result check fails that lane
+    // only, in the middle of good lanes of every layout. Beside it: a lane
+    // refused by validation (c_O = 1e200) and one that runs to the step
+    // budget (c_A = 1e6).
+    use airgem_core::bound::Impossibility;
+    use airgem_core::ode::SolveError;
+    let mut cfg = ShotConfig::default();
+    cfg.puck.friction = 1e-306;
+    let good: Vec<TaskVector> = (0..9)
+        .map(|i| {
+            let mut q = Q_STAR;
+            q[6] *= 1.0 + 1e-3 * f64::from(i);
+            TaskVector(q)
+        })
+        .collect();
+    let mut fast = Q_STAR;
+    fast[0] = 1e4;
+    let mut refused = Q_STAR;
+    refused[1] = 1e200;
+    let mut stiff = Q_STAR;
+    stiff[3] = 1e6;
+    let mut qs = good.clone();
+    qs.insert(3, TaskVector(fast));
+    qs.insert(5, TaskVector(refused));
+    qs.insert(8, TaskVector(stiff));
+    let one: Vec<String> = qs.iter().map(|q| bits(&shoot(q, &cfg))).collect();
+    match shoot(&TaskVector(fast), &cfg) {
+        Err(ShotError::Impossible {
+            what: Impossibility::YFinal { y_final },
+            ..
+        }) => assert_eq!(y_final, f64::INFINITY),
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        shoot(&TaskVector(refused), &cfg),
+        Err(ShotError::InvalidInput { field: "c_o", .. })
+    ));
+    assert!(matches!(
+        shoot(&TaskVector(stiff), &cfg),
+        Err(ShotError::Solver(SolveError::MaxSteps {
+            steps: 20_000,
+            ..
+        }))
+    ));
+    let alone: Vec<String> = good.iter().map(|q| bits(&shoot(q, &cfg))).collect();
+    for r in good.iter().map(|q| shoot(q, &cfg)) {
+        let s = r.unwrap();
+        assert!(s.y_final.is_finite() && s.y_final > 1e305, "{s:?}");
+    }
+    for w in Width::available() {
+        let mut out = Vec::new();
+        shoot_batch_width(&cfg, &qs, &mut out, w);
+        let got: Vec<String> = out.iter().map(bits).collect();
+        assert_eq!(got, one, "{}", w.name());
+        let mut without = Vec::new();
+        shoot_batch_width(&cfg, &good, &mut without, w);
+        assert_eq!(
+            without.iter().map(bits).collect::<Vec<_>>(),
+            alone,
+            "{}",
+            w.name()
+        );
+        assert_eq!(out[3].as_ref().unwrap_err().status(), "diverged");
+    }
+}
