@@ -16,17 +16,22 @@
 //! dense output, as in [`crate::goal::shoot_generic`]. For th1 - th2 alone that output needs only 2 of the 3
 //! extra stage evaluations (`may_strike`), and its Bernstein bound tells
 //! whether the step can hold the strike; only such a step builds the full
-//! dense output (3 more evaluations) and locates the crossing.
+//! dense output (3 more evaluations) and locates the crossing. The search
+//! and the check of the located result ([`crate::bound`]) are the one-lane
+//! path's own functions, run on the lane's numbers, so a lane whose search
+//! gives up or whose result is impossible fails exactly as the one-lane shot
+//! does, whatever its neighbours.
 
 use crate::arm::{Arm, State};
 use crate::error::ShotError;
-use crate::goal::{impact, impedance, strike_gap, validate, Shot, ShotConfig};
+use crate::goal::{impact, impedance, solver_error, strike_gap, validate, Shot, ShotConfig};
 use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
 use crate::ode::tableau::{A, D, E3, E5};
 use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
 use crate::strike::{
-    d_polynomial, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS, DIVERGENCE_LIMIT,
+    d_polynomial, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
+    DIVERGENCE_LIMIT,
 };
 use crate::task::TaskVector;
 use crate::torque::Impedance;
@@ -352,6 +357,8 @@ struct Lanes<V: Lane> {
     near: V,
     /// Which shot each lane carries (`None`: idle).
     shot: [Option<usize>; MAX_W],
+    /// What is left of each lane's strike-search work.
+    budget: [SearchBudget; MAX_W],
 }
 
 impl<V: Lane> Lanes<V> {
@@ -406,6 +413,7 @@ impl<V: Lane> Lanes<V> {
         let rl = self.rejected_last;
         self.rejected_last = V::mask_from(|l| l != i && V::test(rl, l));
         self.shot[i] = Some(j);
+        self.budget[i] = SearchBudget::default();
         Ok(())
     }
 
@@ -484,6 +492,7 @@ fn run<V: Lane>(
         rejected_last: V::mask_from(|_| false),
         near: zero,
         shot: [None; MAX_W],
+        budget: [SearchBudget::default(); MAX_W],
     };
     let mut next = 0usize;
     // Fill lane i with the next shot that does not end at its start.
@@ -616,13 +625,22 @@ fn run<V: Lane>(
                     lo: ln.lo.get(i),
                     hi: ln.hi.get(i),
                 };
-                if let Some(x) = gap.first_exit(&d_polynomial(&dense), opts.event_xtol / h) {
-                    let t_ev = t0 + x * h;
-                    let y_ev = dense.eval_frac(x);
-                    let s = impact(cfg, q.y_p0(), t_ev, y_ev, ln.stats(i));
-                    emit(j, Ok(s.shot(cfg.target)));
-                    refill(&mut ln, i, &mut next, emit);
-                    continue;
+                let exit = ln.budget[i].search(&gap, &d_polynomial(&dense), opts.event_xtol / h);
+                match exit.at(t0) {
+                    Ok(None) => {}
+                    Ok(Some(x)) => {
+                        let t_ev = t0 + x * h;
+                        let y_ev = dense.eval_frac(x);
+                        let s = impact(cfg, q, q.y_p0(), t_ev, y_ev, ln.stats(i));
+                        emit(j, s.map(|s| s.shot(cfg.target)));
+                        refill(&mut ln, i, &mut next, emit);
+                        continue;
+                    }
+                    Err(e) => {
+                        emit(j, Err(solver_error(e)));
+                        refill(&mut ln, i, &mut next, emit);
+                        continue;
+                    }
                 }
             }
             if V::test(big, i) {

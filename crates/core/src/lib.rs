@@ -11,6 +11,7 @@
 pub mod arm;
 pub mod atan;
 pub mod batch;
+pub mod bound;
 pub mod dual;
 pub mod error;
 pub mod gem;
@@ -20,6 +21,7 @@ pub mod model;
 pub mod numfmt;
 pub mod ode;
 pub mod puck;
+pub mod ranges;
 pub mod scalar;
 pub mod sincos;
 pub mod strike;
