@@ -306,7 +306,7 @@ fn corners() {
     let mut note = |what: &str, r: &Result<f64, ShotError>| {
         let k = format!(
             "{what}: {}",
-            r.as_ref().map_or_else(|e| e.status(), |_| "ok")
+            r.as_ref().map_or_else(|e| e.status().as_str(), |_| "ok")
         );
         *statuses.entry(k).or_insert(0) += 1;
     };

@@ -1,12 +1,14 @@
 //! Why a shot could not be evaluated: typed, never a panic.
 //!
-//! Every failure maps to one of four fixed status strings
-//! ([`ShotError::STATUSES`]), the columns of the output's failure counts.
+//! Every failure maps to one of the four failure classes of
+//! [`Status`](crate::status::Status), the columns of the output's failure
+//! counts.
 
 use crate::bound::Impossibility;
 use crate::ode::SolveError;
+use crate::status::Status;
 
-/// A failed shot. [`ShotError::status`] is the string recorded in the
+/// A failed shot. [`ShotError::status`] is its class, recorded in the
 /// `status` column of the output.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ShotError {
@@ -52,17 +54,21 @@ pub enum ShotError {
 }
 
 impl ShotError {
-    /// Failure class as recorded in the output's `status` column.
-    pub fn status(&self) -> &'static str {
+    /// The failure class recorded in the output's `status` column.
+    pub fn status(&self) -> Status {
         match self {
-            ShotError::InvalidInput { .. } => "invalid_input",
-            ShotError::NoStrike { .. } => "no_strike",
-            ShotError::Diverged { .. } | ShotError::Impossible { .. } => "diverged",
-            ShotError::Solver(_) => "solver_failure",
+            ShotError::InvalidInput { .. } => Status::InvalidInput,
+            ShotError::NoStrike { .. } => Status::NoStrike,
+            ShotError::Diverged { .. } | ShotError::Impossible { .. } => Status::Diverged,
+            ShotError::Solver(_) => Status::SolverFailure,
         }
     }
 
-    /// Every status string a failed shot can carry, in a fixed order.
-    pub const STATUSES: [&'static str; 4] =
-        ["invalid_input", "no_strike", "diverged", "solver_failure"];
+    /// The failure classes as written, in [`Status::FAILURES`] order.
+    pub const STATUSES: [&'static str; 4] = [
+        Status::FAILURES[0].as_str(),
+        Status::FAILURES[1].as_str(),
+        Status::FAILURES[2].as_str(),
+        Status::FAILURES[3].as_str(),
+    ];
 }

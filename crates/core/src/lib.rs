@@ -24,6 +24,7 @@ pub mod puck;
 pub mod ranges;
 pub mod scalar;
 pub mod sincos;
+pub mod status;
 pub mod strike;
 pub mod task;
 pub mod torque;

@@ -117,7 +117,7 @@ fn every_width_gives_the_bits_of_shoot() {
         let mut statuses = std::collections::BTreeMap::new();
         for r in qs.iter().map(|q| shoot(q, &cfg)) {
             *statuses
-                .entry(r.map_or_else(|e| e.status(), |_| "ok"))
+                .entry(r.map_or_else(|e| e.status().as_str(), |_| "ok"))
                 .or_insert(0) += 1;
         }
         eprintln!("{name}: {statuses:?}");

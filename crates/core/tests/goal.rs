@@ -588,7 +588,7 @@ fn status_strings() {
         ShotError::Diverged { t: 0.0 },
         ShotError::Solver(SolveError::MaxSteps { t: 0.0, steps: 3 }),
     ];
-    let got: Vec<&str> = all.iter().map(|e| e.status()).collect();
+    let got: Vec<&str> = all.iter().map(|e| e.status().as_str()).collect();
     assert_eq!(
         got,
         ["invalid_input", "no_strike", "diverged", "solver_failure"]

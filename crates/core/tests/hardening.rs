@@ -188,7 +188,7 @@ fn any_finite_stiffness_ends_in_a_checked_result_or_a_typed_failure() {
                         assert_eq!(steps, SHOT_MAX_STEPS)
                     }
                     Err(e) => assert!(
-                        ["diverged", "solver_failure"].contains(&e.status()),
+                        ["diverged", "solver_failure"].contains(&e.status().as_str()),
                         "{model} {c} = {v:e}: {e}"
                     ),
                 }

@@ -83,7 +83,7 @@ fn wild_inputs_are_classified_correctly() {
                     expect_invalid,
                     "{q:?} ({model}): {e}"
                 );
-                e.status()
+                e.status().as_str()
             }
         };
         if !expect_invalid {

@@ -47,7 +47,7 @@ fn rows(exp: &Experiment, replication: u64) -> Rows {
         r.push_split(&split);
         r.strike_time.push(Some(0.2));
         r.puck_speed.push(Some(1.0));
-        r.status.push("ok");
+        r.status.push(airgem_core::status::Status::Ok);
     }
     r
 }

@@ -94,7 +94,10 @@ fn data(out: &Path) -> Vec<(String, Vec<u8>)> {
     tree(out)
         .into_iter()
         .filter(|(rel, _)| {
-            rel.starts_with("shots/") || rel.starts_with("digests/") || rel.starts_with("summary.")
+            (rel.starts_with("shots/")
+                || rel.starts_with("digests/")
+                || rel.starts_with("summary."))
+                && rel != "digests/report.sha256"
         })
         .collect()
 }

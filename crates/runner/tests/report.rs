@@ -4,6 +4,7 @@
 //! so every part carries a valid digest and footer; only the rows are made
 //! up (Gaussian deviations around Table 3's q* and a made-up goal model).
 
+use airgem_core::status::Status;
 use airgem_core::task::TaskVector;
 use airgem_runner::analysis::summary::{summarize_dataset, write_dataset_summary};
 use airgem_runner::experiment::manifest::Manifest;
@@ -179,7 +180,8 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         r.push_split(&split);
         r.strike_time.push(y.map(|_| t_strike));
         r.puck_speed.push(y.map(|_| 5.069783824));
-        r.status.push(if failed { "no_strike" } else { "ok" });
+        r.status
+            .push(if failed { Status::NoStrike } else { Status::Ok });
     }
     r
 }

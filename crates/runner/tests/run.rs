@@ -1000,7 +1000,7 @@ fn failed_shots_are_rows_with_null_outcomes_and_counted() {
         assert_eq!(r.shot, (0..1000).collect::<Vec<u64>>());
         let mut counts: BTreeMap<&str, u64> = BTreeMap::new();
         for i in 0..r.len() {
-            let st = r.status[i];
+            let st = r.status[i].as_str();
             *counts.entry(st).or_default() += 1;
             let outcome = [
                 r.y_final[i],

@@ -25,7 +25,6 @@ use crate::analysis::reduce::{Blocked, UnitStats};
 use crate::experiment::manifest::Linearization;
 use crate::experiment::record::Record;
 use crate::store::schema::Rows;
-use airgem_core::error::ShotError;
 use airgem_core::gem::gradient;
 use airgem_core::gem::Geometry;
 use airgem_core::strike::StrikeRule;
@@ -50,7 +49,7 @@ pub struct LevelSummary {
     pub present: u64,
     /// `ok` rows.
     pub ok: u64,
-    /// Rows per failure class, in [`ShotError::STATUSES`] order.
+    /// Rows per failure class, in [`Status::FAILURES`](airgem_core::status::Status::FAILURES) order.
     pub failures: [u64; 4],
     /// Mean goal error of ok shots, m.
     pub mean_goal_error: Option<f64>,
@@ -212,10 +211,7 @@ impl LevelStats {
             if piece.is_some_and(|p| rows.strike_time[i] != Some(p.strike_time)) {
                 self.off_piece += 1;
             }
-        } else if let Some(j) = ShotError::STATUSES
-            .iter()
-            .position(|s| *s == rows.status[i])
-        {
+        } else if let Some(j) = rows.status[i].failure_index() {
             self.failures[j] += 1;
         }
         self.normal.push(rows.normal[i]);

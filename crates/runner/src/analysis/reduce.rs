@@ -199,7 +199,7 @@ mod tests {
         for u in units {
             r.shot.push(u);
             r.normal.push((u as f64 * 0.37).sin());
-            r.status.push("ok");
+            r.status.push(airgem_core::status::Status::Ok);
         }
         r
     }

@@ -14,7 +14,7 @@ use crate::store::digest::{sha256_hex, write_with_digest};
 use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::schema::Rows;
 use crate::store::{Dataset, DatasetError};
-use airgem_core::error::ShotError;
+use airgem_core::status::Status;
 use std::fmt::Write as _;
 
 /// The summary of every level, streamed over the verified parts on disk
@@ -294,7 +294,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         .iter()
         .filter(|l| l.failures.iter().any(|c| *c > 0))
         .map(|l| {
-            let parts: Vec<String> = ShotError::STATUSES
+            let parts: Vec<String> = Status::FAILURES
                 .iter()
                 .zip(l.failures)
                 .filter(|(_, c)| *c > 0)

@@ -6,12 +6,12 @@
 //! Conventions every table follows: a statistic with an interval is
 //! followed by `<name>_lo` and `<name>_hi` ([`Columns::with_interval`]), and
 //! the rows' failure counts are one u64 column per failure class, in
-//! [`ShotError::STATUSES`] order ([`Columns::failures`]).
+//! [`Status::FAILURES`] order ([`Columns::failures`]).
 
 use crate::analysis::level::Interval;
 use crate::store::parquet_file::{encode, Values};
 use crate::store::parts_digest::PARTS_DIGEST_KEY;
-use airgem_core::error::ShotError;
+use airgem_core::status::Status;
 
 /// A value of type `V` read off a summary row of type `T`.
 type Get<T, V> = Box<dyn Fn(&T) -> V>;
@@ -89,8 +89,8 @@ impl<T: 'static> Columns<T> {
 
     /// One count per failure class, named by its status.
     pub fn failures(&mut self, f: impl Fn(&T) -> [u64; 4] + Copy + 'static) -> &mut Self {
-        for (j, s) in ShotError::STATUSES.iter().enumerate() {
-            self.u64(s, move |t| f(t)[j]);
+        for (j, s) in Status::FAILURES.iter().enumerate() {
+            self.u64(s.as_str(), move |t| f(t)[j]);
         }
         self
     }

@@ -24,7 +24,7 @@ use crate::analysis::series::{dfa_windows, SeriesStats};
 use crate::experiment::record::Record;
 use crate::store::schema::{Rows, TrialRows};
 use crate::store::{Dataset, DatasetError};
-use airgem_core::error::ShotError;
+use airgem_core::status::Status;
 use airgem_core::task::N_TASK;
 
 /// One statistic: its estimate, 95% bootstrap interval and the linear
@@ -84,7 +84,7 @@ pub struct TrialSummary {
     pub trials: u64,
     /// `ok` trials.
     pub ok: u64,
-    /// Trials per failure class, in [`ShotError::STATUSES`] order.
+    /// Trials per failure class, in [`Status::FAILURES`](airgem_core::status::Status::FAILURES) order.
     pub failures: [u64; 4],
     /// δ_P, the signed normal deviation.
     pub normal: CoordinateStats,
@@ -133,12 +133,12 @@ impl BlockStats {
         self.sequences += 1;
         for i in r.clone() {
             match (rows.status[i], rows.goal_error[i]) {
-                ("ok", Some(e)) => {
+                (Status::Ok, Some(e)) => {
                     self.ok += 1;
                     self.goal.push(e);
                 }
                 (s, _) => {
-                    if let Some(j) = ShotError::STATUSES.iter().position(|k| *k == s) {
+                    if let Some(j) = s.failure_index() {
                         self.failures[j] += 1;
                     }
                 }

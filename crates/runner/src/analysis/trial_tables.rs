@@ -5,7 +5,7 @@ use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
 use crate::experiment::record::Record;
-use airgem_core::error::ShotError;
+use airgem_core::status::Status;
 use std::fmt::Write as _;
 
 /// Below this many sequences per partition summary.md warns that the
@@ -228,7 +228,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
     let _ = writeln!(s, "| controller | level | noise | sequences present/planned | ok trials | failed trials | mean goal error (m) [95% CI] | predicted | std goal error (m) [95% CI] | theory / expected |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for t in rows {
-        let failed: Vec<String> = ShotError::STATUSES
+        let failed: Vec<String> = Status::FAILURES
             .iter()
             .zip(t.failures)
             .filter(|(_, c)| *c > 0)

@@ -193,6 +193,11 @@ pub fn main() -> ExitCode {
                 }
             }
         }
+        // An unfinished folder's `status --json` is its status object.
+        Err(e) if json && e.code == commands::status::EXIT_INCOMPLETE => {
+            print!("{}", e.stdout);
+            ExitCode::from(e.code)
+        }
         Err(e) if json => {
             println!(
                 "{}",

@@ -8,6 +8,7 @@ use crate::store::schema::Rows;
 use crate::store::write::EncodedPart;
 use crate::store::{Dataset, DatasetError};
 use airgem_core::batch::shoot_batch;
+use airgem_core::status::Status;
 use airgem_core::task::TaskVector;
 use std::ops::Range;
 
@@ -41,7 +42,7 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
                 rows.goal_error.push(Some(s.goal_error));
                 rows.strike_time.push(Some(s.strike_time));
                 rows.puck_speed.push(Some(s.puck_speed));
-                rows.status.push("ok");
+                rows.status.push(Status::Ok);
             }
             Err(e) => {
                 rows.y_final.push(None);

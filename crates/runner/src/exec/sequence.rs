@@ -24,6 +24,7 @@ use crate::experiment::plan::Chunk;
 use crate::experiment::Experiment;
 use crate::store::schema::TrialRows;
 use airgem_core::batch::shoot_batch;
+use airgem_core::status::Status;
 use airgem_core::task::TaskVector;
 use airgem_sampler::{trial_rng, NoiseModel, TrialNoise};
 
@@ -102,7 +103,7 @@ pub fn compute_trials(
                 Ok(sh) => {
                     r.y_final.push(Some(sh.y_final));
                     r.goal_error.push(Some(sh.goal_error));
-                    r.status.push("ok");
+                    r.status.push(Status::Ok);
                     let along = gp * sh.goal_error / geo.sensitivity;
                     geo.normal
                         .iter()

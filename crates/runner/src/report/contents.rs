@@ -200,7 +200,7 @@ fn summary_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
             .to_string(),
     ));
     let mut head = vec!["level", "noise", "shots", "present", "ok"];
-    head.extend(airgem_core::error::ShotError::STATUSES);
+    head.extend(airgem_core::status::Status::FAILURES.map(|s| s.as_str()));
     b.push(Block::Table {
         header: header(&head),
         rows: rows

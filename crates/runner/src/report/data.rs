@@ -12,6 +12,7 @@ use crate::analysis::reduce::{reduce, Accumulator};
 use crate::store::schema::Rows;
 use crate::store::Dataset;
 use airgem_core::model::ModelKind;
+use airgem_core::status::Status;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 use std::sync::Arc;
 
@@ -70,13 +71,13 @@ pub(crate) struct ShotRow {
     pub shot: u64,
     pub q: [f64; N_TASK],
     pub y_final: Option<f64>,
-    pub status: &'static str,
+    pub status: Status,
 }
 
 impl ShotRow {
     /// An `ok` shot with a finite y_final.
     pub fn ok_y(&self) -> Option<f64> {
-        if self.status == "ok" {
+        if self.status.is_ok() {
             self.y_final.filter(|y| y.is_finite())
         } else {
             None

@@ -6,7 +6,6 @@ use super::fig_sweep::{Look, Marker, RefLine, SweepFigure, SweepPanel, SweepSeri
 use super::plot;
 use super::symbols::symbol;
 use crate::analysis::level::{Interval, LevelSummary};
-use airgem_core::error::ShotError;
 
 fn pts(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Option<f64>) -> Vec<(f64, f64)> {
     rows.iter()
@@ -232,7 +231,7 @@ is ½ ln(k − 1), not 0 (the grey line): that value means no synergy. No thesis
     ));
 
     // Failures by status.
-    let failure_series: Vec<SweepSeries> = ShotError::STATUSES
+    let failure_series: Vec<SweepSeries> = airgem_core::status::Status::FAILURES
         .iter()
         .enumerate()
         .filter(|(j, _)| rows.iter().any(|r| r.failures[*j] > 0))

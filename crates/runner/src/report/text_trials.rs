@@ -90,7 +90,7 @@ of the estimator for N trials from d_0 = 0. δ_T is the mean over the tangent co
     ));
     let mut head = strings(&["controller", "level", "sequences", "ok trials"]);
     head.extend(
-        airgem_core::error::ShotError::STATUSES
+        airgem_core::status::Status::FAILURES
             .iter()
             .map(|s| s.to_string()),
     );

@@ -48,7 +48,7 @@ fn sequence0(
             .first()
             .map(|c| idx.iter().map(|&i| c[i]).collect()),
         q: idx.iter().map(|&i| rows.q_at(i)).collect(),
-        ok: idx.iter().map(|&i| rows.status[i] == "ok").collect(),
+        ok: idx.iter().map(|&i| rows.status[i].is_ok()).collect(),
     }))
 }
 

@@ -25,6 +25,7 @@
 //! negative one), and as a last resort a panic inside the decoder is caught
 //! and reported as [`ReadError::Undecodable`].
 
+use airgem_core::status::Status;
 use bytes::Bytes;
 use parquet::basic::{Compression, LogicalType, Repetition, Type as PhysicalType};
 use parquet::column::reader::ColumnReader;
@@ -65,6 +66,8 @@ pub enum Values<'a> {
     U32(&'a [u32]),
     /// [`Kind::Utf8`].
     Utf8(&'a [&'a str]),
+    /// [`Kind::Utf8`]: shot statuses, written as their strings.
+    Status(&'a [Status]),
 }
 
 impl Values<'_> {
@@ -75,7 +78,7 @@ impl Values<'_> {
             Values::OptionalF64(_) => Kind::OptionalF64,
             Values::U64(_) => Kind::U64,
             Values::U32(_) => Kind::U32,
-            Values::Utf8(_) => Kind::Utf8,
+            Values::Utf8(_) | Values::Status(_) => Kind::Utf8,
         }
     }
 
@@ -87,6 +90,7 @@ impl Values<'_> {
             Values::U64(v) => v.len(),
             Values::U32(v) => v.len(),
             Values::Utf8(v) => v.len(),
+            Values::Status(v) => v.len(),
         }
     }
 }
@@ -204,6 +208,11 @@ pub fn encode(
             }
             Values::Utf8(v) => {
                 let bytes: Vec<ByteArray> = v.iter().map(|s| ByteArray::from(*s)).collect();
+                col.typed::<ByteArrayType>()
+                    .write_batch(&bytes, None, None)?;
+            }
+            Values::Status(v) => {
+                let bytes: Vec<ByteArray> = v.iter().map(|s| ByteArray::from(s.as_str())).collect();
                 col.typed::<ByteArrayType>()
                     .write_batch(&bytes, None, None)?;
             }

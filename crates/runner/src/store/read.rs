@@ -146,6 +146,7 @@ mod tests {
     use crate::store::parquet_file::DECODER_PANIC;
     use crate::store::schema::Rows;
     use crate::store::write::encode_part;
+    use airgem_core::status::Status;
 
     fn part() -> (Vec<u8>, PartMeta, Chunk) {
         let c = Plan::new(1, 1, 40, 40).chunk(0, 0);
@@ -174,7 +175,8 @@ mod tests {
             r.linear_error.push(1e-4 * x);
             r.strike_time.push(some(0.16));
             r.puck_speed.push(some(5.0));
-            r.status.push(if ok { "ok" } else { "no_strike" });
+            r.status
+                .push(if ok { Status::Ok } else { Status::NoStrike });
         }
         (encode_part(&r, &c, &meta).unwrap().bytes, meta, c)
     }

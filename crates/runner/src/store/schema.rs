@@ -14,8 +14,8 @@
 
 use crate::experiment::plan::Chunk;
 use crate::store::parquet_file::{Column, Kind, Values};
-use airgem_core::error::ShotError;
 use airgem_core::gem::Split;
+use airgem_core::status::Status;
 use airgem_core::task::{Component, N_TASK};
 use std::ops::{Deref, DerefMut};
 
@@ -214,8 +214,8 @@ pub struct Rows {
     /// Trials: |u_k|, the size of the correction applied after trial k in
     /// scaled coordinates (dimensionless; 0 after a failed trial).
     pub correction: Vec<f64>,
-    /// `ok` or the failure class ([`ShotError::STATUSES`]).
-    pub status: Vec<&'static str>,
+    /// `ok` or the failure class.
+    pub status: Vec<Status>,
 }
 
 impl Rows {
@@ -297,7 +297,7 @@ impl Rows {
 
     /// Is row `i` an `ok` shot?
     pub fn is_ok(&self, i: usize) -> bool {
-        self.status[i] == "ok"
+        self.status[i].is_ok()
     }
 
     /// Move the rows of `other` (of the same layout and as many tangent
@@ -353,7 +353,7 @@ impl Rows {
                     Field::StrikeTime => Values::OptionalF64(&self.strike_time),
                     Field::PuckSpeed => Values::OptionalF64(&self.puck_speed),
                     Field::Correction => Values::F64(&self.correction),
-                    Field::Status => Values::Utf8(&self.status),
+                    Field::Status => Values::Status(&self.status),
                 };
                 (schema.name(*f), v)
             })
@@ -455,16 +455,13 @@ impl Schema {
 }
 
 /// The status of a row as read: `ok` or a known failure class.
-pub fn known_status(s: &[u8]) -> Result<&'static str, String> {
-    std::iter::once("ok")
-        .chain(ShotError::STATUSES)
-        .find(|k| k.as_bytes() == s)
-        .ok_or_else(|| {
-            format!(
-                "unknown status '{}'",
-                String::from_utf8_lossy(s).escape_debug()
-            )
-        })
+pub fn known_status(s: &[u8]) -> Result<Status, String> {
+    Status::parse(s).ok_or_else(|| {
+        format!(
+            "unknown status '{}'",
+            String::from_utf8_lossy(s).escape_debug()
+        )
+    })
 }
 
 /// The rows of a trial part (the [`RowLayout::Trials`] layout of
