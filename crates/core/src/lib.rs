@@ -6,7 +6,7 @@
 //! turns one solve into the goal function f(q) = y_final, and [`gem`] does the
 //! goal-equivalent-manifold analysis on top of it.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod arm;
 pub mod atan;

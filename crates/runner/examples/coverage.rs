@@ -10,10 +10,10 @@
 //!
 //! A benchmark, not a test: it prints a table and asserts nothing.
 
-use airgem_runner::analysis::summary::summarize;
-use airgem_runner::exec::execute::{execute, RunOptions};
-use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::analysis::summarize;
+use airgem_runner::exec::{execute, RunOptions};
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
 use std::time::Instant;
 
@@ -51,7 +51,7 @@ fn main() {
         let k = exp.geometry.subset.len();
         let dvz_pop = s
             .dv_population
-            .and_then(|d| airgem_runner::analysis::level::dvz(d, k));
+            .and_then(|d| airgem_runner::analysis::dvz(d, k));
         hits[0] += u64::from(covers(s.dv_ci, s.dv_population));
         hits[1] += u64::from(covers(s.dvz_ci, dvz_pop));
         hits[2] += u64::from(covers(s.std_goal_error_ci, s.complete_std));

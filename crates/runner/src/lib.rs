@@ -14,7 +14,7 @@
 //! * [`interrupt`]: the process's stop on SIGINT/SIGTERM;
 //! * [`cli`]: the thin command line over these libraries.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod analysis;
 pub mod cli;

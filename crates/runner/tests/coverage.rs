@@ -5,13 +5,13 @@
 //! negative control shows the check can fail: intervals of half the width
 //! cover far less often.
 
-use airgem_runner::analysis::level::{dvz, LevelAccumulator};
-use airgem_runner::analysis::moments::Moments;
-use airgem_runner::analysis::reduce::Accumulator;
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::experiment::record::Record;
+use airgem_runner::analysis::Accumulator;
+use airgem_runner::analysis::Moments;
+use airgem_runner::analysis::{dvz, LevelAccumulator};
 use airgem_runner::experiment::Experiment;
-use airgem_runner::store::schema::Rows;
+use airgem_runner::experiment::Manifest;
+use airgem_runner::experiment::Record;
+use airgem_runner::store::Rows;
 
 const REPLICATIONS: u64 = 200;
 const SHOTS: u64 = 1000;

@@ -1,14 +1,14 @@
-//! `airgem_runner::exec::execute` with its writer threads, through the library:
+//! `airgem_runner::exec` with its writer threads, through the library:
 //! a stop request on several compute threads writes every chunk already
 //! computed (and nothing half), and resuming gives the bytes of an
 //! uninterrupted run; a write that fails on a writer thread surfaces as the
 //! run's `DatasetError` and leaves no temporary file and no damaged part.
 
-use airgem_runner::exec::execute::{execute, RunOptions};
-use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::exec::{execute, RunOptions};
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use airgem_runner::interrupt::Stop;
-use airgem_runner::store::layout::is_temp_name;
+use airgem_runner::store::is_temp_name;
 use airgem_runner::store::{Dataset, DatasetError};
 use serde_json::json;
 use std::collections::BTreeMap;

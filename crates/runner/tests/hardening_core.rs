@@ -6,8 +6,8 @@
 
 mod common;
 
-use airgem_runner::experiment::manifest::Manifest;
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
 use common::{airgem, text};
 use serde_json::{json, Value};

@@ -5,9 +5,9 @@
 //! are refused before OUT exists; part files do not grow with the level
 //! count.
 
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::experiment::record::Record;
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
+use airgem_runner::experiment::Record;
 use airgem_runner::store::Dataset;
 use bytes::Bytes;
 use parquet::file::reader::{FileReader, SerializedFileReader};

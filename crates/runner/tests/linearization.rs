@@ -5,10 +5,10 @@
 
 use airgem_core::gem::gradient;
 use airgem_core::task::{TaskVector, N_TASK};
-use airgem_runner::analysis::summary::summarize;
-use airgem_runner::exec::execute::{execute, RunOptions};
-use airgem_runner::experiment::manifest::Manifest;
+use airgem_runner::analysis::summarize;
+use airgem_runner::exec::{execute, RunOptions};
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
 use tempfile::TempDir;
 

@@ -6,7 +6,7 @@
 //! by their renewal time; a holder renews its lease and stops when it has
 //! lost it.
 
-use airgem_runner::store::lock::{Claim, Lock, LockError};
+use airgem_runner::store::{Claim, Lock, LockError};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fs;
@@ -408,7 +408,7 @@ fn a_lease_from_another_host_is_judged_by_its_renewal_and_a_dead_local_one_is_ta
 
     // A lease of this host naming a live but unrelated pid (1, as a reused
     // pid would), fresh, whose flock nobody holds: its holder is gone.
-    let host = airgem_runner::store::lock::host_name();
+    let host = airgem_runner::store::host_name();
     let all = out.join(".locks/all.lease");
     fs::write(&all, lease_text(&host, 1, "the whole folder")).unwrap();
     // And an old-style `.lock` holding a pid: ignored.

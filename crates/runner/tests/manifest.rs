@@ -3,8 +3,8 @@
 //! the accepted side (shipped manifests, short component names, canonical
 //! form as a fixed point).
 
-use airgem_runner::experiment::manifest::Manifest;
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use serde_json::{json, Value};
 use std::fs;
 use std::path::{Path, PathBuf};

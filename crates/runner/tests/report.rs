@@ -6,16 +6,16 @@
 
 use airgem_core::status::Status;
 use airgem_core::task::TaskVector;
-use airgem_runner::analysis::summary::{summarize_dataset, write_dataset_summary};
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::experiment::plan::Chunk;
+use airgem_runner::analysis::{summarize_dataset, write_dataset_summary};
+use airgem_runner::experiment::Chunk;
 use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::Manifest;
 use airgem_runner::report::{
     report, report_state, report_with, FigureFile, ReportError, ReportOptions, ReportRecord,
     ReportState, REPORT_RECORD, SWEEP_FIGURES, THESIS_FIGURES,
 };
-use airgem_runner::store::read::PartProblem;
-use airgem_runner::store::schema::Rows;
+use airgem_runner::store::PartProblem;
+use airgem_runner::store::Rows;
 use airgem_runner::store::{Dataset, DatasetError};
 use serde_json::json;
 use std::fs::File;
@@ -1010,19 +1010,19 @@ fn report_state_follows_the_parts_on_disk() {
     let ds = Dataset::open(&out).unwrap();
     assert_eq!(
         rec.parts_digest,
-        airgem_runner::store::parts_digest::summarized_parts_digest(&ds).unwrap()
+        airgem_runner::store::summarized_parts_digest(&ds).unwrap()
     );
 
     // The run is resumed and adds the last part.
     write_chunks(&out, &fx, &exp, &chunks[chunks.len() - 1..]);
     assert_eq!(report_state(&out).unwrap(), ReportState::Stale);
-    let text = airgem_runner::cli::commands::report::write(&out, None).unwrap();
+    let text = airgem_runner::cli::write_report(&out, None).unwrap();
     assert!(
         text.starts_with("report: the previous report was drawn from other parts"),
         "{text}"
     );
     assert_eq!(report_state(&out).unwrap(), ReportState::Current);
-    let text = airgem_runner::cli::commands::report::write(&out, None).unwrap();
+    let text = airgem_runner::cli::write_report(&out, None).unwrap();
     assert!(!text.contains("previous report"), "{text}");
 
     // A part is deleted.

@@ -2,7 +2,7 @@
 //! (single run, two shards, and a resumed run), to keep the reader in step
 //! with the writer's format.
 
-use airgem_runner::cli::commands::run::{run, RunArgs};
+use airgem_runner::cli::{run_command as run, RunArgs};
 use airgem_runner::report::{report, SWEEP_FIGURES, THESIS_FIGURES};
 use std::path::{Path, PathBuf};
 

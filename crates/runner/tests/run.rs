@@ -4,11 +4,11 @@
 //! (other experiment, foreign folder, held lock), failed shots recorded as
 //! rows, a full disk, and the summary statistics recomputed from the rows.
 
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::store::read::PartProblem;
-use airgem_runner::store::schema::column_names;
-use airgem_runner::store::schema::Rows;
+use airgem_runner::experiment::Manifest;
+use airgem_runner::store::column_names;
 use airgem_runner::store::Dataset;
+use airgem_runner::store::PartProblem;
+use airgem_runner::store::Rows;
 use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;

@@ -6,10 +6,10 @@
 
 mod common;
 
-use airgem_runner::analysis::trial_summary::{summarize_trials, Stat, TrialSummary};
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::store::schema::TrialRows;
+use airgem_runner::analysis::{summarize_trials, Stat, TrialSummary};
+use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
+use airgem_runner::store::TrialRows;
 use common::{airgem, bin, text};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -399,7 +399,7 @@ fn independent_trials_match_an_iid_sweep_at_the_same_level() {
     let mp = write_manifest(&sd, "m.json", &sweep);
     run_ok(&mp, &sd.join("o"), &[]);
     let ds = Dataset::open(&sd.join("o")).unwrap();
-    let shots = airgem_runner::analysis::summary::summarize(&ds).unwrap();
+    let shots = airgem_runner::analysis::summarize(&ds).unwrap();
     let iid = shots[0].std_goal_error.unwrap();
     let (lo, hi) = t.std_goal_error.ci.unwrap();
     assert!(

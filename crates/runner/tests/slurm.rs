@@ -262,11 +262,11 @@ fn slurm_writes_scripts_that_pin_the_manifest_and_needs_sbatch_to_submit() {
     // The pinned manifest is canonical and hashes like the original; the
     // folder's record is written; N is recorded for `airgem status`.
     let pinned = fs::read_to_string(out.join("slurm/manifest.json")).unwrap();
-    let hash = airgem_runner::experiment::manifest::Manifest::parse(&small().to_string())
+    let hash = airgem_runner::experiment::Manifest::parse(&small().to_string())
         .unwrap()
         .hash();
     assert_eq!(
-        airgem_runner::experiment::manifest::Manifest::parse(&pinned)
+        airgem_runner::experiment::Manifest::parse(&pinned)
             .unwrap()
             .hash(),
         hash

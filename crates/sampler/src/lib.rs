@@ -10,7 +10,7 @@
 //!   [`covariance`](NoiseModel::covariance) and [`mean_offset`](NoiseModel::mean_offset)
 //!   give the exact first two moments of the noise for delta-method predictions.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 mod distribution;
 mod error;

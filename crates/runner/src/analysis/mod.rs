@@ -3,13 +3,19 @@
 //! per-sequence trial statistics with their linear theory, and the summary
 //! tables written from them.
 
-pub mod bootstrap;
-pub mod level;
-pub mod linear_theory;
-pub mod moments;
-pub mod reduce;
-pub mod series;
-pub mod summary;
-pub mod table;
-pub mod trial_summary;
-pub mod trial_tables;
+pub(crate) mod bootstrap;
+pub(crate) mod level;
+pub(crate) mod linear_theory;
+pub(crate) mod moments;
+pub(crate) mod reduce;
+pub(crate) mod series;
+pub(crate) mod summary;
+pub(crate) mod table;
+pub(crate) mod trial_summary;
+pub(crate) mod trial_tables;
+
+pub use level::{dvz, LevelAccumulator, LevelSummary};
+pub use moments::Moments;
+pub use reduce::{reduce, Accumulator, Blocked, UnitStats};
+pub use summary::{summarize, summarize_dataset, write_dataset_summary, Summary};
+pub use trial_summary::{summarize_trials, CoordinateStats, Stat, TrialSummary};

@@ -140,11 +140,13 @@ impl SeriesStats {
     }
 
     /// Whether no series was pushed.
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.series == 0
     }
 
     /// Number of series pushed.
+    #[cfg(test)]
     pub fn series(&self) -> u64 {
         self.series
     }
@@ -161,6 +163,7 @@ impl SeriesStats {
     }
 
     /// Mean over all points of all series (units of x).
+    #[cfg(test)]
     pub fn mean(&self) -> Option<f64> {
         self.moments.mean()
     }
@@ -172,6 +175,7 @@ impl SeriesStats {
     }
 
     /// The DFA window sizes (numbers of points).
+    #[cfg(test)]
     pub fn windows(&self) -> &[usize] {
         &self.windows
     }

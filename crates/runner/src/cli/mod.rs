@@ -1,11 +1,14 @@
 //! The command line: argument parsing (clap), dispatch to one module per
 //! subcommand, exit codes, progress display.
 
-pub mod commands;
-pub mod error;
-pub mod names;
-pub mod parse;
-pub mod progress;
+pub(crate) mod commands;
+pub(crate) mod error;
+pub(crate) mod names;
+pub(crate) mod parse;
+pub(crate) mod progress;
+
+pub use commands::report::write as write_report;
+pub use commands::run::{run as run_command, RunArgs};
 
 use clap::{Parser, Subcommand};
 use error::CliError;

@@ -2,6 +2,8 @@
 //! [`sequence`] for closed-loop trials), and a whole experiment into a
 //! results folder ([`execute`]).
 
-pub mod compute;
-pub mod execute;
-pub mod sequence;
+pub(crate) mod compute;
+pub(crate) mod execute;
+pub(crate) mod sequence;
+
+pub use execute::{execute, Done, RunOptions, RunReport};

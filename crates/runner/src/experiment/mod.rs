@@ -1,18 +1,21 @@
 //! A manifest resolved into everything a run needs: the shot configuration,
 //! the (solved) operating point, the noise model and the GEM geometry.
 
-pub mod derived;
-pub mod error;
-pub mod manifest;
-pub mod noise;
-pub mod plan;
+pub(crate) mod derived;
+pub(crate) mod error;
+pub(crate) mod manifest;
+pub(crate) mod noise;
+pub(crate) mod plan;
 mod raw;
-pub mod record;
-pub mod sequence;
+pub(crate) mod record;
+pub(crate) mod sequence;
 mod validate;
 
+pub use manifest::{Manifest, ManifestError};
+pub use plan::{Chunk, Plan};
+pub use record::Record;
+
 use crate::experiment::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
-use crate::experiment::manifest::Manifest;
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{
     expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,

@@ -192,16 +192,6 @@ pub const TRIALS_DIR: &str = "trials";
 /// Name of the digest tree in OUT.
 pub const DIGESTS_DIR: &str = "digests";
 
-/// The temporary name a file is written under before its rename: a hidden
-/// `.NAME.tmp` in the same folder (readers of `shots/` skip hidden files).
-pub fn temp_path(final_path: &Path) -> PathBuf {
-    let name = final_path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    final_path.with_file_name(format!(".{name}.tmp"))
-}
-
 /// Is `name` one of airgem's temporary files?
 pub fn is_temp_name(name: &str) -> bool {
     name.starts_with('.') && name.ends_with(".tmp")

@@ -11,16 +11,22 @@
 //!   derived quantity is computed and checked before the first write);
 //! * memory does not grow with the number of shots or chunks.
 
-pub mod confined;
-pub mod digest;
-pub mod error;
-pub mod layout;
-pub mod lock;
-pub mod parquet_file;
-pub mod parts_digest;
-pub mod read;
-pub mod schema;
-pub mod write;
+pub(crate) mod confined;
+pub(crate) mod digest;
+pub(crate) mod error;
+pub(crate) mod layout;
+pub(crate) mod lock;
+pub(crate) mod parquet_file;
+pub(crate) mod parts_digest;
+pub(crate) mod read;
+pub(crate) mod schema;
+pub(crate) mod write;
+
+pub use layout::is_temp_name;
+pub use lock::{host_name, Claim, Lock, LockError};
+pub use parts_digest::summarized_parts_digest;
+pub use read::PartProblem;
+pub use schema::{column_names, RowLayout, Rows, Schema, TrialRows};
 
 pub use error::DatasetError;
 
@@ -28,10 +34,9 @@ use crate::experiment::plan::{Chunk, Plan};
 use crate::experiment::record::Record;
 use crate::experiment::{Experiment, ENGINE};
 use crate::store::confined::write_atomic;
-use crate::store::layout::{is_temp_name, Layout, MANIFEST_FILE, TOP_DIGESTS};
-use crate::store::lock::{Claim, Lock};
-use crate::store::read::{read_part, Expect, PartProblem};
-use crate::store::schema::{PartRows, Rows, TrialRows};
+use crate::store::layout::{Layout, MANIFEST_FILE, TOP_DIGESTS};
+use crate::store::read::{read_part, Expect};
+use crate::store::schema::PartRows;
 use crate::store::write::{encode_part, write_part, EncodedPart, PartMeta};
 use std::fs;
 use std::io;

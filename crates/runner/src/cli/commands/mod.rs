@@ -1,13 +1,13 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
-pub mod gem;
-pub mod model_args;
-pub mod report;
-pub mod run;
-pub mod shot;
-pub mod slurm;
-pub mod solve;
-pub mod status;
-pub mod summarize;
-pub mod trajectory;
-pub mod verify;
+pub(crate) mod gem;
+pub(crate) mod model_args;
+pub(crate) mod report;
+pub(crate) mod run;
+pub(crate) mod shot;
+pub(crate) mod slurm;
+pub(crate) mod solve;
+pub(crate) mod status;
+pub(crate) mod summarize;
+pub(crate) mod trajectory;
+pub(crate) mod verify;
