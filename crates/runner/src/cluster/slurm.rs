@@ -19,7 +19,7 @@ use crate::cluster::status::{array_list, status};
 use crate::experiment::manifest::Manifest;
 use crate::experiment::Experiment;
 use crate::store::confined::{open_dir, write_atomic};
-use crate::store::lock::record_shards;
+use crate::store::shards::record_shards;
 use crate::store::{Dataset, DatasetError};
 use std::fmt::Write as _;
 use std::fs;

@@ -9,7 +9,8 @@
 //! The parts digest is the SHA-256 of the digest files of the accepted
 //! parts, concatenated in plan order.
 
-use crate::store::lock::{self, Claim, Lease};
+use crate::store::lease::Lease;
+use crate::store::lock::{self, Claim};
 use crate::store::parts_digest::{digest_text, hex, summary_state, SummaryState, WINDOW};
 use crate::store::read::PartProblem;
 use crate::store::{Dataset, DatasetError};
@@ -239,7 +240,7 @@ pub fn status(out: &Path, shards: Option<NonZeroU64>) -> Result<Status, DatasetE
     let layout = ds.layout();
     let split = match shards {
         Some(n) => Some((n.get(), ShardSource::Given)),
-        None => lock::recorded_shards(out)?.map(|n| (n, ShardSource::Recorded)),
+        None => crate::store::shards::recorded_shards(out)?.map(|n| (n, ShardSource::Recorded)),
     };
     let leases = lock::leases(out)?;
     let rec = ds.record();
