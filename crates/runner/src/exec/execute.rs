@@ -174,75 +174,30 @@ pub struct RunReport {
     pub lock: Lock,
 }
 
-/// Rows (shots, or trials) in the chunks that `shard` owns.
-pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
-    let plan = exp.manifest.plan();
-    (0..plan.total_chunks())
-        .map(|g| plan.chunk_at(g))
-        .filter(|c| plan.in_shard(c, shard))
-        .map(|c| c.len())
-        .sum::<u64>()
-        * exp.manifest.rows_per_unit()
-}
-
-/// Part files in the chunks that `shard` owns.
-fn planned_parts(plan: &crate::experiment::plan::Plan, shard: Option<(u64, u64)>) -> u64 {
-    let total = plan.total_chunks();
-    match shard {
-        None => total,
-        // Global indices g < total with g mod n = k.
-        Some((k, n)) => (total + n - 1 - k) / n,
-    }
-}
-
-/// How many redone parts a [`RunReport`] names.
-pub const REDONE_LISTED: usize = 20;
-
-/// Rows of the shard that are done, as reported to a run's progress.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Done {
-    /// This many rows were computed and written.
-    Computed(u64),
-    /// This many rows were found complete on disk (a resume).
-    Found(u64),
-}
-
-/// Run `exp` into `out`, calling `progress` as rows of the shard are done
-/// (computed, or found complete).
-pub fn execute(
+/// Compute every chunk of the shard that is not complete on disk on the
+/// pool, and write each with the writer threads (see the module docs);
+/// returns once every chunk is computed and queued and the writers have
+/// stored what is queued, or at the first failure or stop request.
+fn run_chunks(
+    pool: &rayon::ThreadPool,
     exp: &Experiment,
-    out: &Path,
-    opts: RunOptions,
-    progress: &(dyn Fn(Done) + Sync),
-) -> Result<RunReport, DatasetError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| DatasetError::Io {
-            path: out.to_path_buf(),
-            source: std::io::Error::other(format!("cannot start worker threads: {e}")),
-        })?;
-    let (ds, lock) = Dataset::create_for(out, exp, Claim::of(opts.shard))?;
-    ds.refuse_strays()?;
-    let t0 = Instant::now();
-    let (redone, skipped) = (AtomicU64::new(0), AtomicU64::new(0));
-    let redone_parts = Mutex::new(Vec::new());
+    ds: &Dataset,
+    opts: &RunOptions,
+    writers: &Writers<'_>,
+    tx: std::sync::mpsc::SyncSender<Encoded>,
+    found: &Found,
+) -> Result<(), Halt> {
+    let Found {
+        skipped,
+        redone,
+        redone_parts,
+    } = found;
+    let out = ds.layout().root();
     let plan = *ds.plan();
     let rows_per_unit = exp.manifest.rows_per_unit();
+    let progress = writers.progress;
     let workers = pool.current_num_threads();
-    let (tx, rx) = sync_channel::<Encoded>(workers * QUEUED_PER_WORKER);
-    let writers = Writers {
-        ds: &ds,
-        lock: &lock,
-        queue: Mutex::new(rx),
-        failed: AtomicBool::new(false),
-        error: Mutex::new(None),
-        written: AtomicU64::new(0),
-        shots: AtomicU64::new(0),
-        rows_per_unit,
-        progress,
-    };
-    let halted = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         for i in 0..workers * WRITERS_PER_WORKER {
             let spawned = std::thread::Builder::new()
                 .name(format!("airgem-writer-{i}"))
@@ -285,7 +240,7 @@ pub fn execute(
                                     listed.push((ds.layout().part(&c), problem.to_string()));
                                 }
                             }
-                            match compute_part(exp, &ds, &c) {
+                            match compute_part(exp, ds, &c) {
                                 Ok(part) => tx.send((c, part)).map_err(|_| {
                                     // Not expected: the receiver outlives
                                     // every sender.
@@ -305,7 +260,91 @@ pub fn execute(
                     Ok::<(), Halt>(())
                 })
         })
-    });
+    })
+}
+
+/// Rows (shots, or trials) in the chunks that `shard` owns.
+pub fn planned_shots(exp: &Experiment, shard: Option<(u64, u64)>) -> u64 {
+    let plan = exp.manifest.plan();
+    (0..plan.total_chunks())
+        .map(|g| plan.chunk_at(g))
+        .filter(|c| plan.in_shard(c, shard))
+        .map(|c| c.len())
+        .sum::<u64>()
+        * exp.manifest.rows_per_unit()
+}
+
+/// Part files in the chunks that `shard` owns.
+fn planned_parts(plan: &crate::experiment::plan::Plan, shard: Option<(u64, u64)>) -> u64 {
+    let total = plan.total_chunks();
+    match shard {
+        None => total,
+        // Global indices g < total with g mod n = k.
+        Some((k, n)) => (total + n - 1 - k) / n,
+    }
+}
+
+/// What a run found on disk: parts complete already, and parts it redid
+/// (the first [`REDONE_LISTED`] of them with what was wrong).
+#[derive(Default)]
+struct Found {
+    skipped: AtomicU64,
+    redone: AtomicU64,
+    redone_parts: Mutex<Vec<(PathBuf, String)>>,
+}
+
+/// How many redone parts a [`RunReport`] names.
+pub const REDONE_LISTED: usize = 20;
+
+/// Rows of the shard that are done, as reported to a run's progress.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Done {
+    /// This many rows were computed and written.
+    Computed(u64),
+    /// This many rows were found complete on disk (a resume).
+    Found(u64),
+}
+
+/// Run `exp` into `out`, calling `progress` as rows of the shard are done
+/// (computed, or found complete).
+pub fn execute(
+    exp: &Experiment,
+    out: &Path,
+    opts: RunOptions,
+    progress: &(dyn Fn(Done) + Sync),
+) -> Result<RunReport, DatasetError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| DatasetError::Io {
+            path: out.to_path_buf(),
+            source: std::io::Error::other(format!("cannot start worker threads: {e}")),
+        })?;
+    let (ds, lock) = Dataset::create_for(out, exp, Claim::of(opts.shard))?;
+    ds.refuse_strays()?;
+    let t0 = Instant::now();
+    let found = Found::default();
+    let plan = *ds.plan();
+    let rows_per_unit = exp.manifest.rows_per_unit();
+    let workers = pool.current_num_threads();
+    let (tx, rx) = sync_channel::<Encoded>(workers * QUEUED_PER_WORKER);
+    let writers = Writers {
+        ds: &ds,
+        lock: &lock,
+        queue: Mutex::new(rx),
+        failed: AtomicBool::new(false),
+        error: Mutex::new(None),
+        written: AtomicU64::new(0),
+        shots: AtomicU64::new(0),
+        rows_per_unit,
+        progress,
+    };
+    let halted = run_chunks(&pool, exp, &ds, &opts, &writers, tx, &found);
+    let Found {
+        skipped,
+        redone,
+        redone_parts,
+    } = found;
     let Writers {
         error,
         written,
