@@ -220,6 +220,28 @@ fn tick_digits(lo: f64, hi: f64, half: f64) -> usize {
     ((m / step).log10().ceil() as i64 + 2).clamp(3, 15) as usize
 }
 
+/// The colour bar of a view at the right of `area`, below its legend of
+/// height `legend_h`.
+pub(crate) fn right_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    colours: Option<&ColourScale>,
+    legend_h: i32,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    if let Some(s) = colours {
+        let (w, h) = area.dim_in_pixel();
+        colour_bar(
+            area,
+            (w as i32 - BAR_WIDTH - 10, legend_h + 30),
+            (h as i32 / 2).max(60),
+            s,
+        )?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

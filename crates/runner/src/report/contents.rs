@@ -274,6 +274,12 @@ fn summary_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
             })
             .collect(),
     });
+    ucm_blocks(run, rows, b);
+}
+
+/// The UCM split per level, and what its numbers mean.
+fn ucm_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
+    let header = |h: &[&str]| h.iter().map(|x| x.to_string()).collect::<Vec<_>>();
     let baseline = rows.iter().find_map(|r| r.dvz_baseline);
     b.push(Block::Table {
         header: header(&[

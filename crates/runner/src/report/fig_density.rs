@@ -42,15 +42,10 @@ impl DensityFigure {
     }
 }
 
-fn density_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &DensityPanel) -> Drawn
-where
-    DB::ErrorType: 'static,
-{
-    let n = p.values.count;
-    if n == 0 {
-        return message_panel(area, &p.title, &["no values to show".to_string()]);
-    }
-    let hist = p.values.hist.clone();
+/// The x range and the top of the y axis of `p`: the histogram (or the
+/// values), 0 and ±3.5 σ of the normal overlay, with room above the peak.
+fn extent(p: &DensityPanel) -> (f64, f64, f64) {
+    let hist = &p.values.hist;
     let (v0, v1) = p.values.range.unwrap_or((0.0, 0.0));
     // A clipped histogram spans less than the full range.
     let (a, b) = hist
@@ -79,6 +74,20 @@ where
     } else {
         1.0
     };
+    (x0, x1, ymax)
+}
+
+fn density_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &DensityPanel) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let n = p.values.count;
+    if n == 0 {
+        return message_panel(area, &p.title, &["no values to show".to_string()]);
+    }
+    let hist = p.values.hist.clone();
+    let v0 = p.values.range.map_or(0.0, |r| r.0);
+    let (x0, x1, ymax) = extent(p);
     let sx = AxisScale::for_range(x0, x1);
     let sy = AxisScale::for_range(0.0, ymax);
     let mut chart = ChartBuilder::on(area)

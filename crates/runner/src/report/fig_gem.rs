@@ -143,6 +143,60 @@ impl ShotsFigure {
         }
     }
 
+    /// The legend of [`Self::strip_panel`]: the ok shots (coloured by goal
+    /// error or not), those beyond the axis, the linear band, the mean and
+    /// f(q*).
+    fn strip_legend(
+        &self,
+        coloured: bool,
+        beyond: usize,
+        banded: bool,
+        mean: f64,
+    ) -> Vec<(Swatch, Rgb, String)> {
+        let mut legend = vec![if coloured {
+            (
+                Swatch::Dot(3),
+                C_GREY,
+                format!("ok shots ({}), coloured by goal error", self.strip.len()),
+            )
+        } else {
+            (
+                Swatch::Dot(3),
+                C_ORANGE,
+                format!("ok shots ({})", self.strip.len()),
+            )
+        }];
+        if beyond > 0 {
+            legend.push((
+                Swatch::Triangle,
+                C_RED,
+                format!("{beyond} shot(s) beyond the axis, drawn at its edge"),
+            ));
+        }
+        if banded {
+            legend.push((
+                Swatch::Dashed(1),
+                C_GREY,
+                "linear prediction mean ± 2σ_lin".to_string(),
+            ));
+        }
+        legend.push((
+            Swatch::Line(3),
+            C_BLUE,
+            format!(
+                "mean = f(q*) {} {} m",
+                if mean < 0.0 { "−" } else { "+" },
+                tick(mean.abs())
+            ),
+        ));
+        legend.push((
+            Swatch::Dashed(2),
+            C_RED,
+            format!("f(q*) = {} m", fmt_g(self.y_star, 7)),
+        ));
+        legend
+    }
+
     fn strip_panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static,
@@ -184,46 +238,7 @@ impl ShotsFigure {
             .colours
             .as_ref()
             .filter(|_| !matches!(self.view, GemView::None(_)));
-        let mut legend = vec![match colours {
-            Some(_) => (
-                Swatch::Dot(3),
-                C_GREY,
-                format!("ok shots ({}), coloured by goal error", self.strip.len()),
-            ),
-            None => (
-                Swatch::Dot(3),
-                C_ORANGE,
-                format!("ok shots ({})", self.strip.len()),
-            ),
-        }];
-        if beyond > 0 {
-            legend.push((
-                Swatch::Triangle,
-                C_RED,
-                format!("{beyond} shot(s) beyond the axis, drawn at its edge"),
-            ));
-        }
-        if band.is_some() {
-            legend.push((
-                Swatch::Dashed(1),
-                C_GREY,
-                "linear prediction mean ± 2σ_lin".to_string(),
-            ));
-        }
-        legend.push((
-            Swatch::Line(3),
-            C_BLUE,
-            format!(
-                "mean = f(q*) {} {} m",
-                if mean < 0.0 { "−" } else { "+" },
-                tick(mean.abs())
-            ),
-        ));
-        legend.push((
-            Swatch::Dashed(2),
-            C_RED,
-            format!("f(q*) = {} m", fmt_g(self.y_star, 7)),
-        ));
+        let legend = self.strip_legend(colours.is_some(), beyond, band.is_some(), mean);
         let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
         let area = area.titled(title, (FONT, CAPTION))?;
         let mut chart = ChartBuilder::on(&area)

@@ -2,7 +2,7 @@
 //! g_x Δx + g_y Δy = 0 through q* and the shots of a level, in SI
 //! deviations from q* (as the 3-D view's axes).
 
-use super::colour::{colour_bar, ColourScale, BAR_WIDTH};
+use super::colour::{right_colour_bar, ColourScale, BAR_WIDTH};
 use super::fig_plane::{axis_label, shot_marks, view_legend, ViewShot};
 use super::gem_view::GemView;
 use super::plot::*;
@@ -82,16 +82,7 @@ where
     chart.draw_series(failed)?;
     chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 6, C_RED.filled())))?;
     legend_box(area, (14, 6), &legend)?;
-    if let Some(s) = colours {
-        let (w, h) = area.dim_in_pixel();
-        colour_bar(
-            area,
-            (w as i32 - BAR_WIDTH - 10, legend_h + 30),
-            (h as i32 / 2).max(60),
-            s,
-        )?;
-    }
-    Ok(())
+    right_colour_bar(area, colours, legend_h)
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! and solved for the vertical one, with the shots of a level, in a fixed
 //! camera.
 
-use super::colour::{colour_bar, ColourScale, ScaleKind, BAR_WIDTH};
+use super::colour::{right_colour_bar, ColourScale, ScaleKind, BAR_WIDTH};
 use super::gem_view::{Axis, GemView};
 use super::plot::*;
 use super::symbols::symbol;
@@ -112,6 +112,43 @@ pub(crate) fn axis_label(s: &AxisScale, a: &Axis) -> String {
     s.label(&format!("Δ{}", symbol(a.c)), a.c.unit())
 }
 
+/// The scales of the x, y and z axes of a 3-D view, and the axes'
+/// half-widths in scaled units (x, (y0, y1), z).
+type PlaneAxes = (AxisScale, AxisScale, AxisScale, (f64, (f64, f64), f64));
+
+/// The axes of the 3-D view of `view` with `shots`: wide enough for the
+/// shots, the plane's corners and the view's own half-widths.
+fn plane_axes(
+    view: &GemView,
+    shots: &[ViewShot],
+    ax_x: &Axis,
+    ax_z: &Axis,
+    ax_y: &Axis,
+) -> PlaneAxes {
+    let hx = shots.iter().map(|p| p.d[0].abs()).fold(ax_x.half, f64::max);
+    let hz = shots.iter().map(|p| p.d[1].abs()).fold(ax_z.half, f64::max);
+    let corners = [(-hx, -hz), (-hx, hz), (hx, -hz), (hx, hz)];
+    let plane_ys: Vec<f64> = if view.tangent_ok() {
+        corners.iter().map(|(x, z)| view.plane(*x, *z)).collect()
+    } else {
+        Vec::new()
+    };
+    let (y0, y1) = min_max(
+        plane_ys
+            .iter()
+            .copied()
+            .chain(shots.iter().map(|p| p.d[2]))
+            .chain([0.0, -ax_y.half, ax_y.half]),
+    )
+    .unwrap_or((-1.0, 1.0));
+    let (y0, y1) = pad(y0, y1, 0.05, hx.max(hz).max(1e-12));
+    let sx = AxisScale::for_range(-hx, hx);
+    let sy = AxisScale::for_range(y0, y1);
+    let sz = AxisScale::for_range(-hz, hz);
+    let (ax, ay, az) = (sx.apply(hx), (sy.apply(y0), sy.apply(y1)), sz.apply(hz));
+    (sx, sy, sz, (ax, ay, az))
+}
+
 /// Draw the plane mesh and the shots of a [`GemView::Plane`] in `camera`;
 /// with `colours`, ok shots are coloured by goal error and the colour bar
 /// is drawn at the right.
@@ -142,27 +179,7 @@ where
             )],
         );
     }
-    let hx = shots.iter().map(|p| p.d[0].abs()).fold(ax_x.half, f64::max);
-    let hz = shots.iter().map(|p| p.d[1].abs()).fold(ax_z.half, f64::max);
-    let corners = [(-hx, -hz), (-hx, hz), (hx, -hz), (hx, hz)];
-    let plane_ys: Vec<f64> = if view.tangent_ok() {
-        corners.iter().map(|(x, z)| view.plane(*x, *z)).collect()
-    } else {
-        Vec::new()
-    };
-    let (y0, y1) = min_max(
-        plane_ys
-            .iter()
-            .copied()
-            .chain(shots.iter().map(|p| p.d[2]))
-            .chain([0.0, -ax_y.half, ax_y.half]),
-    )
-    .unwrap_or((-1.0, 1.0));
-    let (y0, y1) = pad(y0, y1, 0.05, hx.max(hz).max(1e-12));
-    let sx = AxisScale::for_range(-hx, hx);
-    let sy = AxisScale::for_range(y0, y1);
-    let sz = AxisScale::for_range(-hz, hz);
-    let (ax, ay, az) = (sx.apply(hx), (sy.apply(y0), sy.apply(y1)), sz.apply(hz));
+    let (sx, sy, sz, (ax, ay, az)) = plane_axes(view, shots, ax_x, ax_z, ax_y);
 
     let legend = view_legend(view, shots, colours);
     let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
@@ -248,14 +265,5 @@ where
         C_RED.filled(),
     )))?;
     legend_box(area, (14, 6), &legend)?;
-    if let Some(s) = colours {
-        let (w, h) = area.dim_in_pixel();
-        colour_bar(
-            area,
-            (w as i32 - BAR_WIDTH - 10, legend_h + 30),
-            (h as i32 / 2).max(60),
-            s,
-        )?;
-    }
-    Ok(())
+    right_colour_bar(area, colours, legend_h)
 }

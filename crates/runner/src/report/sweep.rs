@@ -43,9 +43,16 @@ fn panel(title: &str, y_desc: &str, log_y: bool, series: Vec<SweepSeries>) -> Sw
 
 /// The sweep figures of a run, with their report titles and paragraphs.
 pub(crate) fn figures(run: &RunInfo, rows: &[LevelSummary]) -> Vec<(SweepFigure, String, String)> {
-    let mut out = Vec::new();
+    vec![
+        goal_std(rows),
+        normal_tangent(run, rows),
+        variance_index(rows),
+        failures(rows),
+    ]
+}
 
-    // Goal error: ratios of the Monte-Carlo std over the predictions.
+/// `sweep_goal_std`: the Monte-Carlo goal-error spread over its predictions, and the absolute values.
+fn goal_std(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     let mut lin = series(
         "Monte Carlo std / linear √(gᵀΣg) (mc_over_linear)",
         pts(rows, |r| r.mc_over_linear),
@@ -99,7 +106,7 @@ pub(crate) fn figures(run: &RunInfo, rows: &[LevelSummary]) -> Vec<(SweepFigure,
             ),
         ],
     );
-    out.push((
+    (
         SweepFigure {
             name: "sweep_goal_std",
             panels: vec![(ratios, 3), (absolute, 2)],
@@ -111,9 +118,11 @@ skewness and kurtosis), against the noise multiplier; the bands are 95% confiden
 variance). A ratio of 1 means the prediction is exact; where the linear ratio leaves 1, the goal function's curvature matters at that noise. \
 Bottom: the absolute values on log-log axes. No thesis counterpart (the thesis ran one noise level)."
             .to_string(),
-    ));
+    )
+}
 
-    // Normal and tangent spread.
+/// `sweep_normal_tangent`: the normal and tangent spread in scaled coordinates.
+fn normal_tangent(run: &RunInfo, rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     let mut normal = series(
         "normal: std of u·n (std_normal)",
         pts(rows, |r| r.std_normal),
@@ -138,7 +147,7 @@ Bottom: the absolute values on log-log axes. No thesis counterpart (the thesis r
         });
         all.push(s);
     }
-    out.push((
+    (
         SweepFigure {
             name: "sweep_normal_tangent",
             panels: vec![(
@@ -163,9 +172,11 @@ what changes the goal; the tangent part is goal-equivalent to first order. No th
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-    ));
+    )
+}
 
-    // dV and dVz.
+/// `sweep_dv`: the variance index dV and its Fisher z.
+fn variance_index(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     let mut dv = series(
         "dV estimate (dv)",
         pts(rows, |r| r.dv),
@@ -215,7 +226,7 @@ what changes the goal; the tangent part is goal-equivalent to first order. No th
             color: plot::C_GREY,
         }];
     }
-    out.push((
+    (
         SweepFigure {
             name: "sweep_dv",
             panels: vec![(dv_panel, 2), (dvz_panel, 2)],
@@ -228,9 +239,11 @@ dV does not depend on the simulated outcomes, so the estimate differs from it by
 per dimension along the goal-equivalent directions than across them. Bottom: the boundary-adapted Fisher z of dV, whose value at dV = 0 \
 is ½ ln(k − 1), not 0 (the grey line): that value means no synergy. No thesis counterpart."
             .to_string(),
-    ));
+    )
+}
 
-    // Failures by status.
+/// `sweep_failures`: the failed fraction by status.
+fn failures(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     let failure_series: Vec<SweepSeries> = airgem_core::status::Status::FAILURES
         .iter()
         .enumerate()
@@ -254,7 +267,7 @@ is ½ ln(k − 1), not 0 (the grey line): that value means no synergy. No thesis
     );
     fail_panel.y_include = vec![0.0];
     fail_panel.empty = "no failures: every shot on disk has status ok".to_string();
-    out.push((
+    (
         SweepFigure {
             name: "sweep_failures",
             panels: vec![(fail_panel, 4)],
@@ -264,6 +277,5 @@ is ½ ln(k − 1), not 0 (the grey line): that value means no synergy. No thesis
 table) against the noise multiplier (logarithmic x-axis); a status that never occurs is not drawn, and a run without failures says so. \
 Failed shots are left out of every goal statistic. No thesis counterpart."
             .to_string(),
-    ));
-    out
+    )
 }
