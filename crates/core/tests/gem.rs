@@ -16,6 +16,9 @@ use airgem_core::goal::{shoot, Shot, ShotConfig};
 use airgem_core::model::ModelKind;
 use airgem_core::task::{Component, TaskVector, N_TASK};
 
+mod common;
+use common::*;
+
 // ---------------------------------------------------------------- helpers
 
 /// xorshift64* with a fixed seed: deterministic, dependency-free.
@@ -78,11 +81,6 @@ fn with(q: &TaskVector, i: usize, x: f64) -> TaskVector {
     let mut p = *q;
     p.0[i] = x;
     p
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 fn norm(a: &[f64]) -> f64 {

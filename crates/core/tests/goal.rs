@@ -11,22 +11,13 @@ use airgem_core::strike::StrikeRule;
 use airgem_core::task::{Component, TaskVector};
 use airgem_core::trajectory::{sample, trajectory};
 
+mod common;
+use common::*;
+
 const MODELS: [ModelKind; 2] = [ModelKind::Lagrange, ModelKind::Thesis];
 
 /// mu_k g of the thesis (0.2 * 9.81), m/s^2.
 const MU_G: f64 = 0.2 * 9.81;
-
-fn q_with(c: Component, v: f64) -> TaskVector {
-    let mut q = TaskVector::TABLE3;
-    q.set(c, v);
-    q
-}
-
-/// Rotate a point clockwise by alpha (the angle convention's positive sense).
-fn rotate_cw(p: [f64; 2], alpha: f64) -> [f64; 2] {
-    let (s, c) = alpha.sin_cos();
-    [p[0] * c + p[1] * s, p[1] * c - p[0] * s]
-}
 
 fn exact(model: ModelKind) -> ShotConfig {
     ShotConfig {

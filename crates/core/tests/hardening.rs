@@ -17,17 +17,13 @@ use airgem_core::strike::{d_polynomial, Exit, SearchBudget, StrikeGap, MAX_PIECE
 use airgem_core::task::{Component, TaskVector};
 use airgem_core::trajectory::trajectory;
 
+mod common;
+use common::*;
+
 const MODELS: [ModelKind; 2] = [ModelKind::Lagrange, ModelKind::Thesis];
 
-/// The q of the reproductions: Table 3's q* (kappa_a = 10).
-fn q_with(c: Component, v: f64) -> TaskVector {
-    let mut q = TaskVector::TABLE3;
-    q.set(c, v);
-    q
-}
-
 /// A seeded uniform stream on [0, 1).
-fn uniform(seed: u64) -> impl FnMut() -> f64 {
+fn uniform01(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed;
     move || {
         s = s
@@ -65,7 +61,7 @@ fn speed_per_energy() -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn expect_invalid(r: Result<f64, ShotError>, field: &str, needle: &str, what: &str) {
+fn expect_invalid_result(r: Result<f64, ShotError>, field: &str, needle: &str, what: &str) {
     match r {
         Err(e @ ShotError::InvalidInput { .. }) => {
             let ShotError::InvalidInput { field: f, .. } = &e else {
@@ -115,7 +111,7 @@ fn damping_beyond_its_range_is_invalid_input_naming_the_range() {
             for v in [above, 1e13, 1e30, 1e50, 1e100, 1e200, 1.797e308, f64::MAX] {
                 let q = q_with(c, v);
                 for (path, r) in every_path(&q, &cfg) {
-                    expect_invalid(
+                    expect_invalid_result(
                         r,
                         c.name(),
                         "<= 1e12 N m s/rad",
@@ -124,7 +120,7 @@ fn damping_beyond_its_range_is_invalid_input_naming_the_range() {
                 }
             }
             for v in [-1e-300, -5e-324, -1.0, -1e200] {
-                expect_invalid(
+                expect_invalid_result(
                     shoot(&q_with(c, v), &cfg).map(|s| s.y_final),
                     c.name(),
                     "must be >= 0",
@@ -133,7 +129,7 @@ fn damping_beyond_its_range_is_invalid_input_naming_the_range() {
             }
             for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 for (path, r) in every_path(&q_with(c, v), &cfg) {
-                    expect_invalid(r, c.name(), "must be finite", path);
+                    expect_invalid_result(r, c.name(), "must be finite", path);
                 }
             }
         }
@@ -226,7 +222,12 @@ fn tolerances_beyond_their_range_are_invalid_input_naming_the_range() {
                     cfg.solver.atol = v;
                 }
                 for (path, r) in every_path(&TaskVector::TABLE3, &cfg) {
-                    expect_invalid(r, field, needle, &format!("{model} {path} {field} = {v:e}"));
+                    expect_invalid_result(
+                        r,
+                        field,
+                        needle,
+                        &format!("{model} {path} {field} = {v:e}"),
+                    );
                 }
             }
         }
@@ -394,7 +395,7 @@ fn the_thesis_model_never_records_a_puck_that_goes_backwards() {
     // inwards (V0 <= 0, once recorded as ok with y_final < y_P0); they are
     // now `diverged`, and every ok shot sends the puck forward.
     let cfg = ShotConfig::for_model(ModelKind::Thesis);
-    let mut u = uniform(0x7E515);
+    let mut u = uniform01(0x7E515);
     let (mut ok, mut backwards) = (0, 0);
     for _ in 0..400 {
         let e = |u: f64| 10f64.powf(-2.0 + 8.0 * u);
@@ -435,7 +436,7 @@ fn every_ok_shot_stays_within_the_arms_energy_and_its_work_is_bounded() {
     // shot's strike state has at most the initial energy (with the slack),
     // and its y_final is at most what that energy can give the puck; every
     // failure is typed and within the step budget.
-    let mut u = uniform(0xE4E6);
+    let mut u = uniform01(0xE4E6);
     let bound = speed_per_energy();
     assert!(bound > 6.0 && bound < 10.0, "{bound}");
     let puck = ShotConfig::default().puck;

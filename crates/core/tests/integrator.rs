@@ -9,6 +9,9 @@ use airgem_core::ode::{
 use airgem_core::scalar::Scalar;
 use std::f64::consts::PI;
 
+mod common;
+use common::*;
+
 // ---------------------------------------------------------------- helpers
 
 /// Settings that force a fixed step h: every step is accepted (huge
@@ -19,14 +22,6 @@ fn fixed(h: f64) -> Dop853 {
         atol: 1e10,
         h_init: Some(h),
         h_max: h,
-        ..Dop853::default()
-    }
-}
-
-fn tol(tol: f64) -> Dop853 {
-    Dop853 {
-        rtol: tol,
-        atol: tol,
         ..Dop853::default()
     }
 }
@@ -108,7 +103,7 @@ impl<S: Scalar, const N: usize, const DENSE: bool> Observer<S, N> for Recorder<S
     }
 }
 
-fn ulps(a: f64, b: f64) -> u64 {
+fn ulps_same_sign(a: f64, b: f64) -> u64 {
     if a == b {
         return 0;
     }
@@ -289,7 +284,7 @@ fn dense_output_matches_step_ends_and_solution() {
         assert_eq!(d.y0, y_prev, "dense y0 is the previous step's end state");
         // The interpolant reproduces both ends.
         assert_eq!(d.eval_frac(0.0), y_prev, "eval_frac(0) must be y0 exactly");
-        let u = ulps(d.eval_frac(1.0)[0], s.y1[0]);
+        let u = ulps_same_sign(d.eval_frac(1.0)[0], s.y1[0]);
         assert!(u <= 1, "eval_frac(1) is {u} ulps off the step end");
         worst_end = worst_end.max(u);
         for j in 1..8 {

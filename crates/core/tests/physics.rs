@@ -16,6 +16,9 @@ use airgem_core::torque::{Impedance, TorqueLaw, ZeroTorque};
 use airgem_core::trajectory::{sample, Sample};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
+mod common;
+use common::*;
+
 /// Table 3's impedance (q* without y_P0).
 const TABLE3: Impedance<f64> = Impedance {
     kappa_o: 10.0,
@@ -27,14 +30,6 @@ const TABLE3: Impedance<f64> = Impedance {
 };
 
 const MODELS: [ModelKind; 2] = [ModelKind::Lagrange, ModelKind::Thesis];
-
-fn tol(t: f64) -> Dop853 {
-    Dop853 {
-        rtol: t,
-        atol: t,
-        ..Dop853::default()
-    }
-}
 
 fn run<T: TorqueLaw<f64>>(
     model: ModelKind,
@@ -71,12 +66,6 @@ impl SplitMix64 {
 /// Kinetic plus spring energy, J.
 fn total_energy(arm: &Arm, law: &Impedance<f64>, y: &State<f64>) -> f64 {
     arm.kinetic_energy(y) + law.spring_energy(y)
-}
-
-/// Rotate a point clockwise by alpha (the angle convention's positive sense).
-fn rotate_cw(p: [f64; 2], alpha: f64) -> [f64; 2] {
-    let (s, c) = alpha.sin_cos();
-    [p[0] * c + p[1] * s, p[1] * c - p[0] * s]
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -17,15 +17,14 @@ use airgem_core::gem::moments::{
 };
 use airgem_core::task::N_TASK;
 
+mod common;
+use common::*;
+
 const Q_STAR: [f64; N_TASK] = [0.5, -1.0, 2.0, 0.3, 1.0, -0.7, 0.4];
 const A: [f64; N_TASK] = [0.9, -0.4, 0.3, 0.7, -0.2, 0.5, 0.6];
 const B: [f64; N_TASK] = [-0.3, 0.8, 0.5, -0.6, 0.4, 0.2, -0.7];
 const C1: f64 = 1.3;
 const C2: f64 = -0.6;
-
-fn dot(a: &[f64; N_TASK], b: &[f64; N_TASK]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
 
 /// (f, grad, Hessian) of the test function at q.
 fn analytic(q: &[f64; N_TASK]) -> Result<(f64, [f64; N_TASK], Mat), ()> {
@@ -100,7 +99,7 @@ fn mgf(shape: Shape, s: f64, a: &[f64; N_TASK]) -> f64 {
 }
 
 /// Exact mean shift and variance of f(q* + d).
-fn exact(shape: Shape, s: f64) -> Moments {
+fn exact_moments(shape: Shape, s: f64) -> Moments {
     let add = |u: &[f64; N_TASK], v: &[f64; N_TASK]| -> [f64; N_TASK] {
         std::array::from_fn(|i| u[i] + v[i])
     };
@@ -139,7 +138,7 @@ fn order(err: impl Fn(f64) -> f64, s: f64) -> f64 {
 
 fn check_orders(shape: Shape, var_old: f64, mean_quadratic: f64) {
     let s = 0.2;
-    let e = |s: f64| exact(shape, s);
+    let e = |s: f64| exact_moments(shape, s);
     let p = |s: f64| predictions(shape, s);
     for k in 0..3 {
         let s = s / f64::from(1 << k);
@@ -254,7 +253,7 @@ fn monte_carlo_separates_old_and_corrected_variance() {
         // SE of a sample variance: sqrt((m4 - var^2) / N).
         let se = ((s4 / N as f64 - var * var) / N as f64).sqrt();
         let (o, q, c) = predictions(shape, s);
-        let ex = exact(shape, s);
+        let ex = exact_moments(shape, s);
         let z = |v: f64| (v - var) / se;
         eprintln!(
             "{shape:?} s = {s}: MC var {var:.6e} +- {se:.1e} (exact {:.6e}); old {:.6e} ({:+.1} SE), quadratic {:.6e} ({:+.1} SE), complete {:.6e} ({:+.1} SE); linear {:.6e}",

@@ -1,24 +1,30 @@
-//! Helpers shared by the integration tests that drive the `airgem` binary.
+//! The fixture shared by the runner's integration tests, by concern:
+//!
+//! * [`binary`]: running the `airgem` binary (`airgem`, `run`, `run_ok`,
+//!   `spawn`, `assert_ok`, `text`);
+//! * [`manifests`]: writing manifests, the shipped ones, preparing them;
+//! * [`files`]: what a folder holds (walkers that follow links or list
+//!   them, with or without the leases), temporary files, fresh folders,
+//!   the byte-for-byte comparison of two folders;
+//! * [`dataset`]: a results folder's parts and digests, counted cheaply
+//!   or read through the verifying reader, and the report's files;
+//! * [`full`]: the smaller size of the slowest tests unless
+//!   `AIRGEM_FULL_TESTS=1`.
+//!
+//! Every helper is defined here once; a test file keeps only what is its
+//! own (its manifests, its checks).
 
 #![allow(dead_code)] // each test crate uses its own subset
+#![allow(unused_imports)]
 
-use std::process::{Command, Output, Stdio};
+pub mod binary;
+pub mod dataset;
+pub mod files;
+pub mod full;
+pub mod manifests;
 
-/// Path of the binary under test.
-pub fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_airgem")
-}
-
-/// Run the binary with `args` (no standard input), capturing its output.
-pub fn airgem(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("cannot start the airgem binary")
-}
-
-/// Bytes of an output stream as text.
-pub fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+pub use binary::*;
+pub use dataset::*;
+pub use files::*;
+pub use full::*;
+pub use manifests::*;

@@ -15,107 +15,25 @@ use serde_json::{json, Value};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
-mod common;
-use common::{airgem, bin, text};
+use crate::common::*;
 
 // ---------------------------------------------------------------- helpers
 
-/// Does a run's stdout say that `n` files on disk were redone (damaged or
-/// foreign)? (Two wordings of the same count.)
-fn says_redone(stdout: &str, n: usize) -> bool {
-    stdout.contains(&format!("({n} damaged or foreign files redone)"))
-        || stdout.contains(&format!(
-            "({n} files on disk did not match their place and were redone"
-        ))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// `airgem run MANIFEST --out OUT --quiet --no-report --threads 2`.
-fn run(manifest: &Path, out: &Path) -> Output {
-    airgem(&[
-        "run",
-        s(manifest),
-        "--out",
-        s(out),
-        "--quiet",
-        "--no-report",
-        "--threads",
-        "2",
-    ])
-}
-
-fn run_ok(manifest: &Path, out: &Path) -> String {
-    let o = run(manifest, out);
-    assert!(
-        o.status.success(),
-        "airgem run failed ({}):\nstdout: {}\nstderr: {}",
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
-
-fn write_manifest(dir: &Path, m: &Value) -> PathBuf {
-    let p = dir.join("m.json");
-    fs::write(&p, serde_json::to_string_pretty(m).unwrap()).unwrap();
-    p
-}
-
-/// Every file under `dir/sub` (hidden ones too), path relative to `dir` ->
-/// bytes. Symlinks are reported by their target's bytes.
-fn files_under(dir: &Path, sub: &str) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        let Ok(entries) = fs::read_dir(d) else { return };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, &dir.join(sub), &mut out);
-    out
-}
-
-/// shots/, digests/, manifest.json and the summary of `out`.
-fn dataset_files(out: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = files_under(out, "shots");
-    m.extend(files_under(out, "digests"));
-    for f in ["manifest.json", "summary.parquet", "summary.md"] {
-        if let Ok(b) = fs::read(out.join(f)) {
-            m.insert(f.to_string(), b);
-        }
-    }
-    m
-}
+const FLAGS: &[&str] = &["--no-report", "--threads", "2"];
 
 /// Assert that `out` holds exactly the files `want` (shots/, digests/,
 /// manifest.json, summary), byte for byte.
 fn assert_files_equal(out: &Path, want: &BTreeMap<String, Vec<u8>>, what: &str) {
-    let got = dataset_files(out);
-    assert_eq!(
-        got.keys().collect::<Vec<_>>(),
-        want.keys().collect::<Vec<_>>(),
-        "{what}: different files"
+    assert_same_files(
+        &dataset_files(out),
+        want,
+        &format!("{what}, against the uninterrupted run"),
     );
-    for (rel, b) in want {
-        assert!(
-            got[rel] == *b,
-            "{what}: {rel} differs from the uninterrupted run"
-        );
-    }
 }
 
 /// `airgem verify OUT`: (exit code, the paths named on stdout with their
@@ -326,9 +244,9 @@ fn hundred_parts() -> Value {
 #[test]
 fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &hundred_parts());
+    let m = write_manifest(tmp.path(), "m.json", &hundred_parts());
     let out = tmp.path().join("out");
-    timed("first run", || run_ok(&m, &out));
+    timed("first run", || run_ok(&m, &out, FLAGS));
     let original = dataset_files(&out);
     let ds = Dataset::open(&out).unwrap();
     let plan = *ds.plan();
@@ -394,7 +312,7 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
         }
         assert_refuses("summarize", &out, &damaged);
         assert_refuses("report", &out, &damaged);
-        let stdout = run_ok(&m, &out);
+        let stdout = run_ok(&m, &out, FLAGS);
         assert!(
             stdout.contains(&format!("wrote {per_round} files"))
                 && stdout.contains(&format!("{} already complete", 100 - per_round))
@@ -444,9 +362,9 @@ fn damaged_digest_files_are_detected_and_redone() {
     let tmp = TempDir::new().unwrap();
     let mut man = hundred_parts();
     man["shots"] = json!(200); // 2 x 10 parts
-    let m = write_manifest(tmp.path(), &man);
+    let m = write_manifest(tmp.path(), "m.json", &man);
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     let original = dataset_files(&out);
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
@@ -512,7 +430,7 @@ fn damaged_digest_files_are_detected_and_redone() {
     }
     assert_refuses("summarize", &out, &damaged);
     assert_refuses("report", &out, &damaged);
-    let stdout = run_ok(&m, &out);
+    let stdout = run_ok(&m, &out, FLAGS);
     assert!(
         stdout.contains(&format!("wrote {} files", damages.len())),
         "{stdout}"
@@ -569,10 +487,10 @@ fn plant_level2_part_at_level0(out: &Path, symlink: bool) {
 #[test]
 fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     for symlink in [false, true] {
         let out = tmp.path().join(if symlink { "symlink" } else { "copy" });
-        run_ok(&m, &out);
+        run_ok(&m, &out, FLAGS);
         let original = dataset_files(&out);
         plant_level2_part_at_level0(&out, symlink);
         let ds = Dataset::open(&out).unwrap();
@@ -598,7 +516,7 @@ fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
             assert!(text(&o.stderr).contains(&format!("{}: a symbolic link", dst.display())));
             fs::remove_file(&dst).unwrap();
         }
-        let stdout = run_ok(&m, &out);
+        let stdout = run_ok(&m, &out, FLAGS);
         assert!(
             stdout.contains("wrote 1 files") && (symlink || says_redone(&stdout, 1)),
             "{stdout}"
@@ -614,16 +532,16 @@ fn a_part_of_another_level_with_a_matching_digest_is_foreign_and_redone() {
 #[test]
 fn a_part_of_another_chunk_or_experiment_is_foreign() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     let original = dataset_files(&out);
     let mut other = three_levels();
     other["seed"] = json!(13);
     let om = tmp.path().join("other.json");
     fs::write(&om, other.to_string()).unwrap();
     let foreign = tmp.path().join("foreign");
-    run_ok(&om, &foreign);
+    run_ok(&om, &foreign, FLAGS);
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
     // Part 1 of level 1 at part 0 of level 1 (digest path edited).
@@ -668,7 +586,7 @@ fn a_part_of_another_chunk_or_experiment_is_foreign() {
             && (r.contains("airgem.manifest_hash") || r.contains("airgem.identity")),
         "{named:?}"
     );
-    let stdout = run_ok(&m, &out);
+    let stdout = run_ok(&m, &out, FLAGS);
     assert!(says_redone(&stdout, 2), "{stdout}");
     assert_files_equal(&out, &original, "after redoing foreign parts");
 }
@@ -678,9 +596,9 @@ fn a_part_of_another_chunk_or_experiment_is_foreign() {
 #[test]
 fn a_part_without_its_digest_is_incomplete_and_redone() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     let original = dataset_files(&out);
     let ds = Dataset::open(&out).unwrap();
     let l = ds.layout();
@@ -700,7 +618,7 @@ fn a_part_without_its_digest_is_incomplete_and_redone() {
     let named = assert_verify_names(&out, &bad);
     assert!(named.values().all(|r| r.contains("no digest")), "{named:?}");
     assert_refuses("summarize", &out, &bad);
-    let stdout = run_ok(&m, &out);
+    let stdout = run_ok(&m, &out, FLAGS);
     assert!(
         stdout.contains("wrote 2 files") && stdout.contains("4 already complete"),
         "{stdout}"
@@ -712,9 +630,9 @@ fn a_part_without_its_digest_is_incomplete_and_redone() {
 #[test]
 fn stray_files_are_refused_and_hidden_files_ignored() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     // Hidden files (and `_`-prefixed ones, which pyarrow also skips) are
     // ignored by everyone.
     for hidden in [
@@ -726,7 +644,7 @@ fn stray_files_are_refused_and_hidden_files_ignored() {
         fs::write(out.join(hidden), b"x").unwrap();
     }
     assert_verified(&out);
-    assert!(run(&m, &out).status.success());
+    assert!(run(&m, &out, FLAGS).status.success());
     assert!(airgem(&["summarize", s(&out)]).status.success());
     let before = dataset_files(&out);
     // Each stray alone: run, verify and summarize fail with exit 1 naming it.
@@ -759,7 +677,7 @@ fn stray_files_are_refused_and_hidden_files_ignored() {
                 .all(|r| r.contains("not a file of this experiment")),
             "{named:?}"
         );
-        let o = run(&m, &out);
+        let o = run(&m, &out, FLAGS);
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "run with stray {stray}: {err}");
         assert!(
@@ -783,9 +701,9 @@ fn stray_files_are_refused_and_hidden_files_ignored() {
 #[test]
 fn a_stray_file_makes_summarize_fail_naming_it() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     fs::write(out.join("shots/.hidden"), b"x").unwrap();
     assert!(airgem(&["summarize", s(&out)]).status.success());
     // Readers of shots/ (pyarrow, DuckDB) would pick this file up, so a
@@ -800,9 +718,9 @@ fn a_stray_file_makes_summarize_fail_naming_it() {
 #[test]
 fn an_edited_derived_number_is_refused_naming_derived_digest() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     let path = out.join("manifest.json");
     let mut rec: Value = serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
     let y = rec["derived"]["y_star"].as_f64().unwrap();
@@ -818,7 +736,7 @@ fn an_edited_derived_number_is_refused_naming_derived_digest() {
         );
     }
     let parts_before = files_under(&out, "shots");
-    let o = run(&m, &out);
+    let o = run(&m, &out, FLAGS);
     let err = text(&o.stderr);
     assert!(!o.status.success(), "run resumed a tampered folder");
     assert!(
@@ -831,9 +749,9 @@ fn an_edited_derived_number_is_refused_naming_derived_digest() {
 #[test]
 fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     // A record whose derived section (and its digest) differ from what this
     // binary computes, as a binary with another libm would have written.
     let path = out.join("manifest.json");
@@ -849,7 +767,7 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
     );
 
     let before = dataset_files(&out);
-    let o = run(&m, &out);
+    let o = run(&m, &out, FLAGS);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
@@ -887,9 +805,9 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
 #[test]
 fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_covers_it() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &three_levels());
+    let m = write_manifest(tmp.path(), "m.json", &three_levels());
     let out = tmp.path().join("out");
-    run_ok(&m, &out);
+    run_ok(&m, &out, FLAGS);
     let path = out.join("manifest.json");
     let text_ = fs::read_to_string(&path).unwrap();
     let mut rec = Record::parse(&text_).unwrap();
@@ -909,7 +827,7 @@ fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_cover
         assert!(err.contains("derived.tangent_basis"), "{cmd}: {err}");
     }
     let parts_before = files_under(&out, "shots");
-    let o = run(&m, &out);
+    let o = run(&m, &out, FLAGS);
     let err = text(&o.stderr);
     assert!(!o.status.success(), "run resumed a tampered folder");
     assert!(
@@ -1033,9 +951,11 @@ fn part_files_do_not_grow_with_the_level_count() {
     for levels in [3usize, 300] {
         let dir = tmp.path().join(format!("m{levels}"));
         fs::create_dir(&dir).unwrap();
-        let m = write_manifest(&dir, &man(levels));
+        let m = write_manifest(&dir, "m.json", &man(levels));
         let out = dir.join("out");
-        timed(&format!("{levels} levels x 1 shot"), || run_ok(&m, &out));
+        timed(&format!("{levels} levels x 1 shot"), || {
+            run_ok(&m, &out, FLAGS)
+        });
         let parts = files_under(&out, "shots");
         assert_eq!(parts.len(), levels);
         let max = parts.values().map(Vec::len).max().unwrap();

@@ -21,6 +21,11 @@ use serde_json::json;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
+use crate::common::{fresh_dir, read, read_text, report_outputs};
+
+/// The folder of this file's results folders, under cargo's temporary one.
+const TMP: &str = "report-tests";
+
 const NAMES: [&str; 7] = [
     "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "y_p0",
 ];
@@ -107,7 +112,7 @@ impl Rng {
 
 /// The fixture's experiment, prepared by the library (thesis model at
 /// Table 3's q*, so derived quantities are the real ones).
-fn experiment(fx: &Fixture) -> Experiment {
+fn fixture_experiment(fx: &Fixture) -> Experiment {
     let q: serde_json::Map<String, serde_json::Value> = NAMES
         .iter()
         .zip(Q_STAR)
@@ -210,16 +215,6 @@ fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
     }
 }
 
-/// A fresh, empty directory under cargo's per-target temporary directory.
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("report-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// Write the chunks `which` of the fixture into `out` in one session (as one
 /// run or one shard would), through the library, and release the lock.
 fn write_chunks(out: &Path, fx: &Fixture, exp: &Experiment, which: &[Chunk]) {
@@ -243,8 +238,8 @@ fn all_chunks(exp: &Experiment) -> Vec<Chunk> {
 
 /// Build a complete results folder for `fx` through the library.
 fn build_out(name: &str, fx: &Fixture) -> PathBuf {
-    let out = fresh_dir(name);
-    let exp = experiment(fx);
+    let out = fresh_dir(TMP, name);
+    let exp = fixture_experiment(fx);
     write_chunks(&out, fx, &exp, &all_chunks(&exp));
     for level in 0..fx.levels.len() {
         // An in-progress write (hidden temporary file) that readers must ignore.
@@ -261,10 +256,6 @@ fn build_out(name: &str, fx: &Fixture) -> PathBuf {
         write_dataset_summary(&ds, &summarize_dataset(&ds).unwrap()).unwrap();
     }
     out
-}
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// Decode a PNG and return (width, height, variance of the 8-bit samples).
@@ -360,31 +351,17 @@ fn two_level_run_produces_every_figure() {
     assert!(!md.contains(&abs) && !html.contains(&abs));
 }
 
-/// report.md, report.html, report.json and every SVG of the report of `out`.
-fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
-    let r = report(out).unwrap_or_else(|e| panic!("{e}"));
-    let mut v = vec![
-        ("report.md".to_string(), read(&r.markdown)),
-        ("report.html".to_string(), read(&r.html)),
-        ("report.json".to_string(), read(&r.record)),
-    ];
-    for f in &r.figures {
-        v.push((format!("{}.svg", f.name), read(&f.svg)));
-    }
-    v
-}
-
 #[test]
 fn report_is_byte_identical_when_rerun_and_when_resharded() {
     let fx = Fixture::two_levels();
     let a = build_out("determinism-a", &fx);
-    let reference = outputs(&a);
-    assert_eq!(outputs(&a), reference, "rerun");
+    let reference = report_outputs(&a);
+    assert_eq!(report_outputs(&a), reference, "rerun");
     // The same parts written in another order, by two sessions (as two
     // shards would), each writing its half in reverse part order, and
     // without summary.parquet: identical report.
-    let c = fresh_dir("determinism-c");
-    let exp = experiment(&fx);
+    let c = fresh_dir(TMP, "determinism-c");
+    let exp = fixture_experiment(&fx);
     let chunks = all_chunks(&exp);
     for shard in [1, 0] {
         let mine: Vec<Chunk> = chunks
@@ -397,12 +374,16 @@ fn report_is_byte_identical_when_rerun_and_when_resharded() {
         write_chunks(&c, &fx, &exp, &mine);
     }
     assert!(!c.join("summary.parquet").exists());
-    assert_eq!(outputs(&c), reference, "resharded");
+    assert_eq!(report_outputs(&c), reference, "resharded");
     // The report never reads summary.parquet: a stale or damaged one
     // changes nothing (it computes its table from the verified parts).
     std::fs::write(a.join("summary.parquet"), b"stale").unwrap();
     std::fs::write(a.join("summary.md"), b"stale").unwrap();
-    assert_eq!(outputs(&a), reference, "with a damaged summary.parquet");
+    assert_eq!(
+        report_outputs(&a),
+        reference,
+        "with a damaged summary.parquet"
+    );
 }
 
 #[test]
@@ -429,7 +410,7 @@ fn single_level_run_skips_sweep_plots() {
 
 #[test]
 fn missing_manifest_is_a_typed_error() {
-    let out = fresh_dir("no-manifest");
+    let out = fresh_dir(TMP, "no-manifest");
     let err = report(&out).unwrap_err();
     assert!(
         matches!(
@@ -516,7 +497,7 @@ fn bad_inputs_are_typed_errors() {
         "{err:?}"
     );
 
-    let out = fresh_dir("bad-json");
+    let out = fresh_dir(TMP, "bad-json");
     std::fs::write(out.join("manifest.json"), "{ not json").unwrap();
     assert!(matches!(
         report(&out).unwrap_err(),
@@ -631,12 +612,8 @@ struct SvgText {
     text: String,
 }
 
-fn svg_doc_text(p: &Path) -> String {
-    String::from_utf8(read(p)).unwrap()
-}
-
 fn svg_texts(p: &Path) -> Vec<SvgText> {
-    let text = svg_doc_text(p);
+    let text = read_text(p);
     let doc = roxmltree::Document::parse(&text).unwrap();
     doc.descendants()
         .filter(|n| n.tag_name().name() == "text")
@@ -657,7 +634,7 @@ type Polyline = (usize, String, Vec<(f64, f64)>);
 
 /// Every `<circle>` of an SVG: (cx, cy, r, fill, opacity).
 fn svg_circles(p: &Path) -> Vec<(f64, f64, f64, String, f64)> {
-    let text = svg_doc_text(p);
+    let text = read_text(p);
     let doc = roxmltree::Document::parse(&text).unwrap();
     let num = |n: &roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.parse().ok());
     doc.descendants()
@@ -823,7 +800,7 @@ fn a_larger_subset_draws_the_most_sensitive_three_or_the_named_ones() {
     // Sigmas of 5e-3 make the stiffness axes span ±0.015 (3σ).
     let fx = Fixture::with_noise([5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3], None);
     let out = build_out("subset-7", &fx);
-    let exp = experiment(&fx);
+    let exp = fixture_experiment(&fx);
     let top = most_sensitive(&exp);
     let r = report(&out).unwrap();
     let f4 = figure(&r, "fig4_gem_plane");
@@ -996,9 +973,9 @@ fn partial_data_is_labelled_in_the_title_and_on_every_figure() {
 #[test]
 fn report_state_follows_the_parts_on_disk() {
     let fx = Fixture::two_levels();
-    let exp = experiment(&fx);
+    let exp = fixture_experiment(&fx);
     let chunks = all_chunks(&exp);
-    let out = fresh_dir("state");
+    let out = fresh_dir(TMP, "state");
     // Every part but the last, as an interrupted run leaves it.
     write_chunks(&out, &fx, &exp, &chunks[..chunks.len() - 1]);
     assert_eq!(report_state(&out).unwrap(), ReportState::Absent);
@@ -1080,7 +1057,7 @@ fn figure_fixes_are_in_the_drawings() {
         texts.iter().any(|t| t.contains("goal error y_final − y_T")),
         "no colour bar"
     );
-    let doc_text = svg_doc_text(f5);
+    let doc_text = read_text(f5);
     let doc = roxmltree::Document::parse(&doc_text).unwrap();
     let lines: Vec<Polyline> = doc
         .descendants()

@@ -4,15 +4,12 @@
 //! are `invalid_input` rows (never ok), and an unreachable target's message
 //! tells the range of f that was explored.
 
-mod common;
-
+use crate::common::*;
 use airgem_runner::experiment::Experiment;
 use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
-use common::{airgem, text};
 use serde_json::{json, Value};
 use std::fs;
-use std::path::Path;
 use tempfile::TempDir;
 
 /// The one-line error of a refused command (exit 2), as text.
@@ -85,11 +82,7 @@ fn tolerances_beyond_their_range_are_refused_naming_it() {
 
 /// `experiments/ci-small.json` with `q_star.<key>` = `v` (raw JSON text).
 fn ci_small_with(key: &str, v: &str) -> String {
-    let text = fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/ci-small.json"),
-    )
-    .unwrap();
-    let mut m: Value = serde_json::from_str(&text).unwrap();
+    let mut m = shipped_json("ci-small.json");
     m["q_star"][key] = json!(0.5);
     m.to_string()
         .replace(&format!("\"{key}\":0.5"), &format!("\"{key}\":{v}"))
@@ -109,14 +102,7 @@ fn a_manifest_q_star_beyond_its_range_is_refused_before_anything_is_computed() {
         let path = tmp.path().join("m.json");
         fs::write(&path, &manifest).unwrap();
         let out = tmp.path().join("out");
-        let err = refused(&[
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--no-report",
-        ]);
+        let err = refused(&run_no_report_args(s(&path), s(&out), &[]));
         let field = format!("q_star.{key}");
         assert!(err.contains(&format!("manifest field '{field}'")), "{err}");
         assert!(err.contains(needle), "{err}");
@@ -150,14 +136,7 @@ fn noise_that_drives_shots_out_of_range_gives_invalid_input_rows_never_ok() {
     let path = tmp.path().join("m.json");
     fs::write(&path, manifest.to_string()).unwrap();
     let out = tmp.path().join("out");
-    let o = airgem(&[
-        "run",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-report",
-    ]);
+    let o = run_no_report(&path, &out, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let ds = Dataset::open(&out).unwrap();
     let mut statuses = Vec::new();

@@ -3,16 +3,13 @@
 //! byte-identical to a fresh run of the larger manifest. Any other change to
 //! what a row holds is refused, naming the field; `description` may change.
 
-mod common;
-
-use common::{airgem, text};
+use crate::common::*;
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
 use std::fs;
 use std::path::Path;
 use tempfile::TempDir;
 
-fn base() -> Value {
+fn grow_base() -> Value {
     json!({
         "name": "grow",
         "description": "first",
@@ -24,70 +21,44 @@ fn base() -> Value {
     })
 }
 
-fn run(dir: &Path, m: &Value, out: &Path) -> std::process::Output {
-    let p = dir.join("m.json");
-    fs::write(&p, m.to_string()).unwrap();
-    airgem(&[
-        "run",
-        p.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--threads",
-        "2",
-    ])
-}
-
-fn run_ok(dir: &Path, m: &Value, out: &Path) -> String {
-    let o = run(dir, m, out);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    text(&o.stdout)
-}
-
-/// Every file under `dir` (the report too) but the leases, by relative path.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(dir).unwrap().to_str().unwrap().to_string();
-            if rel.starts_with(".locks") {
-                continue;
-            }
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
+/// Write `m` to `dir/m.json` and run it into `out` on 2 threads.
+fn run_manifest(dir: &Path, m: &Value, out: &Path) -> std::process::Output {
+    run(
+        &write_manifest_one_line(dir, "m.json", m),
+        out,
+        &["--threads", "2"],
+    )
 }
 
 #[test]
 fn more_shots_and_appended_levels_extend_a_folder_byte_identically() {
     let tmp = TempDir::new().unwrap();
     let grown = tmp.path().join("grown");
-    run_ok(tmp.path(), &base(), &grown);
+    assert_ok(
+        &run_manifest(tmp.path(), &grow_base(), &grown),
+        "airgem run",
+    );
     // More shots per level: 250 -> 420 (the partial last part 2 is redone,
     // parts 3 and 4 are new), and a description edit.
-    let mut more = base();
+    let mut more = grow_base();
     more["shots"] = json!(420);
     more["description"] = json!("second");
-    let out = run_ok(tmp.path(), &more, &grown);
+    let out = assert_ok(&run_manifest(tmp.path(), &more, &grown), "airgem run");
     assert!(out.contains("wrote 6 files"), "{out}");
     // A level appended at the end.
     let mut wider = more.clone();
     wider["levels"] = json!([0.5, 1.0, 2.0]);
-    let out = run_ok(tmp.path(), &wider, &grown);
+    let out = assert_ok(&run_manifest(tmp.path(), &wider, &grown), "airgem run");
     assert!(
         out.contains("wrote 5 files") && out.contains("10 already complete"),
         "{out}"
     );
     let fresh = tmp.path().join("fresh");
-    run_ok(tmp.path(), &wider, &fresh);
-    let (a, b) = (files(&grown), files(&fresh));
+    assert_ok(&run_manifest(tmp.path(), &wider, &fresh), "airgem run");
+    let (a, b) = (
+        files_except(&grown, &[".locks"]),
+        files_except(&fresh, &[".locks"]),
+    );
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (k, v) in &a {
         assert!(
@@ -101,8 +72,8 @@ fn more_shots_and_appended_levels_extend_a_folder_byte_identically() {
 fn changes_that_alter_rows_are_refused_naming_the_field() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    run_ok(tmp.path(), &base(), &out);
-    let before = files(&out);
+    assert_ok(&run_manifest(tmp.path(), &grow_base(), &out), "airgem run");
+    let before = files_except(&out, &[".locks"]);
     for (ptr, v, field) in [
         ("/seed", json!(12), "seed"),
         ("/levels", json!([1.0, 0.5]), "levels"),
@@ -110,16 +81,20 @@ fn changes_that_alter_rows_are_refused_naming_the_field() {
         ("/chunk", json!(50), "chunk"),
         ("/noise/sigma/kappa_o", json!(2e-3), "noise"),
     ] {
-        let mut m = base();
+        let mut m = grow_base();
         *m.pointer_mut(ptr).unwrap() = v;
-        let o = run(tmp.path(), &m, &out);
+        let o = run_manifest(tmp.path(), &m, &out);
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{ptr}: {err}");
         assert!(
             err.contains("differs in") && err.contains(field),
             "{ptr}: {err}"
         );
-        assert_eq!(files(&out), before, "{ptr}: the folder was touched");
+        assert_eq!(
+            files_except(&out, &[".locks"]),
+            before,
+            "{ptr}: the folder was touched"
+        );
     }
 }
 
@@ -128,7 +103,7 @@ fn status_and_run_say_when_the_report_is_stale() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
     let os = out.to_str().unwrap();
-    run_ok(tmp.path(), &base(), &out);
+    assert_ok(&run_manifest(tmp.path(), &grow_base(), &out), "airgem run");
     let o = airgem(&["status", os]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(
@@ -137,18 +112,11 @@ fn status_and_run_say_when_the_report_is_stale() {
         text(&o.stdout)
     );
     // Grown without a report: the old report no longer describes the data.
-    let mut more = base();
+    let mut more = grow_base();
     more["shots"] = json!(300);
     let p = tmp.path().join("more.json");
     fs::write(&p, more.to_string()).unwrap();
-    let o = airgem(&[
-        "run",
-        p.to_str().unwrap(),
-        "--out",
-        os,
-        "--quiet",
-        "--no-report",
-    ]);
+    let o = run_no_report(&p, &out, &[]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
         text(&o.stdout).contains("the report is not current")

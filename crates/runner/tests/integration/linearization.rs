@@ -7,13 +7,14 @@ use airgem_core::gem::gradient;
 use airgem_core::task::{TaskVector, N_TASK};
 use airgem_runner::analysis::summarize;
 use airgem_runner::exec::{execute, RunOptions};
-use airgem_runner::experiment::Experiment;
-use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
 use tempfile::TempDir;
 
-fn run(text: &str, dir: &std::path::Path) -> Dataset {
-    let exp = Experiment::prepare(Manifest::parse(text).unwrap()).unwrap();
+use crate::common::*;
+
+/// Run the manifest `text` into `dir` through the library; the dataset.
+fn execute_text(text: &str, dir: &std::path::Path) -> Dataset {
+    let exp = prepare_text(text);
     execute(&exp, dir, RunOptions::default(), &|_| {}).unwrap();
     Dataset::open(dir).unwrap()
 }
@@ -52,7 +53,7 @@ fn biased_noise_tilts_the_sample_mean_normal_and_q_star_linearization_reports_no
                "levels": [1, 3], "shots": 400, "chunk": 100, "seed": 9, "linearization": "{lin}"}}"#
         )
     };
-    let ds = run(&m("sample_mean", "uniform01", 0.1), &tmp.path().join("u"));
+    let ds = execute_text(&m("sample_mean", "uniform01", 0.1), &tmp.path().join("u"));
     let s = summarize(&ds).unwrap();
     for (level, sl) in s.iter().enumerate() {
         let tilt = sl.normal_tilt_deg.unwrap();
@@ -68,7 +69,7 @@ fn biased_noise_tilts_the_sample_mean_normal_and_q_star_linearization_reports_no
         "a larger bias tilts more"
     );
     // The same rows with the q* normal give other UCM numbers, and no tilt.
-    let q = run(&m("q_star", "uniform01", 0.1), &tmp.path().join("q"));
+    let q = execute_text(&m("q_star", "uniform01", 0.1), &tmp.path().join("q"));
     let sq = summarize(&q).unwrap();
     assert_eq!(sq[1].normal_tilt_deg, None);
     assert_ne!(sq[1].v_ort, s[1].v_ort);
@@ -77,7 +78,7 @@ fn biased_noise_tilts_the_sample_mean_normal_and_q_star_linearization_reports_no
         "per-shot columns use q* either way"
     );
     // Unbiased small noise: the sample mean is q* to within its sampling error.
-    let g = run(&m("sample_mean", "gaussian", 1e-4), &tmp.path().join("g"));
+    let g = execute_text(&m("sample_mean", "gaussian", 1e-4), &tmp.path().join("g"));
     let sg = summarize(&g).unwrap();
     assert!(
         sg[0].normal_tilt_deg.unwrap() < 0.01,

@@ -4,12 +4,7 @@
 use serde_json::Value;
 use std::process::{Command, Output};
 
-fn airgem(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_airgem"))
-        .args(args)
-        .output()
-        .expect("run airgem")
-}
+use crate::common::{airgem, run_no_report};
 
 fn json(out: &Output) -> Value {
     assert!(
@@ -371,14 +366,7 @@ fn from_out_uses_the_runs_operating_point_and_settings() {
     )
     .unwrap();
     let out = tmp.path().join("out");
-    let o = airgem(&[
-        "run",
-        m.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-report",
-    ]);
+    let o = run_no_report(&m, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rec: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();

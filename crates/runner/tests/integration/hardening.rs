@@ -4,25 +4,23 @@
 //! with the other commands, leases that block a folder for good, and the
 //! messages of bad arguments and manifests.
 
-mod common;
-
-use common::{airgem, bin, text};
+use crate::common::*;
 use serde_json::json;
 use std::fs;
 use std::os::unix::fs::symlink;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
 // ---------------------------------------------------------------- helpers
 
 /// Two levels of 60 shots in parts of 30 (`sec.json` of the report).
-fn small(dir: &Path) -> PathBuf {
-    manifest(
+fn sec_manifest(dir: &Path) -> PathBuf {
+    write_manifest_one_line(
         dir,
         "sec.json",
-        json!({
+        &json!({
             "name": "sec",
             "noise": {"sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4}, "relative": true},
             "levels": [0.01, 0.1],
@@ -33,82 +31,15 @@ fn small(dir: &Path) -> PathBuf {
     )
 }
 
-fn manifest(dir: &Path, name: &str, m: serde_json::Value) -> PathBuf {
-    let p = dir.join(name);
-    fs::write(&p, m.to_string()).unwrap();
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn run(m: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec!["run", s(m), "--out", s(out), "--quiet"];
-    args.extend_from_slice(extra);
-    airgem(&args)
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
-
-/// Every file under `dir` (links listed, not followed), relative path ->
-/// bytes (a link's bytes are its target).
-fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            let t = e.file_type().unwrap();
-            if t.is_symlink() {
-                out.push((
-                    rel,
-                    fs::read_link(&p)
-                        .unwrap()
-                        .into_os_string()
-                        .into_encoded_bytes(),
-                ));
-            } else if t.is_dir() {
-                stack.push(p);
-            } else {
-                out.push((rel, fs::read(&p).unwrap()));
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 /// The data files of a results folder: parts, digests and the summary.
 fn data(out: &Path) -> Vec<(String, Vec<u8>)> {
-    tree(out)
+    files_and_links(out)
         .into_iter()
         .filter(|(rel, _)| {
             (rel.starts_with("shots/")
                 || rel.starts_with("digests/")
                 || rel.starts_with("summary."))
                 && rel != "digests/report.sha256"
-        })
-        .collect()
-}
-
-fn temp_files(out: &Path) -> Vec<String> {
-    tree(out)
-        .into_iter()
-        .map(|(rel, _)| rel)
-        .filter(|rel| {
-            let name = rel.rsplit('/').next().unwrap();
-            name.starts_with('.') && name.ends_with(".tmp")
         })
         .collect()
 }
@@ -136,7 +67,7 @@ impl Victims {
             "the victim file was written"
         );
         assert_eq!(
-            tree(&self.dir),
+            files_and_links(&self.dir),
             vec![("keep.txt".to_string(), b"keep".to_vec())],
             "the victim folder was written"
         );
@@ -149,9 +80,9 @@ impl Victims {
 fn no_command_writes_through_a_planted_symlink() {
     let tmp = TempDir::new().unwrap();
     let v = Victims::new(tmp.path());
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let reference = tmp.path().join("reference");
-    ok(&run(&m, &reference, &[]));
+    assert_ok(&run(&m, &reference, &[]), "the command");
     // Every temporary name a summary, a report or a figure is written under.
     let cases: [(&str, &str); 6] = [
         (".summary.parquet.tmp", "summarize"),
@@ -163,7 +94,7 @@ fn no_command_writes_through_a_planted_symlink() {
     ];
     for (i, (name, command)) in cases.into_iter().enumerate() {
         let out = tmp.path().join(format!("g{i}"));
-        ok(&run(&m, &out, &["--no-report"]));
+        assert_ok(&run(&m, &out, &["--no-report"]), "the command");
         fs::create_dir_all(out.join("figures")).unwrap();
         let link = out.join(name);
         symlink(&v.file, &link).unwrap();
@@ -186,7 +117,7 @@ fn no_command_writes_through_a_planted_symlink() {
         assert!(text(&so.stdout).contains(&format!("in the way: {}", link.display())));
         // Removed, the folder is whole again.
         fs::remove_file(&link).unwrap();
-        ok(&airgem(&[command, s(&out)]));
+        assert_ok(&airgem(&[command, s(&out)]), "the command");
         assert_eq!(data(&out), data(&reference), "{name}");
     }
 }
@@ -195,14 +126,14 @@ fn no_command_writes_through_a_planted_symlink() {
 fn linked_folders_and_files_under_out_are_refused_before_anything_is_written() {
     let tmp = TempDir::new().unwrap();
     let v = Victims::new(tmp.path());
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     // OUT/shots and OUT/digests linked to a folder outside, with a part
     // missing (a resume would write it there).
     for tree_name in ["shots", "digests", ".locks"] {
         let out = tmp
             .path()
             .join(format!("linked-{}", tree_name.trim_start_matches('.')));
-        ok(&run(&m, &out, &["--no-report"]));
+        assert_ok(&run(&m, &out, &["--no-report"]), "the command");
         fs::remove_file(out.join("shots/level=0/part-00001.parquet")).unwrap();
         let real = out.join(tree_name);
         let moved = tmp
@@ -226,7 +157,7 @@ fn linked_folders_and_files_under_out_are_refused_before_anything_is_written() {
     }
     // OUT/figures linked outside: the report refuses, and so does run.
     let out = tmp.path().join("linked-figures");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     symlink(&v.dir, out.join("figures")).unwrap();
     for args in [
         vec!["report", s(&out)],
@@ -244,7 +175,7 @@ fn linked_folders_and_files_under_out_are_refused_before_anything_is_written() {
     // A part replaced by a link to an intact copy of itself is still not
     // read through it.
     let out = tmp.path().join("linked-part");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     let part = out.join("shots/level=1/part-00000.parquet");
     let copy = tmp.path().join("copy.parquet");
     fs::rename(&part, &copy).unwrap();
@@ -267,9 +198,9 @@ fn linked_folders_and_files_under_out_are_refused_before_anything_is_written() {
 fn a_symlink_at_a_temporary_part_name_is_named_as_a_link() {
     let tmp = TempDir::new().unwrap();
     let v = Victims::new(tmp.path());
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     fs::remove_file(out.join("shots/level=0/part-00001.parquet")).unwrap();
     for name in [
         "shots/level=0/.part-00001.parquet.tmp",
@@ -288,7 +219,7 @@ fn a_symlink_at_a_temporary_part_name_is_named_as_a_link() {
         v.assert_untouched();
         fs::remove_file(&link).unwrap();
     }
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
 }
 
 // ---------------------------------------------------------------- 2. damaged summaries
@@ -296,15 +227,21 @@ fn a_symlink_at_a_temporary_part_name_is_named_as_a_link() {
 #[test]
 fn every_damaged_summary_byte_is_caught_by_status_and_verify() {
     let tmp = TempDir::new().unwrap();
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     assert_eq!(airgem(&["status", s(&out)]).status.code(), Some(0));
     for file in ["summary.parquet", "summary.md"] {
         let path = out.join(file);
         let good = fs::read(&path).unwrap();
         // A bit in every byte, spread over the bit positions.
-        for (i, _) in good.iter().enumerate().step_by(11) {
+        let every = full_or_quick(
+            "hardening::every_damaged_summary_byte_is_caught_by_status_and_verify",
+            "one damaged byte in every",
+            11,
+            37,
+        );
+        for (i, _) in good.iter().enumerate().step_by(every) {
             let mut bad = good.clone();
             bad[i] ^= 1 << (i % 8);
             fs::write(&path, &bad).unwrap();
@@ -338,10 +275,10 @@ fn every_damaged_summary_byte_is_caught_by_status_and_verify() {
     t[3] ^= 1;
     fs::write(&d, &t).unwrap();
     assert_eq!(airgem(&["verify", s(&out)]).status.code(), Some(1));
-    ok(&airgem(&["summarize", s(&out)]));
+    assert_ok(&airgem(&["summarize", s(&out)]), "the command");
     assert_eq!(data(&out), before);
     // The digests are in sha256sum's format, checked from OUT.
-    let all: String = tree(&out.join("digests"))
+    let all: String = files_and_links(&out.join("digests"))
         .into_iter()
         .map(|(_, b)| String::from_utf8(b).unwrap())
         .collect();
@@ -366,9 +303,9 @@ fn every_damaged_summary_byte_is_caught_by_status_and_verify() {
 fn a_summary_without_digests_is_not_called_current_until_it_is_rewritten() {
     // As an older release wrote it: the same bytes, no digest files.
     let tmp = TempDir::new().unwrap();
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     let before = data(&out);
     fs::remove_file(out.join("digests/summary.parquet.sha256")).unwrap();
     fs::remove_file(out.join("digests/summary.md.sha256")).unwrap();
@@ -382,7 +319,7 @@ fn a_summary_without_digests_is_not_called_current_until_it_is_rewritten() {
     let so = airgem(&["status", s(&out)]);
     assert_eq!(so.status.code(), Some(3));
     assert!(text(&so.stdout).contains("summary: not known to be current"));
-    ok(&airgem(&["summarize", s(&out)]));
+    assert_ok(&airgem(&["summarize", s(&out)]), "the command");
     assert_eq!(data(&out), before);
     assert_eq!(airgem(&["status", s(&out)]).status.code(), Some(0));
 }
@@ -424,26 +361,14 @@ fn signal_when(
     (o.status.code(), ended, text(&o.stderr))
 }
 
-fn parts_on_disk(out: &Path) -> usize {
-    let Ok(levels) = fs::read_dir(out.join("digests")) else {
-        return 0;
-    };
-    levels
-        .flatten()
-        .filter_map(|l| fs::read_dir(l.path()).ok())
-        .flat_map(|d| d.flatten())
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".parquet.sha256"))
-        .count()
-}
-
 #[test]
 fn every_command_stops_on_a_signal_in_every_phase() {
     let tmp = TempDir::new().unwrap();
     // Many small parts, so reading them back takes a while.
-    let m = manifest(
+    let m = write_manifest_one_line(
         tmp.path(),
         "many.json",
-        json!({
+        &json!({
             "name": "many",
             "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3}, "relative": true},
             "levels": [0.1, 1.0],
@@ -454,13 +379,13 @@ fn every_command_stops_on_a_signal_in_every_phase() {
     );
     let total = 1200;
     let reference = tmp.path().join("reference");
-    ok(&run(&m, &reference, &["--threads", "2"]));
+    assert_ok(&run(&m, &reference, &["--threads", "2"]), "the command");
     let mut stopped = 0;
     for (i, (signal, code)) in [("INT", 130), ("TERM", 143)].into_iter().enumerate() {
         // `run` in its summary and report phase: every part is written.
         let out = tmp.path().join(format!("run-{i}"));
         let args = ["run", s(&m), "--out", s(&out), "--quiet", "--threads", "2"];
-        let (got, ended, err) = signal_when(&args, signal, || parts_on_disk(&out) == total);
+        let (got, ended, err) = signal_when(&args, signal, || count_digests(&out) == total);
         if !ended {
             assert_eq!(got, Some(code), "run, SIG{signal}: {err}");
             assert!(err.starts_with("error: interrupted by SIG"), "{err}");
@@ -487,7 +412,10 @@ fn every_command_stops_on_a_signal_in_every_phase() {
         assert!(!out.join(".locks/all.lease").exists(), "run left its lease");
         assert_eq!(temp_files(&out), Vec::<String>::new());
         // Finished, the folder is the uninterrupted one.
-        ok(&airgem(&["run", s(&m), "--out", s(&out), "--quiet"]));
+        assert_ok(
+            &airgem(&["run", s(&m), "--out", s(&out), "--quiet"]),
+            "the command",
+        );
         assert_eq!(data(&out), data(&reference));
     }
     assert!(
@@ -516,10 +444,10 @@ fn every_command_stops_on_a_signal_in_every_phase() {
 #[test]
 fn status_refuses_what_run_summarize_and_report_refuse() {
     let tmp = TempDir::new().unwrap();
-    let m = manifest(
+    let m = write_manifest_one_line(
         tmp.path(),
         "twelve.json",
-        json!({
+        &json!({
             "name": "twelve",
             "noise": {"sigma": {"kappa_o": 1e-4}, "relative": true},
             "levels": {"logspace": [-2, 1, 12]},
@@ -529,7 +457,7 @@ fn status_refuses_what_run_summarize_and_report_refuse() {
         }),
     );
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     let strays: [(&str, bool); 4] = [
         ("shots/stray.txt", false),
         ("shots/level=00/part-00099.parquet", false),
@@ -575,30 +503,13 @@ fn status_refuses_what_run_summarize_and_report_refuse() {
 
 // ---------------------------------------------------------------- 7. leases
 
-fn lease_text(host: &str, timeout: &str) -> String {
-    format!(
-        "airgem-lease 1\nclaim the whole folder\ncommand run\nhost {host}\npid 1\nstarted 1\ntimeout {timeout}\nnonce {host}.1.1.0\n"
-    )
-}
-
-fn set_mtime(p: &Path, secs_from_now: i64) {
-    let f = fs::File::options().write(true).open(p).unwrap();
-    let now = std::time::SystemTime::now();
-    let t = if secs_from_now >= 0 {
-        now + Duration::from_secs(secs_from_now as u64)
-    } else {
-        now - Duration::from_secs((-secs_from_now) as u64)
-    };
-    f.set_modified(t).unwrap();
-}
-
 #[test]
 fn no_lease_blocks_a_folder_for_good() {
     let tmp = TempDir::new().unwrap();
     let v = Victims::new(tmp.path());
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     let lease = out.join(".locks/all.lease");
     // A dangling link, and a link to a file outside: neither is a lease,
     // neither is followed, and the next run clears it.
@@ -610,7 +521,7 @@ fn no_lease_blocks_a_folder_for_good() {
             "{}",
             text(&so.stdout)
         );
-        ok(&run(&m, &out, &["--no-report"]));
+        assert_ok(&run(&m, &out, &["--no-report"]), "the command");
         assert!(
             fs::symlink_metadata(&lease).is_err(),
             "the link is still there"
@@ -620,18 +531,32 @@ fn no_lease_blocks_a_folder_for_good() {
     }
     // Another host's lease stating a timeout of 2^64 - 1, not renewed for
     // longer than the longest lease honoured: stale.
-    fs::write(&lease, lease_text("elsewhere", "18446744073709551615")).unwrap();
+    fs::write(
+        &lease,
+        lease_text(
+            "elsewhere",
+            1,
+            "the whole folder",
+            1,
+            "18446744073709551615",
+        ),
+    )
+    .unwrap();
     set_mtime(&lease, -4000);
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     // Renewed "in the future" (a clock ahead, or a touch): counts as now,
     // so it expires one timeout later instead of never.
-    fs::write(&lease, lease_text("elsewhere", "2")).unwrap();
+    fs::write(
+        &lease,
+        lease_text("elsewhere", 1, "the whole folder", 1, "2"),
+    )
+    .unwrap();
     set_mtime(&lease, 10 * 365 * 86400);
     let o = run(&m, &out, &["--no-report"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("held by"), "{}", text(&o.stderr));
     std::thread::sleep(Duration::from_millis(3500));
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     // A lease timeout beyond the longest honoured is refused up front.
     let o = Command::new(bin())
         .args(["run", s(&m), "--out", s(&out), "--quiet"])
@@ -651,9 +576,9 @@ fn no_lease_blocks_a_folder_for_good() {
 #[test]
 fn negative_values_reach_the_range_check() {
     let tmp = TempDir::new().unwrap();
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
             vec!["run", s(&m), "--threads", "-1"],
@@ -693,7 +618,7 @@ fn negative_values_reach_the_range_check() {
 #[test]
 fn manifests_in_other_encodings_and_broken_json_say_what_is_wrong() {
     let tmp = TempDir::new().unwrap();
-    let good = fs::read_to_string(small(tmp.path())).unwrap();
+    let good = fs::read_to_string(sec_manifest(tmp.path())).unwrap();
     let utf16: Vec<u8> = good.encode_utf16().flat_map(|u| u.to_le_bytes()).collect();
     let mut le_bom = vec![0xFF, 0xFE];
     le_bom.extend(&utf16);
@@ -729,15 +654,18 @@ fn manifests_in_other_encodings_and_broken_json_say_what_is_wrong() {
     let p = tmp.path().join("bom.json");
     fs::write(&p, &bom).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    ok(&run(&p, &a, &["--no-report"]));
-    ok(&run(&small(tmp.path()), &b, &["--no-report"]));
+    assert_ok(&run(&p, &a, &["--no-report"]), "the command");
+    assert_ok(
+        &run(&sec_manifest(tmp.path()), &b, &["--no-report"]),
+        "the command",
+    );
     assert_eq!(data(&a), data(&b));
 }
 
 #[test]
 fn status_and_refusals_say_only_what_applies() {
     let tmp = TempDir::new().unwrap();
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
     // Not a results folder: the exit code of every other command (2).
     fs::create_dir(&out).unwrap();
@@ -746,7 +674,7 @@ fn status_and_refusals_say_only_what_applies() {
         assert_eq!(airgem(&[c, s(&out)]).status.code(), Some(2), "{c}");
     }
     fs::remove_file(out.join("x.txt")).unwrap();
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     // A resumable folder is a verdict, not an error.
     fs::remove_file(out.join("shots/level=1/part-00001.parquet")).unwrap();
     let so = airgem(&["status", s(&out)]);
@@ -760,16 +688,16 @@ fn status_and_refusals_say_only_what_applies() {
     let bad = out.join("shots/level=0/part-00000.parquet");
     let b = fs::read(&bad).unwrap();
     fs::write(&bad, &b[..b.len() / 2]).unwrap();
-    let stdout = ok(&run(&m, &out, &["--no-report"]));
+    let stdout = assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     assert!(
         stdout.contains(&format!("redone: {}: ", bad.display())),
         "{stdout}"
     );
     // Another experiment with other levels: no hint about growing it.
-    let other = manifest(
+    let other = write_manifest_one_line(
         tmp.path(),
         "other.json",
-        json!({
+        &json!({
             "name": "sec",
             "noise": {"sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4}, "relative": true},
             "levels": [0.5],
@@ -785,10 +713,10 @@ fn status_and_refusals_say_only_what_applies() {
     );
     assert!(!err.contains("only appending"), "{err}");
     // The same experiment with other levels: the hint applies.
-    let grown = manifest(
+    let grown = write_manifest_one_line(
         tmp.path(),
         "grown.json",
-        json!({
+        &json!({
             "name": "sec",
             "noise": {"sigma": {"kappa_o": 1e-4, "kappa_a": 1e-4}, "relative": true},
             "levels": [0.5],
@@ -809,10 +737,10 @@ fn growth_that_would_rename_the_partitions_is_refused_before_anything_changes() 
     let tmp = TempDir::new().unwrap();
     let levels = |n: usize| (1..=n).map(|i| i as f64 * 0.1).collect::<Vec<f64>>();
     let m = |n: usize| {
-        manifest(
+        write_manifest_one_line(
             tmp.path(),
             &format!("l{n}.json"),
-            json!({
+            &json!({
                 "name": "grow",
                 "noise": {"sigma": {"kappa_o": 1e-4}, "relative": true},
                 "levels": levels(n),
@@ -824,8 +752,8 @@ fn growth_that_would_rename_the_partitions_is_refused_before_anything_changes() 
     };
     let (ten, eleven) = (m(10), m(11));
     let out = tmp.path().join("out");
-    ok(&run(&ten, &out, &["--no-report"]));
-    let before = tree(&out);
+    assert_ok(&run(&ten, &out, &["--no-report"]), "the command");
+    let before = files_and_links(&out);
     let o = run(&eleven, &out, &["--no-report"]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -833,19 +761,22 @@ fn growth_that_would_rename_the_partitions_is_refused_before_anything_changes() 
         err.contains("level=0 → level=00") && err.contains("new --out"),
         "{err}"
     );
-    assert_eq!(tree(&out), before, "the folder changed");
+    assert_eq!(files_and_links(&out), before, "the folder changed");
     // The folder still resumes with its own manifest, and the grown one
     // runs into a new folder.
-    ok(&run(&ten, &out, &["--no-report"]));
-    ok(&run(&eleven, &tmp.path().join("new"), &["--no-report"]));
+    assert_ok(&run(&ten, &out, &["--no-report"]), "the command");
+    assert_ok(
+        &run(&eleven, &tmp.path().join("new"), &["--no-report"]),
+        "the command",
+    );
 }
 
 #[test]
 fn a_changed_report_file_is_never_called_current() {
     let tmp = TempDir::new().unwrap();
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &[]));
+    assert_ok(&run(&m, &out, &[]), "the command");
     let state = |out: &Path| {
         let o = airgem(&["status", s(out), "--json"]);
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -870,24 +801,24 @@ fn a_changed_report_file_is_never_called_current() {
         assert_eq!(state(&out), "current", "{rel}");
     }
     // Redrawn, it is current again, with the same bytes.
-    let before = tree(&out);
+    let before = files_and_links(&out);
     fs::write(out.join("report.md"), "edited").unwrap();
-    ok(&airgem(&["report", s(&out)]));
-    assert_eq!(tree(&out), before);
+    assert_ok(&airgem(&["report", s(&out)]), "the command");
+    assert_eq!(files_and_links(&out), before);
 }
 
 #[test]
 fn damaged_and_orphaned_lease_files_do_not_block_the_folder() {
     let tmp = TempDir::new().unwrap();
     let v = Victims::new(tmp.path());
-    let m = small(tmp.path());
+    let m = sec_manifest(tmp.path());
     let out = tmp.path().join("out");
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     // A lease that is not text, an hour old: stale, taken over.
     let lease = out.join(".locks/all.lease");
     fs::write(&lease, b"\xff\xfe garbage\n").unwrap();
     set_mtime(&lease, -3700);
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     assert!(!lease.exists());
     // A temporary lease left by a killed process of this host is removed.
     let host = {
@@ -906,7 +837,7 @@ fn damaged_and_orphaned_lease_files_do_not_block_the_folder() {
     fs::write(&orphan, "half a lease").unwrap();
     let live = out.join(format!(".locks/.{host}.{}.123.0.tmp", std::process::id()));
     fs::write(&live, "a live process's").unwrap();
-    ok(&run(&m, &out, &["--no-report"]));
+    assert_ok(&run(&m, &out, &["--no-report"]), "the command");
     assert!(
         !orphan.exists(),
         "the orphaned temporary lease is still there"

@@ -9,22 +9,21 @@ use airgem_runner::analysis::Accumulator;
 use airgem_runner::analysis::Moments;
 use airgem_runner::analysis::{dvz, LevelAccumulator};
 use airgem_runner::experiment::Experiment;
-use airgem_runner::experiment::Manifest;
 use airgem_runner::experiment::Record;
 use airgem_runner::store::Rows;
+
+use crate::common::*;
 
 const REPLICATIONS: u64 = 200;
 const SHOTS: u64 = 1000;
 const BOOTSTRAP: usize = 200;
 
-fn experiment() -> Experiment {
-    let m = Manifest::parse(
+fn coverage_experiment() -> Experiment {
+    prepare_text(
         r#"{"name": "cov", "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 2e-3, "y_p0": 1e-3},
             "relative": true, "correlation": [[1, 0.5, 0.2], [0.5, 1, -0.3], [0.2, -0.3, 1]]},
             "levels": [1], "shots": 1000, "seed": 5}"#,
     )
-    .unwrap();
-    Experiment::prepare(m).unwrap()
 }
 
 /// Rows of one replication: q from the real sampler, y_final from the
@@ -58,7 +57,7 @@ fn covers(ci: Option<(f64, f64)>, v: f64) -> bool {
 
 #[test]
 fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() {
-    let exp = experiment();
+    let exp = coverage_experiment();
     let rec = Record::of(&exp);
     let geo = &rec.geometry;
     let k = geo.subset.len();

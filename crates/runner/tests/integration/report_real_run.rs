@@ -4,7 +4,12 @@
 
 use airgem_runner::cli::{run_command as run, RunArgs};
 use airgem_runner::report::{report, SWEEP_FIGURES, THESIS_FIGURES};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use crate::common::{fresh_dir, level_files, read_text, report_outputs};
+
+/// The folder of this file's results folders, under cargo's temporary one.
+const TMP: &str = "report-real-run";
 
 const MANIFEST: &str = r#"{
   "name": "report-real-run",
@@ -19,15 +24,6 @@ const MANIFEST: &str = r#"{
   "chunk": 20
 }"#;
 
-fn fresh_dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("report-real-run")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn airgem_run(manifest: &Path, out: &Path, shard: Option<(u64, u64)>) {
     run(&RunArgs {
         manifest: Some(manifest.to_path_buf()),
@@ -40,22 +36,9 @@ fn airgem_run(manifest: &Path, out: &Path, shard: Option<(u64, u64)>) {
     .unwrap_or_else(|e| panic!("airgem run failed: {e}"));
 }
 
-/// report.md, report.html and every SVG of a report, by file name.
-fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
-    let r = report(out).unwrap();
-    let mut v = vec![
-        ("report.md".to_string(), std::fs::read(&r.markdown).unwrap()),
-        ("report.html".to_string(), std::fs::read(&r.html).unwrap()),
-    ];
-    for f in &r.figures {
-        v.push((format!("{}.svg", f.name), std::fs::read(&f.svg).unwrap()));
-    }
-    v
-}
-
 #[test]
 fn real_runs_give_identical_reports_however_written() {
-    let base = fresh_dir("base");
+    let base = fresh_dir(TMP, "base");
     let manifest = base.join("manifest-in.json");
     std::fs::write(&manifest, MANIFEST).unwrap();
 
@@ -73,7 +56,7 @@ fn real_runs_give_identical_reports_however_written() {
     assert_eq!(names, expected);
     let md = std::fs::read_to_string(&r.markdown).unwrap();
     assert!(md.contains("report-real-run") && md.contains("| model | thesis |"));
-    let reference = outputs(&single);
+    let reference = report_outputs(&single);
 
     // Two shards into one directory, in reverse order.
     let sharded = base.join("sharded");
@@ -82,14 +65,14 @@ fn real_runs_give_identical_reports_however_written() {
     // Shards write no summary.parquet: the report computes its summary
     // table from the verified parts itself.
     assert!(!sharded.join("summary.parquet").exists());
-    assert_eq!(outputs(&sharded), reference, "sharded run");
+    assert_eq!(report_outputs(&sharded), reference, "sharded run");
 
     // A run that lost a chunk and was resumed.
     let resumed = base.join("resumed");
     airgem_run(&manifest, &resumed, None);
     std::fs::remove_file(resumed.join("shots/level=1/part-00001.parquet")).unwrap();
     airgem_run(&manifest, &resumed, None);
-    assert_eq!(outputs(&resumed), reference, "resumed run");
+    assert_eq!(report_outputs(&resumed), reference, "resumed run");
 }
 
 /// `airgem run experiments/thesis-fig5.json` (the binary, with its default
@@ -97,7 +80,7 @@ fn real_runs_give_identical_reports_however_written() {
 /// the same stated size, and the report that names them.
 #[test]
 fn thesis_fig5_run_writes_every_figure() {
-    let out = fresh_dir("thesis-fig5").join("out");
+    let out = fresh_dir(TMP, "thesis-fig5").join("out");
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/thesis-fig5.json");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_airgem"))
         .arg("run")
@@ -163,7 +146,7 @@ fn thesis_fig5_run_writes_every_figure() {
     // That shot's jump (0.028 m, some 200 σ) no longer squeezes the rest:
     // the y_final axes of Figures 5 and 6 show the bulk and say so.
     assert!(
-        svg_text(&out, "fig5_shots").contains("1 shot(s) beyond the axis"),
+        read_text(&out.join("figures/fig5_shots.svg")).contains("1 shot(s) beyond the axis"),
         "fig5"
     );
     assert!(md.contains("values lie beyond the axis"), "fig6 note");
@@ -171,11 +154,6 @@ fn thesis_fig5_run_writes_every_figure() {
     for name in SWEEP_FIGURES {
         assert!(!out.join("figures").join(format!("{name}.png")).exists());
     }
-}
-
-/// The text of `OUT/figures/<name>.svg`.
-fn svg_text(out: &Path, name: &str) -> String {
-    std::fs::read_to_string(out.join("figures").join(format!("{name}.svg"))).unwrap()
 }
 
 /// A thesis-model run with four components in the GEM subset, and
@@ -197,26 +175,6 @@ fn four_component_manifest(report: Option<serde_json::Value>) -> String {
     m.to_string()
 }
 
-/// The parts of a results folder, by path, with their bytes.
-fn parts(out: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut v = Vec::new();
-    for tree in ["shots", "digests"] {
-        for level in std::fs::read_dir(out.join(tree)).unwrap() {
-            // digests/ also holds the summary's digest files.
-            let level = level.unwrap().path();
-            if !level.is_dir() {
-                continue;
-            }
-            for f in std::fs::read_dir(level).unwrap() {
-                let p = f.unwrap().path();
-                v.push((p.clone(), std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    v.sort();
-    v
-}
-
 /// The per-level summary section of report.md.
 fn summary_section(md: &str) -> &str {
     let a = md.find("## Summary per level").unwrap();
@@ -229,12 +187,12 @@ fn summary_section(md: &str) -> &str {
 /// then draws the named components from the same data.
 #[test]
 fn changing_the_gem_view_resumes_and_reports_the_same_data() {
-    let base = fresh_dir("gem-view");
+    let base = fresh_dir(TMP, "gem-view");
     let out = base.join("out");
     let plain = base.join("plain.json");
     std::fs::write(&plain, four_component_manifest(None)).unwrap();
     airgem_run(&plain, &out, None);
-    let before = parts(&out);
+    let before = level_files(&out);
     let r = report(&out).unwrap();
     let md_before = std::fs::read_to_string(&r.markdown).unwrap();
     let fig4 = r
@@ -260,7 +218,7 @@ fn changing_the_gem_view_resumes_and_reports_the_same_data() {
     })
     .unwrap();
     assert!(text.contains("wrote 0 files"), "{text}");
-    assert_eq!(parts(&out), before, "the parts changed");
+    assert_eq!(level_files(&out), before, "the parts changed");
     let stored = std::fs::read_to_string(out.join("manifest.json")).unwrap();
     assert!(stored.contains("gem_view"), "the record keeps the new view");
     let r2 = report(&out).unwrap();
@@ -280,7 +238,7 @@ fn changing_the_gem_view_resumes_and_reports_the_same_data() {
 /// exit code 2, nothing written.
 #[test]
 fn a_bad_gem_view_is_refused_with_exit_code_2() {
-    let base = fresh_dir("bad-gem-view");
+    let base = fresh_dir(TMP, "bad-gem-view");
     let manifest = base.join("bad.json");
     let view = serde_json::json!({"gem_view": ["kappa_o", "c_a", "y_p0"]});
     std::fs::write(&manifest, four_component_manifest(Some(view))).unwrap();

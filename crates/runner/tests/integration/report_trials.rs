@@ -3,22 +3,16 @@
 //! controllers, 2 levels, 4 sequences of 120 trials, parts of 2 sequences)
 //! and `airgem report` on them.
 
-mod common;
-
+use crate::common::*;
 use airgem_runner::report::{ReportRecord, TRIAL_FIGURES};
-use common::{airgem, text};
 use std::path::{Path, PathBuf};
 
 /// Sequences on disk in a complete small run: 3 controllers × 2 levels × 4.
 const PLANNED: u64 = 24;
 
 /// The small manifest, with noise `sigma` (the GEM subset follows it).
-fn manifest(name: &str, sigma: serde_json::Value) -> serde_json::Value {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/inter-trial.json"),
-    )
-    .unwrap();
-    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+fn inter_trial_manifest(name: &str, sigma: serde_json::Value) -> serde_json::Value {
+    let mut m = shipped_json("inter-trial.json");
     m["name"] = name.into();
     m["levels"] = serde_json::json!([1e-3, 2e-3]);
     m["noise"]["sigma"] = sigma;
@@ -37,21 +31,9 @@ fn default_sigma() -> serde_json::Value {
 
 /// Write `m` into a fresh directory and run it into `<dir>/out` with
 /// `extra` arguments; panics if the run fails.
-fn run(dir: &Path, m: &serde_json::Value, extra: &[&str]) -> PathBuf {
-    std::fs::create_dir_all(dir).unwrap();
-    let path = dir.join("manifest.json");
-    std::fs::write(&path, serde_json::to_string_pretty(m).unwrap()).unwrap();
+fn run_into_out(dir: &Path, m: &serde_json::Value, extra: &[&str]) -> PathBuf {
     let out = dir.join("out");
-    let mut args = vec![
-        "run",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend(extra);
-    let o = airgem(&args);
-    assert!(o.status.success(), "run failed: {}", text(&o.stderr));
+    run_ok(&write_manifest(dir, "manifest.json", m), &out, extra);
     out
 }
 
@@ -62,16 +44,13 @@ fn report(out: &Path) -> String {
     text(&o.stdout)
 }
 
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
 fn record(out: &Path) -> ReportRecord {
     serde_json::from_slice(&read(&out.join("report.json"))).unwrap()
 }
 
-/// Every file of the report, by relative path, in name order.
-fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
+/// Every file of the report on disk (`figures/` and the documents), by
+/// relative path, in name order.
+fn report_files_on_disk(out: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(out.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -85,19 +64,6 @@ fn outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
     }
     v.sort();
     v
-}
-
-/// The text content of an SVG (its `<text>` elements joined).
-fn svg_text(p: &Path) -> String {
-    let s = String::from_utf8(read(p)).unwrap();
-    let doc = roxmltree::Document::parse(&s)
-        .unwrap_or_else(|e| panic!("{} is not XML: {e}", p.display()));
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    doc.descendants()
-        .filter(|n| n.tag_name().name() == "text")
-        .filter_map(|n| n.text())
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 fn check_png(p: &Path) {
@@ -122,9 +88,9 @@ fn tmp() -> tempfile::TempDir {
 #[test]
 fn a_sequence_run_reports_every_figure_with_its_paragraph() {
     let dir = tmp();
-    let out = run(
+    let out = run_into_out(
         dir.path(),
-        &manifest("seq-small", default_sigma()),
+        &inter_trial_manifest("seq-small", default_sigma()),
         &["--no-report", "--threads", "1"],
     );
     assert!(!out.join("report.md").exists());
@@ -184,13 +150,17 @@ fn a_sequence_run_reports_every_figure_with_its_paragraph() {
 #[test]
 fn the_report_is_byte_identical_redrawn_and_across_thread_counts() {
     let dir = tmp();
-    let m = manifest("seq-identical", default_sigma());
-    let one = run(&dir.path().join("one"), &m, &["--threads", "1"]);
-    let first = outputs(&one);
+    let m = inter_trial_manifest("seq-identical", default_sigma());
+    let one = run_into_out(&dir.path().join("one"), &m, &["--threads", "1"]);
+    let first = report_files_on_disk(&one);
     report(&one);
-    assert_eq!(outputs(&one), first, "redrawing changed the report");
-    let two = run(&dir.path().join("two"), &m, &["--threads", "2"]);
-    let second = outputs(&two);
+    assert_eq!(
+        report_files_on_disk(&one),
+        first,
+        "redrawing changed the report"
+    );
+    let two = run_into_out(&dir.path().join("two"), &m, &["--threads", "2"]);
+    let second = report_files_on_disk(&two);
     assert_eq!(
         first.iter().map(|f| &f.0).collect::<Vec<_>>(),
         second.iter().map(|f| &f.0).collect::<Vec<_>>()
@@ -203,9 +173,9 @@ fn the_report_is_byte_identical_redrawn_and_across_thread_counts() {
 #[test]
 fn a_missing_trial_part_makes_the_report_partial_on_every_figure() {
     let dir = tmp();
-    let out = run(
+    let out = run_into_out(
         dir.path(),
-        &manifest("seq-partial", default_sigma()),
+        &inter_trial_manifest("seq-partial", default_sigma()),
         &["--threads", "1"],
     );
     assert!(!record(&out).partial);
@@ -239,9 +209,9 @@ fn a_missing_trial_part_makes_the_report_partial_on_every_figure() {
 #[test]
 fn a_one_component_subset_gets_a_note_instead_of_the_gem_figure() {
     let dir = tmp();
-    let out = run(
+    let out = run_into_out(
         dir.path(),
-        &manifest("seq-point", serde_json::json!({"kappa_a": 1})),
+        &inter_trial_manifest("seq-point", serde_json::json!({"kappa_a": 1})),
         &["--threads", "1"],
     );
     let md = String::from_utf8(read(&out.join("report.md"))).unwrap();
@@ -259,9 +229,9 @@ fn a_one_component_subset_gets_a_note_instead_of_the_gem_figure() {
 #[test]
 fn airgem_run_of_a_sequence_manifest_writes_the_report() {
     let dir = tmp();
-    let out = run(
+    let out = run_into_out(
         dir.path(),
-        &manifest("seq-run", default_sigma()),
+        &inter_trial_manifest("seq-run", default_sigma()),
         &["--threads", "1"],
     );
     for name in TRIAL_FIGURES {

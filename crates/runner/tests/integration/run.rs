@@ -16,82 +16,13 @@ use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 use tempfile::TempDir;
 
-mod common;
-use common::{airgem, bin, text};
+use crate::common::*;
 
 // ---------------------------------------------------------------- helpers
-
-/// Does a run's stdout say that `n` files on disk were redone (damaged or
-/// foreign)? (Two wordings of the same count.)
-fn says_redone(stdout: &str, n: usize) -> bool {
-    stdout.contains(&format!("({n} damaged or foreign files redone)"))
-        || stdout.contains(&format!(
-            "({n} files on disk did not match their place and were redone"
-        ))
-}
-
-/// `airgem run MANIFEST --out OUT --quiet EXTRA...`.
-fn run(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "run",
-        manifest.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    airgem(&args)
-}
-
-/// Run and insist on success.
-fn run_ok(manifest: &Path, out: &Path, extra: &[&str]) -> String {
-    let o = run(manifest, out, extra);
-    assert!(
-        o.status.success(),
-        "airgem run {} --out {} {extra:?} failed ({}):\nstdout: {}\nstderr: {}",
-        manifest.display(),
-        out.display(),
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
-
-/// Write a manifest into `dir` and return its path.
-fn write_manifest(dir: &Path, file: &str, m: &Value) -> PathBuf {
-    let p = dir.join(file);
-    fs::write(&p, serde_json::to_string_pretty(m).unwrap()).unwrap();
-    p
-}
-
-/// The hash the binary will compute for this manifest.
-fn hash_of(m: &Value) -> String {
-    Manifest::parse(&m.to_string()).unwrap().hash()
-}
-
-/// Every file under `dir` (hidden ones too), relative path -> bytes.
-fn all_files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        let Ok(entries) = fs::read_dir(d) else { return };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
 
 /// Every file under `dir` with its bytes and modification time.
 fn snapshot(dir: &Path) -> BTreeMap<String, (Vec<u8>, SystemTime)> {
@@ -102,91 +33,6 @@ fn snapshot(dir: &Path) -> BTreeMap<String, (Vec<u8>, SystemTime)> {
             (rel, (bytes, t))
         })
         .collect()
-}
-
-fn is_part(rel: &str) -> bool {
-    let name = rel.rsplit('/').next().unwrap_or("");
-    rel.starts_with("shots/level=") && name.starts_with("part-") && name.ends_with(".parquet")
-}
-
-/// `shots/level=*/part-*.parquet` files, relative path -> bytes.
-fn parts(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    all_files(dir)
-        .into_iter()
-        .filter(|(rel, _)| is_part(rel))
-        .collect()
-}
-
-/// Number of `part-*.parquet` files under `OUT/shots` (cheap, for polling).
-fn count_parts(out: &Path) -> usize {
-    let Ok(levels) = fs::read_dir(out.join("shots")) else {
-        return 0;
-    };
-    levels
-        .flatten()
-        .filter_map(|l| fs::read_dir(l.path()).ok())
-        .flat_map(|d| d.flatten())
-        .filter(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            n.starts_with("part-") && n.ends_with(".parquet")
-        })
-        .count()
-}
-
-/// Relative paths of leftover temporary files.
-fn tmp_files(dir: &Path) -> Vec<String> {
-    all_files(dir)
-        .into_keys()
-        .filter(|rel| rel.ends_with(".tmp"))
-        .collect()
-}
-
-fn is_digest(rel: &str) -> bool {
-    rel.starts_with("digests/level=") && rel.ends_with(".parquet.sha256")
-}
-
-/// `digests/level=*/part-*.parquet.sha256` files, relative path -> bytes.
-fn digests(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    all_files(dir)
-        .into_iter()
-        .filter(|(rel, _)| is_digest(rel))
-        .collect()
-}
-
-/// The two results folders hold byte-identical shot files, digest files,
-/// summaries and manifest records.
-fn assert_same_dataset(a: &Path, b: &Path) {
-    for (what, pa, pb) in [
-        ("part", parts(a), parts(b)),
-        ("digest", digests(a), digests(b)),
-    ] {
-        assert!(!pa.is_empty(), "{} holds no {what} files", a.display());
-        assert_eq!(
-            pa.keys().collect::<Vec<_>>(),
-            pb.keys().collect::<Vec<_>>(),
-            "different {what} files in {} and {}",
-            a.display(),
-            b.display()
-        );
-        for (rel, bytes) in &pa {
-            assert!(
-                *bytes == pb[rel],
-                "{rel} differs between {} and {}",
-                a.display(),
-                b.display()
-            );
-        }
-    }
-    assert_eq!(parts(a).len(), digests(a).len(), "one digest per part");
-    for f in ["summary.parquet", "summary.md", "manifest.json"] {
-        let (x, y) = (fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
-        assert!(
-            x == y,
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
 }
 
 /// Part `k` of `level` of the results folder `out`, read and verified by
@@ -512,7 +358,7 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap(); // reap it, or /proc/<pid> would stay (zombie)
     let at_kill = count_parts(&out);
-    let tmps_at_kill = tmp_files(&out).len();
+    let tmps_at_kill = temp_files(&out).len();
     eprintln!(
         "killed pid {pid} after {:.3} s with {at_kill}/{total} part files and {tmps_at_kill} temporary files",
         t0.elapsed().as_secs_f64()
@@ -556,7 +402,7 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     let status = ref_child.wait().unwrap();
     assert!(status.success(), "reference run failed");
     assert_same_dataset(&out, &reference);
-    assert_eq!(tmp_files(&out), Vec::<String>::new());
+    assert_eq!(temp_files(&out), Vec::<String>::new());
     assert!(
         !out.join(".locks/all.lease").exists(),
         "the resumed run left its lease"
@@ -566,15 +412,20 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
 #[test]
 fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
     let tmp = TempDir::new().unwrap();
+    let total = full_or_quick(
+        "run::sigint_and_sigterm_stop_cleanly_and_resume_byte_identically",
+        "part files of 2000 shots:",
+        100usize,
+        30,
+    );
     let manifest = json!({
         "name": "signal",
         "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
         "levels": [1.0],
-        "shots": 200000,
+        "shots": total * 2000,
         "seed": 6,
         "chunk": 2000
     });
-    let total = 100usize;
     let m = write_manifest(tmp.path(), "m.json", &manifest);
     let reference = tmp.path().join("reference");
     run_ok(&m, &reference, &["--threads", "1"]);
@@ -620,7 +471,7 @@ fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
                 "error: interrupted by SIG{signal} after {on_disk} of {total} files; rerun the same command to resume"
             )
         );
-        assert_eq!(tmp_files(&out), Vec::<String>::new());
+        assert_eq!(temp_files(&out), Vec::<String>::new());
         assert!(
             !out.join(".locks/all.lease").exists(),
             "the lease was not released"
@@ -1149,7 +1000,7 @@ fn a_full_disk_fails_cleanly_with_exit_1_and_resumes_once_there_is_room() {
     let reference = tmp.path().join("reference");
     run_ok(&m, &reference, &["--threads", "2"]);
     assert_same_dataset(&out, &reference);
-    assert_eq!(tmp_files(&out), Vec::<String>::new());
+    assert_eq!(temp_files(&out), Vec::<String>::new());
     drop(guard);
 }
 
@@ -1172,7 +1023,7 @@ fn no_room_even_for_manifest_json_fails_cleanly_and_resumes() {
     let o = run(&m, &out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert_eq!(
-        tmp_files(&out),
+        temp_files(&out),
         Vec::<String>::new(),
         "temporary files left"
     );

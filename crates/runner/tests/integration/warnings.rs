@@ -1,34 +1,15 @@
 //! The summary's warnings: a thesis-model run whose shots fall on other
 //! pieces of f says so; a smooth (lagrange) run says nothing.
 
-mod common;
-
+use crate::common::*;
 use airgem_runner::store::Dataset;
-use common::{airgem, text};
-use std::fs;
 use std::path::Path;
 use tempfile::TempDir;
 
-fn experiment(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experiments")
-        .join(name)
-        .to_str()
-        .unwrap()
-        .to_string()
-}
-
-fn run(manifest: &str, out: &Path) -> String {
-    let o = airgem(&[
-        "run",
-        manifest,
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-report",
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    fs::read_to_string(out.join("summary.md")).unwrap()
+/// Run `manifest` into `out` without a report; its `summary.md`.
+fn run_summary(manifest: &Path, out: &Path) -> String {
+    run_no_report_ok(manifest, out, &[]);
+    read_text(&out.join("summary.md"))
 }
 
 /// Strike times of the ok shots of level 0, from the part files.
@@ -50,7 +31,7 @@ fn strike_times(out: &Path) -> Vec<f64> {
 fn thesis_model_shots_on_another_piece_of_f_are_warned_about() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("thesis");
-    let md = run(&experiment("thesis-fig5.json"), &out);
+    let md = run_summary(&shipped_manifest("thesis-fig5.json"), &out);
     // Independently: the strike time that most shots share is q*'s piece
     // (noise 1e-4 keeps almost every shot on it); count the others.
     let t = strike_times(&out);
@@ -74,6 +55,9 @@ fn thesis_model_shots_on_another_piece_of_f_are_warned_about() {
 #[test]
 fn a_smooth_model_run_has_no_warnings() {
     let tmp = TempDir::new().unwrap();
-    let md = run(&experiment("ci-small.json"), &tmp.path().join("small"));
+    let md = run_summary(
+        &shipped_manifest("ci-small.json"),
+        &tmp.path().join("small"),
+    );
     assert!(!md.contains("## Warnings"), "{md}");
 }

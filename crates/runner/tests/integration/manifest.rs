@@ -7,16 +7,13 @@ use airgem_runner::experiment::Experiment;
 use airgem_runner::experiment::Manifest;
 use serde_json::{json, Value};
 use std::fs;
-use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use tempfile::TempDir;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_airgem")
-}
+use crate::common::{bin, experiments_dir};
 
 /// A valid minimal manifest.
-fn base() -> Value {
+fn minimal() -> Value {
     json!({
         "name": "t",
         "noise": {"sigma": {"kappa_o": 1e-4}},
@@ -26,9 +23,9 @@ fn base() -> Value {
     })
 }
 
-/// `base()` with the JSON-pointer `ptr` set to `v` (objects created as needed).
+/// [`minimal`] with the JSON-pointer `ptr` set to `v` (objects created as needed).
 fn with(ptr: &str, v: Value) -> String {
-    let mut m = base();
+    let mut m = minimal();
     let mut cur = &mut m;
     let keys: Vec<&str> = ptr.trim_start_matches('/').split('/').collect();
     for k in &keys[..keys.len() - 1] {
@@ -42,9 +39,9 @@ fn with(ptr: &str, v: Value) -> String {
     m.to_string()
 }
 
-/// `base()` without the field at `ptr`.
+/// [`minimal`] without the field at `ptr`.
 fn without(ptr: &str) -> String {
-    let mut m = base();
+    let mut m = minimal();
     let (parent, key) = ptr.rsplit_once('/').unwrap();
     m.pointer_mut(parent)
         .unwrap()
@@ -193,7 +190,7 @@ rejected! {
     empty_subset: with("/subset", json!([])) => "subset";
     // Found while preparing the experiment (still before any output).
     correlation_not_square: {
-        let mut m = base();
+        let mut m = minimal();
         m["noise"] = json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 0.5], [0.5]]});
         m.to_string()
     } => "noise.correlation";
@@ -240,11 +237,11 @@ fn a_missing_manifest_file_is_an_input_error() {
 /// no output folder (the path quoted is checked by the ignored test below).
 fn correlation_cases() -> Vec<(&'static str, String)> {
     let two = |corr: Value| {
-        let mut m = base();
+        let mut m = minimal();
         m["noise"] = json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": corr});
         m.to_string()
     };
-    let mut uniform = base();
+    let mut uniform = minimal();
     uniform["noise"] = json!({
         "distribution": "uniform01",
         "sigma": {"kO": 1e-4, "kA": 1e-4},
@@ -287,9 +284,9 @@ fn bad_correlation_matrices_name_noise_correlation() {
 
 #[test]
 fn trailing_characters_after_the_manifest_are_rejected() {
-    let text = format!("{} x", base());
+    let text = format!("{} x", minimal());
     assert!(Manifest::parse(&text).is_err(), "accepted {text}");
-    let two = format!("{}{}", base(), json!({"name": "other"}));
+    let two = format!("{}{}", minimal(), json!({"name": "other"}));
     assert!(Manifest::parse(&two).is_err(), "accepted {two}");
     assert_rejected(&text, "trailing characters");
 }
@@ -312,10 +309,6 @@ fn a_top_level_array_of_the_wrong_length_is_rejected() {
 }
 
 // ---------------------------------------------------------------- accepted
-
-fn experiments_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments")
-}
 
 fn assert_canonical_fixed_point(m: &Manifest, what: &str) {
     let text = m.canonical_text();
@@ -428,7 +421,7 @@ fn short_component_names_mean_the_same_experiment() {
 
 #[test]
 fn defaults_are_filled_and_explicit_defaults_hash_the_same() {
-    let m = Manifest::parse(&base().to_string()).unwrap();
+    let m = Manifest::parse(&minimal().to_string()).unwrap();
     let explicit = json!({
         "name": "t",
         "description": null,
@@ -499,7 +492,7 @@ fn edge_manifests_prepare_and_run() {
         m.to_string()
     };
     let cases = [
-        ("one perturbed component", base().to_string()),
+        ("one perturbed component", minimal().to_string()),
         (
             "three components, a level of multiplier 0",
             three("/levels", json!([1.0, 0.0])),
@@ -545,7 +538,7 @@ fn edge_manifests_prepare_and_run() {
 /// Noise on y_p0, kappa_a and c_a, with the sigma keys written in that
 /// (non-task) order and `correlation` as given.
 fn correlated(corr: Value) -> String {
-    let mut m = base();
+    let mut m = minimal();
     m["noise"] = json!({
         "sigma": {"y_p0": 1e-4, "kappa_a": 1e-4, "c_a": 1e-4},
         "correlation": corr

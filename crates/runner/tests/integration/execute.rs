@@ -6,19 +6,17 @@
 
 use airgem_runner::exec::{execute, RunOptions};
 use airgem_runner::experiment::Experiment;
-use airgem_runner::experiment::Manifest;
 use airgem_runner::interrupt::Stop;
-use airgem_runner::store::is_temp_name;
 use airgem_runner::store::{Dataset, DatasetError};
 use serde_json::json;
-use std::collections::BTreeMap;
 use std::fs;
-use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use tempfile::TempDir;
 
+use crate::common::*;
+
 /// 1 level x 40,000 shots in 80 parts of 500.
-fn experiment() -> Experiment {
+fn writer_experiment() -> Experiment {
     let m = json!({
         "name": "writer",
         "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
@@ -27,7 +25,7 @@ fn experiment() -> Experiment {
         "seed": 11,
         "chunk": 500
     });
-    Experiment::prepare(Manifest::parse(&m.to_string()).unwrap()).unwrap()
+    prepare(&m)
 }
 
 const PARTS: u64 = 80;
@@ -40,51 +38,10 @@ fn options(threads: usize, stop: &Stop) -> RunOptions {
     }
 }
 
-/// Every file under `dir` but the leases (relative path -> bytes).
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".lock") {
-                continue;
-            }
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-fn temp_files(dir: &Path) -> Vec<String> {
-    files(dir)
-        .into_keys()
-        .filter(|rel| is_temp_name(rel.rsplit('/').next().unwrap()))
-        .collect()
-}
-
-/// Parts that are complete and verified, and parts present at all.
-fn parts_on_disk(out: &Path) -> (u64, u64) {
-    let ds = Dataset::open(out).unwrap();
-    let plan = *ds.plan();
-    let (mut complete, mut present) = (0, 0);
-    for g in 0..plan.total_chunks() {
-        let c = plan.chunk_at(g);
-        present += u64::from(ds.layout().part(&c).exists());
-        complete += u64::from(ds.read_part(&c).is_ok());
-    }
-    (complete, present)
-}
-
 #[test]
 fn a_stop_on_two_threads_writes_every_computed_chunk_and_resumes_byte_identically() {
     let tmp = TempDir::new().unwrap();
-    let exp = experiment();
+    let exp = writer_experiment();
     let reference = tmp.path().join("reference");
     execute(&exp, &reference, options(1, &Stop::never()), &|_| {}).unwrap();
 
@@ -98,7 +55,7 @@ fn a_stop_on_two_threads_writes_every_computed_chunk_and_resumes_byte_identicall
             stop.request(15);
         }
     });
-    let (complete, present) = parts_on_disk(&out);
+    let (complete, present) = verified_parts(&out);
     match r {
         Err(DatasetError::Interrupted {
             signal,
@@ -118,13 +75,16 @@ fn a_stop_on_two_threads_writes_every_computed_chunk_and_resumes_byte_identicall
 
     let r = execute(&exp, &out, options(2, &Stop::never()), &|_| {}).unwrap();
     assert_eq!((r.skipped, r.written), (complete, PARTS - complete));
-    assert!(files(&out) == files(&reference), "resumed bytes differ");
+    assert!(
+        files_except(&out, LEASES) == files_except(&reference, LEASES),
+        "resumed bytes differ"
+    );
 }
 
 #[test]
 fn a_failed_write_on_the_writer_thread_is_the_runs_error_and_leaves_nothing_damaged() {
     let tmp = TempDir::new().unwrap();
-    let exp = experiment();
+    let exp = writer_experiment();
     let out = tmp.path().join("out");
     // A first run creates the layout; then part 7 of level 0 is replaced by
     // a non-empty folder, which no rename can replace.
@@ -158,5 +118,5 @@ fn a_failed_write_on_the_writer_thread_is_the_runs_error_and_leaves_nothing_dama
     fs::remove_dir_all(&blocked).unwrap();
     let r = execute(&exp, &out, options(2, &Stop::never()), &|_| {}).unwrap();
     assert_eq!(r.skipped + r.written, PARTS);
-    assert_eq!(parts_on_disk(&out), (PARTS, PARTS));
+    assert_eq!(verified_parts(&out), (PARTS, PARTS));
 }

@@ -4,24 +4,21 @@
 //! correction against the estimates (lag-1, slopes, Var δ_P, std(e)),
 //! execution-noise bias included.
 
-mod common;
-
+use crate::common::*;
 use airgem_runner::analysis::{summarize_trials, Stat, TrialSummary};
 use airgem_runner::experiment::Manifest;
 use airgem_runner::store::Dataset;
 use airgem_runner::store::TrialRows;
-use common::{airgem, bin, text};
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
 /// A small sequence manifest: 2 controllers, 2 levels, 6 sequences of 60
 /// trials in parts of 2 sequences.
-fn small() -> Value {
+fn small_sequence() -> Value {
     json!({
         "name": "seq",
         "q_star": {"kappa_o": 10.0, "c_o": 5.0, "kappa_a": 10.0, "c_a": 5.0,
@@ -42,76 +39,12 @@ fn small() -> Value {
     })
 }
 
-fn write_manifest(dir: &Path, file: &str, m: &Value) -> PathBuf {
-    let p = dir.join(file);
-    fs::write(&p, serde_json::to_string_pretty(m).unwrap()).unwrap();
-    p
-}
-
-fn run(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "run",
-        manifest.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-report",
-    ];
-    args.extend_from_slice(extra);
-    airgem(&args)
-}
-
-fn run_ok(manifest: &Path, out: &Path, extra: &[&str]) -> String {
-    let o = run(manifest, out, extra);
-    assert!(
-        o.status.success(),
-        "airgem run failed ({}): {}{}",
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
-
-/// Every file under `dir` but the leases, relative path -> bytes.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".lock") {
-                continue;
-            }
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
 /// The two folders hold the same trial parts, digests, summary and record.
 fn assert_same(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
+    let (fa, fb) = (files_except(a, LEASES), files_except(b, LEASES));
     let parts = fa.keys().filter(|k| k.starts_with("trials/")).count();
     assert!(parts > 0, "no trial parts in {}", a.display());
-    assert_eq!(
-        fa.keys().collect::<Vec<_>>(),
-        fb.keys().collect::<Vec<_>>(),
-        "different files"
-    );
-    for (k, v) in &fa {
-        assert!(
-            *v == fb[k],
-            "{k} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
+    assert_same_files(&fa, &fb, &format!("{} and {}", a.display(), b.display()));
 }
 
 fn rows_of(out: &Path, controller: usize, level: usize) -> TrialRows {
@@ -130,13 +63,13 @@ fn rows_of(out: &Path, controller: usize, level: usize) -> TrialRows {
 #[test]
 fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), "m.json", &small());
+    let m = write_manifest(tmp.path(), "m.json", &small_sequence());
     let (t1, t2, sh) = (
         tmp.path().join("t1"),
         tmp.path().join("t2"),
         tmp.path().join("sh"),
     );
-    let stdout = run_ok(&m, &t1, &["--threads", "1"]);
+    let stdout = run_no_report_ok(&m, &t1, &["--threads", "1"]);
     assert!(stdout.contains("(1440 trials)"), "{stdout}");
     // The lq controller's gains, printed as the manifest implies them.
     let g = Dataset::open(&t1).unwrap().record().geometry.sensitivity;
@@ -147,9 +80,9 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
         5.0 / 55.0
     );
     assert!(stdout.contains(&line), "{stdout}");
-    run_ok(&m, &t2, &["--threads", "2"]);
+    run_no_report_ok(&m, &t2, &["--threads", "2"]);
     for k in 0..3 {
-        run_ok(&m, &sh, &["--threads", "1", "--shard", &format!("{k}/3")]);
+        run_no_report_ok(&m, &sh, &["--threads", "1", "--shard", &format!("{k}/3")]);
     }
     let o = airgem(&["summarize", sh.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o.stderr));
@@ -161,7 +94,7 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
     assert_same(&t1, &t2);
     assert_same(&t1, &sh);
     // 2 controllers x 2 levels x 3 parts, under controller=<name>/level=<i>.
-    let f = files(&t1);
+    let f = files_except(&t1, LEASES);
     assert_eq!(f.keys().filter(|k| k.starts_with("trials/")).count(), 12);
     assert!(f.contains_key("trials/controller=opt/level=1/part-00002.parquet"));
     assert!(f.contains_key("digests/controller=opt/level=1/part-00002.parquet.sha256"));
@@ -177,21 +110,21 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
 
     // More sequences extend the dataset: the last partial part is redone,
     // and the result is the fresh run of the larger manifest.
-    let mut bigger = small();
+    let mut bigger = small_sequence();
     bigger["sequence"]["sequences"] = json!(7);
     let mb = write_manifest(tmp.path(), "b.json", &bigger);
     let grown = tmp.path().join("t1");
-    let stdout = run_ok(&mb, &grown, &[]);
+    let stdout = run_no_report_ok(&mb, &grown, &[]);
     assert!(stdout.contains("wrote 4 files"), "{stdout}");
     let fresh = tmp.path().join("fresh");
-    run_ok(&mb, &fresh, &[]);
+    run_no_report_ok(&mb, &fresh, &[]);
     assert_same(&grown, &fresh);
 }
 
 #[test]
 fn every_controller_sees_the_same_noise_and_the_law_is_applied() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     m["levels"] = json!([1e-3]);
     m["sequence"]["controllers"] = json!([
         {"name": "walk", "law": "none"},
@@ -199,7 +132,7 @@ fn every_controller_sees_the_same_noise_and_the_law_is_applied() {
     ]);
     let mp = write_manifest(tmp.path(), "m.json", &m);
     let out = tmp.path().join("o");
-    run_ok(&mp, &out, &[]);
+    run_no_report_ok(&mp, &out, &[]);
     let ds = Dataset::open(&out).unwrap();
     let geo = ds.record().geometry.clone();
     let (walk, reset) = (rows_of(&out, 0, 0), rows_of(&out, 1, 0));
@@ -233,7 +166,7 @@ fn every_controller_sees_the_same_noise_and_the_law_is_applied() {
 #[test]
 fn sigkill_then_resume_of_a_sequence_run_is_byte_identical() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     m["levels"] = json!([1e-4]);
     m["sequence"]["sequences"] = json!(60);
     m["sequence"]["trials"] = json!(400);
@@ -281,15 +214,15 @@ fn sigkill_then_resume_of_a_sequence_run_is_byte_identical() {
     child.wait().unwrap();
     let at_kill = count(&out);
     assert!((3..120).contains(&at_kill), "{at_kill} parts at the kill");
-    run_ok(&mp, &out, &["--threads", "2"]);
-    run_ok(&mp, &reference, &["--threads", "2"]);
+    run_no_report_ok(&mp, &out, &["--threads", "2"]);
+    run_no_report_ok(&mp, &reference, &["--threads", "2"]);
     assert_same(&out, &reference);
 }
 
 #[test]
 fn failed_trials_are_counted_and_get_no_correction() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     // y_p0 ~ q* ± 70 %: some trials put the puck behind the mallet or at
     // y_p0 <= 0 (the shot fails); the run completes regardless.
     m["noise"] =
@@ -299,7 +232,7 @@ fn failed_trials_are_counted_and_get_no_correction() {
         json!([{"name": "c", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.5}]);
     let mp = write_manifest(tmp.path(), "m.json", &m);
     let out = tmp.path().join("o");
-    run_ok(&mp, &out, &[]);
+    run_no_report_ok(&mp, &out, &[]);
     let r = rows_of(&out, 0, 0);
     let failed: Vec<usize> = (0..r.len()).filter(|i| r.status[*i] != "ok").collect();
     assert!(failed.len() > 5, "only {} failed trials", failed.len());
@@ -320,7 +253,7 @@ fn failed_trials_are_counted_and_get_no_correction() {
 fn summary_of(dir: &Path, m: &Value) -> Vec<TrialSummary> {
     let mp = write_manifest(dir, "m.json", m);
     let out = dir.join("o");
-    run_ok(&mp, &out, &[]);
+    run_no_report_ok(&mp, &out, &[]);
     summarize_trials(&Dataset::open(&out).unwrap()).unwrap()
 }
 
@@ -339,7 +272,7 @@ fn agrees(s: &Stat, want: Option<f64>) -> bool {
 #[test]
 fn at_small_noise_the_estimates_follow_the_linear_theory() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     m["levels"] = json!([1e-4]);
     m["sequence"] = json!({
         "trials": 400,
@@ -380,7 +313,7 @@ fn at_small_noise_the_estimates_follow_the_linear_theory() {
 #[test]
 fn independent_trials_match_an_iid_sweep_at_the_same_level() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     m["levels"] = json!([1e-3]);
     m["sequence"] = json!({
         "trials": 300,
@@ -388,7 +321,7 @@ fn independent_trials_match_an_iid_sweep_at_the_same_level() {
         "controllers": [{"name": "reset", "law": "gem", "normal_gain": 1.0, "tangent_gain": 1.0}]
     });
     let t = &summary_of(tmp.path(), &m)[0];
-    let mut sweep = small();
+    let mut sweep = small_sequence();
     sweep.as_object_mut().unwrap().remove("sequence");
     sweep.as_object_mut().unwrap().remove("chunk");
     sweep["name"] = json!("sweep");
@@ -397,7 +330,7 @@ fn independent_trials_match_an_iid_sweep_at_the_same_level() {
     let sd = tmp.path().join("sweep");
     fs::create_dir(&sd).unwrap();
     let mp = write_manifest(&sd, "m.json", &sweep);
-    run_ok(&mp, &sd.join("o"), &[]);
+    run_no_report_ok(&mp, &sd.join("o"), &[]);
     let ds = Dataset::open(&sd.join("o")).unwrap();
     let shots = airgem_runner::analysis::summarize(&ds).unwrap();
     let iid = shots[0].std_goal_error.unwrap();
@@ -419,7 +352,7 @@ fn independent_trials_match_an_iid_sweep_at_the_same_level() {
 #[test]
 fn execution_noise_biases_the_estimates_as_predicted() {
     let tmp = TempDir::new().unwrap();
-    let mut m = small();
+    let mut m = small_sequence();
     m["levels"] = json!([1e-4]);
     m["execution_noise"] =
         json!({"sigma": {"kappa_o": 1, "kappa_a": 1, "y_p0": 1}, "relative": true});
@@ -469,10 +402,10 @@ fn execution_noise_biases_the_estimates_as_predicted() {
 #[test]
 fn a_damaged_trial_part_is_found_and_redone() {
     let tmp = TempDir::new().unwrap();
-    let mp = write_manifest(tmp.path(), "m.json", &small());
+    let mp = write_manifest(tmp.path(), "m.json", &small_sequence());
     let out = tmp.path().join("o");
-    run_ok(&mp, &out, &[]);
-    let before = files(&out);
+    run_no_report_ok(&mp, &out, &[]);
+    let before = files_except(&out, LEASES);
     let p = out.join("trials/controller=mip/level=0/part-00001.parquet");
     let mut b = fs::read(&p).unwrap();
     b[100] ^= 0xff;
@@ -493,14 +426,17 @@ fn a_damaged_trial_part_is_found_and_redone() {
         text(&o.stdout)
     );
     fs::remove_file(out.join("trials/controller=mip/stray.parquet")).unwrap();
-    let stdout = run_ok(&mp, &out, &[]);
+    let stdout = run_no_report_ok(&mp, &out, &[]);
     assert!(stdout.contains("wrote 1 files"), "{stdout}");
-    assert!(files(&out) == before, "the redone part differs");
+    assert!(
+        files_except(&out, LEASES) == before,
+        "the redone part differs"
+    );
 }
 
-/// `small()` with `edit` applied: the manifest error's field path.
+/// `small_sequence()` with `edit` applied: the manifest error's field path.
 fn error_path(edit: impl FnOnce(&mut Value)) -> String {
-    let mut m = small();
+    let mut m = small_sequence();
     edit(&mut m);
     match Manifest::parse(&m.to_string()) {
         Ok(_) => "accepted".into(),
@@ -600,7 +536,7 @@ fn every_sequence_rule_names_its_field() {
         assert_eq!(error_path(edit), path);
     }
     // Execution noise belongs to sequence experiments only.
-    let mut shots = small();
+    let mut shots = small_sequence();
     shots.as_object_mut().unwrap().remove("sequence");
     shots["shots"] = json!(10);
     shots["execution_noise"] = json!({"sigma": {"kappa_o": 1e-3}});
@@ -610,10 +546,10 @@ fn every_sequence_rule_names_its_field() {
     );
     // Through the binary: exit 2, the field named, no folder made.
     let tmp = TempDir::new().unwrap();
-    let mut bad = small();
+    let mut bad = small_sequence();
     bad["sequence"]["controllers"][0]["normal_gain"] = json!(2.5);
     let mp = write_manifest(tmp.path(), "m.json", &bad);
-    let o = run(&mp, &tmp.path().join("o"), &[]);
+    let o = run_no_report(&mp, &tmp.path().join("o"), &[]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         text(&o.stderr).contains("sequence.controllers[0].normal_gain"),
@@ -625,23 +561,23 @@ fn every_sequence_rule_names_its_field() {
 
 #[test]
 fn the_canonical_form_is_a_fixed_point_and_more_sequences_keep_the_identity() {
-    let m = Manifest::parse(&small().to_string()).unwrap();
+    let m = Manifest::parse(&small_sequence().to_string()).unwrap();
     let again = Manifest::parse(&m.canonical_text()).unwrap();
     assert_eq!(m, again);
     assert_eq!(m.hash(), again.hash());
     assert_eq!(m.chunk, 2);
-    let mut more = small();
+    let mut more = small_sequence();
     more["sequence"]["sequences"] = json!(60);
     let more = Manifest::parse(&more.to_string()).unwrap();
     assert_eq!(m.identity_hash(), more.identity_hash());
     assert!(m.extension_to(&more).is_ok());
     assert!(more.extension_to(&m).is_err());
-    let mut other = small();
+    let mut other = small_sequence();
     other["sequence"]["trials"] = json!(61);
     let other = Manifest::parse(&other.to_string()).unwrap();
     assert_ne!(m.identity_hash(), other.identity_hash());
     // The default chunk: whole sequences worth up to 16000 trials.
-    let mut d = small();
+    let mut d = small_sequence();
     d.as_object_mut().unwrap().remove("chunk");
     d["sequence"]["trials"] = json!(1000);
     d["sequence"]["sequences"] = json!(40);

@@ -8,61 +8,14 @@
 
 use airgem_runner::store::{Claim, Lock, LockError};
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
 use std::fs;
 use std::io::{ErrorKind, Read};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tempfile::TempDir;
 
-mod common;
-use common::{airgem, bin, text};
-
-fn run_args<'a>(m: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = vec!["run", m, "--out", out, "--quiet", "--no-report"];
-    a.extend_from_slice(extra);
-    a
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(bin())
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("cannot start the airgem binary")
-}
-
-fn assert_ok(o: &Output, what: &str) -> String {
-    assert!(
-        o.status.success(),
-        "{what} failed ({}):\nstdout: {}\nstderr: {}",
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
-
-fn write_manifest(dir: &Path, m: &Value) -> PathBuf {
-    let p = dir.join("m.json");
-    fs::write(&p, m.to_string()).unwrap();
-    p
-}
-
-/// 2 levels x 1200 shots in chunks of 150: 16 parts.
-fn small() -> Value {
-    json!({
-        "name": "lock-small",
-        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
-        "levels": [1.0, 3.0],
-        "shots": 1200,
-        "seed": 7,
-        "chunk": 150
-    })
-}
+use crate::common::*;
 
 /// Long enough (many parts) that a run is still at work while the test
 /// starts others.
@@ -77,58 +30,12 @@ fn slow() -> Value {
     })
 }
 
-/// The dataset files under `dir` (shots, digests, summary, record), bytes.
-fn dataset_files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else if rel.starts_with("shots/")
-                || rel.starts_with("digests/")
-                || rel.starts_with("summary.")
-                || rel == "manifest.json"
-            {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-fn assert_same_dataset(a: &Path, b: &Path) {
-    let (x, y) = (dataset_files(a), dataset_files(b));
-    assert!(x.keys().any(|k| k.starts_with("shots/")));
-    assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>());
-    for (rel, bytes) in &x {
-        assert!(*bytes == y[rel], "{rel} differs");
-    }
-}
-
 fn wait_for(what: &str, limit: Duration, mut ok: impl FnMut() -> bool) {
     let t0 = Instant::now();
     while !ok() {
         assert!(t0.elapsed() < limit, "timed out waiting for {what}");
         std::thread::sleep(Duration::from_millis(20));
     }
-}
-
-fn lease_text(host: &str, pid: u32, claim: &str) -> String {
-    format!(
-        "airgem-lease 1\nclaim {claim}\ncommand run\nhost {host}\npid {pid}\nstarted 0\ntimeout 60\nnonce {host}.{pid}.0.0\n"
-    )
-}
-
-fn set_age(path: &Path, secs: u64) {
-    fs::File::options()
-        .write(true)
-        .open(path)
-        .unwrap()
-        .set_modified(SystemTime::now() - Duration::from_secs(secs))
-        .unwrap();
 }
 
 fn leases(out: &Path) -> Vec<String> {
@@ -156,20 +63,26 @@ impl Drop for Killer {
 #[test]
 fn shards_started_at_once_on_one_host_give_the_single_process_dataset() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &small());
+    let m = write_manifest_one_line(tmp.path(), "m.json", &sixteen_parts("lock-small", 7));
     let ms = m.to_str().unwrap();
     let single = tmp.path().join("single");
     let sharded = tmp.path().join("sharded");
     let (ss, sh) = (single.to_str().unwrap(), sharded.to_str().unwrap());
     assert_ok(
-        &airgem(&run_args(ms, ss, &["--threads", "2"])),
+        &airgem(&run_no_report_args(ms, ss, &["--threads", "2"])),
         "single run",
     );
     // Four shards into one fresh folder at the same instant, as array tasks.
     let specs: Vec<String> = (0..4).map(|k| format!("{k}/4")).collect();
     let children: Vec<Child> = specs
         .iter()
-        .map(|s| spawn(&run_args(ms, sh, &["--shard", s, "--threads", "1"])))
+        .map(|s| {
+            spawn(&run_no_report_args(
+                ms,
+                sh,
+                &["--shard", s, "--threads", "1"],
+            ))
+        })
         .collect();
     for (k, c) in children.into_iter().enumerate() {
         let o = c.wait_with_output().unwrap();
@@ -187,19 +100,19 @@ fn shards_started_at_once_on_one_host_give_the_single_process_dataset() {
         "4\n"
     );
     assert_ok(&airgem(&["summarize", sh]), "summarize");
-    assert_same_dataset(&single, &sharded);
+    assert_same_dataset_files(&single, &sharded);
 }
 
 #[test]
 fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_refused() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &slow());
+    let m = write_manifest_one_line(tmp.path(), "m.json", &slow());
     let other = tmp.path().join("other.json");
-    fs::write(&other, small().to_string()).unwrap();
+    fs::write(&other, sixteen_parts("lock-small", 7).to_string()).unwrap();
     let ms = m.to_str().unwrap();
     let out = tmp.path().join("out");
     let os = out.to_str().unwrap();
-    let mut first = Killer(spawn(&run_args(
+    let mut first = Killer(spawn(&run_no_report_args(
         ms,
         os,
         &["--shard", "0/2", "--threads", "1"],
@@ -216,7 +129,7 @@ fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_r
     );
 
     let refused = |extra: &[&str], what: &str, why: &str| {
-        let o = airgem(&run_args(ms, os, extra));
+        let o = airgem(&run_no_report_args(ms, os, extra));
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{what}: {err}");
         assert!(err.contains(&format!("pid {pid} on host")), "{what}: {err}");
@@ -235,7 +148,11 @@ fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_r
     assert!(text(&o.stderr).contains("waits until no shard runs"));
     assert!(!out.join("report.md").exists() && !out.join("figures").exists());
     // A different manifest into the same folder is refused too.
-    let o = airgem(&run_args(other.to_str().unwrap(), os, &["--shard", "1/2"]));
+    let o = airgem(&run_no_report_args(
+        other.to_str().unwrap(),
+        os,
+        &["--shard", "1/2"],
+    ));
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("different experiment"));
     // The other shard of the split runs alongside.
@@ -243,7 +160,11 @@ fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_r
         first.0.try_wait().unwrap().is_none(),
         "the first shard ended too soon"
     );
-    let second = spawn(&run_args(ms, os, &["--shard", "1/2", "--threads", "1"]));
+    let second = spawn(&run_no_report_args(
+        ms,
+        os,
+        &["--shard", "1/2", "--threads", "1"],
+    ));
     wait_for("the second shard's lease", Duration::from_secs(60), || {
         out.join(".locks/shard-1-of-2.lease").exists()
     });
@@ -256,7 +177,11 @@ fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_r
     first.0.kill().unwrap();
     first.0.wait().unwrap();
     assert!(lease.exists());
-    let o = airgem(&run_args(ms, os, &["--shard", "0/2", "--threads", "1"]));
+    let o = airgem(&run_no_report_args(
+        ms,
+        os,
+        &["--shard", "0/2", "--threads", "1"],
+    ));
     assert_ok(&o, "shard 0/2 after the kill");
     assert_ok(&second.wait_with_output().unwrap(), "shard 1/2");
     assert_eq!(leases(&out), Vec::<String>::new());
@@ -328,7 +253,7 @@ fn two_processes_racing_for_one_lease_200_times_never_both_hold_it() {
                 Command::new(&me)
                     .args([
                         "--exact",
-                        "race_child",
+                        "lock::race_child",
                         "--nocapture",
                         "--test-threads",
                         "1",
@@ -379,30 +304,38 @@ fn two_processes_racing_for_one_lease_200_times_never_both_hold_it() {
 #[test]
 fn a_lease_from_another_host_is_judged_by_its_renewal_and_a_dead_local_one_is_taken_over() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &small());
+    let m = write_manifest_one_line(tmp.path(), "m.json", &sixteen_parts("lock-small", 7));
     let ms = m.to_str().unwrap();
     let out = tmp.path().join("out");
     let os = out.to_str().unwrap();
     fs::create_dir_all(out.join(".locks")).unwrap();
     let lease = out.join(".locks/shard-1-of-2.lease");
     // Renewed just now on another host: live, whatever its pid.
-    fs::write(&lease, lease_text("node-b17", 31337, "shard 1/2")).unwrap();
-    let o = airgem(&run_args(ms, os, &["--shard", "1/2"]));
+    fs::write(&lease, lease_text("node-b17", 31337, "shard 1/2", 0, "60")).unwrap();
+    let o = airgem(&run_no_report_args(ms, os, &["--shard", "1/2"]));
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("pid 31337 on host node-b17"), "{err}");
     assert!(err.contains("s ago, lease 60 s"), "{err}");
     assert!(err.contains("expires in"), "{err}");
     // Its other shard is no conflict.
-    assert_ok(&airgem(&run_args(ms, os, &["--shard", "0/2"])), "shard 0/2");
+    assert_ok(
+        &airgem(&run_no_report_args(ms, os, &["--shard", "0/2"])),
+        "shard 0/2",
+    );
     // Renewed 55 s ago: still live. 61 s ago: stale, taken over.
-    set_age(&lease, 55);
+    set_mtime(&lease, -55);
     assert_eq!(
-        airgem(&run_args(ms, os, &["--shard", "1/2"])).status.code(),
+        airgem(&run_no_report_args(ms, os, &["--shard", "1/2"]))
+            .status
+            .code(),
         Some(1)
     );
-    set_age(&lease, 61);
-    let stdout = assert_ok(&airgem(&run_args(ms, os, &["--shard", "1/2"])), "takeover");
+    set_mtime(&lease, -61);
+    let stdout = assert_ok(
+        &airgem(&run_no_report_args(ms, os, &["--shard", "1/2"])),
+        "takeover",
+    );
     assert!(stdout.contains("wrote 8 files"), "{stdout}");
     assert!(!lease.exists());
 
@@ -410,11 +343,11 @@ fn a_lease_from_another_host_is_judged_by_its_renewal_and_a_dead_local_one_is_ta
     // pid would), fresh, whose flock nobody holds: its holder is gone.
     let host = airgem_runner::store::host_name();
     let all = out.join(".locks/all.lease");
-    fs::write(&all, lease_text(&host, 1, "the whole folder")).unwrap();
+    fs::write(&all, lease_text(&host, 1, "the whole folder", 0, "60")).unwrap();
     // And an old-style `.lock` holding a pid: ignored.
     fs::write(out.join(".lock"), "1\n").unwrap();
     let stdout = assert_ok(
-        &airgem(&run_args(ms, os, &[])),
+        &airgem(&run_no_report_args(ms, os, &[])),
         "whole run over a dead lease",
     );
     assert!(stdout.contains("16 already complete"), "{stdout}");
@@ -425,9 +358,9 @@ fn a_lease_from_another_host_is_judged_by_its_renewal_and_a_dead_local_one_is_ta
 #[test]
 fn a_holder_renews_its_lease_and_stops_when_it_has_lost_it() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &slow());
+    let m = write_manifest_one_line(tmp.path(), "m.json", &slow());
     let out = tmp.path().join("out");
-    let args = run_args(
+    let args = run_no_report_args(
         m.to_str().unwrap(),
         out.to_str().unwrap(),
         &["--threads", "1"],
@@ -454,7 +387,11 @@ fn a_holder_renews_its_lease_and_stops_when_it_has_lost_it() {
     });
     // Another run takes the lease over (as one would after it expired).
     fs::rename(&lease, out.join("moved")).unwrap();
-    fs::write(&lease, lease_text("node-c3", 77, "the whole folder")).unwrap();
+    fs::write(
+        &lease,
+        lease_text("node-c3", 77, "the whole folder", 0, "60"),
+    )
+    .unwrap();
     let t0 = Instant::now();
     let mut status = None;
     wait_for("the run to stop", Duration::from_secs(30), || {

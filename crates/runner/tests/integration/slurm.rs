@@ -12,100 +12,27 @@
 //! with `AIRGEM_REQUIRE_SLURM=1` (as in `.ci/run`) they fail instead.
 
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 use tempfile::TempDir;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_airgem")
-}
+use crate::common::*;
 
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+/// What airgem leaves besides the data when it runs on a cluster.
+const CLUSTER_BOOKKEEPING: &[&str] = &["slurm", ".locks"];
 
-fn airgem_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(bin());
-    c.args(args).stdin(Stdio::null());
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("cannot start the airgem binary")
-}
-
-fn airgem(args: &[&str]) -> Output {
-    airgem_env(args, &[])
-}
-
-fn assert_ok(o: &Output, what: &str) -> String {
-    assert!(
-        o.status.success(),
-        "{what} failed ({}):\nstdout: {}\nstderr: {}",
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
+/// `a` and `b` hold the same files with the same bytes, airgem's cluster
+/// bookkeeping (`slurm/`, `.locks/`) aside.
+fn assert_same_cluster_files(a: &Path, b: &Path) {
+    let (x, y) = (
+        files_except(a, CLUSTER_BOOKKEEPING),
+        files_except(b, CLUSTER_BOOKKEEPING),
     );
-    text(&o.stdout)
-}
-
-fn write_manifest(dir: &Path, m: &Value) -> PathBuf {
-    let p = dir.join("m.json");
-    fs::write(&p, serde_json::to_string_pretty(m).unwrap()).unwrap();
-    p
-}
-
-/// 2 levels x 1200 shots in chunks of 150: 16 parts.
-fn small() -> Value {
-    json!({
-        "name": "status-small",
-        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
-        "levels": [1.0, 3.0],
-        "shots": 1200,
-        "seed": 3,
-        "chunk": 150
-    })
-}
-
-/// Every file under `dir` but airgem's cluster bookkeeping (`slurm/`,
-/// `.locks/`), relative path -> bytes.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-        for e in fs::read_dir(d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-            if rel == "slurm" || rel == ".locks" {
-                continue;
-            }
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-/// `a` and `b` hold the same files with the same bytes.
-fn assert_same_files(a: &Path, b: &Path) {
-    let (x, y) = (files(a), files(b));
     assert!(x.contains_key("summary.parquet") && x.contains_key("report.html"));
-    assert_eq!(
-        x.keys().collect::<Vec<_>>(),
-        y.keys().collect::<Vec<_>>(),
-        "different files in {} and {}",
-        a.display(),
-        b.display()
-    );
-    for (rel, bytes) in &x {
-        assert!(*bytes == y[rel], "{rel} differs");
-    }
+    assert_same_files(&x, &y, &format!("{} and {}", a.display(), b.display()));
 }
 
 fn status_json(out: &Path, extra: &[&str]) -> (Option<i32>, Value) {
@@ -122,7 +49,7 @@ fn status_json(out: &Path, extra: &[&str]) -> (Option<i32>, Value) {
 #[test]
 fn status_counts_levels_and_shards_lists_the_array_and_exits_0_or_3() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &small());
+    let m = write_manifest(tmp.path(), "m.json", &sixteen_parts("status-small", 3));
     let out = tmp.path().join("out");
     let (ms, os) = (m.to_str().unwrap(), out.to_str().unwrap());
     let run = |shard: &str| {
@@ -203,7 +130,7 @@ fn status_counts_levels_and_shards_lists_the_array_and_exits_0_or_3() {
 #[test]
 fn slurm_writes_scripts_that_pin_the_manifest_and_needs_sbatch_to_submit() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &small());
+    let m = write_manifest(tmp.path(), "m.json", &sixteen_parts("status-small", 3));
     let out = tmp.path().join("out");
     let (ms, os) = (m.to_str().unwrap(), out.to_str().unwrap());
     let o = airgem(&[
@@ -262,9 +189,10 @@ fn slurm_writes_scripts_that_pin_the_manifest_and_needs_sbatch_to_submit() {
     // The pinned manifest is canonical and hashes like the original; the
     // folder's record is written; N is recorded for `airgem status`.
     let pinned = fs::read_to_string(out.join("slurm/manifest.json")).unwrap();
-    let hash = airgem_runner::experiment::Manifest::parse(&small().to_string())
-        .unwrap()
-        .hash();
+    let hash =
+        airgem_runner::experiment::Manifest::parse(&sixteen_parts("status-small", 3).to_string())
+            .unwrap()
+            .hash();
     assert_eq!(
         airgem_runner::experiment::Manifest::parse(&pinned)
             .unwrap()
@@ -289,7 +217,7 @@ fn slurm_writes_scripts_that_pin_the_manifest_and_needs_sbatch_to_submit() {
     let no_slurm = [("PATH", "/nonexistent")];
     let d2 = tmp.path().join("x");
     fs::create_dir_all(&d2).unwrap();
-    let m2 = write_manifest(&d2, &small());
+    let m2 = write_manifest(&d2, "m.json", &sixteen_parts("status-small", 3));
     let o = airgem_env(
         &[
             "slurm",
@@ -319,10 +247,6 @@ fn slurm_writes_scripts_that_pin_the_manifest_and_needs_sbatch_to_submit() {
 }
 
 // ---------------------------------------------------------------- cluster
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// A single-node Slurm cluster under a temporary folder, stopped on drop.
 struct Cluster {
@@ -426,16 +350,10 @@ fn reference() -> &'static (PathBuf, f64) {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("slurm-reference");
         let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).unwrap();
-        let m = write_manifest(&dir, &cluster_manifest());
+        let m = write_manifest(&dir, "m.json", &cluster_manifest());
         let out = dir.join("single");
         let t0 = Instant::now();
-        let o = airgem(&[
-            "run",
-            m.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let o = run(&m, &out, &[]);
         let secs = t0.elapsed().as_secs_f64();
         assert_ok(&o, "single-process run");
         (out, secs)
@@ -502,7 +420,7 @@ fn cluster_array_of_4_equals_the_single_process_run_and_finishes_after_it() {
     let Some(c) = Cluster::start() else { return };
     let (single, single_secs) = reference();
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &cluster_manifest());
+    let m = write_manifest(tmp.path(), "m.json", &cluster_manifest());
     let out = tmp.path().join("array");
     let t0 = Instant::now();
     let o = airgem_env(
@@ -546,7 +464,7 @@ fn cluster_array_of_4_equals_the_single_process_run_and_finishes_after_it() {
             "finish started {start}, before task {k} ended {end}"
         );
     }
-    assert_same_files(single, &out);
+    assert_same_cluster_files(single, &out);
     assert_ok(&airgem(&["status", out.to_str().unwrap()]), "status");
 }
 
@@ -556,7 +474,7 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
     let Some(c) = Cluster::start() else { return };
     let (single, _) = reference();
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), &cluster_manifest());
+    let m = write_manifest(tmp.path(), "m.json", &cluster_manifest());
     let out = tmp.path().join("array");
     let os = out.to_str().unwrap();
     let o = airgem_env(
@@ -658,7 +576,7 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
     assert_ne!(array2, array);
     let secs = wait_finished(&out, &finish2, Duration::from_secs(600));
     eprintln!("resubmitted shard 1 and finished in {secs:.1} s");
-    assert_same_files(single, &out);
+    assert_same_cluster_files(single, &out);
     let o = airgem_env(&["slurm", "--resubmit", os], &c.env());
     assert!(assert_ok(&o, "second resubmit").contains("nothing to resubmit"));
 }

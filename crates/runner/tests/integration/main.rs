@@ -1,0 +1,28 @@
+//! The runner's integration tests in one test binary (one link of parquet,
+//! plotters and clap instead of one per file): each file of this folder is
+//! a module, so `cargo test -p airgem-runner --test integration lock::`
+//! runs the tests of `lock.rs`. The fixture they share is `../common`.
+//! Slow tests run in full only with `AIRGEM_FULL_TESTS=1` (as in `.ci/run`);
+//! see docs/testing.md.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod cli;
+mod coverage;
+mod execute;
+mod growth;
+mod hardening;
+mod hardening_core;
+mod in_the_way;
+mod integrity;
+mod linearization;
+mod lock;
+mod manifest;
+mod report;
+mod report_real_run;
+mod report_trials;
+mod run;
+mod sequence;
+mod slurm;
+mod warnings;
