@@ -502,7 +502,6 @@ def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
         return
     tar = H.keep_tree(c.dir, root, name=f".c{i:04d}.tar")  # the damaged state, for reproductions
     sentinel = H.snapshot(c.outside)
-    shutil.copytree(c.outside, c.dir / "outside.orig", symlinks=True)
     out = c.out
     RUN = [ctx.bin, "run", str(mpath), "--out", str(out), "--quiet", "--threads", "1"]
     cmds = [("verify", [ctx.bin, "verify", str(out)]), ("status", [ctx.bin, "status", str(out)])]
@@ -538,9 +537,9 @@ def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
                   + (f" (victim now starts {(c.outside / 'victim').read_bytes()[:4]!r})" if 'victim' in changed and (c.outside / 'victim').is_file() else ""),
                   argv=argv, keep=keep)
         if changed:
-            # put the sentinel back so one defect is not counted by every later command
-            H.rm_tree(c.outside)
-            shutil.copytree(c.dir / "outside.orig", c.outside, symlinks=True)
+            # the new state is the baseline of the next command: one write is counted once
+            sentinel.clear()
+            sentinel.update(now)
         if r.rc not in (0, None) and not r.signalled:
             lines = r.error_lines()
             # verify and status print their findings on stdout: stderr has one error line

@@ -350,7 +350,7 @@ def data_hashes(out: Path, with_report=False) -> dict[str, str]:
     for n in names:
         p = out / n
         if os.path.lexists(p):
-            res[n] = file_sha(p) if not p.is_symlink() else "symlink->" + os.readlink(p)
+            res[n] = file_sha(p)  # through a symlink: its content is what readers see
     return res
 
 
@@ -454,8 +454,9 @@ def impossible_rows(out: Path, limit=3) -> list[str]:
                 problems.append(f"{where}: status ok but {bad[0]} = {r[bad[0]]!r}")
             elif r.get("puck_speed", 0) < 0:
                 problems.append(f"{where}: status ok but puck_speed = {r['puck_speed']!r} < 0")
-            elif "goal_error" in r and abs(r["goal_error"]) > 1e3:
-                problems.append(f"{where}: status ok but |goal_error| = {abs(r['goal_error']):.3g} m > 1e3 m")
+            elif "y_final" in r and abs(r["y_final"]) > 1e3:
+                q = ", ".join(f"{n}={r[n]:.4g}" for n in TASK if n in r)
+                problems.append(f"{where}: status ok but y_final = {r['y_final']:.3g} m > 1e3 m (q: {q})")
             elif "strike_time" in r and not (0 < r["strike_time"] <= HORIZON):
                 problems.append(f"{where}: status ok but strike_time = {r['strike_time']!r} outside (0, {HORIZON}]")
             elif "y_final" in r and "y_p0" in r and r["y_final"] < r["y_p0"] - 1e-9:

@@ -427,18 +427,19 @@ def run_case(ctx, i: int, m: Mutant, root: Path) -> None:
         return H.write_repro(ddir, [argv], cwd=str(ddir), prelude=f"cd {H.shlex.quote(str(ddir))} && rm -rf out")
 
     r = H.run(argv, case)
+    ctx.stat(CAMPAIGN, "manifests")
     if r.timed_out:
         # confirm: alone, once more, before calling it a hang
         H.rm_tree(out)
         r2 = H.run(argv, case)
         if r2.timed_out:
-            ctx.check(CAMPAIGN, "no hang > 5 s", False, f"{m.op} at {m.fault_path}", f"{sig_base}: run {r2.brief()} (twice)", argv, keep)
+            ctx.check(CAMPAIGN, "no hang > 5 s", False, f"at {m.fault_path}", f"{sig_base}: run {r2.brief()} (twice)", argv, keep,
+                      tag=f"{m.base}: {m.op}")
             ctx.stat(CAMPAIGN, "hangs")
             H.rm_tree(case)
             return
         r = r2
     ctx.check(CAMPAIGN, "no hang > 5 s", True)
-    ctx.stat(CAMPAIGN, "manifests")
     ok = ctx.check(CAMPAIGN, "no panic / signal death", not (r.panicked or r.signalled), f"{m.op} at {m.fault_path}",
                    f"{sig_base}: {r.brief()}", argv, keep)
     # Exit code 0 or 2
@@ -456,7 +457,8 @@ def run_case(ctx, i: int, m: Mutant, root: Path) -> None:
             ctx.check(CAMPAIGN, "no panic / signal death", not (x.panicked or x.signalled), f"{x.argv[1]} after {m.op}",
                       f"{sig_base}: {x.argv[1]} {x.brief()}", argv, keep)
         bad = H.impossible_rows(out)
-        ctx.check(CAMPAIGN, "no NaN/impossible ok rows", not bad, f"{m.op} at {m.fault_path}", f"{sig_base}: {bad[:1]}", argv, keep)
+        ctx.check(CAMPAIGN, "no NaN/impossible ok rows", not bad, f"{m.base} at {m.fault_path}", f"{sig_base}: {bad[:1]}", argv, keep,
+                  tag=m.op)
     elif r.rc == 2:
         ctx.stat(CAMPAIGN, "refused (exit 2)")
         lines = r.error_lines()

@@ -42,7 +42,7 @@ def campaign(ctx, repo: Path) -> None:
     root = ctx.work / "signals"
     H.rm_tree(root)
     root.mkdir(parents=True)
-    shots = 60000 if ctx.quick else 300000
+    shots = 60000 if ctx.quick else 200000
     mpath = root / "big.json"
     mpath.write_text(json.dumps(big_manifest(repo, shots)))
     run_argv = lambda out: [ctx.bin, "run", str(mpath), "--out", str(out), "--quiet", "--threads", "2"]
@@ -55,6 +55,7 @@ def campaign(ctx, repo: Path) -> None:
     m = re.search(r"in ([0-9.]+) s .*summary in .*\(([0-9.]+) s\)", r.stdout)
     t_parts, t_summary = (float(m.group(1)), float(m.group(2))) if m else (t_run / 2, 0.0)
     ref_hash = H.data_hashes(ref, with_report=True)
+    n_parts = sum(1 for _ in (ref / "shots").rglob("part-*.parquet"))
     fin = root / "fin"
     shutil.copytree(ref, fin, symlinks=True)
     t_sum = min(H.run([ctx.bin, "summarize", str(fin)], root, timeout=60).wall for _ in range(2))
@@ -89,8 +90,6 @@ def campaign(ctx, repo: Path) -> None:
         frac = rng.uniform(0.0, 1.1)
         delay = frac * t_ref
         phase = kind
-        if kind == "run":
-            phase = "run/parts" if delay < t_parts else ("run/summary" if delay < t_parts + t_summary else "run/report")
         signame = signal.Signals(sig).name
         label = f"{kind} {signame}{' twice' if double else ''}"
         what = f"{kind}{' (two signals)' if double else ''}"  # signatures: the signal's name does not matter
@@ -122,6 +121,11 @@ def campaign(ctx, repo: Path) -> None:
         if proc.poll() is None:
             proc.send(sig)
             sent_at = time.monotonic()
+            if kind == "run":
+                # the phase, from what is on disk when the signal is sent
+                done = sum(1 for x in (out / "shots").rglob("part-*.parquet")) if (out / "shots").is_dir() else 0
+                # with 2 threads, the last 2 parts may already be in flight: no new one starts after them
+                phase = "run/parts" if done < n_parts - 2 else "run/last parts in flight, summary or report"
             if double:
                 time.sleep(rng.uniform(0.005, 0.05))
                 proc.send(sig)
@@ -141,9 +145,9 @@ def campaign(ctx, repo: Path) -> None:
                       f"{kind} {signame} at {delay:.2f} s ({phase}): the process died of the signal itself "
                       f"(no handler), {res.brief()}", argv, keep)
         elif res.rc == 0:
-            ctx.check(CAMPAIGN, "exit 130/143 (not killed by it)", False, f"{kind}: ignored in {phase}",
+            ctx.check(CAMPAIGN, "exit 130/143 (not killed by it)", False, f"{kind}: ignored in {phase}", tag=phase, detail=
                       f"{kind} {signame} at {delay:.2f} s ({phase}): ignored, exit 0 {proc.t_exit - sent_at:.2f} s after the signal",
-                      argv, keep)
+                      argv=argv, keep=keep)
         else:
             ctx.check(CAMPAIGN, "exit 130/143 (not killed by it)", res.rc == expect, f"{what}: exit {res.rc}",
                       f"{kind} {signame} at {delay:.2f} s ({phase}): {res.brief()} (want {expect})", argv, keep)
