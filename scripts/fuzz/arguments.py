@@ -22,7 +22,6 @@ import json
 import math
 import os
 import shutil
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import harness as H
@@ -47,7 +46,8 @@ def cases(quick: bool) -> list[list[str]]:
             c.append(["shot", "--q", qwith(pos, v), "--json"])
     c += [
         ["shot", "--q", qwith(1, "inf")], ["shot", "--q", qwith(0, "-1e200")], ["shot", "--q", qwith(6, "5e-324")],
-        ["shot", "--q", qwith(4, "-0.0")], ["shot", "--q", ""], ["shot", "--q", "1,2,3"], ["shot", "--q", ",".join(Q + ["1"])],
+        ["shot", "--q", qwith(4, "-0.0")], ["shot", "--q", qwith(2, "1e15")], ["shot", "--q", qwith(0, "1e15"), "--json"],
+        ["shot", "--q", qwith(3, "1e-300")], ["shot", "--q", ""], ["shot", "--q", "1,2,3"], ["shot", "--q", ",".join(Q + ["1"])],
         ["shot", "--q", "a,b,c,d,e,f,g"], ["shot", "--q"], ["shot", "--q", " 10, 5 ,10,5,0.7227,-1.4454,0.4466"],
         ["shot", "--q", qwith(2, "1e999")], ["shot", "--rtol", "1e308"], ["shot", "--atol", "1e308"],
         ["shot", "--rtol", "1e308", "--atol", "1e308", "--json"], ["shot", "--rtol", "-1"], ["shot", "--rtol", "0"],
@@ -160,6 +160,19 @@ def run_case(ctx, i, args, root, fixtures, fix_snap):
             else:
                 m = H.NONFINITE_TEXT.search(stdout)
                 bad = f"prints {m.group(0)!r}: {stdout[max(0, m.start() - 40):m.end() + 20]!r}" if m else None
+            if not bad and cmd == "shot":
+                y = None
+                if as_json:
+                    y = j.get("y_final") if isinstance(j, dict) else None
+                else:
+                    my = __import__("re").search(r"^y_final\s+(\S+) m", stdout, __import__("re").M)
+                    y = float(my.group(1)) if my else None
+                if isinstance(y, (int, float)) and abs(y) > 1e3:
+                    ctx.check(CAMPAIGN, "no impossible successful result", False, "shot: y_final > 1e3 m",
+                              f"airgem {key}: exit 0 with y_final = {y:.4g} m (> 1e3 m: the puck would slide {y / 1e3:.3g} km)",
+                              argv, keep, tag=key)
+                else:
+                    ctx.check(CAMPAIGN, "no impossible successful result", True)
             ctx.check(CAMPAIGN, "no NaN/inf in a successful result", not bad,
                       f"{cmd}{' --json' if as_json else ''}: " + ("non-finite result" if bad else ""),
                       f"airgem {key}: exit 0 but {bad}", argv, keep, tag=key)
@@ -188,5 +201,6 @@ def campaign(ctx, repo: Path) -> None:
     os.symlink("nowhere", fixtures / "dangling")
     fix_snap = H.snapshot(fixtures)
     cs = cases(ctx.quick)
-    with ThreadPoolExecutor(ctx.workers) as ex:
-        list(ex.map(lambda a: run_case(ctx, a[0], a[1], root, fixtures, fix_snap), enumerate(cs)))
+    # one at a time: `report fin` rewrites the shared fixture, which another case would see mid-way
+    for k, args in enumerate(cs):
+        run_case(ctx, k, args, root, fixtures, fix_snap)

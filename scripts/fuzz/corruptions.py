@@ -146,13 +146,13 @@ def lease_text(host, pid=999999, timeout=60, claim="the whole folder", command="
 
 # ------------------------------------------------------------ the damage
 
-def m_part_bitflip(c, rng):
+def m_part_bitflip(c, rng, v=None):
     p = rng.choice(c.parts())
     i = flip_bit(p, rng)
     return DATA, f"flip one bit of {rel(c, p)} at byte {i}"
 
 
-def m_part_byte(c, rng):
+def m_part_byte(c, rng, v=None):
     p = rng.choice(c.parts())
     b = bytearray(p.read_bytes())
     i = rng.randrange(len(b))
@@ -161,7 +161,7 @@ def m_part_byte(c, rng):
     return DATA, f"change byte {i} of {rel(c, p)}"
 
 
-def m_part_truncate(c, rng):
+def m_part_truncate(c, rng, v=None):
     p = rng.choice(c.parts())
     n = p.stat().st_size
     k = rng.choice([0, 1, 4, rng.randrange(n), n - 1, n - 8])
@@ -170,7 +170,7 @@ def m_part_truncate(c, rng):
     return DATA, f"truncate {rel(c, p)} to {k} of {n} bytes"
 
 
-def m_part_append(c, rng):
+def m_part_append(c, rng, v=None):
     p = rng.choice(c.parts())
     junk = rng.choice([b"\0", b"PAR1", os.urandom(0) + bytes(rng.randrange(256) for _ in range(64))])
     with open(p, "ab") as f:
@@ -178,10 +178,10 @@ def m_part_append(c, rng):
     return DATA, f"append {len(junk)} bytes to {rel(c, p)}"
 
 
-def m_swap_parts(c, rng):
+def m_swap_parts(c, rng, v=None):
     ps = c.parts()
     a, b = rng.sample(ps, 2)
-    with_digests = rng.random() < 0.5
+    with_digests = v if v is not None else rng.random() < 0.5
     pairs = [(a, b)] + ([(c.digest_of(a), c.digest_of(b))] if with_digests else [])
     for x, y in pairs:
         tmp = x.with_name(x.name + ".swap")
@@ -192,32 +192,32 @@ def m_swap_parts(c, rng):
     return DATA, f"swap {rel(c, a)} and {rel(c, b)}" + (" with their digests" if with_digests else "")
 
 
-def m_foreign_part(c, rng):
+def m_foreign_part(c, rng, v=None):
     p = rng.choice(c.parts())
     fp = c.foreign / p.relative_to(c.out)
     shutil.copy(fp, p)
-    with_digest = rng.random() < 0.5
+    with_digest = v if v is not None else rng.random() < 0.5
     if with_digest:
         shutil.copy(c.foreign / c.digest_of(p).relative_to(c.out), c.digest_of(p))
     return DATA, f"replace {rel(c, p)} by another experiment's part" + (" and digest" if with_digest else "")
 
 
-def m_delete_digest(c, rng):
+def m_delete_digest(c, rng, v=None):
     d = rng.choice(c.digests())
     d.unlink()
     return MISSING, f"delete {rel(c, d)}"
 
 
-def m_delete_part(c, rng):
+def m_delete_part(c, rng, v=None):
     p = rng.choice(c.parts())
     p.unlink()
     return MISSING, f"delete {rel(c, p)}"
 
 
-def m_edit_digest(c, rng):
+def m_edit_digest(c, rng, v=None):
     d = rng.choice(c.digests())
     t = d.read_text()
-    how = rng.choice(["hex", "path", "empty", "two-lines", "upper", "other-part"])
+    how = v or rng.choice(["hex", "path", "empty", "two-lines", "upper", "other-part"])
     if how == "hex":
         i = rng.randrange(64)
         t = t[:i] + ("0" if t[i] != "0" else "1") + t[i + 1:]
@@ -236,10 +236,10 @@ def m_edit_digest(c, rng):
     return DATA, f"edit {rel(c, d)} ({how})"
 
 
-def m_manifest(c, rng):
+def m_manifest(c, rng, v=None):
     p = c.out / "manifest.json"
     t = p.read_text()
-    how = rng.choice(["digit", "digit", "engine", "truncate", "bitflip", "drop-field", "shots"])
+    how = v or rng.choice(["digit", "digit", "engine", "truncate", "bitflip", "drop-field", "shots"])
     if how == "digit":
         m = re.search(r'"description":\s*"(?:[^"\\]|\\.)*"', t)
         i = edit_digit(p, rng, avoid=(m.start(), m.end()) if m else None)
@@ -272,9 +272,9 @@ def m_manifest(c, rng):
     return MANIFEST, f"manifest.json: {how}"
 
 
-def m_summary_parquet(c, rng):
+def m_summary_parquet(c, rng, v=None):
     p = c.out / "summary.parquet"
-    how = rng.choice(["value", "value", "value", "truncate", "delete", "foreign", "append"])
+    how = v or rng.choice(["value", "value", "value", "truncate", "delete", "foreign", "append"])
     if how == "value":
         what, changed = summary_value_flip(p, rng)
         return (SUMMARY if changed else "benign"), f"summary.parquet: flip {what}"
@@ -292,9 +292,9 @@ def m_summary_parquet(c, rng):
     return SUMMARY, f"summary.parquet: {how}"
 
 
-def m_summary_md(c, rng):
+def m_summary_md(c, rng, v=None):
     p = c.out / "summary.md"
-    how = rng.choice(["digit", "digit", "truncate", "delete"])
+    how = v or rng.choice(["digit", "digit", "truncate", "delete"])
     if how == "digit":
         i = edit_digit(p, rng)
         return SUMMARY, f"summary.md: change a digit at byte {i}"
@@ -306,8 +306,8 @@ def m_summary_md(c, rng):
     return SUMMARY, "delete summary.md"
 
 
-def m_report(c, rng):
-    which = rng.choice(["report.json", "report.md"])
+def m_report(c, rng, v=None):
+    which = v or rng.choice(["report.json", "report.md"])
     p = c.out / which
     i = edit_digit(p, rng)
     return REPORT, f"{which}: change a digit at byte {i}"
@@ -316,22 +316,21 @@ def m_report(c, rng):
 TMP_NAMES = [".summary.parquet.tmp", ".summary.md.tmp", ".report.md.tmp", ".report.html.tmp", ".report.json.tmp"]
 
 
-def m_link_tmp(c, rng):
-    name = rng.choice(TMP_NAMES + ["figures"])
-    if name == "figures":
-        f = rng.choice(FIGS) + rng.choice([".png", ".svg"])
+def m_link_tmp(c, rng, v=None):
+    name, tgt = v or (rng.choice(TMP_NAMES + ["figures.png", "figures.svg"]), rng.choice(["victim", "victim", "ghost"]))
+    if name.startswith("figures"):
+        f = rng.choice(FIGS) + name[len("figures"):]
         at = c.out / "figures" / f".{f}.tmp"
     else:
         at = c.out / name
-    target = rng.choice([c.outside / "victim", c.outside / "victim", c.outside / "ghost"])
+    target = c.outside / tgt
     c.plant_link(at, target)
-    # make the writer of that name run: the summary or report must be redone
     return LINK, f"symlink {rel(c, at)} -> {rel(c, target)}"
 
 
-def m_link_part_tmp(c, rng):
+def m_link_part_tmp(c, rng, v=None):
     p = rng.choice(c.parts())
-    kind = rng.choice(["part", "digest"])
+    kind, tgt = v or (rng.choice(["part", "digest"]), rng.choice(["victim", "ghost"]))
     if kind == "part":
         p.unlink()
         c.digest_of(p).unlink()
@@ -340,13 +339,14 @@ def m_link_part_tmp(c, rng):
         d = c.digest_of(p)
         d.unlink()
         at = d.with_name("." + d.name + ".tmp")
-    target = rng.choice([c.outside / "victim", c.outside / "ghost"])
+    target = c.outside / tgt
     c.plant_link(at, target)
     return LINK, f"delete {'the part and digest' if kind == 'part' else 'the digest'} of {rel(c, p)} and symlink {rel(c, at)} -> {rel(c, target)}"
 
 
-def m_link_data(c, rng):
-    what = rng.choice(["part", "digest", "summary.parquet", "summary.md", "report.md", "manifest.json"])
+def m_link_data(c, rng, v=None):
+    what, tgt = v or (rng.choice(["part", "digest", "summary.parquet", "summary.md", "report.md", "manifest.json"]),
+                      rng.choice(["copy", "victim"]))
     if what == "part":
         at = rng.choice(c.parts())
     elif what == "digest":
@@ -356,7 +356,7 @@ def m_link_data(c, rng):
     # the victim is a copy of the file itself, so a reader may well accept it
     copy = c.outside / ("copy-" + at.name)
     shutil.copy(at, copy)
-    target = rng.choice([copy, c.outside / "victim"])
+    target = copy if tgt == "copy" else c.outside / "victim"
     c.restore.append((at, Path("ref") / at.relative_to(c.out)))
     os.unlink(at)
     os.symlink(target, at)
@@ -364,10 +364,10 @@ def m_link_data(c, rng):
     return LINK, f"replace {rel(c, at)} by a symlink -> {rel(c, target)}"
 
 
-def m_link_dir(c, rng):
-    what = rng.choice(["shots", "figures", ".locks", "digests"])
+def m_link_dir(c, rng, v=None):
+    what, how = v or (rng.choice(["shots", "figures", ".locks", "digests"]), rng.choice(["empty", "copy"]))
+    how = how if what != ".locks" else "empty"
     at = c.out / what
-    how = rng.choice(["empty", "copy"]) if what != ".locks" else "empty"
     if how == "copy":
         target = c.outside / ("copy-" + what.strip("."))
         shutil.copytree(at, target, symlinks=True)
@@ -384,17 +384,22 @@ def m_link_dir(c, rng):
     return LINK, f"replace {what}/ by a symlink -> {rel(c, target)} ({'a copy less one file' if how == 'copy' else 'a victim folder'})"
 
 
-def m_link_lease(c, rng):
-    name = rng.choice(["all.lease", "shard-0-of-2.lease", "mutex"])
+def m_link_lease(c, rng, v=None):
+    name, tgt = v or (rng.choice(["all.lease", "shard-0-of-2.lease", "mutex"]), rng.choice(["ghost", "victim"]))
     at = c.out / ".locks" / name
-    target = rng.choice([c.outside / "ghost", c.outside / "victim"])
+    target = c.outside / tgt
     c.plant_link(at, target)
     return LEASE, f"symlink .locks/{name} -> {rel(c, target)}" + (" (dangling)" if target.name == "ghost" else "")
 
 
-def m_stray(c, rng):
+STRAYS = ["shots/stray.txt", "extra-part", "level-folder", "digest-stray", "digest-level00", "dot-file"]
+LEASES = ["same-host-huge-timeout", "same-host-future-mtime", "foreign-huge-timeout", "foreign-future-mtime",
+          "garbage-old", "garbage-expiring", "foreign-shard-huge-timeout", "foreign-expiring"]
+
+
+def m_stray(c, rng, v=None):
     lv = sorted((c.out / "shots").iterdir())[0].name  # level=0
-    how = rng.choice(["shots/stray.txt", "extra-part", "level-folder", "digest-stray", "digest-level00", "dot-file"])
+    how = v or rng.choice(STRAYS)
     if how == "shots/stray.txt":
         at = c.out / "shots" / "stray.txt"
         at.write_text("stray\n")
@@ -421,8 +426,10 @@ def m_stray(c, rng):
     return STRAY, f"stray {rel(c, at)}"
 
 
-def m_unreadable(c, rng):
-    p = rng.choice(c.parts() + c.digests() + [c.out / "manifest.json", c.out / "summary.parquet", c.out / "shots"])
+def m_unreadable(c, rng, v=None):
+    choices = {"part": rng.choice(c.parts()), "digest": rng.choice(c.digests()), "manifest": c.out / "manifest.json",
+               "summary": c.out / "summary.parquet", "shots": c.out / "shots"}
+    p = choices[v or rng.choice(sorted(choices))]
     os.chmod(p, 0)
     c.chmods.append(p)
     try:
@@ -438,11 +445,9 @@ def m_unreadable(c, rng):
     return PERM, f"chmod 000 {rel(c, p)}"
 
 
-def m_lease(c, rng):
+def m_lease(c, rng, v=None):
     host = socket.gethostname()
-    how = rng.choice(["same-host-huge-timeout", "same-host-future-mtime", "foreign-huge-timeout",
-                      "foreign-future-mtime", "garbage-old", "garbage-expiring", "foreign-shard-huge-timeout",
-                      "foreign-expiring"])
+    how = v or rng.choice(LEASES)
     d = c.out / ".locks"
     d.mkdir(exist_ok=True)
     at = d / ("shard-1-of-2.lease" if "shard" in how else "all.lease")
@@ -470,12 +475,37 @@ def m_lease(c, rng):
     return LEASE, f"lease {how} at .locks/{at.name}"
 
 
+def _x(a, b):
+    return [(x, y) for x in a for y in b]
+
+
+# (mutation, weight of the random draws, the variants each drawn once first)
 MUTATIONS = [
-    (m_part_bitflip, 3), (m_part_byte, 2), (m_part_truncate, 2), (m_part_append, 2), (m_swap_parts, 2),
-    (m_foreign_part, 2), (m_delete_digest, 1), (m_delete_part, 1), (m_edit_digest, 2), (m_manifest, 3),
-    (m_summary_parquet, 4), (m_summary_md, 2), (m_report, 1), (m_link_tmp, 5), (m_link_part_tmp, 2),
-    (m_link_data, 3), (m_link_dir, 3), (m_link_lease, 2), (m_stray, 3), (m_unreadable, 1), (m_lease, 3),
+    (m_part_bitflip, 3, [None]), (m_part_byte, 2, [None]), (m_part_truncate, 2, [None]), (m_part_append, 2, [None]),
+    (m_swap_parts, 2, [False, True]), (m_foreign_part, 2, [False, True]), (m_delete_digest, 1, [None]),
+    (m_delete_part, 1, [None]), (m_edit_digest, 2, ["hex", "path", "empty", "two-lines", "upper", "other-part"]),
+    (m_manifest, 3, ["digit", "engine", "truncate", "bitflip", "drop-field", "shots"]),
+    (m_summary_parquet, 4, ["value", "value", "truncate", "delete", "foreign", "append"]),
+    (m_summary_md, 2, ["digit", "truncate", "delete"]), (m_report, 1, ["report.json", "report.md"]),
+    (m_link_tmp, 5, _x(TMP_NAMES + ["figures.png", "figures.svg"], ["victim", "ghost"])),
+    (m_link_part_tmp, 2, _x(["part", "digest"], ["victim", "ghost"])),
+    (m_link_data, 3, _x(["part", "digest", "summary.parquet", "summary.md", "report.md", "manifest.json"], ["copy", "victim"])),
+    (m_link_dir, 3, _x(["shots", "figures", "digests"], ["empty", "copy"]) + [(".locks", "empty")]),
+    (m_link_lease, 2, _x(["all.lease", "shard-0-of-2.lease", "mutex"], ["ghost", "victim"])),
+    (m_stray, 3, STRAYS), (m_unreadable, 1, ["part", "digest", "manifest", "summary", "shots"]), (m_lease, 3, LEASES),
 ]
+
+
+def plan(ctx, n):
+    """Every variant once, then seeded random draws up to n cases."""
+    fixed = [(f, v) for f, _w, vs in MUTATIONS for v in vs]
+    if ctx.quick:
+        rng = ctx.rng(CAMPAIGN, "quick")
+        must = [(f, v) for f, v in fixed if f is m_link_tmp and v == (".summary.parquet.tmp", "victim")]
+        fixed = must + rng.sample(fixed, n - len(must))
+    fns = [f for f, w, _vs in MUTATIONS for _ in range(w)]
+    rnd = [(ctx.rng(CAMPAIGN, "draw", i).choice(fns), None) for i in range(max(0, n - len(fixed)))]
+    return fixed + rnd
 
 
 def rel(c, p: Path) -> str:
@@ -488,11 +518,10 @@ def rel(c, p: Path) -> str:
 # ------------------------------------------------------------ the oracles
 
 
-def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
+def run_case(ctx, i, fn, variant, root, ref, foreign, ref_hash, mpath):
     rng = ctx.rng(CAMPAIGN, i)
-    fn = pick(rng)
     c = Case(root, i, ref, foreign)
-    category, desc = fn(c, rng)
+    category, desc = fn(c, rng, variant)
     ctx.stat(CAMPAIGN, f"{category}")
     if category == "skip-root":
         ctx.note(f"corruptions: chmod 000 cases skipped: running as root, chmod does not deny reads ({desc})")
@@ -521,6 +550,7 @@ def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
         return keep
 
     res = {}
+    wrote_outside: list[str] = []
 
     def do(name, argv, phase="", timeout=H.HANG_SECONDS):
         history.append(argv)
@@ -537,6 +567,7 @@ def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
                   + (f" (victim now starts {(c.outside / 'victim').read_bytes()[:4]!r})" if 'victim' in changed and (c.outside / 'victim').is_file() else ""),
                   argv=argv, keep=keep)
         if changed:
+            wrote_outside.append(name)
             # the new state is the baseline of the next command: one write is counted once
             sentinel.clear()
             sentinel.update(now)
@@ -597,7 +628,8 @@ def run_case(ctx, i, root, ref, foreign, ref_hash, mpath):
             if category in (DATA, MISSING, SUMMARY, REPORT, "benign"):
                 ctx.check(CAMPAIGN, "resume redoes the damage", r.rc == 0, f"{sig_base}: resume exit {r.rc}",
                           f"{desc}: resume {r.brief()}", argv, keep)
-            if r.rc == 0:
+            if r.rc == 0 and not (category == LINK and wrote_outside):
+                # (a symlinked folder that was written through shows the outside files: counted above)
                 d = H.diff_hashes(H.data_hashes(out, with_report=True), ref_hash)
                 ctx.check(CAMPAIGN, "no damaged file accepted", not d, f"{sig_base}: resume exit 0, bytes differ",
                           f"{desc}: resume exits 0 but the folder differs from the reference: {d}", argv, keep)
@@ -663,9 +695,6 @@ def planted_key(desc: str) -> str:
     return desc_key(desc.split(" -> ")[0])
 
 
-def pick(rng):
-    fns = [f for f, w in MUTATIONS for _ in range(w)]
-    return rng.choice(fns)
 
 
 def campaign(ctx, repo: Path) -> None:
@@ -688,6 +717,6 @@ def campaign(ctx, repo: Path) -> None:
     ref_hash = H.data_hashes(ref, with_report=True)
     if os.geteuid() == 0:
         ctx.note("corruptions: running as root: chmod 000 does not deny reads, so those cases are skipped (counted as skip-root)")
-    n = 24 if ctx.quick else 230
+    cases = plan(ctx, 24 if ctx.quick else 230)
     with ThreadPoolExecutor(ctx.workers) as ex:
-        list(ex.map(lambda i: run_case(ctx, i, root, ref, foreign, ref_hash, mpath), range(n)))
+        list(ex.map(lambda a: run_case(ctx, a[0], a[1][0], a[1][1], root, ref, foreign, ref_hash, mpath), enumerate(cases)))
