@@ -38,6 +38,24 @@ def big_manifest(repo: Path, shots: int) -> dict:
     return m
 
 
+def leftover_class(rel: str) -> str:
+    if rel.endswith(".lease"):
+        return "a lease file (.locks/NAME.lease)"
+    if rel.startswith(".locks/"):
+        return "a lease temporary (.locks/.HOST.PID.NANOS.N.tmp)"
+    return "a data temporary (.NAME.tmp)"
+
+
+def leftover_checks(ctx, oracle, kind, left, detail, argv, keep):
+    """One check per kind of leftover, so each is a defect of its own."""
+    classes = sorted({leftover_class(x) for x in left})
+    if not classes:
+        ctx.check(CAMPAIGN, oracle, True)
+    for cl in classes:
+        files = [x for x in left if leftover_class(x) == cl]
+        ctx.check(CAMPAIGN, oracle, False, f"{kind}: {cl}", f"{detail}: left {cl}: {files[:3]}", argv, keep)
+
+
 def campaign(ctx, repo: Path) -> None:
     root = ctx.work / "signals"
     H.rm_tree(root)
@@ -155,14 +173,16 @@ def campaign(ctx, repo: Path) -> None:
             ctx.stat(CAMPAIGN, "interrupted")
         left = H.leftovers(out)
         if not double:
-            ctx.check(CAMPAIGN, "no lease / tmp file left", not left, f"{kind}: left " + "+".join(sorted({"lease" if x.endswith(".lease") else "tmp" for x in left})),
-                      f"{kind} {signame} at {delay:.2f} s ({phase}), {res.brief()}: left {left[:4]}", argv, keep)
+            leftover_checks(ctx, "no lease / tmp file left", kind, left,
+                            f"{kind} {signame} at {delay:.2f} s ({phase}), {res.brief()}", argv, keep)
         # rerun the same command to completion
         r2 = H.run(argv, root, timeout=limit)
         ok = ctx.check(CAMPAIGN, "rerun completes", r2.rc == 0, f"{what}: rerun", f"{label} at {delay:.2f} s ({phase}) then rerun: {r2.brief()}", argv, keep)
         left = H.leftovers(out)
-        ctx.check(CAMPAIGN, "no lease / tmp file after rerun", not left, f"{what}: after rerun",
-                  f"{label} at {delay:.2f} s ({phase}), rerun {r2.brief()}: left {left[:4]}", argv, keep)
+        leftover_checks(ctx, "no lease / tmp file after rerun", what, left,
+                        f"{label} at {delay:.2f} s ({phase}), then the rerun ({r2.brief()})", argv, keep)
+        for x in left:  # reported: do not let them count again in the next case on the shared folder
+            H.rm_tree(out / x)
         got = H.data_hashes(out, with_report=True)
         if kind == "summarize":
             # report files are not rewritten by summarize: compare what it writes
