@@ -107,6 +107,8 @@ def campaign(ctx, repo: Path) -> None:
             want = ref_hash
         frac = rng.uniform(0.0, 1.1)
         delay = frac * t_ref
+        if kind != "run" and i % 3 == 0:
+            delay = rng.uniform(0.001, 0.015)  # while it takes its lease
         phase = kind
         signame = signal.Signals(sig).name
         label = f"{kind} {signame}{' twice' if double else ''}"
