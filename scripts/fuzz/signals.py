@@ -107,8 +107,8 @@ def campaign(ctx, repo: Path) -> None:
             want = ref_hash
         frac = rng.uniform(0.0, 1.1)
         delay = frac * t_ref
-        if kind != "run" and i % 3 == 0:
-            delay = rng.uniform(0.001, 0.015)  # while it takes its lease
+        if kind != "run" and i % 2 == 0:
+            delay = rng.uniform(0.0005, 0.008)  # while it opens the folder and takes its lease
         phase = kind
         signame = signal.Signals(sig).name
         label = f"{kind} {signame}{' twice' if double else ''}"
@@ -135,6 +135,7 @@ def campaign(ctx, repo: Path) -> None:
             p.chmod(0o755)
             return p
 
+        where = ""
         proc = H.Proc(argv, root)
         time.sleep(delay)
         sent_at = None
@@ -146,6 +147,7 @@ def campaign(ctx, repo: Path) -> None:
                 done = sum(1 for x in (out / "shots").rglob("part-*.parquet")) if (out / "shots").is_dir() else 0
                 # with 2 threads, the last 2 parts may already be in flight: no new one starts after them
                 phase = "run/parts" if done < n_parts - 2 else "run/last parts in flight, summary or report"
+                where = f"{done} of {n_parts} parts on disk"
             if double:
                 time.sleep(rng.uniform(0.005, 0.05))
                 proc.send(sig)
@@ -166,7 +168,7 @@ def campaign(ctx, repo: Path) -> None:
                       f"(no handler), {res.brief()}", argv, keep)
         elif res.rc == 0:
             ctx.check(CAMPAIGN, "exit 130/143 (not killed by it)", False, f"{kind}: ignored in {phase}", tag=phase, detail=
-                      f"{kind} {signame} at {delay:.2f} s ({phase}): ignored, exit 0 {proc.t_exit - sent_at:.2f} s after the signal",
+                      f"{kind} {signame} at {delay:.2f} s ({phase}; {where}): ignored, exit 0 {proc.t_exit - sent_at:.2f} s after the signal",
                       argv=argv, keep=keep)
         else:
             ctx.check(CAMPAIGN, "exit 130/143 (not killed by it)", res.rc == expect, f"{what}: exit {res.rc}",
