@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.dont_write_bytecode = True  # nothing written beside the sources: everything goes to --work
 sys.path.insert(0, str(HERE))
 REPO = HERE.parent.parent
 
