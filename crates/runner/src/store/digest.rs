@@ -25,27 +25,45 @@ pub fn digest_line(hex: &str, rel: &str) -> String {
     format!("{hex}  {rel}\n")
 }
 
+/// Why a digest file's text is not the digest line of its file.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DigestLineError {
+    /// No final newline.
+    #[error("the digest file does not end with a newline (cut short?)")]
+    CutShort,
+    /// No two-space separator.
+    #[error("the digest file is not in sha256sum format")]
+    NotSha256sum,
+    /// The digest is not 64 lowercase hex digits.
+    #[error("the digest file does not hold a SHA-256 hex digest")]
+    NotHex,
+    /// The line names another file.
+    #[error("the digest file names '{found}', not {expected}")]
+    OtherFile {
+        /// The name on the line (escaped).
+        found: String,
+        /// The file it should name.
+        expected: String,
+    },
+}
+
 /// The digest recorded in a digest file's text for the file at `rel`, or why
 /// the text is not a digest line for it.
-pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, String> {
-    let line = text
-        .strip_suffix('\n')
-        .ok_or("the digest file does not end with a newline (cut short?)")?;
-    let (hex, name) = line
-        .split_once("  ")
-        .ok_or("the digest file is not in sha256sum format")?;
+pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, DigestLineError> {
+    let line = text.strip_suffix('\n').ok_or(DigestLineError::CutShort)?;
+    let (hex, name) = line.split_once("  ").ok_or(DigestLineError::NotSha256sum)?;
     if hex.len() != 64
         || !hex
             .bytes()
             .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
     {
-        return Err("the digest file does not hold a SHA-256 hex digest".into());
+        return Err(DigestLineError::NotHex);
     }
     if name != rel {
-        return Err(format!(
-            "the digest file names '{}', not {rel}",
-            name.escape_debug()
-        ));
+        return Err(DigestLineError::OtherFile {
+            found: name.escape_debug().to_string(),
+            expected: rel.to_string(),
+        });
     }
     Ok(hex.to_string())
 }

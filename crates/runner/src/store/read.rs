@@ -10,7 +10,7 @@ use crate::store::digest::{parse_digest_line, sha256_hex};
 use crate::store::layout::Layout;
 use crate::store::parquet_file::Kind;
 use crate::store::parquet_file::{ParquetFile, ReadError};
-use crate::store::schema::{PartRows, Rows, Schema};
+use crate::store::schema::{PartRows, Rows, RowsError, Schema};
 use crate::store::write::PartMeta;
 use bytes::Bytes;
 use std::fmt;
@@ -84,7 +84,7 @@ pub fn read_part<R: PartRows>(layout: &Layout, e: &Expect<'_>) -> Result<R, Part
         Err(err) => return Err(PartProblem::BadDigestFile(err.to_string())),
     };
     let want = parse_digest_line(&digest_text, &layout.part_rel(&c))
-        .map_err(PartProblem::BadDigestFile)?;
+        .map_err(|e| PartProblem::BadDigestFile(e.to_string()))?;
     if sha256_hex(&bytes) != want {
         return Err(PartProblem::DigestMismatch);
     }
@@ -133,9 +133,9 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
     let columns = schema.columns();
     let columns: Vec<(&str, Kind)> = columns.iter().map(|(n, k)| (n.as_str(), *k)).collect();
     let cols = file.read(&columns, want_rows as usize).map_err(problem)?;
-    let rows = Rows::from_columns(&schema, cols).map_err(PartProblem::BadRows)?;
-    rows.check(&c, e.rows_per_unit, e.noise)
-        .map_err(PartProblem::BadRows)?;
+    let bad = |e: RowsError| PartProblem::BadRows(e.to_string());
+    let rows = Rows::from_columns(&schema, cols).map_err(bad)?;
+    rows.check(&c, e.rows_per_unit, e.noise).map_err(bad)?;
     Ok(R::from_rows(rows))
 }
 

@@ -363,7 +363,7 @@ impl Rows {
     /// Decode the columns of a part of `schema`, read in its order; a
     /// message naming the column when one is not of its kind or a status is
     /// not a known class.
-    pub fn from_columns(schema: &Schema, columns: Vec<Column>) -> Result<Rows, String> {
+    pub fn from_columns(schema: &Schema, columns: Vec<Column>) -> Result<Rows, RowsError> {
         let mut rows = Rows {
             layout: schema.layout(),
             tangent_coords: vec![Vec::new(); schema.tangent_dims()],
@@ -372,8 +372,11 @@ impl Rows {
         let mut columns = columns.into_iter();
         for f in schema.fields() {
             let name = schema.name(*f);
-            let col = columns.next().ok_or("too few columns")?;
-            let wrong = |what: &str| format!("column {name} is not {what}");
+            let col = columns.next().ok_or(RowsError::TooFewColumns)?;
+            let wrong = |expected: &'static str| RowsError::Kind {
+                column: name.clone(),
+                expected,
+            };
             match (*f, col) {
                 (Field::Shot, Column::U64(v)) => rows.shot = v,
                 (Field::Sequence, Column::U64(v)) => rows.sequence = v,
@@ -411,16 +414,17 @@ impl Rows {
     /// Check the rows' own indices against chunk `c` (of units of
     /// `rows_per_unit` rows each), and a shot part's noise column against
     /// the level's multiplier `noise`.
-    pub fn check(&self, c: &Chunk, rows_per_unit: u64, noise: f64) -> Result<(), String> {
+    pub fn check(&self, c: &Chunk, rows_per_unit: u64, noise: f64) -> Result<(), RowsError> {
         match self.layout {
             RowLayout::Shots => {
                 if !self.shot.iter().copied().eq(c.shots()) {
-                    return Err(format!("shot indices are not {}..{}", c.start, c.end));
+                    return Err(RowsError::ShotIndices {
+                        start: c.start,
+                        end: c.end,
+                    });
                 }
                 if self.noise.iter().any(|n| n.to_bits() != noise.to_bits()) {
-                    return Err(format!(
-                        "noise column is not the level's multiplier {noise}"
-                    ));
+                    return Err(RowsError::Noise(noise));
                 }
             }
             RowLayout::Trials => {
@@ -433,10 +437,11 @@ impl Rows {
                     .zip(self.trial.iter().copied())
                     .eq(expected)
                 {
-                    return Err(format!(
-                        "(sequence, trial) indices are not sequences {}..{} of {trials} trials each",
-                        c.start, c.end
-                    ));
+                    return Err(RowsError::TrialIndices {
+                        start: c.start,
+                        end: c.end,
+                        trials,
+                    });
                 }
             }
         }
@@ -455,13 +460,50 @@ impl Schema {
 }
 
 /// The status of a row as read: `ok` or a known failure class.
-pub fn known_status(s: &[u8]) -> Result<Status, String> {
+pub fn known_status(s: &[u8]) -> Result<Status, RowsError> {
     Status::parse(s).ok_or_else(|| {
-        format!(
-            "unknown status '{}'",
-            String::from_utf8_lossy(s).escape_debug()
-        )
+        RowsError::UnknownStatus(String::from_utf8_lossy(s).escape_debug().to_string())
     })
+}
+
+/// Why the columns of a part are not rows of its schema and chunk.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RowsError {
+    /// The file has fewer columns than the schema.
+    #[error("too few columns")]
+    TooFewColumns,
+    /// A column is not of its field's kind.
+    #[error("column {column} is not {expected}")]
+    Kind {
+        /// The column.
+        column: String,
+        /// The kind it should be.
+        expected: &'static str,
+    },
+    /// A status that is neither `ok` nor a failure class.
+    #[error("unknown status '{0}'")]
+    UnknownStatus(String),
+    /// A shot part's shot indices are not its chunk's.
+    #[error("shot indices are not {start}..{end}")]
+    ShotIndices {
+        /// First shot of the chunk.
+        start: u64,
+        /// One past its last.
+        end: u64,
+    },
+    /// A shot part's noise column is not its level's multiplier.
+    #[error("noise column is not the level's multiplier {0}")]
+    Noise(f64),
+    /// A trial part's (sequence, trial) indices are not its chunk's.
+    #[error("(sequence, trial) indices are not sequences {start}..{end} of {trials} trials each")]
+    TrialIndices {
+        /// First sequence of the chunk.
+        start: u64,
+        /// One past its last.
+        end: u64,
+        /// Trials per sequence.
+        trials: u64,
+    },
 }
 
 /// The rows of a trial part (the [`RowLayout::Trials`] layout of
