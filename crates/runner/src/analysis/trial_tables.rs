@@ -283,7 +283,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Coordinates: d = S⁻¹(q − q*) over the subset, δ_P = n·d (`normal`), t_i = b_i·d (`t1`, ...) with the tangent basis of `manifest.json`; every trial counts (d is known before the shot), the goal error only where the trial is `ok`.");
     let _ = writeln!(s, "* lag-1: pooled over sequences, each centred on its own mean. slope: the pooled within-sequence least-squares slope of δ_{{k+1}} − δ_k on δ_k. DFA α: DFA1 over log-spaced windows from 4 to N/4 trials. variance: over all trials of all sequences.");
-    let _ = writeln!(s, "* theory: the linear model's stationary value (lag-1 1 − γ, slope −γ, Var δ_P = nᵀΣ_w n/(γ_P(2 − γ_P)), std(e) = |g_s|·√Var δ_P; with execution noise the biased forms of the README). expected: the linear model's exact expectation of the same estimator for N trials from d_0 = 0, which includes the estimators' finite-N bias. ✓/✗: whether the 95% interval holds the prediction.");
+    let _ = writeln!(s, "* theory: the linear model's stationary value (lag-1 1 − γ, slope −γ, Var δ_P = nᵀΣ_w n/(γ_P(2 − γ_P)), std(e) = |g_s|·√Var δ_P; with execution noise the biased forms of docs/statistics.md §7). expected: the linear model's exact expectation of the same estimator for N trials from d_0 = 0, which includes the estimators' finite-N bias. ✓/✗: whether the 95% interval holds the prediction.");
     let _ = writeln!(s, "* 95% intervals: BCa bootstrap over sequences ({REPLICATES} replicates, seeded by the manifest seed and the controller and level).");
     s
 }

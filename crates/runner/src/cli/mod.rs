@@ -153,7 +153,7 @@ fn parse_error(e: clap::Error) -> ExitCode {
 }
 
 /// Entry point of the binary: parse, run, print, map errors to exit codes
-/// (the table in the README: 0 success, 1 runtime failure, 2 bad input).
+/// (the table in docs/commands.md: 0 success, 1 runtime failure, 2 bad input).
 /// With `--json` an error is a JSON object `{"error": .., "exit_code": ..}`
 /// on standard output.
 pub fn main() -> ExitCode {

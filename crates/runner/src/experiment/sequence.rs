@@ -1,8 +1,8 @@
 //! A manifest's `sequence` section: closed-loop trial sequences instead of
 //! independent shots. S sequences of N trials run under each controller at
 //! each level; trial k + 1 starts from the trial k executed, corrected by
-//! the controller's law (the model is stated in the README, "Inter-trial
-//! error correction").
+//! the controller's law (the model is stated in docs/statistics.md, §7
+//! "Inter-trial error correction").
 
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::noise::NoiseSpec;

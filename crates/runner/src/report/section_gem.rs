@@ -61,7 +61,7 @@ axis label; {span}. Every point of the line gives f(q) = f(q*) to first order.",
         ),
         GemView::Plane { .. } => format!(
             "The tangent plane of the goal-equivalent manifold at q* in the 3-D task space {}, the other components held at q*: {}. \
-This is the thesis's eq (29) with its missing minus sign restored (README, \"Errata\"), so the plane is tilted the opposite way to the \
+This is the thesis's eq (29) with its missing minus sign restored (docs/model.md, \"Errata in the thesis\"), so the plane is tilted the opposite way to the \
 thesis's Figure 4; it is solved for the drawn component along which the noise moves f most (largest |∂f/∂q_i| σ_i). Axes are \
 deviations from q* ({qs}; q* is the red dot at the origin), in SI units with the power of ten shown in each axis label; {span}. Every \
 point of the plane gives f(q) = f(q*) to first order. {}Fixed camera: pitch = {} rad, yaw = {} rad, scale = {}.",

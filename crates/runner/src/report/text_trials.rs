@@ -169,7 +169,7 @@ the run (rerun the same command, or the missing shards), then draw the report ag
     }
     b.push(Block::Para(
         "A sequence experiment: under each controller, S sequences of N closed-loop trials, trial k + 1 starting from what trial \
-k executed, corrected by the controller's law (README, \"Inter-trial error correction\"). Generated from this results directory \
+k executed, corrected by the controller's law (docs/statistics.md, §7 \"Inter-trial error correction\"). Generated from this results directory \
 alone (`manifest.json`, `trials/`); nothing is re-simulated. Regenerating it from the same content gives the same files; \
 `report.json` records the digest of the parts it was drawn from."
             .to_string(),
