@@ -202,10 +202,21 @@ def m_foreign_part(c, rng, v=None):
     return DATA, f"replace {rel(c, p)} by another experiment's part" + (" and digest" if with_digest else "")
 
 
+def digest_category(c, d, part_category):
+    """The summary's and the report's digests (at the top of digests/) are
+    theirs, not a part's: their damage is the summary's or the report's."""
+    name = d.relative_to(c.out / "digests").as_posix()
+    if name.startswith("summary."):
+        return SUMMARY
+    if name == "report.sha256":
+        return REPORT
+    return part_category
+
+
 def m_delete_digest(c, rng, v=None):
     d = rng.choice(c.digests())
     d.unlink()
-    return MISSING, f"delete {rel(c, d)}"
+    return digest_category(c, d, MISSING), f"delete {rel(c, d)}"
 
 
 def m_delete_part(c, rng, v=None):
@@ -233,7 +244,7 @@ def m_edit_digest(c, rng, v=None):
         other = [x for x in c.digests() if x != d][0]
         t = other.read_text()
     d.write_text(t)
-    return DATA, f"edit {rel(c, d)} ({how})"
+    return digest_category(c, d, DATA), f"edit {rel(c, d)} ({how})"
 
 
 def m_manifest(c, rng, v=None):
@@ -573,8 +584,10 @@ def run_case(ctx, i, fn, variant, root, ref, foreign, ref_hash, mpath):
             sentinel.update(now)
         if r.rc not in (0, None) and not r.signalled:
             lines = r.error_lines()
-            # verify and status print their findings on stdout: stderr has one error line
-            ok = len(lines) == 1 and lines[0].startswith("error: ")
+            # verify and status print their findings on stdout: stderr has one
+            # error line; status's exit 3 is a verdict, "OUT: incomplete: ..."
+            verdict = name == "status" and r.rc == 3 and len(lines) == 1 and ": incomplete" in lines[0]
+            ok = verdict or (len(lines) == 1 and lines[0].startswith("error: "))
             ctx.check(CAMPAIGN, "one error line", ok, f"{sig_base}: {name} exit {r.rc}", f"{what}: {len(lines)} stderr lines {lines[:2]!r}", argv, keep)
         return r
 
@@ -585,7 +598,11 @@ def run_case(ctx, i, fn, variant, root, ref, foreign, ref_hash, mpath):
             break
         keep = keep_upto(list(history))
         if name == "verify":
-            if category in (DATA, MISSING, STRAY, MANIFEST, PERM):
+            # A summary changed in place is damage; a deleted summary digest
+            # leaves it "not known to be current", which verify accepts.
+            if category in (DATA, MISSING, STRAY, MANIFEST, PERM) or (
+                category == SUMMARY and not desc.startswith("delete")
+            ):
                 ctx.check(CAMPAIGN, "no damaged file accepted", r.rc != 0, f"{sig_base}: verify exit 0",
                           f"{desc}: verify exits 0", argv, keep)
         if name == "status":

@@ -407,6 +407,42 @@ OUTCOME = ["y_final", "goal_error", "strike_time", "puck_speed"]
 HORIZON = 100.0
 
 
+def _gain_max() -> float:
+    """max over the elbow angle d of the largest ratio |v_B|^2 / (2 KE) of the
+    two identical rods (m = L = 1): the largest generalized eigenvalue of
+    J^T J = [[1, cos d], [cos d, 1]] against M = [[4/3, cos d/2], [cos d/2, 1/3]]."""
+    best = 0.0
+    for k in range(3601):
+        d = 2 * math.pi * k / 3600
+        c = math.cos(d)
+        a, b, e_ = 4 / 3, c / 2, 1 / 3          # M
+        p, q, r_ = 1.0, c, 1.0                    # J^T J
+        # det(JtJ - lam M) = 0: (p - lam a)(r - lam e) - (q - lam b)^2 = 0
+        A = a * e_ - b * b
+        B = -(p * e_ + r_ * a - 2 * q * b)
+        C = p * r_ - q * q
+        disc = max(B * B - 4 * A * C, 0.0)
+        best = max(best, (-B + math.sqrt(disc)) / (2 * A))
+    return best
+
+
+GAIN_MAX = None
+
+
+def energy_reach(r) -> float:
+    """The farthest the puck can stop for this row's task vector in the
+    lagrange model: the passive arm's kinetic energy never exceeds its
+    initial spring energy E0, so |v_B|^2 <= 2 E0 GAIN_MAX, the puck leaves at
+    most (1 + e)|v_B| and slides V0^2 / (2 mu_k g) (e = 0.8, mu_k = 0.2,
+    g = 9.81: the defaults)."""
+    global GAIN_MAX
+    if GAIN_MAX is None:
+        GAIN_MAX = _gain_max()
+    e0 = 0.5 * r["kappa_o"] * (math.pi / 2 - r["theta_o0"]) ** 2 + 0.5 * r["kappa_a"] * (-math.pi - r["theta_a0"]) ** 2
+    v0_sq = (1.8 ** 2) * 2 * e0 * GAIN_MAX
+    return r["y_p0"] + v0_sq / (2 * 0.2 * 9.81)
+
+
 def impossible_rows(out: Path, limit=3) -> list[str]:
     """Rows with status ok whose numbers are non-finite or impossible, and
     failed rows with an outcome. Reads every part under shots/ or trials/
@@ -418,6 +454,10 @@ def impossible_rows(out: Path, limit=3) -> list[str]:
         target = float(json.loads((out / "manifest.json").read_text())["manifest"].get("target", 7.0))
     except Exception:
         target = None
+    try:
+        model = json.loads((out / "manifest.json").read_text())["manifest"].get("model", "lagrange")
+    except Exception:
+        model = None
     parts = []
     for top in ("shots", "trials"):
         base = out / top
@@ -454,9 +494,10 @@ def impossible_rows(out: Path, limit=3) -> list[str]:
                 problems.append(f"{where}: status ok but {bad[0]} = {r[bad[0]]!r}")
             elif r.get("puck_speed", 0) < 0:
                 problems.append(f"{where}: status ok but puck_speed = {r['puck_speed']!r} < 0")
-            elif "y_final" in r and abs(r["y_final"]) > 1e3:
+            elif "y_final" in r and model == "lagrange" and r["y_final"] > energy_reach(r) * (1 + 1e-6) + 1e-9:
                 q = ", ".join(f"{n}={r[n]:.4g}" for n in TASK if n in r)
-                problems.append(f"{where}: status ok but y_final = {r['y_final']:.3g} m > 1e3 m (q: {q})")
+                problems.append(f"{where}: status ok but y_final = {r['y_final']:.3g} m beyond what the arm's energy allows "
+                                f"({energy_reach(r):.3g} m) (q: {q})")
             elif "strike_time" in r and not (0 < r["strike_time"] <= HORIZON):
                 problems.append(f"{where}: status ok but strike_time = {r['strike_time']!r} outside (0, {HORIZON}]")
             elif "y_final" in r and "y_p0" in r and r["y_final"] < r["y_p0"] - 1e-9:

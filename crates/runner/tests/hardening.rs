@@ -702,7 +702,16 @@ fn manifests_in_other_encodings_and_broken_json_say_what_is_wrong() {
     latin1[at] = 0xE9;
     let broken = good.replacen(',', "", 1);
     let latin1_says = format!("not UTF-8 text: byte 0xE9 at offset {at} (line 1)");
+    let nan =
+        good.replacen("\"seed\": 7", "\"seed\": NaN", 1)
+            .replacen("\"seed\":7", "\"seed\":NaN", 1);
+    assert_ne!(nan, good);
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "nan",
+            nan.into_bytes(),
+            "manifest field 'seed': not valid JSON: ",
+        ),
         (
             "utf16-bom",
             le_bom,
@@ -869,6 +878,24 @@ fn a_changed_report_file_is_never_called_current() {
         fs::write(&p, &good).unwrap();
         assert_eq!(state(&out), "current", "{rel}");
     }
+    // verify names a changed report file, and a damaged report digest.
+    let fig = out.join("figures/fig2_angles.png");
+    let good = fs::read(&fig).unwrap();
+    fs::write(&fig, b"not a png").unwrap();
+    let vo = airgem(&["verify", s(&out)]);
+    assert_eq!(vo.status.code(), Some(1));
+    assert!(
+        text(&vo.stdout).contains("fig2_angles.png: a file of the report"),
+        "{}",
+        text(&vo.stdout)
+    );
+    fs::write(&fig, &good).unwrap();
+    let list = out.join("digests/report.sha256");
+    let text_list = fs::read_to_string(&list).unwrap();
+    fs::write(&list, text_list.replacen("  ", " ", 1)).unwrap();
+    assert_eq!(airgem(&["verify", s(&out)]).status.code(), Some(1));
+    fs::write(&list, &text_list).unwrap();
+    assert_eq!(airgem(&["verify", s(&out)]).status.code(), Some(0));
     // Redrawn, it is current again, with the same bytes.
     let before = tree(&out);
     fs::write(out.join("report.md"), "edited").unwrap();
@@ -913,19 +940,17 @@ fn damaged_and_orphaned_lease_files_do_not_block_the_folder() {
     );
     assert!(live.exists(), "a live process's file was removed");
     fs::remove_file(&live).unwrap();
-    // A link at the claim mutex is named, never followed.
+    // A link at the claim mutex is not airgem's: it is removed, never
+    // followed, dangling or not.
     let mutex = out.join(".locks/mutex");
-    fs::remove_file(&mutex).unwrap();
-    symlink(tmp.path().join("made-outside"), &mutex).unwrap();
-    let o = run(&m, &out, &["--no-report"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        text(&o.stderr).contains("mutex is a symbolic link"),
-        "{}",
-        text(&o.stderr)
-    );
-    assert!(!tmp.path().join("made-outside").exists());
-    v.assert_untouched();
+    for target in [tmp.path().join("made-outside"), v.file.clone()] {
+        fs::remove_file(&mutex).unwrap();
+        symlink(&target, &mutex).unwrap();
+        ok(&run(&m, &out, &["--no-report"]));
+        assert!(!fs::symlink_metadata(&mutex).unwrap().is_symlink());
+        assert!(!tmp.path().join("made-outside").exists());
+        v.assert_untouched();
+    }
     // status --json reports its errors as JSON too.
     let o = airgem(&["status", s(&tmp.path().join("nothing")), "--json"]);
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -163,10 +163,21 @@ impl Manifest {
     /// Parse and validate a manifest from JSON text.
     pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
         // Syntax first, so a syntax error is reported as one, with its
-        // line and column, rather than against the field it interrupted.
+        // line and column, and the field it interrupted when that is known
+        // (a `NaN` token for a number, say).
         if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(text) {
             if e.is_syntax() || e.is_eof() {
-                return Err(err("", format!("not valid JSON: {e}")));
+                let de = &mut serde_json::Deserializer::from_str(text);
+                let at = serde_path_to_error::deserialize::<_, Value>(&mut *de)
+                    .err()
+                    .map(|pe| pe.path().to_string())
+                    .unwrap_or_default();
+                let field = at
+                    .split('.')
+                    .take_while(|seg| *seg != "?" && !seg.is_empty())
+                    .collect::<Vec<_>>()
+                    .join(".");
+                return Err(err(field, format!("not valid JSON: {e}")));
             }
         }
         let de = &mut serde_json::Deserializer::from_str(text);

@@ -39,7 +39,8 @@
 
 use super::error::ReportError;
 use crate::store::confined::{self, write_atomic};
-use crate::store::digest::{digest_line, sha256_hex};
+use crate::store::digest::{check_digest_list, digest_line, sha256_hex};
+use crate::store::layout::REPORT_DIGESTS;
 use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::Dataset;
 use serde::{Deserialize, Serialize};
@@ -90,9 +91,6 @@ impl ReportRecord {
     }
 }
 
-/// The report's digest file, relative to OUT.
-pub const REPORT_DIGESTS: &str = "digests/report.sha256";
-
 /// Remove `OUT/report.json` and the report's digests (before a report is
 /// drawn).
 pub(crate) fn forget(out: &Path) -> Result<(), ReportError> {
@@ -129,21 +127,9 @@ pub(crate) fn write_digests(out: &Path, files: &[PathBuf]) -> Result<(), ReportE
 /// the digest file (a report of an older release).
 fn files_intact(out: &Path) -> Result<Option<bool>, ReportError> {
     let path = out.join(REPORT_DIGESTS);
-    let text = match confined::read_nofollow(&path) {
-        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(ReportError::Read { path, source }),
-    };
-    for line in text.lines() {
-        let Some((hex, rel)) = line.split_once("  ") else {
-            return Ok(Some(false));
-        };
-        match confined::read_nofollow(&out.join(rel)) {
-            Ok(bytes) if sha256_hex(&bytes) == hex => {}
-            _ => return Ok(Some(false)),
-        }
-    }
-    Ok(Some(!text.is_empty()))
+    check_digest_list(out, &path)
+        .map(|bad| bad.map(|b| b.is_empty()))
+        .map_err(|source| ReportError::Read { path, source })
 }
 
 /// Whether the report in a results folder describes the parts on disk

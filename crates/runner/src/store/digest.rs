@@ -13,7 +13,7 @@
 use crate::store::confined::{read_nofollow, remove_file, write_atomic};
 use sha2::{Digest, Sha256};
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -121,6 +121,46 @@ pub fn check_with_digest(path: &Path, digest: &Path, rel: &str) -> io::Result<Fi
             }
         }
     })
+}
+
+/// Check every file named in the multi-line digest file `list` (one
+/// `sha256sum` line per file, paths relative to `root`): `None` if `list`
+/// is not there, else the files that do not match (or cannot be read), with
+/// why; a line that is not a digest line is a problem of `list` itself.
+pub fn check_digest_list(root: &Path, list: &Path) -> io::Result<Option<Vec<(PathBuf, String)>>> {
+    let text = match read_nofollow(list) {
+        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let mut bad = Vec::new();
+    if text.is_empty() || !text.ends_with('\n') {
+        bad.push((list.to_path_buf(), DigestLineError::CutShort.to_string()));
+    }
+    for line in text.lines() {
+        let Some((_, rel)) = line.split_once("  ") else {
+            bad.push((
+                list.to_path_buf(),
+                DigestLineError::NotSha256sum.to_string(),
+            ));
+            continue;
+        };
+        let path = root.join(rel);
+        let problem = match parse_digest_line(&format!("{line}\n"), rel) {
+            Err(e) => Some(format!("{}: {e}", list.display())),
+            Ok(want) => match read_nofollow(&path) {
+                Ok(bytes) if sha256_hex(&bytes) == want => None,
+                Ok(_) => Some(
+                    "SHA-256 of the file does not match its digest: the file is corrupt".into(),
+                ),
+                Err(e) => Some(format!("cannot be read: {e}")),
+            },
+        };
+        if let Some(p) = problem {
+            bad.push((path, p));
+        }
+    }
+    Ok(Some(bad))
 }
 
 #[cfg(test)]

@@ -6,8 +6,8 @@
 //! the check of every planned part.
 
 use crate::store::confined;
-use crate::store::digest::FileCheck;
-use crate::store::layout::{is_temp_name, TOP_DIGESTS};
+use crate::store::digest::{check_digest_list, FileCheck};
+use crate::store::layout::{is_temp_name, REPORT_DIGESTS, TOP_DIGESTS};
 use crate::store::lock::Claim;
 use crate::store::parts_digest;
 use crate::store::{Dataset, DatasetError, Finding};
@@ -240,6 +240,13 @@ impl Dataset {
                 findings.push(Finding { path, problem: why });
             }
         }
+        let root = self.layout.root();
+        let report = root.join(REPORT_DIGESTS);
+        let damaged = check_digest_list(root, &report).map_err(DatasetError::io(&report))?;
+        findings.extend(damaged.into_iter().flatten().map(|(path, why)| Finding {
+            path,
+            problem: format!("a file of the report: {why} (`airgem report` draws it again)"),
+        }));
         findings.sort_by(|a, b| a.path.cmp(&b.path));
         Ok(findings)
     }

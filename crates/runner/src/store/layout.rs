@@ -176,6 +176,9 @@ impl Layout {
 
 /// The summary's files in OUT, in the order they are written.
 pub const SUMMARY_FILES: [&str; 2] = ["summary.parquet", "summary.md"];
+/// The report's digest file, relative to OUT: every file of the report,
+/// one `sha256sum` line each.
+pub const REPORT_DIGESTS: &str = "digests/report.sha256";
 /// The digest files at the top of `OUT/digests`: the summary's two and the
 /// report's one (`digests/report.sha256`, every file of the report).
 pub const TOP_DIGESTS: [&str; 3] = [

@@ -254,6 +254,11 @@ const MUTEX_WAIT: Duration = Duration::from_secs(10);
 impl Mutex {
     fn take(dir: &Path) -> Result<Mutex, LockError> {
         let path = dir.join("mutex");
+        // A link there is not airgem's: it is removed (which touches only
+        // the link), never followed, like a link at a lease's name.
+        if fs::symlink_metadata(&path).is_ok_and(|m| m.is_symlink()) {
+            fs::remove_file(&path).map_err(io_at(&path))?;
+        }
         let file = OpenOptions::new()
             .read(true)
             .write(true)
