@@ -177,13 +177,7 @@ parts it was drawn from."
 camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
         d.level, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
     )));
-    for f in d.figures {
-        b.push(Block::Figure(f.doc.clone()));
-    }
-    if !d.skipped.is_empty() {
-        b.push(Block::Section("Not drawn".to_string()));
-        b.push(Block::List(d.skipped.to_vec()));
-    }
+    figure_blocks(&mut b, d.figures, d.skipped);
     b
 }
 
@@ -324,4 +318,16 @@ fn ucm_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
             "at q* too (`linearization: q_star`; standard UCM would take the level's sample mean, which at small noise agrees)"
         }
     )));
+}
+
+/// Every figure's block, in order, and what was not drawn (of either kind
+/// of report).
+pub(crate) fn figure_blocks(b: &mut Vec<Block>, figures: &[Built], skipped: &[String]) {
+    for f in figures {
+        b.push(Block::Figure(f.doc.clone()));
+    }
+    if !skipped.is_empty() {
+        b.push(Block::Section("Not drawn".to_string()));
+        b.push(Block::List(skipped.to_vec()));
+    }
 }

@@ -193,12 +193,6 @@ GEM), γ_T on the deviation along it; an `lq` controller applies the gains of it
 pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
         d.level_label, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
     )));
-    for f in d.figures {
-        b.push(Block::Figure(f.doc.clone()));
-    }
-    if !d.skipped.is_empty() {
-        b.push(Block::Section("Not drawn".to_string()));
-        b.push(Block::List(d.skipped.to_vec()));
-    }
+    contents::figure_blocks(&mut b, d.figures, d.skipped);
     b
 }
