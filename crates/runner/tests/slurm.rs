@@ -412,7 +412,7 @@ fn cluster_manifest() -> Value {
         "name": "slurm-array",
         "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
         "levels": [0.5, 1.0, 2.0, 4.0],
-        "shots": 6000,
+        "shots": 60000,
         "seed": 2026,
         "chunk": 500
     })
@@ -476,6 +476,47 @@ fn wait_finished(out: &Path, finish: &str, limit: Duration) -> f64 {
 }
 
 /// Parts of shard `k` of `n` on disk (by name, cheap).
+/// Parts per level of [`cluster_manifest`] (60,000 shots in chunks of 500).
+const PARTS_PER_LEVEL: u64 = 120;
+
+/// The pid in a lease file, if it is there and names one.
+fn lease_pid(lease: &Path) -> Option<u32> {
+    let text = fs::read_to_string(lease).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix("pid "))
+        .and_then(|p| p.trim().parse().ok())
+}
+
+/// Send `signal` (a name for kill(1): STOP, CONT) to `pid`; a process that
+/// is gone is not an error.
+fn kill(pid: u32, signal: &str) {
+    let _ = std::process::Command::new("kill")
+        .args([format!("-{signal}"), pid.to_string()])
+        .output();
+}
+
+/// SIGTERM is pending for `pid` (bit 15 of SigPnd or ShdPnd in
+/// /proc/PID/status), or the process is no longer stopped or gone.
+fn sigterm_pending_or_gone(pid: u32) -> bool {
+    let Ok(status) = fs::read_to_string(format!("/proc/{pid}/status")) else {
+        return true;
+    };
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .map(str::trim)
+            .map(str::to_owned)
+    };
+    let pending = ["SigPnd:", "ShdPnd:"].iter().any(|f| {
+        field(f)
+            .and_then(|m| u64::from_str_radix(&m, 16).ok())
+            .is_some_and(|m| m & (1 << 14) != 0)
+    });
+    let stopped = field("State:").is_some_and(|s| s.starts_with('T'));
+    pending || !stopped
+}
+
 fn parts_of_shard(out: &Path, k: u64, n: u64, per_level: u64) -> u64 {
     let mut found = 0;
     for (l, level) in ["level=0", "level=1", "level=2", "level=3"]
@@ -572,17 +613,41 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
         &c.env(),
     );
     let (array, finish) = job_ids(&assert_ok(&o, "airgem slurm --submit"));
-    // Cancel task 1 once it has written some of its 12 parts.
+    // Cancel task 1 once it has written some of its 120 parts. A task
+    // takes about a second, less than scancel may take to reach it, so the
+    // test holds it (SIGSTOP) once it has written two parts, cancels it, and
+    // lets it go on (SIGCONT) once the SIGTERM is pending: the cancel lands
+    // mid-run whatever the machine's speed.
     let t0 = Instant::now();
-    while parts_of_shard(&out, 1, 4, 12) < 2 {
+    let pid = loop {
+        let written = parts_of_shard(&out, 1, 4, PARTS_PER_LEVEL);
+        assert!(
+            written < 4 * PARTS_PER_LEVEL / 4,
+            "task 1 finished before the test could hold it"
+        );
+        if written >= 2 {
+            if let Some(pid) = lease_pid(&out.join(".locks/shard-1-of-4.lease")) {
+                kill(pid, "STOP");
+                break pid;
+            }
+        }
         assert!(
             t0.elapsed() < Duration::from_secs(300),
             "task 1 wrote nothing"
         );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+        std::thread::sleep(Duration::from_millis(5));
+    };
     let victim = format!("{array}_1");
     c.cmd("scancel", &[&victim]);
+    let t0 = Instant::now();
+    while !sigterm_pending_or_gone(pid) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "scancel sent no SIGTERM to task 1 (pid {pid})"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    kill(pid, "CONT");
     // The other tasks finish; find that from the outputs.
     let t0 = Instant::now();
     loop {
@@ -620,7 +685,7 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
         + &std::fs::read_to_string(out.join(format!("slurm/logs/array-{array}_1.err")))
             .unwrap_or_default();
     assert!(
-        log.contains("interrupted by SIGTERM after") && log.contains("of 12 files"),
+        log.contains("interrupted by SIGTERM after") && log.contains("of 120 files"),
         "{log}"
     );
     assert!(report.contains("--array=1\n"), "{report}");
