@@ -233,7 +233,9 @@ def m_edit_digest(c, rng, v=None):
         i = rng.randrange(64)
         t = t[:i] + ("0" if t[i] != "0" else "1") + t[i + 1:]
     elif how == "path":
-        t = t.replace("part-", "part-9", 1)
+        # A part's digest names part-9NNNN; a summary's or the report's
+        # (no "part-" in it) names a file in another folder.
+        t = t.replace("part-", "part-9", 1) if "part-" in t else t.replace("  ", "  moved/", 1)
     elif how == "empty":
         t = ""
     elif how == "two-lines":

@@ -875,6 +875,14 @@ fn a_changed_report_file_is_never_called_current() {
         bad[i] ^= 0x10;
         fs::write(&p, &bad).unwrap();
         assert_eq!(state(&out), "damaged", "{rel}");
+        // status agrees with verify: a damaged report is not complete.
+        let so = airgem(&["status", s(&out)]);
+        assert_eq!(so.status.code(), Some(3), "{rel}");
+        assert!(
+            text(&so.stderr).contains("incomplete: the report is damaged"),
+            "{}",
+            text(&so.stderr)
+        );
         fs::write(&p, &good).unwrap();
         assert_eq!(state(&out), "current", "{rel}");
     }
@@ -894,8 +902,41 @@ fn a_changed_report_file_is_never_called_current() {
     let text_list = fs::read_to_string(&list).unwrap();
     fs::write(&list, text_list.replacen("  ", " ", 1)).unwrap();
     assert_eq!(airgem(&["verify", s(&out)]).status.code(), Some(1));
+    // A list that names another file of the folder (with its true digest)
+    // or names no file is damaged: it no longer vouches for the documents.
+    let part = fs::read_dir(out.join("shots/level=0"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .unwrap();
+    let rel = part
+        .strip_prefix(&out)
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .to_string();
+    let part_digest = out.join(format!("digests/{}.sha256", &rel["shots/".len()..]));
+    let hex = fs::read_to_string(part_digest).unwrap()[..64].to_string();
+    let other = format!("{hex}  {rel}\n");
+    for (case, list_text) in [("another file", other.as_str()), ("empty", "")] {
+        fs::write(&list, list_text).unwrap();
+        let vo = airgem(&["verify", s(&out)]);
+        assert_eq!(vo.status.code(), Some(1), "{case}");
+        assert!(
+            text(&vo.stdout).contains("report.md: a file of the report: not named in"),
+            "{case}: {}",
+            text(&vo.stdout)
+        );
+        assert_eq!(state(&out), "damaged", "{case}");
+        assert_eq!(
+            airgem(&["status", s(&out)]).status.code(),
+            Some(3),
+            "{case}"
+        );
+    }
     fs::write(&list, &text_list).unwrap();
     assert_eq!(airgem(&["verify", s(&out)]).status.code(), Some(0));
+    assert_eq!(airgem(&["status", s(&out)]).status.code(), Some(0));
     // Redrawn, it is current again, with the same bytes.
     let before = tree(&out);
     fs::write(out.join("report.md"), "edited").unwrap();

@@ -40,7 +40,7 @@
 use super::error::ReportError;
 use crate::store::confined::{self, write_atomic};
 use crate::store::digest::{check_digest_list, digest_line, sha256_hex};
-use crate::store::layout::REPORT_DIGESTS;
+use crate::store::layout::{is_report_file, REPORT_DIGESTS, REPORT_DOCUMENTS};
 use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::Dataset;
 use serde::{Deserialize, Serialize};
@@ -127,7 +127,7 @@ pub(crate) fn write_digests(out: &Path, files: &[PathBuf]) -> Result<(), ReportE
 /// the digest file (a report of an older release).
 fn files_intact(out: &Path) -> Result<Option<bool>, ReportError> {
     let path = out.join(REPORT_DIGESTS);
-    check_digest_list(out, &path)
+    check_digest_list(out, &path, is_report_file, &REPORT_DOCUMENTS)
         .map(|bad| bad.map(|b| b.is_empty()))
         .map_err(|source| ReportError::Read { path, source })
 }

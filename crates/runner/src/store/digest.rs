@@ -126,8 +126,15 @@ pub fn check_with_digest(path: &Path, digest: &Path, rel: &str) -> io::Result<Fi
 /// Check every file named in the multi-line digest file `list` (one
 /// `sha256sum` line per file, paths relative to `root`): `None` if `list`
 /// is not there, else the files that do not match (or cannot be read), with
-/// why; a line that is not a digest line is a problem of `list` itself.
-pub fn check_digest_list(root: &Path, list: &Path) -> io::Result<Option<Vec<(PathBuf, String)>>> {
+/// why. A line that is not a digest line, or names a file for which
+/// `belongs` is false, is a problem of `list` itself; each of `required`
+/// that `list` does not name is a problem of that file.
+pub fn check_digest_list(
+    root: &Path,
+    list: &Path,
+    belongs: impl Fn(&str) -> bool,
+    required: &[&str],
+) -> io::Result<Option<Vec<(PathBuf, String)>>> {
     let text = match read_nofollow(list) {
         Ok(b) => String::from_utf8_lossy(&b).into_owned(),
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
@@ -137,6 +144,7 @@ pub fn check_digest_list(root: &Path, list: &Path) -> io::Result<Option<Vec<(Pat
     if text.is_empty() || !text.ends_with('\n') {
         bad.push((list.to_path_buf(), DigestLineError::CutShort.to_string()));
     }
+    let mut named = Vec::new();
     for line in text.lines() {
         let Some((_, rel)) = line.split_once("  ") else {
             bad.push((
@@ -145,6 +153,14 @@ pub fn check_digest_list(root: &Path, list: &Path) -> io::Result<Option<Vec<(Pat
             ));
             continue;
         };
+        if !belongs(rel) {
+            bad.push((
+                list.to_path_buf(),
+                format!("names {rel:?}, which is not one of the files it is the digest of"),
+            ));
+            continue;
+        }
+        named.push(rel);
         let path = root.join(rel);
         let problem = match parse_digest_line(&format!("{line}\n"), rel) {
             Err(e) => Some(format!("{}: {e}", list.display())),
@@ -159,6 +175,9 @@ pub fn check_digest_list(root: &Path, list: &Path) -> io::Result<Option<Vec<(Pat
         if let Some(p) = problem {
             bad.push((path, p));
         }
+    }
+    for rel in required.iter().filter(|r| !named.contains(r)) {
+        bad.push((root.join(rel), format!("not named in {}", list.display())));
     }
     Ok(Some(bad))
 }

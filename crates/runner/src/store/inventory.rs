@@ -7,7 +7,9 @@
 
 use crate::store::confined;
 use crate::store::digest::{check_digest_list, FileCheck};
-use crate::store::layout::{is_temp_name, REPORT_DIGESTS, TOP_DIGESTS};
+use crate::store::layout::{
+    is_report_file, is_temp_name, REPORT_DIGESTS, REPORT_DOCUMENTS, TOP_DIGESTS,
+};
 use crate::store::lock::Claim;
 use crate::store::parts_digest;
 use crate::store::{Dataset, DatasetError, Finding};
@@ -242,7 +244,8 @@ impl Dataset {
         }
         let root = self.layout.root();
         let report = root.join(REPORT_DIGESTS);
-        let damaged = check_digest_list(root, &report).map_err(DatasetError::io(&report))?;
+        let damaged = check_digest_list(root, &report, is_report_file, &REPORT_DOCUMENTS)
+            .map_err(DatasetError::io(&report))?;
         findings.extend(damaged.into_iter().flatten().map(|(path, why)| Finding {
             path,
             problem: format!("a file of the report: {why} (`airgem report` draws it again)"),

@@ -179,6 +179,26 @@ pub const SUMMARY_FILES: [&str; 2] = ["summary.parquet", "summary.md"];
 /// The report's digest file, relative to OUT: every file of the report,
 /// one `sha256sum` line each.
 pub const REPORT_DIGESTS: &str = "digests/report.sha256";
+/// The report's documents, relative to OUT: every report has both, and
+/// [`REPORT_DIGESTS`] names them.
+pub const REPORT_DOCUMENTS: [&str; 2] = ["report.md", "report.html"];
+
+/// Is `rel` (relative to OUT) a file a report writes: one of
+/// [`REPORT_DOCUMENTS`] or a figure `figures/NAME.png` or `figures/NAME.svg`?
+/// The lines of [`REPORT_DIGESTS`] may name only these.
+pub fn is_report_file(rel: &str) -> bool {
+    if REPORT_DOCUMENTS.contains(&rel) {
+        return true;
+    }
+    let Some(name) = rel.strip_prefix("figures/") else {
+        return false;
+    };
+    let stem = name
+        .strip_suffix(".png")
+        .or_else(|| name.strip_suffix(".svg"));
+    stem.is_some_and(|s| !s.is_empty() && !s.starts_with('.') && !s.contains(['/', '\\']))
+}
+
 /// The digest files at the top of `OUT/digests`: the summary's two and the
 /// report's one (`digests/report.sha256`, every file of the report).
 pub const TOP_DIGESTS: [&str; 3] = [
@@ -203,6 +223,31 @@ pub fn is_temp_name(name: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn report_files_are_the_documents_and_figures_only() {
+        for rel in [
+            "report.md",
+            "report.html",
+            "figures/sweep_dv.png",
+            "figures/fig5_shots.svg",
+        ] {
+            assert!(is_report_file(rel), "{rel}");
+        }
+        for rel in [
+            "report.json",
+            "summary.md",
+            "shots/level=0/part-00000.parquet",
+            "figures/.png",
+            "figures/.x.png",
+            "figures/../summary.png",
+            "figures/a/b.svg",
+            "figures/sweep_dv.pdf",
+            "../report.md",
+        ] {
+            assert!(!is_report_file(rel), "{rel}");
+        }
+    }
 
     #[test]
     fn partitions_are_padded_to_sort_in_level_order() {

@@ -34,14 +34,16 @@ pub struct StatusArgs {
 /// The JSON form: the status with its verdict and the `--array=` list.
 #[derive(Serialize)]
 struct Json<'a> {
-    /// Exit code 0 (every part complete, summary current).
+    /// Exit code 0 (every part complete, the summary current, nothing in
+    /// the way, the report not damaged).
     complete: bool,
     /// The `--array=` list of shards to resubmit, if any.
     array: Option<String>,
     #[serde(flatten)]
     status: &'a Status,
-    /// Whether the report describes the parts on disk (informational: it
-    /// does not change the exit code).
+    /// Whether the report describes the parts on disk (a stale or absent
+    /// report leaves the exit code alone; a damaged one makes it 3, as
+    /// `verify` fails on it).
     report: ReportState,
 }
 
@@ -58,7 +60,7 @@ pub fn run(a: &StatusArgs) -> Result<String, CliError> {
     let text = if a.json {
         let array = s.shards.as_ref().map(|sh| array_list(&sh.resubmit));
         let v = Json {
-            complete: s.is_complete(),
+            complete: complete(&s, report),
             array: array.filter(|l| !l.is_empty()),
             status: &s,
             report,
@@ -69,18 +71,25 @@ pub fn run(a: &StatusArgs) -> Result<String, CliError> {
     } else {
         render(&s, report)
     };
-    if s.is_complete() {
+    if complete(&s, report) {
         return Ok(text);
     }
     Err(CliError {
         code: EXIT_INCOMPLETE,
-        message: incomplete_message(&s),
+        message: incomplete_message(&s, report),
         stdout: text,
     })
 }
 
+/// The exit-0 verdict: the folder is complete ([`Status::is_complete`])
+/// and its report, if any, is not damaged (`verify` checks the report's
+/// files too, and the two commands agree).
+fn complete(s: &Status, report: ReportState) -> bool {
+    s.is_complete() && report != ReportState::Damaged
+}
+
 /// The one-line message of an incomplete folder.
-pub fn incomplete_message(s: &Status) -> String {
+pub fn incomplete_message(s: &Status, report: ReportState) -> String {
     let t = &s.total;
     let mut m = format!("{}: incomplete", s.out.display());
     if !s.symlinks.is_empty() || !s.strays.is_empty() {
@@ -101,8 +110,10 @@ pub fn incomplete_message(s: &Status) -> String {
                 let _ = write!(m, "; resubmit --array={}", array_list(&sh.resubmit));
             }
         }
-    } else {
+    } else if !s.is_complete() {
         let _ = write!(m, ": the summary is {}", s.summary.describe());
+    } else if report == ReportState::Damaged {
+        let _ = write!(m, ": the report is {}", report.describe());
     }
     m
 }
@@ -226,15 +237,18 @@ pub fn render(s: &Status, report: ReportState) -> String {
         let _ = writeln!(o, "summary: {why}");
     }
     let _ = writeln!(o, "report: {}", report.describe());
-    let _ = writeln!(o, "{}", verdict(s));
+    let _ = writeln!(o, "{}", verdict(s, report));
     o
 }
 
 /// The last line: complete, or what to do.
-fn verdict(s: &Status) -> String {
+fn verdict(s: &Status, report: ReportState) -> String {
     let out = s.out.display();
-    if s.is_complete() {
+    if complete(s, report) {
         return "complete".to_string();
+    }
+    if s.is_complete() {
+        return format!("incomplete: the report is damaged; run `airgem report {out}`");
     }
     if !s.symlinks.is_empty() || !s.strays.is_empty() {
         return format!(
