@@ -13,7 +13,7 @@
 use crate::store::confined::{read_nofollow, remove_file, write_atomic};
 use sha2::{Digest, Sha256};
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The lowercase hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
@@ -25,27 +25,45 @@ pub fn digest_line(hex: &str, rel: &str) -> String {
     format!("{hex}  {rel}\n")
 }
 
+/// Why a digest file's text is not the digest line of its file.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DigestLineError {
+    /// No final newline.
+    #[error("the digest file does not end with a newline (cut short?)")]
+    CutShort,
+    /// No two-space separator.
+    #[error("the digest file is not in sha256sum format")]
+    NotSha256sum,
+    /// The digest is not 64 lowercase hex digits.
+    #[error("the digest file does not hold a SHA-256 hex digest")]
+    NotHex,
+    /// The line names another file.
+    #[error("the digest file names '{found}', not {expected}")]
+    OtherFile {
+        /// The name on the line (escaped).
+        found: String,
+        /// The file it should name.
+        expected: String,
+    },
+}
+
 /// The digest recorded in a digest file's text for the file at `rel`, or why
 /// the text is not a digest line for it.
-pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, String> {
-    let line = text
-        .strip_suffix('\n')
-        .ok_or("the digest file does not end with a newline (cut short?)")?;
-    let (hex, name) = line
-        .split_once("  ")
-        .ok_or("the digest file is not in sha256sum format")?;
+pub fn parse_digest_line(text: &str, rel: &str) -> Result<String, DigestLineError> {
+    let line = text.strip_suffix('\n').ok_or(DigestLineError::CutShort)?;
+    let (hex, name) = line.split_once("  ").ok_or(DigestLineError::NotSha256sum)?;
     if hex.len() != 64
         || !hex
             .bytes()
             .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
     {
-        return Err("the digest file does not hold a SHA-256 hex digest".into());
+        return Err(DigestLineError::NotHex);
     }
     if name != rel {
-        return Err(format!(
-            "the digest file names '{}', not {rel}",
-            name.escape_debug()
-        ));
+        return Err(DigestLineError::OtherFile {
+            found: name.escape_debug().to_string(),
+            expected: rel.to_string(),
+        });
     }
     Ok(hex.to_string())
 }
@@ -103,6 +121,65 @@ pub fn check_with_digest(path: &Path, digest: &Path, rel: &str) -> io::Result<Fi
             }
         }
     })
+}
+
+/// Check every file named in the multi-line digest file `list` (one
+/// `sha256sum` line per file, paths relative to `root`): `None` if `list`
+/// is not there, else the files that do not match (or cannot be read), with
+/// why. A line that is not a digest line, or names a file for which
+/// `belongs` is false, is a problem of `list` itself; each of `required`
+/// that `list` does not name is a problem of that file.
+pub fn check_digest_list(
+    root: &Path,
+    list: &Path,
+    belongs: impl Fn(&str) -> bool,
+    required: &[&str],
+) -> io::Result<Option<Vec<(PathBuf, String)>>> {
+    let text = match read_nofollow(list) {
+        Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e),
+    };
+    let mut bad = Vec::new();
+    if text.is_empty() || !text.ends_with('\n') {
+        bad.push((list.to_path_buf(), DigestLineError::CutShort.to_string()));
+    }
+    let mut named = Vec::new();
+    for line in text.lines() {
+        let Some((_, rel)) = line.split_once("  ") else {
+            bad.push((
+                list.to_path_buf(),
+                DigestLineError::NotSha256sum.to_string(),
+            ));
+            continue;
+        };
+        if !belongs(rel) {
+            bad.push((
+                list.to_path_buf(),
+                format!("names {rel:?}, which is not one of the files it is the digest of"),
+            ));
+            continue;
+        }
+        named.push(rel);
+        let path = root.join(rel);
+        let problem = match parse_digest_line(&format!("{line}\n"), rel) {
+            Err(e) => Some(format!("{}: {e}", list.display())),
+            Ok(want) => match read_nofollow(&path) {
+                Ok(bytes) if sha256_hex(&bytes) == want => None,
+                Ok(_) => Some(
+                    "SHA-256 of the file does not match its digest: the file is corrupt".into(),
+                ),
+                Err(e) => Some(format!("cannot be read: {e}")),
+            },
+        };
+        if let Some(p) = problem {
+            bad.push((path, p));
+        }
+    }
+    for rel in required.iter().filter(|r| !named.contains(r)) {
+        bad.push((root.join(rel), format!("not named in {}", list.display())));
+    }
+    Ok(Some(bad))
 }
 
 #[cfg(test)]
