@@ -918,7 +918,7 @@ fn damaged_and_orphaned_lease_files_do_not_block_the_folder() {
     for target in [tmp.path().join("made-outside"), v.file.clone()] {
         fs::remove_file(&mutex).unwrap();
         symlink(&target, &mutex).unwrap();
-        ok(&run(&m, &out, &["--no-report"]));
+        assert_ok(&run(&m, &out, &["--no-report"]), "the command");
         assert!(!fs::symlink_metadata(&mutex).unwrap().is_symlink());
         assert!(!tmp.path().join("made-outside").exists());
         v.assert_untouched();
