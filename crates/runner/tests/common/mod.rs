@@ -7,9 +7,7 @@
 //!   them, with or without the leases), temporary files, fresh folders,
 //!   the byte-for-byte comparison of two folders;
 //! * [`dataset`]: a results folder's parts and digests, counted cheaply
-//!   or read through the verifying reader, and the report's files;
-//! * [`full`]: the smaller size of the slowest tests unless
-//!   `AIRGEM_FULL_TESTS=1`.
+//!   or read through the verifying reader, and the report's files.
 //!
 //! Every helper is defined here once; a test file keeps only what is its
 //! own (its manifests, its checks).
@@ -20,11 +18,9 @@
 pub mod binary;
 pub mod dataset;
 pub mod files;
-pub mod full;
 pub mod manifests;
 
 pub use binary::*;
 pub use dataset::*;
 pub use files::*;
-pub use full::*;
 pub use manifests::*;

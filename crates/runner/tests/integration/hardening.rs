@@ -235,13 +235,7 @@ fn every_damaged_summary_byte_is_caught_by_status_and_verify() {
         let path = out.join(file);
         let good = fs::read(&path).unwrap();
         // A bit in every byte, spread over the bit positions.
-        let every = full_or_quick(
-            "hardening::every_damaged_summary_byte_is_caught_by_status_and_verify",
-            "one damaged byte in every",
-            11,
-            37,
-        );
-        for (i, _) in good.iter().enumerate().step_by(every) {
+        for (i, _) in good.iter().enumerate().step_by(11) {
             let mut bad = good.clone();
             bad[i] ^= 1 << (i % 8);
             fs::write(&path, &bad).unwrap();

@@ -2,8 +2,6 @@
 //! plotters and clap instead of one per file): each file of this folder is
 //! a module, so `cargo test -p airgem-runner --test integration lock::`
 //! runs the tests of `lock.rs`. The fixture they share is `../common`.
-//! Slow tests run in full only with `AIRGEM_FULL_TESTS=1` (as in `.ci/run`);
-//! see docs/testing.md.
 
 #[path = "../common/mod.rs"]
 mod common;

@@ -412,20 +412,15 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
 #[test]
 fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
     let tmp = TempDir::new().unwrap();
-    let total = full_or_quick(
-        "run::sigint_and_sigterm_stop_cleanly_and_resume_byte_identically",
-        "part files of 2000 shots:",
-        100usize,
-        30,
-    );
     let manifest = json!({
         "name": "signal",
         "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
         "levels": [1.0],
-        "shots": total * 2000,
+        "shots": 200000,
         "seed": 6,
         "chunk": 2000
     });
+    let total = 100usize;
     let m = write_manifest(tmp.path(), "m.json", &manifest);
     let reference = tmp.path().join("reference");
     run_ok(&m, &reference, &["--threads", "1"]);
