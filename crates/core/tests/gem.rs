@@ -21,41 +21,6 @@ use common::*;
 
 // ---------------------------------------------------------------- helpers
 
-/// xorshift64* with a fixed seed: deterministic, dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.max(1))
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-
-    /// Uniform in [0, 1) with 53 random bits.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [a, b).
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-
-    /// Standard normal by Box-Muller (one of the pair; simple and sufficient).
-    fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
-
 fn lagrange() -> ShotConfig {
     ShotConfig::for_model(ModelKind::Lagrange)
 }
@@ -90,7 +55,7 @@ fn norm(a: &[f64]) -> f64 {
 /// A random task vector near Table 3: stiffness and damping within +-10 %,
 /// rest angles within +-0.05 rad, y_p0 in [0.3, 0.6]; regenerated until the
 /// shot succeeds in `cfg`.
-fn random_task(rng: &mut Rng, cfg: &ShotConfig) -> TaskVector {
+fn random_task(rng: &mut Xorshift64Star, cfg: &ShotConfig) -> TaskVector {
     loop {
         let s = Q_STAR.0;
         let q = TaskVector([
@@ -166,7 +131,7 @@ fn base_step(q: &TaskVector, i: usize) -> f64 {
 // ---------------------------------------------------- 1. gradient vs FD
 
 fn test_points(cfg: &ShotConfig, seed: u64, n: usize) -> Vec<TaskVector> {
-    let mut rng = Rng::new(seed);
+    let mut rng = Xorshift64Star::new(seed);
     let mut pts = vec![Q_STAR];
     pts.extend((0..n).map(|_| random_task(&mut rng, cfg)));
     pts
@@ -573,7 +538,7 @@ fn scaling_changes_normal_but_not_sign_of_linear_error() {
         cos < 0.99,
         "nominal and unit normals nearly equal: cos {cos}"
     );
-    let mut rng = Rng::new(7);
+    let mut rng = Xorshift64Star::new(7);
     for _ in 0..200 {
         let q = TaskVector(std::array::from_fn(|i| {
             Q_STAR.0[i] + 0.01 * Q_STAR.0[i].abs() * rng.range(-1.0, 1.0)
@@ -646,7 +611,7 @@ fn check_split(geo: &Geometry, q: &TaskVector) -> Split {
 
 #[test]
 fn split_properties() {
-    let mut rng = Rng::new(0xA5A5_5A5A);
+    let mut rng = Xorshift64Star::new(0xA5A5_5A5A);
     for cfg in [lagrange(), thesis()] {
         for subset in [&Component::ALL[..], &VIEW3[..]] {
             let geo = nominal_geometry(&Q_STAR, &cfg, subset);
@@ -748,7 +713,7 @@ fn goal_error_is_second_order_on_tangent_plane_and_first_order_along_normal() {
         }))
     };
     // Tangent directions: each basis vector and a random unit combination.
-    let mut rng = Rng::new(99);
+    let mut rng = Xorshift64Star::new(99);
     let mut dirs = geo.tangent_basis.clone();
     let mix: Vec<f64> = (0..geo.tangent_basis.len()).map(|_| rng.normal()).collect();
     let mut t: Vec<f64> = vec![0.0; N_TASK];
@@ -805,7 +770,7 @@ fn goal_error_is_second_order_on_tangent_plane_and_first_order_along_normal() {
 
 #[test]
 fn plane_solve_is_eq29_with_sign_corrected() {
-    let mut rng = Rng::new(29);
+    let mut rng = Xorshift64Star::new(29);
     for cfg in [thesis(), lagrange()] {
         let geo = nominal_geometry(&Q_STAR, &cfg, &VIEW3);
         let g = geo.gradient;
@@ -868,7 +833,7 @@ fn delta_method_moments_match_monte_carlo() {
     let var1 = linear_variance(&g, &cov);
 
     const N: usize = 4000;
-    let mut rng = Rng::new(0x5EED_1234);
+    let mut rng = Xorshift64Star::new(0x5EED_1234);
     let (mut s1, mut s2) = (0.0, 0.0);
     // Antithetic pairs: (f(q+d) + f(q-d))/2 - f0 = 1/2 d'Hd + O(d^4) cancels
     // the linear term and tests the mean shift sharply.
@@ -948,7 +913,7 @@ fn delta_method_moments_match_monte_carlo() {
 fn delta_method_closed_forms_with_correlated_covariance() {
     let hs = hessian(&Q_STAR, &lagrange()).unwrap();
     let (g, hm) = (hs.grad, hs.hessian);
-    let mut rng = Rng::new(0x00C0_FFEE);
+    let mut rng = Xorshift64Star::new(0x00C0_FFEE);
     let mut l = [[0.0; N_TASK]; N_TASK];
     for (i, row) in l.iter_mut().enumerate() {
         for v in row.iter_mut().take(i + 1) {

@@ -46,23 +46,6 @@ fn run<T: TorqueLaw<f64>>(
     out
 }
 
-/// Deterministic SplitMix64 (no dev-dependency needed).
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-}
-
 /// Kinetic plus spring energy, J.
 fn total_energy(arm: &Arm, law: &Impedance<f64>, y: &State<f64>) -> f64 {
     arm.kinetic_energy(y) + law.spring_energy(y)

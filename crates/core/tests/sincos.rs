@@ -3,6 +3,9 @@
 
 use airgem_core::sincos::{sin_cos, RANGE};
 
+mod common;
+use common::uniform_stream;
+
 /// Distance in units in the last place between two finite doubles.
 fn ulps(a: f64, b: f64) -> u64 {
     let key = |x: f64| {
@@ -14,19 +17,6 @@ fn ulps(a: f64, b: f64) -> u64 {
         }
     };
     key(a).abs_diff(key(b))
-}
-
-/// A seeded uniform stream on [lo, hi).
-fn uniform(seed: u64, lo: f64, hi: f64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
-    }
 }
 
 /// Points a step of `k` ulps away from the doubles nearest to n pi/2.
@@ -53,7 +43,7 @@ fn within_one_ulp_of_the_platform_on_1e7_points() {
     // The relative angle th1 - th2 stays within a few turns; 1e7 points on
     // [-4 pi, 4 pi] plus the doubles next to every multiple of pi/2 there.
     let lim = 4.0 * std::f64::consts::PI;
-    let mut u = uniform(7, -lim, lim);
+    let mut u = uniform_stream(7, -lim, lim);
     let mut worst = (0u64, 0u64);
     let mut differ = 0usize;
     let pts: Vec<f64> = (0..10_000_000)
@@ -152,7 +142,7 @@ fn err_ulps(v: f64, r: Dd) -> f64 {
 fn faithful_against_a_double_double_reference() {
     let mut report = Vec::new();
     for lim in [4.0 * std::f64::consts::PI, RANGE] {
-        let mut u = uniform(11, -lim, lim);
+        let mut u = uniform_stream(11, -lim, lim);
         let pts: Vec<f64> = (0..1_000_000)
             .map(|_| u())
             .chain(near_multiples(lim))
@@ -197,7 +187,7 @@ fn platform_fallback_outside_the_range() {
 #[test]
 fn atan2_and_acos_against_the_platform() {
     use airgem_core::atan::{acos, atan2};
-    let mut u = uniform(13, -3.0, 3.0);
+    let mut u = uniform_stream(13, -3.0, 3.0);
     let mut worst = 0;
     for _ in 0..1_000_000 {
         let (y, x) = (u(), u());
@@ -214,7 +204,7 @@ fn atan2_and_acos_against_the_platform() {
     ] {
         worst = worst.max(ulps(atan2(y, x), y.atan2(x)));
     }
-    let mut u = uniform(17, -1.0, 1.0);
+    let mut u = uniform_stream(17, -1.0, 1.0);
     let mut worst_acos = 0;
     for _ in 0..1_000_000 {
         let c = u();

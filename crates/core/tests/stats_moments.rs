@@ -201,24 +201,6 @@ fn error_orders_uniform01() {
     check_orders(Shape::Uniform, 3.0, 3.0);
 }
 
-/// xorshift64* with Box-Muller: deterministic and dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
-    }
-}
-
 /// Monte Carlo of the test function: the corrected formulas agree with the
 /// sample variance within its standard error, the old formula does not.
 #[test]
@@ -226,7 +208,7 @@ fn monte_carlo_separates_old_and_corrected_variance() {
     const N: usize = 1_000_000;
     for (shape, s) in [(Shape::Uniform, 0.4), (Shape::Gaussian, 0.15)] {
         let n = noise(shape, s);
-        let mut rng = Rng(0x00DE_17A0 + s.to_bits());
+        let mut rng = Xorshift64Star(0x00DE_17A0 + s.to_bits());
         let (mut s1, mut s2, mut s4) = (0.0, 0.0, 0.0);
         let f0 = C1 + C2;
         let mut ys = Vec::with_capacity(N);

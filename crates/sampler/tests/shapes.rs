@@ -7,11 +7,10 @@ use airgem_core::task::{Component, TaskVector, N_TASK};
 use airgem_sampler::{Distribution, NoiseError, NoiseModel};
 use nalgebra::DMatrix;
 
-const K: f64 = 4.0;
+mod common;
+use common::bits;
 
-fn bits(q: &TaskVector) -> [u64; N_TASK] {
-    q.0.map(f64::to_bits)
-}
+const K: f64 = 4.0;
 
 #[test]
 fn serde_names_and_correlation_rejected() {

@@ -7,7 +7,8 @@
 //!   them, with or without the leases), temporary files, fresh folders,
 //!   the byte-for-byte comparison of two folders;
 //! * [`dataset`]: a results folder's parts and digests, counted cheaply
-//!   or read through the verifying reader, and the report's files.
+//!   or read through the verifying reader, and the report's files;
+//! * [`rng`]: a seeded random stream for the tests' own choices.
 //!
 //! Every helper is defined here once; a test file keeps only what is its
 //! own (its manifests, its checks).
@@ -19,8 +20,10 @@ pub mod binary;
 pub mod dataset;
 pub mod files;
 pub mod manifests;
+pub mod rng;
 
 pub use binary::*;
 pub use dataset::*;
 pub use files::*;
 pub use manifests::*;
+pub use rng::*;

@@ -82,24 +82,6 @@ fn assert_refuses(cmd: &str, out: &Path, paths: &BTreeSet<PathBuf>) {
     );
 }
 
-/// splitmix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in lo..hi (hi > lo).
-    fn range(&mut self, lo: usize, hi: usize) -> usize {
-        assert!(hi > lo, "empty range {lo}..{hi}");
-        lo + (self.next() % (hi - lo) as u64) as usize
-    }
-}
-
 /// Where in a Parquet file a corruption lands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Region {
@@ -162,8 +144,8 @@ fn regions(bytes: &[u8]) -> Regions {
 
 impl Regions {
     /// A random offset in `region`, and the most bytes to overwrite there.
-    fn pick(&self, region: Region, rng: &mut Rng) -> (usize, usize) {
-        let col = |rng: &mut Rng| self.columns[rng.range(0, self.columns.len())];
+    fn pick(&self, region: Region, rng: &mut SplitMix64) -> (usize, usize) {
+        let col = |rng: &mut SplitMix64| self.columns[rng.range(0, self.columns.len())];
         match region {
             Region::HeadMagic => (rng.range(0, 4), 4),
             Region::TailMagic => (rng.range(self.len - 4, self.len), 4),
@@ -188,14 +170,14 @@ impl Regions {
 
 /// Overwrite 1 to `max` bytes at `at` (clipped to the file) with random
 /// bytes that differ from the old ones; returns how many bytes changed.
-fn corrupt(bytes: &mut [u8], at: usize, max: usize, rng: &mut Rng) -> usize {
+fn corrupt(bytes: &mut [u8], at: usize, max: usize, rng: &mut SplitMix64) -> usize {
     let lens = [1usize, 2, 8, 64];
     let n = lens[rng.range(0, lens.len())]
         .min(max)
         .min(bytes.len() - at)
         .max(1);
     for b in &mut bytes[at..at + n] {
-        let x = (rng.next() % 255 + 1) as u8; // never 0: the byte changes
+        let x = (rng.next_u64() % 255 + 1) as u8; // never 0: the byte changes
         *b ^= x;
     }
     n
@@ -259,7 +241,7 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
         .collect();
     assert_verified(&out);
 
-    let mut rng = Rng(0x1553_0008);
+    let mut rng = SplitMix64(0x1553_0008);
     let mut by_region: BTreeMap<Region, usize> = BTreeMap::new();
     let mut silent = 0; // corruptions a plain Parquet reader does not notice
     let mut corrupted_parts = BTreeSet::new();

@@ -21,7 +21,7 @@ use serde_json::json;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use crate::common::{fresh_dir, read, read_text, report_outputs};
+use crate::common::{fresh_dir, read, read_text, report_outputs, SplitMix64};
 
 /// The folder of this file's results folders, under cargo's temporary one.
 const TMP: &str = "report-tests";
@@ -90,26 +90,6 @@ impl Fixture {
     }
 }
 
-/// splitmix64, for reproducible synthetic noise without extra dependencies.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
-
 /// The fixture's experiment, prepared by the library (thesis model at
 /// Table 3's q*, so derived quantities are the real ones).
 fn fixture_experiment(fx: &Fixture) -> Experiment {
@@ -148,7 +128,7 @@ fn fixture_experiment(fx: &Fixture) -> Experiment {
 /// All synthetic rows of one level, in shot order.
 fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
     let m = fx.levels[level];
-    let mut rng = Rng(0xA11CE ^ (level as u64) << 32);
+    let mut rng = SplitMix64(0xA11CE ^ (level as u64) << 32);
     let geo = &exp.geometry;
     let grad = geo.gradient;
     let qs = exp.q_star.0;

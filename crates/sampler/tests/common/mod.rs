@@ -1,4 +1,6 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests (each defined once).
+
+#![allow(dead_code)] // each test crate uses its own subset
 
 use airgem_core::task::{TaskVector, N_TASK};
 use airgem_sampler::{Distribution, NoiseModel};
