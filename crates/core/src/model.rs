@@ -23,6 +23,10 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// Every model, in the order of the documentation (the names
+    /// [`FromStr`] accepts, and the manifest schema's list).
+    pub const ALL: [ModelKind; 2] = [ModelKind::Lagrange, ModelKind::Thesis];
+
     /// The model's name (`lagrange` or `thesis`).
     pub fn name(self) -> &'static str {
         match self {
@@ -41,13 +45,10 @@ impl fmt::Display for ModelKind {
 impl FromStr for ModelKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "lagrange" => Ok(ModelKind::Lagrange),
-            "thesis" => Ok(ModelKind::Thesis),
-            other => Err(format!(
-                "unknown model '{other}' (expected 'lagrange' or 'thesis')"
-            )),
-        }
+        ModelKind::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown model '{s}' (expected 'lagrange' or 'thesis')"))
     }
 }
 

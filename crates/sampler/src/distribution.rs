@@ -43,6 +43,21 @@ pub enum Distribution {
 }
 
 impl Distribution {
+    /// Every distribution, in the order of the documentation (the manifest
+    /// schema's list of names).
+    pub const ALL: [Distribution; 4] = [
+        Distribution::Gaussian,
+        Distribution::Uniform01,
+        Distribution::Lognormal,
+        Distribution::TruncatedGaussian,
+    ];
+
+    /// Whether a correlation between components can be given (only
+    /// `Gaussian`: the others draw every component independently).
+    pub fn takes_correlation(self) -> bool {
+        self == Distribution::Gaussian
+    }
+
     /// The manifest name: `gaussian`, `uniform01`, `lognormal` or `truncated_gaussian`.
     pub fn name(self) -> &'static str {
         match self {
@@ -50,6 +65,28 @@ impl Distribution {
             Distribution::Uniform01 => "uniform01",
             Distribution::Lognormal => "lognormal",
             Distribution::TruncatedGaussian => "truncated_gaussian",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::NoiseModel;
+    use airgem_core::task::N_TASK;
+
+    /// `ALL` lists what serde reads, by the names `name` gives, and
+    /// `takes_correlation` says what the noise model accepts.
+    #[test]
+    fn every_distribution_is_named_read_and_says_whether_it_takes_a_correlation() {
+        for d in Distribution::ALL {
+            let read: Distribution = serde_json::from_str(&format!("\"{}\"", d.name())).unwrap();
+            assert_eq!(read, d);
+            let mut sigma = [None; N_TASK];
+            sigma[0] = Some(1e-3);
+            let one = nalgebra::DMatrix::from_element(1, 1, 1.0);
+            let accepted = NoiseModel::new(d, sigma, Some(one)).is_ok();
+            assert_eq!(accepted, d.takes_correlation(), "{}", d.name());
         }
     }
 }

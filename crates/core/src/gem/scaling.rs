@@ -67,17 +67,26 @@ pub struct ScaleError {
 }
 
 impl Scaling {
+    /// The scalings that have a name, in the order of the documentation
+    /// (the names [`Scaling::parse_name`] accepts, and the manifest
+    /// schema's list).
+    pub const NAMED: [Scaling; 4] = [
+        Scaling::Nominal,
+        Scaling::NominalAnglesRad,
+        Scaling::Sigma,
+        Scaling::Unit,
+    ];
+
     /// Parse `nominal`, `nominal_angles_rad`, `sigma` or `unit`.
     pub fn parse_name(s: &str) -> Result<Scaling, String> {
-        match s {
-            "nominal" => Ok(Scaling::Nominal),
-            "nominal_angles_rad" => Ok(Scaling::NominalAnglesRad),
-            "sigma" => Ok(Scaling::Sigma),
-            "unit" => Ok(Scaling::Unit),
-            other => Err(format!(
-                "unknown scaling '{other}': expected nominal, nominal_angles_rad, sigma or unit"
-            )),
-        }
+        Scaling::NAMED
+            .into_iter()
+            .find(|n| n.to_string() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown scaling '{s}': expected nominal, nominal_angles_rad, sigma or unit"
+                )
+            })
     }
 
     /// The scale vector s (SI units per unit of u) for operating point
