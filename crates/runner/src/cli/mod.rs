@@ -61,6 +61,8 @@ pub enum Command {
     Gem(commands::gem::GemArgs),
     /// Solve f(q*) = target for one free component.
     Solve(commands::solve::SolveArgs),
+    /// Print the JSON Schema of experiment manifests (docs/manifest.schema.json).
+    Schema(commands::schema::SchemaArgs),
 }
 
 /// Run the parsed command, returning its standard output.
@@ -80,6 +82,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         }
         Command::Gem(a) => commands::gem::run(&a),
         Command::Solve(a) => commands::solve::run(&a),
+        Command::Schema(a) => commands::schema::run(&a),
     }
 }
 

@@ -90,6 +90,10 @@ pub enum Linearization {
 }
 
 impl Linearization {
+    /// Both, the default first (the names the manifest accepts, and the
+    /// schema's list).
+    pub const ALL: [Linearization; 2] = [Linearization::QStar, Linearization::SampleMean];
+
     /// The manifest name: `q_star` or `sample_mean`.
     pub fn name(self) -> &'static str {
         match self {
@@ -152,6 +156,16 @@ pub enum Design {
 
 /// Default shots per output file.
 pub const DEFAULT_CHUNK: u64 = 2000;
+/// Default target y_T, m.
+pub const DEFAULT_TARGET: f64 = 7.0;
+/// Default integrator relative tolerance.
+pub const DEFAULT_RTOL: f64 = 1e-10;
+/// Default integrator absolute tolerance.
+pub const DEFAULT_ATOL: f64 = 1e-10;
+/// Most characters of an experiment's name.
+pub const MAX_NAME: usize = 100;
+/// Most shots per level.
+pub const MAX_SHOTS: u64 = 1_000_000_000_000;
 /// Most shots per output file.
 pub const MAX_CHUNK: u64 = 1_000_000;
 /// Most noise levels.

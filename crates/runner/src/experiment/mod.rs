@@ -8,6 +8,7 @@ pub mod noise;
 pub mod plan;
 mod raw;
 pub mod record;
+pub mod schema;
 pub mod sequence;
 mod validate;
 

@@ -4,32 +4,70 @@
 
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::raw::RawComponents;
+use crate::experiment::schema::{self, DistributionName, Sigma};
 use crate::experiment::PrepareError;
 use airgem_core::task::{Component, UnknownComponent, N_TASK};
 use airgem_sampler::{Distribution, NoiseError, NoiseModel};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 
 /// The raw JSON of a noise section.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    rename = "Noise",
+    description = "A noise section: the distribution, the noise scale of each perturbed component \
+                   at multiplier 1, and their correlation.",
+    transform = schema::noise_rules
+)]
 pub(crate) struct RawNoise {
+    /// The shape of the noise: `gaussian` (q = q* + m·σ·z, correlated if
+    /// `correlation` is given); `uniform01` (the thesis's Appendix C,
+    /// q* + m·σ·U with U uniform on [0, 1): σ is the interval's width and
+    /// the noise has mean σ/2); `lognormal` (q = q*·exp(m·σ·z), keeps the
+    /// sign of q*; σ is the dimensionless std of ln|q|, so not `relative`);
+    /// `truncated_gaussian` (the Gaussian redrawn to keep the sign of q*; σ
+    /// is the std before truncation). m is the level's multiplier. Only
+    /// `gaussian` takes a correlation. Default: `gaussian`.
     #[serde(default = "default_distribution")]
+    #[schemars(with = "DistributionName", extend("default" = default_distribution().name()))]
     distribution: Distribution,
+    /// The noise scale σ_i per component at multiplier 1: a standard
+    /// deviation in the component's SI unit (the interval's width for
+    /// `uniform01`, dimensionless for `lognormal`), or a fraction of
+    /// |q*_i| when `relative`. Each >= 0; a component left out is not
+    /// perturbed, and at least one must be.
+    #[schemars(with = "Sigma")]
     sigma: RawComponents,
+    /// Whether `sigma` is a fraction of |q*_i| (dimensionless). Not with
+    /// `lognormal`. Default: false.
     #[serde(default)]
     relative: bool,
+    /// The correlation of the perturbed components (`gaussian` only): a
+    /// symmetric positive-definite matrix whose rows and columns are the
+    /// perturbed components in task order (κ_O, c_O, κ_A, c_A, θ_O0, θ_A0,
+    /// y_P0), or pairs keyed by name, `{"kappa_o": {"kappa_a": 0.8}}`
+    /// (pairs not named are 0). Default: none (independent components).
     correlation: Option<RawCorrelation>,
 }
 
 /// `noise.correlation`: a matrix over the perturbed components in task
 /// order, or pairs keyed by name (`{"kappa_o": {"kappa_a": 0.8}}`).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(untagged)]
+#[schemars(rename = "Correlation")]
 enum RawCorrelation {
+    /// Rows of correlations, dimensionless, over the perturbed components
+    /// in task order.
     Matrix(Vec<Vec<f64>>),
-    Keyed(BTreeMap<String, BTreeMap<String, f64>>),
+    /// Correlations of pairs of distinct perturbed components, each pair
+    /// once (or twice with the same value).
+    Keyed(
+        #[schemars(schema_with = "schema::keyed_correlation")]
+        BTreeMap<String, BTreeMap<String, f64>>,
+    ),
 }
 
 fn default_distribution() -> Distribution {

@@ -1,28 +1,57 @@
 //! The manifest as it is read: the serde input types, with every field
 //! optional that has a default. [`validate`](crate::experiment::validate)
 //! turns them into a [`Manifest`](crate::experiment::manifest::Manifest).
+//!
+//! The same types generate the manifest's JSON Schema
+//! ([`schema`](crate::experiment::schema)): a field's doc comment is its
+//! description there (what it means, its unit and its default), and the
+//! `schemars` attributes state what serde cannot (names, ranges).
 
+use crate::experiment::manifest::{
+    Linearization, DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TARGET, MAX_CHUNK, MAX_LEVELS, MAX_NAME,
+    MAX_SHOTS,
+};
 use crate::experiment::noise::RawNoise;
+use crate::experiment::schema::{
+    self, ComponentName, LinearizationName, LogspaceCount, ModelName, PositiveNumber, ScaleName,
+};
 use crate::experiment::sequence::RawSequence;
+use airgem_core::gem::Scaling;
+use airgem_core::model::ModelKind;
 use airgem_core::task::N_TASK;
+use schemars::JsonSchema;
 use serde::Deserialize;
 
 /// Seven optional numbers keyed by component name (canonical or short).
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    rename = "Components",
+    description = "Numbers keyed by task component, each under its canonical name or its short \
+                   name (never both); a component left out or null is not given. \
+                   Units: the component's SI unit unless the field says otherwise.",
+    transform = schema::short_component_names
+)]
 pub(crate) struct RawComponents {
+    /// Shoulder stiffness κ_O, N m/rad.
     #[serde(alias = "kO")]
     pub(crate) kappa_o: Option<f64>,
+    /// Shoulder damping c_O, N m s/rad.
     #[serde(alias = "cO")]
     pub(crate) c_o: Option<f64>,
+    /// Elbow stiffness κ_A, N m/rad.
     #[serde(alias = "kA")]
     pub(crate) kappa_a: Option<f64>,
+    /// Elbow damping c_A, N m s/rad.
     #[serde(alias = "cA")]
     pub(crate) c_a: Option<f64>,
+    /// Shoulder rest angle θ_O0 (absolute, clockwise from +y), rad.
     #[serde(alias = "thO0")]
     pub(crate) theta_o0: Option<f64>,
+    /// Elbow rest angle θ_A0 (relative, θ2 − θ1), rad.
     #[serde(alias = "thA0")]
     pub(crate) theta_a0: Option<f64>,
+    /// Initial puck position on the y-axis y_P0, m.
     #[serde(alias = "yP0")]
     pub(crate) y_p0: Option<f64>,
 }
@@ -41,61 +70,176 @@ impl RawComponents {
     }
 }
 
-#[derive(Debug, Deserialize)]
+/// `solve`: replace one component of q* so that f(q*) = target.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Solve")]
 pub(crate) struct RawSolve {
+    /// The target y_T, m. Default: the manifest's `target`; if both are
+    /// given they must be equal.
     pub(crate) target: Option<f64>,
+    /// The component that is varied (its value in `q_star` is the starting
+    /// point of the search).
+    #[schemars(with = "ComponentName")]
     pub(crate) vary: String,
 }
 
-#[derive(Debug, Deserialize)]
+/// `levels` as `{"logspace": [from_exp, to_exp, count]}`.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Logspace")]
 pub(crate) struct RawLogspace {
+    /// `[from_exp, to_exp, count]`: `count` multipliers 10^e with e evenly
+    /// spaced from `from_exp` to `to_exp` (one level: 10^from_exp). They
+    /// must be distinct, finite and non-zero.
+    #[schemars(with = "(f64, f64, LogspaceCount)")]
     pub(crate) logspace: (f64, f64, f64),
 }
 
-#[derive(Debug, Deserialize)]
+/// `levels`: a list of multipliers or a logspace.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(untagged)]
+#[schemars(rename = "Levels")]
 pub(crate) enum RawLevels {
-    List(Vec<f64>),
+    /// Noise multipliers, dimensionless, >= 0 and distinct.
+    List(
+        #[schemars(
+            length(min = 1, max = MAX_LEVELS),
+            inner(range(min = 0.0)),
+            extend("uniqueItems" = true)
+        )]
+        Vec<f64>,
+    ),
+    /// Evenly spaced exponents of ten.
     Logspace(RawLogspace),
 }
 
-#[derive(Debug, Deserialize)]
+/// `scale`: a named scaling or seven explicit scales.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(untagged)]
+#[schemars(rename = "Scale")]
 pub(crate) enum RawScale {
-    Name(String),
-    Vector(Vec<f64>),
+    /// A named scaling.
+    Name(#[schemars(with = "ScaleName")] String),
+    /// Seven scales s_i > 0 in task order (κ_O, c_O, κ_A, c_A, θ_O0, θ_A0,
+    /// y_P0), each in its component's SI unit.
+    Vector(#[schemars(with = "Vec<PositiveNumber>", length(equal = N_TASK))] Vec<f64>),
 }
 
-#[derive(Debug, Deserialize)]
+/// The raw JSON of a manifest.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    description = "An airgem experiment: the model, the operating point, the noise, the levels, \
+                   the shots (or trial sequences) and the seed. `airgem run MANIFEST` checks and \
+                   runs it; its checks are the authority where this schema says less.",
+    transform = schema::manifest_rules
+)]
 pub(crate) struct RawManifest {
+    /// The JSON Schema this file follows, for editors (e.g.
+    /// `"../docs/manifest.schema.json"`). Ignored: it is no part of the
+    /// experiment, its hash or its identity.
+    #[serde(rename = "$schema")]
+    pub(crate) schema: Option<String>,
+    /// The experiment's name, 1-100 characters of [A-Za-z0-9._-], not
+    /// starting with '.': it names the output folder (`results/<name>`).
+    #[schemars(length(min = 1, max = MAX_NAME), regex(pattern = schema::NAME_PATTERN))]
     pub(crate) name: String,
+    /// Free text. Not part of the experiment's hash or identity. Default:
+    /// none.
     pub(crate) description: Option<String>,
+    /// The dynamics model: `lagrange` (first principles) or `thesis` (the
+    /// thesis's Appendix A equations as printed). Default: `lagrange`.
+    #[schemars(with = "Option<ModelName>", extend("default" = ModelKind::default().name()))]
     pub(crate) model: Option<String>,
+    /// The operating point q*, SI units, before any `solve`. A component
+    /// left out takes the thesis's Table 3 value (κ_O 10, c_O 5, κ_A 10,
+    /// c_A 5, θ_O0 0.7227, θ_A0 −1.4454, y_P0 0.4466). `airgem run` also
+    /// checks each against the accepted ranges (damping at most 1e12, rest
+    /// angles within ±2π, the puck reachable).
     pub(crate) q_star: Option<RawComponents>,
+    /// Replace one component of q* so that f(q*) = target (Newton's method
+    /// on the exact derivative). Default: none, q* as given.
     pub(crate) solve: Option<RawSolve>,
+    /// The target stopping position y_T, m. Default: 7.0.
+    #[schemars(extend("default" = DEFAULT_TARGET))]
     pub(crate) target: Option<f64>,
+    /// The noise of every shot, or the process noise w of every trial of a
+    /// sequence experiment (carried to the next trial).
     pub(crate) noise: RawNoise,
+    /// A sequence experiment's execution noise η: executed and observed,
+    /// not carried to the next trial. Same form as `noise`. Only with
+    /// `sequence`. Default: none.
     pub(crate) execution_noise: Option<RawNoise>,
+    /// The noise multipliers, one per level (of both noises): a list, or
+    /// `{"logspace": [from_exp, to_exp, count]}`. At most 10,000 levels.
     pub(crate) levels: RawLevels,
+    /// Independent shots per level, 1 to 10^12. Give either `shots` or
+    /// `sequence`.
+    #[schemars(range(min = 1, max = MAX_SHOTS))]
     pub(crate) shots: Option<u64>,
+    /// Closed-loop trial sequences instead of independent shots. Give
+    /// either `shots` or `sequence`.
     pub(crate) sequence: Option<RawSequence>,
+    /// The master seed, 0 to 2^64 − 1: every shot's noise is drawn from it
+    /// and the shot's place, whatever the threads or shards.
     pub(crate) seed: u64,
+    /// How the task axes are scaled for the GEM split: `nominal` (s_i =
+    /// |q*_i|), `nominal_angles_rad` (|q*_i|, but 1 rad for the two rest
+    /// angles), `sigma` (the noise std of each component), `unit` (1 SI
+    /// unit), or seven explicit scales. Default: `nominal`.
+    #[schemars(extend("default" = Scaling::default().to_string()))]
     pub(crate) scale: Option<RawScale>,
+    /// The components of the GEM split, each perturbed and listed once.
+    /// Default: every perturbed component (those with a `noise.sigma`).
+    #[schemars(
+        with = "Option<Vec<ComponentName>>",
+        length(min = 1),
+        extend("uniqueItems" = true)
+    )]
     pub(crate) subset: Option<Vec<String>>,
+    /// Where the GEM normal of the UCM split is taken: `q_star` or
+    /// `sample_mean` (each level's sample mean, as standard UCM does; not
+    /// for a sequence experiment). Default: `q_star`.
+    #[schemars(
+        with = "Option<LinearizationName>",
+        extend("default" = Linearization::QStar.name())
+    )]
     pub(crate) linearization: Option<String>,
+    /// The integrator's relative tolerance, in (0, 1); `airgem run` accepts
+    /// at most 1e-6. Default: 1e-10.
+    #[schemars(extend(
+        "exclusiveMinimum" = 0.0,
+        "exclusiveMaximum" = 1.0,
+        "default" = DEFAULT_RTOL
+    ))]
     pub(crate) rtol: Option<f64>,
+    /// The integrator's absolute tolerance (rad, rad/s), > 0; `airgem run`
+    /// accepts at most 1e-6. Default: 1e-10.
+    #[schemars(extend("exclusiveMinimum" = 0.0, "default" = DEFAULT_ATOL))]
     pub(crate) atol: Option<f64>,
+    /// Units per part file: shots, or whole sequences. At most 10^6 rows
+    /// (shots or trials) per file and 10^6 part files in all. Default:
+    /// min(shots, 2000), or as many sequences as fit in 16,000 trials.
+    #[schemars(range(min = 1, max = MAX_CHUNK))]
     pub(crate) chunk: Option<u64>,
+    /// How the report draws the experiment. Presentation only: not part of
+    /// the hash or the identity. Default: the report chooses.
     pub(crate) report: Option<RawReport>,
 }
 
 /// The manifest's optional `report` section: how the report draws the
 /// experiment. Not part of the experiment's hash or identity.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Report")]
 pub(crate) struct RawReport {
+    /// The three subset components of the GEM view (Figures 4-5), each
+    /// once. Default: the report chooses.
+    #[schemars(
+        with = "Option<Vec<ComponentName>>",
+        length(equal = 3),
+        extend("uniqueItems" = true)
+    )]
     pub(crate) gem_view: Option<Vec<String>>,
 }

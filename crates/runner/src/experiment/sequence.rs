@@ -6,7 +6,9 @@
 
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::noise::NoiseSpec;
+use crate::experiment::schema::{self, LawName};
 use airgem_core::task::Component;
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
@@ -20,26 +22,80 @@ pub const MAX_CONTROLLERS: usize = 100;
 /// this many trials' worth of whole sequences (at least one).
 pub const DEFAULT_PART_TRIALS: u64 = 16_000;
 
+/// Most characters of a controller's name.
+pub const MAX_CONTROLLER_NAME: usize = 40;
+/// A gain must lie in [0, this): beyond it the linear loop is unstable.
+pub const MAX_GAIN: f64 = 2.0;
+/// Each law by its manifest name, with the parameters it takes (all of
+/// them required; a parameter of another law is refused).
+pub const LAWS: [(&str, &[&str]); 3] = [
+    ("gem", &["normal_gain", "tangent_gain"]),
+    ("lq", &["alpha", "beta", "lambda"]),
+    ("none", &[]),
+];
+
 /// The raw JSON of the section.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    rename = "Sequence",
+    description = "Closed-loop trial sequences: S sequences of N trials under each controller at \
+                   each level."
+)]
 pub(crate) struct RawSequence {
+    /// Trials per sequence, N: 2 to 10^6. Trial k + 1 starts from the trial
+    /// k executed, corrected by the controller's law.
+    #[schemars(range(min = 2, max = MAX_TRIALS))]
     trials: u64,
+    /// Sequences per controller and level, S: 1 to 10^9. More sequences
+    /// extend a dataset, as more shots do.
+    #[schemars(range(min = 1, max = MAX_SEQUENCES))]
     sequences: u64,
+    /// The controllers (1 to 100, distinct names); each runs every
+    /// sequence at every level.
+    #[schemars(length(min = 1, max = MAX_CONTROLLERS))]
     controllers: Vec<RawController>,
 }
 
 /// The raw JSON of one controller: every law's fields are optional here,
 /// and [`Controller::validate`] insists on exactly those of its law.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    rename = "Controller",
+    description = "A named correction law between trials (d: the scaled deviation of the \
+                   executed trial from q*, e: its goal error, g_s: the scaled gradient, \
+                   n = g_s/|g_s|, P_T = I − nnᵀ). Each law takes exactly its own parameters.",
+    transform = schema::law_parameters
+)]
 struct RawController {
+    /// The controller's name, 1-40 characters of [A-Za-z0-9._-], not
+    /// starting with '.': it names the partition `controller=<name>`.
+    #[schemars(length(min = 1, max = MAX_CONTROLLER_NAME), regex(pattern = schema::NAME_PATTERN))]
     name: String,
+    /// The law: `gem` (u = −γ_P (e/|g_s|) n − γ_T P_T d, with
+    /// `normal_gain` and `tangent_gain`), `lq` (the one-step optimal
+    /// control of the linearised model, with weights `alpha`, `beta` and
+    /// `lambda`) or `none` (no correction: a random walk).
+    #[schemars(with = "LawName")]
     law: String,
+    /// `gem`: γ_P, the gain on the goal error (normal to the GEM),
+    /// dimensionless, in [0, 2).
+    #[schemars(range(min = 0.0), extend("exclusiveMaximum" = MAX_GAIN))]
     normal_gain: Option<f64>,
+    /// `gem`: γ_T, the gain on the deviation along the GEM, dimensionless,
+    /// in [0, 2).
+    #[schemars(range(min = 0.0), extend("exclusiveMaximum" = MAX_GAIN))]
     tangent_gain: Option<f64>,
+    /// `lq`: α, the weight of the squared goal error e² (per m²), >= 0.
+    #[schemars(range(min = 0.0))]
     alpha: Option<f64>,
+    /// `lq`: β, the weight of the squared correction |u|², >= 0; `beta`
+    /// and `lambda` are not both 0.
+    #[schemars(range(min = 0.0))]
     beta: Option<f64>,
+    /// `lq`: λ, the weight of the squared next deviation |d_next|², >= 0.
+    #[schemars(range(min = 0.0))]
     lambda: Option<f64>,
 }
 
@@ -120,7 +176,8 @@ pub struct SequenceSpec {
     pub controllers: Vec<Controller>,
 }
 
-/// A gain must lie in [0, 2): beyond it the linear loop is unstable.
+/// A gain must lie in [0, [`MAX_GAIN`]): beyond it the linear loop is
+/// unstable.
 fn gain(path: &str, v: Option<f64>) -> Result<f64, ManifestError> {
     let v = v.ok_or_else(|| {
         err(
@@ -128,7 +185,7 @@ fn gain(path: &str, v: Option<f64>) -> Result<f64, ManifestError> {
             "missing: the gem law needs normal_gain and tangent_gain",
         )
     })?;
-    if !(0.0..2.0).contains(&finite(path, v)?) {
+    if !(0.0..MAX_GAIN).contains(&finite(path, v)?) {
         return Err(err(
             path,
             format!(
@@ -152,7 +209,7 @@ impl Controller {
     fn validate(raw: &RawController, path: &str) -> Result<Controller, ManifestError> {
         let name = &raw.name;
         if name.is_empty()
-            || name.len() > 40
+            || name.len() > MAX_CONTROLLER_NAME
             || name.starts_with('.')
             || !name
                 .chars()
@@ -170,20 +227,19 @@ impl Controller {
             ("beta", raw.beta.is_some()),
             ("lambda", raw.lambda.is_some()),
         ];
-        let allowed: &[&str] = match raw.law.as_str() {
-            "gem" => &["normal_gain", "tangent_gain"],
-            "lq" => &["alpha", "beta", "lambda"],
-            "none" => &[],
-            other => {
-                return Err(err(
+        let allowed: &[&str] = LAWS
+            .iter()
+            .find(|(law, _)| *law == raw.law)
+            .map(|(_, parameters)| *parameters)
+            .ok_or_else(|| {
+                err(
                     format!("{path}.law"),
                     format!(
                         "unknown law '{}' (expected \"gem\", \"lq\" or \"none\")",
-                        other.escape_debug()
+                        raw.law.escape_debug()
                     ),
-                ))
-            }
-        };
+                )
+            })?;
         if let Some((field, _)) = given.iter().find(|(f, g)| *g && !allowed.contains(f)) {
             return Err(err(
                 format!("{path}.{field}"),

@@ -5,8 +5,8 @@
 
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::manifest::{
-    Design, Linearization, Manifest, ReportSpec, SolveSpec, DEFAULT_CHUNK, MAX_CHUNK, MAX_LEVELS,
-    MAX_PARTS,
+    Design, Linearization, Manifest, ReportSpec, SolveSpec, DEFAULT_ATOL, DEFAULT_CHUNK,
+    DEFAULT_RTOL, DEFAULT_TARGET, MAX_CHUNK, MAX_LEVELS, MAX_NAME, MAX_PARTS, MAX_SHOTS,
 };
 use crate::experiment::noise::NoiseSpec;
 use crate::experiment::raw::{RawLevels, RawLogspace, RawManifest, RawScale};
@@ -18,6 +18,9 @@ use airgem_core::task::{Component, TaskVector, N_TASK};
 impl Manifest {
     /// The manifest `raw` means, or the first thing wrong with it.
     pub(crate) fn validate(raw: RawManifest) -> Result<Manifest, ManifestError> {
+        // `$schema` names the JSON Schema for editors: any string is
+        // accepted and dropped here, so it is no part of the manifest.
+        let _ = &raw.schema;
         let name = name(raw.name.clone())?;
         let model = model(raw.model.as_deref())?;
         let (q_star, target, solve) = operating_point(&raw)?;
@@ -72,7 +75,7 @@ impl Manifest {
 /// `name`: it names the output folder.
 fn name(name: String) -> Result<String, ManifestError> {
     if name.is_empty()
-        || name.len() > 100
+        || name.len() > MAX_NAME
         || !name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c))
@@ -85,7 +88,7 @@ fn name(name: String) -> Result<String, ManifestError> {
 /// `model`.
 fn model(model: Option<&str>) -> Result<ModelKind, ManifestError> {
     let model = match model {
-        None => ModelKind::Lagrange,
+        None => ModelKind::default(),
         Some(m) => m.parse().map_err(|e: String| err("model", e))?,
     };
     Ok(model)
@@ -102,7 +105,7 @@ fn operating_point(
             }
         }
     }
-    let target = finite("target", raw.target.unwrap_or(7.0))?;
+    let target = finite("target", raw.target.unwrap_or(DEFAULT_TARGET))?;
     if let (Some(t), Some(st)) = (raw.target, raw.solve.as_ref().and_then(|s| s.target)) {
         if t != st {
             return Err(err(
@@ -210,7 +213,7 @@ fn design(
             ))
         }
         (Some(0), None) => return Err(err("shots", "must be > 0")),
-        (Some(n), None) if n > 1_000_000_000_000 => {
+        (Some(n), None) if n > MAX_SHOTS => {
             return Err(err("shots", "more than 10^12 shots per level"))
         }
         (Some(n), None) => Design::Shots(n),
@@ -256,7 +259,7 @@ fn chunk(raw_chunk: Option<u64>, design: &Design, levels: usize) -> Result<u64, 
 /// `scale`.
 fn scale(scale: Option<RawScale>) -> Result<Scaling, ManifestError> {
     let scale = match scale {
-        None => Scaling::Nominal,
+        None => Scaling::default(),
         Some(RawScale::Name(s)) => Scaling::parse_name(&s)
             .map_err(|e| err("scale", format!("{e}, or a list of 7 numbers")))?,
         Some(RawScale::Vector(v)) => {
@@ -324,17 +327,19 @@ fn subset(
 /// `linearization`.
 fn linearization(lin: Option<&str>, design: &Design) -> Result<Linearization, ManifestError> {
     let linearization = match lin {
-        None | Some("q_star") => Linearization::QStar,
-        Some("sample_mean") => Linearization::SampleMean,
-        Some(other) => {
-            return Err(err(
-                "linearization",
-                format!(
-                    "unknown value '{}' (expected \"q_star\" or \"sample_mean\")",
-                    other.escape_debug()
-                ),
-            ))
-        }
+        None => Linearization::QStar,
+        Some(l) => Linearization::ALL
+            .into_iter()
+            .find(|k| k.name() == l)
+            .ok_or_else(|| {
+                err(
+                    "linearization",
+                    format!(
+                        "unknown value '{}' (expected \"q_star\" or \"sample_mean\")",
+                        l.escape_debug()
+                    ),
+                )
+            })?,
     };
     if matches!(design, Design::Sequence(_)) && linearization == Linearization::SampleMean {
         return Err(err(
@@ -346,11 +351,11 @@ fn linearization(lin: Option<&str>, design: &Design) -> Result<Linearization, Ma
 }
 /// `rtol` and `atol`.
 fn tolerances(rtol: Option<f64>, atol: Option<f64>) -> Result<(f64, f64), ManifestError> {
-    let rtol = finite("rtol", rtol.unwrap_or(1e-10))?;
+    let rtol = finite("rtol", rtol.unwrap_or(DEFAULT_RTOL))?;
     if !(rtol > 0.0 && rtol < 1.0) {
         return Err(err("rtol", format!("{rtol} must be in (0, 1)")));
     }
-    let atol = finite("atol", atol.unwrap_or(1e-10))?;
+    let atol = finite("atol", atol.unwrap_or(DEFAULT_ATOL))?;
     if atol <= 0.0 {
         return Err(err("atol", format!("{atol} must be > 0")));
     }

@@ -4,6 +4,7 @@ pub mod gem;
 pub mod model_args;
 pub mod report;
 pub mod run;
+pub mod schema;
 pub mod shot;
 pub mod slurm;
 pub mod solve;
