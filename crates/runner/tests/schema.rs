@@ -1,6 +1,6 @@
 //! The manifest's JSON Schema against the parser: `airgem schema` prints
-//! the committed docs/manifest.schema.json byte for byte; a `"$schema"`
-//! key is ignored by the parser; every
+//! the committed docs/manifest.schema.json byte for byte; the shipped
+//! manifests name it in `"$schema"`, which the parser ignores; every
 //! manifest the parser accepts is valid under the schema, the schema
 //! refuses unknown fields, wrong types, unknown names and the rules it
 //! states, and the rules it cannot state are listed (the parser stays the
@@ -983,6 +983,25 @@ fn every_field_has_a_description_and_every_struct_refuses_unknown_fields() {
             );
         }
     }
+}
+
+#[test]
+fn shipped_manifests_name_the_schema_and_are_valid_under_it() {
+    let schema = manifest_schema();
+    let dir = repo().join("experiments");
+    let mut n = 0;
+    for e in fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("json") {
+            continue;
+        }
+        let m: Value = serde_json::from_str(&fs::read_to_string(&p).unwrap()).unwrap();
+        assert_eq!(m["$schema"], SHIPPED_SCHEMA_PATH, "{}", p.display());
+        assert!(dir.join(SHIPPED_SCHEMA_PATH).is_file());
+        assert_eq!(errors(&schema, &m), Vec::<String>::new(), "{}", p.display());
+        n += 1;
+    }
+    assert!(n >= 7, "{n} shipped manifests");
 }
 
 #[test]
