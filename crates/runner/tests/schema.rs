@@ -10,9 +10,9 @@
 
 mod common;
 
-use airgem_runner::experiment::manifest::Manifest;
-use airgem_runner::experiment::schema::{manifest_schema, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
-use airgem_runner::experiment::Experiment;
+use airgem_runner::experiment::{
+    manifest_schema, Experiment, Manifest, NAME_PATTERN, SHIPPED_SCHEMA_PATH,
+};
 use common::{airgem, text};
 use serde_json::{json, Value};
 use std::fs;
@@ -1125,17 +1125,15 @@ fn the_schema_names_are_the_parsers() {
     for l in names(&schema["properties"]["linearization"]) {
         accepts(&l, with("/linearization", json!(l)));
     }
-    let params =
-        json!({"normal_gain": 0.5, "tangent_gain": 0.5, "alpha": 1.0, "beta": 1.0, "lambda": 1.0});
-    for (law, own) in airgem_runner::experiment::sequence::LAWS {
-        let mut c = json!({"name": "c", "law": law});
-        for p in own {
-            c[p] = params[p].clone();
-        }
-        accepts(law, sequence(json!([c])));
+    let laws = names(&schema["$defs"]["Controller"]["properties"]["law"]);
+    assert_eq!(laws, ["gem", "lq", "none"]);
+    for c in [
+        json!({"name": "c", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.5}),
+        json!({"name": "c", "law": "lq", "alpha": 1.0, "beta": 1.0, "lambda": 1.0}),
+        json!({"name": "c", "law": "none"}),
+    ] {
+        let m = sequence(json!([c]));
+        accepts(c["law"].as_str().unwrap(), m.clone());
+        assert_eq!(errors(&schema, &m), Vec::<String>::new(), "{c}");
     }
-    assert_eq!(
-        names(&schema["$defs"]["Controller"]["properties"]["law"]),
-        ["gem", "lq", "none"]
-    );
 }

@@ -1,11 +1,14 @@
 //! The command line: argument parsing (clap), dispatch to one module per
 //! subcommand, exit codes, progress display.
 
-pub mod commands;
-pub mod error;
-pub mod names;
-pub mod parse;
-pub mod progress;
+pub(crate) mod commands;
+pub(crate) mod error;
+pub(crate) mod names;
+pub(crate) mod parse;
+pub(crate) mod progress;
+
+pub use commands::report::write as write_report;
+pub use commands::run::{run as run_command, RunArgs};
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -153,7 +156,7 @@ fn parse_error(e: clap::Error) -> ExitCode {
 }
 
 /// Entry point of the binary: parse, run, print, map errors to exit codes
-/// (the table in the README: 0 success, 1 runtime failure, 2 bad input).
+/// (the table in docs/commands.md: 0 success, 1 runtime failure, 2 bad input).
 /// With `--json` an error is a JSON object `{"error": .., "exit_code": ..}`
 /// on standard output.
 pub fn main() -> ExitCode {
