@@ -355,564 +355,188 @@ fn assert_known_keywords(s: &Value, at: &str) {
 
 // ----------------------------------------------------------------- cases
 
+/// `(what, manifest)` pairs, one a line (`"what" => manifest;`).
+macro_rules! cases {
+    ($($what:literal => $m:expr;)*) => {
+        vec![$(($what, $m)),*]
+    };
+}
+
 /// Manifests the parser accepts (most from tests/manifest.rs).
 fn accepted() -> Vec<(&'static str, Value)> {
-    vec![
-        ("minimal", base()),
-        ("sigma 0", with("/noise/sigma/kappa_o", json!(0.0))),
-        (
-            "level 0 and tiny",
-            with("/levels", json!([0.0, 1e-12, 1e3])),
-        ),
-        (
-            "one-level logspace",
-            with("/levels", json!({"logspace": [-2, -2, 1]})),
-        ),
-        (
-            "logspace count 2.0",
-            with("/levels", json!({"logspace": [-3, -1, 2.0]})),
-        ),
-        (
-            "10^4 levels",
-            set(
-                with("/levels", json!({"logspace": [-2, 2, 10_000]})),
-                "/shots",
-                json!(1),
-            ),
-        ),
-        (
-            "10^12 shots",
-            set(
-                with("/shots", json!(1_000_000_000_000u64)),
-                "/chunk",
-                json!(1_000_000),
-            ),
-        ),
-        ("chunk 10^6", with("/chunk", json!(1_000_000))),
-        ("name characters", with("/name", json!("a.b_c-D9"))),
-        ("name of 100", with("/name", json!("n".repeat(100)))),
-        (
-            "1x1 correlation",
-            with("/noise/correlation", json!([[1.0]])),
-        ),
-        (
-            "rtol 0.5 (parse only; prepare refuses)",
-            with("/rtol", json!(0.5)),
-        ),
-        (
-            "explicit defaults",
-            json!({
-                "name": "t", "description": null, "model": "lagrange", "target": 7.0,
-                "noise": {"distribution": "gaussian", "sigma": {"kappa_o": 1e-4}, "relative": false, "correlation": null},
-                "levels": [1.0], "shots": 10, "seed": 1, "scale": "nominal", "subset": ["kappa_o"],
-                "linearization": "q_star", "rtol": 1e-10, "atol": 1e-10, "chunk": 10
-            }),
-        ),
-        (
-            "short names",
-            json!({
-                "name": "names",
-                "q_star": {"kO": 10.0, "cO": 5.0, "kA": 11.0, "cA": 5.0, "thO0": 0.7227, "thA0": -1.4454, "yP0": 0.4466},
-                "solve": {"vary": "kA"},
-                "noise": {"sigma": {"kO": 1e-4, "cO": 1e-4, "kA": 1e-4, "cA": 1e-4, "thO0": 1e-4, "thA0": 1e-4, "yP0": 1e-4}, "relative": true},
-                "levels": [1.0], "shots": 10, "seed": 1, "subset": ["yP0", "kO", "kA"]
-            }),
-        ),
-        (
-            "nulls for defaults",
-            json!({
-                "name": "t", "description": null, "model": null, "q_star": null, "solve": null, "target": null,
-                "noise": {"sigma": {"kappa_o": 1e-4, "c_o": null}, "correlation": null},
-                "execution_noise": null, "levels": [1.0], "shots": 10, "sequence": null, "seed": 1,
-                "scale": null, "subset": null, "linearization": null, "rtol": null, "atol": null,
-                "chunk": null, "report": null
-            }),
-        ),
-        ("$schema", with("/$schema", json!(SHIPPED_SCHEMA_PATH))),
-        (
-            "$schema any string",
-            with("/$schema", json!("https://example.invalid/s.json")),
-        ),
-        ("thesis model", with("/model", json!("thesis"))),
-        ("uniform01", with("/noise/distribution", json!("uniform01"))),
-        (
-            "lognormal, not relative",
-            with(
-                "/noise",
-                json!({"distribution": "lognormal", "relative": false, "sigma": {"kO": 0.1}}),
-            ),
-        ),
-        (
-            "truncated_gaussian",
-            with("/noise/distribution", json!("truncated_gaussian")),
-        ),
-        (
-            "explicit scale",
-            with("/scale", json!([1, 2, 3, 4, 0.5, 0.5, 1e-3])),
-        ),
-        (
-            "nominal_angles_rad",
-            with("/scale", json!("nominal_angles_rad")),
-        ),
-        ("unit scale", with("/scale", json!("unit"))),
-        ("sample_mean", with("/linearization", json!("sample_mean"))),
-        (
-            "solve",
-            with("/solve", json!({"vary": "kappa_a", "target": 7.0})),
-        ),
-        (
-            "keyed correlation",
-            correlated(json!({"y_p0": {"kappa_a": 0.8}})),
-        ),
-        (
-            "keyed pair twice, agreeing",
-            correlated(json!({"y_p0": {"kappa_a": 0.8}, "kA": {"yP0": 0.8}})),
-        ),
-        (
-            "matrix correlation",
-            correlated(json!([[1.0, 0.0, 0.8], [0.0, 1.0, 0.0], [0.8, 0.0, 1.0]])),
-        ),
-        (
-            "gem_view",
-            set(
-                correlated(Value::Null),
-                "/report",
-                json!({"gem_view": ["yP0", "kappa_a", "c_a"]}),
-            ),
-        ),
-        ("sequence: gem", sequence(gem())),
-        (
-            "sequence: every law",
-            sequence(json!([
-                {"name": "mip", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0},
-                {"name": "opt", "law": "lq", "alpha": 1.0, "beta": 0.0, "lambda": 5.0},
-                {"name": "walk", "law": "none", "alpha": null}
-            ])),
-        ),
-        (
-            "sequence with shots null and execution noise",
-            set(
-                set(sequence(gem()), "/shots", Value::Null),
-                "/execution_noise",
-                json!({"sigma": {"kappa_o": 1e-5}}),
-            ),
-        ),
-        (
-            "sequence at q_star",
-            set(sequence(gem()), "/linearization", json!("q_star")),
-        ),
-        (
-            "the gains' lower edge",
-            sequence(
-                json!([{"name": "z", "law": "gem", "normal_gain": 0.0, "tangent_gain": 1.999}]),
-            ),
-        ),
-    ]
+    cases! {
+        "minimal" => base();
+        "sigma 0" => with("/noise/sigma/kappa_o", json!(0.0));
+        "level 0 and tiny" => with("/levels", json!([0.0, 1e-12, 1e3]));
+        "one-level logspace" => with("/levels", json!({"logspace": [-2, -2, 1]}));
+        "logspace count 2.0" => with("/levels", json!({"logspace": [-3, -1, 2.0]}));
+        "10^4 levels" => set(with("/levels", json!({"logspace": [-2, 2, 10_000]})), "/shots", json!(1));
+        "10^12 shots" => set(with("/shots", json!(1_000_000_000_000u64)), "/chunk", json!(1_000_000));
+        "chunk 10^6" => with("/chunk", json!(1_000_000));
+        "name characters" => with("/name", json!("a.b_c-D9"));
+        "name of 100" => with("/name", json!("n".repeat(100)));
+        "1x1 correlation" => with("/noise/correlation", json!([[1.0]]));
+        "rtol 0.5 (parse only; prepare refuses)" => with("/rtol", json!(0.5));
+        "explicit defaults" => json!({"name": "t", "description": null, "model": "lagrange", "target": 7.0, "noise": {"distribution": "gaussian", "sigma": {"kappa_o": 1e-4}, "relative": false, "correlation": null}, "levels": [1.0], "shots": 10, "seed": 1, "scale": "nominal", "subset": ["kappa_o"], "linearization": "q_star", "rtol": 1e-10, "atol": 1e-10, "chunk": 10});
+        "short names" => json!({"name": "names", "q_star": {"kO": 10.0, "cO": 5.0, "kA": 11.0, "cA": 5.0, "thO0": 0.7227, "thA0": -1.4454, "yP0": 0.4466}, "solve": {"vary": "kA"}, "noise": {"sigma": {"kO": 1e-4, "cO": 1e-4, "kA": 1e-4, "cA": 1e-4, "thO0": 1e-4, "thA0": 1e-4, "yP0": 1e-4}, "relative": true}, "levels": [1.0], "shots": 10, "seed": 1, "subset": ["yP0", "kO", "kA"]});
+        "nulls for defaults" => json!({"name": "t", "description": null, "model": null, "q_star": null, "solve": null, "target": null, "noise": {"sigma": {"kappa_o": 1e-4, "c_o": null}, "correlation": null}, "execution_noise": null, "levels": [1.0], "shots": 10, "sequence": null, "seed": 1, "scale": null, "subset": null, "linearization": null, "rtol": null, "atol": null, "chunk": null, "report": null});
+        "$schema" => with("/$schema", json!(SHIPPED_SCHEMA_PATH));
+        "$schema any string" => with("/$schema", json!("https://example.invalid/s.json"));
+        "thesis model" => with("/model", json!("thesis"));
+        "uniform01" => with("/noise/distribution", json!("uniform01"));
+        "lognormal, not relative" => with("/noise", json!({"distribution": "lognormal", "relative": false, "sigma": {"kO": 0.1}}));
+        "truncated_gaussian" => with("/noise/distribution", json!("truncated_gaussian"));
+        "explicit scale" => with("/scale", json!([1, 2, 3, 4, 0.5, 0.5, 1e-3]));
+        "nominal_angles_rad" => with("/scale", json!("nominal_angles_rad"));
+        "unit scale" => with("/scale", json!("unit"));
+        "sample_mean" => with("/linearization", json!("sample_mean"));
+        "solve" => with("/solve", json!({"vary": "kappa_a", "target": 7.0}));
+        "keyed correlation" => correlated(json!({"y_p0": {"kappa_a": 0.8}}));
+        "keyed pair twice, agreeing" => correlated(json!({"y_p0": {"kappa_a": 0.8}, "kA": {"yP0": 0.8}}));
+        "matrix correlation" => correlated(json!([[1.0, 0.0, 0.8], [0.0, 1.0, 0.0], [0.8, 0.0, 1.0]]));
+        "gem_view" => set(correlated(Value::Null), "/report", json!({"gem_view": ["yP0", "kappa_a", "c_a"]}));
+        "sequence: gem" => sequence(gem());
+        "sequence: every law" => sequence(json!([{"name": "mip", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0}, {"name": "opt", "law": "lq", "alpha": 1.0, "beta": 0.0, "lambda": 5.0}, {"name": "walk", "law": "none", "alpha": null}]));
+        "sequence with shots null and execution noise" => set(set(sequence(gem()), "/shots", Value::Null), "/execution_noise", json!({"sigma": {"kappa_o": 1e-5}}));
+        "sequence at q_star" => set(sequence(gem()), "/linearization", json!("q_star"));
+        "the gains' lower edge" => sequence(json!([{"name": "z", "law": "gem", "normal_gain": 0.0, "tangent_gain": 1.999}]));
+    }
 }
 
 /// Manifests both the parser (or `prepare`) and the schema refuse.
 fn refused() -> Vec<(&'static str, Value)> {
     let long = |c: usize| "n".repeat(c);
-    vec![
+    cases! {
         // Unknown fields.
-        ("unknown top-level field", with("/bogus", json!(1))),
-        (
-            "noise.sigmas",
-            set(
-                drop_field(base(), "/noise/sigma"),
-                "/noise/sigmas",
-                json!({"kappa_o": 1e-4}),
-            ),
-        ),
-        (
-            "unknown field in solve",
-            with("/solve", json!({"vary": "kA", "tgt": 7})),
-        ),
-        (
-            "unknown field in logspace",
-            with("/levels", json!({"logspace": [-1, 0, 2], "base": 10})),
-        ),
-        (
-            "unknown field in report",
-            with("/report", json!({"view": ["kO"]})),
-        ),
-        (
-            "unknown field in sequence",
-            set(sequence(gem()), "/sequence/repeat", json!(1)),
-        ),
-        (
-            "unknown field in a controller",
-            sequence(json!([{"name": "w", "law": "none", "gain": 1}])),
-        ),
+        "unknown top-level field" => with("/bogus", json!(1));
+        "noise.sigmas" => set(drop_field(base(), "/noise/sigma"), "/noise/sigmas", json!({"kappa_o": 1e-4}));
+        "unknown field in solve" => with("/solve", json!({"vary": "kA", "tgt": 7}));
+        "unknown field in logspace" => with("/levels", json!({"logspace": [-1, 0, 2], "base": 10}));
+        "unknown field in report" => with("/report", json!({"view": ["kO"]}));
+        "unknown field in sequence" => set(sequence(gem()), "/sequence/repeat", json!(1));
+        "unknown field in a controller" => sequence(json!([{"name": "w", "law": "none", "gain": 1}]));
         // Unknown names.
-        (
-            "unknown component in sigma",
-            with("/noise/sigma/kappa_x", json!(1e-4)),
-        ),
-        (
-            "unknown component in q_star",
-            with("/q_star/elbow", json!(1.0)),
-        ),
-        (
-            "unknown component in subset",
-            with("/subset", json!(["shoulder"])),
-        ),
-        (
-            "unknown second subset component",
-            with("/subset", json!(["kO", "zz"])),
-        ),
-        (
-            "unknown component in solve.vary",
-            with("/solve", json!({"vary": "elbow"})),
-        ),
-        (
-            "unknown component in a keyed correlation",
-            correlated(json!({"y_p0": {"kappa_x": 0.5}})),
-        ),
-        (
-            "unknown component in gem_view",
-            set(
-                correlated(Value::Null),
-                "/report/gem_view",
-                json!(["y_p0", "kappa_a", "elbow"]),
-            ),
-        ),
-        ("unknown model", with("/model", json!("newton"))),
-        (
-            "unknown distribution",
-            with("/noise/distribution", json!("cauchy")),
-        ),
-        ("unknown scale", with("/scale", json!("log"))),
-        (
-            "unknown linearization",
-            with("/linearization", json!("mean")),
-        ),
-        (
-            "unknown law",
-            sequence(json!([{"name": "p", "law": "pid"}])),
-        ),
+        "unknown component in sigma" => with("/noise/sigma/kappa_x", json!(1e-4));
+        "unknown component in q_star" => with("/q_star/elbow", json!(1.0));
+        "unknown component in subset" => with("/subset", json!(["shoulder"]));
+        "unknown second subset component" => with("/subset", json!(["kO", "zz"]));
+        "unknown component in solve.vary" => with("/solve", json!({"vary": "elbow"}));
+        "unknown component in a keyed correlation" => correlated(json!({"y_p0": {"kappa_x": 0.5}}));
+        "unknown component in gem_view" => set(correlated(Value::Null), "/report/gem_view", json!(["y_p0", "kappa_a", "elbow"]));
+        "unknown model" => with("/model", json!("newton"));
+        "unknown distribution" => with("/noise/distribution", json!("cauchy"));
+        "unknown scale" => with("/scale", json!("log"));
+        "unknown linearization" => with("/linearization", json!("mean"));
+        "unknown law" => sequence(json!([{"name": "p", "law": "pid"}]));
         // Wrong types.
-        ("shots as a string", with("/shots", json!("10"))),
-        ("fractional shots", with("/shots", json!(2.5))),
-        ("levels as a string", with("/levels", json!("x"))),
-        ("levels of strings", with("/levels", json!(["1"]))),
-        ("negative seed", with("/seed", json!(-1))),
-        ("fractional seed", with("/seed", json!(1.5))),
-        (
-            "relative not a boolean",
-            with("/noise/relative", json!("yes")),
-        ),
-        ("description a number", with("/description", json!(3))),
-        ("$schema a number", with("/$schema", json!(3))),
-        ("a manifest that is an array", json!([1, 2])),
-        ("a manifest that is a number", json!(42)),
-        (
-            "noise as an array",
-            with("/noise", json!(["gaussian", {"kO": 1e-4}, false, null])),
-        ),
-        ("sigma as an array", with("/noise/sigma", json!([1e-4]))),
-        (
-            "a distribution of null",
-            with("/noise/distribution", Value::Null),
-        ),
+        "shots as a string" => with("/shots", json!("10"));
+        "fractional shots" => with("/shots", json!(2.5));
+        "levels as a string" => with("/levels", json!("x"));
+        "levels of strings" => with("/levels", json!(["1"]));
+        "negative seed" => with("/seed", json!(-1));
+        "fractional seed" => with("/seed", json!(1.5));
+        "relative not a boolean" => with("/noise/relative", json!("yes"));
+        "description a number" => with("/description", json!(3));
+        "$schema a number" => with("/$schema", json!(3));
+        "a manifest that is an array" => json!([1, 2]);
+        "a manifest that is a number" => json!(42);
+        "noise as an array" => with("/noise", json!(["gaussian", {"kO": 1e-4}, false, null]));
+        "sigma as an array" => with("/noise/sigma", json!([1e-4]));
+        "a distribution of null" => with("/noise/distribution", Value::Null);
         // Missing fields.
-        ("no name", drop_field(base(), "/name")),
-        ("no seed", drop_field(base(), "/seed")),
-        ("no levels", drop_field(base(), "/levels")),
-        ("no noise.sigma", drop_field(base(), "/noise/sigma")),
-        ("neither shots nor sequence", drop_field(base(), "/shots")),
-        ("shots null, no sequence", with("/shots", Value::Null)),
-        (
-            "a controller without a law",
-            sequence(json!([{"name": "x"}])),
-        ),
+        "no name" => drop_field(base(), "/name");
+        "no seed" => drop_field(base(), "/seed");
+        "no levels" => drop_field(base(), "/levels");
+        "no noise.sigma" => drop_field(base(), "/noise/sigma");
+        "neither shots nor sequence" => drop_field(base(), "/shots");
+        "shots null, no sequence" => with("/shots", Value::Null);
+        "a controller without a law" => sequence(json!([{"name": "x"}]));
         // Ranges and counts.
-        ("shots 0", with("/shots", json!(0))),
-        ("shots -5", with("/shots", json!(-5))),
-        (
-            "shots over 10^12",
-            with("/shots", json!(1_000_000_000_001u64)),
-        ),
-        ("chunk 0", with("/chunk", json!(0))),
-        (
-            "chunk over 10^6",
-            set(with("/chunk", json!(1_000_001)), "/shots", json!(2_000_000)),
-        ),
-        ("negative sigma", with("/noise/sigma/kappa_o", json!(-1e-4))),
-        (
-            "negative sigma, short name",
-            with("/noise/sigma", json!({"yP0": -1.0})),
-        ),
-        ("no sigma at all", with("/noise/sigma", json!({}))),
-        ("empty levels", with("/levels", json!([]))),
-        ("negative level", with("/levels", json!([1.0, -0.5]))),
-        ("repeated level", with("/levels", json!([1.0, 2.0, 1.0]))),
-        ("10,001 levels", with("/levels", json!(vec![1.0; 10_001]))),
-        (
-            "logspace of two numbers",
-            with("/levels", json!({"logspace": [-3, -1]})),
-        ),
-        (
-            "logspace count 2.5",
-            with("/levels", json!({"logspace": [-3, -1, 2.5]})),
-        ),
-        (
-            "logspace count 0",
-            with("/levels", json!({"logspace": [-3, -1, 0]})),
-        ),
-        (
-            "logspace count 10,001",
-            with("/levels", json!({"logspace": [-2, 2, 10_001]})),
-        ),
-        ("rtol 0", with("/rtol", json!(0.0))),
-        ("rtol 1", with("/rtol", json!(1.0))),
-        ("atol 0", with("/atol", json!(0.0))),
-        ("scale of 6", with("/scale", json!([1, 1, 1, 1, 1, 1]))),
-        (
-            "scale with a 0",
-            with("/scale", json!([1, 1, 1, 0, 1, 1, 1])),
-        ),
-        (
-            "negative scale",
-            with("/scale", json!([-1, 1, 1, 1, 1, 1, 1])),
-        ),
-        ("name ../x", with("/name", json!("../x"))),
-        ("empty name", with("/name", json!(""))),
-        ("name a/b", with("/name", json!("a/b"))),
-        ("hidden name", with("/name", json!(".hidden"))),
-        ("name of 101", with("/name", json!(long(101)))),
-        ("empty subset", with("/subset", json!([]))),
-        ("subset entry twice", with("/subset", json!(["kO", "kO"]))),
-        (
-            "gem_view of 2",
-            set(
-                correlated(Value::Null),
-                "/report/gem_view",
-                json!(["y_p0", "kappa_a"]),
-            ),
-        ),
-        (
-            "trials 1",
-            set(sequence(gem()), "/sequence/trials", json!(1)),
-        ),
-        (
-            "sequences 0",
-            set(sequence(gem()), "/sequence/sequences", json!(0)),
-        ),
-        ("no controllers", sequence(json!([]))),
-        (
-            "controller name of 41",
-            sequence(json!([{"name": long(41), "law": "none"}])),
-        ),
-        (
-            "hidden controller name",
-            sequence(json!([{"name": ".x", "law": "none"}])),
-        ),
-        (
-            "gain 2",
-            sequence(json!([{"name": "g", "law": "gem", "normal_gain": 2.0, "tangent_gain": 0.0}])),
-        ),
-        (
-            "negative gain",
-            sequence(
-                json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": -0.1}]),
-            ),
-        ),
-        (
-            "negative weight",
-            sequence(
-                json!([{"name": "o", "law": "lq", "alpha": -1.0, "beta": 1.0, "lambda": 1.0}]),
-            ),
-        ),
+        "shots 0" => with("/shots", json!(0));
+        "shots -5" => with("/shots", json!(-5));
+        "shots over 10^12" => with("/shots", json!(1_000_000_000_001u64));
+        "chunk 0" => with("/chunk", json!(0));
+        "chunk over 10^6" => set(with("/chunk", json!(1_000_001)), "/shots", json!(2_000_000));
+        "negative sigma" => with("/noise/sigma/kappa_o", json!(-1e-4));
+        "negative sigma, short name" => with("/noise/sigma", json!({"yP0": -1.0}));
+        "no sigma at all" => with("/noise/sigma", json!({}));
+        "empty levels" => with("/levels", json!([]));
+        "negative level" => with("/levels", json!([1.0, -0.5]));
+        "repeated level" => with("/levels", json!([1.0, 2.0, 1.0]));
+        "10,001 levels" => with("/levels", json!(vec![1.0; 10_001]));
+        "logspace of two numbers" => with("/levels", json!({"logspace": [-3, -1]}));
+        "logspace count 2.5" => with("/levels", json!({"logspace": [-3, -1, 2.5]}));
+        "logspace count 0" => with("/levels", json!({"logspace": [-3, -1, 0]}));
+        "logspace count 10,001" => with("/levels", json!({"logspace": [-2, 2, 10_001]}));
+        "rtol 0" => with("/rtol", json!(0.0));
+        "rtol 1" => with("/rtol", json!(1.0));
+        "atol 0" => with("/atol", json!(0.0));
+        "scale of 6" => with("/scale", json!([1, 1, 1, 1, 1, 1]));
+        "scale with a 0" => with("/scale", json!([1, 1, 1, 0, 1, 1, 1]));
+        "negative scale" => with("/scale", json!([-1, 1, 1, 1, 1, 1, 1]));
+        "name ../x" => with("/name", json!("../x"));
+        "empty name" => with("/name", json!(""));
+        "name a/b" => with("/name", json!("a/b"));
+        "hidden name" => with("/name", json!(".hidden"));
+        "name of 101" => with("/name", json!(long(101)));
+        "empty subset" => with("/subset", json!([]));
+        "subset entry twice" => with("/subset", json!(["kO", "kO"]));
+        "gem_view of 2" => set(correlated(Value::Null), "/report/gem_view", json!(["y_p0", "kappa_a"]));
+        "trials 1" => set(sequence(gem()), "/sequence/trials", json!(1));
+        "sequences 0" => set(sequence(gem()), "/sequence/sequences", json!(0));
+        "no controllers" => sequence(json!([]));
+        "controller name of 41" => sequence(json!([{"name": long(41), "law": "none"}]));
+        "hidden controller name" => sequence(json!([{"name": ".x", "law": "none"}]));
+        "gain 2" => sequence(json!([{"name": "g", "law": "gem", "normal_gain": 2.0, "tangent_gain": 0.0}]));
+        "negative gain" => sequence(json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": -0.1}]));
+        "negative weight" => sequence(json!([{"name": "o", "law": "lq", "alpha": -1.0, "beta": 1.0, "lambda": 1.0}]));
         // Rules between fields that the schema states.
-        (
-            "both names of one component",
-            with("/noise/sigma/kO", json!(2e-4)),
-        ),
-        (
-            "both names in q_star",
-            with("/q_star", json!({"y_p0": 0.4466, "yP0": 0.4466})),
-        ),
-        (
-            "shots and sequence",
-            set(sequence(gem()), "/shots", json!(10)),
-        ),
-        (
-            "execution noise of shots",
-            with("/execution_noise", json!({"sigma": {"kappa_o": 1e-5}})),
-        ),
-        (
-            "sample_mean in a sequence experiment",
-            set(sequence(gem()), "/linearization", json!("sample_mean")),
-        ),
-        (
-            "lognormal and relative",
-            with(
-                "/noise",
-                json!({"distribution": "lognormal", "relative": true, "sigma": {"kappa_o": 0.1}}),
-            ),
-        ),
-        (
-            "a correlation with uniform01",
-            with(
-                "/noise",
-                json!({"distribution": "uniform01", "sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 0.0], [0.0, 1.0]]}),
-            ),
-        ),
-        (
-            "a keyed correlation with lognormal",
-            with(
-                "/noise",
-                json!({"distribution": "lognormal", "sigma": {"kO": 1e-4}, "correlation": {}}),
-            ),
-        ),
-        (
-            "gem without tangent_gain",
-            sequence(json!([{"name": "g", "law": "gem", "normal_gain": 0.5}])),
-        ),
-        (
-            "gem with a null gain",
-            sequence(
-                json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": null}]),
-            ),
-        ),
-        (
-            "gem with alpha",
-            sequence(
-                json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0, "alpha": 1.0}]),
-            ),
-        ),
-        (
-            "lq without lambda",
-            sequence(json!([{"name": "o", "law": "lq", "alpha": 1.0, "beta": 1.0}])),
-        ),
-        (
-            "lq with beta = lambda = 0",
-            sequence(json!([{"name": "o", "law": "lq", "alpha": 1.0, "beta": 0.0, "lambda": 0}])),
-        ),
-        (
-            "none with a gain",
-            sequence(json!([{"name": "w", "law": "none", "normal_gain": 0.5}])),
-        ),
-    ]
+        "both names of one component" => with("/noise/sigma/kO", json!(2e-4));
+        "both names in q_star" => with("/q_star", json!({"y_p0": 0.4466, "yP0": 0.4466}));
+        "shots and sequence" => set(sequence(gem()), "/shots", json!(10));
+        "execution noise of shots" => with("/execution_noise", json!({"sigma": {"kappa_o": 1e-5}}));
+        "sample_mean in a sequence experiment" => set(sequence(gem()), "/linearization", json!("sample_mean"));
+        "lognormal and relative" => with("/noise", json!({"distribution": "lognormal", "relative": true, "sigma": {"kappa_o": 0.1}}));
+        "a correlation with uniform01" => with("/noise", json!({"distribution": "uniform01", "sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 0.0], [0.0, 1.0]]}));
+        "a keyed correlation with lognormal" => with("/noise", json!({"distribution": "lognormal", "sigma": {"kO": 1e-4}, "correlation": {}}));
+        "gem without tangent_gain" => sequence(json!([{"name": "g", "law": "gem", "normal_gain": 0.5}]));
+        "gem with a null gain" => sequence(json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": null}]));
+        "gem with alpha" => sequence(json!([{"name": "g", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0, "alpha": 1.0}]));
+        "lq without lambda" => sequence(json!([{"name": "o", "law": "lq", "alpha": 1.0, "beta": 1.0}]));
+        "lq with beta = lambda = 0" => sequence(json!([{"name": "o", "law": "lq", "alpha": 1.0, "beta": 0.0, "lambda": 0}]));
+        "none with a gain" => sequence(json!([{"name": "w", "law": "none", "normal_gain": 0.5}]));
+    }
 }
 
 /// Manifests the parser (or `prepare`) refuses and the schema accepts:
 /// the rules it cannot state, over several values or computed. The parser
 /// is the authority on these.
 fn beyond_the_schema() -> Vec<(&'static str, Value)> {
-    vec![
-        (
-            "one component by both names in subset",
-            with("/subset", json!(["kO", "kappa_o"])),
-        ),
-        (
-            "a subset component that is not perturbed",
-            with("/subset", json!(["kO", "cO"])),
-        ),
-        (
-            "only null sigmas",
-            with("/noise/sigma", json!({"kO": null})),
-        ),
-        (
-            "solve.target differing from target",
-            set(
-                with("/solve", json!({"vary": "kappa_a", "target": 7.0})),
-                "/target",
-                json!(6.0),
-            ),
-        ),
-        (
-            "logspace levels that repeat",
-            with("/levels", json!({"logspace": [-1, -1, 3]})),
-        ),
-        (
-            "logspace levels that underflow",
-            with("/levels", json!({"logspace": [-400, -300, 2]})),
-        ),
-        (
-            "a level whose variance underflows",
-            with("/levels", json!([1e-300])),
-        ),
-        (
-            "too many part files",
-            set(
-                set(with("/shots", json!(1_000_000_000u64)), "/chunk", json!(1)),
-                "/seed",
-                json!(1),
-            ),
-        ),
-        (
-            "chunk x trials over 10^6 rows",
-            set(sequence(gem()), "/chunk", json!(200_000)),
-        ),
-        (
-            "a correlation that is not square",
-            correlated(json!([[1.0, 0.5], [0.5]])),
-        ),
-        (
-            "a correlation that is not positive definite",
-            with(
-                "/noise",
-                json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 1.0], [1.0, 1.0]]}),
-            ),
-        ),
-        (
-            "a keyed correlation of a component with itself",
-            correlated(json!({"y_p0": {"y_p0": 0.5}})),
-        ),
-        (
-            "a keyed correlation of an unperturbed component",
-            correlated(json!({"y_p0": {"c_o": 0.5}})),
-        ),
-        (
-            "a keyed pair given twice, differing",
-            correlated(json!({"y_p0": {"kappa_a": 0.5}, "kappa_a": {"y_p0": 0.4}})),
-        ),
-        (
-            "a gem_view component outside the subset",
-            set(
-                set(
-                    correlated(Value::Null),
-                    "/subset",
-                    json!(["y_p0", "kappa_a"]),
-                ),
-                "/report/gem_view",
-                json!(["y_p0", "kappa_a", "c_a"]),
-            ),
-        ),
-        (
-            "gem_view naming one component twice",
-            set(
-                correlated(Value::Null),
-                "/report/gem_view",
-                json!(["y_p0", "yP0", "c_a"]),
-            ),
-        ),
-        (
-            "two controllers of one name",
-            sequence(json!([{"name": "a", "law": "none"}, {"name": "a", "law": "none"}])),
-        ),
-        (
-            "a sequence perturbing a component outside the subset",
-            set(sequence(gem()), "/subset", json!(["kappa_o"])),
-        ),
-        (
-            "a solve without a solution",
-            with("/solve", json!({"vary": "y_p0", "target": 7.0})),
-        ),
-        ("a q* that cannot be shot", with("/q_star/y_p0", json!(2.5))),
-        ("damping above 1e12", with("/q_star/c_o", json!(1e13))),
-        ("rtol above 1e-6", with("/rtol", json!(0.5))),
-        (
-            "sigma scaling with a zero sigma",
-            set(
-                with("/noise/sigma", json!({"kappa_o": 1e-4, "c_o": 0.0})),
-                "/scale",
-                json!("sigma"),
-            ),
-        ),
-    ]
+    cases! {
+        "one component by both names in subset" => with("/subset", json!(["kO", "kappa_o"]));
+        "a subset component that is not perturbed" => with("/subset", json!(["kO", "cO"]));
+        "only null sigmas" => with("/noise/sigma", json!({"kO": null}));
+        "solve.target differing from target" => set(with("/solve", json!({"vary": "kappa_a", "target": 7.0})), "/target", json!(6.0));
+        "logspace levels that repeat" => with("/levels", json!({"logspace": [-1, -1, 3]}));
+        "logspace levels that underflow" => with("/levels", json!({"logspace": [-400, -300, 2]}));
+        "a level whose variance underflows" => with("/levels", json!([1e-300]));
+        "too many part files" => set(set(with("/shots", json!(1_000_000_000u64)), "/chunk", json!(1)), "/seed", json!(1));
+        "chunk x trials over 10^6 rows" => set(sequence(gem()), "/chunk", json!(200_000));
+        "a correlation that is not square" => correlated(json!([[1.0, 0.5], [0.5]]));
+        "a correlation that is not positive definite" => with("/noise", json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 1.0], [1.0, 1.0]]}));
+        "a keyed correlation of a component with itself" => correlated(json!({"y_p0": {"y_p0": 0.5}}));
+        "a keyed correlation of an unperturbed component" => correlated(json!({"y_p0": {"c_o": 0.5}}));
+        "a keyed pair given twice, differing" => correlated(json!({"y_p0": {"kappa_a": 0.5}, "kappa_a": {"y_p0": 0.4}}));
+        "a gem_view component outside the subset" => set(set(correlated(Value::Null), "/subset", json!(["y_p0", "kappa_a"])), "/report/gem_view", json!(["y_p0", "kappa_a", "c_a"]));
+        "gem_view naming one component twice" => set(correlated(Value::Null), "/report/gem_view", json!(["y_p0", "yP0", "c_a"]));
+        "two controllers of one name" => sequence(json!([{"name": "a", "law": "none"}, {"name": "a", "law": "none"}]));
+        "a sequence perturbing a component outside the subset" => set(sequence(gem()), "/subset", json!(["kappa_o"]));
+        "a solve without a solution" => with("/solve", json!({"vary": "y_p0", "target": 7.0}));
+        "a q* that cannot be shot" => with("/q_star/y_p0", json!(2.5));
+        "damping above 1e12" => with("/q_star/c_o", json!(1e13));
+        "rtol above 1e-6" => with("/rtol", json!(0.5));
+        "sigma scaling with a zero sigma" => set(with("/noise/sigma", json!({"kappa_o": 1e-4, "c_o": 0.0})), "/scale", json!("sigma"));
+    }
 }
 
 // ----------------------------------------------------------------- tests
