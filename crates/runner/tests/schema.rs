@@ -443,6 +443,12 @@ fn refused() -> Vec<(&'static str, Value)> {
         "noise as an array" => with("/noise", json!(["gaussian", {"kO": 1e-4}, false, null]));
         "sigma as an array" => with("/noise/sigma", json!([1e-4]));
         "a distribution of null" => with("/noise/distribution", Value::Null);
+        "report as an array" => with("/report", json!([null]));
+        "logspace as an array" => with("/levels", json!([[-1, 0, 2]]));
+        "sequence as an array" => set(sequence(gem()), "/sequence", json!([10, 2, [{"name": "w", "law": "none"}]]));
+        "a controller as an array" => sequence(json!([["w", "none", null, null, null, null, null]]));
+        "execution noise as an array" => set(sequence(gem()), "/execution_noise", json!(["gaussian", {"kappa_o": 1e-5}, false, null]));
+        "execution noise's sigma as an array" => set(sequence(gem()), "/execution_noise", json!({"sigma": [1e-5, null, null, null, null, null, null]}));
         // Missing fields.
         "no name" => drop_field(base(), "/name");
         "no seed" => drop_field(base(), "/seed");

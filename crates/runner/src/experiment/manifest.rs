@@ -4,7 +4,7 @@
 pub use crate::experiment::error::ManifestError;
 use crate::experiment::error::{decode_text, err, require_object};
 use crate::experiment::noise::NoiseSpec;
-use crate::experiment::raw::{RawManifest, RawReport};
+use crate::experiment::raw::{RawLevels, RawManifest, RawReport};
 use crate::experiment::sequence::{Controller, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
@@ -173,6 +173,20 @@ pub const MAX_LEVELS: usize = 10_000;
 /// Most part files in one experiment (levels × files per level).
 pub const MAX_PARTS: u64 = 1_000_000;
 
+/// The top-level fields whose value, when not null, is a JSON object.
+const OBJECT_FIELDS: [&str; 6] = [
+    "noise",
+    "q_star",
+    "solve",
+    "execution_noise",
+    "sequence",
+    "report",
+];
+
+/// What `levels` must be.
+const LEVELS_EXPECTED: &str =
+    "expected a list of multipliers or {\"logspace\": [from_exp, to_exp, count]}";
+
 impl Manifest {
     /// Parse and validate a manifest from JSON text.
     pub fn parse(text: &str) -> Result<Manifest, ManifestError> {
@@ -188,8 +202,7 @@ impl Manifest {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
             let msg = if inner.contains("did not match any variant of untagged enum RawLevels") {
-                "expected a list of multipliers or {\"logspace\": [from_exp, to_exp, count]}"
-                    .to_string()
+                LEVELS_EXPECTED.to_string()
             } else if inner.contains("did not match any variant of untagged enum RawScale") {
                 "expected \"nominal\", \"sigma\", \"unit\" or a list of 7 positive numbers"
                     .to_string()
@@ -207,16 +220,29 @@ impl Manifest {
         })?;
         de.end()
             .map_err(|e| err("(root)", format!("unexpected text after the manifest: {e}")))?;
-        // serde's derive also reads structs from JSON arrays: insist on objects.
+        // serde's derive also reads structs from JSON arrays: insist on
+        // objects wherever the manifest has one (as its schema says).
         let value: Value = serde_json::from_str(text).map_err(|e| err("(root)", e.to_string()))?;
         require_object(&value, "(root)")?;
-        for key in ["noise", "q_star", "solve"] {
+        for key in OBJECT_FIELDS {
             if let Some(v) = value.get(key).filter(|v| !v.is_null()) {
                 require_object(v, key)?;
             }
         }
-        if let Some(v) = value.pointer("/noise/sigma") {
-            require_object(v, "noise.sigma")?;
+        for section in ["noise", "execution_noise"] {
+            if let Some(v) = value.get(section).and_then(|s| s.get("sigma")) {
+                require_object(v, &format!("{section}.sigma"))?;
+            }
+        }
+        if let Some(Value::Array(controllers)) = value.pointer("/sequence/controllers") {
+            for (i, c) in controllers.iter().enumerate() {
+                require_object(c, &format!("sequence.controllers[{i}]"))?;
+            }
+        }
+        if value.get("levels").is_some_and(Value::is_array)
+            && matches!(raw.levels, RawLevels::Logspace(_))
+        {
+            return Err(err("levels", LEVELS_EXPECTED));
         }
         Manifest::validate(raw)
     }
