@@ -5,7 +5,7 @@
 use crate::cli::error::CliError;
 use crate::experiment::schema::manifest_schema_text;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `airgem schema` arguments.
 #[derive(Args, Debug)]
@@ -22,7 +22,14 @@ pub fn run(a: &SchemaArgs) -> Result<String, CliError> {
     match &a.out {
         None => Ok(text),
         Some(path) => {
-            std::fs::write(path, &text)
+            // Whole or not at all (a temporary file renamed into place), as
+            // every file airgem writes.
+            let dir = match path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => Path::new("."),
+            };
+            let name = path.file_name().unwrap_or_default();
+            crate::store::confined::write_atomic(dir, &dir.join(name), text.as_bytes())
                 .map_err(|e| CliError::runtime(format!("cannot write {}: {e}", path.display())))?;
             Ok(format!(
                 "{}: the manifest schema ({} bytes)\n",
