@@ -42,13 +42,18 @@ impl fmt::Display for ModelKind {
     }
 }
 
+/// Error for a model name that is not one of [`ModelKind::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown model '{0}' (expected 'lagrange' or 'thesis')")]
+pub struct UnknownModel(pub String);
+
 impl FromStr for ModelKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownModel;
+    fn from_str(s: &str) -> Result<Self, UnknownModel> {
         ModelKind::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown model '{s}' (expected 'lagrange' or 'thesis')"))
+            .ok_or_else(|| UnknownModel(s.to_string()))
     }
 }
 

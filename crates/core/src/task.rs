@@ -101,6 +101,23 @@ impl FromStr for Component {
     }
 }
 
+/// Error for a task vector written as comma-separated numbers
+/// ([`TaskVector::parse_csv`]).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TaskVectorError {
+    /// Not seven numbers.
+    #[error("expected 7 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,yP0), got {0}")]
+    Count(usize),
+    /// A component that is not a number.
+    #[error("component {component} ('{text}') is not a number")]
+    NotANumber {
+        /// The component.
+        component: Component,
+        /// What was written for it.
+        text: String,
+    },
+}
+
 /// A task vector q in SI units, indexed by [`Component::index`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TaskVector(pub [f64; N_TASK]);
@@ -149,18 +166,16 @@ impl TaskVector {
     }
 
     /// Parse `"kO,cO,kA,cA,thO0,thA0,yP0"` (seven comma-separated numbers).
-    pub fn parse_csv(s: &str) -> Result<TaskVector, String> {
+    pub fn parse_csv(s: &str) -> Result<TaskVector, TaskVectorError> {
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != N_TASK {
-            return Err(format!(
-                "expected 7 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,yP0), got {}",
-                parts.len()
-            ));
+            return Err(TaskVectorError::Count(parts.len()));
         }
         let mut q = [0.0; N_TASK];
         for (i, p) in parts.iter().enumerate() {
-            q[i] = p.parse::<f64>().map_err(|_| {
-                format!("component {} ('{}') is not a number", Component::ALL[i], p)
+            q[i] = p.parse::<f64>().map_err(|_| TaskVectorError::NotANumber {
+                component: Component::ALL[i],
+                text: p.to_string(),
             })?;
         }
         Ok(TaskVector(q))

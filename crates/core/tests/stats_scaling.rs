@@ -19,6 +19,7 @@ fn nominal_angles_rad_resolves_and_round_trips() {
     assert_eq!(Scaling::parse_name(&name), Ok(Scaling::NominalAnglesRad));
     assert!(Scaling::parse_name("nominal_angles")
         .unwrap_err()
+        .to_string()
         .contains("nominal_angles_rad"));
 }
 

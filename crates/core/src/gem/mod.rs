@@ -13,5 +13,5 @@ pub use geometry::{Geometry, GeometryError, PopulationUcm, Split};
 pub use moments::{
     expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
 };
-pub use scaling::{ScaleError, Scaling};
+pub use scaling::{ScaleError, Scaling, UnknownScaling};
 pub use solve::{default_range, default_tolerance, solve_for_target, SolveForError, Solved};

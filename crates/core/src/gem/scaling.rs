@@ -66,6 +66,11 @@ pub struct ScaleError {
     pub scaling: String,
 }
 
+/// Error for a scaling name that is not one of [`Scaling::NAMED`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown scaling '{0}': expected nominal, nominal_angles_rad, sigma or unit")]
+pub struct UnknownScaling(pub String);
+
 impl Scaling {
     /// The scalings that have a name, in the order of the documentation
     /// (the names [`Scaling::parse_name`] accepts, and the manifest
@@ -78,15 +83,11 @@ impl Scaling {
     ];
 
     /// Parse `nominal`, `nominal_angles_rad`, `sigma` or `unit`.
-    pub fn parse_name(s: &str) -> Result<Scaling, String> {
+    pub fn parse_name(s: &str) -> Result<Scaling, UnknownScaling> {
         Scaling::NAMED
             .into_iter()
             .find(|n| n.to_string() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown scaling '{s}': expected nominal, nominal_angles_rad, sigma or unit"
-                )
-            })
+            .ok_or_else(|| UnknownScaling(s.to_string()))
     }
 
     /// The scale vector s (SI units per unit of u) for operating point

@@ -346,11 +346,10 @@ impl Derived {
     }
 
     /// The subset as components (names were validated when written).
-    pub(crate) fn subset_components(&self) -> Result<Vec<Component>, String> {
-        self.subset
-            .iter()
-            .map(|n| n.parse::<Component>().map_err(|e| e.to_string()))
-            .collect()
+    pub(crate) fn subset_components(
+        &self,
+    ) -> Result<Vec<Component>, airgem_core::task::UnknownComponent> {
+        self.subset.iter().map(|n| n.parse::<Component>()).collect()
     }
 }
 

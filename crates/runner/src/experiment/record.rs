@@ -28,8 +28,51 @@ struct RecordFile {
 /// Why the text of `manifest.json` is not a valid experiment record: the
 /// field at fault and what is wrong with it.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct RecordError(pub String);
+pub enum RecordError {
+    /// A field that does not read as the record's type.
+    #[error("field '{path}': {message}")]
+    Field {
+        /// The field's path (`derived.levels[2]`).
+        path: String,
+        /// What serde said of it.
+        message: String,
+    },
+    /// More than one JSON value.
+    #[error("unexpected text after the record: {0}")]
+    TrailingText(String),
+    /// The recorded manifest does not parse or validate.
+    #[error("the recorded manifest is not valid: {0}")]
+    Manifest(String),
+    /// A recorded digest or hash that is not what its content gives.
+    #[error("{field} is {recorded}, but {computes} {computed}")]
+    Mismatch {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        recorded: String,
+        /// What was computed ("the recorded manifest hashes to").
+        computes: &'static str,
+        /// The computed value.
+        computed: String,
+    },
+    /// A derived number that is NaN or infinite.
+    #[error("{path} = {value} is not a finite number")]
+    NotFinite {
+        /// The number's path.
+        path: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A recorded subset component that is not a component.
+    #[error(transparent)]
+    Subset(#[from] airgem_core::task::UnknownComponent),
+    /// The recorded gradient and scales give no geometry.
+    #[error("derived geometry: {0}")]
+    Geometry(String),
+    /// Two parts of the record disagree (what, and with what).
+    #[error("{0}")]
+    Disagrees(&'static str),
+}
 
 /// A validated experiment record.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,48 +121,58 @@ impl Record {
     /// Parse and cross-check the text of `manifest.json`. The message of an
     /// error names the field at fault.
     pub fn parse(text: &str) -> Result<Record, RecordError> {
-        Record::parse_text(text).map_err(RecordError)
+        Record::parse_text(text)
     }
 
-    fn parse_text(text: &str) -> Result<Record, String> {
+    fn parse_text(text: &str) -> Result<Record, RecordError> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let file: RecordFile = serde_path_to_error::deserialize(&mut *de)
-            .map_err(|e| format!("field '{}': {}", e.path(), e.inner()))?;
+        let file: RecordFile =
+            serde_path_to_error::deserialize(&mut *de).map_err(|e| RecordError::Field {
+                path: e.path().to_string(),
+                message: e.inner().to_string(),
+            })?;
         de.end()
-            .map_err(|e| format!("unexpected text after the record: {e}"))?;
+            .map_err(|e| RecordError::TrailingText(e.to_string()))?;
         let manifest = Manifest::parse(&file.manifest.to_string())
-            .map_err(|e| format!("the recorded manifest is not valid: {e}"))?;
+            .map_err(|e| RecordError::Manifest(e.to_string()))?;
         if manifest.hash() != file.manifest_hash {
-            return Err(format!(
-                "manifest_hash is {}, but the recorded manifest hashes to {}",
-                file.manifest_hash,
-                manifest.hash()
-            ));
+            return Err(RecordError::Mismatch {
+                field: "manifest_hash",
+                recorded: file.manifest_hash,
+                computes: "the recorded manifest hashes to",
+                computed: manifest.hash(),
+            });
         }
         if manifest.identity_hash() != file.identity {
-            return Err(format!(
-                "identity is {}, but the recorded manifest's identity hashes to {}",
-                file.identity,
-                manifest.identity_hash()
-            ));
+            return Err(RecordError::Mismatch {
+                field: "identity",
+                recorded: file.identity,
+                computes: "the recorded manifest's identity hashes to",
+                computed: manifest.identity_hash(),
+            });
         }
         let d = file.derived;
         if d.digest() != file.derived_digest {
-            return Err(format!(
-                "derived_digest is {}, but the derived section digests to {}",
-                file.derived_digest,
-                d.digest()
-            ));
+            return Err(RecordError::Mismatch {
+                field: "derived_digest",
+                recorded: file.derived_digest,
+                computes: "the derived section digests to",
+                computed: d.digest(),
+            });
         }
         if d.rows_digest() != file.rows_digest {
-            return Err(format!(
-                "rows_digest is {}, but the derived row inputs digest to {}",
-                file.rows_digest,
-                d.rows_digest()
-            ));
+            return Err(RecordError::Mismatch {
+                field: "rows_digest",
+                recorded: file.rows_digest,
+                computes: "the derived row inputs digest to",
+                computed: d.rows_digest(),
+            });
         }
         if let Some((path, v)) = d.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
-            return Err(format!("{path} = {v} is not a finite number"));
+            return Err(RecordError::NotFinite {
+                path: path.to_string(),
+                value: v,
+            });
         }
         let plan_ok = d.levels == manifest.levels
             && d.predictions.len() == d.levels.len()
@@ -128,14 +181,15 @@ impl Record {
             && d.chunks_per_level == manifest.chunks_per_level()
             && d.scaling == manifest.scale.to_string();
         if !plan_ok {
-            return Err(
-                "derived levels, shots, chunk or scaling disagree with the recorded manifest"
-                    .into(),
-            );
+            return Err(RecordError::Disagrees(
+                "derived levels, shots, chunk or scaling disagree with the recorded manifest",
+            ));
         }
         let subset = d.subset_components()?;
         if subset != manifest.subset {
-            return Err("derived.subset disagrees with the recorded manifest".into());
+            return Err(RecordError::Disagrees(
+                "derived.subset disagrees with the recorded manifest",
+            ));
         }
         let geometry = Geometry::new(
             TaskVector(d.q_star.into()),
@@ -143,12 +197,11 @@ impl Record {
             d.scales.into(),
             &subset,
         )
-        .map_err(|e| format!("derived geometry: {e}"))?;
+        .map_err(|e| RecordError::Geometry(e.to_string()))?;
         if geometry.normal != d.normal || geometry.sensitivity != d.sensitivity {
-            return Err(
-                "derived.normal or derived.sensitivity disagrees with the gradient and scales"
-                    .into(),
-            );
+            return Err(RecordError::Disagrees(
+                "derived.normal or derived.sensitivity disagrees with the gradient and scales",
+            ));
         }
         let basis: Vec<SubsetVector> = geometry
             .tangent_basis
@@ -156,9 +209,9 @@ impl Record {
             .map(|b| SubsetVector::of(&geometry.subset, b))
             .collect();
         if basis != d.tangent_basis {
-            return Err(
-                "derived.tangent_basis disagrees with the basis built from the normal".into(),
-            );
+            return Err(RecordError::Disagrees(
+                "derived.tangent_basis disagrees with the basis built from the normal",
+            ));
         }
         Ok(Record {
             engine: file.engine,

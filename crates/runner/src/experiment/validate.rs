@@ -89,7 +89,9 @@ fn name(name: String) -> Result<String, ManifestError> {
 fn model(model: Option<&str>) -> Result<ModelKind, ManifestError> {
     let model = match model {
         None => ModelKind::default(),
-        Some(m) => m.parse().map_err(|e: String| err("model", e))?,
+        Some(m) => m
+            .parse()
+            .map_err(|e: airgem_core::model::UnknownModel| err("model", e.to_string()))?,
     };
     Ok(model)
 }

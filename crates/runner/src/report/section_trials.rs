@@ -336,6 +336,12 @@ persistent series, corrected slowly. Here, with 95% bootstrap intervals: {}.",
     canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new())
 }
 
+/// A figure drawn, or why it was not (a note in the report).
+enum Outcome {
+    Drawn(Box<Built>),
+    Skipped(String),
+}
+
 fn gem(
     run: &RunInfo,
     canvas: &Canvas,
@@ -343,10 +349,10 @@ fn gem(
     level_label: &str,
     rows: &[&TrialSummary],
     first: &[Option<Sequence0>],
-) -> Result<Result<Built, String>, ReportError> {
+) -> Result<Outcome, ReportError> {
     let view = GemView::of(run, noise);
     if let GemView::None(why) = &view {
-        return Ok(Err(format!("trials_gem skipped: {why}")));
+        return Ok(Outcome::Skipped(format!("trials_gem skipped: {why}")));
     }
     let q0 = run.q_star.0;
     let trials = rows.first().map_or(1, |s| s.trials);
@@ -424,13 +430,13 @@ scaled coordinates: {}.{}",
         .filter(|(_, f)| f.is_none())
         .map(|(s, _)| format!("sequence 0 of {} is not on disk: its panel says so", s.name))
         .collect();
-    Ok(Ok(canvas.build(
+    Ok(Outcome::Drawn(Box::new(canvas.build(
         &fig,
         None,
         fig.title.clone(),
         paragraph,
         notes,
-    )?))
+    )?)))
 }
 
 /// Root mean square of `v` (0 when empty).
@@ -459,8 +465,8 @@ pub(crate) fn figures(
     ];
     let mut skipped = Vec::new();
     match gem(run, canvas, noise, level_label, rows, first)? {
-        Ok(b) => figures.push(b),
-        Err(why) => skipped.push(why),
+        Outcome::Drawn(b) => figures.push(*b),
+        Outcome::Skipped(why) => skipped.push(why),
     }
     Ok(TrialFigures { figures, skipped })
 }

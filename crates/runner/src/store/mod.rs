@@ -321,7 +321,8 @@ fn load_record(out: &Path) -> Result<Record, DatasetError> {
         }
         Err(e) => return Err(DatasetError::io(&path)(e)),
     };
-    Record::parse(&text).map_err(|crate::experiment::record::RecordError(message)| {
+    Record::parse(&text).map_err(|e| {
+        let message = e.to_string();
         let engine = serde_json::from_str::<serde_json::Value>(&text)
             .ok()
             .and_then(|v| v.get("engine").and_then(|e| e.as_str()).map(String::from));

@@ -10,25 +10,6 @@ use clap::Args;
 use serde_json::json;
 use std::fmt::Write;
 
-/// `--scale`: a scaling's name or 7 comma-separated scales.
-fn parse_scale(s: &str) -> Result<Scaling, String> {
-    if s.contains(',') {
-        let v = airgem_core::task::TaskVector::parse_csv(s)?;
-        let names = airgem_core::task::Component::ALL;
-        if let Some((c, x)) = names
-            .iter()
-            .zip(v.0)
-            .find(|(_, x)| !(x.is_finite() && *x > 0.0))
-        {
-            return Err(format!(
-                "every scale must be positive and finite, got {x} for {c}"
-            ));
-        }
-        return Ok(Scaling::Explicit(v.0));
-    }
-    Scaling::parse_name(s).map_err(|e| format!("{e}, or 7 comma-separated scales"))
-}
-
 /// `airgem gem` arguments.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
@@ -39,7 +20,7 @@ pub struct GemArgs {
     /// Axis scaling: nominal (s = |q*|, default), nominal_angles_rad, unit
     /// (raw SI), sigma (needs --sigma), or 7 comma-separated scales (SI).
     /// With --from OUT: the run's scaling (its noise std for sigma).
-    #[arg(long, value_parser = parse_scale, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse::scale, allow_hyphen_values = true)]
     pub scale: Option<Scaling>,
     /// Noise standard deviations per component (7 numbers), for --scale sigma.
     #[arg(long, value_parser = airgem_core::task::TaskVector::parse_csv, allow_hyphen_values = true)]

@@ -29,7 +29,7 @@ pub struct RunArgs {
     #[arg(long, value_parser = crate::cli::parse::count)]
     pub threads: Option<usize>,
     /// Run only chunks whose global index % N == K, given as K/N.
-    #[arg(long, value_parser = parse_shard, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse::shard, allow_hyphen_values = true)]
     pub shard: Option<(u64, u64)>,
     /// No progress output.
     #[arg(long)]
@@ -37,22 +37,6 @@ pub struct RunArgs {
     /// Do not write figures and the report at the end.
     #[arg(long)]
     pub no_report: bool,
-}
-
-/// Parse `K/N` with 0 <= K < N.
-pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
-    let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 0/3")?;
-    let whole = |v: &str, what: &str| -> Result<i128, String> {
-        v.trim()
-            .parse::<i128>()
-            .map_err(|_| format!("{what} '{v}' is not a whole number"))
-    };
-    let (k, n) = (whole(k, "shard index")?, whole(n, "shard count")?);
-    if n < 1 || k < 0 || k >= n {
-        return Err(format!("need 0 <= K < N, got {k}/{n}"));
-    }
-    let n = u64::try_from(n).map_err(|_| format!("shard count {n} is too large"))?;
-    Ok((k as u64, n))
 }
 
 /// Read a manifest file or the embedded default.
