@@ -8,12 +8,14 @@ pub(crate) mod noise;
 pub(crate) mod plan;
 mod raw;
 pub(crate) mod record;
+pub(crate) mod schema;
 pub(crate) mod sequence;
 mod validate;
 
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;
+pub use schema::{manifest_schema, manifest_schema_text, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
 
 use crate::experiment::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
 use airgem_core::error::ShotError;

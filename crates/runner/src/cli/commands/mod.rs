@@ -4,6 +4,7 @@ pub(crate) mod gem;
 pub(crate) mod model_args;
 pub(crate) mod report;
 pub(crate) mod run;
+pub(crate) mod schema;
 pub(crate) mod shot;
 pub(crate) mod slurm;
 pub(crate) mod solve;
