@@ -59,6 +59,58 @@ pub fn hash_of(m: &Value) -> String {
     Manifest::parse(&m.to_string()).unwrap().hash()
 }
 
+/// A valid minimal manifest: one level of 10 shots, noise on kappa_o.
+pub fn minimal_manifest() -> Value {
+    serde_json::json!({
+        "name": "t",
+        "noise": {"sigma": {"kappa_o": 1e-4}},
+        "levels": [1.0],
+        "shots": 10,
+        "seed": 1
+    })
+}
+
+/// `m` with the JSON-pointer `ptr` set to `v` (objects created as needed).
+pub fn set_field(mut m: Value, ptr: &str, v: Value) -> Value {
+    let mut cur = &mut m;
+    let keys: Vec<&str> = ptr.trim_start_matches('/').split('/').collect();
+    for k in &keys[..keys.len() - 1] {
+        cur = cur
+            .as_object_mut()
+            .unwrap()
+            .entry(k.to_string())
+            .or_insert_with(|| serde_json::json!({}));
+    }
+    cur[keys[keys.len() - 1]] = v;
+    m
+}
+
+/// [`minimal_manifest`] with `ptr` set to `v`.
+pub fn with_field(ptr: &str, v: Value) -> Value {
+    set_field(minimal_manifest(), ptr, v)
+}
+
+/// `m` without the field at `ptr`.
+pub fn without_field(mut m: Value, ptr: &str) -> Value {
+    let (parent, key) = ptr.rsplit_once('/').unwrap();
+    let parent = if parent.is_empty() {
+        &mut m
+    } else {
+        m.pointer_mut(parent).unwrap()
+    };
+    parent.as_object_mut().unwrap().remove(key);
+    m
+}
+
+/// [`minimal_manifest`] with noise on y_p0, kappa_a and c_a (sigma keys in
+/// that non-task order) and the given correlation.
+pub fn correlated_manifest(corr: Value) -> Value {
+    with_field(
+        "/noise",
+        serde_json::json!({"sigma": {"y_p0": 1e-4, "kappa_a": 1e-4, "c_a": 1e-4}, "correlation": corr}),
+    )
+}
+
 /// 2 levels x 1200 shots in chunks of 150: 16 parts.
 pub fn sixteen_parts(name: &str, seed: u64) -> Value {
     serde_json::json!({

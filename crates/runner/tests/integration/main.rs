@@ -21,6 +21,7 @@ mod report;
 mod report_real_run;
 mod report_trials;
 mod run;
+mod schema;
 mod sequence;
 mod slurm;
 mod warnings;

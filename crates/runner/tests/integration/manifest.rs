@@ -10,45 +10,18 @@ use std::fs;
 use std::process::{Command, Stdio};
 use tempfile::TempDir;
 
-use crate::common::{bin, experiments_dir};
+use crate::common::{
+    bin, correlated_manifest, experiments_dir, minimal_manifest, with_field, without_field,
+};
 
-/// A valid minimal manifest.
-fn minimal() -> Value {
-    json!({
-        "name": "t",
-        "noise": {"sigma": {"kappa_o": 1e-4}},
-        "levels": [1.0],
-        "shots": 10,
-        "seed": 1
-    })
-}
-
-/// [`minimal`] with the JSON-pointer `ptr` set to `v` (objects created as needed).
+/// [`with_field`] as manifest text.
 fn with(ptr: &str, v: Value) -> String {
-    let mut m = minimal();
-    let mut cur = &mut m;
-    let keys: Vec<&str> = ptr.trim_start_matches('/').split('/').collect();
-    for k in &keys[..keys.len() - 1] {
-        cur = cur
-            .as_object_mut()
-            .unwrap()
-            .entry(k.to_string())
-            .or_insert_with(|| json!({}));
-    }
-    cur[keys[keys.len() - 1]] = v;
-    m.to_string()
+    with_field(ptr, v).to_string()
 }
 
-/// [`minimal`] without the field at `ptr`.
+/// [`minimal_manifest`] without the field at `ptr`, as text.
 fn without(ptr: &str) -> String {
-    let mut m = minimal();
-    let (parent, key) = ptr.rsplit_once('/').unwrap();
-    m.pointer_mut(parent)
-        .unwrap()
-        .as_object_mut()
-        .unwrap()
-        .remove(key);
-    m.to_string()
+    without_field(minimal_manifest(), ptr).to_string()
 }
 
 /// Run `airgem run` on `text` into a fresh `--out`; return (code, stderr,
@@ -190,7 +163,7 @@ rejected! {
     empty_subset: with("/subset", json!([])) => "subset";
     // Found while preparing the experiment (still before any output).
     correlation_not_square: {
-        let mut m = minimal();
+        let mut m = minimal_manifest();
         m["noise"] = json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": [[1.0, 0.5], [0.5]]});
         m.to_string()
     } => "noise.correlation";
@@ -237,11 +210,11 @@ fn a_missing_manifest_file_is_an_input_error() {
 /// no output folder (the path quoted is checked by the ignored test below).
 fn correlation_cases() -> Vec<(&'static str, String)> {
     let two = |corr: Value| {
-        let mut m = minimal();
+        let mut m = minimal_manifest();
         m["noise"] = json!({"sigma": {"kO": 1e-4, "kA": 1e-4}, "correlation": corr});
         m.to_string()
     };
-    let mut uniform = minimal();
+    let mut uniform = minimal_manifest();
     uniform["noise"] = json!({
         "distribution": "uniform01",
         "sigma": {"kO": 1e-4, "kA": 1e-4},
@@ -284,9 +257,9 @@ fn bad_correlation_matrices_name_noise_correlation() {
 
 #[test]
 fn trailing_characters_after_the_manifest_are_rejected() {
-    let text = format!("{} x", minimal());
+    let text = format!("{} x", minimal_manifest());
     assert!(Manifest::parse(&text).is_err(), "accepted {text}");
-    let two = format!("{}{}", minimal(), json!({"name": "other"}));
+    let two = format!("{}{}", minimal_manifest(), json!({"name": "other"}));
     assert!(Manifest::parse(&two).is_err(), "accepted {two}");
     assert_rejected(&text, "trailing characters");
 }
@@ -421,7 +394,7 @@ fn short_component_names_mean_the_same_experiment() {
 
 #[test]
 fn defaults_are_filled_and_explicit_defaults_hash_the_same() {
-    let m = Manifest::parse(&minimal().to_string()).unwrap();
+    let m = Manifest::parse(&minimal_manifest().to_string()).unwrap();
     let explicit = json!({
         "name": "t",
         "description": null,
@@ -492,7 +465,7 @@ fn edge_manifests_prepare_and_run() {
         m.to_string()
     };
     let cases = [
-        ("one perturbed component", minimal().to_string()),
+        ("one perturbed component", minimal_manifest().to_string()),
         (
             "three components, a level of multiplier 0",
             three("/levels", json!([1.0, 0.0])),
@@ -535,15 +508,9 @@ fn edge_manifests_prepare_and_run() {
     );
 }
 
-/// Noise on y_p0, kappa_a and c_a, with the sigma keys written in that
-/// (non-task) order and `correlation` as given.
+/// [`correlated_manifest`] as text.
 fn correlated(corr: Value) -> String {
-    let mut m = minimal();
-    m["noise"] = json!({
-        "sigma": {"y_p0": 1e-4, "kappa_a": 1e-4, "c_a": 1e-4},
-        "correlation": corr
-    });
-    m.to_string()
+    correlated_manifest(corr).to_string()
 }
 
 #[test]

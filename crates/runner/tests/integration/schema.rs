@@ -8,62 +8,17 @@
 //! the keywords it uses (CI also validates the shipped manifests with
 //! Python's `jsonschema`, scripts/check_manifests.py).
 
-mod common;
-
 use airgem_runner::experiment::{
     manifest_schema, Experiment, Manifest, NAME_PATTERN, SHIPPED_SCHEMA_PATH,
 };
-use common::{airgem, text};
+// The shared manifest builders, under this file's short names (the case
+// lists below use them, one manifest a line).
+use crate::common::{
+    airgem, correlated_manifest as correlated, minimal_manifest as base, repo, set_field as set,
+    text, with_field as with, without_field as drop_field,
+};
 use serde_json::{json, Value};
 use std::fs;
-use std::path::{Path, PathBuf};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A valid minimal manifest (as in tests/manifest.rs).
-fn base() -> Value {
-    json!({
-        "name": "t",
-        "noise": {"sigma": {"kappa_o": 1e-4}},
-        "levels": [1.0],
-        "shots": 10,
-        "seed": 1
-    })
-}
-
-/// `m` with the JSON-pointer `ptr` set to `v` (objects created as needed).
-fn set(mut m: Value, ptr: &str, v: Value) -> Value {
-    let mut cur = &mut m;
-    let keys: Vec<&str> = ptr.trim_start_matches('/').split('/').collect();
-    for k in &keys[..keys.len() - 1] {
-        cur = cur
-            .as_object_mut()
-            .unwrap()
-            .entry(k.to_string())
-            .or_insert_with(|| json!({}));
-    }
-    cur[keys[keys.len() - 1]] = v;
-    m
-}
-
-/// `base()` with `ptr` set to `v`.
-fn with(ptr: &str, v: Value) -> Value {
-    set(base(), ptr, v)
-}
-
-/// `m` without the field at `ptr`.
-fn drop_field(mut m: Value, ptr: &str) -> Value {
-    let (parent, key) = ptr.rsplit_once('/').unwrap();
-    let parent = if parent.is_empty() {
-        &mut m
-    } else {
-        m.pointer_mut(parent).unwrap()
-    };
-    parent.as_object_mut().unwrap().remove(key);
-    m
-}
 
 /// A sequence experiment with the given controllers.
 fn sequence(controllers: Value) -> Value {
@@ -78,14 +33,6 @@ fn sequence(controllers: Value) -> Value {
 
 fn gem() -> Value {
     json!([{"name": "mip", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0}])
-}
-
-/// Noise on y_p0, kappa_a and c_a with the given correlation.
-fn correlated(corr: Value) -> Value {
-    with(
-        "/noise",
-        json!({"sigma": {"y_p0": 1e-4, "kappa_a": 1e-4, "c_a": 1e-4}, "correlation": corr}),
-    )
 }
 
 /// What `airgem run` does with the manifest before anything is written:
