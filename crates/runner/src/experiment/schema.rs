@@ -11,8 +11,8 @@
 //! under the schema; the schema refuses unknown fields, wrong types and
 //! unknown names, but not every manifest the parser refuses (rules over
 //! several values, finiteness, duplicate keys: the parser stays the
-//! authority). `crates/runner/tests/schema.rs` checks both directions on
-//! the manifests of the tests.
+//! authority). `crates/runner/tests/integration/schema.rs` checks both
+//! directions on the manifests of the tests.
 //!
 //! [`Manifest::parse`]: crate::experiment::manifest::Manifest::parse
 

@@ -309,7 +309,7 @@ macro_rules! cases {
     };
 }
 
-/// Manifests the parser accepts (most from tests/manifest.rs).
+/// Manifests the parser accepts (most from manifest.rs).
 fn accepted() -> Vec<(&'static str, Value)> {
     cases! {
         "minimal" => base();
