@@ -166,3 +166,43 @@ impl DatasetError {
         move |source| DatasetError::Io { path, source }
     }
 }
+
+/// Why the columns of a part are not rows of its schema and chunk.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RowsError {
+    /// The file has fewer columns than the schema.
+    #[error("too few columns")]
+    TooFewColumns,
+    /// A column is not of its field's kind.
+    #[error("column {column} is not {expected}")]
+    Kind {
+        /// The column.
+        column: String,
+        /// The kind it should be.
+        expected: &'static str,
+    },
+    /// A status that is neither `ok` nor a failure class.
+    #[error("unknown status '{0}'")]
+    UnknownStatus(String),
+    /// A shot part's shot indices are not its chunk's.
+    #[error("shot indices are not {start}..{end}")]
+    ShotIndices {
+        /// First shot of the chunk.
+        start: u64,
+        /// One past its last.
+        end: u64,
+    },
+    /// A shot part's noise column is not its level's multiplier.
+    #[error("noise column is not the level's multiplier {0}")]
+    Noise(f64),
+    /// A trial part's (sequence, trial) indices are not its chunk's.
+    #[error("(sequence, trial) indices are not sequences {start}..{end} of {trials} trials each")]
+    TrialIndices {
+        /// First sequence of the chunk.
+        start: u64,
+        /// One past its last.
+        end: u64,
+        /// Trials per sequence.
+        trials: u64,
+    },
+}
