@@ -28,8 +28,8 @@ const SAMPLES: usize = 30;
 
 fn config(model: ModelKind, tol: f64) -> ShotConfig {
     let mut cfg = ShotConfig::for_model(model);
-    cfg.solver.rtol = tol;
-    cfg.solver.atol = tol;
+    cfg.solver.ode.rtol = tol;
+    cfg.solver.ode.atol = tol;
     cfg
 }
 

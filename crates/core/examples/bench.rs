@@ -100,7 +100,7 @@ fn ns_per_rhs(cfg: &ShotConfig) -> f64 {
     let mut y: State<f64> = [2.9, 0.1, -0.3, 0.2];
     let t0 = Instant::now();
     for _ in 0..n {
-        let f = Lagrange.rhs(&cfg.arm, &law, 0.0, black_box(&y));
+        let f = Lagrange.rhs(&cfg.problem.arm, &law, 0.0, black_box(&y));
         // Feed the result back (scaled down) so the calls form a chain.
         y[1] += f[1] * 1e-12;
         y[3] += f[3] * 1e-12;

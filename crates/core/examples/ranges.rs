@@ -71,14 +71,17 @@ fn timed<T>(mut f: impl FnMut() -> T) -> (T, f64) {
 fn describe(q: [f64; 7], cfg: &ShotConfig) -> String {
     let (r, us) = timed(|| shoot(&TaskVector(q), cfg));
     let mut tight = *cfg;
-    tight.solver.rtol = 1e-13;
-    tight.solver.atol = 1e-13;
+    tight.solver.ode.rtol = 1e-13;
+    tight.solver.ode.atol = 1e-13;
     let rt = shoot(&TaskVector(q), &tight);
     let qv = TaskVector(q);
     match r {
         Ok(s) => {
             let ratio = shoot_generic::<f64>(&q, cfg)
-                .map(|g| energy(cfg, &qv, &g.state) / energy(cfg, &qv, &cfg.initial))
+                .map(|g| {
+                    energy(&cfg.problem, &qv, &g.state)
+                        / energy(&cfg.problem, &qv, &cfg.problem.initial)
+                })
                 .unwrap_or(f64::NAN);
             let d = rt
                 .map(|t| ((s.y_final - t.y_final) / t.y_final).abs())
@@ -126,9 +129,9 @@ fn main() {
             for v in list(args.get(2)) {
                 let mut cfg = ShotConfig::default();
                 if mode == "rtol" {
-                    cfg.solver.rtol = v;
+                    cfg.solver.ode.rtol = v;
                 } else {
-                    cfg.solver.atol = v;
+                    cfg.solver.ode.atol = v;
                 }
                 println!("{mode} = {v:e}: {}", describe(Q, &cfg));
             }
@@ -143,8 +146,8 @@ fn main() {
 fn energy_mode(args: &[String]) {
     let v = list(args.get(2));
     let mut cfg = ShotConfig::for_model(model(args.get(3)));
-    cfg.solver.rtol = v[0];
-    cfg.solver.atol = v[1];
+    cfg.solver.ode.rtol = v[0];
+    cfg.solver.ode.atol = v[1];
     let n: usize = args.get(4).map_or(2000, |s| s.parse().expect("a count"));
     let mut u = uniform(0x2222_5678_9abc_def1);
     let (mut worst, mut worst_q, mut struck, mut above, mut vmin) =
@@ -168,7 +171,11 @@ fn energy_mode(args: &[String]) {
         let r = match shoot_generic::<f64>(&q, &cfg) {
             Ok(g) => {
                 vmin = vmin.min(g.puck_speed);
-                Some(energy(&cfg, &qv, &g.state) / energy(&cfg, &qv, &cfg.initial) - 1.0)
+                Some(
+                    energy(&cfg.problem, &qv, &g.state)
+                        / energy(&cfg.problem, &qv, &cfg.problem.initial)
+                        - 1.0,
+                )
             }
             Err(ShotError::Impossible {
                 what: Impossibility::Energy { strike, initial },
@@ -192,7 +199,7 @@ fn energy_mode(args: &[String]) {
     }
     println!(
         "{} rtol {:e} atol {:e} damping {} kappa 1e{}..1e{}: {struck}/{n} struck, {above} with E > E0, {rejected} beyond the slack, {other_impossible} other impossible, max E/E0 - 1 = {worst:.3e} at {:?}, min V0 of the ok shots {vmin:.3e}",
-        cfg.model,
+        cfg.problem.model,
         v[0],
         v[1],
         if v[2] < -50.0 { "0".to_string() } else { format!("1e-3..1e{}", v[2]) },
@@ -232,12 +239,21 @@ fn pieces() {
         ];
         let cfg = ShotConfig::default();
         let law = airgem_core::goal::impedance(&q);
-        let rhs = |t: f64, y: &[f64; 4]| Lagrange.rhs(&cfg.arm, &law, t, y);
-        let Some(gap) = StrikeGap::new(1.0, q[6], cfg.initial[0] - cfg.initial[2]) else {
+        let rhs = |t: f64, y: &[f64; 4]| Lagrange.rhs(&cfg.problem.arm, &law, t, y);
+        let Some(gap) = StrikeGap::new(1.0, q[6], cfg.problem.initial[0] - cfg.problem.initial[2])
+        else {
             continue;
         };
         let mut obs = Steps(Vec::new());
-        let _ = solve(rhs, 0.0, cfg.initial, 2.0, &cfg.solver, &NoEvent, &mut obs);
+        let _ = solve(
+            rhs,
+            0.0,
+            cfg.problem.initial,
+            2.0,
+            &cfg.solver.ode,
+            &NoEvent,
+            &mut obs,
+        );
         for d in &obs.0 {
             let (exit, n) = gap.first_exit_counted(&d_polynomial(d), 1e-14 / d.h);
             steps += 1;
@@ -314,8 +330,8 @@ fn corners() {
         let q: [f64; 7] = std::array::from_fn(|i| ends[i][((bits >> i) & 1) as usize]);
         for [rtol, atol] in tols {
             let mut cfg = ShotConfig::default();
-            cfg.solver.rtol = rtol;
-            cfg.solver.atol = atol;
+            cfg.solver.ode.rtol = rtol;
+            cfg.solver.ode.atol = atol;
             let (r, us) = timed(|| shoot(&TaskVector(q), &cfg).map(|s| s.y_final));
             note("corner shot", &r);
             if us > worst.0 {
@@ -353,8 +369,8 @@ fn corners() {
             1.999 * u() + 1e-6,
         ];
         let mut cfg = ShotConfig::default();
-        cfg.solver.rtol = e(u(), -14.0, -6.0);
-        cfg.solver.atol = e(u(), -14.0, -6.0);
+        cfg.solver.ode.rtol = e(u(), -14.0, -6.0);
+        cfg.solver.ode.atol = e(u(), -14.0, -6.0);
         let t = Instant::now();
         let r = shoot(&TaskVector(q), &cfg).map(|s| s.y_final);
         let us = t.elapsed().as_secs_f64() * 1e6;
@@ -365,8 +381,8 @@ fn corners() {
                 format!(
                     "{} rtol {:e} atol {:e}: {r:?}",
                     fmt(&q),
-                    cfg.solver.rtol,
-                    cfg.solver.atol
+                    cfg.solver.ode.rtol,
+                    cfg.solver.ode.atol
                 ),
             );
         }

@@ -121,7 +121,7 @@ impl Width {
 /// Does `cfg` run on the batched integrator (the lagrange model with the
 /// exact strike)? Other configurations are shot one by one.
 pub(crate) fn batched(cfg: &ShotConfig) -> bool {
-    cfg.model == ModelKind::Lagrange && cfg.strike_rule() == StrikeRule::Exact
+    cfg.problem.model == ModelKind::Lagrange && cfg.strike_rule() == StrikeRule::Exact
 }
 
 /// Evaluate f(q) for every task vector of `qs` and append the results to
@@ -375,8 +375,8 @@ impl<V: Lane> Lanes<V> {
         validate(q, cfg)?;
         let gap = strike_gap(cfg, q.y_p0())?;
         let law = impedance(&q.0);
-        let y0 = cfg.initial;
-        let f = |t: f64, y: &State<f64>| Lagrange.rhs(&cfg.arm, &law, t, y);
+        let y0 = cfg.problem.initial;
+        let f = |t: f64, y: &State<f64>| Lagrange.rhs(&cfg.problem.arm, &law, t, y);
         let f0 = f(0.0, &y0);
         if !y0.iter().chain(f0.iter()).all(|v| v.is_finite()) {
             return Err(ShotError::Diverged { t: 0.0 });
@@ -385,15 +385,15 @@ impl<V: Lane> Lanes<V> {
             rhs_evals: 1,
             ..Stats::default()
         };
-        let h = match cfg.solver.h_init {
-            Some(h) => h.min(cfg.horizon).min(cfg.solver.h_max),
+        let h = match cfg.solver.ode.h_init {
+            Some(h) => h.min(cfg.problem.horizon).min(cfg.solver.ode.h_max),
             None => initial_step(
                 &mut { f },
                 0.0,
                 &y0,
                 &f0,
-                cfg.horizon,
-                &cfg.solver,
+                cfg.problem.horizon,
+                &cfg.solver.ode,
                 &mut stats,
             ),
         };
@@ -473,9 +473,9 @@ fn run<V: Lane>(
     emit: &mut dyn FnMut(usize, Result<Shot, ShotError>),
 ) {
     assert!(V::W <= MAX_W);
-    let arm = cfg.arm;
-    let opts = &cfg.solver;
-    let t_end = V::splat(cfg.horizon);
+    let arm = cfg.problem.arm;
+    let opts = &cfg.solver.ode;
+    let t_end = V::splat(cfg.problem.horizon);
     let two_l2 = 2.0 * arm.length * arm.length;
     let zero = V::splat(0.0);
     let mut ln = Lanes::<V> {
@@ -631,8 +631,8 @@ fn run<V: Lane>(
                     Ok(Some(x)) => {
                         let t_ev = t0 + x * h;
                         let y_ev = dense.eval_frac(x);
-                        let s = impact(cfg, q, q.y_p0(), t_ev, y_ev, ln.stats(i));
-                        emit(j, s.map(|s| s.shot(cfg.target)));
+                        let s = impact(&cfg.problem, q, q.y_p0(), t_ev, y_ev, ln.stats(i));
+                        emit(j, s.map(|s| s.shot(cfg.problem.target)));
                         refill(&mut ln, i, &mut next, emit);
                         continue;
                     }
@@ -655,7 +655,7 @@ fn run<V: Lane>(
                     j,
                     Err(ShotError::NoStrike {
                         r_p: q.y_p0(),
-                        horizon: cfg.horizon,
+                        horizon: cfg.problem.horizon,
                         max_reach,
                     }),
                 );

@@ -41,7 +41,7 @@
 
 use crate::arm::State;
 use crate::error::ShotError;
-use crate::goal::ShotConfig;
+use crate::goal::Problem;
 use crate::model::ModelKind;
 use crate::numfmt::sig;
 use crate::scalar::Scalar;
@@ -81,17 +81,17 @@ pub enum Impossibility {
     },
 }
 
-/// The mechanical energy of the arm of `cfg` with the springs of `q` in
-/// state `y` (kinetic plus spring potential), J.
-pub fn energy(cfg: &ShotConfig, q: &TaskVector, y: &State<f64>) -> f64 {
-    cfg.arm.kinetic_energy(y) + crate::goal::impedance(&q.0).spring_energy(y)
+/// The mechanical energy of the arm of `problem` with the springs of `q`
+/// in state `y` (kinetic plus spring potential), J.
+pub fn energy(problem: &Problem, q: &TaskVector, y: &State<f64>) -> f64 {
+    problem.arm.kinetic_energy(y) + crate::goal::impedance(&q.0).spring_energy(y)
 }
 
 /// Check a shot's result (module documentation): the arm's `state` at the
 /// strike at `t` (s), the launch speed `v0` (m/s) and `y_final` (m), for
 /// the task vector `q` (real parts). Only real parts are looked at.
 pub fn check<S: Scalar>(
-    cfg: &ShotConfig,
+    problem: &Problem,
     q: &TaskVector,
     t: f64,
     state: &State<S>,
@@ -103,8 +103,8 @@ pub fn check<S: Scalar>(
     if !y.iter().all(|v| v.is_finite()) {
         return fail(Impossibility::State);
     }
-    if cfg.model == ModelKind::Lagrange {
-        let (strike, initial) = (energy(cfg, q, &y), energy(cfg, q, &cfg.initial));
+    if problem.model == ModelKind::Lagrange {
+        let (strike, initial) = (energy(problem, q, &y), energy(problem, q, &problem.initial));
         // A NaN energy (an overflowing spring term) is no bound either.
         let within = strike <= initial + ENERGY_SLACK * initial;
         if !within {

@@ -54,9 +54,12 @@ impl OutputGrid {
 /// numbers. Every step's work is bounded too (see [`crate::strike`]).
 pub const SHOT_MAX_STEPS: usize = 20_000;
 
-/// Everything besides q that a shot depends on. Defaults are the thesis's.
+/// The physical problem of a shot: the arm (its equations of motion, its
+/// links and its start), the puck, the time the strike may take and the
+/// target. What is asked, not how it is computed ([`Solver`]). Defaults
+/// are the thesis's.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShotConfig {
+pub struct Problem {
     /// Equations of motion.
     pub model: ModelKind,
     /// Link length and mass.
@@ -65,12 +68,34 @@ pub struct ShotConfig {
     pub puck: Puck,
     /// Initial arm state `[th1, w1, th2, w2]` before any rotation (rad, rad/s).
     pub initial: State<f64>,
-    /// Time horizon for the strike, s (thesis: 100).
+    /// Time horizon for the strike, s (thesis: 100): a mallet that has not
+    /// reached the puck by then has not struck (the problem's time span).
     pub horizon: f64,
-    /// Integrator settings (rtol = atol = 1e-10 by default).
-    pub solver: Dop853,
     /// Target stopping position y_T, m (thesis: 7 L).
     pub target: f64,
+}
+
+impl Default for Problem {
+    fn default() -> Self {
+        Problem {
+            model: ModelKind::Lagrange,
+            arm: Arm::default(),
+            puck: Puck::default(),
+            initial: TABLE1_INITIAL,
+            horizon: 100.0,
+            target: 7.0,
+        }
+    }
+}
+
+/// How a shot is computed: the integrator's settings, the thesis's output
+/// grid and the strike rule. Defaults: rtol = atol = 1e-10, a step budget
+/// of [`SHOT_MAX_STEPS`], the thesis's grid and each model's own strike
+/// rule.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solver {
+    /// Integrator settings (rtol = atol = 1e-10 by default).
+    pub ode: Dop853,
     /// The thesis's output grid (used by [`StrikeRule::GridNearest`]).
     pub grid: OutputGrid,
     /// Diagnostics only: replace the model's own strike rule (e.g. the
@@ -78,40 +103,58 @@ pub struct ShotConfig {
     pub strike_override: Option<StrikeRule>,
 }
 
-impl Default for ShotConfig {
+impl Default for Solver {
     fn default() -> Self {
-        ShotConfig {
-            model: ModelKind::Lagrange,
-            arm: Arm::default(),
-            puck: Puck::default(),
-            initial: TABLE1_INITIAL,
-            horizon: 100.0,
-            solver: Dop853 {
+        Solver {
+            ode: Dop853 {
                 max_steps: SHOT_MAX_STEPS,
                 ..Dop853::default()
             },
-            target: 7.0,
             grid: OutputGrid::default(),
             strike_override: None,
         }
     }
 }
 
+impl Solver {
+    /// The strike rule in force for `model`: the override, else the model's
+    /// own (the exact crossing for lagrange, the thesis's grid sample for
+    /// thesis).
+    pub fn strike_rule(&self, model: ModelKind) -> StrikeRule {
+        self.strike_override.unwrap_or(match model {
+            ModelKind::Lagrange => StrikeRule::Exact,
+            ModelKind::Thesis => StrikeRule::GridNearest,
+        })
+    }
+}
+
+/// One shot's full specification: the problem and the solver, two values
+/// that the shot's entry points take together (as `solve(problem,
+/// algorithm)`); the physics ([`crate::bound`], the impact) reads only the
+/// problem, the integration only the solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShotConfig {
+    /// What is asked.
+    pub problem: Problem,
+    /// How it is computed.
+    pub solver: Solver,
+}
+
 impl ShotConfig {
     /// Default configuration for one model.
     pub fn for_model(model: ModelKind) -> Self {
         ShotConfig {
-            model,
-            ..ShotConfig::default()
+            problem: Problem {
+                model,
+                ..Problem::default()
+            },
+            solver: Solver::default(),
         }
     }
 
     /// The strike rule in force: the override, else the model's own.
     pub fn strike_rule(&self) -> StrikeRule {
-        self.strike_override.unwrap_or(match self.model {
-            ModelKind::Lagrange => StrikeRule::Exact,
-            ModelKind::Thesis => StrikeRule::GridNearest,
-        })
+        self.solver.strike_rule(self.problem.model)
     }
 }
 
@@ -164,14 +207,14 @@ pub fn shoot(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
     if crate::batch::batched(cfg) {
         return crate::batch::shoot_one(q, cfg);
     }
-    Ok(shoot_generic::<f64>(&q.0, cfg)?.shot(cfg.target))
+    Ok(shoot_generic::<f64>(&q.0, cfg)?.shot(cfg.problem.target))
 }
 
 /// Evaluate the goal function in any scalar type (`Dual` for derivatives).
 /// Inputs are validated on their real parts.
 pub fn shoot_generic<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<ShotOf<S>, ShotError> {
     validate(&TaskVector(q.map(|v| v.re())), cfg)?;
-    match cfg.model {
+    match cfg.problem.model {
         ModelKind::Lagrange => shoot_with(Lagrange, q, cfg),
         ModelKind::Thesis => shoot_with(ThesisLiteral, q, cfg),
     }
@@ -222,13 +265,16 @@ fn strike_time_correction<S: Scalar>(
 
 /// The gap of th1 - th2 in which the shot starts (see [`StrikeGap`]).
 pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotError> {
-    StrikeGap::new(cfg.arm.length, r_p, cfg.initial[0] - cfg.initial[2]).ok_or(
-        ShotError::InvalidInput {
-            field: "y_p0",
-            value: r_p,
-            reason: "the mallet starts at or beyond r_P: no outward crossing",
-        },
+    StrikeGap::new(
+        cfg.problem.arm.length,
+        r_p,
+        cfg.problem.initial[0] - cfg.problem.initial[2],
     )
+    .ok_or(ShotError::InvalidInput {
+        field: "y_p0",
+        value: r_p,
+        reason: "the mallet starts at or beyond r_P: no outward crossing",
+    })
 }
 
 /// The shot's error for an integrator error: a non-finite state is
@@ -245,15 +291,15 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     q: &[S; N_TASK],
     cfg: &ShotConfig,
 ) -> Result<ShotOf<S>, ShotError> {
-    let arm = cfg.arm;
+    let arm = cfg.problem.arm;
     let law = impedance(q);
-    let y0: State<S> = cfg.initial.map(S::cst);
+    let y0: State<S> = cfg.problem.initial.map(S::cst);
     let y_p0 = q[6];
     let r_p = y_p0.re();
     let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, t, y);
     let no_strike = |max_reach: f64| ShotError::NoStrike {
         r_p,
-        horizon: cfg.horizon,
+        horizon: cfg.problem.horizon,
         max_reach,
     };
 
@@ -268,11 +314,19 @@ fn shoot_with<S: Scalar, M: Dynamics>(
                 budget: Default::default(),
             };
             let mut guard = Guard {
-                max_cos: (cfg.initial[0] - cfg.initial[2]).cos(),
+                max_cos: (cfg.problem.initial[0] - cfg.problem.initial[2]).cos(),
                 diverged_at: None,
             };
-            let sol = solve(rhs, 0.0, y0, cfg.horizon, &cfg.solver, &event, &mut guard)
-                .map_err(solver_error)?;
+            let sol = solve(
+                rhs,
+                0.0,
+                y0,
+                cfg.problem.horizon,
+                &cfg.solver.ode,
+                &event,
+                &mut guard,
+            )
+            .map_err(solver_error)?;
             match (sol.termination, sol.events.last()) {
                 (Termination::Event, Some(hit)) => {
                     let (t, y) = if S::HAS_DERIVATIVES {
@@ -291,11 +345,11 @@ fn shoot_with<S: Scalar, M: Dynamics>(
             }
         }
         StrikeRule::GridNearest => {
-            let dt = cfg.grid.dt();
-            let last_k = ((cfg.horizon.min(cfg.grid.t_final)) / dt).floor() as u64;
+            let dt = cfg.solver.grid.dt();
+            let last_k = ((cfg.problem.horizon.min(cfg.solver.grid.t_final)) / dt).floor() as u64;
             let mut obs = GridStrike::new(arm, r_p, dt, last_k, &y0);
-            let t_end = (last_k as f64 * dt).min(cfg.horizon).max(dt);
-            let sol = solve(rhs, 0.0, y0, t_end, &cfg.solver, &NoEvent, &mut obs)
+            let t_end = (last_k as f64 * dt).min(cfg.problem.horizon).max(dt);
+            let sol = solve(rhs, 0.0, y0, t_end, &cfg.solver.ode, &NoEvent, &mut obs)
                 .map_err(solver_error)?;
             match obs.found {
                 Some((t, y)) => (S::cst(t), y, sol.stats),
@@ -310,29 +364,29 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     };
 
     let q_re = TaskVector(q.map(|v| v.re()));
-    impact(cfg, &q_re, y_p0, t_strike, state, stats)
+    impact(&cfg.problem, &q_re, y_p0, t_strike, state, stats)
 }
 
 /// The impact and the slide after a strike at `t_strike` (s) in `state`,
 /// for task vector `q` (real parts) with puck position `y_p0`; the result
 /// is checked by [`crate::bound::check`] (the one check every path shares).
 pub(crate) fn impact<S: Scalar>(
-    cfg: &ShotConfig,
+    problem: &Problem,
     q: &TaskVector,
     y_p0: S,
     t_strike: S,
     state: State<S>,
     stats: Stats,
 ) -> Result<ShotOf<S>, ShotError> {
-    let arm = cfg.arm;
+    let arm = problem.arm;
     // beta: the strike point's angle clockwise from +y; rotate by -beta.
     let [x_b, y_b] = arm.mallet_position(&state);
     let beta = x_b.atan2(y_b);
     let rotated = [state[0] - beta, state[1], state[2] - beta, state[3]];
     let v = arm.mallet_velocity(&rotated);
-    let v0 = cfg.puck.launch_speed(v[1]);
-    let y_final = cfg.puck.final_position(y_p0, v0);
-    crate::bound::check(cfg, q, t_strike.re(), &state, v0, y_final)?;
+    let v0 = problem.puck.launch_speed(v[1]);
+    let y_final = problem.puck.final_position(y_p0, v0);
+    crate::bound::check(problem, q, t_strike.re(), &state, v0, y_final)?;
     Ok(ShotOf {
         y_final,
         strike_time: t_strike,

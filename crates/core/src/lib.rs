@@ -4,7 +4,10 @@
 //! [`model`] and [`torque`] define the right-hand side, [`ode`] integrates it
 //! (Dormand-Prince 8(5,3) with dense output and event location), [`goal`]
 //! turns one solve into the goal function f(q) = y_final, and [`gem`] does the
-//! goal-equivalent-manifold analysis on top of it.
+//! goal-equivalent-manifold analysis on top of it. A shot's physical problem
+//! (the arm, the puck, the horizon and the target: [`goal::Problem`]) and its
+//! solver settings (tolerances, the thesis's grid, the strike rule:
+//! [`goal::Solver`]) are two values; the physics reads only the first.
 
 #![warn(missing_docs)]
 

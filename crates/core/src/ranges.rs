@@ -30,6 +30,7 @@
 
 use crate::error::ShotError;
 use crate::goal::{ShotConfig, SHOT_MAX_STEPS};
+use crate::ode::Dop853;
 use crate::strike::StrikeRule;
 use crate::task::{Component, TaskVector};
 
@@ -115,7 +116,7 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
             component(c, q.get(c))?;
         }
     }
-    let arm = cfg.arm;
+    let arm = cfg.problem.arm;
     check(
         "length",
         arm.length,
@@ -130,7 +131,7 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
         y_p0 < arm.reach(),
         "puck distance r_P must be below the reach 2L",
     )?;
-    let p = cfg.puck;
+    let p = cfg.problem.puck;
     check(
         "restitution",
         p.restitution,
@@ -139,16 +140,21 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     )?;
     check("friction", p.friction, p.friction > 0.0, "must be > 0")?;
     check("gravity", p.gravity, p.gravity > 0.0, "must be > 0")?;
-    check("horizon", cfg.horizon, cfg.horizon > 0.0, "must be > 0")?;
-    solver(cfg)?;
-    check("target", cfg.target, true, "")?;
+    check(
+        "horizon",
+        cfg.problem.horizon,
+        cfg.problem.horizon > 0.0,
+        "must be > 0",
+    )?;
+    solver(&cfg.solver.ode)?;
+    check("target", cfg.problem.target, true, "")?;
     for (field, v) in ["th1(0)", "w1(0)", "th2(0)", "w2(0)"]
         .into_iter()
-        .zip(cfg.initial)
+        .zip(cfg.problem.initial)
     {
         check(field, v, true, "")?;
     }
-    let r0 = arm.reach_sq(&cfg.initial).sqrt();
+    let r0 = arm.reach_sq(&cfg.problem.initial).sqrt();
     check(
         "y_p0",
         y_p0,
@@ -158,15 +164,15 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
     if cfg.strike_rule() == StrikeRule::GridNearest {
         check(
             "grid.t_final",
-            cfg.grid.t_final,
-            cfg.grid.t_final > 0.0,
+            cfg.solver.grid.t_final,
+            cfg.solver.grid.t_final > 0.0,
             "must be > 0",
         )?;
-        let n = cfg.grid.samples as f64;
+        let n = cfg.solver.grid.samples as f64;
         check(
             "grid.samples",
             n,
-            (2..=MAX_GRID_SAMPLES).contains(&cfg.grid.samples),
+            (2..=MAX_GRID_SAMPLES).contains(&cfg.solver.grid.samples),
             "must be in 2..=10^6 (each sample is one dense-output evaluation)",
         )?;
     }
@@ -174,8 +180,7 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
 }
 
 /// The integrator settings of a shot.
-fn solver(cfg: &ShotConfig) -> Result<(), ShotError> {
-    let s = &cfg.solver;
+fn solver(s: &Dop853) -> Result<(), ShotError> {
     check(
         "rtol",
         s.rtol,

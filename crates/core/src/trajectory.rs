@@ -159,7 +159,7 @@ pub fn trajectory_each(
         });
     }
     let mut q = *q;
-    let mut initial = cfg.initial;
+    let mut initial = cfg.problem.initial;
     if rotate {
         let beta = shoot(&q, cfg)?.beta;
         initial[0] -= beta;
@@ -167,13 +167,13 @@ pub fn trajectory_each(
         q.0[4] -= beta;
     }
     sample_each(
-        cfg.model,
-        cfg.arm,
+        cfg.problem.model,
+        cfg.problem.arm,
         &impedance(&q.0),
         initial,
         t_end,
         dt,
-        &cfg.solver,
+        &cfg.solver.ode,
         sink,
     )
     .map_err(|e| match e {

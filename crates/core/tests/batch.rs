@@ -76,24 +76,20 @@ fn bits(r: &Result<Shot, ShotError>) -> String {
 }
 
 fn configs() -> Vec<(&'static str, ShotConfig)> {
-    let short = ShotConfig {
-        horizon: 0.15,
-        ..ShotConfig::default()
-    };
+    let mut short = ShotConfig::default();
+    short.problem.horizon = 0.15;
     let mut tight = ShotConfig::default();
-    tight.solver.rtol = 1e-12;
-    tight.solver.atol = 1e-12;
+    tight.solver.ode.rtol = 1e-12;
+    tight.solver.ode.atol = 1e-12;
     let mut budget = ShotConfig::default();
-    budget.solver.max_steps = 9;
+    budget.solver.ode.max_steps = 9;
     // th1 - th2 starts at 41 pi, beyond the own sine's range: every lane
     // takes the platform fallback.
-    let far = ShotConfig {
-        initial: [41.0 * std::f64::consts::PI, 0.0, 0.0, 0.0],
-        ..ShotConfig::default()
-    };
+    let mut far = ShotConfig::default();
+    far.problem.initial = [41.0 * std::f64::consts::PI, 0.0, 0.0, 0.0];
     let mut stepped = ShotConfig::default();
-    stepped.solver.h_init = Some(1e-3);
-    stepped.solver.h_max = 0.01;
+    stepped.solver.ode.h_init = Some(1e-3);
+    stepped.solver.ode.h_max = 0.01;
     vec![
         ("default", ShotConfig::default()),
         ("horizon 0.15 s", short),
@@ -184,9 +180,10 @@ fn other_configurations_are_shot_one_by_one() {
     let qs = &chunk()[..40];
     for cfg in [
         ShotConfig::for_model(airgem_core::model::ModelKind::Thesis),
-        ShotConfig {
-            strike_override: Some(airgem_core::strike::StrikeRule::Exact),
-            ..ShotConfig::for_model(airgem_core::model::ModelKind::Thesis)
+        {
+            let mut cfg = ShotConfig::for_model(airgem_core::model::ModelKind::Thesis);
+            cfg.solver.strike_override = Some(airgem_core::strike::StrikeRule::Exact);
+            cfg
         },
     ] {
         let mut out = Vec::new();
@@ -238,7 +235,7 @@ fn a_failing_lane_among_good_lanes_fails_alone_and_as_one_shot_does() {
     use airgem_core::bound::Impossibility;
     use airgem_core::ode::SolveError;
     let mut cfg = ShotConfig::default();
-    cfg.puck.friction = 1e-306;
+    cfg.problem.puck.friction = 1e-306;
     let good: Vec<TaskVector> = (0..9)
         .map(|i| {
             let mut q = Q_STAR;

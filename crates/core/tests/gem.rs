@@ -234,7 +234,7 @@ fn partial_agrees_with_gradient() {
                 assert!(
                     (d - g.grad[i]).abs() <= 1e-12 * g.grad[i].abs().max(1e-3),
                     "{} component {i}: partial {d} vs gradient {}",
-                    cfg.model,
+                    cfg.problem.model,
                     g.grad[i]
                 );
             }
@@ -430,7 +430,7 @@ fn geometry_normal_tangent_and_sensitivity() {
             check_geometry(&geo, subset);
             eprintln!(
                 "{} {:?}: sensitivity {:.6} m, normal {:?}",
-                cfg.model,
+                cfg.problem.model,
                 geo.subset
                     .iter()
                     .map(|c| c.short_name())
@@ -1164,8 +1164,8 @@ fn solve_rejects_bad_ranges_and_failing_start() {
         }
     }
     // The default tolerance is the integrator's accuracy at the target.
-    assert_eq!(default_tolerance(&cfg, 7.0), 7.0 * cfg.solver.rtol);
-    assert_eq!(default_tolerance(&cfg, 0.0), cfg.solver.atol);
+    assert_eq!(default_tolerance(&cfg, 7.0), 7.0 * cfg.solver.ode.rtol);
+    assert_eq!(default_tolerance(&cfg, 0.0), cfg.solver.ode.atol);
     // y_p0 = 3 m is beyond the reach 2 L: the start cannot be evaluated.
     let far = with(&Q_STAR, 6, 3.0);
     match solve_for_target(&far, &cfg, 7.0, Component::KappaA, None, 1e-10) {

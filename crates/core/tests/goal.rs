@@ -29,10 +29,9 @@ fn rotate_cw(p: [f64; 2], alpha: f64) -> [f64; 2] {
 }
 
 fn exact(model: ModelKind) -> ShotConfig {
-    ShotConfig {
-        strike_override: Some(StrikeRule::Exact),
-        ..ShotConfig::for_model(model)
-    }
+    let mut cfg = ShotConfig::for_model(model);
+    cfg.solver.strike_override = Some(StrikeRule::Exact);
+    cfg
 }
 
 // ---------------------------------------------------------------------------
@@ -81,7 +80,7 @@ fn lagrange_model_at_table3() {
         shot.strike_time
     );
     // The default model is lagrange with the exact strike.
-    assert_eq!(ShotConfig::default().model, ModelKind::Lagrange);
+    assert_eq!(ShotConfig::default().problem.model, ModelKind::Lagrange);
     assert_eq!(ShotConfig::default().strike_rule(), StrikeRule::Exact);
     assert_eq!(
         ShotConfig::for_model(ModelKind::Thesis).strike_rule(),
@@ -106,15 +105,15 @@ fn y_final_converges_with_tolerance() {
             .iter()
             .map(|&t| {
                 let mut cfg = cfg0;
-                cfg.solver.rtol = t;
-                cfg.solver.atol = t;
+                cfg.solver.ode.rtol = t;
+                cfg.solver.ode.atol = t;
                 shoot(&TaskVector::TABLE3, &cfg).unwrap().y_final
             })
             .collect();
         let (d1, d2) = ((ys[1] - ys[0]).abs(), (ys[2] - ys[1]).abs());
         eprintln!(
             "{} / {:?}: y(1e-8) = {:.12}, y(1e-10) = {:.12}, y(1e-12) = {:.12}; |y10-y8| = {d1:.2e}, |y12-y10| = {d2:.2e}",
-            cfg0.model,
+            cfg0.problem.model,
             cfg0.strike_rule(),
             ys[0],
             ys[1],
@@ -142,7 +141,7 @@ fn some_qs() -> Vec<TaskVector> {
 fn strike_geometry_exact_rule() {
     for model in MODELS {
         let cfg = exact(model);
-        let arm = cfg.arm;
+        let arm = cfg.problem.arm;
         for q in some_qs() {
             let s = shoot_generic::<f64>(&q.0, &cfg).unwrap();
             let y_p0 = q.y_p0();
@@ -195,10 +194,10 @@ fn strike_geometry_exact_rule() {
                 model,
                 arm,
                 &impedance(&q.0),
-                cfg.initial,
+                cfg.problem.initial,
                 s.strike_time * (1.0 - 1e-9),
                 s.strike_time / 500.0,
-                &cfg.solver,
+                &cfg.solver.ode,
             )
             .unwrap();
             assert!(pre.iter().all(|p| p.mallet[0].hypot(p.mallet[1]) < y_p0));
@@ -209,7 +208,7 @@ fn strike_geometry_exact_rule() {
 #[test]
 fn thesis_grid_strike_is_the_nearest_grid_sample() {
     let cfg = ShotConfig::for_model(ModelKind::Thesis);
-    let dt = cfg.grid.dt();
+    let dt = cfg.solver.grid.dt();
     assert_eq!(dt, 100.0 / 99_999.0);
     for q in some_qs() {
         let s = shoot_generic::<f64>(&q.0, &cfg).unwrap();
@@ -217,12 +216,12 @@ fn thesis_grid_strike_is_the_nearest_grid_sample() {
         assert_eq!(s.strike_time, k as f64 * dt);
         let grid = sample(
             ModelKind::Thesis,
-            cfg.arm,
+            cfg.problem.arm,
             &impedance(&q.0),
-            cfg.initial,
+            cfg.problem.initial,
             (k + 1) as f64 * dt,
             dt,
-            &cfg.solver,
+            &cfg.solver.ode,
         )
         .unwrap();
         assert_eq!(grid.len(), k + 2);
@@ -245,8 +244,8 @@ fn thesis_grid_strike_is_the_nearest_grid_sample() {
             assert!((a - b).abs() < 1e-9);
         }
         // Impact uses the grid sample's own beta and velocity.
-        let b = cfg.arm.mallet_position(&s.state);
-        let v = rotate_cw(cfg.arm.mallet_velocity(&s.state), -b[0].atan2(b[1]));
+        let b = cfg.problem.arm.mallet_position(&s.state);
+        let v = rotate_cw(cfg.problem.arm.mallet_velocity(&s.state), -b[0].atan2(b[1]));
         assert!((v[1] - s.v_mallet[1]).abs() < 1e-12);
         assert!((s.y_final - (q.y_p0() + (1.8 * v[1]).powi(2) / (2.0 * MU_G))).abs() < 1e-12);
     }
@@ -260,7 +259,7 @@ fn thesis_grid_strike_is_the_nearest_grid_sample() {
 fn rotated_second_solve_hits_the_puck_with_the_same_velocity() {
     for model in MODELS {
         for cfg in [ShotConfig::for_model(model), exact(model)] {
-            let arm = cfg.arm;
+            let arm = cfg.problem.arm;
             for q in some_qs() {
                 let s = shoot_generic::<f64>(&q.0, &cfg).unwrap();
                 let t_s = s.strike_time;
@@ -278,10 +277,11 @@ fn rotated_second_solve_hits_the_puck_with_the_same_velocity() {
                 // thA0 not rotated.
                 let mut law = impedance(&q.0);
                 law.theta_o0 -= s.beta;
-                let mut y0 = cfg.initial;
+                let mut y0 = cfg.problem.initial;
                 y0[0] -= s.beta;
                 y0[2] -= s.beta;
-                let hand = sample(model, arm, &law, y0, t_s, t_s / 1000.0, &cfg.solver).unwrap();
+                let hand =
+                    sample(model, arm, &law, y0, t_s, t_s / 1000.0, &cfg.solver.ode).unwrap();
                 for (how, run) in [("trajectory(rotate)", &traj), ("by hand", &hand)] {
                     assert_eq!(run.len(), 1001);
                     let last = run.last().unwrap();
@@ -304,7 +304,8 @@ fn rotated_second_solve_hits_the_puck_with_the_same_velocity() {
                 // misses the puck.
                 let mut bad = law;
                 bad.theta_a0 -= s.beta;
-                let wrong = sample(model, arm, &bad, y0, t_s, t_s / 1000.0, &cfg.solver).unwrap();
+                let wrong =
+                    sample(model, arm, &bad, y0, t_s, t_s / 1000.0, &cfg.solver.ode).unwrap();
                 let b = wrong.last().unwrap().mallet;
                 let miss = b[0].abs().max((b[1] - r_strike).abs());
                 assert!(
@@ -384,7 +385,7 @@ fn non_physical_inputs_are_invalid_input() {
         // The reach scales with L: y_P0 = 2.1 is fine for L = 1.5 (rest
         // reach 3 cos(0.7227) = 2.25 m).
         let mut long = cfg;
-        long.arm.length = 1.5;
+        long.problem.arm.length = 1.5;
         assert!(validate(&q_with(Component::YP0, 2.5), &long).is_ok());
         assert!(shoot(&q_with(Component::YP0, 2.1), &long).is_ok());
         expect_invalid(&q_with(Component::YP0, 3.0), &long, "y_p0");
@@ -398,7 +399,7 @@ fn non_physical_inputs_are_invalid_input() {
             (1.0, f64::NAN, "mass"),
         ] {
             let mut c2 = cfg;
-            c2.arm = Arm { length: len, mass };
+            c2.problem.arm = Arm { length: len, mass };
             expect_invalid(&TaskVector::TABLE3, &c2, field);
         }
         // Initial state: non-finite, or already at/beyond the puck.
@@ -407,45 +408,45 @@ fn non_physical_inputs_are_invalid_input() {
             .enumerate()
         {
             let mut c2 = cfg;
-            c2.initial[i] = f64::NAN;
+            c2.problem.initial[i] = f64::NAN;
             expect_invalid(&TaskVector::TABLE3, &c2, field);
         }
         let mut straight = cfg;
-        straight.initial = [0.0, 0.0, 0.0, 0.0];
+        straight.problem.initial = [0.0, 0.0, 0.0, 0.0];
         expect_invalid(&TaskVector::TABLE3, &straight, "y_p0");
         // Puck, horizon and solver settings.
         let mut c2 = cfg;
-        c2.puck.restitution = 1.5;
+        c2.problem.puck.restitution = 1.5;
         expect_invalid(&TaskVector::TABLE3, &c2, "restitution");
         let mut c2 = cfg;
-        c2.puck.friction = 0.0;
+        c2.problem.puck.friction = 0.0;
         expect_invalid(&TaskVector::TABLE3, &c2, "friction");
         let mut c2 = cfg;
-        c2.puck.gravity = -9.81;
+        c2.problem.puck.gravity = -9.81;
         expect_invalid(&TaskVector::TABLE3, &c2, "gravity");
         let mut c2 = cfg;
-        c2.horizon = 0.0;
+        c2.problem.horizon = 0.0;
         expect_invalid(&TaskVector::TABLE3, &c2, "horizon");
         let mut c2 = cfg;
-        c2.solver.rtol = 0.0;
+        c2.solver.ode.rtol = 0.0;
         expect_invalid(&TaskVector::TABLE3, &c2, "rtol");
         let mut c2 = cfg;
-        c2.solver.atol = f64::NAN;
+        c2.solver.ode.atol = f64::NAN;
         expect_invalid(&TaskVector::TABLE3, &c2, "atol");
         let mut c2 = cfg;
-        c2.target = f64::INFINITY;
+        c2.problem.target = f64::INFINITY;
         expect_invalid(&TaskVector::TABLE3, &c2, "target");
     }
     // The thesis grid is only checked when the grid rule is in force.
     let mut c2 = ShotConfig::for_model(ModelKind::Thesis);
-    c2.grid.samples = 1;
+    c2.solver.grid.samples = 1;
     expect_invalid(&TaskVector::TABLE3, &c2, "grid.samples");
-    c2.grid.samples = 0;
+    c2.solver.grid.samples = 0;
     expect_invalid(&TaskVector::TABLE3, &c2, "grid.samples");
-    c2.grid.samples = 100_000;
-    c2.grid.t_final = 0.0;
+    c2.solver.grid.samples = 100_000;
+    c2.solver.grid.t_final = 0.0;
     expect_invalid(&TaskVector::TABLE3, &c2, "grid.t_final");
-    c2.strike_override = Some(StrikeRule::Exact);
+    c2.solver.strike_override = Some(StrikeRule::Exact);
     assert!(shoot(&TaskVector::TABLE3, &c2).is_ok());
     // trajectory() checks its own grid too.
     let cfg = ShotConfig::default();
@@ -475,11 +476,14 @@ fn expect_no_strike(q: &TaskVector, cfg: &ShotConfig) -> f64 {
                 unreachable!()
             };
             assert_eq!(r_p, q.y_p0());
-            assert_eq!(horizon, cfg.horizon);
+            assert_eq!(horizon, cfg.problem.horizon);
             assert!(max_reach < r_p, "max reach {max_reach} >= r_P {r_p}");
             max_reach
         }
-        other => panic!("{} {q:?}: expected NoStrike, got {other:?}", cfg.model),
+        other => panic!(
+            "{} {q:?}: expected NoStrike, got {other:?}",
+            cfg.problem.model
+        ),
     }
 }
 
@@ -501,7 +505,7 @@ fn mallet_that_never_reaches_the_puck_is_no_strike() {
         for cfg0 in [ShotConfig::for_model(model), exact(model)] {
             // Horizon shorter than the swing (the strike is at ~0.16-0.22 s).
             let mut cfg = cfg0;
-            cfg.horizon = 0.05;
+            cfg.problem.horizon = 0.05;
             expect_no_strike(&TaskVector::TABLE3, &cfg);
             // No stiffness: the arm never moves from the folded start.
             let mut q = TaskVector::TABLE3;
@@ -522,7 +526,7 @@ fn unmeetable_tolerance_is_solver_failure() {
     for model in MODELS {
         for cfg0 in [ShotConfig::for_model(model), exact(model)] {
             let mut cfg = cfg0;
-            cfg.solver.max_steps = 3;
+            cfg.solver.ode.max_steps = 3;
             let e = shoot(&TaskVector::TABLE3, &cfg).unwrap_err();
             assert!(
                 matches!(e, ShotError::Solver(SolveError::MaxSteps { steps: 3, .. })),
@@ -530,10 +534,10 @@ fn unmeetable_tolerance_is_solver_failure() {
             );
             assert_eq!(e.status(), "solver_failure");
             let mut cfg = cfg0;
-            cfg.solver = Dop853 {
+            cfg.solver.ode = Dop853 {
                 rtol: 1e-300,
                 atol: 1e-300,
-                ..cfg.solver
+                ..cfg.solver.ode
             };
             let e = shoot(&TaskVector::TABLE3, &cfg).unwrap_err();
             assert!(
@@ -553,8 +557,8 @@ fn blown_up_arm_is_diverged() {
             // (beyond its 1e8 limit on any state component) with no springs,
             // so the folded arm never opens and never strikes.
             let mut cfg = cfg0;
-            cfg.initial[1] = 1e9;
-            cfg.initial[3] = 1e9;
+            cfg.problem.initial[1] = 1e9;
+            cfg.problem.initial[3] = 1e9;
             let q = TaskVector([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.4466]);
             let e = shoot(&q, &cfg).unwrap_err();
             assert!(
@@ -620,7 +624,7 @@ fn a_failing_shot_stops_at_the_shot_step_budget() {
     let q = q_with(Component::CO, 1e9);
     for model in MODELS {
         let cfg = ShotConfig::for_model(model);
-        assert_eq!(cfg.solver.max_steps, airgem_core::goal::SHOT_MAX_STEPS);
+        assert_eq!(cfg.solver.ode.max_steps, airgem_core::goal::SHOT_MAX_STEPS);
         match shoot(&q, &cfg) {
             Err(ShotError::Solver(SolveError::MaxSteps { steps, .. })) => {
                 assert_eq!(steps, airgem_core::goal::SHOT_MAX_STEPS, "{model:?}")

@@ -221,9 +221,9 @@ fn tolerances_beyond_their_range_are_invalid_input_naming_the_range() {
             ] {
                 let mut cfg = ShotConfig::for_model(model);
                 if field == "rtol" {
-                    cfg.solver.rtol = v;
+                    cfg.solver.ode.rtol = v;
                 } else {
-                    cfg.solver.atol = v;
+                    cfg.solver.ode.atol = v;
                 }
                 for (path, r) in every_path(&TaskVector::TABLE3, &cfg) {
                     expect_invalid(r, field, needle, &format!("{model} {path} {field} = {v:e}"));
@@ -239,8 +239,8 @@ fn tolerances_at_the_ends_of_their_range() {
         let base = shoot(&TaskVector::TABLE3, &ShotConfig::for_model(model)).unwrap();
         // The loosest accepted: still close to the default (measured 3e-8).
         let mut loose = ShotConfig::for_model(model);
-        loose.solver.rtol = MAX_RTOL;
-        loose.solver.atol = MAX_ATOL;
+        loose.solver.ode.rtol = MAX_RTOL;
+        loose.solver.ode.atol = MAX_ATOL;
         let s = shoot(&TaskVector::TABLE3, &loose).unwrap();
         assert!(
             (s.y_final - base.y_final).abs() < 1e-5 * base.y_final,
@@ -250,8 +250,8 @@ fn tolerances_at_the_ends_of_their_range() {
         // (relative) tolerance: the same y_final to 1e-8.
         for (rtol, atol) in [(1e-300, 1e-10), (5e-324, 1e-10)] {
             let mut cfg = ShotConfig::for_model(model);
-            cfg.solver.rtol = rtol;
-            cfg.solver.atol = atol;
+            cfg.solver.ode.rtol = rtol;
+            cfg.solver.ode.atol = atol;
             let s = shoot(&TaskVector::TABLE3, &cfg).unwrap();
             assert!(
                 (s.y_final - base.y_final).abs() < 1e-8,
@@ -271,8 +271,8 @@ fn tolerances_at_the_ends_of_their_range() {
             (1e-10, 1e-30),
         ] {
             let mut cfg = ShotConfig::for_model(model);
-            cfg.solver.rtol = rtol;
-            cfg.solver.atol = atol;
+            cfg.solver.ode.rtol = rtol;
+            cfg.solver.ode.atol = atol;
             for (path, r) in every_path(&TaskVector::TABLE3, &cfg) {
                 if path == "trajectory" {
                     continue;
@@ -321,7 +321,7 @@ fn the_result_check_rejects_what_no_passive_arm_can_do() {
     // The true strike: within the energy (damping dissipated ~30 %).
     let e = energy(&q, &s.state);
     assert!(e < 0.8 * e0 && e > 0.5 * e0, "{e} of {e0}");
-    check(&cfg, &q, t, &s.state, s.puck_speed, s.y_final).unwrap();
+    check(&cfg.problem, &q, t, &s.state, s.puck_speed, s.y_final).unwrap();
     // The same place with the velocities scaled so that the kinetic energy
     // alone is twice what the arm ever had.
     let spring = energy(&q, &[s.state[0], 0.0, s.state[2], 0.0]);
@@ -331,7 +331,7 @@ fn the_result_check_rejects_what_no_passive_arm_can_do() {
     fast[1] *= up;
     fast[3] *= up;
     assert!(energy(&q, &fast) > 2.0 * e0);
-    let r = check(&cfg, &q, t, &fast, s.puck_speed, s.y_final);
+    let r = check(&cfg.problem, &q, t, &fast, s.puck_speed, s.y_final);
     match &r {
         Err(ShotError::Impossible {
             what: Impossibility::Energy { strike, initial },
@@ -350,13 +350,13 @@ fn the_result_check_rejects_what_no_passive_arm_can_do() {
     close[1] *= scale;
     close[3] *= scale;
     assert!(energy(&q, &close) > e0 && energy(&q, &close) < (1.0 + ENERGY_SLACK) * e0);
-    check(&cfg, &q, t, &close, s.puck_speed, s.y_final).unwrap();
+    check(&cfg.problem, &q, t, &close, s.puck_speed, s.y_final).unwrap();
     // A state that is not finite.
     for bad in [f64::NAN, f64::INFINITY] {
         let mut y = s.state;
         y[3] = bad;
         expect_impossible(
-            check(&cfg, &q, t, &y, s.puck_speed, s.y_final),
+            check(&cfg.problem, &q, t, &y, s.puck_speed, s.y_final),
             |w| *w == Impossibility::State,
             "state",
         );
@@ -364,14 +364,14 @@ fn the_result_check_rejects_what_no_passive_arm_can_do() {
     // A puck that does not move forward, or at no finite speed.
     for v0 in [0.0, -0.0, -1.0, -2.3e106, f64::NAN, f64::INFINITY] {
         expect_impossible(
-            check(&cfg, &q, t, &s.state, v0, s.y_final),
+            check(&cfg.problem, &q, t, &s.state, v0, s.y_final),
             |w| matches!(w, Impossibility::PuckSpeed { .. }),
             "v0",
         );
     }
     for y in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
         expect_impossible(
-            check(&cfg, &q, t, &s.state, s.puck_speed, y),
+            check(&cfg.problem, &q, t, &s.state, s.puck_speed, y),
             |w| matches!(w, Impossibility::YFinal { .. }),
             "y_final",
         );
@@ -379,9 +379,9 @@ fn the_result_check_rejects_what_no_passive_arm_can_do() {
     // The thesis model's literal equations are not passive: the energy
     // rule does not apply to it, the others do.
     let thesis = ShotConfig::for_model(ModelKind::Thesis);
-    check(&thesis, &q, t, &fast, s.puck_speed, s.y_final).unwrap();
+    check(&thesis.problem, &q, t, &fast, s.puck_speed, s.y_final).unwrap();
     expect_impossible(
-        check(&thesis, &q, t, &s.state, -1.0, s.y_final),
+        check(&thesis.problem, &q, t, &s.state, -1.0, s.y_final),
         |w| matches!(w, Impossibility::PuckSpeed { .. }),
         "thesis v0",
     );
@@ -438,7 +438,7 @@ fn every_ok_shot_stays_within_the_arms_energy_and_its_work_is_bounded() {
     let mut u = uniform(0xE4E6);
     let bound = speed_per_energy();
     assert!(bound > 6.0 && bound < 10.0, "{bound}");
-    let puck = ShotConfig::default().puck;
+    let puck = ShotConfig::default().problem.puck;
     let (mut ok, mut failed) = (0, 0);
     for _ in 0..600 {
         let e = |u: f64, a: f64, b: f64| 10f64.powf(a + (b - a) * u);
@@ -452,9 +452,9 @@ fn every_ok_shot_stays_within_the_arms_energy_and_its_work_is_bounded() {
             0.01 + 1.98 * u(),
         ]);
         let mut cfg = ShotConfig::default();
-        cfg.solver.rtol = e(u(), -13.0, -6.0);
-        cfg.solver.atol = e(u(), -13.0, -6.0);
-        let e0 = energy(&q, &cfg.initial);
+        cfg.solver.ode.rtol = e(u(), -13.0, -6.0);
+        cfg.solver.ode.atol = e(u(), -13.0, -6.0);
+        let e0 = energy(&q, &cfg.problem.initial);
         match shoot_generic::<f64>(&q.0, &cfg) {
             Ok(s) => {
                 ok += 1;
@@ -513,7 +513,7 @@ fn the_step_that_hung_the_strike_search_is_not_finite_and_not_searched() {
     let gap = StrikeGap::new(1.0, 0.4466, TABLE1_INITIAL[0] - TABLE1_INITIAL[2]).unwrap();
     for c_o in [1e150, 1e200, 1.797e308] {
         let law = impedance(&q_with(Component::CO, c_o).0);
-        let arm = ShotConfig::default().arm;
+        let arm = ShotConfig::default().problem.arm;
         let rhs = |t: f64, y: &State<f64>| Lagrange.rhs(&arm, &law, t, y);
         let mut steps = Steps(Vec::new());
         let r = solve(
@@ -521,7 +521,7 @@ fn the_step_that_hung_the_strike_search_is_not_finite_and_not_searched() {
             0.0,
             TABLE1_INITIAL,
             100.0,
-            &ShotConfig::default().solver,
+            &ShotConfig::default().solver.ode,
             &NoEvent,
             &mut steps,
         );

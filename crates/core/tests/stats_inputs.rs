@@ -27,7 +27,7 @@ fn documented_invalid(q: &TaskVector, cfg: &ShotConfig) -> bool {
         && th_a.is_finite()
         && y_p.is_finite()
         && y_p > 0.0
-        && y_p < cfg.arm.reach())
+        && y_p < cfg.problem.arm.reach())
 }
 
 #[test]
@@ -46,9 +46,9 @@ fn wild_inputs_are_classified_correctly() {
         let model = [ModelKind::Lagrange, ModelKind::Thesis][i % 2];
         let mut cfg = ShotConfig::for_model(model);
         if i % 4 >= 2 {
-            cfg.strike_override = Some(StrikeRule::Exact);
+            cfg.solver.strike_override = Some(StrikeRule::Exact);
         }
-        cfg.horizon = 20.0;
+        cfg.problem.horizon = 20.0;
         let u: [f64; 7] = std::array::from_fn(|_| next());
         let wild = |u: f64, lo: f64, hi: f64| 10f64.powf(lo + (hi - lo) * u);
         let mut q = TaskVector([

@@ -46,7 +46,7 @@ fn first_event<E: Event<4>>(
 ) -> Option<EventHit<f64, 4>> {
     let arm = Arm::default();
     let law = impedance(&q.0);
-    let y0 = ShotConfig::default().initial;
+    let y0 = ShotConfig::default().problem.initial;
     let sol = match model {
         ModelKind::Lagrange => solve(
             |t, y: &State<f64>| Lagrange.rhs(&arm, &law, t, y),
@@ -120,7 +120,7 @@ fn graze_narrower_than_a_twentieth_of_a_step_is_struck() {
         }
         // The exact strike finds it, on the rising side of the window.
         let mut cfg = ShotConfig::for_model(model);
-        cfg.strike_override = Some(StrikeRule::Exact);
+        cfg.solver.strike_override = Some(StrikeRule::Exact);
         let shot = shoot(&q, &cfg).unwrap_or_else(|e| panic!("{model}: graze missed: {e}"));
         let dt = shot.strike_time - t_max;
         eprintln!("{model}: strike {dt:+.3e} s from the maximum (window half-width {half:.3e} s)");

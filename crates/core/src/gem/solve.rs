@@ -105,7 +105,10 @@ pub enum SolveForError {
 /// within the component's accepted range ([`crate::ranges`]).
 pub fn default_range(c: Component, q0: f64, cfg: &ShotConfig) -> (f64, f64) {
     match c {
-        Component::YP0 => (1e-9 * cfg.arm.reach(), cfg.arm.reach() * (1.0 - 1e-9)),
+        Component::YP0 => (
+            1e-9 * cfg.problem.arm.reach(),
+            cfg.problem.arm.reach() * (1.0 - 1e-9),
+        ),
         Component::KappaO | Component::KappaA => (0.0, (100.0 * q0.abs()).max(1e3)),
         Component::CO | Component::CA => (0.0, (100.0 * q0.abs()).clamp(1e3, MAX_DAMPING)),
         Component::ThetaO0 | Component::ThetaA0 => (
@@ -121,7 +124,7 @@ pub fn default_range(c: Component, q0: f64, cfg: &ShotConfig) -> (f64, f64) {
 /// tighter solve is about 7e-10 m at rtol 1e-10), so a tighter tolerance is
 /// met by the discrete solution but means nothing more about the true f.
 pub fn default_tolerance(cfg: &ShotConfig, target: f64) -> f64 {
-    (cfg.solver.rtol * target.abs()).max(cfg.solver.atol)
+    (cfg.solver.ode.rtol * target.abs()).max(cfg.solver.ode.atol)
 }
 
 /// Find q* = q0 with component `vary` changed so that |f(q*) - target| <= tol

@@ -417,9 +417,9 @@ impl Manifest {
     /// The shot configuration: model, target and integrator tolerances.
     pub fn shot_config(&self) -> airgem_core::goal::ShotConfig {
         let mut cfg = airgem_core::goal::ShotConfig::for_model(self.model);
-        cfg.target = self.target;
-        cfg.solver.rtol = self.rtol;
-        cfg.solver.atol = self.atol;
+        cfg.problem.target = self.target;
+        cfg.solver.ode.rtol = self.rtol;
+        cfg.solver.ode.atol = self.atol;
         cfg
     }
 

@@ -48,7 +48,7 @@ const STRIKE_STEPS: f64 = 1000.0;
 fn arm_at(q: &TaskVector, cfg: &ShotConfig, t: f64, rotate: bool) -> Option<[[f64; 2]; 3]> {
     let s = trajectory(q, cfg, t, t / STRIKE_STEPS, rotate).ok()?;
     let last = s.last()?;
-    let l = cfg.arm.length;
+    let l = cfg.problem.arm.length;
     let (s1, c1) = last.state[0].sin_cos();
     Some([[0.0, 0.0], [l * s1, l * c1], last.mallet])
 }
@@ -61,8 +61,8 @@ pub(crate) fn prepare(
     (rtol, atol): (f64, f64),
 ) -> (AnglesFigure, PathFigure) {
     let mut cfg = ShotConfig::for_model(model);
-    cfg.solver.rtol = rtol;
-    cfg.solver.atol = atol;
+    cfg.solver.ode.rtol = rtol;
+    cfg.solver.ode.atol = atol;
     let samples = trajectory(q, &cfg, FIG2_T_END, FIG2_DT, false).map_err(|e| e.to_string());
     let fig2 = AnglesFigure {
         model,

@@ -85,11 +85,11 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
         Geometry::new(q, h.grad, scales, &subset).map_err(|e| CliError::input(e.to_string()))?;
     if a.json {
         let v = json!({
-            "model": cfg.model.name(),
+            "model": cfg.problem.model.name(),
             "q_star": by_name(&q.0),
             "y_final": h.value,
-            "goal_error": h.value - cfg.target,
-            "target": cfg.target,
+            "goal_error": h.value - cfg.problem.target,
+            "target": cfg.problem.target,
             "scale": scaling.to_string(),
             "scales": by_name(&scales),
             "subset": geo.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
@@ -106,10 +106,10 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
     let _ = writeln!(
         out,
         "model {}   scale {}   y_final {} m   goal_error {} m",
-        cfg.model,
+        cfg.problem.model,
         scaling,
         sig(h.value, 12),
-        sig(h.value - cfg.target, 7)
+        sig(h.value - cfg.problem.target, 7)
     );
     let _ = writeln!(
         out,

@@ -59,16 +59,16 @@ impl ModelArgs {
             None => (TaskVector::TABLE3, ShotConfig::default()),
         };
         if let Some(m) = self.model {
-            cfg.model = m;
+            cfg.problem.model = m;
         }
         if let Some(t) = self.target {
-            cfg.target = t;
+            cfg.problem.target = t;
         }
         if let Some(r) = self.rtol {
-            cfg.solver.rtol = r;
+            cfg.solver.ode.rtol = r;
         }
         if let Some(a) = self.atol {
-            cfg.solver.atol = a;
+            cfg.solver.ode.atol = a;
         }
         Ok(Resolved {
             q: self.q.unwrap_or(q),

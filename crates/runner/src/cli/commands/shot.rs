@@ -26,9 +26,9 @@ pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
     let s = shoot(&q, &cfg).map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
     if as_json {
         let v = json!({
-            "model": cfg.model.name(),
+            "model": cfg.problem.model.name(),
             "q": by_name(&q.0),
-            "target": cfg.target,
+            "target": cfg.problem.target,
             "y_final": s.y_final,
             "goal_error": s.goal_error,
             "strike_time": s.strike_time,
@@ -37,8 +37,8 @@ pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
             "puck_speed": s.puck_speed,
             "rhs_evals": s.rhs_evals,
             "steps": s.steps,
-            "rtol": cfg.solver.rtol,
-            "atol": cfg.solver.atol,
+            "rtol": cfg.solver.ode.rtol,
+            "atol": cfg.solver.ode.atol,
         });
         return Ok(format!("{v}\n"));
     }
@@ -58,10 +58,10 @@ pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
          v_mallet     ({}, {}) m/s\n\
          puck_speed   {} m/s\n\
          rhs_evals    {} ({} steps)\n",
-        cfg.model,
+        cfg.problem.model,
         sig(s.y_final, 12),
         signed(s.goal_error),
-        exact(cfg.target),
+        exact(cfg.problem.target),
         sig(s.strike_time, 12),
         sig(s.beta, 12),
         sig(s.v_mallet[0], 9),

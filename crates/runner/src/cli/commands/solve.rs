@@ -31,17 +31,19 @@ pub struct SolveArgs {
 /// Solve and format the result.
 pub fn run(a: &SolveArgs) -> Result<String, CliError> {
     let Resolved { q, cfg, .. } = a.model.resolve()?;
-    let tol = a.tol.unwrap_or_else(|| default_tolerance(&cfg, cfg.target));
-    let s = solve_for_target(&q, &cfg, cfg.target, a.vary, None, tol)
+    let tol = a
+        .tol
+        .unwrap_or_else(|| default_tolerance(&cfg, cfg.problem.target));
+    let s = solve_for_target(&q, &cfg, cfg.problem.target, a.vary, None, tol)
         .map_err(|e| CliError::input(e.to_string()))?;
     if a.json {
         let v = json!({
-            "model": cfg.model.name(),
+            "model": cfg.problem.model.name(),
             "vary": a.vary.name(),
-            "target": cfg.target,
+            "target": cfg.problem.target,
             "q_star": by_name(&s.q_star.0),
             "y_final": s.y_final,
-            "goal_error": s.y_final - cfg.target,
+            "goal_error": s.y_final - cfg.problem.target,
             "evaluations": s.evaluations,
         });
         return Ok(format!("{v}\n"));
@@ -51,7 +53,7 @@ pub fn run(a: &SolveArgs) -> Result<String, CliError> {
         a.vary,
         exact(s.q_star.get(a.vary)),
         sig(s.y_final, 15),
-        exact(cfg.target),
+        exact(cfg.problem.target),
         s.evaluations,
         s.q_star
             .0

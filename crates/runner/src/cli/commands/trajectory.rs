@@ -91,7 +91,7 @@ pub fn run(a: &TrajectoryArgs, w: &mut dyn Write) -> Result<(), CliError> {
         Format::Json => {
             out.put(format_args!(
                 "{{\"model\":\"{}\",\"rotated\":{}",
-                cfg.model.name(),
+                cfg.problem.model.name(),
                 a.rotate
             ));
             for (name, get) in COLUMNS {
