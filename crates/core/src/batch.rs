@@ -1,5 +1,6 @@
-//! Many shots at once: the lagrange shot with the exact strike, integrated
-//! in SIMD lanes.
+//! Many shots at once: the lagrange shot with an exact contact (the line
+//! task's strike, the plane task's contact), integrated in SIMD lanes, for
+//! every task ([`Batched`]).
 //!
 //! Each lane carries one shot with its own time, step size, step sequence
 //! and counters, and performs exactly the operations of the one-lane
@@ -12,10 +13,13 @@
 //! [`shoot_batch`] gives the same bits as [`crate::goal::shoot`] (which runs
 //! this integrator on one lane).
 //!
-//! The strike is the first exit of th1 - th2 from its gap on each step's
-//! dense output, as in [`crate::goal::shoot_generic`]. For th1 - th2 alone that output needs only 2 of the 3
-//! extra stage evaluations (`may_strike`), and its Bernstein bound tells
-//! whether the step can hold the strike; only such a step builds the full
+//! The line task's strike is the first exit of th1 - th2 from its gap on
+//! each step's dense output, as in [`crate::goal::shoot_generic`]; the
+//! plane task's contact the first touch of the discs ([`crate::contact`]).
+//! The angles' dense output needs only 2 of the 3 extra stage evaluations
+//! (`extra_stages`), and its Bernstein bound tells whether the step can
+//! hold the contact (`may_strike`; for the plane task, whether the mallet
+//! can move far enough to reach the puck); only such a step builds the full
 //! dense output (3 more evaluations) and locates the crossing. The search
 //! and the check of the located result ([`crate::bound`]) are the one-lane
 //! path's own functions, run on the lane's numbers, so a lane whose search
@@ -23,17 +27,21 @@
 //! does, whatever its neighbours.
 
 use crate::arm::{Arm, State};
+use crate::contact::{clear_of_contact, ContactGap, LANE_CLEARANCE};
 use crate::error::ShotError;
-use crate::goal::{impact, impedance, solver_error, strike_gap, validate, Shot, ShotConfig};
+use crate::goal::{
+    impact, impedance, solver_error, strike_gap, validate, Shot, ShotConfig, TaskConfig,
+};
 use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
 use crate::ode::tableau::{A, D, E3, E5};
 use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
 use crate::strike::{
-    d_polynomial, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
+    d_polynomial, Exit, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
     DIVERGENCE_LIMIT,
 };
-use crate::task::TaskVector;
+use crate::task::plane::{self, PlaneShot, N as PLANE_N};
+use crate::task::{Line, Plane, Task, TaskVector};
 use crate::torque::Impedance;
 
 /// A lane layout of the batched integrator.
@@ -118,21 +126,19 @@ impl Width {
     }
 }
 
-/// Does `cfg` run on the batched integrator (the lagrange model with the
-/// exact strike)? Other configurations are shot one by one.
-pub(crate) fn batched(cfg: &ShotConfig) -> bool {
-    cfg.problem.model == ModelKind::Lagrange && cfg.strike_rule() == StrikeRule::Exact
-}
+/// A sink of results: `emit(index, result)`.
+type Emit<'a, R> = dyn FnMut(usize, Result<R, ShotError>) + 'a;
 
-/// Evaluate f(q) for every task vector of `qs` and append the results to
-/// `out`, in the order of `qs`, on the fastest lane layout of this CPU.
+/// Evaluate f(q) for every line task vector of `qs` and append the results
+/// to `out`, in the order of `qs`, on the fastest lane layout of this CPU.
 ///
 /// Each result is bit for bit what [`crate::goal::shoot`] returns for the
 /// same q and `cfg`. Configurations other than the lagrange model with the
 /// exact strike are shot one by one. The shot path does not allocate
-/// (`out` grows once, by `qs.len()`).
+/// (`out` grows once, by `qs.len()`). [`shoot_batch_of`] does the same for
+/// any task.
 pub fn shoot_batch(cfg: &ShotConfig, qs: &[TaskVector], out: &mut Vec<Result<Shot, ShotError>>) {
-    shoot_batch_width(cfg, qs, out, Width::best());
+    shoot_batch_of(cfg, qs, out);
 }
 
 /// [`shoot_batch`] on a chosen lane layout (the scalar one if this CPU
@@ -144,23 +150,46 @@ pub fn shoot_batch_width(
     out: &mut Vec<Result<Shot, ShotError>>,
     width: Width,
 ) {
+    shoot_batch_of_width(cfg, qs, out, width);
+}
+
+/// Evaluate the goal function of task `T` for every task vector of `qs` and
+/// append the results to `out`, in order, on the fastest lane layout of
+/// this CPU: bit for bit the one-shot path's results
+/// ([`crate::goal::shoot`], [`crate::task::plane::shoot`]).
+pub fn shoot_batch_of<T: Batched>(
+    cfg: &TaskConfig<T>,
+    qs: &[T::Vector],
+    out: &mut Vec<Result<T::Shot, ShotError>>,
+) {
+    shoot_batch_of_width(cfg, qs, out, Width::best());
+}
+
+/// [`shoot_batch_of`] on a chosen lane layout (the scalar one if this CPU
+/// cannot run `width`).
+pub fn shoot_batch_of_width<T: Batched>(
+    cfg: &TaskConfig<T>,
+    qs: &[T::Vector],
+    out: &mut Vec<Result<T::Shot, ShotError>>,
+    width: Width,
+) {
     let base = out.len();
-    if !batched(cfg) {
-        out.extend(qs.iter().map(|q| crate::goal::shoot(q, cfg)));
+    if !T::runs_batched(cfg) {
+        out.extend(qs.iter().map(|q| T::one_by_one(q, cfg)));
         return;
     }
     // Every slot is overwritten by its shot's result below.
     out.resize(base + qs.len(), Err(ShotError::Diverged { t: f64::NAN }));
     let slots = &mut out[base..];
-    let mut emit = |i: usize, r: Result<Shot, ShotError>| slots[i] = r;
+    let mut emit = |i: usize, r: Result<T::Shot, ShotError>| slots[i] = r;
     let width = if width.is_available() {
         width
     } else {
         Width::Scalar
     };
     match width {
-        Width::Scalar => run::<f64>(cfg, qs, &mut emit),
-        Width::Portable2 => run::<Portable<2>>(cfg, qs, &mut emit),
+        Width::Scalar => run::<T, f64>(cfg, qs, &mut emit),
+        Width::Portable2 => run::<T, Portable<2>>(cfg, qs, &mut emit),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU has AVX2 (checked by `is_available` above).
         Width::Avx2x4 => unsafe { x86::avx2x4(cfg, qs, &mut emit) },
@@ -173,34 +202,333 @@ pub fn shoot_batch_width(
 }
 
 /// One shot on the one-lane integrator (no allocation).
-pub(crate) fn shoot_one(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
+pub(crate) fn shoot_one<T: Batched>(
+    q: &T::Vector,
+    cfg: &TaskConfig<T>,
+) -> Result<T::Shot, ShotError> {
     let mut result = None;
-    run::<f64>(cfg, std::slice::from_ref(q), &mut |_, r| result = Some(r));
+    run::<T, f64>(cfg, std::slice::from_ref(q), &mut |_, r| result = Some(r));
     result.expect("run emits one result per shot")
+}
+
+/// Does the line configuration `cfg` run on the batched integrator?
+pub(crate) fn batched(cfg: &ShotConfig) -> bool {
+    Line::runs_batched(cfg)
 }
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::run;
-    use crate::error::ShotError;
-    use crate::goal::{Shot, ShotConfig};
+    use super::{run, Batched, Emit};
+    use crate::goal::TaskConfig;
     use crate::lanes::x86::{F64x4, F64x8};
-    use crate::task::TaskVector;
-
-    type Emit<'a> = dyn FnMut(usize, Result<Shot, ShotError>) + 'a;
 
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn avx2x4(cfg: &ShotConfig, qs: &[TaskVector], emit: &mut Emit<'_>) {
-        run::<F64x4>(cfg, qs, emit)
+    pub(super) unsafe fn avx2x4<T: Batched>(
+        cfg: &TaskConfig<T>,
+        qs: &[T::Vector],
+        emit: &mut Emit<'_, T::Shot>,
+    ) {
+        run::<T, F64x4>(cfg, qs, emit)
     }
 
     /// # Safety
     /// The CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn avx512x8(cfg: &ShotConfig, qs: &[TaskVector], emit: &mut Emit<'_>) {
-        run::<F64x8>(cfg, qs, emit)
+    pub(super) unsafe fn avx512x8<T: Batched>(
+        cfg: &TaskConfig<T>,
+        qs: &[T::Vector],
+        emit: &mut Emit<'_, T::Shot>,
+    ) {
+        run::<T, F64x8>(cfg, qs, emit)
+    }
+}
+
+/// What the batched integrator needs of a task: the task vector it takes,
+/// the result it gives, and the task's contact test (the line task's
+/// strike, the plane task's contact), per lane and exactly.
+///
+/// Invariant (what makes a lane's bits its shot's): `may_contact` is false
+/// only where the exact `search` of the same step would find no contact
+/// within its first piece, so a step the lanes skip is one the one-lane
+/// and the generic path decide at no cost to the shot's search budget;
+/// `start`, `search`, `finish` and `miss` are the one-shot path's own
+/// functions on the lane's numbers.
+pub trait Batched: Task {
+    /// The task vector as a batch takes it.
+    type Vector: Copy + Send + Sync;
+    /// The record of one shot.
+    type Shot: Clone + std::fmt::Debug + PartialEq + Send;
+    /// The constants of one shot's contact test, lane by lane.
+    type Geometry<V: Lane>: Copy;
+    /// The vector's numbers in task order.
+    fn values(q: &Self::Vector) -> &[f64];
+    /// Does `cfg` run on the batched integrator? Other configurations are
+    /// shot one by one by [`Batched::one_by_one`].
+    fn runs_batched(cfg: &TaskConfig<Self>) -> bool;
+    /// One shot of a configuration that does not run batched.
+    fn one_by_one(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Result<Self::Shot, ShotError>;
+    /// Validate q and give its contact geometry (Err: the shot ends here).
+    fn start(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Result<Self::Geometry<f64>, ShotError>;
+    /// Set lane `i` of `g` to `v`.
+    fn set_geometry<V: Lane>(g: &mut Self::Geometry<V>, i: usize, v: &Self::Geometry<f64>);
+    /// Lane `i` of `g`.
+    fn geometry<V: Lane>(g: &Self::Geometry<V>, i: usize) -> Self::Geometry<f64>;
+    /// A geometry for idle lanes.
+    fn idle<V: Lane>() -> Self::Geometry<V>;
+    /// How near the mallet is to the contact in state `y` (smaller is
+    /// nearer; its minimum over the step ends goes into a miss's message).
+    fn nearness<V: Lane>(arm: &Arm, g: &Self::Geometry<V>, y: &[V; 4]) -> V;
+    /// Can the step from `y` to `y1` of size `h` with stages `k` hold the
+    /// contact? (Costs 2 right-hand-side evaluations.)
+    #[allow(clippy::too_many_arguments)]
+    fn may_contact<V: Lane>(
+        arm: &Arm,
+        law: &Impedance<V>,
+        g: &Self::Geometry<V>,
+        y: &[V; 4],
+        y1: &[V; 4],
+        k: &[[V; 4]; 13],
+        h: V,
+    ) -> V::Mask;
+    /// The exact search of one step's dense output.
+    fn search(
+        arm: &Arm,
+        g: &Self::Geometry<f64>,
+        budget: &mut SearchBudget,
+        dense: &DenseStep<f64, 4>,
+        xtol: f64,
+    ) -> Exit;
+    /// The shot after a contact at `t` (s) in state `y`.
+    fn finish(
+        cfg: &TaskConfig<Self>,
+        q: &Self::Vector,
+        t: f64,
+        y: State<f64>,
+        stats: Stats,
+    ) -> Result<Self::Shot, ShotError>;
+    /// The shot's error when the horizon passes without a contact, given the
+    /// smallest [`Batched::nearness`] at step ends.
+    fn miss(cfg: &TaskConfig<Self>, q: &Self::Vector, nearest: f64) -> ShotError;
+}
+
+/// The line task's strike gap of th1 - th2, lane by lane.
+#[derive(Clone, Copy, Debug)]
+pub struct LineGap<V> {
+    lo: V,
+    hi: V,
+}
+
+impl Batched for Line {
+    type Vector = TaskVector;
+    type Shot = Shot;
+    type Geometry<V: Lane> = LineGap<V>;
+
+    #[inline(always)]
+    fn values(q: &TaskVector) -> &[f64] {
+        &q.0
+    }
+    fn runs_batched(cfg: &ShotConfig) -> bool {
+        cfg.problem.model == ModelKind::Lagrange && cfg.strike_rule() == StrikeRule::Exact
+    }
+    fn one_by_one(q: &TaskVector, cfg: &ShotConfig) -> Result<Shot, ShotError> {
+        crate::goal::shoot(q, cfg)
+    }
+    #[inline(always)]
+    fn start(q: &TaskVector, cfg: &ShotConfig) -> Result<LineGap<f64>, ShotError> {
+        validate(q, cfg)?;
+        let gap = strike_gap(cfg, q.y_p0())?;
+        Ok(LineGap {
+            lo: gap.lo,
+            hi: gap.hi,
+        })
+    }
+    #[inline(always)]
+    fn set_geometry<V: Lane>(g: &mut LineGap<V>, i: usize, v: &LineGap<f64>) {
+        g.lo.set(i, v.lo);
+        g.hi.set(i, v.hi);
+    }
+    #[inline(always)]
+    fn geometry<V: Lane>(g: &LineGap<V>, i: usize) -> LineGap<f64> {
+        LineGap {
+            lo: g.lo.get(i),
+            hi: g.hi.get(i),
+        }
+    }
+    #[inline(always)]
+    fn idle<V: Lane>() -> LineGap<V> {
+        LineGap {
+            lo: V::splat(-1.0),
+            hi: V::splat(1.0),
+        }
+    }
+    #[inline(always)]
+    fn nearness<V: Lane>(_arm: &Arm, _g: &LineGap<V>, y: &[V; 4]) -> V {
+        wrap_abs(y[0] - y[2])
+    }
+    #[inline(always)]
+    fn may_contact<V: Lane>(
+        arm: &Arm,
+        law: &Impedance<V>,
+        g: &LineGap<V>,
+        y: &[V; 4],
+        y1: &[V; 4],
+        k: &[[V; 4]; 13],
+        h: V,
+    ) -> V::Mask {
+        may_strike(arm, law, y, y1, k, h, g.lo, g.hi)
+    }
+    fn search(
+        _arm: &Arm,
+        g: &LineGap<f64>,
+        budget: &mut SearchBudget,
+        dense: &DenseStep<f64, 4>,
+        xtol: f64,
+    ) -> Exit {
+        let gap = StrikeGap { lo: g.lo, hi: g.hi };
+        budget.search(&gap, &d_polynomial(dense), xtol)
+    }
+    fn finish(
+        cfg: &ShotConfig,
+        q: &TaskVector,
+        t: f64,
+        y: State<f64>,
+        stats: Stats,
+    ) -> Result<Shot, ShotError> {
+        let s = impact(&cfg.problem, q, q.y_p0(), t, y, stats);
+        s.map(|s| s.shot(cfg.problem.target))
+    }
+    fn miss(cfg: &ShotConfig, q: &TaskVector, nearest: f64) -> ShotError {
+        let two_l2 = 2.0 * cfg.problem.arm.length * cfg.problem.arm.length;
+        let max_reach = (two_l2 * (1.0 + nearest.cos())).max(0.0).sqrt();
+        ShotError::NoStrike {
+            r_p: q.y_p0(),
+            horizon: cfg.problem.horizon,
+            max_reach,
+        }
+    }
+}
+
+/// The plane task's contact geometry, lane by lane.
+#[derive(Clone, Copy, Debug)]
+pub struct PlaneGap<V> {
+    px: V,
+    py: V,
+    reach: V,
+}
+
+impl Batched for Plane {
+    type Vector = [f64; PLANE_N];
+    type Shot = PlaneShot;
+    type Geometry<V: Lane> = PlaneGap<V>;
+
+    #[inline(always)]
+    fn values(q: &[f64; PLANE_N]) -> &[f64] {
+        q
+    }
+    fn runs_batched(_cfg: &TaskConfig<Plane>) -> bool {
+        true
+    }
+    fn one_by_one(q: &[f64; PLANE_N], cfg: &TaskConfig<Plane>) -> Result<PlaneShot, ShotError> {
+        shoot_one(q, cfg)
+    }
+    fn start(q: &[f64; PLANE_N], cfg: &TaskConfig<Plane>) -> Result<PlaneGap<f64>, ShotError> {
+        plane::validate(q, cfg)?;
+        let g = plane::contact_gap(q, cfg);
+        Ok(PlaneGap {
+            px: g.p[0],
+            py: g.p[1],
+            reach: g.reach,
+        })
+    }
+    #[inline(always)]
+    fn set_geometry<V: Lane>(g: &mut PlaneGap<V>, i: usize, v: &PlaneGap<f64>) {
+        g.px.set(i, v.px);
+        g.py.set(i, v.py);
+        g.reach.set(i, v.reach);
+    }
+    #[inline(always)]
+    fn geometry<V: Lane>(g: &PlaneGap<V>, i: usize) -> PlaneGap<f64> {
+        PlaneGap {
+            px: g.px.get(i),
+            py: g.py.get(i),
+            reach: g.reach.get(i),
+        }
+    }
+    #[inline(always)]
+    fn idle<V: Lane>() -> PlaneGap<V> {
+        PlaneGap {
+            px: V::splat(10.0),
+            py: V::splat(10.0),
+            reach: V::splat(0.1),
+        }
+    }
+    #[inline(always)]
+    fn nearness<V: Lane>(arm: &Arm, g: &PlaneGap<V>, y: &[V; 4]) -> V {
+        let (s1, c1) = y[0].sin_cos();
+        let (s2, c2) = y[2].sin_cos();
+        let dx = g.px - (s1 + s2) * arm.length;
+        let dy = g.py - (c1 + c2) * arm.length;
+        dx * dx + dy * dy
+    }
+    #[inline(always)]
+    fn may_contact<V: Lane>(
+        arm: &Arm,
+        law: &Impedance<V>,
+        g: &PlaneGap<V>,
+        y: &[V; 4],
+        y1: &[V; 4],
+        k: &[[V; 4]; 13],
+        h: V,
+    ) -> V::Mask {
+        let (ke, ys15) = extra_stages(arm, law, y, k, h);
+        let hull = |c: usize| {
+            let mut kd = [V::splat(0.0); 16];
+            for j in 0..15 {
+                kd[j] = ke[j][c];
+            }
+            kd[15] = ys15[c + 1];
+            let (lo, hi, _) = polynomial_hull(y[c], y1[c] - y[c], &kd, h);
+            (lo, hi)
+        };
+        let (lo1, hi1) = hull(0);
+        let (lo2, hi2) = hull(2);
+        V::not(clear_of_contact(
+            arm.length,
+            g.px,
+            g.py,
+            g.reach,
+            [y[0], y[2]],
+            [lo1, hi1, lo2, hi2],
+            LANE_CLEARANCE,
+        ))
+    }
+    fn search(
+        arm: &Arm,
+        g: &PlaneGap<f64>,
+        budget: &mut SearchBudget,
+        dense: &DenseStep<f64, 4>,
+        xtol: f64,
+    ) -> Exit {
+        let gap = ContactGap {
+            p: [g.px, g.py],
+            reach: g.reach,
+            length: arm.length,
+        };
+        gap.search_step(budget, dense, xtol)
+    }
+    fn finish(
+        cfg: &TaskConfig<Plane>,
+        q: &[f64; PLANE_N],
+        t: f64,
+        y: State<f64>,
+        stats: Stats,
+    ) -> Result<PlaneShot, ShotError> {
+        plane::after_contact(cfg, q, t, y, stats).map(|s| s.shot(cfg))
+    }
+    fn miss(cfg: &TaskConfig<Plane>, q: &[f64; PLANE_N], nearest: f64) -> ShotError {
+        plane::no_contact(q, cfg, nearest)
     }
 }
 
@@ -243,30 +571,20 @@ fn combine<V: Lane>(y: &[V; 4], h: V, s: usize, k: &[[V; 4]]) -> [V; 4] {
     out
 }
 
-/// Can th1 - th2 leave the gap (lo, hi) during the step from y to y1 of
-/// size h with stages k, on the dense output of that step?
-///
-/// The dense output of d = th1 - th2 is linear in the d-components of the
-/// 16 stage derivatives, and the d-component of a stage derivative is the
-/// relative angular velocity of its stage state, w1 - w2. So stages 13 and
-/// 14 are evaluated (their accelerations enter the velocities of stages 14
-/// and 15) and stage 15's velocities are combined without evaluating it:
-/// d's dense output is then known exactly, with 2 evaluations instead of 3.
-/// Its range on the step is bounded by its Bernstein coefficients. False
-/// only if that range lies inside the gap with a margin for rounding: then
-/// the step cannot hold the strike and its full dense output is not built.
+/// The dense output's extra stages that the angles' polynomials need:
+/// stages 13 and 14 are evaluated (their accelerations enter the
+/// velocities of stages 14 and 15) and stage 15's state is combined without
+/// evaluating it. The angle components of the 16 stage derivatives are then
+/// the stages' angular velocities: the derivatives of stages 0..15 and
+/// stage 15's state.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn may_strike<V: Lane>(
+fn extra_stages<V: Lane>(
     arm: &Arm,
     law: &Impedance<V>,
     y: &[V; 4],
-    y1: &[V; 4],
     k: &[[V; 4]; 13],
     h: V,
-    lo: V,
-    hi: V,
-) -> V::Mask {
+) -> ([[V; 4]; 15], [V; 4]) {
     let zero = V::splat(0.0);
     let mut ke = [[zero; 4]; 15];
     ke[..13].copy_from_slice(k);
@@ -275,19 +593,21 @@ fn may_strike<V: Lane>(
     let ys = combine(y, h, 14, &ke);
     ke[14] = Lagrange.rhs(arm, law, 0.0, &ys);
     let ys15 = combine(y, h, 15, &ke);
-    // d-components of the 16 stage derivatives.
-    let mut kd = [zero; 16];
-    for j in 0..15 {
-        kd[j] = ke[j][0] - ke[j][2];
-    }
-    kd[15] = ys15[1] - ys15[3];
-    // Dense coefficients F0..F6 of d, and the sum of the magnitudes of
-    // their terms.
-    let f0 = (y1[0] - y[0]) - (y1[2] - y[2]);
+    (ke, ys15)
+}
+
+/// The range of an angle's (or an angle difference's) dense polynomial over
+/// a step, bounded by its Bernstein coefficients, from its value `d0` at
+/// the step's start, its change `f0` over the step and the 16 stage
+/// derivatives `kd` of it: (min, max, the sum of the magnitudes of the
+/// terms of its coefficients).
+#[inline(always)]
+fn polynomial_hull<V: Lane>(d0: V, f0: V, kd: &[V; 16], h: V) -> (V, V, V) {
+    let zero = V::splat(0.0);
+    // Dense coefficients F0..F6, and the sum of the magnitudes of their terms.
     let mut fd = [f0; 7];
     fd[1] = kd[0] * h - f0;
     fd[2] = f0 * 2.0 - (kd[12] + kd[0]) * h;
-    let d0 = y[0] - y[2];
     let mut mag = d0.abs() + f0.abs() * 4.0 + (kd[0].abs() * 2.0 + kd[12].abs()) * h;
     for (r, drow) in D.iter().enumerate() {
         let mut acc = zero;
@@ -327,13 +647,51 @@ fn may_strike<V: Lane>(
         bmin = bmin.min(b);
         bmax = bmax.max(b);
     }
+    (bmin, bmax, mag)
+}
+
+/// Can th1 - th2 leave the gap (lo, hi) during the step from y to y1 of
+/// size h with stages k, on the dense output of that step?
+///
+/// The dense output of d = th1 - th2 is linear in the d-components of the
+/// 16 stage derivatives, and the d-component of a stage derivative is the
+/// relative angular velocity of its stage state, w1 - w2. So stages 13 and
+/// 14 are evaluated and stage 15's velocities are combined without
+/// evaluating it ([`extra_stages`]): d's dense output is then known exactly,
+/// with 2 evaluations instead of 3. Its range on the step is bounded by its
+/// Bernstein coefficients. False only if that range lies inside the gap
+/// with a margin for rounding: then the step cannot hold the strike and its
+/// full dense output is not built.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn may_strike<V: Lane>(
+    arm: &Arm,
+    law: &Impedance<V>,
+    y: &[V; 4],
+    y1: &[V; 4],
+    k: &[[V; 4]; 13],
+    h: V,
+    lo: V,
+    hi: V,
+) -> V::Mask {
+    let zero = V::splat(0.0);
+    let (ke, ys15) = extra_stages(arm, law, y, k, h);
+    // d-components of the 16 stage derivatives.
+    let mut kd = [zero; 16];
+    for j in 0..15 {
+        kd[j] = ke[j][0] - ke[j][2];
+    }
+    kd[15] = ys15[1] - ys15[3];
+    let f0 = (y1[0] - y[0]) - (y1[2] - y[2]);
+    let d0 = y[0] - y[2];
+    let (bmin, bmax, mag) = polynomial_hull(d0, f0, &kd, h);
     let slack = (mag + lo.abs().max(hi.abs())) * SCREEN_MARGIN;
     let inside = V::and((lo + slack).lt(bmin), bmax.lt(hi - slack));
     V::not(inside)
 }
 
 /// The per-lane state of the integrator.
-struct Lanes<V: Lane> {
+struct Lanes<T: Batched, V: Lane> {
     /// Time, s.
     t: V,
     /// Next step size, s.
@@ -344,16 +702,15 @@ struct Lanes<V: Lane> {
     fy: [V; 4],
     /// Each lane's joint-moment law.
     law: Impedance<V>,
-    /// The strike gap of th1 - th2 (rad).
-    lo: V,
-    hi: V,
+    /// Each lane's contact geometry.
+    geometry: T::Geometry<V>,
     /// Steps attempted, steps accepted, right-hand-side evaluations.
     steps: V,
     accepted: V,
     rhs: V,
     /// Was the lane's last attempt rejected?
     rejected_last: V::Mask,
-    /// Closest approach of th1 - th2 to full extension at step ends (rad).
+    /// Smallest [`Batched::nearness`] at step ends.
     near: V,
     /// Which shot each lane carries (`None`: idle).
     shot: [Option<usize>; MAX_W],
@@ -361,7 +718,7 @@ struct Lanes<V: Lane> {
     budget: [SearchBudget; MAX_W],
 }
 
-impl<V: Lane> Lanes<V> {
+impl<T: Batched, V: Lane> Lanes<T, V> {
     /// Put shot `j` in lane `i`: validate it, evaluate f(0, y0) and pick the
     /// first step (as `ode::solve` does). Err if the shot ends right here.
     #[inline(always)]
@@ -369,12 +726,11 @@ impl<V: Lane> Lanes<V> {
         &mut self,
         i: usize,
         j: usize,
-        q: &TaskVector,
-        cfg: &ShotConfig,
+        q: &T::Vector,
+        cfg: &TaskConfig<T>,
     ) -> Result<(), ShotError> {
-        validate(q, cfg)?;
-        let gap = strike_gap(cfg, q.y_p0())?;
-        let law = impedance(&q.0);
+        let geometry = T::start(q, cfg)?;
+        let law = impedance(T::values(q));
         let y0 = cfg.problem.initial;
         let f = |t: f64, y: &State<f64>| Lagrange.rhs(&cfg.problem.arm, &law, t, y);
         let f0 = f(0.0, &y0);
@@ -404,12 +760,12 @@ impl<V: Lane> Lanes<V> {
             self.fy[c].set(i, f0[c]);
         }
         set_law(&mut self.law, i, &law);
-        self.lo.set(i, gap.lo);
-        self.hi.set(i, gap.hi);
+        T::set_geometry(&mut self.geometry, i, &geometry);
         self.steps.set(i, 0.0);
         self.accepted.set(i, 0.0);
         self.rhs.set(i, stats.rhs_evals as f64);
-        self.near.set(i, wrap_abs(y0[0] - y0[2]));
+        self.near
+            .set(i, T::nearness::<f64>(&cfg.problem.arm, &geometry, &y0));
         let rl = self.rejected_last;
         self.rejected_last = V::mask_from(|l| l != i && V::test(rl, l));
         self.shot[i] = Some(j);
@@ -436,7 +792,8 @@ impl<V: Lane> Lanes<V> {
             self.y[c].set(i, 0.0);
             self.fy[c].set(i, 0.0);
         }
-        set_law(&mut self.law, i, &impedance(&[0.0; 7]));
+        set_law(&mut self.law, i, &impedance(&[0.0; 6]));
+        T::set_geometry(&mut self.geometry, i, &T::idle::<f64>());
     }
 }
 
@@ -467,25 +824,19 @@ fn lane<V: Lane>(y: &[V; 4], i: usize) -> State<f64> {
 
 /// Integrate every shot of `qs` and hand each result to `emit(index, ..)`.
 #[inline(always)]
-fn run<V: Lane>(
-    cfg: &ShotConfig,
-    qs: &[TaskVector],
-    emit: &mut dyn FnMut(usize, Result<Shot, ShotError>),
-) {
+fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Emit<'_, T::Shot>) {
     assert!(V::W <= MAX_W);
     let arm = cfg.problem.arm;
     let opts = &cfg.solver.ode;
     let t_end = V::splat(cfg.problem.horizon);
-    let two_l2 = 2.0 * arm.length * arm.length;
     let zero = V::splat(0.0);
-    let mut ln = Lanes::<V> {
+    let mut ln = Lanes::<T, V> {
         t: zero,
         h: V::splat(1e-3),
         y: [zero; 4],
         fy: [zero; 4],
-        law: impedance(&[zero; 7]),
-        lo: V::splat(-1.0),
-        hi: V::splat(1.0),
+        law: impedance(&[zero; 6]),
+        geometry: T::idle::<V>(),
         steps: zero,
         accepted: zero,
         rhs: zero,
@@ -496,20 +847,18 @@ fn run<V: Lane>(
     };
     let mut next = 0usize;
     // Fill lane i with the next shot that does not end at its start.
-    let refill = |ln: &mut Lanes<V>,
-                  i: usize,
-                  next: &mut usize,
-                  emit: &mut dyn FnMut(usize, Result<Shot, ShotError>)| {
-        while *next < qs.len() {
-            let j = *next;
-            *next += 1;
-            match ln.start(i, j, &qs[j], cfg) {
-                Ok(()) => return,
-                Err(e) => emit(j, Err(e)),
+    let refill =
+        |ln: &mut Lanes<T, V>, i: usize, next: &mut usize, emit: &mut Emit<'_, T::Shot>| {
+            while *next < qs.len() {
+                let j = *next;
+                *next += 1;
+                match ln.start(i, j, &qs[j], cfg) {
+                    Ok(()) => return,
+                    Err(e) => emit(j, Err(e)),
+                }
             }
-        }
-        ln.park(i);
-    };
+            ln.park(i);
+        };
     for i in 0..V::W {
         refill(&mut ln, i, &mut next, emit);
     }
@@ -573,10 +922,10 @@ fn run<V: Lane>(
         let t_new = V::select(last, t_end, ln.t + h_try);
 
         // Lanes that need a look of their own.
-        // An accepted step evaluates 2 stages more for d's dense output.
+        // An accepted step evaluates 2 stages more for the angles' dense output.
         let maybe = if V::any(accept) {
             ln.rhs = ln.rhs + V::select(accept, V::splat(2.0), zero);
-            may_strike(&arm, &ln.law, &ln.y, &y1, &k, h_try, ln.lo, ln.hi)
+            T::may_contact(&arm, &ln.law, &ln.geometry, &ln.y, &y1, &k, h_try)
         } else {
             V::mask_from(|_| false)
         };
@@ -598,7 +947,11 @@ fn run<V: Lane>(
             ln.fy[c] = V::select(accept, k[12][c], ln.fy[c]);
         }
         ln.accepted = V::select(accept, ln.accepted + 1.0, ln.accepted);
-        ln.near = V::select(accept, ln.near.min(wrap_abs(y1[0] - y1[2])), ln.near);
+        ln.near = V::select(
+            accept,
+            ln.near.min(T::nearness(&arm, &ln.geometry, &y1)),
+            ln.near,
+        );
 
         if !V::any(special) {
             continue;
@@ -621,18 +974,20 @@ fn run<V: Lane>(
                 let (t0, h) = (t_old.get(i), h_try.get(i));
                 let dense = DenseStep::build(&mut f, t0, h, &lane(&y_old, i), &lane(&y1, i), &ks);
                 ln.rhs.set(i, ln.rhs.get(i) + 3.0);
-                let gap = StrikeGap {
-                    lo: ln.lo.get(i),
-                    hi: ln.hi.get(i),
-                };
-                let exit = ln.budget[i].search(&gap, &d_polynomial(&dense), opts.event_xtol / h);
+                let geometry = T::geometry(&ln.geometry, i);
+                let exit = T::search(
+                    &arm,
+                    &geometry,
+                    &mut ln.budget[i],
+                    &dense,
+                    opts.event_xtol / h,
+                );
                 match exit.at(t0) {
                     Ok(None) => {}
                     Ok(Some(x)) => {
                         let t_ev = t0 + x * h;
                         let y_ev = dense.eval_frac(x);
-                        let s = impact(&cfg.problem, q, q.y_p0(), t_ev, y_ev, ln.stats(i));
-                        emit(j, s.map(|s| s.shot(cfg.problem.target)));
+                        emit(j, T::finish(cfg, q, t_ev, y_ev, ln.stats(i)));
                         refill(&mut ln, i, &mut next, emit);
                         continue;
                     }
@@ -649,16 +1004,7 @@ fn run<V: Lane>(
                 continue;
             }
             if V::test(last, i) {
-                let near = ln.near.get(i);
-                let max_reach = (two_l2 * (1.0 + near.cos())).max(0.0).sqrt();
-                emit(
-                    j,
-                    Err(ShotError::NoStrike {
-                        r_p: q.y_p0(),
-                        horizon: cfg.problem.horizon,
-                        max_reach,
-                    }),
-                );
+                emit(j, Err(T::miss(cfg, q, ln.near.get(i))));
                 refill(&mut ln, i, &mut next, emit);
             }
         }

@@ -39,13 +39,14 @@
 //! over the same random shots, at q* it is below E(0)), so only the
 //! finiteness and V0 > 0 rules apply to it.
 
-use crate::arm::State;
+use crate::arm::{Arm, State};
 use crate::error::ShotError;
 use crate::goal::Problem;
 use crate::model::ModelKind;
 use crate::numfmt::sig;
 use crate::scalar::Scalar;
 use crate::task::TaskVector;
+use crate::torque::Impedance;
 
 /// Relative slack of the energy bound: the arm's energy at the strike may
 /// exceed its initial energy by this fraction of it (the integrator's error;
@@ -73,6 +74,14 @@ pub enum Impossibility {
         /// Launch speed V0, m/s.
         v0: f64,
     },
+    /// The plane task's rest point is not finite.
+    #[error("the rest point ({}, {}) m is not finite", sig(*x, 6), sig(*y, 6))]
+    Rest {
+        /// x of the rest point, m.
+        x: f64,
+        /// y of the rest point, m.
+        y: f64,
+    },
     /// y_final is not finite.
     #[error("y_final = {} m is not finite", sig(*y_final, 6))]
     YFinal {
@@ -84,7 +93,31 @@ pub enum Impossibility {
 /// The mechanical energy of the arm of `problem` with the springs of `q`
 /// in state `y` (kinetic plus spring potential), J.
 pub fn energy(problem: &Problem, q: &TaskVector, y: &State<f64>) -> f64 {
-    problem.arm.kinetic_energy(y) + crate::goal::impedance(&q.0).spring_energy(y)
+    arm_energy(&problem.arm, &crate::goal::impedance(&q.0), y)
+}
+
+/// The mechanical energy of `arm` with the springs of `law` in state `y`,
+/// J.
+pub fn arm_energy(arm: &Arm, law: &Impedance<f64>, y: &State<f64>) -> f64 {
+    arm.kinetic_energy(y) + law.spring_energy(y)
+}
+
+/// The energy rule of the first-principles model (module documentation):
+/// `Err` if the arm's energy at the strike or contact (state `y`) exceeds
+/// its energy in `initial` by more than [`ENERGY_SLACK`] of it.
+pub(crate) fn energy_rule(
+    arm: &Arm,
+    law: &Impedance<f64>,
+    initial: &State<f64>,
+    y: &State<f64>,
+) -> Result<(), Impossibility> {
+    let (strike, initial) = (arm_energy(arm, law, y), arm_energy(arm, law, initial));
+    // A NaN energy (an overflowing spring term) is no bound either.
+    if strike <= initial + ENERGY_SLACK * initial {
+        Ok(())
+    } else {
+        Err(Impossibility::Energy { strike, initial })
+    }
 }
 
 /// Check a shot's result (module documentation): the arm's `state` at the

@@ -32,6 +32,27 @@ pub enum ShotError {
         /// Largest |r_B| seen at step ends, m.
         max_reach: f64,
     },
+    /// The mallet never touched the puck (plane task) before the horizon.
+    #[error("no contact: the mallet never touched the puck at ({}, {}) m within {} s (closest approach of the centres {} m at step ends; they touch at {} m)", crate::numfmt::exact(p0[0]), crate::numfmt::exact(p0[1]), crate::numfmt::exact(*horizon), crate::numfmt::sig(*nearest, 6), crate::numfmt::sig(*reach, 6))]
+    NoContact {
+        /// The puck's centre, m.
+        p0: [f64; 2],
+        /// Time horizon, s.
+        horizon: f64,
+        /// Smallest distance of the centres seen at step ends, m.
+        nearest: f64,
+        /// The distance at which they touch, r_m + r_p, m.
+        reach: f64,
+    },
+    /// A combination of settings that the task does not support.
+    #[error("invalid input: {what}")]
+    Unsupported {
+        /// What is not supported.
+        what: &'static str,
+    },
+    /// The puck's slide could not be followed to rest.
+    #[error("solver failure: {0}")]
+    Slide(crate::slide::TooManyBounces),
     /// The arm's state blew up.
     #[error("the arm diverged at t = {} s", crate::numfmt::sig(*t, 6))]
     Diverged {
@@ -57,10 +78,10 @@ impl ShotError {
     /// The failure class recorded in the output's `status` column.
     pub fn status(&self) -> Status {
         match self {
-            ShotError::InvalidInput { .. } => Status::InvalidInput,
-            ShotError::NoStrike { .. } => Status::NoStrike,
+            ShotError::InvalidInput { .. } | ShotError::Unsupported { .. } => Status::InvalidInput,
+            ShotError::NoStrike { .. } | ShotError::NoContact { .. } => Status::NoStrike,
             ShotError::Diverged { .. } | ShotError::Impossible { .. } => Status::Diverged,
-            ShotError::Solver(_) => Status::SolverFailure,
+            ShotError::Solver(_) | ShotError::Slide(_) => Status::SolverFailure,
         }
     }
 

@@ -14,7 +14,7 @@ use crate::ode::{solve, DenseStep, Dop853, NoEvent, SolveError, Stats, Terminati
 use crate::puck::Puck;
 use crate::scalar::Scalar;
 use crate::strike::{GridStrike, Guard, StrikeEvent, StrikeGap, StrikeRule};
-use crate::task::{TaskVector, N_TASK};
+use crate::task::{Line, Task, TaskVector, N_TASK};
 use crate::torque::Impedance;
 
 pub use crate::ranges::{validate, MAX_REST_ANGLE};
@@ -55,11 +55,11 @@ impl OutputGrid {
 pub const SHOT_MAX_STEPS: usize = 20_000;
 
 /// The physical problem of a shot: the arm (its equations of motion, its
-/// links and its start), the puck, the time the strike may take and the
-/// target. What is asked, not how it is computed ([`Solver`]). Defaults
-/// are the thesis's.
+/// links and its start), the puck, the time the strike may take, the task
+/// and its target. What is asked, not how it is computed ([`Solver`]).
+/// Defaults are the thesis's; the task is the line task unless named.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Problem {
+pub struct Problem<T: Task = Line> {
     /// Equations of motion.
     pub model: ModelKind,
     /// Link length and mass.
@@ -71,11 +71,14 @@ pub struct Problem {
     /// Time horizon for the strike, s (thesis: 100): a mallet that has not
     /// reached the puck by then has not struck (the problem's time span).
     pub horizon: f64,
-    /// Target stopping position y_T, m (thesis: 7 L).
-    pub target: f64,
+    /// The task, with its own constants ([`crate::task`]).
+    pub task: T,
+    /// The goal's target, in the goal's units: y_T (m, thesis: 7 L) for the
+    /// line task, (x_T, y_T) for the plane task.
+    pub target: T::Target,
 }
 
-impl Default for Problem {
+impl<T: Task> Default for Problem<T> {
     fn default() -> Self {
         Problem {
             model: ModelKind::Lagrange,
@@ -83,7 +86,8 @@ impl Default for Problem {
             puck: Puck::default(),
             initial: TABLE1_INITIAL,
             horizon: 100.0,
-            target: 7.0,
+            task: T::default(),
+            target: T::default_target(),
         }
     }
 }
@@ -133,17 +137,20 @@ impl Solver {
 /// algorithm)`); the physics ([`crate::bound`], the impact) reads only the
 /// problem, the integration only the solver.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ShotConfig {
+pub struct TaskConfig<T: Task> {
     /// What is asked.
-    pub problem: Problem,
+    pub problem: Problem<T>,
     /// How it is computed.
     pub solver: Solver,
 }
 
-impl ShotConfig {
+/// The line task's shot configuration (the thesis's shot).
+pub type ShotConfig = TaskConfig<Line>;
+
+impl<T: Task> TaskConfig<T> {
     /// Default configuration for one model.
     pub fn for_model(model: ModelKind) -> Self {
-        ShotConfig {
+        TaskConfig {
             problem: Problem {
                 model,
                 ..Problem::default()
@@ -220,8 +227,10 @@ pub fn shoot_generic<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<Sho
     }
 }
 
-/// The impedance law of a task vector.
-pub fn impedance<S: Copy>(q: &[S; N_TASK]) -> Impedance<S> {
+/// The impedance law of a task vector: its first six components
+/// (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0), which every task
+/// shares.
+pub fn impedance<S: Copy>(q: &[S]) -> Impedance<S> {
     Impedance {
         kappa_o: q[0],
         c_o: q[1],

@@ -28,9 +28,11 @@
 //! every component of q* by up to 10% relative Gaussian noise, so its
 //! draws stay within a few tens of percent of q* (c ~ 5), far inside.
 
+use crate::arm::Arm;
 use crate::error::ShotError;
 use crate::goal::{ShotConfig, SHOT_MAX_STEPS};
 use crate::ode::Dop853;
+use crate::puck::Puck;
 use crate::strike::StrikeRule;
 use crate::task::{Component, TaskVector};
 
@@ -117,13 +119,7 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
         }
     }
     let arm = cfg.problem.arm;
-    check(
-        "length",
-        arm.length,
-        arm.length > 0.0,
-        "link length must be > 0",
-    )?;
-    check("mass", arm.mass, arm.mass > 0.0, "link mass must be > 0")?;
+    arm_rules(&arm)?;
     component(Component::YP0, y_p0)?;
     check(
         "y_p0",
@@ -131,15 +127,7 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
         y_p0 < arm.reach(),
         "puck distance r_P must be below the reach 2L",
     )?;
-    let p = cfg.problem.puck;
-    check(
-        "restitution",
-        p.restitution,
-        (0.0..=1.0).contains(&p.restitution),
-        "must be in [0, 1]",
-    )?;
-    check("friction", p.friction, p.friction > 0.0, "must be > 0")?;
-    check("gravity", p.gravity, p.gravity > 0.0, "must be > 0")?;
+    puck_rules(&cfg.problem.puck)?;
     check(
         "horizon",
         cfg.problem.horizon,
@@ -177,6 +165,47 @@ pub fn validate(q: &TaskVector, cfg: &ShotConfig) -> Result<(), ShotError> {
         )?;
     }
     Ok(())
+}
+
+/// The rule of one impedance component (kappa_o .. theta_a0), which every
+/// task shares, or of y_p0 (the line task's).
+pub(crate) fn component_rule(c: Component, v: f64) -> Result<(), ShotError> {
+    component(c, v)
+}
+
+fn arm_rules(arm: &Arm) -> Result<(), ShotError> {
+    check(
+        "length",
+        arm.length,
+        arm.length > 0.0,
+        "link length must be > 0",
+    )?;
+    check("mass", arm.mass, arm.mass > 0.0, "link mass must be > 0")
+}
+
+fn puck_rules(p: &Puck) -> Result<(), ShotError> {
+    check(
+        "restitution",
+        p.restitution,
+        (0.0..=1.0).contains(&p.restitution),
+        "must be in [0, 1]",
+    )?;
+    check("friction", p.friction, p.friction > 0.0, "must be > 0")?;
+    check("gravity", p.gravity, p.gravity > 0.0, "must be > 0")
+}
+
+/// The checks every task shares, in the line task's order: the arm, the
+/// puck, the horizon and the integrator settings.
+pub(crate) fn validate_physics(
+    arm: Arm,
+    puck: &Puck,
+    horizon: f64,
+    ode: &Dop853,
+) -> Result<(), ShotError> {
+    arm_rules(&arm)?;
+    puck_rules(puck)?;
+    check("horizon", horizon, horizon > 0.0, "must be > 0")?;
+    solver(ode)
 }
 
 /// The integrator settings of a shot.

@@ -293,3 +293,149 @@ fn a_failing_lane_among_good_lanes_fails_alone_and_as_one_shot_does() {
         assert_eq!(out[3].as_ref().unwrap_err().status(), "diverged");
     }
 }
+
+mod plane {
+    //! The plane task on every lane layout: the bits of its one-lane path,
+    //! and of its generic (ode::solve) path.
+    use airgem_core::batch::{shoot_batch_of_width, Width};
+    use airgem_core::error::ShotError;
+    use airgem_core::goal::TaskConfig;
+    use airgem_core::slide::Rails;
+    use airgem_core::task::plane::{self, Plane, PlaneShot, DEFAULT_Q};
+
+    fn bits(r: &Result<PlaneShot, ShotError>) -> String {
+        match r {
+            Ok(s) => {
+                let v = [
+                    s.rest[0],
+                    s.rest[1],
+                    s.contact_time,
+                    s.v_puck[0],
+                    s.v_puck[1],
+                    s.spin,
+                    s.slide_time,
+                    s.contact[0],
+                    s.contact[1],
+                ];
+                format!(
+                    "{:x?} {} {} {} {}",
+                    v.map(f64::to_bits),
+                    s.stick,
+                    s.bounces,
+                    s.rhs_evals,
+                    s.steps
+                )
+            }
+            Err(e) => format!("{e:?}"),
+        }
+    }
+
+    /// 400 plane shots: relative noise up to 0.3 on the impedance, the puck
+    /// scattered over and around the mallet's path (many miss it, some
+    /// graze it), and hand-made failures.
+    fn chunk() -> Vec<[f64; 8]> {
+        let mut s = 0x5EED_u64;
+        let mut u = move || {
+            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let mut qs: Vec<[f64; 8]> = (0..390)
+            .map(|i| {
+                let sigma = 10f64.powf(-6.0 + 5.5 * (i % 10) as f64 / 9.0);
+                let mut q = DEFAULT_Q;
+                for v in q.iter_mut().take(6) {
+                    let z = (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos();
+                    *v *= 1.0 + sigma * z;
+                }
+                q[6] = 0.4 * u() - 0.1;
+                q[7] = 0.2 + 1.2 * u();
+                q
+            })
+            .collect();
+        for f in [
+            |q: &mut [f64; 8]| q[6] = f64::NAN, // invalid
+            |q: &mut [f64; 8]| q[7] = 0.01,     // touching at the start
+            |q: &mut [f64; 8]| q[7] = 5.0,      // out of reach
+            |q: &mut [f64; 8]| q[2] = f64::MAX, // diverges at t = 0
+            |q: &mut [f64; 8]| q[1] = 1e200,    // refused
+            |q: &mut [f64; 8]| q[3] = 1e6,      // step budget
+        ] {
+            let mut q = DEFAULT_Q;
+            f(&mut q);
+            qs.insert(qs.len() / 2, q);
+        }
+        qs
+    }
+
+    fn configs() -> Vec<(&'static str, TaskConfig<Plane>)> {
+        let mut friction = TaskConfig::<Plane>::default();
+        friction.problem.task.contact_friction = 0.4;
+        let mut rails = friction;
+        rails.problem.task.rails = Some(Rails {
+            x: [-0.6, 0.6],
+            y_max: 2.5,
+            restitution: 0.9,
+            friction: 0.2,
+        });
+        let mut short = TaskConfig::<Plane>::default();
+        short.problem.horizon = 0.15;
+        vec![
+            ("default", TaskConfig::default()),
+            ("contact friction 0.4", friction),
+            ("rails", rails),
+            ("horizon 0.15 s", short),
+        ]
+    }
+
+    #[test]
+    fn every_width_gives_the_bits_of_the_one_lane_and_the_generic_path() {
+        let qs = chunk();
+        for (name, cfg) in configs() {
+            let one: Vec<String> = qs.iter().map(|q| bits(&plane::shoot(q, &cfg))).collect();
+            let mut statuses = std::collections::BTreeMap::new();
+            let mut bounced = 0;
+            for (q, r) in qs.iter().zip(qs.iter().map(|q| plane::shoot(q, &cfg))) {
+                *statuses
+                    .entry(r.as_ref().map_or_else(|e| e.status().as_str(), |_| "ok"))
+                    .or_insert(0) += 1;
+                bounced += r.as_ref().map_or(0, |s| usize::from(s.bounces > 0));
+                // The generic path (ode::solve, every step's dense output
+                // searched) gives the same shot.
+                match (r, plane::shoot_generic::<f64>(q, &cfg)) {
+                    (Ok(a), Ok(b)) => {
+                        assert_eq!(
+                            a.rest.map(f64::to_bits),
+                            b.rest.map(f64::to_bits),
+                            "{name}: {q:?}"
+                        );
+                        assert_eq!(a.contact_time.to_bits(), b.contact_time.to_bits());
+                        assert_eq!(a.steps, b.stats.accepted);
+                        assert!(a.rhs_evals <= b.stats.rhs_evals);
+                    }
+                    (Err(a), Err(b)) => assert_eq!(a.status(), b.status(), "{name}: {q:?}"),
+                    (a, b) => panic!("{name}: {q:?}: {a:?} vs {b:?}"),
+                }
+            }
+            eprintln!("{name}: {statuses:?}, {bounced} bounced");
+            assert!(statuses.get("ok").copied().unwrap_or(0) >= 15, "{name}");
+            for w in Width::available() {
+                let mut out = Vec::new();
+                shoot_batch_of_width(&cfg, &qs, &mut out, w);
+                assert_eq!(out.len(), qs.len());
+                for (i, r) in out.iter().enumerate() {
+                    assert_eq!(
+                        bits(r),
+                        one[i],
+                        "{name}, {}: shot {i} ({:?})",
+                        w.name(),
+                        qs[i]
+                    );
+                }
+            }
+        }
+    }
+}

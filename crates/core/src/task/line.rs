@@ -1,10 +1,84 @@
-//! The 7-D task vector q = (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0).
+//! The line task's 7-D task vector q = (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0):
+//! the thesis's task, a puck on the y-axis struck along the line of impact, with
+//! the 1-D goal y_final.
 
+use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec};
+use crate::error::ShotError;
+use crate::goal::ShotConfig;
+use crate::scalar::Scalar;
 use std::fmt;
 use std::str::FromStr;
 
+/// The line task: the thesis's shot. The puck sits on the y-axis at the
+/// distance r_P = y_p0 from the shoulder at which the mallet's path meets
+/// it (the motion is rotated so that it does, README "The two models"), is
+/// struck along the line of impact and slides along the y-axis to rest at
+/// y_final. Both models ([`crate::model::ModelKind`]) run it. It has no
+/// constants of its own; its target is y_T (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Line;
+
+const fn component(
+    name: &'static str,
+    short: &'static str,
+    unit: &'static str,
+    scale: NominalScale,
+) -> ComponentSpec {
+    ComponentSpec {
+        name,
+        short,
+        unit,
+        scale,
+    }
+}
+
+/// The line task's names: q = (kappa_o, c_o, kappa_a, c_a, theta_o0,
+/// theta_a0, y_p0), goal y_final (m).
+pub const SPEC: TaskSpec = TaskSpec {
+    name: "line",
+    components: &[
+        component("kappa_o", "kO", "N m/rad", NominalScale::Magnitude),
+        component("c_o", "cO", "N m s/rad", NominalScale::Magnitude),
+        component("kappa_a", "kA", "N m/rad", NominalScale::Magnitude),
+        component("c_a", "cA", "N m s/rad", NominalScale::Magnitude),
+        component("theta_o0", "thO0", "rad", NominalScale::Angle),
+        component("theta_a0", "thA0", "rad", NominalScale::Angle),
+        component("y_p0", "yP0", "m", NominalScale::Magnitude),
+    ],
+    goals: &[GoalSpec {
+        name: "y_final",
+        unit: "m",
+    }],
+};
+
+impl Task for Line {
+    type Target = f64;
+    const SPEC: &'static TaskSpec = &SPEC;
+    fn default_target() -> f64 {
+        7.0
+    }
+    fn target_values(target: &f64) -> Vec<f64> {
+        vec![*target]
+    }
+    fn target_from(values: &[f64]) -> Option<f64> {
+        match values {
+            [y] => Some(*y),
+            _ => None,
+        }
+    }
+    fn default_q() -> Vec<f64> {
+        TaskVector::TABLE3.0.to_vec()
+    }
+}
+
+impl Goal<N_TASK, 1> for Line {
+    fn goal<S: Scalar>(q: &[S; N_TASK], cfg: &ShotConfig) -> Result<[S; 1], ShotError> {
+        Ok([crate::goal::shoot_generic(q, cfg)?.y_final])
+    }
+}
+
 /// Number of task-vector components.
-pub const N_TASK: usize = 7;
+pub const N_TASK: usize = SPEC.n();
 
 /// One component of the task vector, in the thesis's order (Table 2/3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -44,38 +118,22 @@ impl Component {
 
     /// Canonical name, as used for Parquet columns and JSON keys (e.g. `kappa_o`).
     pub fn name(self) -> &'static str {
-        match self {
-            Component::KappaO => "kappa_o",
-            Component::CO => "c_o",
-            Component::KappaA => "kappa_a",
-            Component::CA => "c_a",
-            Component::ThetaO0 => "theta_o0",
-            Component::ThetaA0 => "theta_a0",
-            Component::YP0 => "y_p0",
-        }
+        self.spec().name
     }
 
     /// The thesis's short name (e.g. `kO`), accepted as an alias on input.
     pub fn short_name(self) -> &'static str {
-        match self {
-            Component::KappaO => "kO",
-            Component::CO => "cO",
-            Component::KappaA => "kA",
-            Component::CA => "cA",
-            Component::ThetaO0 => "thO0",
-            Component::ThetaA0 => "thA0",
-            Component::YP0 => "yP0",
-        }
+        self.spec().short
     }
 
     /// SI unit of the component.
     pub fn unit(self) -> &'static str {
-        match self {
-            Component::KappaO | Component::KappaA => "N m/rad",
-            Component::CO | Component::CA => "N m s/rad",
-            Component::ThetaO0 | Component::ThetaA0 => "rad",
-            Component::YP0 => "m",
-        }
+        self.spec().unit
+    }
+
+    /// The component's entry in the line task's [`TaskSpec`].
+    pub fn spec(self) -> &'static ComponentSpec {
+        &SPEC.components[self.index()]
     }
 }
 
