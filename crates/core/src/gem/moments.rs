@@ -61,17 +61,19 @@ use crate::error::ShotError;
 use crate::goal::ShotConfig;
 use crate::task::{TaskVector, N_TASK};
 
-/// A 7 x 7 matrix over the task components, indexed by
-/// [`crate::task::Component::index`].
-pub type Mat = [[f64; N_TASK]; N_TASK];
+/// An n x n matrix over a task's components, in task order (n = 7, the
+/// line task's, unless named).
+pub type Mat<const N: usize = N_TASK> = [[f64; N]; N];
 
-const ZERO: Mat = [[0.0; N_TASK]; N_TASK];
+pub(crate) fn zero<const N: usize>() -> Mat<N> {
+    [[0.0; N]; N]
+}
 
-fn mat_mul(a: &Mat, b: &Mat) -> Mat {
-    let mut c = ZERO;
-    for i in 0..N_TASK {
-        for k in 0..N_TASK {
-            for j in 0..N_TASK {
+pub(crate) fn mat_mul<const N: usize>(a: &Mat<N>, b: &Mat<N>) -> Mat<N> {
+    let mut c = zero();
+    for i in 0..N {
+        for k in 0..N {
+            for j in 0..N {
                 c[i][j] += a[i][k] * b[k][j];
             }
         }
@@ -79,65 +81,63 @@ fn mat_mul(a: &Mat, b: &Mat) -> Mat {
     c
 }
 
-fn mat_vec(m: &Mat, v: &[f64; N_TASK]) -> [f64; N_TASK] {
+pub(crate) fn mat_vec<const N: usize>(m: &Mat<N>, v: &[f64; N]) -> [f64; N] {
     std::array::from_fn(|i| dot(&m[i], v))
 }
 
-fn dot(a: &[f64; N_TASK], b: &[f64; N_TASK]) -> f64 {
+pub(crate) fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn quad(v: &[f64; N_TASK], m: &Mat) -> f64 {
+pub(crate) fn quad<const N: usize>(v: &[f64; N], m: &Mat<N>) -> f64 {
     dot(v, &mat_vec(m, v))
 }
 
-fn trace(m: &Mat) -> f64 {
-    (0..N_TASK).map(|i| m[i][i]).sum()
+pub(crate) fn trace<const N: usize>(m: &Mat<N>) -> f64 {
+    (0..N).map(|i| m[i][i]).sum()
 }
 
 /// The first four moments of the perturbation d = q - q* = mu + L z of one
 /// noise level (see the module documentation).
 #[derive(Clone, Debug, PartialEq)]
-pub struct NoiseMoments {
+pub struct NoiseMoments<const N: usize = N_TASK> {
     /// mu = E d per component, SI units of the component.
-    pub mean: [f64; N_TASK],
+    pub mean: [f64; N],
     /// L: column m is the displacement l_m of source z_m, SI units of each
     /// row's component; Sigma = L L^T. Zero columns are unused sources.
-    pub factor: Mat,
+    pub factor: Mat<N>,
     /// gamma_m = E z_m^3 of each source (dimensionless; 0 for symmetric noise).
-    pub skewness: [f64; N_TASK],
+    pub skewness: [f64; N],
     /// kappa_m = E z_m^4 - 3 of each source (dimensionless; 0 for Gaussian,
     /// -1.2 for uniform).
-    pub excess_kurtosis: [f64; N_TASK],
+    pub excess_kurtosis: [f64; N],
 }
 
-impl NoiseMoments {
+impl<const N: usize> NoiseMoments<N> {
     /// Zero-mean Gaussian noise with factor `factor` (Sigma = L L^T).
-    pub fn gaussian(factor: Mat) -> NoiseMoments {
+    pub fn gaussian(factor: Mat<N>) -> NoiseMoments<N> {
         NoiseMoments {
-            mean: [0.0; N_TASK],
+            mean: [0.0; N],
             factor,
-            skewness: [0.0; N_TASK],
-            excess_kurtosis: [0.0; N_TASK],
+            skewness: [0.0; N],
+            excess_kurtosis: [0.0; N],
         }
     }
 
     /// Sigma = L L^T, products of the components' SI units.
-    pub fn covariance(&self) -> Mat {
+    pub fn covariance(&self) -> Mat<N> {
         let l = &self.factor;
-        std::array::from_fn(|i| {
-            std::array::from_fn(|j| (0..N_TASK).map(|m| l[i][m] * l[j][m]).sum())
-        })
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..N).map(|m| l[i][m] * l[j][m]).sum()))
     }
 
     /// Standard deviation of each component of d, sqrt(Sigma_ii), SI units.
-    pub fn std(&self) -> [f64; N_TASK] {
+    pub fn std(&self) -> [f64; N] {
         let c = self.covariance();
         std::array::from_fn(|i| c[i][i].sqrt())
     }
 
     /// Source direction l_m (column m of L), SI units.
-    fn column(&self, m: usize) -> [f64; N_TASK] {
+    fn column(&self, m: usize) -> [f64; N] {
         std::array::from_fn(|i| self.factor[i][m])
     }
 }
@@ -154,14 +154,19 @@ pub struct Moments {
 }
 
 /// Linear prediction of the goal-error variance g^T Sigma g, m^2.
-pub fn linear_variance(grad: &[f64; N_TASK], cov: &Mat) -> f64 {
+pub fn linear_variance<const N: usize>(grad: &[f64; N], cov: &Mat<N>) -> f64 {
     quad(grad, cov)
 }
 
 /// Mean of the quadratic model, g.mu + 1/2 tr(H Sigma) + 1/2 mu^T H mu, m
 /// (the same as [`quadratic_moments`]' `mean_shift`, which holds for any
 /// noise shape).
-pub fn mean_shift(grad: &[f64; N_TASK], hess: &Mat, cov: &Mat, mu: &[f64; N_TASK]) -> f64 {
+pub fn mean_shift<const N: usize>(
+    grad: &[f64; N],
+    hess: &Mat<N>,
+    cov: &Mat<N>,
+    mu: &[f64; N],
+) -> f64 {
     let g_mu = dot(grad, mu);
     g_mu + 0.5 * trace(&mat_mul(hess, cov)) + 0.5 * quad(mu, hess)
 }
@@ -170,7 +175,7 @@ pub fn mean_shift(grad: &[f64; N_TASK], hess: &Mat, cov: &Mat, mu: &[f64; N_TASK
 /// g^T Sigma g + 1/2 tr((H Sigma)^2), m^2. It has no noise mean, skewness or
 /// kurtosis; for any other noise use [`quadratic_moments`] (which equals this
 /// for zero-mean Gaussian noise) or [`Expansion::moments`].
-pub fn second_order_variance(grad: &[f64; N_TASK], hess: &Mat, cov: &Mat) -> f64 {
+pub fn second_order_variance<const N: usize>(grad: &[f64; N], hess: &Mat<N>, cov: &Mat<N>) -> f64 {
     let hs = mat_mul(hess, cov);
     linear_variance(grad, cov) + 0.5 * trace(&mat_mul(&hs, &hs))
 }
@@ -180,14 +185,18 @@ pub fn second_order_variance(grad: &[f64; N_TASK], hess: &Mat, cov: &Mat) -> f64
 ///
 /// `grad` is df/dq at q* (m per SI unit), `hess` d2f/dq2 at q* (m per
 /// product of SI units). Cheap: no evaluation of f.
-pub fn quadratic_moments(grad: &[f64; N_TASK], hess: &Mat, noise: &NoiseMoments) -> Moments {
+pub fn quadratic_moments<const N: usize>(
+    grad: &[f64; N],
+    hess: &Mat<N>,
+    noise: &NoiseMoments<N>,
+) -> Moments {
     let mu = &noise.mean;
     let cov = noise.covariance();
     let h_mu = mat_vec(hess, mu);
-    let a: [f64; N_TASK] = std::array::from_fn(|i| grad[i] + h_mu[i]);
+    let a: [f64; N] = std::array::from_fn(|i| grad[i] + h_mu[i]);
     let hs = mat_mul(hess, &cov);
     let mut variance = quad(&a, &cov) + 0.5 * trace(&mat_mul(&hs, &hs));
-    for m in 0..N_TASK {
+    for m in 0..N {
         let l = noise.column(m);
         let hll = quad(&l, hess);
         variance +=
@@ -214,23 +223,23 @@ pub const RELATIVE_STEP: f64 = 3e-3;
 /// third and fourth derivatives along the noise sources that
 /// [`Expansion::moments`] needs.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Expansion {
+pub struct Expansion<const N: usize = N_TASK> {
     /// The noise these derivatives were taken for.
-    pub noise: NoiseMoments,
+    pub noise: NoiseMoments<N>,
     /// The expansion point q* + mu, SI.
-    pub point: [f64; N_TASK],
+    pub point: [f64; N],
     /// f(q* + mu), m.
     pub value: f64,
     /// df/dq at q* + mu, m per SI unit.
-    pub grad: [f64; N_TASK],
+    pub grad: [f64; N],
     /// d2f/dq2 at q* + mu, m per product of SI units.
-    pub hessian: Mat,
+    pub hessian: Mat<N>,
     /// T[l_m, ., .] = sum_i T_ijk l_mi for each source m (zero for an unused
     /// source), m per product of the SI units of j and k.
-    pub third: [Mat; N_TASK],
+    pub third: [Mat<N>; N],
     /// Q[l_m, l_m, ., .] for each source m, m per product of the SI units of
     /// j and k.
-    pub fourth: [Mat; N_TASK],
+    pub fourth: [Mat<N>; N],
 }
 
 /// The expansion of the goal function at q* + mu for `noise`, from
@@ -250,19 +259,19 @@ pub fn expand(
 
 /// [`expand`] for any goal function given by `hessian_at(q)` = (f(q), df/dq,
 /// d2f/dq2), with relative step `relative_step` (see [`RELATIVE_STEP`]).
-pub fn expand_with<E>(
-    mut hessian_at: impl FnMut(&[f64; N_TASK]) -> Result<(f64, [f64; N_TASK], Mat), E>,
-    q_star: &[f64; N_TASK],
-    noise: &NoiseMoments,
+pub fn expand_with<E, const N: usize>(
+    mut hessian_at: impl FnMut(&[f64; N]) -> Result<(f64, [f64; N], Mat<N>), E>,
+    q_star: &[f64; N],
+    noise: &NoiseMoments<N>,
     relative_step: f64,
-) -> Result<Expansion, E> {
-    let point: [f64; N_TASK] = std::array::from_fn(|i| q_star[i] + noise.mean[i]);
+) -> Result<Expansion<N>, E> {
+    let point: [f64; N] = std::array::from_fn(|i| q_star[i] + noise.mean[i]);
     let (value, grad, hess) = hessian_at(&point)?;
-    let mut third = [ZERO; N_TASK];
-    let mut fourth = [ZERO; N_TASK];
-    for m in 0..N_TASK {
+    let mut third = [zero(); N];
+    let mut fourth = [zero(); N];
+    for m in 0..N {
         let l = noise.column(m);
-        let reach = (0..N_TASK)
+        let reach = (0..N)
             .map(|i| {
                 let typical = if point[i] != 0.0 { point[i].abs() } else { 1.0 };
                 l[i].abs() / typical
@@ -272,12 +281,11 @@ pub fn expand_with<E>(
             continue;
         }
         let h = relative_step / reach;
-        let at =
-            |sign: f64| -> [f64; N_TASK] { std::array::from_fn(|i| point[i] + sign * h * l[i]) };
+        let at = |sign: f64| -> [f64; N] { std::array::from_fn(|i| point[i] + sign * h * l[i]) };
         let (_, _, hp) = hessian_at(&at(1.0))?;
         let (_, _, hm) = hessian_at(&at(-1.0))?;
-        for j in 0..N_TASK {
-            for k in 0..N_TASK {
+        for j in 0..N {
+            for k in 0..N {
                 third[m][j][k] = (hp[j][k] - hm[j][k]) / (2.0 * h);
                 fourth[m][j][k] = (hp[j][k] - 2.0 * hess[j][k] + hm[j][k]) / (h * h);
             }
@@ -307,7 +315,7 @@ pub struct CompleteMoments {
     pub higher_order_mean: f64,
 }
 
-impl Expansion {
+impl<const N: usize> Expansion<N> {
     /// Mean and variance complete to O(eps^4) (module documentation), given
     /// `f_star` = f(q*) in m (the mean shift is relative to it).
     pub fn moments(&self, f_star: f64) -> CompleteMoments {
@@ -316,12 +324,12 @@ impl Expansion {
         let cov = noise.covariance();
         let hs = mat_mul(h, &cov);
         // t = T[Sigma] = sum_m T[l_m, l_m, .].
-        let mut t = [0.0; N_TASK];
+        let mut t = [0.0; N];
         let mut variance = quad(g, &cov) + 0.5 * trace(&mat_mul(&hs, &hs));
         let mut third_var = 0.0;
         let mut q_sigma_sigma = 0.0;
         let mut mean_higher = 0.0;
-        for m in 0..N_TASK {
+        for m in 0..N {
             let l = noise.column(m);
             let (gamma, kappa) = (noise.skewness[m], noise.excess_kurtosis[m]);
             let (gl, hll) = (dot(g, &l), quad(&l, h));
@@ -359,9 +367,9 @@ mod tests {
         let (a, b, s) = (3.0, 0.7, 0.1);
         let mut g = [0.0; N_TASK];
         g[2] = a;
-        let mut h = ZERO;
+        let mut h = zero::<N_TASK>();
         h[2][2] = 2.0 * b;
-        let mut l = ZERO;
+        let mut l = zero::<N_TASK>();
         l[2][2] = s;
         let noise = NoiseMoments::gaussian(l);
         let cov = noise.covariance();
@@ -383,9 +391,9 @@ mod tests {
         let (a, b, mu, s, gamma, kappa) = (3.0, 0.7, 0.2, 0.1, 0.8, 1.5);
         let mut g = [0.0; N_TASK];
         g[0] = a;
-        let mut h = ZERO;
+        let mut h = zero::<N_TASK>();
         h[0][0] = 2.0 * b;
-        let mut noise = NoiseMoments::gaussian(ZERO);
+        let mut noise = NoiseMoments::gaussian(zero::<N_TASK>());
         noise.factor[0][0] = s;
         noise.mean[0] = mu;
         noise.skewness[0] = gamma;

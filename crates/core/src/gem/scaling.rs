@@ -21,8 +21,12 @@
 //! * `unit`, s_i = 1 SI unit: raw units (what the thesis plotted), so the
 //!   geometry mixes N m/rad, N m s/rad, rad and m.
 //! * An explicit vector of scales, SI units.
+//!
+//! Each task says how its components take the nominal scalings
+//! ([`crate::task::NominalScale`]); the plane task's puck coordinates share the puck's
+//! distance |P0|, which does not vanish on an axis.
 
-use crate::task::{Component, N_TASK};
+use crate::task::{Component, TaskSpec, N_TASK};
 use std::fmt;
 
 /// How to scale the task axes.
@@ -60,6 +64,18 @@ impl fmt::Display for Scaling {
 pub struct ScaleError {
     /// The component whose scale is bad.
     pub component: Component,
+    /// The scale value.
+    pub value: f64,
+    /// Which scaling produced it.
+    pub scaling: String,
+}
+
+/// A scale that cannot be used, for any task ([`Scaling::resolve_for`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("scale of {component} is {value} ({scaling} scaling): scales must be finite and non-zero")]
+pub struct TaskScaleError {
+    /// The name of the component whose scale is bad.
+    pub component: &'static str,
     /// The scale value.
     pub value: f64,
     /// Which scaling produced it.
@@ -107,6 +123,45 @@ impl Scaling {
                     component: c,
                     value: v,
                     scaling: self.to_string(),
+                });
+            }
+        }
+        Ok(s)
+    }
+
+    /// [`Scaling::resolve`] for any task: the scale vector (n) of the
+    /// named scalings from the task's own rules ([`crate::task::NominalScale`]), at
+    /// `q_star` with noise standard deviations `sigma` (n, SI), checked on
+    /// the components `subset` (positions in q). An explicit vector must
+    /// have n entries (`explicit`, which replaces [`Scaling::Explicit`],
+    /// the line task's 7).
+    pub fn resolve_for(
+        &self,
+        spec: &'static TaskSpec,
+        q_star: &[f64],
+        sigma: &[f64],
+        explicit: Option<&[f64]>,
+        subset: &[usize],
+    ) -> Result<Vec<f64>, TaskScaleError> {
+        let s: Vec<f64> = match (self, explicit) {
+            (_, Some(e)) => e.to_vec(),
+            (Scaling::Nominal, None) => spec.nominal_scales(q_star, false),
+            (Scaling::NominalAnglesRad, None) => spec.nominal_scales(q_star, true),
+            (Scaling::Sigma, None) => sigma.to_vec(),
+            (Scaling::Unit, None) => vec![1.0; spec.n()],
+            (Scaling::Explicit(e), None) => e.to_vec(),
+        };
+        for &i in subset {
+            let v = s.get(i).copied().unwrap_or(f64::NAN);
+            if !v.is_finite() || v == 0.0 {
+                return Err(TaskScaleError {
+                    component: spec.components[i].name,
+                    value: v,
+                    scaling: if explicit.is_some() {
+                        format!("explicit{s:?}")
+                    } else {
+                        self.to_string()
+                    },
                 });
             }
         }

@@ -2,11 +2,12 @@
 //! exact derivative, inside a bracket.
 
 use super::derivative::partial;
+use super::jacobian::partials;
 use crate::error::ShotError;
-use crate::goal::ShotConfig;
+use crate::goal::{ShotConfig, TaskConfig};
 use crate::numfmt::{exact, sig};
 use crate::ranges::{MAX_DAMPING, MAX_REST_ANGLE};
-use crate::task::{Component, TaskVector};
+use crate::task::{Component, Goal, TaskVector};
 
 /// A solved operating point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -452,4 +453,222 @@ impl Explored {
             self.closest = (x, f);
         }
     }
+}
+
+/// Why a vector goal could not be solved for.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SolvePointError {
+    /// The target is not finite, or the tolerance not finite and > 0.
+    #[error("bad target or tolerance: the target must be finite and the tolerance finite and > 0")]
+    BadInput,
+    /// The components to vary are not m distinct components of the task.
+    #[error("vary names {given} components but the goal has {m}: give {m} distinct components")]
+    BadVary {
+        /// How many were given (distinct).
+        given: usize,
+        /// The goal dimension.
+        m: usize,
+    },
+    /// The starting point itself cannot be evaluated.
+    #[error("the starting point cannot be evaluated: {0}")]
+    Start(ShotError),
+    /// No point reached the target within the tolerance: the closest found.
+    #[error("{0}")]
+    Unreachable(Box<Unreachable>),
+}
+
+/// The closest a solve got to an unreachable target.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{}", unreachable_message(.goals, .target, .closest, .vary, .at, *.evaluations))]
+pub struct Unreachable {
+    /// The goal components' names.
+    pub goals: Vec<&'static str>,
+    /// The target.
+    pub target: Vec<f64>,
+    /// The goal value closest to the target that was evaluated.
+    pub closest: Vec<f64>,
+    /// The components varied.
+    pub vary: Vec<&'static str>,
+    /// Their values at the closest point.
+    pub at: Vec<f64>,
+    /// Goal evaluations used.
+    pub evaluations: usize,
+}
+
+fn unreachable_message(
+    goals: &[&str],
+    target: &[f64],
+    closest: &[f64],
+    vary: &[&str],
+    at: &[f64],
+    evaluations: usize,
+) -> String {
+    let list = |v: &[f64], d: usize| v.iter().map(|x| sig(*x, d)).collect::<Vec<_>>().join(", ");
+    let dist = closest
+        .iter()
+        .zip(target)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt();
+    let at: Vec<String> = vary
+        .iter()
+        .zip(at)
+        .map(|(n, v)| format!("{n} = {}", sig(*v, 9)))
+        .collect();
+    format!(
+        "no {} varies to reach ({}) = ({}) m: the closest point found is ({}) m, {} m away, at {} ({evaluations} evaluations)",
+        vary.join(", "),
+        goals.join(", "),
+        list(target, 7),
+        list(closest, 7),
+        sig(dist, 4),
+        at.join(", ")
+    )
+}
+
+/// A solved operating point of a vector goal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolvedPoint<const N: usize, const M: usize> {
+    /// q* (SI).
+    pub q_star: [f64; N],
+    /// g(q*).
+    pub value: [f64; M],
+    /// Goal evaluations used (each with its derivatives along `vary`).
+    pub evaluations: usize,
+}
+
+/// Solve g(q) = `target` for task `T` by varying the m components `vary`
+/// (positions in q) from `q0`, to |g(q*) - target| <= `tol` (Euclidean, in
+/// the goal's units): Newton's method on the m x m system with the exact
+/// derivatives along `vary`, safeguarded by a backtracking line search on
+/// |g - target| (a step that fails or does not decrease it is halved, up
+/// to 40 times); where the m x m Jacobian is singular the step is the
+/// Gauss-Newton steepest descent. Every evaluated point is kept, and a
+/// target no step gets closer to is [`SolvePointError::Unreachable`],
+/// naming the closest point found.
+pub fn solve_for_point<T: Goal<N, M>, const N: usize, const M: usize>(
+    q0: &[f64; N],
+    cfg: &TaskConfig<T>,
+    target: &[f64; M],
+    vary: &[usize; M],
+    tol: f64,
+) -> Result<SolvedPoint<N, M>, SolvePointError> {
+    if !(target.iter().all(|v| v.is_finite()) && tol.is_finite() && tol > 0.0) {
+        return Err(SolvePointError::BadInput);
+    }
+    let mut distinct = vary.to_vec();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct.len() != M || distinct.iter().any(|&i| i >= N) {
+        return Err(SolvePointError::BadVary {
+            given: distinct.len(),
+            m: M,
+        });
+    }
+    let norm = |r: &[f64; M]| r.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut evaluations = 0usize;
+    let mut eval = |q: &[f64; N]| {
+        evaluations += 1;
+        partials(q, cfg, vary).map(|(g, j)| {
+            let r: [f64; M] = std::array::from_fn(|k| g[k] - target[k]);
+            (g, r, j)
+        })
+    };
+    let mut q = *q0;
+    let (mut g, mut r, mut jac) = eval(&q).map_err(SolvePointError::Start)?;
+    let mut best = (q, g, norm(&r));
+    for _ in 0..100 {
+        let res = norm(&r);
+        if res <= tol {
+            return Ok(SolvedPoint {
+                q_star: q,
+                value: g,
+                evaluations,
+            });
+        }
+        let minus_r = r.map(|x| -x);
+        let step = linear_solve(&jac, &minus_r).unwrap_or_else(|| {
+            // Steepest descent of |r|^2 / 2, scaled to the Gauss-Newton length.
+            let jtr: [f64; M] = std::array::from_fn(|c| (0..M).map(|k| jac[k][c] * r[k]).sum());
+            let jjtr: [f64; M] = std::array::from_fn(|k| (0..M).map(|c| jac[k][c] * jtr[c]).sum());
+            let alpha =
+                jtr.iter().map(|x| x * x).sum::<f64>() / jjtr.iter().map(|x| x * x).sum::<f64>();
+            jtr.map(|x| -alpha * x)
+        });
+        let mut lambda = 1.0;
+        let mut moved = false;
+        for _ in 0..40 {
+            let mut trial = q;
+            for (c, &i) in vary.iter().enumerate() {
+                trial[i] = q[i] + lambda * step[c];
+            }
+            if let Ok((gt, rt, jt)) = eval(&trial) {
+                let rn = norm(&rt);
+                if rn < best.2 {
+                    best = (trial, gt, rn);
+                }
+                if rn <= (1.0 - 1e-4 * lambda) * res {
+                    q = trial;
+                    g = gt;
+                    r = rt;
+                    jac = jt;
+                    moved = true;
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        if !moved {
+            break;
+        }
+    }
+    if best.2 <= tol {
+        return Ok(SolvedPoint {
+            q_star: best.0,
+            value: best.1,
+            evaluations,
+        });
+    }
+    let spec = T::SPEC;
+    Err(SolvePointError::Unreachable(Box::new(Unreachable {
+        goals: spec.goals.iter().map(|g| g.name).collect(),
+        target: target.to_vec(),
+        closest: best.1.to_vec(),
+        vary: vary.iter().map(|&i| spec.components[i].name).collect(),
+        at: vary.iter().map(|&i| best.0[i]).collect(),
+        evaluations,
+    })))
+}
+
+/// Solve A x = b (m x m) by Gaussian elimination with partial pivoting;
+/// `None` if A is singular to rounding.
+fn linear_solve<const M: usize>(a: &[[f64; M]; M], b: &[f64; M]) -> Option<[f64; M]> {
+    let mut a = *a;
+    let mut b = *b;
+    let scale = a.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    for c in 0..M {
+        let p = (c..M).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() <= 1e-12 * scale {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for i in c + 1..M {
+            let f = a[i][c] / a[c][c];
+            let pivot_row = a[c];
+            for (x, p) in a[i][c..].iter_mut().zip(&pivot_row[c..]) {
+                *x -= f * p;
+            }
+            b[i] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; M];
+    for c in (0..M).rev() {
+        let s: f64 = (c + 1..M).map(|j| a[c][j] * x[j]).sum();
+        x[c] = (b[c] - s) / a[c][c];
+    }
+    Some(x)
 }
