@@ -288,7 +288,7 @@ pub(crate) fn strike_gap(cfg: &ShotConfig, r_p: f64) -> Result<StrikeGap, ShotEr
 
 /// The shot's error for an integrator error: a non-finite state is
 /// `Diverged`, everything else a solver failure.
-pub(crate) fn solver_error(e: SolveError) -> ShotError {
+pub fn solver_error(e: SolveError) -> ShotError {
     match e {
         SolveError::NonFinite { t } => ShotError::Diverged { t },
         other => ShotError::Solver(other),

@@ -75,7 +75,8 @@ pub fn impact<S: Scalar>(
             normal * n[0] + tangential * t[0],
             normal * n[1] + tangential * t[1],
         ],
-        dw: tangential * (-2.0 / radius),
+        // 0 - x: no friction leaves a spin of +0.
+        dw: S::cst(0.0) - tangential * (2.0 / radius),
         normal,
         tangential,
         stick,

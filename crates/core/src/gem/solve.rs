@@ -542,7 +542,7 @@ pub struct SolvedPoint<const N: usize, const M: usize> {
 /// the goal's units): Newton's method on the m x m system with the exact
 /// derivatives along `vary`, safeguarded by a backtracking line search on
 /// |g - target| (a step that fails or does not decrease it is halved, up
-/// to 40 times); where the m x m Jacobian is singular the step is the
+/// to 30 times); where the m x m Jacobian is singular the step is the
 /// Gauss-Newton steepest descent. Every evaluated point is kept, and a
 /// target no step gets closer to is [`SolvePointError::Unreachable`],
 /// naming the closest point found.
@@ -577,7 +577,7 @@ pub fn solve_for_point<T: Goal<N, M>, const N: usize, const M: usize>(
     let mut q = *q0;
     let (mut g, mut r, mut jac) = eval(&q).map_err(SolvePointError::Start)?;
     let mut best = (q, g, norm(&r));
-    for _ in 0..100 {
+    for _ in 0..50 {
         let res = norm(&r);
         if res <= tol {
             return Ok(SolvedPoint {
@@ -597,7 +597,7 @@ pub fn solve_for_point<T: Goal<N, M>, const N: usize, const M: usize>(
         });
         let mut lambda = 1.0;
         let mut moved = false;
-        for _ in 0..40 {
+        for _ in 0..30 {
             let mut trial = q;
             for (c, &i) in vary.iter().enumerate() {
                 trial[i] = q[i] + lambda * step[c];

@@ -554,3 +554,84 @@ pub fn puck_legs(
     .map_err(ShotError::Slide)?;
     Ok((s.contact_time, legs))
 }
+
+/// The smooth piece of the goal a shot lies on: stick or slide at the
+/// contact, and the rails the puck meets in order (the goal is smooth
+/// within one regime; a change of regime is a kink).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Regime {
+    /// Did the contact stick?
+    pub stick: bool,
+    /// The rails met, in order.
+    pub rails: Vec<crate::slide::Rail>,
+}
+
+/// The regime of the shot of `q`.
+pub fn regime(q: &[f64; N], cfg: &TaskConfig<Plane>) -> Result<Regime, ShotError> {
+    let stick = shoot(q, cfg)?.stick;
+    let (_, legs) = puck_legs(q, cfg)?;
+    Ok(Regime {
+        stick,
+        rails: legs.iter().filter_map(|l| l.rail).collect(),
+    })
+}
+
+/// The components along which the regime changes within a relative step
+/// `relative` of `q` (either way; the step is relative to |q_i|, or to 1
+/// SI unit where q_i = 0): where the goal has a kink close to q, its
+/// derivatives at q are those of q's own piece only.
+pub fn kinks_near(
+    q: &[f64; N],
+    cfg: &TaskConfig<Plane>,
+    relative: f64,
+) -> Result<Vec<usize>, ShotError> {
+    let here = regime(q, cfg)?;
+    let mut out = Vec::new();
+    for i in 0..N {
+        let h = relative * if q[i] != 0.0 { q[i].abs() } else { 1.0 };
+        for sign in [-1.0, 1.0] {
+            let mut p = *q;
+            p[i] += sign * h;
+            if regime(&p, cfg).ok().as_ref() != Some(&here) {
+                out.push(i);
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Where the puck is at time `t` (s): at P0 until the contact at
+/// `contact_time`, then along `legs` (each at the speed friction leaves
+/// it, falling linearly in time at mu_k g = `decel`, m/s^2), then at rest.
+pub fn puck_at(
+    p0: [f64; 2],
+    contact_time: f64,
+    legs: &[crate::slide::Leg<f64>],
+    decel: f64,
+    t: f64,
+) -> [f64; 2] {
+    let mut tau = t - contact_time;
+    if tau <= 0.0 {
+        return p0;
+    }
+    let mut at = p0;
+    for leg in legs {
+        let v = leg.velocity;
+        let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if speed == 0.0 {
+            return leg.start;
+        }
+        let u = [v[0] / speed, v[1] / speed];
+        if tau < leg.duration {
+            let s = speed * tau - 0.5 * decel * tau * tau;
+            return [leg.start[0] + s * u[0], leg.start[1] + s * u[1]];
+        }
+        tau -= leg.duration;
+        at = [
+            leg.start[0] + leg.length * u[0],
+            leg.start[1] + leg.length * u[1],
+        ];
+    }
+    at
+}

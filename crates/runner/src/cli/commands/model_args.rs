@@ -3,9 +3,11 @@
 use crate::cli::error::CliError;
 use crate::experiment::record::Record;
 use crate::store::Dataset;
-use airgem_core::goal::ShotConfig;
+use airgem_core::goal::{ShotConfig, TaskConfig};
 use airgem_core::model::ModelKind;
-use airgem_core::task::TaskVector;
+use airgem_core::slide::Rails;
+use airgem_core::task::plane::{Plane, N as PLANE_N};
+use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -14,27 +16,77 @@ use std::path::PathBuf;
 pub struct ModelArgs {
     /// Use this results folder's settings: its q* (after its solve), model,
     /// target and tolerances; any option below given as well overrides them.
+    /// Results folders hold line-task experiments.
     #[arg(long, value_name = "OUT")]
     pub from: Option<PathBuf>,
+    /// The task: line (the thesis's puck on the y-axis, goal y_final; the
+    /// default) or plane (a puck at (x_p0, y_p0) struck obliquely, goal the
+    /// rest point (x_final, y_final)).
+    #[arg(long)]
+    pub goal: Option<TaskKind>,
     /// Dynamics model: lagrange (first principles) or thesis (Appendix A,
-    /// literal). Default lagrange.
+    /// literal; line task only). Default lagrange.
     #[arg(long)]
     pub model: Option<ModelKind>,
-    /// Task vector kO,cO,kA,cA,thO0,thA0,yP0 (SI units); default Table 3's q*.
-    #[arg(long, value_parser = TaskVector::parse_csv, allow_hyphen_values = true)]
-    pub q: Option<TaskVector>,
-    /// Target stopping position y_T, m. Default 7.
-    #[arg(long, allow_hyphen_values = true)]
-    pub target: Option<f64>,
+    /// Task vector in the task's order (SI units): kO,cO,kA,cA,thO0,thA0,yP0
+    /// for line, kO,cO,kA,cA,thO0,thA0,xP0,yP0 for plane; default Table 3's
+    /// q* (line) or the plane task's default.
+    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    pub q: Option<Numbers>,
+    /// Change one component of q (the default, --q or --from's q*) by name,
+    /// e.g. --set y_p0=0.5 or --set kA=11; repeatable.
+    #[arg(long, value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Target: y_T in m for line (default 7), X,Y in m for plane (default
+    /// 1.5,5).
+    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    pub target: Option<Numbers>,
     /// Relative tolerance of the integrator. Default 1e-10.
     #[arg(long)]
     pub rtol: Option<f64>,
     /// Absolute tolerance of the integrator. Default 1e-10.
     #[arg(long)]
     pub atol: Option<f64>,
+    /// Plane task: the mallet's radius r_m, m. Default 0.04815.
+    #[arg(long)]
+    pub mallet_radius: Option<f64>,
+    /// Plane task: the puck's radius r_p, m. Default 0.03165.
+    #[arg(long)]
+    pub puck_radius: Option<f64>,
+    /// Plane task: Coulomb friction mu_c between mallet and puck. Default 0.
+    #[arg(long)]
+    pub contact_friction: Option<f64>,
+    /// Plane task: rails x_min,x_max,y_max,restitution,friction (m, m, m,
+    /// -, -). Default none.
+    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    pub rails: Option<Numbers>,
 }
 
-/// What the options resolve to.
+/// Comma-separated numbers, as given (their count is checked against the
+/// task once it is known).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Numbers(pub Vec<f64>);
+
+impl std::ops::Deref for Numbers {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.0
+    }
+}
+
+/// Parse comma-separated numbers.
+pub fn numbers(s: &str) -> Result<Numbers, String> {
+    s.split(',')
+        .map(|p| {
+            let p = p.trim();
+            p.parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<Vec<f64>, String>>()
+        .map(Numbers)
+}
+
+/// What the options resolve to for the line task.
 #[derive(Clone, Debug)]
 pub struct Resolved {
     /// The task vector, SI.
@@ -45,11 +97,90 @@ pub struct Resolved {
     pub run: Option<Record>,
 }
 
+/// What the options resolve to for the plane task.
+#[derive(Clone, Debug)]
+pub struct ResolvedPlane {
+    /// The task vector, SI.
+    pub q: [f64; PLANE_N],
+    /// The shot configuration.
+    pub cfg: TaskConfig<Plane>,
+}
+
+/// The resolved options of either task.
+#[derive(Clone, Debug)]
+pub enum ResolvedTask {
+    /// The line task.
+    Line(Box<Resolved>),
+    /// The plane task.
+    Plane(Box<ResolvedPlane>),
+}
+
+/// Apply `--set name=value` changes to `q` of the task `spec`.
+fn apply_sets(spec: &'static TaskSpec, q: &mut [f64], sets: &[String]) -> Result<(), CliError> {
+    for s in sets {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| CliError::input(format!("--set takes NAME=VALUE, got '{s}'")))?;
+        let i = spec
+            .index(name.trim())
+            .map_err(|e| CliError::input(format!("--set: {e}")))?;
+        q[i] = value.trim().parse::<f64>().map_err(|_| {
+            CliError::input(format!(
+                "--set {}: '{}' is not a number",
+                name.trim(),
+                value.trim()
+            ))
+        })?;
+    }
+    Ok(())
+}
+
+/// `--q` for the task `spec`: exactly n numbers.
+fn vector(spec: &TaskSpec, v: &[f64]) -> Result<Vec<f64>, CliError> {
+    if v.len() != spec.n() {
+        let shorts: Vec<&str> = spec.components.iter().map(|c| c.short).collect();
+        return Err(CliError::input(format!(
+            "--q: expected {} comma-separated numbers ({}), got {}",
+            spec.n(),
+            shorts.join(","),
+            v.len()
+        )));
+    }
+    Ok(v.to_vec())
+}
+
 impl ModelArgs {
-    /// Resolve the options: the `--from` folder's settings (if any), with
-    /// the options given on top; otherwise Table 3's q*, the lagrange model,
-    /// target 7 m and tolerances 1e-10.
+    /// The task asked for (line unless `--goal plane`).
+    pub fn task(&self) -> TaskKind {
+        self.goal.unwrap_or_default()
+    }
+
+    /// Resolve the options for the task asked for.
+    pub fn resolve_task(&self) -> Result<ResolvedTask, CliError> {
+        match self.task() {
+            TaskKind::Line => self.resolve().map(|r| ResolvedTask::Line(Box::new(r))),
+            TaskKind::Plane => self
+                .resolve_plane()
+                .map(|r| ResolvedTask::Plane(Box::new(r))),
+        }
+    }
+
+    /// Resolve the options for the line task: the `--from` folder's
+    /// settings (if any), with the options given on top; otherwise Table
+    /// 3's q*, the lagrange model, target 7 m and tolerances 1e-10.
     pub fn resolve(&self) -> Result<Resolved, CliError> {
+        for (flag, given) in [
+            ("--mallet-radius", self.mallet_radius.is_some()),
+            ("--puck-radius", self.puck_radius.is_some()),
+            ("--contact-friction", self.contact_friction.is_some()),
+            ("--rails", self.rails.is_some()),
+        ] {
+            if given {
+                return Err(CliError::input(format!(
+                    "{flag} is a constant of the plane task: give --goal plane"
+                )));
+            }
+        }
         let run = match &self.from {
             Some(out) => Some(Dataset::open(out)?.record().clone()),
             None => None,
@@ -61,8 +192,13 @@ impl ModelArgs {
         if let Some(m) = self.model {
             cfg.problem.model = m;
         }
-        if let Some(t) = self.target {
-            cfg.problem.target = t;
+        if let Some(t) = &self.target {
+            cfg.problem.target = Line::target_from(t).ok_or_else(|| {
+                CliError::input(format!(
+                    "--target: the line task's target is one number (y_T, m), got {}",
+                    t.len()
+                ))
+            })?;
         }
         if let Some(r) = self.rtol {
             cfg.solver.ode.rtol = r;
@@ -70,10 +206,75 @@ impl ModelArgs {
         if let Some(a) = self.atol {
             cfg.solver.ode.atol = a;
         }
-        Ok(Resolved {
-            q: self.q.unwrap_or(q),
-            cfg,
-            run,
-        })
+        let mut q = match &self.q {
+            Some(v) => TaskVector(
+                vector(Line::SPEC, v)?
+                    .try_into()
+                    .expect("n = 7 numbers checked"),
+            ),
+            None => q,
+        };
+        apply_sets(Line::SPEC, &mut q.0, &self.set)?;
+        Ok(Resolved { q, cfg, run })
+    }
+
+    /// Resolve the options for the plane task: its defaults with the
+    /// options given on top.
+    pub fn resolve_plane(&self) -> Result<ResolvedPlane, CliError> {
+        if self.from.is_some() {
+            return Err(CliError::input(
+                "--from reads a results folder, which holds a line-task experiment: it cannot be used with --goal plane",
+            ));
+        }
+        let mut cfg = TaskConfig::<Plane>::default();
+        if let Some(m) = self.model {
+            cfg.problem.model = m;
+        }
+        if let Some(t) = &self.target {
+            cfg.problem.target = Plane::target_from(t).ok_or_else(|| {
+                CliError::input(format!(
+                    "--target: the plane task's target is X,Y (m), got {} numbers",
+                    t.len()
+                ))
+            })?;
+        }
+        if let Some(r) = self.rtol {
+            cfg.solver.ode.rtol = r;
+        }
+        if let Some(a) = self.atol {
+            cfg.solver.ode.atol = a;
+        }
+        let task = &mut cfg.problem.task;
+        if let Some(r) = self.mallet_radius {
+            task.mallet_radius = r;
+        }
+        if let Some(r) = self.puck_radius {
+            task.puck_radius = r;
+        }
+        if let Some(mu) = self.contact_friction {
+            task.contact_friction = mu;
+        }
+        if let Some(r) = &self.rails {
+            let [x_min, x_max, y_max, restitution, friction] = r[..] else {
+                return Err(CliError::input(format!(
+                    "--rails takes x_min,x_max,y_max,restitution,friction, got {} numbers",
+                    r.len()
+                )));
+            };
+            task.rails = Some(Rails {
+                x: [x_min, x_max],
+                y_max,
+                restitution,
+                friction,
+            });
+        }
+        let mut q: [f64; PLANE_N] = match &self.q {
+            Some(v) => vector(Plane::SPEC, v)?
+                .try_into()
+                .expect("n = 8 numbers checked"),
+            None => Plane::default_q().try_into().expect("n = 8"),
+        };
+        apply_sets(Plane::SPEC, &mut q, &self.set)?;
+        Ok(ResolvedPlane { q, cfg })
     }
 }
