@@ -9,7 +9,7 @@
 //! solver settings (tolerances, the thesis's grid, the strike rule:
 //! [`goal::Solver`]) are two values; the physics reads only the first.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 pub mod arm;
 pub mod atan;

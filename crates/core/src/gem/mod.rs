@@ -26,7 +26,7 @@ pub use manifold::{Manifold, ManifoldError, UcmSplit};
 pub use moments::{
     expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
 };
-pub use scaling::{ScaleError, Scaling, TaskScaleError};
+pub use scaling::{ScaleError, Scaling, TaskScaleError, UnknownScaling};
 pub use solve::{
     default_range, default_tolerance, solve_for_point, solve_for_target, SolveForError,
     SolvePointError, Solved, SolvedPoint, Unreachable,

@@ -23,7 +23,7 @@
 pub mod line;
 pub mod plane;
 
-pub use line::{Component, Line, TaskVector, UnknownComponent, N_TASK};
+pub use line::{Component, Line, TaskVector, TaskVectorError, UnknownComponent, N_TASK};
 pub use plane::Plane;
 
 use crate::error::ShotError;

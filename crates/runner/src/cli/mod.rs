@@ -1,11 +1,14 @@
 //! The command line: argument parsing (clap), dispatch to one module per
 //! subcommand, exit codes, progress display.
 
-pub mod commands;
-pub mod error;
-pub mod names;
-pub mod parse;
-pub mod progress;
+pub(crate) mod commands;
+pub(crate) mod error;
+pub(crate) mod names;
+pub(crate) mod parse;
+pub(crate) mod progress;
+
+pub use commands::report::write as write_report;
+pub use commands::run::{run as run_command, RunArgs};
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -61,6 +64,8 @@ pub enum Command {
     Gem(commands::gem::GemArgs),
     /// Solve f(q*) = target for one free component.
     Solve(commands::solve::SolveArgs),
+    /// Print the JSON Schema of experiment manifests (docs/manifest.schema.json).
+    Schema(commands::schema::SchemaArgs),
 }
 
 /// Run the parsed command, returning its standard output.
@@ -80,6 +85,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         }
         Command::Gem(a) => commands::gem::run(&a),
         Command::Solve(a) => commands::solve::run(&a),
+        Command::Schema(a) => commands::schema::run(&a),
     }
 }
 
@@ -150,7 +156,7 @@ fn parse_error(e: clap::Error) -> ExitCode {
 }
 
 /// Entry point of the binary: parse, run, print, map errors to exit codes
-/// (the table in the README: 0 success, 1 runtime failure, 2 bad input).
+/// (the table in docs/commands.md: 0 success, 1 runtime failure, 2 bad input).
 /// With `--json` an error is a JSON object `{"error": .., "exit_code": ..}`
 /// on standard output.
 pub fn main() -> ExitCode {

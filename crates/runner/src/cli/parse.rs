@@ -1,39 +1,231 @@
-//! Value parsers for the options that take counts and indices: negative,
-//! fractional and huge values reach a range check that says the range,
-//! instead of clap's "unexpected argument" or "invalid digit".
+//! Value parsers for the options: negative, fractional and huge values
+//! reach a range check that says the range, instead of clap's "unexpected
+//! argument" or "invalid digit"; every failure is a [`ValueError`].
 
+use airgem_core::gem::{Scaling, UnknownScaling};
+use airgem_core::task::{Component, TaskVector, TaskVectorError};
 use std::num::{NonZeroU32, NonZeroU64};
 
-/// Parse a whole number of at least `min` that fits in `T`.
-fn whole<T: TryFrom<i128>>(s: &str, min: i128) -> Result<T, String> {
-    let v: i128 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("expected a whole number >= {min}, got '{s}'"))?;
-    if v < min {
-        return Err(format!("expected a whole number >= {min}, got {v}"));
+/// Why an option's value was refused (clap prints it after the option).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ValueError {
+    /// Not a whole number.
+    #[error("expected a whole number >= {min}, got '{text}'")]
+    NotWhole {
+        /// The least value accepted.
+        min: i128,
+        /// What was given.
+        text: String,
+    },
+    /// A whole number below the least accepted.
+    #[error("expected a whole number >= {min}, got {value}")]
+    TooSmall {
+        /// The least value accepted.
+        min: i128,
+        /// What was given.
+        value: i128,
+    },
+    /// A whole number too large for the option.
+    #[error("{0} is too large")]
+    TooLarge(i128),
+    /// `--shard` without a `/`.
+    #[error("expected K/N, e.g. 0/3")]
+    ShardForm,
+    /// A side of `--shard K/N` that is not a whole number.
+    #[error("{what} '{text}' is not a whole number")]
+    ShardNotWhole {
+        /// `shard index` or `shard count`.
+        what: &'static str,
+        /// What was given.
+        text: String,
+    },
+    /// `--shard K/N` out of range.
+    #[error("need 0 <= K < N, got {k}/{n}")]
+    ShardRange {
+        /// K.
+        k: i128,
+        /// N.
+        n: i128,
+    },
+    /// A shard count too large.
+    #[error("shard count {0} is too large")]
+    ShardTooLarge(i128),
+    /// Comma-separated scales that are not a task vector.
+    #[error(transparent)]
+    Scales(#[from] TaskVectorError),
+    /// A scale that is not positive and finite.
+    #[error("every scale must be positive and finite, got {value} for {component}")]
+    Scale {
+        /// The component.
+        component: Component,
+        /// Its scale.
+        value: f64,
+    },
+    /// Neither a scaling's name nor comma-separated scales.
+    #[error("{0}, or 7 comma-separated scales")]
+    ScaleName(UnknownScaling),
+    /// One of the plane task's eight numbers that is not a number.
+    #[error("component {component} ('{text}') is not a number")]
+    PlaneNotANumber {
+        /// The plane task's component.
+        component: &'static str,
+        /// What was written for it.
+        text: String,
+    },
+    /// One of a list of numbers that is not a number.
+    #[error("'{0}' is not a number")]
+    NotANumber(String),
+    /// A single number that is not one (the message of `f64`'s parser).
+    #[error(transparent)]
+    Float(#[from] std::num::ParseFloatError),
+}
+
+/// Comma-separated numbers, as given (their count is checked against the
+/// task once it is known).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Numbers(pub Vec<f64>);
+
+impl std::ops::Deref for Numbers {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.0
     }
-    T::try_from(v).map_err(|_| format!("{v} is too large"))
+}
+
+/// Comma-separated numbers of any count (`--rails`).
+pub fn numbers(s: &str) -> Result<Numbers, ValueError> {
+    s.split(',')
+        .map(|p| {
+            let p = p.trim();
+            p.parse::<f64>()
+                .map_err(|_| ValueError::NotANumber(p.to_string()))
+        })
+        .collect::<Result<Vec<f64>, ValueError>>()
+        .map(Numbers)
+}
+
+/// A task vector of either task (`--q`, `--sigma`): eight numbers are the
+/// plane task's (kO,cO,kA,cA,thO0,thA0,xP0,yP0); anything else is read as
+/// the line task's seven, with its messages unchanged. The count is
+/// checked against the task asked for once it is known.
+pub fn task_numbers(s: &str) -> Result<Numbers, ValueError> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() == airgem_core::task::plane::N {
+        let spec = <airgem_core::task::Plane as airgem_core::task::Task>::SPEC;
+        return parts
+            .iter()
+            .zip(spec.components)
+            .map(|(p, c)| {
+                p.parse::<f64>().map_err(|_| ValueError::PlaneNotANumber {
+                    component: c.name,
+                    text: p.to_string(),
+                })
+            })
+            .collect::<Result<Vec<f64>, ValueError>>()
+            .map(Numbers);
+    }
+    Ok(Numbers(TaskVector::parse_csv(s)?.0.to_vec()))
+}
+
+/// `--target`: one number (the line task's y_T; `f64`'s message) or
+/// comma-separated numbers (the plane task's X,Y).
+pub fn target(s: &str) -> Result<Numbers, ValueError> {
+    if s.contains(',') {
+        return numbers(s);
+    }
+    Ok(Numbers(vec![s.parse::<f64>()?]))
+}
+
+/// `--scale` of either task: a scaling's name, or comma-separated scales
+/// (eight are the plane task's, checked against it later; anything else
+/// is [`scale`]'s seven, with its messages).
+pub fn scale_arg(s: &str) -> Result<ScaleArg, ValueError> {
+    if s.split(',').count() == airgem_core::task::plane::N {
+        return task_numbers(s).map(|n| ScaleArg::Values(n.0));
+    }
+    scale(s).map(|sc| match sc {
+        Scaling::Explicit(v) => ScaleArg::Values(v.to_vec()),
+        named => ScaleArg::Named(named),
+    })
+}
+
+/// `--scale`: a scaling's name or n comma-separated scales.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScaleArg {
+    /// A named scaling.
+    Named(Scaling),
+    /// Explicit scales (SI), one per component of the task.
+    Values(Vec<f64>),
+}
+
+/// Parse a whole number of at least `min` that fits in `T`.
+fn whole<T: TryFrom<i128>>(s: &str, min: i128) -> Result<T, ValueError> {
+    let v: i128 = s.trim().parse().map_err(|_| ValueError::NotWhole {
+        min,
+        text: s.to_string(),
+    })?;
+    if v < min {
+        return Err(ValueError::TooSmall { min, value: v });
+    }
+    T::try_from(v).map_err(|_| ValueError::TooLarge(v))
 }
 
 /// A count of at least 1 (`--threads`).
-pub fn count(s: &str) -> Result<usize, String> {
+pub fn count(s: &str) -> Result<usize, ValueError> {
     whole(s, 1)
 }
 
 /// An index from 0 (`--level`).
-pub fn index(s: &str) -> Result<usize, String> {
+pub fn index(s: &str) -> Result<usize, ValueError> {
     whole(s, 0)
 }
 
 /// A count of at least 1 (`--tasks`).
-pub fn count_u64(s: &str) -> Result<NonZeroU64, String> {
+pub fn count_u64(s: &str) -> Result<NonZeroU64, ValueError> {
     whole::<u64>(s, 1).map(|n| NonZeroU64::new(n).expect("checked >= 1"))
 }
 
 /// A count of at least 1 (`--cpus-per-task`).
-pub fn count_u32(s: &str) -> Result<NonZeroU32, String> {
+pub fn count_u32(s: &str) -> Result<NonZeroU32, ValueError> {
     whole::<u32>(s, 1).map(|n| NonZeroU32::new(n).expect("checked >= 1"))
+}
+
+/// `--shard K/N` with 0 <= K < N.
+pub fn shard(s: &str) -> Result<(u64, u64), ValueError> {
+    let (k, n) = s.split_once('/').ok_or(ValueError::ShardForm)?;
+    let whole = |v: &str, what: &'static str| {
+        v.trim()
+            .parse::<i128>()
+            .map_err(|_| ValueError::ShardNotWhole {
+                what,
+                text: v.to_string(),
+            })
+    };
+    let (k, n) = (whole(k, "shard index")?, whole(n, "shard count")?);
+    if n < 1 || k < 0 || k >= n {
+        return Err(ValueError::ShardRange { k, n });
+    }
+    let n = u64::try_from(n).map_err(|_| ValueError::ShardTooLarge(n))?;
+    Ok((k as u64, n))
+}
+
+/// `--scale`: a scaling's name or 7 comma-separated scales.
+pub fn scale(s: &str) -> Result<Scaling, ValueError> {
+    if s.contains(',') {
+        let v = TaskVector::parse_csv(s)?;
+        if let Some((c, x)) = Component::ALL
+            .iter()
+            .zip(v.0)
+            .find(|(_, x)| !(x.is_finite() && *x > 0.0))
+        {
+            return Err(ValueError::Scale {
+                component: *c,
+                value: x,
+            });
+        }
+        return Ok(Scaling::Explicit(v.0));
+    }
+    Scaling::parse_name(s).map_err(ValueError::ScaleName)
 }
 
 #[cfg(test)]
@@ -44,20 +236,23 @@ mod tests {
     fn counts_and_indices_say_their_range() {
         assert_eq!(count("3"), Ok(3));
         assert_eq!(
-            count("-1").unwrap_err(),
+            count("-1").unwrap_err().to_string(),
             "expected a whole number >= 1, got -1"
         );
         assert_eq!(
-            count("0").unwrap_err(),
+            count("0").unwrap_err().to_string(),
             "expected a whole number >= 1, got 0"
         );
         assert_eq!(index("0"), Ok(0));
         assert_eq!(
-            index("-1").unwrap_err(),
+            index("-1").unwrap_err().to_string(),
             "expected a whole number >= 0, got -1"
         );
-        assert!(index("1.5").unwrap_err().contains("got '1.5'"));
-        assert!(count_u32("99999999999").unwrap_err().contains("too large"));
+        assert!(index("1.5").unwrap_err().to_string().contains("got '1.5'"));
+        assert!(count_u32("99999999999")
+            .unwrap_err()
+            .to_string()
+            .contains("too large"));
         assert_eq!(count_u64("7").map(|n| n.get()), Ok(7));
     }
 }

@@ -169,7 +169,7 @@ the run (rerun the same command, or the missing shards), then draw the report ag
     }
     b.push(Block::Para(
         "A sequence experiment: under each controller, S sequences of N closed-loop trials, trial k + 1 starting from what trial \
-k executed, corrected by the controller's law (README, \"Inter-trial error correction\"). Generated from this results directory \
+k executed, corrected by the controller's law (docs/statistics.md, §7 \"Inter-trial error correction\"). Generated from this results directory \
 alone (`manifest.json`, `trials/`); nothing is re-simulated. Regenerating it from the same content gives the same files; \
 `report.json` records the digest of the parts it was drawn from."
             .to_string(),
@@ -193,12 +193,6 @@ GEM), γ_T on the deviation along it; an `lq` controller applies the gains of it
 pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
         d.level_label, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
     )));
-    for f in d.figures {
-        b.push(Block::Figure(f.doc.clone()));
-    }
-    if !d.skipped.is_empty() {
-        b.push(Block::Section("Not drawn".to_string()));
-        b.push(Block::List(d.skipped.to_vec()));
-    }
+    contents::figure_blocks(&mut b, d.figures, d.skipped);
     b
 }

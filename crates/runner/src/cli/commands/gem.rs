@@ -2,14 +2,13 @@
 //! m = 1 geometry; the plane task's normal and tangent spaces of its 2-D
 //! goal).
 
-use crate::cli::commands::model_args::{
-    numbers, ModelArgs, Numbers, Resolved, ResolvedPlane, ResolvedTask,
-};
+use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedPlane, ResolvedTask};
 use crate::cli::error::CliError;
 use crate::cli::names::{
     by_name, goals_by_name, matrix_by_name, parse_subset, positions_by_name, subset_by_name,
     task_by_name, task_matrix_by_name,
 };
+use crate::cli::parse::{Numbers, ScaleArg};
 use airgem_core::gem::{
     complete_goal_moments, expand_goal, hessian, hessians, linear_goal_covariance,
     quadratic_goal_moments, Geometry, Manifold, NoiseMoments, Scaling,
@@ -20,26 +19,6 @@ use airgem_core::task::{Component, Task, TaskSpec, N_TASK};
 use clap::Args;
 use serde_json::{json, Value};
 use std::fmt::Write;
-
-/// `--scale`: a scaling's name or n comma-separated scales.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ScaleArg {
-    /// A named scaling.
-    Named(Scaling),
-    /// Explicit scales (SI), one per component of the task.
-    Values(Vec<f64>),
-}
-
-/// `--scale`: a scaling's name or comma-separated scales (their count and
-/// sign are checked against the task).
-fn parse_scale(s: &str) -> Result<ScaleArg, String> {
-    if s.contains(',') {
-        return numbers(s).map(|n| ScaleArg::Values(n.0));
-    }
-    Scaling::parse_name(s)
-        .map(ScaleArg::Named)
-        .map_err(|e| format!("{e}, or 7 comma-separated scales (8 for --goal plane)"))
-}
 
 /// Explicit scales for the task `spec`: n positive finite numbers.
 fn explicit_scales(spec: &TaskSpec, v: &[f64]) -> Result<Vec<f64>, CliError> {
@@ -77,12 +56,12 @@ pub struct GemArgs {
     /// plane task's x_p0 and y_p0; default), nominal_angles_rad, unit (raw
     /// SI), sigma (needs --sigma), or n comma-separated scales (SI). With
     /// --from OUT: the run's scaling (its noise std for sigma).
-    #[arg(long, value_parser = parse_scale, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse::scale_arg, allow_hyphen_values = true)]
     pub scale: Option<ScaleArg>,
     /// Noise standard deviations per component (n numbers, SI), for --scale
     /// sigma; for the plane task also the independent Gaussian noise whose
     /// goal covariance, mean shift and UCM split are predicted.
-    #[arg(long, value_parser = numbers, allow_hyphen_values = true)]
+    #[arg(long, value_parser = crate::cli::parse::task_numbers, allow_hyphen_values = true)]
     pub sigma: Option<Numbers>,
     /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all n,
     /// or the run's subset with --from OUT).

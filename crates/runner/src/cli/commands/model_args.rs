@@ -1,6 +1,7 @@
 //! Options shared by every command that evaluates the goal function.
 
 use crate::cli::error::CliError;
+pub use crate::cli::parse::Numbers;
 use crate::experiment::record::Record;
 use crate::store::Dataset;
 use airgem_core::goal::{ShotConfig, TaskConfig};
@@ -31,7 +32,7 @@ pub struct ModelArgs {
     /// Task vector in the task's order (SI units): kO,cO,kA,cA,thO0,thA0,yP0
     /// for line, kO,cO,kA,cA,thO0,thA0,xP0,yP0 for plane; default Table 3's
     /// q* (line) or the plane task's default.
-    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse::task_numbers)]
     pub q: Option<Numbers>,
     /// Change one component of q (the default, --q or --from's q*) by name,
     /// e.g. --set y_p0=0.5 or --set kA=11; repeatable.
@@ -39,7 +40,7 @@ pub struct ModelArgs {
     pub set: Vec<String>,
     /// Target: y_T in m for line (default 7), X,Y in m for plane (default
     /// 1.5,5).
-    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse::target)]
     pub target: Option<Numbers>,
     /// Relative tolerance of the integrator. Default 1e-10.
     #[arg(long)]
@@ -58,32 +59,8 @@ pub struct ModelArgs {
     pub contact_friction: Option<f64>,
     /// Plane task: rails x_min,x_max,y_max,restitution,friction (m, m, m,
     /// -, -). Default none.
-    #[arg(long, allow_hyphen_values = true, value_parser = numbers)]
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse::numbers)]
     pub rails: Option<Numbers>,
-}
-
-/// Comma-separated numbers, as given (their count is checked against the
-/// task once it is known).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Numbers(pub Vec<f64>);
-
-impl std::ops::Deref for Numbers {
-    type Target = [f64];
-    fn deref(&self) -> &[f64] {
-        &self.0
-    }
-}
-
-/// Parse comma-separated numbers.
-pub fn numbers(s: &str) -> Result<Numbers, String> {
-    s.split(',')
-        .map(|p| {
-            let p = p.trim();
-            p.parse::<f64>()
-                .map_err(|_| format!("'{p}' is not a number"))
-        })
-        .collect::<Result<Vec<f64>, String>>()
-        .map(Numbers)
 }
 
 /// What the options resolve to for the line task.
