@@ -1,0 +1,249 @@
+//! The one-shot commands for the plane task (`--goal plane`): shot, gem,
+//! solve and trajectory against the core's own numbers, `--set`, the q
+//! that shot prints, and the one-line errors of options that do not fit
+//! the task.
+
+use airgem_core::gem::jacobian;
+use airgem_core::goal::TaskConfig;
+use airgem_core::task::plane::{self, Plane, DEFAULT_Q};
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn airgem(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_airgem"))
+        .args(args)
+        .output()
+        .expect("run airgem")
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).expect("utf-8")
+}
+
+fn json(out: &Output) -> Value {
+    serde_json::from_str(&ok(out)).expect("stdout is one JSON object")
+}
+
+fn pair(v: &Value) -> [f64; 2] {
+    let a = v.as_array().expect("an array");
+    assert_eq!(a.len(), 2);
+    [a[0].as_f64().unwrap(), a[1].as_f64().unwrap()]
+}
+
+/// A failure: exit code 2 and one line on stderr that says `what`.
+fn assert_one_line_error(out: &Output, what: &str) {
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
+    assert!(err.contains(what), "{err:?} does not mention {what:?}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn shot_json_has_the_plane_fields_and_the_cores_numbers() {
+    let v = json(&airgem(&["shot", "--goal", "plane", "--json"]));
+    let core = plane::shoot(&DEFAULT_Q, &TaskConfig::<Plane>::default()).unwrap();
+    assert_eq!(v["goal"], "plane");
+    assert_eq!(v["x_final"].as_f64(), Some(core.rest[0]));
+    assert_eq!(v["y_final"].as_f64(), Some(core.rest[1]));
+    assert_eq!(pair(&v["goal_error"]), core.goal_error);
+    assert_eq!(pair(&v["contact"]), core.contact);
+    assert_eq!(pair(&v["v_puck"]), core.v_puck);
+    assert_eq!(v["stick"].as_bool(), Some(core.stick));
+    assert_eq!(v["bounces"].as_u64(), Some(0));
+    assert_eq!(v["q"]["x_p0"].as_f64(), Some(DEFAULT_Q[6]));
+    // The plane's constants as flags reach the shot.
+    let mut cfg = TaskConfig::<Plane>::default();
+    cfg.problem.task.contact_friction = 0.3;
+    cfg.problem.task.puck_radius = 0.04;
+    let core = plane::shoot(&DEFAULT_Q, &cfg).unwrap();
+    let v = json(&airgem(&[
+        "shot",
+        "--goal",
+        "plane",
+        "--contact-friction",
+        "0.3",
+        "--puck-radius",
+        "0.04",
+        "--json",
+    ]));
+    assert_eq!(v["x_final"].as_f64(), Some(core.rest[0]));
+    assert_eq!(v["stick"].as_bool(), Some(core.stick));
+}
+
+#[test]
+fn shot_text_prints_the_q_it_used_and_set_changes_one_component() {
+    let text = ok(&airgem(&["shot", "--goal", "plane", "--set", "xP0=0.1"]));
+    assert!(
+        text.contains(
+            "q            10,5,10,5,0.7227,-1.4454,0.1,0.53 (kO,cO,kA,cA,thO0,thA0,xP0,yP0)"
+        ),
+        "{text}"
+    );
+    let full = ok(&airgem(&[
+        "shot",
+        "--goal",
+        "plane",
+        "--q",
+        "10,5,10,5,0.7227,-1.4454,0.1,0.53",
+    ]));
+    assert_eq!(text, full);
+    // The line task: canonical or short names, repeatable.
+    let set = ok(&airgem(&[
+        "shot",
+        "--set",
+        "kappa_a=11",
+        "--set",
+        "yP0=0.45",
+    ]));
+    let q = ok(&airgem(&["shot", "--q", "10,5,11,5,0.7227,-1.4454,0.45"]));
+    assert_eq!(set, q);
+    assert!(set.contains("(kO,cO,kA,cA,thO0,thA0,yP0)"), "{set}");
+}
+
+#[test]
+fn options_that_do_not_fit_the_task_are_one_line_errors() {
+    assert_one_line_error(
+        &airgem(&["shot", "--goal", "plane", "--set", "foo=1"]),
+        "unknown task component 'foo'",
+    );
+    assert_one_line_error(&airgem(&["shot", "--set", "kA"]), "--set takes NAME=VALUE");
+    assert_one_line_error(
+        &airgem(&["shot", "--mallet-radius", "0.1"]),
+        "--mallet-radius is a constant of the plane task",
+    );
+    assert_one_line_error(
+        &airgem(&["shot", "--q", "10,5,10,5,0.7227,-1.4454,0.1,0.53"]),
+        "--q: expected 7 comma-separated numbers",
+    );
+    assert_one_line_error(
+        &airgem(&[
+            "shot",
+            "--goal",
+            "plane",
+            "--q",
+            "10,5,10,5,0.7227,-1.4454,0.45",
+        ]),
+        "--q: expected 8 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,xP0,yP0), got 7",
+    );
+    assert_one_line_error(
+        &airgem(&["shot", "--goal", "plane", "--target", "3"]),
+        "the plane task's target is X,Y",
+    );
+}
+
+#[test]
+fn gem_json_has_the_jacobian_by_name_and_orthonormal_bases() {
+    let v = json(&airgem(&["gem", "--goal", "plane", "--json"]));
+    let j = jacobian(&DEFAULT_Q, &TaskConfig::<Plane>::default()).unwrap();
+    for (g, goal) in ["x_final", "y_final"].into_iter().enumerate() {
+        for (i, c) in [
+            "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0", "y_p0",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            assert_eq!(
+                v["jacobian"][goal][c].as_f64(),
+                Some(j.jacobian[g][i]),
+                "{goal}/{c}"
+            );
+        }
+    }
+    let s: Vec<f64> = v["sensitivities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(s.len(), 2);
+    assert!(s[0] >= s[1] && s[1] > 0.0, "{s:?}");
+    let rows = |key: &str| -> Vec<Vec<f64>> {
+        v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                r.as_object()
+                    .unwrap()
+                    .values()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect()
+            })
+            .collect()
+    };
+    let (normal, tangent) = (rows("normal_basis"), rows("tangent_basis"));
+    assert_eq!((normal.len(), tangent.len()), (2, 6));
+    let all: Vec<Vec<f64>> = normal.into_iter().chain(tangent).collect();
+    for (a, u) in all.iter().enumerate() {
+        for (b, w) in all.iter().enumerate() {
+            let d: f64 = u.iter().zip(w).map(|(x, y)| x * y).sum();
+            let want = if a == b { 1.0 } else { 0.0 };
+            assert!((d - want).abs() < 1e-12, "basis {a}.{b} = {d}");
+        }
+    }
+}
+
+#[test]
+fn solve_reaches_an_off_axis_target_and_an_unreachable_one_names_the_closest() {
+    let v = json(&airgem(&[
+        "solve",
+        "--goal",
+        "plane",
+        "--vary",
+        "kappa_a,theta_o0",
+        "--target",
+        "1.5,5",
+        "--json",
+    ]));
+    let names = [
+        "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0", "y_p0",
+    ];
+    let q: [f64; 8] = std::array::from_fn(|i| v["q_star"][names[i]].as_f64().unwrap());
+    let mut cfg = TaskConfig::<Plane>::default();
+    cfg.problem.target = [1.5, 5.0];
+    let shot = plane::shoot(&q, &cfg).unwrap();
+    let err = shot.goal_error[0].hypot(shot.goal_error[1]);
+    assert!(err <= v["tolerance"].as_f64().unwrap(), "|error| {err}");
+    // The varied components moved, the others did not.
+    for i in [0, 1, 3, 5, 6, 7] {
+        assert_eq!(q[i], DEFAULT_Q[i]);
+    }
+    assert_one_line_error(
+        &airgem(&[
+            "solve", "--goal", "plane", "--vary", "kA,thO0", "--target", "50,5",
+        ]),
+        "the closest point found is",
+    );
+    assert_one_line_error(
+        &airgem(&[
+            "solve", "--goal", "plane", "--vary", "kA", "--target", "1.5,5",
+        ]),
+        "--vary",
+    );
+}
+
+#[test]
+fn the_trajectory_carries_the_puck_from_p0_to_its_rest_point() {
+    let csv = ok(&airgem(&["trajectory", "--goal", "plane"]));
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,th1,w1,th2,w2,xB,yB,xP,yP"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let shot = plane::shoot(&DEFAULT_Q, &TaskConfig::<Plane>::default()).unwrap();
+    for r in &rows {
+        if r[0] < shot.contact_time {
+            assert_eq!((r[7], r[8]), (DEFAULT_Q[6], DEFAULT_Q[7]), "t = {}", r[0]);
+        }
+    }
+    let last = rows.last().unwrap();
+    assert!(last[0] <= shot.contact_time + shot.slide_time + 1e-3);
+    let d = (last[7] - shot.rest[0]).hypot(last[8] - shot.rest[1]);
+    assert!(d < 1e-5, "the last row is {d} m from the rest point");
+}
