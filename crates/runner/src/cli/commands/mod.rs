@@ -1,6 +1,7 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
 pub(crate) mod gem;
+pub(crate) mod gem_plane;
 pub(crate) mod model_args;
 pub(crate) mod report;
 pub(crate) mod run;
