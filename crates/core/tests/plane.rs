@@ -556,3 +556,34 @@ fn solving_for_a_point_reaches_it_and_an_unreachable_one_names_the_closest() {
         "{msg}"
     );
 }
+
+/// As the line task's (tests/gem.rs, `assert_same_value`): the dual
+/// solve's real part is the scalar shot's up to rounding (the dual contact
+/// time is Newton-refined, and dual arithmetic rounds differently), within
+/// 1e-12 relative; not bit for bit.
+#[test]
+fn the_dual_paths_value_is_the_scalar_shots_rest_point_up_to_rounding() {
+    let mut railed = with_friction(0.3);
+    railed.problem.task.rails = Some(Rails {
+        x: [-0.5, 0.5],
+        y_max: 2.5,
+        restitution: 0.9,
+        friction: 0.1,
+    });
+    let mut worst = 0.0f64;
+    for c in [cfg(), with_friction(0.05), with_friction(1.0), railed] {
+        for q in points() {
+            let rest = shot(&q, &c).rest;
+            let j = jacobian(&q, &c).unwrap();
+            let h = hessians(&q, &c).unwrap();
+            for k in 0..2 {
+                for v in [j.value[k], h.value[k]] {
+                    let rel = (v - rest[k]).abs() / rest[k].abs().max(1.0);
+                    assert!(rel <= 1e-12, "{q:?}: dual {v} vs scalar {}", rest[k]);
+                    worst = worst.max(rel);
+                }
+            }
+        }
+    }
+    println!("worst relative difference {worst:.1e}");
+}
