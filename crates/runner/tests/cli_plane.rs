@@ -118,10 +118,6 @@ fn options_that_do_not_fit_the_task_are_one_line_errors() {
         "--mallet-radius is a constant of the plane task",
     );
     assert_one_line_error(
-        &airgem(&["shot", "--q", "10,5,10,5,0.7227,-1.4454,0.1,0.53"]),
-        "--q: expected 7 comma-separated numbers",
-    );
-    assert_one_line_error(
         &airgem(&[
             "shot",
             "--goal",
@@ -246,4 +242,39 @@ fn the_trajectory_carries_the_puck_from_p0_to_its_rest_point() {
     assert!(last[0] <= shot.contact_time + shot.slide_time + 1e-3);
     let d = (last[7] - shot.rest[0]).hypot(last[8] - shot.rest[1]);
     assert!(d < 1e-5, "the last row is {d} m from the rest point");
+}
+
+/// Values the line task refuses only once it knows the task (eight
+/// numbers, two components, X,Y) are refused with the previous release's
+/// messages, word for word (they were clap's then).
+#[test]
+fn the_line_tasks_messages_are_the_previous_releases() {
+    let eight = "10,5,10,5,0.7227,-1.4454,0.4466,1";
+    let seven = "(kO,cO,kA,cA,thO0,thA0,yP0), got 8 (see `airgem --help`)";
+    for (args, message) in [
+        (
+            vec!["shot", "--q", eight],
+            format!("invalid value '{eight}' for '--q <Q>': expected 7 comma-separated numbers {seven}"),
+        ),
+        (
+            vec!["gem", "--sigma", eight],
+            format!("invalid value '{eight}' for '--sigma <SIGMA>': expected 7 comma-separated numbers {seven}"),
+        ),
+        (
+            vec!["gem", "--scale", eight],
+            format!("invalid value '{eight}' for '--scale <SCALE>': expected 7 comma-separated numbers {seven}"),
+        ),
+        (
+            vec!["solve", "--vary", "kA,kO"],
+            "invalid value 'kA,kO' for '--vary <VARY>': unknown task component 'kA,kO' (expected one of kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0 or kO, cO, kA, cA, thO0, thA0, yP0) (see `airgem --help`)".to_string(),
+        ),
+        (
+            vec!["shot", "--target", "1,2"],
+            "invalid value '1,2' for '--target <TARGET>': invalid float literal (see `airgem --help`)".to_string(),
+        ),
+    ] {
+        let out = airgem(&args);
+        assert_one_line_error(&out, &message);
+        assert_eq!(String::from_utf8_lossy(&out.stderr), format!("error: {message}\n"));
+    }
 }

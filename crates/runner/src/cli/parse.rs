@@ -80,10 +80,24 @@ pub enum ValueError {
     Float(#[from] std::num::ParseFloatError),
 }
 
-/// Comma-separated numbers, as given (their count is checked against the
-/// task once it is known).
+/// Comma-separated numbers, and the text they were read from (their
+/// count is checked against the task once it is known).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Numbers(pub Vec<f64>);
+pub struct Numbers(pub Vec<f64>, pub String);
+
+impl Numbers {
+    /// The message clap gives for a value its parser refuses, for a value
+    /// of `option` (e.g. `--q <Q>`) found wrong once the task is known: the
+    /// line task's messages are the previous release's, word for word.
+    pub fn refused(&self, option: &str, why: impl std::fmt::Display) -> String {
+        refused(option, &self.1, why)
+    }
+}
+
+/// clap's message for a refused value `text` of `option`.
+pub fn refused(option: &str, text: &str, why: impl std::fmt::Display) -> String {
+    format!("invalid value '{text}' for '{option}': {why} (see `airgem --help`)")
+}
 
 impl std::ops::Deref for Numbers {
     type Target = [f64];
@@ -101,7 +115,7 @@ pub fn numbers(s: &str) -> Result<Numbers, ValueError> {
                 .map_err(|_| ValueError::NotANumber(p.to_string()))
         })
         .collect::<Result<Vec<f64>, ValueError>>()
-        .map(Numbers)
+        .map(|v| Numbers(v, s.to_string()))
 }
 
 /// A task vector of either task (`--q`, `--sigma`): eight numbers are the
@@ -122,9 +136,9 @@ pub fn task_numbers(s: &str) -> Result<Numbers, ValueError> {
                 })
             })
             .collect::<Result<Vec<f64>, ValueError>>()
-            .map(Numbers);
+            .map(|v| Numbers(v, s.to_string()));
     }
-    Ok(Numbers(TaskVector::parse_csv(s)?.0.to_vec()))
+    Ok(Numbers(TaskVector::parse_csv(s)?.0.to_vec(), s.to_string()))
 }
 
 /// `--target`: one number (the line task's y_T; `f64`'s message) or
@@ -133,7 +147,7 @@ pub fn target(s: &str) -> Result<Numbers, ValueError> {
     if s.contains(',') {
         return numbers(s);
     }
-    Ok(Numbers(vec![s.parse::<f64>()?]))
+    Ok(Numbers(vec![s.parse::<f64>()?], s.to_string()))
 }
 
 /// `--scale` of either task: a scaling's name, or comma-separated scales
@@ -141,10 +155,10 @@ pub fn target(s: &str) -> Result<Numbers, ValueError> {
 /// is [`scale`]'s seven, with its messages).
 pub fn scale_arg(s: &str) -> Result<ScaleArg, ValueError> {
     if s.split(',').count() == airgem_core::task::plane::N {
-        return task_numbers(s).map(|n| ScaleArg::Values(n.0));
+        return task_numbers(s).map(ScaleArg::Values);
     }
     scale(s).map(|sc| match sc {
-        Scaling::Explicit(v) => ScaleArg::Values(v.to_vec()),
+        Scaling::Explicit(v) => ScaleArg::Values(Numbers(v.to_vec(), s.to_string())),
         named => ScaleArg::Named(named),
     })
 }
@@ -155,7 +169,7 @@ pub enum ScaleArg {
     /// A named scaling.
     Named(Scaling),
     /// Explicit scales (SI), one per component of the task.
-    Values(Vec<f64>),
+    Values(Numbers),
 }
 
 /// Parse a whole number of at least `min` that fits in `T`.

@@ -2,13 +2,13 @@
 //! m = 1 geometry; the plane task's normal and tangent spaces of its 2-D
 //! goal).
 
-use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedTask};
+use crate::cli::commands::model_args::{line_vector, ModelArgs, Resolved, ResolvedTask};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use crate::cli::parse::{Numbers, ScaleArg};
 use airgem_core::gem::{hessian, Geometry, Scaling};
 use airgem_core::numfmt::sig;
-use airgem_core::task::{Component, Task, TaskSpec, N_TASK};
+use airgem_core::task::{Component, TaskSpec, N_TASK};
 use clap::Args;
 use serde_json::json;
 use std::fmt::Write;
@@ -73,16 +73,6 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
     }
 }
 
-/// `--sigma` for the line task: seven numbers.
-fn line_sigma(s: &Numbers) -> Result<[f64; N_TASK], CliError> {
-    <[f64; N_TASK]>::try_from(&s[..]).map_err(|_| {
-        CliError::input(format!(
-            "--sigma: expected 7 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,yP0), got {}",
-            s.len()
-        ))
-    })
-}
-
 fn line(a: &GemArgs, r: Resolved) -> Result<String, CliError> {
     let Resolved { q, cfg, run } = r;
     let subset = match (&a.subset, &run) {
@@ -92,17 +82,13 @@ fn line(a: &GemArgs, r: Resolved) -> Result<String, CliError> {
     };
     let scaling = match (&a.scale, &run) {
         (Some(ScaleArg::Named(s)), _) => *s,
-        (Some(ScaleArg::Values(v)), _) => Scaling::Explicit(
-            explicit_scales(airgem_core::task::Line::SPEC, v)?
-                .try_into()
-                .expect("7 scales checked"),
-        ),
+        (Some(ScaleArg::Values(v)), _) => Scaling::Explicit(line_vector(v, "--scale <SCALE>")?),
         (None, Some(rec)) => rec.manifest.scale,
         (None, None) => Scaling::Nominal,
     };
     // The run's sigma scales are its noise std at multiplier 1.
     let sigma = match (&a.sigma, &run) {
-        (Some(s), _) => Some(line_sigma(s)?),
+        (Some(s), _) => Some(line_vector(s, "--sigma <SIGMA>")?),
         (None, Some(rec)) if scaling == Scaling::Sigma => Some(rec.geometry.scales),
         _ => None,
     };

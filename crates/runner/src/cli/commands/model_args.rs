@@ -8,7 +8,7 @@ use airgem_core::goal::{ShotConfig, TaskConfig};
 use airgem_core::model::ModelKind;
 use airgem_core::slide::Rails;
 use airgem_core::task::plane::{Plane, N as PLANE_N};
-use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector};
+use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector, TaskVectorError, N_TASK};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -112,6 +112,14 @@ fn apply_sets(spec: &'static TaskSpec, q: &mut [f64], sets: &[String]) -> Result
     Ok(())
 }
 
+/// Seven numbers for the line task's `option` (`--q <Q>`, `--sigma
+/// <SIGMA>`, `--scale <SCALE>`): another count is the message the option's
+/// parser gave before the plane task, word for word.
+pub fn line_vector(v: &Numbers, option: &str) -> Result<[f64; N_TASK], CliError> {
+    <[f64; N_TASK]>::try_from(&v[..])
+        .map_err(|_| CliError::input(v.refused(option, TaskVectorError::Count(v.len()))))
+}
+
 /// `--q` for the task `spec`: exactly n numbers.
 fn vector(spec: &TaskSpec, v: &[f64]) -> Result<Vec<f64>, CliError> {
     if v.len() != spec.n() {
@@ -170,12 +178,11 @@ impl ModelArgs {
             cfg.problem.model = m;
         }
         if let Some(t) = &self.target {
-            cfg.problem.target = Line::target_from(t).ok_or_else(|| {
-                CliError::input(format!(
-                    "--target: the line task's target is one number (y_T, m), got {}",
-                    t.len()
-                ))
-            })?;
+            // A comma is no number: `f64`'s message, as before the plane.
+            cfg.problem.target = match t.1.parse::<f64>() {
+                Ok(y) => y,
+                Err(e) => return Err(CliError::input(t.refused("--target <TARGET>", e))),
+            };
         }
         if let Some(r) = self.rtol {
             cfg.solver.ode.rtol = r;
@@ -184,11 +191,7 @@ impl ModelArgs {
             cfg.solver.ode.atol = a;
         }
         let mut q = match &self.q {
-            Some(v) => TaskVector(
-                vector(Line::SPEC, v)?
-                    .try_into()
-                    .expect("n = 7 numbers checked"),
-            ),
+            Some(v) => TaskVector(line_vector(v, "--q <Q>")?),
             None => q,
         };
         apply_sets(Line::SPEC, &mut q.0, &self.set)?;

@@ -4,10 +4,11 @@
 use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedPlane, ResolvedTask};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, task_by_name};
+use crate::cli::parse::refused;
 use airgem_core::gem::{default_tolerance, solve_for_point, solve_for_target};
 use airgem_core::numfmt::{exact, sig};
 use airgem_core::task::plane::Plane;
-use airgem_core::task::{Component, Line, Task};
+use airgem_core::task::{Component, Task};
 use clap::Args;
 use serde_json::json;
 
@@ -43,21 +44,12 @@ pub fn run(a: &SolveArgs) -> Result<String, CliError> {
 
 fn line(a: &SolveArgs, r: &Resolved) -> Result<String, CliError> {
     let Resolved { q, cfg, .. } = r;
-    let vary: Component = match Line::SPEC.indices(&a.vary) {
-        Ok(v) if v.len() == 1 => Component::ALL[v[0]],
-        Ok(v) => {
-            return Err(CliError::input(format!(
-            "--vary: the line task's goal y_final has 1 component, so one component varies, got {}",
-            v.len()
-        )))
-        }
-        Err(e) => {
-            return Err(CliError::input(format!(
-                "invalid value '{}' for '--vary <VARY>': {e}",
-                a.vary
-            )))
-        }
-    };
+    // One component, parsed as before the plane task (so its messages
+    // are the previous release's, word for word).
+    let vary: Component = a
+        .vary
+        .parse()
+        .map_err(|e| CliError::input(refused("--vary <VARY>", &a.vary, e)))?;
     let target = cfg.problem.target;
     let tol = a.tol.unwrap_or_else(|| default_tolerance(cfg, target));
     let s = solve_for_target(q, cfg, target, vary, None, tol)
