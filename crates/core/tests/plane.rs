@@ -587,3 +587,14 @@ fn the_dual_paths_value_is_the_scalar_shots_rest_point_up_to_rounding() {
     }
     println!("worst relative difference {worst:.1e}");
 }
+
+#[test]
+fn a_mallet_path_that_never_reaches_the_puck_is_no_strike() {
+    for (x, y) in [(1.5, 1.5), (0.5, 0.1), (-0.3, 0.2)] {
+        let mut q = DEFAULT_Q;
+        q[6] = x;
+        q[7] = y;
+        let e = plane::shoot(&q, &cfg()).unwrap_err();
+        assert_eq!(e.status().to_string(), "no_strike", "({x}, {y}): {e}");
+    }
+}
