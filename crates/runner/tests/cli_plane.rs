@@ -128,6 +128,14 @@ fn options_that_do_not_fit_the_task_are_one_line_errors() {
         "--q: expected 8 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,xP0,yP0), got 7",
     );
     assert_one_line_error(
+        &airgem(&["shot", "--goal", "plane", "--q", "1,2,3"]),
+        "--q: expected 8 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,xP0,yP0), got 3",
+    );
+    assert_one_line_error(
+        &airgem(&["gem", "--goal", "plane", "--scale", "foo"]),
+        "or 8 comma-separated scales",
+    );
+    assert_one_line_error(
         &airgem(&["shot", "--goal", "plane", "--target", "3"]),
         "the plane task's target is X,Y",
     );

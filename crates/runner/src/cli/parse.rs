@@ -64,6 +64,10 @@ pub enum ValueError {
     /// Neither a scaling's name nor comma-separated scales.
     #[error("{0}, or 7 comma-separated scales")]
     ScaleName(UnknownScaling),
+    /// Neither a scaling's name nor comma-separated scales, for the plane
+    /// task.
+    #[error("{0}, or 8 comma-separated scales")]
+    PlaneScaleName(UnknownScaling),
     /// One of the plane task's eight numbers that is not a number.
     #[error("component {component} ('{text}') is not a number")]
     PlaneNotANumber {
@@ -123,16 +127,35 @@ pub fn numbers(s: &str) -> Result<Numbers, ValueError> {
 /// the line task's seven, with its messages unchanged. The count is
 /// checked against the task asked for once it is known.
 pub fn task_numbers(s: &str) -> Result<Numbers, ValueError> {
+    task_numbers_for(s, asks_for_plane(std::env::args()))
+}
+
+/// Whether the command line asks for the plane task (`--goal plane`): a
+/// value parser runs before the task is known, and peeks at it only to
+/// word the plane task's messages (the line task's are unchanged).
+fn asks_for_plane(args: impl Iterator<Item = String>) -> bool {
+    let args: Vec<String> = args.collect();
+    args.iter().enumerate().any(|(i, a)| {
+        a == "--goal=plane" || (a == "--goal" && args.get(i + 1).is_some_and(|v| v == "plane"))
+    })
+}
+
+/// [`task_numbers`] for the plane task (`plane`: any count, checked
+/// against 8 once the task is resolved) or not.
+fn task_numbers_for(s: &str, plane: bool) -> Result<Numbers, ValueError> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() == airgem_core::task::plane::N {
+    if plane || parts.len() == airgem_core::task::plane::N {
         let spec = <airgem_core::task::Plane as airgem_core::task::Task>::SPEC;
         return parts
             .iter()
-            .zip(spec.components)
-            .map(|(p, c)| {
-                p.parse::<f64>().map_err(|_| ValueError::PlaneNotANumber {
-                    component: c.name,
-                    text: p.to_string(),
+            .enumerate()
+            .map(|(i, p)| {
+                p.parse::<f64>().map_err(|_| match spec.components.get(i) {
+                    Some(c) => ValueError::PlaneNotANumber {
+                        component: c.name,
+                        text: p.to_string(),
+                    },
+                    None => ValueError::NotANumber(p.to_string()),
                 })
             })
             .collect::<Result<Vec<f64>, ValueError>>()
@@ -154,8 +177,21 @@ pub fn target(s: &str) -> Result<Numbers, ValueError> {
 /// (eight are the plane task's, checked against it later; anything else
 /// is [`scale`]'s seven, with its messages).
 pub fn scale_arg(s: &str) -> Result<ScaleArg, ValueError> {
+    scale_arg_for(s, asks_for_plane(std::env::args()))
+}
+
+/// [`scale_arg`] for the plane task (`plane`) or not.
+fn scale_arg_for(s: &str, plane: bool) -> Result<ScaleArg, ValueError> {
+    if plane {
+        if s.contains(',') {
+            return task_numbers_for(s, true).map(ScaleArg::Values);
+        }
+        return Scaling::parse_name(s)
+            .map(ScaleArg::Named)
+            .map_err(ValueError::PlaneScaleName);
+    }
     if s.split(',').count() == airgem_core::task::plane::N {
-        return task_numbers(s).map(ScaleArg::Values);
+        return task_numbers_for(s, false).map(ScaleArg::Values);
     }
     scale(s).map(|sc| match sc {
         Scaling::Explicit(v) => ScaleArg::Values(Numbers(v.to_vec(), s.to_string())),
@@ -245,6 +281,47 @@ pub fn scale(s: &str) -> Result<Scaling, ValueError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn args(a: &[&str]) -> impl Iterator<Item = String> {
+        a.iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .into_iter()
+    }
+
+    #[test]
+    fn the_plane_task_is_seen_on_the_command_line() {
+        assert!(asks_for_plane(args(&["airgem", "shot", "--goal", "plane"])));
+        assert!(asks_for_plane(args(&["airgem", "shot", "--goal=plane"])));
+        assert!(!asks_for_plane(args(&["airgem", "shot", "--goal", "line"])));
+        assert!(!asks_for_plane(args(&["airgem", "shot", "--q", "plane"])));
+    }
+
+    #[test]
+    fn task_numbers_word_each_tasks_messages() {
+        // The line task's messages, as before the plane task.
+        assert_eq!(
+            task_numbers_for("1,2,3", false).unwrap_err().to_string(),
+            "expected 7 comma-separated numbers (kO,cO,kA,cA,thO0,thA0,yP0), got 3"
+        );
+        assert_eq!(task_numbers_for("1,2,3,4,5,6,7,8", false).unwrap().len(), 8);
+        // The plane task: any count (checked against 8 later), its names.
+        assert_eq!(task_numbers_for("1,2,3", true).unwrap().len(), 3);
+        assert_eq!(
+            task_numbers_for("1,2,3,4,5,6,x,8", true)
+                .unwrap_err()
+                .to_string(),
+            "component x_p0 ('x') is not a number"
+        );
+        assert_eq!(
+            scale_arg_for("foo", true).unwrap_err().to_string(),
+            "unknown scaling 'foo': expected nominal, nominal_angles_rad, sigma or unit, or 8 comma-separated scales"
+        );
+        assert_eq!(
+            scale_arg_for("foo", false).unwrap_err().to_string(),
+            "unknown scaling 'foo': expected nominal, nominal_angles_rad, sigma or unit, or 7 comma-separated scales"
+        );
+    }
 
     #[test]
     fn counts_and_indices_say_their_range() {
