@@ -6,7 +6,7 @@
 //! B = L (sin th1 + sin th2, cos th1 + cos th2); the mallet starts clear of
 //! the puck (G(0) > 0), so the contact is the first x of a step's fraction
 //! at which G <= 0 (falling). On a step, th1 and th2 are polynomials of
-//! degree 7 in x ([`angle_polynomials`]). [`ContactGap::first_contact`]
+//! degree 7 in x ([`angle_polynomials`]). [`ContactGap::first_contact_within`]
 //! bounds G on a piece of the step without sampling it: the Bernstein
 //! coefficients of each angle bound its range, [`Interval::sin_cos`] bounds
 //! their sines and cosines, and interval arithmetic bounds G, both

@@ -22,7 +22,7 @@
 //!   h_k,m h_l,m; the mean shift of each component is 1/2 tr(H_k Sigma) +
 //!   g_k.mu + 1/2 mu^T H_k mu;
 //! * complete to O(eps^4), expanded at q* + mu: the quadratic terms with
-//!   a_k = g_k, plus the third-derivative terms, t_k = T_k[Sigma],
+//!   a_k = g_k, plus the third-derivative terms, t_k = T_k(Sigma),
 //!
 //!   ```text
 //!   + 1/2 (g_k^T Sigma t_l + g_l^T Sigma t_k)

@@ -41,6 +41,10 @@
 //! noise has a = m/k (each of the k directions carries 1/k), dV = 0 and
 //! dVz = 1/2 ln((k - m)/m), the baseline of "no synergy" (1/2 ln(k - 1) for
 //! m = 1). By construction (k - m) V_UCM + m V_ORT = tr(Sigma_s).
+//!
+//! Invariant: the normal and tangent bases together are an orthonormal
+//! basis of the subset's scaled space, P_N + P_T = I, and for m = 1 every
+//! number is the line task's [`super::Geometry`]'s, bit for bit.
 
 use crate::task::TaskSpec;
 

@@ -1,5 +1,9 @@
 //! Solving f(q*) = y_T for one free component by safeguarded Newton on the
-//! exact derivative, inside a bracket.
+//! exact derivative, inside a bracket ([`solve_for_target`]), and g(q*) = T
+//! for a goal of m components by varying m of them ([`solve_for_point`]).
+//!
+//! Invariant: a solve returns `Ok` only with |g(q*) - T| within its
+//! tolerance; otherwise the error names the closest point it evaluated.
 
 use super::derivative::partial;
 use super::jacobian::partials;

@@ -1,6 +1,10 @@
 //! The line task's 7-D task vector q = (kappa_o, c_o, kappa_a, c_a, theta_o0, theta_a0, y_p0):
 //! the thesis's task, a puck on the y-axis struck along the line of impact, with
 //! the 1-D goal y_final.
+//!
+//! Invariant: n = 7 and m = 1 in [`Component`]'s order, and every number,
+//! name and message is the thesis task's as before tasks were values (the
+//! line task's outputs are byte-identical to the previous release's).
 
 use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec};
 use crate::error::ShotError;

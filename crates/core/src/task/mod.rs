@@ -5,7 +5,7 @@
 //! unit) and how one shot is computed. Its size n and goal dimension m are
 //! the task's, never constants of the engine:
 //!
-//! * [`line`] (the default, n = 7, m = 1): the thesis's task, a puck on the
+//! * [`line`](mod@line) (the default, n = 7, m = 1): the thesis's task, a puck on the
 //!   y-axis at the distance r_P the mallet strikes it at, launched along the
 //!   line of impact; goal y_final;
 //! * [`plane`] (n = 8, m = 2): a puck at a point of the plane, struck

@@ -1,6 +1,11 @@
 //! Value parsers for the options: negative, fractional and huge values
 //! reach a range check that says the range, instead of clap's "unexpected
 //! argument" or "invalid digit"; every failure is a [`ValueError`].
+//!
+//! Invariant: for the line task every message is the previous release's,
+//! word for word; values whose count depends on the task are checked
+//! against it once it is known ([`Numbers::refused`] words the line
+//! task's as its parser did).
 
 use airgem_core::gem::{Scaling, UnknownScaling};
 use airgem_core::task::{Component, TaskVector, TaskVectorError};

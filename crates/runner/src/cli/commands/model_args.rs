@@ -1,4 +1,9 @@
 //! Options shared by every command that evaluates the goal function.
+//!
+//! Invariant: without `--goal plane` (and without `--set`) the options
+//! resolve to exactly what they did before tasks were values; the plane
+//! task's constants are refused for the line task, and `--from` for the
+//! plane task.
 
 use crate::cli::error::CliError;
 pub use crate::cli::parse::Numbers;
