@@ -286,3 +286,62 @@ fn the_line_tasks_messages_are_the_previous_releases() {
         assert_eq!(String::from_utf8_lossy(&out.stderr), format!("error: {message}\n"));
     }
 }
+
+/// `--set` changes one component of a results folder's q* and keeps its
+/// other settings (line task).
+#[test]
+fn set_changes_one_component_of_the_from_folders_q_star() {
+    let tmp = tempfile::TempDir::new().unwrap();
+    let m = tmp.path().join("m.json");
+    std::fs::write(
+        &m,
+        serde_json::json!({
+            "name": "set",
+            "q_star": {"kappa_o": 10.0, "c_o": 5.0, "kappa_a": 10.0, "c_a": 5.0,
+                       "theta_o0": 0.7227, "theta_a0": -1.4454, "y_p0": 0.4466},
+            "solve": {"target": 6.5, "vary": "kappa_a"},
+            "target": 6.5,
+            "noise": {"sigma": {"kappa_o": 1e-3}, "relative": true},
+            "levels": [1.0],
+            "shots": 20,
+            "seed": 2
+        })
+        .to_string(),
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = airgem(&[
+        "run",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--no-report",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let from = out.to_str().unwrap();
+    let base = json(&airgem(&["shot", "--from", from, "--json"]));
+    let set = json(&airgem(&[
+        "shot", "--from", from, "--set", "yP0=0.45", "--json",
+    ]));
+    let names = ["kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0"];
+    for n in names {
+        assert_eq!(set["q"][n], base["q"][n], "{n}");
+    }
+    assert_eq!(set["q"]["y_p0"].as_f64(), Some(0.45));
+    assert_eq!(set["target"], base["target"]);
+    let q: Vec<String> = names
+        .iter()
+        .map(|n| base["q"][n].as_f64().unwrap().to_string())
+        .chain(["0.45".to_string()])
+        .collect();
+    let given = json(&airgem(&[
+        "shot",
+        "--from",
+        from,
+        "--q",
+        &q.join(","),
+        "--json",
+    ]));
+    assert_eq!(set, given);
+}
