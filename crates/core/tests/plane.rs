@@ -598,3 +598,57 @@ fn a_mallet_path_that_never_reaches_the_puck_is_no_strike() {
         assert_eq!(e.status().to_string(), "no_strike", "({x}, {y}): {e}");
     }
 }
+
+/// The complete O(eps^4) covariance's off-diagonal against its diagonal by
+/// polarisation: the expansion of x_final + y_final is the sum of the two
+/// components' (every derivative is linear in the goal), and the
+/// one-component complete variance of that sum, which tests/gem.rs and
+/// stats_moments.rs check against closed forms and Monte Carlo, must be
+/// C_xx + C_yy + 2 C_xy, with the noise's own skewness and kurtosis terms.
+#[test]
+fn the_complete_covariance_is_the_one_component_variance_by_polarisation() {
+    use airgem_core::gem::{complete_goal_moments, expand_goal};
+    let c = with_friction(0.3);
+    let q = DEFAULT_Q;
+    let scales = Plane::SPEC.nominal_scales(&q, false);
+    let mut factor = [[0.0; 8]; 8];
+    for i in 0..8 {
+        factor[i][i] = 1e-3 * scales[i];
+    }
+    // A correlated pair and skewed, heavy- and light-tailed sources.
+    factor[6][2] = 0.5e-3 * scales[6];
+    let mut noise = NoiseMoments::gaussian(factor);
+    noise.skewness = [0.8, 0.0, -0.5, 0.3, 0.0, 0.6, 1.1, -0.9];
+    noise.excess_kurtosis = [1.5, -1.2, 0.0, 2.0, 0.4, -0.6, 3.0, 1.0];
+    let exps = expand_goal(&q, &c, &noise).unwrap();
+    let g = shot(&q, &c).rest;
+    let vec = complete_goal_moments(&exps, &g);
+    let mut sum = exps[0].clone();
+    sum.value += exps[1].value;
+    for i in 0..8 {
+        sum.grad[i] += exps[1].grad[i];
+        for j in 0..8 {
+            sum.hessian[i][j] += exps[1].hessian[i][j];
+            for m in 0..8 {
+                sum.third[m][i][j] += exps[1].third[m][i][j];
+                sum.fourth[m][i][j] += exps[1].fourth[m][i][j];
+            }
+        }
+    }
+    let var_sum = sum.moments(g[0] + g[1]).moments.variance;
+    let c = vec.covariance;
+    let polar = c[0][0] + c[1][1] + 2.0 * c[0][1];
+    assert!(
+        (var_sum - polar).abs() <= 1e-12 * var_sum.abs(),
+        "Var(x + y) {var_sum} vs C_xx + C_yy + 2 C_xy {polar}"
+    );
+    assert_eq!(c[0][1].to_bits(), c[1][0].to_bits());
+    // The diagonal and the mean shifts are the one-component predictions.
+    for k in 0..2 {
+        let one = exps[k].moments(g[k]).moments;
+        assert_eq!(c[k][k].to_bits(), one.variance.to_bits());
+        assert_eq!(vec.mean_shift[k].to_bits(), one.mean_shift.to_bits());
+    }
+    // The cross terms matter here: the pair is far from uncorrelated.
+    assert!(c[0][1].abs() > 0.1 * (c[0][0] * c[1][1]).sqrt());
+}
