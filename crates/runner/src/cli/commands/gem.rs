@@ -1,31 +1,62 @@
-//! `airgem gem`: the GEM geometry at q*.
+//! `airgem gem`: the GEM geometry at q*, for any task (the line task's
+//! m = 1 geometry; the plane task's normal and tangent spaces of its 2-D
+//! goal).
 
-use crate::cli::commands::model_args::{ModelArgs, Resolved};
+use crate::cli::commands::model_args::{line_vector, ModelArgs, Resolved, ResolvedTask};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
+use crate::cli::parse::{Numbers, ScaleArg};
 use airgem_core::gem::{hessian, Geometry, Scaling};
 use airgem_core::numfmt::sig;
-use airgem_core::task::{Component, N_TASK};
+use airgem_core::task::{Component, TaskSpec, N_TASK};
 use clap::Args;
 use serde_json::json;
 use std::fmt::Write;
+
+/// Explicit scales for the task `spec`: n positive finite numbers.
+pub(super) fn explicit_scales(spec: &TaskSpec, v: &[f64]) -> Result<Vec<f64>, CliError> {
+    if v.len() != spec.n() {
+        let shorts: Vec<&str> = spec.components.iter().map(|c| c.short).collect();
+        return Err(CliError::input(format!(
+            "--scale: expected {} comma-separated numbers ({}), got {}",
+            spec.n(),
+            shorts.join(","),
+            v.len()
+        )));
+    }
+    if let Some((c, x)) = spec
+        .components
+        .iter()
+        .zip(v)
+        .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+    {
+        return Err(CliError::input(format!(
+            "every scale must be positive and finite, got {x} for {}",
+            c.name
+        )));
+    }
+    Ok(v.to_vec())
+}
 
 /// `airgem gem` arguments.
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct GemArgs {
-    /// Model, task vector (q*), target, tolerances.
+    /// Task, model, task vector (q*), target, tolerances.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Axis scaling: nominal (s = |q*|, default), nominal_angles_rad, unit
-    /// (raw SI), sigma (needs --sigma), or 7 comma-separated scales (SI).
-    /// With --from OUT: the run's scaling (its noise std for sigma).
-    #[arg(long, value_parser = crate::cli::parse::scale, allow_hyphen_values = true)]
-    pub scale: Option<Scaling>,
-    /// Noise standard deviations per component (7 numbers), for --scale sigma.
-    #[arg(long, value_parser = airgem_core::task::TaskVector::parse_csv, allow_hyphen_values = true)]
-    pub sigma: Option<airgem_core::task::TaskVector>,
-    /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all 7,
+    /// Axis scaling: nominal (s = |q*|, the puck's distance |P0| for the
+    /// plane task's x_p0 and y_p0; default), nominal_angles_rad, unit (raw
+    /// SI), sigma (needs --sigma), or n comma-separated scales (SI). With
+    /// --from OUT: the run's scaling (its noise std for sigma).
+    #[arg(long, value_parser = crate::cli::parse::scale_arg, allow_hyphen_values = true)]
+    pub scale: Option<ScaleArg>,
+    /// Noise standard deviations per component (n numbers, SI), for --scale
+    /// sigma; for the plane task also the independent Gaussian noise whose
+    /// goal covariance, mean shift and UCM split are predicted.
+    #[arg(long, value_parser = crate::cli::parse::task_numbers, allow_hyphen_values = true)]
+    pub sigma: Option<Numbers>,
+    /// Components spanned by the geometry, e.g. kO,kA,yP0 (default: all n,
     /// or the run's subset with --from OUT).
     #[arg(long)]
     pub subset: Option<String>,
@@ -36,20 +67,28 @@ pub struct GemArgs {
 
 /// Compute and format the GEM geometry.
 pub fn run(a: &GemArgs) -> Result<String, CliError> {
-    let Resolved { q, cfg, run } = a.model.resolve()?;
+    match a.model.resolve_task()? {
+        ResolvedTask::Line(r) => line(a, *r),
+        ResolvedTask::Plane(r) => super::gem_plane::run(a, &r),
+    }
+}
+
+fn line(a: &GemArgs, r: Resolved) -> Result<String, CliError> {
+    let Resolved { q, cfg, run } = r;
     let subset = match (&a.subset, &run) {
         (Some(s), _) => parse_subset(s).map_err(CliError::input)?,
         (None, Some(rec)) => rec.geometry.subset.clone(),
         (None, None) => Component::ALL.to_vec(),
     };
-    let scaling = match (a.scale, &run) {
-        (Some(s), _) => s,
+    let scaling = match (&a.scale, &run) {
+        (Some(ScaleArg::Named(s)), _) => *s,
+        (Some(ScaleArg::Values(v)), _) => Scaling::Explicit(line_vector(v, "--scale <SCALE>")?),
         (None, Some(rec)) => rec.manifest.scale,
         (None, None) => Scaling::Nominal,
     };
     // The run's sigma scales are its noise std at multiplier 1.
-    let sigma = match (a.sigma, &run) {
-        (Some(s), _) => Some(s.0),
+    let sigma = match (&a.sigma, &run) {
+        (Some(s), _) => Some(line_vector(s, "--sigma <SIGMA>")?),
         (None, Some(rec)) if scaling == Scaling::Sigma => Some(rec.geometry.scales),
         _ => None,
     };
