@@ -1,5 +1,6 @@
 //! Running the `airgem` binary.
 
+use serde_json::Value;
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 
@@ -54,6 +55,33 @@ pub fn assert_ok(o: &Output, what: &str) -> String {
         text(&o.stderr)
     );
     text(&o.stdout)
+}
+
+/// A command that succeeded and printed one JSON object on stdout: that
+/// object.
+pub fn json(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+/// A failure: exit code 2, nothing on stdout, and exactly one line on
+/// stderr, `error: ...`, that says `what`.
+pub fn assert_one_line_error(out: &Output, what: &str) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(what), "{err:?} does not mention {what:?}");
+    assert!(out.stdout.is_empty());
 }
 
 /// The arguments of `airgem run MANIFEST --out OUT --quiet EXTRA...`.

@@ -133,6 +133,16 @@ pub fn assert_same_files(a: &Files, b: &Files, what: &str) {
     }
 }
 
+/// Copy every file under `src` (links followed) to the same relative path
+/// under `dst`, creating the folders.
+pub fn copy_files(src: &Path, dst: &Path) {
+    for (rel, bytes) in all_files(src) {
+        let p = dst.join(rel);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(p, bytes).unwrap();
+    }
+}
+
 /// The bytes of `p` (a panic names it).
 pub fn read(p: &Path) -> Vec<u8> {
     fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))

@@ -10,6 +10,14 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The path of `tests/fixtures/<rel>` (the runner's test data: folders
+/// written by earlier engines and their manifests).
+pub fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(rel)
+}
+
 /// The shipped manifests' folder, `experiments/`.
 pub fn experiments_dir() -> PathBuf {
     repo().join("experiments")

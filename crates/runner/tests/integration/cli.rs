@@ -2,33 +2,9 @@
 //! for shot, trajectory, gem and solve.
 
 use serde_json::Value;
-use std::process::{Command, Output};
+use std::process::Command;
 
-use crate::common::{airgem, run_no_report};
-
-fn json(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
-}
-
-/// A failure: exit code 2 and exactly one line on stderr that says `what`.
-fn assert_one_line_error(out: &Output, what: &str) {
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "stdout: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
-    assert!(err.starts_with("error: "), "{err}");
-    assert!(err.contains(what), "{err:?} does not mention {what:?}");
-    assert!(out.stdout.is_empty());
-}
+use crate::common::{airgem, assert_one_line_error, json, run_no_report};
 
 #[test]
 fn shot_json_has_the_documented_fields_and_reproduces_table3() {

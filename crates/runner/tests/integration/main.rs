@@ -7,6 +7,7 @@
 mod common;
 
 mod cli;
+mod cli_plane;
 mod coverage;
 mod execute;
 mod growth;
@@ -17,6 +18,7 @@ mod integrity;
 mod linearization;
 mod lock;
 mod manifest;
+mod previous_release;
 mod report;
 mod report_real_run;
 mod report_trials;

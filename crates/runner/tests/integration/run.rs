@@ -664,13 +664,8 @@ fn a_different_experiment_is_refused_and_nothing_is_touched() {
 /// 0.2.0 (dataset 2, Arrow-written parts) wrote for
 /// `tests/fixtures/old-engine.json`.
 fn old_engine_folder(tmp: &Path) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine-0.2.0");
     let out = tmp.join("old");
-    for (rel, bytes) in all_files(&src) {
-        let p = out.join(rel);
-        fs::create_dir_all(p.parent().unwrap()).unwrap();
-        fs::write(p, bytes).unwrap();
-    }
+    copy_files(&fixture("old-engine-0.2.0"), &out);
     out
 }
 
@@ -678,7 +673,7 @@ fn old_engine_folder(tmp: &Path) -> PathBuf {
 fn a_folder_of_the_previous_engine_is_refused_and_nothing_is_touched() {
     let tmp = TempDir::new().unwrap();
     let out = old_engine_folder(tmp.path());
-    let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/old-engine.json");
+    let m = fixture("old-engine.json");
     let before = snapshot(&out);
     let o = run(&m, &out, &[]);
     let err = text(&o.stderr);

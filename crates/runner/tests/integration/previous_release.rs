@@ -5,52 +5,20 @@
 //! summarize it to the same summary bytes; the only files it adds are the
 //! summary's digests, which that release did not write.
 
-mod common;
-
-use common::{airgem, text};
-use std::collections::BTreeMap;
+use crate::common::{airgem, assert_ok, copy_files, files_except, fixture, text, Files};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use tempfile::TempDir;
 
-fn fixture(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures")
-        .join(rel)
-}
-
 /// Every file under `dir` but the claim folder, by relative path.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut todo = vec![dir.to_path_buf()];
-    while let Some(d) = todo.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            if rel.starts_with(".locks") {
-                continue;
-            }
-            if p.is_dir() {
-                todo.push(p);
-            } else {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
+fn files(dir: &Path) -> Files {
+    files_except(dir, &[".locks"])
 }
 
-fn copy(src: &Path, dst: &Path) {
-    for (rel, bytes) in files(src) {
-        let p = dst.join(rel);
-        fs::create_dir_all(p.parent().unwrap()).unwrap();
-        fs::write(p, bytes).unwrap();
-    }
-}
-
+/// `airgem ARGS` succeeded; its stdout and stderr.
 fn ok(args: &[&str]) -> String {
     let o = airgem(args);
-    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
+    assert_ok(&o, &format!("airgem {args:?}"));
     text(&o.stdout) + &text(&o.stderr)
 }
 
@@ -72,7 +40,7 @@ fn added_to_the_fixture(out: &Path) -> Vec<String> {
 fn a_folder_of_the_previous_release_verifies_resumes_and_summarizes_to_the_same_bytes() {
     let tmp = TempDir::new().unwrap();
     let out = tmp.path().join("out");
-    copy(&fixture("release-0.3.0"), &out);
+    copy_files(&fixture("release-0.3.0"), &out);
     let os = out.to_str().unwrap();
     let m = fixture("release-0.3.0.json");
     let ms = m.to_str().unwrap();

@@ -6,42 +6,24 @@
 use airgem_core::gem::jacobian;
 use airgem_core::goal::TaskConfig;
 use airgem_core::task::plane::{self, Plane, DEFAULT_Q};
-use serde_json::Value;
-use std::process::{Command, Output};
+use serde_json::{json, Value};
+use std::process::Output;
+use tempfile::TempDir;
 
-fn airgem(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_airgem"))
-        .args(args)
-        .output()
-        .expect("run airgem")
-}
+use crate::common::{
+    airgem, assert_ok, assert_one_line_error, json, run_no_report_ok, write_manifest_one_line,
+};
 
+/// A command that succeeded: its stdout, which must be UTF-8.
 fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(out, "airgem");
     String::from_utf8(out.stdout.clone()).expect("utf-8")
-}
-
-fn json(out: &Output) -> Value {
-    serde_json::from_str(&ok(out)).expect("stdout is one JSON object")
 }
 
 fn pair(v: &Value) -> [f64; 2] {
     let a = v.as_array().expect("an array");
     assert_eq!(a.len(), 2);
     [a[0].as_f64().unwrap(), a[1].as_f64().unwrap()]
-}
-
-/// A failure: exit code 2 and one line on stderr that says `what`.
-fn assert_one_line_error(out: &Output, what: &str) {
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err:?}");
-    assert!(err.contains(what), "{err:?} does not mention {what:?}");
-    assert!(out.stdout.is_empty());
 }
 
 #[test]
@@ -291,11 +273,11 @@ fn the_line_tasks_messages_are_the_previous_releases() {
 /// other settings (line task).
 #[test]
 fn set_changes_one_component_of_the_from_folders_q_star() {
-    let tmp = tempfile::TempDir::new().unwrap();
-    let m = tmp.path().join("m.json");
-    std::fs::write(
-        &m,
-        serde_json::json!({
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest_one_line(
+        tmp.path(),
+        "m.json",
+        &json!({
             "name": "set",
             "q_star": {"kappa_o": 10.0, "c_o": 5.0, "kappa_a": 10.0, "c_a": 5.0,
                        "theta_o0": 0.7227, "theta_a0": -1.4454, "y_p0": 0.4466},
@@ -305,20 +287,10 @@ fn set_changes_one_component_of_the_from_folders_q_star() {
             "levels": [1.0],
             "shots": 20,
             "seed": 2
-        })
-        .to_string(),
-    )
-    .unwrap();
+        }),
+    );
     let out = tmp.path().join("out");
-    let o = airgem(&[
-        "run",
-        m.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--no-report",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_no_report_ok(&m, &out, &[]);
     let from = out.to_str().unwrap();
     let base = json(&airgem(&["shot", "--from", from, "--json"]));
     let set = json(&airgem(&[
