@@ -6,6 +6,9 @@ use airgem_core::error::ShotError;
 use airgem_core::goal::{shoot, Shot, ShotConfig};
 use airgem_core::task::TaskVector;
 
+mod common;
+use common::SplitMix64;
+
 /// q* of experiments/sweep.json (kappa_a solved for y_final = 7 m).
 const Q_STAR: [f64; 7] = [10.0, 5.0, 11.367039, 5.0, 0.7227, -1.4454, 0.4466];
 
@@ -13,22 +16,13 @@ const Q_STAR: [f64; 7] = [10.0, 5.0, 11.367039, 5.0, 0.7227, -1.4454, 0.4466];
 /// components (some of the widest miss the puck, strike late or are
 /// invalid), plus hand-made failures of every kind.
 fn chunk() -> Vec<TaskVector> {
-    let mut s = 0x00C0_FFEE_u64;
-    let mut u = move || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
+    let mut rng = SplitMix64(0x00C0_FFEE);
     let mut qs: Vec<TaskVector> = (0..580)
         .map(|i| {
             let sigma = 10f64.powf(-6.0 + 5.5 * (i % 12) as f64 / 11.0);
             let mut q = Q_STAR;
             for v in q.iter_mut() {
-                let z = (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos();
-                *v *= 1.0 + sigma * z;
+                *v *= 1.0 + sigma * rng.normal();
             }
             TaskVector(q)
         })
@@ -303,6 +297,8 @@ mod plane {
     use airgem_core::slide::Rails;
     use airgem_core::task::plane::{self, Plane, PlaneShot, DEFAULT_Q};
 
+    use super::common::SplitMix64;
+
     fn bits(r: &Result<PlaneShot, ShotError>) -> String {
         match r {
             Ok(s) => {
@@ -334,25 +330,16 @@ mod plane {
     /// scattered over and around the mallet's path (many miss it, some
     /// graze it), and hand-made failures.
     fn chunk() -> Vec<[f64; 8]> {
-        let mut s = 0x5EED_u64;
-        let mut u = move || {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
+        let mut rng = SplitMix64(0x5EED);
         let mut qs: Vec<[f64; 8]> = (0..390)
             .map(|i| {
                 let sigma = 10f64.powf(-6.0 + 5.5 * (i % 10) as f64 / 9.0);
                 let mut q = DEFAULT_Q;
                 for v in q.iter_mut().take(6) {
-                    let z = (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos();
-                    *v *= 1.0 + sigma * z;
+                    *v *= 1.0 + sigma * rng.normal();
                 }
-                q[6] = 0.4 * u() - 0.1;
-                q[7] = 0.2 + 1.2 * u();
+                q[6] = 0.4 * rng.open_unit() - 0.1;
+                q[7] = 0.2 + 1.2 * rng.open_unit();
                 q
             })
             .collect();

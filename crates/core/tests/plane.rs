@@ -17,6 +17,9 @@ use airgem_core::slide::Rails;
 use airgem_core::task::plane::{self, Plane, PlaneShot, DEFAULT_Q};
 use airgem_core::task::{Line, Task, TaskVector};
 
+mod common;
+use common::SplitMix64;
+
 fn cfg() -> TaskConfig<Plane> {
     TaskConfig::default()
 }
@@ -320,8 +323,8 @@ fn for_a_linear_goal_p_n_is_the_row_space_projector_and_the_split_adds_up() {
     let js = &g.scaled_jacobian;
     // Row-space projector J^T (J J^T)^-1 J.
     let jjt = [
-        [dotv(&js[0], &js[0]), dotv(&js[0], &js[1])],
-        [dotv(&js[1], &js[0]), dotv(&js[1], &js[1])],
+        [common::dot(&js[0], &js[0]), common::dot(&js[0], &js[1])],
+        [common::dot(&js[1], &js[0]), common::dot(&js[1], &js[1])],
     ];
     let det = jjt[0][0] * jjt[1][1] - jjt[0][1] * jjt[1][0];
     let inv = [
@@ -341,17 +344,17 @@ fn for_a_linear_goal_p_n_is_the_row_space_projector_and_the_split_adds_up() {
     assert_eq!(g.tangent_basis.len(), 6);
     for (i, b) in g.tangent_basis.iter().enumerate() {
         for row in js {
-            assert!(dotv(row, b).abs() < 1e-13 * dotv(row, row).sqrt());
+            assert!(common::dot(row, b).abs() < 1e-13 * common::dot(row, row).sqrt());
         }
         for (j, c) in g.tangent_basis.iter().enumerate() {
-            assert!((dotv(b, c) - f64::from(u8::from(i == j))).abs() < 1e-14);
+            assert!((common::dot(b, c) - f64::from(u8::from(i == j))).abs() < 1e-14);
         }
     }
     // Singular values: J_s v_i = sigma_i u_i, sigma_1 >= sigma_2.
     assert!(g.sensitivities[0] >= g.sensitivities[1]);
     for (i, v) in g.normal_basis.iter().enumerate() {
         for k in 0..2 {
-            let jv = dotv(&js[k], v);
+            let jv = common::dot(&js[k], v);
             assert!((jv - g.sensitivities[i] * g.goal_directions[i][k]).abs() < 1e-13);
         }
     }
@@ -392,10 +395,6 @@ fn for_a_linear_goal_p_n_is_the_row_space_projector_and_the_split_adds_up() {
         Manifold::new(Plane::SPEC, &q, &a, &scales, &[0, 1]),
         Err(ManifoldError::TooSmall { k: 2, m: 2 })
     ));
-}
-
-fn dotv(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[test]
@@ -458,20 +457,6 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
     assert_eq!(vec.mean_shift[0].to_bits(), one.mean_shift.to_bits());
 }
 
-/// A seeded standard normal (SplitMix64 and Box-Muller).
-fn normals(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    let mut u = move || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
-    move || (-2.0 * u().ln()).sqrt() * (std::f64::consts::TAU * u()).cos()
-}
-
 #[test]
 fn at_small_noise_the_rest_points_covariance_is_j_sigma_j_transpose() {
     // Independent Gaussian noise of 1e-4 relative on every component: the
@@ -486,10 +471,10 @@ fn at_small_noise_the_rest_points_covariance_is_j_sigma_j_transpose() {
         .iter()
         .map(|s| 1e-4 * s)
         .collect();
-    let mut z = normals(2026);
+    let mut rng = SplitMix64(2026);
     let n = 6000;
     let qs: Vec<[f64; 8]> = (0..n)
-        .map(|_| std::array::from_fn(|i| q[i] + sd[i] * z()))
+        .map(|_| std::array::from_fn(|i| q[i] + sd[i] * rng.normal()))
         .collect();
     let mut out = Vec::new();
     shoot_batch_of(&c, &qs, &mut out);

@@ -50,6 +50,20 @@ impl SplitMix64 {
         let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * u
     }
+
+    /// Uniform in (0, 1) with 53 random bits: the midpoints of the 2^53
+    /// cells, never 0 (its logarithm is finite).
+    pub fn open_unit(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// Standard normal by Box-Muller from two [`Self::open_unit`] draws
+    /// (the cosine one of the pair).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.open_unit();
+        let u2 = self.open_unit();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
 }
 
 /// A seeded uniform stream on [lo, hi) ([`SplitMix64`] from `seed`).
