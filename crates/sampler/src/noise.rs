@@ -1,84 +1,140 @@
 //! The noise model: which task components are perturbed, by how much, and how they
 //! co-vary; and the per-shot draw q = q* + multiplier · noise.
+//!
+//! Invariant: a [`NoiseModel<N>`] belongs to one task of size n = N (its
+//! [`TaskSpec`], checked when it is built) and draws the same numbers for
+//! any n: the k-th draw of a shot's stream feeds the k-th perturbed
+//! component in task order, and nothing else of the task enters the draw,
+//! so a shot's noise depends only on (seed, level, shot), the sigmas and
+//! the correlation. `NoiseModel` (N = 7) is the line task's, whose
+//! [`TaskVector`] methods ([`NoiseModel::new`], [`NoiseModel::draw`],
+//! [`NoiseModel::moments`]) are the generic ones at n = 7, bit for bit.
 
 use airgem_core::gem::NoiseMoments;
-use airgem_core::task::{Component, TaskVector, N_TASK};
+use airgem_core::task::{Component, Line, Task, TaskSpec, TaskVector, N_TASK};
 use nalgebra::{DMatrix, SMatrix};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
 
+use crate::component::TaskComponent;
+use crate::correlation::{cholesky, validate_correlation, Matrix};
 use crate::error::NoiseError;
 use crate::shapes;
 use crate::stream::shot_rng;
 use crate::Distribution;
 
-/// Tolerance (dimensionless) of the correlation-matrix checks in [`NoiseModel::new`]:
-/// maximum `|correlation[i][i] - 1|`, maximum `|correlation[i][j] - correlation[j][i]|`, and
-/// the value every Cholesky pivot must exceed to count as positive definite.
-pub const CORRELATION_TOLERANCE: f64 = 1e-12;
-
-/// A 7 x 7 matrix over the task vector (or, for the factor, over the perturbed components).
-type Matrix7 = SMatrix<f64, N_TASK, N_TASK>;
-
-/// A validated noise specification for the task vector.
+/// A validated noise specification for the task vector of a task of size
+/// n = `N` (default: the line task's 7).
 ///
-/// Perturbed components are those given a sigma; their order is always task-vector order
-/// ([`Component::ALL`]). For [`Distribution::Gaussian`] the k-th standard-normal draw of a
-/// shot's stream feeds the k-th perturbed component, so a shot's noise is reproducible from
-/// (seed, level, shot) and the set of perturbed components alone.
+/// Perturbed components are those given a sigma; their order is always task-vector order.
+/// For [`Distribution::Gaussian`] the k-th standard-normal draw of a shot's stream feeds the
+/// k-th perturbed component, so a shot's noise is reproducible from (seed, level, shot) and
+/// the set of perturbed components alone.
 #[derive(Clone, Debug, PartialEq)]
-pub struct NoiseModel {
+pub struct NoiseModel<const N: usize = N_TASK> {
     distribution: Distribution,
     /// Sigma per component in SI units, 0 for unperturbed components.
-    sigma: [f64; N_TASK],
+    sigma: [f64; N],
     /// Perturbed components in task order; only the first `n_perturbed` are meaningful.
-    perturbed: [Component; N_TASK],
+    perturbed: [TaskComponent; N],
     n_perturbed: usize,
     /// Lower-triangular L = diag(sigma_perturbed) · cholesky(correlation), indexed by the
-    /// position among the perturbed components, zero-padded to 7 x 7 (Gaussian only;
-    /// unused and zero for Uniform01).
-    scale_tril: Matrix7,
+    /// position among the perturbed components, zero-padded to n x n (Gaussian only;
+    /// unused and zero for the others).
+    scale_tril: Matrix<N>,
     /// Covariance of the noise at multiplier 1, indexed by task component.
-    covariance: Matrix7,
+    covariance: Matrix<N>,
     /// Mean of the noise at multiplier 1, indexed by task component.
-    mean_offset: [f64; N_TASK],
+    mean_offset: [f64; N],
 }
 
-impl NoiseModel {
-    /// Validate and build a noise model.
-    ///
-    /// * `distribution`: shape of the noise (see [`Distribution`]).
-    /// * `sigma`: per component, indexed by [`Component::index`]: `Some(s)` perturbs the
-    ///   component with scale `s`, `None` leaves it at q*. `s` is, in the component's SI
-    ///   unit ([`Component::unit`]), the standard deviation for Gaussian, the interval
-    ///   width for Uniform01 and the std before truncation for TruncatedGaussian; for
-    ///   Lognormal it is the dimensionless std of ln|q_i|. `s` must be finite and >= 0;
-    ///   0 is allowed (the component still consumes its draw, so other components' draws
-    ///   are unaffected).
-    /// * `correlation`: optional correlation matrix (dimensionless) over the perturbed
-    ///   components in task order; `None` means independent components. It must be n x n
-    ///   for n perturbed components, finite, symmetric and with unit diagonal within
-    ///   [`CORRELATION_TOLERANCE`], and positive definite (every Cholesky pivot above
-    ///   [`CORRELATION_TOLERANCE`]). Only allowed with [`Distribution::Gaussian`].
-    ///
-    /// At least one component must be perturbed. The checks run in that order (sigmas,
-    /// at least one perturbed, distribution, dimension, finiteness, diagonal, symmetry,
-    /// definiteness) and the first failure is returned.
+impl NoiseModel<N_TASK> {
+    /// The line task's noise model: [`NoiseModel::for_task`] with the line
+    /// task, `sigma` indexed by [`Component::index`], its errors naming the
+    /// line task's [`Component`]s.
     pub fn new(
         distribution: Distribution,
         sigma: [Option<f64>; N_TASK],
         correlation: Option<DMatrix<f64>>,
     ) -> Result<NoiseModel, NoiseError> {
-        let mut sigma_full = [0.0; N_TASK];
-        let mut perturbed = [Component::KappaO; N_TASK];
+        NoiseModel::for_task(Line::SPEC, distribution, sigma, correlation)
+            .map_err(|e| e.map_components(|c| Component::ALL[c.index]))
+    }
+
+    /// [`NoiseModel::moments_of`] at a line task vector.
+    pub fn moments(&self, q_star: &TaskVector, multiplier: f64) -> NoiseMoments {
+        self.moments_of(&q_star.0, multiplier)
+    }
+
+    /// [`NoiseModel::perturb`] of a line task vector.
+    pub fn draw(
+        &self,
+        q_star: &TaskVector,
+        multiplier: f64,
+        seed: u64,
+        level: u64,
+        shot: u64,
+    ) -> TaskVector {
+        TaskVector(self.perturb(&q_star.0, multiplier, seed, level, shot))
+    }
+
+    /// [`NoiseModel::perturb_from`] of a line task vector.
+    pub fn draw_from(
+        &self,
+        q_star: &TaskVector,
+        multiplier: f64,
+        rng: &mut ChaCha12Rng,
+    ) -> TaskVector {
+        TaskVector(self.perturb_from(&q_star.0, multiplier, rng))
+    }
+}
+
+impl<const N: usize> NoiseModel<N> {
+    /// Validate and build a noise model for `task`, of size n = `N`.
+    ///
+    /// * `task`: the task whose vector is perturbed; its n must be `N`
+    ///   ([`NoiseError::TaskSize`] otherwise).
+    /// * `distribution`: shape of the noise (see [`Distribution`]).
+    /// * `sigma`: per component, in task-vector order: `Some(s)` perturbs the
+    ///   component with scale `s`, `None` leaves it at q*. `s` is, in the component's SI
+    ///   unit, the standard deviation for Gaussian, the interval
+    ///   width for Uniform01 and the std before truncation for TruncatedGaussian; for
+    ///   Lognormal it is the dimensionless std of ln|q_i|. `s` must be finite and >= 0;
+    ///   0 is allowed (the component still consumes its draw, so other components' draws
+    ///   are unaffected).
+    /// * `correlation`: optional correlation matrix (dimensionless) over the perturbed
+    ///   components in task order; `None` means independent components. It must be k x k
+    ///   for k perturbed components, finite, symmetric and with unit diagonal within
+    ///   [`CORRELATION_TOLERANCE`](crate::CORRELATION_TOLERANCE), and positive definite
+    ///   (every Cholesky pivot above it). Only allowed with [`Distribution::Gaussian`].
+    ///
+    /// At least one component must be perturbed. The checks run in that order (task size,
+    /// sigmas, at least one perturbed, distribution, dimension, finiteness, diagonal,
+    /// symmetry, definiteness) and the first failure is returned.
+    pub fn for_task(
+        task: &'static TaskSpec,
+        distribution: Distribution,
+        sigma: [Option<f64>; N],
+        correlation: Option<DMatrix<f64>>,
+    ) -> Result<NoiseModel<N>, NoiseError<TaskComponent>> {
+        if task.n() != N {
+            return Err(NoiseError::TaskSize {
+                task,
+                n: task.n(),
+                given: N,
+            });
+        }
+        let mut sigma_full = [0.0; N];
+        let mut perturbed = [TaskComponent { task, index: 0 }; N];
         let mut n = 0;
-        for (component, s) in Component::ALL.into_iter().zip(sigma) {
+        for (index, s) in sigma.into_iter().enumerate() {
             let Some(value) = s else { continue };
+            let component = TaskComponent { task, index };
             if !value.is_finite() || value < 0.0 {
                 return Err(NoiseError::InvalidSigma { component, value });
             }
-            sigma_full[component.index()] = value;
+            sigma_full[index] = value;
             perturbed[n] = component;
             n += 1;
         }
@@ -87,18 +143,18 @@ impl NoiseModel {
         }
         let perturbed_slice = &perturbed[..n];
 
-        let mut covariance = Matrix7::zeros();
-        let mut mean_offset = [0.0; N_TASK];
-        let mut scale_tril = Matrix7::zeros();
+        let mut covariance = Matrix::<N>::zeros();
+        let mut mean_offset = [0.0; N];
+        let mut scale_tril = Matrix::<N>::zeros();
         match distribution {
             Distribution::Uniform01 => {
                 if correlation.is_some() {
                     return Err(NoiseError::CorrelationWithUniform);
                 }
-                for &c in perturbed_slice {
-                    let s = sigma_full[c.index()];
-                    covariance[(c.index(), c.index())] = s * s / 12.0;
-                    mean_offset[c.index()] = s / 2.0;
+                for c in perturbed_slice {
+                    let s = sigma_full[c.index];
+                    covariance[(c.index, c.index)] = s * s / 12.0;
+                    mean_offset[c.index] = s / 2.0;
                 }
             }
             Distribution::Lognormal | Distribution::TruncatedGaussian => {
@@ -107,22 +163,22 @@ impl NoiseModel {
                 }
                 // The moments depend on q* and, non-linearly, on the multiplier: no fixed
                 // matrix exists (see `covariance`).
-                for &c in perturbed_slice {
-                    covariance[(c.index(), c.index())] = f64::NAN;
-                    mean_offset[c.index()] = f64::NAN;
+                for c in perturbed_slice {
+                    covariance[(c.index, c.index)] = f64::NAN;
+                    mean_offset[c.index] = f64::NAN;
                 }
             }
             Distribution::Gaussian => {
                 let rho = match correlation {
-                    Some(m) => validate_correlation(&m, perturbed_slice)?,
-                    None => Matrix7::identity(),
+                    Some(m) => validate_correlation::<N>(&m, perturbed_slice)?,
+                    None => Matrix::<N>::identity(),
                 };
                 let chol = cholesky(&rho, perturbed_slice)?;
-                for (i, &ci) in perturbed_slice.iter().enumerate() {
-                    let si = sigma_full[ci.index()];
-                    for (j, &cj) in perturbed_slice.iter().enumerate() {
-                        let sj = sigma_full[cj.index()];
-                        covariance[(ci.index(), cj.index())] = si * sj * rho[(i, j)];
+                for (i, ci) in perturbed_slice.iter().enumerate() {
+                    let si = sigma_full[ci.index];
+                    for (j, cj) in perturbed_slice.iter().enumerate() {
+                        let sj = sigma_full[cj.index];
+                        covariance[(ci.index, cj.index)] = si * sj * rho[(i, j)];
                     }
                     for j in 0..=i {
                         scale_tril[(i, j)] = si * chol[(i, j)];
@@ -142,41 +198,81 @@ impl NoiseModel {
         })
     }
 
+    /// [`NoiseModel::for_task`] with the sigmas given by component name
+    /// (canonical or short alias of the task's [`TaskSpec`], in any order);
+    /// components not named are not perturbed. A task whose n is not `N` is
+    /// [`NoiseError::TaskSize`], a name the task does not have
+    /// [`NoiseError::UnknownComponent`], a component given twice (by either
+    /// name) [`NoiseError::DuplicateSigma`]; these are checked in that order,
+    /// before the values and the correlation ([`NoiseModel::for_task`]).
+    pub fn from_names(
+        task: &'static TaskSpec,
+        distribution: Distribution,
+        sigmas: &[(&str, f64)],
+        correlation: Option<DMatrix<f64>>,
+    ) -> Result<NoiseModel<N>, NoiseError<TaskComponent>> {
+        if task.n() != N {
+            return Err(NoiseError::TaskSize {
+                task,
+                n: task.n(),
+                given: N,
+            });
+        }
+        let mut sigma = [None; N];
+        for &(name, value) in sigmas {
+            let index = task
+                .index(name)
+                .map_err(|e| NoiseError::UnknownComponent { name: e.name, task })?;
+            if sigma[index].is_some() {
+                return Err(NoiseError::DuplicateSigma {
+                    component: TaskComponent { task, index },
+                });
+            }
+            sigma[index] = Some(value);
+        }
+        NoiseModel::for_task(task, distribution, sigma, correlation)
+    }
+
+    /// The task whose vector the model perturbs.
+    pub fn task(&self) -> &'static TaskSpec {
+        self.perturbed[0].task
+    }
+
     /// The noise distribution.
     pub fn distribution(&self) -> Distribution {
         self.distribution
     }
 
     /// The perturbed components, in task-vector order.
-    pub fn perturbed(&self) -> &[Component] {
+    pub fn perturbed(&self) -> &[TaskComponent] {
         &self.perturbed[..self.n_perturbed]
     }
 
-    /// Sigma per component (indexed by [`Component::index`]) as given, 0 for unperturbed
+    /// Sigma per component (in task-vector order) as given, 0 for unperturbed
     /// components: the standard deviation (SI) for Gaussian, the interval width (SI) for
     /// Uniform01, the std before truncation (SI) for TruncatedGaussian, the std of
     /// ln|q_i| (dimensionless) for Lognormal. It is a standard deviation of q_i only for
-    /// Gaussian; [`NoiseModel::moments`]`(..).std()` gives the std of every shape.
-    pub fn sigma(&self) -> [f64; N_TASK] {
+    /// Gaussian; [`NoiseModel::moments_of`]`(..).std()` gives the std of every shape.
+    pub fn sigma(&self) -> [f64; N] {
         self.sigma
     }
 
-    /// Full 7 x 7 covariance of the noise q - q* at multiplier 1, indexed by
-    /// [`Component::index`], in products of the components' SI units. Rows and columns of
+    /// Full n x n covariance of the noise q - q* at multiplier 1, in task-vector order,
+    /// in products of the components' SI units. Rows and columns of
     /// unperturbed components are zero. Gaussian: sigma_i sigma_j rho_ij. Uniform01:
     /// diagonal sigma_i^2 / 12 (the covariance of sigma · U). At multiplier m it scales
     /// by m^2. Lognormal and TruncatedGaussian have no such fixed matrix (their moments
     /// depend on q* and not as m^2 on the multiplier): their perturbed diagonal entries
-    /// are NaN; use [`NoiseModel::moments`].
-    pub fn covariance(&self) -> SMatrix<f64, N_TASK, N_TASK> {
+    /// are NaN; use [`NoiseModel::moments_of`].
+    pub fn covariance(&self) -> SMatrix<f64, N, N> {
         self.covariance
     }
 
     /// Mean of the noise q - q* at multiplier 1, per component in SI units: 0 for
     /// Gaussian, sigma_i / 2 for Uniform01 (the thesis's bias). At multiplier m it scales
     /// by m. NaN on the perturbed components of Lognormal and TruncatedGaussian (see
-    /// [`NoiseModel::covariance`]); use [`NoiseModel::moments`].
-    pub fn mean_offset(&self) -> [f64; N_TASK] {
+    /// [`NoiseModel::covariance`]); use [`NoiseModel::moments_of`].
+    pub fn mean_offset(&self) -> [f64; N] {
         self.mean_offset
     }
 
@@ -200,12 +296,12 @@ impl NoiseModel {
     /// The non-Gaussian shapes are independent per component, so their factor is the
     /// diagonal of the stds. A component that does not move (sigma 0, or q*_i = 0 for
     /// Lognormal) has std 0 and zero skewness and kurtosis.
-    pub fn moments(&self, q_star: &TaskVector, multiplier: f64) -> NoiseMoments {
-        let mut out = NoiseMoments::gaussian([[0.0; N_TASK]; N_TASK]);
-        let per_component = |shape: fn(f64, f64) -> shapes::Shape, out: &mut NoiseMoments| {
+    pub fn moments_of(&self, q_star: &[f64; N], multiplier: f64) -> NoiseMoments<N> {
+        let mut out = NoiseMoments::gaussian([[0.0; N]; N]);
+        let per_component = |shape: fn(f64, f64) -> shapes::Shape, out: &mut NoiseMoments<N>| {
             for c in self.perturbed() {
-                let i = c.index();
-                let sh = shape(q_star.0[i], multiplier * self.sigma[i]);
+                let i = c.index;
+                let sh = shape(q_star[i], multiplier * self.sigma[i]);
                 out.mean[i] = sh.mean;
                 out.factor[i][i] = sh.std;
                 out.skewness[i] = sh.skewness;
@@ -217,7 +313,7 @@ impl NoiseModel {
                 let perturbed = self.perturbed();
                 for (i, ci) in perturbed.iter().enumerate() {
                     for (j, cj) in perturbed.iter().enumerate().take(i + 1) {
-                        out.factor[ci.index()][cj.index()] = multiplier * self.scale_tril[(i, j)];
+                        out.factor[ci.index][cj.index] = multiplier * self.scale_tril[(i, j)];
                     }
                 }
             }
@@ -239,14 +335,14 @@ impl NoiseModel {
     ///   >= 0; 0 returns q*).
     /// * `seed`, `level`, `shot`: select the random stream, see [`shot_rng`].
     ///
-    /// Gaussian: q = q* + multiplier · (L z), with z the first n standard-normal draws of
+    /// Gaussian: q = q* + multiplier · (L z), with z the first k standard-normal draws of
     /// the shot's stream (one per perturbed component, in task order) and
     /// L = diag(sigma_perturbed) · cholesky(correlation). Uniform01:
-    /// q_i = q*_i + (multiplier · sigma_i) · U_i, with U_i the first n standard uniform
+    /// q_i = q*_i + (multiplier · sigma_i) · U_i, with U_i the first k standard uniform
     /// draws on [0, 1) (`rand`'s 53-bit `StandardUniform`). Unperturbed components are
     /// returned exactly as in q*. Does not allocate.
     ///
-    /// Lognormal: q_i = q*_i · exp(multiplier · sigma_i · z_i) with z_i the first n
+    /// Lognormal: q_i = q*_i · exp(multiplier · sigma_i · z_i) with z_i the first k
     /// standard-normal draws. TruncatedGaussian: for each perturbed component in task
     /// order, a 32-byte key drawn from the shot's stream seeds a ChaCha12 stream on which
     /// q*_i + multiplier · sigma_i · z is proposed until it has the sign of q*_i (> 0 for
@@ -255,48 +351,48 @@ impl NoiseModel {
     /// Normals come from `rand_distr`'s ziggurat [`StandardNormal`], whose algorithm is not
     /// guaranteed value-stable across `rand_distr` releases; the crate's pinned-stream tests
     /// fail if an upgrade changes the draws.
-    pub fn draw(
+    pub fn perturb(
         &self,
-        q_star: &TaskVector,
+        q_star: &[f64; N],
         multiplier: f64,
         seed: u64,
         level: u64,
         shot: u64,
-    ) -> TaskVector {
-        self.draw_from(q_star, multiplier, &mut shot_rng(seed, level, shot))
+    ) -> [f64; N] {
+        self.perturb_from(q_star, multiplier, &mut shot_rng(seed, level, shot))
     }
 
-    /// [`NoiseModel::draw`] from the stream `rng` (positioned at its start:
+    /// [`NoiseModel::perturb`] from the stream `rng` (positioned at its start:
     /// [`shot_rng`] for a shot, [`crate::trial_rng`] for a trial of a
     /// sequence).
-    pub fn draw_from(
+    pub fn perturb_from(
         &self,
-        q_star: &TaskVector,
+        q_star: &[f64; N],
         multiplier: f64,
         rng: &mut ChaCha12Rng,
-    ) -> TaskVector {
+    ) -> [f64; N] {
         let mut q = *q_star;
         match self.distribution {
             Distribution::Gaussian => {
-                let mut z = [0.0; N_TASK];
+                let mut z = [0.0; N];
                 for zk in &mut z[..self.n_perturbed] {
                     *zk = rng.sample(StandardNormal);
                 }
                 for (i, c) in self.perturbed().iter().enumerate() {
                     let delta: f64 = (0..=i).map(|j| self.scale_tril[(i, j)] * z[j]).sum();
-                    q.0[c.index()] += multiplier * delta;
+                    q[c.index] += multiplier * delta;
                 }
             }
             Distribution::Uniform01 => {
                 for c in self.perturbed() {
                     let u: f64 = rng.random();
-                    q.0[c.index()] += multiplier * self.sigma[c.index()] * u;
+                    q[c.index] += multiplier * self.sigma[c.index] * u;
                 }
             }
             Distribution::Lognormal => {
                 for c in self.perturbed() {
                     let z: f64 = rng.sample(StandardNormal);
-                    q.0[c.index()] *= (multiplier * self.sigma[c.index()] * z).exp();
+                    q[c.index] *= (multiplier * self.sigma[c.index] * z).exp();
                 }
             }
             Distribution::TruncatedGaussian => {
@@ -306,8 +402,8 @@ impl NoiseModel {
                     // proposals never shifts another component's draws.
                     let key: [u8; 32] = rng.random();
                     let mut own = ChaCha12Rng::from_seed(key);
-                    let (center, scale) = (q_star.0[c.index()], multiplier * self.sigma[c.index()]);
-                    q.0[c.index()] = truncated_draw(center, scale, &mut own);
+                    let (center, scale) = (q_star[c.index], multiplier * self.sigma[c.index]);
+                    q[c.index] = truncated_draw(center, scale, &mut own);
                 }
             }
         }
@@ -327,125 +423,5 @@ fn truncated_draw(center: f64, scale: f64, rng: &mut ChaCha12Rng) -> f64 {
         if kept || !(scale > 0.0 && scale.is_finite()) {
             return x;
         }
-    }
-}
-
-/// Check a user correlation matrix over `perturbed` and return it padded to 7 x 7 with the
-/// identity, symmetrised and with an exact unit diagonal.
-fn validate_correlation(m: &DMatrix<f64>, perturbed: &[Component]) -> Result<Matrix7, NoiseError> {
-    let n = perturbed.len();
-    if m.nrows() != n || m.ncols() != n {
-        return Err(NoiseError::CorrelationDimension {
-            rows: m.nrows(),
-            cols: m.ncols(),
-            perturbed: perturbed.to_vec(),
-        });
-    }
-    for row in 0..n {
-        for col in 0..n {
-            let value = m[(row, col)];
-            if !value.is_finite() {
-                return Err(NoiseError::CorrelationNotFinite {
-                    row,
-                    col,
-                    row_component: perturbed[row],
-                    col_component: perturbed[col],
-                    value,
-                });
-            }
-        }
-    }
-    for (index, &component) in perturbed.iter().enumerate() {
-        let value = m[(index, index)];
-        if (value - 1.0).abs() > CORRELATION_TOLERANCE {
-            return Err(NoiseError::CorrelationDiagonal {
-                index,
-                component,
-                value,
-            });
-        }
-    }
-    let mut rho = Matrix7::identity();
-    for row in 0..n {
-        for col in (row + 1)..n {
-            let (upper, lower) = (m[(row, col)], m[(col, row)]);
-            if (upper - lower).abs() > CORRELATION_TOLERANCE {
-                return Err(NoiseError::CorrelationNotSymmetric {
-                    row,
-                    col,
-                    row_component: perturbed[row],
-                    col_component: perturbed[col],
-                    upper,
-                    lower,
-                });
-            }
-            let mean = 0.5 * (upper + lower);
-            rho[(row, col)] = mean;
-            rho[(col, row)] = mean;
-        }
-    }
-    Ok(rho)
-}
-
-/// Lower Cholesky factor of the leading n x n block of `rho` (n = `perturbed.len()`),
-/// zero-padded; fails if any pivot is not above [`CORRELATION_TOLERANCE`].
-fn cholesky(rho: &Matrix7, perturbed: &[Component]) -> Result<Matrix7, NoiseError> {
-    let mut l = Matrix7::zeros();
-    for i in 0..perturbed.len() {
-        for j in 0..=i {
-            let s = rho[(i, j)] - (0..j).map(|k| l[(i, k)] * l[(j, k)]).sum::<f64>();
-            if i == j {
-                if s.is_nan() || s <= CORRELATION_TOLERANCE {
-                    return Err(NoiseError::CorrelationNotPositiveDefinite {
-                        index: i,
-                        component: perturbed[i],
-                        pivot: s,
-                    });
-                }
-                l[(i, i)] = s.sqrt();
-            } else {
-                l[(i, j)] = s / l[(j, j)];
-            }
-        }
-    }
-    Ok(l)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The factor reproduces the correlation matrix and is lower triangular.
-    #[test]
-    fn cholesky_factor_reproduces_correlation() {
-        let perturbed = [
-            Component::KappaO,
-            Component::CO,
-            Component::KappaA,
-            Component::YP0,
-        ];
-        let mut rho = Matrix7::identity();
-        for (i, j, v) in [
-            (0, 1, 0.4),
-            (0, 2, -0.2),
-            (1, 2, 0.3),
-            (1, 3, 0.1),
-            (2, 3, -0.5),
-        ] {
-            rho[(i, j)] = v;
-            rho[(j, i)] = v;
-        }
-        let l = cholesky(&rho, &perturbed).expect("positive definite");
-        let llt = l * l.transpose();
-        for i in 0..4 {
-            for j in 0..4 {
-                assert!((llt[(i, j)] - rho[(i, j)]).abs() < 1e-15, "({i},{j})");
-                if j > i {
-                    assert_eq!(l[(i, j)], 0.0);
-                }
-            }
-        }
-        // Padding outside the perturbed block stays zero.
-        assert!(l.rows(4, 3).iter().all(|&x| x == 0.0));
     }
 }
