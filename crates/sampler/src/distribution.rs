@@ -1,4 +1,7 @@
 //! The shape of the per-component noise.
+//!
+//! Invariant: a distribution is serialised as its [`Distribution::name`], which
+//! serde reads back to it; only [`Distribution::Gaussian`] takes a correlation.
 
 use serde::{Deserialize, Serialize};
 

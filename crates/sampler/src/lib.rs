@@ -11,6 +11,16 @@
 //!   task's [`NoiseModel::new`] and [`NoiseModel::draw`] are it at n = 7). Its
 //!   [`covariance`](NoiseModel::covariance) and [`mean_offset`](NoiseModel::mean_offset)
 //!   give the exact first two moments of the noise for delta-method predictions.
+//!   [`NoiseModel::from_names`] takes the sigmas by component name (canonical or
+//!   short, from the task's [`TaskSpec`](airgem_core::task::TaskSpec)); its
+//!   errors name the task's components ([`TaskComponent`]).
+//!
+//! Invariant: a shot's noise is a function of (seed, level, shot), the
+//! distribution, the sigmas and the correlation only: the k-th draw of the
+//! shot's stream feeds the k-th perturbed component in task order whatever
+//! the task, so the line task's draws are the same bits as before the sampler
+//! took the task's n, and a plane model's draws on the components it shares
+//! with a line model are the line model's.
 
 #![deny(missing_docs)]
 

@@ -3,6 +3,9 @@
 //! Each function gives, for one component, the mean of d = q_i - q*_i, its standard
 //! deviation, its skewness E((d - mean)^3) / std^3 and its excess kurtosis
 //! E((d - mean)^4) / std^4 - 3.
+//!
+//! Invariant: every moment is a closed form of one component's (q*_i, scale),
+//! with no sampling and nothing of the other components or of the task's n.
 
 /// Mean (SI), std (SI), skewness and excess kurtosis (dimensionless) of one component's
 /// noise.

@@ -1,6 +1,9 @@
 //! Per-shot random streams: the draws of a shot depend only on (seed, level, shot).
 //!
 //! See [`shot_rng`] for the generator and the key derivation.
+//!
+//! Invariant: distinct (seed, level, shot) triples get distinct ChaCha12 keys
+//! (the key derivation is injective), and a stream depends on nothing else.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
