@@ -8,6 +8,9 @@ use airgem_core::task::{TaskVector, N_TASK};
 use airgem_sampler::{Distribution, NoiseModel};
 use nalgebra::DMatrix;
 
+mod common;
+use common::bits;
+
 /// FNV-1a over the bits of the f64s fed to it.
 struct Digest(u64);
 
@@ -127,11 +130,7 @@ fn line_draws_moments_and_covariances_are_the_pinned_bits() {
 fn line_draws_of_one_shot_are_the_pinned_bits() {
     let got: Vec<[u64; N_TASK]> = models()
         .iter()
-        .map(|(_, m)| {
-            m.draw(&TaskVector::TABLE3, 2.0, 42, 3, 17)
-                .0
-                .map(f64::to_bits)
-        })
+        .map(|(_, m)| bits(&m.draw(&TaskVector::TABLE3, 2.0, 42, 3, 17)))
         .collect();
     if std::env::var_os("AIRGEM_PRINT_PINS").is_some() {
         for g in &got {
