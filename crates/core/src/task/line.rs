@@ -6,7 +6,7 @@
 //! name and message is the thesis task's as before tasks were values (the
 //! line task's outputs are byte-identical to the previous release's).
 
-use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec};
+use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec, ARM_COMPONENTS};
 use crate::error::ShotError;
 use crate::goal::ShotConfig;
 use crate::scalar::Scalar;
@@ -22,32 +22,18 @@ use std::str::FromStr;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Line;
 
-const fn component(
-    name: &'static str,
-    short: &'static str,
-    unit: &'static str,
-    scale: NominalScale,
-) -> ComponentSpec {
-    ComponentSpec {
-        name,
-        short,
-        unit,
-        scale,
-    }
-}
-
 /// The line task's names: q = (kappa_o, c_o, kappa_a, c_a, theta_o0,
 /// theta_a0, y_p0), goal y_final (m).
 pub const SPEC: TaskSpec = TaskSpec {
     name: "line",
     components: &[
-        component("kappa_o", "kO", "N m/rad", NominalScale::Magnitude),
-        component("c_o", "cO", "N m s/rad", NominalScale::Magnitude),
-        component("kappa_a", "kA", "N m/rad", NominalScale::Magnitude),
-        component("c_a", "cA", "N m s/rad", NominalScale::Magnitude),
-        component("theta_o0", "thO0", "rad", NominalScale::Angle),
-        component("theta_a0", "thA0", "rad", NominalScale::Angle),
-        component("y_p0", "yP0", "m", NominalScale::Magnitude),
+        ARM_COMPONENTS[0],
+        ARM_COMPONENTS[1],
+        ARM_COMPONENTS[2],
+        ARM_COMPONENTS[3],
+        ARM_COMPONENTS[4],
+        ARM_COMPONENTS[5],
+        ComponentSpec::new("y_p0", "yP0", "m", NominalScale::Magnitude),
     ],
     goals: &[GoalSpec {
         name: "y_final",

@@ -60,6 +60,34 @@ pub struct ComponentSpec {
     pub scale: NominalScale,
 }
 
+impl ComponentSpec {
+    /// A component's names, unit and scaling.
+    pub const fn new(
+        name: &'static str,
+        short: &'static str,
+        unit: &'static str,
+        scale: NominalScale,
+    ) -> ComponentSpec {
+        ComponentSpec {
+            name,
+            short,
+            unit,
+            scale,
+        }
+    }
+}
+
+/// The arm's six impedance components, the first six of every task's vector
+/// (the stiffness and damping of shoulder and elbow, and their rest angles).
+pub(crate) const ARM_COMPONENTS: [ComponentSpec; 6] = [
+    ComponentSpec::new("kappa_o", "kO", "N m/rad", NominalScale::Magnitude),
+    ComponentSpec::new("c_o", "cO", "N m s/rad", NominalScale::Magnitude),
+    ComponentSpec::new("kappa_a", "kA", "N m/rad", NominalScale::Magnitude),
+    ComponentSpec::new("c_a", "cA", "N m s/rad", NominalScale::Magnitude),
+    ComponentSpec::new("theta_o0", "thO0", "rad", NominalScale::Angle),
+    ComponentSpec::new("theta_a0", "thA0", "rad", NominalScale::Angle),
+];
+
 /// One component of a task's goal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GoalSpec {

@@ -24,7 +24,7 @@
 //! velocity and the rest point are finite; every other outcome is a typed
 //! [`ShotError`].
 
-use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec};
+use super::{ComponentSpec, Goal, GoalSpec, NominalScale, Task, TaskSpec, ARM_COMPONENTS};
 use crate::arm::{Arm, State};
 use crate::bound::{energy_rule, Impossibility};
 use crate::contact::{ContactEvent, ContactGap, ContactGuard};
@@ -48,32 +48,18 @@ pub const X_P0: usize = 6;
 /// Index of y_p0 in q.
 pub const Y_P0: usize = 7;
 
-const fn component(
-    name: &'static str,
-    short: &'static str,
-    unit: &'static str,
-    scale: NominalScale,
-) -> ComponentSpec {
-    ComponentSpec {
-        name,
-        short,
-        unit,
-        scale,
-    }
-}
-
 /// The plane task's names.
 pub const SPEC: TaskSpec = TaskSpec {
     name: "plane",
     components: &[
-        component("kappa_o", "kO", "N m/rad", NominalScale::Magnitude),
-        component("c_o", "cO", "N m s/rad", NominalScale::Magnitude),
-        component("kappa_a", "kA", "N m/rad", NominalScale::Magnitude),
-        component("c_a", "cA", "N m s/rad", NominalScale::Magnitude),
-        component("theta_o0", "thO0", "rad", NominalScale::Angle),
-        component("theta_a0", "thA0", "rad", NominalScale::Angle),
-        component("x_p0", "xP0", "m", NominalScale::PuckDistance),
-        component("y_p0", "yP0", "m", NominalScale::PuckDistance),
+        ARM_COMPONENTS[0],
+        ARM_COMPONENTS[1],
+        ARM_COMPONENTS[2],
+        ARM_COMPONENTS[3],
+        ARM_COMPONENTS[4],
+        ARM_COMPONENTS[5],
+        ComponentSpec::new("x_p0", "xP0", "m", NominalScale::PuckDistance),
+        ComponentSpec::new("y_p0", "yP0", "m", NominalScale::PuckDistance),
     ],
     goals: &[
         GoalSpec {
