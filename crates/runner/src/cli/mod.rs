@@ -62,6 +62,9 @@ pub enum Command {
     Trajectory(commands::trajectory::TrajectoryArgs),
     /// GEM geometry at q*: gradient, sensitivity, normal, tangent basis, Hessian.
     Gem(commands::gem::GemArgs),
+    /// The goal function (and with --jacobian its exact Jacobian) at every
+    /// row of a CSV table of task vectors.
+    Eval(commands::eval::EvalArgs),
     /// Solve f(q*) = target for one free component.
     Solve(commands::solve::SolveArgs),
     /// Print the JSON Schema of experiment manifests (docs/manifest.schema.json).
@@ -84,6 +87,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             Ok(String::new())
         }
         Command::Gem(a) => commands::gem::run(&a),
+        Command::Eval(a) => commands::eval::run(&a),
         Command::Solve(a) => commands::solve::run(&a),
         Command::Schema(a) => commands::schema::run(&a),
     }

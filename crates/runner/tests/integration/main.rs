@@ -9,6 +9,7 @@ mod common;
 mod cli;
 mod cli_plane;
 mod coverage;
+mod eval;
 mod execute;
 mod growth;
 mod hardening;

@@ -1,5 +1,8 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
+pub(crate) mod eval;
+pub(crate) mod eval_csv;
+pub(crate) mod eval_table;
 pub(crate) mod gem;
 pub(crate) mod gem_plane;
 pub(crate) mod model_args;

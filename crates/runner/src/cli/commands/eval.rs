@@ -1,0 +1,337 @@
+//! `airgem eval`: the goal function (and with `--jacobian` its exact
+//! Jacobian) at every row of a table of task vectors.
+//!
+//! Invariant: each row's numbers are the one-shot commands' (`shot`'s goal
+//! through the core's batch of SIMD lanes, which gives the one-shot path's
+//! bits; `gem`'s Jacobian through the same dual-number function), in input
+//! order, whatever `--threads` and however the rows are split; a bad cell
+//! is its row's `invalid_input`, never an abort.
+
+use crate::cli::commands::eval_table::{classify, Table};
+use crate::cli::commands::model_args::{ModelArgs, ResolvedTask};
+use crate::cli::error::CliError;
+use airgem_core::batch::shoot_batch_of;
+use airgem_core::gem::jacobian;
+use airgem_core::numfmt::exact;
+use airgem_core::status::Status;
+use airgem_core::task::plane::{Plane, N as PLANE_N};
+use airgem_core::task::{Line, Task, TaskSpec, TaskVector, N_TASK};
+use clap::Args;
+use rayon::prelude::*;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// Rows evaluated together by one thread (one batch of SIMD lanes).
+const CHUNK: usize = 64;
+/// Rows formatted before they are written (bounds the output's memory on
+/// standard output).
+const WINDOW: usize = 1 << 14;
+
+/// `airgem eval` arguments.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct EvalArgs {
+    /// The task vectors: a CSV file with a header line (one column per
+    /// component, canonical or short name), or `-` for CSV on standard
+    /// input.
+    #[arg(long = "in", value_name = "FILE")]
+    pub input: PathBuf,
+    /// Where to write the table: a .csv file, or `-` for standard output
+    /// (the default).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Add the exact Jacobian's columns d_<goal>__d_<component>.
+    #[arg(long)]
+    pub jacobian: bool,
+    /// Pass columns that are no task component through to the output
+    /// (without it such a column is an error).
+    #[arg(long)]
+    pub keep: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = crate::cli::parse::count)]
+    pub threads: Option<usize>,
+    /// Task, model, q* (the value of every component the input lacks),
+    /// target, tolerances.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// One row's outcome: its status and, if it is ok, its numbers (the goal,
+/// the goal errors, then the Jacobian row by row).
+struct Outcome {
+    status: Status,
+    values: Vec<f64>,
+}
+
+impl Outcome {
+    fn failed(status: Status) -> Outcome {
+        Outcome {
+            status,
+            values: Vec::new(),
+        }
+    }
+}
+
+/// The task's spec, q* and the output's outcome column names.
+fn spec_of(task: &ResolvedTask) -> (&'static TaskSpec, Vec<f64>) {
+    match task {
+        ResolvedTask::Line(r) => (Line::SPEC, r.q.0.to_vec()),
+        ResolvedTask::Plane(r) => (Plane::SPEC, r.q.to_vec()),
+    }
+}
+
+/// The outcome columns: goals, goal errors, status, and the Jacobian's.
+fn outcome_names(spec: &TaskSpec, with_jacobian: bool) -> (Vec<String>, Vec<String>) {
+    let mut before: Vec<String> = spec.goals.iter().map(|g| g.name.to_string()).collect();
+    if spec.m() == 1 {
+        before.push("goal_error".into());
+    } else {
+        before.extend(["goal_error_x", "goal_error_y", "goal_error"].map(String::from));
+    }
+    let mut after = Vec::new();
+    if with_jacobian {
+        for g in spec.goals {
+            for c in spec.components {
+                after.push(format!("d_{}__d_{}", g.name, c.name));
+            }
+        }
+    }
+    (before, after)
+}
+
+/// Evaluate the rows `qs` (`None`: a cell is no number) of the task.
+fn evaluate(task: &ResolvedTask, qs: &[Option<Vec<f64>>], with_jacobian: bool) -> Vec<Outcome> {
+    let valid: Vec<usize> = (0..qs.len()).filter(|&i| qs[i].is_some()).collect();
+    let mut out: Vec<Outcome> = (0..qs.len())
+        .map(|_| Outcome::failed(Status::InvalidInput))
+        .collect();
+    let q = |i: usize| qs[i].as_deref().expect("a valid row");
+    match task {
+        ResolvedTask::Line(r) => {
+            let vs: Vec<TaskVector> = valid
+                .iter()
+                .map(|&i| TaskVector(q(i).try_into().expect("n = 7")))
+                .collect();
+            let mut shots = Vec::with_capacity(vs.len());
+            shoot_batch_of::<Line>(&r.cfg, &vs, &mut shots);
+            for ((&i, v), shot) in valid.iter().zip(&vs).zip(shots) {
+                out[i] = match shot {
+                    Err(e) => Outcome::failed(e.status()),
+                    Ok(s) => with_derivatives(vec![s.y_final, s.goal_error], with_jacobian, || {
+                        jacobian::<Line, N_TASK, 1>(&v.0, &r.cfg).map(|j| j.jacobian.concat())
+                    }),
+                };
+            }
+        }
+        ResolvedTask::Plane(r) => {
+            let vs: Vec<[f64; PLANE_N]> = valid
+                .iter()
+                .map(|&i| q(i).try_into().expect("n = 8"))
+                .collect();
+            let mut shots = Vec::with_capacity(vs.len());
+            shoot_batch_of::<Plane>(&r.cfg, &vs, &mut shots);
+            for ((&i, v), shot) in valid.iter().zip(&vs).zip(shots) {
+                out[i] = match shot {
+                    Err(e) => Outcome::failed(e.status()),
+                    Ok(s) => {
+                        let [ex, ey] = s.goal_error;
+                        let values = vec![s.rest[0], s.rest[1], ex, ey, ex.hypot(ey)];
+                        with_derivatives(values, with_jacobian, || {
+                            jacobian::<Plane, PLANE_N, 2>(v, &r.cfg).map(|j| j.jacobian.concat())
+                        })
+                    }
+                };
+            }
+        }
+    }
+    out
+}
+
+/// An ok row's outcome: `values`, and the Jacobian's if asked for (a
+/// derivative solve that fails is the row's failure).
+fn with_derivatives(
+    mut values: Vec<f64>,
+    with_jacobian: bool,
+    jac: impl FnOnce() -> Result<Vec<f64>, airgem_core::error::ShotError>,
+) -> Outcome {
+    if with_jacobian {
+        match jac() {
+            Ok(j) => values.extend(j),
+            Err(e) => return Outcome::failed(e.status()),
+        }
+    }
+    Outcome {
+        status: Status::Ok,
+        values,
+    }
+}
+
+/// Read the input: a file, or standard input for `-`.
+fn read_input(path: &Path) -> Result<(Vec<u8>, String), CliError> {
+    if path.as_os_str() == "-" {
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .read_to_end(&mut bytes)
+            .map_err(|e| CliError::runtime(format!("cannot read standard input: {e}")))?;
+        return Ok((bytes, "standard input".into()));
+    }
+    let bytes = std::fs::read(path)
+        .map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
+    Ok((bytes, path.display().to_string()))
+}
+
+/// Read the table of task vectors for the task `spec`.
+fn read_table(a: &EvalArgs, spec: &'static TaskSpec) -> Result<Table, CliError> {
+    let (bytes, name) = read_input(&a.input)?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        CliError::input(format!(
+            "{name}: not UTF-8 text at byte {} (CSV input is UTF-8)",
+            e.valid_up_to()
+        ))
+    })?;
+    let mut classify = |names: &[String]| classify(spec, names, a.keep, &name);
+    crate::cli::commands::eval_csv::read(text, &name, &mut classify).map_err(CliError::input)
+}
+
+/// A CSV field: as is, or quoted if it holds a comma, a quote or a line
+/// break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The output's column counts: goal values and errors before `status`,
+/// Jacobian entries after it.
+#[derive(Clone, Copy)]
+struct Widths {
+    before: usize,
+    after: usize,
+}
+
+/// The CSV lines of rows `rows` of `table`.
+fn csv_rows(
+    task: &ResolvedTask,
+    table: &Table,
+    base: &[f64],
+    rows: std::ops::Range<usize>,
+    with_jacobian: bool,
+    w: Widths,
+) -> String {
+    let kept = table.kept();
+    let cells: Vec<Vec<Option<f64>>> = rows.clone().map(|r| table.q(r, base)).collect();
+    let qs: Vec<Option<Vec<f64>>> = cells
+        .iter()
+        .map(|c| c.iter().copied().collect::<Option<Vec<f64>>>())
+        .collect();
+    let outcomes = evaluate(task, &qs, with_jacobian);
+    let mut out = String::new();
+    for ((r, c), o) in rows.zip(&cells).zip(&outcomes) {
+        let mut fields: Vec<String> = kept.iter().map(|(_, v)| v[r].clone()).collect();
+        fields.extend(c.iter().map(|x| x.map(exact).unwrap_or_default()));
+        let value = |k: usize| o.values.get(k).map(|x| exact(*x)).unwrap_or_default();
+        fields.extend((0..w.before).map(value));
+        fields.push(o.status.as_str().to_string());
+        fields.extend((w.before..w.before + w.after).map(value));
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// Where the output goes: standard output as it is computed, or a buffer
+/// for the file written whole at the end.
+enum Sink<'a> {
+    Stdout(std::io::BufWriter<std::io::StdoutLock<'a>>),
+    File(Vec<u8>),
+}
+
+impl Sink<'_> {
+    fn write(&mut self, s: &str) -> std::io::Result<()> {
+        match self {
+            Sink::Stdout(w) => w.write_all(s.as_bytes()),
+            Sink::File(b) => {
+                b.extend_from_slice(s.as_bytes());
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The header line.
+fn header(table: &Table, spec: &TaskSpec, before: &[String], after: &[String]) -> String {
+    let mut header: Vec<String> = table.kept().iter().map(|(n, _)| csv_field(n)).collect();
+    header.extend(spec.components.iter().map(|c| c.name.to_string()));
+    header.extend(before.iter().cloned());
+    header.push("status".into());
+    header.extend(after.iter().cloned());
+    header.join(",") + "\n"
+}
+
+/// The `airgem eval` command.
+pub fn run(a: &EvalArgs) -> Result<String, CliError> {
+    let task = a.model.resolve_task()?;
+    let (spec, base) = spec_of(&task);
+    let table = read_table(a, spec)?;
+    let (before, after) = outcome_names(spec, a.jacobian);
+    let w = Widths {
+        before: before.len(),
+        after: after.len(),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::runtime(format!("cannot start the worker threads: {e}")))?;
+    let file = a.out.as_deref().filter(|p| p.as_os_str() != "-");
+    let mut sink = match file {
+        None => Sink::Stdout(std::io::BufWriter::new(std::io::stdout().lock())),
+        Some(_) => Sink::File(Vec::new()),
+    };
+    let written = (|| -> std::io::Result<()> {
+        sink.write(&header(&table, spec, &before, &after))?;
+        for start in (0..table.rows).step_by(WINDOW) {
+            let end = (start + WINDOW).min(table.rows);
+            let starts: Vec<usize> = (start..end).step_by(CHUNK).collect();
+            let chunks: Vec<String> = pool.install(|| {
+                starts
+                    .par_iter()
+                    .map(|&s| {
+                        let rows = s..(s + CHUNK).min(end);
+                        csv_rows(&task, &table, &base, rows, a.jacobian, w)
+                    })
+                    .collect()
+            });
+            for c in &chunks {
+                sink.write(c)?;
+            }
+        }
+        if let Sink::Stdout(s) = &mut sink {
+            s.flush()?;
+        }
+        Ok(())
+    })();
+    match written {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(String::new()),
+        Err(e) => return Err(CliError::runtime(format!("cannot write output: {e}"))),
+    }
+    match (file, sink) {
+        (Some(path), Sink::File(bytes)) => write_file(path, &bytes, table.rows),
+        _ => Ok(String::new()),
+    }
+}
+
+/// Write `bytes` to `path` whole or not at all (a temporary file renamed
+/// into place), as every file airgem writes.
+fn write_file(path: &Path, bytes: &[u8], rows: usize) -> Result<String, CliError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().unwrap_or_default();
+    crate::store::confined::write_atomic(dir, &dir.join(name), bytes)
+        .map_err(|e| CliError::runtime(format!("cannot write {}: {e}", path.display())))?;
+    Ok(format!("{}: {rows} rows\n", path.display()))
+}
