@@ -10,6 +10,7 @@ mod cli;
 mod cli_plane;
 mod coverage;
 mod eval;
+mod eval_parquet;
 mod execute;
 mod growth;
 mod hardening;

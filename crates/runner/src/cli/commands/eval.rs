@@ -7,6 +7,7 @@
 //! order, whatever `--threads` and however the rows are split; a bad cell
 //! is its row's `invalid_input`, never an abort.
 
+use crate::cli::commands::eval_parquet;
 use crate::cli::commands::eval_table::{classify, Table};
 use crate::cli::commands::model_args::{ModelArgs, ResolvedTask};
 use crate::cli::error::CliError;
@@ -32,8 +33,8 @@ const WINDOW: usize = 1 << 14;
 #[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// The task vectors: a CSV file with a header line (one column per
-    /// component, canonical or short name), or `-` for CSV on standard
-    /// input.
+    /// component, canonical or short name), a Parquet file (by its
+    /// .parquet name or its bytes), or `-` for CSV on standard input.
     #[arg(long = "in", value_name = "FILE")]
     pub input: PathBuf,
     /// Where to write the table: a .csv file, or `-` for standard output
@@ -180,22 +181,30 @@ fn read_input(path: &Path) -> Result<(Vec<u8>, String), CliError> {
     Ok((bytes, path.display().to_string()))
 }
 
-/// Read the table of task vectors for the task `spec`.
+/// Read the table of task vectors for the task `spec`: Parquet if the
+/// file's name ends in `.parquet` or its bytes start with `PAR1`, else CSV.
 fn read_table(a: &EvalArgs, spec: &'static TaskSpec) -> Result<Table, CliError> {
     let (bytes, name) = read_input(&a.input)?;
+    let mut classify = |names: &[String]| classify(spec, names, a.keep, &name);
+    let by_name = a
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    if by_name || bytes.starts_with(eval_parquet::MAGIC) {
+        return eval_parquet::read(bytes, &name, &mut classify).map_err(CliError::input);
+    }
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         CliError::input(format!(
             "{name}: not UTF-8 text at byte {} (CSV input is UTF-8)",
             e.valid_up_to()
         ))
     })?;
-    let mut classify = |names: &[String]| classify(spec, names, a.keep, &name);
     crate::cli::commands::eval_csv::read(text, &name, &mut classify).map_err(CliError::input)
 }
 
 /// A CSV field: as is, or quoted if it holds a comma, a quote or a line
 /// break.
-fn csv_field(s: &str) -> String {
+pub(super) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -58,11 +58,7 @@ pub fn number(cell: &str) -> Option<f64> {
 
 /// Read a CSV table from `text` (named `name` in messages), the header's
 /// columns classified by `classify`.
-pub fn read(
-    text: &str,
-    name: &str,
-    classify: &mut Classify<'_>,
-) -> Result<Table, String> {
+pub fn read(text: &str, name: &str, classify: &mut Classify<'_>) -> Result<Table, String> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut all: Vec<&str> = text
         .split('\n')
