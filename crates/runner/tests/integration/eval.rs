@@ -274,6 +274,16 @@ fn bad_cells_are_invalid_input_and_the_other_rows_unaffected() {
     }
     assert_eq!(b[3]["kappa_o"], "", "an unparsable cell is printed empty");
     assert_eq!(b[1]["kappa_o"], "NaN");
+    // The tolerances are checked per row, as shot checks them.
+    let (_, t) = table(&eval(&[
+        "--in",
+        &write(d.path(), "g.csv", good),
+        "--rtol",
+        "-1",
+    ]));
+    assert!(t.iter().all(|r| r["status"] == "invalid_input"));
+    let shot = airgem(&["shot", "--rtol", "-1"]);
+    assert!(String::from_utf8_lossy(&shot.stderr).contains("(invalid_input)"));
 }
 
 /// `n` task vectors around q*, deterministic, some of them missing the puck.
@@ -324,6 +334,30 @@ fn threads_and_splits_give_identical_output() {
     let b = eval(&["--in", &b, "--jacobian", "--threads", "1"]);
     let b_rows: String = b.lines().skip(1).map(|l| format!("{l}\n")).collect();
     assert_eq!(a + &b_rows, one);
+    // More rows than one block of parsed lines (4096) and one window of
+    // output rows (16384).
+    let rows = many_rows(20_000);
+    let all = write(d.path(), "big.csv", &(head.to_string() + &rows.join("\n")));
+    let one = eval(&["--in", &all, "--threads", "1"]);
+    assert_eq!(one, eval(&["--in", &all, "--threads", "2"]));
+    let a = write(
+        d.path(),
+        "a.csv",
+        &(head.to_string() + &rows[..9_999].join("\n")),
+    );
+    let b = write(
+        d.path(),
+        "b.csv",
+        &(head.to_string() + &rows[9_999..].join("\n")),
+    );
+    let b = eval(&["--in", &b]);
+    let b_rows: String = b.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    assert_eq!(eval(&["--in", &a]) + &b_rows, one);
+    // A structural error past the first block names its own line.
+    let mut bad = rows[..5_000].to_vec();
+    bad[4_498] = "1,2".into();
+    let bad = write(d.path(), "bad.csv", &(head.to_string() + &bad.join("\n")));
+    assert_one_line_error(&airgem(&["eval", "--in", &bad]), "line 4500: 2 fields");
 }
 
 #[test]
@@ -369,6 +403,18 @@ fn structural_errors_name_the_line_and_leave_no_file() {
     assert_one_line_error(&airgem(&["eval", "--in", &input]), "no header line");
     let input = write(d.path(), "u.csv", "kO\n\"10\n");
     assert_one_line_error(&airgem(&["eval", "--in", &input]), "line 2");
+    // An output that cannot be put in place: no file, no temporary left.
+    let good = write(d.path(), "g.csv", "kO\n10\n");
+    std::fs::create_dir(d.path().join("sub")).unwrap();
+    let out = airgem(&["eval", "--in", &good, "--out", s(&d.path().join("sub"))]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is a folder"));
+    let left: Vec<String> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
     let missing = d.path().join("none.csv");
     assert_one_line_error(&airgem(&["eval", "--in", s(&missing)]), "cannot read");
 }

@@ -250,21 +250,79 @@ fn csv_rows(
     out
 }
 
-/// Where the output goes: standard output as it is computed, or a buffer
-/// for the file written whole at the end.
-enum Sink<'a> {
-    Stdout(std::io::BufWriter<std::io::StdoutLock<'a>>),
-    File(Vec<u8>),
+/// Where the output goes: standard output as it is computed, or a
+/// temporary file beside the output file, renamed into place once it is
+/// whole (removed if the command fails).
+enum Sink {
+    Stdout(std::io::BufWriter<std::io::Stdout>),
+    File {
+        w: std::io::BufWriter<std::fs::File>,
+        tmp: PathBuf,
+        path: PathBuf,
+    },
 }
 
-impl Sink<'_> {
+impl Sink {
+    /// A sink for `--out` (None or `-`: standard output).
+    fn open(out: Option<&Path>) -> Result<Sink, CliError> {
+        let Some(path) = out.filter(|p| p.as_os_str() != "-") else {
+            return Ok(Sink::Stdout(std::io::BufWriter::with_capacity(
+                1 << 20,
+                std::io::stdout(),
+            )));
+        };
+        let name = path
+            .file_name()
+            .ok_or_else(|| CliError::input(format!("--out {}: not a file name", path.display())))?;
+        let tmp = path.with_file_name(format!(
+            ".{}.{}.tmp",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        // create_new: never through a link or over a file already there.
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| CliError::runtime(format!("cannot write {}: {e}", tmp.display())))?;
+        Ok(Sink::File {
+            w: std::io::BufWriter::with_capacity(1 << 20, f),
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
     fn write(&mut self, s: &str) -> std::io::Result<()> {
         match self {
             Sink::Stdout(w) => w.write_all(s.as_bytes()),
-            Sink::File(b) => {
-                b.extend_from_slice(s.as_bytes());
-                Ok(())
+            Sink::File { w, .. } => w.write_all(s.as_bytes()),
+        }
+    }
+
+    /// Flush standard output, or sync and rename the file into place.
+    fn finish(self) -> std::io::Result<()> {
+        match self {
+            Sink::Stdout(mut w) => w.flush(),
+            Sink::File { w, tmp, path } => {
+                let f = w.into_inner().map_err(|e| e.into_error())?;
+                f.sync_all()?;
+                drop(f);
+                if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir()) {
+                    return Err(std::io::Error::other(format!(
+                        "{} is a folder",
+                        path.display()
+                    )));
+                }
+                std::fs::rename(&tmp, &path)
             }
+        }
+    }
+
+    /// The temporary file, if any (removed when the command fails).
+    fn tmp(&self) -> Option<PathBuf> {
+        match self {
+            Sink::Stdout(_) => None,
+            Sink::File { tmp, .. } => Some(tmp.clone()),
         }
     }
 }
@@ -283,64 +341,54 @@ fn header(table: &Table, spec: &TaskSpec, before: &[String], after: &[String]) -
 pub fn run(a: &EvalArgs) -> Result<String, CliError> {
     let task = a.model.resolve_task()?;
     let (spec, base) = spec_of(&task);
-    let table = read_table(a, spec)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::runtime(format!("cannot start the worker threads: {e}")))?;
+    let table = pool.install(|| read_table(a, spec))?;
     let (before, after) = outcome_names(spec, a.jacobian);
     let w = Widths {
         before: before.len(),
         after: after.len(),
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::runtime(format!("cannot start the worker threads: {e}")))?;
-    let file = a.out.as_deref().filter(|p| p.as_os_str() != "-");
-    let mut sink = match file {
-        None => Sink::Stdout(std::io::BufWriter::new(std::io::stdout().lock())),
-        Some(_) => Sink::File(Vec::new()),
+    let mut sink = Sink::open(a.out.as_deref())?;
+    let tmp = sink.tmp();
+    let window = |start: usize| -> Vec<String> {
+        let end = (start + WINDOW).min(table.rows);
+        let starts: Vec<usize> = (start..end).step_by(CHUNK).collect();
+        starts
+            .par_iter()
+            .map(|&s| csv_rows(&task, &table, &base, s..(s + CHUNK).min(end), a.jacobian, w))
+            .collect()
     };
     let written = (|| -> std::io::Result<()> {
         sink.write(&header(&table, spec, &before, &after))?;
+        // Each window is written while the next one is computed.
+        let mut done: Vec<String> = Vec::new();
         for start in (0..table.rows).step_by(WINDOW) {
-            let end = (start + WINDOW).min(table.rows);
-            let starts: Vec<usize> = (start..end).step_by(CHUNK).collect();
-            let chunks: Vec<String> = pool.install(|| {
-                starts
-                    .par_iter()
-                    .map(|&s| {
-                        let rows = s..(s + CHUNK).min(end);
-                        csv_rows(&task, &table, &base, rows, a.jacobian, w)
-                    })
-                    .collect()
+            let (wrote, next) = pool.install(|| {
+                rayon::join(
+                    || done.iter().try_for_each(|c| sink.write(c)),
+                    || window(start),
+                )
             });
-            for c in &chunks {
-                sink.write(c)?;
-            }
+            wrote?;
+            done = next;
         }
-        if let Sink::Stdout(s) = &mut sink {
-            s.flush()?;
-        }
-        Ok(())
+        done.iter().try_for_each(|c| sink.write(c))?;
+        sink.finish()
     })();
-    match written {
-        Ok(()) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(String::new()),
-        Err(e) => return Err(CliError::runtime(format!("cannot write output: {e}"))),
+    if written.is_err() {
+        if let Some(t) = &tmp {
+            let _ = std::fs::remove_file(t);
+        }
     }
-    match (file, sink) {
-        (Some(path), Sink::File(bytes)) => write_file(path, &bytes, table.rows),
-        _ => Ok(String::new()),
+    match (written, &a.out) {
+        (Err(e), _) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(String::new()),
+        (Err(e), _) => Err(CliError::runtime(format!("cannot write output: {e}"))),
+        (Ok(()), Some(path)) if tmp.is_some() => {
+            Ok(format!("{}: {} rows\n", path.display(), table.rows))
+        }
+        (Ok(()), _) => Ok(String::new()),
     }
-}
-
-/// Write `bytes` to `path` whole or not at all (a temporary file renamed
-/// into place), as every file airgem writes.
-fn write_file(path: &Path, bytes: &[u8], rows: usize) -> Result<String, CliError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().unwrap_or_default();
-    crate::store::confined::write_atomic(dir, &dir.join(name), bytes)
-        .map_err(|e| CliError::runtime(format!("cannot write {}: {e}", path.display())))?;
-    Ok(format!("{}: {rows} rows\n", path.display()))
 }

@@ -6,20 +6,25 @@
 //! line; a cell that is no number is a row's `None`, never an error.
 
 use crate::cli::commands::eval_table::{ColumnUse, Table};
+use rayon::prelude::*;
+use std::borrow::Cow;
+
+/// Lines parsed together by one thread.
+const LINES: usize = 4096;
 
 /// What each header column is, or the error of an unknown one.
 pub type Classify<'a> = dyn FnMut(&[String]) -> Result<Vec<ColumnUse>, String> + 'a;
 
 /// The fields of one CSV line, each as written (quotes kept) and as its
 /// value (quotes removed); `None` if a quote is not closed on the line.
-fn fields(line: &str) -> Option<Vec<(&str, String)>> {
+fn fields(line: &str) -> Option<Vec<(&str, Cow<'_, str>)>> {
     let mut out = Vec::new();
     let bytes = line.as_bytes();
     let mut start = 0;
     loop {
-        let mut value = String::new();
         let mut i = start;
         if bytes.get(i) == Some(&b'"') {
+            let mut value = String::new();
             i += 1;
             loop {
                 let rest = &line[i..];
@@ -38,12 +43,12 @@ fn fields(line: &str) -> Option<Vec<(&str, String)>> {
             let end = rest.find(',').map_or(line.len(), |c| i + c);
             value.push_str(&line[i..end]);
             i = end;
+            out.push((&line[start..i], Cow::Owned(value)));
         } else {
             let rest = &line[i..];
             i = rest.find(',').map_or(line.len(), |c| i + c);
-            value.push_str(&line[start..i]);
+            out.push((&line[start..i], Cow::Borrowed(&line[start..i])));
         }
-        out.push((&line[start..i], value));
         if i >= line.len() {
             return Some(out);
         }
@@ -82,19 +87,33 @@ pub fn read(text: &str, name: &str, classify: &mut Classify<'_>) -> Result<Table
         .map(|(_, v)| v.trim().to_string())
         .collect();
     let uses = classify(&names)?;
-    let mut table = Table::new(names, uses);
-    for (k, line) in all.iter().enumerate().skip(1) {
-        let f = fields(line)
-            .ok_or_else(|| format!("{name}: line {}: a quoted field is not closed", k + 1))?;
-        if f.len() != table.names.len() {
-            return Err(format!(
-                "{name}: line {}: {} fields, the header has {}",
-                k + 1,
-                f.len(),
-                table.names.len()
-            ));
-        }
-        table.push_row(f.iter().map(|(raw, value)| (*raw, value.as_str())));
+    let width = names.len();
+    let empty = Table::new(names, uses);
+    // Records are lines, so blocks of lines parse in parallel (on the
+    // caller's pool); the first error in line order is the one reported.
+    let blocks: Vec<Result<Table, String>> = all[1..]
+        .par_chunks(LINES)
+        .enumerate()
+        .map(|(b, lines)| {
+            let mut t = empty.clone();
+            for (j, line) in lines.iter().enumerate() {
+                let n = 2 + b * LINES + j;
+                let f = fields(line)
+                    .ok_or_else(|| format!("{name}: line {n}: a quoted field is not closed"))?;
+                if f.len() != width {
+                    return Err(format!(
+                        "{name}: line {n}: {} fields, the header has {width}",
+                        f.len()
+                    ));
+                }
+                t.push_row(f.iter().map(|(raw, value)| (*raw, value.as_ref())));
+            }
+            Ok(t)
+        })
+        .collect();
+    let mut table = empty;
+    for b in blocks {
+        table.append(b?);
     }
     Ok(table)
 }
@@ -106,7 +125,7 @@ mod tests {
     #[test]
     fn quoted_fields_keep_their_text_and_give_their_value() {
         let f = fields(r#"1,"a,b","say ""hi""",,x"#).unwrap();
-        let values: Vec<&str> = f.iter().map(|(_, v)| v.as_str()).collect();
+        let values: Vec<&str> = f.iter().map(|(_, v)| v.as_ref()).collect();
         assert_eq!(values, ["1", "a,b", r#"say "hi""#, "", "x"]);
         assert_eq!(f[1].0, r#""a,b""#);
         assert!(fields(r#"1,"open"#).is_none());

@@ -64,6 +64,18 @@ impl Table {
         self.rows += 1;
     }
 
+    /// Append the rows of `other`, a table of the same columns.
+    pub fn append(&mut self, other: Table) {
+        for (a, b) in self.cells.iter_mut().zip(other.cells) {
+            match (a, b) {
+                (Cells::Numbers(a), Cells::Numbers(b)) => a.extend(b),
+                (Cells::Text(a), Cells::Text(b)) => a.extend(b),
+                _ => unreachable!("tables of the same columns"),
+            }
+        }
+        self.rows += other.rows;
+    }
+
     /// The kept columns' names and cells, in input order.
     pub fn kept(&self) -> Vec<(&str, &[String])> {
         self.names
