@@ -334,21 +334,21 @@ fn threads_and_splits_give_identical_output() {
     let b = eval(&["--in", &b, "--jacobian", "--threads", "1"]);
     let b_rows: String = b.lines().skip(1).map(|l| format!("{l}\n")).collect();
     assert_eq!(a + &b_rows, one);
-    // More rows than one block of parsed lines (4096) and one window of
-    // output rows (16384).
-    let rows = many_rows(20_000);
+    // Many blocks of parsed lines (256 KiB, about 3,700 of these lines) and
+    // two windows of output rows (32,768 rows, chunks of 512).
+    let rows = many_rows(40_000);
     let all = write(d.path(), "big.csv", &(head.to_string() + &rows.join("\n")));
     let one = eval(&["--in", &all, "--threads", "1"]);
     assert_eq!(one, eval(&["--in", &all, "--threads", "2"]));
     let a = write(
         d.path(),
         "a.csv",
-        &(head.to_string() + &rows[..9_999].join("\n")),
+        &(head.to_string() + &rows[..19_999].join("\n")),
     );
     let b = write(
         d.path(),
         "b.csv",
-        &(head.to_string() + &rows[9_999..].join("\n")),
+        &(head.to_string() + &rows[19_999..].join("\n")),
     );
     let b = eval(&["--in", &b]);
     let b_rows: String = b.lines().skip(1).map(|l| format!("{l}\n")).collect();

@@ -23,10 +23,10 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Rows evaluated together by one thread (one batch of SIMD lanes).
-const CHUNK: usize = 64;
+const CHUNK: usize = 512;
 /// Rows formatted before they are written (bounds the output's memory on
 /// standard output).
-const WINDOW: usize = 1 << 14;
+const WINDOW: usize = 1 << 15;
 
 /// `airgem eval` arguments.
 #[derive(Args, Debug)]
@@ -236,15 +236,31 @@ fn csv_rows(
         .map(|c| c.iter().copied().collect::<Option<Vec<f64>>>())
         .collect();
     let outcomes = evaluate(task, &qs, with_jacobian);
-    let mut out = String::new();
+    let mut out = String::with_capacity(cells.len() * 24 * (base.len() + w.before + w.after));
+    let cell = |out: &mut String, x: Option<f64>| {
+        if let Some(x) = x {
+            out.push_str(&exact(x));
+        }
+        out.push(',');
+    };
     for ((r, c), o) in rows.zip(&cells).zip(&outcomes) {
-        let mut fields: Vec<String> = kept.iter().map(|(_, v)| v[r].clone()).collect();
-        fields.extend(c.iter().map(|x| x.map(exact).unwrap_or_default()));
-        let value = |k: usize| o.values.get(k).map(|x| exact(*x)).unwrap_or_default();
-        fields.extend((0..w.before).map(value));
-        fields.push(o.status.as_str().to_string());
-        fields.extend((w.before..w.before + w.after).map(value));
-        out.push_str(&fields.join(","));
+        for (_, v) in &kept {
+            out.push_str(&v[r]);
+            out.push(',');
+        }
+        for x in c {
+            cell(&mut out, *x);
+        }
+        for k in 0..w.before {
+            cell(&mut out, o.values.get(k).copied());
+        }
+        out.push_str(o.status.as_str());
+        for k in w.before..w.before + w.after {
+            out.push(',');
+            if let Some(x) = o.values.get(k) {
+                out.push_str(&exact(*x));
+            }
+        }
         out.push('\n');
     }
     out

@@ -9,8 +9,8 @@ use crate::cli::commands::eval_table::{ColumnUse, Table};
 use rayon::prelude::*;
 use std::borrow::Cow;
 
-/// Lines parsed together by one thread.
-const LINES: usize = 4096;
+/// Bytes of lines parsed together by one thread.
+const BLOCK_BYTES: usize = 1 << 18;
 
 /// What each header column is, or the error of an unknown one.
 pub type Classify<'a> = dyn FnMut(&[String]) -> Result<Vec<ColumnUse>, String> + 'a;
@@ -61,59 +61,73 @@ pub fn number(cell: &str) -> Option<f64> {
     cell.trim().parse::<f64>().ok()
 }
 
+/// `body` cut into blocks of about `size` bytes, each ending at a line's
+/// end.
+fn blocks_of(body: &str, size: usize) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut rest = body;
+    while !rest.is_empty() {
+        let cut = match rest.as_bytes().get(size..) {
+            None => rest.len(),
+            Some(tail) => tail
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(rest.len(), |i| size + i + 1),
+        };
+        out.push(&rest[..cut]);
+        rest = &rest[cut..];
+    }
+    out
+}
+
+/// The rows of one block of lines, or the first error and the index of
+/// its line within the block.
+fn parse_block(block: &str, empty: &Table) -> Result<Table, (usize, String)> {
+    let width = empty.names.len();
+    let mut t = empty.clone();
+    for (j, line) in block.split_terminator('\n').enumerate() {
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        let f = fields(line).ok_or((j, "a quoted field is not closed".to_string()))?;
+        if f.len() != width {
+            return Err((j, format!("{} fields, the header has {width}", f.len())));
+        }
+        t.push_row(f.iter().map(|(raw, value)| (*raw, value.as_ref())));
+    }
+    Ok(t)
+}
+
 /// Read a CSV table from `text` (named `name` in messages), the header's
 /// columns classified by `classify`.
 pub fn read(text: &str, name: &str, classify: &mut Classify<'_>) -> Result<Table, String> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut all: Vec<&str> = text
-        .split('\n')
-        .map(|l| l.strip_suffix('\r').unwrap_or(l))
-        .collect();
-    // The file's final newline ends the last record.
-    if all.len() > 1 && all.last() == Some(&"") {
-        all.pop();
-    }
-    let header = match all.first() {
-        Some(h) if !h.trim().is_empty() => *h,
-        _ => {
-            return Err(format!(
-                "{name}: no header line (the first line names the columns)"
-            ))
-        }
+    let (header, body) = match text.find('\n') {
+        Some(i) => (&text[..i], &text[i + 1..]),
+        None => (text, ""),
     };
+    let header = header.strip_suffix('\r').unwrap_or(header);
+    if header.trim().is_empty() {
+        return Err(format!(
+            "{name}: no header line (the first line names the columns)"
+        ));
+    }
     let names: Vec<String> = fields(header)
         .ok_or_else(|| format!("{name}: line 1: a quoted field is not closed"))?
         .into_iter()
         .map(|(_, v)| v.trim().to_string())
         .collect();
     let uses = classify(&names)?;
-    let width = names.len();
     let empty = Table::new(names, uses);
     // Records are lines, so blocks of lines parse in parallel (on the
     // caller's pool); the first error in line order is the one reported.
-    let blocks: Vec<Result<Table, String>> = all[1..]
-        .par_chunks(LINES)
-        .enumerate()
-        .map(|(b, lines)| {
-            let mut t = empty.clone();
-            for (j, line) in lines.iter().enumerate() {
-                let n = 2 + b * LINES + j;
-                let f = fields(line)
-                    .ok_or_else(|| format!("{name}: line {n}: a quoted field is not closed"))?;
-                if f.len() != width {
-                    return Err(format!(
-                        "{name}: line {n}: {} fields, the header has {width}",
-                        f.len()
-                    ));
-                }
-                t.push_row(f.iter().map(|(raw, value)| (*raw, value.as_ref())));
-            }
-            Ok(t)
-        })
-        .collect();
+    let blocks = blocks_of(body, BLOCK_BYTES);
+    let parsed: Vec<Result<Table, (usize, String)>> =
+        blocks.par_iter().map(|b| parse_block(b, &empty)).collect();
     let mut table = empty;
-    for b in blocks {
-        table.append(b?);
+    for b in parsed {
+        match b {
+            Ok(t) => table.append(t),
+            Err((j, what)) => return Err(format!("{name}: line {}: {what}", 2 + table.rows + j)),
+        }
     }
     Ok(table)
 }
@@ -129,5 +143,8 @@ mod tests {
         assert_eq!(values, ["1", "a,b", r#"say "hi""#, "", "x"]);
         assert_eq!(f[1].0, r#""a,b""#);
         assert!(fields(r#"1,"open"#).is_none());
+        let b = blocks_of("ab\ncd\né\n\nx", 1);
+        assert_eq!(b, ["ab\n", "cd\n", "é\n", "\n", "x"]);
+        assert_eq!(blocks_of("ab\ncd\n", 100), ["ab\ncd\n"]);
     }
 }
