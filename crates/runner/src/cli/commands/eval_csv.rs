@@ -143,8 +143,11 @@ mod tests {
         assert_eq!(values, ["1", "a,b", r#"say "hi""#, "", "x"]);
         assert_eq!(f[1].0, r#""a,b""#);
         assert!(fields(r#"1,"open"#).is_none());
+        // At least `size` bytes, then on to the end of that line (the
+        // 2-byte é is never cut).
         let b = blocks_of("ab\ncd\né\n\nx", 1);
-        assert_eq!(b, ["ab\n", "cd\n", "é\n", "\n", "x"]);
+        assert_eq!(b, ["ab\n", "cd\n", "é\n", "\nx"]);
+        assert_eq!(blocks_of("ab\ncd\né\n", 4), ["ab\ncd\n", "é\n"]);
         assert_eq!(blocks_of("ab\ncd\n", 100), ["ab\ncd\n"]);
     }
 }
