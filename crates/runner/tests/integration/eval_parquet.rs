@@ -209,3 +209,52 @@ fn a_truncated_or_corrupted_parquet_file_is_a_one_line_error_never_a_panic() {
         }
     }
 }
+
+#[test]
+fn parquet_output_holds_the_csv_outputs_numbers_and_nulls() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let d = TempDir::new().unwrap();
+    let input = d.path().join("q.csv");
+    std::fs::write(
+        &input,
+        "tag,kO,yP0\n\"a, b\",10,0.4466\nx,abc,0.45\ny,11,0.45\n",
+    )
+    .unwrap();
+    let csv = eval(&input, &["--keep", "--jacobian"]);
+    let target = d.path().join("f.parquet");
+    let said = eval(&input, &["--keep", "--jacobian", "--out", s(&target)]);
+    assert!(said.contains("3 rows"), "{said}");
+    let reader = SerializedFileReader::new(std::fs::File::open(&target).unwrap()).unwrap();
+    let names: Vec<String> = reader
+        .metadata()
+        .file_metadata()
+        .schema()
+        .get_fields()
+        .iter()
+        .map(|f| f.name().to_string())
+        .collect();
+    let mut lines = csv.lines();
+    assert_eq!(names.join(","), lines.next().unwrap());
+    let rows: Vec<_> = reader.get_row_iter(None).unwrap().collect();
+    assert_eq!(rows.len(), 3);
+    let expected_tags = ["a, b", "x", "y"];
+    for ((row, line), tag) in rows.into_iter().zip(lines).zip(expected_tags) {
+        let row = row.unwrap();
+        // The kept cell, unquoted; the rest split on commas.
+        let line = line.strip_prefix("\"a, b\"").map_or_else(
+            || line.split_once(',').unwrap().1.to_string(),
+            |r| r[1..].to_string(),
+        );
+        let fields: Vec<&Field> = row.get_column_iter().map(|(_, f)| f).collect();
+        assert_eq!(fields[0], &Field::Str(tag.to_string()));
+        for (f, cell) in fields[1..].iter().zip(line.split(',')) {
+            match f {
+                Field::Null => assert_eq!(cell, ""),
+                Field::Double(x) => assert_eq!(x.to_bits(), cell.parse::<f64>().unwrap().to_bits()),
+                Field::Str(v) => assert_eq!(v, cell),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}

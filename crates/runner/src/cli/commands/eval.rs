@@ -23,7 +23,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Rows evaluated together by one thread (one batch of SIMD lanes).
-const CHUNK: usize = 512;
+pub(super) const CHUNK: usize = 512;
 /// Rows formatted before they are written (bounds the output's memory on
 /// standard output).
 const WINDOW: usize = 1 << 15;
@@ -37,8 +37,8 @@ pub struct EvalArgs {
     /// .parquet name or its bytes), or `-` for CSV on standard input.
     #[arg(long = "in", value_name = "FILE")]
     pub input: PathBuf,
-    /// Where to write the table: a .csv file, or `-` for standard output
-    /// (the default).
+    /// Where to write the table: a CSV file, a .parquet file, or `-` for
+    /// CSV on standard output (the default).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Add the exact Jacobian's columns d_<goal>__d_<component>.
@@ -59,9 +59,9 @@ pub struct EvalArgs {
 
 /// One row's outcome: its status and, if it is ok, its numbers (the goal,
 /// the goal errors, then the Jacobian row by row).
-struct Outcome {
-    status: Status,
-    values: Vec<f64>,
+pub(super) struct Outcome {
+    pub(super) status: Status,
+    pub(super) values: Vec<f64>,
 }
 
 impl Outcome {
@@ -82,7 +82,7 @@ fn spec_of(task: &ResolvedTask) -> (&'static TaskSpec, Vec<f64>) {
 }
 
 /// The outcome columns: goals, goal errors, status, and the Jacobian's.
-fn outcome_names(spec: &TaskSpec, with_jacobian: bool) -> (Vec<String>, Vec<String>) {
+pub(super) fn outcome_names(spec: &TaskSpec, with_jacobian: bool) -> (Vec<String>, Vec<String>) {
     let mut before: Vec<String> = spec.goals.iter().map(|g| g.name.to_string()).collect();
     if spec.m() == 1 {
         before.push("goal_error".into());
@@ -101,7 +101,11 @@ fn outcome_names(spec: &TaskSpec, with_jacobian: bool) -> (Vec<String>, Vec<Stri
 }
 
 /// Evaluate the rows `qs` (`None`: a cell is no number) of the task.
-fn evaluate(task: &ResolvedTask, qs: &[Option<Vec<f64>>], with_jacobian: bool) -> Vec<Outcome> {
+pub(super) fn evaluate(
+    task: &ResolvedTask,
+    qs: &[Option<Vec<f64>>],
+    with_jacobian: bool,
+) -> Vec<Outcome> {
     let valid: Vec<usize> = (0..qs.len()).filter(|&i| qs[i].is_some()).collect();
     let mut out: Vec<Outcome> = (0..qs.len())
         .map(|_| Outcome::failed(Status::InvalidInput))
@@ -367,6 +371,18 @@ pub fn run(a: &EvalArgs) -> Result<String, CliError> {
         before: before.len(),
         after: after.len(),
     };
+    if let Some(path) = a.out.as_deref().filter(|p| {
+        p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
+    }) {
+        let t = super::eval_parquet_out::Task {
+            task: &task,
+            spec,
+            base: &base,
+            with_jacobian: a.jacobian,
+        };
+        return super::eval_parquet_out::write(path, &t, &table, &pool);
+    }
     let mut sink = Sink::open(a.out.as_deref())?;
     let tmp = sink.tmp();
     let window = |start: usize| -> Vec<String> {

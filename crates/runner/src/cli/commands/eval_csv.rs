@@ -56,6 +56,13 @@ fn fields(line: &str) -> Option<Vec<(&str, Cow<'_, str>)>> {
     }
 }
 
+/// A field's value: its text without the CSV quoting.
+pub fn unquote(raw: &str) -> String {
+    fields(raw)
+        .and_then(|f| f.into_iter().next())
+        .map_or_else(|| raw.to_string(), |(_, v)| v.into_owned())
+}
+
 /// A cell's number: `None` if it is not one (an empty cell included).
 pub fn number(cell: &str) -> Option<f64> {
     cell.trim().parse::<f64>().ok()

@@ -3,6 +3,7 @@
 pub(crate) mod eval;
 pub(crate) mod eval_csv;
 pub(crate) mod eval_parquet;
+pub(crate) mod eval_parquet_out;
 pub(crate) mod eval_table;
 pub(crate) mod gem;
 pub(crate) mod gem_plane;
