@@ -9,6 +9,8 @@ mod common;
 mod cli;
 mod cli_plane;
 mod coverage;
+mod eval;
+mod eval_parquet;
 mod execute;
 mod growth;
 mod hardening;
