@@ -31,7 +31,7 @@ use parquet::basic::{Compression, LogicalType, Repetition, Type as PhysicalType}
 use parquet::column::reader::ColumnReader;
 use parquet::data_type::{ByteArray, ByteArrayType, DataType, DoubleType, Int32Type, Int64Type};
 use parquet::errors::ParquetError;
-use parquet::file::metadata::KeyValue;
+use parquet::file::metadata::{KeyValue, ParquetMetaData};
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::file::writer::SerializedFileWriter;
@@ -371,29 +371,29 @@ impl ParquetFile {
 impl ParquetFile {
     /// Every column chunk of row group `g` lies inside the file.
     fn check_byte_ranges(&self, g: usize) -> Result<(), ReadError> {
-        for (j, c) in self
-            .reader
-            .metadata()
-            .row_group(g)
-            .columns()
-            .iter()
-            .enumerate()
-        {
-            let start = c.dictionary_page_offset().unwrap_or(c.data_page_offset());
-            let inside = [start, c.data_page_offset(), c.compressed_size()]
-                .iter()
-                .all(|v| *v >= 0)
-                && (start as u64)
-                    .checked_add(c.compressed_size() as u64)
-                    .is_some_and(|end| end <= self.len);
-            if !inside {
-                return Err(ReadError::Undecodable(format!(
-                    "column chunk {j} of row group {g} lies outside the file"
-                )));
-            }
+        match chunk_outside(self.reader.metadata(), g, self.len) {
+            Some(j) => Err(ReadError::Undecodable(format!(
+                "column chunk {j} of row group {g} lies outside the file"
+            ))),
+            None => Ok(()),
         }
-        Ok(())
     }
+}
+
+/// The first column chunk of row group `g` that does not lie inside a file
+/// of `len` bytes, if any (the parquet decoder asserts, that is panics, on
+/// such a chunk, so every reader checks this first).
+pub(crate) fn chunk_outside(meta: &ParquetMetaData, g: usize, len: u64) -> Option<usize> {
+    meta.row_group(g).columns().iter().position(|c| {
+        let start = c.dictionary_page_offset().unwrap_or(c.data_page_offset());
+        let inside = [start, c.data_page_offset(), c.compressed_size()]
+            .iter()
+            .all(|v| *v >= 0)
+            && (start as u64)
+                .checked_add(c.compressed_size() as u64)
+                .is_some_and(|end| end <= len);
+        !inside
+    })
 }
 
 /// A column's name, physical and logical type and repetition, for messages.

@@ -11,6 +11,7 @@
 
 use crate::cli::commands::eval_csv::Classify;
 use crate::cli::commands::eval_table::{Cells, Table};
+use crate::store::parquet_file::chunk_outside;
 use bytes::Bytes;
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;
@@ -52,20 +53,12 @@ fn text(f: &Field) -> String {
 /// Every column chunk of the file lies inside it (the decoder asserts,
 /// that is panics, on a chunk that does not).
 fn check_ranges(reader: &SerializedFileReader<Bytes>, len: u64) -> Result<(), String> {
-    for (g, rg) in reader.metadata().row_groups().iter().enumerate() {
-        for (j, c) in rg.columns().iter().enumerate() {
-            let start = c.dictionary_page_offset().unwrap_or(c.data_page_offset());
-            let inside = [start, c.data_page_offset(), c.compressed_size()]
-                .iter()
-                .all(|v| *v >= 0)
-                && (start as u64)
-                    .checked_add(c.compressed_size() as u64)
-                    .is_some_and(|end| end <= len);
-            if !inside {
-                return Err(format!(
-                    "column chunk {j} of row group {g} lies outside the file"
-                ));
-            }
+    let meta = reader.metadata();
+    for g in 0..meta.num_row_groups() {
+        if let Some(j) = chunk_outside(meta, g, len) {
+            return Err(format!(
+                "column chunk {j} of row group {g} lies outside the file"
+            ));
         }
     }
     Ok(())
