@@ -390,10 +390,14 @@ fn for_a_linear_goal_p_n_is_the_row_space_projector_and_the_split_adds_up() {
         .collect();
     let split = g.population_ucm(&iso, 1000).unwrap();
     assert!(split.dv.abs() < 1e-14 && (split.dvz - split.dvz_baseline).abs() < 1e-14);
-    // A subset no larger than the goal has no tangent space.
+    // A subset as large as the goal has no tangent space and no UCM
+    // split; a smaller one no normal space of rank m.
+    let flat = Manifold::new(Plane::SPEC, &q, &a, &scales, &[0, 1]).unwrap();
+    assert!(flat.tangent_basis.is_empty());
+    assert_eq!(flat.population_ucm(&iso, 1000), None);
     assert!(matches!(
-        Manifold::new(Plane::SPEC, &q, &a, &scales, &[0, 1]),
-        Err(ManifoldError::TooSmall { k: 2, m: 2 })
+        Manifold::new(Plane::SPEC, &q, &a, &scales, &[0]),
+        Err(ManifoldError::TooSmall { k: 1, m: 2 })
     ));
 }
 
@@ -407,7 +411,7 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
     assert_eq!(j.jacobian[0].map(f64::to_bits), g.grad.map(f64::to_bits));
     let scales = Line::SPEC.nominal_scales(&q.0, false);
     let s7: [f64; 7] = scales.clone().try_into().unwrap();
-    for subset in [vec![0, 2, 6], (0..7).collect::<Vec<usize>>(), vec![1, 4]] {
+    for subset in [vec![0, 2, 6], (0..7).collect::<Vec<usize>>(), vec![1, 4], vec![6]] {
         let comps: Vec<_> = subset
             .iter()
             .map(|&i| airgem_core::task::Component::ALL[i])
@@ -417,6 +421,20 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
         assert_eq!(new.sensitivities[0].to_bits(), old.sensitivity.to_bits());
         assert_eq!(new.normal_basis[0], old.normal);
         assert_eq!(new.tangent_basis, old.tangent_basis);
+        // Every shot's split, bit for bit, at deviations of every size.
+        for (r, size) in [1e-9, 1e-4, 0.3].iter().enumerate() {
+            let dq: Vec<f64> = (0..7)
+                .map(|i| size * s7[i] * ((i * 7 + r * 3) as f64 * 0.77).sin())
+                .collect();
+            let qq = TaskVector(std::array::from_fn(|i| q.0[i] + dq[i]));
+            let (o, w) = (old.split(&qq), new.split(&qq.0));
+            assert_eq!(o.normal.to_bits(), w.normal.to_bits());
+            assert_eq!(w.normal_coordinates, vec![o.normal]);
+            assert_eq!(o.tangent.to_bits(), w.tangent.to_bits());
+            assert_eq!(o.tangent_vector, w.tangent_vector);
+            assert_eq!(o.tangent_coordinates, w.tangent_coordinates);
+            assert_eq!(w.linear_errors, vec![o.linear_error]);
+        }
         // The population split, every number.
         let mut cov = [[0.0; 7]; 7];
         for (i, row) in cov.iter_mut().enumerate() {
@@ -425,10 +443,11 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
             }
         }
         let covv: Vec<Vec<f64>> = cov.iter().map(|r| r.to_vec()).collect();
-        let (a, b) = (
-            old.population_ucm(&cov, 500).unwrap(),
-            new.population_ucm(&covv, 500).unwrap(),
-        );
+        let (a, b) = match (old.population_ucm(&cov, 500), new.population_ucm(&covv, 500)) {
+            (Some(a), Some(b)) => (a, b),
+            (None, None) if subset.len() == 1 => continue,
+            (a, b) => panic!("{subset:?}: {a:?} against {b:?}"),
+        };
         for (x, y) in [
             (a.v_ucm, b.v_ucm),
             (a.v_ort, b.v_ort),

@@ -48,7 +48,7 @@ fn main() {
             (Some((lo, hi)), Some(v)) => lo <= v && v <= hi,
             _ => false,
         };
-        let k = exp.geometry.subset.len();
+        let k = exp.line().subset.len();
         let dvz_pop = s
             .dv_population
             .and_then(|d| airgem_runner::analysis::dvz(d, k));

@@ -54,8 +54,9 @@ pub enum ManifoldError {
     /// The subset is empty, repeats a component or names none of the task.
     #[error("the GEM subset must name at least one component of the task, each once")]
     BadSubset,
-    /// The subset has no more components than the goal: no tangent space.
-    #[error("the GEM subset has {k} components but the goal {m}: it needs more components than goal components")]
+    /// The subset has fewer components than the goal: the scaled Jacobian
+    /// cannot have rank m.
+    #[error("the GEM subset has {k} components but the goal {m}: it needs at least as many components as goal components")]
     TooSmall {
         /// Subset size.
         k: usize,
@@ -99,6 +100,25 @@ pub struct Manifold {
     pub goal_directions: Vec<Vec<f64>>,
     /// The tangent basis b_1..b_{k-m} over the subset.
     pub tangent_basis: Vec<Vec<f64>>,
+}
+
+/// One deviation split over the GEM ([`Manifold::split`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ManifoldSplit {
+    /// u's coordinate along each normal basis vector v_i (dimensionless).
+    pub normal_coordinates: Vec<f64>,
+    /// For m = 1 the signed coordinate u.n; for m > 1 the normal part's
+    /// norm (dimensionless).
+    pub normal: f64,
+    /// The norm of u's tangent part (dimensionless).
+    pub tangent: f64,
+    /// u's tangent part over the subset (dimensionless).
+    pub tangent_vector: Vec<f64>,
+    /// u's coordinate along each tangent basis vector (dimensionless).
+    pub tangent_coordinates: Vec<f64>,
+    /// The linear prediction of each goal component's error, J (q - q*),
+    /// the goal's units.
+    pub linear_errors: Vec<f64>,
 }
 
 /// The population UCM split of a noise covariance (module documentation).
@@ -241,7 +261,7 @@ impl Manifold {
             return Err(ManifoldError::BadSubset);
         }
         let k = sub.len();
-        if k <= m {
+        if k < m {
             return Err(ManifoldError::TooSmall { k, m });
         }
         if sub
@@ -344,6 +364,59 @@ impl Manifold {
             .collect()
     }
 
+    /// Split the deviation of `q` (n, SI) from q*: its scaled deviation u
+    /// over the subset, u's coordinates along the normal basis (`n1 .. nm`,
+    /// in the order of the sensitivities) and their norm, the norm of u's
+    /// tangent part and its coordinates along the tangent basis (`t1 ..`),
+    /// and the linear prediction J (q - q*) of each goal component (SI, over
+    /// all n components).
+    ///
+    /// For m = 1 every number is [`super::Geometry::split`]'s, bit for bit:
+    /// the same sums in the same order (the tangent part is u - (u.n) n, not
+    /// P_T u by the basis).
+    pub fn split(&self, q: &[f64]) -> ManifoldSplit {
+        let u = self.scaled_deviation(q);
+        let normal_coordinates: Vec<f64> = self
+            .normal_basis
+            .iter()
+            .map(|v| u.iter().zip(v).map(|(a, b)| a * b).sum())
+            .collect();
+        let mut tangent_vector = u.clone();
+        for (v, c) in self.normal_basis.iter().zip(&normal_coordinates) {
+            for (t, x) in tangent_vector.iter_mut().zip(v) {
+                *t -= c * x;
+            }
+        }
+        let tangent = tangent_vector.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let tangent_coordinates = self
+            .tangent_basis
+            .iter()
+            .map(|b| b.iter().zip(&u).map(|(x, y)| x * y).sum())
+            .collect();
+        let linear_errors = self
+            .jacobian
+            .iter()
+            .map(|row| {
+                (0..row.len())
+                    .map(|i| row[i] * (q[i] - self.q_star[i]))
+                    .sum()
+            })
+            .collect();
+        let normal_norm = if normal_coordinates.len() == 1 {
+            normal_coordinates[0]
+        } else {
+            normal_coordinates.iter().map(|v| v * v).sum::<f64>().sqrt()
+        };
+        ManifoldSplit {
+            normal_coordinates,
+            normal: normal_norm,
+            tangent,
+            tangent_vector,
+            tangent_coordinates,
+            linear_errors,
+        }
+    }
+
     /// The covariance (n x n, SI) restricted to the subset and scaled,
     /// Sigma_s = S^-1 Sigma S^-1 (k x k).
     pub fn scaled_covariance(&self, cov: &[Vec<f64>]) -> Vec<Vec<f64>> {
@@ -381,7 +454,7 @@ impl Manifold {
     /// the subset or with fewer than 2 shots.
     pub fn population_ucm(&self, cov: &[Vec<f64>], shots: u64) -> Option<UcmSplit> {
         let (k, m) = (self.k(), self.m());
-        if shots < 2 {
+        if shots < 2 || k == m {
             return None;
         }
         let su = self.scaled_covariance(cov);

@@ -22,7 +22,7 @@ pub use goal_moments::{
     complete_goal_moments, expand_goal, linear_goal_covariance, quadratic_goal_moments, GoalMoments,
 };
 pub use jacobian::{hessians, jacobian, partials, Hessians, Jacobian};
-pub use manifold::{Manifold, ManifoldError, UcmSplit};
+pub use manifold::{Manifold, ManifoldError, ManifoldSplit, UcmSplit};
 pub use moments::{
     expand, expand_with, quadratic_moments, CompleteMoments, Expansion, Moments, NoiseMoments,
 };

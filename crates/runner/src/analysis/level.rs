@@ -19,6 +19,7 @@
 //! ratio the same interval transformed; V_UCM, V_ORT, ΔV and ΔVz use the
 //! deterministic block bootstrap of [`crate::analysis::bootstrap`].
 
+use crate::experiment::record::vector7;
 use crate::analysis::bootstrap::intervals;
 use crate::analysis::moments::{CoMoments, Moments};
 use crate::analysis::reduce::{Blocked, UnitStats};
@@ -137,7 +138,7 @@ impl Piece {
         if cfg.strike_rule() == StrikeRule::Exact {
             return None;
         }
-        let shot = airgem_core::goal::shoot(&rec.geometry.q_star, &cfg).ok()?;
+        let shot = airgem_core::goal::shoot(&rec.line().q_star, &cfg).ok()?;
         Some(Piece {
             strike_time: shot.strike_time,
         })
@@ -153,7 +154,7 @@ fn sample_mean_normal(rec: &Record, t: &LevelStats) -> Option<Vec<f64>> {
         *qi = m.mean()?;
     }
     let g = gradient(&TaskVector(q), &rec.manifest.shot_config()).ok()?;
-    let geo = &rec.geometry;
+    let geo = rec.line();
     let gs: Vec<f64> = geo
         .subset
         .iter()
@@ -204,7 +205,7 @@ impl LevelStats {
         }
         if rows.is_ok(i) {
             self.ok += 1;
-            if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final[i]) {
+            if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final()[i]) {
                 self.goal.push(g);
                 self.y_final.push(y);
             }
@@ -215,7 +216,7 @@ impl LevelStats {
             self.failures[j] += 1;
         }
         self.normal.push(rows.normal[i]);
-        let u = geo.scaled_deviation(&TaskVector(rows.q_at(i)));
+        let u = geo.scaled_deviation(&TaskVector(vector7(&rows.q_at(i))));
         // Per-DOF tangent variance uses the tangent vector of u itself.
         let un: f64 = u.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
         for (j, t) in self.tangent.iter_mut().enumerate() {
@@ -379,7 +380,7 @@ impl Blocked<LevelStats> {
     pub fn finish(&self, rec: &Record, level: usize, seed: u64, replicates: usize) -> LevelSummary {
         let piece = self.context().piece;
         let noise = rec.levels()[level];
-        let geo = &rec.geometry;
+        let geo = rec.line();
         let k = geo.subset.len();
         let t = self.total();
         let (normal, normal_tilt_deg) = match rec.manifest.linearization {
@@ -417,7 +418,20 @@ impl Blocked<LevelStats> {
             (seed, level as u64),
             replicates,
         );
-        let pred = rec.derived.predictions[level];
+        // The line task's scalar predictions (a task with m > 1 is summarized by
+        // its own statistics, not these).
+        let pred = rec.derived.predictions[level]
+            .line()
+            .copied()
+            .unwrap_or(crate::experiment::derived::Prediction {
+                linear_std: f64::NAN,
+                quadratic_mean_shift: f64::NAN,
+                quadratic_variance: f64::NAN,
+                complete_mean_shift: f64::NAN,
+                complete_variance: f64::NAN,
+                dv_population: None,
+                dv_sd: None,
+            });
         let linear_std = pred.linear_std;
         let std_goal_error = t.goal.std();
         let std_goal_error_ci = t.goal.std_interval(Z95);

@@ -26,7 +26,7 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     let piece = Piece::of(rec);
     (0..rec.levels().len())
         .map(|level| {
-            let empty = LevelAccumulator::for_level(&rec.geometry, piece, rec.manifest.units());
+            let empty = LevelAccumulator::for_level(rec.line(), piece, rec.manifest.units());
             let acc = reduce::<Rows, _>(ds, 0, level, empty)?;
             Ok(acc.finish(rec, level, rec.manifest.seed, REPLICATES))
         })
@@ -132,7 +132,7 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         )
         .opt("mean_y_final", |l| l.mean_y_final)
         .with_interval("std_normal", |l| l.std_normal, |l| l.std_normal_ci);
-    for (j, comp) in rec.geometry.subset.iter().enumerate() {
+    for (j, comp) in rec.line().subset.iter().enumerate() {
         c.with_interval(
             &format!("tangent_var_{}", comp.name()),
             move |l| l.tangent_var[j],
@@ -230,8 +230,8 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         s,
         "model `{model}`, f(q*) = {:.9} m, target {} m, sensitivity {:.6e} m, manifest {}, {}\n",
         rec.y_star(),
-        rec.target(),
-        rec.geometry.sensitivity,
+        rec.line_target(),
+        rec.line().sensitivity,
         rec.hash,
         rec.engine
     );
@@ -324,7 +324,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete**: {missing} planned shots are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
     }
-    let subset: Vec<&str> = rec.geometry.subset.iter().map(|c| c.name()).collect();
+    let subset: Vec<&str> = rec.line().subset.iter().map(|c| c.name()).collect();
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
     let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::experiment::manifest::Linearization::QStar => "q* as well", crate::experiment::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });

@@ -15,6 +15,7 @@
 //! stationary (N → ∞) value and `expected` the exact expectation of the
 //! estimator for N trials from d_0 = 0.
 
+use crate::experiment::record::matrix7;
 use crate::analysis::bootstrap::{intervals, REPLICATES};
 use crate::analysis::level::Interval;
 use crate::analysis::linear_theory::{Expected, LinearModel};
@@ -204,7 +205,7 @@ impl UnitStats for BlockStats {
 /// The scaled covariance of a noise over the subset at `mult`:
 /// (S⁻¹ Σ S⁻¹)·mult² restricted to the subset, as a k×k matrix.
 fn scaled_covariance(rec: &Record, cov: &[[f64; N_TASK]; N_TASK], mult: f64) -> Vec<Vec<f64>> {
-    let geo = &rec.geometry;
+    let geo = rec.line();
     geo.subset
         .iter()
         .map(|a| {
@@ -236,7 +237,7 @@ fn linear_mean_goal_error(rec: &Record, normal_gain: f64) -> f64 {
     if normal_gain > 0.0 {
         0.0
     } else {
-        rec.y_star() - rec.target()
+        rec.y_star() - rec.line_target()
     }
 }
 
@@ -276,11 +277,11 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
     let (Some(spec), Some(derived)) = (m.sequence(), rec.derived.sequence.as_ref()) else {
         return Ok(Vec::new());
     };
-    let geo = &rec.geometry;
+    let geo = rec.line();
     let dims = geo.tangent_basis.len();
     let windows = dfa_windows(spec.trials as usize);
     let process = rec.covariance();
-    let execution: Option<[[f64; N_TASK]; N_TASK]> = derived.execution_covariance.map(|c| c.into());
+    let execution: Option<[[f64; N_TASK]; N_TASK]> = derived.execution_covariance.as_ref().map(|c| matrix7(&c.values()));
     let mut out = Vec::new();
     for (ci, gains) in derived.gains.iter().enumerate() {
         for (level, &mult) in rec.levels().iter().enumerate() {

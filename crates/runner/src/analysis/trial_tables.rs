@@ -78,7 +78,7 @@ pub fn encode_parquet(
     rows: &[TrialSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    columns(rec.geometry.tangent_basis.len()).encode(rows, &rec.engine, parts_digest)
+    columns(rec.line().tangent_basis.len()).encode(rows, &rec.engine, parts_digest)
 }
 
 fn num(v: Option<f64>) -> String {
@@ -201,8 +201,8 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         "model `{}`, f(q*) = {:.9} m, target {} m, sensitivity |g_s| = {:.6e} m, {} sequences of {trials} trials per controller and level, manifest {}, {}\n",
         m.model.name(),
         rec.y_star(),
-        rec.target(),
-        rec.geometry.sensitivity,
+        rec.line_target(),
+        rec.line().sensitivity,
         m.units(),
         rec.hash,
         rec.engine
@@ -262,7 +262,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         |t| &t.tangent_mean,
     );
     gain_table(&mut s, rows);
-    for i in 0..rec.geometry.tangent_basis.len() {
+    for i in 0..rec.line().tangent_basis.len() {
         coordinate_table(
             &mut s,
             &format!("Tangent direction t{}", i + 1),

@@ -7,48 +7,49 @@ use crate::experiment::Experiment;
 use crate::store::schema::Rows;
 use crate::store::write::EncodedPart;
 use crate::store::{Dataset, DatasetError};
-use airgem_core::batch::shoot_batch;
 use airgem_core::status::Status;
-use airgem_core::task::TaskVector;
 use std::ops::Range;
 
 /// Compute shots `range` of level `level` (each a pure function of the
 /// manifest, the level and the shot index). The shots are evaluated
-/// together by [`shoot_batch`], which runs them in SIMD lanes where the CPU
-/// has them, with results bit-identical to one shot at a time.
+/// together by the task's batch ([`crate::experiment::task::TaskModel::shoot`]),
+/// which runs them in SIMD lanes where the CPU has them, with results
+/// bit-identical to one shot at a time.
 pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
     let mult = exp.manifest.levels[level];
     let n = (range.end - range.start) as usize;
-    let qs: Vec<TaskVector> = range
+    let qs: Vec<Vec<f64>> = range
         .clone()
         .map(|j| {
-            exp.noise
-                .draw(&exp.q_star, mult, exp.manifest.seed, level as u64, j)
+            let mut q = Vec::with_capacity(exp.q_star.len());
+            exp.noise.draw_into(
+                &exp.q_star,
+                mult,
+                exp.manifest.seed,
+                level as u64,
+                j,
+                &mut q,
+            );
+            q
         })
         .collect();
     let mut shots = Vec::with_capacity(n);
-    shoot_batch(&exp.cfg, &qs, &mut shots);
-    let mut rows = Rows::with_capacity(n, exp.geometry.tangent_basis.len());
+    exp.task.shoot(&qs, &mut shots);
+    let mut rows = Rows::with_capacity(exp.spec(), n, exp.gem.tangent_basis.len());
     for ((j, q), shot) in range.zip(&qs).zip(shots) {
         rows.noise.push(mult);
         rows.shot.push(j);
-        for (col, v) in rows.q.iter_mut().zip(q.0) {
-            col.push(v);
+        for (col, v) in rows.q.iter_mut().zip(q) {
+            col.push(*v);
         }
-        rows.push_split(&exp.geometry.split(q));
+        rows.push_split(&exp.gem.split(q));
         match shot {
             Ok(s) => {
-                rows.y_final.push(Some(s.y_final));
-                rows.goal_error.push(Some(s.goal_error));
-                rows.strike_time.push(Some(s.strike_time));
-                rows.puck_speed.push(Some(s.puck_speed));
+                rows.push_outcome(Some(&s));
                 rows.status.push(Status::Ok);
             }
             Err(e) => {
-                rows.y_final.push(None);
-                rows.goal_error.push(None);
-                rows.strike_time.push(None);
-                rows.puck_speed.push(None);
+                rows.push_outcome(None);
                 rows.status.push(e.status());
             }
         }

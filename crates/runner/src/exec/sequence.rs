@@ -15,7 +15,7 @@
 //! controller sees the same noise.
 //!
 //! The sequences of a chunk advance together: trial k of every sequence is
-//! shot in one [`shoot_batch`] (SIMD lanes where the CPU has them, with
+//! shot in one batch of the task (SIMD lanes where the CPU has them, with
 //! results bit-identical to one shot at a time), then each sequence takes
 //! its correction.
 
@@ -23,16 +23,15 @@ use crate::experiment::derived::ControllerGains;
 use crate::experiment::plan::Chunk;
 use crate::experiment::Experiment;
 use crate::store::schema::TrialRows;
-use airgem_core::batch::shoot_batch;
+use crate::experiment::task::TaskNoise;
 use airgem_core::status::Status;
-use airgem_core::task::TaskVector;
-use airgem_sampler::{trial_rng, NoiseModel, TrialNoise};
+use airgem_sampler::{trial_rng, TrialNoise};
 
 /// A noise draw of trial `trial` of `sequence`, scaled over the subset:
 /// S⁻¹(draw − q*) restricted to the subset's components.
 fn scaled_draw(
     exp: &Experiment,
-    model: &NoiseModel,
+    model: &TaskNoise,
     c: &Chunk,
     sequence: u64,
     trial: u64,
@@ -41,15 +40,15 @@ fn scaled_draw(
     let mult = exp.manifest.levels[c.level];
     let mut rng = trial_rng(exp.manifest.seed, c.level as u64, sequence, trial, noise);
     let q = model.draw_from(&exp.q_star, mult, &mut rng);
-    exp.geometry.scaled_deviation(&q)
+    exp.gem.scaled_deviation(&q)
 }
 
 /// The task vector that plans deviation `x` (scaled, over the subset).
-fn planned(exp: &Experiment, x: &[f64]) -> TaskVector {
-    let geo = &exp.geometry;
-    let mut q = exp.q_star;
-    for (c, xi) in geo.subset.iter().zip(x) {
-        q.0[c.index()] += geo.scales[c.index()] * xi;
+fn planned(exp: &Experiment, x: &[f64]) -> Vec<f64> {
+    let geo = &exp.gem;
+    let mut q = exp.q_star.clone();
+    for (&c, xi) in geo.subset.iter().zip(x) {
+        q[c] += geo.scales[c] * xi;
     }
     q
 }
@@ -64,16 +63,21 @@ pub fn compute_trials(
     c: &Chunk,
 ) -> TrialRows {
     let (gp, gt) = (gains.normal_gain, gains.tangent_gain);
-    let geo = &exp.geometry;
+    let geo = &exp.gem;
+    let spec = exp.spec();
+    // The controllers act along the one normal of a goal of m = 1 (the
+    // manifest refuses a sequence of any other task).
+    let (normal, sensitivity) = (&geo.normal_basis[0], geo.sensitivities[0]);
     let k = geo.subset.len();
     let n_seq = c.len() as usize;
     // Sequence-major rows: row of (sequence i, trial t) is i·trials + t.
-    let mut rows = TrialRows::with_capacity(n_seq * trials as usize, geo.tangent_basis.len());
+    let mut rows =
+        TrialRows::with_capacity(spec, n_seq * trials as usize, geo.tangent_basis.len());
     let mut per_seq: Vec<TrialRows> = (0..n_seq)
-        .map(|_| TrialRows::with_capacity(trials as usize, geo.tangent_basis.len()))
+        .map(|_| TrialRows::with_capacity(spec, trials as usize, geo.tangent_basis.len()))
         .collect();
     let mut x = vec![vec![0.0; k]; n_seq];
-    let mut qs: Vec<TaskVector> = Vec::with_capacity(n_seq);
+    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(n_seq);
     let mut shots = Vec::with_capacity(n_seq);
     for t in 0..trials {
         qs.clear();
@@ -87,43 +91,36 @@ pub fn compute_trials(
             qs.push(planned(exp, &d));
         }
         shots.clear();
-        shoot_batch(&exp.cfg, &qs, &mut shots);
+        exp.task.shoot(&qs, &mut shots);
         for (i, (q, shot)) in qs.iter().zip(&shots).enumerate() {
             let s = c.start + i as u64;
             let split = geo.split(q);
             let r = &mut per_seq[i];
             r.sequence.push(s);
             r.trial.push(t);
-            for (col, v) in r.q.iter_mut().zip(q.0) {
-                col.push(v);
+            for (col, v) in r.q.iter_mut().zip(q) {
+                col.push(*v);
             }
             // The correction: from the observed goal error and the executed
             // tangent deviation; none after a failed shot.
             let u: Vec<f64> = match shot {
                 Ok(sh) => {
-                    r.y_final.push(Some(sh.y_final));
-                    r.goal_error.push(Some(sh.goal_error));
+                    r.push_outcome(Some(sh));
                     r.status.push(Status::Ok);
-                    let along = gp * sh.goal_error / geo.sensitivity;
-                    geo.normal
+                    let along = gp * sh.goal_error[0] / sensitivity;
+                    normal
                         .iter()
                         .zip(&split.tangent_vector)
                         .map(|(n, tv)| -along * n - gt * tv)
                         .collect()
                 }
                 Err(e) => {
-                    r.y_final.push(None);
-                    r.goal_error.push(None);
+                    r.push_outcome(None);
                     r.status.push(e.status());
                     vec![0.0; k]
                 }
             };
-            r.normal.push(split.normal);
-            r.tangent.push(split.tangent);
-            for (col, v) in r.tangent_coords.iter_mut().zip(&split.tangent_coordinates) {
-                col.push(*v);
-            }
-            r.linear_error.push(split.linear_error);
+            r.push_split(&split);
             r.correction
                 .push(u.iter().map(|v| v * v).sum::<f64>().sqrt());
             if t + 1 < trials {

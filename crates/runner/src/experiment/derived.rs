@@ -8,147 +8,202 @@
 //! from its own.
 
 use crate::experiment::sequence::SequenceSpec;
-use airgem_core::gem::{Geometry, NoiseMoments};
-use airgem_core::task::{Component, N_TASK};
+use crate::experiment::task::NoiseSummary;
+use airgem_core::gem::Manifold;
+use airgem_core::task::TaskSpec;
+use serde::ser::SerializeMap;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-/// Seven numbers keyed by component name (the Parquet column names), in SI.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Named {
-    /// Shoulder stiffness component.
-    pub kappa_o: f64,
-    /// Shoulder damping component.
-    pub c_o: f64,
-    /// Elbow stiffness component.
-    pub kappa_a: f64,
-    /// Elbow damping component.
-    pub c_a: f64,
-    /// Shoulder rest-angle component.
-    pub theta_o0: f64,
-    /// Elbow rest-angle component.
-    pub theta_a0: f64,
-    /// Puck-position component.
-    pub y_p0: f64,
+/// Numbers keyed by name (a task's components, or its goal components),
+/// in the task's order, SI: a JSON object whose keys are written in that
+/// order and read back in the order found (the record's reader checks the
+/// names against the task).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Named(pub Vec<(String, f64)>);
+
+impl Named {
+    /// `values[i]` under `names[i]`.
+    pub fn of<'a>(names: impl IntoIterator<Item = &'a str>, values: &[f64]) -> Named {
+        Named(
+            names
+                .into_iter()
+                .zip(values)
+                .map(|(n, v)| (n.to_string(), *v))
+                .collect(),
+        )
+    }
+
+    /// `values[i]` under the task's component names.
+    pub fn components(spec: &TaskSpec, values: &[f64]) -> Named {
+        Named::of(spec.components.iter().map(|c| c.name), values)
+    }
+
+    /// The values, in order.
+    pub fn values(&self) -> Vec<f64> {
+        self.0.iter().map(|(_, v)| *v).collect()
+    }
+
+    /// The names, in order.
+    pub fn names(&self) -> Vec<&str> {
+        self.0.iter().map(|(n, _)| n.as_str()).collect()
+    }
 }
 
-impl From<[f64; N_TASK]> for Named {
-    fn from(v: [f64; N_TASK]) -> Named {
-        Named {
-            kappa_o: v[0],
-            c_o: v[1],
-            kappa_a: v[2],
-            c_a: v[3],
-            theta_o0: v[4],
-            theta_a0: v[5],
-            y_p0: v[6],
+impl Serialize for Named {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Named {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Named, D::Error> {
+        Ok(Named(ordered_map::<D, f64>(d)?))
+    }
+}
+
+/// A JSON object read in the order of its keys, refusing a repeated key.
+fn ordered_map<'de, D: serde::Deserializer<'de>, V: Deserialize<'de>>(
+    d: D,
+) -> Result<Vec<(String, V)>, D::Error> {
+    struct Visit<V>(std::marker::PhantomData<V>);
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Visit<V> {
+        type Value = Vec<(String, V)>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("an object keyed by name")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+            let mut out: Vec<(String, V)> = Vec::new();
+            while let Some((k, v)) = a.next_entry::<String, V>()? {
+                if out.iter().any(|(n, _)| *n == k) {
+                    return Err(serde::de::Error::custom(format!("'{k}' is given twice")));
+                }
+                out.push((k, v));
+            }
+            Ok(out)
         }
     }
-}
-
-impl From<Named> for [f64; N_TASK] {
-    fn from(n: Named) -> [f64; N_TASK] {
-        [
-            n.kappa_o, n.c_o, n.kappa_a, n.c_a, n.theta_o0, n.theta_a0, n.y_p0,
-        ]
-    }
+    d.deserialize_map(Visit(std::marker::PhantomData))
 }
 
 /// A vector over the GEM subset keyed by component name: exactly the
-/// subset's components are present (in task order), the others absent.
-/// Dimensionless (scaled coordinates u).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SubsetVector {
-    /// Shoulder stiffness component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kappa_o: Option<f64>,
-    /// Shoulder damping component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub c_o: Option<f64>,
-    /// Elbow stiffness component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kappa_a: Option<f64>,
-    /// Elbow damping component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub c_a: Option<f64>,
-    /// Shoulder rest-angle component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta_o0: Option<f64>,
-    /// Elbow rest-angle component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta_a0: Option<f64>,
-    /// Puck-position component.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub y_p0: Option<f64>,
+/// subset's components are present (in task order). Dimensionless (scaled
+/// coordinates u).
+pub type SubsetVector = Named;
+
+/// The vector with entry `v[j]` for component `subset[j]` (positions in q)
+/// of `spec`'s task.
+pub fn subset_vector(spec: &TaskSpec, subset: &[usize], v: &[f64]) -> SubsetVector {
+    Named::of(subset.iter().map(|&i| spec.components[i].name), v)
 }
 
-impl SubsetVector {
-    /// The vector with entry `v[j]` for component `subset[j]`.
-    pub fn of(subset: &[Component], v: &[f64]) -> SubsetVector {
-        let mut out = SubsetVector::default();
-        for (c, x) in subset.iter().zip(v) {
-            let slot = match c {
-                Component::KappaO => &mut out.kappa_o,
-                Component::CO => &mut out.c_o,
-                Component::KappaA => &mut out.kappa_a,
-                Component::CA => &mut out.c_a,
-                Component::ThetaO0 => &mut out.theta_o0,
-                Component::ThetaA0 => &mut out.theta_a0,
-                Component::YP0 => &mut out.y_p0,
-            };
-            *slot = Some(*x);
-        }
-        out
+/// A matrix as rows keyed by name, each a [`Named`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedMatrix(pub Vec<(String, Named)>);
+
+impl NamedMatrix {
+    /// Row `i` of `m` under `rows[i]`, its columns under `cols`.
+    pub fn of<'a>(
+        rows: impl IntoIterator<Item = &'a str>,
+        cols: &[&str],
+        m: &[Vec<f64>],
+    ) -> NamedMatrix {
+        NamedMatrix(
+            rows.into_iter()
+                .zip(m)
+                .map(|(r, row)| (r.to_string(), Named::of(cols.iter().copied(), row)))
+                .collect(),
+        )
+    }
+
+    /// An n x n matrix over the task's components.
+    pub fn components(spec: &TaskSpec, m: &[Vec<f64>]) -> NamedMatrix {
+        let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+        NamedMatrix::of(names.iter().copied(), &names, m)
+    }
+
+    /// The rows' values.
+    pub fn values(&self) -> Vec<Vec<f64>> {
+        self.0.iter().map(|(_, r)| r.values()).collect()
+    }
+
+    /// Is it square over exactly the names `names`, rows and columns?
+    pub fn is_over(&self, names: &[&str]) -> bool {
+        self.0.len() == names.len()
+            && self
+                .0
+                .iter()
+                .zip(names)
+                .all(|((r, row), n)| r == n && row.names() == names)
     }
 }
 
-/// A 7 x 7 matrix as rows keyed by component name, each a [`Named`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NamedMatrix {
-    /// Row of the shoulder stiffness.
-    pub kappa_o: Named,
-    /// Row of the shoulder damping.
-    pub c_o: Named,
-    /// Row of the elbow stiffness.
-    pub kappa_a: Named,
-    /// Row of the elbow damping.
-    pub c_a: Named,
-    /// Row of the shoulder rest angle.
-    pub theta_o0: Named,
-    /// Row of the elbow rest angle.
-    pub theta_a0: Named,
-    /// Row of the puck position.
-    pub y_p0: Named,
-}
-
-impl From<[[f64; N_TASK]; N_TASK]> for NamedMatrix {
-    fn from(m: [[f64; N_TASK]; N_TASK]) -> NamedMatrix {
-        NamedMatrix {
-            kappa_o: m[0].into(),
-            c_o: m[1].into(),
-            kappa_a: m[2].into(),
-            c_a: m[3].into(),
-            theta_o0: m[4].into(),
-            theta_a0: m[5].into(),
-            y_p0: m[6].into(),
+impl Serialize for NamedMatrix {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
         }
+        m.end()
     }
 }
 
-impl From<NamedMatrix> for [[f64; N_TASK]; N_TASK] {
-    fn from(m: NamedMatrix) -> [[f64; N_TASK]; N_TASK] {
-        [
-            m.kappa_o.into(),
-            m.c_o.into(),
-            m.kappa_a.into(),
-            m.c_a.into(),
-            m.theta_o0.into(),
-            m.theta_a0.into(),
-            m.y_p0.into(),
-        ]
+impl<'de> Deserialize<'de> for NamedMatrix {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<NamedMatrix, D::Error> {
+        Ok(NamedMatrix(ordered_map::<D, Named>(d)?))
+    }
+}
+
+/// What the delta method and the injected noise predict for one level of
+/// a task with a goal of m > 1 components (the goals' units).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalPrediction {
+    /// The linear covariance J Σ Jᵀ, rows and columns keyed by goal.
+    pub linear_covariance: NamedMatrix,
+    /// The quadratic model's mean shift (noise mean included), by goal.
+    pub quadratic_mean_shift: Named,
+    /// The quadratic model's covariance.
+    pub quadratic_covariance: NamedMatrix,
+    /// The mean shift complete to O(ε⁴), by goal.
+    pub complete_mean_shift: Named,
+    /// The covariance complete to O(ε⁴).
+    pub complete_covariance: NamedMatrix,
+    /// ΔV of the injected noise itself, when the subset has a tangent space.
+    pub dv_population: Option<f64>,
+    /// Standard deviation of the sample ΔV over the level's shots.
+    pub dv_sd: Option<f64>,
+}
+
+/// One level's predictions: the line task's scalars, or the m-D goal's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LevelPrediction {
+    /// m = 1 (the line task), as every earlier release wrote it.
+    Line(Prediction),
+    /// m > 1.
+    Goal(GoalPrediction),
+}
+
+impl LevelPrediction {
+    /// The line task's prediction.
+    pub fn line(&self) -> Option<&Prediction> {
+        match self {
+            LevelPrediction::Line(p) => Some(p),
+            LevelPrediction::Goal(_) => None,
+        }
+    }
+
+    /// The m-D goal's prediction.
+    pub fn goal(&self) -> Option<&GoalPrediction> {
+        match self {
+            LevelPrediction::Line(_) => None,
+            LevelPrediction::Goal(p) => Some(p),
+        }
     }
 }
 
@@ -178,20 +233,38 @@ pub struct Prediction {
 pub struct Derived {
     /// Operating point after the optional solve, SI.
     pub q_star: Named,
-    /// f(q*), m.
-    pub y_star: f64,
-    /// Gradient of f at q*, m per SI unit of each component.
-    pub gradient: Named,
-    /// Hessian of f at q*, m per SI unit squared.
-    pub hessian: NamedMatrix,
+    /// f(q*), m (the line task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_star: Option<f64>,
+    /// The goal at q*, by goal component (a task with m > 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_star: Option<Named>,
+    /// Gradient of f at q*, m per SI unit of each component (the line task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gradient: Option<Named>,
+    /// The Jacobian at q*, rows keyed by goal component (m > 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jacobian: Option<NamedMatrix>,
+    /// Hessian of f at q*, m per SI unit squared (the line task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hessian: Option<NamedMatrix>,
+    /// Each goal component's Hessian at q* (m > 1), in goal order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hessians: Option<Vec<NamedMatrix>>,
     /// Axis scales s (SI per unit of the scaled coordinate u).
     pub scales: Named,
     /// Name of the scaling rule (`nominal`, `sigma`, `unit`, `explicit`).
     pub scaling: String,
     /// Components of the GEM split, in task order.
     pub subset: Vec<String>,
-    /// Unit normal of the GEM over the subset, in subset order (dimensionless).
-    pub normal: Vec<f64>,
+    /// Unit normal of the GEM over the subset, in subset order
+    /// (dimensionless; the line task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal: Option<Vec<f64>>,
+    /// The normal basis v_1..v_m over the subset, in the order of the
+    /// sensitivities (m > 1; column `n{i}` of a shot is v_i . u).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_basis: Option<Vec<SubsetVector>>,
     /// Orthonormal basis b_1..b_{k-1} of the GEM's tangent space over the
     /// subset, orthogonal to `normal` (dimensionless, scaled coordinates):
     /// entry i is b_{i+1}, the direction of the shot column `t{i+1}` =
@@ -200,12 +273,18 @@ pub struct Derived {
     /// [`airgem_core::gem::Geometry::tangent_basis`]); empty for a
     /// one-component subset.
     pub tangent_basis: Vec<SubsetVector>,
-    /// Sensitivity |S grad f| over the subset, m per unit of u.
-    pub sensitivity: f64,
+    /// Sensitivity |S grad f| over the subset, m per unit of u (the line
+    /// task).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<f64>,
+    /// The singular values of the scaled Jacobian over the subset, largest
+    /// first, the goal's units per unit of u (m > 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensitivities: Option<Vec<f64>>,
     /// Noise multiplier of each level (dimensionless).
     pub levels: Vec<f64>,
     /// The predictions of each level.
-    pub predictions: Vec<Prediction>,
+    pub predictions: Vec<LevelPrediction>,
     /// Absolute noise parameter per component at multiplier 1, SI (the std
     /// for Gaussian noise, the interval width for `uniform01`, the std before
     /// truncation for `truncated_gaussian`; dimensionless for `lognormal`, the
@@ -265,15 +344,16 @@ impl SequenceDerived {
     /// execution noise's absolute parameters and moments at multiplier 1.
     pub fn of(
         q: &SequenceSpec,
-        geo: &Geometry,
-        execution: Option<(&[f64; N_TASK], NoiseMoments)>,
+        gem: &Manifold,
+        execution: Option<(&[f64], &NoiseSummary)>,
     ) -> SequenceDerived {
+        let spec = gem.spec;
         SequenceDerived {
             gains: q
                 .controllers
                 .iter()
                 .map(|c| {
-                    let (normal_gain, tangent_gain) = c.law.gains(geo.sensitivity);
+                    let (normal_gain, tangent_gain) = c.law.gains(gem.sensitivities[0]);
                     ControllerGains {
                         controller: c.name.clone(),
                         law: c.law.name().to_string(),
@@ -282,9 +362,10 @@ impl SequenceDerived {
                     }
                 })
                 .collect(),
-            execution_sigma: execution.as_ref().map(|(s, _)| (**s).into()),
-            execution_covariance: execution.as_ref().map(|(_, m)| m.covariance().into()),
-            execution_mean_offset: execution.as_ref().map(|(_, m)| m.mean.into()),
+            execution_sigma: execution.map(|(s, _)| Named::components(spec, s)),
+            execution_covariance: execution
+                .map(|(_, m)| NamedMatrix::components(spec, &m.covariance)),
+            execution_mean_offset: execution.map(|(_, m)| Named::components(spec, &m.mean)),
         }
     }
 }
@@ -345,11 +426,12 @@ impl Derived {
         out
     }
 
-    /// The subset as components (names were validated when written).
-    pub(crate) fn subset_components(
+    /// The subset as positions in `spec`'s task vector.
+    pub(crate) fn subset_positions(
         &self,
-    ) -> Result<Vec<Component>, airgem_core::task::UnknownComponent> {
-        self.subset.iter().map(|n| n.parse::<Component>()).collect()
+        spec: &'static TaskSpec,
+    ) -> Result<Vec<usize>, airgem_core::task::UnknownName> {
+        self.subset.iter().map(|n| spec.index(n)).collect()
     }
 }
 

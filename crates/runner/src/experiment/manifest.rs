@@ -8,7 +8,10 @@ use crate::experiment::raw::{RawLevels, RawManifest, RawReport};
 use crate::experiment::sequence::{Controller, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::{Component, TaskVector, N_TASK};
+use crate::experiment::task::TaskModel;
+use airgem_core::goal::TaskConfig;
+use airgem_core::task::plane::Plane;
+use airgem_core::task::{Component, TaskKind, TaskSpec, TaskVector};
 use serde_json::{json, Value};
 
 /// How the report draws the experiment (the manifest's `report` section).
@@ -18,7 +21,7 @@ use serde_json::{json, Value};
 pub struct ReportSpec {
     /// The three subset components of the GEM view (Figures 4-5), in task
     /// order; `None`: the report chooses.
-    pub gem_view: Option<[Component; 3]>,
+    pub gem_view: Option<[usize; 3]>,
 }
 
 impl ReportSpec {
@@ -26,7 +29,8 @@ impl ReportSpec {
     /// exactly three distinct known components, each in `subset`.
     pub(crate) fn validate(
         raw: RawReport,
-        subset: &[Component],
+        subset: &[usize],
+        spec: &'static TaskSpec,
     ) -> Result<ReportSpec, ManifestError> {
         let Some(names) = raw.gem_view else {
             return Ok(ReportSpec::default());
@@ -43,16 +47,15 @@ impl ReportSpec {
         let mut view = Vec::with_capacity(3);
         for (i, n) in names.iter().enumerate() {
             let path = format!("report.gem_view[{i}]");
-            let c: Component = n
-                .parse()
-                .map_err(|e: airgem_core::task::UnknownComponent| err(&path, e.to_string()))?;
+            let c = spec.index(n).map_err(|e| err(&path, e.to_string()))?;
+            let name = spec.components[c].name;
             if view.contains(&c) {
-                return Err(err(path, format!("{c} is listed twice")));
+                return Err(err(path, format!("{name} is listed twice")));
             }
             if !subset.contains(&c) {
                 return Err(err(
                     path,
-                    format!("{c} is not in the subset, so the GEM view cannot show it"),
+                    format!("{name} is not in the subset, so the GEM view cannot show it"),
                 ));
             }
             view.push(c);
@@ -64,19 +67,21 @@ impl ReportSpec {
     }
 
     /// The canonical JSON of the section; `None` when nothing is set.
-    fn canonical(&self) -> Option<Value> {
-        self.gem_view
-            .map(|v| json!({"gem_view": v.iter().map(|c| c.name()).collect::<Vec<_>>()}))
+    fn canonical(&self, spec: &'static TaskSpec) -> Option<Value> {
+        self.gem_view.map(|v| {
+            json!({"gem_view": v.iter().map(|&c| spec.components[c].name).collect::<Vec<_>>()})
+        })
     }
 }
 
-/// Replace one component so that f(q*) = target.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Replace m components so that the goal at q* is the target.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SolveSpec {
-    /// Target, m.
-    pub target: f64,
-    /// The free component.
-    pub vary: Component,
+    /// Target (m numbers, the goal's units).
+    pub target: Vec<f64>,
+    /// The free components (positions in q), one per goal component, in
+    /// the order given.
+    pub vary: Vec<usize>,
 }
 
 /// Where the GEM normal of the UCM split is taken.
@@ -110,14 +115,19 @@ pub struct Manifest {
     pub name: String,
     /// Free-text description.
     pub description: Option<String>,
+    /// The task (`goal`).
+    pub task: TaskKind,
+    /// The plane task's constants (the defaults for the line task, which
+    /// has none; only the plane task's are part of the manifest).
+    pub plane: Plane,
     /// Dynamics model.
     pub model: ModelKind,
-    /// Operating point before any solve, SI.
-    pub q_star: TaskVector,
-    /// Optional solve for one component.
+    /// Operating point before any solve, SI, in task order (n).
+    pub q_star: Vec<f64>,
+    /// Optional solve for m components.
     pub solve: Option<SolveSpec>,
-    /// Target stopping position y_T, m.
-    pub target: f64,
+    /// The target, the goal's units (m numbers: y_T, or (x_T, y_T)).
+    pub target: Vec<f64>,
     /// The noise of every shot, or the process noise w of every trial.
     pub noise: NoiseSpec,
     /// A sequence experiment's execution noise η (executed and observed,
@@ -129,10 +139,13 @@ pub struct Manifest {
     pub design: Design,
     /// Master seed.
     pub seed: u64,
-    /// Axis scaling for the GEM split.
+    /// Axis scaling for the GEM split (a named one).
     pub scale: Scaling,
-    /// Components of the GEM split (default: the perturbed ones).
-    pub subset: Vec<Component>,
+    /// Explicit scales (n, SI) instead of `scale`, when given.
+    pub explicit_scale: Option<Vec<f64>>,
+    /// Components of the GEM split (positions in q, in task order;
+    /// default: the perturbed ones).
+    pub subset: Vec<usize>,
     /// Where the UCM split's normal is taken.
     pub linearization: Linearization,
     /// Integrator relative tolerance.
@@ -269,37 +282,70 @@ impl Manifest {
     /// keys sorted. Two manifests that mean the same experiment have the same
     /// canonical form (and hash).
     pub fn canonical(&self) -> Value {
-        let comps = |v: &[Option<f64>; N_TASK]| -> Value {
+        let spec = self.task.spec();
+        let comps = |v: &[f64]| -> Value {
             Value::Object(
-                Component::ALL
+                spec.components
                     .iter()
-                    .filter_map(|c| v[c.index()].map(|x| (c.name().to_string(), Value::from(x))))
+                    .zip(v)
+                    .map(|(c, x)| (c.name.to_string(), Value::from(*x)))
                     .collect(),
             )
         };
-        let scale = match self.scale {
-            Scaling::Explicit(s) => json!(s),
-            other => json!(other.to_string()),
+        let scale = match &self.explicit_scale {
+            Some(s) => json!(s),
+            None => json!(self.scale.to_string()),
+        };
+        // The line task's target and solve are numbers and its goal is not
+        // written, so its canonical form (and hash) is what it was before
+        // tasks were values.
+        let target = |t: &[f64]| match self.task {
+            TaskKind::Line => json!(t[0]),
+            TaskKind::Plane => json!(t),
         };
         let mut v = json!({
             "name": self.name,
             "description": self.description,
             "model": self.model.name(),
-            "q_star": comps(&self.q_star.0.map(Some)),
-            "solve": self.solve.map(|s| json!({"target": s.target, "vary": s.vary.name()})),
-            "target": self.target,
-            "noise": self.noise.canonical(),
+            "q_star": comps(&self.q_star),
+            "solve": self.solve.as_ref().map(|s| json!({
+                "target": target(&s.target),
+                "vary": match self.task {
+                    TaskKind::Line => json!(spec.components[s.vary[0]].name),
+                    TaskKind::Plane => json!(s.vary.iter().map(|&i| spec.components[i].name).collect::<Vec<_>>()),
+                },
+            })),
+            "target": target(&self.target),
+            "noise": self.noise.canonical(spec),
             "levels": self.levels,
             "seed": self.seed,
             "scale": scale,
-            "subset": self.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "subset": self.subset.iter().map(|&i| spec.components[i].name).collect::<Vec<_>>(),
             "linearization": self.linearization.name(),
             "rtol": self.rtol,
             "atol": self.atol,
             "chunk": self.chunk,
         });
+        if let (TaskKind::Plane, Some(m)) = (self.task, v.as_object_mut()) {
+            m.insert("goal".to_string(), json!(self.task.name()));
+            let p = &self.plane;
+            m.insert(
+                "plane".to_string(),
+                json!({
+                    "mallet_radius": p.mallet_radius,
+                    "puck_radius": p.puck_radius,
+                    "contact_friction": p.contact_friction,
+                    "rails": p.rails.map(|r| json!({
+                        "x": r.x,
+                        "y_max": r.y_max,
+                        "restitution": r.restitution,
+                        "friction": r.friction,
+                    })),
+                }),
+            );
+        }
         if let Some(m) = v.as_object_mut() {
-            if let Some(r) = self.report.canonical() {
+            if let Some(r) = self.report.canonical(spec) {
                 m.insert("report".to_string(), r);
             }
             match &self.design {
@@ -311,7 +357,7 @@ impl Manifest {
                 }
             }
             if let Some(e) = &self.execution_noise {
-                m.insert("execution_noise".to_string(), e.canonical());
+                m.insert("execution_noise".to_string(), e.canonical(spec));
             }
         }
         v
@@ -319,8 +365,16 @@ impl Manifest {
 
     /// The perturbed components (those with a sigma), in task order: the
     /// order of `correlation`'s rows and columns.
-    pub fn perturbed(&self) -> Vec<Component> {
+    pub fn perturbed(&self) -> Vec<usize> {
         self.noise.perturbed()
+    }
+
+    /// The scaling's name as recorded (`nominal`, …, or `explicit[…]`).
+    pub fn scale_name(&self) -> String {
+        match &self.explicit_scale {
+            Some(s) => format!("explicit{s:?}"),
+            None => self.scale.to_string(),
+        }
     }
 
     /// The units per partition that the plan tiles into part files: shots
@@ -465,13 +519,45 @@ impl Manifest {
         }
     }
 
-    /// The shot configuration: model, target and integrator tolerances.
+    /// The line task's shot configuration: model, target and integrator
+    /// tolerances (for a plane manifest, the line task's with its model and
+    /// tolerances: callers of line-only code check the task first).
     pub fn shot_config(&self) -> airgem_core::goal::ShotConfig {
         let mut cfg = airgem_core::goal::ShotConfig::for_model(self.model);
-        cfg.problem.target = self.target;
+        cfg.problem.target = self.target[0];
         cfg.solver.ode.rtol = self.rtol;
         cfg.solver.ode.atol = self.atol;
         cfg
+    }
+
+    /// The task's shot configuration: model, the task's constants, target
+    /// and integrator tolerances.
+    pub fn task_model(&self) -> TaskModel {
+        match self.task {
+            TaskKind::Line => TaskModel::Line(self.shot_config()),
+            TaskKind::Plane => {
+                let mut cfg = TaskConfig::<Plane>::for_model(self.model);
+                cfg.problem.task = self.plane;
+                cfg.problem.target = [self.target[0], self.target[1]];
+                cfg.solver.ode.rtol = self.rtol;
+                cfg.solver.ode.atol = self.atol;
+                TaskModel::Plane(cfg)
+            }
+        }
+    }
+
+    /// The GEM subset as the line task's components (empty for another
+    /// task: for line-only code, which checks the task first).
+    pub fn line_subset(&self) -> Vec<Component> {
+        match self.task {
+            TaskKind::Line => self.subset.iter().map(|&i| Component::ALL[i]).collect(),
+            TaskKind::Plane => Vec::new(),
+        }
+    }
+
+    /// q* as the line task's vector (for line-only code).
+    pub fn line_q_star(&self) -> TaskVector {
+        TaskVector(std::array::from_fn(|i| self.q_star.get(i).copied().unwrap_or(0.0)))
     }
 
     /// Number of output files per partition (level, or controller and level).
@@ -501,10 +587,11 @@ mod tests {
     fn minimal_manifest_gets_defaults() {
         let m = Manifest::parse(MINIMAL).unwrap();
         assert_eq!(m.model, ModelKind::Lagrange);
-        assert_eq!(m.q_star, TaskVector::TABLE3);
-        assert_eq!(m.subset, vec![Component::KappaO]);
+        assert_eq!(m.q_star, TaskVector::TABLE3.0.to_vec());
+        assert_eq!(m.subset, vec![Component::KappaO.index()]);
         assert_eq!(m.chunk, 10);
-        assert_eq!(m.target, 7.0);
+        assert_eq!(m.target, vec![7.0]);
+        assert_eq!(m.task, TaskKind::Line);
     }
 
     #[test]

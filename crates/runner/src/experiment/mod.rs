@@ -10,23 +10,22 @@ mod raw;
 pub(crate) mod record;
 pub(crate) mod schema;
 pub(crate) mod sequence;
-mod validate;
+pub(crate) mod task;
+pub(crate) mod validate;
 
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;
 pub use schema::{manifest_schema, manifest_schema_text, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
 
-use crate::experiment::derived::{Derived, Prediction, SequenceDerived, SubsetVector};
-use airgem_core::error::ShotError;
-use airgem_core::gem::moments::{
-    expand_with, linear_variance, quadratic_moments, NoiseMoments, RELATIVE_STEP,
+use crate::experiment::derived::{
+    subset_vector, Derived, GoalPrediction, LevelPrediction, Named, NamedMatrix, Prediction,
+    SequenceDerived,
 };
-use airgem_core::gem::{default_tolerance, hessian, solve_for_target, Geometry, Scaling};
-use airgem_core::goal::{validate, ShotConfig};
-use airgem_core::ranges::validate_components;
-use airgem_core::task::{Component, TaskVector, N_TASK};
-use airgem_sampler::NoiseModel;
+use crate::experiment::task::{Derivatives, NoiseSummary, TaskModel, TaskNoise};
+use airgem_core::error::ShotError;
+use airgem_core::gem::{Manifold, Scaling};
+use airgem_core::task::TaskSpec;
 use std::collections::HashMap;
 
 /// The engine's name and version, recorded with every output. Part files
@@ -40,22 +39,26 @@ pub struct Experiment {
     pub manifest: Manifest,
     /// Its hash.
     pub hash: String,
-    /// Shot configuration (model, tolerances, target).
-    pub cfg: ShotConfig,
-    /// Operating point after the optional solve.
-    pub q_star: TaskVector,
-    /// f(q*), m.
-    pub y_star: f64,
-    /// Absolute noise std (or uniform width) per component at multiplier 1.
-    pub sigma: [f64; N_TASK],
+    /// The task's shot configuration (model, constants, tolerances, target).
+    pub task: TaskModel,
+    /// Operating point after the optional solve (n, SI).
+    pub q_star: Vec<f64>,
+    /// The goal at q* (m).
+    pub goal_star: Vec<f64>,
+    /// Absolute noise std (or uniform width) per component at multiplier 1
+    /// (n).
+    pub sigma: Vec<f64>,
     /// The noise model (of each shot, or the process noise w of each trial).
-    pub noise: NoiseModel,
+    pub noise: TaskNoise,
     /// A sequence experiment's execution noise η, if any.
-    pub execution: Option<NoiseModel>,
-    /// GEM geometry at q* over the subset.
-    pub geometry: Geometry,
-    /// Hessian of f at q*, SI.
-    pub hessian: [[f64; N_TASK]; N_TASK],
+    pub execution: Option<TaskNoise>,
+    /// The GEM at q* over the subset.
+    pub gem: Manifold,
+    /// The goal's value, Jacobian and Hessians at q*, SI.
+    pub derivatives: Derivatives,
+    /// The line task's geometry (the same numbers as `gem`), for code that
+    /// runs the line task only; `None` for another task.
+    pub geometry: Option<airgem_core::gem::Geometry>,
     /// The derived quantities as recorded in `OUT/manifest.json`.
     pub derived: Derived,
 }
@@ -79,33 +82,27 @@ impl Experiment {
     /// fail once its output folder exists.
     pub fn prepare(manifest: Manifest) -> Result<Experiment, PrepareError> {
         let fail = |path: &'static str| move |e: String| PrepareError { path, message: e };
-        let cfg = manifest.shot_config();
-        let mut q_star = manifest.q_star;
-        check_inputs(&q_star, &cfg, "q_star")?;
-        if let Some(s) = manifest.solve {
-            let solved = solve_for_target(
-                &q_star,
-                &cfg,
-                s.target,
-                s.vary,
-                None,
-                default_tolerance(&cfg, s.target),
-            )
-            .map_err(|e| fail("solve")(e.to_string()))?;
-            q_star = solved.q_star;
-            check_inputs(&q_star, &cfg, "solve")?;
+        let task = manifest.task_model();
+        let spec = task.spec();
+        let mut q_star = manifest.q_star.clone();
+        check_inputs(&task, &q_star, "q_star")?;
+        if let Some(s) = &manifest.solve {
+            q_star = task
+                .solve(&q_star, &s.target, &s.vary)
+                .map_err(fail("solve"))?;
+            check_inputs(&task, &q_star, "solve")?;
         }
-        let (noise, sigma) = manifest.noise.resolve(&q_star.0, "noise")?;
+        let (noise, sigma) = manifest.noise.resolve(manifest.task, &q_star, "noise")?;
         check_levels(&manifest, &sigma, "noise.sigma")?;
         let execution = match &manifest.execution_noise {
             None => None,
             Some(e) => {
-                let (model, s) = e.resolve(&q_star.0, "execution_noise")?;
+                let (model, s) = e.resolve(manifest.task, &q_star, "execution_noise")?;
                 check_levels(&manifest, &s, "execution_noise.sigma")?;
                 Some((model, s))
             }
         };
-        let h = hessian(&q_star, &cfg).map_err(|e| {
+        let d = task.derivatives(&q_star).map_err(|e| {
             fail("q_star")(format!(
                 "the operating point cannot be evaluated: {e} ({})",
                 e.status()
@@ -116,30 +113,29 @@ impl Experiment {
         let at_one = noise.moments(&q_star, 1.0);
         let scales = manifest
             .scale
-            .resolve(&q_star.0, &at_one.std(), &manifest.subset)
+            .resolve_for(
+                spec,
+                &q_star,
+                &at_one.std,
+                manifest.explicit_scale.as_deref(),
+                &manifest.subset,
+            )
             .map_err(|e| fail("scale")(e.to_string()))?;
-        let geometry = Geometry::new(q_star, h.grad, scales, &manifest.subset)
-            .map_err(|e| fail("subset")(e.to_string()))?;
+        let gem = Manifold::new(spec, &q_star, &d.jacobian, &scales, &manifest.subset)
+            .map_err(|e| fail("subset")(gem_message(&e, spec)))?;
         let hash = manifest.hash();
-        let predictions = predict(&manifest, &cfg, &q_star, &h, &geometry, &noise)
+        let predictions = predict(&manifest, &task, &q_star, &d, &gem, &noise)
             .map_err(|e| fail("q_star")(e))?;
-        let mut derived = derive(
-            &manifest,
-            &q_star,
-            h.value,
-            &geometry,
-            &h.hessian,
-            &sigma,
-            &at_one,
-            predictions,
-        );
+        let mut derived = derive(&manifest, &q_star, &d, &gem, &sigma, &at_one, predictions);
         derived.sequence = manifest.sequence().map(|q| {
             SequenceDerived::of(
                 q,
-                &geometry,
+                &gem,
                 execution
                     .as_ref()
-                    .map(|(model, s)| (s, model.moments(&q_star, 1.0))),
+                    .map(|(model, s)| (s.as_slice(), model.moments(&q_star, 1.0)))
+                    .as_ref()
+                    .map(|(s, m)| (*s, m)),
             )
         });
         if let Some((path, v)) = derived.numbers().into_iter().find(|(_, v)| !v.is_finite()) {
@@ -150,14 +146,15 @@ impl Experiment {
         Ok(Experiment {
             manifest,
             hash,
-            cfg,
+            task,
             q_star,
-            y_star: h.value,
+            goal_star: d.value.clone(),
             sigma,
             noise,
             execution: execution.map(|(model, _)| model),
-            geometry,
-            hessian: h.hessian,
+            geometry: crate::experiment::record::line_geometry(&gem),
+            gem,
+            derivatives: d,
             derived,
         })
     }
@@ -166,56 +163,83 @@ impl Experiment {
     pub fn scaling(&self) -> Scaling {
         self.manifest.scale
     }
+
+    /// The task's names.
+    pub fn spec(&self) -> &'static TaskSpec {
+        self.task.spec()
+    }
+
+    /// The line task's geometry, for code that runs the line task only
+    /// (the manifest refuses a sequence of another task).
+    pub fn line(&self) -> &airgem_core::gem::Geometry {
+        self.geometry
+            .as_ref()
+            .expect("line-only code is reached only for line-task experiments")
+    }
+
+    /// The line task's f(q*), m (the last goal component of another task).
+    pub fn y_star(&self) -> f64 {
+        self.goal_star.last().copied().unwrap_or(f64::NAN)
+    }
 }
 
-/// Reject an operating point `q` or a solver setting of `cfg` outside the
-/// core's accepted ranges ([`airgem_core::ranges`]), in microseconds, with
-/// one line that names the range. A component of the manifest's q* out of
-/// its own range is blamed on `q_star.<component>` (e.g. `q_star.c_o`); one
+/// The message of a GEM that cannot be built: the line task's words for a
+/// vanishing gradient (as every earlier release said it).
+fn gem_message(e: &airgem_core::gem::ManifoldError, spec: &TaskSpec) -> String {
+    match e {
+        airgem_core::gem::ManifoldError::RankDeficient { .. } if spec.m() == 1 => {
+            airgem_core::gem::GeometryError::ZeroGradient.to_string()
+        }
+        airgem_core::gem::ManifoldError::BadScale => {
+            airgem_core::gem::GeometryError::BadScale.to_string()
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Reject an operating point `q` or a solver setting outside the core's
+/// accepted ranges ([`airgem_core::ranges`]), in microseconds, with one
+/// line that names the range. A component of the manifest's q* out of its
+/// own range is blamed on `q_star.<component>` (e.g. `q_star.c_o`); one
 /// that does not fit the arm (a puck beyond the reach), or a solved point,
 /// on `whole` (`q_star` or `solve`); a solver setting or the target on its
 /// own field.
-fn check_inputs(q: &TaskVector, cfg: &ShotConfig, whole: &'static str) -> Result<(), PrepareError> {
-    let error = |path: &'static str, e: ShotError| PrepareError {
-        path,
-        message: e.to_string(),
-    };
-    validate_components(q).map_err(|e| {
+fn check_inputs(task: &TaskModel, q: &[f64], whole: &'static str) -> Result<(), PrepareError> {
+    let spec = task.spec();
+    task.check(q).map_err(|e| {
         let path = match &e {
-            ShotError::InvalidInput { field, .. } => component_path(whole, field),
-            _ => whole,
-        };
-        error(path, e)
-    })?;
-    validate(q, cfg).map_err(|e| {
-        let path = match &e {
-            ShotError::InvalidInput { field, .. }
-                if Component::ALL.iter().all(|c| c.name() != *field) =>
-            {
-                field
+            ShotError::InvalidInput { field, .. } => {
+                match spec.components.iter().position(|c| c.name == *field) {
+                    Some(i) if whole == "q_star" => component_path(spec, i),
+                    Some(_) => whole,
+                    None => field,
+                }
             }
             _ => whole,
         };
-        error(path, e)
+        PrepareError {
+            path,
+            message: e.to_string(),
+        }
     })
 }
 
-/// `q_star.<component>` for a component of the manifest's q* (`whole`
-/// itself otherwise, e.g. for the solved point).
-fn component_path(whole: &'static str, field: &str) -> &'static str {
-    const Q_STAR: [&str; N_TASK] = [
-        "q_star.kappa_o",
-        "q_star.c_o",
-        "q_star.kappa_a",
-        "q_star.c_a",
-        "q_star.theta_o0",
-        "q_star.theta_a0",
-        "q_star.y_p0",
+/// `q_star.<component>` for component `i` of the task.
+fn component_path(spec: &TaskSpec, i: usize) -> &'static str {
+    const PATHS: [(&str, &str); 8] = [
+        ("kappa_o", "q_star.kappa_o"),
+        ("c_o", "q_star.c_o"),
+        ("kappa_a", "q_star.kappa_a"),
+        ("c_a", "q_star.c_a"),
+        ("theta_o0", "q_star.theta_o0"),
+        ("theta_a0", "q_star.theta_a0"),
+        ("x_p0", "q_star.x_p0"),
+        ("y_p0", "q_star.y_p0"),
     ];
-    match Component::ALL.iter().position(|c| c.name() == field) {
-        Some(i) if whole == "q_star" => Q_STAR[i],
-        _ => whole,
-    }
+    PATHS
+        .iter()
+        .find(|(n, _)| *n == spec.components[i].name)
+        .map_or("q_star", |(_, p)| p)
 }
 
 /// The manifest field to blame for a non-finite derived quantity.
@@ -237,11 +261,12 @@ fn blame(derived_path: &str) -> &'static str {
 /// underflow to zero or a subnormal number (`levels`).
 fn check_levels(
     m: &Manifest,
-    sigma: &[f64; N_TASK],
+    sigma: &[f64],
     sigma_path: &'static str,
 ) -> Result<(), PrepareError> {
-    for c in Component::ALL {
-        let s = sigma[c.index()];
+    let spec = m.task.spec();
+    for (c, &s) in spec.components.iter().zip(sigma) {
+        let c = c.name;
         if s != 0.0 && !(s * s).is_finite() {
             return Err(PrepareError {
                 path: sigma_path,
@@ -250,8 +275,8 @@ fn check_levels(
         }
     }
     for (i, &level) in m.levels.iter().enumerate() {
-        for c in Component::ALL {
-            let s = sigma[c.index()];
+        for (c, &s) in spec.components.iter().zip(sigma) {
+            let c = c.name;
             if s == 0.0 || level == 0.0 {
                 continue;
             }
@@ -277,88 +302,105 @@ fn check_levels(
 /// Hessians are computed once per distinct point.
 fn predict(
     m: &Manifest,
-    cfg: &ShotConfig,
-    q_star: &TaskVector,
-    h: &airgem_core::gem::Hessian,
-    geo: &Geometry,
-    noise: &NoiseModel,
-) -> Result<Vec<Prediction>, String> {
-    type Hess = (f64, [f64; N_TASK], [[f64; N_TASK]; N_TASK]);
-    let mut memo: HashMap<[u64; N_TASK], Hess> = HashMap::new();
+    task: &TaskModel,
+    q_star: &[f64],
+    d: &Derivatives,
+    gem: &Manifold,
+    noise: &TaskNoise,
+) -> Result<Vec<LevelPrediction>, String> {
+    let spec = task.spec();
+    let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
+    let mut memo = HashMap::new();
     m.levels
         .iter()
         .enumerate()
         .map(|(i, &level)| {
-            let nm = noise.moments(q_star, level);
-            let cov = nm.covariance();
-            let quad = quadratic_moments(&h.grad, &h.hessian, &nm);
-            let expansion = expand_with(
-                |q: &[f64; N_TASK]| {
-                    let key = q.map(f64::to_bits);
-                    if let Some(v) = memo.get(&key) {
-                        return Ok(*v);
-                    }
-                    let r = hessian(&TaskVector(*q), cfg)?;
-                    let v = (r.value, r.grad, r.hessian);
-                    memo.insert(key, v);
-                    Ok(v)
-                },
-                &q_star.0,
-                &nm,
-                RELATIVE_STEP,
-            )
-            .map_err(|e: airgem_core::error::ShotError| {
-                format!(
-                    "the derivatives near q* + mean noise of levels[{i}] cannot be evaluated: {e} ({})",
-                    e.status()
-                )
-            })?;
-            let complete = expansion.moments(h.value).moments;
-            let pop = geo.population_ucm(&cov, m.units());
-            Ok(Prediction {
-                linear_std: linear_variance(&h.grad, &cov).sqrt(),
-                quadratic_mean_shift: quad.mean_shift,
-                quadratic_variance: quad.variance,
-                complete_mean_shift: complete.mean_shift,
-                complete_variance: complete.variance,
-                dv_population: pop.map(|p| p.dv).filter(|v| v.is_finite()),
-                dv_sd: pop.map(|p| p.dv_sd).filter(|v| v.is_finite()),
+            let p = task
+                .predictions(q_star, d, noise, level, &mut memo)
+                .map_err(|e: ShotError| {
+                    format!(
+                        "the derivatives near q* + mean noise of levels[{i}] cannot be evaluated: {e} ({})",
+                        e.status()
+                    )
+                })?;
+            let cov = noise.moments(q_star, level).covariance;
+            let pop = gem.population_ucm(&cov, m.units());
+            let dv_population = pop.map(|p| p.dv).filter(|v| v.is_finite());
+            let dv_sd = pop.map(|p| p.dv_sd).filter(|v| v.is_finite());
+            Ok(if spec.m() == 1 {
+                LevelPrediction::Line(Prediction {
+                    linear_std: p.linear[0][0].sqrt(),
+                    quadratic_mean_shift: p.quadratic_mean_shift[0],
+                    quadratic_variance: p.quadratic_covariance[0][0],
+                    complete_mean_shift: p.complete_mean_shift[0],
+                    complete_variance: p.complete_covariance[0][0],
+                    dv_population,
+                    dv_sd,
+                })
+            } else {
+                let mat = |x: &[Vec<f64>]| NamedMatrix::of(goals.iter().copied(), &goals, x);
+                LevelPrediction::Goal(GoalPrediction {
+                    linear_covariance: mat(&p.linear),
+                    quadratic_mean_shift: Named::of(goals.iter().copied(), &p.quadratic_mean_shift),
+                    quadratic_covariance: mat(&p.quadratic_covariance),
+                    complete_mean_shift: Named::of(goals.iter().copied(), &p.complete_mean_shift),
+                    complete_covariance: mat(&p.complete_covariance),
+                    dv_population,
+                    dv_sd,
+                })
             })
         })
         .collect()
 }
 
-#[allow(clippy::too_many_arguments)]
 fn derive(
     m: &Manifest,
-    q_star: &TaskVector,
-    y_star: f64,
-    g: &Geometry,
-    hessian: &[[f64; N_TASK]; N_TASK],
-    sigma: &[f64; N_TASK],
-    at_one: &NoiseMoments,
-    predictions: Vec<Prediction>,
+    q_star: &[f64],
+    d: &Derivatives,
+    g: &Manifold,
+    sigma: &[f64],
+    at_one: &NoiseSummary,
+    predictions: Vec<LevelPrediction>,
 ) -> Derived {
+    let spec = m.task.spec();
+    let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
+    let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+    let line = spec.m() == 1;
     Derived {
-        q_star: q_star.0.into(),
-        y_star,
-        gradient: g.gradient.into(),
-        hessian: (*hessian).into(),
-        scales: g.scales.into(),
-        scaling: m.scale.to_string(),
-        subset: g.subset.iter().map(|c| c.name().to_string()).collect(),
-        normal: g.normal.clone(),
+        q_star: Named::components(spec, q_star),
+        y_star: line.then(|| d.value[0]),
+        goal_star: (!line).then(|| Named::of(goals.iter().copied(), &d.value)),
+        gradient: line.then(|| Named::components(spec, &d.jacobian[0])),
+        jacobian: (!line).then(|| NamedMatrix::of(goals.iter().copied(), &names, &d.jacobian)),
+        hessian: line.then(|| NamedMatrix::components(spec, &d.hessians[0])),
+        hessians: (!line).then(|| {
+            d.hessians
+                .iter()
+                .map(|h| NamedMatrix::components(spec, h))
+                .collect()
+        }),
+        scales: Named::components(spec, &g.scales),
+        scaling: m.scale_name(),
+        subset: g.subset.iter().map(|&i| spec.components[i].name.to_string()).collect(),
+        normal: line.then(|| g.normal_basis[0].clone()),
+        normal_basis: (!line).then(|| {
+            g.normal_basis
+                .iter()
+                .map(|b| subset_vector(spec, &g.subset, b))
+                .collect()
+        }),
         tangent_basis: g
             .tangent_basis
             .iter()
-            .map(|b| SubsetVector::of(&g.subset, b))
+            .map(|b| subset_vector(spec, &g.subset, b))
             .collect(),
-        sensitivity: g.sensitivity,
+        sensitivity: line.then(|| g.sensitivities[0]),
+        sensitivities: (!line).then(|| g.sensitivities.clone()),
         levels: m.levels.clone(),
         predictions,
-        sigma: (*sigma).into(),
-        covariance: at_one.covariance().into(),
-        mean_offset: at_one.mean.into(),
+        sigma: Named::components(spec, sigma),
+        covariance: NamedMatrix::components(spec, &at_one.covariance),
+        mean_offset: Named::components(spec, &at_one.mean),
         shots_per_level: m.units(),
         chunk: m.chunk,
         chunks_per_level: m.chunks_per_level(),

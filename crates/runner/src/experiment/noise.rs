@@ -6,8 +6,10 @@ use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::raw::RawComponents;
 use crate::experiment::schema::{self, DistributionName, Sigma};
 use crate::experiment::PrepareError;
-use airgem_core::task::{Component, UnknownComponent, N_TASK};
-use airgem_sampler::{Distribution, NoiseError, NoiseModel};
+use crate::experiment::task::TaskNoise;
+use crate::experiment::validate::not_a_component;
+use airgem_core::task::{TaskKind, TaskSpec};
+use airgem_sampler::Distribution;
 use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -80,8 +82,9 @@ pub struct NoiseSpec {
     /// Noise distribution.
     pub distribution: Distribution,
     /// Noise std (or uniform width) per component as given (SI, or a
-    /// fraction of |q*_i| when `relative`); `None` = not perturbed.
-    pub sigma: [Option<f64>; N_TASK],
+    /// fraction of |q*_i| when `relative`), in task order (n); `None` = not
+    /// perturbed.
+    pub sigma: Vec<Option<f64>>,
     /// Whether `sigma` is a fraction of |q*_i|.
     pub relative: bool,
     /// Correlation over the perturbed components, in task order.
@@ -91,17 +94,24 @@ pub struct NoiseSpec {
 impl NoiseSpec {
     /// Validate the section found at field path `path` (`noise` or
     /// `execution_noise`); every error names the field at fault.
-    pub(crate) fn validate(raw: &RawNoise, path: &str) -> Result<NoiseSpec, ManifestError> {
+    pub(crate) fn validate(
+        raw: &RawNoise,
+        path: &str,
+        spec: &'static TaskSpec,
+    ) -> Result<NoiseSpec, ManifestError> {
         if raw.relative && raw.distribution == Distribution::Lognormal {
             return Err(err(
                 format!("{path}.relative"),
                 "lognormal sigma is already relative (the std of ln|q|): leave 'relative' out",
             ));
         }
-        let sigma = raw.sigma.to_array();
-        for (c, s) in Component::ALL.iter().zip(sigma) {
-            if let Some(s) = s {
-                let p = format!("{path}.sigma.{}", c.name());
+        let sigma = raw
+            .sigma
+            .for_task(spec)
+            .map_err(|name| err(format!("{path}.sigma.{name}"), not_a_component(name, spec)))?;
+        for (c, s) in spec.components.iter().zip(&sigma) {
+            if let Some(s) = *s {
+                let p = format!("{path}.sigma.{}", c.name);
                 if finite(&p, s)? < 0.0 {
                     return Err(err(
                         p,
@@ -116,10 +126,7 @@ impl NoiseSpec {
                 "no component is perturbed: give at least one sigma",
             ));
         }
-        let perturbed: Vec<Component> = Component::ALL
-            .into_iter()
-            .filter(|c| sigma[c.index()].is_some())
-            .collect();
+        let perturbed: Vec<usize> = (0..spec.n()).filter(|&i| sigma[i].is_some()).collect();
         let correlation = match &raw.correlation {
             None => None,
             Some(RawCorrelation::Matrix(m)) => {
@@ -133,6 +140,7 @@ impl NoiseSpec {
             Some(RawCorrelation::Keyed(k)) => Some(keyed_correlation(
                 k,
                 &perturbed,
+                spec,
                 &format!("{path}.correlation"),
             )?),
         };
@@ -146,18 +154,19 @@ impl NoiseSpec {
 
     /// The perturbed components (those with a sigma), in task order: the
     /// order of `correlation`'s rows and columns.
-    pub fn perturbed(&self) -> Vec<Component> {
-        Component::ALL
-            .into_iter()
-            .filter(|c| self.sigma[c.index()].is_some())
+    pub fn perturbed(&self) -> Vec<usize> {
+        (0..self.sigma.len())
+            .filter(|&i| self.sigma[i].is_some())
             .collect()
     }
 
-    /// The canonical JSON of the section.
-    pub fn canonical(&self) -> Value {
-        let sigma: serde_json::Map<String, Value> = Component::ALL
+    /// The canonical JSON of the section, keyed by `spec`'s names.
+    pub fn canonical(&self, spec: &'static TaskSpec) -> Value {
+        let sigma: serde_json::Map<String, Value> = spec
+            .components
             .iter()
-            .filter_map(|c| self.sigma[c.index()].map(|x| (c.name().to_string(), Value::from(x))))
+            .zip(&self.sigma)
+            .filter_map(|(c, s)| s.map(|x| (c.name.to_string(), Value::from(x))))
             .collect();
         json!({
             "distribution": self.distribution.name(),
@@ -172,22 +181,20 @@ impl NoiseSpec {
     /// perturbed). Errors name fields under `path`.
     pub fn resolve(
         &self,
-        q_star: &[f64; N_TASK],
+        task: TaskKind,
+        q_star: &[f64],
         path: &'static str,
-    ) -> Result<(NoiseModel, [f64; N_TASK]), PrepareError> {
+    ) -> Result<(TaskNoise, Vec<f64>), PrepareError> {
         let (sigma_path, corr_path) = match path {
             "execution_noise" => ("execution_noise.sigma", "execution_noise.correlation"),
             _ => ("noise.sigma", "noise.correlation"),
         };
-        let sigma_opt: [Option<f64>; N_TASK] = std::array::from_fn(|i| {
-            self.sigma[i].map(|s| {
-                if self.relative {
-                    s * q_star[i].abs()
-                } else {
-                    s
-                }
-            })
-        });
+        let sigma_opt: Vec<Option<f64>> = self
+            .sigma
+            .iter()
+            .zip(q_star)
+            .map(|(s, q)| s.map(|s| if self.relative { s * q.abs() } else { s }))
+            .collect();
         if let Some(rows) = &self.correlation {
             if rows.iter().any(|r| r.len() != rows.len()) {
                 return Err(PrepareError {
@@ -201,17 +208,14 @@ impl NoiseSpec {
             let n = rows.len();
             nalgebra::DMatrix::from_fn(n, n, |i, j| rows[i][j])
         });
-        let noise = NoiseModel::new(self.distribution, sigma_opt, correlation).map_err(|e| {
-            let path = match e {
-                NoiseError::InvalidSigma { .. } | NoiseError::NothingPerturbed => sigma_path,
-                _ => corr_path,
-            };
-            PrepareError {
-                path,
-                message: e.to_string(),
-            }
-        })?;
-        Ok((noise, sigma_opt.map(|s| s.unwrap_or(0.0))))
+        let noise =
+            TaskNoise::for_task(task, self.distribution, &sigma_opt, correlation).map_err(
+                |(in_sigma, message)| PrepareError {
+                    path: if in_sigma { sigma_path } else { corr_path },
+                    message,
+                },
+            )?;
+        Ok((noise, sigma_opt.iter().map(|s| s.unwrap_or(0.0)).collect()))
     }
 }
 
@@ -220,7 +224,8 @@ impl NoiseSpec {
 /// in both triangles (a pair named twice must agree).
 fn keyed_correlation(
     keyed: &BTreeMap<String, BTreeMap<String, f64>>,
-    perturbed: &[Component],
+    perturbed: &[usize],
+    spec: &'static TaskSpec,
     path: &str,
 ) -> Result<Vec<Vec<f64>>, ManifestError> {
     let n = perturbed.len();
@@ -231,14 +236,13 @@ fn keyed_correlation(
     let mut set = vec![vec![false; n]; n];
     let section = path.split('.').next().unwrap_or("noise");
     let slot = |p: &str, name: &str| -> Result<usize, ManifestError> {
-        let c: Component = name
-            .parse()
-            .map_err(|e: UnknownComponent| err(p, e.to_string()))?;
+        let c = spec.index(name).map_err(|e| err(p, e.to_string()))?;
         perturbed.iter().position(|q| *q == c).ok_or_else(|| {
             err(
                 p,
                 format!(
-                    "{c} is not perturbed (no {section}.sigma for it), so it has no correlation"
+                    "{} is not perturbed (no {section}.sigma for it), so it has no correlation",
+                    spec.components[c].name
                 ),
             )
         })

@@ -14,15 +14,19 @@ use crate::experiment::manifest::{
 use crate::experiment::noise::RawNoise;
 use crate::experiment::schema::{
     self, ComponentName, LinearizationName, LogspaceCount, ModelName, PositiveNumber, ScaleName,
+    TaskName,
 };
 use crate::experiment::sequence::RawSequence;
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::N_TASK;
+use airgem_core::task::plane::N as PLANE_N;
+use airgem_core::task::{TaskSpec, N_TASK};
 use schemars::JsonSchema;
 use serde::Deserialize;
 
-/// Seven optional numbers keyed by component name (canonical or short).
+/// Optional numbers keyed by component name (canonical or short), over the
+/// components of every task; [`RawComponents::for_task`] refuses one the
+/// experiment's task does not have.
 #[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(
@@ -51,37 +55,136 @@ pub(crate) struct RawComponents {
     /// Elbow rest angle θ_A0 (relative, θ2 − θ1), rad.
     #[serde(alias = "thA0")]
     pub(crate) theta_a0: Option<f64>,
-    /// Initial puck position on the y-axis y_P0, m.
+    /// The puck's initial x coordinate x_P0, m (the plane task only).
+    #[serde(alias = "xP0")]
+    pub(crate) x_p0: Option<f64>,
+    /// The puck's initial position y_P0, m: on the y-axis for the line
+    /// task, its y coordinate for the plane task.
     #[serde(alias = "yP0")]
     pub(crate) y_p0: Option<f64>,
 }
 
 impl RawComponents {
-    pub(crate) fn to_array(&self) -> [Option<f64>; N_TASK] {
+    /// Every field by canonical name, in declaration order.
+    fn by_name(&self) -> [(&'static str, Option<f64>); 8] {
         [
-            self.kappa_o,
-            self.c_o,
-            self.kappa_a,
-            self.c_a,
-            self.theta_o0,
-            self.theta_a0,
-            self.y_p0,
+            ("kappa_o", self.kappa_o),
+            ("c_o", self.c_o),
+            ("kappa_a", self.kappa_a),
+            ("c_a", self.c_a),
+            ("theta_o0", self.theta_o0),
+            ("theta_a0", self.theta_a0),
+            ("x_p0", self.x_p0),
+            ("y_p0", self.y_p0),
         ]
+    }
+
+    /// The values in `spec`'s task order (n, `None` where not given), or
+    /// the name of a component given that the task does not have.
+    pub(crate) fn for_task(&self, spec: &'static TaskSpec) -> Result<Vec<Option<f64>>, &'static str> {
+        let all = self.by_name();
+        if let Some((name, _)) = all
+            .iter()
+            .find(|(name, v)| v.is_some() && spec.index(name).is_err())
+        {
+            return Err(name);
+        }
+        Ok(spec
+            .components
+            .iter()
+            .map(|c| all.iter().find(|(n, _)| *n == c.name).and_then(|(_, v)| *v))
+            .collect())
     }
 }
 
-/// `solve`: replace one component of q* so that f(q*) = target.
+/// A target: y_T (the line task) or [x_T, y_T] (the plane task), m.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(untagged)]
+#[schemars(rename = "Target")]
+pub(crate) enum RawTarget {
+    /// The line task's y_T, m.
+    Number(f64),
+    /// The plane task's (x_T, y_T), m.
+    Point(#[schemars(length(equal = 2))] Vec<f64>),
+}
+
+impl RawTarget {
+    /// The target's numbers in goal order.
+    pub(crate) fn values(&self) -> Vec<f64> {
+        match self {
+            RawTarget::Number(v) => vec![*v],
+            RawTarget::Point(v) => v.clone(),
+        }
+    }
+}
+
+/// `solve.vary`: one component (the line task) or a list of m (the plane
+/// task's two).
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(untagged)]
+#[schemars(rename = "Vary")]
+pub(crate) enum RawVary {
+    /// One component.
+    One(#[schemars(with = "ComponentName")] String),
+    /// One component per goal component, each once.
+    List(#[schemars(with = "Vec<ComponentName>", extend("uniqueItems" = true))] Vec<String>),
+}
+
+impl RawVary {
+    /// The names in the order given.
+    pub(crate) fn names(&self) -> Vec<String> {
+        match self {
+            RawVary::One(s) => vec![s.clone()],
+            RawVary::List(v) => v.clone(),
+        }
+    }
+}
+
+/// `plane`: the plane task's constants.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(rename = "PlaneConstants")]
+pub(crate) struct RawPlane {
+    /// The mallet's radius r_m, m, > 0. Default: 0.04815.
+    pub(crate) mallet_radius: Option<f64>,
+    /// The puck's radius r_p, m, > 0. Default: 0.03165.
+    pub(crate) puck_radius: Option<f64>,
+    /// Coulomb friction between mallet and puck, >= 0. Default: 0.
+    pub(crate) contact_friction: Option<f64>,
+    /// The table's rails, or null for none (the puck slides freely).
+    /// Default: none.
+    pub(crate) rails: Option<RawRails>,
+}
+
+/// `plane.rails`: the side rails x = x_min, x = x_max and the far rail
+/// y = y_max, off which the puck bounces.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+#[schemars(rename = "Rails")]
+pub(crate) struct RawRails {
+    /// The side rails [x_min, x_max], m (x_min < x_max).
+    pub(crate) x: (f64, f64),
+    /// The far rail y_max, m.
+    pub(crate) y_max: f64,
+    /// The restitution of a bounce, in [0, 1]. Default: 1.
+    pub(crate) restitution: Option<f64>,
+    /// Coulomb friction between puck and rail, >= 0. Default: 0.
+    pub(crate) friction: Option<f64>,
+}
+
+/// `solve`: replace m components of q* so that the goal at q* is the
+/// target (one for the line task, two for the plane task).
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[schemars(rename = "Solve")]
 pub(crate) struct RawSolve {
-    /// The target y_T, m. Default: the manifest's `target`; if both are
-    /// given they must be equal.
-    pub(crate) target: Option<f64>,
-    /// The component that is varied (its value in `q_star` is the starting
-    /// point of the search).
-    #[schemars(with = "ComponentName")]
-    pub(crate) vary: String,
+    /// The target: y_T (line) or [x_T, y_T] (plane), m. Default: the
+    /// manifest's `target`; if both are given they must be equal.
+    pub(crate) target: Option<RawTarget>,
+    /// The components that are varied, one per goal component (their
+    /// values in `q_star` are the starting point of the search): a name
+    /// for the line task, a list of two for the plane task.
+    pub(crate) vary: RawVary,
 }
 
 /// `levels` as `{"logspace": [from_exp, to_exp, count]}`.
@@ -114,16 +217,19 @@ pub(crate) enum RawLevels {
     Logspace(RawLogspace),
 }
 
-/// `scale`: a named scaling or seven explicit scales.
+/// `scale`: a named scaling or n explicit scales.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(untagged)]
 #[schemars(rename = "Scale")]
 pub(crate) enum RawScale {
     /// A named scaling.
     Name(#[schemars(with = "ScaleName")] String),
-    /// Seven scales s_i > 0 in task order (κ_O, c_O, κ_A, c_A, θ_O0, θ_A0,
-    /// y_P0), each in its component's SI unit.
-    Vector(#[schemars(with = "Vec<PositiveNumber>", length(equal = N_TASK))] Vec<f64>),
+    /// One scale s_i > 0 per task component in task order (7 for the line
+    /// task: κ_O, c_O, κ_A, c_A, θ_O0, θ_A0, y_P0; 8 for the plane task,
+    /// x_P0 before y_P0), each in its component's SI unit.
+    Vector(
+        #[schemars(with = "Vec<PositiveNumber>", length(min = N_TASK, max = PLANE_N))] Vec<f64>,
+    ),
 }
 
 /// The raw JSON of a manifest.
@@ -148,22 +254,33 @@ pub(crate) struct RawManifest {
     /// Free text. Not part of the experiment's hash or identity. Default:
     /// none.
     pub(crate) description: Option<String>,
+    /// The task: `line` (the puck on the y-axis, struck along it; goal
+    /// y_final) or `plane` (a puck anywhere in the plane, struck
+    /// obliquely; goal the rest point (x_final, y_final)). Default: `line`.
+    #[schemars(with = "Option<TaskName>", extend("default" = "line"))]
+    pub(crate) goal: Option<String>,
+    /// The plane task's constants (only with `"goal": "plane"`). Default:
+    /// every constant's default.
+    pub(crate) plane: Option<RawPlane>,
     /// The dynamics model: `lagrange` (first principles) or `thesis` (the
     /// thesis's Appendix A equations as printed). Default: `lagrange`.
     #[schemars(with = "Option<ModelName>", extend("default" = ModelKind::default().name()))]
     pub(crate) model: Option<String>,
-    /// The operating point q*, SI units, before any `solve`. A component
-    /// left out takes the thesis's Table 3 value (κ_O 10, c_O 5, κ_A 10,
-    /// c_A 5, θ_O0 0.7227, θ_A0 −1.4454, y_P0 0.4466). `airgem run` also
+    /// The operating point q*, SI units, before any `solve`, keyed by the
+    /// task's component names. A component left out takes its default: the
+    /// thesis's Table 3 for the line task (κ_O 10, c_O 5, κ_A 10, c_A 5,
+    /// θ_O0 0.7227, θ_A0 −1.4454, y_P0 0.4466); the same six impedance
+    /// values and x_P0 0.08, y_P0 0.53 for the plane task. `airgem run` also
     /// checks each against the accepted ranges (damping at most 1e12, rest
     /// angles within ±2π, the puck reachable).
     pub(crate) q_star: Option<RawComponents>,
     /// Replace one component of q* so that f(q*) = target (Newton's method
     /// on the exact derivative). Default: none, q* as given.
     pub(crate) solve: Option<RawSolve>,
-    /// The target stopping position y_T, m. Default: 7.0.
+    /// The target: the stopping position y_T (line task), m, default 7.0;
+    /// or the rest point [x_T, y_T] (plane task), m, default [1.5, 5.0].
     #[schemars(extend("default" = DEFAULT_TARGET))]
-    pub(crate) target: Option<f64>,
+    pub(crate) target: Option<RawTarget>,
     /// The noise of every shot, or the process noise w of every trial of a
     /// sequence experiment (carried to the next trial).
     pub(crate) noise: RawNoise,

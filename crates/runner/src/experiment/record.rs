@@ -4,11 +4,11 @@
 //! validating manifest parser as a manifest file, and every cross-check
 //! (hash, digest, plan, geometry) is made here, once.
 
-use crate::experiment::derived::{Derived, SubsetVector};
+use crate::experiment::derived::{subset_vector, Derived, Named, SubsetVector};
 use crate::experiment::manifest::Manifest;
 use crate::experiment::{Experiment, ENGINE};
-use airgem_core::gem::Geometry;
-use airgem_core::task::{TaskVector, N_TASK};
+use airgem_core::gem::{Geometry, Manifold};
+use airgem_core::task::{Component, Task, TaskVector, N_TASK};
 use serde::{Deserialize, Serialize};
 
 #[derive(Serialize, Deserialize)]
@@ -63,9 +63,9 @@ pub enum RecordError {
         /// Its value.
         value: f64,
     },
-    /// A recorded subset component that is not a component.
+    /// A recorded subset component that is not a component of the task.
     #[error(transparent)]
-    Subset(#[from] airgem_core::task::UnknownComponent),
+    Subset(#[from] airgem_core::task::UnknownName),
     /// The recorded gradient and scales give no geometry.
     #[error("derived geometry: {0}")]
     Geometry(String),
@@ -87,8 +87,11 @@ pub struct Record {
     pub manifest: Manifest,
     /// The derived quantities.
     pub derived: Derived,
-    /// The GEM geometry rebuilt from the derived quantities.
-    pub geometry: Geometry,
+    /// The GEM rebuilt from the derived quantities.
+    pub gem: Manifold,
+    /// The line task's GEM geometry (the same numbers as `gem`), for the
+    /// code that draws only the line task; `None` for another task.
+    pub geometry: Option<Geometry>,
 }
 
 impl Record {
@@ -100,7 +103,8 @@ impl Record {
             derived_digest: exp.derived.digest(),
             manifest: exp.manifest.clone(),
             derived: exp.derived.clone(),
-            geometry: exp.geometry.clone(),
+            gem: exp.gem.clone(),
+            geometry: line_geometry(&exp.gem),
         }
     }
 
@@ -179,48 +183,107 @@ impl Record {
             && d.shots_per_level == manifest.units()
             && d.chunk == manifest.chunk
             && d.chunks_per_level == manifest.chunks_per_level()
-            && d.scaling == manifest.scale.to_string();
+            && d.scaling == manifest.scale_name();
         if !plan_ok {
             return Err(RecordError::Disagrees(
                 "derived levels, shots, chunk or scaling disagree with the recorded manifest",
             ));
         }
-        let subset = d.subset_components()?;
+        let spec = manifest.task.spec();
+        let subset = d.subset_positions(spec)?;
         if subset != manifest.subset {
             return Err(RecordError::Disagrees(
                 "derived.subset disagrees with the recorded manifest",
             ));
         }
-        let geometry = Geometry::new(
-            TaskVector(d.q_star.into()),
-            d.gradient.into(),
-            d.scales.into(),
-            &subset,
-        )
-        .map_err(|e| RecordError::Geometry(e.to_string()))?;
-        if geometry.normal != d.normal || geometry.sensitivity != d.sensitivity {
+        let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+        let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
+        let line = spec.m() == 1;
+        let named_ok = [&d.q_star, &d.scales, &d.sigma, &d.mean_offset]
+            .iter()
+            .all(|v| v.names() == names)
+            && d.covariance.is_over(&names)
+            && line == d.y_star.is_some()
+            && line == d.gradient.is_some()
+            && line == d.hessian.is_some()
+            && line == d.normal.is_some()
+            && line == d.sensitivity.is_some()
+            && !line == d.goal_star.is_some()
+            && !line == d.jacobian.is_some()
+            && !line == d.hessians.is_some()
+            && !line == d.normal_basis.is_some()
+            && !line == d.sensitivities.is_some()
+            && d.gradient.as_ref().is_none_or(|g| g.names() == names)
+            && d.hessian.as_ref().is_none_or(|h| h.is_over(&names))
+            && d.goal_star.as_ref().is_none_or(|g| g.names() == goals)
+            && d.jacobian.as_ref().is_none_or(|j| {
+                j.0.len() == goals.len()
+                    && j.0.iter().zip(&goals).all(|((r, row), g)| r == g && row.names() == names)
+            })
+            && d.hessians.as_ref().is_none_or(|h| {
+                h.len() == goals.len() && h.iter().all(|m| m.is_over(&names))
+            })
+            && d
+                .predictions
+                .iter()
+                .all(|p| p.line().is_some() == line);
+        if !named_ok {
+            return Err(RecordError::Disagrees(
+                "the derived quantities are not keyed by the recorded task's components and goals",
+            ));
+        }
+        let jacobian: Vec<Vec<f64>> = match (&d.gradient, &d.jacobian) {
+            (Some(g), _) => vec![g.values()],
+            (None, Some(j)) => j.0.iter().map(|(_, r)| r.values()).collect(),
+            (None, None) => Vec::new(),
+        };
+        let gem = Manifold::new(spec, &d.q_star.values(), &jacobian, &d.scales.values(), &subset)
+            .map_err(|e| RecordError::Geometry(e.to_string()))?;
+        let normal_ok = match (&d.normal, &d.normal_basis) {
+            (Some(n), _) => {
+                *n == gem.normal_basis[0] && d.sensitivity == Some(gem.sensitivities[0])
+            }
+            (None, Some(b)) => {
+                b.iter().map(Named::values).collect::<Vec<_>>() == gem.normal_basis
+                    && d.sensitivities.as_ref() == Some(&gem.sensitivities)
+            }
+            (None, None) => false,
+        };
+        if !normal_ok {
             return Err(RecordError::Disagrees(
                 "derived.normal or derived.sensitivity disagrees with the gradient and scales",
             ));
         }
-        let basis: Vec<SubsetVector> = geometry
+        let basis: Vec<SubsetVector> = gem
             .tangent_basis
             .iter()
-            .map(|b| SubsetVector::of(&geometry.subset, b))
+            .map(|b| subset_vector(spec, &gem.subset, b))
             .collect();
         if basis != d.tangent_basis {
             return Err(RecordError::Disagrees(
                 "derived.tangent_basis disagrees with the basis built from the normal",
             ));
         }
+        let geometry = line_geometry(&gem);
         Ok(Record {
             engine: file.engine,
             hash: file.manifest_hash,
             derived_digest: file.derived_digest,
             manifest,
             derived: d,
+            gem,
             geometry,
         })
+    }
+
+    /// The line task's geometry, for code that runs on line-task records
+    /// only (sequences, the line task's report): every caller checks the
+    /// task first (the manifest refuses a sequence of another task, and
+    /// `report` and `gem --from` refuse another task's folder).
+    pub fn line(&self) -> &Geometry {
+        self.geometry
+            .as_ref()
+            .expect("line-only code is reached only for line-task records")
     }
 
     /// Noise multipliers, one per level.
@@ -228,33 +291,68 @@ impl Record {
         &self.derived.levels
     }
 
-    /// Target y_T, m.
-    pub fn target(&self) -> f64 {
-        self.manifest.target
+    /// The target, the goal's units (m numbers).
+    pub fn target(&self) -> &[f64] {
+        &self.manifest.target
     }
 
-    /// f(q*), m.
+    /// The line task's target y_T, m (the last goal component's target).
+    pub fn line_target(&self) -> f64 {
+        self.manifest.target.last().copied().unwrap_or(f64::NAN)
+    }
+
+    /// f(q*), m (the line task; NaN for another).
     pub fn y_star(&self) -> f64 {
-        self.derived.y_star
+        self.derived.y_star.unwrap_or(f64::NAN)
     }
 
-    /// Hessian of f at q*, SI.
+    /// Hessian of the line task's f at q*, SI (zeros for another task).
     pub fn hessian(&self) -> [[f64; N_TASK]; N_TASK] {
-        self.derived.hessian.into()
+        self.derived
+            .hessian
+            .as_ref()
+            .map_or([[0.0; N_TASK]; N_TASK], |h| matrix7(&h.values()))
     }
 
-    /// Noise covariance at multiplier 1, SI².
+    /// Noise covariance at multiplier 1, SI², over the line task's
+    /// components.
     pub fn covariance(&self) -> [[f64; N_TASK]; N_TASK] {
-        self.derived.covariance.into()
+        matrix7(&self.derived.covariance.values())
     }
 
-    /// Noise mean at multiplier 1, SI.
+    /// Noise mean at multiplier 1, SI (the first 7 components).
     pub fn mean_offset(&self) -> [f64; N_TASK] {
-        self.derived.mean_offset.into()
+        vector7(&self.derived.mean_offset.values())
     }
 
-    /// Noise scale per component at multiplier 1, SI.
+    /// Noise scale per component at multiplier 1, SI (the first 7).
     pub fn sigma(&self) -> [f64; N_TASK] {
-        self.derived.sigma.into()
+        vector7(&self.derived.sigma.values())
     }
+}
+
+/// The line task's geometry of a GEM of m = 1 over the line task (the same
+/// numbers, bit for bit: the core's tests show it); `None` otherwise.
+pub fn line_geometry(gem: &Manifold) -> Option<Geometry> {
+    if gem.spec.name != airgem_core::task::Line::SPEC.name {
+        return None;
+    }
+    let subset: Vec<Component> = gem.subset.iter().map(|&i| Component::ALL[i]).collect();
+    Geometry::new(
+        TaskVector(vector7(&gem.q_star)),
+        vector7(&gem.jacobian[0]),
+        vector7(&gem.scales),
+        &subset,
+    )
+    .ok()
+}
+
+/// The first 7 numbers of `v` (zeros past its end).
+pub(crate) fn vector7(v: &[f64]) -> [f64; N_TASK] {
+    std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
+}
+
+/// The first 7 x 7 block of `m` (zeros past its end).
+pub(crate) fn matrix7(m: &[Vec<f64>]) -> [[f64; N_TASK]; N_TASK] {
+    std::array::from_fn(|i| m.get(i).map_or([0.0; N_TASK], |r| vector7(r)))
 }

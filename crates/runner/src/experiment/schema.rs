@@ -22,7 +22,7 @@ use crate::experiment::sequence::LAWS;
 use crate::experiment::ENGINE;
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::Component;
+use airgem_core::task::TaskKind;
 use airgem_sampler::Distribution;
 use schemars::generate::SchemaSettings;
 use schemars::transform::RecursiveTransform;
@@ -113,25 +113,43 @@ macro_rules! marker {
     };
 }
 
+/// Every task's components, (canonical, short) names, each once, in the
+/// order of the tasks and then of their vectors (x_p0, the plane task's,
+/// last).
+pub(crate) fn all_components() -> Vec<(&'static str, &'static str)> {
+    let mut out: Vec<(&'static str, &'static str)> = Vec::new();
+    for t in TaskKind::ALL {
+        for c in t.spec().components {
+            if !out.iter().any(|(n, _)| *n == c.name) {
+                out.push((c.name, c.short));
+            }
+        }
+    }
+    out
+}
+
 marker! {
     /// A task component by its canonical or its short name.
     ComponentName, "ComponentName", inline = false, _g => {
+        let all = all_components();
         let mut s = names_schema(
-            Component::ALL
-                .iter()
-                .map(|c| c.name())
-                .chain(Component::ALL.iter().map(|c| c.short_name())),
+            all.iter().map(|c| c.0).chain(all.iter().map(|c| c.1)),
         );
         s.insert(
             "description".into(),
             json!(format!(
-                "A task component, by its canonical name ({}) or the thesis's short name ({}).",
-                Component::ALL.map(|c| c.name()).join(", "),
-                Component::ALL.map(|c| c.short_name()).join(", ")
+                "A task component, by its canonical name ({}) or the thesis's short name ({}); x_p0 is the plane task's only.",
+                all.iter().map(|c| c.0).collect::<Vec<_>>().join(", "),
+                all.iter().map(|c| c.1).collect::<Vec<_>>().join(", ")
             )),
         );
         s
     }
+}
+
+marker! {
+    /// A task name ([`TaskKind::ALL`]).
+    TaskName, "TaskName", inline = true, _g => names_schema(TaskKind::ALL.map(TaskKind::name))
 }
 
 marker! {
@@ -241,25 +259,27 @@ pub(crate) fn short_component_names(schema: &mut Schema) {
         return;
     };
     let mut short: Vec<(String, Value)> = Vec::new();
-    for c in Component::ALL {
-        if let Some(Value::Object(p)) = properties.get_mut(c.name()) {
+    let all = all_components();
+    for &(name, short_name) in &all {
+        if let Some(Value::Object(p)) = properties.get_mut(name) {
             let mut alias = p.clone();
             let description = p.get("description").and_then(Value::as_str).unwrap_or("");
             alias.insert(
                 "description".into(),
-                json!(format!("{description} Short for `{}`.", c.name())),
+                json!(format!("{description} Short for `{name}`.")),
             );
             p.insert(
                 "description".into(),
-                json!(format!("{description} Also written `{}`.", c.short_name())),
+                json!(format!("{description} Also written `{short_name}`.")),
             );
-            short.push((c.short_name().to_string(), Value::Object(alias)));
+            short.push((short_name.to_string(), Value::Object(alias)));
         }
     }
     properties.extend(short);
     push_all_of(
         schema,
-        Component::ALL.map(|c| json!({"not": {"required": [c.name(), c.short_name()]}})),
+        all.iter()
+            .map(|(name, short_name)| json!({"not": {"required": [name, short_name]}})),
     );
 }
 

@@ -7,7 +7,6 @@
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::noise::NoiseSpec;
 use crate::experiment::schema::{self, LawName};
-use airgem_core::task::Component;
 use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -380,14 +379,16 @@ pub fn lq_gains(alpha: f64, beta: f64, lambda: f64, sensitivity: f64) -> (f64, f
 pub(crate) fn check_sequence_subset(
     noise: &NoiseSpec,
     execution: Option<&NoiseSpec>,
-    subset: &[Component],
+    subset: &[usize],
+    task: &'static airgem_core::task::TaskSpec,
 ) -> Result<(), ManifestError> {
     let sections =
         std::iter::once(("noise", noise)).chain(execution.map(|e| ("execution_noise", e)));
     for (section, spec) in sections {
-        if let Some(c) = spec.perturbed().into_iter().find(|c| !subset.contains(c)) {
+        if let Some(i) = spec.perturbed().into_iter().find(|c| !subset.contains(c)) {
+            let c = task.components[i].name;
             return Err(err(
-                format!("{section}.sigma.{}", c.name()),
+                format!("{section}.sigma.{c}"),
                 format!("{c} is not in the subset: in a sequence experiment the controller corrects the subset's coordinates only, so noise on {c} would accumulate uncorrected"),
             ));
         }

@@ -9,11 +9,15 @@ use crate::experiment::manifest::{
     DEFAULT_RTOL, DEFAULT_TARGET, MAX_CHUNK, MAX_LEVELS, MAX_NAME, MAX_PARTS, MAX_SHOTS,
 };
 use crate::experiment::noise::NoiseSpec;
-use crate::experiment::raw::{RawLevels, RawLogspace, RawManifest, RawScale};
+use crate::experiment::raw::{
+    RawLevels, RawLogspace, RawManifest, RawPlane, RawScale, RawTarget, RawVary,
+};
 use crate::experiment::sequence::{check_sequence_subset, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
-use airgem_core::task::{Component, TaskVector, N_TASK};
+use airgem_core::slide::Rails;
+use airgem_core::task::plane::Plane;
+use airgem_core::task::{Task, TaskKind, TaskSpec, TaskVector};
 
 impl Manifest {
     /// The manifest `raw` means, or the first thing wrong with it.
@@ -22,21 +26,49 @@ impl Manifest {
         // accepted and dropped here, so it is no part of the manifest.
         let _ = &raw.schema;
         let name = name(raw.name.clone())?;
+        let task = task(raw.goal.as_deref())?;
+        let spec = task.spec();
+        let plane = plane(task, raw.plane.as_ref())?;
         let model = model(raw.model.as_deref())?;
-        let (q_star, target, solve) = operating_point(&raw)?;
-        let noise = NoiseSpec::validate(&raw.noise, "noise")?;
-        let sigma = noise.sigma;
+        if task == TaskKind::Plane && model != ModelKind::Lagrange {
+            return Err(err(
+                "model",
+                "the plane task runs the lagrange model only (the thesis model is the line task's reproduction)",
+            ));
+        }
+        let (q_star, target, solve) = operating_point(&raw, task)?;
+        let noise = NoiseSpec::validate(&raw.noise, "noise", spec)?;
+        let sigma = noise.sigma.clone();
         let levels = levels(raw.levels)?;
         let design = design(raw.shots, &raw.sequence)?;
+        if task != TaskKind::Line && matches!(design, Design::Sequence(_)) {
+            return Err(err(
+                "sequence",
+                "trial sequences run the line task only in this release: the plane task's normal space is two-dimensional and its controllers are not built yet",
+            ));
+        }
         let chunk = chunk(raw.chunk, &design, levels.len())?;
-        let scale = scale(raw.scale)?;
-        let subset = subset(raw.subset, &sigma)?;
+        let (scale, explicit_scale) = scale(raw.scale, spec)?;
+        let subset_given = raw.subset.is_some();
+        let subset = subset(raw.subset, &sigma, spec)?;
+        if subset.len() < spec.m() {
+            return Err(err(
+                if subset_given { "subset" } else { "noise.sigma" },
+                format!(
+                    "the GEM subset has {} component(s) but the {} task's goal has {}: perturb and split at least {} components",
+                    subset.len(),
+                    spec.name,
+                    spec.m(),
+                    spec.m()
+                ),
+            ));
+        }
         let execution_noise = match &raw.execution_noise {
             None => None,
-            Some(r) => Some(NoiseSpec::validate(r, "execution_noise")?),
+            Some(r) => Some(NoiseSpec::validate(r, "execution_noise", spec)?),
         };
         if let Design::Sequence(_) = design {
-            check_sequence_subset(&noise, execution_noise.as_ref(), &subset)?;
+            check_sequence_subset(&noise, execution_noise.as_ref(), &subset, spec)?;
         } else if execution_noise.is_some() {
             return Err(err(
                 "execution_noise",
@@ -46,12 +78,14 @@ impl Manifest {
         let linearization = linearization(raw.linearization.as_deref(), &design)?;
         let (rtol, atol) = tolerances(raw.rtol, raw.atol)?;
         let report = match raw.report {
-            Some(r) => ReportSpec::validate(r, &subset)?,
+            Some(r) => ReportSpec::validate(r, &subset, spec)?,
             None => ReportSpec::default(),
         };
         Ok(Manifest {
             name,
             description: raw.description,
+            task,
+            plane,
             model,
             q_star,
             solve,
@@ -62,6 +96,7 @@ impl Manifest {
             design,
             seed: raw.seed,
             scale,
+            explicit_scale,
             subset,
             linearization,
             rtol,
@@ -95,41 +130,173 @@ fn model(model: Option<&str>) -> Result<ModelKind, ManifestError> {
     };
     Ok(model)
 }
+/// `goal`: the task.
+fn task(goal: Option<&str>) -> Result<TaskKind, ManifestError> {
+    match goal {
+        None => Ok(TaskKind::Line),
+        Some(g) => g.parse().map_err(|e: String| err("goal", e)),
+    }
+}
+
+/// `plane`: the plane task's constants (only with `"goal": "plane"`).
+fn plane(task: TaskKind, raw: Option<&RawPlane>) -> Result<Plane, ManifestError> {
+    let mut p = Plane::default();
+    let Some(raw) = raw else { return Ok(p) };
+    if task != TaskKind::Plane {
+        return Err(err(
+            "plane",
+            format!("the {task} task has no plane constants: give \"goal\": \"plane\" or leave 'plane' out"),
+        ));
+    }
+    let positive = |path: &str, v: Option<f64>, default: f64| -> Result<f64, ManifestError> {
+        let x = finite(path, v.unwrap_or(default))?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(err(path, format!("{x} must be > 0")))
+        }
+    };
+    p.mallet_radius = positive("plane.mallet_radius", raw.mallet_radius, p.mallet_radius)?;
+    p.puck_radius = positive("plane.puck_radius", raw.puck_radius, p.puck_radius)?;
+    let mu = finite("plane.contact_friction", raw.contact_friction.unwrap_or(0.0))?;
+    if mu < 0.0 {
+        return Err(err("plane.contact_friction", format!("{mu} must be >= 0")));
+    }
+    p.contact_friction = mu;
+    if let Some(r) = &raw.rails {
+        let x0 = finite("plane.rails.x[0]", r.x.0)?;
+        let x1 = finite("plane.rails.x[1]", r.x.1)?;
+        if x0 >= x1 {
+            return Err(err("plane.rails.x", format!("[{x0}, {x1}]: x_min must be below x_max")));
+        }
+        let y_max = finite("plane.rails.y_max", r.y_max)?;
+        let e = finite("plane.rails.restitution", r.restitution.unwrap_or(1.0))?;
+        if !(0.0..=1.0).contains(&e) {
+            return Err(err("plane.rails.restitution", format!("{e} must be in [0, 1]")));
+        }
+        let f = finite("plane.rails.friction", r.friction.unwrap_or(0.0))?;
+        if f < 0.0 {
+            return Err(err("plane.rails.friction", format!("{f} must be >= 0")));
+        }
+        p.rails = Some(Rails {
+            x: [x0, x1],
+            y_max,
+            restitution: e,
+            friction: f,
+        });
+    }
+    Ok(p)
+}
+
+/// A target of the task's m numbers, each finite.
+fn target_of(path: &str, t: &RawTarget, task: TaskKind) -> Result<Vec<f64>, ManifestError> {
+    let v = t.values();
+    let m = task.spec().m();
+    if v.len() != m || matches!((task, t), (TaskKind::Plane, RawTarget::Number(_))) {
+        return Err(err(
+            path,
+            match task {
+                TaskKind::Line => "the line task's target is one number, y_T (m)".to_string(),
+                TaskKind::Plane => "the plane task's target is a point [x_T, y_T] (m)".to_string(),
+            },
+        ));
+    }
+    for (i, x) in v.iter().enumerate() {
+        let p = if m == 1 { path.to_string() } else { format!("{path}[{i}]") };
+        finite(&p, *x)?;
+    }
+    Ok(v)
+}
+
 /// `q_star`, `target` and `solve`.
 fn operating_point(
     raw: &RawManifest,
-) -> Result<(TaskVector, f64, Option<SolveSpec>), ManifestError> {
-    let mut q_star = TaskVector::TABLE3;
+    task: TaskKind,
+) -> Result<(Vec<f64>, Vec<f64>, Option<SolveSpec>), ManifestError> {
+    let spec = task.spec();
+    let mut q_star = match task {
+        TaskKind::Line => TaskVector::TABLE3.0.to_vec(),
+        TaskKind::Plane => Plane::default_q(),
+    };
     if let Some(q) = &raw.q_star {
-        for (c, v) in Component::ALL.iter().zip(q.to_array()) {
+        let given = q.for_task(spec).map_err(|name| {
+            err(
+                format!("q_star.{name}"),
+                not_a_component(name, spec),
+            )
+        })?;
+        for ((slot, v), c) in q_star.iter_mut().zip(given).zip(spec.components) {
             if let Some(v) = v {
-                q_star.set(*c, finite(&format!("q_star.{}", c.name()), v)?);
+                *slot = finite(&format!("q_star.{}", c.name), v)?;
             }
         }
     }
-    let target = finite("target", raw.target.unwrap_or(DEFAULT_TARGET))?;
-    if let (Some(t), Some(st)) = (raw.target, raw.solve.as_ref().and_then(|s| s.target)) {
-        if t != st {
+    let target = match &raw.target {
+        Some(t) => target_of("target", t, task)?,
+        None => match task {
+            TaskKind::Line => vec![DEFAULT_TARGET],
+            TaskKind::Plane => Plane::default_target().to_vec(),
+        },
+    };
+    let solve_target = match raw.solve.as_ref().and_then(|s| s.target.as_ref()) {
+        Some(t) => Some(target_of("solve.target", t, task)?),
+        None => None,
+    };
+    if let (Some(_), Some(st)) = (&raw.target, &solve_target) {
+        if *st != target {
             return Err(err(
                 "solve.target",
-                format!("{st} differs from target {t}: q* is solved for the experiment's target, so give it once (as 'target')"),
+                format!("{st:?} differs from target {target:?}: q* is solved for the experiment's target, so give it once (as 'target')"),
             ));
         }
     }
     let solve = match &raw.solve {
         None => None,
-        Some(s) => Some(SolveSpec {
-            target: finite("solve.target", s.target.unwrap_or(target))?,
-            vary: s
-                .vary
-                .parse()
-                .map_err(|e: airgem_core::task::UnknownComponent| {
-                    err("solve.vary", e.to_string())
-                })?,
-        }),
+        Some(s) => {
+            let names = s.vary.names();
+            if names.len() != spec.m() {
+                return Err(err(
+                    "solve.vary",
+                    format!(
+                        "the {} task's goal has {} component(s), so {} component(s) vary, got {}",
+                        spec.name,
+                        spec.m(),
+                        spec.m(),
+                        names.len()
+                    ),
+                ));
+            }
+            let mut vary = Vec::with_capacity(names.len());
+            for (i, n) in names.iter().enumerate() {
+                let path = if matches!(s.vary, RawVary::One(_)) {
+                    "solve.vary".to_string()
+                } else {
+                    format!("solve.vary[{i}]")
+                };
+                let c = spec.index(n).map_err(|e| err(&path, e.to_string()))?;
+                if vary.contains(&c) {
+                    return Err(err(path, format!("{n} is listed twice")));
+                }
+                vary.push(c);
+            }
+            Some(SolveSpec {
+                target: solve_target.unwrap_or_else(|| target.clone()),
+                vary,
+            })
+        }
     };
     Ok((q_star, target, solve))
 }
+
+/// The message for a component name the task does not have.
+pub(crate) fn not_a_component(name: &str, spec: &'static TaskSpec) -> String {
+    format!(
+        "{name} is not a component of the {} task (its components: {})",
+        spec.name,
+        spec.canonical_names()
+    )
+}
+
 /// `levels`: a list, or a logspace.
 fn levels(levels: RawLevels) -> Result<Vec<f64>, ManifestError> {
     let levels = match levels {
@@ -258,66 +425,72 @@ fn chunk(raw_chunk: Option<u64>, design: &Design, levels: usize) -> Result<u64, 
     }
     Ok(chunk)
 }
-/// `scale`.
-fn scale(scale: Option<RawScale>) -> Result<Scaling, ManifestError> {
-    let scale = match scale {
-        None => Scaling::default(),
+/// `scale`: a named scaling, or n explicit scales.
+fn scale(
+    scale: Option<RawScale>,
+    spec: &'static TaskSpec,
+) -> Result<(Scaling, Option<Vec<f64>>), ManifestError> {
+    let n = spec.n();
+    match scale {
+        None => Ok((Scaling::default(), None)),
         Some(RawScale::Name(s)) => Scaling::parse_name(&s)
-            .map_err(|e| err("scale", format!("{e}, or a list of 7 numbers")))?,
+            .map(|s| (s, None))
+            .map_err(|e| err("scale", format!("{e}, or a list of {n} numbers"))),
         Some(RawScale::Vector(v)) => {
-            if v.len() != N_TASK {
+            if v.len() != n {
                 return Err(err(
                     "scale",
-                    format!("an explicit scale needs 7 numbers, got {}", v.len()),
+                    format!(
+                        "an explicit scale of the {} task needs {n} numbers ({}), got {}",
+                        spec.name,
+                        spec.canonical_names(),
+                        v.len()
+                    ),
                 ));
             }
-            let mut s = [0.0; N_TASK];
             for (i, x) in v.iter().enumerate() {
                 let path = format!("scale[{i}]");
                 if finite(&path, *x)? <= 0.0 {
                     return Err(err(path, format!("{x}: scales must be > 0")));
                 }
-                s[i] = *x;
             }
-            Scaling::Explicit(s)
+            Ok((Scaling::Unit, Some(v)))
         }
-    };
-    Ok(scale)
+    }
 }
-/// `subset`: perturbed components, each once (default: every perturbed one).
+/// `subset`: perturbed components, each once (default: every perturbed
+/// one), as positions in q in task order.
 fn subset(
     subset: Option<Vec<String>>,
-    sigma: &[Option<f64>; N_TASK],
-) -> Result<Vec<Component>, ManifestError> {
+    sigma: &[Option<f64>],
+    spec: &'static TaskSpec,
+) -> Result<Vec<usize>, ManifestError> {
     let subset = match subset {
-        None => Component::ALL
-            .into_iter()
-            .filter(|c| sigma[c.index()].is_some())
-            .collect(),
+        None => (0..spec.n()).filter(|&i| sigma[i].is_some()).collect(),
         Some(names) => {
             let mut out = Vec::new();
             for (i, n) in names.iter().enumerate() {
-                let c: Component =
-                    n.parse()
-                        .map_err(|e: airgem_core::task::UnknownComponent| {
-                            err(format!("subset[{i}]"), e.to_string())
-                        })?;
+                let c = spec
+                    .index(n)
+                    .map_err(|e| err(format!("subset[{i}]"), e.to_string()))?;
                 if out.contains(&c) {
-                    return Err(err(format!("subset[{i}]"), format!("{c} is listed twice")));
+                    return Err(err(
+                        format!("subset[{i}]"),
+                        format!("{} is listed twice", spec.components[c].name),
+                    ));
                 }
                 out.push(c);
             }
             if out.is_empty() {
                 return Err(err("subset", "must name at least one component"));
             }
-            if let Some((i, c)) = out
-                .iter()
-                .enumerate()
-                .find(|(_, c)| sigma[c.index()].is_none())
-            {
+            if let Some((i, c)) = out.iter().enumerate().find(|(_, c)| sigma[**c].is_none()) {
                 return Err(err(
                     format!("subset[{i}]"),
-                    format!("{c} is not perturbed (it has no noise.sigma), so it has no spread to split"),
+                    format!(
+                        "{} is not perturbed (it has no noise.sigma), so it has no spread to split",
+                        spec.components[*c].name
+                    ),
                 ));
             }
             out.sort();

@@ -5,6 +5,7 @@
 //! scatter figures, counts and moments, and fixed-bin histograms of the
 //! deviations, of y_final and of the normal component).
 
+use crate::experiment::record::vector7;
 use super::error::ReportError;
 use super::util::{clipped_range, Density};
 use crate::analysis::moments::Moments;
@@ -102,28 +103,31 @@ impl RunInfo {
             seed: m.seed.to_string(),
             noise: m.canonical()["noise"].to_string(),
             shots_per_level: m.units(),
-            q_star: TaskVector(d.q_star.into()),
-            y_star: d.y_star,
-            target: m.target,
+            q_star: TaskVector(vector7(&d.q_star.values())),
+            y_star: r.y_star(),
+            target: r.line_target(),
             tolerances: (m.rtol, m.atol),
-            gradient: d.gradient.into(),
-            scales: d.scales.into(),
+            gradient: vector7(&d.gradient.as_ref().map(|g| g.values()).unwrap_or_default()),
+            scales: vector7(&d.scales.values()),
             scaling: d.scaling.clone(),
-            subset: r.geometry.subset.clone(),
+            subset: r.line().subset.clone(),
             normal: r
-                .geometry
+                .line()
                 .subset
                 .iter()
                 .copied()
-                .zip(r.geometry.normal.iter().copied())
+                .zip(r.line().normal.iter().copied())
                 .collect(),
-            scaled_gradient: r.geometry.scaled_gradient.clone(),
-            gem_view: m.report.gem_view,
-            sensitivity: d.sensitivity,
+            scaled_gradient: r.line().scaled_gradient.clone(),
+            gem_view: m
+                .report
+                .gem_view
+                .map(|v| v.map(|i| airgem_core::task::Component::ALL[i])),
+            sensitivity: r.line().sensitivity,
             sample_mean_normal: m.linearization
                 == crate::experiment::manifest::Linearization::SampleMean,
             levels: d.levels.clone(),
-            sigma: d.sigma.into(),
+            sigma: r.sigma(),
             gaussian_covariance: (m.noise.distribution == airgem_sampler::Distribution::Gaussian)
                 .then(|| r.covariance()),
         }
@@ -226,7 +230,7 @@ impl Reference {
 /// The y_final of row `i` if it is an ok shot with a finite outcome.
 fn ok_y(r: &Rows, i: usize) -> Option<f64> {
     if r.is_ok(i) {
-        r.y_final[i].filter(|y| y.is_finite())
+        r.y_final()[i].filter(|y| y.is_finite())
     } else {
         None
     }
@@ -272,8 +276,8 @@ impl Accumulator for Pass1 {
             if self.first.len() < SCATTER_MAX {
                 self.first.push(ShotRow {
                     shot: r.shot[i],
-                    q: r.q_at(i),
-                    y_final: r.y_final[i],
+                    q: vector7(&r.q_at(i)),
+                    y_final: r.y_final()[i],
                     status: r.status[i],
                 });
             }

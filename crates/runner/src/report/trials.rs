@@ -7,6 +7,7 @@
 //! planned); parts are read in plan order, so the same content gives
 //! byte-identical files however the run was sharded or threaded.
 
+use crate::experiment::record::vector7;
 use super::plot::{Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
 use super::section_trials::{self, Sequence0};
 use super::text_trials;
@@ -47,7 +48,7 @@ fn sequence0(
             .tangent_coords
             .first()
             .map(|c| idx.iter().map(|&i| c[i]).collect()),
-        q: idx.iter().map(|&i| rows.q_at(i)).collect(),
+        q: idx.iter().map(|&i| vector7(&rows.q_at(i))).collect(),
         ok: idx.iter().map(|&i| rows.status[i].is_ok()).collect(),
     }))
 }

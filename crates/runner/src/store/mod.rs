@@ -206,7 +206,8 @@ impl Dataset {
             meta: &self.meta,
             chunk: *c,
             noise: self.record.levels()[c.level],
-            tangent_dims: self.record.geometry.tangent_basis.len(),
+            spec: self.record.gem.spec,
+            tangent_dims: self.record.gem.tangent_basis.len(),
             rows_per_unit: self.record.manifest.rows_per_unit(),
         }
     }

@@ -10,6 +10,7 @@
 //! | `OptionalF64` | DOUBLE | none | OPTIONAL (definition levels: 0 = null) |
 //! | `U64` | INT64 | Integer(64, unsigned) | REQUIRED |
 //! | `U32` | INT32 | Integer(32, unsigned) | REQUIRED |
+//! | `OptionalU32` | INT32 | Integer(32, unsigned) | OPTIONAL (definition levels: 0 = null) |
 //! | `Utf8` | BYTE_ARRAY | String | REQUIRED |
 //!
 //! Every file is written with the same [`WriterProperties`]: snappy pages,
@@ -49,6 +50,8 @@ pub enum Kind {
     U64,
     /// An unsigned 32-bit integer.
     U32,
+    /// An unsigned 32-bit integer or null.
+    OptionalU32,
     /// A UTF-8 string.
     Utf8,
 }
@@ -64,6 +67,8 @@ pub enum Values<'a> {
     U64(&'a [u64]),
     /// [`Kind::U32`].
     U32(&'a [u32]),
+    /// [`Kind::OptionalU32`] (`None` is written as null).
+    OptionalU32(&'a [Option<u32>]),
     /// [`Kind::Utf8`].
     Utf8(&'a [&'a str]),
     /// [`Kind::Utf8`]: shot statuses, written as their strings.
@@ -76,6 +81,7 @@ impl Values<'_> {
         match self {
             Values::F64(_) => Kind::F64,
             Values::OptionalF64(_) => Kind::OptionalF64,
+            Values::OptionalU32(_) => Kind::OptionalU32,
             Values::U64(_) => Kind::U64,
             Values::U32(_) => Kind::U32,
             Values::Utf8(_) | Values::Status(_) => Kind::Utf8,
@@ -87,6 +93,7 @@ impl Values<'_> {
         match self {
             Values::F64(v) => v.len(),
             Values::OptionalF64(v) => v.len(),
+            Values::OptionalU32(v) => v.len(),
             Values::U64(v) => v.len(),
             Values::U32(v) => v.len(),
             Values::Utf8(v) => v.len(),
@@ -106,6 +113,8 @@ pub enum Column {
     U64(Vec<u64>),
     /// [`Kind::U32`].
     U32(Vec<u32>),
+    /// [`Kind::OptionalU32`].
+    OptionalU32(Vec<Option<u32>>),
     /// [`Kind::Utf8`], as the raw bytes of each value (the caller decides
     /// which strings it accepts).
     Utf8(Vec<ByteArray>),
@@ -125,6 +134,11 @@ fn field(name: &str, kind: Kind) -> Result<TypePtr, ParquetError> {
             PhysicalType::INT32,
             Some(LogicalType::integer(32, false)),
             Repetition::REQUIRED,
+        ),
+        Kind::OptionalU32 => (
+            PhysicalType::INT32,
+            Some(LogicalType::integer(32, false)),
+            Repetition::OPTIONAL,
         ),
         Kind::Utf8 => (
             PhysicalType::BYTE_ARRAY,
@@ -205,6 +219,12 @@ pub fn encode(
             Values::U32(v) => {
                 let bits: Vec<i32> = v.iter().map(|x| *x as i32).collect();
                 col.typed::<Int32Type>().write_batch(&bits, None, None)?;
+            }
+            Values::OptionalU32(v) => {
+                let bits: Vec<i32> = v.iter().flatten().map(|x| *x as i32).collect();
+                let defs: Vec<i16> = v.iter().map(|x| i16::from(x.is_some())).collect();
+                col.typed::<Int32Type>()
+                    .write_batch(&bits, Some(&defs), None)?;
             }
             Values::Utf8(v) => {
                 let bytes: Vec<ByteArray> = v.iter().map(|s| ByteArray::from(*s)).collect();
@@ -329,6 +349,7 @@ impl ParquetFile {
                 Kind::OptionalF64 => Column::OptionalF64(Vec::with_capacity(rows)),
                 Kind::U64 => Column::U64(Vec::with_capacity(rows)),
                 Kind::U32 => Column::U32(Vec::with_capacity(rows)),
+                Kind::OptionalU32 => Column::OptionalU32(Vec::with_capacity(rows)),
                 Kind::Utf8 => Column::Utf8(Vec::with_capacity(rows)),
             })
             .collect();
@@ -458,26 +479,42 @@ fn read_column(reader: ColumnReader, out: &mut Column, rows: usize) -> Result<()
             read_required(r, v, rows)
         }
         Column::OptionalF64(v) => {
-            let mut r = DoubleType::get_column_reader(reader).ok_or_else(mismatch)?;
-            let (mut defs, mut present) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
-            let (records, values, levels) =
-                r.read_records(rows, Some(&mut defs), None, &mut present)?;
-            if records != rows || levels != rows || defs.len() != rows {
-                return Err(ColumnError::Short(records.min(levels)));
-            }
-            if values != present.len() || defs.iter().filter(|d| **d == 1).count() != values {
-                return Err(ColumnError::Decode(ParquetError::General(
-                    "definition levels disagree with the values".into(),
-                )));
-            }
-            let mut present = present.into_iter();
-            v.extend(defs.iter().map(|d| match d {
-                1 => present.next(),
-                _ => None,
-            }));
+            let r = DoubleType::get_column_reader(reader).ok_or_else(mismatch)?;
+            read_optional(r, v, rows)
+        }
+        Column::OptionalU32(v) => {
+            let r = Int32Type::get_column_reader(reader).ok_or_else(mismatch)?;
+            let mut bits = Vec::with_capacity(rows);
+            read_optional(r, &mut bits, rows)?;
+            v.extend(bits.into_iter().map(|x| x.map(|x| x as u32)));
             Ok(())
         }
     }
+}
+
+/// Append exactly `rows` values of an OPTIONAL column to `out` (`None`
+/// for a null), checking its definition levels against its values.
+fn read_optional<T: DataType>(
+    mut r: parquet::column::reader::ColumnReaderImpl<T>,
+    out: &mut Vec<Option<T::T>>,
+    rows: usize,
+) -> Result<(), ColumnError> {
+    let (mut defs, mut present) = (Vec::with_capacity(rows), Vec::with_capacity(rows));
+    let (records, values, levels) = r.read_records(rows, Some(&mut defs), None, &mut present)?;
+    if records != rows || levels != rows || defs.len() != rows {
+        return Err(ColumnError::Short(records.min(levels)));
+    }
+    if values != present.len() || defs.iter().filter(|d| **d == 1).count() != values {
+        return Err(ColumnError::Decode(ParquetError::General(
+            "definition levels disagree with the values".into(),
+        )));
+    }
+    let mut present = present.into_iter();
+    out.extend(defs.iter().map(|d| match d {
+        1 => present.next(),
+        _ => None,
+    }));
+    Ok(())
 }
 
 /// Append exactly `rows` values of a REQUIRED column to `out`.

@@ -62,7 +62,9 @@ pub struct Expect<'a> {
     pub chunk: Chunk,
     /// The level's noise multiplier.
     pub noise: f64,
-    /// Number of tangent-coordinate columns (k - 1 for a k-component subset).
+    /// The task whose columns the part has.
+    pub spec: &'static airgem_core::task::TaskSpec,
+    /// Number of tangent-coordinate columns (k - m for a k-component subset).
     pub tangent_dims: usize,
     /// Rows per unit: 1 for a shot, the trials of a sequence.
     pub rows_per_unit: u64,
@@ -129,7 +131,7 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
             file.num_rows(),
         )));
     }
-    let schema = Schema::new(R::LAYOUT, e.tangent_dims);
+    let schema = Schema::new(R::LAYOUT, e.spec, e.tangent_dims);
     let columns = schema.columns();
     let columns: Vec<(&str, Kind)> = columns.iter().map(|(n, k)| (n.as_str(), *k)).collect();
     let cols = file.read(&columns, want_rows as usize).map_err(problem)?;
@@ -141,6 +143,8 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
 
 #[cfg(test)]
 mod tests {
+    use airgem_core::task::Task;
+    const LINE: &airgem_core::task::TaskSpec = <airgem_core::task::Line as Task>::SPEC;
     use super::*;
     use crate::experiment::plan::Plan;
     use crate::store::parquet_file::DECODER_PANIC;
@@ -156,7 +160,7 @@ mod tests {
             rows_digest: "sha256:00".into(),
             controllers: Vec::new(),
         };
-        let mut r = Rows::with_capacity(40, 2);
+        let mut r = Rows::with_capacity(LINE, 40, 2);
         for j in 0..40u64 {
             let x = j as f64;
             let ok = j % 7 != 3;
@@ -166,13 +170,13 @@ mod tests {
                 q.push(1.0 + 1e-3 * x * (i as f64 + 1.0));
             }
             let some = |v: f64| ok.then_some(v);
-            r.y_final.push(some(7.0 + 1e-4 * x));
+            r.goal[0].push(some(7.0 + 1e-4 * x));
             r.goal_error.push(some(1e-4 * x));
             r.normal.push(0.1 * x);
             r.tangent.push(0.5 * x);
             r.tangent_coords[0].push(0.3 * x);
             r.tangent_coords[1].push(-0.4 * x);
-            r.linear_error.push(1e-4 * x);
+            r.linear_errors[0].push(1e-4 * x);
             r.strike_time.push(some(0.16));
             r.puck_speed.push(some(5.0));
             r.status
@@ -188,14 +192,15 @@ mod tests {
             meta: &meta,
             chunk: c,
             noise: 0.5,
+            spec: LINE,
             tangent_dims: 2,
             rows_per_unit: 1,
         };
         let rows = decode_part::<Rows>(Bytes::from(bytes.clone()), &e).unwrap();
         assert_eq!(rows.len(), 40);
         assert_eq!(rows.status[3], "no_strike");
-        assert_eq!(rows.y_final[3], None);
-        assert_eq!(rows.y_final[4], Some(7.0 + 4e-4));
+        assert_eq!(rows.y_final()[3], None);
+        assert_eq!(rows.y_final()[4], Some(7.0 + 4e-4));
         assert_eq!(rows.tangent_coords[1][5], -0.4 * 5.0);
         let other = Expect {
             noise: 0.25,
@@ -208,6 +213,7 @@ mod tests {
         // A part of a subset with another number of tangent coordinates.
         for dims in [0, 1, 3] {
             let other = Expect {
+                spec: LINE,
                 tangent_dims: dims,
                 ..e.clone()
             };
@@ -243,6 +249,7 @@ mod tests {
             meta: &meta,
             chunk: c,
             noise: 0.5,
+            spec: LINE,
             tangent_dims: 2,
             rows_per_unit: 1,
         };

@@ -15,9 +15,9 @@
 use crate::experiment::plan::Chunk;
 pub use crate::store::error::RowsError;
 use crate::store::parquet_file::{Column, Kind, Values};
-use airgem_core::gem::Split;
+use airgem_core::gem::ManifoldSplit;
 use airgem_core::status::Status;
-use airgem_core::task::{Component, N_TASK};
+use airgem_core::task::{Line, Task, TaskSpec};
 use std::ops::{Deref, DerefMut};
 
 /// Which rows a part holds.
@@ -43,70 +43,93 @@ pub enum Field {
     Trial,
     /// Task component `i`, by the task's name for it.
     Component(usize),
-    /// Where the puck stops.
-    YFinal,
-    /// y_final − target.
+    /// Goal component `j` (`y_final`; `x_final`, `y_final`).
+    Goal(usize),
+    /// The goal error: goal − target for m = 1, the distance from the
+    /// target for m > 1 (`goal_error`).
     GoalError,
-    /// The signed normal component of the scaled deviation.
+    /// Goal component `j` − its target (`goal_error_x`, …; m > 1 only).
+    GoalErrorPart(usize),
+    /// The scaled deviation's coordinate along normal basis vector `j`
+    /// (`n1`, …; m > 1 only).
+    NormalCoord(usize),
+    /// The signed normal component (m = 1), or the normal part's norm.
     Normal,
     /// Its tangent magnitude.
     Tangent,
     /// Tangent coordinate `i` (`t{i+1}`).
     TangentCoord(usize),
-    /// The linear prediction of the goal error.
-    LinearError,
+    /// The linear prediction of goal component `j`'s error
+    /// (`linear_error`; `linear_error_x`, …).
+    LinearError(usize),
     /// The strike time (shots).
     StrikeTime,
     /// The puck's launch speed (shots).
     PuckSpeed,
+    /// Did the contact stick, 1, or slide, 0 (shots, m > 1: the plane task).
+    Stick,
+    /// Rail bounces (shots, m > 1: the plane task).
+    Bounces,
     /// The size of the correction after the trial (trials).
     Correction,
     /// `ok` or the failure class.
     Status,
 }
 
-/// The columns of a part file: a layout, the task's component names and
-/// the number of tangent coordinates, as runtime values.
+/// The columns of a part file: a layout, the task's names and the number
+/// of tangent coordinates, as runtime values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Schema {
     layout: RowLayout,
-    components: Vec<&'static str>,
+    spec: &'static TaskSpec,
     fields: Vec<Field>,
 }
 
-/// The names of the task vector's components, in task order.
-fn task_names() -> Vec<&'static str> {
-    Component::ALL.iter().map(|c| c.name()).collect()
+/// The suffix of goal component `j`'s columns (`x` of `x_final`), for a
+/// goal of m > 1 components.
+fn goal_suffix(spec: &TaskSpec, j: usize) -> &'static str {
+    let name = spec.goals[j].name;
+    name.split('_').next().unwrap_or(name)
 }
 
 impl Schema {
-    /// The schema of `layout` with `tangent_dims` tangent coordinates (k − 1
-    /// for a k-component subset): the layout's index columns, the task
-    /// vector, the outcome and the GEM split, the layout's own outcome
-    /// columns, the status.
-    pub fn new(layout: RowLayout, tangent_dims: usize) -> Schema {
-        let components = task_names();
+    /// The schema of `layout` for `spec`'s task with `tangent_dims` tangent
+    /// coordinates (k − m for a k-component subset): the layout's index
+    /// columns, the task vector, the goal and its errors, the GEM split,
+    /// the linear errors, the layout's own outcome columns, the status. For
+    /// m = 1 (the line task) the goal error is signed and there are no
+    /// per-component error or normal-coordinate columns.
+    pub fn new(layout: RowLayout, spec: &'static TaskSpec, tangent_dims: usize) -> Schema {
+        let (n, m) = (spec.n(), spec.m());
         let mut fields = match layout {
             RowLayout::Shots => vec![Field::Noise, Field::Shot],
             RowLayout::Trials => vec![Field::Sequence, Field::Trial],
         };
-        fields.extend((0..components.len()).map(Field::Component));
-        fields.extend([
-            Field::YFinal,
-            Field::GoalError,
-            Field::Normal,
-            Field::Tangent,
-        ]);
+        fields.extend((0..n).map(Field::Component));
+        fields.extend((0..m).map(Field::Goal));
+        if m > 1 {
+            fields.extend((0..m).map(Field::GoalErrorPart));
+        }
+        fields.push(Field::GoalError);
+        if m > 1 {
+            fields.extend((0..m).map(Field::NormalCoord));
+        }
+        fields.extend([Field::Normal, Field::Tangent]);
         fields.extend((0..tangent_dims).map(Field::TangentCoord));
-        fields.push(Field::LinearError);
+        fields.extend((0..m).map(Field::LinearError));
         match layout {
-            RowLayout::Shots => fields.extend([Field::StrikeTime, Field::PuckSpeed]),
+            RowLayout::Shots => {
+                fields.extend([Field::StrikeTime, Field::PuckSpeed]);
+                if m > 1 {
+                    fields.extend([Field::Stick, Field::Bounces]);
+                }
+            }
             RowLayout::Trials => fields.push(Field::Correction),
         }
         fields.push(Field::Status);
         Schema {
             layout,
-            components,
+            spec,
             fields,
         }
     }
@@ -116,6 +139,11 @@ impl Schema {
         self.layout
     }
 
+    /// The task.
+    pub fn spec(&self) -> &'static TaskSpec {
+        self.spec
+    }
+
     /// The fields in file order.
     pub fn fields(&self) -> &[Field] {
         &self.fields
@@ -123,34 +151,43 @@ impl Schema {
 
     /// The column name of `f`.
     pub fn name(&self, f: Field) -> String {
+        let m = self.spec.m();
         match f {
             Field::Noise => "noise".into(),
             Field::Shot => "shot".into(),
             Field::Sequence => "sequence".into(),
             Field::Trial => "trial".into(),
-            Field::Component(i) => self.components[i].into(),
-            Field::YFinal => "y_final".into(),
+            Field::Component(i) => self.spec.components[i].name.into(),
+            Field::Goal(j) => self.spec.goals[j].name.into(),
             Field::GoalError => "goal_error".into(),
+            Field::GoalErrorPart(j) => format!("goal_error_{}", goal_suffix(self.spec, j)),
+            Field::NormalCoord(j) => format!("n{}", j + 1),
             Field::Normal => "normal".into(),
             Field::Tangent => "tangent".into(),
             Field::TangentCoord(i) => format!("t{}", i + 1),
-            Field::LinearError => "linear_error".into(),
+            Field::LinearError(_) if m == 1 => "linear_error".into(),
+            Field::LinearError(j) => format!("linear_error_{}", goal_suffix(self.spec, j)),
             Field::StrikeTime => "strike_time".into(),
             Field::PuckSpeed => "puck_speed".into(),
+            Field::Stick => "stick".into(),
+            Field::Bounces => "bounces".into(),
             Field::Correction => "correction".into(),
             Field::Status => "status".into(),
         }
     }
 
     /// The kind of `f`: indices are u64, the status a string, the outcomes
-    /// of a shot nullable floats, every other column a float that is never
-    /// null.
+    /// of a shot nullable (floats, and the plane's counts as nullable u32),
+    /// every other column a float that is never null.
     pub fn kind(f: Field) -> Kind {
         match f {
             Field::Shot | Field::Sequence | Field::Trial => Kind::U64,
-            Field::YFinal | Field::GoalError | Field::StrikeTime | Field::PuckSpeed => {
-                Kind::OptionalF64
-            }
+            Field::Goal(_)
+            | Field::GoalError
+            | Field::GoalErrorPart(_)
+            | Field::StrikeTime
+            | Field::PuckSpeed => Kind::OptionalF64,
+            Field::Stick | Field::Bounces => Kind::OptionalU32,
             Field::Status => Kind::Utf8,
             _ => Kind::F64,
         }
@@ -170,18 +207,21 @@ impl Schema {
     }
 }
 
-/// Column names of a shot part in file order, for `tangent_dims` tangent
-/// coordinates.
-pub fn column_names(tangent_dims: usize) -> Vec<String> {
-    Schema::new(RowLayout::Shots, tangent_dims).names()
+/// Column names of a shot part of `spec`'s task in file order, for
+/// `tangent_dims` tangent coordinates.
+pub fn column_names(spec: &'static TaskSpec, tangent_dims: usize) -> Vec<String> {
+    Schema::new(RowLayout::Shots, spec, tangent_dims).names()
 }
 
 /// The rows of one part file, column by column: one value for either
-/// layout. Columns of the other layout are empty.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// layout. Columns of the other layout, and those the task does not have,
+/// are empty.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Rows {
     /// The layout these rows are of.
     pub layout: RowLayout,
+    /// The task whose rows these are.
+    pub spec: &'static TaskSpec,
     /// Shots: the noise multiplier of the level (dimensionless).
     pub noise: Vec<f64>,
     /// Shots: the shot index within the level.
@@ -192,26 +232,37 @@ pub struct Rows {
     pub trial: Vec<u64>,
     /// The (perturbed, or executed) task vector, one column per component
     /// (task order, SI).
-    pub q: [Vec<f64>; N_TASK],
-    /// Where the puck stops, m (None if the shot failed).
-    pub y_final: Vec<Option<f64>>,
-    /// y_final − target, m (None if the shot failed).
+    pub q: Vec<Vec<f64>>,
+    /// The goal, one column per goal component (None if the shot failed).
+    pub goal: Vec<Vec<Option<f64>>>,
+    /// The goal error (None if the shot failed): goal − target for m = 1,
+    /// the distance from the target for m > 1.
     pub goal_error: Vec<Option<f64>>,
+    /// Each goal component − its target (m > 1 only).
+    pub goal_error_parts: Vec<Vec<Option<f64>>>,
+    /// The scaled deviation's coordinates along the normal basis (m > 1
+    /// only; dimensionless).
+    pub normal_coords: Vec<Vec<f64>>,
     /// Signed normal component of the scaled deviation u = S⁻¹(q − q*)
-    /// (dimensionless; δ_P of a trial).
+    /// for m = 1 (δ_P of a trial), the normal part's norm for m > 1
+    /// (dimensionless).
     pub normal: Vec<f64>,
     /// Tangent magnitude of the scaled deviation (dimensionless).
     pub tangent: Vec<f64>,
     /// Signed tangent coordinates, one column per tangent basis vector:
     /// `tangent_coords[i][r]` = b_{i+1} . u of row r (column `t{i+1}`,
-    /// dimensionless; k - 1 columns for a k-component subset).
+    /// dimensionless; k − m columns for a k-component subset).
     pub tangent_coords: Vec<Vec<f64>>,
-    /// Linear prediction of the goal error, ∇f · (q − q*), m.
-    pub linear_error: Vec<f64>,
+    /// Linear prediction of each goal component's error, J (q − q*).
+    pub linear_errors: Vec<Vec<f64>>,
     /// Shots: strike time, s (None if the shot failed).
     pub strike_time: Vec<Option<f64>>,
     /// Shots: puck launch speed, m/s (None if the shot failed).
     pub puck_speed: Vec<Option<f64>>,
+    /// Shots of a task with m > 1: 1 if the contact stuck, 0 if it slid.
+    pub stick: Vec<Option<u32>>,
+    /// Shots of a task with m > 1: rail bounces.
+    pub bounces: Vec<Option<u32>>,
     /// Trials: |u_k|, the size of the correction applied after trial k in
     /// scaled coordinates (dimensionless; 0 after a failed trial).
     pub correction: Vec<f64>,
@@ -219,34 +270,57 @@ pub struct Rows {
     pub status: Vec<Status>,
 }
 
+impl Default for Rows {
+    fn default() -> Rows {
+        Rows::of_layout(RowLayout::Shots, Line::SPEC, 0, 0)
+    }
+}
+
 impl Rows {
-    /// Empty shot rows with room for `n`, with `tangent_dims`
-    /// tangent-coordinate columns (k - 1 for a k-component subset).
-    pub fn with_capacity(n: usize, tangent_dims: usize) -> Rows {
-        Rows::of_layout(RowLayout::Shots, n, tangent_dims)
+    /// Empty shot rows of `spec`'s task with room for `n`, with
+    /// `tangent_dims` tangent-coordinate columns (k − m for a k-component
+    /// subset).
+    pub fn with_capacity(spec: &'static TaskSpec, n: usize, tangent_dims: usize) -> Rows {
+        Rows::of_layout(RowLayout::Shots, spec, n, tangent_dims)
     }
 
     /// Empty rows of `layout` with room for `n`.
-    pub fn of_layout(layout: RowLayout, n: usize, tangent_dims: usize) -> Rows {
+    pub fn of_layout(
+        layout: RowLayout,
+        spec: &'static TaskSpec,
+        n: usize,
+        tangent_dims: usize,
+    ) -> Rows {
         let (shots, trials) = match layout {
             RowLayout::Shots => (n, 0),
             RowLayout::Trials => (0, n),
         };
+        let m = spec.m();
+        let extra = if m > 1 { m } else { 0 };
+        let plane_shots = if m > 1 { shots } else { 0 };
+        fn cols<T>(k: usize, cap: usize) -> Vec<Vec<T>> {
+            (0..k).map(|_| Vec::with_capacity(cap)).collect()
+        }
         Rows {
             layout,
+            spec,
             noise: Vec::with_capacity(shots),
             shot: Vec::with_capacity(shots),
             sequence: Vec::with_capacity(trials),
             trial: Vec::with_capacity(trials),
-            q: std::array::from_fn(|_| Vec::with_capacity(n)),
-            y_final: Vec::with_capacity(n),
+            q: cols(spec.n(), n),
+            goal: cols(m, n),
             goal_error: Vec::with_capacity(n),
+            goal_error_parts: cols(extra, n),
+            normal_coords: cols(extra, n),
             normal: Vec::with_capacity(n),
             tangent: Vec::with_capacity(n),
-            tangent_coords: (0..tangent_dims).map(|_| Vec::with_capacity(n)).collect(),
-            linear_error: Vec::with_capacity(n),
+            tangent_coords: cols(tangent_dims, n),
+            linear_errors: cols(m, n),
             strike_time: Vec::with_capacity(shots),
             puck_speed: Vec::with_capacity(shots),
+            stick: Vec::with_capacity(plane_shots),
+            bounces: Vec::with_capacity(plane_shots),
             correction: Vec::with_capacity(trials),
             status: Vec::with_capacity(n),
         }
@@ -264,13 +338,31 @@ impl Rows {
 
     /// The schema these rows are written with.
     pub fn schema(&self) -> Schema {
-        Schema::new(self.layout, self.tangent_coords.len())
+        Schema::new(self.layout, self.spec, self.tangent_coords.len())
     }
 
-    /// Append the split of one row's deviation: its `normal`, `tangent`,
-    /// tangent coordinates and `linear_error`. The tangent-coordinate
-    /// columns are created by the first push into rows without any.
-    pub fn push_split(&mut self, s: &Split) {
+    /// The line task's goal column, y_final (the last goal component of any
+    /// task).
+    pub fn y_final(&self) -> &[Option<f64>] {
+        self.goal.last().map_or(&[], Vec::as_slice)
+    }
+
+    /// The first goal component's linear error (the line task's
+    /// `linear_error`).
+    pub fn linear_error(&self) -> &[f64] {
+        self.linear_errors.first().map_or(&[], Vec::as_slice)
+    }
+
+    /// Append the split of one row's deviation: its normal coordinates (m >
+    /// 1), `normal`, `tangent`, tangent coordinates and linear errors. The
+    /// tangent-coordinate columns are created by the first push into rows
+    /// without any.
+    pub fn push_split(&mut self, s: &ManifoldSplit) {
+        if self.spec.m() > 1 {
+            for (col, v) in self.normal_coords.iter_mut().zip(&s.normal_coordinates) {
+                col.push(*v);
+            }
+        }
         self.normal.push(s.normal);
         self.tangent.push(s.tangent);
         if self.tangent_coords.is_empty() {
@@ -279,12 +371,63 @@ impl Rows {
         for (col, t) in self.tangent_coords.iter_mut().zip(&s.tangent_coordinates) {
             col.push(*t);
         }
-        self.linear_error.push(s.linear_error);
+        for (col, v) in self.linear_errors.iter_mut().zip(&s.linear_errors) {
+            col.push(*v);
+        }
+    }
+
+    /// Append one row's outcome: its goal and goal errors, or nulls for a
+    /// failed shot (`None`); the strike columns of a shot row.
+    pub fn push_outcome(&mut self, o: Option<&crate::experiment::task::Outcome>) {
+        let m = self.spec.m();
+        let shots = self.layout == RowLayout::Shots;
+        match o {
+            Some(o) => {
+                for (j, col) in self.goal.iter_mut().enumerate() {
+                    col.push(Some(o.goal[j]));
+                }
+                if m > 1 {
+                    for (j, col) in self.goal_error_parts.iter_mut().enumerate() {
+                        col.push(Some(o.goal_error[j]));
+                    }
+                    let d = o.goal_error[..m].iter().map(|e| e * e).sum::<f64>().sqrt();
+                    self.goal_error.push(Some(d));
+                } else {
+                    self.goal_error.push(Some(o.goal_error[0]));
+                }
+                if shots {
+                    self.strike_time.push(Some(o.strike_time));
+                    self.puck_speed.push(Some(o.puck_speed));
+                    if m > 1 {
+                        self.stick.push(Some(u32::from(o.stick)));
+                        self.bounces
+                            .push(Some(u32::try_from(o.bounces).unwrap_or(u32::MAX)));
+                    }
+                }
+            }
+            None => {
+                for col in self.goal.iter_mut() {
+                    col.push(None);
+                }
+                for col in self.goal_error_parts.iter_mut() {
+                    col.push(None);
+                }
+                self.goal_error.push(None);
+                if shots {
+                    self.strike_time.push(None);
+                    self.puck_speed.push(None);
+                    if m > 1 {
+                        self.stick.push(None);
+                        self.bounces.push(None);
+                    }
+                }
+            }
+        }
     }
 
     /// The task vector of row `i` (SI).
-    pub fn q_at(&self, i: usize) -> [f64; N_TASK] {
-        std::array::from_fn(|c| self.q[c][i])
+    pub fn q_at(&self, i: usize) -> Vec<f64> {
+        self.q.iter().map(|c| c[i]).collect()
     }
 
     /// The unit row `i` belongs to: its shot (shots), or its sequence
@@ -301,33 +444,37 @@ impl Rows {
         self.status[i].is_ok()
     }
 
-    /// Move the rows of `other` (of the same layout and as many tangent
-    /// columns) to the end of these.
+    /// Move the rows of `other` (of the same layout, task and as many
+    /// tangent columns) to the end of these.
     pub fn append(&mut self, mut other: Rows) {
         fn join<T>(a: &mut Vec<T>, b: &mut Vec<T>) {
             a.append(b);
+        }
+        fn join_cols<T>(a: &mut [Vec<T>], b: &mut [Vec<T>]) {
+            for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+                x.append(y);
+            }
         }
         join(&mut self.noise, &mut other.noise);
         join(&mut self.shot, &mut other.shot);
         join(&mut self.sequence, &mut other.sequence);
         join(&mut self.trial, &mut other.trial);
-        for (a, b) in self.q.iter_mut().zip(other.q.iter_mut()) {
-            join(a, b);
-        }
-        join(&mut self.y_final, &mut other.y_final);
+        join_cols(&mut self.q, &mut other.q);
+        join_cols(&mut self.goal, &mut other.goal);
         join(&mut self.goal_error, &mut other.goal_error);
+        join_cols(&mut self.goal_error_parts, &mut other.goal_error_parts);
+        join_cols(&mut self.normal_coords, &mut other.normal_coords);
         join(&mut self.normal, &mut other.normal);
         join(&mut self.tangent, &mut other.tangent);
-        for (a, b) in self
-            .tangent_coords
-            .iter_mut()
-            .zip(other.tangent_coords.iter_mut())
-        {
-            join(a, b);
+        if self.tangent_coords.is_empty() {
+            self.tangent_coords = vec![Vec::new(); other.tangent_coords.len()];
         }
-        join(&mut self.linear_error, &mut other.linear_error);
+        join_cols(&mut self.tangent_coords, &mut other.tangent_coords);
+        join_cols(&mut self.linear_errors, &mut other.linear_errors);
         join(&mut self.strike_time, &mut other.strike_time);
         join(&mut self.puck_speed, &mut other.puck_speed);
+        join(&mut self.stick, &mut other.stick);
+        join(&mut self.bounces, &mut other.bounces);
         join(&mut self.correction, &mut other.correction);
         join(&mut self.status, &mut other.status);
     }
@@ -345,14 +492,18 @@ impl Rows {
                     Field::Sequence => Values::U64(&self.sequence),
                     Field::Trial => Values::U64(&self.trial),
                     Field::Component(i) => Values::F64(&self.q[i]),
-                    Field::YFinal => Values::OptionalF64(&self.y_final),
+                    Field::Goal(j) => Values::OptionalF64(&self.goal[j]),
                     Field::GoalError => Values::OptionalF64(&self.goal_error),
+                    Field::GoalErrorPart(j) => Values::OptionalF64(&self.goal_error_parts[j]),
+                    Field::NormalCoord(j) => Values::F64(&self.normal_coords[j]),
                     Field::Normal => Values::F64(&self.normal),
                     Field::Tangent => Values::F64(&self.tangent),
                     Field::TangentCoord(i) => Values::F64(&self.tangent_coords[i]),
-                    Field::LinearError => Values::F64(&self.linear_error),
+                    Field::LinearError(j) => Values::F64(&self.linear_errors[j]),
                     Field::StrikeTime => Values::OptionalF64(&self.strike_time),
                     Field::PuckSpeed => Values::OptionalF64(&self.puck_speed),
+                    Field::Stick => Values::OptionalU32(&self.stick),
+                    Field::Bounces => Values::OptionalU32(&self.bounces),
                     Field::Correction => Values::F64(&self.correction),
                     Field::Status => Values::Status(&self.status),
                 };
@@ -365,11 +516,7 @@ impl Rows {
     /// message naming the column when one is not of its kind or a status is
     /// not a known class.
     pub fn from_columns(schema: &Schema, columns: Vec<Column>) -> Result<Rows, RowsError> {
-        let mut rows = Rows {
-            layout: schema.layout(),
-            tangent_coords: vec![Vec::new(); schema.tangent_dims()],
-            ..Rows::default()
-        };
+        let mut rows = Rows::of_layout(schema.layout(), schema.spec(), 0, schema.tangent_dims());
         let mut columns = columns.into_iter();
         for f in schema.fields() {
             let name = schema.name(*f);
@@ -378,35 +525,44 @@ impl Rows {
                 column: name.clone(),
                 expected,
             };
-            match (*f, col) {
-                (Field::Shot, Column::U64(v)) => rows.shot = v,
-                (Field::Sequence, Column::U64(v)) => rows.sequence = v,
-                (Field::Trial, Column::U64(v)) => rows.trial = v,
-                (Field::Shot | Field::Sequence | Field::Trial, _) => return Err(wrong("u64")),
-                (Field::YFinal, Column::OptionalF64(v)) => rows.y_final = v,
-                (Field::GoalError, Column::OptionalF64(v)) => rows.goal_error = v,
-                (Field::StrikeTime, Column::OptionalF64(v)) => rows.strike_time = v,
-                (Field::PuckSpeed, Column::OptionalF64(v)) => rows.puck_speed = v,
-                (Field::YFinal | Field::GoalError | Field::StrikeTime | Field::PuckSpeed, _) => {
-                    return Err(wrong("a nullable float column"))
-                }
-                (Field::Status, Column::Utf8(v)) => {
+            match (Schema::kind(*f), *f, col) {
+                (Kind::U64, f, Column::U64(v)) => match f {
+                    Field::Shot => rows.shot = v,
+                    Field::Sequence => rows.sequence = v,
+                    _ => rows.trial = v,
+                },
+                (Kind::U64, _, _) => return Err(wrong("u64")),
+                (Kind::OptionalF64, f, Column::OptionalF64(v)) => match f {
+                    Field::Goal(j) => rows.goal[j] = v,
+                    Field::GoalError => rows.goal_error = v,
+                    Field::GoalErrorPart(j) => rows.goal_error_parts[j] = v,
+                    Field::StrikeTime => rows.strike_time = v,
+                    _ => rows.puck_speed = v,
+                },
+                (Kind::OptionalF64, _, _) => return Err(wrong("a nullable float column")),
+                (Kind::OptionalU32, f, Column::OptionalU32(v)) => match f {
+                    Field::Stick => rows.stick = v,
+                    _ => rows.bounces = v,
+                },
+                (Kind::OptionalU32, _, _) => return Err(wrong("a nullable u32 column")),
+                (Kind::Utf8, _, Column::Utf8(v)) => {
                     rows.status = v
                         .iter()
                         .map(|s| known_status(s.data()))
                         .collect::<Result<_, _>>()?
                 }
-                (Field::Status, _) => return Err(wrong("utf8")),
-                (f, Column::F64(v)) => match f {
+                (Kind::Utf8, _, _) => return Err(wrong("utf8")),
+                (_, f, Column::F64(v)) => match f {
                     Field::Noise => rows.noise = v,
                     Field::Component(i) => rows.q[i] = v,
+                    Field::NormalCoord(j) => rows.normal_coords[j] = v,
                     Field::Normal => rows.normal = v,
                     Field::Tangent => rows.tangent = v,
                     Field::TangentCoord(i) => rows.tangent_coords[i] = v,
-                    Field::LinearError => rows.linear_error = v,
+                    Field::LinearError(j) => rows.linear_errors[j] = v,
                     _ => rows.correction = v,
                 },
-                (_, _) => return Err(wrong("a float column")),
+                (_, _, _) => return Err(wrong("a float column")),
             }
         }
         Ok(rows)
@@ -473,10 +629,10 @@ pub fn known_status(s: &[u8]) -> Result<Status, RowsError> {
 pub struct TrialRows(pub Rows);
 
 impl TrialRows {
-    /// Empty trial rows with room for `n`, with `tangent_dims` tangent
-    /// columns.
-    pub fn with_capacity(n: usize, tangent_dims: usize) -> TrialRows {
-        TrialRows(Rows::of_layout(RowLayout::Trials, n, tangent_dims))
+    /// Empty trial rows of `spec`'s task with room for `n`, with
+    /// `tangent_dims` tangent columns.
+    pub fn with_capacity(spec: &'static TaskSpec, n: usize, tangent_dims: usize) -> TrialRows {
+        TrialRows(Rows::of_layout(RowLayout::Trials, spec, n, tangent_dims))
     }
 
     /// Move the rows of `other` to the end of these.
@@ -487,7 +643,7 @@ impl TrialRows {
 
 impl Default for TrialRows {
     fn default() -> TrialRows {
-        TrialRows::with_capacity(0, 0)
+        TrialRows::with_capacity(Line::SPEC, 0, 0)
     }
 }
 
@@ -542,8 +698,8 @@ mod tests {
 
     #[test]
     fn both_layouts_share_the_middle_columns_in_one_order() {
-        let shots = Schema::new(RowLayout::Shots, 2).names();
-        let trials = Schema::new(RowLayout::Trials, 2).names();
+        let shots = Schema::new(RowLayout::Shots, Line::SPEC, 2).names();
+        let trials = Schema::new(RowLayout::Trials, Line::SPEC, 2).names();
         let middle = [
             "kappa_o",
             "c_o",
@@ -566,6 +722,23 @@ mod tests {
         assert_eq!(&trials[2..16], middle);
         assert_eq!(&shots[16..], ["strike_time", "puck_speed", "status"]);
         assert_eq!(&trials[16..], ["correction", "status"]);
-        assert_eq!(Schema::new(RowLayout::Trials, 2).tangent_dims(), 2);
+        assert_eq!(Schema::new(RowLayout::Trials, Line::SPEC, 2).tangent_dims(), 2);
+    }
+
+    #[test]
+    fn the_plane_tasks_columns_come_from_its_names() {
+        use airgem_core::task::plane::Plane;
+        let shots = Schema::new(RowLayout::Shots, Plane::SPEC, 4).names();
+        let want = [
+            "noise", "shot", "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0",
+            "y_p0", "x_final", "y_final", "goal_error_x", "goal_error_y", "goal_error", "n1", "n2",
+            "normal", "tangent", "t1", "t2", "t3", "t4", "linear_error_x", "linear_error_y",
+            "strike_time", "puck_speed", "stick", "bounces", "status",
+        ];
+        assert_eq!(shots, want);
+        let trials = Schema::new(RowLayout::Trials, Plane::SPEC, 1).names();
+        assert_eq!(&trials[..2], ["sequence", "trial"]);
+        assert_eq!(&trials[trials.len() - 2..], ["correction", "status"]);
+        assert!(!trials.iter().any(|c| c == "stick" || c == "strike_time"));
     }
 }

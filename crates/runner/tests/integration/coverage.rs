@@ -29,20 +29,20 @@ fn coverage_experiment() -> Experiment {
 /// Rows of one replication: q from the real sampler, y_final from the
 /// linear test double f(q) = f(q*) + g·(q − q*).
 fn rows(exp: &Experiment, replication: u64) -> Rows {
-    let mut r = Rows::with_capacity(SHOTS as usize, exp.geometry.tangent_basis.len());
-    let g = exp.geometry.gradient;
+    let mut r = Rows::with_capacity(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, SHOTS as usize, exp.line().tangent_basis.len());
+    let g = exp.line().gradient;
     for j in 0..SHOTS {
-        let q = exp.noise.draw(&exp.q_star, 1.0, 1000 + replication, 0, j);
-        let split = exp.geometry.split(&q);
-        let e: f64 = (0..7).map(|i| g[i] * (q.0[i] - exp.q_star.0[i])).sum();
+        let q = exp.noise.line().unwrap().draw(&exp.line().q_star, 1.0, 1000 + replication, 0, j);
+        let split = exp.gem.split(&q.0);
+        let e: f64 = (0..7).map(|i| g[i] * (q.0[i] - exp.line().q_star.0[i])).sum();
         r.noise.push(1.0);
         r.shot.push(j);
         for (c, v) in r.q.iter_mut().zip(q.0) {
             c.push(v);
         }
-        r.y_final.push(Some(exp.y_star + e));
+        r.goal[0].push(Some(exp.y_star() + e));
         r.goal_error
-            .push(Some(exp.y_star + e - exp.manifest.target));
+            .push(Some(exp.y_star() + e - exp.manifest.target[0]));
         r.push_split(&split);
         r.strike_time.push(Some(0.2));
         r.puck_speed.push(Some(1.0));
@@ -59,7 +59,7 @@ fn covers(ci: Option<(f64, f64)>, v: f64) -> bool {
 fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() {
     let exp = coverage_experiment();
     let rec = Record::of(&exp);
-    let geo = &rec.geometry;
+    let geo = rec.line();
     let k = geo.subset.len();
     // Population values of the test double.
     let cov = rec.covariance();
@@ -94,7 +94,7 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
                 .sum()
         })
         .collect();
-    let dv_pop = rec.derived.predictions[0].dv_population.unwrap();
+    let dv_pop = rec.derived.predictions[0].line().unwrap().dv_population.unwrap();
     let kf = k as f64;
     let dv_direct = ((tr - ort) / (kf - 1.0) - ort) / (tr / kf);
     assert!(

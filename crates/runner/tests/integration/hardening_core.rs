@@ -144,7 +144,7 @@ fn noise_that_drives_shots_out_of_range_gives_invalid_input_rows_never_ok() {
         let rows = ds.read_part(&c).unwrap();
         for i in 0..rows.len() {
             assert!(rows.q[1][i].abs() > 1e12, "c_o = {}", rows.q[1][i]);
-            assert_eq!(rows.y_final[i], None);
+            assert_eq!(rows.y_final()[i], None);
             statuses.push(rows.status[i].to_string());
         }
     }

@@ -738,10 +738,10 @@ fn a_consistent_record_with_other_derived_quantities_is_refused_naming_the_field
     // binary computes, as a binary with another libm would have written.
     let path = out.join("manifest.json");
     let mut rec = Record::parse(&fs::read_to_string(&path).unwrap()).unwrap();
-    let computed = rec.derived.q_star.kappa_a;
-    rec.derived.q_star.kappa_a = f64::from_bits(computed.to_bits() + 1);
+    let computed = rec.derived.q_star.0[2].1;
+    rec.derived.q_star.0[2].1 = f64::from_bits(computed.to_bits() + 1);
     rec.derived_digest = rec.derived.digest();
-    let stored = rec.derived.q_star.kappa_a;
+    let stored = rec.derived.q_star.0[2].1;
     fs::write(&path, rec.to_text()).unwrap();
     assert!(
         Record::parse(&rec.to_text()).is_ok(),
@@ -797,8 +797,10 @@ fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_cover
     assert_eq!(rec.derived.tangent_basis.len(), 2);
     // One ulp off in one entry, with every digest recomputed: only the
     // cross-check against the basis built from the normal can tell.
-    let b = rec.derived.tangent_basis[1].kappa_a.unwrap();
-    rec.derived.tangent_basis[1].kappa_a = Some(f64::from_bits(b.to_bits() + 1));
+    let b = rec.derived.tangent_basis[1].0.iter().find(|(n, _)| n == "kappa_a").unwrap().1;
+    for e in rec.derived.tangent_basis[1].0.iter_mut().filter(|(n, _)| n == "kappa_a") {
+        e.1 = f64::from_bits(b.to_bits() + 1);
+    }
     rec.derived_digest = rec.derived.digest();
     assert_ne!(rec.derived.rows_digest(), rows_digest);
     fs::write(&path, rec.to_text()).unwrap();

@@ -32,7 +32,7 @@ fn tilt_from_rows(ds: &Dataset, level: usize) -> f64 {
     }
     let mean = TaskVector(sums.map(|s| s / n));
     let g = gradient(&mean, &rec.manifest.shot_config()).unwrap().grad;
-    let geo = &rec.geometry;
+    let geo = rec.line();
     let gs: Vec<f64> = geo
         .subset
         .iter()

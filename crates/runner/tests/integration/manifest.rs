@@ -321,9 +321,9 @@ fn shipped_manifests_parse_prepare_and_round_trip() {
         let exp = Experiment::prepare(m.clone()).unwrap_or_else(|e| panic!("{name}: {e}"));
         if m.solve.is_some() {
             assert!(
-                (exp.y_star - m.target).abs() < 1e-8,
+                (exp.y_star() - m.target[0]).abs() < 1e-8,
                 "{name}: f(q*) = {}",
-                exp.y_star
+                exp.y_star()
             );
         }
         found.push(name);
@@ -381,7 +381,7 @@ fn short_component_names_mean_the_same_experiment() {
     assert_eq!(a.hash(), b.hash());
     assert!(a.noise.sigma.iter().all(|s| *s == Some(1e-4)));
     assert_eq!(
-        a.subset.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        a.line_subset().iter().map(|c| c.name()).collect::<Vec<_>>(),
         ["kappa_o", "kappa_a", "y_p0"]
     );
     // The canonical form uses the long names only.
@@ -523,7 +523,11 @@ fn a_keyed_correlation_names_its_pair_whatever_the_order_of_the_sigma_keys() {
         vec![0.8, 0.0, 1.0],
     ];
     assert_eq!(keyed.noise.correlation, Some(matrix.clone()));
-    let named: Vec<&str> = keyed.perturbed().iter().map(|c| c.name()).collect();
+    let named: Vec<&str> = keyed
+        .perturbed()
+        .iter()
+        .map(|&c| airgem_core::task::Component::ALL[c].name())
+        .collect();
     assert_eq!(named, ["kappa_a", "c_a", "y_p0"]);
     // The same experiment as the matrix form: same canonical form and hash.
     let m = Manifest::parse(&correlated(json!(matrix))).unwrap();
@@ -533,7 +537,7 @@ fn a_keyed_correlation_names_its_pair_whatever_the_order_of_the_sigma_keys() {
     let exp = Experiment::prepare(keyed).unwrap();
     let n = 20000;
     let draws: Vec<[f64; 7]> = (0..n)
-        .map(|j| exp.noise.draw(&exp.q_star, 1.0, 1, 0, j).0)
+        .map(|j| exp.noise.line().unwrap().draw(&exp.line().q_star, 1.0, 1, 0, j).0)
         .collect();
     let corr = |a: usize, b: usize| {
         let mean = |c: usize| draws.iter().map(|q| q[c]).sum::<f64>() / n as f64;

@@ -5,7 +5,6 @@
 //! up (Gaussian deviations around Table 3's q* and a made-up goal model).
 
 use airgem_core::status::Status;
-use airgem_core::task::TaskVector;
 use airgem_runner::analysis::{summarize_dataset, write_dataset_summary};
 use airgem_runner::experiment::Chunk;
 use airgem_runner::experiment::Experiment;
@@ -129,12 +128,12 @@ fn fixture_experiment(fx: &Fixture) -> Experiment {
 fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
     let m = fx.levels[level];
     let mut rng = SplitMix64(0xA11CE ^ (level as u64) << 32);
-    let geo = &exp.geometry;
+    let geo = exp.line();
     let grad = geo.gradient;
-    let qs = exp.q_star.0;
+    let qs = exp.line().q_star.0;
     // Every synthetic shot strikes where q* does (on q*'s piece of the
     // thesis model's f).
-    let t_strike = airgem_core::goal::shoot(&exp.q_star, &exp.manifest.shot_config())
+    let t_strike = airgem_core::goal::shoot(&exp.line().q_star, &exp.manifest.shot_config())
         .unwrap()
         .strike_time;
     let mut r = Rows::default();
@@ -152,16 +151,16 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
             Shots::Normal => shot % 29 == 7,
             Shots::AllAtQStar => false,
         };
-        let split = geo.split(&TaskVector(q));
-        let y = (!failed).then_some(exp.y_star + lin + curv);
+        let split = exp.gem.split(&q);
+        let y = (!failed).then_some(exp.y_star() + lin + curv);
         r.noise.push(m);
         r.shot.push(shot);
         for (c, v) in r.q.iter_mut().zip(q) {
             c.push(v);
         }
-        r.y_final.push(y);
+        r.goal[0].push(y);
         r.goal_error.push(y.map(|y| y - TARGET));
-        assert_eq!(split.linear_error, lin);
+        assert_eq!(split.linear_errors, vec![lin]);
         r.push_split(&split);
         r.strike_time.push(y.map(|_| t_strike));
         r.puck_speed.push(y.map(|_| 5.069783824));
@@ -177,8 +176,8 @@ fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
     Rows {
         noise: all.noise[a..b].to_vec(),
         shot: all.shot[a..b].to_vec(),
-        q: std::array::from_fn(|i| all.q[i][a..b].to_vec()),
-        y_final: all.y_final[a..b].to_vec(),
+        q: all.q.iter().map(|c| c[a..b].to_vec()).collect(),
+        goal: vec![all.y_final()[a..b].to_vec()],
         goal_error: all.goal_error[a..b].to_vec(),
         normal: all.normal[a..b].to_vec(),
         tangent: all.tangent[a..b].to_vec(),
@@ -187,7 +186,7 @@ fn chunk_rows(all: &Rows, c: &Chunk) -> Rows {
             .iter()
             .map(|t| t[a..b].to_vec())
             .collect(),
-        linear_error: all.linear_error[a..b].to_vec(),
+        linear_errors: vec![all.linear_error()[a..b].to_vec()],
         strike_time: all.strike_time[a..b].to_vec(),
         puck_speed: all.puck_speed[a..b].to_vec(),
         status: all.status[a..b].to_vec(),
@@ -726,7 +725,7 @@ fn a_one_component_subset_draws_no_plane_and_says_why() {
 /// The three components of largest |g_s,i| in task order, computed from
 /// the experiment's own geometry.
 fn most_sensitive(exp: &Experiment) -> Vec<&'static str> {
-    let g = &exp.geometry;
+    let g = exp.line();
     let mut idx: Vec<usize> = (0..g.subset.len()).collect();
     idx.sort_by(|&a, &b| {
         g.scaled_gradient[b]
@@ -882,7 +881,11 @@ fn gem_view_is_validated_and_not_part_of_the_identity() {
     let plain = manifest_with(json!({})).unwrap();
     let named = manifest_with(json!({"gem_view": ["y_p0", "kappa_o", "c_o"]})).unwrap();
     use airgem_core::task::Component::*;
-    assert_eq!(named.report.gem_view, Some([KappaO, CO, YP0]), "task order");
+    assert_eq!(
+        named.report.gem_view,
+        Some([KappaO.index(), CO.index(), YP0.index()]),
+        "task order"
+    );
     assert_eq!(plain.report.gem_view, None);
     assert_eq!(named.identity_hash(), plain.identity_hash());
     assert_eq!(named.hash(), plain.hash());

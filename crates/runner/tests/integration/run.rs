@@ -70,7 +70,7 @@ fn extend_rows(a: &mut Rows, b: Rows) {
     for (x, y) in a.q.iter_mut().zip(b.q) {
         x.extend(y);
     }
-    a.y_final.extend(b.y_final);
+    a.goal[0].extend(b.goal.into_iter().next().unwrap_or_default());
     a.goal_error.extend(b.goal_error);
     a.normal.extend(b.normal);
     a.tangent.extend(b.tangent);
@@ -80,7 +80,7 @@ fn extend_rows(a: &mut Rows, b: Rows) {
     for (x, y) in a.tangent_coords.iter_mut().zip(b.tangent_coords) {
         x.extend(y);
     }
-    a.linear_error.extend(b.linear_error);
+    a.linear_errors[0].extend(b.linear_errors.into_iter().next().unwrap_or_default());
     a.strike_time.extend(b.strike_time);
     a.puck_speed.extend(b.puck_speed);
     a.status.extend(b.status);
@@ -844,7 +844,7 @@ fn failed_shots_are_rows_with_null_outcomes_and_counted() {
             let st = r.status[i].as_str();
             *counts.entry(st).or_default() += 1;
             let outcome = [
-                r.y_final[i],
+                r.y_final()[i],
                 r.goal_error[i],
                 r.strike_time[i],
                 r.puck_speed[i],
@@ -855,7 +855,7 @@ fn failed_shots_are_rows_with_null_outcomes_and_counted() {
                     "row {i}"
                 );
                 assert!(r.q[6][i] > 0.0 && r.q[6][i] < 2.0);
-                let ge = r.goal_error[i].unwrap() - (r.y_final[i].unwrap() - 7.0);
+                let ge = r.goal_error[i].unwrap() - (r.y_final()[i].unwrap() - 7.0);
                 assert!(ge.abs() < 1e-12);
             } else {
                 assert!(
@@ -873,7 +873,7 @@ fn failed_shots_are_rows_with_null_outcomes_and_counted() {
             }
             // Geometry columns depend only on q: filled for failures too.
             assert!(r.normal[i].is_finite() && r.tangent[i].is_finite());
-            assert!(r.linear_error[i].is_finite());
+            assert!(r.linear_error()[i].is_finite());
         }
         let c = |k: &str| counts.get(k).copied().unwrap_or(0);
         if level == 0 {
@@ -1058,7 +1058,7 @@ fn a_one_component_subset_has_no_tangent_coordinate_columns() {
         .iter()
         .map(|c| c.name().to_string())
         .collect();
-    assert_eq!(names, column_names(0));
+    assert_eq!(names, column_names(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 0));
     assert!(!names
         .iter()
         .any(|n| n.len() == 2 && n.starts_with('t') && n[1..].parse::<u8>().is_ok()));
@@ -1090,7 +1090,7 @@ fn summary_statistics_match_the_rows_on_disk() {
     let r = level_rows(&out, 0);
     let ok: Vec<usize> = (0..r.len()).filter(|&i| r.status[i] == "ok").collect();
     let goal: Vec<f64> = ok.iter().map(|&i| r.goal_error[i].unwrap()).collect();
-    let yf: Vec<f64> = ok.iter().map(|&i| r.y_final[i].unwrap()).collect();
+    let yf: Vec<f64> = ok.iter().map(|&i| r.y_final()[i].unwrap()).collect();
     let (mg, sg) = mean_std(&goal);
     let (my, _) = mean_std(&yf);
     let get = |k: &str| s.f64s[k][0].unwrap_or_else(|| panic!("{k} is null"));
@@ -1276,7 +1276,7 @@ fn summary_statistics_match_the_rows_on_disk() {
         );
         assert!((r.tangent[i] - t).abs() <= 1e-12 * t.max(1e-3), "row {i}");
         assert!(
-            (r.linear_error[i] - lin).abs() <= 1e-12 * lin.abs().max(1e-6),
+            (r.linear_error()[i] - lin).abs() <= 1e-12 * lin.abs().max(1e-6),
             "row {i}"
         );
     }
@@ -1368,7 +1368,7 @@ fn summary_statistics_match_the_rows_on_disk() {
     .to_vec();
     assert_eq!(names, expected);
     assert_eq!(
-        column_names(2),
+        column_names(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 2),
         expected.iter().map(String::as_str).collect::<Vec<_>>()
     );
     // The types readers see: shot an unsigned INT64, status a UTF-8

@@ -53,7 +53,7 @@ fn rows_of(out: &Path, controller: usize, level: usize) -> TrialRows {
     for c in ds.plan().partition_chunks(controller, level) {
         let r: TrialRows = ds.read_part_as(&c).unwrap();
         if all.is_empty() {
-            all = TrialRows::with_capacity(0, r.tangent_coords.len());
+            all = TrialRows::with_capacity(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 0, r.tangent_coords.len());
         }
         all.append(r);
     }
@@ -72,7 +72,7 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
     let stdout = run_no_report_ok(&m, &t1, &["--threads", "1"]);
     assert!(stdout.contains("(1440 trials)"), "{stdout}");
     // The lq controller's gains, printed as the manifest implies them.
-    let g = Dataset::open(&t1).unwrap().record().geometry.sensitivity;
+    let g = Dataset::open(&t1).unwrap().record().line().sensitivity;
     let a = g * g;
     let line = format!(
         "controller opt (lq): implied gains gamma_P = {:.6}, gamma_T = {:.6}",
@@ -104,8 +104,8 @@ fn threads_shards_and_growth_give_byte_identical_trial_datasets() {
     assert_eq!(r.sequence[60 * 4 + 7], 4);
     assert_eq!(r.trial[60 * 4 + 7], 7);
     // Trial 0 executes q* itself (d_0 = 0), every later trial has moved.
-    let q_star = Dataset::open(&t1).unwrap().record().geometry.q_star;
-    assert_eq!(r.q_at(0), q_star.0);
+    let q_star = Dataset::open(&t1).unwrap().record().line().q_star;
+    assert_eq!(r.q_at(0), q_star.0.to_vec());
     assert_ne!(r.q_at(1), q_star.0);
 
     // More sequences extend the dataset: the last partial part is redone,
@@ -134,10 +134,10 @@ fn every_controller_sees_the_same_noise_and_the_law_is_applied() {
     let out = tmp.path().join("o");
     run_no_report_ok(&mp, &out, &[]);
     let ds = Dataset::open(&out).unwrap();
-    let geo = ds.record().geometry.clone();
+    let geo = ds.record().line().clone();
     let (walk, reset) = (rows_of(&out, 0, 0), rows_of(&out, 1, 0));
     let scaled =
-        |r: &TrialRows, i: usize| geo.scaled_deviation(&airgem_core::task::TaskVector(r.q_at(i)));
+        |r: &TrialRows, i: usize| geo.scaled_deviation(&airgem_core::task::TaskVector(r.q_at(i).try_into().unwrap()));
     for s in 0..6 {
         for t in 1..60 {
             let i = s * 60 + t;

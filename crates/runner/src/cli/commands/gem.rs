@@ -77,7 +77,7 @@ fn line(a: &GemArgs, r: Resolved) -> Result<String, CliError> {
     let Resolved { q, cfg, run } = r;
     let subset = match (&a.subset, &run) {
         (Some(s), _) => parse_subset(s).map_err(CliError::input)?,
-        (None, Some(rec)) => rec.geometry.subset.clone(),
+        (None, Some(rec)) => rec.line().subset.clone(),
         (None, None) => Component::ALL.to_vec(),
     };
     let scaling = match (&a.scale, &run) {
@@ -89,7 +89,7 @@ fn line(a: &GemArgs, r: Resolved) -> Result<String, CliError> {
     // The run's sigma scales are its noise std at multiplier 1.
     let sigma = match (&a.sigma, &run) {
         (Some(s), _) => Some(line_vector(s, "--sigma <SIGMA>")?),
-        (None, Some(rec)) if scaling == Scaling::Sigma => Some(rec.geometry.scales),
+        (None, Some(rec)) if scaling == Scaling::Sigma => Some(rec.line().scales),
         _ => None,
     };
     let sigma_given = sigma.is_some();

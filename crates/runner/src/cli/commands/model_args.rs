@@ -176,7 +176,7 @@ impl ModelArgs {
             None => None,
         };
         let (q, mut cfg) = match &run {
-            Some(rec) => (rec.geometry.q_star, rec.manifest.shot_config()),
+            Some(rec) => (rec.line().q_star, rec.manifest.shot_config()),
             None => (TaskVector::TABLE3, ShotConfig::default()),
         };
         if let Some(m) = self.model {

@@ -94,7 +94,12 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     let r = r?;
     let mut text = String::new();
     if exp.manifest.noise.correlation.is_some() {
-        let order: Vec<&str> = exp.manifest.perturbed().iter().map(|c| c.name()).collect();
+        let order: Vec<&str> = exp
+            .manifest
+            .perturbed()
+            .iter()
+            .map(|&c| exp.spec().components[c].name)
+            .collect();
         text += &format!(
             "noise.correlation: rows and columns in task order {}\n",
             order.join(", ")

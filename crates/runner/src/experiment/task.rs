@@ -1,0 +1,423 @@
+//! The task an experiment runs, as one value: its typed shot configuration
+//! and noise model behind [`TaskModel`] and [`TaskNoise`], with the
+//! operations the data path needs (shoot a batch, derivatives at a point,
+//! input checks, the solve, the noise draw and its moments) in task-sized
+//! vectors.
+//!
+//! Invariant: every number comes from the core's typed code for the task
+//! (the line task's through exactly the functions it used before tasks
+//! were values, so its bytes do not change); this module only converts
+//! between the task's arrays and the runner's vectors. Nothing here is
+//! specific to one task but the `match` that picks its types.
+
+use airgem_core::batch::shoot_batch_of;
+use airgem_core::error::ShotError;
+use airgem_core::gem::moments::{linear_variance, RELATIVE_STEP};
+use airgem_core::gem::{
+    default_tolerance, expand_with, hessian, hessians, quadratic_goal_moments, quadratic_moments,
+    solve_for_point, solve_for_target, NoiseMoments,
+};
+use airgem_core::goal::{ShotConfig, TaskConfig};
+use airgem_core::task::plane::{self, Plane, M as PLANE_M, N as PLANE_N};
+use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector, N_TASK};
+use airgem_sampler::{Distribution, NamedComponent, NoiseError, NoiseModel};
+use rand_chacha::ChaCha12Rng;
+use std::collections::HashMap;
+
+/// The most goal components of any task.
+pub const MAX_GOAL: usize = 2;
+
+/// One ok shot, in the schema's terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// The goal components (the first m are meaningful), the goal's units.
+    pub goal: [f64; MAX_GOAL],
+    /// Goal minus target, per component.
+    pub goal_error: [f64; MAX_GOAL],
+    /// Strike (contact) time, s.
+    pub strike_time: f64,
+    /// The puck's launch speed, m/s.
+    pub puck_speed: f64,
+    /// Did the contact stick (plane task; false for the line task)?
+    pub stick: bool,
+    /// Rail bounces (plane task; 0 for the line task).
+    pub bounces: u64,
+}
+
+/// The task's value, gradient or Jacobian, and Hessians at a point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Derivatives {
+    /// g(q) (m).
+    pub value: Vec<f64>,
+    /// dg_j/dq_i (m rows of n).
+    pub jacobian: Vec<Vec<f64>>,
+    /// d²g_j/dq_i dq_l (m matrices n x n).
+    pub hessians: Vec<Vec<Vec<f64>>>,
+}
+
+/// The goal moments of one noise level that the summary compares with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoalPredictions {
+    /// The linear covariance J Σ Jᵀ (m x m); for m = 1 `gᵀΣg`.
+    pub linear: Vec<Vec<f64>>,
+    /// The quadratic model's mean shift (m) and covariance (m x m).
+    pub quadratic_mean_shift: Vec<f64>,
+    /// See `quadratic_mean_shift`.
+    pub quadratic_covariance: Vec<Vec<f64>>,
+    /// The O(ε⁴) mean shift (m) and covariance (m x m).
+    pub complete_mean_shift: Vec<f64>,
+    /// See `complete_mean_shift`.
+    pub complete_covariance: Vec<Vec<f64>>,
+}
+
+/// A task's shot configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskModel {
+    /// The line task.
+    Line(ShotConfig),
+    /// The plane task.
+    Plane(TaskConfig<Plane>),
+}
+
+/// A task's noise model.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskNoise {
+    /// Over the line task's 7 components.
+    Line(NoiseModel<N_TASK>),
+    /// Over the plane task's 8 components.
+    Plane(NoiseModel<PLANE_N>),
+}
+
+fn vec2<const N: usize>(m: &[[f64; N]; N]) -> Vec<Vec<f64>> {
+    m.iter().map(|r| r.to_vec()).collect()
+}
+
+impl TaskModel {
+    /// Which task.
+    pub fn kind(&self) -> TaskKind {
+        match self {
+            TaskModel::Line(_) => TaskKind::Line,
+            TaskModel::Plane(_) => TaskKind::Plane,
+        }
+    }
+
+    /// The task's names.
+    pub fn spec(&self) -> &'static TaskSpec {
+        self.kind().spec()
+    }
+
+    /// The target (m numbers, the goal's units).
+    pub fn target(&self) -> Vec<f64> {
+        match self {
+            TaskModel::Line(c) => vec![c.problem.target],
+            TaskModel::Plane(c) => c.problem.target.to_vec(),
+        }
+    }
+
+    /// Shoot every task vector of `qs` (each n long, task order), in order,
+    /// through the core's batch of SIMD lanes (bit for bit one shot at a
+    /// time), appending to `out`.
+    pub fn shoot(&self, qs: &[Vec<f64>], out: &mut Vec<Result<Outcome, ShotError>>) {
+        match self {
+            TaskModel::Line(cfg) => {
+                let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
+                let mut shots = Vec::with_capacity(v.len());
+                shoot_batch_of::<Line>(cfg, &v, &mut shots);
+                out.extend(shots.into_iter().map(|s| {
+                    s.map(|s| Outcome {
+                        goal: [s.y_final, 0.0],
+                        goal_error: [s.goal_error, 0.0],
+                        strike_time: s.strike_time,
+                        puck_speed: s.puck_speed,
+                        stick: false,
+                        bounces: 0,
+                    })
+                }));
+            }
+            TaskModel::Plane(cfg) => {
+                let v: Vec<[f64; PLANE_N]> = qs.iter().map(|q| to_array(q)).collect();
+                let mut shots = Vec::with_capacity(v.len());
+                shoot_batch_of::<Plane>(cfg, &v, &mut shots);
+                out.extend(shots.into_iter().map(|s| {
+                    s.map(|s| Outcome {
+                        goal: s.rest,
+                        goal_error: s.goal_error,
+                        strike_time: s.contact_time,
+                        puck_speed: s.v_puck[0].hypot(s.v_puck[1]),
+                        stick: s.stick,
+                        bounces: s.bounces as u64,
+                    })
+                }));
+            }
+        }
+    }
+
+    /// Reject a task vector outside the core's accepted ranges, or one that
+    /// does not fit the arm, before anything is integrated.
+    pub fn check(&self, q: &[f64]) -> Result<(), ShotError> {
+        match self {
+            TaskModel::Line(cfg) => {
+                let v = TaskVector(to_array(q));
+                airgem_core::ranges::validate_components(&v)?;
+                airgem_core::goal::validate(&v, cfg)
+            }
+            TaskModel::Plane(cfg) => plane::validate(&to_array(q), cfg),
+        }
+    }
+
+    /// The value, Jacobian and Hessians at `q` (exact, by dual numbers).
+    pub fn derivatives(&self, q: &[f64]) -> Result<Derivatives, ShotError> {
+        match self {
+            TaskModel::Line(cfg) => {
+                let h = hessian(&TaskVector(to_array(q)), cfg)?;
+                Ok(Derivatives {
+                    value: vec![h.value],
+                    jacobian: vec![h.grad.to_vec()],
+                    hessians: vec![vec2(&h.hessian)],
+                })
+            }
+            TaskModel::Plane(cfg) => {
+                let h = hessians::<Plane, PLANE_N, PLANE_M>(&to_array(q), cfg)?;
+                Ok(Derivatives {
+                    value: h.value.to_vec(),
+                    jacobian: h.jacobian.iter().map(|r| r.to_vec()).collect(),
+                    hessians: h.hessians.iter().map(vec2).collect(),
+                })
+            }
+        }
+    }
+
+    /// Solve g(q*) = `target` from `q0` by varying the components `vary`
+    /// (positions in q, m of them), to the core's default tolerance.
+    pub fn solve(&self, q0: &[f64], target: &[f64], vary: &[usize]) -> Result<Vec<f64>, String> {
+        match self {
+            TaskModel::Line(cfg) => {
+                let c = airgem_core::task::Component::ALL[vary[0]];
+                let s = solve_for_target(
+                    &TaskVector(to_array(q0)),
+                    cfg,
+                    target[0],
+                    c,
+                    None,
+                    default_tolerance(cfg, target[0]),
+                )
+                .map_err(|e| e.to_string())?;
+                Ok(s.q_star.0.to_vec())
+            }
+            TaskModel::Plane(cfg) => {
+                let t: [f64; PLANE_M] = to_array(target);
+                let v: [usize; PLANE_M] = [vary[0], vary[1]];
+                // `airgem solve`'s tolerance: rtol of the target's distance
+                // from the origin, at least atol.
+                let norm = (t[0] * t[0] + t[1] * t[1]).sqrt();
+                let tol = (cfg.solver.ode.rtol * norm).max(cfg.solver.ode.atol);
+                let s = solve_for_point::<Plane, PLANE_N, PLANE_M>(&to_array(q0), cfg, &t, &v, tol)
+                .map_err(|e| e.to_string())?;
+                Ok(s.q_star.to_vec())
+            }
+        }
+    }
+
+    /// The goal moments of one level's noise `noise` about `q_star`, whose
+    /// derivatives are `d`: the linear covariance, the quadratic model's and
+    /// the complete O(ε⁴) moments (Hessians near q* + μ through `memo`, which
+    /// the levels share).
+    pub fn predictions(
+        &self,
+        q_star: &[f64],
+        d: &Derivatives,
+        noise: &TaskNoise,
+        level: f64,
+        memo: &mut HashMap<Vec<u64>, Derivatives>,
+    ) -> Result<GoalPredictions, ShotError> {
+        match (self, noise) {
+            (TaskModel::Line(_), TaskNoise::Line(model)) => {
+                let q: [f64; N_TASK] = to_array(q_star);
+                let nm = model.moments_of(&q, level);
+                let cov = nm.covariance();
+                let grad: [f64; N_TASK] = to_array(&d.jacobian[0]);
+                let hess: [[f64; N_TASK]; N_TASK] =
+                    std::array::from_fn(|i| to_array(&d.hessians[0][i]));
+                let quad = quadratic_moments(&grad, &hess, &nm);
+                let expansion = expand_with(
+                    |p: &[f64; N_TASK]| {
+                        let r = cached(self, memo, p)?;
+                        Ok((
+                            r.value[0],
+                            to_array(&r.jacobian[0]),
+                            std::array::from_fn(|i| to_array(&r.hessians[0][i])),
+                        ))
+                    },
+                    &q,
+                    &nm,
+                    RELATIVE_STEP,
+                )?;
+                let complete = expansion.moments(d.value[0]).moments;
+                Ok(GoalPredictions {
+                    linear: vec![vec![linear_variance(&grad, &cov)]],
+                    quadratic_mean_shift: vec![quad.mean_shift],
+                    quadratic_covariance: vec![vec![quad.variance]],
+                    complete_mean_shift: vec![complete.mean_shift],
+                    complete_covariance: vec![vec![complete.variance]],
+                })
+            }
+            (TaskModel::Plane(_), TaskNoise::Plane(model)) => {
+                let q: [f64; PLANE_N] = to_array(q_star);
+                let nm = model.moments_of(&q, level);
+                let jac: [[f64; PLANE_N]; PLANE_M] = std::array::from_fn(|k| to_array(&d.jacobian[k]));
+                let hs: [[[f64; PLANE_N]; PLANE_N]; PLANE_M] = std::array::from_fn(|k| {
+                    std::array::from_fn(|i| to_array(&d.hessians[k][i]))
+                });
+                let quad = quadratic_goal_moments(&jac, &hs, &nm);
+                let cov = nm.covariance();
+                let linear = airgem_core::gem::linear_goal_covariance(&jac, &cov);
+                let mut exps = Vec::with_capacity(PLANE_M);
+                for k in 0..PLANE_M {
+                    exps.push(expand_with(
+                        |p: &[f64; PLANE_N]| {
+                            let r = cached(self, memo, p)?;
+                            Ok((
+                                r.value[k],
+                                to_array(&r.jacobian[k]),
+                                std::array::from_fn(|i| to_array(&r.hessians[k][i])),
+                            ))
+                        },
+                        &q,
+                        &nm,
+                        RELATIVE_STEP,
+                    )?);
+                }
+                let exps: [_; PLANE_M] = [exps[0].clone(), exps[1].clone()];
+                let g: [f64; PLANE_M] = to_array(&d.value);
+                let complete = airgem_core::gem::complete_goal_moments(&exps, &g);
+                Ok(GoalPredictions {
+                    linear: vec2(&linear),
+                    quadratic_mean_shift: quad.mean_shift.to_vec(),
+                    quadratic_covariance: vec2(&quad.covariance),
+                    complete_mean_shift: complete.mean_shift.to_vec(),
+                    complete_covariance: vec2(&complete.covariance),
+                })
+            }
+            _ => unreachable!("an experiment's noise is built for its own task"),
+        }
+    }
+}
+
+/// The derivatives at `p`, computed once per distinct point.
+fn cached<const N: usize>(
+    task: &TaskModel,
+    memo: &mut HashMap<Vec<u64>, Derivatives>,
+    p: &[f64; N],
+) -> Result<Derivatives, ShotError> {
+    let key: Vec<u64> = p.iter().map(|v| v.to_bits()).collect();
+    if let Some(v) = memo.get(&key) {
+        return Ok(v.clone());
+    }
+    let r = task.derivatives(p)?;
+    memo.insert(key, r.clone());
+    Ok(r)
+}
+
+/// The first N numbers of `v` as an array (zeros past its end: callers
+/// pass task-sized vectors).
+fn to_array<const N: usize>(v: &[f64]) -> [f64; N] {
+    std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
+}
+
+impl TaskNoise {
+    /// The noise model of task `kind`, sigma per component (n, `None`:
+    /// not perturbed); an error says whether the sigmas (true) or the
+    /// correlation is at fault, and what is wrong.
+    pub fn for_task(
+        kind: TaskKind,
+        distribution: Distribution,
+        sigma: &[Option<f64>],
+        correlation: Option<nalgebra::DMatrix<f64>>,
+    ) -> Result<TaskNoise, (bool, String)> {
+        fn why<C: NamedComponent>(e: NoiseError<C>) -> (bool, String) {
+            let in_sigma = matches!(
+                e,
+                NoiseError::InvalidSigma { .. } | NoiseError::NothingPerturbed
+            );
+            (in_sigma, e.to_string())
+        }
+        let opt = |i: usize| sigma.get(i).copied().flatten();
+        match kind {
+            TaskKind::Line => NoiseModel::new(distribution, std::array::from_fn(opt), correlation)
+                .map(TaskNoise::Line)
+                .map_err(why),
+            TaskKind::Plane => NoiseModel::<PLANE_N>::for_task(
+                Plane::SPEC,
+                distribution,
+                std::array::from_fn(opt),
+                correlation,
+            )
+            .map(TaskNoise::Plane)
+            .map_err(why),
+        }
+    }
+
+    /// One shot's task vector at `q_star` and `multiplier`, from the stream
+    /// keyed by (`seed`, `level`, `shot`), appended to `out` (n numbers).
+    pub fn draw_into(
+        &self,
+        q_star: &[f64],
+        multiplier: f64,
+        seed: u64,
+        level: u64,
+        shot: u64,
+        out: &mut Vec<f64>,
+    ) {
+        match self {
+            TaskNoise::Line(m) => {
+                out.extend(m.perturb(&to_array(q_star), multiplier, seed, level, shot))
+            }
+            TaskNoise::Plane(m) => {
+                out.extend(m.perturb(&to_array(q_star), multiplier, seed, level, shot))
+            }
+        }
+    }
+
+    /// A draw at `q_star` and `multiplier` from `rng` (n numbers).
+    pub fn draw_from(&self, q_star: &[f64], multiplier: f64, rng: &mut ChaCha12Rng) -> Vec<f64> {
+        match self {
+            TaskNoise::Line(m) => m.perturb_from(&to_array(q_star), multiplier, rng).to_vec(),
+            TaskNoise::Plane(m) => m.perturb_from(&to_array(q_star), multiplier, rng).to_vec(),
+        }
+    }
+
+    /// The mean (n), standard deviations (n) and covariance (n x n) of the
+    /// noise at `q_star` and `multiplier`, SI.
+    pub fn moments(&self, q_star: &[f64], multiplier: f64) -> NoiseSummary {
+        fn of<const N: usize>(m: &NoiseMoments<N>) -> NoiseSummary {
+            NoiseSummary {
+                mean: m.mean.to_vec(),
+                std: m.std().to_vec(),
+                covariance: vec2(&m.covariance()),
+            }
+        }
+        match self {
+            TaskNoise::Line(m) => of(&m.moments_of(&to_array(q_star), multiplier)),
+            TaskNoise::Plane(m) => of(&m.moments_of(&to_array(q_star), multiplier)),
+        }
+    }
+
+    /// The line task's model, for code that runs only the line task.
+    pub fn line(&self) -> Option<&NoiseModel<N_TASK>> {
+        match self {
+            TaskNoise::Line(m) => Some(m),
+            TaskNoise::Plane(_) => None,
+        }
+    }
+}
+
+/// A noise model's moments at one multiplier, in task-sized vectors (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoiseSummary {
+    /// The mean offset (n).
+    pub mean: Vec<f64>,
+    /// The standard deviations (n).
+    pub std: Vec<f64>,
+    /// The covariance (n x n).
+    pub covariance: Vec<Vec<f64>>,
+}
