@@ -411,7 +411,12 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
     assert_eq!(j.jacobian[0].map(f64::to_bits), g.grad.map(f64::to_bits));
     let scales = Line::SPEC.nominal_scales(&q.0, false);
     let s7: [f64; 7] = scales.clone().try_into().unwrap();
-    for subset in [vec![0, 2, 6], (0..7).collect::<Vec<usize>>(), vec![1, 4], vec![6]] {
+    for subset in [
+        vec![0, 2, 6],
+        (0..7).collect::<Vec<usize>>(),
+        vec![1, 4],
+        vec![6],
+    ] {
         let comps: Vec<_> = subset
             .iter()
             .map(|&i| airgem_core::task::Component::ALL[i])
@@ -443,7 +448,10 @@ fn for_m_1_the_manifold_is_the_line_tasks_geometry_bit_for_bit() {
             }
         }
         let covv: Vec<Vec<f64>> = cov.iter().map(|r| r.to_vec()).collect();
-        let (a, b) = match (old.population_ucm(&cov, 500), new.population_ucm(&covv, 500)) {
+        let (a, b) = match (
+            old.population_ucm(&cov, 500),
+            new.population_ucm(&covv, 500),
+        ) {
             (Some(a), Some(b)) => (a, b),
             (None, None) if subset.len() == 1 => continue,
             (a, b) => panic!("{subset:?}: {a:?} against {b:?}"),

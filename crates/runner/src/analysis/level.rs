@@ -3,11 +3,14 @@
 //! values that are known in advance.
 //!
 //! In scaled coordinates u over the subset (k components), with deviations
-//! from the level mean e = u − ū: V_UCM = Σ|e − (e·n)n|² / ((k−1)(N−1)),
-//! V_ORT = Σ(e·n)² / (N−1), V_TOT = Σ|e|² / (k(N−1)), ΔV = (V_UCM − V_ORT)/V_TOT
-//! and ΔVz = ½ ln((k + ΔV)/(k/(k−1) − ΔV)), the boundary-adapted Fisher z of
-//! ΔV (whose range is [−k, k/(k−1)]). ΔVz = ½ ln(k − 1) at ΔV = 0, so that,
-//! not 0, is "no synergy".
+//! from the level mean e = u − ū and the GEM's normal basis v_1..v_m (m = 1:
+//! the unit normal n): V_UCM = Σ|e − Σ_i (e·v_i)v_i|² / ((k−m)(N−1)),
+//! V_ORT = Σ_i Σ(e·v_i)² / (m(N−1)), V_TOT = Σ|e|² / (k(N−1)),
+//! ΔV = (V_UCM − V_ORT)/V_TOT and ΔVz = ½ ln((k/m + ΔV)/(k/(k−m) − ΔV)), the
+//! boundary-adapted Fisher z of ΔV (whose range is [−k/m, k/(k−m)]).
+//! ΔVz = ½ ln((k − m)/m) at ΔV = 0, so that, not 0, is "no synergy". For a
+//! goal of m > 1 components the goal's own statistics are
+//! [`crate::analysis::goal_stats`]'s.
 //!
 //! Which rows count: goal-error statistics use ok shots (a failed shot has no
 //! outcome); q-based statistics (normal, tangent, UCM) use every row, since q
@@ -19,15 +22,17 @@
 //! ratio the same interval transformed; V_UCM, V_ORT, ΔV and ΔVz use the
 //! deterministic block bootstrap of [`crate::analysis::bootstrap`].
 
-use crate::experiment::record::vector7;
 use crate::analysis::bootstrap::intervals;
+use crate::analysis::goal_stats::{
+    ellipse, entries, matrix, ratios, ComponentStats, Cov2, GoalSummary,
+};
 use crate::analysis::moments::{CoMoments, Moments};
 use crate::analysis::reduce::{Blocked, UnitStats};
 use crate::experiment::manifest::Linearization;
 use crate::experiment::record::Record;
 use crate::store::schema::Rows;
 use airgem_core::gem::gradient;
-use airgem_core::gem::Geometry;
+use airgem_core::gem::Manifold;
 use airgem_core::strike::StrikeRule;
 use airgem_core::task::{TaskVector, N_TASK};
 
@@ -106,8 +111,11 @@ pub struct LevelSummary {
     pub dvz: Option<f64>,
     /// 95% interval of `dvz`.
     pub dvz_ci: Interval,
-    /// ΔVz at ΔV = 0, ½ ln(k − 1): the value that means no synergy.
+    /// ΔVz at ΔV = 0, ½ ln((k − m)/m): the value that means no synergy.
     pub dvz_baseline: Option<f64>,
+    /// A goal of m > 1 components: its components' statistics, covariance
+    /// and error ellipse ([`GoalSummary`]); `None` for m = 1.
+    pub goal: Option<GoalSummary>,
     /// With `"linearization": "sample_mean"`: the angle between the GEM
     /// normals at q* and at the level's sample mean, degrees.
     pub normal_tilt_deg: Option<f64>,
@@ -136,6 +144,9 @@ impl Piece {
     pub fn of(rec: &Record) -> Option<Piece> {
         let cfg = rec.manifest.shot_config();
         if cfg.strike_rule() == StrikeRule::Exact {
+            return None;
+        }
+        if rec.geometry.is_none() {
             return None;
         }
         let shot = airgem_core::goal::shoot(&rec.line().q_star, &cfg).ok()?;
@@ -167,7 +178,7 @@ fn sample_mean_normal(rec: &Record, t: &LevelStats) -> Option<Vec<f64>> {
 /// The mergeable statistics of a set of rows of one level.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LevelStats {
-    q: [Moments; N_TASK],
+    q: Vec<Moments>,
     present: u64,
     ok: u64,
     failures: [u64; 4],
@@ -176,14 +187,21 @@ pub struct LevelStats {
     normal: Moments,
     tangent: Vec<Moments>,
     u: CoMoments,
+    /// m > 1: each goal component's value and error over the ok shots, and
+    /// the error vectors' co-moments (empty for m = 1).
+    goal_parts: Vec<Moments>,
+    error_parts: Vec<Moments>,
+    e: CoMoments,
     off_piece: u64,
 }
 
 impl LevelStats {
-    /// Empty statistics for a GEM subset of `k` components.
-    pub fn new(k: usize) -> LevelStats {
+    /// Empty statistics of a task of `n` components and a goal of `m`, for
+    /// a GEM subset of `k` components.
+    pub fn new(n: usize, m: usize, k: usize) -> LevelStats {
+        let parts = if m > 1 { m } else { 0 };
         LevelStats {
-            q: [Moments::default(); N_TASK],
+            q: vec![Moments::default(); n],
             present: 0,
             ok: 0,
             failures: [0; 4],
@@ -192,13 +210,16 @@ impl LevelStats {
             normal: Moments::default(),
             tangent: vec![Moments::default(); k],
             u: CoMoments::new(k),
+            goal_parts: vec![Moments::default(); parts],
+            error_parts: vec![Moments::default(); parts],
+            e: CoMoments::new(parts),
             off_piece: 0,
         }
     }
 
     /// Add row `i` of `rows`, counting it off q*'s `piece` (if f has pieces)
     /// when it struck at another time.
-    fn push_row(&mut self, geo: &Geometry, piece: Option<Piece>, rows: &Rows, i: usize) {
+    fn push_row(&mut self, geo: &Manifold, piece: Option<Piece>, rows: &Rows, i: usize) {
         self.present += 1;
         for (m, col) in self.q.iter_mut().zip(&rows.q) {
             m.push(col[i]);
@@ -212,15 +233,41 @@ impl LevelStats {
             if piece.is_some_and(|p| rows.strike_time[i] != Some(p.strike_time)) {
                 self.off_piece += 1;
             }
+            if !self.goal_parts.is_empty() {
+                let errors: Option<Vec<f64>> = rows.goal_error_parts.iter().map(|c| c[i]).collect();
+                let goals: Option<Vec<f64>> = rows.goal.iter().map(|c| c[i]).collect();
+                if let (Some(e), Some(g)) = (errors, goals) {
+                    for (m, v) in self.goal_parts.iter_mut().zip(&g) {
+                        m.push(*v);
+                    }
+                    for (m, v) in self.error_parts.iter_mut().zip(&e) {
+                        m.push(*v);
+                    }
+                    self.e.push(&e);
+                }
+            }
         } else if let Some(j) = rows.status[i].failure_index() {
             self.failures[j] += 1;
         }
         self.normal.push(rows.normal[i]);
-        let u = geo.scaled_deviation(&TaskVector(vector7(&rows.q_at(i))));
-        // Per-DOF tangent variance uses the tangent vector of u itself.
-        let un: f64 = u.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
+        let u: Vec<f64> = geo
+            .subset
+            .iter()
+            .map(|&c| (rows.q[c][i] - geo.q_star[c]) / geo.scales[c])
+            .collect();
+        // Per-DOF tangent variance uses the tangent vector of u itself,
+        // u − Σ (u·v_i) v_i (for m = 1, u − (u·n) n).
+        let along: Vec<f64> = geo
+            .normal_basis
+            .iter()
+            .map(|v| u.iter().zip(v).map(|(a, b)| a * b).sum())
+            .collect();
         for (j, t) in self.tangent.iter_mut().enumerate() {
-            t.push(u[j] - un * geo.normal[j]);
+            let mut x = u[j];
+            for (c, v) in along.iter().zip(&geo.normal_basis) {
+                x -= c * v[j];
+            }
+            t.push(x);
         }
         self.u.push(&u);
     }
@@ -242,6 +289,13 @@ impl LevelStats {
             a.merge(b);
         }
         self.u.merge(&o.u);
+        for (a, b) in self.goal_parts.iter_mut().zip(&o.goal_parts) {
+            a.merge(b);
+        }
+        for (a, b) in self.error_parts.iter_mut().zip(&o.error_parts) {
+            a.merge(b);
+        }
+        self.e.merge(&o.e);
         self.off_piece += o.off_piece;
     }
 
@@ -250,28 +304,44 @@ impl LevelStats {
         self.present == 0
     }
 
-    /// (V_UCM, V_ORT, ΔV, ΔVz) over unit normal `n`.
-    fn ucm(&self, n: &[f64]) -> [Option<f64>; 4] {
-        let k = n.len();
+    /// (V_UCM, V_ORT, ΔV, ΔVz) over the orthonormal normal basis `basis`.
+    fn ucm(&self, basis: &[Vec<f64>]) -> [Option<f64>; 4] {
+        let m = basis.len();
+        let k = basis.first().map_or(0, Vec::len);
         let rows = self.u.count();
         let s_tot = self.u.trace();
-        if rows < 2 || k < 2 || s_tot <= 0.0 {
+        if rows < 2 || k <= m || s_tot <= 0.0 {
             return [None; 4];
         }
-        let s_ort = self.u.quadratic_form(n);
-        let (kf, nf) = (k as f64, rows as f64);
-        let vu = (s_tot - s_ort) / ((kf - 1.0) * (nf - 1.0));
-        let vo = s_ort / (nf - 1.0);
-        let vt = s_tot / (kf * (nf - 1.0));
-        let d = (vu - vo) / vt;
-        [Some(vu), Some(vo), Some(d), dvz(d, k)]
+        let s_ort = basis
+            .iter()
+            .map(|v| self.u.quadratic_form(v))
+            .fold(0.0, |a, b| a + b);
+        split(s_tot, s_ort, k, m, rows as f64)
     }
 }
 
-/// ΔVz of ΔV for k components (`None` outside ΔV's range).
+/// (V_UCM, V_ORT, ΔV, ΔVz) from the total and normal sums of squares over
+/// `rows` rows, k subset components and m normal directions.
+fn split(s_tot: f64, s_ort: f64, k: usize, m: usize, rows: f64) -> [Option<f64>; 4] {
+    let (kf, mf, nf) = (k as f64, m as f64, rows);
+    let vu = (s_tot - s_ort) / ((kf - mf) * (nf - 1.0));
+    let vo = s_ort / (mf * (nf - 1.0));
+    let vt = s_tot / (kf * (nf - 1.0));
+    let d = (vu - vo) / vt;
+    [Some(vu), Some(vo), Some(d), dvz_of(d, k, m)]
+}
+
+/// ΔVz of ΔV for k components (`None` outside ΔV's range), m = 1.
 pub fn dvz(dv: f64, k: usize) -> Option<f64> {
-    let kf = k as f64;
-    let z = 0.5 * ((kf + dv) / (kf / (kf - 1.0) - dv)).ln();
+    dvz_of(dv, k, 1)
+}
+
+/// ΔVz of ΔV for k components and m normal directions (`None` outside ΔV's
+/// range [−k/m, k/(k−m)]).
+pub fn dvz_of(dv: f64, k: usize, m: usize) -> Option<f64> {
+    let (kf, mf) = (k as f64, m as f64);
+    let z = 0.5 * ((kf / mf + dv) / (kf / (kf - mf) - dv)).ln();
     z.is_finite().then_some(z)
 }
 
@@ -313,35 +383,65 @@ impl RawSums {
         self.ss.iter_mut().zip(&o.ss).for_each(|(a, b)| *a += b);
     }
 
-    /// (V_UCM, V_ORT, ΔV, ΔVz) over unit normal `nrm`.
-    fn ucm(&self, nrm: &[f64]) -> [Option<f64>; 4] {
-        let k = nrm.len();
-        if self.n < 2.0 || k < 2 {
+    /// The centred co-moment of entries i and j.
+    fn c(&self, i: usize, j: usize) -> f64 {
+        let k = self.s.len();
+        self.ss[i * k + j] - self.s[i] * self.s[j] / self.n
+    }
+
+    /// (V_UCM, V_ORT, ΔV, ΔVz) over the orthonormal normal basis `basis`.
+    fn ucm(&self, basis: &[Vec<f64>]) -> [Option<f64>; 4] {
+        let m = basis.len();
+        let k = self.s.len();
+        if self.n < 2.0 || k <= m {
             return [None; 4];
         }
-        let c = |i: usize, j: usize| self.ss[i * k + j] - self.s[i] * self.s[j] / self.n;
-        let s_tot: f64 = (0..k).map(|i| c(i, i)).sum();
+        let s_tot: f64 = (0..k).map(|i| self.c(i, i)).sum();
         if s_tot <= 0.0 {
             return [None; 4];
         }
-        let s_ort: f64 = (0..k)
-            .map(|i| (0..k).map(|j| nrm[i] * c(i, j) * nrm[j]).sum::<f64>())
-            .sum();
-        let (kf, nf) = (k as f64, self.n);
-        let vu = (s_tot - s_ort) / ((kf - 1.0) * (nf - 1.0));
-        let vo = s_ort / (nf - 1.0);
-        let vt = s_tot / (kf * (nf - 1.0));
-        let d = (vu - vo) / vt;
-        [Some(vu), Some(vo), Some(d), dvz(d, k)]
+        let s_ort = basis
+            .iter()
+            .map(|nrm| {
+                (0..k)
+                    .map(|i| (0..k).map(|j| nrm[i] * self.c(i, j) * nrm[j]).sum::<f64>())
+                    .sum::<f64>()
+            })
+            .fold(0.0, |a, b| a + b);
+        split(s_tot, s_ort, k, m, self.n)
+    }
+
+    /// The covariance (xx, xy, yy) of a 2-vector's sums.
+    fn cov2(&self) -> Option<Cov2> {
+        if self.s.len() != 2 || self.n < 2.0 {
+            return None;
+        }
+        let d = self.n - 1.0;
+        Some([self.c(0, 0) / d, self.c(0, 1) / d, self.c(1, 1) / d])
+    }
+}
+
+/// One bootstrap block's sums: the scaled deviations' and, for a goal of
+/// m > 1 components, the ok shots' goal errors'.
+#[derive(Clone, Debug, PartialEq)]
+struct BlockSums {
+    u: RawSums,
+    e: RawSums,
+}
+
+impl BlockSums {
+    fn merge(&mut self, o: &BlockSums) {
+        self.u.merge(&o.u);
+        self.e.merge(&o.e);
     }
 }
 
 /// What the statistics of a level's shots need besides the rows: the GEM
-/// geometry of the experiment and q*'s piece of f (if f has pieces).
+/// of the experiment and q*'s piece of f (if f has pieces).
 #[derive(Clone, Debug)]
 pub struct LevelContext {
-    /// The geometry of the split.
-    pub geometry: Geometry,
+    /// The GEM of the split.
+    pub geometry: Manifold,
     /// q*'s piece of f ([`Piece`]).
     pub piece: Option<Piece>,
 }
@@ -366,8 +466,9 @@ pub type LevelAccumulator = Blocked<LevelStats>;
 impl Blocked<LevelStats> {
     /// No shots yet, of a level of `shots` planned shots, split by
     /// `geometry`, counted against q*'s `piece` of f.
-    pub fn for_level(geometry: &Geometry, piece: Option<Piece>, shots: u64) -> LevelAccumulator {
-        let zero = LevelStats::new(geometry.subset.len());
+    pub fn for_level(geometry: &Manifold, piece: Option<Piece>, shots: u64) -> LevelAccumulator {
+        let spec = geometry.spec;
+        let zero = LevelStats::new(spec.n(), spec.m(), geometry.subset.len());
         let ctx = LevelContext {
             geometry: geometry.clone(),
             piece,
@@ -380,50 +481,73 @@ impl Blocked<LevelStats> {
     pub fn finish(&self, rec: &Record, level: usize, seed: u64, replicates: usize) -> LevelSummary {
         let piece = self.context().piece;
         let noise = rec.levels()[level];
-        let geo = rec.line();
+        let geo = &self.context().geometry;
         let k = geo.subset.len();
+        let m = geo.m();
         let t = self.total();
-        let (normal, normal_tilt_deg) = match rec.manifest.linearization {
-            Linearization::QStar => (Some(geo.normal.clone()), None),
+        let (basis, normal_tilt_deg) = match rec.manifest.linearization {
+            Linearization::QStar => (Some(geo.normal_basis.clone()), None),
             Linearization::SampleMean => match sample_mean_normal(rec, &t) {
                 Some(n) => {
-                    let cos: f64 = n.iter().zip(&geo.normal).map(|(a, b)| a * b).sum();
-                    (Some(n), Some(cos.clamp(-1.0, 1.0).acos().to_degrees()))
+                    let q_star_normal = &geo.normal_basis[0];
+                    let cos: f64 = n.iter().zip(q_star_normal).map(|(a, b)| a * b).sum();
+                    (
+                        Some(vec![n]),
+                        Some(cos.clamp(-1.0, 1.0).acos().to_degrees()),
+                    )
                 }
                 None => (None, None),
             },
         };
-        let n = normal.unwrap_or_default();
+        let basis = basis.unwrap_or_default();
         let ucm = |s: &LevelStats| {
-            if n.is_empty() {
+            if basis.is_empty() {
                 [None; 4]
             } else {
-                s.ucm(&n)
+                s.ucm(&basis)
             }
         };
         let [v_ucm, v_ort, dv, dvz_hat] = ucm(&t);
-        let raw: Vec<RawSums> = self.dense().iter().map(|s| RawSums::of(&s.u)).collect();
+        let goal_dims = t.e.dim();
+        let raw: Vec<BlockSums> = self
+            .dense()
+            .iter()
+            .map(|s| BlockSums {
+                u: RawSums::of(&s.u),
+                e: RawSums::of(&s.e),
+            })
+            .collect();
+        // The UCM split's four statistics, then (m = 2) the goal error's
+        // covariance entries and its ellipse.
         let boot = intervals(
             &raw,
-            |r| r.n == 0.0,
-            || RawSums::zero(k),
-            RawSums::merge,
+            |r| r.u.n == 0.0,
+            || BlockSums {
+                u: RawSums::zero(k),
+                e: RawSums::zero(goal_dims),
+            },
+            BlockSums::merge,
             |r| {
-                if n.is_empty() {
+                let mut out = if basis.is_empty() {
                     vec![None; 4]
                 } else {
-                    r.ucm(&n).to_vec()
+                    r.u.ucm(&basis).to_vec()
+                };
+                if goal_dims == 2 {
+                    let cov = r.e.cov2();
+                    out.extend((0..3).map(|i| cov.map(|c| c[i])));
+                    let e = cov.and_then(|c| ellipse(matrix(c)));
+                    out.extend((0..3).map(|i| e.map(|e| e[i])));
                 }
+                out
             },
             (seed, level as u64),
             replicates,
         );
         // The line task's scalar predictions (a task with m > 1 is summarized by
         // its own statistics, not these).
-        let pred = rec.derived.predictions[level]
-            .line()
-            .copied()
-            .unwrap_or(crate::experiment::derived::Prediction {
+        let pred = rec.derived.predictions[level].line().copied().unwrap_or(
+            crate::experiment::derived::Prediction {
                 linear_std: f64::NAN,
                 quadratic_mean_shift: f64::NAN,
                 quadratic_variance: f64::NAN,
@@ -431,7 +555,9 @@ impl Blocked<LevelStats> {
                 complete_variance: f64::NAN,
                 dv_population: None,
                 dv_sd: None,
-            });
+            },
+        );
+        let goal_pred = rec.derived.predictions[level].goal();
         let linear_std = pred.linear_std;
         let std_goal_error = t.goal.std();
         let std_goal_error_ci = t.goal.std_interval(Z95);
@@ -478,13 +604,65 @@ impl Blocked<LevelStats> {
             v_ort_ci: boot[1],
             dv,
             dv_ci: boot[2],
-            dv_population: pred.dv_population,
-            dv_sd: pred.dv_sd,
+            dv_population: goal_pred.map_or(pred.dv_population, |g| g.dv_population),
+            dv_sd: goal_pred.map_or(pred.dv_sd, |g| g.dv_sd),
             dvz: dvz_hat,
             dvz_ci: boot[3],
-            dvz_baseline: (k >= 2).then(|| 0.5 * ((k - 1) as f64).ln()),
+            dvz_baseline: (k > m).then(|| 0.5 * (((k - m) as f64) / m as f64).ln()),
+            goal: (goal_dims == 2).then(|| goal_summary(rec, level, &t, &boot[4..])),
             normal_tilt_deg,
             off_piece: piece.map(|_| t.off_piece),
         }
+    }
+}
+
+/// The goal statistics of a level of a task with m = 2, from its total
+/// statistics `t` and the bootstrap intervals `boot` of the covariance
+/// entries (3) and the ellipse (3).
+fn goal_summary(rec: &Record, level: usize, t: &LevelStats, boot: &[Interval]) -> GoalSummary {
+    let spec = rec.manifest.task.spec();
+    let names = [spec.goals[0].name, spec.goals[1].name];
+    let p = rec.derived.predictions[level].goal();
+    let linear_cov = p.map_or([f64::NAN; 3], |p| entries(&p.linear_covariance.values()));
+    let complete_cov = p.map_or([f64::NAN; 3], |p| entries(&p.complete_covariance.values()));
+    let complete_mean_shift = p.map_or([f64::NAN; 2], |p| {
+        let v = p.complete_mean_shift.values();
+        [v[0], v[1]]
+    });
+    let n = t.e.count();
+    let cov = (n >= 2).then(|| {
+        let d = n as f64 - 1.0;
+        [
+            t.e.comoment(0, 0) / d,
+            t.e.comoment(0, 1) / d,
+            t.e.comoment(1, 1) / d,
+        ]
+    });
+    let cov_ci = [boot[0], boot[1], boot[2]];
+    let (mc_over_linear, mc_over_linear_ci) = ratios(cov, &cov_ci, linear_cov);
+    let (mc_over_complete, mc_over_complete_ci) = ratios(cov, &cov_ci, complete_cov);
+    GoalSummary {
+        names,
+        goal: [
+            ComponentStats::of(&t.goal_parts[0]),
+            ComponentStats::of(&t.goal_parts[1]),
+        ],
+        error: [
+            ComponentStats::of(&t.error_parts[0]),
+            ComponentStats::of(&t.error_parts[1]),
+        ],
+        cov,
+        cov_ci,
+        linear_cov,
+        complete_cov,
+        complete_mean_shift,
+        mc_over_linear,
+        mc_over_linear_ci,
+        mc_over_complete,
+        mc_over_complete_ci,
+        ellipse: cov.and_then(|c| ellipse(matrix(c))),
+        ellipse_ci: [boot[3], boot[4], boot[5]],
+        linear_ellipse: ellipse(matrix(linear_cov)),
+        complete_ellipse: ellipse(matrix(complete_cov)),
     }
 }

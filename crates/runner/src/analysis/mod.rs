@@ -4,6 +4,8 @@
 //! tables written from them.
 
 pub(crate) mod bootstrap;
+pub(crate) mod goal_stats;
+pub(crate) mod goal_tables;
 pub(crate) mod level;
 pub(crate) mod linear_theory;
 pub(crate) mod moments;

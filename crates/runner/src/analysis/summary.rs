@@ -3,6 +3,7 @@
 //! `summary.md`.
 
 use crate::analysis::bootstrap::REPLICATES;
+use crate::analysis::goal_tables;
 pub use crate::analysis::level::LevelSummary;
 use crate::analysis::level::{Interval, LevelAccumulator, Piece};
 use crate::analysis::reduce::reduce;
@@ -26,7 +27,7 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     let piece = Piece::of(rec);
     (0..rec.levels().len())
         .map(|level| {
-            let empty = LevelAccumulator::for_level(rec.line(), piece, rec.manifest.units());
+            let empty = LevelAccumulator::for_level(&rec.gem, piece, rec.manifest.units());
             let acc = reduce::<Rows, _>(ds, 0, level, empty)?;
             Ok(acc.finish(rec, level, rec.manifest.seed, REPLICATES))
         })
@@ -117,6 +118,9 @@ pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), Data
 /// failure class (u64), then nullable floats; every statistic with an
 /// interval is followed by `<name>_lo` and `<name>_hi`.
 pub fn columns(rec: &Record) -> Columns<LevelSummary> {
+    if rec.manifest.task.spec().m() > 1 {
+        return goal_tables::columns(rec);
+    }
     let mut c: Columns<LevelSummary> = Columns::new();
     c.u32("level", |l| l.level)
         .f64("noise", |l| l.noise)
@@ -222,6 +226,9 @@ pub fn warnings(rec: &Record, levels: &[LevelSummary]) -> Vec<String> {
 
 /// The human-readable `summary.md`.
 pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
+    if rec.manifest.task.spec().m() > 1 {
+        return goal_tables::markdown(rec, levels);
+    }
     let name = &rec.manifest.name;
     let model = rec.manifest.model.name();
     let mut s = String::new();

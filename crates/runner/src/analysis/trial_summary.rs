@@ -15,13 +15,13 @@
 //! stationary (N → ∞) value and `expected` the exact expectation of the
 //! estimator for N trials from d_0 = 0.
 
-use crate::experiment::record::matrix7;
 use crate::analysis::bootstrap::{intervals, REPLICATES};
 use crate::analysis::level::Interval;
 use crate::analysis::linear_theory::{Expected, LinearModel};
 use crate::analysis::moments::Moments;
 use crate::analysis::reduce::{reduce, Blocked, UnitStats};
 use crate::analysis::series::{dfa_windows, SeriesStats};
+use crate::experiment::record::matrix7;
 use crate::experiment::record::Record;
 use crate::store::schema::{Rows, TrialRows};
 use crate::store::{Dataset, DatasetError};
@@ -281,7 +281,10 @@ pub fn summarize_trials(ds: &Dataset) -> Result<Vec<TrialSummary>, DatasetError>
     let dims = geo.tangent_basis.len();
     let windows = dfa_windows(spec.trials as usize);
     let process = rec.covariance();
-    let execution: Option<[[f64; N_TASK]; N_TASK]> = derived.execution_covariance.as_ref().map(|c| matrix7(&c.values()));
+    let execution: Option<[[f64; N_TASK]; N_TASK]> = derived
+        .execution_covariance
+        .as_ref()
+        .map(|c| matrix7(&c.values()));
     let mut out = Vec::new();
     for (ci, gains) in derived.gains.iter().enumerate() {
         for (level, &mult) in rec.levels().iter().enumerate() {

@@ -21,9 +21,9 @@
 
 use crate::experiment::derived::ControllerGains;
 use crate::experiment::plan::Chunk;
+use crate::experiment::task::TaskNoise;
 use crate::experiment::Experiment;
 use crate::store::schema::TrialRows;
-use crate::experiment::task::TaskNoise;
 use airgem_core::status::Status;
 use airgem_sampler::{trial_rng, TrialNoise};
 
@@ -71,8 +71,7 @@ pub fn compute_trials(
     let k = geo.subset.len();
     let n_seq = c.len() as usize;
     // Sequence-major rows: row of (sequence i, trial t) is i·trials + t.
-    let mut rows =
-        TrialRows::with_capacity(spec, n_seq * trials as usize, geo.tangent_basis.len());
+    let mut rows = TrialRows::with_capacity(spec, n_seq * trials as usize, geo.tangent_basis.len());
     let mut per_seq: Vec<TrialRows> = (0..n_seq)
         .map(|_| TrialRows::with_capacity(spec, trials as usize, geo.tangent_basis.len()))
         .collect();

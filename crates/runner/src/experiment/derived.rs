@@ -76,7 +76,10 @@ fn ordered_map<'de, D: serde::Deserializer<'de>, V: Deserialize<'de>>(
         fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
             f.write_str("an object keyed by name")
         }
-        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut a: A,
+        ) -> Result<Self::Value, A::Error> {
             let mut out: Vec<(String, V)> = Vec::new();
             while let Some((k, v)) = a.next_entry::<String, V>()? {
                 if out.iter().any(|(n, _)| *n == k) {

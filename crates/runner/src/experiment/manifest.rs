@@ -6,10 +6,10 @@ use crate::experiment::error::{decode_text, err, require_object};
 use crate::experiment::noise::NoiseSpec;
 use crate::experiment::raw::{RawLevels, RawManifest, RawReport};
 use crate::experiment::sequence::{Controller, SequenceSpec};
-use airgem_core::gem::Scaling;
-use airgem_core::model::ModelKind;
 use crate::experiment::task::TaskModel;
+use airgem_core::gem::Scaling;
 use airgem_core::goal::TaskConfig;
+use airgem_core::model::ModelKind;
 use airgem_core::task::plane::Plane;
 use airgem_core::task::{Component, TaskKind, TaskSpec, TaskVector};
 use serde_json::{json, Value};
@@ -68,9 +68,9 @@ impl ReportSpec {
 
     /// The canonical JSON of the section; `None` when nothing is set.
     fn canonical(&self, spec: &'static TaskSpec) -> Option<Value> {
-        self.gem_view.map(|v| {
-            json!({"gem_view": v.iter().map(|&c| spec.components[c].name).collect::<Vec<_>>()})
-        })
+        self.gem_view.map(
+            |v| json!({"gem_view": v.iter().map(|&c| spec.components[c].name).collect::<Vec<_>>()}),
+        )
     }
 }
 
@@ -557,7 +557,9 @@ impl Manifest {
 
     /// q* as the line task's vector (for line-only code).
     pub fn line_q_star(&self) -> TaskVector {
-        TaskVector(std::array::from_fn(|i| self.q_star.get(i).copied().unwrap_or(0.0)))
+        TaskVector(std::array::from_fn(|i| {
+            self.q_star.get(i).copied().unwrap_or(0.0)
+        }))
     }
 
     /// Number of output files per partition (level, or controller and level).

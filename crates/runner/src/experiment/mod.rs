@@ -124,8 +124,8 @@ impl Experiment {
         let gem = Manifold::new(spec, &q_star, &d.jacobian, &scales, &manifest.subset)
             .map_err(|e| fail("subset")(gem_message(&e, spec)))?;
         let hash = manifest.hash();
-        let predictions = predict(&manifest, &task, &q_star, &d, &gem, &noise)
-            .map_err(|e| fail("q_star")(e))?;
+        let predictions =
+            predict(&manifest, &task, &q_star, &d, &gem, &noise).map_err(|e| fail("q_star")(e))?;
         let mut derived = derive(&manifest, &q_star, &d, &gem, &sigma, &at_one, predictions);
         derived.sequence = manifest.sequence().map(|q| {
             SequenceDerived::of(
@@ -206,21 +206,27 @@ fn gem_message(e: &airgem_core::gem::ManifoldError, spec: &TaskSpec) -> String {
 /// own field.
 fn check_inputs(task: &TaskModel, q: &[f64], whole: &'static str) -> Result<(), PrepareError> {
     let spec = task.spec();
-    task.check(q).map_err(|e| {
+    let error = |path: &'static str, e: ShotError| PrepareError {
+        path,
+        message: e.to_string(),
+    };
+    let component = |field: &str| spec.components.iter().position(|c| c.name == field);
+    task.check_components(q).map_err(|e| {
         let path = match &e {
-            ShotError::InvalidInput { field, .. } => {
-                match spec.components.iter().position(|c| c.name == *field) {
-                    Some(i) if whole == "q_star" => component_path(spec, i),
-                    Some(_) => whole,
-                    None => field,
-                }
-            }
+            ShotError::InvalidInput { field, .. } => match component(field) {
+                Some(i) if whole == "q_star" => component_path(spec, i),
+                _ => whole,
+            },
             _ => whole,
         };
-        PrepareError {
-            path,
-            message: e.to_string(),
-        }
+        error(path, e)
+    })?;
+    task.check(q).map_err(|e| {
+        let path = match &e {
+            ShotError::InvalidInput { field, .. } if component(field).is_none() => field,
+            _ => whole,
+        };
+        error(path, e)
     })
 }
 
@@ -259,11 +265,7 @@ fn blame(derived_path: &str) -> &'static str {
 /// Reject a perturbed component whose noise variance overflows at
 /// multiplier 1 (`noise.sigma`), or at a level, where it must also not
 /// underflow to zero or a subnormal number (`levels`).
-fn check_levels(
-    m: &Manifest,
-    sigma: &[f64],
-    sigma_path: &'static str,
-) -> Result<(), PrepareError> {
+fn check_levels(m: &Manifest, sigma: &[f64], sigma_path: &'static str) -> Result<(), PrepareError> {
     let spec = m.task.spec();
     for (c, &s) in spec.components.iter().zip(sigma) {
         let c = c.name;
@@ -381,7 +383,11 @@ fn derive(
         }),
         scales: Named::components(spec, &g.scales),
         scaling: m.scale_name(),
-        subset: g.subset.iter().map(|&i| spec.components[i].name.to_string()).collect(),
+        subset: g
+            .subset
+            .iter()
+            .map(|&i| spec.components[i].name.to_string())
+            .collect(),
         normal: line.then(|| g.normal_basis[0].clone()),
         normal_basis: (!line).then(|| {
             g.normal_basis

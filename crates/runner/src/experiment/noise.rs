@@ -5,9 +5,9 @@
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::raw::RawComponents;
 use crate::experiment::schema::{self, DistributionName, Sigma};
-use crate::experiment::PrepareError;
 use crate::experiment::task::TaskNoise;
 use crate::experiment::validate::not_a_component;
+use crate::experiment::PrepareError;
 use airgem_core::task::{TaskKind, TaskSpec};
 use airgem_sampler::Distribution;
 use schemars::JsonSchema;
@@ -208,13 +208,12 @@ impl NoiseSpec {
             let n = rows.len();
             nalgebra::DMatrix::from_fn(n, n, |i, j| rows[i][j])
         });
-        let noise =
-            TaskNoise::for_task(task, self.distribution, &sigma_opt, correlation).map_err(
-                |(in_sigma, message)| PrepareError {
-                    path: if in_sigma { sigma_path } else { corr_path },
-                    message,
-                },
-            )?;
+        let noise = TaskNoise::for_task(task, self.distribution, &sigma_opt, correlation).map_err(
+            |(in_sigma, message)| PrepareError {
+                path: if in_sigma { sigma_path } else { corr_path },
+                message,
+            },
+        )?;
         Ok((noise, sigma_opt.iter().map(|s| s.unwrap_or(0.0)).collect()))
     }
 }

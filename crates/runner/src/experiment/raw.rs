@@ -81,7 +81,10 @@ impl RawComponents {
 
     /// The values in `spec`'s task order (n, `None` where not given), or
     /// the name of a component given that the task does not have.
-    pub(crate) fn for_task(&self, spec: &'static TaskSpec) -> Result<Vec<Option<f64>>, &'static str> {
+    pub(crate) fn for_task(
+        &self,
+        spec: &'static TaskSpec,
+    ) -> Result<Vec<Option<f64>>, &'static str> {
         let all = self.by_name();
         if let Some((name, _)) = all
             .iter()
@@ -227,9 +230,7 @@ pub(crate) enum RawScale {
     /// One scale s_i > 0 per task component in task order (7 for the line
     /// task: κ_O, c_O, κ_A, c_A, θ_O0, θ_A0, y_P0; 8 for the plane task,
     /// x_P0 before y_P0), each in its component's SI unit.
-    Vector(
-        #[schemars(with = "Vec<PositiveNumber>", length(min = N_TASK, max = PLANE_N))] Vec<f64>,
-    ),
+    Vector(#[schemars(with = "Vec<PositiveNumber>", length(min = N_TASK, max = PLANE_N))] Vec<f64>),
 }
 
 /// The raw JSON of a manifest.

@@ -4,7 +4,7 @@
 //! validating manifest parser as a manifest file, and every cross-check
 //! (hash, digest, plan, geometry) is made here, once.
 
-use crate::experiment::derived::{subset_vector, Derived, Named, SubsetVector};
+use crate::experiment::derived::{subset_vector, Derived, Named, NamedMatrix, SubsetVector};
 use crate::experiment::manifest::Manifest;
 use crate::experiment::{Experiment, ENGINE};
 use airgem_core::gem::{Geometry, Manifold};
@@ -139,6 +139,8 @@ impl Record {
             .map_err(|e| RecordError::TrailingText(e.to_string()))?;
         let manifest = Manifest::parse(&file.manifest.to_string())
             .map_err(|e| RecordError::Manifest(e.to_string()))?;
+        let mut file = file;
+        check_keys(&mut file.derived, manifest.task.spec())?;
         if manifest.hash() != file.manifest_hash {
             return Err(RecordError::Mismatch {
                 field: "manifest_hash",
@@ -218,15 +220,15 @@ impl Record {
             && d.goal_star.as_ref().is_none_or(|g| g.names() == goals)
             && d.jacobian.as_ref().is_none_or(|j| {
                 j.0.len() == goals.len()
-                    && j.0.iter().zip(&goals).all(|((r, row), g)| r == g && row.names() == names)
+                    && j.0
+                        .iter()
+                        .zip(&goals)
+                        .all(|((r, row), g)| r == g && row.names() == names)
             })
-            && d.hessians.as_ref().is_none_or(|h| {
-                h.len() == goals.len() && h.iter().all(|m| m.is_over(&names))
-            })
-            && d
-                .predictions
-                .iter()
-                .all(|p| p.line().is_some() == line);
+            && d.hessians
+                .as_ref()
+                .is_none_or(|h| h.len() == goals.len() && h.iter().all(|m| m.is_over(&names)))
+            && d.predictions.iter().all(|p| p.line().is_some() == line);
         if !named_ok {
             return Err(RecordError::Disagrees(
                 "the derived quantities are not keyed by the recorded task's components and goals",
@@ -237,8 +239,14 @@ impl Record {
             (None, Some(j)) => j.0.iter().map(|(_, r)| r.values()).collect(),
             (None, None) => Vec::new(),
         };
-        let gem = Manifold::new(spec, &d.q_star.values(), &jacobian, &d.scales.values(), &subset)
-            .map_err(|e| RecordError::Geometry(e.to_string()))?;
+        let gem = Manifold::new(
+            spec,
+            &d.q_star.values(),
+            &jacobian,
+            &d.scales.values(),
+            &subset,
+        )
+        .map_err(|e| RecordError::Geometry(e.to_string()))?;
         let normal_ok = match (&d.normal, &d.normal_basis) {
             (Some(n), _) => {
                 *n == gem.normal_basis[0] && d.sensitivity == Some(gem.sensitivities[0])
@@ -329,6 +337,82 @@ impl Record {
     pub fn sigma(&self) -> [f64; N_TASK] {
         vector7(&self.derived.sigma.values())
     }
+}
+
+/// Every name-keyed derived quantity has exactly the task's names (in any
+/// order: they are put in the task's, as a JSON tool that sorts keys may
+/// have left them): a missing or unknown name is an error naming the field
+/// and the name, before any digest is compared.
+fn check_keys(
+    d: &mut Derived,
+    spec: &'static airgem_core::task::TaskSpec,
+) -> Result<(), RecordError> {
+    let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+    let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
+    fn vector(path: &str, v: &mut Named, want: &[&str]) -> Result<(), RecordError> {
+        let got: Vec<String> = v.names().iter().map(|n| n.to_string()).collect();
+        let field = |message: String| RecordError::Field {
+            path: path.to_string(),
+            message,
+        };
+        if let Some(m) = want.iter().find(|w| !got.iter().any(|g| g == *w)) {
+            return Err(field(format!("missing field `{m}`")));
+        }
+        if let Some(u) = got.iter().find(|g| !want.contains(&g.as_str())) {
+            return Err(field(format!(
+                "unknown field `{u}`, expected one of {}",
+                want.join(", ")
+            )));
+        }
+        v.0.sort_by_key(|(n, _)| want.iter().position(|w| w == n));
+        Ok(())
+    }
+    fn matrix(
+        path: &str,
+        m: &mut NamedMatrix,
+        rows: &[&str],
+        cols: &[&str],
+    ) -> Result<(), RecordError> {
+        let mut as_named = Named(m.0.iter().map(|(r, _)| (r.clone(), 0.0)).collect());
+        vector(path, &mut as_named, rows)?;
+        m.0.sort_by_key(|(n, _)| rows.iter().position(|w| w == n));
+        for (r, row) in m.0.iter_mut() {
+            vector(&format!("{path}.{r}"), row, cols)?;
+        }
+        Ok(())
+    }
+    vector("derived.q_star", &mut d.q_star, &names)?;
+    vector("derived.scales", &mut d.scales, &names)?;
+    vector("derived.sigma", &mut d.sigma, &names)?;
+    vector("derived.mean_offset", &mut d.mean_offset, &names)?;
+    matrix("derived.covariance", &mut d.covariance, &names, &names)?;
+    if let Some(g) = &mut d.gradient {
+        vector("derived.gradient", g, &names)?;
+    }
+    if let Some(h) = &mut d.hessian {
+        matrix("derived.hessian", h, &names, &names)?;
+    }
+    if let Some(g) = &mut d.goal_star {
+        vector("derived.goal_star", g, &goals)?;
+    }
+    if let Some(j) = &mut d.jacobian {
+        matrix("derived.jacobian", j, &goals, &names)?;
+    }
+    for (i, h) in d.hessians.iter_mut().flatten().enumerate() {
+        matrix(&format!("derived.hessians[{i}]"), h, &names, &names)?;
+    }
+    if let Some(q) = &mut d.sequence {
+        if let Some(s) = &mut q.execution_sigma {
+            vector("derived.sequence.execution_sigma", s, &names)?;
+        }
+        if let Some(s) = &mut q.execution_mean_offset {
+            vector("derived.sequence.execution_mean_offset", s, &names)?;
+        }
+        if let Some(c) = &mut q.execution_covariance {
+            matrix("derived.sequence.execution_covariance", c, &names, &names)?;
+        }
+    }
+    Ok(())
 }
 
 /// The line task's geometry of a GEM of m = 1 over the line task (the same

@@ -152,15 +152,23 @@ impl TaskModel {
         }
     }
 
-    /// Reject a task vector outside the core's accepted ranges, or one that
-    /// does not fit the arm, before anything is integrated.
+    /// Reject a task vector whose components are outside their own ranges
+    /// (each on its own, before it is fitted to the arm).
+    pub fn check_components(&self, q: &[f64]) -> Result<(), ShotError> {
+        match self {
+            TaskModel::Line(_) => {
+                airgem_core::ranges::validate_components(&TaskVector(to_array(q)))
+            }
+            TaskModel::Plane(cfg) => plane::validate(&to_array(q), cfg),
+        }
+    }
+
+    /// Reject a task vector, or a setting of the configuration, that the
+    /// task cannot shoot (a puck beyond the reach, a solver setting out of
+    /// range), before anything is integrated.
     pub fn check(&self, q: &[f64]) -> Result<(), ShotError> {
         match self {
-            TaskModel::Line(cfg) => {
-                let v = TaskVector(to_array(q));
-                airgem_core::ranges::validate_components(&v)?;
-                airgem_core::goal::validate(&v, cfg)
-            }
+            TaskModel::Line(cfg) => airgem_core::goal::validate(&TaskVector(to_array(q)), cfg),
             TaskModel::Plane(cfg) => plane::validate(&to_array(q), cfg),
         }
     }
@@ -212,7 +220,7 @@ impl TaskModel {
                 let norm = (t[0] * t[0] + t[1] * t[1]).sqrt();
                 let tol = (cfg.solver.ode.rtol * norm).max(cfg.solver.ode.atol);
                 let s = solve_for_point::<Plane, PLANE_N, PLANE_M>(&to_array(q0), cfg, &t, &v, tol)
-                .map_err(|e| e.to_string())?;
+                    .map_err(|e| e.to_string())?;
                 Ok(s.q_star.to_vec())
             }
         }
@@ -264,10 +272,10 @@ impl TaskModel {
             (TaskModel::Plane(_), TaskNoise::Plane(model)) => {
                 let q: [f64; PLANE_N] = to_array(q_star);
                 let nm = model.moments_of(&q, level);
-                let jac: [[f64; PLANE_N]; PLANE_M] = std::array::from_fn(|k| to_array(&d.jacobian[k]));
-                let hs: [[[f64; PLANE_N]; PLANE_N]; PLANE_M] = std::array::from_fn(|k| {
-                    std::array::from_fn(|i| to_array(&d.hessians[k][i]))
-                });
+                let jac: [[f64; PLANE_N]; PLANE_M] =
+                    std::array::from_fn(|k| to_array(&d.jacobian[k]));
+                let hs: [[[f64; PLANE_N]; PLANE_N]; PLANE_M] =
+                    std::array::from_fn(|k| std::array::from_fn(|i| to_array(&d.hessians[k][i])));
                 let quad = quadratic_goal_moments(&jac, &hs, &nm);
                 let cov = nm.covariance();
                 let linear = airgem_core::gem::linear_goal_covariance(&jac, &cov);

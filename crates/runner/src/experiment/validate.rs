@@ -158,7 +158,10 @@ fn plane(task: TaskKind, raw: Option<&RawPlane>) -> Result<Plane, ManifestError>
     };
     p.mallet_radius = positive("plane.mallet_radius", raw.mallet_radius, p.mallet_radius)?;
     p.puck_radius = positive("plane.puck_radius", raw.puck_radius, p.puck_radius)?;
-    let mu = finite("plane.contact_friction", raw.contact_friction.unwrap_or(0.0))?;
+    let mu = finite(
+        "plane.contact_friction",
+        raw.contact_friction.unwrap_or(0.0),
+    )?;
     if mu < 0.0 {
         return Err(err("plane.contact_friction", format!("{mu} must be >= 0")));
     }
@@ -167,12 +170,18 @@ fn plane(task: TaskKind, raw: Option<&RawPlane>) -> Result<Plane, ManifestError>
         let x0 = finite("plane.rails.x[0]", r.x.0)?;
         let x1 = finite("plane.rails.x[1]", r.x.1)?;
         if x0 >= x1 {
-            return Err(err("plane.rails.x", format!("[{x0}, {x1}]: x_min must be below x_max")));
+            return Err(err(
+                "plane.rails.x",
+                format!("[{x0}, {x1}]: x_min must be below x_max"),
+            ));
         }
         let y_max = finite("plane.rails.y_max", r.y_max)?;
         let e = finite("plane.rails.restitution", r.restitution.unwrap_or(1.0))?;
         if !(0.0..=1.0).contains(&e) {
-            return Err(err("plane.rails.restitution", format!("{e} must be in [0, 1]")));
+            return Err(err(
+                "plane.rails.restitution",
+                format!("{e} must be in [0, 1]"),
+            ));
         }
         let f = finite("plane.rails.friction", r.friction.unwrap_or(0.0))?;
         if f < 0.0 {
@@ -202,7 +211,11 @@ fn target_of(path: &str, t: &RawTarget, task: TaskKind) -> Result<Vec<f64>, Mani
         ));
     }
     for (i, x) in v.iter().enumerate() {
-        let p = if m == 1 { path.to_string() } else { format!("{path}[{i}]") };
+        let p = if m == 1 {
+            path.to_string()
+        } else {
+            format!("{path}[{i}]")
+        };
         finite(&p, *x)?;
     }
     Ok(v)
@@ -219,12 +232,9 @@ fn operating_point(
         TaskKind::Plane => Plane::default_q(),
     };
     if let Some(q) = &raw.q_star {
-        let given = q.for_task(spec).map_err(|name| {
-            err(
-                format!("q_star.{name}"),
-                not_a_component(name, spec),
-            )
-        })?;
+        let given = q
+            .for_task(spec)
+            .map_err(|name| err(format!("q_star.{name}"), not_a_component(name, spec)))?;
         for ((slot, v), c) in q_star.iter_mut().zip(given).zip(spec.components) {
             if let Some(v) = v {
                 *slot = finite(&format!("q_star.{}", c.name), v)?;

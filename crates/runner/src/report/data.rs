@@ -5,11 +5,11 @@
 //! scatter figures, counts and moments, and fixed-bin histograms of the
 //! deviations, of y_final and of the normal component).
 
-use crate::experiment::record::vector7;
 use super::error::ReportError;
 use super::util::{clipped_range, Density};
 use crate::analysis::moments::Moments;
 use crate::analysis::reduce::{reduce, Accumulator};
+use crate::experiment::record::vector7;
 use crate::store::schema::Rows;
 use crate::store::Dataset;
 use airgem_core::model::ModelKind;

@@ -42,6 +42,12 @@ pub enum ReportError {
     /// The results folder cannot be opened or one of its files is not accepted.
     #[error(transparent)]
     Dataset(#[from] crate::store::DatasetError),
+    /// The folder's task has no report yet.
+    #[error("the {task} task's report is not drawn by this release (its summary.md and summary.parquet are written)")]
+    Unsupported {
+        /// The task's name.
+        task: &'static str,
+    },
     /// The bundled font could not be registered with the plotting library.
     #[error("the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
     Font,

@@ -300,6 +300,10 @@ impl Canvas<'_> {
 /// [`finish`].
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
+    let task = ds.record().manifest.task;
+    if task != airgem_core::task::TaskKind::Line {
+        return Err(ReportError::Unsupported { task: task.name() });
+    }
     let run = RunInfo::of(&ds);
     let n_levels = run.levels.len();
     let level = opts.level.unwrap_or_else(|| {

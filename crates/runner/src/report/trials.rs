@@ -7,12 +7,12 @@
 //! planned); parts are read in plan order, so the same content gives
 //! byte-identical files however the run was sharded or threaded.
 
-use crate::experiment::record::vector7;
 use super::plot::{Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
 use super::section_trials::{self, Sequence0};
 use super::text_trials;
 use super::{At, Canvas, Drawn, ReportError};
 use crate::analysis::trial_summary::TrialSummary;
+use crate::experiment::record::vector7;
 use crate::store::schema::TrialRows;
 use crate::store::Dataset;
 

@@ -722,7 +722,10 @@ mod tests {
         assert_eq!(&trials[2..16], middle);
         assert_eq!(&shots[16..], ["strike_time", "puck_speed", "status"]);
         assert_eq!(&trials[16..], ["correction", "status"]);
-        assert_eq!(Schema::new(RowLayout::Trials, Line::SPEC, 2).tangent_dims(), 2);
+        assert_eq!(
+            Schema::new(RowLayout::Trials, Line::SPEC, 2).tangent_dims(),
+            2
+        );
     }
 
     #[test]
@@ -730,10 +733,36 @@ mod tests {
         use airgem_core::task::plane::Plane;
         let shots = Schema::new(RowLayout::Shots, Plane::SPEC, 4).names();
         let want = [
-            "noise", "shot", "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0",
-            "y_p0", "x_final", "y_final", "goal_error_x", "goal_error_y", "goal_error", "n1", "n2",
-            "normal", "tangent", "t1", "t2", "t3", "t4", "linear_error_x", "linear_error_y",
-            "strike_time", "puck_speed", "stick", "bounces", "status",
+            "noise",
+            "shot",
+            "kappa_o",
+            "c_o",
+            "kappa_a",
+            "c_a",
+            "theta_o0",
+            "theta_a0",
+            "x_p0",
+            "y_p0",
+            "x_final",
+            "y_final",
+            "goal_error_x",
+            "goal_error_y",
+            "goal_error",
+            "n1",
+            "n2",
+            "normal",
+            "tangent",
+            "t1",
+            "t2",
+            "t3",
+            "t4",
+            "linear_error_x",
+            "linear_error_y",
+            "strike_time",
+            "puck_speed",
+            "stick",
+            "bounces",
+            "status",
         ];
         assert_eq!(shots, want);
         let trials = Schema::new(RowLayout::Trials, Plane::SPEC, 1).names();

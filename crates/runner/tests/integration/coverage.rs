@@ -29,12 +29,22 @@ fn coverage_experiment() -> Experiment {
 /// Rows of one replication: q from the real sampler, y_final from the
 /// linear test double f(q) = f(q*) + g·(q − q*).
 fn rows(exp: &Experiment, replication: u64) -> Rows {
-    let mut r = Rows::with_capacity(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, SHOTS as usize, exp.line().tangent_basis.len());
+    let mut r = Rows::with_capacity(
+        <airgem_core::task::Line as airgem_core::task::Task>::SPEC,
+        SHOTS as usize,
+        exp.line().tangent_basis.len(),
+    );
     let g = exp.line().gradient;
     for j in 0..SHOTS {
-        let q = exp.noise.line().unwrap().draw(&exp.line().q_star, 1.0, 1000 + replication, 0, j);
+        let q = exp
+            .noise
+            .line()
+            .unwrap()
+            .draw(&exp.line().q_star, 1.0, 1000 + replication, 0, j);
         let split = exp.gem.split(&q.0);
-        let e: f64 = (0..7).map(|i| g[i] * (q.0[i] - exp.line().q_star.0[i])).sum();
+        let e: f64 = (0..7)
+            .map(|i| g[i] * (q.0[i] - exp.line().q_star.0[i]))
+            .sum();
         r.noise.push(1.0);
         r.shot.push(j);
         for (c, v) in r.q.iter_mut().zip(q.0) {
@@ -94,7 +104,11 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
                 .sum()
         })
         .collect();
-    let dv_pop = rec.derived.predictions[0].line().unwrap().dv_population.unwrap();
+    let dv_pop = rec.derived.predictions[0]
+        .line()
+        .unwrap()
+        .dv_population
+        .unwrap();
     let kf = k as f64;
     let dv_direct = ((tr - ort) / (kf - 1.0) - ort) / (tr / kf);
     assert!(
@@ -118,7 +132,7 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
     let mut narrow_hits = 0u64;
     for r in 0..REPLICATIONS {
         let rows = rows(&exp, r);
-        let mut acc = LevelAccumulator::for_level(geo, None, SHOTS);
+        let mut acc = LevelAccumulator::for_level(&rec.gem, None, SHOTS);
         acc.merge(acc.of_part(&rows));
         let s = acc.finish(&rec, 0, 77 + r, BOOTSTRAP);
         assert_eq!(s.dv_population.unwrap(), dv_pop);

@@ -797,8 +797,17 @@ fn a_tangent_basis_that_is_not_the_normal_s_is_refused_and_the_rows_digest_cover
     assert_eq!(rec.derived.tangent_basis.len(), 2);
     // One ulp off in one entry, with every digest recomputed: only the
     // cross-check against the basis built from the normal can tell.
-    let b = rec.derived.tangent_basis[1].0.iter().find(|(n, _)| n == "kappa_a").unwrap().1;
-    for e in rec.derived.tangent_basis[1].0.iter_mut().filter(|(n, _)| n == "kappa_a") {
+    let b = rec.derived.tangent_basis[1]
+        .0
+        .iter()
+        .find(|(n, _)| n == "kappa_a")
+        .unwrap()
+        .1;
+    for e in rec.derived.tangent_basis[1]
+        .0
+        .iter_mut()
+        .filter(|(n, _)| n == "kappa_a")
+    {
         e.1 = f64::from_bits(b.to_bits() + 1);
     }
     rec.derived_digest = rec.derived.digest();

@@ -537,7 +537,13 @@ fn a_keyed_correlation_names_its_pair_whatever_the_order_of_the_sigma_keys() {
     let exp = Experiment::prepare(keyed).unwrap();
     let n = 20000;
     let draws: Vec<[f64; 7]> = (0..n)
-        .map(|j| exp.noise.line().unwrap().draw(&exp.line().q_star, 1.0, 1, 0, j).0)
+        .map(|j| {
+            exp.noise
+                .line()
+                .unwrap()
+                .draw(&exp.line().q_star, 1.0, 1, 0, j)
+                .0
+        })
         .collect();
     let corr = |a: usize, b: usize| {
         let mean = |c: usize| draws.iter().map(|q| q[c]).sum::<f64>() / n as f64;

@@ -1058,7 +1058,13 @@ fn a_one_component_subset_has_no_tangent_coordinate_columns() {
         .iter()
         .map(|c| c.name().to_string())
         .collect();
-    assert_eq!(names, column_names(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 0));
+    assert_eq!(
+        names,
+        column_names(
+            <airgem_core::task::Line as airgem_core::task::Task>::SPEC,
+            0
+        )
+    );
     assert!(!names
         .iter()
         .any(|n| n.len() == 2 && n.starts_with('t') && n[1..].parse::<u8>().is_ok()));
@@ -1368,7 +1374,10 @@ fn summary_statistics_match_the_rows_on_disk() {
     .to_vec();
     assert_eq!(names, expected);
     assert_eq!(
-        column_names(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 2),
+        column_names(
+            <airgem_core::task::Line as airgem_core::task::Task>::SPEC,
+            2
+        ),
         expected.iter().map(String::as_str).collect::<Vec<_>>()
     );
     // The types readers see: shot an unsigned INT64, status a UTF-8

@@ -15,7 +15,7 @@ use airgem_runner::experiment::{
 // lists below use them, one manifest a line).
 use crate::common::{
     airgem, correlated_manifest as correlated, minimal_manifest as base, repo, set_field as set,
-    text, with_field as with, without_field as drop_field,
+    set_field, text, with_field as with, without_field as drop_field,
 };
 use serde_json::{json, Value};
 use std::fs;
@@ -673,10 +673,31 @@ fn the_schema_names_are_the_parsers() {
         Manifest::parse(&m.to_string()).unwrap_or_else(|e| panic!("{what}: {e}"));
     };
     let components = names(&schema["$defs"]["ComponentName"]);
-    assert_eq!(components.len(), 14);
+    // The line task's 7 and the plane task's x_p0, each by both names.
+    assert_eq!(components.len(), 16);
     for c in &components {
-        accepts(c, with("/solve", json!({"vary": c})));
-        accepts(c, with(&format!("/q_star/{c}"), json!(0.5)));
+        let plane_only = c == "x_p0" || c == "xP0";
+        if plane_only {
+            let base = set_field(
+                with("/goal", json!("plane")),
+                "/noise/sigma",
+                json!({"kO": 1e-4, "kA": 1e-4}),
+            );
+            accepts(
+                c,
+                set_field(base.clone(), &format!("/q_star/{c}"), json!(0.1)),
+            );
+            let solve = set_field(base, "/solve", json!({"vary": [c, "kappa_a"]}));
+            accepts(c, solve);
+            // The line task has no such component, and says so.
+            let e = Manifest::parse(&with(&format!("/q_star/{c}"), json!(0.1)).to_string())
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("not a component of the line task"), "{e}");
+        } else {
+            accepts(c, with("/solve", json!({"vary": c})));
+            accepts(c, with(&format!("/q_star/{c}"), json!(0.5)));
+        }
     }
     let properties: Vec<String> = schema["$defs"]["Components"]["properties"]
         .as_object()

@@ -53,7 +53,11 @@ fn rows_of(out: &Path, controller: usize, level: usize) -> TrialRows {
     for c in ds.plan().partition_chunks(controller, level) {
         let r: TrialRows = ds.read_part_as(&c).unwrap();
         if all.is_empty() {
-            all = TrialRows::with_capacity(<airgem_core::task::Line as airgem_core::task::Task>::SPEC, 0, r.tangent_coords.len());
+            all = TrialRows::with_capacity(
+                <airgem_core::task::Line as airgem_core::task::Task>::SPEC,
+                0,
+                r.tangent_coords.len(),
+            );
         }
         all.append(r);
     }
@@ -136,8 +140,11 @@ fn every_controller_sees_the_same_noise_and_the_law_is_applied() {
     let ds = Dataset::open(&out).unwrap();
     let geo = ds.record().line().clone();
     let (walk, reset) = (rows_of(&out, 0, 0), rows_of(&out, 1, 0));
-    let scaled =
-        |r: &TrialRows, i: usize| geo.scaled_deviation(&airgem_core::task::TaskVector(r.q_at(i).try_into().unwrap()));
+    let scaled = |r: &TrialRows, i: usize| {
+        geo.scaled_deviation(&airgem_core::task::TaskVector(
+            r.q_at(i).try_into().unwrap(),
+        ))
+    };
     for s in 0..6 {
         for t in 1..60 {
             let i = s * 60 + t;

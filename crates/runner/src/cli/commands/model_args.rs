@@ -175,6 +175,16 @@ impl ModelArgs {
             Some(out) => Some(Dataset::open(out)?.record().clone()),
             None => None,
         };
+        if let Some(rec) = &run {
+            if rec.geometry.is_none() {
+                return Err(CliError::input(format!(
+                    "--from: {} holds a {} task experiment, and --from reads line-task folders only: give its q* with --goal {} --q …",
+                    self.from.as_deref().unwrap_or(std::path::Path::new("")).display(),
+                    rec.manifest.task,
+                    rec.manifest.task
+                )));
+            }
+        }
         let (q, mut cfg) = match &run {
             Some(rec) => (rec.line().q_star, rec.manifest.shot_config()),
             None => (TaskVector::TABLE3, ShotConfig::default()),
