@@ -14,6 +14,15 @@ row, and recomputes per level the number of `ok` shots and the sample std
 (`ok`, `std_goal_error`) to 1e-9 relative. Prints one line per check and
 finishes with `N passed, M failed`; exits 1 if any check failed.
 
+A plane-task folder ("goal": "plane" in manifest.json) has the plane's
+columns (the rest point x_final, y_final, its errors goal_error_x,
+goal_error_y and distance goal_error, the normal coordinates n1, n2, the
+linear errors linear_error_x, linear_error_y, and stick and bounces as
+unsigned 32-bit integers); pandas then also recomputes per level the mean
+and std of x_final and y_final, the covariance of the goal error and V_UCM,
+V_ORT, dV from the rows' n and t columns, against summary.parquet, to
+1e-10 relative.
+
 A sequence experiment's folder (OUT/trials, partition keys `controller` and
 `level`) gets the same checks for its trial columns, per (controller, level)
 against summary.parquet's `ok` and `std_goal_error`, and a recomputation with
@@ -54,14 +63,26 @@ BASE_COLUMNS = [
 COLUMNS = list(BASE_COLUMNS)
 
 
-def columns_for(tangent_dims):
-    """The shot-file columns for a subset with tangent_dims = k - 1."""
-    i = BASE_COLUMNS.index("tangent") + 1
-    return BASE_COLUMNS[:i] + [f"t{j + 1}" for j in range(tangent_dims)] + BASE_COLUMNS[i:]
+# The plane task's shot-file columns (t1..t{k-2} follow "tangent").
+PLANE_COLUMNS = [
+    "noise", "shot", "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0", "y_p0",
+    "x_final", "y_final", "goal_error_x", "goal_error_y", "goal_error", "n1", "n2", "normal",
+    "tangent", "linear_error_x", "linear_error_y", "strike_time", "puck_speed", "stick", "bounces",
+    "status",
+]
+U32_COLUMNS = {"stick", "bounces"}
+
+
+def columns_for(tangent_dims, plane=False):
+    """The shot-file columns for a subset with tangent_dims = k - m."""
+    base = PLANE_COLUMNS if plane else BASE_COLUMNS
+    i = base.index("tangent") + 1
+    return base[:i] + [f"t{j + 1}" for j in range(tangent_dims)] + base[i:]
 
 
 STATUSES = {"ok", "invalid_input", "no_strike", "diverged", "solver_failure"}
 OUTCOMES = ["y_final", "goal_error", "strike_time", "puck_speed"]
+PLANE_OUTCOMES = OUTCOMES + ["x_final", "goal_error_x", "goal_error_y", "stick", "bounces"]
 RTOL = 1e-9
 
 
@@ -132,15 +153,27 @@ def check_columns(names):
     return False, f"got {list(names)} (extra {extra}, missing {missing})"
 
 
-def check_types(reader, types, want_u64, want_str, want_f64):
+def check_types(reader, types, want_u64, want_str, want_f64, want_u32=None):
     """types: {column: type name as the reader reports it}; `shot` must read
-    as the reader's unsigned 64-bit integer, `status` as its string type and
+    as the reader's unsigned 64-bit integer, `status` as its string type,
+    the plane's `stick` and `bounces` as its unsigned 32-bit integer and
     every other documented column as its 64-bit float."""
-    want = {c: want_u64 if c == "shot" else want_str if c == "status" else want_f64 for c in COLUMNS}
+
+    def kind(c):
+        if c == "shot":
+            return want_u64
+        if c == "status":
+            return want_str
+        if c in U32_COLUMNS:
+            return want_u32
+        return want_f64
+
+    want = {c: kind(c) for c in COLUMNS}
     bad = {c: types.get(c) for c in COLUMNS if types.get(c) != want[c]}
     if bad:
         return False, f"{reader}: {bad} (expected shot {want_u64}, status {want_str}, others {want_f64})"
-    return True, f"shot {want_u64}, status {want_str}, {len(COLUMNS) - 2} columns {want_f64}"
+    n_u32 = sum(1 for c in COLUMNS if c in U32_COLUMNS)
+    return True, f"shot {want_u64}, status {want_str}, {n_u32} columns {want_u32}, {len(COLUMNS) - 2 - n_u32} columns {want_f64}"
 
 
 def main(argv):
@@ -171,7 +204,9 @@ def main(argv):
     record = json.loads((out / "manifest.json").read_text())
     derived = record["derived"]
     basis = derived["tangent_basis"]
-    COLUMNS[:] = columns_for(len(basis))
+    plane = record["manifest"].get("goal") == "plane"
+    COLUMNS[:] = columns_for(len(basis), plane)
+    outcomes = PLANE_OUTCOMES if plane else OUTCOMES
     shots_per_level = derived["shots_per_level"]
     n_levels = len(derived["levels"])
 
@@ -260,7 +295,7 @@ def main(argv):
     def pandas_types():
         df = pd.read_parquet(shots)
         types = {c: "string" if pd.api.types.is_string_dtype(t) else str(t) for c, t in df.dtypes.items()}
-        return check_types("pandas", types, "uint64", "string", "float64")
+        return check_types("pandas", types, "uint64", "string", "float64", "uint32")
 
     def pandas_rows():
         df = pd.read_parquet(shots)
@@ -270,9 +305,9 @@ def main(argv):
         problems = []
         if not statuses <= STATUSES:
             problems.append(f"unknown statuses {statuses - STATUSES}")
-        if failed[OUTCOMES].notna().any().any():
+        if failed[outcomes].notna().any().any():
             problems.append("failed rows with outcomes")
-        if okr[OUTCOMES].isna().any().any():
+        if okr[outcomes].isna().any().any():
             problems.append("ok rows with null outcomes")
         dup = df.duplicated(["level", "shot"]).sum()
         if dup:
@@ -310,6 +345,47 @@ def main(argv):
     checks.run("pandas tangent coordinates vs manifest.json tangent_basis", pandas_tangent_coordinates)
     checks.run("pandas per-level ok count and std(goal_error) vs summary", pandas_read)
 
+    def pandas_plane_summary():
+        # The plane's summary from the raw rows: each component's mean and
+        # std, the goal error's covariance (ddof=1), and the UCM split from
+        # the n and t columns (an orthonormal basis of the scaled space).
+        df = pd.read_parquet(shots)
+        df["level"] = df["level"].astype(int)
+        sp = pd.read_parquet(out / "summary.parquet").set_index("level")
+        k = len(derived["subset"])
+        worst, problems = 0.0, []
+        for level, g in df.groupby("level"):
+            okr = g[g["status"] == "ok"]
+            row = sp.loc[int(level)]
+            ts = [f"t{j + 1}" for j in range(len(basis))]
+            s_ort = g["n1"].var(ddof=1) + g["n2"].var(ddof=1)
+            s_ucm = sum(g[t].var(ddof=1) for t in ts)
+            vo, vu = s_ort / 2, s_ucm / (k - 2)
+            want = {
+                "mean_x_final": okr["x_final"].mean(),
+                "std_y_final": okr["y_final"].std(ddof=1),
+                "mean_goal_error_x": okr["goal_error_x"].mean(),
+                "cov_xx": okr["goal_error_x"].var(ddof=1),
+                "cov_xy": okr["goal_error_x"].cov(okr["goal_error_y"]),
+                "cov_yy": okr["goal_error_y"].var(ddof=1),
+                "mean_goal_error": okr["goal_error"].mean(),
+                "v_ort": vo,
+                "v_ucm": vu,
+                "dv": (vu - vo) / ((s_ort + s_ucm) / k),
+            }
+            for col, w in want.items():
+                got = float(row[col])
+                rel = abs(got - w) / max(abs(w), 1e-300)
+                worst = max(worst, rel)
+                if rel > 1e-10:
+                    problems.append(f"level {level} {col}: summary {got!r}, rows {w!r}")
+        return not problems, "; ".join(problems) or (
+            f"{len(want)} statistics x {df['level'].nunique()} levels equal to {worst:.1e} relative"
+        )
+
+    if plane:
+        checks.run("pandas plane summary (means, covariance, UCM) vs summary.parquet", pandas_plane_summary)
+
     # DuckDB: read_parquet with a glob and hive_partitioning.
     glob = str(shots / "**" / "*.parquet").replace("'", "''")
 
@@ -325,7 +401,7 @@ def main(argv):
         rows = con.execute(
             f"DESCRIBE SELECT * FROM read_parquet('{glob}', hive_partitioning = true)"
         ).fetchall()
-        return check_types("duckdb", {r[0]: r[1] for r in rows}, "UBIGINT", "VARCHAR", "DOUBLE")
+        return check_types("duckdb", {r[0]: r[1] for r in rows}, "UBIGINT", "VARCHAR", "DOUBLE", "UINTEGER")
 
     def duckdb_stats():
         con = duckdb.connect()
@@ -355,7 +431,7 @@ def main(argv):
 
     def polars_types():
         schema = polars_frame().schema
-        return check_types("polars", {c: str(t) for c, t in schema.items()}, "UInt64", "String", "Float64")
+        return check_types("polars", {c: str(t) for c, t in schema.items()}, "UInt64", "String", "Float64", "UInt32")
 
     def polars_stats():
         df = polars_frame()

@@ -16,7 +16,8 @@ pub(crate) mod table;
 pub(crate) mod trial_summary;
 pub(crate) mod trial_tables;
 
-pub use level::{dvz, LevelAccumulator, LevelSummary};
+pub use goal_stats::{ellipse, ComponentStats, GoalSummary, CHI2_2_95};
+pub use level::{dvz, dvz_of, LevelAccumulator, LevelSummary};
 pub use moments::Moments;
 pub use reduce::{reduce, Accumulator, Blocked, UnitStats};
 pub use summary::{summarize, summarize_dataset, write_dataset_summary, Summary};
