@@ -16,6 +16,7 @@ pub(crate) mod table;
 pub(crate) mod trial_summary;
 pub(crate) mod trial_tables;
 
+pub use bootstrap::REPLICATES;
 pub use goal_stats::{ellipse, ComponentStats, GoalSummary, CHI2_2_95};
 pub use level::{dvz, dvz_of, LevelAccumulator, LevelSummary};
 pub use moments::Moments;

@@ -16,13 +16,14 @@ pub(crate) mod validate;
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;
+pub use task::{Outcome, TaskModel, TaskNoise};
 pub use schema::{manifest_schema, manifest_schema_text, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
 
 use crate::experiment::derived::{
     subset_vector, Derived, GoalPrediction, LevelPrediction, Named, NamedMatrix, Prediction,
     SequenceDerived,
 };
-use crate::experiment::task::{Derivatives, NoiseSummary, TaskModel, TaskNoise};
+use crate::experiment::task::{Derivatives, NoiseSummary};
 use airgem_core::error::ShotError;
 use airgem_core::gem::{Manifold, Scaling};
 use airgem_core::task::TaskSpec;

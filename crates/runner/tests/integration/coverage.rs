@@ -189,3 +189,143 @@ fn every_interval_covers_its_population_value_at_least_93_percent_of_the_time() 
         "the check discriminates: half-width intervals cover only {narrow_hits} of {REPLICATIONS}"
     );
 }
+
+/// The plane experiment of the coverage test: all 8 components, correlated.
+fn plane_coverage_experiment() -> Experiment {
+    prepare_text(
+        r#"{"name": "cov-plane", "goal": "plane", "solve": {"vary": ["kappa_a", "theta_o0"]},
+            "target": [1.5, 5.0],
+            "noise": {"sigma": {"kappa_o": 1e-3, "c_o": 1e-3, "kappa_a": 2e-3, "theta_o0": 1e-3,
+                                "x_p0": 1e-3, "y_p0": 1e-3},
+                      "relative": true,
+                      "correlation": {"kappa_o": {"kappa_a": 0.5}, "x_p0": {"y_p0": -0.3}}},
+            "levels": [1], "shots": 1000, "seed": 5}"#,
+    )
+}
+
+/// Rows of one replication of the plane: q from the real sampler, the rest
+/// point from the linear test double g(q) = g(q*) + J (q − q*).
+fn plane_rows(exp: &Experiment, replication: u64) -> Rows {
+    use airgem_runner::experiment::Outcome;
+    let spec = exp.spec();
+    let mut r = Rows::with_capacity(spec, SHOTS as usize, exp.gem.tangent_basis.len());
+    let (g, j) = (&exp.goal_star, &exp.gem.jacobian);
+    let target = exp.task.target();
+    for shot in 0..SHOTS {
+        let mut q = Vec::new();
+        exp.noise
+            .draw_into(&exp.q_star, 1.0, 2000 + replication, 0, shot, &mut q);
+        let goal: Vec<f64> = (0..2)
+            .map(|k| g[k] + (0..8).map(|i| j[k][i] * (q[i] - exp.q_star[i])).sum::<f64>())
+            .collect();
+        r.noise.push(1.0);
+        r.shot.push(shot);
+        for (c, v) in r.q.iter_mut().zip(&q) {
+            c.push(*v);
+        }
+        r.push_split(&exp.gem.split(&q));
+        r.push_outcome(Some(&Outcome {
+            goal: [goal[0], goal[1]],
+            goal_error: [goal[0] - target[0], goal[1] - target[1]],
+            strike_time: 0.2,
+            puck_speed: 1.0,
+            stick: false,
+            bounces: 0,
+        }));
+        r.status.push(airgem_core::status::Status::Ok);
+    }
+    r
+}
+
+/// Replications of the plane's coverage test (each with the bootstrap's
+/// own 1000 replicates, as a run's summary has): a binomial standard
+/// deviation of 1.1 points at 95%.
+const PLANE_REPLICATIONS: u64 = 400;
+
+#[test]
+fn the_plane_tasks_intervals_cover_their_population_values() {
+    use airgem_runner::analysis::ellipse;
+    let exp = plane_coverage_experiment();
+    let rec = Record::of(&exp);
+    let gp = rec.derived.predictions[0].goal().unwrap().clone();
+    let lin = gp.linear_covariance.values();
+    let pop_cov = [lin[0][0], lin[0][1], lin[1][1]];
+    let pop_ellipse = ellipse([[lin[0][0], lin[0][1]], [lin[1][0], lin[1][1]]]).unwrap();
+    // The population UCM split of the injected noise, per degree of
+    // freedom (the core's, exact from Σ).
+    let cov = rec.derived.covariance.values();
+    let split = rec.gem.population_ucm(&cov, SHOTS).unwrap();
+    let names = [
+        "mean x", "mean y", "std x", "std y", "cov_xx", "cov_xy", "cov_yy", "mc/linear xx",
+        "mc/linear xy", "mc/linear yy", "ellipse major", "ellipse minor", "ellipse angle", "v_ucm",
+        "v_ort", "dv", "dvz",
+    ];
+    let mut hits = vec![0u64; names.len()];
+    for r in 0..PLANE_REPLICATIONS {
+        let rows = plane_rows(&exp, r);
+        let mut acc = LevelAccumulator::for_level(&rec.gem, None, SHOTS);
+        acc.merge(acc.of_part(&rows));
+        let s = acc.finish(&rec, 0, 91 + r, airgem_runner::analysis::REPLICATES);
+        let g = s.goal.as_ref().unwrap();
+        let pops = [
+            exp.goal_star[0],
+            exp.goal_star[1],
+            pop_cov[0].sqrt(),
+            pop_cov[2].sqrt(),
+            pop_cov[0],
+            pop_cov[1],
+            pop_cov[2],
+            1.0,
+            1.0,
+            1.0,
+            pop_ellipse[0],
+            pop_ellipse[1],
+            pop_ellipse[2],
+            split.v_ucm,
+            split.v_ort,
+            split.dv,
+            split.dvz,
+        ];
+        let cis = [
+            g.goal[0].mean_ci,
+            g.goal[1].mean_ci,
+            g.goal[0].std_ci,
+            g.goal[1].std_ci,
+            g.cov_ci[0],
+            g.cov_ci[1],
+            g.cov_ci[2],
+            g.mc_over_linear_ci[0],
+            g.mc_over_linear_ci[1],
+            g.mc_over_linear_ci[2],
+            g.ellipse_ci[0],
+            g.ellipse_ci[1],
+            g.ellipse_ci[2],
+            s.v_ucm_ci,
+            s.v_ort_ci,
+            s.dv_ci,
+            s.dvz_ci,
+        ];
+        for (i, (ci, pop)) in cis.iter().zip(pops).enumerate() {
+            hits[i] += u64::from(covers(*ci, pop));
+        }
+    }
+    let report: Vec<String> = names
+        .iter()
+        .zip(&hits)
+        .map(|(n, h)| format!("{n} {h}/{PLANE_REPLICATIONS}"))
+        .collect();
+    println!("plane coverage: {}", report.join(", "));
+    // Within 2.5 points of 95% (2.3 binomial standard deviations at 400
+    // replications): a nominal 95% interval that covers as it should. With
+    // 200 bootstrap replicates instead of the runs' 1000 the bootstrap
+    // intervals cover 92-94% (1000 replications): the run's count matters.
+    let (min, max) = (
+        (0.925 * PLANE_REPLICATIONS as f64).ceil() as u64,
+        (0.975 * PLANE_REPLICATIONS as f64).floor() as u64,
+    );
+    assert!(
+        hits.iter().all(|h| (min..=max).contains(h)),
+        "coverage outside {min}..={max}: {}",
+        report.join(", ")
+    );
+}
