@@ -395,8 +395,21 @@ fn execution_noise_biases_the_estimates_as_predicted() {
         md.contains("## Gain estimates against the true gains"),
         "{md}"
     );
-    let row = format!("| c | 0 | 0.500000 | {:.4} | {:.4} [", gain, gain - 0.5);
-    assert!(md.contains(&row), "{row} not in {md}");
+    // −slope and its bias, each printed to the step of its interval: the
+    // printed values are the estimates to within half their last digit.
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| c | 0 | 0.500000 | "))
+        .unwrap_or_else(|| panic!("no gain row in {md}"));
+    let cells: Vec<&str> = row.split(" | ").collect();
+    let close = |s: &str, want: f64| {
+        let last = s.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+        let got: f64 = s.parse().unwrap();
+        (got - want).abs() <= 0.5 * 10f64.powi(-last) + 1e-12
+    };
+    assert!(close(cells[3], gain), "{row}: −slope {gain}");
+    let bias = cells[4].split_once(" [").unwrap().0;
+    assert!(close(bias, gain - 0.5), "{row}: bias {}", gain - 0.5);
 }
 
 #[test]
