@@ -4,9 +4,10 @@
 use super::data::RunInfo;
 use super::document::Block;
 use super::symbols::symbol;
-use super::util::{fmt_g, fmt_opt};
+use super::util::{fmt_g, interval, multiplier, render_rows, sig_step, Cell, Notation};
 use super::{Built, Coverage, CAMERA};
 use crate::analysis::level::LevelSummary;
+use crate::analysis::trial_tables::prediction;
 use airgem_core::task::Component;
 
 /// What was drawn, for the report's text.
@@ -57,7 +58,7 @@ pub(crate) fn run_table(run: &RunInfo, counts: Vec<Row>, extra: Vec<Row>, level:
     let levels = run
         .levels
         .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
+        .map(|v| format!("×{}", multiplier(*v)))
         .collect::<Vec<_>>()
         .join(", ");
     let subset = if run.subset.is_empty() {
@@ -181,137 +182,226 @@ camera: pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
     b
 }
 
-fn ci(v: Option<(f64, f64)>, sig: usize) -> String {
-    v.map_or("—".to_string(), |(a, b)| {
-        format!("[{}, {}]", fmt_g(a, sig), fmt_g(b, sig))
-    })
+/// An estimate and its `[lo, hi]` in two cells, at one step (that of
+/// [`interval`] with `predictions`), and that step.
+fn est_ci(
+    v: Option<f64>,
+    ci: Option<(f64, f64)>,
+    sig: usize,
+    predictions: &[Option<f64>],
+) -> ([Cell; 2], Option<i32>) {
+    let (_, step) = interval(v, ci, sig, predictions);
+    let step = step.or_else(|| v.and_then(|v| sig_step(v, sig)));
+    let bounds = match ci {
+        Some((a, b)) => Cell::text("[")
+            .num(Some(a), step)
+            .and(", ")
+            .num(Some(b), step)
+            .and("]"),
+        None => Cell::text("—"),
+    };
+    ([Cell::default().num(v, step), bounds], step)
+}
+
+/// `v` with `sig` significant digits.
+fn sig(v: Option<f64>, sig: usize) -> Cell {
+    Cell::default().num(v, v.and_then(|v| sig_step(v, sig)))
+}
+
+/// A table of `rows` under `header`, its numbers in one notation.
+fn table(header: &[&str], rows: &[Vec<Cell>]) -> Block {
+    Block::Table {
+        header: header.iter().map(|x| x.to_string()).collect(),
+        rows: render_rows(rows).1,
+    }
+}
+
+/// The goal-error values per level in `unit` (m, or mm with `k` = 1000).
+fn goal_rows(rows: &[LevelSummary], k: f64) -> Vec<Vec<Cell>> {
+    let x = |v: Option<f64>| v.map(|v| v * k);
+    rows.iter()
+        .map(|r| {
+            let (lin, comp) = (x(Some(r.linear_std)), x(r.complete_std));
+            let ([std, ci], step) = est_ci(
+                x(r.std_goal_error),
+                r.std_goal_error_ci.map(|(a, b)| (a * k, b * k)),
+                4,
+                &[lin, comp],
+            );
+            let at = |v: Option<f64>| prediction(v, step, "");
+            // A mean is written to two significant digits of its standard
+            // error std/√ok, its predicted shift beside it at that step.
+            let se = x(r.std_goal_error).map(|sd| sd / (r.ok.max(1) as f64).sqrt());
+            let mean_step = se.and_then(|v| sig_step(v, 2));
+            let mean = x(r.mean_goal_error);
+            let mean = match mean_step {
+                Some(_) => Cell::default().num(mean, mean_step),
+                None => sig(mean, 5),
+            };
+            vec![
+                Cell::text(r.level.to_string()),
+                mean,
+                prediction(x(Some(r.complete_mean_shift)), mean_step, ""),
+                std,
+                ci,
+                at(lin),
+                at(comp),
+            ]
+        })
+        .collect()
+}
+
+/// The goal-error table: in mm where that fits in fixed point, else in m.
+fn goal_table(rows: &[LevelSummary]) -> Block {
+    let mm = goal_rows(rows, 1e3);
+    let (body, unit) = if render_rows(&mm).0 == Notation::Fixed {
+        (mm, "mm")
+    } else {
+        (goal_rows(rows, 1.0), "m")
+    };
+    let h = |x: &str| format!("{x} [{unit}]");
+    let head = [
+        "level".to_string(),
+        h("mean goal error"),
+        h("O(ε⁴) mean shift"),
+        h("std goal error"),
+        "95% CI".to_string(),
+        h("linear std"),
+        h("O(ε⁴) std"),
+    ];
+    table(&head.iter().map(String::as_str).collect::<Vec<_>>(), &body)
 }
 
 fn summary_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
-    let header = |h: &[&str]| h.iter().map(|x| x.to_string()).collect::<Vec<_>>();
     b.push(Block::Para(
-        "Computed from the verified part files when the report is drawn (the same code as `airgem summarize`). Goal-error statistics use the ok shots (a failed shot has no outcome); normal, tangent and UCM statistics use every row, since q is drawn before the shot is evaluated. Intervals are 95%: the fourth-moment interval of a sample variance for the standard deviations, the tangent variances and the ratios; a deterministic BCa block bootstrap (1000 replicates) for V_UCM, V_ORT, dV and dVz."
+        "Computed from the verified part files when the report is drawn (the same code as `airgem summarize`). Goal-error statistics use the ok shots (a failed shot has no outcome); normal, tangent and UCM statistics use every row, since q is drawn before the shot is evaluated. Intervals are 95%: the fourth-moment interval of a sample variance for the standard deviations, the tangent variances and the ratios; a deterministic BCa block bootstrap (1000 replicates) for V_UCM, V_ORT, dV and dVz. An estimate and its interval are rounded to two significant digits of the estimate's distance to the nearer bound, so all three print differently, a mean goal error to two significant digits of its standard error, and the predictions beside them to the same step; a value that rounds to 0 there is written 0. Each table is in one notation: fixed point, or scientific throughout where fixed point would need more than 6 decimals."
             .to_string(),
     ));
     let mut head = vec!["level", "noise", "shots", "present", "ok"];
     head.extend(airgem_core::status::Status::FAILURES.map(|s| s.as_str()));
-    b.push(Block::Table {
-        header: header(&head),
-        rows: rows
-            .iter()
-            .map(|r| {
-                let mut v = vec![
-                    r.level.to_string(),
-                    fmt_g(r.noise, 4),
-                    r.shots.to_string(),
-                    r.present.to_string(),
-                    r.ok.to_string(),
-                ];
-                v.extend(r.failures.iter().map(u64::to_string));
-                v
-            })
-            .collect(),
-    });
-    b.push(Block::Table {
-        header: header(&[
-            "level",
-            "mean goal error [m]",
-            "std goal error [m]",
-            "95% CI",
-            "linear std [m]",
-            "MC/linear",
-            "95% CI",
-            "O(ε⁴) mean shift [m]",
-            "O(ε⁴) std [m]",
-            "MC/O(ε⁴)",
-            "95% CI",
-        ]),
-        rows: rows
-            .iter()
-            .map(|r| {
-                vec![
-                    r.level.to_string(),
-                    fmt_opt(r.mean_goal_error, 5),
-                    fmt_opt(r.std_goal_error, 5),
-                    ci(r.std_goal_error_ci, 4),
-                    fmt_g(r.linear_std, 5),
-                    fmt_opt(r.mc_over_linear, 4),
-                    ci(r.mc_over_linear_ci, 4),
-                    fmt_g(r.complete_mean_shift, 5),
-                    fmt_opt(r.complete_std, 5),
-                    fmt_opt(r.mc_over_complete, 4),
-                    ci(r.mc_over_complete_ci, 4),
-                ]
-            })
-            .collect(),
-    });
-    let mut head: Vec<String> = header(&["level", "std normal", "95% CI"]);
+    let counts = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![
+                r.level.to_string(),
+                multiplier(r.noise),
+                r.shots.to_string(),
+                r.present.to_string(),
+                r.ok.to_string(),
+            ];
+            v.extend(r.failures.iter().map(u64::to_string));
+            v.into_iter().map(Cell::text).collect()
+        })
+        .collect::<Vec<_>>();
+    b.push(table(&head, &counts));
+    if rows.iter().all(|r| r.failures.iter().all(|f| *f == 0)) {
+        b.push(Block::Para(format!(
+            "No shot failed at any level: all {} shots on disk have status ok.",
+            rows.iter().map(|r| r.present).sum::<u64>()
+        )));
+    }
+    b.push(goal_table(rows));
+    let ratio = |v: Option<f64>, ci| est_ci(v, ci, 4, &[Some(1.0)]).0;
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![Cell::text(r.level.to_string())];
+            v.extend(ratio(r.mc_over_linear, r.mc_over_linear_ci));
+            v.extend(ratio(r.mc_over_complete, r.mc_over_complete_ci));
+            v
+        })
+        .collect();
+    b.push(table(
+        &["level", "MC/linear", "95% CI", "MC/O(ε⁴)", "95% CI"],
+        &body,
+    ));
+    let mut head: Vec<String> = ["level", "std normal", "95% CI"]
+        .map(str::to_string)
+        .to_vec();
     for c in &run.subset {
         head.push(format!("tangent var {}", symbol(*c)));
         head.push("95% CI".to_string());
     }
-    b.push(Block::Table {
-        header: head,
-        rows: rows
-            .iter()
-            .map(|r| {
-                let mut v = vec![
-                    r.level.to_string(),
-                    fmt_opt(r.std_normal, 5),
-                    ci(r.std_normal_ci, 4),
-                ];
-                for (x, c) in r.tangent_var.iter().zip(&r.tangent_var_ci) {
-                    v.push(fmt_opt(*x, 5));
-                    v.push(ci(*c, 4));
-                }
-                v
-            })
-            .collect(),
-    });
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![Cell::text(r.level.to_string())];
+            v.extend(est_ci(r.std_normal, r.std_normal_ci, 4, &[]).0);
+            for (x, c) in r.tangent_var.iter().zip(&r.tangent_var_ci) {
+                v.extend(est_ci(*x, *c, 4, &[]).0);
+            }
+            v
+        })
+        .collect();
+    b.push(table(
+        &head.iter().map(String::as_str).collect::<Vec<_>>(),
+        &body,
+    ));
     ucm_blocks(run, rows, b);
+}
+
+/// What dVz's value at dV = 0 means, with k components and its value
+/// `baseline` here: with k = 2 that value is 0 itself.
+pub(crate) fn no_synergy(k: usize, baseline: Option<f64>) -> String {
+    match baseline {
+        Some(v) if v.abs() < 1e-12 => format!(
+            "at dV = 0 it is ½ ln(k − 1), which is 0 here (k = {k}): with two components dVz = 0 means no synergy, as dV = 0 does (with more components the no-synergy value is ½ ln(k − 1) > 0)"
+        ),
+        Some(v) => format!(
+            "at dV = 0 it is ½ ln(k − 1) = {} here (k = {k}), so that value, not 0, means no synergy",
+            fmt_g(v, 4)
+        ),
+        None => "at dV = 0 it is ½ ln(k − 1), so that value (0 only for k = 2) means no synergy".to_string(),
+    }
 }
 
 /// The UCM split per level, and what its numbers mean.
 fn ucm_blocks(run: &RunInfo, rows: &[LevelSummary], b: &mut Vec<Block>) {
-    let header = |h: &[&str]| h.iter().map(|x| x.to_string()).collect::<Vec<_>>();
     let baseline = rows.iter().find_map(|r| r.dvz_baseline);
-    b.push(Block::Table {
-        header: header(&[
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![Cell::text(r.level.to_string())];
+            v.extend(est_ci(r.v_ucm, r.v_ucm_ci, 4, &[]).0);
+            v.extend(est_ci(r.v_ort, r.v_ort_ci, 4, &[]).0);
+            v
+        })
+        .collect();
+    b.push(table(
+        &["level", "V_UCM", "95% CI", "V_ORT", "95% CI"],
+        &body,
+    ));
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![Cell::text(r.level.to_string())];
+            v.extend(est_ci(r.dv, r.dv_ci, 4, &[r.dv_population]).0);
+            // dV of the noise, at the step of its sampling spread.
+            v.push(match (r.dv_population, r.dv_sd) {
+                (Some(p), Some(sd)) => Cell::default()
+                    .num(Some(p), sig_step(sd, 2))
+                    .and(" ± ")
+                    .num(Some(sd), sig_step(sd, 3)),
+                _ => Cell::text("—"),
+            });
+            v.extend(est_ci(r.dvz, r.dvz_ci, 4, &[r.dvz_baseline]).0);
+            v
+        })
+        .collect();
+    b.push(table(
+        &[
             "level",
-            "V_UCM",
-            "95% CI",
-            "V_ORT",
-            "95% CI",
             "dV",
             "95% CI",
             "dV population ± sampling sd",
             "dVz",
             "95% CI",
-        ]),
-        rows: rows
-            .iter()
-            .map(|r| {
-                vec![
-                    r.level.to_string(),
-                    fmt_opt(r.v_ucm, 5),
-                    ci(r.v_ucm_ci, 4),
-                    fmt_opt(r.v_ort, 5),
-                    ci(r.v_ort_ci, 4),
-                    fmt_opt(r.dv, 4),
-                    ci(r.dv_ci, 4),
-                    match (r.dv_population, r.dv_sd) {
-                        (Some(p), Some(sd)) => format!("{} ± {}", fmt_g(p, 4), fmt_g(sd, 3)),
-                        _ => "—".to_string(),
-                    },
-                    fmt_opt(r.dvz, 4),
-                    ci(r.dvz_ci, 4),
-                ]
-            })
-            .collect(),
-    });
+        ],
+        &body,
+    ));
     b.push(Block::Para(format!(
-        "dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV used in the UCM literature; at dV = 0 it is ½ ln(k − 1){}, so that value, not 0, means no synergy. dV population is dV of the injected noise, exact from its covariance and the normal n: dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only (± its expected spread over the level's shots). The per-shot normal and tangent columns use the GEM normal at q*; the UCM split uses it {}.",
-        baseline.map_or(String::new(), |v| format!(" = {} here (k = {})", fmt_g(v, 4), run.subset.len())),
+        "dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV used in the UCM literature; {}. dV population is dV of the injected noise, exact from its covariance and the normal n: dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only (± its expected spread over the level's shots). The per-shot normal and tangent columns use the GEM normal at q*; the UCM split uses it {}.",
+        no_synergy(run.subset.len(), baseline),
         if run.sample_mean_normal {
             "at each level's sample mean of q (`linearization: sample_mean`; the tilt from the q* normal is in `normal_tilt_deg`)"
         } else {

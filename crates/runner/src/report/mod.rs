@@ -185,7 +185,8 @@ pub struct Report {
     pub record: PathBuf,
 }
 
-/// Basenames of the sweep plots (drawn only for runs with >= 2 levels).
+/// Basenames of the sweep plots (drawn only for runs with >= 2 levels;
+/// `sweep_failures` only when some shot failed).
 pub const SWEEP_FIGURES: [&str; 4] = [
     "sweep_goal_std",
     "sweep_normal_tangent",
@@ -428,7 +429,18 @@ fn sweep_report(at: &At, summary: &[LevelSummary]) -> Result<Drawn, ReportError>
             SWEEP_FIGURES.join(", ")
         ));
     } else {
-        for (fig, title, paragraph) in sweep::figures(run, summary) {
+        let (figures, not_drawn) = sweep::figures(run, summary);
+        if !not_drawn.is_empty() {
+            // A figure of an earlier report of this folder must not stay
+            // behind as if it were current.
+            for ext in ["png", "svg"] {
+                let path = fig_dir.join(format!("{}.{ext}", sweep::FAILURES));
+                crate::store::confined::remove_file(at.ds.layout().root(), &path)
+                    .map_err(|source| ReportError::Write { path, source })?;
+            }
+        }
+        skipped.extend(not_drawn);
+        for (fig, title, paragraph) in figures {
             let mut notes = Vec::new();
             let dropped = fig.dropped();
             if dropped > 0 {

@@ -11,9 +11,10 @@ use super::fig_trials_series::{SeriesFigure, SeriesLine};
 use super::fig_trials_stats::{CorrectionFigure, StatPanel};
 use super::gem_view::GemView;
 use super::trials::controller_colour;
-use super::util::{fmt_g, fmt_opt, min_max};
+use super::util::{fmt_g, min_max, render_rows};
 use super::{Built, Canvas, ReportError};
 use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::analysis::trial_tables::{prediction, stat_cell};
 use airgem_core::task::N_TASK;
 
 /// Sequence 0 of one controller at the report's level, trial by trial.
@@ -39,13 +40,18 @@ pub(crate) struct TrialFigures {
     pub skipped: Vec<String>,
 }
 
-/// `0.49 [0.47, 0.51]`: an estimate and its interval.
+/// `0.4965 [0.4884, 0.5041]`: an estimate and its interval, rounded so
+/// that all three print differently (`trial_tables::stat_cell`).
 pub(crate) fn fmt_stat(s: &Stat) -> String {
-    let est = fmt_opt(s.estimate, 3);
-    match s.ci {
-        Some((a, b)) => format!("{est} [{}, {}]", fmt_g(a, 3), fmt_g(b, 3)),
-        None => est,
-    }
+    stat_cell(s).0.alone()
+}
+
+/// `v` (a prediction of `s`, or its estimate alone) at the step and in
+/// the notation [`fmt_stat`] writes `s` in.
+pub(crate) fn fmt_beside(s: &Stat, v: Option<f64>) -> String {
+    let (c, step) = stat_cell(s);
+    let row = [c, prediction(v, step, "")];
+    render_rows(std::slice::from_ref(&row.to_vec())).1[0][1].clone()
 }
 
 /// `mip (γ_P = 0.5, γ_T = 0)`.
@@ -204,18 +210,18 @@ fn correction(
                 "{}: δ_P lag-1 {} (expected {}, 1 − γ_P = {}), slope {} (expected {})",
                 controller_label(s),
                 fmt_stat(&s.normal.lag1),
-                fmt_opt(s.normal.lag1.expected, 3),
+                fmt_beside(&s.normal.lag1, s.normal.lag1.expected),
                 fmt_g(1.0 - s.normal_gain, 3),
                 fmt_stat(&s.normal.slope),
-                fmt_opt(s.normal.slope.expected, 3),
+                fmt_beside(&s.normal.slope, s.normal.slope.expected),
             );
             if has_tangent {
                 x += &format!(
                     "; δ_T lag-1 {} (expected {}), slope {} (expected {})",
                     fmt_stat(&s.tangent_mean.lag1),
-                    fmt_opt(s.tangent_mean.lag1.expected, 3),
+                    fmt_beside(&s.tangent_mean.lag1, s.tangent_mean.lag1.expected),
                     fmt_stat(&s.tangent_mean.slope),
-                    fmt_opt(s.tangent_mean.slope.expected, 3),
+                    fmt_beside(&s.tangent_mean.slope, s.tangent_mean.slope.expected),
                 );
             }
             x
@@ -246,9 +252,9 @@ fn mip_sentence(rows: &[&TrialSummary], has_tangent: bool) -> String {
             format!(
                 " Minimum intervention ({}): δ_T wanders (α = {}, lag-1 = {}) while δ_P is corrected (lag-1 = {}, near 1 − γ_P = {}).",
                 s.name,
-                fmt_opt(s.tangent_mean.dfa_alpha.estimate, 3),
-                fmt_opt(s.tangent_mean.lag1.estimate, 3),
-                fmt_opt(s.normal.lag1.estimate, 3),
+                fmt_beside(&s.tangent_mean.dfa_alpha, s.tangent_mean.dfa_alpha.estimate),
+                fmt_beside(&s.tangent_mean.lag1, s.tangent_mean.lag1.estimate),
+                fmt_beside(&s.normal.lag1, s.normal.lag1.estimate),
                 fmt_g(1.0 - s.normal_gain, 3)
             )
         })
@@ -267,8 +273,8 @@ fn dfa_curve(i: usize, s: &TrialSummary, c: &CoordinateStats) -> DfaCurve {
         label: format!(
             "{}: α = {} (exp. {})",
             s.name,
-            fmt_opt(c.dfa_alpha.estimate, 3),
-            fmt_opt(c.dfa_alpha.expected, 3)
+            fmt_stat(&c.dfa_alpha),
+            fmt_beside(&c.dfa_alpha, c.dfa_alpha.expected)
         ),
         colour: controller_colour(i),
         measured: pts(&c.fluctuation),
@@ -313,14 +319,14 @@ fn dfa(canvas: &Canvas, level_label: &str, rows: &[&TrialSummary]) -> Result<Bui
                 format!(
                     ", t1 α = {} (expected {})",
                     fmt_stat(&c.dfa_alpha),
-                    fmt_opt(c.dfa_alpha.expected, 3)
+                    fmt_beside(&c.dfa_alpha, c.dfa_alpha.expected)
                 )
             });
             format!(
                 "{}: δ_P α = {} (expected {}){t}",
                 s.name,
                 fmt_stat(&s.normal.dfa_alpha),
-                fmt_opt(s.normal.dfa_alpha.expected, 3)
+                fmt_beside(&s.normal.dfa_alpha, s.normal.dfa_alpha.expected)
             )
         })
         .collect();

@@ -41,23 +41,42 @@ fn panel(title: &str, y_desc: &str, log_y: bool, series: Vec<SweepSeries>) -> Sw
     }
 }
 
-/// The sweep figures of a run, with their report titles and paragraphs.
-pub(crate) fn figures(run: &RunInfo, rows: &[LevelSummary]) -> Vec<(SweepFigure, String, String)> {
-    vec![
+/// The sweep figures of a run, with their report titles and paragraphs,
+/// and what is not drawn, with the reason: `sweep_failures` when no shot
+/// failed (it would be an empty frame).
+pub(crate) fn figures(
+    run: &RunInfo,
+    rows: &[LevelSummary],
+) -> (Vec<(SweepFigure, String, String)>, Vec<String>) {
+    let mut drawn = vec![
         goal_std(rows),
         normal_tangent(run, rows),
-        variance_index(rows),
-        failures(rows),
-    ]
+        variance_index(run, rows),
+    ];
+    let mut skipped = Vec::new();
+    if rows.iter().any(|r| r.failures.iter().any(|f| *f > 0)) {
+        drawn.push(failures(rows));
+    } else {
+        skipped.push(format!(
+            "{FAILURES} not drawn: no shot failed at any level (all {} shots on disk have status ok), so every failed fraction is 0",
+            rows.iter().map(|r| r.present).sum::<u64>()
+        ));
+    }
+    (drawn, skipped)
 }
+
+/// The basename of the failed-fraction figure.
+pub(crate) const FAILURES: &str = "sweep_failures";
 
 /// `sweep_goal_std`: the Monte-Carlo goal-error spread over its predictions, and the absolute values.
 fn goal_std(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
+    // Wider, under the O(ε⁴) ratio: where the O(ε⁴) terms vanish the two
+    // are equal, and the linear one shows around the other.
     let mut lin = series(
         "Monte Carlo std / linear √(gᵀΣg) (mc_over_linear)",
         pts(rows, |r| r.mc_over_linear),
         plot::C_RED,
-        Look::Measured(Marker::Circle),
+        Look::Bold(Marker::Circle),
     );
     lin.band = band(rows, |r| r.mc_over_linear_ci);
     let mut comp = series(
@@ -116,6 +135,7 @@ fn goal_std(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
 √(gᵀΣg) (`mc_over_linear`) and by the prediction complete to O(ε⁴) (`mc_over_complete`: third and fourth derivatives, the noise mean, \
 skewness and kurtosis), against the noise multiplier; the bands are 95% confidence intervals (the fourth-moment interval of the sample \
 variance). A ratio of 1 means the prediction is exact; where the linear ratio leaves 1, the goal function's curvature matters at that noise. \
+Where the O(ε⁴) terms are negligible the two ratios are equal: the linear one (red) is drawn wider, under the other (blue). \
 Bottom: the absolute values on log-log axes. No thesis counterpart (the thesis ran one noise level)."
             .to_string(),
     )
@@ -176,7 +196,7 @@ what changes the goal; the tangent part is goal-equivalent to first order. No th
 }
 
 /// `sweep_dv`: the variance index dV and its Fisher z.
-fn variance_index(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
+fn variance_index(run: &RunInfo, rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     let mut dv = series(
         "dV estimate (dv)",
         pts(rows, |r| r.dv),
@@ -215,7 +235,8 @@ fn variance_index(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
         false,
         vec![dvz],
     );
-    if let Some(b) = rows.iter().find_map(|r| r.dvz_baseline) {
+    let baseline = rows.iter().find_map(|r| r.dvz_baseline);
+    if let Some(b) = baseline {
         dvz_panel.y_include = vec![b];
         dvz_panel.lines = vec![RefLine {
             y: b,
@@ -232,13 +253,15 @@ fn variance_index(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
             panels: vec![(dv_panel, 2), (dvz_panel, 2)],
         },
         "Variance index dV against the noise level".to_string(),
-        "Top: the UCM index dV = (V_UCM − V_ORT)/V_TOT against the noise multiplier (logarithmic x-axis), from the per-dimension \
+        format!(
+            "Top: the UCM index dV = (V_UCM − V_ORT)/V_TOT against the noise multiplier (logarithmic x-axis), from the per-dimension \
 variances of the shots' deviations in scaled coordinates along the GEM's tangent space (V_UCM) and along its normal (V_ORT), over every \
 row of the level, with its 95% bootstrap band (BCa, 1000 replicates); the dashed line is dV of the injected noise itself, exact from Σ and n: \
 dV does not depend on the simulated outcomes, so the estimate differs from it by sampling error only. Positive values mean more variance \
-per dimension along the goal-equivalent directions than across them. Bottom: the boundary-adapted Fisher z of dV, whose value at dV = 0 \
-is ½ ln(k − 1), not 0 (the grey line): that value means no synergy. No thesis counterpart."
-            .to_string(),
+per dimension along the goal-equivalent directions than across them. Bottom: the boundary-adapted Fisher z of dV, with its no-synergy value as the grey \
+line: {}. No thesis counterpart.",
+            super::contents::no_synergy(run.subset.len(), baseline)
+        ),
     )
 }
 
@@ -269,12 +292,13 @@ fn failures(rows: &[LevelSummary]) -> (SweepFigure, String, String) {
     fail_panel.empty = "no failures: every shot on disk has status ok".to_string();
     (
         SweepFigure {
-            name: "sweep_failures",
+            name: FAILURES,
             panels: vec![(fail_panel, 4)],
         },
         "Failed shots against the noise level".to_string(),
         "The fraction of shots on disk with each failure status (invalid input, no strike, divergence, solver failure; see the counts \
-table) against the noise multiplier (logarithmic x-axis); a status that never occurs is not drawn, and a run without failures says so. \
+table) against the noise multiplier (logarithmic x-axis); a status that never occurs is not drawn (and without any failure the figure is not \
+drawn at all). \
 Failed shots are left out of every goal statistic. No thesis counterpart."
             .to_string(),
     )

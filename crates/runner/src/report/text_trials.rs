@@ -5,10 +5,12 @@
 use super::contents;
 use super::data::RunInfo;
 use super::document::Block;
-use super::section_trials::fmt_stat;
-use super::util::{fmt_g, fmt_opt};
+use super::util::{fmt_g, render_rows, Cell};
 use super::{Built, Coverage, CAMERA};
-use crate::analysis::trial_summary::TrialSummary;
+use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::analysis::trial_tables::{
+    mean_goal_note, prediction, scaled, stat_cell, Against, Tally, MM_PER_M,
+};
 
 /// What was drawn, for the report's text.
 pub(crate) struct Drawn<'a> {
@@ -24,8 +26,7 @@ pub(crate) struct Drawn<'a> {
     pub skipped: &'a [String],
 }
 
-/// `airgem report: NAME`, with `PARTIAL: N of M sequences` when fewer
-/// sequences than planned are on disk.
+/// Owned copies of `h`.
 fn strings(h: &[&str]) -> Vec<String> {
     h.iter().map(|s| s.to_string()).collect()
 }
@@ -81,79 +82,126 @@ fn controller_table(rows: &[TrialSummary]) -> Block {
     }
 }
 
+/// A table of `rows` under `header`, its numbers in one notation.
+fn table(header: &[&str], rows: &[Vec<Cell>]) -> Block {
+    Block::Table {
+        header: strings(header),
+        rows: render_rows(rows).1,
+    }
+}
+
+/// `exp.` of `s` at the step of its estimate, with its mark, counted in
+/// `tally`.
+fn expected(tally: &mut Tally, s: &Stat, step: Option<i32>) -> Cell {
+    let m = tally.mark(Against::Expected, s, s.expected);
+    prediction(s.expected, step, m)
+}
+
+/// Lag-1, slope and α of one coordinate per controller and level, each
+/// beside its expectation.
+fn coordinate_table(
+    tally: &mut Tally,
+    rows: &[TrialSummary],
+    name: &str,
+    pick: impl Fn(&TrialSummary) -> &CoordinateStats,
+) -> Block {
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|s| {
+            let mut v = vec![Cell::text(&s.name), Cell::text(s.level.to_string())];
+            let c = pick(s);
+            for st in [&c.lag1, &c.slope, &c.dfa_alpha] {
+                let (cell, step) = stat_cell(st);
+                v.extend([cell, expected(tally, st, step)]);
+            }
+            v
+        })
+        .collect();
+    let h = |x: &str| format!("{name} {x}");
+    let (l, sl, a) = (h("lag-1"), h("slope"), h("α"));
+    table(
+        &["controller", "level", &l, "exp.", &sl, "exp.", &a, "exp."],
+        &body,
+    )
+}
+
 fn summary_tables(rows: &[TrialSummary], b: &mut Vec<Block>) {
     b.push(Block::Para(
         "Computed from the verified trial parts when the report is drawn (the same code as `airgem summarize`). Estimates \
 pool the sequences on disk; intervals are 95% block-bootstrap intervals over sequences; `exp.` is the linear model's expectation \
-of the estimator for N trials from d_0 = 0. δ_T is the mean over the tangent coordinates t_i. Goal-error statistics use the ok trials."
+of the estimator for N trials from d_0 = 0, with ✓ where the interval holds it and ✗ where it does not; `pred.` is the linear \
+model's mean goal error. δ_T is the mean over the tangent coordinates t_i. Goal-error statistics use the ok trials, in mm. An \
+estimate and its interval are rounded to two significant digits of the estimate's distance to the nearer bound, so all three \
+print differently."
             .to_string(),
     ));
-    let mut head = strings(&["controller", "level", "sequences", "ok trials"]);
-    head.extend(
-        airgem_core::status::Status::FAILURES
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    head.extend(strings(&[
-        "mean goal error [m]",
-        "std goal error [m]",
+    let mut tally = Tally::default();
+    let head = [
+        "controller",
+        "level",
+        "sequences",
+        "ok trials",
+        "failed trials",
+        "mean goal error [mm]",
+        "pred.",
+        "std goal error [mm]",
         "exp.",
-    ]));
-    b.push(Block::Table {
-        header: head,
-        rows: rows
-            .iter()
-            .map(|s| {
-                let mut v = vec![
-                    s.name.clone(),
-                    s.level.to_string(),
-                    format!("{} of {}", s.present, s.sequences),
-                    s.ok.to_string(),
-                ];
-                v.extend(s.failures.iter().map(u64::to_string));
-                v.push(fmt_stat(&s.mean_goal_error));
-                v.push(fmt_stat(&s.std_goal_error));
-                v.push(fmt_opt(s.std_goal_error.expected, 3));
-                v
-            })
-            .collect(),
-    });
-    b.push(Block::Table {
-        header: strings(&[
-            "controller",
-            "level",
-            "δ_P lag-1",
-            "exp.",
-            "δ_P slope",
-            "δ_P α",
-            "exp.",
-            "δ_T lag-1",
-            "exp.",
-            "δ_T slope",
-            "δ_T α",
-            "exp.",
-        ]),
-        rows: rows
-            .iter()
-            .map(|s| {
-                let (n, t) = (&s.normal, &s.tangent_mean);
-                vec![
-                    s.name.clone(),
-                    s.level.to_string(),
-                    fmt_stat(&n.lag1),
-                    fmt_opt(n.lag1.expected, 3),
-                    fmt_stat(&n.slope),
-                    fmt_stat(&n.dfa_alpha),
-                    fmt_opt(n.dfa_alpha.expected, 3),
-                    fmt_stat(&t.lag1),
-                    fmt_opt(t.lag1.expected, 3),
-                    fmt_stat(&t.slope),
-                    fmt_stat(&t.dfa_alpha),
-                    fmt_opt(t.dfa_alpha.expected, 3),
-                ]
-            })
-            .collect(),
-    });
+    ];
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .map(|s| {
+            let mut v = vec![
+                Cell::text(&s.name),
+                Cell::text(s.level.to_string()),
+                Cell::text(format!("{} of {}", s.present, s.sequences)),
+                Cell::text(s.ok.to_string()),
+            ];
+            // The failure classes that occur, with their counts.
+            let failed: Vec<String> = airgem_core::status::Status::FAILURES
+                .iter()
+                .zip(s.failures)
+                .filter(|(_, c)| *c > 0)
+                .map(|(n, c)| format!("{n} {c}"))
+                .collect();
+            v.push(Cell::text(if failed.is_empty() {
+                "0".to_string()
+            } else {
+                failed.join(", ")
+            }));
+            let mean = scaled(&s.mean_goal_error, MM_PER_M);
+            let (cell, step) = stat_cell(&mean);
+            let m = tally.mark(Against::Theory, &mean, mean.theory);
+            v.extend([cell, prediction(mean.theory, step, m)]);
+            let std = scaled(&s.std_goal_error, MM_PER_M);
+            let (cell, step) = stat_cell(&std);
+            v.extend([cell, expected(&mut tally, &std, step)]);
+            v
+        })
+        .collect();
+    // Each table with the count of its comparisons, said under it; the
+    // mean goal error's reading under the first.
+    let counted = |b: &mut Vec<Block>, t: Block, tally: Tally| {
+        b.push(t);
+        if tally.made() > 0 {
+            b.push(Block::Para(tally.sentence()));
+        }
+    };
+    counted(b, table(&head, &body), tally);
+    let note = mean_goal_note(rows);
+    if !note.is_empty() {
+        b.push(Block::Para(note));
+    }
+    for (name, pick) in [
+        (
+            "δ_P",
+            (|s: &TrialSummary| &s.normal) as fn(&TrialSummary) -> &CoordinateStats,
+        ),
+        ("δ_T", |s: &TrialSummary| &s.tangent_mean),
+    ] {
+        let mut tally = Tally::default();
+        let t = coordinate_table(&mut tally, rows, name, pick);
+        counted(b, t, tally);
+    }
 }
 
 /// The report's blocks, in order.

@@ -40,26 +40,9 @@ pub(crate) fn fmt_opt(x: Option<f64>, sig: usize) -> String {
     x.map_or_else(|| "—".to_string(), |v| fmt_g(v, sig))
 }
 
-/// Superscript digits and minus sign for an integer exponent.
-pub(crate) fn superscript(n: i32) -> String {
-    n.to_string()
-        .chars()
-        .map(|c| match c {
-            '-' => '⁻',
-            '0' => '⁰',
-            '1' => '¹',
-            '2' => '²',
-            '3' => '³',
-            '4' => '⁴',
-            '5' => '⁵',
-            '6' => '⁶',
-            '7' => '⁷',
-            '8' => '⁸',
-            '9' => '⁹',
-            other => other,
-        })
-        .collect()
-}
+pub(crate) use crate::analysis::trial_tables::numbers::{
+    interval, multiplier, render_rows, sig_step, superscript, Cell, Notation,
+};
 
 /// A power-of-ten factor pulled out of an axis so its tick labels are short:
 /// the axis shows v / 10^exp and its label says `×10^exp`.
@@ -130,7 +113,8 @@ pub(crate) fn tick(v: f64) -> String {
 /// `10⁻³` with `0.002`; otherwise plain numbers.
 pub(crate) fn log_tick(v: f64, (lo, hi): (f64, f64)) -> String {
     if !(v > 0.0 && v.is_finite()) || !(lo < 1e-3 || hi >= 1e4) {
-        return fmt_g(v, 2);
+        // Up to 4 digits: 100 and 200 as such, not as 1e2 and 2e2.
+        return fmt_g(v, 4);
     }
     let mut e = v.log10().floor();
     let mut m = v / 10f64.powf(e);

@@ -22,6 +22,7 @@ mod lock;
 mod manifest;
 mod previous_release;
 mod report;
+mod report_numbers;
 mod report_real_run;
 mod report_trials;
 mod run;

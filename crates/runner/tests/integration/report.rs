@@ -44,6 +44,8 @@ enum Shots {
     AllFailed,
     /// Every shot sits exactly at q* (zero variance).
     AllAtQStar,
+    /// Gaussian noise; no shot fails.
+    AllOk,
 }
 
 #[derive(Clone, Debug)]
@@ -150,7 +152,7 @@ fn make_rows(fx: &Fixture, exp: &Experiment, level: usize) -> Rows {
         let failed = match fx.kind {
             Shots::AllFailed => true,
             Shots::Normal => shot % 29 == 7,
-            Shots::AllAtQStar => false,
+            Shots::AllAtQStar | Shots::AllOk => false,
         };
         let split = geo.split(&TaskVector(q));
         let y = (!failed).then_some(exp.y_star + lin + curv);
@@ -319,7 +321,7 @@ fn two_level_run_produces_every_figure() {
         "0.240039",
         "-1.7342",
         "5.51383",
-        "std goal error [m]",
+        "std goal error [mm]",
         "pitch = 0.35 rad, yaw = 0.6 rad, scale = 0.85",
     ] {
         assert!(md.contains(s), "report.md lacks {s:?}");
@@ -537,6 +539,7 @@ fn degenerate_levels_are_drawn_without_panicking() {
     );
 
     // Every shot at q*: zero variance everywhere; sweeps with zero stds.
+    // No shot fails, so there is no sweep_failures (it would be empty).
     let out = build_out(
         "zero-variance",
         &Fixture {
@@ -547,7 +550,10 @@ fn degenerate_levels_are_drawn_without_panicking() {
         },
     );
     let r = report(&out).unwrap();
-    assert_eq!(r.figures.len(), THESIS_FIGURES.len() + SWEEP_FIGURES.len());
+    assert_eq!(
+        r.figures.len(),
+        THESIS_FIGURES.len() + SWEEP_FIGURES.len() - 1
+    );
     let fig6 = r
         .figures
         .iter()
@@ -574,7 +580,11 @@ fn degenerate_levels_are_drawn_without_panicking() {
     );
     std::fs::remove_dir_all(out.join("shots/level=1")).unwrap();
     let r = report(&out).unwrap();
-    assert_eq!(r.figures.len(), THESIS_FIGURES.len() + SWEEP_FIGURES.len());
+    // Shot 0 of level 0 is ok: nothing failed, no sweep_failures.
+    assert_eq!(
+        r.figures.len(),
+        THESIS_FIGURES.len() + SWEEP_FIGURES.len() - 1
+    );
     let r = report_with(&out, &ReportOptions { level: Some(1) }).unwrap();
     let fig5 = r.figures.iter().find(|f| f.name == "fig5_shots").unwrap();
     assert!(
@@ -1087,4 +1097,89 @@ fn shot_index_ticks_are_whole_numbers() {
         .collect();
     assert!(texts.iter().any(|t| t == "10000"), "{texts:?}");
     assert!(!texts.iter().any(|t| t == "1e4"), "{texts:?}");
+}
+
+#[test]
+fn sweep_failures_is_drawn_only_when_a_shot_failed_and_the_text_says_so() {
+    // With failures (every 29th shot): drawn, with its paragraph.
+    let with = build_out("failures-drawn", &Fixture::two_levels());
+    let r = report(&with).unwrap();
+    assert!(r.figures.iter().any(|f| f.name == "sweep_failures"));
+    let md = read_text(&r.markdown);
+    assert!(!md.contains("No shot failed"));
+    check_svg_has_text(
+        &with.join("figures/sweep_failures.svg"),
+        "no_strike / shots on disk",
+    );
+
+    // Without: not drawn, the text says why, and the figure an earlier
+    // report left in the folder is removed (it would look current).
+    let without = build_out(
+        "failures-absent",
+        &Fixture {
+            kind: Shots::AllOk,
+            ..Fixture::two_levels()
+        },
+    );
+    std::fs::create_dir_all(without.join("figures")).unwrap();
+    for ext in ["png", "svg"] {
+        std::fs::copy(
+            with.join(format!("figures/sweep_failures.{ext}")),
+            without.join(format!("figures/sweep_failures.{ext}")),
+        )
+        .unwrap();
+    }
+    let r = report(&without).unwrap();
+    assert!(!r.figures.iter().any(|f| f.name == "sweep_failures"));
+    for ext in ["png", "svg"] {
+        assert!(!without
+            .join(format!("figures/sweep_failures.{ext}"))
+            .exists());
+    }
+    assert_eq!(
+        r.skipped,
+        ["sweep_failures not drawn: no shot failed at any level (all 300 shots on disk have status ok), so every failed fraction is 0"]
+    );
+    let md = read_text(&r.markdown);
+    assert!(md.contains("No shot failed at any level: all 300 shots on disk have status ok."));
+    assert!(
+        md.contains("## Not drawn\n\n- sweep_failures not drawn"),
+        "{md}"
+    );
+    assert!(!md.contains("figures/sweep_failures"));
+    assert_eq!(report_state(&without).unwrap(), ReportState::Current);
+    // Both reports keep one notation per table and visible intervals.
+    crate::report_numbers::check_tables(&md, "no failures");
+    crate::report_numbers::check_tables(&read_text(&with.join("report.md")), "failures");
+}
+
+fn check_svg_has_text(p: &Path, want: &str) {
+    let t: Vec<String> = svg_texts(p).into_iter().map(|t| t.text).collect();
+    assert!(t.iter().any(|x| x.contains(want)), "{}: {t:?}", p.display());
+}
+
+#[test]
+fn two_noisy_components_say_once_what_dvz_of_no_synergy_is() {
+    // k = 2: ½ ln(k − 1) = 0, and the text must not also say "not 0".
+    let mut sigma = [0.0; 7];
+    sigma[0] = 1e-4;
+    sigma[2] = 1e-4;
+    let fx = Fixture {
+        levels: vec![1.0, 10.0],
+        ..Fixture::with_noise(sigma, Some(vec!["kappa_o", "kappa_a"]))
+    };
+    let r = report(&build_out("two-noisy", &fx)).unwrap();
+    let md = read_text(&r.markdown);
+    // The UCM paragraph and the sweep_dv paragraph.
+    assert_eq!(md.matches("which is 0 here (k = 2)").count(), 2, "{md}");
+    assert!(!md.contains("not 0"), "{md}");
+    // Three components: the no-synergy value is ½ ln 2, not 0.
+    let r = report(&build_out("three-noisy", &Fixture::two_levels())).unwrap();
+    let md = read_text(&r.markdown);
+    assert_eq!(
+        md.matches("½ ln(k − 1) = 0.3466 here (k = 3), so that value, not 0, means no synergy")
+            .count(),
+        2,
+        "{md}"
+    );
 }

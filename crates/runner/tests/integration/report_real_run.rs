@@ -48,13 +48,20 @@ fn real_runs_give_identical_reports_however_written() {
     assert_eq!(r.levels, 3);
     assert_eq!(r.level, 1, "median of three levels");
     let names: Vec<&str> = r.figures.iter().map(|f| f.name.as_str()).collect();
+    // No shot of this run fails: `sweep_failures` would be an empty
+    // frame, so it is not drawn and the report says why.
     let expected: Vec<&str> = THESIS_FIGURES
         .iter()
         .chain(&SWEEP_FIGURES)
         .copied()
+        .filter(|n| *n != "sweep_failures")
         .collect();
     assert_eq!(names, expected);
     let md = std::fs::read_to_string(&r.markdown).unwrap();
+    assert!(
+        md.contains("- sweep_failures not drawn: no shot failed at any level (all 180 shots on disk have status ok)"),
+        "{md}"
+    );
     assert!(md.contains("report-real-run") && md.contains("| model | thesis |"));
     let reference = report_outputs(&single);
 
