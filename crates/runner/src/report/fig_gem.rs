@@ -47,12 +47,13 @@ pub(crate) fn footer_lines(view: &GemView) -> Vec<String> {
 }
 
 /// Draw `view` with `shots` on `area` (a 3-D or 2-D view, or the reason
-/// there is none).
+/// there is none), on axes that hold `extent` (`shots` for a figure of
+/// one view; every panel's shots for panels that share one scale).
 pub(crate) fn view_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &GemView,
     title: &str,
-    shots: &[ViewShot],
+    points: (&[ViewShot], &[ViewShot]),
     colours: Option<&ColourScale>,
 ) -> Drawn
 where
@@ -60,8 +61,8 @@ where
 {
     match view {
         GemView::None(why) => message_panel(area, title, std::slice::from_ref(why)),
-        GemView::Line(_) => line_2d(area, view, title, shots, colours),
-        GemView::Plane { .. } => plane_3d(area, view, title, shots, colours, CAMERA),
+        GemView::Line(_) => line_2d(area, view, title, points, colours),
+        GemView::Plane { .. } => plane_3d(area, view, title, points, colours, CAMERA),
     }
 }
 
@@ -104,8 +105,9 @@ impl Figure for GemFigure {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE)?;
-        let body = root.margin(0, 48, 0, 0);
-        view_panel(&body, &self.view, &self.title(), &[], None)?;
+        // The title keeps clear of the image's top edge.
+        let body = root.margin(TITLE_MARGIN, 48, 0, 0);
+        view_panel(&body, &self.view, &self.title(), (&[], &[]), None)?;
         footer(root, &footer_lines(&self.view))
     }
 }
@@ -317,7 +319,9 @@ impl Figure for ShotsFigure {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE)?;
-        let root2 = root.titled(&self.title(), (FONT, CAPTION + 2))?;
+        let root2 = root
+            .margin(TITLE_MARGIN, 0, 0, 0)
+            .titled(&self.title(), (FONT, CAPTION + 2))?;
         let (left, right) = root2.split_horizontally(760);
         let left_body = left.margin(0, 48, 0, 0);
         let panel_title = match &self.view {
@@ -340,7 +344,7 @@ impl Figure for ShotsFigure {
                 &left_body,
                 &self.view,
                 &panel_title,
-                &self.shots,
+                (&self.shots, &self.shots),
                 self.colours.as_ref(),
             )?;
         }

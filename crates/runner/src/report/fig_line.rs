@@ -22,13 +22,14 @@ pub(crate) fn clip_line(ux: f64, uy: f64, hx: f64, hy: f64) -> Option<[(f64, f64
     (t.is_finite() && t > 0.0).then(|| [(-t * ux, -t * uy), (t * ux, t * uy)])
 }
 
-/// Draw a [`GemView::Line`] with `shots`; with `colours`, ok shots are
+/// Draw a [`GemView::Line`] with `shots` on axes that hold `extent` (the
+/// shots of every panel drawn alike); with `colours`, ok shots are
 /// coloured by goal error and the colour bar is drawn at the right.
 pub(crate) fn line_2d<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &GemView,
     title: &str,
-    shots: &[ViewShot],
+    (shots, extent): (&[ViewShot], &[ViewShot]),
     colours: Option<&ColourScale>,
 ) -> Drawn
 where
@@ -37,8 +38,14 @@ where
     let GemView::Line([ax_x, ax_y]) = view else {
         return message_panel(area, title, &["not a 2-D view".to_string()]);
     };
-    let hx = shots.iter().map(|p| p.d[0].abs()).fold(ax_x.half, f64::max);
-    let hy = shots.iter().map(|p| p.d[1].abs()).fold(ax_y.half, f64::max);
+    let hx = extent
+        .iter()
+        .map(|p| p.d[0].abs())
+        .fold(ax_x.half, f64::max);
+    let hy = extent
+        .iter()
+        .map(|p| p.d[1].abs())
+        .fold(ax_y.half, f64::max);
     let (x0, x1) = pad(-hx, hx, 0.06, 1e-12);
     let (y0, y1) = pad(-hy, hy, 0.06, 1e-12);
     let sx = AxisScale::for_range(x0, x1);

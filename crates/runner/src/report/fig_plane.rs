@@ -116,8 +116,9 @@ pub(crate) fn axis_label(s: &AxisScale, a: &Axis) -> String {
 /// half-widths in scaled units (x, (y0, y1), z).
 type PlaneAxes = (AxisScale, AxisScale, AxisScale, (f64, (f64, f64), f64));
 
-/// The axes of the 3-D view of `view` with `shots`: wide enough for the
-/// shots, the plane's corners and the view's own half-widths.
+/// The axes of the 3-D view of `view` holding `shots` (the points of
+/// every panel that shares these axes): wide enough for them, the
+/// plane's corners and the view's own half-widths.
 fn plane_axes(
     view: &GemView,
     shots: &[ViewShot],
@@ -149,14 +150,18 @@ fn plane_axes(
     (sx, sy, sz, (ax, ay, az))
 }
 
-/// Draw the plane mesh and the shots of a [`GemView::Plane`] in `camera`;
-/// with `colours`, ok shots are coloured by goal error and the colour bar
-/// is drawn at the right.
+/// Space between a view's legend and the title of its vertical axis, px.
+const LEGEND_GAP: u32 = 30;
+
+/// Draw the plane mesh and the shots of a [`GemView::Plane`] in `camera`,
+/// on axes that hold `extent` (the shots of every panel drawn alike, so
+/// that panels side by side share one scale); with `colours`, ok shots
+/// are coloured by goal error and the colour bar is drawn at the right.
 pub(crate) fn plane_3d<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     view: &GemView,
     title: &str,
-    shots: &[ViewShot],
+    (shots, extent): (&[ViewShot], &[ViewShot]),
     colours: Option<&ColourScale>,
     camera: Camera,
 ) -> Drawn
@@ -179,7 +184,7 @@ where
             )],
         );
     }
-    let (sx, sy, sz, (ax, ay, az)) = plane_axes(view, shots, ax_x, ax_z, ax_y);
+    let (sx, sy, sz, (ax, ay, az)) = plane_axes(view, extent, ax_x, ax_z, ax_y);
 
     let legend = view_legend(view, shots, colours);
     let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
@@ -191,7 +196,7 @@ where
     };
     let mut chart = ChartBuilder::on(area)
         .margin(12)
-        .margin_top(12 + legend_h as u32)
+        .margin_top(12 + LEGEND_GAP + legend_h as u32)
         .margin_right(right)
         .build_cartesian_3d(-ax..ax, ay.0..ay.1, -az..az)?;
     chart.with_projection(|mut p| {

@@ -9,35 +9,15 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::RGBColor;
 
-/// The marker of a measured series.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Marker {
-    /// A filled circle.
-    Circle,
-    /// A filled triangle.
-    Triangle,
-    /// A filled square.
-    Square,
-    /// A cross.
-    Cross,
-}
-
-impl Marker {
-    /// The markers in cycle order.
-    pub const ALL: [Marker; 4] = [
-        Marker::Circle,
-        Marker::Triangle,
-        Marker::Square,
-        Marker::Cross,
-    ];
-}
+pub(crate) use super::plot::Marker;
 
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Look {
     /// Monte-Carlo estimate: line and markers.
     Measured(Marker),
-    /// A measured series that matters most: thick line and markers.
+    /// A measured series that matters most, or one drawn under another
+    /// it may coincide with: thick line and larger markers.
     Bold(Marker),
     /// A prediction: solid line.
     Line,
@@ -137,30 +117,17 @@ fn marker<'a, DB: DrawingBackend + 'a, X, Y>(
     pts: &[(f64, f64)],
     m: Marker,
     color: RGBColor,
+    size: i32,
 ) -> Drawn
 where
     DB::ErrorType: 'static,
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
 {
-    let style = color.filled();
-    match m {
-        Marker::Circle => {
-            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 4, style)))?;
-        }
-        Marker::Triangle => {
-            chart.draw_series(pts.iter().map(|p| TriangleMarker::new(*p, 6, style)))?;
-        }
-        Marker::Square => {
-            chart.draw_series(
-                pts.iter()
-                    .map(|p| EmptyElement::at(*p) + Rectangle::new([(-4, -4), (4, 4)], style)),
-            )?;
-        }
-        Marker::Cross => {
-            chart.draw_series(pts.iter().map(|p| Cross::new(*p, 5, color.stroke_width(2))))?;
-        }
-    }
+    chart.draw_series(
+        pts.iter()
+            .map(|p| MarkerElement::new(*p, m, color).sized(size)),
+    )?;
     Ok(())
 }
 
@@ -214,10 +181,10 @@ where
         let label = format!("{}{band_note}", s.label);
         match s.look {
             Look::Measured(m) | Look::Bold(m) => {
-                let width = if matches!(s.look, Look::Bold(_)) {
-                    4
+                let (width, size) = if matches!(s.look, Look::Bold(_)) {
+                    (4, 6)
                 } else {
-                    2
+                    (2, 4)
                 };
                 chart
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(width)))?
@@ -225,9 +192,9 @@ where
                     .legend(move |(x, y)| {
                         EmptyElement::at((x + 10, y))
                             + PathElement::new(vec![(-10, 0), (10, 0)], color.stroke_width(width))
-                            + Circle::new((0, 0), 4, color.filled())
+                            + MarkerElement::new((0, 0), m, color).sized(size)
                     });
-                marker(chart, &pts, m, color)?;
+                marker(chart, &pts, m, color, size)?;
             }
             Look::Line => {
                 chart

@@ -1,6 +1,9 @@
 //! `trials_dfa`: the DFA1 fluctuation functions F(n) against the window
 //! size n on log-log axes, δ_P and t1 side by side, one curve per
-//! controller with the linear theory's expected F(n) dashed.
+//! controller (its own colour and marker, thin solid line) with the
+//! linear theory's expected F(n) dashed over it; curves that coincide
+//! (controllers with the same γ_P see the same noise) take turns with
+//! their markers and dashes, so each stays visible.
 
 use super::plot::*;
 use super::util::{log_tick, log_ticks, min_max};
@@ -47,18 +50,105 @@ fn positive(p: &[(f64, f64)]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Curves closer than this (relative difference of F at every window)
+/// look like one line on the chart.
+const COINCIDE: f64 = 0.02;
+
+/// Each curve's place in its group of coinciding curves: (index in the
+/// group, group size). Curves coincide when they have the same windows
+/// and F differs by less than [`COINCIDE`] at each; groups are closed
+/// under that relation.
+pub(crate) fn coinciding(curves: &[Vec<(f64, f64)>]) -> Vec<(usize, usize)> {
+    let close = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+        !a.is_empty()
+            && a.len() == b.len()
+            && a.iter().zip(b).all(|(p, q)| {
+                p.0 == q.0 && (p.1 - q.1).abs() <= COINCIDE * p.1.abs().max(q.1.abs())
+            })
+    };
+    let n = curves.len();
+    let mut group: Vec<usize> = (0..n).collect();
+    for i in 0..n {
+        for j in 0..i {
+            if close(&curves[i], &curves[j]) {
+                let (gi, gj) = (group[i], group[j]);
+                for g in group.iter_mut() {
+                    if *g == gi {
+                        *g = gj;
+                    }
+                }
+            }
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let members: Vec<usize> = (0..n).filter(|&j| group[j] == group[i]).collect();
+            (
+                members.iter().position(|&j| j == i).unwrap_or(0),
+                members.len(),
+            )
+        })
+        .collect()
+}
+
+/// The dashes of a polyline `px` (pixels): the runs of length `on` of a
+/// pattern of `period`, shifted by `phase` along the line, so that the
+/// dashes of coinciding lines can take turns.
+pub(crate) fn dashes(px: &[(f64, f64)], on: f64, period: f64, phase: f64) -> Vec<Vec<(i32, i32)>> {
+    let mut runs = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    let mut d = phase;
+    for w in px.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let at = |t: f64| (a.0 + (b.0 - a.0) * t / len, a.1 + (b.1 - a.1) * t / len);
+        let mut t = 0.0;
+        while len > 0.0 && t < len {
+            let pos = d.rem_euclid(period);
+            let (inside, edge) = if pos < on {
+                (true, on - pos)
+            } else {
+                (false, period - pos)
+            };
+            let step = edge.min(len - t).max(1e-9);
+            if inside {
+                if cur.is_empty() {
+                    cur.push(at(t));
+                }
+                cur.push(at(t + step));
+            } else if !cur.is_empty() {
+                runs.push(std::mem::take(&mut cur));
+            }
+            t += step;
+            d += step;
+        }
+    }
+    if cur.len() >= 2 {
+        runs.push(cur);
+    }
+    runs.into_iter()
+        .map(|r| {
+            r.iter()
+                .map(|p| (p.0.round() as i32, p.1.round() as i32))
+                .collect()
+        })
+        .collect()
+}
+
+/// Dash length of the expectations, px.
+const DASH: f64 = 9.0;
+
 fn panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &DfaPanel) -> Drawn
 where
     DB::ErrorType: 'static,
 {
-    let pts: Vec<(f64, f64)> = p
-        .curves
+    let measured: Vec<Vec<(f64, f64)>> = p.curves.iter().map(|c| positive(&c.measured)).collect();
+    let expected: Vec<Vec<(f64, f64)>> = p.curves.iter().map(|c| positive(&c.expected)).collect();
+    let pts: Vec<(f64, f64)> = measured
         .iter()
-        .flat_map(|c| {
-            positive(&c.measured)
-                .into_iter()
-                .chain(positive(&c.expected))
-        })
+        .chain(&expected)
+        .flatten()
+        .copied()
         .collect();
     let (Some((xa, xb)), Some((ya, yb))) = (
         min_max(pts.iter().map(|p| p.0)),
@@ -72,7 +162,7 @@ where
         // Room above the curves for the legend.
         (
             ya / f,
-            yb * f * (yb / ya).powf(0.45 + 0.05 * p.curves.len() as f64),
+            yb * f * (yb / ya).powf(0.5 + 0.07 * p.curves.len() as f64),
         )
     } else {
         (ya / 2.0, ya * 8.0)
@@ -98,32 +188,61 @@ where
         .x_label_formatter(&|v| log_tick(*v, (x0, x1)))
         .y_label_formatter(&|v| log_tick(*v, (y0, y1)))
         .draw()?;
-    // Earlier controllers wider, so identical curves stay visible.
-    let n = p.curves.len() as u32;
-    for (i, c) in p.curves.iter().enumerate() {
-        let (colour, w) = (c.colour, (n - i as u32 + 1).min(6));
-        let exp = positive(&c.expected);
-        if exp.len() >= 2 {
-            chart.draw_series(DashedLineSeries::new(exp, 7, 5, colour.stroke_width(2)))?;
+    // Thin solid measured lines first, the thicker dashed expectations over
+    // them, the markers on top; coinciding curves take turns with their
+    // markers (every g-th window) and their dashes (every g-th dash).
+    for (c, m) in p.curves.iter().zip(&measured) {
+        if m.len() >= 2 {
+            chart.draw_series(LineSeries::new(m.clone(), c.colour.stroke_width(1)))?;
         }
-        let m = positive(&c.measured);
+    }
+    let base = area.get_base_pixel();
+    let to_px = |q: &(f64, f64)| {
+        let (x, y) = chart.backend_coord(q);
+        (f64::from(x - base.0), f64::from(y - base.1))
+    };
+    for ((c, e), (j, g)) in p.curves.iter().zip(&expected).zip(coinciding(&expected)) {
+        let px: Vec<(f64, f64)> = e.iter().map(to_px).collect();
+        let (on, period) = if g > 1 {
+            (DASH, DASH * g as f64)
+        } else {
+            (DASH, DASH * 1.6)
+        };
+        for run in dashes(&px, on, period, -(j as f64) * DASH) {
+            area.draw(&PathElement::new(run, c.colour.stroke_width(3)))?;
+        }
+    }
+    let groups = coinciding(&measured);
+    for (i, ((c, m), (j, g))) in p.curves.iter().zip(&measured).zip(&groups).enumerate() {
         if m.is_empty() {
             continue;
         }
+        let (colour, shape) = (c.colour, Marker::ALL[i % Marker::ALL.len()]);
+        chart.draw_series(
+            m.iter()
+                .enumerate()
+                .filter(|(k, _)| k % g == *j)
+                .map(|(_, q)| MarkerElement::new(*q, shape, colour)),
+        )?;
         chart
-            .draw_series(LineSeries::new(m.clone(), colour.stroke_width(w)))?
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(c.label.clone())
             .legend(move |(x, y)| {
                 EmptyElement::at((x + 10, y))
-                    + PathElement::new(vec![(-10, 0), (10, 0)], colour.stroke_width(w))
-                    + Circle::new((0, 0), 3, colour.filled())
+                    + PathElement::new(vec![(-10, 0), (10, 0)], colour.stroke_width(1))
+                    + MarkerElement::new((0, 0), shape, colour)
             });
-        chart.draw_series(m.iter().map(|q| Circle::new(*q, 3, colour.filled())))?;
     }
     chart
         .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-        .label("dashed: linear expectation of F(n)")
-        .legend(dashed_swatch(C_GREY, 2));
+        .label("dashed, same colour: linear expectation of F(n)")
+        .legend(dashed_swatch(C_GREY, 3));
+    if groups.iter().any(|(_, g)| *g > 1) {
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("curves that coincide take turns with their markers and dashes")
+            .legend(|(x, y)| EmptyElement::at((x, y)));
+    }
     draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
 }
 
@@ -139,9 +258,55 @@ impl Figure for DfaFigure {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE)?;
-        let root = root.titled(&self.title, (FONT, CAPTION + 2))?;
+        let root = root
+            .margin(TITLE_MARGIN, 0, 0, 0)
+            .titled(&self.title, (FONT, CAPTION + 2))?;
         let (left, right) = root.split_horizontally(650);
         panel(&left, &self.panels[0])?;
         panel(&right, &self.panels[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identical_and_close_curves_form_one_group() {
+        let a = vec![(4.0, 1.0), (8.0, 2.0)];
+        let b = vec![(4.0, 1.01), (8.0, 2.01)];
+        let c = vec![(4.0, 1.0), (8.0, 3.0)];
+        // a and b coincide (1%), c does not; an empty curve is alone.
+        assert_eq!(
+            coinciding(&[a.clone(), c.clone(), b.clone(), Vec::new()]),
+            vec![(0, 2), (0, 1), (1, 2), (0, 1)]
+        );
+        // Three identical curves (the δ_P of three controllers with one γ_P).
+        assert_eq!(
+            coinciding(&[a.clone(), a.clone(), a]),
+            vec![(0, 3), (1, 3), (2, 3)]
+        );
+    }
+
+    #[test]
+    fn coinciding_dashes_take_turns_and_cover_the_line_together() {
+        let line = [(0.0, 0.0), (90.0, 0.0)];
+        let runs: Vec<Vec<Vec<(i32, i32)>>> = (0..3)
+            .map(|j| dashes(&line, 10.0, 30.0, -(j as f64) * 10.0))
+            .collect();
+        // Each line draws its own third: dashes [0, 10), [10, 20), [20, 30) of
+        // every 30 px, so together they leave no gap and never overlap.
+        let mut covered = [0u8; 90];
+        for r in runs.iter().flatten() {
+            let (a, b) = (r[0].0, r[r.len() - 1].0);
+            assert_eq!(b - a, 10, "{r:?}");
+            for x in a..b {
+                covered[x as usize] += 1;
+            }
+        }
+        assert!(covered.iter().all(|c| *c == 1), "{covered:?}");
+        // Along a bent line too: a dash follows the corner.
+        let bent = dashes(&[(0.0, 0.0), (6.0, 0.0), (6.0, 8.0)], 10.0, 16.0, 0.0);
+        assert_eq!(bent[0], vec![(0, 0), (6, 0), (6, 4)]);
     }
 }

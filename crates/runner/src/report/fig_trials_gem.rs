@@ -56,10 +56,17 @@ impl Figure for TrialsGemFigure {
         DB::ErrorType: 'static,
     {
         root.fill(&WHITE)?;
-        let titled = root.titled(&self.title, (FONT, CAPTION + 2))?;
+        let titled = root
+            .margin(TITLE_MARGIN, 0, 0, 0)
+            .titled(&self.title, (FONT, CAPTION + 2))?;
         let body = titled.margin(10, 56, 0, 0);
         let cells = body.split_evenly(self.grid());
+        // One scale for every panel: the axes hold the trials of all of
+        // them, so a wide random walk looks wider than a tight cloud.
+        let all: Vec<ViewShot> = self.panels.iter().flat_map(|p| p.trials.clone()).collect();
         for (cell, p) in cells.iter().zip(&self.panels) {
+            // Room between a panel's bottom axis title and the next row's title.
+            let cell = &cell.margin(0, 14, 0, 0);
             if p.trials.is_empty() {
                 message_panel(
                     cell,
@@ -67,7 +74,13 @@ impl Figure for TrialsGemFigure {
                     &["sequence 0 is not on disk at this level".to_string()],
                 )?;
             } else {
-                view_panel(cell, &self.view, &p.title, &p.trials, Some(&self.colours))?;
+                view_panel(
+                    cell,
+                    &self.view,
+                    &p.title,
+                    (&p.trials, &all),
+                    Some(&self.colours),
+                )?;
             }
         }
         footer(&titled, &footer_lines(&self.view))

@@ -183,6 +183,9 @@ pub(crate) const MANY: [RGBColor; 9] = [
     RGBColor(170, 68, 153),
 ];
 
+/// Space above a figure's title, px (it must not touch the image's edge).
+pub(crate) const TITLE_MARGIN: u32 = 10;
+
 /// Caption font size, px.
 pub(crate) const CAPTION: u32 = 20;
 /// Axis description font size, px.
@@ -280,6 +283,108 @@ pub(crate) enum Swatch {
     Line(u32),
     /// A dashed line of this width.
     Dashed(u32),
+}
+
+/// The marker of a measured series.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Marker {
+    /// A filled circle.
+    Circle,
+    /// A filled triangle.
+    Triangle,
+    /// A filled square.
+    Square,
+    /// A cross.
+    Cross,
+    /// A filled diamond.
+    Diamond,
+}
+
+impl Marker {
+    /// The markers in cycle order.
+    pub const ALL: [Marker; 5] = [
+        Marker::Circle,
+        Marker::Triangle,
+        Marker::Square,
+        Marker::Cross,
+        Marker::Diamond,
+    ];
+}
+
+/// A [`Marker`] at one point (chart or pixel coordinates), drawn the same
+/// in a series and in its legend entry.
+pub(crate) struct MarkerElement<C> {
+    at: C,
+    marker: Marker,
+    color: RGBColor,
+    /// Half-size in pixels (4 for a circle's radius; the other shapes
+    /// are scaled to look as large).
+    size: i32,
+}
+
+impl<C> MarkerElement<C> {
+    /// `marker` in `color` at `at`, of the sweep plots' size.
+    pub(crate) fn new(at: C, marker: Marker, color: RGBColor) -> Self {
+        MarkerElement {
+            at,
+            marker,
+            color,
+            size: 4,
+        }
+    }
+
+    /// The same with half-size `size` px.
+    pub(crate) fn sized(mut self, size: i32) -> Self {
+        self.size = size;
+        self
+    }
+}
+
+impl<'a, C> plotters::element::PointCollection<'a, C> for &'a MarkerElement<C> {
+    type Point = &'a C;
+    type IntoIter = std::iter::Once<&'a C>;
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&self.at)
+    }
+}
+
+impl<C, DB: DrawingBackend> plotters::element::Drawable<DB> for MarkerElement<C> {
+    fn draw<I: Iterator<Item = plotters_backend::BackendCoord>>(
+        &self,
+        mut points: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), plotters_backend::DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = points.next() else {
+            return Ok(());
+        };
+        let (s, fill) = (self.size, self.color.filled());
+        let t = (f64::from(s) * 1.5).round() as i32;
+        match self.marker {
+            Marker::Circle => backend.draw_circle((x, y), s as u32, &fill, true),
+            Marker::Square => backend.draw_rect((x - s, y - s), (x + s, y + s), &fill, true),
+            // The triangle of plotters' TriangleMarker (size 1.5 s).
+            Marker::Triangle => backend.fill_polygon(
+                [-90.0f64, -210.0, -330.0].map(|deg| {
+                    let r = deg.to_radians();
+                    (
+                        (r.cos() * f64::from(t) + f64::from(x)).ceil() as i32,
+                        (r.sin() * f64::from(t) + f64::from(y)).ceil() as i32,
+                    )
+                }),
+                &fill,
+            ),
+            Marker::Diamond => backend.fill_polygon(
+                [(x, y - t), (x + s + 1, y), (x, y + t), (x - s - 1, y)],
+                &fill,
+            ),
+            Marker::Cross => {
+                let (q, style) = (s + 1, self.color.stroke_width(2));
+                backend.draw_line((x - q, y - q), (x + q, y + q), &style)?;
+                backend.draw_line((x - q, y + q), (x + q, y - q), &style)
+            }
+        }
+    }
 }
 
 /// Height of one row of [`legend_box`], px.

@@ -244,3 +244,141 @@ fn airgem_run_of_a_sequence_manifest_writes_the_report() {
         airgem_runner::report::ReportState::Current
     );
 }
+
+#[test]
+fn sequence_tables_print_visible_intervals_and_count_their_comparisons() {
+    use crate::report_numbers::{check_tables, tables};
+    let dir = tmp();
+    let out = run_into_out(
+        dir.path(),
+        &inter_trial_manifest("seq-numbers", default_sigma()),
+        &["--threads", "1"],
+    );
+    let summary = read_text(&out.join("summary.md"));
+    // 3 controllers × 2 levels: the goal error's 2 intervals, 4 in each
+    // of the 4 coordinate tables (δ_P, δ_T, t1, t2), 2 gain biases.
+    let n = check_tables(&summary, "summary.md");
+    assert!(n >= 6 * (2 + 4 * 4 + 2), "{n} intervals");
+    assert!(
+        summary.contains("| mean goal error (mm) [95% CI] | predicted (mm) | std goal error (mm) [95% CI] | theory / expected (mm) |"),
+        "{summary}"
+    );
+    // The file's total: every mark of every table.
+    let marks = |rows: &[Vec<String>], m: char| -> usize {
+        rows.iter().flatten().map(|c| c.matches(m).count()).sum()
+    };
+    let all = tables(&summary);
+    let k: usize = all
+        .iter()
+        .map(|((_, r), _)| marks(r, '✓') + marks(r, '✗'))
+        .sum();
+    let x: usize = all.iter().map(|((_, r), _)| marks(r, '✗')).sum();
+    assert!(
+        summary.contains(&format!(
+            "this file makes K = {k} ✓/✗ comparisons, {x} of them ✗; at 95%, about 0.05 × {k} = {:.1} would miss",
+            0.05 * k as f64
+        )),
+        "{summary}"
+    );
+    // The mean goal error's note agrees with its ✗ (every controller
+    // here has γ_P = 0.5 > 0).
+    let ((header, rows), _) = all
+        .iter()
+        .find(|((h, _), _)| h.iter().any(|c| c == "predicted (mm)"))
+        .unwrap();
+    let col = header.iter().position(|c| c == "predicted (mm)").unwrap();
+    let missed = rows.iter().filter(|r| r[col].ends_with('✗')).count();
+    if missed > 0 {
+        assert!(summary.contains(&format!("yet {missed} of 6 intervals exclude 0")));
+        assert!(summary.contains("every controller draws the same noise"));
+    } else {
+        assert!(summary.contains("all 6 intervals hold it."), "{summary}");
+    }
+    // The report's tables, likewise, with the same note.
+    let md = read_text(&out.join("report.md"));
+    assert!(check_tables(&md, "report.md") >= 6 * 8, "report.md");
+    assert!(md.contains("| mean goal error [mm] | pred. | std goal error [mm] | exp. |"));
+    let note = summary
+        .lines()
+        .find(|l| l.starts_with("Mean goal error: "))
+        .unwrap();
+    assert!(md.contains(note), "{note}");
+}
+
+/// The filled marker centres of one colour in an SVG, left of `x_max`.
+fn marker_centres(svg: &str, fill: &str, x_max: f64) -> Vec<(f64, f64)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let num = |n: &roxmltree::Node, a: &str| -> f64 { n.attribute(a).unwrap().parse().unwrap() };
+    doc.descendants()
+        .filter(|n| n.attribute("fill") == Some(fill))
+        .filter_map(|n| match n.tag_name().name() {
+            "circle" => Some((num(&n, "cx"), num(&n, "cy"))),
+            "rect" if n.attribute("width") == Some("8") => {
+                Some((num(&n, "x") + 4.0, num(&n, "y") + 4.0))
+            }
+            "polygon" => {
+                let p: Vec<(f64, f64)> = n
+                    .attribute("points")
+                    .unwrap()
+                    .split_whitespace()
+                    .map(|xy| {
+                        let (x, y) = xy.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect();
+                let k = p.len() as f64;
+                Some((
+                    p.iter().map(|q| q.0).sum::<f64>() / k,
+                    p.iter().map(|q| q.1).sum::<f64>() / k,
+                ))
+            }
+            _ => None,
+        })
+        .filter(|(x, _)| *x < x_max)
+        .collect()
+}
+
+#[test]
+fn coinciding_dfa_curves_and_gem_panels_stay_readable() {
+    let dir = tmp();
+    let out = run_into_out(
+        dir.path(),
+        &inter_trial_manifest("seq-figures", default_sigma()),
+        &["--threads", "1"],
+    );
+    // trials_dfa: the three controllers share γ_P = 0.5, so their δ_P
+    // curves (left panel) coincide; each must still show its own markers,
+    // never one on top of another's.
+    let svg = read_text(&out.join("figures/trials_dfa.svg"));
+    let colours = ["#0072B2", "#E69F00", "#009E73"];
+    let centres: Vec<Vec<(f64, f64)>> = colours
+        .iter()
+        .map(|c| marker_centres(&svg, c, 650.0))
+        .collect();
+    for (c, m) in colours.iter().zip(&centres) {
+        assert!(m.len() >= 3, "{c}: {} markers", m.len());
+    }
+    for i in 0..3 {
+        for j in 0..i {
+            for p in &centres[i] {
+                assert!(
+                    centres[j]
+                        .iter()
+                        .all(|q| (p.0 - q.0).abs() + (p.1 - q.1).abs() > 1.0),
+                    "{} and {} markers at {p:?}",
+                    colours[i],
+                    colours[j]
+                );
+            }
+        }
+    }
+    // trials_gem: every panel on one scale, so each axis has one label
+    // (with its power of ten) in all three panels.
+    let t = svg_text(&out.join("figures/trials_gem.svg"));
+    let labels: Vec<&str> = t.lines().filter(|l| l.starts_with('Δ')).collect();
+    assert_eq!(labels.len(), 9, "{labels:?}");
+    let mut distinct = labels.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 3, "{distinct:?}");
+}
