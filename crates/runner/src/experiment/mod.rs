@@ -16,8 +16,8 @@ pub(crate) mod validate;
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;
-pub use task::{Outcome, TaskModel, TaskNoise};
 pub use schema::{manifest_schema, manifest_schema_text, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
+pub use task::{Outcome, TaskModel, TaskNoise};
 
 use crate::experiment::derived::{
     subset_vector, Derived, GoalPrediction, LevelPrediction, Named, NamedMatrix, Prediction,

@@ -216,7 +216,11 @@ fn plane_rows(exp: &Experiment, replication: u64) -> Rows {
         exp.noise
             .draw_into(&exp.q_star, 1.0, 2000 + replication, 0, shot, &mut q);
         let goal: Vec<f64> = (0..2)
-            .map(|k| g[k] + (0..8).map(|i| j[k][i] * (q[i] - exp.q_star[i])).sum::<f64>())
+            .map(|k| {
+                g[k] + (0..8)
+                    .map(|i| j[k][i] * (q[i] - exp.q_star[i]))
+                    .sum::<f64>()
+            })
             .collect();
         r.noise.push(1.0);
         r.shot.push(shot);
@@ -256,9 +260,23 @@ fn the_plane_tasks_intervals_cover_their_population_values() {
     let cov = rec.derived.covariance.values();
     let split = rec.gem.population_ucm(&cov, SHOTS).unwrap();
     let names = [
-        "mean x", "mean y", "std x", "std y", "cov_xx", "cov_xy", "cov_yy", "mc/linear xx",
-        "mc/linear xy", "mc/linear yy", "ellipse major", "ellipse minor", "ellipse angle", "v_ucm",
-        "v_ort", "dv", "dvz",
+        "mean x",
+        "mean y",
+        "std x",
+        "std y",
+        "cov_xx",
+        "cov_xy",
+        "cov_yy",
+        "mc/linear xx",
+        "mc/linear xy",
+        "mc/linear yy",
+        "ellipse major",
+        "ellipse minor",
+        "ellipse angle",
+        "v_ucm",
+        "v_ort",
+        "dv",
+        "dvz",
     ];
     let mut hits = vec![0u64; names.len()];
     for r in 0..PLANE_REPLICATIONS {

@@ -23,6 +23,7 @@ mod manifest;
 mod plane;
 mod previous_release;
 mod report;
+mod report_numbers;
 mod report_real_run;
 mod report_trials;
 mod run;

@@ -179,7 +179,11 @@ fn all_rows(out: &Path) -> Vec<Rows> {
 #[test]
 fn a_plane_run_writes_the_tasks_columns_and_verifies() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), "m.json", &plane_manifest(300, json!([0.1, 1.0])));
+    let m = write_manifest(
+        tmp.path(),
+        "m.json",
+        &plane_manifest(300, json!([0.1, 1.0])),
+    );
     let out = tmp.path().join("out");
     run_no_report_ok(&m, &out, &[]);
     let ds = Dataset::open(&out).unwrap();
@@ -188,16 +192,37 @@ fn a_plane_run_writes_the_tasks_columns_and_verifies() {
     let rows = all_rows(&out);
     let names = rows[0].schema().names();
     let mut want: Vec<String> = [
-        "noise", "shot", "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0",
-        "y_p0", "x_final", "y_final", "goal_error_x", "goal_error_y", "goal_error", "n1", "n2",
-        "normal", "tangent",
+        "noise",
+        "shot",
+        "kappa_o",
+        "c_o",
+        "kappa_a",
+        "c_a",
+        "theta_o0",
+        "theta_a0",
+        "x_p0",
+        "y_p0",
+        "x_final",
+        "y_final",
+        "goal_error_x",
+        "goal_error_y",
+        "goal_error",
+        "n1",
+        "n2",
+        "normal",
+        "tangent",
     ]
     .map(String::from)
     .to_vec();
     want.extend((1..=6).map(|i| format!("t{i}")));
     want.extend(
         [
-            "linear_error_x", "linear_error_y", "strike_time", "puck_speed", "stick", "bounces",
+            "linear_error_x",
+            "linear_error_y",
+            "strike_time",
+            "puck_speed",
+            "stick",
+            "bounces",
             "status",
         ]
         .map(String::from),
@@ -213,10 +238,15 @@ fn a_plane_run_writes_the_tasks_columns_and_verifies() {
         for i in 0..r.len() {
             assert!(r.is_ok(i), "row {i}: {:?}", r.status[i]);
             let (x, y) = (r.goal[0][i].unwrap(), r.goal[1][i].unwrap());
-            let (ex, ey) = (r.goal_error_parts[0][i].unwrap(), r.goal_error_parts[1][i].unwrap());
+            let (ex, ey) = (
+                r.goal_error_parts[0][i].unwrap(),
+                r.goal_error_parts[1][i].unwrap(),
+            );
             assert_eq!(ex, x - 1.5);
             assert_eq!(ey, y - 5.0);
-            assert!((r.goal_error[i].unwrap() - ex.hypot(ey)).abs() <= 1e-15 * (1.0 + ex.hypot(ey)));
+            assert!(
+                (r.goal_error[i].unwrap() - ex.hypot(ey)).abs() <= 1e-15 * (1.0 + ex.hypot(ey))
+            );
             let (n1, n2) = (r.normal_coords[0][i], r.normal_coords[1][i]);
             assert!((r.normal[i] - n1.hypot(n2)).abs() <= 1e-15 * (1.0 + r.normal[i]));
             let u2: f64 = gem
@@ -233,20 +263,31 @@ fn a_plane_run_writes_the_tasks_columns_and_verifies() {
     let v = airgem(&["verify", s(&out)]);
     assert!(v.status.success(), "{}", text(&v.stderr));
     let st = airgem(&["status", s(&out)]);
-    assert!(text(&st.stdout).contains("summary: current"), "{}", text(&st.stdout));
+    assert!(
+        text(&st.stdout).contains("summary: current"),
+        "{}",
+        text(&st.stdout)
+    );
 }
 
 #[test]
 fn the_plane_summary_equals_a_recomputation_from_its_rows() {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), "m.json", &plane_manifest(400, json!([0.01, 1.0])));
+    let m = write_manifest(
+        tmp.path(),
+        "m.json",
+        &plane_manifest(400, json!([0.01, 1.0])),
+    );
     let out = tmp.path().join("out");
     run_no_report_ok(&m, &out, &[]);
     let ds = Dataset::open(&out).unwrap();
     let levels = airgem_runner::analysis::summarize(&ds).unwrap();
     let rows = all_rows(&out);
     let close = |a: f64, b: f64, what: &str| {
-        assert!((a - b).abs() <= 1e-10 * b.abs().max(1e-300), "{what}: {a} vs {b}");
+        assert!(
+            (a - b).abs() <= 1e-10 * b.abs().max(1e-300),
+            "{what}: {a} vs {b}"
+        );
     };
     for (l, r) in levels.iter().zip(&rows) {
         let g = l.goal.as_ref().unwrap();
@@ -254,7 +295,11 @@ fn the_plane_summary_equals_a_recomputation_from_its_rows() {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         let cov = |a: &[f64], b: &[f64]| {
             let (ma, mb) = (mean(a), mean(b));
-            a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum::<f64>() / (a.len() as f64 - 1.0)
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - ma) * (y - mb))
+                .sum::<f64>()
+                / (a.len() as f64 - 1.0)
         };
         let ex: Vec<f64> = r.goal_error_parts[0].iter().map(|v| v.unwrap()).collect();
         let ey: Vec<f64> = r.goal_error_parts[1].iter().map(|v| v.unwrap()).collect();
@@ -268,13 +313,21 @@ fn the_plane_summary_equals_a_recomputation_from_its_rows() {
         close(c[1], cov(&ex, &ey), "cov_xy");
         close(c[2], cov(&ey, &ey), "cov_yy");
         close(l.mean_goal_error.unwrap(), mean(&d), "mean distance");
-        close(l.std_goal_error.unwrap(), cov(&d, &d).sqrt(), "std distance");
+        close(
+            l.std_goal_error.unwrap(),
+            cov(&d, &d).sqrt(),
+            "std distance",
+        );
         // The ellipse from the eigenvalues of the 2 x 2 covariance.
         let (a, b, e) = (c[0], c[1], c[2]);
         let disc = ((a - e) * (a - e) + 4.0 * b * b).sqrt();
         let l1 = 0.5 * (a + e + disc);
         let el = g.ellipse.unwrap();
-        close(el[0], (airgem_runner::analysis::CHI2_2_95 * l1).sqrt(), "major axis");
+        close(
+            el[0],
+            (airgem_runner::analysis::CHI2_2_95 * l1).sqrt(),
+            "major axis",
+        );
         // V_UCM, V_ORT, ΔV from the rows' n and t columns: the split of the
         // scaled deviation over an orthonormal basis.
         let k = r.tangent_coords.len() + 2;
@@ -305,7 +358,11 @@ fn at_small_noise_the_rest_points_covariance_is_j_sigma_j_transpose() {
     let m = write_manifest(
         tmp.path(),
         "m.json",
-        &set_field(plane_manifest(2000, json!([1e-5, 1e-4, 1e-3])), "/chunk", json!(1000)),
+        &set_field(
+            plane_manifest(2000, json!([1e-5, 1e-4, 1e-3])),
+            "/chunk",
+            json!(1000),
+        ),
     );
     let out = tmp.path().join("out");
     run_no_report_ok(&m, &out, &[]);
@@ -320,7 +377,11 @@ fn at_small_noise_the_rest_points_covariance_is_j_sigma_j_transpose() {
     let z = |p: f64, est: f64, ci: (f64, f64)| (est - p) / ((ci.1 - ci.0) / (2.0 * 1.96));
     for l in airgem_runner::analysis::summarize(&ds).unwrap() {
         let g = l.goal.unwrap();
-        let (cov, e, pe) = (g.cov.unwrap(), g.ellipse.unwrap(), g.linear_ellipse.unwrap());
+        let (cov, e, pe) = (
+            g.cov.unwrap(),
+            g.ellipse.unwrap(),
+            g.linear_ellipse.unwrap(),
+        );
         for i in 0..3 {
             let zi = z(g.linear_cov[i], cov[i], g.cov_ci[i].unwrap());
             worst = worst.max(zi.abs());
@@ -345,7 +406,11 @@ fn plane_runs_are_byte_identical_across_threads_shards_and_growth() {
     let tmp = TempDir::new().unwrap();
     let full = plane_manifest(300, json!([0.5, 1.0]));
     let m = write_manifest(tmp.path(), "m.json", &full);
-    let (t1, t2, sh) = (tmp.path().join("t1"), tmp.path().join("t2"), tmp.path().join("sh"));
+    let (t1, t2, sh) = (
+        tmp.path().join("t1"),
+        tmp.path().join("t2"),
+        tmp.path().join("sh"),
+    );
     run_no_report_ok(&m, &t1, &["--threads", "1"]);
     run_no_report_ok(&m, &t2, &["--threads", "2"]);
     for k in 0..3 {
@@ -355,7 +420,11 @@ fn plane_runs_are_byte_identical_across_threads_shards_and_growth() {
     assert_same_dataset(&t1, &t2);
     assert_same_dataset(&t1, &sh);
     // Growth: fewer shots and one level, then the full manifest.
-    let small = set_field(set_field(full.clone(), "/shots", json!(150)), "/levels", json!([0.5]));
+    let small = set_field(
+        set_field(full.clone(), "/shots", json!(150)),
+        "/levels",
+        json!([0.5]),
+    );
     let g = tmp.path().join("grown");
     run_no_report_ok(&write_manifest(tmp.path(), "small.json", &small), &g, &[]);
     run_no_report_ok(&m, &g, &[]);
@@ -447,5 +516,8 @@ fn the_plane_records_derived_section_is_keyed_by_its_names() {
         .unwrap()
         .remove("x_p0");
     let e = Record::parse(&bad.to_string()).unwrap_err().to_string();
-    assert!(e.contains("derived.jacobian.y_final") && e.contains("x_p0"), "{e}");
+    assert!(
+        e.contains("derived.jacobian.y_final") && e.contains("x_p0"),
+        "{e}"
+    );
 }
