@@ -27,7 +27,7 @@ use crate::analysis::moments::Moments;
 
 /// χ²₂(0.95) = −2 ln 0.05: the squared radius of the 95% ellipse of a
 /// bivariate standard normal.
-pub const CHI2_2_95: f64 = 5.991464547107979;
+pub const CHI2_2_95: f64 = 5.991464547107982;
 
 /// A 2 x 2 covariance's 95% ellipse: semi-axes (major, minor) and the major
 /// axis's angle from +x in degrees; `None` unless the covariance is finite
@@ -190,7 +190,7 @@ mod tests {
         assert!((e[1] - CHI2_2_95.sqrt()).abs() < 1e-12);
         assert!((e[2] - 30.0).abs() < 1e-10);
         // χ²₂(0.95) is −2 ln 0.05.
-        assert!((CHI2_2_95 + 2.0 * 0.05f64.ln()).abs() < 1e-15);
+        assert_eq!(CHI2_2_95, -2.0 * 0.05f64.ln());
     }
 
     #[test]
