@@ -10,9 +10,9 @@
 
 use crate::analysis::goal_stats::{ComponentStats, GoalSummary};
 use crate::analysis::level::{Interval, LevelSummary};
+use crate::analysis::summary::{failures_note, incomplete_note, ucm_table};
 use crate::analysis::table::Columns;
 use crate::experiment::record::Record;
-use airgem_core::status::Status;
 use std::fmt::Write as _;
 
 /// The suffixes of a 2-D goal's components (`x` of `x_final`).
@@ -290,63 +290,19 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             triple(g.complete_ellipse),
         );
     }
-    let _ = writeln!(
-        s,
-        "\n## GEM split and UCM (scaled coordinates, per degree of freedom)\n"
+    ucm_table(
+        &mut s,
+        "GEM split and UCM (scaled coordinates, per degree of freedom)",
+        levels,
     );
-    let _ = writeln!(s, "| level | std normal | 95% CI | V_UCM | 95% CI | V_ORT | 95% CI | dV | 95% CI | dV population (± sampling sd) | dVz | 95% CI | dVz at dV = 0 |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for l in levels {
-        let pop = match (l.dv_population, l.dv_sd) {
-            (Some(p), Some(sd)) => format!("{p:.4} ± {sd:.4}"),
-            (Some(p), None) => format!("{p:.4}"),
-            _ => "—".into(),
-        };
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            l.level,
-            num(l.std_normal),
-            ci(l.std_normal_ci),
-            num(l.v_ucm),
-            ci(l.v_ucm_ci),
-            num(l.v_ort),
-            ci(l.v_ort_ci),
-            fixed(l.dv),
-            fixed_ci(l.dv_ci),
-            pop,
-            fixed(l.dvz),
-            fixed_ci(l.dvz_ci),
-            fixed(l.dvz_baseline),
-        );
-    }
-    let fails: Vec<String> = levels
-        .iter()
-        .filter(|l| l.failures.iter().any(|c| *c > 0))
-        .map(|l| {
-            let parts: Vec<String> = Status::FAILURES
-                .iter()
-                .zip(l.failures)
-                .filter(|(_, c)| *c > 0)
-                .map(|(s, c)| format!("{s} {c}"))
-                .collect();
-            format!("level {}: {}", l.level, parts.join(", "))
-        })
-        .collect();
-    if !fails.is_empty() {
-        let _ = writeln!(
-            s,
-            "\nFailed shots (recorded as rows with null outcomes): {}",
-            fails.join("; ")
-        );
-    }
-    let missing: u64 = levels
-        .iter()
-        .map(|l| l.shots.saturating_sub(l.present))
-        .sum();
-    if missing > 0 {
-        let _ = writeln!(s, "\n**Incomplete**: {missing} planned shots are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
-    }
+    failures_note(&mut s, levels);
+    incomplete_note(
+        &mut s,
+        levels
+            .iter()
+            .map(|l| l.shots.saturating_sub(l.present))
+            .sum(),
+    );
     let subset: Vec<&str> = rec
         .gem
         .subset

@@ -270,7 +270,34 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             fixed_ci(l.mc_over_complete_ci),
         );
     }
-    let _ = writeln!(s, "\n## GEM split and UCM (scaled coordinates)\n");
+    ucm_table(&mut s, "GEM split and UCM (scaled coordinates)", levels);
+    failures_note(&mut s, levels);
+    let missing: u64 = levels
+        .iter()
+        .map(|l| l.shots.saturating_sub(l.present))
+        .sum();
+    let warn = warnings(rec, levels);
+    if !warn.is_empty() {
+        let _ = writeln!(s, "\n## Warnings\n");
+        for w in warn {
+            let _ = writeln!(s, "* {w}");
+        }
+    }
+    incomplete_note(&mut s, missing);
+    let subset: Vec<&str> = rec.line().subset.iter().map(|c| c.name()).collect();
+    let _ = writeln!(s, "\n## Conventions\n");
+    let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
+    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::experiment::manifest::Linearization::QStar => "q* as well", crate::experiment::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });
+    let _ = writeln!(s, "* dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV; at dV = 0 it equals ½ ln(k − 1) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
+    let _ = writeln!(s, "* dV population is dV of the injected noise itself, exact from its covariance and n: the estimate differs from it by sampling error only, since dV does not depend on the simulated outcomes.");
+    let _ = writeln!(s, "* Predictions: linear std = √(gᵀΣg); the O(ε⁴) mean shift and std complete the delta method to fourth order in the noise (third and fourth derivatives, the noise mean, skewness and kurtosis); `summary.parquet` also has the quadratic model's moments (`quadratic_mean_shift`, `quadratic_std`). MC/linear and MC/O(ε⁴) are the Monte-Carlo std over the prediction.");
+    let _ = writeln!(s, "* 95% intervals: for the standard deviations, the tangent variances and the linear/MC ratio, the large-sample interval of a sample variance from the fourth moment; for V_UCM, V_ORT, dV and dVz, a deterministic block bootstrap ({REPLICATES} replicates of up to 1000 blocks of consecutive shots, seeded by the manifest seed and the level).");
+    s
+}
+
+/// The UCM table of summary.md under `title` (the same for every task).
+pub(crate) fn ucm_table(s: &mut String, title: &str, levels: &[LevelSummary]) {
+    let _ = writeln!(s, "\n## {title}\n");
     let _ = writeln!(s, "| level | std normal | 95% CI | V_UCM | 95% CI | V_ORT | 95% CI | dV | 95% CI | dV population (± sampling sd) | dVz | 95% CI | dVz at dV = 0 |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for l in levels {
@@ -297,6 +324,11 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             fixed(l.dvz_baseline),
         );
     }
+}
+
+/// The failed shots of every level, by class, in summary.md (nothing when
+/// none failed).
+pub(crate) fn failures_note(s: &mut String, levels: &[LevelSummary]) {
     let fails: Vec<String> = levels
         .iter()
         .filter(|l| l.failures.iter().any(|c| *c > 0))
@@ -317,27 +349,11 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             fails.join("; ")
         );
     }
-    let missing: u64 = levels
-        .iter()
-        .map(|l| l.shots.saturating_sub(l.present))
-        .sum();
-    let warn = warnings(rec, levels);
-    if !warn.is_empty() {
-        let _ = writeln!(s, "\n## Warnings\n");
-        for w in warn {
-            let _ = writeln!(s, "* {w}");
-        }
-    }
+}
+
+/// summary.md's note on `missing` planned shots not on disk.
+pub(crate) fn incomplete_note(s: &mut String, missing: u64) {
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete**: {missing} planned shots are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
     }
-    let subset: Vec<&str> = rec.line().subset.iter().map(|c| c.name()).collect();
-    let _ = writeln!(s, "\n## Conventions\n");
-    let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
-    let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::experiment::manifest::Linearization::QStar => "q* as well", crate::experiment::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });
-    let _ = writeln!(s, "* dVz = ½ ln((k + dV)/(k/(k−1) − dV)) is the boundary-adapted Fisher z of dV; at dV = 0 it equals ½ ln(k − 1) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
-    let _ = writeln!(s, "* dV population is dV of the injected noise itself, exact from its covariance and n: the estimate differs from it by sampling error only, since dV does not depend on the simulated outcomes.");
-    let _ = writeln!(s, "* Predictions: linear std = √(gᵀΣg); the O(ε⁴) mean shift and std complete the delta method to fourth order in the noise (third and fourth derivatives, the noise mean, skewness and kurtosis); `summary.parquet` also has the quadratic model's moments (`quadratic_mean_shift`, `quadratic_std`). MC/linear and MC/O(ε⁴) are the Monte-Carlo std over the prediction.");
-    let _ = writeln!(s, "* 95% intervals: for the standard deviations, the tangent variances and the linear/MC ratio, the large-sample interval of a sample variance from the fourth moment; for V_UCM, V_ORT, dV and dVz, a deterministic block bootstrap ({REPLICATES} replicates of up to 1000 blocks of consecutive shots, seeded by the manifest seed and the level).");
-    s
 }
