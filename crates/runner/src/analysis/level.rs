@@ -146,10 +146,8 @@ impl Piece {
         if cfg.strike_rule() == StrikeRule::Exact {
             return None;
         }
-        if rec.geometry.is_none() {
-            return None;
-        }
-        let shot = airgem_core::goal::shoot(&rec.line().q_star, &cfg).ok()?;
+        let geometry = rec.geometry.as_ref()?;
+        let shot = airgem_core::goal::shoot(&geometry.q_star, &cfg).ok()?;
         Some(Piece {
             strike_time: shot.strike_time,
         })

@@ -79,13 +79,14 @@ pub enum TaskModel {
     Plane(TaskConfig<Plane>),
 }
 
-/// A task's noise model.
+/// A task's noise model (boxed: one per experiment, and the plane's is the
+/// larger).
 #[derive(Clone, Debug, PartialEq)]
 pub enum TaskNoise {
     /// Over the line task's 7 components.
-    Line(NoiseModel<N_TASK>),
+    Line(Box<NoiseModel<N_TASK>>),
     /// Over the plane task's 8 components.
-    Plane(NoiseModel<PLANE_N>),
+    Plane(Box<NoiseModel<PLANE_N>>),
 }
 
 fn vec2<const N: usize>(m: &[[f64; N]; N]) -> Vec<Vec<f64>> {
@@ -352,7 +353,7 @@ impl TaskNoise {
         let opt = |i: usize| sigma.get(i).copied().flatten();
         match kind {
             TaskKind::Line => NoiseModel::new(distribution, std::array::from_fn(opt), correlation)
-                .map(TaskNoise::Line)
+                .map(|m| TaskNoise::Line(Box::new(m)))
                 .map_err(why),
             TaskKind::Plane => NoiseModel::<PLANE_N>::for_task(
                 Plane::SPEC,
@@ -360,7 +361,7 @@ impl TaskNoise {
                 std::array::from_fn(opt),
                 correlation,
             )
-            .map(TaskNoise::Plane)
+            .map(|m| TaskNoise::Plane(Box::new(m)))
             .map_err(why),
         }
     }

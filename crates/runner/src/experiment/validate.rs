@@ -227,11 +227,11 @@ fn target_of(path: &str, t: &RawTarget, task: TaskKind) -> Result<Vec<f64>, Mani
     Ok(v)
 }
 
+/// An operating point, a target and an optional solve.
+type OperatingPoint = (Vec<f64>, Vec<f64>, Option<SolveSpec>);
+
 /// `q_star`, `target` and `solve`.
-fn operating_point(
-    raw: &RawManifest,
-    task: TaskKind,
-) -> Result<(Vec<f64>, Vec<f64>, Option<SolveSpec>), ManifestError> {
+fn operating_point(raw: &RawManifest, task: TaskKind) -> Result<OperatingPoint, ManifestError> {
     let spec = task.spec();
     let mut q_star = match task {
         TaskKind::Line => TaskVector::TABLE3.0.to_vec(),

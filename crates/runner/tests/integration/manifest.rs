@@ -329,7 +329,14 @@ fn shipped_manifests_parse_prepare_and_round_trip() {
         found.push(name);
     }
     found.sort();
-    for want in ["ci-small", "sweep", "thesis-appendix-c", "thesis-fig5", "plane", "ci-plane"] {
+    for want in [
+        "ci-small",
+        "sweep",
+        "thesis-appendix-c",
+        "thesis-fig5",
+        "plane",
+        "ci-plane",
+    ] {
         assert!(
             found.iter().any(|f| f == want),
             "experiments/{want}.json missing: {found:?}"

@@ -165,7 +165,7 @@ fn a_bad_plane_manifest_exits_2_and_creates_nothing() {
 /// validating reader.
 fn all_rows(out: &Path) -> Vec<Rows> {
     let ds = Dataset::open(out).unwrap();
-    let plan = ds.plan().clone();
+    let plan = *ds.plan();
     (0..ds.record().levels().len())
         .map(|level| {
             let mut rows: Option<Rows> = None;
@@ -387,8 +387,8 @@ fn at_small_noise_the_rest_points_covariance_is_j_sigma_j_transpose() {
             g.ellipse.unwrap(),
             g.linear_ellipse.unwrap(),
         );
-        for i in 0..3 {
-            let zi = z(g.linear_cov[i], cov[i], g.cov_ci[i].unwrap());
+        for (i, c) in cov.iter().enumerate() {
+            let zi = z(g.linear_cov[i], *c, g.cov_ci[i].unwrap());
             worst = worst.max(zi.abs());
             assert!(zi.abs() < 3.4, "level {}: cov[{i}] z = {zi}", l.level);
             // The complete prediction agrees with the linear one to
