@@ -20,6 +20,12 @@
 //! * **Partial data.** When fewer shots than planned are on disk, the
 //!   report's title says `PARTIAL: N of M shots` and every figure carries a
 //!   red `PARTIAL (N of M shots)` banner above its title ([`Coverage`]).
+//! * **The plane task.** A shot experiment of the plane task gets its own
+//!   report ([`PLANE_FIGURES`], [`PLANE_SWEEP_FIGURES`]): the rest points
+//!   with their measured and predicted 95% ellipses, the shot at q* on the
+//!   table, the 2-D normal and the tangent space, the sweep of each
+//!   rest-point component and of the distance; a plane sequence
+//!   experiment is refused ([`ReportError::Unsupported`]).
 //! * **Sequence experiments.** A results folder of closed-loop trial
 //!   sequences gets its own report ([`TRIAL_FIGURES`]): sequence 0 of each
 //!   controller against the trial index, the lag-1 autocorrelations and
@@ -53,6 +59,7 @@ mod fig_trials_gem;
 mod fig_trials_series;
 mod fig_trials_stats;
 mod gem_view;
+mod plane;
 mod plot;
 mod section_arm;
 mod section_density;
@@ -66,6 +73,7 @@ mod trials;
 mod util;
 
 pub use error::ReportError;
+pub use plane::{PLANE_FIGURES, PLANE_REGIMES_FIGURE, PLANE_SWEEP_FIGURES};
 pub use state::{report_state, ReportRecord, ReportState, REPORT_RECORD};
 
 use crate::analysis::level::LevelSummary;
@@ -302,6 +310,11 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
     let ds = Dataset::open(out)?;
     let task = ds.record().manifest.task;
     if task != airgem_core::task::TaskKind::Line {
+        // The plane task's shot experiments have their own report; its
+        // sequence experiments have none yet.
+        if task == airgem_core::task::TaskKind::Plane && !ds.is_sequence() {
+            return plane::report(&ds, out, opts);
+        }
         return Err(ReportError::Unsupported { task: task.name() });
     }
     let run = RunInfo::of(&ds);

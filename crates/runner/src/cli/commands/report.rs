@@ -31,6 +31,8 @@ pub fn write(out: &Path, level: Option<usize>) -> Result<String, CliError> {
     for f in &r.figures {
         let kind = if f.name.starts_with("trials_") {
             "sequence figure"
+        } else if f.name.starts_with("plane_") {
+            "plane figure"
         } else {
             "sweep plot"
         };

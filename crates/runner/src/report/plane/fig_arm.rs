@@ -1,0 +1,611 @@
+//! `plane_arm`: the arm's deterministic motion at q* up to the contact (a
+//! few poses and the mallet's path), the two discs at the contact, and the
+//! puck's path from P0 to rest with the rails and their bounces:
+//! re-simulated from the manifest's model, constants and tolerances (the
+//! only thing the plane report computes anew).
+
+use super::info::PlaneRun;
+use crate::report::plot::*;
+use crate::report::util::{fmt_g, min_max, pad, tick};
+use airgem_core::goal::impedance;
+use airgem_core::slide::Rails;
+use airgem_core::task::plane::{self, PlaneShot, X_P0, Y_P0};
+use airgem_core::trajectory::sample_each;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Samples of the mallet's path up to the contact.
+const PATH_SAMPLES: f64 = 600.0;
+/// Poses of the arm drawn before the one at the contact.
+pub(crate) const POSES: usize = 4;
+
+/// The earlier poses of the arm (its links' colour, faded).
+const C_ARM_LIGHT: Rgb = RGBColor(195, 180, 165);
+
+/// The arm's links: shoulder O, elbow A, mallet B, m.
+type Links = [[f64; 2]; 3];
+
+/// What the figure draws.
+pub(crate) struct ArmFigure {
+    /// The dynamics model, for the title.
+    pub model: String,
+    /// The puck's start P0, m.
+    pub p0: [f64; 2],
+    /// The target, m.
+    pub target: [f64; 2],
+    /// Mallet and puck radii, m.
+    pub radii: (f64, f64),
+    /// The rails, if any.
+    pub rails: Option<Rails>,
+    /// The shot at q*, or why it failed.
+    pub shot: Result<PlaneShot, String>,
+    /// Poses before the contact: (t s, links).
+    pub poses: Vec<(f64, Links)>,
+    /// The arm at the contact.
+    pub contact_pose: Option<Links>,
+    /// The mallet's path from t = 0 to the contact, m.
+    pub path: Vec<(f64, f64)>,
+    /// The puck's path: P0, the bounce points, the rest point, m.
+    pub puck_path: Vec<[f64; 2]>,
+    /// What could not be computed (besides a failed shot).
+    pub problems: Vec<String>,
+}
+
+fn links(length: f64, state: &[f64; 4], mallet: [f64; 2]) -> Links {
+    let (s1, c1) = state[0].sin_cos();
+    [[0.0, 0.0], [length * s1, length * c1], mallet]
+}
+
+/// Re-simulate the shot at q* for the figure.
+pub(crate) fn prepare(run: &PlaneRun) -> ArmFigure {
+    let cfg = &run.cfg;
+    let q = run.q_star;
+    let p = &cfg.problem;
+    let mut problems = Vec::new();
+    let shot = plane::shoot(&q, cfg).map_err(|e| e.to_string());
+    let t_end = match &shot {
+        Ok(s) if s.contact_time.is_finite() && s.contact_time > 0.0 => s.contact_time,
+        _ => p.horizon,
+    };
+    let mut samples = Vec::new();
+    if t_end.is_finite() && t_end > 0.0 {
+        let law = impedance(&q);
+        let r = sample_each(
+            p.model,
+            p.arm,
+            &law,
+            p.initial,
+            t_end,
+            t_end / PATH_SAMPLES,
+            &cfg.solver.ode,
+            &mut |s| samples.push(s),
+        );
+        if let Err(e) = r {
+            problems.push(format!("the arm's motion could not be sampled: {e}"));
+        }
+    }
+    let path = samples.iter().map(|s| (s.mallet[0], s.mallet[1])).collect();
+    let poses = if samples.is_empty() {
+        Vec::new()
+    } else {
+        (0..POSES)
+            .map(|k| {
+                let s = &samples[k * (samples.len() - 1) / POSES];
+                (s.t, links(p.arm.length, &s.state, s.mallet))
+            })
+            .collect()
+    };
+    let contact_pose = match plane::shoot_generic::<f64>(&q, cfg) {
+        Ok(c) => Some(links(p.arm.length, &c.state, c.mallet)),
+        Err(_) => None,
+    };
+    let p0 = [q[X_P0], q[Y_P0]];
+    let mut puck_path = Vec::new();
+    if let Ok(s) = &shot {
+        match plane::puck_legs(&q, cfg) {
+            Ok((_, legs)) => {
+                puck_path.extend(legs.iter().map(|l| l.start));
+                puck_path.push(s.rest);
+            }
+            Err(e) => problems.push(format!("the puck's legs could not be computed: {e}")),
+        }
+    }
+    ArmFigure {
+        model: p.model.to_string(),
+        p0,
+        target: run.target,
+        radii: (p.task.mallet_radius, p.task.puck_radius),
+        rails: p.task.rails,
+        shot,
+        poses,
+        contact_pose,
+        path,
+        puck_path,
+        problems,
+    }
+}
+
+/// `n bounces`, in words.
+pub(crate) fn bounces(n: usize) -> String {
+    match n {
+        0 => "no bounce".to_string(),
+        1 => "1 bounce".to_string(),
+        n => format!("{n} bounces"),
+    }
+}
+
+/// A circle of radius `r` about `c` as a polyline.
+fn circle(c: [f64; 2], r: f64) -> Vec<(f64, f64)> {
+    (0..=120)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 120.0;
+            (c[0] + r * a.cos(), c[1] + r * a.sin())
+        })
+        .collect()
+}
+
+/// The part of the segment a–b inside the box x0..x1 × y0..y1
+/// (Liang–Barsky), if any.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x0),
+        (dx, x1 - a.0),
+        (-dy, a.1 - y0),
+        (dy, y1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then_some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
+/// The pieces of the polyline `pts` inside the box (plotters does not
+/// clip: a point outside the axes would be drawn on their edge).
+pub(crate) fn clip_polyline(pts: &[(f64, f64)], bx: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for w in pts.windows(2) {
+        match clip_segment(w[0], w[1], bx) {
+            Some((a, b)) => {
+                if cur.last() != Some(&a) {
+                    if cur.len() >= 2 {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                    cur.clear();
+                    cur.push(a);
+                }
+                cur.push(b);
+            }
+            None => {
+                if cur.len() >= 2 {
+                    out.push(std::mem::take(&mut cur));
+                }
+                cur.clear();
+            }
+        }
+    }
+    if cur.len() >= 2 {
+        out.push(cur);
+    }
+    out
+}
+
+impl ArmFigure {
+    /// The rails' segments within the y-range from `y_lo`.
+    fn rail_segments(&self, y_lo: f64) -> Vec<[(f64, f64); 2]> {
+        self.rails.map_or(Vec::new(), |r| {
+            vec![
+                [(r.x[0], y_lo), (r.x[0], r.y_max)],
+                [(r.x[0], r.y_max), (r.x[1], r.y_max)],
+                [(r.x[1], r.y_max), (r.x[1], y_lo)],
+            ]
+        })
+    }
+
+    fn legend(&self, zoom: bool) -> Vec<(Swatch, Rgb, String)> {
+        let mut l = Vec::new();
+        let contact = self.shot.as_ref().ok().map(|s| s.contact_time);
+        if !zoom {
+            l.push((
+                Swatch::Line(2),
+                C_BLUE,
+                match contact {
+                    Some(t) => format!("mallet path B(t), 0 to the contact at {} s", tick(t)),
+                    None => "mallet path B(t) over the horizon".to_string(),
+                },
+            ));
+            if !self.poses.is_empty() {
+                l.push((
+                    Swatch::Line(2),
+                    C_ARM_LIGHT,
+                    format!(
+                        "the arm at t = {} s",
+                        self.poses
+                            .iter()
+                            .map(|p| tick(p.0))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+        if self.contact_pose.is_some() {
+            l.push((
+                Swatch::Line(4),
+                C_ARM,
+                "the arm at the contact: O–A–B".to_string(),
+            ));
+        }
+        if zoom {
+            l.push((
+                Swatch::Line(2),
+                C_BLUE,
+                format!("mallet disc, r_m = {} m", tick(self.radii.0)),
+            ));
+            l.push((
+                Swatch::Line(2),
+                BLACK_RGB,
+                format!("puck disc at P0, r_p = {} m", tick(self.radii.1)),
+            ));
+            if let Ok(s) = &self.shot {
+                l.push((
+                    Swatch::Line(3),
+                    C_PURPLE,
+                    format!(
+                        "mallet velocity v_B, |v_B| = {} m/s",
+                        fmt_g(s.v_mallet[0].hypot(s.v_mallet[1]), 4)
+                    ),
+                ));
+                l.push((
+                    Swatch::Line(3),
+                    C_ORANGE,
+                    format!(
+                        "puck launch velocity, {} m/s",
+                        fmt_g(s.v_puck[0].hypot(s.v_puck[1]), 4)
+                    ),
+                ));
+                l.push((Swatch::Dashed(1), C_GREY, "line of centres n".to_string()));
+            }
+        } else {
+            l.push((
+                Swatch::Dot(5),
+                BLACK_RGB,
+                format!(
+                    "puck at P0 = ({}, {}) m",
+                    tick(self.p0[0]),
+                    tick(self.p0[1])
+                ),
+            ));
+            if self.puck_path.len() >= 2 {
+                l.push((
+                    Swatch::Line(2),
+                    C_ORANGE,
+                    "the puck's path to rest".to_string(),
+                ));
+            }
+            if let Ok(s) = &self.shot {
+                l.push((
+                    Swatch::Cross,
+                    C_ORANGE,
+                    format!(
+                        "rest point ({}, {}) m, {}",
+                        fmt_g(s.rest[0], 6),
+                        fmt_g(s.rest[1], 6),
+                        bounces(s.bounces)
+                    ),
+                ));
+            }
+            l.push((
+                Swatch::Dot(4),
+                C_RED,
+                format!(
+                    "target ({}, {}) m",
+                    tick(self.target[0]),
+                    tick(self.target[1])
+                ),
+            ));
+            if self.rails.is_some() {
+                l.push((Swatch::Line(4), C_GREY, "rails".to_string()));
+            }
+            if self.shot.as_ref().is_ok_and(|s| s.bounces > 0) {
+                l.push((Swatch::Dot(5), C_GREY, "bounce off a rail".to_string()));
+            }
+        }
+        l
+    }
+
+    /// One panel: the whole scene, or (`zoom`) the contact.
+    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, zoom: bool) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        let title = if zoom {
+            "the contact (zoomed)"
+        } else {
+            "the table: arm, mallet path and the puck to rest"
+        };
+        let (r_m, r_p) = self.radii;
+        if zoom && self.shot.is_err() {
+            let why = self.shot.as_ref().err().cloned().unwrap_or_default();
+            return message_panel(area, title, &["the shot at q* failed:".to_string(), why]);
+        }
+        let mut xs: Vec<f64> = Vec::new();
+        let mut ys: Vec<f64> = Vec::new();
+        if zoom {
+            let h = 3.0 * (r_m + r_p);
+            xs.extend([self.p0[0] - h, self.p0[0] + h]);
+            ys.extend([self.p0[1] - h, self.p0[1] + h]);
+        } else {
+            for (x, y) in &self.path {
+                xs.push(*x);
+                ys.push(*y);
+            }
+            for p in self
+                .poses
+                .iter()
+                .flat_map(|p| p.1)
+                .chain(self.contact_pose.into_iter().flatten())
+                .chain(self.puck_path.iter().copied())
+                .chain([self.p0, self.target, [0.0, 0.0]])
+            {
+                xs.push(p[0]);
+                ys.push(p[1]);
+            }
+            if let Some(r) = self.rails {
+                xs.extend(r.x);
+                ys.push(r.y_max);
+            }
+        }
+        let (x0, x1) = min_max(xs).unwrap_or((-1.0, 1.0));
+        let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
+        let legend = self.legend(zoom);
+        let rows = self.legend(false).len().max(self.legend(true).len()) as i32;
+        let legend_h = rows * LEGEND_ROW + 8;
+        let (w, h) = area.dim_in_pixel();
+        let (chart_area, legend_area) = area.split_vertically(h as i32 - legend_h - 12);
+        let (margin, xl, yl, cap) = (12u32, 45u32, 60u32, CAPTION + 18);
+        let ch = h.saturating_sub(legend_h as u32 + 12);
+        let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
+        let ph = (ch.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
+        let frac = if zoom { 0.0 } else { 0.04 };
+        let ((x0, x1), (y0, y1)) =
+            equal_aspect(pad(x0, x1, frac, 0.1), pad(y0, y1, frac, 0.1), pw, ph);
+        let mut chart = ChartBuilder::on(&chart_area)
+            .caption(title, (FONT, CAPTION - 2))
+            .margin(margin)
+            .x_label_area_size(xl)
+            .y_label_area_size(yl)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .light_line_style(BLACK.mix(0.035))
+            .bold_line_style(BLACK.mix(0.14))
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .axis_desc_style((FONT, AXIS_DESC))
+            .label_style((FONT, TICKS))
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
+            .draw()?;
+        let bx = (x0, x1, y0, y1);
+        let inside = |p: &(f64, f64)| x0 <= p.0 && p.0 <= x1 && y0 <= p.1 && p.1 <= y1;
+        for seg in self.rail_segments(y0) {
+            lines(&mut chart, &seg, C_GREY.stroke_width(4), bx, false)?;
+        }
+        if !zoom {
+            for (_, l) in &self.poses {
+                let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
+                lines(&mut chart, &pts, C_ARM_LIGHT.stroke_width(2), bx, false)?;
+            }
+        }
+        lines(&mut chart, &self.path, C_BLUE.stroke_width(2), bx, false)?;
+        if let Some(l) = self.contact_pose {
+            let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
+            lines(&mut chart, &pts, C_ARM.stroke_width(4), bx, false)?;
+            chart.draw_series(
+                pts.iter()
+                    .skip(1)
+                    .filter(|p| inside(p))
+                    .map(|p| Circle::new(*p, 4, C_ARM.filled())),
+            )?;
+            if !zoom {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at(pts[1])
+                        + Text::new("A", (8, -16), (FONT, LEGEND).into_font().color(&C_ARM)),
+                ))?;
+            }
+        }
+        let path: Vec<(f64, f64)> = self.puck_path.iter().map(|p| (p[0], p[1])).collect();
+        let style = if zoom {
+            C_ORANGE.mix(0.6).stroke_width(1)
+        } else {
+            C_ORANGE.stroke_width(2)
+        };
+        lines(&mut chart, &path, style, bx, false)?;
+        if let Ok(s) = &self.shot {
+            if zoom {
+                lines(
+                    &mut chart,
+                    &circle(s.mallet, r_m),
+                    C_BLUE.stroke_width(2),
+                    bx,
+                    false,
+                )?;
+                lines(
+                    &mut chart,
+                    &circle(self.p0, r_p),
+                    BLACK.stroke_width(2),
+                    bx,
+                    false,
+                )?;
+                let reach = r_m + r_p;
+                let n = s.normal;
+                let centres = [
+                    (s.mallet[0] - n[0] * reach, s.mallet[1] - n[1] * reach),
+                    (self.p0[0] + n[0] * reach, self.p0[1] + n[1] * reach),
+                ];
+                lines(&mut chart, &centres, C_GREY.stroke_width(1), bx, true)?;
+                // Both velocities on one scale: the faster is 1.5 (r_m + r_p) long.
+                let vmax = s.v_mallet[0]
+                    .hypot(s.v_mallet[1])
+                    .max(s.v_puck[0].hypot(s.v_puck[1]));
+                if vmax > 0.0 && vmax.is_finite() {
+                    let k = 1.5 * reach / vmax;
+                    for (from, v, c) in [
+                        (s.mallet, s.v_mallet, C_PURPLE),
+                        (self.p0, s.v_puck, C_ORANGE),
+                    ] {
+                        arrow(&mut chart, from, [v[0] * k, v[1] * k], c, bx)?;
+                    }
+                }
+                chart.draw_series(std::iter::once(Circle::new(
+                    (s.contact[0], s.contact[1]),
+                    3,
+                    BLACK.filled(),
+                )))?;
+            } else {
+                chart.draw_series(std::iter::once(Cross::new(
+                    (s.rest[0], s.rest[1]),
+                    7,
+                    C_ORANGE.stroke_width(3),
+                )))?;
+            }
+        }
+        if !zoom {
+            chart.draw_series(std::iter::once(Circle::new(
+                (self.target[0], self.target[1]),
+                6,
+                C_RED.stroke_width(2),
+            )))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (self.p0[0], self.p0[1]),
+                5,
+                BLACK.filled(),
+            )))?;
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((0.0, 0.0))
+                    + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
+            ))?;
+            chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+            if let Ok(s) = &self.shot {
+                for p in self.puck_path.iter().skip(1).take(s.bounces) {
+                    chart.draw_series(std::iter::once(Circle::new(
+                        (p[0], p[1]),
+                        5,
+                        C_GREY.filled(),
+                    )))?;
+                    chart.draw_series(std::iter::once(Circle::new(
+                        (p[0], p[1]),
+                        5,
+                        BLACK.stroke_width(1),
+                    )))?;
+                }
+            }
+        }
+        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
+        Ok(())
+    }
+}
+
+/// The chart of a panel.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draw the polyline `pts` (dashed if `dashed`), clipped to the box `bx`.
+fn lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    pts: &[(f64, f64)],
+    style: ShapeStyle,
+    bx: (f64, f64, f64, f64),
+    dashed: bool,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    for piece in clip_polyline(pts, bx) {
+        if dashed {
+            chart.draw_series(DashedLineSeries::new(piece, 5, 3, style))?;
+        } else {
+            chart.draw_series(LineSeries::new(piece, style))?;
+        }
+    }
+    Ok(())
+}
+
+/// An arrow from `from` along `d` (data units) with a head a quarter of
+/// its length, drawn only if it lies inside the box `bx`.
+fn arrow<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    from: [f64; 2],
+    d: [f64; 2],
+    c: Rgb,
+    bx: (f64, f64, f64, f64),
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let to = (from[0] + d[0], from[1] + d[1]);
+    let head = 0.25;
+    let (s, co) = (0.45f64).sin_cos();
+    let back = [-d[0] * head, -d[1] * head];
+    let rot = |sign: f64| {
+        (
+            to.0 + back[0] * co - sign * back[1] * s,
+            to.1 + sign * back[0] * s + back[1] * co,
+        )
+    };
+    let tip = [to, rot(1.0), rot(-1.0)];
+    let inside = |p: &(f64, f64)| bx.0 <= p.0 && p.0 <= bx.1 && bx.2 <= p.1 && p.1 <= bx.3;
+    if !(tip.iter().all(inside) && inside(&(from[0], from[1]))) {
+        return Ok(());
+    }
+    chart.draw_series(LineSeries::new(
+        vec![(from[0], from[1]), to],
+        c.stroke_width(3),
+    ))?;
+    chart.draw_series(std::iter::once(Polygon::new(tip.to_vec(), c.filled())))?;
+    Ok(())
+}
+
+impl Figure for ArmFigure {
+    fn name(&self) -> &'static str {
+        "plane_arm"
+    }
+    fn size(&self) -> (u32, u32) {
+        (1250, 820)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE)?;
+        let root = root.titled(
+            &format!("The shot at q* on the table ({} model)", self.model),
+            (FONT, CAPTION + 2),
+        )?;
+        let (w, _) = root.dim_in_pixel();
+        let (left, right) = root.split_horizontally(w * 11 / 20);
+        self.panel(&left, false)?;
+        self.panel(&right, true)?;
+        Ok(())
+    }
+}
