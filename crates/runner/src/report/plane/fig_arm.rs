@@ -307,12 +307,19 @@ impl ArmFigure {
                 l.push((
                     Swatch::Cross,
                     C_ORANGE,
-                    format!(
-                        "rest point ({}, {}) m, {}",
-                        fmt_g(s.rest[0], 6),
-                        fmt_g(s.rest[1], 6),
-                        bounces(s.bounces)
-                    ),
+                    match self.rails {
+                        Some(_) => format!(
+                            "rest point ({}, {}) m, {}",
+                            fmt_g(s.rest[0], 6),
+                            fmt_g(s.rest[1], 6),
+                            bounces(s.bounces)
+                        ),
+                        None => format!(
+                            "rest point ({}, {}) m",
+                            fmt_g(s.rest[0], 6),
+                            fmt_g(s.rest[1], 6)
+                        ),
+                    },
                 ));
             }
             l.push((

@@ -24,8 +24,9 @@ pub(crate) const MM: Length = Length {
 };
 
 impl Length {
-    /// The unit for lengths up to `extent` m: m from 1 m, mm from 1 mm,
-    /// else µm (so an axis's largest value is at least 1 in its unit).
+    /// The unit for lengths up to `extent` m: m from 1 m, mm from 1 mm, µm
+    /// from 1 µm, else nm (so an axis's largest value is at least 1 in its
+    /// unit).
     pub fn for_extent(extent: f64) -> Length {
         if !(extent.is_finite() && extent > 0.0) || extent >= 1.0 {
             Length {
@@ -34,10 +35,15 @@ impl Length {
             }
         } else if extent >= 1e-3 {
             MM
-        } else {
+        } else if extent >= 1e-6 {
             Length {
                 metres: 1e-6,
                 unit: "µm",
+            }
+        } else {
+            Length {
+                metres: 1e-9,
+                unit: "nm",
             }
         }
     }
@@ -191,6 +197,7 @@ mod tests {
         assert_eq!(Length::for_extent(2.0).unit, "m");
         assert_eq!(Length::for_extent(0.01).unit, "mm");
         assert_eq!(Length::for_extent(1e-5).unit, "µm");
+        assert_eq!(Length::for_extent(5e-7).unit, "nm");
         let e = [3.0, 1.0, 30.0];
         let b = ellipse_box(e);
         let pts = ellipse_points([0.0, 0.0], e, 720);

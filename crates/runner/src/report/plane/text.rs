@@ -121,8 +121,13 @@ in mm²."
     b.push(Block::Section("Figures".to_string()));
     b.push(Block::Para(format!(
         "Each figure is in `figures/` as PNG and SVG with the same basename. `plane_rest`, `plane_gem_normal` and \
-`plane_gem_tangent` show level {}; the sweep plots show every level.",
-        d.level
+`plane_gem_tangent` show level {}{}.",
+        d.level,
+        if summary.len() >= 2 {
+            "; the sweep plots show every level"
+        } else {
+            ""
+        }
     )));
     figure_blocks(&mut b, d.figures, d.skipped);
     b
