@@ -16,8 +16,8 @@ pub const PLANE_SWEEP_FIGURES: [&str; 3] = ["sweep_goal_x", "sweep_goal_y", "swe
 /// Basename of the stick/slide and bounce figure (drawn where they vary).
 pub const PLANE_REGIMES_FIGURE: &str = "plane_regimes";
 
-/// Trapezoid nodes of the mean distance's angular integral.
-const ANGLES: usize = 512;
+/// Simpson intervals (even) of the mean distance's angular integral.
+const ANGLES: usize = 256;
 
 /// The mean and standard deviation of |e| for a zero-mean Gaussian e with
 /// covariance `c` (xx, xy, yy): with eigenvalues λ1, λ2, E|e| = √(π/2) ·
@@ -34,13 +34,25 @@ pub(crate) fn gaussian_distance(c: Cov2) -> Option<(f64, f64)> {
     if l1 < 0.0 || mean - r < -1e-12 * l1.abs() {
         return None;
     }
-    let avg = (0..ANGLES)
+    // The integrand's average over the full turn is its average over a
+    // quarter, where it is smooth: Simpson's rule.
+    let h = std::f64::consts::FRAC_PI_2 / ANGLES as f64;
+    let f = |phi: f64| (l1 * phi.cos().powi(2) + l2 * phi.sin().powi(2)).sqrt();
+    let simpson = (0..=ANGLES)
         .map(|k| {
-            let phi = std::f64::consts::TAU * k as f64 / ANGLES as f64;
-            (l1 * phi.cos().powi(2) + l2 * phi.sin().powi(2)).sqrt()
+            let w = if k == 0 || k == ANGLES {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * f(k as f64 * h)
         })
         .sum::<f64>()
-        / ANGLES as f64;
+        * h
+        / 3.0;
+    let avg = simpson / std::f64::consts::FRAC_PI_2;
     let m = (std::f64::consts::PI / 2.0).sqrt() * avg;
     Some((m, (l1 + l2 - m * m).max(0.0).sqrt()))
 }
@@ -365,8 +377,8 @@ mod tests {
         assert!((s - 2.0 * ((4.0 - std::f64::consts::PI) / 2.0).sqrt()).abs() < 1e-12);
         // One direction only: |N(0, λ)| is half-normal, mean √(2λ/π).
         let (m, s) = gaussian_distance([0.0, 0.0, 9.0]).unwrap();
-        assert!((m - 3.0 * (2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-5);
-        assert!((s - 3.0 * (1.0 - 2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-5);
+        assert!((m - 3.0 * (2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-9);
+        assert!((s - 3.0 * (1.0 - 2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-9);
         assert!(gaussian_distance([1.0, 2.0, 1.0]).is_none());
         assert!(gaussian_distance([f64::NAN, 0.0, 1.0]).is_none());
     }
