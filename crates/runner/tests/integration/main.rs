@@ -21,6 +21,7 @@ mod linearization;
 mod lock;
 mod manifest;
 mod plane;
+mod plane_report;
 mod previous_release;
 mod report;
 mod report_numbers;
