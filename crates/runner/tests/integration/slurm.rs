@@ -645,3 +645,38 @@ fn cluster_cancelled_task_is_named_by_status_and_resubmit_completes_identically(
     let o = airgem_env(&["slurm", "--resubmit", os], &c.env());
     assert!(assert_ok(&o, "second resubmit").contains("nothing to resubmit"));
 }
+
+/// A plane-task experiment as a 2-task array equals its single-process run
+/// (parts, summary, report), file for file: the cluster path takes its
+/// columns and statistics from the task as the local one does.
+#[test]
+fn a_plane_array_of_2_equals_the_single_process_run() {
+    let _g = serial();
+    let Some(c) = Cluster::start() else { return };
+    let tmp = TempDir::new().unwrap();
+    let manifest = json!({
+        "name": "slurm-plane",
+        "goal": "plane",
+        "solve": {"vary": ["kappa_a", "theta_o0"]},
+        "target": [1.5, 5.0],
+        "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "x_p0": 1e-3, "y_p0": 1e-3},
+                  "relative": true},
+        "levels": [0.5, 1.0],
+        "shots": 4000,
+        "seed": 2026,
+        "chunk": 500
+    });
+    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let single = tmp.path().join("single");
+    assert_ok(&run(&m, &single, &[]), "single-process plane run");
+    let out = tmp.path().join("array");
+    let o = airgem_env(
+        &["slurm", s(&m), "--tasks", "2", "--out", s(&out), "--submit"],
+        &c.env(),
+    );
+    let stdout = assert_ok(&o, "airgem slurm --submit (plane)");
+    let (_, finish) = job_ids(&stdout);
+    wait_finished(&out, &finish, Duration::from_secs(600));
+    assert_same_cluster_files(&single, &out);
+    assert!(out.join("figures/plane_rest.png").is_file());
+}
