@@ -526,3 +526,88 @@ fn the_plane_records_derived_section_is_keyed_by_its_names() {
         "{e}"
     );
 }
+
+#[test]
+fn damaged_and_foreign_plane_files_are_caught() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(
+        tmp.path(),
+        "m.json",
+        &plane_manifest(400, json!([0.5, 1.0])),
+    );
+    let other = write_manifest(
+        tmp.path(),
+        "other.json",
+        &set_field(plane_manifest(400, json!([0.5, 1.0])), "/seed", json!(12)),
+    );
+    let line = write_manifest(
+        tmp.path(),
+        "line.json",
+        &json!({"name": "line", "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3}},
+                "levels": [0.5, 1.0], "shots": 400, "seed": 11, "chunk": 100}),
+    );
+    let (reference, out) = (tmp.path().join("reference"), tmp.path().join("out"));
+    let (foreign, line_out) = (tmp.path().join("foreign"), tmp.path().join("line"));
+    run_no_report_ok(&m, &reference, &[]);
+    run_no_report_ok(&m, &out, &[]);
+    run_no_report_ok(&other, &foreign, &[]);
+    run_no_report_ok(&line, &line_out, &[]);
+    // A truncated part, a part of another plane experiment and a line-task
+    // part, each with a valid digest file of its own: none is accepted.
+    let truncated = out.join("shots/level=0/part-00001.parquet");
+    let bytes = fs::read(&truncated).unwrap();
+    fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    for (src, k) in [(&foreign, 2), (&line_out, 3)] {
+        let rel = format!("level=1/part-0000{k}.parquet");
+        fs::copy(src.join("shots").join(&rel), out.join("shots").join(&rel)).unwrap();
+        fs::copy(
+            src.join("digests").join(format!("{rel}.sha256")),
+            out.join("digests").join(format!("{rel}.sha256")),
+        )
+        .unwrap();
+    }
+    let v = airgem(&["verify", s(&out)]);
+    assert!(!v.status.success());
+    let said = text(&v.stdout) + &text(&v.stderr);
+    for p in [
+        "level=0/part-00001",
+        "level=1/part-00002",
+        "level=1/part-00003",
+    ] {
+        assert!(said.contains(p), "verify must name {p}: {said}");
+    }
+    let stdout = run_no_report_ok(&m, &out, &[]);
+    assert!(says_redone(&stdout, 3), "{stdout}");
+    assert_same_dataset(&out, &reference);
+    // A changed byte of summary.parquet, at every 61st byte, is caught by
+    // `status` and `verify`.
+    let summary = out.join("summary.parquet");
+    let good = fs::read(&summary).unwrap();
+    for i in (0..good.len()).step_by(61) {
+        let mut bad = good.clone();
+        bad[i] ^= 0x01;
+        fs::write(&summary, &bad).unwrap();
+        assert_ne!(
+            airgem(&["status", s(&out)]).status.code(),
+            Some(0),
+            "byte {i}"
+        );
+        assert!(!airgem(&["verify", s(&out)]).status.success(), "byte {i}");
+    }
+    fs::write(&summary, &good).unwrap();
+    assert_eq!(airgem(&["status", s(&out)]).status.code(), Some(0));
+    // A normal-basis entry of manifest.json edited by one ulp, with every
+    // digest recomputed, is refused: it is no longer the basis the
+    // Jacobian and the scales give.
+    let path = out.join("manifest.json");
+    let mut rec = Record::parse(&fs::read_to_string(&path).unwrap()).unwrap();
+    let b = rec.derived.normal_basis.as_mut().unwrap();
+    let v = &mut b[1].0[0].1;
+    *v = f64::from_bits(v.to_bits() + 1);
+    rec.derived_digest = rec.derived.digest();
+    fs::write(&path, rec.to_text()).unwrap();
+    let o = airgem(&["verify", s(&out)]);
+    assert!(!o.status.success());
+    let e = text(&o.stderr);
+    assert!(e.contains("manifest.json"), "{e}");
+}
