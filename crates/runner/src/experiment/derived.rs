@@ -316,15 +316,33 @@ pub struct ControllerGains {
     pub controller: String,
     /// Its law (`gem`, `lq` or `none`).
     pub law: String,
-    /// γ_P, the gain on the goal error (dimensionless).
+    /// γ_P, the gain on the goal error (dimensionless); for a goal of
+    /// m > 1 components the gain along the first normal direction v_1.
     pub normal_gain: f64,
     /// γ_T, the gain along the GEM (dimensionless).
     pub tangent_gain: f64,
+    /// The gain γ_P,i along each normal direction v_1..v_m, in the order of
+    /// `normal_basis` (m > 1 only; the first is `normal_gain`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_gains: Option<Vec<f64>>,
+}
+
+impl ControllerGains {
+    /// The gain along each of the `m` normal directions: `normal_gains`
+    /// when it has m entries, else `normal_gain` for every direction (for
+    /// m = 1, `[normal_gain]`).
+    pub fn direction_gains(&self, m: usize) -> Vec<f64> {
+        match &self.normal_gains {
+            Some(g) if g.len() == m => g.clone(),
+            _ => vec![self.normal_gain; m],
+        }
+    }
 }
 
 /// What a sequence experiment derives beyond a shot experiment: the gains
 /// of every controller (an `lq` controller's implied by its weights and
-/// the sensitivity) and the execution noise's moments.
+/// the sensitivity, per normal direction for m > 1) and the execution
+/// noise's moments.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SequenceDerived {
@@ -362,6 +380,7 @@ impl SequenceDerived {
                         law: c.law.name().to_string(),
                         normal_gain,
                         tangent_gain,
+                        normal_gains: (gem.m() > 1).then(|| c.law.normal_gains(&gem.sensitivities)),
                     }
                 })
                 .collect(),

@@ -100,7 +100,11 @@ struct RawController {
 
 /// A controller's correction law between trials (d the scaled deviation
 /// of the executed trial from q*, e its goal error, g_s the scaled
-/// gradient, n = g_s/|g_s|, P_T = I − nnᵀ).
+/// gradient, n = g_s/|g_s|, P_T = I − nnᵀ). For a goal of m > 1
+/// components, with the scaled Jacobian J_s = Σ_i σ_i u_i v_iᵀ, the normal
+/// part acts per normal direction: u = −Σ_i γ_P,i v_i (u_iᵀe)/σ_i − γ_T P_T d
+/// (for `gem` every γ_P,i = γ_P, so the normal part is −γ_P J_s⁺ e; for m = 1
+/// it is the line law below, u_1 = 1 and v_1 = n).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Law {
     /// u = −γ_P (e/|g_s|) n − γ_T P_T d, gains dimensionless in [0, 2).
@@ -138,6 +142,10 @@ impl Law {
     /// The gains (γ_P, γ_T) the law applies, for sensitivity |g_s| (m per
     /// unit of u): given for `gem`, zero for `none`, and for `lq`
     /// γ_P = (α|g_s|² + λ)/(α|g_s|² + β + λ), γ_T = λ/(β + λ).
+    ///
+    /// For a goal of m > 1 components the sensitivity of normal direction
+    /// v_i is the singular value σ_i of the scaled Jacobian, and the gain
+    /// along v_i is `gains(σ_i).0` ([`Law::normal_gains`]).
     pub fn gains(self, sensitivity: f64) -> (f64, f64) {
         match self {
             Law::Gem {
@@ -151,6 +159,16 @@ impl Law {
             } => lq_gains(alpha, beta, lambda, sensitivity),
             Law::None => (0.0, 0.0),
         }
+    }
+
+    /// The gain γ_P,i along each normal direction v_i, for the
+    /// sensitivities σ_1..σ_m (the singular values of the scaled Jacobian,
+    /// in the order of the normal basis): γ_P for every direction under
+    /// `gem`, 0 under `none`, and under `lq` the one-step optimum of each
+    /// direction, (ασ_i² + λ)/(ασ_i² + β + λ). For m = 1 it is
+    /// `[gains(σ_1).0]`.
+    pub fn normal_gains(self, sensitivities: &[f64]) -> Vec<f64> {
+        sensitivities.iter().map(|s| self.gains(*s).0).collect()
     }
 }
 
@@ -360,9 +378,12 @@ impl SequenceSpec {
 }
 
 /// The gains (γ_P, γ_T) implied by the one-step optimal control of the
-/// linearised model for weights α on the squared goal error e², β on the
-/// squared correction |u|² and λ on the squared trial-to-trial change |d|²
-/// (each weight per unit of its squared quantity), with the sensitivity
+/// linearised model (for m > 1, of each normal direction v_i with its σ_i
+/// as the sensitivity: the cost separates over the directions, since
+/// |e_{k+1}|² = Σ_i (u_iᵀe_k + σ_i v_iᵀu)² for the linearised goal) for
+/// weights α on the squared goal error e², β on the squared correction
+/// |u|² and λ on the squared trial-to-trial change |d|² (each weight per
+/// unit of its squared quantity), with the sensitivity
 /// |g_s| (goal units per unit of the scaled coordinates):
 /// γ_P = (α|g_s|² + λ)/(α|g_s|² + β + λ) for the coordinate along g_s, and
 /// γ_T = λ/(β + λ) for a coordinate along the goal-equivalent manifold
@@ -406,5 +427,24 @@ mod tests {
         assert_eq!(lq_gains(2.0, 1.0, 0.0, 3.0), (18.0 / 19.0, 0.0));
         let (p, t) = lq_gains(2.0, 1.0, 0.5, 3.0);
         assert!((p - 18.5 / 19.5).abs() < 1e-15 && (t - 1.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn normal_gains_are_per_direction_and_the_line_gain_for_one_direction() {
+        let lq = Law::Lq {
+            alpha: 2.0,
+            beta: 1.0,
+            lambda: 0.5,
+        };
+        // σ = 3 and σ = 0.5: (2·9 + 0.5)/(2·9 + 1.5) and (0.5 + 0.5)/(0.5 + 1.5).
+        let g = lq.normal_gains(&[3.0, 0.5]);
+        assert!((g[0] - 18.5 / 19.5).abs() < 1e-15 && (g[1] - 0.5).abs() < 1e-15);
+        assert_eq!(lq.normal_gains(&[3.0]), vec![lq.gains(3.0).0]);
+        let gem = Law::Gem {
+            normal_gain: 0.7,
+            tangent_gain: 0.1,
+        };
+        assert_eq!(gem.normal_gains(&[3.0, 0.5]), vec![0.7, 0.7]);
+        assert_eq!(Law::None.normal_gains(&[3.0, 0.5]), vec![0.0, 0.0]);
     }
 }
