@@ -44,6 +44,9 @@
 
 use crate::analysis::series::log_log_slope;
 
+mod cross;
+pub use cross::{Combination, CrossModel};
+
 /// One coordinate's linear model: correction gain γ (dimensionless) and the
 /// process and execution noise variances σ_w², σ_η² (the coordinate's units
 /// squared).

@@ -8,6 +8,8 @@ use crate::experiment::record::Record;
 use airgem_core::status::Status;
 use std::fmt::Write as _;
 
+mod goal;
+
 /// Below this many sequences per partition summary.md warns that the
 /// bootstrap intervals cannot be trusted.
 pub const FEW_SEQUENCES: u64 = 10;
@@ -71,14 +73,20 @@ pub fn columns(dims: usize) -> Columns<TrialSummary> {
     c
 }
 
-/// The bytes of a sequence experiment's `summary.parquet` ([`columns`]),
-/// recording `parts_digest`.
+/// The bytes of a sequence experiment's `summary.parquet` ([`columns`]; a
+/// goal of m > 1 components, [`goal::columns`]), recording `parts_digest`.
 pub fn encode_parquet(
     rec: &Record,
     rows: &[TrialSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    columns(rec.line().tangent_basis.len()).encode(rows, &rec.engine, parts_digest)
+    let dims = rec.gem.tangent_basis.len();
+    let cols = if rec.gem.m() > 1 {
+        goal::columns(rec, dims)
+    } else {
+        columns(dims)
+    };
+    cols.encode(rows, &rec.engine, parts_digest)
 }
 
 fn num(v: Option<f64>) -> String {
@@ -190,8 +198,12 @@ fn gain_table(s: &mut String, rows: &[TrialSummary]) {
     }
 }
 
-/// The human-readable `summary.md` of a sequence experiment.
+/// The human-readable `summary.md` of a sequence experiment (a goal of
+/// m > 1 components: [`goal::markdown`]).
 pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
+    if rec.gem.m() > 1 {
+        return goal::markdown(rec, rows);
+    }
     let m = &rec.manifest;
     let mut s = String::new();
     let _ = writeln!(s, "# Summary: {}\n", m.name);

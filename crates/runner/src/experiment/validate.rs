@@ -41,12 +41,6 @@ impl Manifest {
         let sigma = noise.sigma.clone();
         let levels = levels(raw.levels)?;
         let design = design(raw.shots, &raw.sequence)?;
-        if task != TaskKind::Line && matches!(design, Design::Sequence(_)) {
-            return Err(err(
-                "sequence",
-                "trial sequences run the line task only in this release: the plane task's normal space is two-dimensional and its controllers are not built yet",
-            ));
-        }
         let chunk = chunk(raw.chunk, &design, levels.len())?;
         let (scale, explicit_scale) = scale(raw.scale, spec)?;
         let subset_given = raw.subset.is_some();
