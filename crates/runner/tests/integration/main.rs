@@ -20,6 +20,7 @@ mod integrity;
 mod linearization;
 mod lock;
 mod manifest;
+mod plane_sequence;
 mod previous_release;
 mod report;
 mod report_real_run;

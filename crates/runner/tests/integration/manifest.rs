@@ -320,11 +320,11 @@ fn shipped_manifests_parse_prepare_and_round_trip() {
         assert_canonical_fixed_point(&m, &name);
         let exp = Experiment::prepare(m.clone()).unwrap_or_else(|e| panic!("{name}: {e}"));
         if m.solve.is_some() {
-            assert!(
-                (exp.y_star() - m.target[0]).abs() < 1e-8,
-                "{name}: f(q*) = {}",
-                exp.y_star()
-            );
+            // The goal at q* is the target, component by component.
+            assert_eq!(exp.goal_star.len(), m.target.len(), "{name}");
+            for (g, t) in exp.goal_star.iter().zip(&m.target) {
+                assert!((g - t).abs() < 1e-8, "{name}: g(q*) = {:?}", exp.goal_star);
+            }
         }
         found.push(name);
     }
