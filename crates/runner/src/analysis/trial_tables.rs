@@ -9,6 +9,7 @@ use airgem_core::status::Status;
 use numbers::Cell;
 use std::fmt::Write as _;
 
+mod goal;
 pub mod numbers;
 
 /// Below this many sequences per partition summary.md warns that the
@@ -74,14 +75,20 @@ pub fn columns(dims: usize) -> Columns<TrialSummary> {
     c
 }
 
-/// The bytes of a sequence experiment's `summary.parquet` ([`columns`]),
-/// recording `parts_digest`.
+/// The bytes of a sequence experiment's `summary.parquet` ([`columns`]; a
+/// goal of m > 1 components, [`goal::columns`]), recording `parts_digest`.
 pub fn encode_parquet(
     rec: &Record,
     rows: &[TrialSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    columns(rec.line().tangent_basis.len()).encode(rows, &rec.engine, parts_digest)
+    let dims = rec.gem.tangent_basis.len();
+    let cols = if rec.gem.m() > 1 {
+        goal::columns(rec, dims)
+    } else {
+        columns(dims)
+    };
+    cols.encode(rows, &rec.engine, parts_digest)
 }
 
 /// Goal errors are written in mm in `summary.md` and in the report of a
@@ -457,8 +464,12 @@ fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
     tally
 }
 
-/// The human-readable `summary.md` of a sequence experiment.
+/// The human-readable `summary.md` of a sequence experiment (a goal of
+/// m > 1 components: [`goal::markdown`]).
 pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
+    if rec.gem.m() > 1 {
+        return goal::markdown(rec, rows);
+    }
     let m = &rec.manifest;
     let mut s = String::new();
     let _ = writeln!(s, "# Summary: {}\n", m.name);

@@ -171,7 +171,7 @@ impl Experiment {
     }
 
     /// The line task's geometry, for code that runs the line task only
-    /// (the manifest refuses a sequence of another task).
+    /// (callers check the task first).
     pub fn line(&self) -> &airgem_core::gem::Geometry {
         self.geometry
             .as_ref()

@@ -285,8 +285,8 @@ impl Record {
     }
 
     /// The line task's geometry, for code that runs on line-task records
-    /// only (sequences, the line task's report): every caller checks the
-    /// task first (the manifest refuses a sequence of another task, and
+    /// only (the line task's summaries and report): every caller checks the
+    /// task first (the sequence code reads the GEM for any task, and
     /// `report` and `gem --from` refuse another task's folder).
     pub fn line(&self) -> &Geometry {
         self.geometry

@@ -226,6 +226,17 @@ pub fn default_level(levels: usize) -> usize {
     levels.saturating_sub(1) / 2
 }
 
+/// Does this release draw a report of `rec`'s experiment? Every shot
+/// experiment and the line task's sequence experiments: `Err` names what
+/// has none (a plane sequence experiment).
+pub fn draws(rec: &crate::experiment::Record) -> Result<(), ReportError> {
+    let task = rec.manifest.task;
+    if task != airgem_core::task::TaskKind::Line && rec.manifest.sequence().is_some() {
+        return Err(ReportError::Unsupported { task: task.name() });
+    }
+    Ok(())
+}
+
 /// Draw every figure and write the report for results directory `out`,
 /// showing the default level ([`default_level`]) in Figures 4-6.
 pub fn report(out: &Path) -> Result<Report, ReportError> {

@@ -22,6 +22,7 @@ mod lock;
 mod manifest;
 mod plane;
 mod plane_report;
+mod plane_sequence;
 mod previous_release;
 mod report;
 mod report_numbers;

@@ -107,9 +107,19 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
     }
     if let Some(d) = &exp.derived.sequence {
         for g in d.gains.iter().filter(|g| g.law == "lq") {
+            let normal = match &g.normal_gains {
+                // One gain per normal direction v_1 .. v_m.
+                Some(v) => v
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| format!("gamma_P,{} = {x:.6}", i + 1))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                None => format!("gamma_P = {:.6}", g.normal_gain),
+            };
             text += &format!(
-                "controller {} (lq): implied gains gamma_P = {:.6}, gamma_T = {:.6}\n",
-                g.controller, g.normal_gain, g.tangent_gain
+                "controller {} (lq): implied gains {normal}, gamma_T = {:.6}\n",
+                g.controller, g.tangent_gain
             );
         }
     }
@@ -150,7 +160,10 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
             r.redone - r.redone_parts.len() as u64
         );
     }
-    if !a.no_report && a.shard.is_none() {
+    let draws = crate::report::draws(&crate::experiment::Record::of(&exp));
+    if let (false, None, Err(e)) = (a.no_report, a.shard, &draws) {
+        text += &format!("report: not drawn: {e}\n");
+    } else if !a.no_report && a.shard.is_none() {
         text += &super::report::write(&out, None)?;
     } else if a.shard.is_none() {
         let state = crate::report::report_state(&out)
