@@ -464,6 +464,22 @@ fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
     tally
 }
 
+/// summary.md's notes on planned sequences not on disk and on too few
+/// sequences (`units` per partition) for the bootstrap (nothing when
+/// neither applies).
+pub(super) fn completeness(s: &mut String, rows: &[TrialSummary], units: u64) {
+    let missing: u64 = rows
+        .iter()
+        .map(|t| t.sequences.saturating_sub(t.present))
+        .sum();
+    if missing > 0 {
+        let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
+    }
+    if units < FEW_SEQUENCES {
+        let _ = writeln!(s, "\n**Few sequences**: the intervals resample {units} sequences; with fewer than {FEW_SEQUENCES} the bootstrap sees too few units to be trusted (intervals come out too narrow). Run more sequences before reading them.");
+    }
+}
+
 /// The human-readable `summary.md` of a sequence experiment (a goal of
 /// m > 1 components: [`goal::markdown`]).
 pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
@@ -510,16 +526,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
             |t| &t.tangent[i],
         ));
     }
-    let missing: u64 = rows
-        .iter()
-        .map(|t| t.sequences.saturating_sub(t.present))
-        .sum();
-    if missing > 0 {
-        let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
-    }
-    if m.units() < FEW_SEQUENCES {
-        let _ = writeln!(s, "\n**Few sequences**: the intervals resample {} sequences; with fewer than {FEW_SEQUENCES} the bootstrap sees too few units to be trusted (intervals come out too narrow). Run more sequences before reading them.", m.units());
-    }
+    completeness(&mut s, rows, m.units());
     conventions(&mut s, tally);
     s
 }

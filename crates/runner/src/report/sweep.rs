@@ -7,19 +7,30 @@ use super::plot;
 use super::symbols::symbol;
 use crate::analysis::level::{Interval, LevelSummary};
 
-fn pts(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Option<f64>) -> Vec<(f64, f64)> {
+pub(crate) fn pts(
+    rows: &[LevelSummary],
+    f: impl Fn(&LevelSummary) -> Option<f64>,
+) -> Vec<(f64, f64)> {
     rows.iter()
         .filter_map(|r| f(r).map(|y| (r.noise, y)))
         .collect()
 }
 
-fn band(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Interval) -> Vec<(f64, f64, f64)> {
+pub(crate) fn band(
+    rows: &[LevelSummary],
+    f: impl Fn(&LevelSummary) -> Interval,
+) -> Vec<(f64, f64, f64)> {
     rows.iter()
         .filter_map(|r| f(r).map(|(lo, hi)| (r.noise, lo, hi)))
         .collect()
 }
 
-fn series(label: &str, points: Vec<(f64, f64)>, color: plot::Rgb, look: Look) -> SweepSeries {
+pub(crate) fn series(
+    label: &str,
+    points: Vec<(f64, f64)>,
+    color: plot::Rgb,
+    look: Look,
+) -> SweepSeries {
     SweepSeries {
         label: label.to_string(),
         points,
@@ -29,7 +40,12 @@ fn series(label: &str, points: Vec<(f64, f64)>, color: plot::Rgb, look: Look) ->
     }
 }
 
-fn panel(title: &str, y_desc: &str, log_y: bool, series: Vec<SweepSeries>) -> SweepPanel {
+pub(crate) fn panel(
+    title: &str,
+    y_desc: &str,
+    log_y: bool,
+    series: Vec<SweepSeries>,
+) -> SweepPanel {
     SweepPanel {
         title: title.to_string(),
         y_desc: y_desc.to_string(),

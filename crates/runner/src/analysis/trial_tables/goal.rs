@@ -6,8 +6,9 @@
 
 use super::numbers::{self, Cell};
 use super::{
-    coordinate_columns, coordinate_table, md_table, prediction, predictions as marked_predictions,
-    scaled, stat_cell, stat_columns, strings, Against, Tally, FEW_SEQUENCES, MM_PER_M,
+    completeness, coordinate_columns, coordinate_table, md_table, prediction,
+    predictions as marked_predictions, scaled, stat_cell, stat_columns, strings, Against, Tally,
+    MM_PER_M,
 };
 use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::table::Columns;
@@ -343,16 +344,7 @@ pub(super) fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
             |t| &t.tangent[i],
         );
     }
-    let missing: u64 = rows
-        .iter()
-        .map(|t| t.sequences.saturating_sub(t.present))
-        .sum();
-    if missing > 0 {
-        let _ = writeln!(s, "\n**Incomplete**: {missing} planned sequences are not on disk (an interrupted or sharded run); rerun or finish the shards, then `airgem summarize`.");
-    }
-    if manifest.units() < FEW_SEQUENCES {
-        let _ = writeln!(s, "\n**Few sequences**: the intervals resample {} sequences; with fewer than {FEW_SEQUENCES} the bootstrap sees too few units to be trusted (intervals come out too narrow). Run more sequences before reading them.", manifest.units());
-    }
+    completeness(&mut s, rows, manifest.units());
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Coordinates: d = S⁻¹(q − q*) over the subset; n_i = v_i·d (`n1`, `n2`, ...) along the normal basis v_i of `manifest.json` (`derived.normal_basis`, ordered by the sensitivities σ_i, the singular values of the scaled Jacobian J_s = Σ_i σ_i u_i v_iᵀ); t_i = b_i·d (`t1`, ...) along the tangent basis. Every trial counts (d is known before the shot), the goal error only where the trial is `ok`.");
     let _ = writeln!(s, "* The law: u = −Σ_i γ_P,i v_i (u_iᵀe)/σ_i − γ_T P_T d (for `gem` every γ_P,i = γ_P: u = −γ_P J_s⁺e − γ_T P_T d; for `lq` γ_P,i = (ασ_i² + λ)/(ασ_i² + β + λ)). Linearised, e = Σ_i σ_i u_i n_i and the normal part is −Σ_i γ_P,i v_i n_i, so each n_i is the scalar loop of gain γ_P,i.");

@@ -9,6 +9,7 @@ use crate::analysis::goal_stats::Cov2;
 use crate::analysis::level::{Interval, LevelSummary};
 use crate::report::fig_sweep::{Look, Marker, RefLine, SweepFigure, SweepPanel, SweepSeries};
 use crate::report::plot;
+use crate::report::sweep::{self, band, panel, series};
 
 /// Basenames of the sweep plots of the plane task.
 pub const PLANE_SWEEP_FIGURES: [&str; 3] = ["sweep_goal_x", "sweep_goal_y", "sweep_distance"];
@@ -57,38 +58,10 @@ pub(crate) fn gaussian_distance(c: Cov2) -> Option<(f64, f64)> {
     Some((m, (l1 + l2 - m * m).max(0.0).sqrt()))
 }
 
+/// The finite values of `f` against the noise multiplier (the line
+/// sweep's [`sweep::pts`], which plots every value it is given).
 fn pts(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Option<f64>) -> Vec<(f64, f64)> {
-    rows.iter()
-        .filter_map(|r| f(r).filter(|y| y.is_finite()).map(|y| (r.noise, y)))
-        .collect()
-}
-
-fn band(rows: &[LevelSummary], f: impl Fn(&LevelSummary) -> Interval) -> Vec<(f64, f64, f64)> {
-    rows.iter()
-        .filter_map(|r| f(r).map(|(lo, hi)| (r.noise, lo, hi)))
-        .collect()
-}
-
-fn series(label: &str, points: Vec<(f64, f64)>, color: plot::Rgb, look: Look) -> SweepSeries {
-    SweepSeries {
-        label: label.to_string(),
-        points,
-        band: Vec::new(),
-        color,
-        look,
-    }
-}
-
-fn panel(title: &str, y_desc: &str, log_y: bool, series: Vec<SweepSeries>) -> SweepPanel {
-    SweepPanel {
-        title: title.to_string(),
-        y_desc: y_desc.to_string(),
-        log_y,
-        y_include: Vec::new(),
-        series,
-        lines: Vec::new(),
-        empty: "no level has a value to plot here".to_string(),
-    }
+    sweep::pts(rows, |r| f(r).filter(|y| y.is_finite()))
 }
 
 /// A ratio panel with its reference line at 1.
