@@ -595,13 +595,20 @@ fn the_line_tasks_sequence_outputs_keep_the_previous_engines_bytes() {
     let out = tmp.path().join("o");
     run_no_report_ok(&mp, &out, &["--threads", "1"]);
     let files = files_except(&out, LEASES);
+    // summary.md (and its digest) is text whose number formatting this
+    // release changed on purpose (visible intervals, issue 22 item 6):
+    // every other file keeps the previous engine's bytes.
+    let text = |k: &str| k == "summary.md" || k == "digests/summary.md.sha256";
     let got: Vec<(String, String)> = files
         .iter()
+        .filter(|(k, _)| !text(k))
         .map(|(k, v)| (k.clone(), format!("{:x}", Sha256::digest(v))))
         .collect();
     let want: Vec<(String, String)> = LINE_DIGESTS
         .iter()
+        .filter(|(k, _)| !text(k))
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect();
+    assert!(files.contains_key("summary.md"));
     assert_eq!(got, want);
 }
