@@ -175,7 +175,6 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
     let spec = rec.manifest.task.spec();
     let names = [spec.goals[0].name, spec.goals[1].name];
     let suffix = suffixes(rec);
-    let pair = pairs(rec);
     let goal_star = rec
         .derived
         .goal_star
@@ -238,6 +237,40 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             ci(l.std_goal_error_ci),
         );
     }
+    covariance_and_ellipse_tables(&mut s, rec, levels);
+    ucm_table(
+        &mut s,
+        "GEM split and UCM (scaled coordinates, per degree of freedom)",
+        levels,
+    );
+    failures_note(&mut s, levels);
+    incomplete_note(
+        &mut s,
+        levels
+            .iter()
+            .map(|l| l.shots.saturating_sub(l.present))
+            .sum(),
+    );
+    let subset: Vec<&str> = rec
+        .gem
+        .subset
+        .iter()
+        .map(|&i| spec.components[i].name)
+        .collect();
+    let (k, m) = (subset.len(), spec.m());
+    let _ = writeln!(s, "\n## Conventions\n");
+    let _ = writeln!(s, "* The goal is the rest point ({}, {}); the goal error is its difference from the target, per component (`goal_error_{}`, `goal_error_{}`) and as the distance `goal_error`. Goal statistics use the ok shots; normal, tangent and UCM statistics use every row (q is drawn before the shot is evaluated).", names[0], names[1], suffix[0], suffix[1]);
+    let _ = writeln!(s, "* The GEM's normal space has m = {m} directions: the right singular vectors of the scaled Jacobian over the subset {subset:?} (`{}` scaling), in the order of the sensitivities; a shot's `n1`, `n2` are its scaled deviation's coordinates along them and `normal` their norm. V_UCM and V_ORT are per degree of freedom (the tangent space has k − m = {} of them, the normal space {m}).", rec.derived.scaling, k.saturating_sub(m));
+    let _ = writeln!(s, "* dVz = ½ ln((k/m + dV)/(k/(k−m) − dV)); at dV = 0 it equals ½ ln((k − m)/m) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
+    let _ = writeln!(s, "* Predictions: the linear covariance J Σ Jᵀ (exact Jacobian at q*) and the covariance complete to O(ε⁴) (third and fourth derivatives, the noise's mean, skewness and kurtosis). The 95% ellipse of a covariance C has semi-axes √(5.9915 λ) for its eigenvalues λ (5.9915 = χ²₂(0.95)) and its major axis at ½ atan2(2 C_xy, C_xx − C_yy) from +x.");
+    let _ = writeln!(s, "* 95% intervals: a component's mean ± 1.96 standard errors; the standard deviations from the fourth moment; the covariance entries, their ratios to the predictions, the ellipse and V_UCM, V_ORT, dV, dVz from a deterministic block bootstrap (the same blocks and draws for all of them, seeded by the manifest seed and the level). A ratio's interval is the covariance's interval over the prediction.");
+    s
+}
+
+/// summary.md's covariance table (each entry against J Σ Jᵀ and O(ε⁴)) and
+/// its 95% error-ellipse table, per level.
+fn covariance_and_ellipse_tables(s: &mut String, rec: &Record, levels: &[LevelSummary]) {
+    let pair = pairs(rec);
     let _ = writeln!(s, "\n## Covariance of the goal error (m²)\n");
     let _ = writeln!(
         s,
@@ -290,31 +323,4 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
             triple(g.complete_ellipse),
         );
     }
-    ucm_table(
-        &mut s,
-        "GEM split and UCM (scaled coordinates, per degree of freedom)",
-        levels,
-    );
-    failures_note(&mut s, levels);
-    incomplete_note(
-        &mut s,
-        levels
-            .iter()
-            .map(|l| l.shots.saturating_sub(l.present))
-            .sum(),
-    );
-    let subset: Vec<&str> = rec
-        .gem
-        .subset
-        .iter()
-        .map(|&i| spec.components[i].name)
-        .collect();
-    let (k, m) = (subset.len(), spec.m());
-    let _ = writeln!(s, "\n## Conventions\n");
-    let _ = writeln!(s, "* The goal is the rest point ({}, {}); the goal error is its difference from the target, per component (`goal_error_{}`, `goal_error_{}`) and as the distance `goal_error`. Goal statistics use the ok shots; normal, tangent and UCM statistics use every row (q is drawn before the shot is evaluated).", names[0], names[1], suffix[0], suffix[1]);
-    let _ = writeln!(s, "* The GEM's normal space has m = {m} directions: the right singular vectors of the scaled Jacobian over the subset {subset:?} (`{}` scaling), in the order of the sensitivities; a shot's `n1`, `n2` are its scaled deviation's coordinates along them and `normal` their norm. V_UCM and V_ORT are per degree of freedom (the tangent space has k − m = {} of them, the normal space {m}).", rec.derived.scaling, k.saturating_sub(m));
-    let _ = writeln!(s, "* dVz = ½ ln((k/m + dV)/(k/(k−m) − dV)); at dV = 0 it equals ½ ln((k − m)/m) (the column \"dVz at dV = 0\"), so that value, not 0, means no synergy.");
-    let _ = writeln!(s, "* Predictions: the linear covariance J Σ Jᵀ (exact Jacobian at q*) and the covariance complete to O(ε⁴) (third and fourth derivatives, the noise's mean, skewness and kurtosis). The 95% ellipse of a covariance C has semi-axes √(5.9915 λ) for its eigenvalues λ (5.9915 = χ²₂(0.95)) and its major axis at ½ atan2(2 C_xy, C_xx − C_yy) from +x.");
-    let _ = writeln!(s, "* 95% intervals: a component's mean ± 1.96 standard errors; the standard deviations from the fourth moment; the covariance entries, their ratios to the predictions, the ellipse and V_UCM, V_ORT, dV, dVz from a deterministic block bootstrap (the same blocks and draws for all of them, seeded by the manifest seed and the level). A ratio's interval is the covariance's interval over the prediction.");
-    s
 }

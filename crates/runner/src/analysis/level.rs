@@ -23,9 +23,9 @@
 //! deterministic block bootstrap of [`crate::analysis::bootstrap`].
 
 use crate::analysis::bootstrap::intervals;
-use crate::analysis::goal_stats::{
-    ellipse, entries, matrix, ratios, ComponentStats, Cov2, GoalSummary,
-};
+use crate::analysis::goal_stats::{ellipse, entries, matrix, ratios, ComponentStats, GoalSummary};
+pub use crate::analysis::level_sums::{dvz, dvz_of};
+use crate::analysis::level_sums::{split, BlockSums, RawSums};
 use crate::analysis::moments::{CoMoments, Moments};
 use crate::analysis::reduce::{Blocked, UnitStats};
 use crate::experiment::manifest::Linearization;
@@ -319,121 +319,6 @@ impl LevelStats {
     }
 }
 
-/// (V_UCM, V_ORT, ΔV, ΔVz) from the total and normal sums of squares over
-/// `rows` rows, k subset components and m normal directions.
-fn split(s_tot: f64, s_ort: f64, k: usize, m: usize, rows: f64) -> [Option<f64>; 4] {
-    let (kf, mf, nf) = (k as f64, m as f64, rows);
-    let vu = (s_tot - s_ort) / ((kf - mf) * (nf - 1.0));
-    let vo = s_ort / (mf * (nf - 1.0));
-    let vt = s_tot / (kf * (nf - 1.0));
-    let d = (vu - vo) / vt;
-    [Some(vu), Some(vo), Some(d), dvz_of(d, k, m)]
-}
-
-/// ΔVz of ΔV for k components (`None` outside ΔV's range), m = 1.
-pub fn dvz(dv: f64, k: usize) -> Option<f64> {
-    dvz_of(dv, k, 1)
-}
-
-/// ΔVz of ΔV for k components and m normal directions (`None` outside ΔV's
-/// range [−k/m, k/(k−m)]).
-pub fn dvz_of(dv: f64, k: usize, m: usize) -> Option<f64> {
-    let (kf, mf) = (k as f64, m as f64);
-    let z = 0.5 * ((kf / mf + dv) / (kf / (kf - mf) - dv)).ln();
-    z.is_finite().then_some(z)
-}
-
-/// Raw sums (count, Σu, Σuuᵀ) of a block's scaled deviations: what the
-/// bootstrap of the UCM split needs, merged by plain addition, so a
-/// replicate costs k² additions per block drawn.
-#[derive(Clone, Debug, PartialEq)]
-struct RawSums {
-    n: f64,
-    s: Vec<f64>,
-    ss: Vec<f64>,
-}
-
-impl RawSums {
-    fn zero(k: usize) -> RawSums {
-        RawSums {
-            n: 0.0,
-            s: vec![0.0; k],
-            ss: vec![0.0; k * k],
-        }
-    }
-
-    fn of(u: &CoMoments) -> RawSums {
-        let k = u.dim();
-        let n = u.count() as f64;
-        let m = u.mean();
-        RawSums {
-            n,
-            s: m.iter().map(|x| n * x).collect(),
-            ss: (0..k * k)
-                .map(|ij| u.comoment(ij / k, ij % k) + n * m[ij / k] * m[ij % k])
-                .collect(),
-        }
-    }
-
-    fn merge(&mut self, o: &RawSums) {
-        self.n += o.n;
-        self.s.iter_mut().zip(&o.s).for_each(|(a, b)| *a += b);
-        self.ss.iter_mut().zip(&o.ss).for_each(|(a, b)| *a += b);
-    }
-
-    /// The centred co-moment of entries i and j.
-    fn c(&self, i: usize, j: usize) -> f64 {
-        let k = self.s.len();
-        self.ss[i * k + j] - self.s[i] * self.s[j] / self.n
-    }
-
-    /// (V_UCM, V_ORT, ΔV, ΔVz) over the orthonormal normal basis `basis`.
-    fn ucm(&self, basis: &[Vec<f64>]) -> [Option<f64>; 4] {
-        let m = basis.len();
-        let k = self.s.len();
-        if self.n < 2.0 || k <= m {
-            return [None; 4];
-        }
-        let s_tot: f64 = (0..k).map(|i| self.c(i, i)).sum();
-        if s_tot <= 0.0 {
-            return [None; 4];
-        }
-        let s_ort = basis
-            .iter()
-            .map(|nrm| {
-                (0..k)
-                    .map(|i| (0..k).map(|j| nrm[i] * self.c(i, j) * nrm[j]).sum::<f64>())
-                    .sum::<f64>()
-            })
-            .fold(0.0, |a, b| a + b);
-        split(s_tot, s_ort, k, m, self.n)
-    }
-
-    /// The covariance (xx, xy, yy) of a 2-vector's sums.
-    fn cov2(&self) -> Option<Cov2> {
-        if self.s.len() != 2 || self.n < 2.0 {
-            return None;
-        }
-        let d = self.n - 1.0;
-        Some([self.c(0, 0) / d, self.c(0, 1) / d, self.c(1, 1) / d])
-    }
-}
-
-/// One bootstrap block's sums: the scaled deviations' and, for a goal of
-/// m > 1 components, the ok shots' goal errors'.
-#[derive(Clone, Debug, PartialEq)]
-struct BlockSums {
-    u: RawSums,
-    e: RawSums,
-}
-
-impl BlockSums {
-    fn merge(&mut self, o: &BlockSums) {
-        self.u.merge(&o.u);
-        self.e.merge(&o.e);
-    }
-}
-
 /// What the statistics of a level's shots need besides the rows: the GEM
 /// of the experiment and q*'s piece of f (if f has pieces).
 #[derive(Clone, Debug)]
@@ -462,6 +347,53 @@ impl UnitStats for LevelStats {
 pub type LevelAccumulator = Blocked<LevelStats>;
 
 impl Blocked<LevelStats> {
+    /// The 95% bootstrap intervals of the UCM split's four statistics over
+    /// `basis`, then (a goal of `goal_dims` = 2 components) the goal error's
+    /// three covariance entries and its ellipse's three numbers; one draw of
+    /// blocks serves them all.
+    fn bootstrap(
+        &self,
+        basis: &[Vec<f64>],
+        goal_dims: usize,
+        key: (u64, u64),
+        replicates: usize,
+    ) -> Vec<Interval> {
+        let k = self.context().geometry.subset.len();
+        let raw: Vec<BlockSums> = self
+            .dense()
+            .iter()
+            .map(|s| BlockSums {
+                u: RawSums::of(&s.u),
+                e: RawSums::of(&s.e),
+            })
+            .collect();
+        intervals(
+            &raw,
+            |r| r.u.n == 0.0,
+            || BlockSums {
+                u: RawSums::zero(k),
+                e: RawSums::zero(goal_dims),
+            },
+            BlockSums::merge,
+            |r| {
+                let mut out = if basis.is_empty() {
+                    vec![None; 4]
+                } else {
+                    r.u.ucm(basis).to_vec()
+                };
+                if goal_dims == 2 {
+                    let cov = r.e.cov2();
+                    out.extend((0..3).map(|i| cov.map(|c| c[i])));
+                    let e = cov.and_then(|c| ellipse(matrix(c)));
+                    out.extend((0..3).map(|i| e.map(|e| e[i])));
+                }
+                out
+            },
+            key,
+            replicates,
+        )
+    }
+
     /// No shots yet, of a level of `shots` planned shots, split by
     /// `geometry`, counted against q*'s `piece` of f.
     pub fn for_level(geometry: &Manifold, piece: Option<Piece>, shots: u64) -> LevelAccumulator {
@@ -507,41 +439,7 @@ impl Blocked<LevelStats> {
         };
         let [v_ucm, v_ort, dv, dvz_hat] = ucm(&t);
         let goal_dims = t.e.dim();
-        let raw: Vec<BlockSums> = self
-            .dense()
-            .iter()
-            .map(|s| BlockSums {
-                u: RawSums::of(&s.u),
-                e: RawSums::of(&s.e),
-            })
-            .collect();
-        // The UCM split's four statistics, then (m = 2) the goal error's
-        // covariance entries and its ellipse.
-        let boot = intervals(
-            &raw,
-            |r| r.u.n == 0.0,
-            || BlockSums {
-                u: RawSums::zero(k),
-                e: RawSums::zero(goal_dims),
-            },
-            BlockSums::merge,
-            |r| {
-                let mut out = if basis.is_empty() {
-                    vec![None; 4]
-                } else {
-                    r.u.ucm(&basis).to_vec()
-                };
-                if goal_dims == 2 {
-                    let cov = r.e.cov2();
-                    out.extend((0..3).map(|i| cov.map(|c| c[i])));
-                    let e = cov.and_then(|c| ellipse(matrix(c)));
-                    out.extend((0..3).map(|i| e.map(|e| e[i])));
-                }
-                out
-            },
-            (seed, level as u64),
-            replicates,
-        );
+        let boot = self.bootstrap(&basis, goal_dims, (seed, level as u64), replicates);
         // The line task's scalar predictions (a task with m > 1 is summarized by
         // its own statistics, not these).
         let pred = rec.derived.predictions[level].line().copied().unwrap_or(

@@ -7,6 +7,7 @@ pub(crate) mod bootstrap;
 pub(crate) mod goal_stats;
 pub(crate) mod goal_tables;
 pub(crate) mod level;
+pub(crate) mod level_sums;
 pub(crate) mod linear_theory;
 pub(crate) mod moments;
 pub(crate) mod reduce;

@@ -180,98 +180,7 @@ impl Record {
                 value: v,
             });
         }
-        let plan_ok = d.levels == manifest.levels
-            && d.predictions.len() == d.levels.len()
-            && d.shots_per_level == manifest.units()
-            && d.chunk == manifest.chunk
-            && d.chunks_per_level == manifest.chunks_per_level()
-            && d.scaling == manifest.scale_name();
-        if !plan_ok {
-            return Err(RecordError::Disagrees(
-                "derived levels, shots, chunk or scaling disagree with the recorded manifest",
-            ));
-        }
-        let spec = manifest.task.spec();
-        let subset = d.subset_positions(spec)?;
-        if subset != manifest.subset {
-            return Err(RecordError::Disagrees(
-                "derived.subset disagrees with the recorded manifest",
-            ));
-        }
-        let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
-        let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
-        let line = spec.m() == 1;
-        let named_ok = [&d.q_star, &d.scales, &d.sigma, &d.mean_offset]
-            .iter()
-            .all(|v| v.names() == names)
-            && d.covariance.is_over(&names)
-            && line == d.y_star.is_some()
-            && line == d.gradient.is_some()
-            && line == d.hessian.is_some()
-            && line == d.normal.is_some()
-            && line == d.sensitivity.is_some()
-            && line == d.goal_star.is_none()
-            && line == d.jacobian.is_none()
-            && line == d.hessians.is_none()
-            && line == d.normal_basis.is_none()
-            && line == d.sensitivities.is_none()
-            && d.gradient.as_ref().is_none_or(|g| g.names() == names)
-            && d.hessian.as_ref().is_none_or(|h| h.is_over(&names))
-            && d.goal_star.as_ref().is_none_or(|g| g.names() == goals)
-            && d.jacobian.as_ref().is_none_or(|j| {
-                j.0.len() == goals.len()
-                    && j.0
-                        .iter()
-                        .zip(&goals)
-                        .all(|((r, row), g)| r == g && row.names() == names)
-            })
-            && d.hessians
-                .as_ref()
-                .is_none_or(|h| h.len() == goals.len() && h.iter().all(|m| m.is_over(&names)))
-            && d.predictions.iter().all(|p| p.line().is_some() == line);
-        if !named_ok {
-            return Err(RecordError::Disagrees(
-                "the derived quantities are not keyed by the recorded task's components and goals",
-            ));
-        }
-        let jacobian: Vec<Vec<f64>> = match (&d.gradient, &d.jacobian) {
-            (Some(g), _) => vec![g.values()],
-            (None, Some(j)) => j.0.iter().map(|(_, r)| r.values()).collect(),
-            (None, None) => Vec::new(),
-        };
-        let gem = Manifold::new(
-            spec,
-            &d.q_star.values(),
-            &jacobian,
-            &d.scales.values(),
-            &subset,
-        )
-        .map_err(|e| RecordError::Geometry(e.to_string()))?;
-        let normal_ok = match (&d.normal, &d.normal_basis) {
-            (Some(n), _) => {
-                *n == gem.normal_basis[0] && d.sensitivity == Some(gem.sensitivities[0])
-            }
-            (None, Some(b)) => {
-                b.iter().map(Named::values).collect::<Vec<_>>() == gem.normal_basis
-                    && d.sensitivities.as_ref() == Some(&gem.sensitivities)
-            }
-            (None, None) => false,
-        };
-        if !normal_ok {
-            return Err(RecordError::Disagrees(
-                "derived.normal or derived.sensitivity disagrees with the gradient and scales",
-            ));
-        }
-        let basis: Vec<SubsetVector> = gem
-            .tangent_basis
-            .iter()
-            .map(|b| subset_vector(spec, &gem.subset, b))
-            .collect();
-        if basis != d.tangent_basis {
-            return Err(RecordError::Disagrees(
-                "derived.tangent_basis disagrees with the basis built from the normal",
-            ));
-        }
+        let gem = cross_check(&d, &manifest)?;
         let geometry = line_geometry(&gem);
         Ok(Record {
             engine: file.engine,
@@ -337,6 +246,103 @@ impl Record {
     pub fn sigma(&self) -> [f64; N_TASK] {
         vector7(&self.derived.sigma.values())
     }
+}
+
+/// The derived quantities' cross-checks against the recorded manifest: the
+/// plan, the subset, the task's names, the GEM rebuilt from the Jacobian
+/// and the scales (its normal and tangent bases, bit for bit); the GEM.
+fn cross_check(d: &Derived, manifest: &Manifest) -> Result<Manifold, RecordError> {
+    let plan_ok = d.levels == manifest.levels
+        && d.predictions.len() == d.levels.len()
+        && d.shots_per_level == manifest.units()
+        && d.chunk == manifest.chunk
+        && d.chunks_per_level == manifest.chunks_per_level()
+        && d.scaling == manifest.scale_name();
+    if !plan_ok {
+        return Err(RecordError::Disagrees(
+            "derived levels, shots, chunk or scaling disagree with the recorded manifest",
+        ));
+    }
+    let spec = manifest.task.spec();
+    let subset = d.subset_positions(spec)?;
+    if subset != manifest.subset {
+        return Err(RecordError::Disagrees(
+            "derived.subset disagrees with the recorded manifest",
+        ));
+    }
+    let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+    let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
+    let line = spec.m() == 1;
+    let named_ok = [&d.q_star, &d.scales, &d.sigma, &d.mean_offset]
+        .iter()
+        .all(|v| v.names() == names)
+        && d.covariance.is_over(&names)
+        && line == d.y_star.is_some()
+        && line == d.gradient.is_some()
+        && line == d.hessian.is_some()
+        && line == d.normal.is_some()
+        && line == d.sensitivity.is_some()
+        && line == d.goal_star.is_none()
+        && line == d.jacobian.is_none()
+        && line == d.hessians.is_none()
+        && line == d.normal_basis.is_none()
+        && line == d.sensitivities.is_none()
+        && d.gradient.as_ref().is_none_or(|g| g.names() == names)
+        && d.hessian.as_ref().is_none_or(|h| h.is_over(&names))
+        && d.goal_star.as_ref().is_none_or(|g| g.names() == goals)
+        && d.jacobian.as_ref().is_none_or(|j| {
+            j.0.len() == goals.len()
+                && j.0
+                    .iter()
+                    .zip(&goals)
+                    .all(|((r, row), g)| r == g && row.names() == names)
+        })
+        && d.hessians
+            .as_ref()
+            .is_none_or(|h| h.len() == goals.len() && h.iter().all(|m| m.is_over(&names)))
+        && d.predictions.iter().all(|p| p.line().is_some() == line);
+    if !named_ok {
+        return Err(RecordError::Disagrees(
+            "the derived quantities are not keyed by the recorded task's components and goals",
+        ));
+    }
+    let jacobian: Vec<Vec<f64>> = match (&d.gradient, &d.jacobian) {
+        (Some(g), _) => vec![g.values()],
+        (None, Some(j)) => j.0.iter().map(|(_, r)| r.values()).collect(),
+        (None, None) => Vec::new(),
+    };
+    let gem = Manifold::new(
+        spec,
+        &d.q_star.values(),
+        &jacobian,
+        &d.scales.values(),
+        &subset,
+    )
+    .map_err(|e| RecordError::Geometry(e.to_string()))?;
+    let normal_ok = match (&d.normal, &d.normal_basis) {
+        (Some(n), _) => *n == gem.normal_basis[0] && d.sensitivity == Some(gem.sensitivities[0]),
+        (None, Some(b)) => {
+            b.iter().map(Named::values).collect::<Vec<_>>() == gem.normal_basis
+                && d.sensitivities.as_ref() == Some(&gem.sensitivities)
+        }
+        (None, None) => false,
+    };
+    if !normal_ok {
+        return Err(RecordError::Disagrees(
+            "derived.normal or derived.sensitivity disagrees with the gradient and scales",
+        ));
+    }
+    let basis: Vec<SubsetVector> = gem
+        .tangent_basis
+        .iter()
+        .map(|b| subset_vector(spec, &gem.subset, b))
+        .collect();
+    if basis != d.tangent_basis {
+        return Err(RecordError::Disagrees(
+            "derived.tangent_basis disagrees with the basis built from the normal",
+        ));
+    }
+    Ok(gem)
 }
 
 /// Every name-keyed derived quantity has exactly the task's names (in any

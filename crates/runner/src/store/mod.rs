@@ -21,6 +21,7 @@ pub(crate) mod lock;
 pub(crate) mod parquet_file;
 pub(crate) mod parts_digest;
 pub(crate) mod read;
+pub(crate) mod rows;
 pub(crate) mod schema;
 pub(crate) mod shards;
 pub(crate) mod write;

@@ -105,24 +105,7 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
             order.join(", ")
         );
     }
-    if let Some(d) = &exp.derived.sequence {
-        for g in d.gains.iter().filter(|g| g.law == "lq") {
-            let normal = match &g.normal_gains {
-                // One gain per normal direction v_1 .. v_m.
-                Some(v) => v
-                    .iter()
-                    .enumerate()
-                    .map(|(i, x)| format!("gamma_P,{} = {x:.6}", i + 1))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                None => format!("gamma_P = {:.6}", g.normal_gain),
-            };
-            text += &format!(
-                "controller {} (lq): implied gains {normal}, gamma_T = {:.6}\n",
-                g.controller, g.tangent_gain
-            );
-        }
-    }
+    text += &lq_gains(&exp);
     let rows = unit;
     text += &format!(
         "{}: wrote {} files ({} {rows}) in {:.2} s ({:.0} {rows}/s), {} already complete",
@@ -178,4 +161,29 @@ pub fn run(a: &RunArgs) -> Result<String, CliError> {
         }
     }
     Ok(text)
+}
+
+/// One line per `lq` controller of a sequence experiment: the gains its
+/// weights imply (one per normal direction for a goal of m > 1).
+fn lq_gains(exp: &Experiment) -> String {
+    let mut text = String::new();
+    if let Some(d) = &exp.derived.sequence {
+        for g in d.gains.iter().filter(|g| g.law == "lq") {
+            let normal = match &g.normal_gains {
+                // One gain per normal direction v_1 .. v_m.
+                Some(v) => v
+                    .iter()
+                    .enumerate()
+                    .map(|(i, x)| format!("gamma_P,{} = {x:.6}", i + 1))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                None => format!("gamma_P = {:.6}", g.normal_gain),
+            };
+            text += &format!(
+                "controller {} (lq): implied gains {normal}, gamma_T = {:.6}\n",
+                g.controller, g.tangent_gain
+            );
+        }
+    }
+    text
 }

@@ -4,6 +4,7 @@
 //! re-simulated from the manifest's model, constants and tolerances (the
 //! only thing the plane report computes anew).
 
+use super::clip::{arrow, inside, lines, Bx, Chart};
 use super::info::PlaneRun;
 use crate::report::plot::*;
 use crate::report::util::{fmt_g, min_max, pad, tick};
@@ -11,7 +12,6 @@ use airgem_core::goal::impedance;
 use airgem_core::slide::Rails;
 use airgem_core::task::plane::{self, PlaneShot, X_P0, Y_P0};
 use airgem_core::trajectory::sample_each;
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -143,71 +143,6 @@ fn circle(c: [f64; 2], r: f64) -> Vec<(f64, f64)> {
             (c[0] + r * a.cos(), c[1] + r * a.sin())
         })
         .collect()
-}
-
-/// The part of the segment a–b inside the box x0..x1 × y0..y1
-/// (Liang–Barsky), if any.
-fn clip_segment(
-    a: (f64, f64),
-    b: (f64, f64),
-    (x0, x1, y0, y1): (f64, f64, f64, f64),
-) -> Option<((f64, f64), (f64, f64))> {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [
-        (-dx, a.0 - x0),
-        (dx, x1 - a.0),
-        (-dy, a.1 - y0),
-        (dy, y1 - a.1),
-    ] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
-        }
-    }
-    (t0 <= t1).then_some((
-        (a.0 + t0 * dx, a.1 + t0 * dy),
-        (a.0 + t1 * dx, a.1 + t1 * dy),
-    ))
-}
-
-/// The pieces of the polyline `pts` inside the box (plotters does not
-/// clip: a point outside the axes would be drawn on their edge).
-pub(crate) fn clip_polyline(pts: &[(f64, f64)], bx: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
-    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut cur: Vec<(f64, f64)> = Vec::new();
-    for w in pts.windows(2) {
-        match clip_segment(w[0], w[1], bx) {
-            Some((a, b)) => {
-                if cur.last() != Some(&a) {
-                    if cur.len() >= 2 {
-                        out.push(std::mem::take(&mut cur));
-                    }
-                    cur.clear();
-                    cur.push(a);
-                }
-                cur.push(b);
-            }
-            None => {
-                if cur.len() >= 2 {
-                    out.push(std::mem::take(&mut cur));
-                }
-                cur.clear();
-            }
-        }
-    }
-    if cur.len() >= 2 {
-        out.push(cur);
-    }
-    out
 }
 
 impl ArmFigure {
@@ -351,40 +286,11 @@ impl ArmFigure {
         } else {
             "the table: arm, mallet path and the puck to rest"
         };
-        let (r_m, r_p) = self.radii;
         if zoom && self.shot.is_err() {
             let why = self.shot.as_ref().err().cloned().unwrap_or_default();
             return message_panel(area, title, &["the shot at q* failed:".to_string(), why]);
         }
-        let mut xs: Vec<f64> = Vec::new();
-        let mut ys: Vec<f64> = Vec::new();
-        if zoom {
-            let h = 3.0 * (r_m + r_p);
-            xs.extend([self.p0[0] - h, self.p0[0] + h]);
-            ys.extend([self.p0[1] - h, self.p0[1] + h]);
-        } else {
-            for (x, y) in &self.path {
-                xs.push(*x);
-                ys.push(*y);
-            }
-            for p in self
-                .poses
-                .iter()
-                .flat_map(|p| p.1)
-                .chain(self.contact_pose.into_iter().flatten())
-                .chain(self.puck_path.iter().copied())
-                .chain([self.p0, self.target, [0.0, 0.0]])
-            {
-                xs.push(p[0]);
-                ys.push(p[1]);
-            }
-            if let Some(r) = self.rails {
-                xs.extend(r.x);
-                ys.push(r.y_max);
-            }
-        }
-        let (x0, x1) = min_max(xs).unwrap_or((-1.0, 1.0));
-        let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
+        let ((x0, x1), (y0, y1)) = self.extent(zoom);
         let legend = self.legend(zoom);
         let rows = self.legend(false).len().max(self.legend(true).len()) as i32;
         let legend_h = rows * LEGEND_ROW + 8;
@@ -415,24 +321,83 @@ impl ArmFigure {
             .y_label_formatter(&|v| tick(*v))
             .draw()?;
         let bx = (x0, x1, y0, y1);
-        let inside = |p: &(f64, f64)| x0 <= p.0 && p.0 <= x1 && y0 <= p.1 && p.1 <= y1;
-        for seg in self.rail_segments(y0) {
-            lines(&mut chart, &seg, C_GREY.stroke_width(4), bx, false)?;
+        self.draw_arm(&mut chart, zoom, bx)?;
+        if zoom {
+            if let Ok(s) = &self.shot {
+                self.draw_contact(&mut chart, s, bx)?;
+            }
+        } else {
+            self.draw_table_marks(&mut chart)?;
+        }
+        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
+        Ok(())
+    }
+
+    /// A panel's data ranges before padding: the contact's neighbourhood
+    /// (`zoom`), or the arm, the paths, the rails and the marks.
+    fn extent(&self, zoom: bool) -> ((f64, f64), (f64, f64)) {
+        let (r_m, r_p) = self.radii;
+        let mut xs: Vec<f64> = Vec::new();
+        let mut ys: Vec<f64> = Vec::new();
+        if zoom {
+            let h = 3.0 * (r_m + r_p);
+            xs.extend([self.p0[0] - h, self.p0[0] + h]);
+            ys.extend([self.p0[1] - h, self.p0[1] + h]);
+        } else {
+            for (x, y) in &self.path {
+                xs.push(*x);
+                ys.push(*y);
+            }
+            for p in self
+                .poses
+                .iter()
+                .flat_map(|p| p.1)
+                .chain(self.contact_pose.into_iter().flatten())
+                .chain(self.puck_path.iter().copied())
+                .chain([self.p0, self.target, [0.0, 0.0]])
+            {
+                xs.push(p[0]);
+                ys.push(p[1]);
+            }
+            if let Some(r) = self.rails {
+                xs.extend(r.x);
+                ys.push(r.y_max);
+            }
+        }
+        (
+            min_max(xs).unwrap_or((-1.0, 1.0)),
+            min_max(ys).unwrap_or((-1.0, 1.0)),
+        )
+    }
+
+    /// The rails, the arm (its earlier poses on the table), the mallet's
+    /// path, the arm at the contact and the puck's path.
+    fn draw_arm<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Chart<'a, DB>,
+        zoom: bool,
+        bx: Bx,
+    ) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        for seg in self.rail_segments(bx.2) {
+            lines(chart, &seg, C_GREY.stroke_width(4), bx, false)?;
         }
         if !zoom {
             for (_, l) in &self.poses {
                 let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
-                lines(&mut chart, &pts, C_ARM_LIGHT.stroke_width(2), bx, false)?;
+                lines(chart, &pts, C_ARM_LIGHT.stroke_width(2), bx, false)?;
             }
         }
-        lines(&mut chart, &self.path, C_BLUE.stroke_width(2), bx, false)?;
+        lines(chart, &self.path, C_BLUE.stroke_width(2), bx, false)?;
         if let Some(l) = self.contact_pose {
             let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
-            lines(&mut chart, &pts, C_ARM.stroke_width(4), bx, false)?;
+            lines(chart, &pts, C_ARM.stroke_width(4), bx, false)?;
             chart.draw_series(
                 pts.iter()
                     .skip(1)
-                    .filter(|p| inside(p))
+                    .filter(|p| inside(bx, p))
                     .map(|p| Circle::new(*p, 4, C_ARM.filled())),
             )?;
             if !zoom {
@@ -448,149 +413,108 @@ impl ArmFigure {
         } else {
             C_ORANGE.stroke_width(2)
         };
-        lines(&mut chart, &path, style, bx, false)?;
-        if let Ok(s) = &self.shot {
-            if zoom {
-                lines(
-                    &mut chart,
-                    &circle(s.mallet, r_m),
-                    C_BLUE.stroke_width(2),
-                    bx,
-                    false,
-                )?;
-                lines(
-                    &mut chart,
-                    &circle(self.p0, r_p),
-                    BLACK.stroke_width(2),
-                    bx,
-                    false,
-                )?;
-                let reach = r_m + r_p;
-                let n = s.normal;
-                let centres = [
-                    (s.mallet[0] - n[0] * reach, s.mallet[1] - n[1] * reach),
-                    (self.p0[0] + n[0] * reach, self.p0[1] + n[1] * reach),
-                ];
-                lines(&mut chart, &centres, C_GREY.stroke_width(1), bx, true)?;
-                // Both velocities on one scale: the faster is 1.5 (r_m + r_p) long.
-                let vmax = s.v_mallet[0]
-                    .hypot(s.v_mallet[1])
-                    .max(s.v_puck[0].hypot(s.v_puck[1]));
-                if vmax > 0.0 && vmax.is_finite() {
-                    let k = 1.5 * reach / vmax;
-                    for (from, v, c) in [
-                        (s.mallet, s.v_mallet, C_PURPLE),
-                        (self.p0, s.v_puck, C_ORANGE),
-                    ] {
-                        arrow(&mut chart, from, [v[0] * k, v[1] * k], c, bx)?;
-                    }
-                }
-                chart.draw_series(std::iter::once(Circle::new(
-                    (s.contact[0], s.contact[1]),
-                    3,
-                    BLACK.filled(),
-                )))?;
-            } else {
-                chart.draw_series(std::iter::once(Cross::new(
-                    (s.rest[0], s.rest[1]),
-                    7,
-                    C_ORANGE.stroke_width(3),
-                )))?;
-            }
-        }
-        if !zoom {
-            chart.draw_series(std::iter::once(Circle::new(
-                (self.target[0], self.target[1]),
-                6,
-                C_RED.stroke_width(2),
-            )))?;
-            chart.draw_series(std::iter::once(Circle::new(
-                (self.p0[0], self.p0[1]),
-                5,
-                BLACK.filled(),
-            )))?;
-            chart.draw_series(std::iter::once(
-                EmptyElement::at((0.0, 0.0))
-                    + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
-            ))?;
-            chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
-            if let Ok(s) = &self.shot {
-                for p in self.puck_path.iter().skip(1).take(s.bounces) {
-                    chart.draw_series(std::iter::once(Circle::new(
-                        (p[0], p[1]),
-                        5,
-                        C_GREY.filled(),
-                    )))?;
-                    chart.draw_series(std::iter::once(Circle::new(
-                        (p[0], p[1]),
-                        5,
-                        BLACK.stroke_width(1),
-                    )))?;
-                }
-            }
-        }
-        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
+        lines(chart, &path, style, bx, false)?;
         Ok(())
     }
-}
 
-/// The chart of a panel.
-type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// Draw the polyline `pts` (dashed if `dashed`), clipped to the box `bx`.
-fn lines<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    pts: &[(f64, f64)],
-    style: ShapeStyle,
-    bx: (f64, f64, f64, f64),
-    dashed: bool,
-) -> Drawn
-where
-    DB::ErrorType: 'static,
-{
-    for piece in clip_polyline(pts, bx) {
-        if dashed {
-            chart.draw_series(DashedLineSeries::new(piece, 5, 3, style))?;
-        } else {
-            chart.draw_series(LineSeries::new(piece, style))?;
+    /// The zoom panel's contact: the two discs, the line of centres, the
+    /// velocities and the contact point.
+    fn draw_contact<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Chart<'a, DB>,
+        s: &PlaneShot,
+        bx: Bx,
+    ) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        let (r_m, r_p) = self.radii;
+        lines(
+            chart,
+            &circle(s.mallet, r_m),
+            C_BLUE.stroke_width(2),
+            bx,
+            false,
+        )?;
+        lines(
+            chart,
+            &circle(self.p0, r_p),
+            BLACK.stroke_width(2),
+            bx,
+            false,
+        )?;
+        let reach = r_m + r_p;
+        let n = s.normal;
+        let centres = [
+            (s.mallet[0] - n[0] * reach, s.mallet[1] - n[1] * reach),
+            (self.p0[0] + n[0] * reach, self.p0[1] + n[1] * reach),
+        ];
+        lines(chart, &centres, C_GREY.stroke_width(1), bx, true)?;
+        // Both velocities on one scale: the faster is 1.5 (r_m + r_p) long.
+        let vmax = s.v_mallet[0]
+            .hypot(s.v_mallet[1])
+            .max(s.v_puck[0].hypot(s.v_puck[1]));
+        if vmax > 0.0 && vmax.is_finite() {
+            let k = 1.5 * reach / vmax;
+            for (from, v, c) in [
+                (s.mallet, s.v_mallet, C_PURPLE),
+                (self.p0, s.v_puck, C_ORANGE),
+            ] {
+                arrow(chart, from, [v[0] * k, v[1] * k], c, bx)?;
+            }
         }
+        chart.draw_series(std::iter::once(Circle::new(
+            (s.contact[0], s.contact[1]),
+            3,
+            BLACK.filled(),
+        )))?;
+        Ok(())
     }
-    Ok(())
-}
 
-/// An arrow from `from` along `d` (data units) with a head a quarter of
-/// its length, drawn only if it lies inside the box `bx`.
-fn arrow<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    from: [f64; 2],
-    d: [f64; 2],
-    c: Rgb,
-    bx: (f64, f64, f64, f64),
-) -> Drawn
-where
-    DB::ErrorType: 'static,
-{
-    let to = (from[0] + d[0], from[1] + d[1]);
-    let head = 0.25;
-    let (s, co) = (0.45f64).sin_cos();
-    let back = [-d[0] * head, -d[1] * head];
-    let rot = |sign: f64| {
-        (
-            to.0 + back[0] * co - sign * back[1] * s,
-            to.1 + sign * back[0] * s + back[1] * co,
-        )
-    };
-    let tip = [to, rot(1.0), rot(-1.0)];
-    let inside = |p: &(f64, f64)| bx.0 <= p.0 && p.0 <= bx.1 && bx.2 <= p.1 && p.1 <= bx.3;
-    if !(tip.iter().all(inside) && inside(&(from[0], from[1]))) {
-        return Ok(());
+    /// The table panel's marks: the rest point, the target, P0, the
+    /// shoulder O and the bounces.
+    fn draw_table_marks<'a, DB: DrawingBackend + 'a>(&self, chart: &mut Chart<'a, DB>) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        if let Ok(s) = &self.shot {
+            chart.draw_series(std::iter::once(Cross::new(
+                (s.rest[0], s.rest[1]),
+                7,
+                C_ORANGE.stroke_width(3),
+            )))?;
+        }
+        chart.draw_series(std::iter::once(Circle::new(
+            (self.target[0], self.target[1]),
+            6,
+            C_RED.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            (self.p0[0], self.p0[1]),
+            5,
+            BLACK.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((0.0, 0.0))
+                + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
+        ))?;
+        chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+        if let Ok(s) = &self.shot {
+            for p in self.puck_path.iter().skip(1).take(s.bounces) {
+                chart.draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    5,
+                    C_GREY.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Circle::new(
+                    (p[0], p[1]),
+                    5,
+                    BLACK.stroke_width(1),
+                )))?;
+            }
+        }
+        Ok(())
     }
-    chart.draw_series(LineSeries::new(
-        vec![(from[0], from[1]), to],
-        c.stroke_width(3),
-    ))?;
-    chart.draw_series(std::iter::once(Polygon::new(tip.to_vec(), c.filled())))?;
-    Ok(())
 }
 
 impl Figure for ArmFigure {

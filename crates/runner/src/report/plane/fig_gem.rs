@@ -8,8 +8,10 @@
 use super::scale::{distance_bar, DistanceScale, Length, DISTANCE_BAR_WIDTH};
 use crate::report::plot::*;
 use crate::report::util::{fmt_g, min_max, pad, tick, AxisScale};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::ops::RangeInclusive;
 
 /// Which view.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,6 +102,81 @@ impl GemFigure {
             Space::Tangent => ["t1 = u·b1", "t2 = u·b2"],
         }
     }
+
+    /// The normal view's curves of equal linear distance, at half and the
+    /// whole of the colour bar's top.
+    fn curves(&self) -> Vec<(f64, Vec<(f64, f64)>)> {
+        match (self.space, self.normal_to_goal) {
+            (Space::Normal, Some(m)) => [0.5, 1.0]
+                .iter()
+                .filter_map(|f| equal_distance(m, f * self.scale.top, 240).map(|c| (*f, c)))
+                .collect::<Vec<_>>(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The legend's entries.
+    fn legend(&self, finite: &[&GemPoint], has_curves: bool) -> Vec<(Swatch, Rgb, String)> {
+        let ok = finite.iter().filter(|p| p.distance.is_some()).count();
+        let failed = finite.len() - ok;
+        let mut legend = vec![(
+            Swatch::Dot(3),
+            C_GREY,
+            format!("ok shots ({ok}), coloured by distance to the target"),
+        )];
+        if failed > 0 {
+            legend.push((Swatch::Cross, C_PURPLE, format!("failed shots ({failed})")));
+        }
+        if has_curves {
+            let len = Length::for_extent(self.scale.top);
+            legend.push((
+                Swatch::Dashed(2),
+                BLACK_RGB,
+                format!(
+                    "linear |J_s(n1 v1 + n2 v2)| = {} and {} {}",
+                    fmt_g(len.of(0.5 * self.scale.top), 3),
+                    fmt_g(len.of(self.scale.top), 3),
+                    len.unit
+                ),
+            ));
+        }
+        legend.push((Swatch::Dot(5), C_RED, "q* (origin)".to_string()));
+        legend
+    }
+
+    /// The note under the colour bar, from `y` down.
+    fn draw_notes<DB: DrawingBackend>(&self, bar: &DrawingArea<DB, Shift>, y: i32) -> Drawn
+    where
+        DB::ErrorType: 'static,
+    {
+        let note = TextStyle::from((FONT, LEGEND - 2).into_font()).color(&C_GREY);
+        let lines = match self.space {
+            Space::Normal => vec![
+                "u = (q − q*)/s".to_string(),
+                "sensitivities (m per unit of u):".to_string(),
+                format!(
+                    "s1 = {}, s2 = {}",
+                    fmt_g(self.sensitivities[0], 4),
+                    fmt_g(self.sensitivities[1], 4)
+                ),
+            ],
+            Space::Tangent => vec![
+                "u = (q − q*)/s".to_string(),
+                "b1, b2: the first two".to_string(),
+                "tangent basis vectors".to_string(),
+                "(goal-equivalent to".to_string(),
+                "first order)".to_string(),
+            ],
+        };
+        for (i, l) in lines.iter().enumerate() {
+            bar.draw(&Text::new(
+                l.clone(),
+                (10, y + i as i32 * (LEGEND as i32 + 2)),
+                note.clone(),
+            ))?;
+        }
+        Ok(())
+    }
 }
 
 impl Figure for GemFigure {
@@ -131,59 +208,10 @@ impl Figure for GemFigure {
         let (w, h) = root.dim_in_pixel();
         let right = DISTANCE_BAR_WIDTH as u32 + 50;
         let (left, bar) = root.split_horizontally(w.saturating_sub(right));
-        let ok = finite.iter().filter(|p| p.distance.is_some()).count();
-        let failed = finite.len() - ok;
-        let mut legend = vec![(
-            Swatch::Dot(3),
-            C_GREY,
-            format!("ok shots ({ok}), coloured by distance to the target"),
-        )];
-        if failed > 0 {
-            legend.push((Swatch::Cross, C_PURPLE, format!("failed shots ({failed})")));
-        }
-        let curves = match (self.space, self.normal_to_goal) {
-            (Space::Normal, Some(m)) => [0.5, 1.0]
-                .iter()
-                .filter_map(|f| equal_distance(m, f * self.scale.top, 240).map(|c| (*f, c)))
-                .collect::<Vec<_>>(),
-            _ => Vec::new(),
-        };
-        if !curves.is_empty() {
-            let len = Length::for_extent(self.scale.top);
-            legend.push((
-                Swatch::Dashed(2),
-                BLACK_RGB,
-                format!(
-                    "linear |J_s(n1 v1 + n2 v2)| = {} and {} {}",
-                    fmt_g(len.of(0.5 * self.scale.top), 3),
-                    fmt_g(len.of(self.scale.top), 3),
-                    len.unit
-                ),
-            ));
-        }
-        legend.push((Swatch::Dot(5), C_RED, "q* (origin)".to_string()));
+        let curves = self.curves();
+        let legend = self.legend(&finite, !curves.is_empty());
         let legend_h = legend.len() as i32 * LEGEND_ROW + 8;
-        let mut xs: Vec<f64> = finite.iter().map(|p| p.u[0]).collect();
-        let mut ys: Vec<f64> = finite.iter().map(|p| p.u[1]).collect();
-        // The outer curve stays in view, but does not stretch the axes
-        // beyond twice the shots' extent.
-        let (sx0, sx1) = min_max(xs.iter().copied()).unwrap_or((-1.0, 1.0));
-        let (sy0, sy1) = min_max(ys.iter().copied()).unwrap_or((-1.0, 1.0));
-        let reach = [sx0, sx1, sy0, sy1]
-            .iter()
-            .fold(0.0f64, |a, v| a.max(v.abs()));
-        for (_, c) in &curves {
-            for (x, y) in c {
-                if x.abs() <= 2.0 * reach && y.abs() <= 2.0 * reach {
-                    xs.push(*x);
-                    ys.push(*y);
-                }
-            }
-        }
-        xs.push(0.0);
-        ys.push(0.0);
-        let (x0, x1) = min_max(xs).unwrap_or((-1.0, 1.0));
-        let (y0, y1) = min_max(ys).unwrap_or((-1.0, 1.0));
+        let ((x0, x1), (y0, y1), reach) = bounds(&finite, &curves);
         let (margin, xl, yl) = (14u32, 52u32, 84u32);
         let top = 16 + legend_h as u32;
         let pw = (left.dim_in_pixel().0.saturating_sub(yl + 2 * margin)).max(50) as f64;
@@ -230,20 +258,7 @@ impl Figure for GemFigure {
                 .map(|p| Cross::new(at(p.u), 4, C_PURPLE.stroke_width(2))),
         )?;
         let (bx, by) = (s.apply(x0)..=s.apply(x1), s.apply(y0)..=s.apply(y1));
-        for (_, c) in &curves {
-            let pts: Vec<(f64, f64)> = c.iter().map(|(x, y)| (s.apply(*x), s.apply(*y))).collect();
-            // Draw only the pieces inside the axes.
-            for piece in pts.split(|p| !(bx.contains(&p.0) && by.contains(&p.1))) {
-                if piece.len() >= 2 {
-                    chart.draw_series(DashedLineSeries::new(
-                        piece.to_vec(),
-                        7,
-                        5,
-                        BLACK.mix(0.8).stroke_width(2),
-                    ))?;
-                }
-            }
-        }
+        draw_curves(&mut chart, &curves, s, (bx, by))?;
         chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 6, C_RED.filled())))?;
         legend_box(&left, (yl as i32 + margin as i32, 8), &legend)?;
         distance_bar(
@@ -252,35 +267,69 @@ impl Figure for GemFigure {
             (h as i32 / 2).max(60),
             &self.scale,
         )?;
-        let note = TextStyle::from((FONT, LEGEND - 2).into_font()).color(&C_GREY);
-        let lines = match self.space {
-            Space::Normal => vec![
-                "u = (q − q*)/s".to_string(),
-                "sensitivities (m per unit of u):".to_string(),
-                format!(
-                    "s1 = {}, s2 = {}",
-                    fmt_g(self.sensitivities[0], 4),
-                    fmt_g(self.sensitivities[1], 4)
-                ),
-            ],
-            Space::Tangent => vec![
-                "u = (q − q*)/s".to_string(),
-                "b1, b2: the first two".to_string(),
-                "tangent basis vectors".to_string(),
-                "(goal-equivalent to".to_string(),
-                "first order)".to_string(),
-            ],
-        };
-        let y = legend_h + 40 + (h as i32 / 2).max(60) + 100;
-        for (i, l) in lines.iter().enumerate() {
-            bar.draw(&Text::new(
-                l.clone(),
-                (10, y + i as i32 * (LEGEND as i32 + 2)),
-                note.clone(),
-            ))?;
-        }
+        self.draw_notes(&bar, legend_h + 40 + (h as i32 / 2).max(60) + 100)?;
         Ok(())
     }
+}
+
+/// The axes' ranges before padding: the shots, the origin and the curves'
+/// points within twice the shots' extent (`reach`, also returned).
+fn bounds(
+    finite: &[&GemPoint],
+    curves: &[(f64, Vec<(f64, f64)>)],
+) -> ((f64, f64), (f64, f64), f64) {
+    let mut xs: Vec<f64> = finite.iter().map(|p| p.u[0]).collect();
+    let mut ys: Vec<f64> = finite.iter().map(|p| p.u[1]).collect();
+    // The outer curve stays in view, but does not stretch the axes
+    // beyond twice the shots' extent.
+    let (sx0, sx1) = min_max(xs.iter().copied()).unwrap_or((-1.0, 1.0));
+    let (sy0, sy1) = min_max(ys.iter().copied()).unwrap_or((-1.0, 1.0));
+    let reach = [sx0, sx1, sy0, sy1]
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    for (_, c) in curves {
+        for (x, y) in c {
+            if x.abs() <= 2.0 * reach && y.abs() <= 2.0 * reach {
+                xs.push(*x);
+                ys.push(*y);
+            }
+        }
+    }
+    xs.push(0.0);
+    ys.push(0.0);
+    (
+        min_max(xs).unwrap_or((-1.0, 1.0)),
+        min_max(ys).unwrap_or((-1.0, 1.0)),
+        reach,
+    )
+}
+
+/// Draw the curves of equal linear distance, only the pieces inside the
+/// axes' ranges `(bx, by)`.
+fn draw_curves<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    curves: &[(f64, Vec<(f64, f64)>)],
+    s: AxisScale,
+    (bx, by): (RangeInclusive<f64>, RangeInclusive<f64>),
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    for (_, c) in curves {
+        let pts: Vec<(f64, f64)> = c.iter().map(|(x, y)| (s.apply(*x), s.apply(*y))).collect();
+        // Draw only the pieces inside the axes.
+        for piece in pts.split(|p| !(bx.contains(&p.0) && by.contains(&p.1))) {
+            if piece.len() >= 2 {
+                chart.draw_series(DashedLineSeries::new(
+                    piece.to_vec(),
+                    7,
+                    5,
+                    BLACK.mix(0.8).stroke_width(2),
+                ))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

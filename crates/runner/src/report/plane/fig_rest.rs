@@ -94,6 +94,55 @@ impl RestFigure {
             .count();
         (x, y, outside)
     }
+
+    /// The legend's entries.
+    fn legend(&self) -> Vec<(Swatch, Rgb, String)> {
+        let mut legend = vec![(
+            Swatch::Dot(3),
+            C_BLUE,
+            format!("rest points of the ok shots ({})", self.points.len()),
+        )];
+        let triple = |e: [f64; 3]| {
+            let l = Length::for_extent(e[0]);
+            format!(
+                "{} × {} {}, {}°",
+                fmt_g(l.of(e[0]), 3),
+                fmt_g(l.of(e[1]), 3),
+                l.unit,
+                fmt_g(e[2], 3)
+            )
+        };
+        if let Some(e) = self.measured {
+            legend.push((
+                Swatch::Line(2),
+                BLACK_RGB,
+                format!("measured: {}", triple(e)),
+            ));
+        }
+        if let Some(e) = self.linear {
+            legend.push((
+                Swatch::Dashed(3),
+                C_RED,
+                format!("linear J Σ Jᵀ: {}", triple(e)),
+            ));
+        }
+        if let Some(e) = self.complete {
+            legend.push((Swatch::Dashed(3), C_GREEN, format!("O(ε⁴): {}", triple(e))));
+        }
+        if self.mean.is_some() {
+            legend.push((Swatch::Cross, BLACK_RGB, "mean rest point".to_string()));
+        }
+        legend.push((
+            Swatch::Dot(5),
+            C_RED,
+            format!(
+                "target ({}, {}) m",
+                tick(self.target[0]),
+                tick(self.target[1])
+            ),
+        ));
+        legend
+    }
 }
 
 impl Figure for RestFigure {
@@ -186,69 +235,37 @@ impl Figure for RestFigure {
         if let Some(m) = self.mean {
             chart.draw_series(std::iter::once(Cross::new(at(m), 7, BLACK.stroke_width(3))))?;
         }
-        let mut legend = vec![(
-            Swatch::Dot(3),
-            C_BLUE,
-            format!("rest points of the ok shots ({})", self.points.len()),
-        )];
-        let triple = |e: [f64; 3]| {
-            let l = Length::for_extent(e[0]);
-            format!(
-                "{} × {} {}, {}°",
-                fmt_g(l.of(e[0]), 3),
-                fmt_g(l.of(e[1]), 3),
-                l.unit,
-                fmt_g(e[2], 3)
-            )
-        };
-        if let Some(e) = self.measured {
-            legend.push((
-                Swatch::Line(2),
-                BLACK_RGB,
-                format!("measured: {}", triple(e)),
-            ));
-        }
-        if let Some(e) = self.linear {
-            legend.push((
-                Swatch::Dashed(3),
-                C_RED,
-                format!("linear J Σ Jᵀ: {}", triple(e)),
-            ));
-        }
-        if let Some(e) = self.complete {
-            legend.push((Swatch::Dashed(3), C_GREEN, format!("O(ε⁴): {}", triple(e))));
-        }
-        if self.mean.is_some() {
-            legend.push((Swatch::Cross, BLACK_RGB, "mean rest point".to_string()));
-        }
-        legend.push((
-            Swatch::Dot(5),
-            C_RED,
-            format!(
-                "target ({}, {}) m",
-                tick(self.target[0]),
-                tick(self.target[1])
-            ),
-        ));
+        let legend = self.legend();
         legend_box(&right, (4, margin as i32), &legend)?;
-        let note = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&C_GREY);
-        let y = margin as i32 + legend.len() as i32 * LEGEND_ROW + 24;
-        for (i, line) in [
-            "95% ellipses: semi-major × semi-minor,",
-            "major axis's angle from +x; the measured",
-            "one about the mean, the predicted ones",
-            "about the goal at q* (O(ε⁴): shifted by",
-            "its predicted mean shift)",
-        ]
-        .iter()
-        .enumerate()
-        {
-            right.draw(&Text::new(
-                line.to_string(),
-                (8, y + i as i32 * (LEGEND as i32 + 4)),
-                note.clone(),
-            ))?;
-        }
+        draw_notes(
+            &right,
+            margin as i32 + legend.len() as i32 * LEGEND_ROW + 24,
+        )?;
         Ok(())
     }
+}
+
+/// The note under the legend, from `y` down.
+fn draw_notes<DB: DrawingBackend>(right: &DrawingArea<DB, Shift>, y: i32) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let note = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&C_GREY);
+    for (i, line) in [
+        "95% ellipses: semi-major × semi-minor,",
+        "major axis's angle from +x; the measured",
+        "one about the mean, the predicted ones",
+        "about the goal at q* (O(ε⁴): shifted by",
+        "its predicted mean shift)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        right.draw(&Text::new(
+            line.to_string(),
+            (8, y + i as i32 * (LEGEND as i32 + 4)),
+            note.clone(),
+        ))?;
+    }
+    Ok(())
 }

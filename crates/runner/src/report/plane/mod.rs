@@ -15,6 +15,7 @@
 //! the line task's geometry. A plane *sequence* experiment is refused
 //! before this is reached ([`report_with`](super::report_with)).
 
+mod clip;
 mod fig_arm;
 mod fig_gem;
 mod fig_rest;
@@ -39,7 +40,7 @@ use crate::store::Dataset;
 use fig_gem::{GemFigure, GemPoint, Space};
 use fig_rest::RestFigure;
 use info::PlaneRun;
-use rows::{level_rows, PlaneRows};
+use rows::{level_rows, PlaneRows, Regimes};
 use scale::{DistanceScale, Length};
 use std::path::Path;
 
@@ -78,15 +79,7 @@ pub(super) fn report(
         planned: summary.iter().map(|l| l.shots).sum(),
         unit: "shots",
     };
-    let mut shown = PlaneRows::default();
-    let mut regimes = Vec::with_capacity(n_levels);
-    for l in 0..n_levels {
-        let r = level_rows(ds, l, l == level)?;
-        regimes.push(r.regimes.clone());
-        if l == level {
-            shown = r;
-        }
-    }
+    let (shown, regimes) = all_level_rows(ds, n_levels, level)?;
     let level_label = format!("level {level} (noise ×{})", fmt_g(run.levels[level], 4));
     let title = contents::title(&run.name, &coverage);
     let fig_dir = figures_dir(out)?;
@@ -173,6 +166,25 @@ pub(super) fn report(
             skipped,
         },
     )
+}
+
+/// Every level's rows: those of the shown `level` in full, and every
+/// level's regimes.
+fn all_level_rows(
+    ds: &Dataset,
+    n_levels: usize,
+    level: usize,
+) -> Result<(PlaneRows, Vec<Regimes>), ReportError> {
+    let mut shown = PlaneRows::default();
+    let mut regimes = Vec::with_capacity(n_levels);
+    for l in 0..n_levels {
+        let r = level_rows(ds, l, l == level)?;
+        regimes.push(r.regimes.clone());
+        if l == level {
+            shown = r;
+        }
+    }
+    Ok((shown, regimes))
 }
 
 /// The note of a sweep figure whose log axes cannot show some values.

@@ -325,6 +325,14 @@ at small noise the bias's interval may exclude 0 by that amount), and the distan
             })
             .collect(),
     });
+    covariance_blocks(rows, b);
+    ucm_blocks(run, rows, b);
+    regime_blocks(run, rows, regimes, b);
+}
+
+/// The rest point's covariance, measured and predicted, and its 95% error
+/// ellipse.
+fn covariance_blocks(rows: &[LevelSummary], b: &mut Vec<Block>) {
     let cells = rows.len() * 3;
     b.push(Block::Para(format!(
         "The covariance of the rest point (of the goal error; mm²) per entry xx, xy, yy: Monte Carlo with its interval, the \
@@ -404,8 +412,6 @@ measured (with bootstrap intervals) and of the two predicted covariances."
             })
             .collect(),
     });
-    ucm_blocks(run, rows, b);
-    regime_blocks(run, rows, regimes, b);
 }
 
 fn ucm_blocks(run: &PlaneRun, rows: &[LevelSummary], b: &mut Vec<Block>) {
