@@ -402,7 +402,9 @@ fn controller_table(s: &mut String, rows: &[TrialSummary]) {
     md_table(s, &strings(&head), &body);
 }
 
-fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
+/// The "Trials" heading of summary.md and its line of noise multipliers,
+/// one per level (for every task).
+pub(super) fn trials_heading(s: &mut String, rows: &[TrialSummary]) {
     let _ = writeln!(s, "\n## Trials\n");
     let mut levels: Vec<(u32, f64)> = rows.iter().map(|t| (t.level, t.noise)).collect();
     levels.sort_by_key(|l| l.0);
@@ -412,6 +414,10 @@ fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
         .map(|(l, v)| format!("level {l}: ×{}", numbers::multiplier(*v)))
         .collect();
     let _ = writeln!(s, "Noise multipliers: {}.\n", levels.join(", "));
+}
+
+fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
+    trials_heading(s, rows);
     let mut tally = Tally::default();
     let body: Vec<Vec<Cell>> = rows
         .iter()

@@ -4,11 +4,11 @@
 //! `normal_*`), the goal error per goal component (`mean_goal_error_x`, …)
 //! and the distance to the target (`mean_goal_error`, `std_goal_error`).
 
-use super::numbers::{self, Cell};
+use super::numbers::Cell;
 use super::{
     completeness, coordinate_columns, coordinate_table, md_table, prediction,
-    predictions as marked_predictions, scaled, stat_cell, stat_columns, strings, Against, Tally,
-    MM_PER_M,
+    predictions as marked_predictions, scaled, stat_cell, stat_columns, strings, trials_heading,
+    Against, Tally, MM_PER_M,
 };
 use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::table::Columns;
@@ -234,15 +234,7 @@ fn controller_table(s: &mut String, rows: &[TrialSummary], m: usize) {
 /// distinguishable (the line task's [`super::stat_cell`]), with the count
 /// of its comparisons under the table.
 fn goal_tables(s: &mut String, rec: &Record, rows: &[TrialSummary], m: usize) {
-    let _ = writeln!(s, "\n## Trials\n");
-    let mut levels: Vec<(u32, f64)> = rows.iter().map(|t| (t.level, t.noise)).collect();
-    levels.sort_by_key(|l| l.0);
-    levels.dedup_by_key(|l| l.0);
-    let levels: Vec<String> = levels
-        .iter()
-        .map(|(l, v)| format!("level {l}: ×{}", numbers::multiplier(*v)))
-        .collect();
-    let _ = writeln!(s, "Noise multipliers: {}.\n", levels.join(", "));
+    trials_heading(s, rows);
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|t| {
