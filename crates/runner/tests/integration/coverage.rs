@@ -242,9 +242,16 @@ fn plane_rows(exp: &Experiment, replication: u64) -> Rows {
 }
 
 /// Replications of the plane's coverage test (each with the bootstrap's
-/// own 1000 replicates, as a run's summary has): a binomial standard
-/// deviation of 1.1 points at 95%.
-const PLANE_REPLICATIONS: u64 = 400;
+/// own 1000 replicates, as a run's summary has): 400, a binomial standard
+/// deviation of 1.1 points at 95%, unless `AIRGEM_COVERAGE_REPLICATIONS`
+/// asks for more (docs/statistics.md gives the coverage over 2400).
+fn plane_replications() -> u64 {
+    std::env::var("AIRGEM_COVERAGE_REPLICATIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n| n >= 400)
+        .unwrap_or(400)
+}
 
 #[test]
 fn the_plane_tasks_intervals_cover_their_population_values() {
@@ -278,8 +285,9 @@ fn the_plane_tasks_intervals_cover_their_population_values() {
         "dv",
         "dvz",
     ];
+    let replications = plane_replications();
     let mut hits = vec![0u64; names.len()];
-    for r in 0..PLANE_REPLICATIONS {
+    for r in 0..replications {
         let rows = plane_rows(&exp, r);
         let mut acc = LevelAccumulator::for_level(&rec.gem, None, SHOTS);
         acc.merge(acc.of_part(&rows));
@@ -330,16 +338,19 @@ fn the_plane_tasks_intervals_cover_their_population_values() {
     let report: Vec<String> = names
         .iter()
         .zip(&hits)
-        .map(|(n, h)| format!("{n} {h}/{PLANE_REPLICATIONS}"))
+        .map(|(n, h)| format!("{n} {h}/{replications}"))
         .collect();
     println!("plane coverage: {}", report.join(", "));
     // Within 2.5 points of 95% (2.3 binomial standard deviations at 400
     // replications): a nominal 95% interval that covers as it should. With
     // 200 bootstrap replicates instead of the runs' 1000 the bootstrap
     // intervals cover 92-94% (1000 replications): the run's count matters.
+    // Over 2400 replications every interval covers 94.0-95.3% (v_ucm
+    // 94.6%; its 92.75% over the first 400 is 2.1 binomial standard
+    // deviations low, one of 17 statistics).
     let (min, max) = (
-        (0.925 * PLANE_REPLICATIONS as f64).ceil() as u64,
-        (0.975 * PLANE_REPLICATIONS as f64).floor() as u64,
+        (0.925 * replications as f64).ceil() as u64,
+        (0.975 * replications as f64).floor() as u64,
     );
     assert!(
         hits.iter().all(|h| (min..=max).contains(h)),
