@@ -143,7 +143,8 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         .opt("dv_population", |l| l.dv_population)
         .opt("dv_sd", |l| l.dv_sd)
         .with_interval("dvz", |l| l.dvz, |l| l.dvz_ci)
-        .opt("dvz_baseline", |l| l.dvz_baseline);
+        .opt("dvz_baseline", |l| l.dvz_baseline)
+        .opt("normal_tilt_deg", |l| l.normal_tilt_deg);
     c
 }
 

@@ -28,13 +28,12 @@ pub use crate::analysis::level_sums::{dvz, dvz_of};
 use crate::analysis::level_sums::{split, BlockSums, RawSums};
 use crate::analysis::moments::{CoMoments, Moments};
 use crate::analysis::reduce::{Blocked, UnitStats};
+use crate::analysis::sample_mean::sample_mean_basis;
 use crate::experiment::manifest::Linearization;
 use crate::experiment::record::Record;
 use crate::store::schema::Rows;
-use airgem_core::gem::gradient;
 use airgem_core::gem::Manifold;
 use airgem_core::strike::StrikeRule;
-use airgem_core::task::{TaskVector, N_TASK};
 
 /// z of a two-sided 95% normal interval.
 pub const Z95: f64 = 1.959963984540054;
@@ -152,25 +151,6 @@ impl Piece {
             strike_time: shot.strike_time,
         })
     }
-}
-
-/// The unit GEM normal over the subset at the sample mean of q (scaled by
-/// the experiment's scales); `None` without rows or when the gradient there
-/// cannot be computed or vanishes.
-fn sample_mean_normal(rec: &Record, t: &LevelStats) -> Option<Vec<f64>> {
-    let mut q = [0.0; N_TASK];
-    for (qi, m) in q.iter_mut().zip(&t.q) {
-        *qi = m.mean()?;
-    }
-    let g = gradient(&TaskVector(q), &rec.manifest.shot_config()).ok()?;
-    let geo = rec.line();
-    let gs: Vec<f64> = geo
-        .subset
-        .iter()
-        .map(|c| geo.scales[c.index()] * g.grad[c.index()])
-        .collect();
-    let norm = gs.iter().map(|x| x * x).sum::<f64>().sqrt();
-    (norm > 0.0 && norm.is_finite()).then(|| gs.iter().map(|x| x / norm).collect())
 }
 
 /// The mergeable statistics of a set of rows of one level.
@@ -417,17 +397,13 @@ impl Blocked<LevelStats> {
         let t = self.total();
         let (basis, normal_tilt_deg) = match rec.manifest.linearization {
             Linearization::QStar => (Some(geo.normal_basis.clone()), None),
-            Linearization::SampleMean => match sample_mean_normal(rec, &t) {
-                Some(n) => {
-                    let q_star_normal = &geo.normal_basis[0];
-                    let cos: f64 = n.iter().zip(q_star_normal).map(|(a, b)| a * b).sum();
-                    (
-                        Some(vec![n]),
-                        Some(cos.clamp(-1.0, 1.0).acos().to_degrees()),
-                    )
+            Linearization::SampleMean => {
+                let mean: Vec<Option<f64>> = t.q.iter().map(Moments::mean).collect();
+                match sample_mean_basis(rec, &mean) {
+                    Some((basis, tilt)) => (Some(basis), Some(tilt)),
+                    None => (None, None),
                 }
-                None => (None, None),
-            },
+            }
         };
         let basis = basis.unwrap_or_default();
         let ucm = |s: &LevelStats| {

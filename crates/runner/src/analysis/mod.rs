@@ -11,6 +11,7 @@ pub(crate) mod level_sums;
 pub(crate) mod linear_theory;
 pub(crate) mod moments;
 pub(crate) mod reduce;
+pub(crate) mod sample_mean;
 pub(crate) mod series;
 pub(crate) mod summary;
 pub(crate) mod table;

@@ -196,6 +196,24 @@ impl TaskModel {
         }
     }
 
+    /// g(q) and its Jacobian at `q` (m rows of n; exact, by dual numbers),
+    /// without the Hessians [`TaskModel::derivatives`] also computes.
+    pub fn jacobian(&self, q: &[f64]) -> Result<(Vec<f64>, Vec<Vec<f64>>), ShotError> {
+        match self {
+            TaskModel::Line(cfg) => {
+                let g = airgem_core::gem::gradient(&TaskVector(to_array(q)), cfg)?;
+                Ok((vec![g.value], vec![g.grad.to_vec()]))
+            }
+            TaskModel::Plane(cfg) => {
+                let j = airgem_core::gem::jacobian::<Plane, PLANE_N, PLANE_M>(&to_array(q), cfg)?;
+                Ok((
+                    j.value.to_vec(),
+                    j.jacobian.iter().map(|r| r.to_vec()).collect(),
+                ))
+            }
+        }
+    }
+
     /// Solve g(q*) = `target` from `q0` by varying the components `vary`
     /// (positions in q, m of them), to the core's default tolerance.
     pub fn solve(&self, q0: &[f64], target: &[f64], vary: &[usize]) -> Result<Vec<f64>, String> {

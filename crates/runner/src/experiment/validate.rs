@@ -70,12 +70,6 @@ impl Manifest {
             ));
         }
         let linearization = linearization(raw.linearization.as_deref(), &design)?;
-        if task != TaskKind::Line && linearization == Linearization::SampleMean {
-            return Err(err(
-                "linearization",
-                "the plane task splits every shot at q* in this release: leave 'linearization' out (\"sample_mean\" is the line task's)",
-            ));
-        }
         let (rtol, atol) = tolerances(raw.rtol, raw.atol)?;
         let report = match raw.report {
             Some(r) => ReportSpec::validate(r, &subset, spec)?,

@@ -86,3 +86,103 @@ fn biased_noise_tilts_the_sample_mean_normal_and_q_star_linearization_reports_no
         sg[0].normal_tilt_deg
     );
 }
+
+/// The plane task's `sample_mean` linearization, recomputed from the rows
+/// on disk: the Jacobian at the level's mean of q, the normal space there,
+/// its largest principal angle from q*'s (here from the eigenvalues of the
+/// projection onto q*'s normal space, not from B*ᵀB's singular values), and
+/// V_ORT over that normal space.
+#[test]
+fn the_plane_tasks_sample_mean_normal_space_and_its_tilt_equal_a_recomputation() {
+    use airgem_core::gem::{jacobian, Manifold};
+    use airgem_core::task::plane::Plane;
+    use airgem_runner::experiment::TaskModel;
+    let tmp = TempDir::new().unwrap();
+    let text = |lin: &str| {
+        format!(
+            r#"{{"name": "lin-plane", "goal": "plane", "target": [1.5, 5.0],
+               "solve": {{"vary": ["kappa_a", "theta_o0"]}},
+               "noise": {{"distribution": "uniform01", "relative": true,
+                          "sigma": {{"kappa_o": 0.05, "c_o": 0.05, "kappa_a": 0.05,
+                                     "theta_o0": 0.05, "x_p0": 0.05, "y_p0": 0.05}}}},
+               "levels": [1], "shots": 300, "chunk": 100, "seed": 4, "linearization": "{lin}"}}"#
+        )
+    };
+    let ds = execute_text(&text("sample_mean"), &tmp.path().join("s"));
+    let s = summarize(&ds).unwrap();
+    let rec = ds.record();
+    let gem = &rec.gem;
+    let mut q: Vec<Vec<f64>> = Vec::new();
+    for c in ds.plan().level_chunks(0) {
+        let rows = ds.read_part(&c).unwrap();
+        for i in 0..rows.len() {
+            q.push(rows.q.iter().map(|col| col[i]).collect());
+        }
+    }
+    let n = q.len() as f64;
+    let mean: Vec<f64> = (0..8)
+        .map(|i| q.iter().map(|r| r[i]).sum::<f64>() / n)
+        .collect();
+    let TaskModel::Plane(cfg) = rec.manifest.task_model() else {
+        panic!("a plane task")
+    };
+    let j = jacobian::<Plane, 8, 2>(&mean.clone().try_into().unwrap(), &cfg).unwrap();
+    let jac: Vec<Vec<f64>> = j.jacobian.iter().map(|r| r.to_vec()).collect();
+    let at_mean = Manifold::new(gem.spec, &mean, &jac, &gem.scales, &gem.subset).unwrap();
+    // cos² of the principal angles: the eigenvalues of [b_i · P* b_j].
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let project = |b: &[f64]| -> Vec<f64> {
+        let mut p = vec![0.0; b.len()];
+        for v in &gem.normal_basis {
+            let c = dot(v, b);
+            p.iter_mut().zip(v).for_each(|(pi, vi)| *pi += c * vi);
+        }
+        p
+    };
+    let b = &at_mean.normal_basis;
+    let m = [
+        [dot(&b[0], &project(&b[0])), dot(&b[0], &project(&b[1]))],
+        [dot(&b[1], &project(&b[0])), dot(&b[1], &project(&b[1]))],
+    ];
+    let (tr, det) = (m[0][0] + m[1][1], m[0][0] * m[1][1] - m[0][1] * m[1][0]);
+    let smallest = 0.5 * tr - (0.25 * tr * tr - det).max(0.0).sqrt();
+    let want_tilt = smallest.clamp(0.0, 1.0).sqrt().acos().to_degrees();
+    let tilt = s[0].normal_tilt_deg.unwrap();
+    assert!(
+        (tilt - want_tilt).abs() < 1e-6,
+        "tilt {tilt}° vs {want_tilt}°"
+    );
+    assert!(tilt > 0.05, "biased noise tilts the normal space: {tilt}°");
+    // V_ORT over the sample-mean normal space, from the scaled deviations.
+    let u: Vec<Vec<f64>> = q
+        .iter()
+        .map(|r| {
+            gem.subset
+                .iter()
+                .map(|&i| (r[i] - gem.q_star[i]) / gem.scales[i])
+                .collect()
+        })
+        .collect();
+    let k = gem.subset.len();
+    let ubar: Vec<f64> = (0..k)
+        .map(|i| u.iter().map(|r| r[i]).sum::<f64>() / n)
+        .collect();
+    let ss: f64 = u
+        .iter()
+        .map(|r| {
+            let e: Vec<f64> = r.iter().zip(&ubar).map(|(a, b)| a - b).collect();
+            b.iter().map(|v| dot(v, &e).powi(2)).sum::<f64>()
+        })
+        .sum();
+    let v_ort = ss / (2.0 * (n - 1.0));
+    let got = s[0].v_ort.unwrap();
+    assert!(
+        (got - v_ort).abs() <= 1e-10 * v_ort,
+        "V_ORT {got} vs {v_ort}"
+    );
+    // q*'s normal space gives another V_ORT and no tilt.
+    let at_q = execute_text(&text("q_star"), &tmp.path().join("q"));
+    let sq = summarize(&at_q).unwrap();
+    assert_eq!(sq[0].normal_tilt_deg, None);
+    assert_ne!(sq[0].v_ort, s[0].v_ort);
+}

@@ -80,11 +80,6 @@ fn plane_manifests_name_the_field_and_the_tasks_components() {
         ),
         (plane_with("/model", json!("thesis")), "manifest field 'model'", "lagrange model only"),
         (
-            plane_with("/linearization", json!("sample_mean")),
-            "manifest field 'linearization'",
-            "splits every shot at q*",
-        ),
-        (
             plane_with("/noise/sigma", json!({"kappa_o": 0.01})),
             "manifest field 'noise.sigma'",
             "at least 2 components",
