@@ -130,3 +130,18 @@ pub fn sixteen_parts(name: &str, seed: u64) -> Value {
         "chunk": 150
     })
 }
+
+/// The plane task's version of a line manifest `v`: the same name with
+/// `-plane`, design, levels, shots, seed and chunk, the target (1.5, 5.0) m
+/// solved by varying kappa_a and theta_o0, and noise on kappa_o, kappa_a,
+/// x_p0 and y_p0 (the line noise's σ = 1e-3, relative as `v`'s is).
+pub fn as_plane(mut v: Value) -> Value {
+    let name = format!("{}-plane", v["name"].as_str().unwrap_or("test"));
+    v["name"] = Value::from(name);
+    v["goal"] = serde_json::json!("plane");
+    v["target"] = serde_json::json!([1.5, 5.0]);
+    v["solve"] = serde_json::json!({"vary": ["kappa_a", "theta_o0"]});
+    v["noise"]["sigma"] =
+        serde_json::json!({"kappa_o": 1e-3, "kappa_a": 1e-3, "x_p0": 1e-3, "y_p0": 1e-3});
+    v
+}

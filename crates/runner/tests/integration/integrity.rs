@@ -225,8 +225,24 @@ fn hundred_parts() -> Value {
 
 #[test]
 fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical() {
+    random_corruptions(&hundred_parts(), 20, 0x1553_0008);
+}
+
+/// The plane task's dataset (its own columns, the nullable u32 `stick` and
+/// `bounces`, its summary) under the same sweep: 100 corruptions, each of
+/// its 100 parts once.
+#[test]
+fn a_hundred_random_corruptions_of_a_plane_dataset_are_all_detected_and_redone() {
+    random_corruptions(&as_plane(hundred_parts()), 10, 0x1553_0022);
+}
+
+/// `rounds` rounds of 10 corruptions of 10 distinct parts of the 100 parts
+/// of `manifest`'s run, each in its own region of the file: `verify` names
+/// every damaged part, `summarize` and `report` refuse, a rerun redoes
+/// exactly those parts, and the folder is byte-identical to the first run.
+fn random_corruptions(manifest: &Value, rounds: usize, seed: u64) {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest(tmp.path(), "m.json", &hundred_parts());
+    let m = write_manifest(tmp.path(), "m.json", manifest);
     let out = tmp.path().join("out");
     timed("first run", || run_ok(&m, &out, FLAGS));
     let original = dataset_files(&out);
@@ -241,11 +257,11 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
         .collect();
     assert_verified(&out);
 
-    let mut rng = SplitMix64(0x1553_0008);
+    let mut rng = SplitMix64(seed);
     let mut by_region: BTreeMap<Region, usize> = BTreeMap::new();
     let mut silent = 0; // corruptions a plain Parquet reader does not notice
     let mut corrupted_parts = BTreeSet::new();
-    let (rounds, per_round) = (20, 10);
+    let per_round = 10;
     let t0 = Instant::now();
     // Two random permutations of the 100 parts, cut into batches of 10:
     // every part is corrupted twice, in two different batches.
@@ -310,10 +326,14 @@ fn two_hundred_random_corruptions_are_all_detected_and_resume_is_byte_identical(
         corrupted_parts.len(),
         t0.elapsed().as_secs_f64()
     );
-    assert_eq!(by_region.values().sum::<usize>(), 200);
-    assert!(REGIONS
-        .iter()
-        .all(|r| by_region.get(r).copied().unwrap_or(0) >= 20));
+    let total = rounds * per_round;
+    assert_eq!(by_region.values().sum::<usize>(), total);
+    assert!(
+        REGIONS
+            .iter()
+            .all(|r| by_region.get(r).copied().unwrap_or(0) >= total / REGIONS.len() - 1),
+        "{by_region:?}"
+    );
     assert_eq!(
         corrupted_parts.len(),
         100,

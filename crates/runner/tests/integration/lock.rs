@@ -105,8 +105,21 @@ fn shards_started_at_once_on_one_host_give_the_single_process_dataset() {
 
 #[test]
 fn while_a_shard_runs_the_same_shard_other_splits_whole_runs_and_summarize_are_refused() {
+    a_running_shard_holds_its_lease(&slow());
+}
+
+#[test]
+fn a_running_plane_shard_holds_its_lease_against_every_other_writer() {
+    a_running_shard_holds_its_lease(&as_plane(slow()));
+}
+
+/// While shard 0/2 of `manifest` runs: the same shard, another split, a
+/// whole-folder run, `summarize`, `report` and another manifest are
+/// refused; shard 1/2 runs beside it; after a SIGKILL the shard is taken
+/// over at once, and the folder verifies.
+fn a_running_shard_holds_its_lease(manifest: &Value) {
     let tmp = TempDir::new().unwrap();
-    let m = write_manifest_one_line(tmp.path(), "m.json", &slow());
+    let m = write_manifest_one_line(tmp.path(), "m.json", manifest);
     let other = tmp.path().join("other.json");
     fs::write(&other, sixteen_parts("lock-small", 7).to_string()).unwrap();
     let ms = m.to_str().unwrap();

@@ -409,19 +409,35 @@ fn sigkill_then_resume_is_byte_identical_to_an_uninterrupted_run() {
     );
 }
 
-#[test]
-fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
-    let tmp = TempDir::new().unwrap();
-    let manifest = json!({
+/// 100 parts of 2000 shots: long enough to be interrupted.
+fn signal_manifest() -> serde_json::Value {
+    json!({
         "name": "signal",
         "noise": {"sigma": {"kappa_o": 1e-3, "kappa_a": 1e-3, "y_p0": 1e-3}},
         "levels": [1.0],
         "shots": 200000,
         "seed": 6,
         "chunk": 2000
-    });
+    })
+}
+
+#[test]
+fn sigint_and_sigterm_stop_cleanly_and_resume_byte_identically() {
+    signals_stop_cleanly(&signal_manifest());
+}
+
+#[test]
+fn sigint_and_sigterm_stop_a_plane_run_cleanly_and_it_resumes_byte_identically() {
+    signals_stop_cleanly(&as_plane(signal_manifest()));
+}
+
+/// SIGINT and SIGTERM in the middle of `manifest`'s run (100 parts): exit
+/// 130 and 143, every part on disk complete, no temporary file, no lease,
+/// and the rerun gives the uninterrupted run's dataset.
+fn signals_stop_cleanly(manifest: &serde_json::Value) {
+    let tmp = TempDir::new().unwrap();
     let total = 100usize;
-    let m = write_manifest(tmp.path(), "m.json", &manifest);
+    let m = write_manifest(tmp.path(), "m.json", manifest);
     let reference = tmp.path().join("reference");
     run_ok(&m, &reference, &["--threads", "1"]);
     for (signal, code) in [("INT", 130), ("TERM", 143)] {
