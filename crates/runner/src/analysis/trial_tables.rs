@@ -289,7 +289,6 @@ fn coordinate_table(
 fn gain_table(s: &mut String, rows: &[TrialSummary]) {
     let _ = writeln!(s, "\n## Gain estimates against the true gains\n");
     let _ = writeln!(s, "The least-squares gain estimate is −slope of δ_{{k+1}} − δ_k on δ_k. Bias = estimate − true gain, with its 95% interval; `expected` is the linear model's expectation of the bias.\n");
-    let neg = |v: Option<f64>| v.map(|x| -x);
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|t| {
@@ -298,20 +297,7 @@ fn gain_table(s: &mut String, rows: &[TrialSummary]) {
                 (&t.normal.slope, t.normal_gain),
                 (&t.tangent_mean.slope, t.tangent_gain),
             ] {
-                // Unbiased is 0; the linear model expects `expected`.
-                let bias = Stat {
-                    estimate: neg(st.estimate).map(|x| x - gain),
-                    ci: st.ci.map(|(a, b)| (-b - gain, -a - gain)),
-                    theory: Some(0.0),
-                    expected: neg(st.expected).map(|x| x - gain),
-                };
-                let (cell, step) = stat_cell(&bias);
-                v.extend([
-                    Cell::default().num(Some(gain), Some(-6)),
-                    Cell::default().num(neg(st.estimate), step),
-                    cell,
-                    prediction(bias.expected, step, ""),
-                ]);
+                v.extend(gain_cells(st, gain));
             }
             v
         })
@@ -329,6 +315,27 @@ fn gain_table(s: &mut String, rows: &[TrialSummary]) {
         "expected",
     ];
     md_table(s, &strings(&head), &body);
+}
+
+/// The cells of one gain estimate against the true `gain` applied: the
+/// true gain, −slope, the bias (−slope − gain) with its 95% interval, and
+/// the bias the linear model expects, at the bias's step.
+pub(crate) fn gain_cells(slope: &Stat, gain: f64) -> [Cell; 4] {
+    let neg = |v: Option<f64>| v.map(|x| -x);
+    // Unbiased is 0; the linear model expects `expected`.
+    let bias = Stat {
+        estimate: neg(slope.estimate).map(|x| x - gain),
+        ci: slope.ci.map(|(a, b)| (-b - gain, -a - gain)),
+        theory: Some(0.0),
+        expected: neg(slope.expected).map(|x| x - gain),
+    };
+    let (cell, step) = stat_cell(&bias);
+    [
+        Cell::default().num(Some(gain), Some(-6)),
+        Cell::default().num(neg(slope.estimate), step),
+        cell,
+        prediction(bias.expected, step, ""),
+    ]
 }
 
 /// What the mean goal errors of `rows` say against the linear model's

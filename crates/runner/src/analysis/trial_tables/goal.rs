@@ -6,49 +6,16 @@
 
 use super::numbers::Cell;
 use super::{
-    completeness, coordinate_columns, coordinate_table, md_table, prediction,
+    completeness, coordinate_columns, coordinate_table, gain_cells, md_table, prediction,
     predictions as marked_predictions, scaled, stat_cell, stat_columns, strings, trials_heading,
     Against, Tally, MM_PER_M,
 };
 use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::table::Columns;
-use crate::analysis::trial_summary::Stat;
 use crate::analysis::trial_summary::{CoordinateStats, GoalComponentStats, TrialSummary};
 use crate::experiment::record::Record;
 use airgem_core::status::Status;
 use std::fmt::Write as _;
-
-/// A number with four significant digits (scientific below 1e-3 and from
-/// 1e4).
-fn num(v: Option<f64>) -> String {
-    v.map(|x| {
-        if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e4) {
-            format!("{x:.4e}")
-        } else {
-            format!("{x:.4}")
-        }
-    })
-    .unwrap_or_else(|| "—".into())
-}
-
-/// `estimate [lo, hi]`.
-fn with_ci(s: &Stat) -> String {
-    match s.ci {
-        Some((a, b)) => format!("{} [{}, {}]", num(s.estimate), num(Some(a)), num(Some(b))),
-        None => num(s.estimate),
-    }
-}
-
-/// `v` − `truth` with its interval shifted alike: the bias of an estimate.
-fn bias(v: Option<f64>, ci: Option<(f64, f64)>, truth: f64) -> String {
-    let shifted = Stat {
-        estimate: v.map(|x| x - truth),
-        ci: ci.map(|(a, b)| (a - truth, b - truth)),
-        theory: None,
-        expected: None,
-    };
-    with_ci(&shifted)
-}
 
 /// The suffix of goal component `j`'s columns (`x` of `x_final`).
 fn suffix(rec: &Record, j: usize) -> &'static str {
@@ -127,39 +94,44 @@ pub(super) fn columns(rec: &Record, dims: usize) -> Columns<TrialSummary> {
 fn gain_table(s: &mut String, rows: &[TrialSummary], m: usize) {
     let _ = writeln!(s, "\n## Gain estimates against the true gains\n");
     let _ = writeln!(s, "The least-squares gain estimate is −slope of y_{{k+1}} − y_k on y_k for each coordinate y. Bias = estimate − true gain, with its 95% interval; `expected` is the linear model's expectation of the bias.\n");
-    let _ = writeln!(
-        s,
-        "| controller | level | coordinate | true gain | −slope | bias [95% CI] | expected |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-    let neg = |v: Option<f64>| v.map(|x| -x);
-    let neg_ci = |c: Option<(f64, f64)>| c.map(|(a, b)| (-b, -a));
-    for t in rows {
-        let coords = (0..m)
-            .map(|i| {
-                (
-                    format!("n{}", i + 1),
-                    t.normal_gains.get(i).copied().unwrap_or(f64::NAN),
-                    &normal(t, i).slope,
-                )
-            })
-            .chain(std::iter::once((
-                "tangent (mean)".to_string(),
-                t.tangent_gain,
-                &t.tangent_mean.slope,
-            )));
-        for (name, gain, p) in coords {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {name} | {gain:.6} | {} | {} | {} |",
-                t.name,
-                t.level,
-                num(neg(p.estimate)),
-                bias(neg(p.estimate), neg_ci(p.ci), gain),
-                num(neg(p.expected).map(|x| x - gain)),
-            );
-        }
-    }
+    let body: Vec<Vec<Cell>> = rows
+        .iter()
+        .flat_map(|t| {
+            (0..m)
+                .map(|i| {
+                    (
+                        format!("n{}", i + 1),
+                        t.normal_gains.get(i).copied().unwrap_or(f64::NAN),
+                        &normal(t, i).slope,
+                    )
+                })
+                .chain(std::iter::once((
+                    "tangent (mean)".to_string(),
+                    t.tangent_gain,
+                    &t.tangent_mean.slope,
+                )))
+                .map(|(name, gain, p)| {
+                    let mut v = vec![
+                        Cell::text(&t.name),
+                        Cell::text(t.level.to_string()),
+                        Cell::text(name),
+                    ];
+                    v.extend(gain_cells(p, gain));
+                    v
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let head = [
+        "controller",
+        "level",
+        "coordinate",
+        "true gain",
+        "−slope",
+        "bias [95% CI]",
+        "expected",
+    ];
+    md_table(s, &strings(&head), &body);
 }
 
 /// The header line: task, model, goal at q*, target, sensitivities.
@@ -224,7 +196,9 @@ fn controller_table(s: &mut String, rows: &[TrialSummary], m: usize) {
             t.law,
             dirs(&|i| format!("{:.6}", t.normal_gains.get(i).copied().unwrap_or(f64::NAN))),
             t.tangent_gain,
-            dirs(&|i| num(t.body_goal_sensitivities.get(i).copied().flatten())),
+            dirs(&|i| Cell::default()
+                .num(t.body_goal_sensitivities.get(i).copied().flatten(), None)
+                .alone()),
         );
     }
 }
