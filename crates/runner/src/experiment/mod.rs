@@ -11,6 +11,7 @@ pub(crate) mod record;
 pub(crate) mod schema;
 pub(crate) mod sequence;
 pub(crate) mod task;
+pub(crate) mod task_ops;
 pub(crate) mod validate;
 
 pub use manifest::{Manifest, ManifestError};

@@ -8,21 +8,23 @@
 //! (the line task's through exactly the functions it used before tasks
 //! were values, so its bytes do not change); this module only converts
 //! between the task's arrays and the runner's vectors. Nothing here is
-//! specific to one task but the `match` that picks its types.
+//! specific to one task but the `match` that picks its types: every task
+//! but the line task runs through the generic [`super::task_ops`].
 
 use airgem_core::batch::shoot_batch_of;
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, RELATIVE_STEP};
 use airgem_core::gem::{
-    default_tolerance, expand_with, hessian, hessians, quadratic_goal_moments, quadratic_moments,
-    solve_for_point, solve_for_target, NoiseMoments,
+    default_tolerance, expand_with, hessian, quadratic_moments, solve_for_target, NoiseMoments,
 };
 use airgem_core::goal::{ShotConfig, TaskConfig};
-use airgem_core::task::plane::{self, Plane, M as PLANE_M, N as PLANE_N};
+use airgem_core::task::plane::{Plane, M as PLANE_M, N as PLANE_N};
 use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector, N_TASK};
 use airgem_sampler::{Distribution, NamedComponent, NoiseError, NoiseModel};
 use rand_chacha::ChaCha12Rng;
 use std::collections::HashMap;
+
+use super::task_ops::{self as ops, to_array, TaskOps};
 
 /// The most goal components of any task.
 pub const MAX_GOAL: usize = 2;
@@ -89,7 +91,7 @@ pub enum TaskNoise {
     Plane(Box<NoiseModel<PLANE_N>>),
 }
 
-fn vec2<const N: usize>(m: &[[f64; N]; N]) -> Vec<Vec<f64>> {
+pub(crate) fn vec2<const N: usize>(m: &[[f64; N]; N]) -> Vec<Vec<f64>> {
     m.iter().map(|r| r.to_vec()).collect()
 }
 
@@ -135,21 +137,7 @@ impl TaskModel {
                     })
                 }));
             }
-            TaskModel::Plane(cfg) => {
-                let v: Vec<[f64; PLANE_N]> = qs.iter().map(|q| to_array(q)).collect();
-                let mut shots = Vec::with_capacity(v.len());
-                shoot_batch_of::<Plane>(cfg, &v, &mut shots);
-                out.extend(shots.into_iter().map(|s| {
-                    s.map(|s| Outcome {
-                        goal: s.rest,
-                        goal_error: s.goal_error,
-                        strike_time: s.contact_time,
-                        puck_speed: s.v_puck[0].hypot(s.v_puck[1]),
-                        stick: s.stick,
-                        bounces: s.bounces as u64,
-                    })
-                }));
-            }
+            TaskModel::Plane(cfg) => ops::shoot(cfg, qs, out),
         }
     }
 
@@ -160,7 +148,7 @@ impl TaskModel {
             TaskModel::Line(_) => {
                 airgem_core::ranges::validate_components(&TaskVector(to_array(q)))
             }
-            TaskModel::Plane(cfg) => plane::validate(&to_array(q), cfg),
+            TaskModel::Plane(cfg) => Plane::check(&to_array(q), cfg),
         }
     }
 
@@ -170,7 +158,7 @@ impl TaskModel {
     pub fn check(&self, q: &[f64]) -> Result<(), ShotError> {
         match self {
             TaskModel::Line(cfg) => airgem_core::goal::validate(&TaskVector(to_array(q)), cfg),
-            TaskModel::Plane(cfg) => plane::validate(&to_array(q), cfg),
+            TaskModel::Plane(cfg) => Plane::check(&to_array(q), cfg),
         }
     }
 
@@ -185,14 +173,7 @@ impl TaskModel {
                     hessians: vec![vec2(&h.hessian)],
                 })
             }
-            TaskModel::Plane(cfg) => {
-                let h = hessians::<Plane, PLANE_N, PLANE_M>(&to_array(q), cfg)?;
-                Ok(Derivatives {
-                    value: h.value.to_vec(),
-                    jacobian: h.jacobian.iter().map(|r| r.to_vec()).collect(),
-                    hessians: h.hessians.iter().map(vec2).collect(),
-                })
-            }
+            TaskModel::Plane(cfg) => ops::derivatives(cfg, q),
         }
     }
 
@@ -204,13 +185,7 @@ impl TaskModel {
                 let g = airgem_core::gem::gradient(&TaskVector(to_array(q)), cfg)?;
                 Ok((vec![g.value], vec![g.grad.to_vec()]))
             }
-            TaskModel::Plane(cfg) => {
-                let j = airgem_core::gem::jacobian::<Plane, PLANE_N, PLANE_M>(&to_array(q), cfg)?;
-                Ok((
-                    j.value.to_vec(),
-                    j.jacobian.iter().map(|r| r.to_vec()).collect(),
-                ))
-            }
+            TaskModel::Plane(cfg) => ops::value_and_jacobian(cfg, q),
         }
     }
 
@@ -231,17 +206,7 @@ impl TaskModel {
                 .map_err(|e| e.to_string())?;
                 Ok(s.q_star.0.to_vec())
             }
-            TaskModel::Plane(cfg) => {
-                let t: [f64; PLANE_M] = to_array(target);
-                let v: [usize; PLANE_M] = [vary[0], vary[1]];
-                // `airgem solve`'s tolerance: rtol of the target's distance
-                // from the origin, at least atol.
-                let norm = (t[0] * t[0] + t[1] * t[1]).sqrt();
-                let tol = (cfg.solver.ode.rtol * norm).max(cfg.solver.ode.atol);
-                let s = solve_for_point::<Plane, PLANE_N, PLANE_M>(&to_array(q0), cfg, &t, &v, tol)
-                    .map_err(|e| e.to_string())?;
-                Ok(s.q_star.to_vec())
-            }
+            TaskModel::Plane(cfg) => ops::solve(cfg, q0, target, vary),
         }
     }
 
@@ -289,40 +254,8 @@ impl TaskModel {
                 })
             }
             (TaskModel::Plane(_), TaskNoise::Plane(model)) => {
-                let q: [f64; PLANE_N] = to_array(q_star);
-                let nm = model.moments_of(&q, level);
-                let jac: [[f64; PLANE_N]; PLANE_M] =
-                    std::array::from_fn(|k| to_array(&d.jacobian[k]));
-                let hs: [[[f64; PLANE_N]; PLANE_N]; PLANE_M] =
-                    std::array::from_fn(|k| std::array::from_fn(|i| to_array(&d.hessians[k][i])));
-                let quad = quadratic_goal_moments(&jac, &hs, &nm);
-                let cov = nm.covariance();
-                let linear = airgem_core::gem::linear_goal_covariance(&jac, &cov);
-                let mut exps = Vec::with_capacity(PLANE_M);
-                for k in 0..PLANE_M {
-                    exps.push(expand_with(
-                        |p: &[f64; PLANE_N]| {
-                            let r = cached(self, memo, p)?;
-                            Ok((
-                                r.value[k],
-                                to_array(&r.jacobian[k]),
-                                std::array::from_fn(|i| to_array(&r.hessians[k][i])),
-                            ))
-                        },
-                        &q,
-                        &nm,
-                        RELATIVE_STEP,
-                    )?);
-                }
-                let exps: [_; PLANE_M] = [exps[0].clone(), exps[1].clone()];
-                let g: [f64; PLANE_M] = to_array(&d.value);
-                let complete = airgem_core::gem::complete_goal_moments(&exps, &g);
-                Ok(GoalPredictions {
-                    linear: vec2(&linear),
-                    quadratic_mean_shift: quad.mean_shift.to_vec(),
-                    quadratic_covariance: vec2(&quad.covariance),
-                    complete_mean_shift: complete.mean_shift.to_vec(),
-                    complete_covariance: vec2(&complete.covariance),
+                ops::predictions::<PLANE_N, PLANE_M>(model, q_star, d, level, &mut |p| {
+                    cached(self, memo, p)
                 })
             }
             _ => unreachable!("an experiment's noise is built for its own task"),
@@ -343,12 +276,6 @@ fn cached<const N: usize>(
     let r = task.derivatives(p)?;
     memo.insert(key, r.clone());
     Ok(r)
-}
-
-/// The first N numbers of `v` as an array (zeros past its end: callers
-/// pass task-sized vectors).
-fn to_array<const N: usize>(v: &[f64]) -> [f64; N] {
-    std::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
 }
 
 impl TaskNoise {
