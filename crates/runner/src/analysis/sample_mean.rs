@@ -12,10 +12,10 @@ use airgem_core::gem::{gradient, Manifold};
 use airgem_core::task::{TaskVector, N_TASK};
 
 /// The normal basis at the sample mean `mean` of q (n components), and its
-/// tilt from q*'s normal space in degrees: for one normal the angle between
-/// the two normals; for m > 1 the largest principal angle between the two
-/// m-dimensional normal spaces, acos of the smallest singular value of
-/// B*ᵀB. `None` when a mean is missing, or the Jacobian there cannot be
+/// tilt from q*'s normal space in degrees: for the line task's one normal
+/// the angle between the two normals (as every earlier release); for
+/// another task the largest principal angle between the two normal spaces,
+/// acos of the smallest singular value of B*ᵀB. `None` when a mean is missing, or the Jacobian there cannot be
 /// computed or has not full rank.
 pub(crate) fn sample_mean_basis(
     rec: &Record,
@@ -24,7 +24,7 @@ pub(crate) fn sample_mean_basis(
     let q: Vec<f64> = mean.iter().copied().collect::<Option<_>>()?;
     let gem = &rec.gem;
     let q_star_basis = &gem.normal_basis;
-    if q_star_basis.len() == 1 {
+    if rec.geometry.is_some() {
         let n = line_normal(rec, &q)?;
         let cos: f64 = n.iter().zip(&q_star_basis[0]).map(|(a, b)| a * b).sum();
         return Some((vec![n], cos.clamp(-1.0, 1.0).acos().to_degrees()));
@@ -61,10 +61,11 @@ fn line_normal(rec: &Record, q: &[f64]) -> Option<Vec<f64>> {
     (norm > 0.0 && norm.is_finite()).then(|| gs.iter().map(|x| x / norm).collect())
 }
 
-/// The smallest singular value of a square matrix of order 2 (closed
-/// form: the square root of the smaller eigenvalue of CᵀC).
+/// The smallest singular value of a square matrix of order 1 or 2 (closed
+/// form: |c| or the square root of the smaller eigenvalue of CᵀC).
 fn smallest_singular_value(c: &[Vec<f64>]) -> Option<f64> {
     match c.len() {
+        1 => Some(c[0][0].abs()),
         2 => {
             let (a, b, cc, d) = (c[0][0], c[0][1], c[1][0], c[1][1]);
             // CᵀC = [[p, r], [r, s]].
@@ -96,6 +97,7 @@ mod tests {
         let (c, s) = (0.7f64.cos(), 0.7f64.sin());
         let m = vec![vec![3.0 * c, -0.5 * s], vec![3.0 * s, 0.5 * c]];
         assert!((smallest_singular_value(&m).unwrap() - 0.5).abs() < 1e-14);
-        assert_eq!(smallest_singular_value(&[vec![1.0]]), None);
+        assert_eq!(smallest_singular_value(&[vec![-0.5]]), Some(0.5));
+        assert_eq!(smallest_singular_value(&[vec![1.0; 3]; 3]), None);
     }
 }

@@ -136,9 +136,9 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         )
         .opt("mean_y_final", |l| l.mean_y_final)
         .with_interval("std_normal", |l| l.std_normal, |l| l.std_normal_ci);
-    for (j, comp) in rec.line().subset.iter().enumerate() {
+    for (j, comp) in rec.subset_names().into_iter().enumerate() {
         c.with_interval(
-            &format!("tangent_var_{}", comp.name()),
+            &format!("tangent_var_{comp}"),
             move |l| l.tangent_var[j],
             move |l| l.tangent_var_ci[j],
         );
@@ -238,7 +238,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         "model `{model}`, f(q*) = {:.9} m, target {} m, sensitivity {:.6e} m, manifest {}, {}\n",
         rec.y_star(),
         rec.line_target(),
-        rec.line().sensitivity,
+        rec.sensitivity(),
         rec.hash,
         rec.engine
     );
@@ -284,7 +284,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         }
     }
     incomplete_note(&mut s, missing);
-    let subset: Vec<&str> = rec.line().subset.iter().map(|c| c.name()).collect();
+    let subset: Vec<&str> = rec.subset_names();
     let _ = writeln!(s, "\n## Conventions\n");
     let _ = writeln!(s, "* Goal-error statistics use the ok shots (a failed shot has no outcome). Normal, tangent and UCM statistics use every row: q is drawn before the shot is evaluated, so it does not depend on the outcome.");
     let _ = writeln!(s, "* Normal, tangent and UCM columns use the scaled coordinates u = (q − q*)/s over the subset {subset:?}, with the `{}` scaling; the per-shot normal and tangent columns use the GEM normal at q*; the UCM split (V_UCM, V_ORT, dV, dVz) uses it at {} (`linearization`).", rec.derived.scaling, match rec.manifest.linearization { crate::experiment::manifest::Linearization::QStar => "q* as well", crate::experiment::manifest::Linearization::SampleMean => "each level's sample mean of q (its tilt from the q* normal is `normal_tilt_deg`; the bootstrap keeps that normal fixed)" });

@@ -510,7 +510,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         rec.y_star(),
         rec.line_target(),
         Cell::default()
-            .num(Some(rec.line().sensitivity), numbers::sig_step(rec.line().sensitivity, 7))
+            .num(Some(rec.sensitivity()), numbers::sig_step(rec.sensitivity(), 7))
             .alone(),
         m.units(),
         rec.hash,
@@ -531,7 +531,7 @@ pub fn markdown(rec: &Record, rows: &[TrialSummary]) -> String {
         |t| &t.tangent_mean,
     ));
     gain_table(&mut s, rows);
-    for i in 0..rec.line().tangent_basis.len() {
+    for i in 0..rec.gem.tangent_basis.len() {
         tally = tally.plus(coordinate_table(
             &mut s,
             &format!("Tangent direction t{}", i + 1),

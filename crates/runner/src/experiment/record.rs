@@ -203,6 +203,24 @@ impl Record {
             .expect("line-only code is reached only for line-task records")
     }
 
+    /// The goal's largest sensitivity, m per unit of u: the line task's
+    /// |g_s| from its geometry (as every earlier release computed it),
+    /// another task's largest singular value of the scaled Jacobian.
+    pub fn sensitivity(&self) -> f64 {
+        self.geometry
+            .as_ref()
+            .map_or(self.gem.sensitivities[0], |g| g.sensitivity)
+    }
+
+    /// The names of the GEM subset's components, in q order.
+    pub fn subset_names(&self) -> Vec<&'static str> {
+        self.gem
+            .subset
+            .iter()
+            .map(|&i| self.gem.spec.components[i].name)
+            .collect()
+    }
+
     /// Noise multipliers, one per level.
     pub fn levels(&self) -> &[f64] {
         &self.derived.levels
