@@ -142,12 +142,75 @@ where
         ScaleKind::Trial => AxisScale { exp: 0 },
     };
     let sig = tick_digits(lo, hi, scale.half);
-    let style = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&BLACK);
     let (name, unit) = &scale.label;
-    let unit_line = s.label("", unit);
-    area.draw(&Text::new(name.clone(), (x, y), style.clone()))?;
+    let centre_mark = match scale.kind {
+        ScaleKind::Goal => " (q*)",
+        ScaleKind::Trial => "",
+    };
+    let ticks = [
+        (hi, 0.0, String::new()),
+        (scale.centre + 0.5 * scale.half, 0.25, String::new()),
+        (scale.centre, 0.5, centre_mark.to_string()),
+        (scale.centre - 0.5 * scale.half, 0.75, String::new()),
+        (lo, 1.0, String::new()),
+    ]
+    .into_iter()
+    .filter(|(_, f, _)| scale.kind == ScaleKind::Goal || *f == 0.0 || *f == 1.0 || *f == 0.5)
+    .map(|(v, f, extra)| {
+        // The centre may be a solver residue (f(q*) − y_T ~ 1e-11 m).
+        let v = if v.abs() < 1e-6 * scale.half { 0.0 } else { v };
+        let text = match scale.kind {
+            ScaleKind::Goal => fmt_g(s.apply(v), sig),
+            ScaleKind::Trial => format!("{}", v.round() as i64),
+        };
+        (f, format!("{text}{extra}"))
+    })
+    .collect();
+    let notes = match scale.kind {
+        ScaleKind::Goal => vec![format!(
+            "clipped beyond q* ± {} {unit}",
+            fmt_g(scale.half, 3)
+        )],
+        ScaleKind::Trial => Vec::new(),
+    };
+    let bar = BarText {
+        name: name.clone(),
+        unit: s.label("", unit).trim().to_string(),
+        ticks,
+        notes,
+    };
+    draw_bar(area, (x, y), h, &bar)
+}
+
+/// What a colour bar says: its name and unit (two lines above it), its
+/// ticks (the position from the top, 0 to 1, and the label) and the notes
+/// under it.
+pub(crate) struct BarText {
+    /// The first line above the bar.
+    pub name: String,
+    /// The second line above the bar (the unit).
+    pub unit: String,
+    /// (position from the top in [0, 1], label).
+    pub ticks: Vec<(f64, String)>,
+    /// Lines under the bar, smaller and grey.
+    pub notes: Vec<String>,
+}
+
+/// Draw a viridis colour bar with its top-left corner at (x, y), the bar
+/// `h` px tall, and its text `t`.
+pub(crate) fn draw_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    h: i32,
+    t: &BarText,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let style = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&BLACK);
+    area.draw(&Text::new(t.name.clone(), (x, y), style.clone()))?;
     area.draw(&Text::new(
-        unit_line.trim().to_string(),
+        t.unit.clone(),
         (x, y + LEGEND as i32 + 2),
         style.clone(),
     ))?;
@@ -165,47 +228,27 @@ where
         [(x, top), (x + w, top + steps)],
         BLACK.mix(0.6).stroke_width(1),
     ))?;
-    let centre_mark = match scale.kind {
-        ScaleKind::Goal => " (q*)",
-        ScaleKind::Trial => "",
-    };
-    let ticks = [
-        (hi, 0.0, String::new()),
-        (scale.centre + 0.5 * scale.half, 0.25, String::new()),
-        (scale.centre, 0.5, centre_mark.to_string()),
-        (scale.centre - 0.5 * scale.half, 0.75, String::new()),
-        (lo, 1.0, String::new()),
-    ];
-    for (v, f, extra) in ticks {
-        if scale.kind == ScaleKind::Trial && f != 0.0 && f != 1.0 && f != 0.5 {
-            continue;
-        }
-        // The centre may be a solver residue (f(q*) − y_T ~ 1e-11 m).
-        let v = if v.abs() < 1e-6 * scale.half { 0.0 } else { v };
+    for (f, text) in &t.ticks {
         let ty = top + (f * (steps - 1) as f64).round() as i32;
         area.draw(&PathElement::new(
             vec![(x + w, ty), (x + w + 4, ty)],
             BLACK.stroke_width(1),
         ))?;
-        let text = match scale.kind {
-            ScaleKind::Goal => fmt_g(s.apply(v), sig),
-            ScaleKind::Trial => format!("{}", v.round() as i64),
-        };
         area.draw(&Text::new(
-            format!("{text}{extra}"),
+            text.clone(),
             (x + w + 7, ty - LEGEND as i32 / 2),
             style.clone(),
         ))?;
     }
-    if scale.kind == ScaleKind::Trial {
-        return Ok(());
+    let grey = BLACK.mix(0.7);
+    let small = TextStyle::from((FONT, LEGEND - 3).into_font()).color(&grey);
+    for (i, note) in t.notes.iter().enumerate() {
+        area.draw(&Text::new(
+            note.clone(),
+            (x, top + steps + 8 + i as i32 * LEGEND as i32),
+            small.clone(),
+        ))?;
     }
-    let note = format!("clipped beyond q* ± {} {unit}", fmt_g(scale.half, 3));
-    area.draw(&Text::new(
-        note,
-        (x, top + steps + 8),
-        TextStyle::from((FONT, LEGEND - 3).into_font()).color(&BLACK.mix(0.7)),
-    ))?;
     Ok(())
 }
 

@@ -7,6 +7,7 @@ use airgem_core::goal::{shoot, ShotConfig};
 use airgem_core::model::ModelKind;
 use airgem_core::task::TaskVector;
 use airgem_core::trajectory::{trajectory, Sample};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -291,32 +292,15 @@ impl PathFigure {
         // Both panels reserve the rows of the longer legend, so their
         // charts line up.
         let rows = self.legend(true, links.is_some()).len() as i32;
-        let legend_h = rows * LEGEND_ROW + 8;
-        let (w, h) = area.dim_in_pixel();
-        let (chart_area, legend_area) = area.split_vertically(h as i32 - legend_h - 12);
-        let (margin, xl, yl, cap) = (12u32, 45u32, 60u32, CAPTION + 18);
-        let ch = h.saturating_sub(legend_h as u32 + 12);
-        let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
-        let ph = (ch.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
-        let ((x0, x1), (y0, y1)) =
-            equal_aspect(pad(x0, x1, 0.05, 0.1), pad(y0, y1, 0.05, 0.1), pw, ph);
-        let mut chart = ChartBuilder::on(&chart_area)
-            .caption(title, (FONT, CAPTION - 2))
-            .margin(margin)
-            .x_label_area_size(xl)
-            .y_label_area_size(yl)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.035))
-            .bold_line_style(BLACK.mix(0.14))
-            .x_desc("x_B [m]")
-            .y_desc("y_B [m]")
-            .axis_desc_style((FONT, AXIS_DESC))
-            .label_style((FONT, TICKS))
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .draw()?;
+        let (chart_area, legend_area) = split_legend(area, rows);
+        let (mut chart, (_, _, y0, y1)) = table_chart(
+            area,
+            &chart_area,
+            &title,
+            rows,
+            (pad(x0, x1, 0.05, 0.1), pad(y0, y1, 0.05, 0.1)),
+            ("x_B [m]", "y_B [m]"),
+        )?;
         if rotated {
             chart.draw_series(LineSeries::new(
                 vec![(0.0, y0), (0.0, y1)],
@@ -332,31 +316,28 @@ impl PathFigure {
         chart.draw_series(DashedLineSeries::new(circle, 6, 4, C_GREY.stroke_width(2)))?;
         if let Some(l) = links {
             let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
-            chart.draw_series(LineSeries::new(pts.clone(), C_ARM.stroke_width(4)))?;
-            chart.draw_series(
-                pts.iter()
-                    .skip(1)
-                    .map(|p| Circle::new(*p, 5, C_ARM.filled())),
+            draw_links(
+                &mut chart,
+                &pts,
+                5,
+                true,
+                |_| true,
+                |c, p| {
+                    c.draw_series(LineSeries::new(p.to_vec(), C_ARM.stroke_width(4)))?;
+                    Ok(())
+                },
             )?;
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(pts[1])
-                    + Text::new("A", (8, -16), (FONT, LEGEND).into_font().color(&C_ARM)),
-            ))?;
         }
         chart.draw_series(LineSeries::new(
             samples.iter().map(|s| (s.mallet[0], s.mallet[1])),
             C_BLUE.stroke_width(2),
         ))?;
-        chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((0.0, 0.0))
-                + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
-        ))?;
+        draw_shoulder(&mut chart)?;
         chart.draw_series(std::iter::once(Circle::new((0.0, r), 7, BLACK.filled())))?;
         if let Some(p) = strike_pt {
             chart.draw_series(std::iter::once(Cross::new(p, 9, C_RED.stroke_width(3))))?;
         }
-        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
+        legend_box(&legend_area, LEGEND_AT, &legend)?;
         Ok(())
     }
 }
@@ -386,4 +367,111 @@ impl Figure for PathFigure {
         self.panel(&right, true)?;
         Ok(())
     }
+}
+
+/// A table view's chart: x and y in m on one scale, in
+/// [`split_legend`]'s upper part.
+pub(crate) type TableChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A table view's margin, x-label and y-label area sizes, px.
+const TABLE_MARGIN: u32 = 12;
+const TABLE_XL: u32 = 45;
+const TABLE_YL: u32 = 60;
+
+/// Where a table view's legend starts in its legend area.
+pub(crate) const LEGEND_AT: (i32, i32) = ((TABLE_YL + TABLE_MARGIN) as i32, 4);
+
+/// `area` split into a chart above and a legend of `rows` rows below it,
+/// so the legend never covers the data.
+pub(crate) fn split_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rows: i32,
+) -> (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>) {
+    let (_, h) = area.dim_in_pixel();
+    area.split_vertically(h as i32 - (rows * LEGEND_ROW + 8) - 12)
+}
+
+/// The chart of a table seen from above on `chart_area` (the upper part
+/// of `area` by [`split_legend`] with a legend of `rows` rows): the
+/// padded ranges `(x, y)` widened to one scale on both axes, labelled
+/// `desc`; with the box it shows.
+pub(crate) fn table_chart<'a, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart_area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    rows: i32,
+    (x, y): ((f64, f64), (f64, f64)),
+    desc: (&str, &str),
+) -> Result<(TableChart<'a, DB>, (f64, f64, f64, f64)), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let legend_h = rows * LEGEND_ROW + 8;
+    let (w, h) = area.dim_in_pixel();
+    let (margin, xl, yl, cap) = (TABLE_MARGIN, TABLE_XL, TABLE_YL, CAPTION + 18);
+    let ch = h.saturating_sub(legend_h as u32 + 12);
+    let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
+    let ph = (ch.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
+    let ((x0, x1), (y0, y1)) = equal_aspect(x, y, pw, ph);
+    let mut chart = ChartBuilder::on(chart_area)
+        .caption(title, (FONT, CAPTION - 2))
+        .margin(margin)
+        .x_label_area_size(xl)
+        .y_label_area_size(yl)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .light_line_style(BLACK.mix(0.035))
+        .bold_line_style(BLACK.mix(0.14))
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .axis_desc_style((FONT, AXIS_DESC))
+        .label_style((FONT, TICKS))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .draw()?;
+    Ok((chart, (x0, x1, y0, y1)))
+}
+
+/// The arm O–A–B: its links (drawn by `link`), the joints A and B as dots
+/// of radius `joint` where `shown`, and the elbow's label `A` if `label`.
+pub(crate) fn draw_links<'a, DB: DrawingBackend + 'a>(
+    chart: &mut TableChart<'a, DB>,
+    pts: &[(f64, f64)],
+    joint: i32,
+    label: bool,
+    shown: impl Fn(&(f64, f64)) -> bool,
+    link: impl FnOnce(&mut TableChart<'a, DB>, &[(f64, f64)]) -> Drawn,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    link(chart, pts)?;
+    chart.draw_series(
+        pts.iter()
+            .skip(1)
+            .filter(|p| shown(p))
+            .map(|p| Circle::new(*p, joint, C_ARM.filled())),
+    )?;
+    if label {
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(pts[1])
+                + Text::new("A", (8, -16), (FONT, LEGEND).into_font().color(&C_ARM)),
+        ))?;
+    }
+    Ok(())
+}
+
+/// The shoulder O at the origin: a black dot and its label.
+pub(crate) fn draw_shoulder<'a, DB: DrawingBackend + 'a>(chart: &mut TableChart<'a, DB>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+    chart.draw_series(std::iter::once(
+        EmptyElement::at((0.0, 0.0))
+            + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
+    ))?;
+    Ok(())
 }

@@ -6,6 +6,7 @@
 
 use super::clip::{arrow, inside, lines, Bx, Chart};
 use super::info::PlaneRun;
+use crate::report::fig_arm::{draw_links, draw_shoulder, split_legend, table_chart, LEGEND_AT};
 use crate::report::plot::*;
 use crate::report::util::{fmt_g, min_max, pad, tick};
 use airgem_core::goal::impedance;
@@ -293,34 +294,16 @@ impl ArmFigure {
         let ((x0, x1), (y0, y1)) = self.extent(zoom);
         let legend = self.legend(zoom);
         let rows = self.legend(false).len().max(self.legend(true).len()) as i32;
-        let legend_h = rows * LEGEND_ROW + 8;
-        let (w, h) = area.dim_in_pixel();
-        let (chart_area, legend_area) = area.split_vertically(h as i32 - legend_h - 12);
-        let (margin, xl, yl, cap) = (12u32, 45u32, 60u32, CAPTION + 18);
-        let ch = h.saturating_sub(legend_h as u32 + 12);
-        let pw = (w.saturating_sub(yl + 2 * margin)).max(50) as f64;
-        let ph = (ch.saturating_sub(xl + 2 * margin + cap)).max(50) as f64;
+        let (chart_area, legend_area) = split_legend(area, rows);
         let frac = if zoom { 0.0 } else { 0.04 };
-        let ((x0, x1), (y0, y1)) =
-            equal_aspect(pad(x0, x1, frac, 0.1), pad(y0, y1, frac, 0.1), pw, ph);
-        let mut chart = ChartBuilder::on(&chart_area)
-            .caption(title, (FONT, CAPTION - 2))
-            .margin(margin)
-            .x_label_area_size(xl)
-            .y_label_area_size(yl)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .light_line_style(BLACK.mix(0.035))
-            .bold_line_style(BLACK.mix(0.14))
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .axis_desc_style((FONT, AXIS_DESC))
-            .label_style((FONT, TICKS))
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .draw()?;
-        let bx = (x0, x1, y0, y1);
+        let (mut chart, bx) = table_chart(
+            area,
+            &chart_area,
+            title,
+            rows,
+            (pad(x0, x1, frac, 0.1), pad(y0, y1, frac, 0.1)),
+            ("x [m]", "y [m]"),
+        )?;
         self.draw_arm(&mut chart, zoom, bx)?;
         if zoom {
             if let Ok(s) = &self.shot {
@@ -329,7 +312,7 @@ impl ArmFigure {
         } else {
             self.draw_table_marks(&mut chart)?;
         }
-        legend_box(&legend_area, (yl as i32 + margin as i32, 4), &legend)?;
+        legend_box(&legend_area, LEGEND_AT, &legend)?;
         Ok(())
     }
 
@@ -393,19 +376,14 @@ impl ArmFigure {
         lines(chart, &self.path, C_BLUE.stroke_width(2), bx, false)?;
         if let Some(l) = self.contact_pose {
             let pts: Vec<(f64, f64)> = l.iter().map(|p| (p[0], p[1])).collect();
-            lines(chart, &pts, C_ARM.stroke_width(4), bx, false)?;
-            chart.draw_series(
-                pts.iter()
-                    .skip(1)
-                    .filter(|p| inside(bx, p))
-                    .map(|p| Circle::new(*p, 4, C_ARM.filled())),
+            draw_links(
+                chart,
+                &pts,
+                4,
+                !zoom,
+                |p| inside(bx, p),
+                |c, p| lines(c, p, C_ARM.stroke_width(4), bx, false),
             )?;
-            if !zoom {
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at(pts[1])
-                        + Text::new("A", (8, -16), (FONT, LEGEND).into_font().color(&C_ARM)),
-                ))?;
-            }
         }
         let path: Vec<(f64, f64)> = self.puck_path.iter().map(|p| (p[0], p[1])).collect();
         let style = if zoom {
@@ -494,11 +472,7 @@ impl ArmFigure {
             5,
             BLACK.filled(),
         )))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((0.0, 0.0))
-                + Text::new("O", (6, 2), (FONT, LEGEND).into_font().color(&BLACK)),
-        ))?;
-        chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+        draw_shoulder(chart)?;
         if let Ok(s) = &self.shot {
             for p in self.puck_path.iter().skip(1).take(s.bounces) {
                 chart.draw_series(std::iter::once(Circle::new(

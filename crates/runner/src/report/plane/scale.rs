@@ -1,8 +1,8 @@
 //! Lengths in the unit that reads best (m, mm or µm) and the one-sided
 //! colour scale of the distance to the target.
 
-use crate::report::colour::viridis;
-use crate::report::plot::{Drawn, FONT, LEGEND};
+use crate::report::colour::{draw_bar, viridis, BarText};
+use crate::report::plot::Drawn;
 use crate::report::util::{fmt_g, AxisScale};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -111,59 +111,23 @@ where
 {
     let len = Length::for_extent(scale.top);
     let s = AxisScale::for_range(0.0, len.of(scale.top));
-    let style = TextStyle::from((FONT, LEGEND - 1).into_font()).color(&BLACK);
-    area.draw(&Text::new(
-        "distance to the target".to_string(),
-        (x, y),
-        style.clone(),
-    ))?;
-    area.draw(&Text::new(
-        s.label("", len.unit).trim().to_string(),
-        (x, y + LEGEND as i32 + 2),
-        style.clone(),
-    ))?;
-    let top = y + 2 * LEGEND as i32 + 10;
-    let w = 16;
-    let steps = h.max(2);
-    for k in 0..steps {
-        let t = 1.0 - k as f64 / (steps - 1) as f64;
-        area.draw(&Rectangle::new(
-            [(x, top + k), (x + w, top + k + 1)],
-            viridis(t).filled(),
-        ))?;
-    }
-    area.draw(&Rectangle::new(
-        [(x, top), (x + w, top + steps)],
-        BLACK.mix(0.6).stroke_width(1),
-    ))?;
-    for f in [0.0, 0.5, 1.0] {
-        let v = (1.0 - f) * scale.top;
-        let ty = top + (f * (steps - 1) as f64).round() as i32;
-        area.draw(&PathElement::new(
-            vec![(x + w, ty), (x + w + 4, ty)],
-            BLACK.stroke_width(1),
-        ))?;
-        area.draw(&Text::new(
-            fmt_g(s.apply(len.of(v)), 3),
-            (x + w + 7, ty - LEGEND as i32 / 2),
-            style.clone(),
-        ))?;
-    }
-    area.draw(&Text::new(
-        format!(
-            "saturates beyond {} {}",
-            fmt_g(len.of(scale.top), 3),
-            len.unit
-        ),
-        (x, top + steps + 8),
-        TextStyle::from((FONT, LEGEND - 3).into_font()).color(&BLACK.mix(0.7)),
-    ))?;
-    area.draw(&Text::new(
-        format!("({}th percentile)", (DISTANCE_QUANTILE * 100.0).round()),
-        (x, top + steps + 8 + LEGEND as i32),
-        TextStyle::from((FONT, LEGEND - 3).into_font()).color(&BLACK.mix(0.7)),
-    ))?;
-    Ok(())
+    let bar = BarText {
+        name: "distance to the target".to_string(),
+        unit: s.label("", len.unit).trim().to_string(),
+        ticks: [0.0, 0.5, 1.0]
+            .into_iter()
+            .map(|f| (f, fmt_g(s.apply(len.of((1.0 - f) * scale.top)), 3)))
+            .collect(),
+        notes: vec![
+            format!(
+                "saturates beyond {} {}",
+                fmt_g(len.of(scale.top), 3),
+                len.unit
+            ),
+            format!("({}th percentile)", (DISTANCE_QUANTILE * 100.0).round()),
+        ],
+    };
+    draw_bar(area, (x, y), h, &bar)
 }
 
 /// The 95% ellipse [major, minor, angle_deg] about `c` as a closed
