@@ -374,6 +374,9 @@ impl Figure for PathFigure {
 pub(crate) type TableChart<'a, DB> =
     ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// The box a table view's chart shows: x0, x1, y0, y1, m.
+pub(crate) type TableBox = (f64, f64, f64, f64);
+
 /// A table view's margin, x-label and y-label area sizes, px.
 const TABLE_MARGIN: u32 = 12;
 const TABLE_XL: u32 = 45;
@@ -403,7 +406,7 @@ pub(crate) fn table_chart<'a, DB: DrawingBackend>(
     rows: i32,
     (x, y): ((f64, f64), (f64, f64)),
     desc: (&str, &str),
-) -> Result<(TableChart<'a, DB>, (f64, f64, f64, f64)), Box<dyn std::error::Error>>
+) -> Result<(TableChart<'a, DB>, TableBox), Box<dyn std::error::Error>>
 where
     DB::ErrorType: 'static,
 {

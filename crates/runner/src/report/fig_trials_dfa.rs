@@ -1,5 +1,6 @@
 //! `trials_dfa`: the DFA1 fluctuation functions F(n) against the window
-//! size n on log-log axes, δ_P and t1 side by side, one curve per
+//! size n on log-log axes, each normal coordinate (δ_P; n1 … nm) and t1
+//! side by side, one curve per
 //! controller (its own colour and marker, thin solid line) with the
 //! linear theory's expected F(n) dashed over it; curves that coincide
 //! (controllers with the same γ_P see the same noise) take turns with
@@ -38,8 +39,8 @@ pub(crate) struct DfaPanel {
 pub(crate) struct DfaFigure {
     /// The figure's title.
     pub title: String,
-    /// The δ_P and the t1 panel.
-    pub panels: [DfaPanel; 2],
+    /// One panel per coordinate: each normal coordinate, then t1.
+    pub panels: Vec<DfaPanel>,
 }
 
 /// Points that a log-log axis can show.
@@ -251,7 +252,7 @@ impl Figure for DfaFigure {
         "trials_dfa"
     }
     fn size(&self) -> (u32, u32) {
-        (1300, 640)
+        (650 * self.panels.len().max(1) as u32, 640)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
@@ -261,9 +262,11 @@ impl Figure for DfaFigure {
         let root = root
             .margin(TITLE_MARGIN, 0, 0, 0)
             .titled(&self.title, (FONT, CAPTION + 2))?;
-        let (left, right) = root.split_horizontally(650);
-        panel(&left, &self.panels[0])?;
-        panel(&right, &self.panels[1])
+        let cells = root.split_evenly((1, self.panels.len().max(1)));
+        for (cell, p) in cells.iter().zip(&self.panels) {
+            panel(cell, p)?;
+        }
+        Ok(())
     }
 }
 

@@ -1,6 +1,7 @@
 //! `trials_correction`: per controller, an estimate with its 95% interval
-//! against the linear theory's predictions, in four panels (lag-1
-//! autocorrelation and error-correction slope, of δ_P and of δ_T).
+//! against the linear theory's predictions: the lag-1 autocorrelation in
+//! the upper row and the error-correction slope in the lower one, one
+//! column per coordinate (δ_P and δ_T; n1 … nm and δ_T).
 
 use super::plot::*;
 use super::util::{min_max, pad, tick};
@@ -30,8 +31,11 @@ pub(crate) struct CorrectionFigure {
     pub title: String,
     /// Controller names and colours.
     pub controllers: Vec<(String, Rgb)>,
-    /// Panels in reading order, two per row.
+    /// Panels in reading order, `columns` per row.
     pub panels: Vec<StatPanel>,
+    /// Panels per row (one per coordinate: two for the line task's δ_P
+    /// and δ_T).
+    pub columns: usize,
 }
 
 /// Offsets along x of the estimate and of the predictions.
@@ -134,13 +138,20 @@ where
     Ok(())
 }
 
+impl CorrectionFigure {
+    fn grid(&self) -> (usize, usize) {
+        let cols = self.columns.max(1);
+        (self.panels.len().div_ceil(cols).max(1), cols)
+    }
+}
+
 impl Figure for CorrectionFigure {
     fn name(&self) -> &'static str {
         "trials_correction"
     }
     fn size(&self) -> (u32, u32) {
-        let rows = self.panels.len().div_ceil(2).max(1) as u32;
-        (1200, 130 + 360 * rows)
+        let (rows, cols) = self.grid();
+        (600 * cols as u32, 130 + 360 * rows as u32)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
@@ -167,8 +178,7 @@ impl Figure for CorrectionFigure {
             ),
         ];
         legend_row(&legend, &entries)?;
-        let rows = self.panels.len().div_ceil(2).max(1);
-        let cells = body.split_evenly((rows, 2));
+        let cells = body.split_evenly(self.grid());
         for (cell, p) in cells.iter().zip(&self.panels) {
             panel(cell, p, &self.controllers)?;
         }

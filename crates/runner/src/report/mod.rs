@@ -24,14 +24,17 @@
 //!   report ([`PLANE_FIGURES`], [`PLANE_SWEEP_FIGURES`]): the rest points
 //!   with their measured and predicted 95% ellipses, the shot at q* on the
 //!   table, the 2-D normal and the tangent space, the sweep of each
-//!   rest-point component and of the distance; a plane sequence
-//!   experiment is refused ([`ReportError::Unsupported`]).
+//!   rest-point component and of the distance.
 //! * **Sequence experiments.** A results folder of closed-loop trial
-//!   sequences gets its own report ([`TRIAL_FIGURES`]): sequence 0 of each
-//!   controller against the trial index, the lag-1 autocorrelations and
+//!   sequences of any task gets its own report ([`TRIAL_FIGURES`]):
+//!   sequence 0 of each controller against the trial index (each normal
+//!   coordinate, t1 and, for a goal of m > 1 components, each goal
+//!   component's error and the distance), the lag-1 autocorrelations and
 //!   error-correction slopes against the linear theory, the DFA
-//!   fluctuation functions, and sequence 0's executed q in the GEM view,
-//!   coloured by trial index. Its coverage counts whole sequences.
+//!   fluctuation functions, and sequence 0 in the GEM view, coloured by
+//!   trial index (the line task's executed q; the plane task's normal and
+//!   tangent coordinates). Names come from the task. Its coverage counts
+//!   whole sequences.
 //! * **Deterministic.** The report depends on OUT's content alone: Figures
 //!   2-3 re-simulate the deterministic motion at q* with the manifest's
 //!   model; everything else is read. There are no timestamps or absolute
@@ -65,11 +68,14 @@ mod section_arm;
 mod section_density;
 mod section_gem;
 mod section_trials;
+mod section_trials_gem;
 mod state;
 mod sweep;
 mod symbols;
 mod text_trials;
+mod text_trials_plane;
 mod trials;
+mod trials_run;
 mod util;
 
 pub use error::ReportError;
@@ -227,13 +233,10 @@ pub fn default_level(levels: usize) -> usize {
 }
 
 /// Does this release draw a report of `rec`'s experiment? Every shot
-/// experiment and the line task's sequence experiments: `Err` names what
-/// has none (a plane sequence experiment).
+/// experiment and every sequence experiment of every task does: `Err`
+/// would name what has none.
 pub fn draws(rec: &crate::experiment::Record) -> Result<(), ReportError> {
-    let task = rec.manifest.task;
-    if task != airgem_core::task::TaskKind::Line && rec.manifest.sequence().is_some() {
-        return Err(ReportError::Unsupported { task: task.name() });
-    }
+    let _ = rec;
     Ok(())
 }
 
@@ -320,17 +323,11 @@ impl Canvas<'_> {
 /// [`finish`].
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
-    let task = ds.record().manifest.task;
-    if task != airgem_core::task::TaskKind::Line {
-        // The plane task's shot experiments have their own report; its
-        // sequence experiments have none yet.
-        if task == airgem_core::task::TaskKind::Plane && !ds.is_sequence() {
-            return plane::report(&ds, out, opts);
-        }
-        return Err(ReportError::Unsupported { task: task.name() });
+    if ds.record().manifest.task == airgem_core::task::TaskKind::Plane && !ds.is_sequence() {
+        // The plane task's shot experiments have their own report.
+        return plane::report(&ds, out, opts);
     }
-    let run = RunInfo::of(&ds);
-    let n_levels = run.levels.len();
+    let n_levels = ds.record().levels().len();
     let level = opts.level.unwrap_or_else(|| {
         if ds.is_sequence() {
             0
@@ -354,17 +351,17 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
         planned,
         unit: summary.unit(),
     };
+    let rec = ds.record();
     let at = At {
         ds: &ds,
-        run: &run,
         level,
-        level_label: format!("level {level} (noise ×{})", fmt_g(run.levels[level], 4)),
-        title: contents::title(&run.name, &coverage),
+        level_label: format!("level {level} (noise ×{})", fmt_g(rec.levels()[level], 4)),
+        title: contents::title(&rec.manifest.name, &coverage),
         coverage: &coverage,
     };
     let drawn = match &summary {
-        Summary::Shots(levels) => sweep_report(&at, levels)?,
-        Summary::Trials(rows) => trials::report_trials(&at, rows)?,
+        Summary::Shots(levels) => sweep_report(&at, &RunInfo::of(&ds), levels)?,
+        Summary::Trials(rows) => trials::report_trials(&at, &trials_run::TrialRun::of(&ds)?, rows)?,
     };
     let title = at.title.clone();
     finish(
@@ -386,7 +383,6 @@ pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportErr
 /// What every section of a report is drawn at.
 pub(crate) struct At<'a> {
     pub(crate) ds: &'a Dataset,
-    pub(crate) run: &'a RunInfo,
     /// The level of the per-level figures.
     pub(crate) level: usize,
     /// Its label, e.g. `level 5 (noise ×0.0003162)`.
@@ -416,8 +412,8 @@ pub(crate) struct Drawn {
 
 /// The sections of a shot experiment's report: the arm (Figures 2-3), the
 /// GEM (4-5), the densities (6), the sweep across levels.
-fn sweep_report(at: &At, summary: &[LevelSummary]) -> Result<Drawn, ReportError> {
-    let (run, level, n_levels) = (at.run, at.level, at.run.levels.len());
+fn sweep_report(at: &At, run: &RunInfo, summary: &[LevelSummary]) -> Result<Drawn, ReportError> {
+    let (level, n_levels) = (at.level, run.levels.len());
     let noise = run.levels[level];
     let perturbed: Vec<Component> = Component::ALL
         .into_iter()

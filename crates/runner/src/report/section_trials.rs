@@ -1,20 +1,22 @@
 //! The figures of a sequence experiment's report at one level, each with
 //! its paragraph: `trials_series`, `trials_correction`, `trials_dfa` and
-//! `trials_gem`.
+//! `trials_gem`, for any task: one panel per coordinate the task has
+//! (δ_P, or n1 … nm; t1; for m > 1 each goal component's error and the
+//! distance), named from its [`TaskSpec`](airgem_core::task::TaskSpec).
+//! The paragraphs of a goal of m > 1 components are in
+//! [`super::text_trials_plane`].
 
-use super::colour::ColourScale;
-use super::data::RunInfo;
-use super::fig_plane::ViewShot;
 use super::fig_trials_dfa::{DfaCurve, DfaFigure, DfaPanel};
-use super::fig_trials_gem::{GemPanel, TrialsGemFigure};
-use super::fig_trials_series::{SeriesFigure, SeriesLine};
+use super::fig_trials_series::{SeriesFigure, SeriesLine, SeriesPanel};
 use super::fig_trials_stats::{CorrectionFigure, StatPanel};
-use super::gem_view::GemView;
+use super::section_trials_gem;
+use super::text_trials_plane as plane_text;
 use super::trials::controller_colour;
+use super::trials_run::TrialRun;
 use super::util::{fmt_g, min_max, render_rows};
 use super::{Built, Canvas, ReportError};
 use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
-use crate::analysis::trial_tables::{prediction, stat_cell};
+use crate::analysis::trial_tables::{prediction, stat_cell, MM_PER_M};
 use airgem_core::task::N_TASK;
 
 /// Sequence 0 of one controller at the report's level, trial by trial.
@@ -22,11 +24,14 @@ use airgem_core::task::N_TASK;
 pub(crate) struct Sequence0 {
     /// Trial index k.
     pub trial: Vec<u64>,
-    /// δ_P.
-    pub normal: Vec<f64>,
-    /// t1 (`None` without a tangent direction).
-    pub t1: Option<Vec<f64>>,
-    /// The executed task vector q_k, SI.
+    /// Each normal coordinate: δ_P (m = 1), or n1 .. nm.
+    pub normals: Vec<Vec<f64>>,
+    /// Each tangent coordinate t1, t2, ….
+    pub tangents: Vec<Vec<f64>>,
+    /// For m > 1: each goal component's error, then the distance to the
+    /// target, m (`None` where the trial failed); empty for m = 1.
+    pub errors: Vec<Vec<Option<f64>>>,
+    /// The executed task vector q_k, SI (the line task's; empty otherwise).
     pub q: Vec<[f64; N_TASK]>,
     /// Whether the trial's shot is `ok`.
     pub ok: Vec<bool>,
@@ -54,14 +59,20 @@ pub(crate) fn fmt_beside(s: &Stat, v: Option<f64>) -> String {
     render_rows(std::slice::from_ref(&row.to_vec())).1[0][1].clone()
 }
 
-/// `mip (γ_P = 0.5, γ_T = 0)`.
+/// `mip (γ_P = 0.5, γ_T = 0)`; with a gain per normal direction
+/// `lq (γ_P,1 = 0.925, γ_P,2 = 0.469, γ_T = 0.0909)`.
 pub(crate) fn controller_label(s: &TrialSummary) -> String {
-    format!(
-        "{} (γ_P = {}, γ_T = {})",
-        s.name,
-        fmt_g(s.normal_gain, 3),
-        fmt_g(s.tangent_gain, 3)
-    )
+    let normal = if s.normal_gains.len() > 1 {
+        s.normal_gains
+            .iter()
+            .enumerate()
+            .map(|(i, g)| format!("γ_P,{} = {}", i + 1, fmt_g(*g, 3)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    } else {
+        format!("γ_P = {}", fmt_g(s.normal_gain, 3))
+    };
+    format!("{} ({normal}, γ_T = {})", s.name, fmt_g(s.tangent_gain, 3))
 }
 
 fn points(s: &Sequence0, v: &[f64]) -> Vec<(f64, f64)> {
@@ -73,19 +84,120 @@ fn points(s: &Sequence0, v: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// The range of a series, `[a, b]`.
-fn range(v: &[f64]) -> String {
+pub(crate) fn range(v: &[f64]) -> String {
     min_max(v.iter().copied()).map_or("—".to_string(), |(a, b)| {
         format!("[{}, {}]", fmt_g(a, 3), fmt_g(b, 3))
     })
 }
 
+/// What a panel of `trials_series` shows of a sequence 0.
+#[derive(Clone, Copy)]
+pub(crate) enum Series {
+    /// Normal coordinate i.
+    Normal(usize),
+    /// Tangent coordinate i.
+    Tangent(usize),
+    /// Goal component j's error (j = m: the distance), in mm.
+    Error(usize),
+}
+
+impl Series {
+    pub(crate) fn of(self, f: &Sequence0) -> Option<Vec<(f64, f64)>> {
+        match self {
+            Series::Normal(i) => f.normals.get(i).map(|v| points(f, v)),
+            Series::Tangent(i) => f.tangents.get(i).map(|v| points(f, v)),
+            Series::Error(j) => f.errors.get(j).map(|v| {
+                f.trial
+                    .iter()
+                    .zip(v)
+                    .filter_map(|(k, e)| e.map(|e| (*k as f64, e * MM_PER_M)))
+                    .collect()
+            }),
+        }
+    }
+}
+
+/// The panels of `trials_series` and what each shows: δ_P above t1 for a
+/// goal of one component; for m > 1 each goal component's error, each
+/// normal coordinate, the distance and t1, m to a row.
+fn series_panels(run: &TrialRun, has_tangent: bool) -> (Vec<(SeriesPanel, Series)>, usize) {
+    // The line task's two panels each carry the legend; a grid only its
+    // first panel.
+    let m = run.m();
+    let panel = |title: String, y_name: String, unit: &str| SeriesPanel {
+        title,
+        y_name,
+        unit: unit.to_string(),
+        missing: None,
+        legend: m == 1,
+    };
+    let mut t1 = panel(
+        "t1: the first tangent coordinate (along the GEM)".to_string(),
+        "t1 (scaled)".to_string(),
+        "",
+    );
+    t1.missing = (!has_tangent).then(|| {
+        "the GEM subset has one component: there is no direction along the GEM".to_string()
+    });
+    if m == 1 {
+        let normal = panel(
+            "δ_P: the deviation normal to the GEM (the goal error / |g_s|)".to_string(),
+            "δ_P (scaled)".to_string(),
+            "",
+        );
+        return (
+            vec![(normal, Series::Normal(0)), (t1, Series::Tangent(0))],
+            1,
+        );
+    }
+    let mut v = Vec::new();
+    for j in 0..m {
+        let (name, target) = plane_text::error_names(run, j);
+        v.push((
+            panel(
+                format!(
+                    "{name} − {target}: the goal error along {}",
+                    run.goal_axis(j)
+                ),
+                format!("{name} − {target}"),
+                "mm",
+            ),
+            Series::Error(j),
+        ));
+    }
+    for i in 0..m {
+        let n = run.normal_name(i);
+        v.push((
+            panel(
+                format!("{n}: the coordinate along the normal direction v_{}", i + 1),
+                format!("{n} (scaled)"),
+                "",
+            ),
+            Series::Normal(i),
+        ));
+    }
+    v.push((
+        panel(
+            "the distance to the target".to_string(),
+            "distance".to_string(),
+            "mm",
+        ),
+        Series::Error(m),
+    ));
+    v.push((t1, Series::Tangent(0)));
+    v[0].0.legend = true;
+    (v, m)
+}
+
 fn series(
+    run: &TrialRun,
     canvas: &Canvas,
     level_label: &str,
     rows: &[&TrialSummary],
     first: &[Option<Sequence0>],
     has_tangent: bool,
 ) -> Result<Built, ReportError> {
+    let (panels, columns) = series_panels(run, has_tangent);
     let lines: Vec<SeriesLine> = rows
         .iter()
         .zip(first)
@@ -93,30 +205,50 @@ fn series(
         .map(|(i, (s, f))| SeriesLine {
             name: s.name.clone(),
             colour: controller_colour(i),
-            normal: f.as_ref().map(|f| points(f, &f.normal)),
-            t1: f.as_ref().and_then(|f| f.t1.as_ref().map(|t| points(f, t))),
+            points: panels
+                .iter()
+                .map(|(_, what)| f.as_ref().and_then(|f| what.of(f)))
+                .collect(),
         })
         .collect();
-    let no_tangent = (!has_tangent).then(|| {
-        "the GEM subset has one component: there is no direction along the GEM".to_string()
-    });
     let fig = SeriesFigure {
         title: format!("Sequence 0 of each controller at {level_label}"),
+        panels: panels.into_iter().map(|(p, _)| p).collect(),
+        columns,
         lines,
-        no_tangent,
     };
+    let paragraph = if run.m() == 1 {
+        line_series_paragraph(level_label, rows, first)
+    } else {
+        plane_text::series_paragraph(run, level_label, rows, first)
+    };
+    let notes = rows
+        .iter()
+        .zip(first)
+        .filter(|(_, f)| f.is_none())
+        .map(|(s, _)| format!("sequence 0 of {} is not on disk: no line", s.name))
+        .collect();
+    canvas.build(&fig, None, fig.title.clone(), paragraph, notes)
+}
+
+fn line_series_paragraph(
+    level_label: &str,
+    rows: &[&TrialSummary],
+    first: &[Option<Sequence0>],
+) -> String {
     let per: Vec<String> = rows
         .iter()
         .zip(first)
         .filter_map(|(s, f)| {
             let f = f.as_ref()?;
-            let t =
-                f.t1.as_ref()
-                    .map_or(String::new(), |t| format!(", t1 in {}", range(t)));
-            Some(format!("{}: δ_P in {}{t}", s.name, range(&f.normal)))
+            let t = f
+                .tangents
+                .first()
+                .map_or(String::new(), |t| format!(", t1 in {}", range(t)));
+            Some(format!("{}: δ_P in {}{t}", s.name, range(&f.normals[0])))
         })
         .collect();
-    let paragraph = format!(
+    format!(
         "Sequence 0 of each controller at {level_label}, trial by trial, in the scaled coordinates d = S⁻¹(q − q*) of the \
 executed task vector: above δ_P = n·d, the deviation normal to the GEM (the goal error is |g_s| δ_P to first order), below t1, \
 the first coordinate along the GEM, which leaves the goal unchanged. Read the upper panel for the correction of the goal error: \
@@ -129,14 +261,7 @@ coincide (earlier controllers are drawn wider). Ranges over the sequence: {}.",
         } else {
             per.join("; ")
         }
-    );
-    let notes = rows
-        .iter()
-        .zip(first)
-        .filter(|(_, f)| f.is_none())
-        .map(|(s, _)| format!("sequence 0 of {} is not on disk: no line", s.name))
-        .collect();
-    canvas.build(&fig, None, fig.title.clone(), paragraph, notes)
+    )
 }
 
 fn stat_panel(
@@ -156,44 +281,53 @@ fn stat_panel(
 }
 
 fn correction(
+    run: &TrialRun,
     canvas: &Canvas,
     level_label: &str,
     rows: &[&TrialSummary],
     has_tangent: bool,
 ) -> Result<Built, ReportError> {
-    let t = |f: fn(&CoordinateStats) -> Stat| {
-        move |s: &TrialSummary| has_tangent.then(|| f(&s.tangent_mean))
+    // One column per coordinate: each normal one, then δ_T.
+    let m = run.m();
+    let coordinate = |k: usize, s: &TrialSummary| -> Option<CoordinateStats> {
+        if k < m {
+            s.normals.get(k).cloned()
+        } else {
+            has_tangent.then(|| s.tangent_mean.clone())
+        }
     };
-    let panels = vec![
-        stat_panel(
-            "lag-1 autocorrelation of δ_P",
+    let name = |k: usize| {
+        if k < m {
+            run.normal_name(k)
+        } else {
+            "δ_T".to_string()
+        }
+    };
+    let mut panels = Vec::new();
+    for (what, y_desc, lines, pick) in [
+        (
+            "lag-1 autocorrelation",
             "lag-1 ρ",
-            rows,
-            |s| Some(s.normal.lag1),
             vec![0.0, 1.0],
+            (|c: &CoordinateStats| c.lag1) as fn(&CoordinateStats) -> Stat,
         ),
-        stat_panel(
-            "lag-1 autocorrelation of δ_T",
-            "lag-1 ρ",
-            rows,
-            t(|c| c.lag1),
-            vec![0.0, 1.0],
-        ),
-        stat_panel(
-            "error-correction slope of δ_P",
+        (
+            "error-correction slope",
             "slope of Δδ on δ",
-            rows,
-            |s| Some(s.normal.slope),
             vec![0.0, -1.0],
+            |c: &CoordinateStats| c.slope,
         ),
-        stat_panel(
-            "error-correction slope of δ_T",
-            "slope of Δδ on δ",
-            rows,
-            t(|c| c.slope),
-            vec![0.0, -1.0],
-        ),
-    ];
+    ] {
+        for k in 0..=m {
+            panels.push(stat_panel(
+                &format!("{what} of {}", name(k)),
+                y_desc,
+                rows,
+                |s| coordinate(k, s).map(|c| pick(&c)),
+                lines.clone(),
+            ));
+        }
+    }
     let fig = CorrectionFigure {
         title: format!("Inter-trial error correction at {level_label}"),
         controllers: rows
@@ -202,7 +336,12 @@ fn correction(
             .map(|(i, s)| (s.name.clone(), controller_colour(i)))
             .collect(),
         panels,
+        columns: m + 1,
     };
+    if m > 1 {
+        let paragraph = plane_text::correction_paragraph(run, level_label, rows, has_tangent);
+        return canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new());
+    }
     let per: Vec<String> = rows
         .iter()
         .map(|s| {
@@ -282,17 +421,25 @@ fn dfa_curve(i: usize, s: &TrialSummary, c: &CoordinateStats) -> DfaCurve {
     }
 }
 
-fn dfa(canvas: &Canvas, level_label: &str, rows: &[&TrialSummary]) -> Result<Built, ReportError> {
-    let normal = DfaPanel {
-        title: "DFA of δ_P".to_string(),
-        curves: rows
-            .iter()
-            .enumerate()
-            .map(|(i, s)| dfa_curve(i, s, &s.normal))
-            .collect(),
-        empty: "no fluctuation function at this level".to_string(),
-    };
-    let t1 = DfaPanel {
+fn dfa(
+    run: &TrialRun,
+    canvas: &Canvas,
+    level_label: &str,
+    rows: &[&TrialSummary],
+) -> Result<Built, ReportError> {
+    // One panel per normal coordinate, then t1.
+    let mut panels: Vec<DfaPanel> = (0..run.m())
+        .map(|k| DfaPanel {
+            title: format!("DFA of {}", run.normal_name(k)),
+            curves: rows
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| s.normals.get(k).map(|c| dfa_curve(i, s, c)))
+                .collect(),
+            empty: "no fluctuation function at this level".to_string(),
+        })
+        .collect();
+    panels.push(DfaPanel {
         title: "DFA of t1".to_string(),
         curves: rows
             .iter()
@@ -300,11 +447,15 @@ fn dfa(canvas: &Canvas, level_label: &str, rows: &[&TrialSummary]) -> Result<Bui
             .filter_map(|(i, s)| s.tangent.first().map(|c| dfa_curve(i, s, c)))
             .collect(),
         empty: "no tangent coordinate: the GEM subset has one component".to_string(),
-    };
+    });
     let fig = DfaFigure {
         title: format!("Detrended fluctuation analysis at {level_label}"),
-        panels: [normal, t1],
+        panels,
     };
+    if run.m() > 1 {
+        let paragraph = plane_text::dfa_paragraph(run, level_label, rows);
+        return canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new());
+    }
     let windows = rows.first().map_or(String::new(), |s| {
         s.windows
             .iter()
@@ -342,121 +493,10 @@ persistent series, corrected slowly. Here, with 95% bootstrap intervals: {}.",
     canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new())
 }
 
-/// A figure drawn, or why it was not (a note in the report).
-enum Outcome {
-    Drawn(Box<Built>),
-    Skipped(String),
-}
-
-fn gem(
-    run: &RunInfo,
-    canvas: &Canvas,
-    noise: f64,
-    level_label: &str,
-    rows: &[&TrialSummary],
-    first: &[Option<Sequence0>],
-) -> Result<Outcome, ReportError> {
-    let view = GemView::of(run, noise);
-    if let GemView::None(why) = &view {
-        return Ok(Outcome::Skipped(format!("trials_gem skipped: {why}")));
-    }
-    let q0 = run.q_star.0;
-    let trials = rows.first().map_or(1, |s| s.trials);
-    let panels: Vec<GemPanel> = rows
-        .iter()
-        .zip(first)
-        .map(|(s, f)| GemPanel {
-            title: controller_label(s),
-            trials: f.as_ref().map_or(Vec::new(), |f| {
-                f.q.iter()
-                    .zip(&f.trial)
-                    .zip(&f.ok)
-                    .filter(|((q, _), _)| q.iter().all(|v| v.is_finite()))
-                    .map(|((q, k), ok)| {
-                        let mut d = [0.0; 3];
-                        for (j, a) in view.axes().iter().enumerate() {
-                            d[j] = q[a.c.index()] - q0[a.c.index()];
-                        }
-                        ViewShot {
-                            d,
-                            goal: ok.then_some(*k as f64),
-                        }
-                    })
-                    .collect()
-            }),
-        })
-        .collect();
-    let shape = match view {
-        GemView::Line(_) => "tangent line",
-        _ => "tangent plane",
-    };
-    let fig = TrialsGemFigure {
-        title: format!(
-            "Sequence 0 in the GEM view {} at {level_label}",
-            view.components()
-        ),
-        view: view.clone(),
-        colours: ColourScale::trials(trials),
-        panels,
-    };
-    let drift: Vec<String> = rows
-        .iter()
-        .zip(first)
-        .filter_map(|(s, f)| {
-            let t = f.as_ref()?.t1.as_ref()?;
-            let far = t.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            let sd = f.as_ref().map(|f| rms(&f.normal)).unwrap_or(0.0);
-            Some(format!(
-                "{}: largest |t1| {}, rms δ_P {}",
-                s.name,
-                fmt_g(far, 3),
-                fmt_g(sd, 3)
-            ))
-        })
-        .collect();
-    let paragraph = format!(
-        "Sequence 0's executed task vectors q_k − q* of each controller (one panel each) in the GEM view {comp} at q*, over the \
-{shape} ∇f·Δq = 0 ({eq}), the other components held at q*; points are coloured by trial index k on viridis, from dark purple \
-(k = 0) to yellow (k = {last}), failed trials as purple crosses, q* as the red dot. Points on the {shape} reach the goal to first \
-order, so distance from it is goal error and movement along it is not. With γ_T = 0 (minimum intervention) the colours drift along \
-the {shape}, later trials far from q*; with γ_T > 0 they stay in a cloud about q*, tighter the larger γ_T. Per controller, in the \
-scaled coordinates: {}.{}",
-        if drift.is_empty() { "no sequence 0 on disk".to_string() } else { drift.join("; ") },
-        match view.why() {
-            w if w.is_empty() => String::new(),
-            w => format!(" {w}"),
-        },
-        comp = view.components(),
-        eq = view.equation(),
-        last = trials.saturating_sub(1),
-    );
-    let notes = rows
-        .iter()
-        .zip(first)
-        .filter(|(_, f)| f.is_none())
-        .map(|(s, _)| format!("sequence 0 of {} is not on disk: its panel says so", s.name))
-        .collect();
-    Ok(Outcome::Drawn(Box::new(canvas.build(
-        &fig,
-        None,
-        fig.title.clone(),
-        paragraph,
-        notes,
-    )?)))
-}
-
-/// Root mean square of `v` (0 when empty).
-fn rms(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
-}
-
 /// Draw the four figures at one level (`rows`: its summary per
 /// controller; `first`: sequence 0 of each).
 pub(crate) fn figures(
-    run: &RunInfo,
+    run: &TrialRun,
     canvas: &Canvas,
     noise: f64,
     level_label: &str,
@@ -465,14 +505,14 @@ pub(crate) fn figures(
 ) -> Result<TrialFigures, ReportError> {
     let has_tangent = rows.iter().any(|s| !s.tangent.is_empty());
     let mut figures = vec![
-        series(canvas, level_label, rows, first, has_tangent)?,
-        correction(canvas, level_label, rows, has_tangent)?,
-        dfa(canvas, level_label, rows)?,
+        series(run, canvas, level_label, rows, first, has_tangent)?,
+        correction(run, canvas, level_label, rows, has_tangent)?,
+        dfa(run, canvas, level_label, rows)?,
     ];
     let mut skipped = Vec::new();
-    match gem(run, canvas, noise, level_label, rows, first)? {
-        Outcome::Drawn(b) => figures.push(*b),
-        Outcome::Skipped(why) => skipped.push(why),
+    match section_trials_gem::gem(run, canvas, noise, level_label, rows, first)? {
+        section_trials_gem::Outcome::Drawn(b) => figures.push(*b),
+        section_trials_gem::Outcome::Skipped(why) => skipped.push(why),
     }
     Ok(TrialFigures { figures, skipped })
 }

@@ -1,13 +1,18 @@
-//! The text of a sequence experiment's report: its title, the run and
-//! controller tables, the summary per controller and level, and the
-//! figure sections.
+//! The text of a sequence experiment's report, for any task: its title,
+//! the run and controller tables, the summary per controller and level,
+//! and the figure sections. What a goal of m > 1 components says
+//! differently (its run, its goal errors, each normal direction against
+//! its AR(1) theory) is in [`super::text_trials_plane`].
 
 use super::contents;
 use super::data::RunInfo;
 use super::document::Block;
+use super::text_trials_plane as plane_text;
+use super::trials_run::{TrialRun, TrialTask};
 use super::util::{fmt_g, render_rows, Cell};
 use super::{Built, Coverage, CAMERA};
 use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
+use crate::analysis::trial_tables::numbers::{column_power, power_label};
 use crate::analysis::trial_tables::{
     mean_goal_note, prediction, scaled, stat_cell, Against, Tally, MM_PER_M,
 };
@@ -18,6 +23,8 @@ pub(crate) struct Drawn<'a> {
     pub title: &'a str,
     /// Sequences on disk against sequences planned.
     pub coverage: &'a Coverage,
+    /// The level of the figures.
+    pub level: usize,
     /// E.g. `level 0 (noise ×0.001)`.
     pub level_label: &'a str,
     /// The figures, in report order.
@@ -27,7 +34,7 @@ pub(crate) struct Drawn<'a> {
 }
 
 /// Owned copies of `h`.
-fn strings(h: &[&str]) -> Vec<String> {
+pub(crate) fn strings(h: &[&str]) -> Vec<String> {
     h.iter().map(|s| s.to_string()).collect()
 }
 
@@ -58,7 +65,9 @@ fn run_table(run: &RunInfo, rows: &[TrialSummary], level_label: &str) -> Block {
     )
 }
 
-fn controller_table(rows: &[TrialSummary]) -> Block {
+/// The controllers with their gains: γ_P (one per normal direction,
+/// γ_P,1 … for m > 1) and γ_T.
+fn controller_table(rows: &[TrialSummary], m: usize) -> Block {
     let mut seen = Vec::new();
     let body = rows
         .iter()
@@ -68,22 +77,28 @@ fn controller_table(rows: &[TrialSummary]) -> Block {
             new
         })
         .map(|s| {
-            vec![
-                s.name.clone(),
-                s.law.clone(),
-                fmt_g(s.normal_gain, 6),
-                fmt_g(s.tangent_gain, 6),
-            ]
+            let mut v = vec![s.name.clone(), s.law.clone()];
+            if m == 1 {
+                v.push(fmt_g(s.normal_gain, 6));
+            } else {
+                v.extend(s.normal_gains.iter().map(|g| fmt_g(*g, 6)));
+            }
+            v.push(fmt_g(s.tangent_gain, 6));
+            v
         })
         .collect();
-    Block::Table {
-        header: strings(&["controller", "law", "γ_P", "γ_T"]),
-        rows: body,
+    let mut header = strings(&["controller", "law"]);
+    if m == 1 {
+        header.push("γ_P".to_string());
+    } else {
+        header.extend((1..=m).map(|i| format!("γ_P,{i}")));
     }
+    header.push("γ_T".to_string());
+    Block::Table { header, rows: body }
 }
 
 /// A table of `rows` under `header`, its numbers in one notation.
-fn table(header: &[&str], rows: &[Vec<Cell>]) -> Block {
+pub(crate) fn table(header: &[&str], rows: &[Vec<Cell>]) -> Block {
     Block::Table {
         header: strings(header),
         rows: render_rows(rows).1,
@@ -92,49 +107,133 @@ fn table(header: &[&str], rows: &[Vec<Cell>]) -> Block {
 
 /// `exp.` of `s` at the step of its estimate, with its mark, counted in
 /// `tally`.
-fn expected(tally: &mut Tally, s: &Stat, step: Option<i32>) -> Cell {
+pub(crate) fn expected(tally: &mut Tally, s: &Stat, step: Option<i32>) -> Cell {
     let m = tally.mark(Against::Expected, s, s.expected);
     prediction(s.expected, step, m)
 }
 
+/// `theory ✓ / exp. ✓` of `s` at `step`, counted in `tally`.
+fn both(tally: &mut Tally, s: &Stat, step: Option<i32>) -> Cell {
+    let m = tally.mark(Against::Theory, s, s.theory);
+    let mut c = prediction(s.theory, step, m).and(" / ");
+    c.append(expected(tally, s, step));
+    c
+}
+
 /// Lag-1, slope and α of one coordinate per controller and level, each
-/// beside its expectation.
+/// beside its expectation; with `variance` (a goal of m > 1 components)
+/// also the variance, in units of one power of ten, and the lag-1 and the
+/// variance beside the AR(1) theory's stationary value too.
 fn coordinate_table(
     tally: &mut Tally,
     rows: &[TrialSummary],
     name: &str,
     pick: impl Fn(&TrialSummary) -> &CoordinateStats,
+    variance: bool,
 ) -> Block {
+    let p = column_power(rows.iter().filter_map(|s| pick(s).variance.estimate));
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|s| {
             let mut v = vec![Cell::text(&s.name), Cell::text(s.level.to_string())];
             let c = pick(s);
-            for st in [&c.lag1, &c.slope, &c.dfa_alpha] {
+            for (i, st) in [&c.lag1, &c.slope, &c.dfa_alpha].into_iter().enumerate() {
                 let (cell, step) = stat_cell(st);
-                v.extend([cell, expected(tally, st, step)]);
+                let beside = if variance && i == 0 {
+                    both(tally, st, step)
+                } else {
+                    expected(tally, st, step)
+                };
+                v.extend([cell, beside]);
+            }
+            if variance {
+                let var = scaled(&c.variance, 10f64.powi(-p));
+                let (cell, step) = stat_cell(&var);
+                v.extend([cell, both(tally, &var, step)]);
             }
             v
         })
         .collect();
     let h = |x: &str| format!("{name} {x}");
     let (l, sl, a) = (h("lag-1"), h("slope"), h("α"));
-    table(
-        &["controller", "level", &l, "exp.", &sl, "exp.", &a, "exp."],
-        &body,
-    )
+    let var = h(&format!("variance{}", power_label(p)));
+    let mut head = vec!["controller", "level", &l];
+    head.push(if variance { "theory / exp." } else { "exp." });
+    head.extend([sl.as_str(), "exp.", &a, "exp."]);
+    if variance {
+        head.extend([var.as_str(), "theory / exp."]);
+    }
+    table(&head, &body)
 }
 
-fn summary_tables(rows: &[TrialSummary], b: &mut Vec<Block>) {
-    b.push(Block::Para(
-        "Computed from the verified trial parts when the report is drawn (the same code as `airgem summarize`). Estimates \
+/// The failure classes that occur in `s`, with their counts (`0` for none).
+pub(crate) fn failed(s: &TrialSummary) -> String {
+    let failed: Vec<String> = airgem_core::status::Status::FAILURES
+        .iter()
+        .zip(s.failures)
+        .filter(|(_, c)| *c > 0)
+        .map(|(n, c)| format!("{n} {c}"))
+        .collect();
+    if failed.is_empty() {
+        "0".to_string()
+    } else {
+        failed.join(", ")
+    }
+}
+
+/// The opening of the summary section (the line task's).
+const SUMMARY_LINE: &str = "Computed from the verified trial parts when the report is drawn (the same code as `airgem summarize`). Estimates \
 pool the sequences on disk; intervals are 95% block-bootstrap intervals over sequences; `exp.` is the linear model's expectation \
 of the estimator for N trials from d_0 = 0, with ✓ where the interval holds it and ✗ where it does not; `pred.` is the linear \
 model's mean goal error. δ_T is the mean over the tangent coordinates t_i. Goal-error statistics use the ok trials, in mm. An \
 estimate and its interval are rounded to two significant digits of the estimate's distance to the nearer bound, so all three \
-print differently."
-            .to_string(),
+print differently.";
+
+/// The opening of the summary section of a goal of m > 1 components.
+const SUMMARY_GOAL: &str = "Computed from the verified trial parts when the report is drawn (the same code as `airgem summarize`, \
+whose summary.md has the same numbers). Estimates pool the sequences on disk; intervals are 95% block-bootstrap intervals over \
+sequences; `theory` is the linear model's stationary (N → ∞) value, `exp.` its expectation of the estimator for N trials from \
+d_0 = 0, with ✓ where the interval holds it and ✗ where it does not; `pred.` is the linear model's mean goal error. The goal \
+errors are those of the ok trials, in mm: the distance to the target (no prediction), then each goal component. The normal \
+coordinates n1, n2, … are the scaled deviation's coordinates along the normal basis v_1, v_2, … (ordered by the \
+sensitivities); δ_T is the mean over the tangent coordinates t_i. An estimate and its interval are rounded to two significant \
+digits of the estimate's distance to the nearer bound, so all three print differently.";
+
+fn summary_tables(run: &TrialRun, rows: &[TrialSummary], b: &mut Vec<Block>) {
+    let m = run.m();
+    b.push(Block::Para(
+        if m == 1 { SUMMARY_LINE } else { SUMMARY_GOAL }.to_string(),
     ));
+    // Each table with the count of its comparisons, said under it.
+    let counted = |b: &mut Vec<Block>, t: Block, tally: Tally| {
+        b.push(t);
+        if tally.made() > 0 {
+            b.push(Block::Para(tally.sentence()));
+        }
+    };
+    if m == 1 {
+        line_goal_table(rows, b);
+    } else {
+        plane_text::goal_tables(run, rows, b);
+    }
+    for i in 0..m {
+        let mut tally = Tally::default();
+        let t = coordinate_table(
+            &mut tally,
+            rows,
+            &run.normal_name(i),
+            |s| s.normals.get(i).unwrap_or(&s.normal),
+            m > 1,
+        );
+        counted(b, t, tally);
+    }
+    let mut tally = Tally::default();
+    let t = coordinate_table(&mut tally, rows, "δ_T", |s| &s.tangent_mean, m > 1);
+    counted(b, t, tally);
+}
+
+/// The line task's goal-error table and its note on the mean.
+fn line_goal_table(rows: &[TrialSummary], b: &mut Vec<Block>) {
     let mut tally = Tally::default();
     let head = [
         "controller",
@@ -156,18 +255,7 @@ print differently."
                 Cell::text(format!("{} of {}", s.present, s.sequences)),
                 Cell::text(s.ok.to_string()),
             ];
-            // The failure classes that occur, with their counts.
-            let failed: Vec<String> = airgem_core::status::Status::FAILURES
-                .iter()
-                .zip(s.failures)
-                .filter(|(_, c)| *c > 0)
-                .map(|(n, c)| format!("{n} {c}"))
-                .collect();
-            v.push(Cell::text(if failed.is_empty() {
-                "0".to_string()
-            } else {
-                failed.join(", ")
-            }));
+            v.push(Cell::text(failed(s)));
             let mean = scaled(&s.mean_goal_error, MM_PER_M);
             let (cell, step) = stat_cell(&mean);
             let m = tally.mark(Against::Theory, &mean, mean.theory);
@@ -178,34 +266,18 @@ print differently."
             v
         })
         .collect();
-    // Each table with the count of its comparisons, said under it; the
-    // mean goal error's reading under the first.
-    let counted = |b: &mut Vec<Block>, t: Block, tally: Tally| {
-        b.push(t);
-        if tally.made() > 0 {
-            b.push(Block::Para(tally.sentence()));
-        }
-    };
-    counted(b, table(&head, &body), tally);
+    b.push(table(&head, &body));
+    if tally.made() > 0 {
+        b.push(Block::Para(tally.sentence()));
+    }
     let note = mean_goal_note(rows);
     if !note.is_empty() {
         b.push(Block::Para(note));
     }
-    for (name, pick) in [
-        (
-            "δ_P",
-            (|s: &TrialSummary| &s.normal) as fn(&TrialSummary) -> &CoordinateStats,
-        ),
-        ("δ_T", |s: &TrialSummary| &s.tangent_mean),
-    ] {
-        let mut tally = Tally::default();
-        let t = coordinate_table(&mut tally, rows, name, pick);
-        counted(b, t, tally);
-    }
 }
 
 /// The report's blocks, in order.
-pub(crate) fn blocks(run: &RunInfo, summary: &[TrialSummary], d: &Drawn) -> Vec<Block> {
+pub(crate) fn blocks(run: &TrialRun, summary: &[TrialSummary], d: &Drawn) -> Vec<Block> {
     let mut b = vec![Block::Title(d.title.to_string())];
     if d.coverage.is_partial() {
         b.push(Block::Para(format!(
@@ -223,24 +295,44 @@ alone (`manifest.json`, `trials/`); nothing is re-simulated. Regenerating it fro
             .to_string(),
     ));
     b.push(Block::Section("Run".to_string()));
-    b.push(run_table(run, summary, d.level_label));
+    b.push(match &run.task {
+        TrialTask::Line(line) => run_table(line, summary, d.level_label),
+        TrialTask::Plane(p) => plane_text::run_table(p, summary, d.level_label),
+    });
     b.push(Block::Section("Controllers".to_string()));
     b.push(Block::Para(
-        "Each controller corrects the next trial by u = −γ_P (e/|g_s|) n − γ_T P_T d: γ_P on the goal error (normal to the \
+        if run.m() == 1 {
+            "Each controller corrects the next trial by u = −γ_P (e/|g_s|) n − γ_T P_T d: γ_P on the goal error (normal to the \
 GEM), γ_T on the deviation along it; an `lq` controller applies the gains of its one-step optimal law."
-            .to_string(),
+        } else {
+            "Each controller corrects the next trial by u = −Σ_i γ_P,i v_i (u_iᵀe)/σ_i − γ_T P_T d, in the scaled coordinates: \
+γ_P,i on the goal error's share along each normal direction v_i (the goal error e = (x_final − x_T, y_final − y_T) resolved \
+along the left singular vectors u_i of the scaled Jacobian, whose singular values σ_i are the sensitivities), γ_T on the \
+deviation along the GEM. A `gem` controller has one γ_P for every direction; an `lq` controller applies the gains of its \
+one-step optimal law, which differ between the directions."
+        }
+        .to_string(),
     ));
-    b.push(controller_table(summary));
+    b.push(controller_table(summary, run.m()));
     b.push(Block::Section(
         "Summary per controller and level".to_string(),
     ));
-    summary_tables(summary, &mut b);
+    summary_tables(run, summary, &mut b);
+    if run.m() > 1 {
+        plane_text::direction_blocks(run, summary, d.level, &mut b);
+    }
     b.push(Block::Section("Figures".to_string()));
-    b.push(Block::Para(format!(
-        "Each figure is in `figures/` as PNG and SVG with the same basename, and shows {}. The 3-D views use a fixed camera: \
+    b.push(Block::Para(match run.line() {
+        Some(_) => format!(
+            "Each figure is in `figures/` as PNG and SVG with the same basename, and shows {}. The 3-D views use a fixed camera: \
 pitch = {} rad, yaw = {} rad, scale = {} (plotters' projection).",
-        d.level_label, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
-    )));
+            d.level_label, CAMERA.pitch, CAMERA.yaw, CAMERA.scale
+        ),
+        None => format!(
+            "Each figure is in `figures/` as PNG and SVG with the same basename, and shows {}.",
+            d.level_label
+        ),
+    }));
     contents::figure_blocks(&mut b, d.figures, d.skipped);
     b
 }

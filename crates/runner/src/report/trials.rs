@@ -1,5 +1,5 @@
-//! The report of a sequence experiment: the trial summary of every
-//! controller and level (computed from the verified trial parts, as
+//! The report of a sequence experiment of any task: the trial summary of
+//! every controller and level (computed from the verified trial parts, as
 //! `airgem summarize` does), sequence 0 of each controller at the chosen
 //! level read from its first part, four figures and their text.
 //!
@@ -7,18 +7,21 @@
 //! planned); parts are read in plan order, so the same content gives
 //! byte-identical files however the run was sharded or threaded.
 
-use super::plot::{Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_RED, C_SKY, MANY};
+use super::plot::{Rgb, C_BLUE, C_GREEN, C_ORANGE, C_PURPLE, C_SKY, MANY};
 use super::section_trials::{self, Sequence0};
 use super::text_trials;
+use super::trials_run::TrialRun;
 use super::{At, Canvas, Drawn, ReportError};
 use crate::analysis::trial_summary::TrialSummary;
 use crate::experiment::record::vector7;
 use crate::store::schema::TrialRows;
 use crate::store::Dataset;
 
-/// The colour of controller `i` (Okabe-Ito first, then Tol's muted).
+/// The colour of controller `i` (Okabe-Ito first, then Tol's muted),
+/// never the vermillion of the linear theory's stationary values (red
+/// crosses in `trials_correction`).
 pub(crate) fn controller_colour(i: usize) -> Rgb {
-    const FIRST: [Rgb; 6] = [C_BLUE, C_ORANGE, C_GREEN, C_RED, C_PURPLE, C_SKY];
+    const FIRST: [Rgb; 5] = [C_BLUE, C_ORANGE, C_GREEN, C_PURPLE, C_SKY];
     FIRST
         .get(i)
         .copied()
@@ -41,22 +44,46 @@ fn sequence0(
     let mut idx: Vec<usize> = (0..rows.len()).filter(|&i| rows.sequence[i] == 0).collect();
     idx.sort_by_key(|&i| rows.trial[i]);
     idx.truncate(trials as usize);
+    let pick = |c: &Vec<f64>| idx.iter().map(|&i| c[i]).collect::<Vec<f64>>();
+    let line = rows.spec.m() == 1;
+    // A goal of one component has one normal coordinate, δ_P (`normal`);
+    // of m > 1, n1 .. nm, and each component's error and the distance.
+    let normals = if line {
+        vec![pick(&rows.normal)]
+    } else {
+        rows.normal_coords.iter().map(pick).collect()
+    };
+    let errors = if line {
+        Vec::new()
+    } else {
+        rows.goal_error_parts
+            .iter()
+            .chain(std::iter::once(&rows.goal_error))
+            .map(|c| idx.iter().map(|&i| c[i]).collect())
+            .collect()
+    };
     Ok(Some(Sequence0 {
         trial: idx.iter().map(|&i| rows.trial[i]).collect(),
-        normal: idx.iter().map(|&i| rows.normal[i]).collect(),
-        t1: rows
-            .tangent_coords
-            .first()
-            .map(|c| idx.iter().map(|&i| c[i]).collect()),
-        q: idx.iter().map(|&i| vector7(&rows.q_at(i))).collect(),
+        normals,
+        tangents: rows.tangent_coords.iter().map(pick).collect(),
+        errors,
+        q: if line {
+            idx.iter().map(|&i| vector7(&rows.q_at(i))).collect()
+        } else {
+            Vec::new()
+        },
         ok: idx.iter().map(|&i| rows.status[i].is_ok()).collect(),
     }))
 }
 
 /// The sections of a sequence experiment's report, at `at.level`: its
 /// figures and its document.
-pub(super) fn report_trials(at: &At, summary: &[TrialSummary]) -> Result<Drawn, ReportError> {
-    let (ds, run, level) = (at.ds, at.run, at.level);
+pub(super) fn report_trials(
+    at: &At,
+    run: &TrialRun,
+    summary: &[TrialSummary],
+) -> Result<Drawn, ReportError> {
+    let (ds, level) = (at.ds, at.level);
     let at_level: Vec<&TrialSummary> = summary
         .iter()
         .filter(|s| s.level as usize == level)
@@ -80,6 +107,7 @@ pub(super) fn report_trials(at: &At, summary: &[TrialSummary]) -> Result<Drawn, 
         &text_trials::Drawn {
             title: &at.title,
             coverage: at.coverage,
+            level,
             level_label,
             figures: &drawn.figures,
             skipped: &drawn.skipped,

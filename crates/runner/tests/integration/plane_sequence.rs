@@ -2,8 +2,9 @@
 //! the controllers act in the two-dimensional normal space, each normal
 //! coordinate follows its own linear AR(1) theory, the datasets are
 //! byte-identical across threads and verify, the shipped
-//! `experiments/inter-trial-plane.json` runs to its summary, and the line
-//! task's sequence outputs keep the previous engine's bytes.
+//! `experiments/inter-trial-plane.json` runs to its summary and its report,
+//! the report speaks of the plane's quantities with the summary's numbers,
+//! and the line task's sequence outputs keep the previous engine's bytes.
 //!
 //! Every prediction a test compares with is recomputed here from
 //! `manifest.json` (the Jacobian, scales, noise covariance and normal basis
@@ -11,6 +12,7 @@
 
 use crate::common::*;
 use airgem_runner::analysis::{summarize_trials, Stat, TrialSummary};
+use airgem_runner::report::{report_state, ReportState, TRIAL_FIGURES};
 use airgem_runner::store::{Dataset, TrialRows};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use serde_json::{json, Value};
@@ -462,26 +464,31 @@ fn column_names_of(f: fs::File) -> Vec<String> {
 }
 
 #[test]
-fn the_shipped_plane_manifest_runs_to_its_summary_and_only_the_report_is_refused() {
+fn the_shipped_plane_manifest_runs_to_its_summary_and_its_report() {
     let tmp = TempDir::new().unwrap();
     let mut m = shipped_json("inter-trial-plane.json");
     m["sequence"]["sequences"] = json!(3);
     m["sequence"]["trials"] = json!(50);
     let mp = write_manifest(tmp.path(), "m.json", &m);
     let out = tmp.path().join("o");
-    // With the report: the run writes its parts and summary; the report
-    // step may refuse the plane task (this release draws no plane report),
-    // with a one-line error, never a panic.
+    // With the report: the run writes its parts, its summary and the
+    // sequence report of the plane task.
     let o = run(&mp, &out, &[]);
-    let err = text(&o.stderr);
-    assert!(
-        o.status.success() || (o.status.code() == Some(1) && err.contains("error: report: ")),
-        "{:?}: {err}",
-        o.status
-    );
-    for f in ["summary.md", "summary.parquet", "manifest.json"] {
+    let (stdout, err) = (text(&o.stdout), text(&o.stderr));
+    assert!(o.status.success(), "{:?}: {err}", o.status);
+    assert!(!stdout.contains("not drawn"), "{stdout}");
+    for f in [
+        "summary.md",
+        "summary.parquet",
+        "manifest.json",
+        "report.md",
+    ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    for name in TRIAL_FIGURES {
+        assert!(stdout.contains(name), "{name} not listed:\n{stdout}");
+    }
+    assert_eq!(report_state(&out).unwrap(), ReportState::Current);
     let v = airgem(&["verify", s(&out)]);
     assert_ok(&v, "airgem verify");
     assert!(
@@ -492,6 +499,126 @@ fn the_shipped_plane_manifest_runs_to_its_summary_and_only_the_report_is_refused
     let st = airgem(&["status", s(&out)]);
     assert_eq!(st.status.code(), Some(0), "{}", text(&st.stdout));
     assert!(text(&st.stdout).contains("12/12"), "{}", text(&st.stdout));
+}
+
+/// The rows (cells) of the Markdown table under the heading `heading`.
+fn table_under(md: &str, heading: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let cells = |l: &str| -> Vec<String> {
+        l.trim()
+            .trim_matches('|')
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    let mut lines = md
+        .lines()
+        .skip_while(|l| l.trim() != heading)
+        .skip_while(|l| !l.starts_with('|'));
+    let header = cells(
+        lines
+            .next()
+            .unwrap_or_else(|| panic!("no table under {heading}")),
+    );
+    let rows = lines
+        .skip(1)
+        .take_while(|l| l.starts_with('|'))
+        .map(cells)
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_plane_sequence_report_draws_every_figure_in_the_planes_quantities() {
+    let tmp = TempDir::new().unwrap();
+    let m = plane(
+        json!([
+            {"name": "mip", "law": "gem", "normal_gain": 0.5, "tangent_gain": 0.0},
+            {"name": "opt", "law": "lq", "alpha": 0.01, "beta": 1.0, "lambda": 0.1}
+        ]),
+        6,
+        120,
+        3,
+    );
+    let (out, _) = summary_of(tmp.path(), &m);
+    assert!(!out.join("report.md").exists());
+    // `airgem report` draws the plane sequence report (it refused before).
+    let o = airgem(&["report", s(&out)]);
+    assert_ok(&o, "airgem report");
+    for name in TRIAL_FIGURES {
+        let png = fs::read(out.join(format!("figures/{name}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{name}.png");
+        assert!(png.len() > 20_000, "{name}.png: {} bytes", png.len());
+        let t = svg_text(&out.join(format!("figures/{name}.svg")));
+        assert!(t.contains("level 0"), "{name}: {t}");
+    }
+    // The figures name the plane's coordinates and goal components.
+    let series = svg_text(&out.join("figures/trials_series.svg"));
+    for want in [
+        "x_final − x_T",
+        "y_final − y_T",
+        "n1 (scaled)",
+        "n2 (scaled)",
+        "distance [mm]",
+    ] {
+        assert!(
+            series.contains(want),
+            "trials_series: no {want:?}: {series}"
+        );
+    }
+    let dfa = svg_text(&out.join("figures/trials_dfa.svg"));
+    for want in ["DFA of n1", "DFA of n2", "DFA of t1"] {
+        assert!(dfa.contains(want), "trials_dfa: no {want:?}");
+    }
+    let correction = svg_text(&out.join("figures/trials_correction.svg"));
+    assert!(
+        correction.contains("lag-1 autocorrelation of n2"),
+        "{correction}"
+    );
+    let gem = svg_text(&out.join("figures/trials_gem.svg"));
+    assert!(gem.contains("mip: normal space") && gem.contains("opt: tangent space"));
+    let md = fs::read_to_string(out.join("report.md")).unwrap();
+    let html = fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(html.matches("<svg").count(), TRIAL_FIGURES.len());
+    for want in ["n1", "n2", "x_final", "y_final", "| γ_P,1 | γ_P,2 |"] {
+        assert!(md.contains(want), "report.md does not name {want}");
+    }
+    assert!(
+        !md.contains("|g_s|"),
+        "the line task's sensitivity in a plane report"
+    );
+    // Each normal direction's lag-1 and variance: the numbers of
+    // summary.md's tables, in the text about the AR(1) theory.
+    let summary = fs::read_to_string(out.join("summary.md")).unwrap();
+    for i in 1..=2 {
+        let (header, rows) = table_under(
+            &summary,
+            &format!("## n{i}, along the normal direction v_{i}"),
+        );
+        let var = header[8].trim_end_matches(" [95% CI]");
+        assert!(var.starts_with("variance"), "{header:?}");
+        let para = md
+            .lines()
+            .find(|l| l.starts_with(&format!("n{i} (along the normal direction v_{i}")))
+            .unwrap_or_else(|| panic!("no paragraph of n{i}"));
+        assert_eq!(rows.len(), 2, "{rows:?}");
+        for r in &rows {
+            let lag = format!("lag-1 {} against theory", r[2]);
+            let variance = format!("{var} {} against theory", r[8]);
+            assert!(para.contains(&lag), "{lag} not in {para}");
+            assert!(para.contains(&variance), "{variance} not in {para}");
+            // The report's own table of n_i holds the same cells.
+            assert!(
+                md.contains(&format!("| {} | {} | {} |", r[0], r[1], r[2])),
+                "{r:?}"
+            );
+        }
+    }
+    let rec: airgem_runner::report::ReportRecord =
+        serde_json::from_str(&fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(
+        (rec.shots_present, rec.shots_planned, rec.partial),
+        (12, 12, false)
+    );
 }
 
 /// SHA-256 of every file of a small line-task sequence run (3 controllers,

@@ -12,8 +12,8 @@
 //!
 //! It goes the way of every report (parts digest, summary, figures,
 //! document, [`finish`]); only the dataset's record and rows are read, never
-//! the line task's geometry. A plane *sequence* experiment is refused
-//! before this is reached ([`report_with`](super::report_with)).
+//! the line task's geometry. A plane *sequence* experiment has the report
+//! of every sequence experiment ([`super::trials`]).
 
 mod clip;
 mod fig_arm;
@@ -25,6 +25,7 @@ mod scale;
 mod sweep;
 mod text;
 
+pub(crate) use info::PlaneRun;
 pub use sweep::{PLANE_REGIMES_FIGURE, PLANE_SWEEP_FIGURES};
 
 use super::util::{fmt_g, fmt_opt};
@@ -39,7 +40,6 @@ use crate::store::parts_digest::summarized_parts_digest;
 use crate::store::Dataset;
 use fig_gem::{GemFigure, GemPoint, Space};
 use fig_rest::RestFigure;
-use info::PlaneRun;
 use rows::{level_rows, PlaneRows, Regimes};
 use scale::{DistanceScale, Length};
 use std::path::Path;
