@@ -136,9 +136,7 @@ fn series_panels(run: &TrialRun, has_tangent: bool) -> (Vec<(SeriesPanel, Series
         "t1 (scaled)".to_string(),
         "",
     );
-    t1.missing = (!has_tangent).then(|| {
-        "the GEM subset has one component: there is no direction along the GEM".to_string()
-    });
+    t1.missing = (!has_tangent).then(|| no_tangent(run));
     if m == 1 {
         let normal = panel(
             "δ_P: the deviation normal to the GEM (the goal error / |g_s|)".to_string(),
@@ -265,8 +263,7 @@ coincide (earlier controllers are drawn wider). Ranges over the sequence: {}.",
 }
 
 fn stat_panel(
-    title: &str,
-    y_desc: &str,
+    (title, y_desc, empty): (&str, &str, String),
     rows: &[&TrialSummary],
     pick: impl Fn(&TrialSummary) -> Option<Stat>,
     lines: Vec<f64>,
@@ -276,7 +273,16 @@ fn stat_panel(
         y_desc: y_desc.to_string(),
         stats: rows.iter().map(|s| pick(s)).collect(),
         lines,
-        empty: "no tangent coordinate: the GEM subset has one component".to_string(),
+        empty,
+    }
+}
+
+/// What a panel of a tangent coordinate says when there is none.
+fn empty_tangent(run: &TrialRun) -> String {
+    if run.m() == 1 {
+        "no tangent coordinate: the GEM subset has one component".to_string()
+    } else {
+        format!("no tangent coordinate: {}", no_tangent(run))
     }
 }
 
@@ -320,8 +326,11 @@ fn correction(
     ] {
         for k in 0..=m {
             panels.push(stat_panel(
-                &format!("{what} of {}", name(k)),
-                y_desc,
+                (
+                    &format!("{what} of {}", name(k)),
+                    y_desc,
+                    empty_tangent(run),
+                ),
                 rows,
                 |s| coordinate(k, s).map(|c| pick(&c)),
                 lines.clone(),
@@ -446,7 +455,7 @@ fn dfa(
             .enumerate()
             .filter_map(|(i, s)| s.tangent.first().map(|c| dfa_curve(i, s, c)))
             .collect(),
-        empty: "no tangent coordinate: the GEM subset has one component".to_string(),
+        empty: empty_tangent(run),
     });
     let fig = DfaFigure {
         title: format!("Detrended fluctuation analysis at {level_label}"),
@@ -456,13 +465,7 @@ fn dfa(
         let paragraph = plane_text::dfa_paragraph(run, level_label, rows);
         return canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new());
     }
-    let windows = rows.first().map_or(String::new(), |s| {
-        s.windows
-            .iter()
-            .map(|n| n.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    });
+    let windows = windows(rows);
     let per: Vec<String> = rows
         .iter()
         .map(|s| {
@@ -493,16 +496,19 @@ persistent series, corrected slowly. Here, with 95% bootstrap intervals: {}.",
     canvas.build(&fig, None, fig.title.clone(), paragraph, Vec::new())
 }
 
-/// Draw the four figures at one level (`rows`: its summary per
-/// controller; `first`: sequence 0 of each).
-pub(crate) fn figures(
-    run: &TrialRun,
-    canvas: &Canvas,
-    noise: f64,
-    level_label: &str,
-    rows: &[&TrialSummary],
-    first: &[Option<Sequence0>],
-) -> Result<TrialFigures, ReportError> {
+/// The level the figures are drawn at: its run, noise multiplier and
+/// label, its summary per controller and sequence 0 of each.
+pub(crate) struct Level<'a> {
+    pub run: &'a TrialRun,
+    pub noise: f64,
+    pub label: &'a str,
+    pub rows: &'a [&'a TrialSummary],
+    pub first: &'a [Option<Sequence0>],
+}
+
+/// Draw the four figures at one level.
+pub(crate) fn figures(canvas: &Canvas, lv: &Level) -> Result<TrialFigures, ReportError> {
+    let (run, level_label, rows, first) = (lv.run, lv.label, lv.rows, lv.first);
     let has_tangent = rows.iter().any(|s| !s.tangent.is_empty());
     let mut figures = vec![
         series(run, canvas, level_label, rows, first, has_tangent)?,
@@ -510,9 +516,32 @@ pub(crate) fn figures(
         dfa(run, canvas, level_label, rows)?,
     ];
     let mut skipped = Vec::new();
-    match section_trials_gem::gem(run, canvas, noise, level_label, rows, first)? {
+    match section_trials_gem::gem(canvas, lv)? {
         section_trials_gem::Outcome::Drawn(b) => figures.push(*b),
         section_trials_gem::Outcome::Skipped(why) => skipped.push(why),
     }
     Ok(TrialFigures { figures, skipped })
+}
+
+/// `4, 5, 6, …`: the DFA windows of `rows`.
+pub(crate) fn windows(rows: &[&TrialSummary]) -> String {
+    rows.first().map_or(String::new(), |s| {
+        s.windows
+            .iter()
+            .map(|n| n.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    })
+}
+
+/// Why a panel of the tangent coordinates is empty.
+pub(crate) fn no_tangent(run: &TrialRun) -> String {
+    if run.m() == 1 {
+        "the GEM subset has one component: there is no direction along the GEM".to_string()
+    } else {
+        format!(
+            "the GEM subset has {} components, as many as the goal: there is no direction along the GEM",
+            run.m()
+        )
+    }
 }

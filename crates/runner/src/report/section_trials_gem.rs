@@ -7,7 +7,7 @@ use super::data::RunInfo;
 use super::fig_plane::ViewShot;
 use super::fig_trials_gem::{GemPanel, TrialView, TrialsGemFigure};
 use super::gem_view::GemView;
-use super::section_trials::{controller_label, Sequence0, Series};
+use super::section_trials::{controller_label, Level, Sequence0, Series};
 use super::text_trials_plane as plane_text;
 use super::trials_run::TrialRun;
 use super::util::fmt_g;
@@ -20,18 +20,35 @@ pub(crate) enum Outcome {
     Skipped(String),
 }
 
-pub(crate) fn gem(
-    run: &TrialRun,
-    canvas: &Canvas,
-    noise: f64,
-    level_label: &str,
-    rows: &[&TrialSummary],
-    first: &[Option<Sequence0>],
-) -> Result<Outcome, ReportError> {
-    let Some(line) = run.line() else {
-        return coordinate_gem(run, canvas, level_label, rows, first);
+pub(crate) fn gem(canvas: &Canvas, lv: &Level) -> Result<Outcome, ReportError> {
+    let Some(line) = lv.run.line() else {
+        return coordinate_gem(lv.run, canvas, lv.label, lv.rows, lv.first);
     };
-    line_gem(line, canvas, noise, level_label, rows, first)
+    line_gem(line, canvas, lv.noise, lv.label, lv.rows, lv.first)
+}
+
+/// `fig` drawn with `paragraph` and a note for each controller whose
+/// sequence 0 is not on disk (`panel`: what says so in the figure).
+fn drawn(
+    canvas: &Canvas,
+    fig: &TrialsGemFigure,
+    paragraph: String,
+    (rows, first): (&[&TrialSummary], &[Option<Sequence0>]),
+    panel: &str,
+) -> Result<Outcome, ReportError> {
+    let notes = rows
+        .iter()
+        .zip(first)
+        .filter(|(_, f)| f.is_none())
+        .map(|(s, _)| format!("sequence 0 of {} is not on disk: {panel}", s.name))
+        .collect();
+    Ok(Outcome::Drawn(Box::new(canvas.build(
+        fig,
+        None,
+        fig.title.clone(),
+        paragraph,
+        notes,
+    )?)))
 }
 
 /// The pairs of coordinates of the GEM view of a goal of m > 1
@@ -108,19 +125,8 @@ fn coordinate_gem(
         panels,
     };
     let paragraph = plane_text::gem_paragraph(run, level_label, rows, first, trials);
-    let notes = rows
-        .iter()
-        .zip(first)
-        .filter(|(_, f)| f.is_none())
-        .map(|(s, _)| format!("sequence 0 of {} is not on disk: its panels say so", s.name))
-        .collect();
-    Ok(Outcome::Drawn(Box::new(canvas.build(
-        &fig,
-        None,
-        fig.title.clone(),
-        paragraph,
-        notes,
-    )?)))
+    let on_disk = (rows, first);
+    drawn(canvas, &fig, paragraph, on_disk, "its panels say so")
 }
 
 fn line_gem(
@@ -205,19 +211,8 @@ scaled coordinates: {}.{}",
         eq = view.equation(),
         last = trials.saturating_sub(1),
     );
-    let notes = rows
-        .iter()
-        .zip(first)
-        .filter(|(_, f)| f.is_none())
-        .map(|(s, _)| format!("sequence 0 of {} is not on disk: its panel says so", s.name))
-        .collect();
-    Ok(Outcome::Drawn(Box::new(canvas.build(
-        &fig,
-        None,
-        fig.title.clone(),
-        paragraph,
-        notes,
-    )?)))
+    let on_disk = (rows, first);
+    drawn(canvas, &fig, paragraph, on_disk, "its panel says so")
 }
 
 /// Root mean square of `v` (0 when empty).

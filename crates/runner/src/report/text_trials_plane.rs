@@ -8,13 +8,13 @@
 //! `summary.md`), at the same rounding.
 
 use super::document::Block;
-use super::plane::PlaneRun;
-use super::section_trials::{controller_label, fmt_beside, fmt_stat, range, Sequence0};
+use super::plane::{plane_run_table, PlaneRun};
+use super::section_trials::{controller_label, fmt_beside, fmt_stat, range, windows, Sequence0};
 use super::section_trials_gem::rms;
-use super::text_trials::{expected, strings, table};
+use super::text_trials::{expected, table};
 use super::trials_run::TrialRun;
 use super::util::{fmt_g, Cell};
-use crate::analysis::trial_summary::{Stat, TrialSummary};
+use crate::analysis::trial_summary::{CoordinateStats, Stat, TrialSummary};
 use crate::analysis::trial_tables::numbers::{column_power, power_label};
 use crate::analysis::trial_tables::{prediction, scaled, stat_cell, Against, Tally, MM_PER_M};
 
@@ -40,46 +40,25 @@ fn row(item: &str, value: String) -> Vec<String> {
 
 /// The run table of a plane sequence experiment.
 pub(crate) fn run_table(p: &PlaneRun, rows: &[TrialSummary], level_label: &str) -> Block {
-    let first = rows.first();
-    let levels = p
-        .levels
-        .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
-        .collect::<Vec<_>>()
-        .join(", ");
     let pair = |v: [f64; 2], sig: usize| format!("({}, {}) m", fmt_g(v[0], sig), fmt_g(v[1], sig));
-    Block::Table {
-        header: strings(&["item", "value"]),
-        rows: vec![
-            row("name", p.name.clone()),
-            row("engine", p.engine.clone()),
-            row("manifest hash", format!("`{}`", p.manifest_hash)),
-            row("task", "plane (n = 8, goal (x_final, y_final))".to_string()),
-            row("model", p.model.to_string()),
-            row(
-                "trials per sequence N",
-                first.map_or("—".to_string(), |s| s.trials.to_string()),
-            ),
+    let n = rows
+        .first()
+        .map_or("—".to_string(), |s| s.trials.to_string());
+    plane_run_table(
+        p,
+        vec![
+            row("trials per sequence N", n),
             row(
                 "sequences per controller and level S",
                 p.shots_per_level.to_string(),
             ),
-            row(
-                "levels (noise multipliers)",
-                format!("{}: {levels}", p.levels.len()),
-            ),
-            row("seed", p.seed.clone()),
-            row("noise", format!("`{}`", p.noise)),
-            row("target (x_T, y_T)", pair(p.target, 7)),
+        ],
+        vec![
             row("goal at q* (x_final, y_final)", pair(p.goal_star, 9)),
             row("sensitivities (per unit of n1, n2)", sensitivities(p)),
-            row(
-                "GEM scaling, subset",
-                format!("{}; {}", p.scaling, p.subset_names()),
-            ),
-            row("level of the figures", level_label.to_string()),
         ],
-    }
+        row("level of the figures", level_label.to_string()),
+    )
 }
 
 /// The goal-error tables: the distance to the target per controller and
@@ -282,8 +261,21 @@ see the same noise there, so their lines nearly coincide (earlier controllers ar
     )
 }
 
+/// `f(name, stats)` of each normal coordinate of `s`.
+fn per_normal(
+    run: &TrialRun,
+    s: &TrialSummary,
+    f: impl Fn(String, &CoordinateStats) -> String,
+) -> Vec<String> {
+    s.normals
+        .iter()
+        .enumerate()
+        .map(|(i, c)| f(run.normal_name(i), c))
+        .collect()
+}
+
 /// One coordinate's lag-1 and slope beside their expectations.
-fn lag_slope(name: &str, c: &crate::analysis::trial_summary::CoordinateStats) -> String {
+fn lag_slope(name: &str, c: &CoordinateStats) -> String {
     format!(
         "{name} lag-1 {} (expected {}), slope {} (expected {})",
         fmt_stat(&c.lag1),
@@ -308,12 +300,7 @@ pub(crate) fn correction_paragraph(
     let per: Vec<String> = rows
         .iter()
         .map(|s| {
-            let mut v: Vec<String> = s
-                .normals
-                .iter()
-                .enumerate()
-                .map(|(i, c)| lag_slope(&run.normal_name(i), c))
-                .collect();
+            let mut v = per_normal(run, s, |n, c| lag_slope(&n, c));
             if has_tangent {
                 v.push(lag_slope("δ_T", &s.tangent_mean));
             }
@@ -366,14 +353,8 @@ pub(crate) fn dfa_paragraph(run: &TrialRun, level_label: &str, rows: &[&TrialSum
         .chain(std::iter::once("t1".to_string()))
         .collect::<Vec<_>>()
         .join(", ");
-    let windows = rows.first().map_or(String::new(), |s| {
-        s.windows
-            .iter()
-            .map(|n| n.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    });
-    let alpha = |name: String, c: &crate::analysis::trial_summary::CoordinateStats| {
+    let windows = windows(rows);
+    let alpha = |name: String, c: &CoordinateStats| {
         format!(
             "{name} α = {} (expected {})",
             fmt_stat(&c.dfa_alpha),
@@ -383,12 +364,7 @@ pub(crate) fn dfa_paragraph(run: &TrialRun, level_label: &str, rows: &[&TrialSum
     let per: Vec<String> = rows
         .iter()
         .map(|s| {
-            let mut v: Vec<String> = s
-                .normals
-                .iter()
-                .enumerate()
-                .map(|(i, c)| alpha(run.normal_name(i), c))
-                .collect();
+            let mut v = per_normal(run, s, alpha);
             if let Some(c) = s.tangent.first() {
                 v.push(alpha("t1".to_string(), c));
             }

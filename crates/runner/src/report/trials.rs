@@ -100,7 +100,14 @@ pub(super) fn report_trials(
     };
     let noise = run.levels[level];
     let level_label = &at.level_label;
-    let drawn = section_trials::figures(run, &canvas, noise, level_label, &at_level, &first)?;
+    let lv = section_trials::Level {
+        run,
+        noise,
+        label: level_label,
+        rows: &at_level,
+        first: &first,
+    };
+    let drawn = section_trials::figures(&canvas, &lv)?;
     let blocks = text_trials::blocks(
         run,
         summary,

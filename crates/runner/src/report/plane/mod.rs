@@ -27,6 +27,7 @@ mod text;
 
 pub(crate) use info::PlaneRun;
 pub use sweep::{PLANE_REGIMES_FIGURE, PLANE_SWEEP_FIGURES};
+pub(crate) use text::plane_run_table;
 
 use super::util::{fmt_g, fmt_opt};
 use super::{

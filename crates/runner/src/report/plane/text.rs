@@ -134,12 +134,6 @@ in mm²."
 }
 
 fn run_table(run: &PlaneRun, level_label: &str) -> Block {
-    let levels = run
-        .levels
-        .iter()
-        .map(|v| format!("×{}", fmt_g(*v, 4)))
-        .collect::<Vec<_>>()
-        .join(", ");
     let t = &run.cfg.problem.task;
     let rails = t
         .rails
@@ -153,29 +147,10 @@ fn run_table(run: &PlaneRun, level_label: &str) -> Block {
                 fmt_g(r.friction, 4)
             )
         });
-    Block::Table {
-        header: header(&["item", "value"]),
-        rows: vec![
-            row("name", run.name.clone()),
-            row("engine", run.engine.clone()),
-            row("manifest hash", format!("`{}`", run.manifest_hash)),
-            row("task", "plane (n = 8, goal (x_final, y_final))".to_string()),
-            row("model", run.model.to_string()),
-            row("shots per level", run.shots_per_level.to_string()),
-            row(
-                "levels (noise multipliers)",
-                format!("{}: {levels}", run.levels.len()),
-            ),
-            row("seed", run.seed.clone()),
-            row("noise", format!("`{}`", run.noise)),
-            row(
-                "target (x_T, y_T)",
-                format!(
-                    "({}, {}) m",
-                    fmt_g(run.target[0], 7),
-                    fmt_g(run.target[1], 7)
-                ),
-            ),
+    plane_run_table(
+        run,
+        vec![row("shots per level", run.shots_per_level.to_string())],
+        vec![
             row(
                 "mallet radius r_m, puck radius r_p",
                 format!(
@@ -186,12 +161,59 @@ fn run_table(run: &PlaneRun, level_label: &str) -> Block {
             ),
             row("contact friction μ_c", fmt_g(t.contact_friction, 4)),
             row("rails", rails),
-            row(
-                "GEM scaling, subset",
-                format!("{}; {}", run.scaling, run.subset_names()),
-            ),
-            row("level of the per-level figures", level_label.to_string()),
         ],
+        row("level of the per-level figures", level_label.to_string()),
+    )
+}
+
+/// The run table of a plane experiment: its identity, then `counts` (what
+/// the plan runs), the levels, seed, noise and target, then `extra`, the
+/// GEM subset and `level` (the level of the figures).
+pub(crate) fn plane_run_table(
+    run: &PlaneRun,
+    counts: Vec<Row>,
+    extra: Vec<Row>,
+    level: Row,
+) -> Block {
+    let levels = run
+        .levels
+        .iter()
+        .map(|v| format!("×{}", fmt_g(*v, 4)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut rows = vec![
+        row("name", run.name.clone()),
+        row("engine", run.engine.clone()),
+        row("manifest hash", format!("`{}`", run.manifest_hash)),
+        row("task", "plane (n = 8, goal (x_final, y_final))".to_string()),
+        row("model", run.model.to_string()),
+    ];
+    rows.extend(counts);
+    rows.extend([
+        row(
+            "levels (noise multipliers)",
+            format!("{}: {levels}", run.levels.len()),
+        ),
+        row("seed", run.seed.clone()),
+        row("noise", format!("`{}`", run.noise)),
+        row(
+            "target (x_T, y_T)",
+            format!(
+                "({}, {}) m",
+                fmt_g(run.target[0], 7),
+                fmt_g(run.target[1], 7)
+            ),
+        ),
+    ]);
+    rows.extend(extra);
+    rows.push(row(
+        "GEM scaling, subset",
+        format!("{}; {}", run.scaling, run.subset_names()),
+    ));
+    rows.push(level);
+    Block::Table {
+        header: header(&["item", "value"]),
+        rows,
     }
 }
 
