@@ -119,7 +119,10 @@ fn coordinate_gem(
         }
     }
     let fig = TrialsGemFigure {
-        title: format!("Sequence 0 in the normal and the tangent space at {level_label}"),
+        title: match run.tangent_dims {
+            0 => format!("Sequence 0 in the normal space at {level_label}"),
+            _ => format!("Sequence 0 in the normal and the tangent space at {level_label}"),
+        },
         view: TrialView::Coordinates(pairs.iter().map(|p| p.0.clone()).collect()),
         colours: ColourScale::trials(trials),
         panels,

@@ -619,6 +619,14 @@ fn a_plane_sequence_report_draws_every_figure_in_the_planes_quantities() {
         (rec.shots_present, rec.shots_planned, rec.partial),
         (12, 12, false)
     );
+    // Redrawn, the report keeps its bytes.
+    let before = files_except(&out, LEASES);
+    assert_ok(&airgem(&["report", s(&out)]), "airgem report again");
+    assert_same_files(
+        &before,
+        &files_except(&out, LEASES),
+        "a redrawn plane report",
+    );
 }
 
 /// SHA-256 of every file of a small line-task sequence run (3 controllers,
