@@ -42,9 +42,10 @@ pub enum ReportError {
     /// The results folder cannot be opened or one of its files is not accepted.
     #[error(transparent)]
     Dataset(#[from] crate::store::DatasetError),
-    /// The folder's experiment has no report in this release: a sequence
-    /// experiment of a task other than the line task.
-    #[error("a sequence experiment of the {task} task has no report in this release (its summary.md and summary.parquet are written)")]
+    /// The folder's experiment has no report in this release. Every shot
+    /// and sequence experiment of the line and the plane task has one; this
+    /// is left for a record whose task the report cannot read.
+    #[error("an experiment of the {task} task has no report in this release (its summary.md and summary.parquet are written)")]
     Unsupported {
         /// The task's name.
         task: &'static str,

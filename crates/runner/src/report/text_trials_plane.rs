@@ -422,8 +422,8 @@ pub(crate) fn gem_paragraph(
     };
     format!(
         "Sequence 0 of each controller (one column each) at {level_label}, in the scaled coordinates d = S⁻¹(q − q*) over the \
-GEM subset ({subset}). Above: the GEM's normal space (n1, n2), where q* (the red dot at the origin) is the GEM itself to first \
-order, so distance from the origin is goal error.{tangent} Every panel is on one scale, so the spreads compare directly. Points \
+GEM subset ({subset}). Above: the GEM's normal space (n1, n2), onto which the whole GEM projects, to first order, as the one \
+point q* (the red dot at the origin), so distance from the origin is goal error.{tangent} Every panel is on one scale, so the spreads compare directly. Points \
 are trials, joined in order by a faint grey line and coloured by trial index k on viridis from dark purple (k = 0) to yellow \
 (k = {last}); failed trials are purple crosses. With γ_T = 0 (minimum intervention) the walk drifts along the GEM, later trials \
 far from q*, while its normal cloud stays as tight as the other controllers'; with γ_T > 0 the tangent walk stays in a cloud \
