@@ -50,6 +50,16 @@ fn row(item: &str, value: String) -> Row {
     vec![item.to_string(), value]
 }
 
+/// The rows of a run table after its counts: the `n` levels (`levels`,
+/// their multipliers written out), the seed and the noise (compact JSON).
+pub(crate) fn plan_rows(n: usize, levels: &str, seed: &str, noise: &str) -> [Row; 3] {
+    [
+        row("levels (noise multipliers)", format!("{n}: {levels}")),
+        row("seed", seed.to_string()),
+        row("noise", format!("`{noise}`")),
+    ]
+}
+
 /// The "Run" table of either kind of experiment: the run's identity, its
 /// `counts` rows, its levels, seed, noise and target, its `extra` rows,
 /// the GEM scaling and subset, and `level` (the row naming the level of
@@ -77,15 +87,8 @@ pub(crate) fn run_table(run: &RunInfo, counts: Vec<Row>, extra: Vec<Row>, level:
         row("model", run.model.to_string()),
     ];
     rows.extend(counts);
-    rows.extend([
-        row(
-            "levels (noise multipliers)",
-            format!("{}: {levels}", run.levels.len()),
-        ),
-        row("seed", run.seed.clone()),
-        row("noise", format!("`{}`", run.noise)),
-        row("target y_T", format!("{} m", fmt_g(run.target, 7))),
-    ]);
+    rows.extend(plan_rows(run.levels.len(), &levels, &run.seed, &run.noise));
+    rows.push(row("target y_T", format!("{} m", fmt_g(run.target, 7))));
     rows.extend(extra);
     rows.push(row(
         "GEM scaling, subset",

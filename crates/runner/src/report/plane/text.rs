@@ -8,7 +8,7 @@ use super::info::PlaneRun;
 use super::rows::Regimes;
 use crate::analysis::goal_stats::GoalSummary;
 use crate::analysis::level::{Interval, LevelSummary};
-use crate::report::contents::{figure_blocks, Row};
+use crate::report::contents::{figure_blocks, plan_rows, Row};
 use crate::report::document::Block;
 use crate::report::util::{fmt_g, fmt_opt};
 use crate::report::{Built, Coverage};
@@ -189,22 +189,15 @@ pub(crate) fn plane_run_table(
         row("model", run.model.to_string()),
     ];
     rows.extend(counts);
-    rows.extend([
-        row(
-            "levels (noise multipliers)",
-            format!("{}: {levels}", run.levels.len()),
+    rows.extend(plan_rows(run.levels.len(), &levels, &run.seed, &run.noise));
+    rows.extend([row(
+        "target (x_T, y_T)",
+        format!(
+            "({}, {}) m",
+            fmt_g(run.target[0], 7),
+            fmt_g(run.target[1], 7)
         ),
-        row("seed", run.seed.clone()),
-        row("noise", format!("`{}`", run.noise)),
-        row(
-            "target (x_T, y_T)",
-            format!(
-                "({}, {}) m",
-                fmt_g(run.target[0], 7),
-                fmt_g(run.target[1], 7)
-            ),
-        ),
-    ]);
+    )]);
     rows.extend(extra);
     rows.push(row(
         "GEM scaling, subset",
