@@ -98,6 +98,6 @@ mod tests {
         let m = vec![vec![3.0 * c, -0.5 * s], vec![3.0 * s, 0.5 * c]];
         assert!((smallest_singular_value(&m).unwrap() - 0.5).abs() < 1e-14);
         assert_eq!(smallest_singular_value(&[vec![-0.5]]), Some(0.5));
-        assert_eq!(smallest_singular_value(&[vec![1.0; 3]; 3]), None);
+        assert_eq!(smallest_singular_value(&vec![vec![1.0; 3]; 3]), None);
     }
 }
