@@ -34,7 +34,7 @@ use crate::goal::{
 };
 use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
-use crate::ode::tableau::{A, D, E3, E5};
+use crate::ode::tableau::{A, C, D, E3, E5};
 use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
 use crate::strike::{
     d_polynomial, Exit, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
@@ -262,6 +262,9 @@ pub trait Batched: Task {
     type Shot: Clone + std::fmt::Debug + PartialEq + Send;
     /// The constants of one shot's contact test, lane by lane.
     type Geometry<V: Lane>: Copy;
+    /// Each lane's right-hand side: its joint-moment law and the arm's
+    /// equations of motion ([`Batched::rhs`]), lane by lane.
+    type Field<V: Lane>: Copy;
     /// The vector's numbers in task order.
     fn values(q: &Self::Vector) -> &[f64];
     /// Does `cfg` run on the batched integrator? Other configurations are
@@ -269,6 +272,25 @@ pub trait Batched: Task {
     fn runs_batched(cfg: &TaskConfig<Self>) -> bool;
     /// One shot of a configuration that does not run batched.
     fn one_by_one(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Result<Self::Shot, ShotError>;
+    /// The right-hand side of the shot of `q` (after [`Batched::start`]).
+    fn field(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Self::Field<f64>;
+    /// Set lane `i` of `f` to `v`.
+    fn set_field<V: Lane>(f: &mut Self::Field<V>, i: usize, v: &Self::Field<f64>);
+    /// Lane `i` of `f`.
+    fn get_field<V: Lane>(f: &Self::Field<V>, i: usize) -> Self::Field<f64>;
+    /// A right-hand side for idle lanes (finite on a finite state).
+    fn idle_field<V: Lane>() -> Self::Field<V>;
+    /// y' = f(t, y) in every lane, each lane at its own time `t` (s).
+    fn rhs<V: Lane>(arm: &Arm, f: &Self::Field<V>, t: V, y: &[V; 4]) -> [V; 4];
+    /// The first breakpoint of the shot of `q` after time `t` (s): a time
+    /// at which the right-hand side is not smooth (a plan's end, a knot),
+    /// which no step may cross. The integration stops there and restarts as
+    /// a new solve would (f evaluated afresh, a new initial step);
+    /// infinite for none (the default).
+    fn next_breakpoint(q: &Self::Vector, cfg: &TaskConfig<Self>, t: f64) -> f64 {
+        let _ = (q, cfg, t);
+        f64::INFINITY
+    }
     /// Validate q and give its contact geometry (Err: the shot ends here).
     fn start(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Result<Self::Geometry<f64>, ShotError>;
     /// Set lane `i` of `g` to `v`.
@@ -280,13 +302,15 @@ pub trait Batched: Task {
     /// How near the mallet is to the contact in state `y` (smaller is
     /// nearer; its minimum over the step ends goes into a miss's message).
     fn nearness<V: Lane>(arm: &Arm, g: &Self::Geometry<V>, y: &[V; 4]) -> V;
-    /// Can the step from `y` to `y1` of size `h` with stages `k` hold the
-    /// contact? (Costs 2 right-hand-side evaluations.)
+    /// Can the step from (`t`, `y`) to `y1` of size `h` with stages `k`
+    /// hold the contact? `rhs` is the lanes' right-hand side f(t, y).
+    /// (Costs 2 right-hand-side evaluations.)
     #[allow(clippy::too_many_arguments)]
-    fn may_contact<V: Lane>(
+    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
         arm: &Arm,
-        law: &Impedance<V>,
+        rhs: &R,
         g: &Self::Geometry<V>,
+        t: V,
         y: &[V; 4],
         y1: &[V; 4],
         k: &[[V; 4]; 13],
@@ -324,6 +348,28 @@ impl Batched for Line {
     type Vector = TaskVector;
     type Shot = Shot;
     type Geometry<V: Lane> = LineGap<V>;
+    type Field<V: Lane> = Impedance<V>;
+
+    #[inline(always)]
+    fn field(q: &TaskVector, _cfg: &ShotConfig) -> Impedance<f64> {
+        impedance(&q.0)
+    }
+    #[inline(always)]
+    fn set_field<V: Lane>(f: &mut Impedance<V>, i: usize, v: &Impedance<f64>) {
+        set_law(f, i, v)
+    }
+    #[inline(always)]
+    fn get_field<V: Lane>(f: &Impedance<V>, i: usize) -> Impedance<f64> {
+        get_law(f, i)
+    }
+    #[inline(always)]
+    fn idle_field<V: Lane>() -> Impedance<V> {
+        impedance(&[V::splat(0.0); 6])
+    }
+    #[inline(always)]
+    fn rhs<V: Lane>(arm: &Arm, f: &Impedance<V>, t: V, y: &[V; 4]) -> [V; 4] {
+        Lagrange.rhs(arm, f, t, y)
+    }
 
     #[inline(always)]
     fn values(q: &TaskVector) -> &[f64] {
@@ -368,16 +414,17 @@ impl Batched for Line {
         wrap_abs(y[0] - y[2])
     }
     #[inline(always)]
-    fn may_contact<V: Lane>(
-        arm: &Arm,
-        law: &Impedance<V>,
+    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+        _arm: &Arm,
+        rhs: &R,
         g: &LineGap<V>,
+        t: V,
         y: &[V; 4],
         y1: &[V; 4],
         k: &[[V; 4]; 13],
         h: V,
     ) -> V::Mask {
-        may_strike(arm, law, y, y1, k, h, g.lo, g.hi)
+        may_strike(rhs, t, y, y1, k, h, g.lo, g.hi)
     }
     fn search(
         _arm: &Arm,
@@ -422,6 +469,28 @@ impl Batched for Plane {
     type Vector = [f64; PLANE_N];
     type Shot = PlaneShot;
     type Geometry<V: Lane> = PlaneGap<V>;
+    type Field<V: Lane> = Impedance<V>;
+
+    #[inline(always)]
+    fn field(q: &[f64; PLANE_N], _cfg: &TaskConfig<Plane>) -> Impedance<f64> {
+        impedance(q)
+    }
+    #[inline(always)]
+    fn set_field<V: Lane>(f: &mut Impedance<V>, i: usize, v: &Impedance<f64>) {
+        set_law(f, i, v)
+    }
+    #[inline(always)]
+    fn get_field<V: Lane>(f: &Impedance<V>, i: usize) -> Impedance<f64> {
+        get_law(f, i)
+    }
+    #[inline(always)]
+    fn idle_field<V: Lane>() -> Impedance<V> {
+        impedance(&[V::splat(0.0); 6])
+    }
+    #[inline(always)]
+    fn rhs<V: Lane>(arm: &Arm, f: &Impedance<V>, t: V, y: &[V; 4]) -> [V; 4] {
+        Lagrange.rhs(arm, f, t, y)
+    }
 
     #[inline(always)]
     fn values(q: &[f64; PLANE_N]) -> &[f64] {
@@ -473,16 +542,17 @@ impl Batched for Plane {
         dx * dx + dy * dy
     }
     #[inline(always)]
-    fn may_contact<V: Lane>(
+    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
         arm: &Arm,
-        law: &Impedance<V>,
+        rhs: &R,
         g: &PlaneGap<V>,
+        t: V,
         y: &[V; 4],
         y1: &[V; 4],
         k: &[[V; 4]; 13],
         h: V,
     ) -> V::Mask {
-        let (ke, ys15) = extra_stages(arm, law, y, k, h);
+        let (ke, ys15) = extra_stages(rhs, t, y, k, h);
         let hull = |c: usize| {
             let mut kd = [V::splat(0.0); 16];
             for j in 0..15 {
@@ -578,9 +648,9 @@ fn combine<V: Lane>(y: &[V; 4], h: V, s: usize, k: &[[V; 4]]) -> [V; 4] {
 /// the stages' angular velocities: the derivatives of stages 0..15 and
 /// stage 15's state.
 #[inline(always)]
-fn extra_stages<V: Lane>(
-    arm: &Arm,
-    law: &Impedance<V>,
+fn extra_stages<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    rhs: &R,
+    t: V,
     y: &[V; 4],
     k: &[[V; 4]; 13],
     h: V,
@@ -589,9 +659,9 @@ fn extra_stages<V: Lane>(
     let mut ke = [[zero; 4]; 15];
     ke[..13].copy_from_slice(k);
     let ys = combine(y, h, 13, &ke);
-    ke[13] = Lagrange.rhs(arm, law, 0.0, &ys);
+    ke[13] = rhs(t + h * C[13], &ys);
     let ys = combine(y, h, 14, &ke);
-    ke[14] = Lagrange.rhs(arm, law, 0.0, &ys);
+    ke[14] = rhs(t + h * C[14], &ys);
     let ys15 = combine(y, h, 15, &ke);
     (ke, ys15)
 }
@@ -664,9 +734,9 @@ fn polynomial_hull<V: Lane>(d0: V, f0: V, kd: &[V; 16], h: V) -> (V, V, V) {
 /// full dense output is not built.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn may_strike<V: Lane>(
-    arm: &Arm,
-    law: &Impedance<V>,
+fn may_strike<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    rhs: &R,
+    t: V,
     y: &[V; 4],
     y1: &[V; 4],
     k: &[[V; 4]; 13],
@@ -675,7 +745,7 @@ fn may_strike<V: Lane>(
     hi: V,
 ) -> V::Mask {
     let zero = V::splat(0.0);
-    let (ke, ys15) = extra_stages(arm, law, y, k, h);
+    let (ke, ys15) = extra_stages(rhs, t, y, k, h);
     // d-components of the 16 stage derivatives.
     let mut kd = [zero; 16];
     for j in 0..15 {
@@ -700,8 +770,11 @@ struct Lanes<T: Batched, V: Lane> {
     y: [V; 4],
     /// f(t, y).
     fy: [V; 4],
-    /// Each lane's joint-moment law.
-    law: Impedance<V>,
+    /// Each lane's right-hand side.
+    field: T::Field<V>,
+    /// Each lane's end of its current piece of smooth right-hand side: its
+    /// next breakpoint, or the horizon.
+    seg_end: V,
     /// Each lane's contact geometry.
     geometry: T::Geometry<V>,
     /// Steps attempted, steps accepted, right-hand-side evaluations.
@@ -730,46 +803,66 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
         cfg: &TaskConfig<T>,
     ) -> Result<(), ShotError> {
         let geometry = T::start(q, cfg)?;
-        let law = impedance(T::values(q));
+        let field = T::field(q, cfg);
+        T::set_field(&mut self.field, i, &field);
+        T::set_geometry(&mut self.geometry, i, &geometry);
+        self.steps.set(i, 0.0);
+        self.accepted.set(i, 0.0);
+        self.rhs.set(i, 0.0);
+        self.begin(i, q, cfg, 0.0, &cfg.problem.initial)?;
         let y0 = cfg.problem.initial;
-        let f = |t: f64, y: &State<f64>| Lagrange.rhs(&cfg.problem.arm, &law, t, y);
-        let f0 = f(0.0, &y0);
+        self.near
+            .set(i, T::nearness::<f64>(&cfg.problem.arm, &geometry, &y0));
+        self.shot[i] = Some(j);
+        self.budget[i] = SearchBudget::default();
+        Ok(())
+    }
+
+    /// Begin a piece of smooth right-hand side in lane i at time `t0` (s)
+    /// in state `y0`: evaluate f(t0, y0) and pick the first step to the
+    /// piece's end (as `ode::solve` does). Err if the shot ends right here.
+    #[inline(always)]
+    fn begin(
+        &mut self,
+        i: usize,
+        q: &T::Vector,
+        cfg: &TaskConfig<T>,
+        t0: f64,
+        y0: &State<f64>,
+    ) -> Result<(), ShotError> {
+        let field = T::get_field(&self.field, i);
+        let seg_end = T::next_breakpoint(q, cfg, t0).min(cfg.problem.horizon);
+        let f = |t: f64, y: &State<f64>| T::rhs::<f64>(&cfg.problem.arm, &field, t, y);
+        let f0 = f(t0, y0);
         if !y0.iter().chain(f0.iter()).all(|v| v.is_finite()) {
-            return Err(ShotError::Diverged { t: 0.0 });
+            return Err(ShotError::Diverged { t: t0 });
         }
         let mut stats = Stats {
             rhs_evals: 1,
             ..Stats::default()
         };
         let h = match cfg.solver.ode.h_init {
-            Some(h) => h.min(cfg.problem.horizon).min(cfg.solver.ode.h_max),
+            Some(h) => h.min(seg_end - t0).min(cfg.solver.ode.h_max),
             None => initial_step(
                 &mut { f },
-                0.0,
-                &y0,
+                t0,
+                y0,
                 &f0,
-                cfg.problem.horizon,
+                seg_end - t0,
                 &cfg.solver.ode,
                 &mut stats,
             ),
         };
-        self.t.set(i, 0.0);
+        self.t.set(i, t0);
         self.h.set(i, h);
+        self.seg_end.set(i, seg_end);
         for c in 0..4 {
             self.y[c].set(i, y0[c]);
             self.fy[c].set(i, f0[c]);
         }
-        set_law(&mut self.law, i, &law);
-        T::set_geometry(&mut self.geometry, i, &geometry);
-        self.steps.set(i, 0.0);
-        self.accepted.set(i, 0.0);
-        self.rhs.set(i, stats.rhs_evals as f64);
-        self.near
-            .set(i, T::nearness::<f64>(&cfg.problem.arm, &geometry, &y0));
+        self.rhs.set(i, self.rhs.get(i) + stats.rhs_evals as f64);
         let rl = self.rejected_last;
         self.rejected_last = V::mask_from(|l| l != i && V::test(rl, l));
-        self.shot[i] = Some(j);
-        self.budget[i] = SearchBudget::default();
         Ok(())
     }
 
@@ -792,7 +885,8 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
             self.y[c].set(i, 0.0);
             self.fy[c].set(i, 0.0);
         }
-        set_law(&mut self.law, i, &impedance(&[0.0; 6]));
+        self.seg_end.set(i, 1.0);
+        T::set_field(&mut self.field, i, &T::idle_field::<f64>());
         T::set_geometry(&mut self.geometry, i, &T::idle::<f64>());
     }
 }
@@ -828,14 +922,15 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
     assert!(V::W <= MAX_W);
     let arm = cfg.problem.arm;
     let opts = &cfg.solver.ode;
-    let t_end = V::splat(cfg.problem.horizon);
+    let horizon = cfg.problem.horizon;
     let zero = V::splat(0.0);
     let mut ln = Lanes::<T, V> {
         t: zero,
         h: V::splat(1e-3),
         y: [zero; 4],
         fy: [zero; 4],
-        law: impedance(&[zero; 6]),
+        field: T::idle_field::<V>(),
+        seg_end: V::splat(horizon),
         geometry: T::idle::<V>(),
         steps: zero,
         accepted: zero,
@@ -893,9 +988,11 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         }
 
         // One attempt in every lane.
+        let t_end = ln.seg_end;
         let last = t_end.le(ln.t + ln.h);
         let h_try = V::select(last, t_end - ln.t, ln.h);
-        let (y1, k, err) = attempt(&arm, &ln.law, &ln.y, &ln.fy, h_try, opts.rtol, opts.atol);
+        let rhs = |t: V, y: &[V; 4]| T::rhs(&arm, &ln.field, t, y);
+        let (y1, k, err) = attempt(&rhs, ln.t, &ln.y, &ln.fy, h_try, opts.rtol, opts.atol);
         ln.steps = ln.steps + 1.0;
         ln.rhs = ln.rhs + 12.0;
         let y1_finite = V::and(
@@ -925,7 +1022,7 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         // An accepted step evaluates 2 stages more for the angles' dense output.
         let maybe = if V::any(accept) {
             ln.rhs = ln.rhs + V::select(accept, V::splat(2.0), zero);
-            T::may_contact(&arm, &ln.law, &ln.geometry, &ln.y, &y1, &k, h_try)
+            T::may_contact(&arm, &rhs, &ln.geometry, ln.t, &ln.y, &y1, &k, h_try)
         } else {
             V::mask_from(|_| false)
         };
@@ -968,8 +1065,8 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
                 continue;
             }
             if V::test(maybe, i) {
-                let law = get_law(&ln.law, i);
-                let mut f = |t: f64, y: &State<f64>| Lagrange.rhs(&arm, &law, t, y);
+                let field = T::get_field(&ln.field, i);
+                let mut f = |t: f64, y: &State<f64>| T::rhs::<f64>(&arm, &field, t, y);
                 let ks: [State<f64>; 13] = std::array::from_fn(|s| lane(&k[s], i));
                 let (t0, h) = (t_old.get(i), h_try.get(i));
                 let dense = DenseStep::build(&mut f, t0, h, &lane(&y_old, i), &lane(&y1, i), &ks);
@@ -1004,6 +1101,15 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
                 continue;
             }
             if V::test(last, i) {
+                let t_b = t_new.get(i);
+                if t_b < horizon {
+                    // A breakpoint: restart the lane's integration there.
+                    if let Err(e) = ln.begin(i, q, cfg, t_b, &lane(&ln.y, i)) {
+                        emit(j, Err(e));
+                        refill(&mut ln, i, &mut next, emit);
+                    }
+                    continue;
+                }
                 emit(j, Err(T::miss(cfg, q, ln.near.get(i))));
                 refill(&mut ln, i, &mut next, emit);
             }
@@ -1016,9 +1122,9 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
 /// derivatives and the scaled error norm.
 #[inline(always)]
 #[allow(clippy::type_complexity)]
-fn attempt<V: Lane>(
-    arm: &Arm,
-    law: &Impedance<V>,
+fn attempt<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    rhs: &R,
+    t: V,
     y: &[V; 4],
     f0: &[V; 4],
     h: V,
@@ -1028,12 +1134,14 @@ fn attempt<V: Lane>(
     let zero = V::splat(0.0);
     let mut k = [[zero; 4]; 13];
     k[0] = *f0;
+    // Each stage at its own time t + c_s h, lane by lane (the operations
+    // of `ode::dop853::attempt`).
     for s in 1..12 {
         let ys = combine(y, h, s, &k);
-        k[s] = Lagrange.rhs(arm, law, 0.0, &ys);
+        k[s] = rhs(t + h * C[s], &ys);
     }
     let y1 = combine(y, h, 12, &k);
-    k[12] = Lagrange.rhs(arm, law, 0.0, &y1);
+    k[12] = rhs(t + h, &y1);
 
     let mut e5 = zero;
     let mut e3 = zero;

@@ -305,7 +305,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let y0: State<S> = cfg.problem.initial.map(S::cst);
     let y_p0 = q[6];
     let r_p = y_p0.re();
-    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, t, y);
+    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, S::cst(t), y);
     let no_strike = |max_reach: f64| ShotError::NoStrike {
         r_p,
         horizon: cfg.problem.horizon,

@@ -64,7 +64,7 @@ pub trait Dynamics: Copy {
 
     /// The full right-hand side y' = (w1, th1'', w2, th2'').
     #[inline(always)]
-    fn rhs<S: Real, T: TorqueLaw<S>>(&self, arm: &Arm, law: &T, t: f64, y: &State<S>) -> State<S> {
+    fn rhs<S: Real, T: TorqueLaw<S>>(&self, arm: &Arm, law: &T, t: S, y: &State<S>) -> State<S> {
         let (mo, ma) = law.moments(t, y);
         let (a1, a2) = self.accel(arm, y, mo, ma);
         [y[1], a1, y[3], a2]

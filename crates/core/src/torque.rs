@@ -6,15 +6,19 @@
 //! when they *oppose* a positive joint displacement, so the generalized forces
 //! on (th1, th2) are Q1 = -M_O + M_A, Q2 = -M_A. Impedance control (springs
 //! and dampers) is [`Impedance`]; predictive control (prescribed torque time
-//! series, the thesis's future work) is another law, not another model.
+//! series, the thesis's future work) is another law, not another model:
+//! [`crate::drive`] has the predictive and hybrid laws of a joint plan.
 
 use crate::arm::State;
 use crate::lanes::Real;
 
 /// A joint-moment law (M_O, M_A), N m.
 pub trait TorqueLaw<S: Real> {
-    /// Joint moments at time t (s) and state y.
-    fn moments(&self, t: f64, y: &State<S>) -> (S, S);
+    /// Joint moments at time t (s) and state y. The time is of the law's
+    /// own number type, so that the SIMD lanes of [`crate::batch`] evaluate
+    /// each lane at its own time (a law that ignores time, as
+    /// [`Impedance`], computes the same bits whatever it is given).
+    fn moments(&self, t: S, y: &State<S>) -> (S, S);
 }
 
 /// Torsional springs and dampers at both joints (eqs 13-14):
@@ -38,7 +42,7 @@ pub struct Impedance<S> {
 
 impl<S: Real> TorqueLaw<S> for Impedance<S> {
     #[inline(always)]
-    fn moments(&self, _t: f64, y: &State<S>) -> (S, S) {
+    fn moments(&self, _t: S, y: &State<S>) -> (S, S) {
         let mo = self.kappa_o * (y[0] - self.theta_o0) + self.c_o * y[1];
         let ma = self.kappa_a * (y[2] - y[0] - self.theta_a0) + self.c_a * (y[3] - y[1]);
         (mo, ma)
@@ -60,7 +64,7 @@ pub struct ZeroTorque;
 
 impl<S: Real> TorqueLaw<S> for ZeroTorque {
     #[inline(always)]
-    fn moments(&self, _t: f64, _y: &State<S>) -> (S, S) {
+    fn moments(&self, _t: S, _y: &State<S>) -> (S, S) {
         (S::from_f64(0.0), S::from_f64(0.0))
     }
 }

@@ -390,7 +390,7 @@ pub fn shoot_generic<S: Scalar>(
     let law = impedance(q);
     let y0: State<S> = cfg.problem.initial.map(S::cst);
     let gap = contact_gap(&q_re, cfg);
-    let rhs = |t: f64, y: &State<S>| Lagrange.rhs(&arm, &law, t, y);
+    let rhs = |t: f64, y: &State<S>| Lagrange.rhs(&arm, &law, S::cst(t), y);
     let event = ContactEvent {
         gap,
         budget: Default::default(),
