@@ -35,7 +35,9 @@ use crate::goal::{
 use crate::lanes::{Lane, Portable};
 use crate::model::{Dynamics, Lagrange, ModelKind};
 use crate::ode::tableau::{A, C, D, E3, E5};
-use crate::ode::{initial_step, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR};
+use crate::ode::{
+    initial_step, piece_top, step_factor, DenseStep, SolveError, Stats, MAX_FACTOR, MIN_FACTOR,
+};
 use crate::strike::{
     d_polynomial, Exit, SearchBudget, StrikeGap, StrikeRule, BERNSTEIN as BERNSTEIN_ROWS,
     DIVERGENCE_LIMIT,
@@ -775,6 +777,9 @@ struct Lanes<T: Batched, V: Lane> {
     /// Each lane's end of its current piece of smooth right-hand side: its
     /// next breakpoint, or the horizon.
     seg_end: V,
+    /// The largest stage time of the current piece
+    /// ([`crate::ode::piece_top`]: just below a breakpoint, else infinite).
+    seg_top: V,
     /// Each lane's contact geometry.
     geometry: T::Geometry<V>,
     /// Steps attempted, steps accepted, right-hand-side evaluations.
@@ -831,8 +836,11 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
         y0: &State<f64>,
     ) -> Result<(), ShotError> {
         let field = T::get_field(&self.field, i);
-        let seg_end = T::next_breakpoint(q, cfg, t0).min(cfg.problem.horizon);
-        let f = |t: f64, y: &State<f64>| T::rhs::<f64>(&cfg.problem.arm, &field, t, y);
+        let b = T::next_breakpoint(q, cfg, t0);
+        let inner = b < cfg.problem.horizon;
+        let seg_end = if inner { b } else { cfg.problem.horizon };
+        let top = piece_top(seg_end, inner);
+        let f = |t: f64, y: &State<f64>| T::rhs::<f64>(&cfg.problem.arm, &field, t.min(top), y);
         let f0 = f(t0, y0);
         if !y0.iter().chain(f0.iter()).all(|v| v.is_finite()) {
             return Err(ShotError::Diverged { t: t0 });
@@ -856,6 +864,7 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
         self.t.set(i, t0);
         self.h.set(i, h);
         self.seg_end.set(i, seg_end);
+        self.seg_top.set(i, top);
         for c in 0..4 {
             self.y[c].set(i, y0[c]);
             self.fy[c].set(i, f0[c]);
@@ -886,6 +895,7 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
             self.fy[c].set(i, 0.0);
         }
         self.seg_end.set(i, 1.0);
+        self.seg_top.set(i, f64::INFINITY);
         T::set_field(&mut self.field, i, &T::idle_field::<f64>());
         T::set_geometry(&mut self.geometry, i, &T::idle::<f64>());
     }
@@ -931,6 +941,7 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         fy: [zero; 4],
         field: T::idle_field::<V>(),
         seg_end: V::splat(horizon),
+        seg_top: V::splat(f64::INFINITY),
         geometry: T::idle::<V>(),
         steps: zero,
         accepted: zero,
@@ -991,7 +1002,8 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         let t_end = ln.seg_end;
         let last = t_end.le(ln.t + ln.h);
         let h_try = V::select(last, t_end - ln.t, ln.h);
-        let rhs = |t: V, y: &[V; 4]| T::rhs(&arm, &ln.field, t, y);
+        let top = ln.seg_top;
+        let rhs = |t: V, y: &[V; 4]| T::rhs(&arm, &ln.field, t.min(top), y);
         let (y1, k, err) = attempt(&rhs, ln.t, &ln.y, &ln.fy, h_try, opts.rtol, opts.atol);
         ln.steps = ln.steps + 1.0;
         ln.rhs = ln.rhs + 12.0;
@@ -1066,7 +1078,8 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
             }
             if V::test(maybe, i) {
                 let field = T::get_field(&ln.field, i);
-                let mut f = |t: f64, y: &State<f64>| T::rhs::<f64>(&arm, &field, t, y);
+                let top = ln.seg_top.get(i);
+                let mut f = |t: f64, y: &State<f64>| T::rhs::<f64>(&arm, &field, t.min(top), y);
                 let ks: [State<f64>; 13] = std::array::from_fn(|s| lane(&k[s], i));
                 let (t0, h) = (t_old.get(i), h_try.get(i));
                 let dense = DenseStep::build(&mut f, t0, h, &lane(&y_old, i), &lane(&y1, i), &ks);

@@ -68,6 +68,19 @@ pub enum Impossibility {
         /// Energy at t = 0, J.
         initial: f64,
     },
+    /// The actively driven arm's kinetic energy at the strike exceeds its
+    /// initial energy plus the work of the moments by more than
+    /// [`ENERGY_SLACK`] of the energy that went through it
+    /// ([`crate::effort::balance_rule`]).
+    #[error("the arm's kinetic energy {} J exceeds its initial energy {} J plus the moments' work {} J by more than {ENERGY_SLACK} of the energy moved (energy balance of a driven arm)", sig(*strike, 6), sig(*initial, 6), sig(*work, 6))]
+    Work {
+        /// Kinetic energy at the strike, J.
+        strike: f64,
+        /// Kinetic energy at t = 0, J.
+        initial: f64,
+        /// Work of the moments up to the strike, J.
+        work: f64,
+    },
     /// The puck's launch speed is not finite and > 0.
     #[error("the puck's launch speed {} m/s is not finite and > 0", sig(*v0, 6))]
     PuckSpeed {

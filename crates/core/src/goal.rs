@@ -250,7 +250,7 @@ const TANGENT_TOL: f64 = 1e-10;
 /// S; each iteration doubles the order of correct derivatives (2 suffice
 /// for Hessians). A tangential strike (|g'| ~ 0: the strike time has no
 /// derivative) is a typed error, never a division by ~0.
-fn strike_time_correction<S: Scalar>(
+pub(crate) fn strike_time_correction<S: Scalar>(
     d: &DenseStep<S, 4>,
     t_hit: f64,
     two_l2: f64,

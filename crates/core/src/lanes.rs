@@ -38,6 +38,9 @@ pub trait Real:
     fn from_f64(x: f64) -> Self;
     /// Sine and cosine of an angle in rad.
     fn sin_cos(self) -> (Self, Self);
+    /// `if self < o { a } else { b }`, lane by lane (on the real parts for
+    /// a [`Scalar`]): a piecewise law's choice of piece, taken per lane.
+    fn if_lt(self, o: Self, a: Self, b: Self) -> Self;
 }
 
 impl<S: Scalar> Real for S {
@@ -48,6 +51,14 @@ impl<S: Scalar> Real for S {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         Scalar::sin_cos(self)
+    }
+    #[inline(always)]
+    fn if_lt(self, o: Self, a: Self, b: Self) -> Self {
+        if self.re() < o.re() {
+            a
+        } else {
+            b
+        }
     }
 }
 
@@ -304,6 +315,10 @@ impl<const N: usize> Real for Portable<N> {
     fn sin_cos(self) -> (Self, Self) {
         crate::sincos::sin_cos_lanes(self)
     }
+    #[inline(always)]
+    fn if_lt(self, o: Self, a: Self, b: Self) -> Self {
+        Self::select(self.lt(o), a, b)
+    }
 }
 
 impl<const N: usize> Lane for Portable<N> {
@@ -473,6 +488,10 @@ pub(crate) mod x86 {
         fn sin_cos(self) -> (Self, Self) {
             sin_cos_lanes(self)
         }
+        #[inline(always)]
+        fn if_lt(self, o: Self, a: Self, b: Self) -> Self {
+            Self::select(self.lt(o), a, b)
+        }
     }
     impl Real for F64x8 {
         #[inline(always)]
@@ -482,6 +501,10 @@ pub(crate) mod x86 {
         #[inline(always)]
         fn sin_cos(self) -> (Self, Self) {
             sin_cos_lanes(self)
+        }
+        #[inline(always)]
+        fn if_lt(self, o: Self, a: Self, b: Self) -> Self {
+            Self::select(self.lt(o), a, b)
         }
     }
 

@@ -9,11 +9,13 @@
 
 mod dop853;
 pub mod event;
+mod pieces;
 mod solve;
 pub mod tableau;
 
 pub use dop853::DenseStep;
 pub use event::{Direction, Event, NoEvent};
+pub use pieces::{piece_top, solve_pieces};
 pub(crate) use solve::{initial_step, step_factor, MAX_FACTOR, MIN_FACTOR};
 pub use solve::{
     solve, Dop853, EventHit, Flow, NoObserver, Observer, Solution, SolveError, Stats, StepView,

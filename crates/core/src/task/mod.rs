@@ -20,15 +20,18 @@
 //! R^m in any [`Scalar`], through which the plain, the dual-number and the
 //! SIMD-lane paths ([`crate::batch::Batched`]) compute the same numbers.
 
+pub mod driven;
 pub mod line;
 pub mod plane;
 
+pub use driven::{Driven, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive};
 pub use line::{Component, Line, TaskVector, TaskVectorError, UnknownComponent, N_TASK};
 pub use plane::Plane;
 
 use crate::error::ShotError;
 use crate::goal::TaskConfig;
 use crate::scalar::Scalar;
+use crate::scheme::Scheme;
 use std::fmt;
 use std::str::FromStr;
 
@@ -253,11 +256,36 @@ impl TaskKind {
     /// Every task, the default first.
     pub const ALL: [TaskKind; 2] = [TaskKind::Line, TaskKind::Plane];
 
-    /// The task's names.
+    /// The task's names (the impedance scheme's: [`TaskKind::spec_for`]
+    /// with [`Scheme::Impedance`]).
     pub fn spec(self) -> &'static TaskSpec {
         match self {
             TaskKind::Line => Line::SPEC,
             TaskKind::Plane => Plane::SPEC,
+        }
+    }
+
+    /// The names of this goal's task under `scheme`: the impedance tasks
+    /// ([`Line`], [`Plane`]) or the plan tasks ([`driven`]).
+    pub fn spec_for(self, scheme: Scheme) -> &'static TaskSpec {
+        match (self, scheme) {
+            (t, Scheme::Impedance) => t.spec(),
+            (TaskKind::Line, Scheme::Predictive) => LinePredictive::SPEC,
+            (TaskKind::Line, Scheme::Hybrid) => LineHybrid::SPEC,
+            (TaskKind::Plane, Scheme::Predictive) => PlanePredictive::SPEC,
+            (TaskKind::Plane, Scheme::Hybrid) => PlaneHybrid::SPEC,
+        }
+    }
+
+    /// The default task vector of this goal under `scheme`.
+    pub fn default_q_for(self, scheme: Scheme) -> Vec<f64> {
+        match (self, scheme) {
+            (TaskKind::Line, Scheme::Impedance) => Line::default_q(),
+            (TaskKind::Plane, Scheme::Impedance) => Plane::default_q(),
+            (TaskKind::Line, Scheme::Predictive) => LinePredictive::default_q(),
+            (TaskKind::Line, Scheme::Hybrid) => LineHybrid::default_q(),
+            (TaskKind::Plane, Scheme::Predictive) => PlanePredictive::default_q(),
+            (TaskKind::Plane, Scheme::Hybrid) => PlaneHybrid::default_q(),
         }
     }
 

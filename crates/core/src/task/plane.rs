@@ -352,7 +352,7 @@ const TANGENT_TOL: f64 = 1e-10;
 /// step `d`: Newton on g(t, q) = |P0(q) - B(t; q)|^2 - R^2 with the dense
 /// output in S (two iterations, as the line task's strike). A tangential
 /// contact (|g'| ~ 0) is a typed error.
-fn contact_time_correction<S: Scalar>(
+pub(crate) fn contact_time_correction<S: Scalar>(
     d: &DenseStep<S, 4>,
     t_hit: f64,
     arm: &Arm,
@@ -447,7 +447,6 @@ pub(crate) fn after_contact<S: Scalar>(
     stats: Stats,
 ) -> Result<PlaneShotOf<S>, ShotError> {
     let problem = &cfg.problem;
-    let task = &problem.task;
     let arm = problem.arm;
     let t_re = t.re();
     let fail = |what| ShotError::Impossible { t: t_re, what };
@@ -457,9 +456,26 @@ pub(crate) fn after_contact<S: Scalar>(
     }
     let law = impedance(&q.map(|v| v.re()));
     energy_rule(&arm, &law, &problem.initial, &y_re).map_err(fail)?;
+    launch(cfg, [q[X_P0], q[Y_P0]], t, y, stats)
+}
+
+/// The impact and the slide after a contact at `t` (s) in arm state `y`
+/// (finite) with the puck at `p0`: the part of [`after_contact`] after the
+/// energy rule, which every scheme shares.
+pub(crate) fn launch<S: Scalar>(
+    cfg: &TaskConfig<Plane>,
+    p0: [S; 2],
+    t: S,
+    y: State<S>,
+    stats: Stats,
+) -> Result<PlaneShotOf<S>, ShotError> {
+    let problem = &cfg.problem;
+    let task = &problem.task;
+    let arm = problem.arm;
+    let t_re = t.re();
+    let fail = |what| ShotError::Impossible { t: t_re, what };
     let b = arm.mallet_position(&y);
     let v_b = arm.mallet_velocity(&y);
-    let p0 = [q[X_P0], q[Y_P0]];
     let (dx, dy) = (p0[0] - b[0], p0[1] - b[1]);
     let dist = (dx * dx + dy * dy).sqrt();
     let n = [dx / dist, dy / dist];

@@ -1,0 +1,225 @@
+//! The moments of a plan shot over its motion: effort, peak, work and the
+//! torque series, and the energy balance that replaces the passive arm's
+//! energy bound for an actively driven arm.
+//!
+//! # Why not the passive bound
+//!
+//! [`crate::bound`]'s rule, "the arm's energy at the strike is within its
+//! initial energy", holds because springs and dampers only store and
+//! dissipate. A predictive or hybrid law does work on the arm (it starts at
+//! rest with no energy and strikes at speed), so that rule would refuse
+//! every shot. What holds for any law is the balance of energy: the true
+//! arm's kinetic energy changes at the rate of the moments' power,
+//!
+//! ```text
+//! dT/dt = Q . w = -M_O w1 - M_A (w2 - w1),   T(t_s) - T(0) = W = int_0^t_s P dt,
+//! ```
+//!
+//! (T of the rods and the point load, [`kinetic_energy`]), so an
+//! integration whose arm gains more energy than the moments gave it has
+//! gone wrong. [`balance_rule`] refuses T(t_s) - T(0) - W > [`ENERGY_SLACK`]
+//! (T(0) + int |P| dt), the passive rule's relative slack on the energy
+//! that went through the arm.
+//!
+//! # How
+//!
+//! [`profile`] integrates the shot again in `f64` from 0 to the contact
+//! time with dense output, cut at the plan's end as the shot is
+//! ([`crate::ode::solve_pieces`]), and integrates M_O^2 + M_A^2, the power
+//! and |power| over each step by 8-point Gauss-Legendre quadrature on the
+//! dense output (degree 15: within rounding of the step's own accuracy).
+//! The peak |moment| is the largest over the quadrature nodes and the step
+//! ends. The shot's own integration is untouched (no extra state enters its
+//! error control), so the shot's numbers are those without the profile.
+//! The profile costs about one more integration per shot.
+
+use crate::arm::{Arm, State};
+use crate::bound::{Impossibility, ENERGY_SLACK};
+use crate::error::ShotError;
+use crate::goal::{solver_error, TaskConfig};
+use crate::load::Loaded;
+use crate::model::Dynamics;
+use crate::ode::{solve_pieces, Flow, NoEvent, Observer, StepView};
+use crate::scheme::PlanScheme;
+use crate::task::driven::{law_of, plan_breakpoint, Driven, T_F};
+use crate::task::Task;
+use crate::torque::TorqueLaw;
+
+/// The moments over a shot's motion up to its contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Profile {
+    /// int_0^t_s (M_O^2 + M_A^2) dt, N^2 m^2 s.
+    pub effort: f64,
+    /// Largest |M_O| or |M_A| (nodes and step ends), N m.
+    pub peak: f64,
+    /// The moments' work on the arm, int P dt, J.
+    pub work: f64,
+    /// int |P| dt, J.
+    pub abs_work: f64,
+    /// The true arm's kinetic energy at t = 0, J.
+    pub kinetic_start: f64,
+    /// The true arm's kinetic energy in the contact state, J.
+    pub kinetic_end: f64,
+}
+
+/// One sample of the moments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorqueSample {
+    /// Time, s.
+    pub t: f64,
+    /// Shoulder moment M_O, N m.
+    pub m_o: f64,
+    /// Elbow moment M_A, N m.
+    pub m_a: f64,
+}
+
+/// Kinetic energy of `arm` with a point mass `load` at B, J: the rods'
+/// plus 1/2 load |v_B|^2.
+pub fn kinetic_energy(arm: &Arm, load: f64, y: &State<f64>) -> f64 {
+    let v = arm.mallet_velocity(y);
+    arm.kinetic_energy(y) + 0.5 * load * (v[0] * v[0] + v[1] * v[1])
+}
+
+/// The energy balance of an actively driven arm (module documentation).
+pub fn balance_rule(p: &Profile) -> Result<(), Impossibility> {
+    let excess = p.kinetic_end - p.kinetic_start - p.work;
+    // A NaN (an overflowing moment) is no balance either.
+    if excess <= ENERGY_SLACK * (p.kinetic_start + p.abs_work) {
+        Ok(())
+    } else {
+        Err(Impossibility::Work {
+            strike: p.kinetic_end,
+            initial: p.kinetic_start,
+            work: p.work,
+        })
+    }
+}
+
+/// Gauss-Legendre nodes on [-1, 1] (positive half) and their weights.
+const GL_X: [f64; 4] = [
+    0.183_434_642_495_649_8,
+    0.525_532_409_916_329,
+    0.796_666_477_413_626_7,
+    0.960_289_856_497_536_3,
+];
+const GL_W: [f64; 4] = [
+    0.362_683_783_378_362,
+    0.313_706_645_877_887_3,
+    0.222_381_034_453_374_5,
+    0.101_228_536_290_376_3,
+];
+
+struct Collect<'a, L> {
+    law: &'a L,
+    acc: Profile,
+    grid: Option<(f64, u64, &'a mut Vec<TorqueSample>)>,
+}
+
+impl<L: TorqueLaw<f64>> Collect<'_, L> {
+    fn moments(&self, t: f64, y: &State<f64>) -> (f64, f64) {
+        self.law.moments(t, y)
+    }
+}
+
+impl<L: TorqueLaw<f64>> Observer<f64, 4> for Collect<'_, L> {
+    const WANTS_DENSE: bool = true;
+    fn step(&mut self, step: &StepView<'_, f64, 4>) -> Flow {
+        let Some(d) = step.dense else {
+            return Flow::Continue;
+        };
+        let (t0, h) = (step.t0, step.t1 - step.t0);
+        let (mut e, mut w, mut aw, mut peak) = (0.0, 0.0, 0.0, self.acc.peak);
+        for (x, wt) in GL_X.iter().zip(GL_W) {
+            for s in [-x, *x] {
+                let frac = 0.5 * (s + 1.0);
+                let y = d.eval_frac(frac);
+                let (mo, ma) = self.moments(t0 + frac * h, &y);
+                let p = -(mo * y[1] + ma * (y[3] - y[1]));
+                e += wt * (mo * mo + ma * ma);
+                w += wt * p;
+                aw += wt * p.abs();
+                peak = peak.max(mo.abs()).max(ma.abs());
+            }
+        }
+        let (mo, ma) = self.moments(step.t1, step.y1);
+        self.acc.peak = peak.max(mo.abs()).max(ma.abs());
+        self.acc.effort += 0.5 * h * e;
+        self.acc.work += 0.5 * h * w;
+        self.acc.abs_work += 0.5 * h * aw;
+        if let Some((dt, next_k, out)) = &mut self.grid {
+            loop {
+                let t = *next_k as f64 * *dt;
+                if t > step.t1 {
+                    break;
+                }
+                let y = if t == step.t1 { *step.y1 } else { d.eval(t) };
+                let (m_o, m_a) = self.law.moments(t, &y);
+                out.push(TorqueSample { t, m_o, m_a });
+                *next_k += 1;
+            }
+        }
+        Flow::Continue
+    }
+}
+
+/// The profile of the plan shot of `q` (real parts, validated) under `cfg`
+/// up to its contact at `t_end` (s) in state `strike` (module
+/// documentation). With `series = Some((dt, out))`, the moments are also
+/// sampled every `dt` s from 0 to `t_end` (and at `t_end`) into `out`.
+pub fn profile<G, K: PlanScheme>(
+    q: &[f64],
+    cfg: &TaskConfig<Driven<G, K>>,
+    t_end: f64,
+    strike: &State<f64>,
+    series: Option<(f64, &mut Vec<TorqueSample>)>,
+) -> Result<Profile, ShotError>
+where
+    Driven<G, K>: Task,
+{
+    let p = &cfg.problem;
+    let law = law_of::<G, K, f64>(q, cfg);
+    let dynamics = Loaded { load: p.task.load };
+    let arm = p.arm;
+    let y0 = p.initial;
+    let (mo, ma) = law.moments(0.0, &y0);
+    let mut obs = Collect {
+        law: &law,
+        acc: Profile {
+            peak: mo.abs().max(ma.abs()),
+            kinetic_start: kinetic_energy(&arm, p.task.load, &y0),
+            kinetic_end: kinetic_energy(&arm, p.task.load, strike),
+            ..Profile::default()
+        },
+        grid: series.map(|(dt, out)| {
+            out.push(TorqueSample {
+                t: 0.0,
+                m_o: mo,
+                m_a: ma,
+            });
+            (dt, 1, out)
+        }),
+    };
+    let t_f = q[T_F];
+    if t_end > 0.0 {
+        let f = |t: f64, y: &State<f64>| dynamics.rhs(&arm, &law, t, y);
+        let sol = solve_pieces(
+            f,
+            0.0,
+            y0,
+            t_end,
+            |t| plan_breakpoint(t_f, t),
+            &cfg.solver.ode,
+            &NoEvent,
+            &mut obs,
+        )
+        .map_err(solver_error)?;
+        if let Some((dt, next_k, out)) = &mut obs.grid {
+            let on_grid = (*next_k - 1) as f64 * *dt == t_end;
+            if !on_grid {
+                let (m_o, m_a) = law.moments(t_end, &sol.y);
+                out.push(TorqueSample { t: t_end, m_o, m_a });
+            }
+        }
+    }
+    Ok(obs.acc)
+}
