@@ -280,8 +280,9 @@ pub trait Batched: Task {
     fn set_field<V: Lane>(f: &mut Self::Field<V>, i: usize, v: &Self::Field<f64>);
     /// Lane `i` of `f`.
     fn get_field<V: Lane>(f: &Self::Field<V>, i: usize) -> Self::Field<f64>;
-    /// A right-hand side for idle lanes (finite on a finite state).
-    fn idle_field<V: Lane>() -> Self::Field<V>;
+    /// A right-hand side for idle lanes (finite on a finite state), with
+    /// the constants every lane of `cfg` shares.
+    fn idle_field<V: Lane>(cfg: &TaskConfig<Self>) -> Self::Field<V>;
     /// y' = f(t, y) in every lane, each lane at its own time `t` (s).
     fn rhs<V: Lane>(arm: &Arm, f: &Self::Field<V>, t: V, y: &[V; 4]) -> [V; 4];
     /// The first breakpoint of the shot of `q` after time `t` (s): a time
@@ -365,7 +366,7 @@ impl Batched for Line {
         get_law(f, i)
     }
     #[inline(always)]
-    fn idle_field<V: Lane>() -> Impedance<V> {
+    fn idle_field<V: Lane>(_cfg: &TaskConfig<Self>) -> Impedance<V> {
         impedance(&[V::splat(0.0); 6])
     }
     #[inline(always)]
@@ -486,7 +487,7 @@ impl Batched for Plane {
         get_law(f, i)
     }
     #[inline(always)]
-    fn idle_field<V: Lane>() -> Impedance<V> {
+    fn idle_field<V: Lane>(_cfg: &TaskConfig<Self>) -> Impedance<V> {
         impedance(&[V::splat(0.0); 6])
     }
     #[inline(always)]
@@ -886,7 +887,7 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
     }
 
     /// Park lane i (no shot left): a harmless state that stays finite.
-    fn park(&mut self, i: usize) {
+    fn park(&mut self, i: usize, cfg: &TaskConfig<T>) {
         self.shot[i] = None;
         self.t.set(i, 0.0);
         self.h.set(i, 1e-3);
@@ -896,7 +897,7 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
         }
         self.seg_end.set(i, 1.0);
         self.seg_top.set(i, f64::INFINITY);
-        T::set_field(&mut self.field, i, &T::idle_field::<f64>());
+        T::set_field(&mut self.field, i, &T::idle_field::<f64>(cfg));
         T::set_geometry(&mut self.geometry, i, &T::idle::<f64>());
     }
 }
@@ -939,7 +940,7 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         h: V::splat(1e-3),
         y: [zero; 4],
         fy: [zero; 4],
-        field: T::idle_field::<V>(),
+        field: T::idle_field::<V>(cfg),
         seg_end: V::splat(horizon),
         seg_top: V::splat(f64::INFINITY),
         geometry: T::idle::<V>(),
@@ -963,7 +964,7 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
                     Err(e) => emit(j, Err(e)),
                 }
             }
-            ln.park(i);
+            ln.park(i, cfg);
         };
     for i in 0..V::W {
         refill(&mut ln, i, &mut next, emit);

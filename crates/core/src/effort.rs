@@ -62,7 +62,7 @@ pub struct Profile {
     pub kinetic_end: f64,
 }
 
-/// One sample of the moments.
+/// One sample of the moments (and of the motion they drive).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorqueSample {
     /// Time, s.
@@ -71,6 +71,8 @@ pub struct TorqueSample {
     pub m_o: f64,
     /// Elbow moment M_A, N m.
     pub m_a: f64,
+    /// The arm's state `[th1, w1, th2, w2]` (rad, rad/s).
+    pub state: State<f64>,
 }
 
 /// Kinetic energy of `arm` with a point mass `load` at B, J: the rods'
@@ -154,7 +156,12 @@ impl<L: TorqueLaw<f64>> Observer<f64, 4> for Collect<'_, L> {
                 }
                 let y = if t == step.t1 { *step.y1 } else { d.eval(t) };
                 let (m_o, m_a) = self.law.moments(t, &y);
-                out.push(TorqueSample { t, m_o, m_a });
+                out.push(TorqueSample {
+                    t,
+                    m_o,
+                    m_a,
+                    state: y,
+                });
                 *next_k += 1;
             }
         }
@@ -195,6 +202,7 @@ where
                 t: 0.0,
                 m_o: mo,
                 m_a: ma,
+                state: y0,
             });
             (dt, 1, out)
         }),
@@ -217,9 +225,49 @@ where
             let on_grid = (*next_k - 1) as f64 * *dt == t_end;
             if !on_grid {
                 let (m_o, m_a) = law.moments(t_end, &sol.y);
-                out.push(TorqueSample { t: t_end, m_o, m_a });
+                out.push(TorqueSample {
+                    t: t_end,
+                    m_o,
+                    m_a,
+                    state: sol.y,
+                });
             }
         }
     }
     Ok(obs.acc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_balance_refuses_energy_the_moments_did_not_give() {
+        let p = Profile {
+            work: 2.0,
+            abs_work: 2.5,
+            kinetic_start: 0.0,
+            kinetic_end: 2.0,
+            ..Profile::default()
+        };
+        assert!(balance_rule(&p).is_ok());
+        let within = Profile {
+            kinetic_end: 2.0 + 0.9 * ENERGY_SLACK * 2.5,
+            ..p
+        };
+        assert!(balance_rule(&within).is_ok());
+        let beyond = Profile {
+            kinetic_end: 2.0 + 1.1 * ENERGY_SLACK * 2.5,
+            ..p
+        };
+        assert!(matches!(
+            balance_rule(&beyond),
+            Err(Impossibility::Work { .. })
+        ));
+        let nan = Profile {
+            work: f64::NAN,
+            ..p
+        };
+        assert!(balance_rule(&nan).is_err());
+    }
 }

@@ -448,10 +448,10 @@ fn finite(field: &'static str, v: f64) -> Result<(), ShotError> {
 }
 
 /// Reject inputs outside their ranges before any integration: the
-/// lagrange model with the exact strike or contact, a finite plan with t_f
-/// > 0, the hybrid gains in the impedance components' ranges, an initial
-/// state at rest, an internal model with positive links and finite loads
-/// >= 0, and the goal's own checks of the puck components
+/// lagrange model with the exact strike or contact, a finite plan with
+/// positive t_f, the hybrid gains in the impedance components' ranges, an
+/// initial state at rest, an internal model with positive links, finite
+/// non-negative loads, and the goal's own checks of the puck components
 /// ([`crate::goal::validate`], [`crate::task::plane::validate`]).
 pub fn validate<G: DrivenGoal, K: PlanScheme>(
     q: &[f64],
@@ -746,12 +746,19 @@ fn get_field<V: Lane, K: PlanScheme>(f: &DriveField<V, K>, i: usize) -> DriveFie
     }
 }
 
-fn idle_field<V: Lane, K: PlanScheme>() -> DriveField<V, K> {
+/// An idle lane's field: a plan of the problem's start (the constants
+/// every lane shares: the start, the internal model, the true load, so that
+/// [`set_field`]'s copy of them is the same for every lane).
+fn idle_field<V: Lane, G, K: PlanScheme>(cfg: &TaskConfig<Driven<G, K>>) -> DriveField<V, K>
+where
+    Driven<G, K>: Task,
+{
     let zero = V::splat(0.0);
+    let p = &cfg.problem;
     DriveField {
         law: Drive {
             plan: Plan {
-                start: [0.0; 2],
+                start: [p.initial[0], p.initial[2] - p.initial[0]],
                 theta_f: [zero; 2],
                 omega_f: [zero; 2],
                 t_f: V::splat(1.0),
@@ -762,24 +769,47 @@ fn idle_field<V: Lane, K: PlanScheme>() -> DriveField<V, K> {
                 kappa_a: zero,
                 c_a: zero,
             },
-            model_arm: Arm::default(),
-            model_load: 0.0,
+            model_arm: p.task.model.arm.unwrap_or(p.arm),
+            model_load: p.task.model.load,
             kind: K::default(),
         },
-        dynamics: Loaded::default(),
+        dynamics: Loaded { load: p.task.load },
     }
 }
 
+/// Where the default plan ends, as a fraction of the impedance default's
+/// contact time t_s before it: t_f = (1 - DEFAULT_LEAD) t_s.
+///
+/// A plan that ends exactly at the contact (t_f = t_s) strikes at its
+/// breakpoint, where the goal is once but not twice differentiable (the
+/// strike state's acceleration jumps from the quintic's to zero as the
+/// strike moves across t_f), so differences and Hessians there are
+/// one-sided. Ending the plan 10% earlier puts the contact on the smooth
+/// constant-velocity piece with the same contact state.
+pub const DEFAULT_LEAD: f64 = 0.1;
+
 /// The default vector of a plan task: a plan through the goal's impedance
 /// default shot's contact state (its joint angles and rates at the contact
-/// time, t_f = the contact time), Table 3's stiffness and damping as the
-/// hybrid gains, and the impedance default's puck.
+/// time t_s), ending at t_f = (1 - [`DEFAULT_LEAD`]) t_s and reaching that
+/// state at t_s on its constant-velocity piece; Table 3's stiffness and
+/// damping as the hybrid gains, and the impedance default's puck.
 pub fn default_q<G: DrivenGoal, K: PlanScheme>() -> Vec<f64> {
     static LINE: OnceLock<(f64, State<f64>, Vec<f64>)> = OnceLock::new();
     static PLANE: OnceLock<(f64, State<f64>, Vec<f64>)> = OnceLock::new();
     let cell = if G::PUCK == 1 { &LINE } else { &PLANE };
-    let (t, y, puck) = cell.get_or_init(G::impedance_contact);
-    let mut q = vec![y[0], y[2] - y[0], y[1], y[3] - y[1], *t];
+    let (t_s, y, puck) = cell.get_or_init(G::impedance_contact);
+    let (theta, omega) = ([y[0], y[2] - y[0]], [y[1], y[3] - y[1]]);
+    // The plan reaches the strike state at t_s on its constant-velocity
+    // piece, DEFAULT_LEAD of t_s after its end.
+    let t_f = t_s * (1.0 - DEFAULT_LEAD);
+    let lead = t_s - t_f;
+    let mut q = vec![
+        theta[0] - omega[0] * lead,
+        theta[1] - omega[1] * lead,
+        omega[0],
+        omega[1],
+        t_f,
+    ];
     if K::FEEDBACK {
         q.extend_from_slice(&TaskVector::TABLE3.0[..4]);
     }
@@ -860,8 +890,8 @@ macro_rules! plan_task {
                 get_field(f, i)
             }
             #[inline(always)]
-            fn idle_field<V: Lane>() -> DriveField<V, $scheme> {
-                idle_field()
+            fn idle_field<V: Lane>(cfg: &TaskConfig<Self>) -> DriveField<V, $scheme> {
+                idle_field(cfg)
             }
             #[inline(always)]
             fn rhs<V: Lane>(arm: &Arm, f: &DriveField<V, $scheme>, t: V, y: &[V; 4]) -> [V; 4] {
