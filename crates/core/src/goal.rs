@@ -295,7 +295,9 @@ pub fn solver_error(e: SolveError) -> ShotError {
     }
 }
 
-fn shoot_with<S: Scalar, M: Dynamics>(
+/// The shot of `q` with the equations of motion `model` (inputs already
+/// validated).
+pub(crate) fn shoot_with<S: Scalar, M: Dynamics>(
     model: M,
     q: &[S; N_TASK],
     cfg: &ShotConfig,

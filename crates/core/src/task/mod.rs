@@ -22,10 +22,12 @@
 
 pub mod driven;
 pub mod line;
+pub mod loaded;
 pub mod plane;
 
 pub use driven::{Driven, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive};
 pub use line::{Component, Line, TaskVector, TaskVectorError, UnknownComponent, N_TASK};
+pub use loaded::{LineLoaded, PlaneLoaded, WithLoad};
 pub use plane::Plane;
 
 use crate::error::ShotError;

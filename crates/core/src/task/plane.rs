@@ -384,13 +384,23 @@ pub fn shoot_generic<S: Scalar>(
     q: &[S; N],
     cfg: &TaskConfig<Plane>,
 ) -> Result<PlaneShotOf<S>, ShotError> {
+    validate(&q.map(|v| v.re()), cfg)?;
+    shoot_with(Lagrange, q, cfg)
+}
+
+/// The plane shot of `q` with the equations of motion `model` (inputs
+/// already validated).
+pub(crate) fn shoot_with<S: Scalar, D: Dynamics>(
+    model: D,
+    q: &[S; N],
+    cfg: &TaskConfig<Plane>,
+) -> Result<PlaneShotOf<S>, ShotError> {
     let q_re = q.map(|v| v.re());
-    validate(&q_re, cfg)?;
     let arm = cfg.problem.arm;
     let law = impedance(q);
     let y0: State<S> = cfg.problem.initial.map(S::cst);
     let gap = contact_gap(&q_re, cfg);
-    let rhs = |t: f64, y: &State<S>| Lagrange.rhs(&arm, &law, S::cst(t), y);
+    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, S::cst(t), y);
     let event = ContactEvent {
         gap,
         budget: Default::default(),

@@ -1,0 +1,396 @@
+//! The impedance tasks with an unexpected load: [`Line`] and [`Plane`]
+//! with a point mass at the mallet B that the impedance law knows nothing
+//! of (issue 24 item 2's baseline against the plan schemes of
+//! [`crate::task::driven`]).
+//!
+//! [`WithLoad<G>`] has the goal's task vector, names and target; its value
+//! holds the goal's own constants and the load (kg). The arm's equations of
+//! motion are [`crate::load::Loaded`]. The impedance arm is passive with or
+//! without the load, so the energy bound of [`crate::bound`] holds with the
+//! load's kinetic energy counted ([`loaded_energy_rule`]); the goal's own
+//! checks (which count the rods' only, a weaker bound) run as well.
+//!
+//! Invariant: with load 0 every path is the goal's own, chosen once per
+//! shot (not `+ 0 * ...` in the right-hand side), so the shot is bit for
+//! bit the impedance task's; with a load > 0 only the lagrange model runs
+//! ([`ShotError::Unsupported`] otherwise).
+
+use super::line::{Line, TaskVector, N_TASK};
+use super::plane::{self, Plane, PlaneShot, N as PLANE_N};
+use super::{Goal, Task, TaskSpec};
+use crate::arm::{Arm, State};
+use crate::batch::{shoot_one, Batched};
+use crate::bound::{Impossibility, ENERGY_SLACK};
+use crate::effort::kinetic_energy;
+use crate::error::ShotError;
+use crate::goal::{impedance, Shot, TaskConfig};
+use crate::lanes::Lane;
+use crate::load::Loaded;
+use crate::model::{Dynamics, Lagrange, ModelKind};
+use crate::ode::{DenseStep, Stats};
+use crate::scalar::Scalar;
+use crate::strike::{Exit, SearchBudget};
+use crate::torque::Impedance;
+
+/// An impedance task `G` whose true arm carries `load` kg at the mallet.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WithLoad<G> {
+    /// The goal's own constants.
+    pub goal: G,
+    /// The point mass at B, kg (>= 0; default 0: the goal's own task).
+    pub load: f64,
+}
+
+/// The line task with a load at the mallet.
+pub type LineLoaded = WithLoad<Line>;
+/// The plane task with a load at the mallet.
+pub type PlaneLoaded = WithLoad<Plane>;
+
+/// The goal's configuration of `cfg` (the same problem and solver).
+pub fn goal_config<G: Task>(cfg: &TaskConfig<WithLoad<G>>) -> TaskConfig<G>
+where
+    WithLoad<G>: Task<Target = G::Target>,
+{
+    let p = &cfg.problem;
+    TaskConfig {
+        problem: crate::goal::Problem {
+            model: p.model,
+            arm: p.arm,
+            puck: p.puck,
+            initial: p.initial,
+            horizon: p.horizon,
+            task: p.task.goal,
+            target: p.target,
+        },
+        solver: cfg.solver,
+    }
+}
+
+fn check_load(load: f64, model: ModelKind) -> Result<(), ShotError> {
+    if !(load.is_finite() && load >= 0.0) {
+        return Err(ShotError::InvalidInput {
+            field: "load",
+            value: load,
+            reason: "the point mass at the mallet must be finite and >= 0",
+        });
+    }
+    if load > 0.0 && model != ModelKind::Lagrange {
+        return Err(ShotError::Unsupported {
+            what: "a load at the mallet runs the lagrange model only",
+        });
+    }
+    Ok(())
+}
+
+/// The passive arm's energy bound with the load's kinetic energy
+/// counted: kinetic (rods and load) plus spring energy at the strike
+/// within [`ENERGY_SLACK`] of its initial value.
+pub fn loaded_energy_rule(
+    arm: &Arm,
+    load: f64,
+    law: &Impedance<f64>,
+    initial: &State<f64>,
+    y: &State<f64>,
+) -> Result<(), Impossibility> {
+    let e = |y: &State<f64>| kinetic_energy(arm, load, y) + law.spring_energy(y);
+    let (strike, initial) = (e(y), e(initial));
+    if strike <= initial + ENERGY_SLACK * initial {
+        Ok(())
+    } else {
+        Err(Impossibility::Energy { strike, initial })
+    }
+}
+
+fn energy_check(
+    cfg_arm: &Arm,
+    load: f64,
+    q: &[f64],
+    initial: &State<f64>,
+    t: f64,
+    y: &State<f64>,
+) -> Result<(), ShotError> {
+    if !y.iter().all(|v| v.is_finite()) {
+        return Err(ShotError::Impossible {
+            t,
+            what: Impossibility::State,
+        });
+    }
+    loaded_energy_rule(cfg_arm, load, &impedance(q), initial, y)
+        .map_err(|what| ShotError::Impossible { t, what })
+}
+
+/// Each lane's right-hand side: the impedance law and the true arm (the
+/// rods' [`Lagrange`] model when the load is 0, else [`Loaded`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LoadField<V> {
+    /// The impedance law, lane by lane.
+    pub law: Impedance<V>,
+    /// The load, kg (the same in every lane).
+    pub load: f64,
+}
+
+impl<V: Lane> LoadField<V> {
+    #[inline(always)]
+    fn rhs(&self, arm: &Arm, t: V, y: &[V; 4]) -> [V; 4] {
+        if self.load == 0.0 {
+            Lagrange.rhs(arm, &self.law, t, y)
+        } else {
+            Loaded { load: self.load }.rhs(arm, &self.law, t, y)
+        }
+    }
+}
+
+/// The line task's generic shot with a load.
+pub fn shoot_line_generic<S: Scalar>(
+    q: &[S; N_TASK],
+    cfg: &TaskConfig<LineLoaded>,
+) -> Result<crate::goal::ShotOf<S>, ShotError> {
+    let load = cfg.problem.task.load;
+    check_load(load, cfg.problem.model)?;
+    let gcfg = goal_config(cfg);
+    if load == 0.0 {
+        return crate::goal::shoot_generic(q, &gcfg);
+    }
+    let q_re = TaskVector(q.map(|v| v.re()));
+    crate::goal::validate(&q_re, &gcfg)?;
+    let s = crate::goal::shoot_with(Loaded { load }, q, &gcfg)?;
+    let p = &cfg.problem;
+    energy_check(
+        &p.arm,
+        load,
+        &q_re.0,
+        &p.initial,
+        s.strike_time.re(),
+        &s.state.map(|v| v.re()),
+    )?;
+    Ok(s)
+}
+
+/// The plane task's generic shot with a load.
+pub fn shoot_plane_generic<S: Scalar>(
+    q: &[S; PLANE_N],
+    cfg: &TaskConfig<PlaneLoaded>,
+) -> Result<plane::PlaneShotOf<S>, ShotError> {
+    let load = cfg.problem.task.load;
+    check_load(load, cfg.problem.model)?;
+    let gcfg = goal_config(cfg);
+    if load == 0.0 {
+        return plane::shoot_generic(q, &gcfg);
+    }
+    let q_re = q.map(|v| v.re());
+    plane::validate(&q_re, &gcfg)?;
+    let s = plane::shoot_with(Loaded { load }, q, &gcfg)?;
+    let p = &cfg.problem;
+    energy_check(
+        &p.arm,
+        load,
+        &q_re,
+        &p.initial,
+        s.contact_time.re(),
+        &s.state.map(|v| v.re()),
+    )?;
+    Ok(s)
+}
+
+macro_rules! loaded_task {
+    ($ty:ty, $goal:ty, $n:expr, $m:expr, $generic:ident, $record:ident, |$q:ident| $arr:expr, |$of:ident| $goal_of:expr) => {
+        impl Task for $ty {
+            type Target = <$goal as Task>::Target;
+            const SPEC: &'static TaskSpec = <$goal as Task>::SPEC;
+            fn default_target() -> Self::Target {
+                <$goal as Task>::default_target()
+            }
+            fn target_values(target: &Self::Target) -> Vec<f64> {
+                <$goal as Task>::target_values(target)
+            }
+            fn target_from(values: &[f64]) -> Option<Self::Target> {
+                <$goal as Task>::target_from(values)
+            }
+            fn default_q() -> Vec<f64> {
+                <$goal as Task>::default_q()
+            }
+        }
+
+        impl Goal<$n, $m> for $ty {
+            fn goal<S: Scalar>(q: &[S; $n], cfg: &TaskConfig<Self>) -> Result<[S; $m], ShotError> {
+                let $of = $generic(q, cfg)?;
+                Ok($goal_of)
+            }
+        }
+
+        impl $ty {
+            /// One shot in plain floating point (bit for bit the goal's own
+            /// shot when the load is 0).
+            pub fn shoot(
+                q: &<$goal as Batched>::Vector,
+                cfg: &TaskConfig<Self>,
+            ) -> Result<<$goal as Batched>::Shot, ShotError> {
+                if Self::runs_batched(cfg) {
+                    shoot_one(q, cfg)
+                } else {
+                    Self::one_by_one(q, cfg)
+                }
+            }
+        }
+
+        impl Batched for $ty {
+            type Vector = <$goal as Batched>::Vector;
+            type Shot = <$goal as Batched>::Shot;
+            type Geometry<V: Lane> = <$goal as Batched>::Geometry<V>;
+            type Field<V: Lane> = LoadField<V>;
+
+            #[inline(always)]
+            fn values(q: &Self::Vector) -> &[f64] {
+                <$goal as Batched>::values(q)
+            }
+            fn runs_batched(cfg: &TaskConfig<Self>) -> bool {
+                check_load(cfg.problem.task.load, cfg.problem.model).is_ok()
+                    && <$goal as Batched>::runs_batched(&goal_config(cfg))
+            }
+            fn one_by_one(
+                q: &Self::Vector,
+                cfg: &TaskConfig<Self>,
+            ) -> Result<Self::Shot, ShotError> {
+                let load = cfg.problem.task.load;
+                check_load(load, cfg.problem.model)?;
+                let gcfg = goal_config(cfg);
+                if load == 0.0 {
+                    return <$goal as Batched>::one_by_one(q, &gcfg);
+                }
+                // A load with the grid strike rule (the only unbatched
+                // lagrange configuration).
+                let $q = q;
+                let s = $generic::<f64>(&$arr, cfg)?;
+                Ok($record(&s, &gcfg))
+            }
+            #[inline(always)]
+            fn field(q: &Self::Vector, cfg: &TaskConfig<Self>) -> LoadField<f64> {
+                LoadField {
+                    law: impedance(<$goal as Batched>::values(q)),
+                    load: cfg.problem.task.load,
+                }
+            }
+            #[inline(always)]
+            fn set_field<V: Lane>(f: &mut LoadField<V>, i: usize, v: &LoadField<f64>) {
+                <$goal as Batched>::set_field(&mut f.law, i, &v.law);
+                f.load = v.load;
+            }
+            #[inline(always)]
+            fn get_field<V: Lane>(f: &LoadField<V>, i: usize) -> LoadField<f64> {
+                LoadField {
+                    law: <$goal as Batched>::get_field(&f.law, i),
+                    load: f.load,
+                }
+            }
+            #[inline(always)]
+            fn idle_field<V: Lane>(cfg: &TaskConfig<Self>) -> LoadField<V> {
+                LoadField {
+                    law: impedance(&[V::splat(0.0); 6]),
+                    load: cfg.problem.task.load,
+                }
+            }
+            #[inline(always)]
+            fn rhs<V: Lane>(arm: &Arm, f: &LoadField<V>, t: V, y: &[V; 4]) -> [V; 4] {
+                f.rhs(arm, t, y)
+            }
+            fn start(
+                q: &Self::Vector,
+                cfg: &TaskConfig<Self>,
+            ) -> Result<Self::Geometry<f64>, ShotError> {
+                check_load(cfg.problem.task.load, cfg.problem.model)?;
+                <$goal as Batched>::start(q, &goal_config(cfg))
+            }
+            #[inline(always)]
+            fn set_geometry<V: Lane>(g: &mut Self::Geometry<V>, i: usize, v: &Self::Geometry<f64>) {
+                <$goal as Batched>::set_geometry(g, i, v)
+            }
+            #[inline(always)]
+            fn geometry<V: Lane>(g: &Self::Geometry<V>, i: usize) -> Self::Geometry<f64> {
+                <$goal as Batched>::geometry(g, i)
+            }
+            #[inline(always)]
+            fn idle<V: Lane>() -> Self::Geometry<V> {
+                <$goal as Batched>::idle()
+            }
+            #[inline(always)]
+            fn nearness<V: Lane>(arm: &Arm, g: &Self::Geometry<V>, y: &[V; 4]) -> V {
+                <$goal as Batched>::nearness(arm, g, y)
+            }
+            #[inline(always)]
+            fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+                arm: &Arm,
+                rhs: &R,
+                g: &Self::Geometry<V>,
+                t: V,
+                y: &[V; 4],
+                y1: &[V; 4],
+                k: &[[V; 4]; 13],
+                h: V,
+            ) -> V::Mask {
+                <$goal as Batched>::may_contact(arm, rhs, g, t, y, y1, k, h)
+            }
+            fn search(
+                arm: &Arm,
+                g: &Self::Geometry<f64>,
+                budget: &mut SearchBudget,
+                dense: &DenseStep<f64, 4>,
+                xtol: f64,
+            ) -> Exit {
+                <$goal as Batched>::search(arm, g, budget, dense, xtol)
+            }
+            fn finish(
+                cfg: &TaskConfig<Self>,
+                q: &Self::Vector,
+                t: f64,
+                y: State<f64>,
+                stats: Stats,
+            ) -> Result<Self::Shot, ShotError> {
+                let load = cfg.problem.task.load;
+                if load > 0.0 {
+                    let p = &cfg.problem;
+                    energy_check(
+                        &p.arm,
+                        load,
+                        <$goal as Batched>::values(q),
+                        &p.initial,
+                        t,
+                        &y,
+                    )?;
+                }
+                <$goal as Batched>::finish(&goal_config(cfg), q, t, y, stats)
+            }
+            fn miss(cfg: &TaskConfig<Self>, q: &Self::Vector, nearest: f64) -> ShotError {
+                <$goal as Batched>::miss(&goal_config(cfg), q, nearest)
+            }
+        }
+    };
+}
+
+fn line_record(s: &crate::goal::ShotOf<f64>, cfg: &TaskConfig<Line>) -> Shot {
+    s.shot(cfg.problem.target)
+}
+
+fn plane_record(s: &plane::PlaneShotOf<f64>, cfg: &TaskConfig<Plane>) -> PlaneShot {
+    s.shot(cfg)
+}
+
+loaded_task!(
+    LineLoaded,
+    Line,
+    N_TASK,
+    1,
+    shoot_line_generic,
+    line_record,
+    |q| q.0,
+    |s| [s.y_final]
+);
+loaded_task!(
+    PlaneLoaded,
+    Plane,
+    PLANE_N,
+    2,
+    shoot_plane_generic,
+    plane_record,
+    |q| *q,
+    |s| s.rest
+);
