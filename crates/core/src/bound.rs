@@ -10,6 +10,12 @@
 //! state or the shot's result is not finite, or the result breaks the
 //! energy bound").
 //!
+//! The bound is the passive impedance arm's. The actively driven arms of
+//! the plan schemes ([`crate::task::driven`]) are checked by the energy
+//! balance [`crate::effort::balance_rule`] instead, and the impedance arm
+//! with a load at the mallet ([`crate::task::loaded`]) by this bound with
+//! the load's kinetic energy counted.
+//!
 //! # The energy bound
 //!
 //! The impedance arm is passive. Its mechanical energy

@@ -216,6 +216,7 @@ where
             y0,
             t_end,
             |t| plan_breakpoint(t_f, t),
+            |_, _: &mut State<f64>| {},
             &cfg.solver.ode,
             &NoEvent,
             &mut obs,

@@ -8,6 +8,12 @@
 //! (the arm, the puck, the horizon and the target: [`goal::Problem`]) and its
 //! solver settings (tolerances, the thesis's grid, the strike rule:
 //! [`goal::Solver`]) are two values; the physics reads only the first.
+//!
+//! The control scheme ([`scheme`]) is impedance for the tasks [`task::Line`]
+//! and [`task::Plane`]; a joint plan ([`plan`]) followed by the predictive
+//! or hybrid law ([`drive`]) for the tasks of [`task::driven`], whose true
+//! arm may carry a load at the mallet ([`load`]) that the controller does
+//! not know (the impedance tasks with a load: [`task::loaded`]).
 
 #![deny(missing_docs)]
 

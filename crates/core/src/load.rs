@@ -62,6 +62,13 @@ fn coefficients(arm: &Arm, load: f64) -> (f64, f64, f64) {
     )
 }
 
+/// The mass matrix M(d) of `arm` with `load` at B at d = th1 - th2 (f64).
+pub(crate) fn mass_matrix(arm: &Arm, load: f64, d: f64) -> [[f64; 2]; 2] {
+    let (m11, k, m22) = coefficients(arm, load);
+    let m12 = k * crate::sincos::sin_cos(d).1;
+    [[m11, m12], [m12, m22]]
+}
+
 impl Dynamics for Loaded {
     #[inline(always)]
     fn accel<S: Real>(&self, arm: &Arm, y: &State<S>, mo: S, ma: S) -> (S, S) {

@@ -112,6 +112,19 @@ impl<S: Real> Plan<S> {
     }
 }
 
+impl<S: crate::scalar::Scalar> Plan<S> {
+    /// The joint jerks theta''' just before t_f (real parts), rad/s^3:
+    /// 60 Delta / t_f^3 - 36 omega_f / t_f^2 (p'''(1) = 60, h'''(1) = -36).
+    /// After t_f the jerk is 0: this is the jump at the breakpoint.
+    pub fn end_jerk(&self) -> [f64; 2] {
+        let tf = self.t_f.re();
+        std::array::from_fn(|j| {
+            let delta = self.theta_f[j].re() - self.start[j];
+            60.0 * delta / (tf * tf * tf) - 36.0 * self.omega_f[j].re() / (tf * tf)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,6 +149,15 @@ mod tests {
             assert_eq!(above.theta[j], plan.theta_f[j]);
             assert_eq!(above.omega[j], plan.omega_f[j]);
             assert_eq!(above.alpha[j], 0.0);
+        }
+        // The jerk before t_f by differences of the acceleration.
+        let (a, b) = (plan.at(0.7 - 2e-6), plan.at(0.7 - 1e-6));
+        for j in 0..2 {
+            let jerk = (b.alpha[j] - a.alpha[j]) / 1e-6;
+            assert!(
+                (jerk - plan.end_jerk()[j]).abs() < 1e-4 * jerk.abs(),
+                "{jerk}"
+            );
         }
         let late = plan.at(1.7);
         assert!((late.theta[0] - (0.4 - 2.0)).abs() < 1e-15);

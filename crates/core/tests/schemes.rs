@@ -779,3 +779,65 @@ fn the_torque_series_ends_at_the_strike_and_the_peak_is_its_largest_moment() {
     );
     assert!(driven::torque_series(&q, &cfg, 0.0).is_err());
 }
+
+fn check_hessians<T: Goal<N, M>, const N: usize, const M: usize>(load: f64) -> f64 {
+    use airgem_core::gem::hessians;
+    let mut c = TaskConfig::<T>::default();
+    set_load(&mut c, load);
+    c.solver.ode.rtol = 1e-13;
+    c.solver.ode.atol = 1e-13;
+    let q: [f64; N] = arr(&T::default_q());
+    let h = hessians(&q, &c).unwrap();
+    let j = jacobian(&q, &c).unwrap();
+    assert_eq!(h.value, j.value);
+    let mut worst = 0.0f64;
+    for k in 0..M {
+        let scale = h.hessians[k]
+            .iter()
+            .flatten()
+            .map(|v| v.abs())
+            .fold(0.0, f64::max);
+        for a in 0..N {
+            assert!(
+                (h.jacobian[k][a] - j.jacobian[k][a]).abs()
+                    <= 1e-12 * (1.0 + j.jacobian[k][a].abs())
+            );
+            // Row a by central differences of exact Jacobians.
+            let typical = if q[a] != 0.0 { q[a].abs() } else { 0.1 };
+            let da = 1e-5 * typical;
+            let at = |d: f64| {
+                let mut p = q;
+                p[a] += d;
+                jacobian(&p, &c).unwrap().jacobian[k]
+            };
+            let (p, m) = (at(da), at(-da));
+            for b in 0..N {
+                let (x, y) = (h.hessians[k][a][b], h.hessians[k][b][a]);
+                assert!((x - y).abs() <= 1e-9 * scale, "{k} {a} {b}: {x} vs {y}");
+                let d = (p[b] - m[b]) / (2.0 * da);
+                let err = (d - x).abs() / scale;
+                worst = worst.max(err);
+                assert!(
+                    err <= 1e-5,
+                    "{} d2g{k}/dq{a}dq{b}: nested duals {x}, differences {d} ({err:e} of the largest)",
+                    T::SPEC.name
+                );
+            }
+        }
+    }
+    println!(
+        "{} load {load}: worst Hessian error {worst:.1e} of its largest entry",
+        T::SPEC.name
+    );
+    worst
+}
+
+#[test]
+fn hessians_agree_with_differences_of_jacobians_incl_t_f() {
+    // The t_f-t_f entries need the moving breakpoint's correction
+    // (task::driven::breakpoint_jump): without it they were off by 60x.
+    check_hessians::<LinePredictive, 6, 1>(0.0);
+    check_hessians::<LineHybrid, 10, 1>(0.3);
+    check_hessians::<PlanePredictive, 7, 2>(0.0);
+    check_hessians::<PlaneHybrid, 11, 2>(0.03);
+}

@@ -47,14 +47,18 @@ fn next_down(x: f64) -> f64 {
 /// [`solve`] from `t0` to `t_end`, cut at every breakpoint of
 /// `next_breakpoint(t)` (the first breakpoint after t; infinite for none)
 /// inside the span (module documentation). `f(t, y)` receives stage times
-/// clamped to the current piece.
+/// clamped to the current piece. `jump(t_b, y)` may correct the state at
+/// each breakpoint t_b before the next piece starts (for a breakpoint that
+/// moves with a dual-number parameter, whose second derivatives the fixed
+/// cut misses; it must not change real parts).
 #[allow(clippy::too_many_arguments)]
-pub fn solve_pieces<S, const N: usize, F, B, E, O>(
+pub fn solve_pieces<S, const N: usize, F, B, J, E, O>(
     mut f: F,
     t0: f64,
     y0: [S; N],
     t_end: f64,
     next_breakpoint: B,
+    jump: J,
     opts: &Dop853,
     event: &E,
     observer: &mut O,
@@ -63,6 +67,7 @@ where
     S: Scalar,
     F: FnMut(f64, &[S; N]) -> [S; N],
     B: Fn(f64) -> f64,
+    J: Fn(f64, &mut [S; N]),
     E: Event<N>,
     O: Observer<S, N>,
 {
@@ -101,5 +106,6 @@ where
             });
         }
         (t, y) = (end, sol.y);
+        jump(end, &mut y);
     }
 }

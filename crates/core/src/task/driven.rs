@@ -148,15 +148,17 @@ pub trait DrivenGoal: Batched {
     /// Integrate `f` from the initial state to the first contact (the
     /// goal's event, located exactly; with derivatives corrected by the
     /// implicit function theorem), cut at `breakpoints`.
-    fn contact<S: Scalar, F, B>(
+    fn contact<S: Scalar, F, B, J>(
         f: F,
         breakpoints: B,
+        jump: J,
         puck: &[S],
         cfg: &TaskConfig<Self>,
     ) -> Result<(S, State<S>, Stats), ShotError>
     where
         F: FnMut(f64, &State<S>) -> State<S>,
-        B: Fn(f64) -> f64;
+        B: Fn(f64) -> f64,
+        J: Fn(f64, &mut State<S>);
     /// The impact and the puck's motion after a contact at `t` in the
     /// finite state `y` (no energy rule: see [`balance_rule`]).
     fn after<S: Scalar>(
@@ -185,15 +187,17 @@ impl DrivenGoal for Line {
         q
     }
 
-    fn contact<S: Scalar, F, B>(
+    fn contact<S: Scalar, F, B, J>(
         f: F,
         breakpoints: B,
+        jump: J,
         puck: &[S],
         cfg: &TaskConfig<Line>,
     ) -> Result<(S, State<S>, Stats), ShotError>
     where
         F: FnMut(f64, &State<S>) -> State<S>,
         B: Fn(f64) -> f64,
+        J: Fn(f64, &mut State<S>),
     {
         let p = &cfg.problem;
         let y_p0 = puck[0];
@@ -216,6 +220,7 @@ impl DrivenGoal for Line {
             y0,
             p.horizon,
             breakpoints,
+            jump,
             &cfg.solver.ode,
             &event,
             &mut guard,
@@ -306,15 +311,17 @@ impl DrivenGoal for Plane {
         q
     }
 
-    fn contact<S: Scalar, F, B>(
+    fn contact<S: Scalar, F, B, J>(
         f: F,
         breakpoints: B,
+        jump: J,
         puck: &[S],
         cfg: &TaskConfig<Plane>,
     ) -> Result<(S, State<S>, Stats), ShotError>
     where
         F: FnMut(f64, &State<S>) -> State<S>,
         B: Fn(f64) -> f64,
+        J: Fn(f64, &mut State<S>),
     {
         let p = &cfg.problem;
         let q_re = Plane::proxy(&[puck[0].re(), puck[1].re()]);
@@ -335,6 +342,7 @@ impl DrivenGoal for Plane {
             y0,
             p.horizon,
             breakpoints,
+            jump,
             &cfg.solver.ode,
             &event,
             &mut guard,
@@ -597,12 +605,60 @@ where
     let f = |t: f64, y: &State<S>| dynamics.rhs(&arm, &law, S::cst(t), y);
     let t_f = q_re[T_F];
     let puck = &q[puck_index::<K>()..];
-    let (t, y, stats) = G::contact(f, |t| plan_breakpoint(t_f, t), puck, &gcfg)?;
+    let jump = |_t_b: f64, y: &mut State<S>| {
+        if S::HAS_DERIVATIVES {
+            breakpoint_jump(&law, &arm, cfg.problem.task.load, y);
+        }
+    };
+    let (t, y, stats) = G::contact(f, |t| plan_breakpoint(t_f, t), jump, puck, &gcfg)?;
     let y_re = y.map(|v| v.re());
     check_state(t.re(), &y_re)?;
     let prof = profile(q_re, cfg, t.re(), &y_re, None)?;
     balance_rule(&prof).map_err(|what| ShotError::Impossible { t: t.re(), what })?;
     G::after(&gcfg, puck, t, y, stats)
+}
+
+/// The second-order correction at the plan's end for dual numbers: the
+/// integration cuts at the real part of t_f, but the breakpoint moves with
+/// t_f, and the right-hand side's explicit time derivative jumps there (the
+/// plan's jerk, from [`Plan::end_jerk`] to 0). Restarting a piece at the
+/// real cut with the state of the left piece misses
+///
+/// ```text
+/// y(t_f+) += -1/2 (d_t f_left - d_t f_right) delta^2,   delta = t_f - re(t_f),
+/// ```
+///
+/// (Taylor expansions of both pieces about the cut; the values and first
+/// time derivatives agree there), whose only non-zero components are the
+/// accelerations' jump M(y)^-1 M^(d_plan) jerk (the law's moments are
+/// linear in the plan's acceleration through the internal model's mass
+/// matrix; its feedback terms are continuous). delta has no real part and
+/// delta^2 no first-order part, so values and Jacobians are unchanged; a
+/// Hessian's t_f-t_f entry gets the term the fixed cut misses.
+fn breakpoint_jump<S: Scalar, K: PlanScheme>(
+    law: &Drive<S, K>,
+    arm: &Arm,
+    load: f64,
+    y: &mut State<S>,
+) {
+    let jerk = law.plan.end_jerk();
+    let jerk_abs = [jerk[0], jerk[0] + jerk[1]];
+    let d_plan = -law.plan.theta_f[1].re();
+    let mh = crate::load::mass_matrix(&law.model_arm, law.model_load, d_plan);
+    let q = [
+        mh[0][0] * jerk_abs[0] + mh[0][1] * jerk_abs[1],
+        mh[1][0] * jerk_abs[0] + mh[1][1] * jerk_abs[1],
+    ];
+    let m = crate::load::mass_matrix(arm, load, y[0].re() - y[2].re());
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let da = [
+        (m[1][1] * q[0] - m[0][1] * q[1]) / det,
+        (m[0][0] * q[1] - m[1][0] * q[0]) / det,
+    ];
+    let delta = law.plan.t_f - law.plan.t_f.re();
+    let d2 = delta * delta * 0.5;
+    y[1] -= d2 * da[0];
+    y[3] -= d2 * da[1];
 }
 
 fn check_state(t: f64, y: &State<f64>) -> Result<(), ShotError> {

@@ -11,6 +11,13 @@
 //! * [`plane`] (n = 8, m = 2): a puck at a point of the plane, struck
 //!   obliquely by the mallet's disc; goal the rest point (x_final, y_final).
 //!
+//! Those two are the impedance scheme's ([`crate::scheme`]). The same goals
+//! under the predictive and hybrid schemes are the tasks of [`driven`]
+//! ([`LinePredictive`] n = 6, [`LineHybrid`] n = 10, [`PlanePredictive`]
+//! n = 7, [`PlaneHybrid`] n = 11; [`TaskKind::spec_for`]), and the
+//! impedance tasks with an unexpected load at the mallet are [`loaded`]'s
+//! ([`LineLoaded`], [`PlaneLoaded`]: the goal's names and vector).
+//!
 //! Invariant: a task's [`TaskSpec`] lists its components in the order of
 //! its task vector and its goal components in the order of its goal, and
 //! every name it gives (columns, JSON keys, labels) comes from there.
