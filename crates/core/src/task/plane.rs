@@ -352,7 +352,7 @@ const TANGENT_TOL: f64 = 1e-10;
 /// step `d`: Newton on g(t, q) = |P0(q) - B(t; q)|^2 - R^2 with the dense
 /// output in S (two iterations, as the line task's strike). A tangential
 /// contact (|g'| ~ 0) is a typed error.
-fn contact_time_correction<S: Scalar>(
+pub(crate) fn contact_time_correction<S: Scalar>(
     d: &DenseStep<S, 4>,
     t_hit: f64,
     arm: &Arm,
@@ -384,13 +384,23 @@ pub fn shoot_generic<S: Scalar>(
     q: &[S; N],
     cfg: &TaskConfig<Plane>,
 ) -> Result<PlaneShotOf<S>, ShotError> {
+    validate(&q.map(|v| v.re()), cfg)?;
+    shoot_with(Lagrange, q, cfg)
+}
+
+/// The plane shot of `q` with the equations of motion `model` (inputs
+/// already validated).
+pub(crate) fn shoot_with<S: Scalar, D: Dynamics>(
+    model: D,
+    q: &[S; N],
+    cfg: &TaskConfig<Plane>,
+) -> Result<PlaneShotOf<S>, ShotError> {
     let q_re = q.map(|v| v.re());
-    validate(&q_re, cfg)?;
     let arm = cfg.problem.arm;
     let law = impedance(q);
     let y0: State<S> = cfg.problem.initial.map(S::cst);
     let gap = contact_gap(&q_re, cfg);
-    let rhs = |t: f64, y: &State<S>| Lagrange.rhs(&arm, &law, t, y);
+    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, S::cst(t), y);
     let event = ContactEvent {
         gap,
         budget: Default::default(),
@@ -447,7 +457,6 @@ pub(crate) fn after_contact<S: Scalar>(
     stats: Stats,
 ) -> Result<PlaneShotOf<S>, ShotError> {
     let problem = &cfg.problem;
-    let task = &problem.task;
     let arm = problem.arm;
     let t_re = t.re();
     let fail = |what| ShotError::Impossible { t: t_re, what };
@@ -457,9 +466,26 @@ pub(crate) fn after_contact<S: Scalar>(
     }
     let law = impedance(&q.map(|v| v.re()));
     energy_rule(&arm, &law, &problem.initial, &y_re).map_err(fail)?;
+    launch(cfg, [q[X_P0], q[Y_P0]], t, y, stats)
+}
+
+/// The impact and the slide after a contact at `t` (s) in arm state `y`
+/// (finite) with the puck at `p0`: the part of [`after_contact`] after the
+/// energy rule, which every scheme shares.
+pub(crate) fn launch<S: Scalar>(
+    cfg: &TaskConfig<Plane>,
+    p0: [S; 2],
+    t: S,
+    y: State<S>,
+    stats: Stats,
+) -> Result<PlaneShotOf<S>, ShotError> {
+    let problem = &cfg.problem;
+    let task = &problem.task;
+    let arm = problem.arm;
+    let t_re = t.re();
+    let fail = |what| ShotError::Impossible { t: t_re, what };
     let b = arm.mallet_position(&y);
     let v_b = arm.mallet_velocity(&y);
-    let p0 = [q[X_P0], q[Y_P0]];
     let (dx, dy) = (p0[0] - b[0], p0[1] - b[1]);
     let dist = (dx * dx + dy * dy).sqrt();
     let n = [dx / dist, dy / dist];
