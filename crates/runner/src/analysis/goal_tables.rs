@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 
 /// The suffixes of a 2-D goal's components (`x` of `x_final`).
 fn suffixes(rec: &Record) -> [String; 2] {
-    let spec = rec.manifest.task.spec();
+    let spec = rec.manifest.spec();
     [0, 1].map(|j| {
         let n = spec.goals[j].name;
         n.split('_').next().unwrap_or(n).to_string()
@@ -36,7 +36,7 @@ fn goal(l: &LevelSummary) -> Option<&GoalSummary> {
 
 /// The columns of `summary.parquet` (one row per level) for a goal of m = 2.
 pub fn columns(rec: &Record) -> Columns<LevelSummary> {
-    let spec = rec.manifest.task.spec();
+    let spec = rec.manifest.spec();
     let suffix = suffixes(rec);
     let pair = pairs(rec);
     let mut c: Columns<LevelSummary> = Columns::new();
@@ -173,7 +173,7 @@ fn fixed_ci(v: Interval) -> String {
 
 /// The human-readable `summary.md` of a goal of m = 2.
 pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
-    let spec = rec.manifest.task.spec();
+    let spec = rec.manifest.spec();
     let names = [spec.goals[0].name, spec.goals[1].name];
     let suffix = suffixes(rec);
     let goal_star = rec

@@ -492,7 +492,7 @@ impl Blocked<LevelStats> {
 /// statistics `t` and the bootstrap intervals `boot` of the covariance
 /// entries (3) and the ellipse (3).
 fn goal_summary(rec: &Record, level: usize, t: &LevelStats, boot: &[Interval]) -> GoalSummary {
-    let spec = rec.manifest.task.spec();
+    let spec = rec.manifest.spec();
     let names = [spec.goals[0].name, spec.goals[1].name];
     let p = rec.derived.predictions[level].goal();
     let linear_cov = p.map_or([f64::NAN; 3], |p| entries(&p.linear_covariance.values()));

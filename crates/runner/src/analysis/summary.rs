@@ -118,7 +118,7 @@ pub fn write_dataset_summary(ds: &Dataset, summary: &Summary) -> Result<(), Data
 /// failure class (u64), then nullable floats; every statistic with an
 /// interval is followed by `<name>_lo` and `<name>_hi`.
 pub fn columns(rec: &Record) -> Columns<LevelSummary> {
-    if rec.manifest.task.spec().m() > 1 {
+    if rec.manifest.spec().m() > 1 {
         return goal_tables::columns(rec);
     }
     let mut c: Columns<LevelSummary> = Columns::new();
@@ -226,7 +226,7 @@ pub fn warnings(rec: &Record, levels: &[LevelSummary]) -> Vec<String> {
 
 /// The human-readable `summary.md`.
 pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
-    if rec.manifest.task.spec().m() > 1 {
+    if rec.manifest.spec().m() > 1 {
         return goal_tables::markdown(rec, levels);
     }
     let name = &rec.manifest.name;

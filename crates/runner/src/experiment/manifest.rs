@@ -7,9 +7,12 @@ use crate::experiment::noise::NoiseSpec;
 use crate::experiment::raw::{RawLevels, RawManifest, RawReport};
 use crate::experiment::sequence::{Controller, SequenceSpec};
 use crate::experiment::task::TaskModel;
+use airgem_core::drive::InternalModel;
 use airgem_core::gem::Scaling;
 use airgem_core::goal::TaskConfig;
 use airgem_core::model::ModelKind;
+use airgem_core::scheme::Scheme;
+use airgem_core::task::driven::{driven_config, Driven};
 use airgem_core::task::plane::Plane;
 use airgem_core::task::{Component, TaskKind, TaskSpec, TaskVector};
 use serde_json::{json, Value};
@@ -115,8 +118,11 @@ pub struct Manifest {
     pub name: String,
     /// Free-text description.
     pub description: Option<String>,
-    /// The task (`goal`).
+    /// The task's goal (`goal`).
     pub task: TaskKind,
+    /// The control scheme (`scheme`): with the goal it makes the task
+    /// ([`Manifest::spec`]).
+    pub scheme: Scheme,
     /// The plane task's constants (the defaults for the line task, which
     /// has none; only the plane task's are part of the manifest).
     pub plane: Plane,
@@ -282,7 +288,7 @@ impl Manifest {
     /// keys sorted. Two manifests that mean the same experiment have the same
     /// canonical form (and hash).
     pub fn canonical(&self) -> Value {
-        let spec = self.task.spec();
+        let spec = self.spec();
         let comps = |v: &[f64]| -> Value {
             Value::Object(
                 spec.components
@@ -326,6 +332,12 @@ impl Manifest {
             "atol": self.atol,
             "chunk": self.chunk,
         });
+        // The impedance scheme is not written, so the canonical form (and
+        // hash) of every manifest without a scheme is what it was before
+        // schemes.
+        if let (Scheme::Predictive | Scheme::Hybrid, Some(m)) = (self.scheme, v.as_object_mut()) {
+            m.insert("scheme".to_string(), json!(self.scheme.name()));
+        }
         if let (TaskKind::Plane, Some(m)) = (self.task, v.as_object_mut()) {
             m.insert("goal".to_string(), json!(self.task.name()));
             let p = &self.plane;
@@ -533,25 +545,60 @@ impl Manifest {
     /// The task's shot configuration: model, the task's constants, target
     /// and integrator tolerances.
     pub fn task_model(&self) -> TaskModel {
-        match self.task {
-            TaskKind::Line => TaskModel::Line(self.shot_config()),
-            TaskKind::Plane => {
-                let mut cfg = TaskConfig::<Plane>::for_model(self.model);
-                cfg.problem.task = self.plane;
-                cfg.problem.target = [self.target[0], self.target[1]];
-                cfg.solver.ode.rtol = self.rtol;
-                cfg.solver.ode.atol = self.atol;
-                TaskModel::Plane(cfg)
-            }
+        let line = self.shot_config();
+        let plane = || {
+            let mut cfg = TaskConfig::<Plane>::for_model(self.model);
+            cfg.problem.task = self.plane;
+            cfg.problem.target = [self.target[0], self.target[1]];
+            cfg.solver.ode.rtol = self.rtol;
+            cfg.solver.ode.atol = self.atol;
+            cfg
+        };
+        fn driven<G: airgem_core::task::Task, K: Default>(
+            cfg: &TaskConfig<G>,
+        ) -> TaskConfig<Driven<G, K>>
+        where
+            Driven<G, K>: airgem_core::task::Task<Target = G::Target>,
+        {
+            driven_config(
+                cfg,
+                Driven {
+                    goal: cfg.problem.task,
+                    scheme: K::default(),
+                    model: InternalModel::default(),
+                    load: 0.0,
+                },
+            )
         }
+        match (self.task, self.scheme) {
+            (TaskKind::Line, Scheme::Impedance) => TaskModel::Line(line),
+            (TaskKind::Plane, Scheme::Impedance) => TaskModel::Plane(plane()),
+            (TaskKind::Line, Scheme::Predictive) => TaskModel::LinePredictive(driven(&line)),
+            (TaskKind::Line, Scheme::Hybrid) => TaskModel::LineHybrid(driven(&line)),
+            (TaskKind::Plane, Scheme::Predictive) => TaskModel::PlanePredictive(driven(&plane())),
+            (TaskKind::Plane, Scheme::Hybrid) => TaskModel::PlaneHybrid(driven(&plane())),
+        }
+    }
+
+    /// The task's names: the goal's under the scheme.
+    pub fn spec(&self) -> &'static TaskSpec {
+        self.task.spec_for(self.scheme)
+    }
+
+    /// Is this the line task under the impedance scheme, the task of the
+    /// thesis, whose own geometry, model choice and one-shot commands the
+    /// line-only code serves?
+    pub fn is_thesis_task(&self) -> bool {
+        self.task == TaskKind::Line && self.scheme == Scheme::Impedance
     }
 
     /// The GEM subset as the line task's components (empty for another
     /// task: for line-only code, which checks the task first).
     pub fn line_subset(&self) -> Vec<Component> {
-        match self.task {
-            TaskKind::Line => self.subset.iter().map(|&i| Component::ALL[i]).collect(),
-            TaskKind::Plane => Vec::new(),
+        if self.is_thesis_task() {
+            self.subset.iter().map(|&i| Component::ALL[i]).collect()
+        } else {
+            Vec::new()
         }
     }
 

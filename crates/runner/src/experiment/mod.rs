@@ -18,7 +18,7 @@ pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;
 pub use schema::{manifest_schema, manifest_schema_text, NAME_PATTERN, SHIPPED_SCHEMA_PATH};
-pub use task::{Outcome, TaskModel, TaskNoise};
+pub use task::{Effort, Outcome, TaskModel, TaskNoise};
 
 use crate::experiment::derived::{
     subset_vector, Derived, GoalPrediction, LevelPrediction, Named, NamedMatrix, Prediction,
@@ -94,12 +94,12 @@ impl Experiment {
                 .map_err(fail("solve"))?;
             check_inputs(&task, &q_star, "solve")?;
         }
-        let (noise, sigma) = manifest.noise.resolve(manifest.task, &q_star, "noise")?;
+        let (noise, sigma) = manifest.noise.resolve(manifest.spec(), &q_star, "noise")?;
         check_levels(&manifest, &sigma, "noise.sigma")?;
         let execution = match &manifest.execution_noise {
             None => None,
             Some(e) => {
-                let (model, s) = e.resolve(manifest.task, &q_star, "execution_noise")?;
+                let (model, s) = e.resolve(manifest.spec(), &q_star, "execution_noise")?;
                 check_levels(&manifest, &s, "execution_noise.sigma")?;
                 Some((model, s))
             }
@@ -268,7 +268,7 @@ fn blame(derived_path: &str) -> &'static str {
 /// multiplier 1 (`noise.sigma`), or at a level, where it must also not
 /// underflow to zero or a subnormal number (`levels`).
 fn check_levels(m: &Manifest, sigma: &[f64], sigma_path: &'static str) -> Result<(), PrepareError> {
-    let spec = m.task.spec();
+    let spec = m.spec();
     for (c, &s) in spec.components.iter().zip(sigma) {
         let c = c.name;
         if s != 0.0 && !(s * s).is_finite() {
@@ -366,7 +366,7 @@ fn derive(
     at_one: &NoiseSummary,
     predictions: Vec<LevelPrediction>,
 ) -> Derived {
-    let spec = m.task.spec();
+    let spec = m.spec();
     let goals: Vec<&str> = spec.goals.iter().map(|g| g.name).collect();
     let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
     let line = spec.m() == 1;

@@ -8,7 +8,7 @@ use crate::experiment::schema::{self, DistributionName, Sigma};
 use crate::experiment::task::TaskNoise;
 use crate::experiment::validate::not_a_component;
 use crate::experiment::PrepareError;
-use airgem_core::task::{TaskKind, TaskSpec};
+use airgem_core::task::TaskSpec;
 use airgem_sampler::Distribution;
 use schemars::JsonSchema;
 use serde::Deserialize;
@@ -181,7 +181,7 @@ impl NoiseSpec {
     /// perturbed). Errors name fields under `path`.
     pub fn resolve(
         &self,
-        task: TaskKind,
+        spec: &'static TaskSpec,
         q_star: &[f64],
         path: &'static str,
     ) -> Result<(TaskNoise, Vec<f64>), PrepareError> {
@@ -208,7 +208,7 @@ impl NoiseSpec {
             let n = rows.len();
             nalgebra::DMatrix::from_fn(n, n, |i, j| rows[i][j])
         });
-        let noise = TaskNoise::for_task(task, self.distribution, &sigma_opt, correlation).map_err(
+        let noise = TaskNoise::for_task(spec, self.distribution, &sigma_opt, correlation).map_err(
             |(in_sigma, message)| PrepareError {
                 path: if in_sigma { sigma_path } else { corr_path },
                 message,

@@ -14,7 +14,7 @@ use crate::experiment::manifest::{
 use crate::experiment::noise::RawNoise;
 use crate::experiment::schema::{
     self, ComponentName, LinearizationName, LogspaceCount, ModelName, PositiveNumber, ScaleName,
-    TaskName,
+    SchemeName, TaskName,
 };
 use crate::experiment::sequence::RawSequence;
 use airgem_core::gem::Scaling;
@@ -62,12 +62,33 @@ pub(crate) struct RawComponents {
     /// task, its y coordinate for the plane task.
     #[serde(alias = "yP0")]
     pub(crate) y_p0: Option<f64>,
+    /// The plan's final shoulder angle θ_O,f (absolute), rad (the
+    /// predictive and hybrid schemes).
+    #[serde(alias = "thOf")]
+    pub(crate) theta_o_f: Option<f64>,
+    /// The plan's final elbow angle θ_A,f (relative, θ2 − θ1), rad.
+    #[serde(alias = "thAf")]
+    pub(crate) theta_a_f: Option<f64>,
+    /// The plan's final shoulder rate ω_O,f, rad/s.
+    #[serde(alias = "wOf")]
+    pub(crate) omega_o_f: Option<f64>,
+    /// The plan's final elbow rate ω_A,f (relative), rad/s.
+    #[serde(alias = "wAf")]
+    pub(crate) omega_a_f: Option<f64>,
+    /// The plan's duration t_f, s.
+    #[serde(alias = "tf")]
+    pub(crate) t_f: Option<f64>,
 }
 
 impl RawComponents {
     /// Every field by canonical name, in declaration order.
-    fn by_name(&self) -> [(&'static str, Option<f64>); 8] {
+    fn by_name(&self) -> [(&'static str, Option<f64>); 13] {
         [
+            ("theta_o_f", self.theta_o_f),
+            ("theta_a_f", self.theta_a_f),
+            ("omega_o_f", self.omega_o_f),
+            ("omega_a_f", self.omega_a_f),
+            ("t_f", self.t_f),
             ("kappa_o", self.kappa_o),
             ("c_o", self.c_o),
             ("kappa_a", self.kappa_a),
@@ -260,6 +281,13 @@ pub(crate) struct RawManifest {
     /// obliquely; goal the rest point (x_final, y_final)). Default: `line`.
     #[schemars(with = "Option<TaskName>", extend("default" = "line"))]
     pub(crate) goal: Option<String>,
+    /// The control scheme: `impedance` (springs and dampers about rest
+    /// angles, the thesis's), `predictive` (the inverse dynamics of a
+    /// planned joint trajectory, feed-forward) or `hybrid` (predictive plus
+    /// impedance about the plan). It sets the task's components. Default:
+    /// `impedance`.
+    #[schemars(with = "Option<SchemeName>", extend("default" = "impedance"))]
+    pub(crate) scheme: Option<String>,
     /// The plane task's constants (only with `"goal": "plane"`). Default:
     /// every constant's default.
     pub(crate) plane: Option<RawPlane>,

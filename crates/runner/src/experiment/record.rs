@@ -140,7 +140,7 @@ impl Record {
         let manifest = Manifest::parse(&file.manifest.to_string())
             .map_err(|e| RecordError::Manifest(e.to_string()))?;
         let mut file = file;
-        check_keys(&mut file.derived, manifest.task.spec())?;
+        check_keys(&mut file.derived, manifest.spec())?;
         if manifest.hash() != file.manifest_hash {
             return Err(RecordError::Mismatch {
                 field: "manifest_hash",
@@ -281,7 +281,7 @@ fn cross_check(d: &Derived, manifest: &Manifest) -> Result<Manifold, RecordError
             "derived levels, shots, chunk or scaling disagree with the recorded manifest",
         ));
     }
-    let spec = manifest.task.spec();
+    let spec = manifest.spec();
     let subset = d.subset_positions(spec)?;
     if subset != manifest.subset {
         return Err(RecordError::Disagrees(

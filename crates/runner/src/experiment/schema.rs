@@ -22,6 +22,7 @@ use crate::experiment::sequence::LAWS;
 use crate::experiment::ENGINE;
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
+use airgem_core::scheme::Scheme;
 use airgem_core::task::TaskKind;
 use airgem_sampler::Distribution;
 use schemars::generate::SchemaSettings;
@@ -114,12 +115,16 @@ macro_rules! marker {
 }
 
 /// Every task's components, (canonical, short) names, each once, in the
-/// order of the tasks and then of their vectors (x_p0, the plane task's,
-/// last).
+/// order of the schemes, then of the tasks and then of their vectors (the
+/// impedance tasks' first, x_p0 the plane task's last of them; then the
+/// plan's).
 pub(crate) fn all_components() -> Vec<(&'static str, &'static str)> {
     let mut out: Vec<(&'static str, &'static str)> = Vec::new();
-    for t in TaskKind::ALL {
-        for c in t.spec().components {
+    let specs = Scheme::ALL
+        .into_iter()
+        .flat_map(|k| TaskKind::ALL.map(|t| t.spec_for(k)));
+    for spec in specs {
+        for c in spec.components {
             if !out.iter().any(|(n, _)| *n == c.name) {
                 out.push((c.name, c.short));
             }
@@ -138,7 +143,7 @@ marker! {
         s.insert(
             "description".into(),
             json!(format!(
-                "A task component, by its canonical name ({}) or the thesis's short name ({}); x_p0 is the plane task's only.",
+                "A task component, by its canonical name ({}) or the thesis's short name ({}); x_p0 is the plane task's only, the plan components (theta_o_f … t_f) the predictive and hybrid schemes' only.",
                 all.iter().map(|c| c.0).collect::<Vec<_>>().join(", "),
                 all.iter().map(|c| c.1).collect::<Vec<_>>().join(", ")
             )),
@@ -150,6 +155,11 @@ marker! {
 marker! {
     /// A task name ([`TaskKind::ALL`]).
     TaskName, "TaskName", inline = true, _g => names_schema(TaskKind::ALL.map(TaskKind::name))
+}
+
+marker! {
+    /// A control scheme's name ([`Scheme::ALL`]).
+    SchemeName, "SchemeName", inline = true, _g => names_schema(Scheme::ALL.map(Scheme::name))
 }
 
 marker! {

@@ -18,13 +18,17 @@ use airgem_core::gem::{
     default_tolerance, expand_with, hessian, quadratic_moments, solve_for_target, NoiseMoments,
 };
 use airgem_core::goal::{ShotConfig, TaskConfig};
+use airgem_core::scheme::Scheme;
 use airgem_core::task::plane::{Plane, M as PLANE_M, N as PLANE_N};
-use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector, N_TASK};
+use airgem_core::task::{
+    Line, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive, Task, TaskKind, TaskSpec,
+    TaskVector, N_TASK,
+};
 use airgem_sampler::{Distribution, NamedComponent, NoiseError, NoiseModel};
 use rand_chacha::ChaCha12Rng;
 use std::collections::HashMap;
 
-use super::task_ops::{self as ops, to_array, TaskOps};
+use super::task_ops::{self as ops, to_array};
 
 /// The most goal components of any task.
 pub const MAX_GOAL: usize = 2;
@@ -44,6 +48,18 @@ pub struct Outcome {
     pub stick: bool,
     /// Rail bounces (plane task; 0 for the line task).
     pub bounces: u64,
+    /// The joint moments' effort up to the strike (the predictive and
+    /// hybrid schemes; `None` for impedance).
+    pub effort: Option<Effort>,
+}
+
+/// What the moments of an actively driven arm cost up to the strike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Effort {
+    /// ∫ (M_O² + M_A²) dt from 0 to the strike, N² m² s.
+    pub effort: f64,
+    /// The largest |M_O| or |M_A| up to the strike, N m.
+    pub peak_moment: f64,
 }
 
 /// The task's value, gradient or Jacobian, and Hessians at a point.
@@ -72,6 +88,19 @@ pub struct GoalPredictions {
     pub complete_covariance: Vec<Vec<f64>>,
 }
 
+/// The scheme whose task `spec` names (impedance for the line and plane
+/// tasks).
+pub fn scheme_of(spec: &'static TaskSpec) -> Scheme {
+    Scheme::ALL
+        .into_iter()
+        .find(|&k| {
+            TaskKind::ALL
+                .iter()
+                .any(|t| t.spec_for(k).name == spec.name)
+        })
+        .unwrap_or_default()
+}
+
 /// A task's shot configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TaskModel {
@@ -79,6 +108,44 @@ pub enum TaskModel {
     Line(ShotConfig),
     /// The plane task.
     Plane(TaskConfig<Plane>),
+    /// The line task under the predictive scheme.
+    LinePredictive(TaskConfig<LinePredictive>),
+    /// The line task under the hybrid scheme.
+    LineHybrid(TaskConfig<LineHybrid>),
+    /// The plane task under the predictive scheme.
+    PlanePredictive(TaskConfig<PlanePredictive>),
+    /// The plane task under the hybrid scheme.
+    PlaneHybrid(TaskConfig<PlaneHybrid>),
+}
+
+/// `match` a [`TaskModel`], the line task's arm apart and every other
+/// task's through the same generic expression (each arm type-checks on
+/// its own task's configuration).
+macro_rules! dispatch {
+    ($self:expr, $cfg:ident, line => $line:expr, generic => $gen:expr) => {
+        match $self {
+            TaskModel::Line($cfg) => $line,
+            TaskModel::Plane($cfg) => $gen,
+            TaskModel::LinePredictive($cfg) => $gen,
+            TaskModel::LineHybrid($cfg) => $gen,
+            TaskModel::PlanePredictive($cfg) => $gen,
+            TaskModel::PlaneHybrid($cfg) => $gen,
+        }
+    };
+}
+
+/// Every [`TaskNoise`] through one generic expression.
+macro_rules! each_noise {
+    ($self:expr, $m:ident => $e:expr) => {
+        match $self {
+            TaskNoise::Line($m) => $e,
+            TaskNoise::Plane($m) => $e,
+            TaskNoise::N6($m) => $e,
+            TaskNoise::N7($m) => $e,
+            TaskNoise::N10($m) => $e,
+            TaskNoise::N11($m) => $e,
+        }
+    };
 }
 
 /// A task's noise model (boxed: one per experiment, and the plane's is the
@@ -89,6 +156,14 @@ pub enum TaskNoise {
     Line(Box<NoiseModel<N_TASK>>),
     /// Over the plane task's 8 components.
     Plane(Box<NoiseModel<PLANE_N>>),
+    /// Over the 6 components of the line task's predictive scheme.
+    N6(Box<NoiseModel<6>>),
+    /// Over the 7 components of the plane task's predictive scheme.
+    N7(Box<NoiseModel<7>>),
+    /// Over the 10 components of the line task's hybrid scheme.
+    N10(Box<NoiseModel<10>>),
+    /// Over the 11 components of the plane task's hybrid scheme.
+    N11(Box<NoiseModel<11>>),
 }
 
 pub(crate) fn vec2<const N: usize>(m: &[[f64; N]; N]) -> Vec<Vec<f64>> {
@@ -99,22 +174,34 @@ impl TaskModel {
     /// Which task.
     pub fn kind(&self) -> TaskKind {
         match self {
-            TaskModel::Line(_) => TaskKind::Line,
-            TaskModel::Plane(_) => TaskKind::Plane,
+            TaskModel::Line(_) | TaskModel::LinePredictive(_) | TaskModel::LineHybrid(_) => {
+                TaskKind::Line
+            }
+            TaskModel::Plane(_) | TaskModel::PlanePredictive(_) | TaskModel::PlaneHybrid(_) => {
+                TaskKind::Plane
+            }
+        }
+    }
+
+    /// Which control scheme.
+    pub fn scheme(&self) -> Scheme {
+        match self {
+            TaskModel::Line(_) | TaskModel::Plane(_) => Scheme::Impedance,
+            TaskModel::LinePredictive(_) | TaskModel::PlanePredictive(_) => Scheme::Predictive,
+            TaskModel::LineHybrid(_) | TaskModel::PlaneHybrid(_) => Scheme::Hybrid,
         }
     }
 
     /// The task's names.
     pub fn spec(&self) -> &'static TaskSpec {
-        self.kind().spec()
+        self.kind().spec_for(self.scheme())
     }
 
     /// The target (m numbers, the goal's units).
     pub fn target(&self) -> Vec<f64> {
-        match self {
-            TaskModel::Line(c) => vec![c.problem.target],
-            TaskModel::Plane(c) => c.problem.target.to_vec(),
-        }
+        dispatch!(self, c,
+            line => vec![c.problem.target],
+            generic => ops::target(c))
     }
 
     /// Shoot every task vector of `qs` (each n long, task order), in order,
@@ -126,40 +213,38 @@ impl TaskModel {
                 let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
                 let mut shots = Vec::with_capacity(v.len());
                 shoot_batch_of::<Line>(cfg, &v, &mut shots);
-                out.extend(shots.into_iter().map(|s| {
-                    s.map(|s| Outcome {
-                        goal: [s.y_final, 0.0],
-                        goal_error: [s.goal_error, 0.0],
-                        strike_time: s.strike_time,
-                        puck_speed: s.puck_speed,
-                        stick: false,
-                        bounces: 0,
-                    })
-                }));
+                out.extend(
+                    shots
+                        .iter()
+                        .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
+                );
             }
             TaskModel::Plane(cfg) => ops::shoot(cfg, qs, out),
+            TaskModel::LinePredictive(cfg) => ops::shoot(cfg, qs, out),
+            TaskModel::LineHybrid(cfg) => ops::shoot(cfg, qs, out),
+            TaskModel::PlanePredictive(cfg) => ops::shoot(cfg, qs, out),
+            TaskModel::PlaneHybrid(cfg) => ops::shoot(cfg, qs, out),
         }
     }
 
     /// Reject a task vector whose components are outside their own ranges
     /// (each on its own, before it is fitted to the arm).
     pub fn check_components(&self, q: &[f64]) -> Result<(), ShotError> {
-        match self {
-            TaskModel::Line(_) => {
+        dispatch!(self, cfg,
+            line => {
+                let _ = cfg;
                 airgem_core::ranges::validate_components(&TaskVector(to_array(q)))
-            }
-            TaskModel::Plane(cfg) => Plane::check(&to_array(q), cfg),
-        }
+            },
+            generic => ops::check(cfg, q))
     }
 
     /// Reject a task vector, or a setting of the configuration, that the
     /// task cannot shoot (a puck beyond the reach, a solver setting out of
     /// range), before anything is integrated.
     pub fn check(&self, q: &[f64]) -> Result<(), ShotError> {
-        match self {
-            TaskModel::Line(cfg) => airgem_core::goal::validate(&TaskVector(to_array(q)), cfg),
-            TaskModel::Plane(cfg) => Plane::check(&to_array(q), cfg),
-        }
+        dispatch!(self, cfg,
+            line => airgem_core::goal::validate(&TaskVector(to_array(q)), cfg),
+            generic => ops::check(cfg, q))
     }
 
     /// The value, Jacobian and Hessians at `q` (exact, by dual numbers).
@@ -174,6 +259,10 @@ impl TaskModel {
                 })
             }
             TaskModel::Plane(cfg) => ops::derivatives(cfg, q),
+            TaskModel::LinePredictive(cfg) => ops::derivatives(cfg, q),
+            TaskModel::LineHybrid(cfg) => ops::derivatives(cfg, q),
+            TaskModel::PlanePredictive(cfg) => ops::derivatives(cfg, q),
+            TaskModel::PlaneHybrid(cfg) => ops::derivatives(cfg, q),
         }
     }
 
@@ -186,6 +275,10 @@ impl TaskModel {
                 Ok((vec![g.value], vec![g.grad.to_vec()]))
             }
             TaskModel::Plane(cfg) => ops::value_and_jacobian(cfg, q),
+            TaskModel::LinePredictive(cfg) => ops::value_and_jacobian(cfg, q),
+            TaskModel::LineHybrid(cfg) => ops::value_and_jacobian(cfg, q),
+            TaskModel::PlanePredictive(cfg) => ops::value_and_jacobian(cfg, q),
+            TaskModel::PlaneHybrid(cfg) => ops::value_and_jacobian(cfg, q),
         }
     }
 
@@ -207,6 +300,10 @@ impl TaskModel {
                 Ok(s.q_star.0.to_vec())
             }
             TaskModel::Plane(cfg) => ops::solve(cfg, q0, target, vary),
+            TaskModel::LinePredictive(cfg) => ops::solve(cfg, q0, target, vary),
+            TaskModel::LineHybrid(cfg) => ops::solve(cfg, q0, target, vary),
+            TaskModel::PlanePredictive(cfg) => ops::solve(cfg, q0, target, vary),
+            TaskModel::PlaneHybrid(cfg) => ops::solve(cfg, q0, target, vary),
         }
     }
 
@@ -258,6 +355,18 @@ impl TaskModel {
                     cached(self, memo, p)
                 })
             }
+            (TaskModel::LinePredictive(_), TaskNoise::N6(model)) => {
+                ops::predictions::<6, 1>(model, q_star, d, level, &mut |p| cached(self, memo, p))
+            }
+            (TaskModel::LineHybrid(_), TaskNoise::N10(model)) => {
+                ops::predictions::<10, 1>(model, q_star, d, level, &mut |p| cached(self, memo, p))
+            }
+            (TaskModel::PlanePredictive(_), TaskNoise::N7(model)) => {
+                ops::predictions::<7, 2>(model, q_star, d, level, &mut |p| cached(self, memo, p))
+            }
+            (TaskModel::PlaneHybrid(_), TaskNoise::N11(model)) => {
+                ops::predictions::<11, 2>(model, q_star, d, level, &mut |p| cached(self, memo, p))
+            }
             _ => unreachable!("an experiment's noise is built for its own task"),
         }
     }
@@ -283,7 +392,7 @@ impl TaskNoise {
     /// not perturbed); an error says whether the sigmas (true) or the
     /// correlation is at fault, and what is wrong.
     pub fn for_task(
-        kind: TaskKind,
+        spec: &'static TaskSpec,
         distribution: Distribution,
         sigma: &[Option<f64>],
         correlation: Option<nalgebra::DMatrix<f64>>,
@@ -296,19 +405,54 @@ impl TaskNoise {
             (in_sigma, e.to_string())
         }
         let opt = |i: usize| sigma.get(i).copied().flatten();
-        match kind {
-            TaskKind::Line => NoiseModel::new(distribution, std::array::from_fn(opt), correlation)
+        fn of<const N: usize>(
+            spec: &'static TaskSpec,
+            distribution: Distribution,
+            sigma: [Option<f64>; N],
+            correlation: Option<nalgebra::DMatrix<f64>>,
+        ) -> Result<Box<NoiseModel<N>>, (bool, String)> {
+            NoiseModel::<N>::for_task(spec, distribution, sigma, correlation)
+                .map(Box::new)
+                .map_err(why)
+        }
+        if spec.name == Line::SPEC.name {
+            return NoiseModel::new(distribution, std::array::from_fn(opt), correlation)
                 .map(|m| TaskNoise::Line(Box::new(m)))
-                .map_err(why),
-            TaskKind::Plane => NoiseModel::<PLANE_N>::for_task(
-                Plane::SPEC,
+                .map_err(why);
+        }
+        Ok(match spec.n() {
+            PLANE_N => TaskNoise::Plane(of(
+                spec,
                 distribution,
                 std::array::from_fn(opt),
                 correlation,
-            )
-            .map(|m| TaskNoise::Plane(Box::new(m)))
-            .map_err(why),
-        }
+            )?),
+            6 => TaskNoise::N6(of(
+                spec,
+                distribution,
+                std::array::from_fn(opt),
+                correlation,
+            )?),
+            7 => TaskNoise::N7(of(
+                spec,
+                distribution,
+                std::array::from_fn(opt),
+                correlation,
+            )?),
+            10 => TaskNoise::N10(of(
+                spec,
+                distribution,
+                std::array::from_fn(opt),
+                correlation,
+            )?),
+            11 => TaskNoise::N11(of(
+                spec,
+                distribution,
+                std::array::from_fn(opt),
+                correlation,
+            )?),
+            n => unreachable!("no task has {n} components"),
+        })
     }
 
     /// One shot's task vector at `q_star` and `multiplier`, from the stream
@@ -322,22 +466,12 @@ impl TaskNoise {
         shot: u64,
         out: &mut Vec<f64>,
     ) {
-        match self {
-            TaskNoise::Line(m) => {
-                out.extend(m.perturb(&to_array(q_star), multiplier, seed, level, shot))
-            }
-            TaskNoise::Plane(m) => {
-                out.extend(m.perturb(&to_array(q_star), multiplier, seed, level, shot))
-            }
-        }
+        each_noise!(self, m => out.extend(m.perturb(&to_array(q_star), multiplier, seed, level, shot)))
     }
 
     /// A draw at `q_star` and `multiplier` from `rng` (n numbers).
     pub fn draw_from(&self, q_star: &[f64], multiplier: f64, rng: &mut ChaCha12Rng) -> Vec<f64> {
-        match self {
-            TaskNoise::Line(m) => m.perturb_from(&to_array(q_star), multiplier, rng).to_vec(),
-            TaskNoise::Plane(m) => m.perturb_from(&to_array(q_star), multiplier, rng).to_vec(),
-        }
+        each_noise!(self, m => m.perturb_from(&to_array(q_star), multiplier, rng).to_vec())
     }
 
     /// The mean (n), standard deviations (n) and covariance (n x n) of the
@@ -350,17 +484,14 @@ impl TaskNoise {
                 covariance: vec2(&m.covariance()),
             }
         }
-        match self {
-            TaskNoise::Line(m) => of(&m.moments_of(&to_array(q_star), multiplier)),
-            TaskNoise::Plane(m) => of(&m.moments_of(&to_array(q_star), multiplier)),
-        }
+        each_noise!(self, m => of(&m.moments_of(&to_array(q_star), multiplier)))
     }
 
     /// The line task's model, for code that runs only the line task.
     pub fn line(&self) -> Option<&NoiseModel<N_TASK>> {
         match self {
             TaskNoise::Line(m) => Some(m),
-            TaskNoise::Plane(_) => None,
+            _ => None,
         }
     }
 }

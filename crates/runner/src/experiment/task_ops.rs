@@ -11,7 +11,7 @@
 //! [`super::task`] (its bytes predate this module); every other task comes
 //! through here, so a new task needs a [`TaskOps`] impl and nothing else.
 
-use super::task::{vec2, Derivatives, GoalPredictions, Outcome};
+use super::task::{vec2, Derivatives, Effort, GoalPredictions, Outcome};
 use airgem_core::batch::{shoot_batch_of, Batched};
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::RELATIVE_STEP;
@@ -19,9 +19,11 @@ use airgem_core::gem::{
     complete_goal_moments, expand_with, hessians, jacobian, linear_goal_covariance,
     quadratic_goal_moments, solve_for_point,
 };
+use airgem_core::goal::Shot;
 use airgem_core::goal::TaskConfig;
+use airgem_core::task::driven::{self, DrivenShot};
 use airgem_core::task::plane::{self, Plane, PlaneShot};
-use airgem_core::task::Goal;
+use airgem_core::task::{Goal, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive};
 use airgem_sampler::NoiseModel;
 
 /// What the data path needs of a core task beyond its goal function: its
@@ -40,15 +42,76 @@ impl TaskOps<{ plane::N }, { plane::M }> for Plane {
     }
 
     fn outcome(s: &PlaneShot) -> Outcome {
-        Outcome {
-            goal: s.rest,
-            goal_error: s.goal_error,
-            strike_time: s.contact_time,
-            puck_speed: s.v_puck[0].hypot(s.v_puck[1]),
-            stick: s.stick,
-            bounces: s.bounces as u64,
-        }
+        plane_outcome(s)
     }
+}
+
+/// The line task's shot in the schema's terms.
+pub(crate) fn line_outcome(s: &Shot) -> Outcome {
+    Outcome {
+        goal: [s.y_final, 0.0],
+        goal_error: [s.goal_error, 0.0],
+        strike_time: s.strike_time,
+        puck_speed: s.puck_speed,
+        stick: false,
+        bounces: 0,
+        effort: None,
+    }
+}
+
+/// The plane task's shot in the schema's terms.
+fn plane_outcome(s: &PlaneShot) -> Outcome {
+    Outcome {
+        goal: s.rest,
+        goal_error: s.goal_error,
+        strike_time: s.contact_time,
+        puck_speed: s.v_puck[0].hypot(s.v_puck[1]),
+        stick: s.stick,
+        bounces: s.bounces as u64,
+        effort: None,
+    }
+}
+
+/// The plan tasks: the goal's outcome with the effort and the peak moment
+/// up to the strike.
+macro_rules! driven_ops {
+    ($ty:ty, $n:expr, $m:expr, $shot:ty, $goal_outcome:ident) => {
+        impl TaskOps<{ $n }, { $m }> for $ty {
+            fn check(q: &[f64; $n], cfg: &TaskConfig<$ty>) -> Result<(), ShotError> {
+                driven::validate(q, cfg)
+            }
+
+            fn outcome(s: &DrivenShot<$shot>) -> Outcome {
+                Outcome {
+                    effort: Some(Effort {
+                        effort: s.effort,
+                        peak_moment: s.peak_moment,
+                    }),
+                    ..$goal_outcome(&s.shot)
+                }
+            }
+        }
+    };
+}
+
+driven_ops!(LinePredictive, 6, 1, Shot, line_outcome);
+driven_ops!(LineHybrid, 10, 1, Shot, line_outcome);
+driven_ops!(PlanePredictive, 7, 2, PlaneShot, plane_outcome);
+driven_ops!(PlaneHybrid, 11, 2, PlaneShot, plane_outcome);
+
+/// Check `q` (n numbers) for `cfg`'s task.
+pub(crate) fn check<T: TaskOps<N, M>, const N: usize, const M: usize>(
+    cfg: &TaskConfig<T>,
+    q: &[f64],
+) -> Result<(), ShotError> {
+    T::check(&to_array(q), cfg)
+}
+
+/// The target of `cfg`'s task (m numbers).
+pub(crate) fn target<T: TaskOps<N, M>, const N: usize, const M: usize>(
+    cfg: &TaskConfig<T>,
+) -> Vec<f64> {
+    T::target_values(&cfg.problem.target)
 }
 
 /// The first N numbers of `v` as an array (zeros past its end: callers

@@ -15,6 +15,7 @@ use crate::experiment::raw::{
 use crate::experiment::sequence::{check_sequence_subset, SequenceSpec};
 use airgem_core::gem::Scaling;
 use airgem_core::model::ModelKind;
+use airgem_core::scheme::Scheme;
 use airgem_core::slide::Rails;
 use airgem_core::task::plane::Plane;
 use airgem_core::task::{Task, TaskKind, TaskSpec, TaskVector};
@@ -27,7 +28,8 @@ impl Manifest {
         let _ = &raw.schema;
         let name = name(raw.name.clone())?;
         let task = task(raw.goal.as_deref())?;
-        let spec = task.spec();
+        let scheme = scheme(raw.scheme.as_deref())?;
+        let spec = task.spec_for(scheme);
         let plane = plane(task, raw.plane.as_ref())?;
         let model = model(raw.model.as_deref())?;
         if task == TaskKind::Plane && model != ModelKind::Lagrange {
@@ -36,7 +38,15 @@ impl Manifest {
                 "the plane task runs the lagrange model only (the thesis model is the line task's reproduction)",
             ));
         }
-        let (q_star, target, solve) = operating_point(&raw, task)?;
+        if scheme != Scheme::Impedance && model != ModelKind::Lagrange {
+            return Err(err(
+                "model",
+                format!(
+                    "the {scheme} scheme runs the lagrange model only (the thesis model is the impedance arm's reproduction)"
+                ),
+            ));
+        }
+        let (q_star, target, solve) = operating_point(&raw, task, scheme)?;
         let noise = NoiseSpec::validate(&raw.noise, "noise", spec)?;
         let sigma = noise.sigma.clone();
         let levels = levels(raw.levels)?;
@@ -79,6 +89,7 @@ impl Manifest {
             name,
             description: raw.description,
             task,
+            scheme,
             plane,
             model,
             q_star,
@@ -129,6 +140,16 @@ fn task(goal: Option<&str>) -> Result<TaskKind, ManifestError> {
     match goal {
         None => Ok(TaskKind::Line),
         Some(g) => g.parse().map_err(|e: String| err("goal", e)),
+    }
+}
+
+/// `scheme`: the control scheme.
+fn scheme(scheme: Option<&str>) -> Result<Scheme, ManifestError> {
+    match scheme {
+        None => Ok(Scheme::default()),
+        Some(k) => k
+            .parse()
+            .map_err(|e: airgem_core::scheme::UnknownScheme| err("scheme", e.to_string())),
     }
 }
 
@@ -219,11 +240,15 @@ fn target_of(path: &str, t: &RawTarget, task: TaskKind) -> Result<Vec<f64>, Mani
 type OperatingPoint = (Vec<f64>, Vec<f64>, Option<SolveSpec>);
 
 /// `q_star`, `target` and `solve`.
-fn operating_point(raw: &RawManifest, task: TaskKind) -> Result<OperatingPoint, ManifestError> {
-    let spec = task.spec();
-    let mut q_star = match task {
-        TaskKind::Line => TaskVector::TABLE3.0.to_vec(),
-        TaskKind::Plane => Plane::default_q(),
+fn operating_point(
+    raw: &RawManifest,
+    task: TaskKind,
+    scheme: Scheme,
+) -> Result<OperatingPoint, ManifestError> {
+    let spec = task.spec_for(scheme);
+    let mut q_star = match (task, scheme) {
+        (TaskKind::Line, Scheme::Impedance) => TaskVector::TABLE3.0.to_vec(),
+        _ => task.default_q_for(scheme),
     };
     if let Some(q) = &raw.q_star {
         let given = q

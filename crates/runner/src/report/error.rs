@@ -49,6 +49,13 @@ pub enum ReportError {
         /// The task's name.
         task: &'static str,
     },
+    /// The folder's experiment runs a predictive or hybrid scheme, whose
+    /// report this release does not draw.
+    #[error("the {task} task has no report in this release (its summary.md and summary.parquet are written)")]
+    UnsupportedScheme {
+        /// The task's name (e.g. `line-predictive`).
+        task: &'static str,
+    },
     /// The bundled font could not be registered with the plotting library.
     #[error("the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
     Font,

@@ -231,6 +231,11 @@ pub fn default_level(levels: usize) -> usize {
 /// has none (a plane sequence experiment).
 pub fn draws(rec: &crate::experiment::Record) -> Result<(), ReportError> {
     let task = rec.manifest.task;
+    if rec.manifest.scheme != airgem_core::scheme::Scheme::Impedance {
+        return Err(ReportError::UnsupportedScheme {
+            task: rec.manifest.spec().name,
+        });
+    }
     if task != airgem_core::task::TaskKind::Line && rec.manifest.sequence().is_some() {
         return Err(ReportError::Unsupported { task: task.name() });
     }
@@ -320,6 +325,7 @@ impl Canvas<'_> {
 /// [`finish`].
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
+    draws(ds.record())?;
     let task = ds.record().manifest.task;
     if task != airgem_core::task::TaskKind::Line {
         // The plane task's shot experiments have their own report; its

@@ -6,9 +6,11 @@
 //! schema's fields in its order, so what is written is what is read.
 
 use crate::experiment::plan::Chunk;
+use crate::experiment::task::scheme_of;
 use crate::store::parquet_file::{Column, Kind, Values};
 use crate::store::schema::{known_status, Field, RowLayout, RowsError, Schema};
 use airgem_core::gem::ManifoldSplit;
+use airgem_core::scheme::Scheme;
 use airgem_core::status::Status;
 use airgem_core::task::{Line, Task, TaskSpec};
 
@@ -62,6 +64,12 @@ pub struct Rows {
     pub stick: Vec<Option<u32>>,
     /// Shots of a task with m > 1: rail bounces.
     pub bounces: Vec<Option<u32>>,
+    /// Shots of a predictive or hybrid task: ∫ (M_O² + M_A²) dt up to the
+    /// strike, N² m² s (None if the shot failed).
+    pub effort: Vec<Option<f64>>,
+    /// Shots of a predictive or hybrid task: the largest |M_O| or |M_A| up
+    /// to the strike, N m (None if the shot failed).
+    pub peak_moment: Vec<Option<f64>>,
     /// Trials: |u_k|, the size of the correction applied after trial k in
     /// scaled coordinates (dimensionless; 0 after a failed trial).
     pub correction: Vec<f64>,
@@ -97,6 +105,11 @@ impl Rows {
         let m = spec.m();
         let extra = if m > 1 { m } else { 0 };
         let plane_shots = if m > 1 { shots } else { 0 };
+        let driven_shots = if scheme_of(spec) == Scheme::Impedance {
+            0
+        } else {
+            shots
+        };
         fn cols<T>(k: usize, cap: usize) -> Vec<Vec<T>> {
             (0..k).map(|_| Vec::with_capacity(cap)).collect()
         }
@@ -120,6 +133,8 @@ impl Rows {
             puck_speed: Vec::with_capacity(shots),
             stick: Vec::with_capacity(plane_shots),
             bounces: Vec::with_capacity(plane_shots),
+            effort: Vec::with_capacity(driven_shots),
+            peak_moment: Vec::with_capacity(driven_shots),
             correction: Vec::with_capacity(trials),
             status: Vec::with_capacity(n),
         }
@@ -202,6 +217,10 @@ impl Rows {
                         self.bounces
                             .push(Some(u32::try_from(o.bounces).unwrap_or(u32::MAX)));
                     }
+                    if let Some(e) = o.effort {
+                        self.effort.push(Some(e.effort));
+                        self.peak_moment.push(Some(e.peak_moment));
+                    }
                 }
             }
             None => {
@@ -218,6 +237,10 @@ impl Rows {
                     if m > 1 {
                         self.stick.push(None);
                         self.bounces.push(None);
+                    }
+                    if scheme_of(self.spec) != Scheme::Impedance {
+                        self.effort.push(None);
+                        self.peak_moment.push(None);
                     }
                 }
             }
@@ -274,6 +297,8 @@ impl Rows {
         join(&mut self.puck_speed, &mut other.puck_speed);
         join(&mut self.stick, &mut other.stick);
         join(&mut self.bounces, &mut other.bounces);
+        join(&mut self.effort, &mut other.effort);
+        join(&mut self.peak_moment, &mut other.peak_moment);
         join(&mut self.correction, &mut other.correction);
         join(&mut self.status, &mut other.status);
     }
@@ -303,6 +328,8 @@ impl Rows {
                     Field::PuckSpeed => Values::OptionalF64(&self.puck_speed),
                     Field::Stick => Values::OptionalU32(&self.stick),
                     Field::Bounces => Values::OptionalU32(&self.bounces),
+                    Field::Effort => Values::OptionalF64(&self.effort),
+                    Field::PeakMoment => Values::OptionalF64(&self.peak_moment),
                     Field::Correction => Values::F64(&self.correction),
                     Field::Status => Values::Status(&self.status),
                 };
@@ -336,6 +363,8 @@ impl Rows {
                     Field::GoalError => rows.goal_error = v,
                     Field::GoalErrorPart(j) => rows.goal_error_parts[j] = v,
                     Field::StrikeTime => rows.strike_time = v,
+                    Field::Effort => rows.effort = v,
+                    Field::PeakMoment => rows.peak_moment = v,
                     _ => rows.puck_speed = v,
                 },
                 (Kind::OptionalF64, _, _) => return Err(wrong("a nullable float column")),

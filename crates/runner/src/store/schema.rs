@@ -12,9 +12,11 @@
 //! first in both layouts' middle, in the same order: the task vector, the
 //! outcome, the GEM split, the status.
 
+use crate::experiment::task::scheme_of;
 pub use crate::store::error::RowsError;
 use crate::store::parquet_file::Kind;
 pub use crate::store::rows::Rows;
+use airgem_core::scheme::Scheme;
 use airgem_core::status::Status;
 use airgem_core::task::{Line, Task, TaskSpec};
 use std::ops::{Deref, DerefMut};
@@ -69,6 +71,12 @@ pub enum Field {
     Stick,
     /// Rail bounces (shots, m > 1: the plane task).
     Bounces,
+    /// The joint moments' effort up to the strike (shots of the predictive
+    /// and hybrid schemes).
+    Effort,
+    /// The largest joint moment up to the strike (shots of the predictive
+    /// and hybrid schemes).
+    PeakMoment,
     /// The size of the correction after the trial (trials).
     Correction,
     /// `ok` or the failure class.
@@ -122,6 +130,9 @@ impl Schema {
                 if m > 1 {
                     fields.extend([Field::Stick, Field::Bounces]);
                 }
+                if scheme_of(spec) != Scheme::Impedance {
+                    fields.extend([Field::Effort, Field::PeakMoment]);
+                }
             }
             RowLayout::Trials => fields.push(Field::Correction),
         }
@@ -170,6 +181,8 @@ impl Schema {
             Field::PuckSpeed => "puck_speed".into(),
             Field::Stick => "stick".into(),
             Field::Bounces => "bounces".into(),
+            Field::Effort => "effort".into(),
+            Field::PeakMoment => "peak_moment".into(),
             Field::Correction => "correction".into(),
             Field::Status => "status".into(),
         }
@@ -185,7 +198,9 @@ impl Schema {
             | Field::GoalError
             | Field::GoalErrorPart(_)
             | Field::StrikeTime
-            | Field::PuckSpeed => Kind::OptionalF64,
+            | Field::PuckSpeed
+            | Field::Effort
+            | Field::PeakMoment => Kind::OptionalF64,
             Field::Stick | Field::Bounces => Kind::OptionalU32,
             Field::Status => Kind::Utf8,
             _ => Kind::F64,

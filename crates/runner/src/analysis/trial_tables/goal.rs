@@ -19,7 +19,7 @@ use std::fmt::Write as _;
 
 /// The suffix of goal component `j`'s columns (`x` of `x_final`).
 fn suffix(rec: &Record, j: usize) -> &'static str {
-    let name = rec.manifest.task.spec().goals[j].name;
+    let name = rec.manifest.spec().goals[j].name;
     name.split('_').next().unwrap_or(name)
 }
 
@@ -137,7 +137,7 @@ fn gain_table(s: &mut String, rows: &[TrialSummary], m: usize) {
 /// The header line: task, model, goal at q*, target, sensitivities.
 fn header(s: &mut String, rec: &Record) {
     let m = &rec.manifest;
-    let spec = m.task.spec();
+    let spec = m.spec();
     let list = |v: &[f64], digits: usize| {
         v.iter()
             .map(|x| format!("{x:.digits$}"))

@@ -10,9 +10,9 @@ use std::path::Path;
 fn cli_error(e: ReportError) -> CliError {
     match e {
         ReportError::Dataset(d) => CliError::from(d),
-        ReportError::NoSuchLevel { .. } | ReportError::Unsupported { .. } => {
-            CliError::input(format!("report: {e}"))
-        }
+        ReportError::NoSuchLevel { .. }
+        | ReportError::Unsupported { .. }
+        | ReportError::UnsupportedScheme { .. } => CliError::input(format!("report: {e}")),
         other => CliError::runtime(format!("report: {other}")),
     }
 }
