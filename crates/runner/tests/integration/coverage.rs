@@ -235,6 +235,7 @@ fn plane_rows(exp: &Experiment, replication: u64) -> Rows {
             puck_speed: 1.0,
             stick: false,
             bounces: 0,
+            effort: None,
         }));
         r.status.push(airgem_core::status::Status::Ok);
     }

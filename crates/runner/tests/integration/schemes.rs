@@ -1,0 +1,373 @@
+//! The predictive and hybrid schemes through the whole data path: their
+//! manifests (the scheme's components by name, field-path errors, the
+//! scheme in the identity only when it is not impedance), their Parquet
+//! rows (the plan components, `effort` and `peak_moment`), each row against
+//! the core's one-shot result, the summary against a recomputation from the
+//! rows and against the linear prediction from the exact Jacobian through
+//! the plan, a solve for a plane target, bit identity across threads and
+//! shards, and the report they do not have yet.
+
+use airgem_core::task::{LineHybrid, LinePredictive, PlaneHybrid};
+use airgem_runner::analysis::summarize;
+use airgem_runner::experiment::{Manifest, TaskModel};
+use airgem_runner::store::{Dataset, Rows};
+use serde_json::{json, Value};
+use std::path::Path;
+use tempfile::TempDir;
+
+use crate::common::*;
+
+/// A predictive line sweep: the plan's end and the puck perturbed.
+fn predictive(shots: u64) -> Value {
+    json!({
+        "name": "scheme-predictive",
+        "scheme": "predictive",
+        "noise": {"sigma": {"theta_o_f": 1e-3, "omega_o_f": 1e-3, "t_f": 1e-3, "y_p0": 1e-3},
+                  "relative": true},
+        "levels": [1.0, 3.0],
+        "shots": shots,
+        "chunk": 100,
+        "seed": 24
+    })
+}
+
+/// A hybrid plane sweep solved for an off-axis target by varying the plan.
+fn hybrid_plane(shots: u64) -> Value {
+    json!({
+        "name": "scheme-hybrid-plane",
+        "scheme": "hybrid",
+        "goal": "plane",
+        "target": [1.5, 5.0],
+        "solve": {"vary": ["omega_o_f", "theta_a_f"]},
+        "noise": {"sigma": {"theta_o_f": 1e-3, "omega_o_f": 1e-3, "t_f": 1e-3, "kappa_o": 1e-2,
+                            "c_a": 1e-2, "x_p0": 1e-3, "y_p0": 1e-3},
+                  "relative": true},
+        "levels": [1.0],
+        "shots": shots,
+        "chunk": 100,
+        "seed": 25
+    })
+}
+
+fn parse_err(m: &Value) -> String {
+    Manifest::parse(&m.to_string())
+        .err()
+        .unwrap_or_else(|| panic!("accepted: {m}"))
+        .to_string()
+}
+
+/// Every shot row of `out`, level by level, through the validating reader.
+fn level_rows(out: &Path) -> Vec<Rows> {
+    let ds = Dataset::open(out).unwrap();
+    let plan = *ds.plan();
+    (0..ds.record().levels().len())
+        .map(|level| {
+            let mut rows: Option<Rows> = None;
+            for k in 0..plan.chunks_per_level() {
+                let r = ds.read_part(&plan.chunk(level, k)).unwrap();
+                match &mut rows {
+                    None => rows = Some(r),
+                    Some(a) => a.append(r),
+                }
+            }
+            rows.unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn scheme_manifests_name_the_field_and_the_schemes_components() {
+    let with = |ptr: &str, v: Value| set_field(predictive(100), ptr, v);
+    let cases: Vec<(Value, &str, &str)> = vec![
+        (with("/scheme", json!("feedforward")), "manifest field 'scheme'", "unknown scheme 'feedforward' (expected 'impedance', 'predictive' or 'hybrid')"),
+        (with("/model", json!("thesis")), "manifest field 'model'", "the predictive scheme runs the lagrange model only"),
+        (
+            with("/noise/sigma/kappa_o", json!(1e-3)),
+            "manifest field 'noise.sigma.kappa_o'",
+            "kappa_o is not a component of the line-predictive task (its components: theta_o_f, theta_a_f, omega_o_f, omega_a_f, t_f, y_p0)",
+        ),
+        (
+            with("/q_star/theta_o0", json!(0.1)),
+            "manifest field 'q_star.theta_o0'",
+            "not a component of the line-predictive task",
+        ),
+        (
+            with("/solve", json!({"vary": "kappa_a"})),
+            "manifest field 'solve.vary'",
+            "unknown task component 'kappa_a'",
+        ),
+        // The impedance task has no plan components, and says so.
+        (
+            with_field("/noise/sigma/t_f", json!(1e-3)),
+            "manifest field 'noise.sigma.t_f'",
+            "t_f is not a component of the line task",
+        ),
+    ];
+    for (m, path, what) in cases {
+        let e = parse_err(&m);
+        assert!(e.starts_with(path) && e.contains(what), "{m}\n -> {e}");
+    }
+    // Short names mean the same components.
+    let short = predictive(100)
+        .to_string()
+        .replace("\"theta_o_f\"", "\"thOf\"")
+        .replace("\"t_f\"", "\"tf\"");
+    let m = Manifest::parse(&predictive(100).to_string()).unwrap();
+    assert_eq!(Manifest::parse(&short).unwrap().hash(), m.hash());
+    // The scheme is part of the identity, and written only when it is not
+    // impedance: an explicit "impedance" is the manifest without it.
+    assert_eq!(m.identity()["scheme"], json!("predictive"));
+    let again = Manifest::parse(&m.canonical_text()).unwrap();
+    assert_eq!((again.hash(), &again), (m.hash(), &m));
+    let plain = Manifest::parse(&minimal_manifest().to_string()).unwrap();
+    let explicit =
+        Manifest::parse(&set_field(minimal_manifest(), "/scheme", json!("impedance")).to_string())
+            .unwrap();
+    assert_eq!(plain.identity()["scheme"], Value::Null);
+    assert_eq!(explicit.canonical_text(), plain.canonical_text());
+    let hybrid =
+        Manifest::parse(&set_field(predictive(100), "/scheme", json!("hybrid")).to_string())
+            .unwrap();
+    assert_ne!(hybrid.identity_hash(), m.identity_hash());
+}
+
+#[test]
+fn a_bad_scheme_manifest_exits_2_and_creates_nothing() {
+    let tmp = TempDir::new().unwrap();
+    let out = tmp.path().join("out");
+    for (i, bad) in [
+        set_field(predictive(100), "/scheme", json!("feedforward")),
+        set_field(predictive(100), "/noise/sigma/kappa_o", json!(1e-3)),
+        // A plan the arm cannot follow to any strike: t_f <= 0.
+        set_field(predictive(100), "/q_star", json!({"t_f": -0.1})),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let m = write_manifest(tmp.path(), &format!("m{i}.json"), bad);
+        let o = run(&m, &out, &[]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+        assert_one_line_error(&o, "manifest field");
+        assert!(!out.exists(), "case {i} created OUT");
+    }
+}
+
+#[test]
+fn a_predictive_run_writes_its_columns_and_every_row_is_the_one_shot_result() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &predictive(400));
+    let out = tmp.path().join("out");
+    let stdout = run_ok(&m, &out, &["--threads", "2"]);
+    assert!(
+        stdout.contains("report: not drawn: the line-predictive task has no report"),
+        "{stdout}"
+    );
+    let o = airgem(&["report", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert_ok(&airgem(&["verify", s(&out)]), "verify");
+    let rows = level_rows(&out);
+    let names = rows[0].schema().names();
+    let want = [
+        "noise",
+        "shot",
+        "theta_o_f",
+        "theta_a_f",
+        "omega_o_f",
+        "omega_a_f",
+        "t_f",
+        "y_p0",
+        "y_final",
+        "goal_error",
+        "normal",
+        "tangent",
+        "t1",
+        "t2",
+        "t3",
+        "linear_error",
+        "strike_time",
+        "puck_speed",
+        "effort",
+        "peak_moment",
+        "status",
+    ];
+    assert_eq!(names, want.map(String::from).to_vec());
+    let ds = Dataset::open(&out).unwrap();
+    let rec = ds.record();
+    let TaskModel::LinePredictive(cfg) = rec.manifest.task_model() else {
+        panic!("a line-predictive task")
+    };
+    let mut ok = 0;
+    for r in &rows {
+        for i in 0..r.len() {
+            let q: [f64; 6] = r.q_at(i).try_into().unwrap();
+            match LinePredictive::shoot(&q, &cfg) {
+                Ok(shot) => {
+                    ok += 1;
+                    assert!(r.is_ok(i));
+                    assert_eq!(r.goal[0][i].unwrap().to_bits(), shot.shot.y_final.to_bits());
+                    assert_eq!(r.effort[i].unwrap().to_bits(), shot.effort.to_bits());
+                    assert_eq!(
+                        r.peak_moment[i].unwrap().to_bits(),
+                        shot.peak_moment.to_bits()
+                    );
+                    assert_eq!(
+                        r.strike_time[i].unwrap().to_bits(),
+                        shot.shot.strike_time.to_bits()
+                    );
+                    assert!(shot.effort > 0.0 && shot.peak_moment > 0.0);
+                }
+                Err(e) => {
+                    assert_eq!(r.status[i], e.status());
+                    assert_eq!((r.effort[i], r.peak_moment[i]), (None, None));
+                }
+            }
+        }
+    }
+    assert_eq!(ok, 800, "the small plan noise leaves every shot ok");
+    // The summary is the rows' statistics, and at this noise the Monte
+    // Carlo std is the linear prediction from the exact Jacobian through
+    // the plan and its inverse dynamics, within its interval.
+    let sum = summarize(&ds).unwrap();
+    for (level, (l, r)) in sum.iter().zip(&rows).enumerate() {
+        let e: Vec<f64> = r.goal_error.iter().map(|v| v.unwrap()).collect();
+        let n = e.len() as f64;
+        let mean = e.iter().sum::<f64>() / n;
+        let sd = (e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (m, s_) = (l.mean_goal_error.unwrap(), l.std_goal_error.unwrap());
+        assert!(
+            (m - mean).abs() <= 1e-12 * mean.abs(),
+            "level {level}: mean {m} vs {mean}"
+        );
+        assert!(
+            (s_ - sd).abs() <= 1e-10 * sd,
+            "level {level}: std {s_} vs {sd}"
+        );
+        let (lo, hi) = l.mc_over_linear_ci.unwrap();
+        assert!(
+            lo <= 1.0 && 1.0 <= hi,
+            "level {level}: MC/linear interval [{lo}, {hi}]"
+        );
+        assert!(l.linear_std > 0.0);
+    }
+}
+
+#[test]
+fn a_predictive_dataset_is_identical_across_threads_and_shards() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &predictive(300));
+    let one = tmp.path().join("one");
+    let two = tmp.path().join("two");
+    let sharded = tmp.path().join("sharded");
+    run_no_report_ok(&m, &one, &["--threads", "1"]);
+    run_no_report_ok(&m, &two, &["--threads", "2"]);
+    assert_same_dataset(&one, &two);
+    for k in 0..3 {
+        let spec = format!("{k}/3");
+        run_no_report_ok(&m, &sharded, &["--shard", &spec, "--threads", "1"]);
+    }
+    assert_ok(&airgem(&["summarize", s(&sharded)]), "summarize");
+    assert_same_dataset_files(&one, &sharded);
+}
+
+#[test]
+fn a_hybrid_plane_run_is_solved_for_its_target_and_its_rows_are_the_one_shot_results() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest(tmp.path(), "m.json", &hybrid_plane(300));
+    let out = tmp.path().join("out");
+    run_no_report_ok(&m, &out, &[]);
+    let ds = Dataset::open(&out).unwrap();
+    let rec = ds.record();
+    let goal_star = rec.derived.goal_star.as_ref().unwrap().values();
+    assert!(
+        (goal_star[0] - 1.5).hypot(goal_star[1] - 5.0) < 1e-6,
+        "f(q*) = {goal_star:?}"
+    );
+    let TaskModel::PlaneHybrid(cfg) = rec.manifest.task_model() else {
+        panic!("a plane-hybrid task")
+    };
+    let rows = level_rows(&out);
+    let r = &rows[0];
+    let names = r.schema().names();
+    for c in [
+        "theta_o_f",
+        "t_f",
+        "kappa_o",
+        "c_a",
+        "x_p0",
+        "x_final",
+        "n1",
+        "n2",
+        "stick",
+        "effort",
+        "peak_moment",
+    ] {
+        assert!(names.iter().any(|n| n == c), "{c} in {names:?}");
+    }
+    let mut ok = 0;
+    for i in 0..r.len() {
+        let q: [f64; 11] = r.q_at(i).try_into().unwrap();
+        if let Ok(shot) = PlaneHybrid::shoot(&q, &cfg) {
+            ok += 1;
+            assert_eq!(r.goal[0][i].unwrap().to_bits(), shot.shot.rest[0].to_bits());
+            assert_eq!(r.goal[1][i].unwrap().to_bits(), shot.shot.rest[1].to_bits());
+            assert_eq!(r.effort[i].unwrap().to_bits(), shot.effort.to_bits());
+        }
+    }
+    assert!(ok > 250, "{ok} of 300 ok");
+    // The summary's covariance of the goal error is the rows'.
+    let sum = summarize(&ds).unwrap();
+    let g = sum[0].goal.as_ref().unwrap();
+    let pts: Vec<(f64, f64)> = (0..r.len())
+        .filter(|&i| r.is_ok(i))
+        .map(|i| (r.goal[0][i].unwrap(), r.goal[1][i].unwrap()))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let cxy = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / (n - 1.0);
+    let got = g.cov.unwrap()[1];
+    assert!(
+        (got - cxy).abs() <= 1e-9 * cxy.abs().max(1e-12),
+        "cov_xy {got} vs {cxy}"
+    );
+}
+
+#[test]
+fn a_hybrid_line_tasks_jacobian_through_the_plan_predicts_its_monte_carlo_spread() {
+    // Every hybrid component perturbed: the plan, the gains about it and
+    // the puck; the summary's MC/linear ratio (exact Jacobian by dual
+    // numbers through the plan, the inverse dynamics and the feedback)
+    // covers 1, and the core's one-shot results are the rows.
+    let tmp = TempDir::new().unwrap();
+    let man = json!({
+        "name": "scheme-hybrid-line",
+        "scheme": "hybrid",
+        "noise": {"sigma": {"theta_o_f": 1e-3, "theta_a_f": 1e-3, "omega_o_f": 1e-3, "omega_a_f": 1e-3,
+                            "t_f": 1e-3, "kappa_o": 1e-3, "c_o": 1e-3, "kappa_a": 1e-3, "c_a": 1e-3,
+                            "y_p0": 1e-3},
+                  "relative": true},
+        "levels": [1.0],
+        "shots": 1000,
+        "chunk": 250,
+        "seed": 26
+    });
+    let m = write_manifest(tmp.path(), "m.json", &man);
+    let out = tmp.path().join("out");
+    run_no_report_ok(&m, &out, &[]);
+    let ds = Dataset::open(&out).unwrap();
+    let TaskModel::LineHybrid(cfg) = ds.record().manifest.task_model() else {
+        panic!("a line-hybrid task")
+    };
+    let sum = summarize(&ds).unwrap();
+    assert_eq!(sum[0].ok, 1000);
+    let (lo, hi) = sum[0].mc_over_linear_ci.unwrap();
+    assert!(lo <= 1.0 && 1.0 <= hi, "MC/linear interval [{lo}, {hi}]");
+    let r = &level_rows(&out)[0];
+    for i in (0..r.len()).step_by(97) {
+        let q: [f64; 10] = r.q_at(i).try_into().unwrap();
+        let shot = LineHybrid::shoot(&q, &cfg).unwrap();
+        assert_eq!(r.goal[0][i].unwrap().to_bits(), shot.shot.y_final.to_bits());
+    }
+}
