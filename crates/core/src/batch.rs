@@ -305,18 +305,17 @@ pub trait Batched: Task {
     /// How near the mallet is to the contact in state `y` (smaller is
     /// nearer; its minimum over the step ends goes into a miss's message).
     fn nearness<V: Lane>(arm: &Arm, g: &Self::Geometry<V>, y: &[V; 4]) -> V;
-    /// Can the step from (`t`, `y`) to `y1` of size `h` with stages `k`
-    /// hold the contact? `rhs` is the lanes' right-hand side f(t, y).
-    /// (Costs 2 right-hand-side evaluations.)
-    #[allow(clippy::too_many_arguments)]
-    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    /// Can the step from `y` to `y1` of size `h` hold the contact? `ke`
+    /// are its 13 stage derivatives and the dense output's stages 13 and
+    /// 14, `ys15` the state of stage 15 (`extra_stages`, which costs the
+    /// 2 right-hand-side evaluations).
+    fn may_contact<V: Lane>(
         arm: &Arm,
-        rhs: &R,
         g: &Self::Geometry<V>,
-        t: V,
         y: &[V; 4],
         y1: &[V; 4],
-        k: &[[V; 4]; 13],
+        ke: &[[V; 4]; 15],
+        ys15: &[V; 4],
         h: V,
     ) -> V::Mask;
     /// The exact search of one step's dense output.
@@ -417,17 +416,16 @@ impl Batched for Line {
         wrap_abs(y[0] - y[2])
     }
     #[inline(always)]
-    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    fn may_contact<V: Lane>(
         _arm: &Arm,
-        rhs: &R,
         g: &LineGap<V>,
-        t: V,
         y: &[V; 4],
         y1: &[V; 4],
-        k: &[[V; 4]; 13],
+        ke: &[[V; 4]; 15],
+        ys15: &[V; 4],
         h: V,
     ) -> V::Mask {
-        may_strike(rhs, t, y, y1, k, h, g.lo, g.hi)
+        may_strike(y, y1, ke, ys15, h, g.lo, g.hi)
     }
     fn search(
         _arm: &Arm,
@@ -545,17 +543,15 @@ impl Batched for Plane {
         dx * dx + dy * dy
     }
     #[inline(always)]
-    fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+    fn may_contact<V: Lane>(
         arm: &Arm,
-        rhs: &R,
         g: &PlaneGap<V>,
-        t: V,
         y: &[V; 4],
         y1: &[V; 4],
-        k: &[[V; 4]; 13],
+        ke: &[[V; 4]; 15],
+        ys15: &[V; 4],
         h: V,
     ) -> V::Mask {
-        let (ke, ys15) = extra_stages(rhs, t, y, k, h);
         let hull = |c: usize| {
             let mut kd = [V::splat(0.0); 16];
             for j in 0..15 {
@@ -651,8 +647,11 @@ fn combine<V: Lane>(y: &[V; 4], h: V, s: usize, k: &[[V; 4]]) -> [V; 4] {
 /// the stages' angular velocities: the derivatives of stages 0..15 and
 /// stage 15's state.
 #[inline(always)]
-fn extra_stages<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
-    rhs: &R,
+#[allow(clippy::too_many_arguments)]
+fn extra_stages<T: Batched, V: Lane>(
+    arm: &Arm,
+    field: &T::Field<V>,
+    top: V,
     t: V,
     y: &[V; 4],
     k: &[[V; 4]; 13],
@@ -662,9 +661,9 @@ fn extra_stages<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
     let mut ke = [[zero; 4]; 15];
     ke[..13].copy_from_slice(k);
     let ys = combine(y, h, 13, &ke);
-    ke[13] = rhs(t + h * C[13], &ys);
+    ke[13] = T::rhs(arm, field, (t + h * C[13]).min(top), &ys);
     let ys = combine(y, h, 14, &ke);
-    ke[14] = rhs(t + h * C[14], &ys);
+    ke[14] = T::rhs(arm, field, (t + h * C[14]).min(top), &ys);
     let ys15 = combine(y, h, 15, &ke);
     (ke, ys15)
 }
@@ -737,18 +736,16 @@ fn polynomial_hull<V: Lane>(d0: V, f0: V, kd: &[V; 16], h: V) -> (V, V, V) {
 /// full dense output is not built.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn may_strike<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
-    rhs: &R,
-    t: V,
+fn may_strike<V: Lane>(
     y: &[V; 4],
     y1: &[V; 4],
-    k: &[[V; 4]; 13],
+    ke: &[[V; 4]; 15],
+    ys15: &[V; 4],
     h: V,
     lo: V,
     hi: V,
 ) -> V::Mask {
     let zero = V::splat(0.0);
-    let (ke, ys15) = extra_stages(rhs, t, y, k, h);
     // d-components of the 16 stage derivatives.
     let mut kd = [zero; 16];
     for j in 0..15 {
@@ -1004,8 +1001,9 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         let last = t_end.le(ln.t + ln.h);
         let h_try = V::select(last, t_end - ln.t, ln.h);
         let top = ln.seg_top;
-        let rhs = |t: V, y: &[V; 4]| T::rhs(&arm, &ln.field, t.min(top), y);
-        let (y1, k, err) = attempt(&rhs, ln.t, &ln.y, &ln.fy, h_try, opts.rtol, opts.atol);
+        let (y1, k, err) = attempt::<T, V>(
+            &arm, &ln.field, top, ln.t, &ln.y, &ln.fy, h_try, opts.rtol, opts.atol,
+        );
         ln.steps = ln.steps + 1.0;
         ln.rhs = ln.rhs + 12.0;
         let y1_finite = V::and(
@@ -1035,7 +1033,8 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
         // An accepted step evaluates 2 stages more for the angles' dense output.
         let maybe = if V::any(accept) {
             ln.rhs = ln.rhs + V::select(accept, V::splat(2.0), zero);
-            T::may_contact(&arm, &rhs, &ln.geometry, ln.t, &ln.y, &y1, &k, h_try)
+            let (ke, ys15) = extra_stages::<T, V>(&arm, &ln.field, top, ln.t, &ln.y, &k, h_try);
+            T::may_contact(&arm, &ln.geometry, &ln.y, &y1, &ke, &ys15, h_try)
         } else {
             V::mask_from(|_| false)
         };
@@ -1136,8 +1135,10 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
 /// derivatives and the scaled error norm.
 #[inline(always)]
 #[allow(clippy::type_complexity)]
-fn attempt<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
-    rhs: &R,
+fn attempt<T: Batched, V: Lane>(
+    arm: &Arm,
+    field: &T::Field<V>,
+    top: V,
     t: V,
     y: &[V; 4],
     f0: &[V; 4],
@@ -1152,10 +1153,10 @@ fn attempt<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
     // of `ode::dop853::attempt`).
     for s in 1..12 {
         let ys = combine(y, h, s, &k);
-        k[s] = rhs(t + h * C[s], &ys);
+        k[s] = T::rhs(arm, field, (t + h * C[s]).min(top), &ys);
     }
     let y1 = combine(y, h, 12, &k);
-    k[12] = rhs(t + h, &y1);
+    k[12] = T::rhs(arm, field, (t + h).min(top), &y1);
 
     let mut e5 = zero;
     let mut e3 = zero;

@@ -983,17 +983,16 @@ macro_rules! plan_task {
                 <$goal as Batched>::nearness(arm, g, y)
             }
             #[inline(always)]
-            fn may_contact<V: Lane, R: Fn(V, &[V; 4]) -> [V; 4]>(
+            fn may_contact<V: Lane>(
                 arm: &Arm,
-                rhs: &R,
                 g: &Self::Geometry<V>,
-                t: V,
                 y: &[V; 4],
                 y1: &[V; 4],
-                k: &[[V; 4]; 13],
+                ke: &[[V; 4]; 15],
+                ys15: &[V; 4],
                 h: V,
             ) -> V::Mask {
-                <$goal as Batched>::may_contact(arm, rhs, g, t, y, y1, k, h)
+                <$goal as Batched>::may_contact(arm, g, y, y1, ke, ys15, h)
             }
             fn search(
                 arm: &Arm,
