@@ -1134,7 +1134,7 @@ fn run<T: Batched, V: Lane>(cfg: &TaskConfig<T>, qs: &[T::Vector], emit: &mut Em
 /// `ode::dop853::attempt`): the 8th-order solution, the 13 stage
 /// derivatives and the scaled error norm.
 #[inline(always)]
-#[allow(clippy::type_complexity)]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn attempt<T: Batched, V: Lane>(
     arm: &Arm,
     field: &T::Field<V>,

@@ -274,6 +274,9 @@ fn vectors(default: Vec<f64>, line: bool) -> Vec<Vec<f64>> {
     add(4, &|v| v * 0.93);
     add(0, &|v| v + 0.03);
     add(3, &|v| v * 0.9);
+    // A plan that extends the elbow beyond the strike's angle: the strike
+    // falls on the quintic, before t_f.
+    add(1, &|v| v + 0.15);
     if line {
         let n = default.len();
         add(n - 1, &|v| v + 0.2);
@@ -352,8 +355,7 @@ fn off_plan(q: &[f64], cfg: &TaskConfig<LinePredictive>) -> (f64, usize) {
 #[test]
 fn predictive_with_a_perfect_model_follows_its_plan() {
     // At the default tolerances (rtol = atol = 1e-10) the integrator's own
-    // error is ~1e-9 rad over a shot (measured 1.6e-9 on the brief's plan
-    // through the impedance strike state): the acceptance bound 1e-9 is
+    // error is ~1e-9 rad over a shot (measured 2.0e-9 on the default plan): the acceptance bound 1e-9 is
     // checked at rtol = atol = 1e-12.
     let mut cfg = TaskConfig::<LinePredictive>::default();
     let (loose, _) = off_plan(&LinePredictive::default_q(), &cfg);
@@ -437,7 +439,7 @@ fn a_plan_through_the_impedance_strike_state_reproduces_the_impedance_shot() {
 /// rtol = atol = 1e-12: (default, tight), m. The acceptance bound 1e-8 m
 /// holds at the tight tolerances; at the default ones the engine's own
 /// integration error shows (the open-loop predictive arm with a hidden
-/// load on the plane, 1.1e-8 m, is the largest), and 3e-8 m is asserted.
+/// load on the plane, 1.8e-8 m, is the largest), and 3e-8 m is asserted.
 fn check_independent<T, const N: usize, const M: usize>(
     hybrid: bool,
     plane: bool,
@@ -455,6 +457,7 @@ where
     tight.solver.ode.atol = 1e-12;
     let s = setup(&cfg, load, 0.0, plane);
     let (mut worst, mut worst_tight) = (0.0f64, 0.0f64);
+    let (mut before, mut after) = (0, 0);
     for q in vectors(T::default_q(), !plane) {
         let (engine, t_engine, effort) = run(&arr(&q), &cfg);
         let (engine_tight, _, _) = run(&arr(&q), &tight);
@@ -483,7 +486,19 @@ where
         assert!(d <= 3e-8, "{q:?}: {d:e} m from the independent result");
         worst = worst.max(d);
         worst_tight = worst_tight.max(dt);
+        if t_engine < q[4] {
+            before += 1;
+        } else {
+            after += 1;
+        }
     }
+    // Strikes on both pieces of the plan were compared (a hidden load
+    // slows the arm: its strikes come after t_f).
+    assert!(after >= 4, "{before} strikes before t_f, {after} after");
+    assert!(
+        load > 0.0 || before >= 1,
+        "{before} strikes before t_f, {after} after"
+    );
     (worst, worst_tight)
 }
 
