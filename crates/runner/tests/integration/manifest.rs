@@ -336,6 +336,7 @@ fn shipped_manifests_parse_prepare_and_round_trip() {
         "thesis-fig5",
         "plane",
         "ci-plane",
+        "predictive",
     ] {
         assert!(
             found.iter().any(|f| f == want),
