@@ -673,11 +673,29 @@ fn the_schema_names_are_the_parsers() {
         Manifest::parse(&m.to_string()).unwrap_or_else(|e| panic!("{what}: {e}"));
     };
     let components = names(&schema["$defs"]["ComponentName"]);
-    // The line task's 7 and the plane task's x_p0, each by both names.
-    assert_eq!(components.len(), 16);
+    // The line task's 7, the plane task's x_p0 and the plan's 5 of the
+    // predictive and hybrid schemes, each by both names.
+    assert_eq!(components.len(), 26);
+    let plan = airgem_core::task::driven::PLAN_COMPONENTS;
     for c in &components {
         let plane_only = c == "x_p0" || c == "xP0";
-        if plane_only {
+        let plan_only = plan.iter().any(|p| p.name == c || p.short == c);
+        if plan_only {
+            let base = set_field(
+                with("/scheme", json!("predictive")),
+                "/noise/sigma",
+                json!({"thOf": 1e-4, "tf": 1e-4}),
+            );
+            accepts(
+                c,
+                set_field(base.clone(), &format!("/q_star/{c}"), json!(0.5)),
+            );
+            accepts(c, set_field(base, "/solve", json!({"vary": c})));
+            let e = Manifest::parse(&with(&format!("/q_star/{c}"), json!(0.1)).to_string())
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("not a component of the line task"), "{e}");
+        } else if plane_only {
             let base = set_field(
                 with("/goal", json!("plane")),
                 "/noise/sigma",
@@ -711,6 +729,16 @@ fn the_schema_names_are_the_parsers() {
         properties, sorted,
         "the components' keys are the component names"
     );
+    let schemes = names(&schema["properties"]["scheme"]);
+    assert_eq!(schemes, ["impedance", "predictive", "hybrid"]);
+    for k in &schemes {
+        let m = set_field(
+            with("/scheme", json!(k)),
+            "/noise/sigma",
+            json!({"y_p0": 1e-4}),
+        );
+        accepts(k, m);
+    }
     for m in names(&schema["properties"]["model"]) {
         accepts(&m, with("/model", json!(m)));
     }
