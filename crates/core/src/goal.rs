@@ -250,7 +250,7 @@ const TANGENT_TOL: f64 = 1e-10;
 /// S; each iteration doubles the order of correct derivatives (2 suffice
 /// for Hessians). A tangential strike (|g'| ~ 0: the strike time has no
 /// derivative) is a typed error, never a division by ~0.
-fn strike_time_correction<S: Scalar>(
+pub(crate) fn strike_time_correction<S: Scalar>(
     d: &DenseStep<S, 4>,
     t_hit: f64,
     two_l2: f64,
@@ -295,7 +295,9 @@ pub fn solver_error(e: SolveError) -> ShotError {
     }
 }
 
-fn shoot_with<S: Scalar, M: Dynamics>(
+/// The shot of `q` with the equations of motion `model` (inputs already
+/// validated).
+pub(crate) fn shoot_with<S: Scalar, M: Dynamics>(
     model: M,
     q: &[S; N_TASK],
     cfg: &ShotConfig,
@@ -305,7 +307,7 @@ fn shoot_with<S: Scalar, M: Dynamics>(
     let y0: State<S> = cfg.problem.initial.map(S::cst);
     let y_p0 = q[6];
     let r_p = y_p0.re();
-    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, t, y);
+    let rhs = |t: f64, y: &State<S>| model.rhs(&arm, &law, S::cst(t), y);
     let no_strike = |max_reach: f64| ShotError::NoStrike {
         r_p,
         horizon: cfg.problem.horizon,

@@ -232,11 +232,15 @@ pub fn default_level(levels: usize) -> usize {
     levels.saturating_sub(1) / 2
 }
 
-/// Does this release draw a report of `rec`'s experiment? Every shot
-/// experiment and every sequence experiment of every task does: `Err`
-/// would name what has none.
+/// Does this release draw a report of `rec`'s experiment? Every shot and
+/// sequence experiment of the impedance tasks: `Err` names what has none
+/// (a task of the predictive or hybrid scheme).
 pub fn draws(rec: &crate::experiment::Record) -> Result<(), ReportError> {
-    let _ = rec;
+    if rec.manifest.scheme != airgem_core::scheme::Scheme::Impedance {
+        return Err(ReportError::UnsupportedScheme {
+            task: rec.manifest.spec().name,
+        });
+    }
     Ok(())
 }
 
@@ -323,6 +327,7 @@ impl Canvas<'_> {
 /// [`finish`].
 pub fn report_with(out: &Path, opts: &ReportOptions) -> Result<Report, ReportError> {
     let ds = Dataset::open(out)?;
+    draws(ds.record())?;
     if ds.record().manifest.task == airgem_core::task::TaskKind::Plane && !ds.is_sequence() {
         // The plane task's shot experiments have their own report.
         return plane::report(&ds, out, opts);

@@ -30,6 +30,7 @@ mod report_real_run;
 mod report_trials;
 mod run;
 mod schema;
+mod schemes;
 mod sequence;
 mod slurm;
 mod warnings;
