@@ -132,7 +132,27 @@ pub fn numbers(s: &str) -> Result<Numbers, ValueError> {
 /// the line task's seven, with its messages unchanged. The count is
 /// checked against the task asked for once it is known.
 pub fn task_numbers(s: &str) -> Result<Numbers, ValueError> {
+    if asks_for_scheme(std::env::args()) {
+        // A plan scheme's vector: any count, checked against the task's n
+        // once the task is resolved.
+        return numbers(s);
+    }
     task_numbers_for(s, asks_for_plane(std::env::args()))
+}
+
+/// Whether the command line asks for a scheme other than impedance
+/// (`--scheme predictive`, `--scheme=hybrid`): the value parser of `--q`
+/// peeks at it to accept the scheme's number of components.
+fn asks_for_scheme(args: impl Iterator<Item = String>) -> bool {
+    let args: Vec<String> = args.collect();
+    args.iter().enumerate().any(|(i, a)| {
+        let value = match a.strip_prefix("--scheme=") {
+            Some(v) => Some(v),
+            None if a == "--scheme" => args.get(i + 1).map(String::as_str),
+            None => None,
+        };
+        value.is_some_and(|v| v != "impedance")
+    })
 }
 
 /// Whether the command line asks for the plane task (`--goal plane`): a

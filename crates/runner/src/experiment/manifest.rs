@@ -6,15 +6,11 @@ use crate::experiment::error::{decode_text, err, require_object};
 use crate::experiment::noise::NoiseSpec;
 use crate::experiment::raw::{RawLevels, RawManifest, RawReport};
 use crate::experiment::sequence::{Controller, SequenceSpec};
-use crate::experiment::task::TaskModel;
-use airgem_core::drive::InternalModel;
 use airgem_core::gem::Scaling;
-use airgem_core::goal::TaskConfig;
 use airgem_core::model::ModelKind;
 use airgem_core::scheme::Scheme;
-use airgem_core::task::driven::{driven_config, Driven};
 use airgem_core::task::plane::Plane;
-use airgem_core::task::{Component, TaskKind, TaskSpec, TaskVector};
+use airgem_core::task::{TaskKind, TaskSpec};
 use serde_json::{json, Value};
 
 /// How the report draws the experiment (the manifest's `report` section).
@@ -529,84 +525,6 @@ impl Manifest {
         } else {
             Err(why)
         }
-    }
-
-    /// The line task's shot configuration: model, target and integrator
-    /// tolerances (for a plane manifest, the line task's with its model and
-    /// tolerances: callers of line-only code check the task first).
-    pub fn shot_config(&self) -> airgem_core::goal::ShotConfig {
-        let mut cfg = airgem_core::goal::ShotConfig::for_model(self.model);
-        cfg.problem.target = self.target[0];
-        cfg.solver.ode.rtol = self.rtol;
-        cfg.solver.ode.atol = self.atol;
-        cfg
-    }
-
-    /// The task's shot configuration: model, the task's constants, target
-    /// and integrator tolerances.
-    pub fn task_model(&self) -> TaskModel {
-        let line = self.shot_config();
-        let plane = || {
-            let mut cfg = TaskConfig::<Plane>::for_model(self.model);
-            cfg.problem.task = self.plane;
-            cfg.problem.target = [self.target[0], self.target[1]];
-            cfg.solver.ode.rtol = self.rtol;
-            cfg.solver.ode.atol = self.atol;
-            cfg
-        };
-        fn driven<G: airgem_core::task::Task, K: Default>(
-            cfg: &TaskConfig<G>,
-        ) -> TaskConfig<Driven<G, K>>
-        where
-            Driven<G, K>: airgem_core::task::Task<Target = G::Target>,
-        {
-            driven_config(
-                cfg,
-                Driven {
-                    goal: cfg.problem.task,
-                    scheme: K::default(),
-                    model: InternalModel::default(),
-                    load: 0.0,
-                },
-            )
-        }
-        match (self.task, self.scheme) {
-            (TaskKind::Line, Scheme::Impedance) => TaskModel::Line(line),
-            (TaskKind::Plane, Scheme::Impedance) => TaskModel::Plane(plane()),
-            (TaskKind::Line, Scheme::Predictive) => TaskModel::LinePredictive(driven(&line)),
-            (TaskKind::Line, Scheme::Hybrid) => TaskModel::LineHybrid(driven(&line)),
-            (TaskKind::Plane, Scheme::Predictive) => TaskModel::PlanePredictive(driven(&plane())),
-            (TaskKind::Plane, Scheme::Hybrid) => TaskModel::PlaneHybrid(driven(&plane())),
-        }
-    }
-
-    /// The task's names: the goal's under the scheme.
-    pub fn spec(&self) -> &'static TaskSpec {
-        self.task.spec_for(self.scheme)
-    }
-
-    /// Is this the line task under the impedance scheme, the task of the
-    /// thesis, whose own geometry, model choice and one-shot commands the
-    /// line-only code serves?
-    pub fn is_thesis_task(&self) -> bool {
-        self.task == TaskKind::Line && self.scheme == Scheme::Impedance
-    }
-
-    /// The GEM subset as the line task's components (empty for another
-    /// task: for line-only code, which checks the task first).
-    pub fn line_subset(&self) -> Vec<Component> {
-        if self.is_thesis_task() {
-            self.subset.iter().map(|&i| Component::ALL[i]).collect()
-        } else {
-            Vec::new()
-        }
-    }
-
-    /// q* as the line task's vector (for line-only code).
-    pub fn line_q_star(&self) -> TaskVector {
-        TaskVector(std::array::from_fn(|i| {
-            self.q_star.get(i).copied().unwrap_or(0.0)
-        }))
     }
 
     /// Number of output files per partition (level, or controller and level).

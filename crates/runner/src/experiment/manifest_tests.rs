@@ -2,6 +2,7 @@
 //! and hash, FNV-1a reference values, logspace levels.
 
 use super::*;
+use airgem_core::task::{Component, TaskVector};
 
 const MINIMAL: &str =
     r#"{"name": "t", "noise": {"sigma": {"kO": 1e-4}}, "levels": [1], "shots": 10, "seed": 1}"#;

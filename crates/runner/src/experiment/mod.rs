@@ -4,6 +4,7 @@
 pub(crate) mod derived;
 pub(crate) mod error;
 pub(crate) mod manifest;
+mod manifest_task;
 pub(crate) mod noise;
 pub(crate) mod plan;
 mod raw;

@@ -12,6 +12,7 @@
 //! but the line task runs through the generic [`super::task_ops`].
 
 use airgem_core::batch::shoot_batch_of;
+use airgem_core::drive::InternalModel;
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, RELATIVE_STEP};
 use airgem_core::gem::{
@@ -19,6 +20,7 @@ use airgem_core::gem::{
 };
 use airgem_core::goal::{ShotConfig, TaskConfig};
 use airgem_core::scheme::Scheme;
+use airgem_core::task::driven::{driven_config, Driven};
 use airgem_core::task::plane::{Plane, M as PLANE_M, N as PLANE_N};
 use airgem_core::task::{
     Line, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive, Task, TaskKind, TaskSpec,
@@ -99,6 +101,27 @@ pub fn scheme_of(spec: &'static TaskSpec) -> Scheme {
                 .any(|t| t.spec_for(k).name == spec.name)
         })
         .unwrap_or_default()
+}
+
+/// The configuration of the goal's task `cfg` driven by a plan scheme `K`,
+/// with the internal model of the true arm and `load` kg at the mallet
+/// that the internal model does not know.
+pub(crate) fn driven<G: Task, K: Default>(
+    cfg: &TaskConfig<G>,
+    load: f64,
+) -> TaskConfig<Driven<G, K>>
+where
+    Driven<G, K>: Task<Target = G::Target>,
+{
+    driven_config(
+        cfg,
+        Driven {
+            goal: cfg.problem.task,
+            scheme: K::default(),
+            model: InternalModel::default(),
+            load,
+        },
+    )
 }
 
 /// A task's shot configuration.

@@ -7,7 +7,7 @@
 //! the plan, a solve for a plane target, bit identity across threads and
 //! shards, and the report they do not have yet.
 
-use airgem_core::task::{LineHybrid, LinePredictive, PlaneHybrid};
+use airgem_core::task::{LineHybrid, LinePredictive, PlaneHybrid, Task};
 use airgem_runner::analysis::summarize;
 use airgem_runner::experiment::{Manifest, TaskModel};
 use airgem_runner::store::{Dataset, Rows};
@@ -369,5 +369,176 @@ fn a_hybrid_line_tasks_jacobian_through_the_plan_predicts_its_monte_carlo_spread
         let q: [f64; 10] = r.q_at(i).try_into().unwrap();
         let shot = LineHybrid::shoot(&q, &cfg).unwrap();
         assert_eq!(r.goal[0][i].unwrap().to_bits(), shot.shot.y_final.to_bits());
+    }
+}
+
+// ------------------------------------------------------- the one-shot commands
+
+/// `airgem shot --scheme predictive --json` is the core's one-shot result:
+/// the goal, the strike, the effort and peak moment bit for bit; the torque
+/// series starts at rest (zero moments at t = 0, where the plan's
+/// acceleration vanishes), ends at the strike, and its trapezoid integral of
+/// M_O² + M_A² is the effort to the accuracy of a 1 ms sampling.
+#[test]
+fn shot_with_a_scheme_is_the_cores_shot_with_its_effort_and_torque_series() {
+    use airgem_core::task::driven::driven_config;
+    use airgem_core::task::{Driven, Line};
+    let v = json(&airgem(&["shot", "--scheme", "predictive", "--json"]));
+    let q: [f64; 6] = LinePredictive::default_q().try_into().unwrap();
+    let cfg = airgem_core::goal::TaskConfig::<LinePredictive>::default();
+    let shot = LinePredictive::shoot(&q, &cfg).unwrap();
+    let bits = |k: &str| {
+        v[k].as_f64()
+            .unwrap_or_else(|| panic!("{k}: {v}"))
+            .to_bits()
+    };
+    assert_eq!(v["task"], "line-predictive");
+    assert_eq!(bits("y_final"), shot.shot.y_final.to_bits());
+    assert_eq!(bits("strike_time"), shot.shot.strike_time.to_bits());
+    assert_eq!(bits("effort"), shot.effort.to_bits());
+    assert_eq!(bits("peak_moment"), shot.peak_moment.to_bits());
+    let col = |k: &str| -> Vec<f64> {
+        v["torque"][k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (t, mo, ma) = (col("t"), col("m_o"), col("m_a"));
+    assert!(t.len() > 100 && mo.len() == t.len() && ma.len() == t.len());
+    assert_eq!((t[0], mo[0].abs(), ma[0].abs()), (0.0, 0.0, 0.0));
+    assert!((t[t.len() - 1] - shot.shot.strike_time).abs() < 1e-12);
+    let trapezoid: f64 = (1..t.len())
+        .map(|i| {
+            let f = |j: usize| mo[j] * mo[j] + ma[j] * ma[j];
+            0.5 * (f(i) + f(i - 1)) * (t[i] - t[i - 1])
+        })
+        .sum();
+    assert!(
+        (trapezoid - shot.effort).abs() < 1e-3 * shot.effort,
+        "trapezoid {trapezoid} vs effort {}",
+        shot.effort
+    );
+    // The peak over the integrator's step ends and quadrature nodes, and
+    // over the 1 ms samples: the same maximum to 1e-4 (neither samples
+    // the continuous maximum exactly).
+    let peak = mo.iter().chain(&ma).fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(
+        (peak - shot.peak_moment).abs() < 1e-4 * shot.peak_moment,
+        "series peak {peak} vs peak_moment {}",
+        shot.peak_moment
+    );
+    // A hidden load at the mallet: the core's shot with the same load.
+    let v = json(&airgem(&[
+        "shot", "--scheme", "hybrid", "--load", "0.5", "--json",
+    ]));
+    let q: [f64; 10] = LineHybrid::default_q().try_into().unwrap();
+    let hybrid = Driven::<Line, airgem_core::scheme::Hybrid> {
+        load: 0.5,
+        ..Default::default()
+    };
+    let cfg = driven_config(&airgem_core::goal::ShotConfig::default(), hybrid);
+    let loaded = LineHybrid::shoot(&q, &cfg).unwrap();
+    let unloaded = LineHybrid::shoot(&q, &Default::default()).unwrap();
+    assert_eq!(v["load"], 0.5);
+    assert_eq!(
+        v["y_final"].as_f64().unwrap().to_bits(),
+        loaded.shot.y_final.to_bits()
+    );
+    assert!((loaded.shot.y_final - unloaded.shot.y_final).abs() > 1e-3);
+}
+
+/// `airgem eval --scheme hybrid --goal plane` gives each row's goal as
+/// `shot` does, and with `--jacobian` the exact Jacobian of the run's task,
+/// one column per goal component and scheme component.
+#[test]
+fn eval_with_a_scheme_is_shot_row_by_row_with_the_tasks_jacobian() {
+    let d = TempDir::new().unwrap();
+    let spec = airgem_core::task::TaskKind::Plane.spec_for(airgem_core::scheme::Scheme::Hybrid);
+    let q0 = PlaneHybrid::default_q();
+    let names: Vec<&str> = spec.components.iter().map(|c| c.name).collect();
+    let mut csv = names.join(",") + "\n";
+    for k in 0..3 {
+        let row: Vec<String> = q0
+            .iter()
+            .enumerate()
+            .map(|(i, x)| format!("{}", x * (1.0 + 1e-3 * (k as f64) * ((i % 3) as f64 - 1.0))))
+            .collect();
+        csv += &(row.join(",") + "\n");
+    }
+    let input = d.path().join("in.csv");
+    std::fs::write(&input, &csv).unwrap();
+    let out = assert_ok(
+        &airgem(&[
+            "eval",
+            "--in",
+            s(&input),
+            "--scheme",
+            "hybrid",
+            "--goal",
+            "plane",
+            "--jacobian",
+        ]),
+        "eval",
+    );
+    let mut lines = out.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert!(header.contains(&"d_x_final__d_theta_o_f") && header.contains(&"d_y_final__d_t_f"));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let cfg = airgem_core::goal::TaskConfig::<PlaneHybrid>::default();
+    for (line, row) in lines.zip(csv.lines().skip(1)) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let q: Vec<f64> = row.split(',').map(|x| x.parse().unwrap()).collect();
+        let qa: [f64; 11] = q.clone().try_into().unwrap();
+        let shot = PlaneHybrid::shoot(&qa, &cfg).unwrap();
+        assert_eq!(cells[col("status")], "ok");
+        let x: f64 = cells[col("x_final")].parse().unwrap();
+        assert_eq!(x.to_bits(), shot.shot.rest[0].to_bits());
+        let j = airgem_core::gem::jacobian::<PlaneHybrid, 11, 2>(&qa, &cfg).unwrap();
+        let dj: f64 = cells[col("d_y_final__d_t_f")].parse().unwrap();
+        assert_eq!(dj.to_bits(), j.jacobian[1][4].to_bits());
+    }
+}
+
+#[test]
+fn the_one_shot_commands_without_a_scheme_say_so() {
+    for (args, what) in [
+        (
+            vec!["gem", "--scheme", "predictive"],
+            "`airgem gem` runs the impedance scheme only",
+        ),
+        (
+            vec!["solve", "--scheme", "hybrid", "--vary", "t_f"],
+            "`airgem solve` runs the impedance scheme only",
+        ),
+        (
+            vec!["trajectory", "--scheme", "predictive"],
+            "`airgem trajectory` runs the impedance scheme only",
+        ),
+        (
+            vec!["shot", "--load", "0.2"],
+            "--load is an unexpected load",
+        ),
+        (
+            vec!["shot", "--scheme", "predictive", "--q", "1,2,3"],
+            "expected 6 comma-separated numbers (thOf,thAf,wOf,wAf,tf,yP0)",
+        ),
+        (
+            vec!["shot", "--scheme", "predictive", "--model", "thesis"],
+            "lagrange model only",
+        ),
+        (
+            vec!["shot", "--scheme", "predictive", "--from", "."],
+            "--from reads a results folder",
+        ),
+    ] {
+        let o = airgem(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains(what),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
     }
 }

@@ -78,6 +78,7 @@ fn spec_of(task: &ResolvedTask) -> (&'static TaskSpec, Vec<f64>) {
     match task {
         ResolvedTask::Line(r) => (Line::SPEC, r.q.0.to_vec()),
         ResolvedTask::Plane(r) => (Plane::SPEC, r.q.to_vec()),
+        ResolvedTask::Driven(r) => (r.task.spec(), r.q.clone()),
     }
 }
 
@@ -112,6 +113,29 @@ pub(super) fn evaluate(
         .collect();
     let q = |i: usize| qs[i].as_deref().expect("a valid row");
     match task {
+        ResolvedTask::Driven(r) => {
+            // Through the experiment's task: the same SIMD lanes and
+            // Jacobian as a run of the scheme.
+            let vs: Vec<Vec<f64>> = valid.iter().map(|&i| q(i).to_vec()).collect();
+            let mut shots = Vec::with_capacity(vs.len());
+            r.task.shoot(&vs, &mut shots);
+            let m = r.task.spec().m();
+            for ((&i, v), shot) in valid.iter().zip(&vs).zip(shots) {
+                out[i] = match shot {
+                    Err(e) => Outcome::failed(e.status()),
+                    Ok(o) => {
+                        let mut values = o.goal[..m].to_vec();
+                        values.extend_from_slice(&o.goal_error[..m]);
+                        if m > 1 {
+                            values.push(o.goal_error[0].hypot(o.goal_error[1]));
+                        }
+                        with_derivatives(values, with_jacobian, || {
+                            r.task.jacobian(v).map(|(_, j)| j.concat())
+                        })
+                    }
+                };
+            }
+        }
         ResolvedTask::Line(r) => {
             let vs: Vec<TaskVector> = valid
                 .iter()

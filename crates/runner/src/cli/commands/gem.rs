@@ -2,7 +2,9 @@
 //! m = 1 geometry; the plane task's normal and tangent spaces of its 2-D
 //! goal).
 
-use crate::cli::commands::model_args::{line_vector, ModelArgs, Resolved, ResolvedTask};
+use crate::cli::commands::model_args::{
+    impedance_only, line_vector, ModelArgs, Resolved, ResolvedTask,
+};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, matrix_by_name, parse_subset, subset_by_name};
 use crate::cli::parse::{Numbers, ScaleArg};
@@ -70,6 +72,7 @@ pub fn run(a: &GemArgs) -> Result<String, CliError> {
     match a.model.resolve_task()? {
         ResolvedTask::Line(r) => line(a, *r),
         ResolvedTask::Plane(r) => super::gem_plane::run(a, &r),
+        ResolvedTask::Driven(r) => Err(impedance_only("gem", &r)),
     }
 }
 

@@ -12,6 +12,7 @@ pub(crate) mod report;
 pub(crate) mod run;
 pub(crate) mod schema;
 pub(crate) mod shot;
+pub(crate) mod shot_driven;
 pub(crate) mod slurm;
 pub(crate) mod solve;
 pub(crate) mod status;

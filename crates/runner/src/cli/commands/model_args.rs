@@ -8,9 +8,12 @@
 use crate::cli::error::CliError;
 pub use crate::cli::parse::Numbers;
 use crate::experiment::record::Record;
+use crate::experiment::task::driven;
+use crate::experiment::TaskModel;
 use crate::store::Dataset;
 use airgem_core::goal::{ShotConfig, TaskConfig};
 use airgem_core::model::ModelKind;
+use airgem_core::scheme::Scheme;
 use airgem_core::slide::Rails;
 use airgem_core::task::plane::{Plane, N as PLANE_N};
 use airgem_core::task::{Line, Task, TaskKind, TaskSpec, TaskVector, TaskVectorError, N_TASK};
@@ -30,6 +33,18 @@ pub struct ModelArgs {
     /// rest point (x_final, y_final)).
     #[arg(long)]
     pub goal: Option<TaskKind>,
+    /// Control scheme: impedance (springs and dampers about rest angles, the
+    /// default), predictive (the inverse dynamics of a planned joint
+    /// trajectory, feed-forward) or hybrid (predictive plus impedance about
+    /// the plan). It sets the task vector: theta_o_f, theta_a_f, omega_o_f,
+    /// omega_a_f, t_f (hybrid: then kO, cO, kA, cA), then the puck's.
+    #[arg(long)]
+    pub scheme: Option<Scheme>,
+    /// Predictive and hybrid schemes: a point mass at the mallet, kg, that
+    /// the arm carries and its internal model does not know (an unexpected
+    /// load). Default 0.
+    #[arg(long, value_name = "KG")]
+    pub load: Option<f64>,
     /// Dynamics model: lagrange (first principles) or thesis (Appendix A,
     /// literal; line task only). Default lagrange.
     #[arg(long)]
@@ -88,13 +103,45 @@ pub struct ResolvedPlane {
     pub cfg: TaskConfig<Plane>,
 }
 
-/// The resolved options of either task.
+/// What the options resolve to for a task of the predictive or hybrid
+/// scheme.
+#[derive(Clone, Debug)]
+pub struct ResolvedDriven {
+    /// The task vector, SI (the scheme's components).
+    pub q: Vec<f64>,
+    /// The task's configuration (with the hidden load).
+    pub task: TaskModel,
+}
+
+/// The error of a command that runs the impedance scheme only, asked for
+/// a task of another scheme.
+pub fn impedance_only(command: &str, r: &ResolvedDriven) -> CliError {
+    CliError::input(format!(
+        "`airgem {command}` runs the impedance scheme only in this release; the {} scheme runs in manifests (\"scheme\"), `airgem shot` and `airgem eval`",
+        r.task.scheme()
+    ))
+}
+
+/// The resolved options of any task.
 #[derive(Clone, Debug)]
 pub enum ResolvedTask {
     /// The line task.
     Line(Box<Resolved>),
     /// The plane task.
     Plane(Box<ResolvedPlane>),
+    /// A task of the predictive or hybrid scheme.
+    Driven(Box<ResolvedDriven>),
+}
+
+impl ResolvedTask {
+    /// The task's names.
+    pub fn spec(&self) -> &'static TaskSpec {
+        match self {
+            ResolvedTask::Line(_) => Line::SPEC,
+            ResolvedTask::Plane(_) => Plane::SPEC,
+            ResolvedTask::Driven(r) => r.task.spec(),
+        }
+    }
 }
 
 /// Apply `--set name=value` changes to `q` of the task `spec`.
@@ -147,6 +194,17 @@ impl ModelArgs {
 
     /// Resolve the options for the task asked for.
     pub fn resolve_task(&self) -> Result<ResolvedTask, CliError> {
+        let scheme = self.scheme.unwrap_or_default();
+        if scheme != Scheme::Impedance {
+            return self
+                .resolve_driven(scheme)
+                .map(|r| ResolvedTask::Driven(Box::new(r)));
+        }
+        if self.load.is_some() {
+            return Err(CliError::input(
+                "--load is an unexpected load on an arm driven by its internal model: give --scheme predictive or hybrid",
+            ));
+        }
         match self.task() {
             TaskKind::Line => self.resolve().map(|r| ResolvedTask::Line(Box::new(r))),
             TaskKind::Plane => self
@@ -213,6 +271,63 @@ impl ModelArgs {
         Ok(Resolved { q, cfg, run })
     }
 
+    /// Resolve the options for a task of the predictive or hybrid `scheme`:
+    /// the goal's configuration (model, target, tolerances, the plane's
+    /// constants) driven by the scheme's law, the hidden `--load`, and the
+    /// scheme's default plan with `--q` and `--set` on top.
+    pub fn resolve_driven(&self, scheme: Scheme) -> Result<ResolvedDriven, CliError> {
+        if self.from.is_some() {
+            return Err(CliError::input(
+                "--from reads a results folder of the impedance line task: it cannot be used with --scheme",
+            ));
+        }
+        let goal = self.task();
+        let spec = goal.spec_for(scheme);
+        let load = self.load.unwrap_or(0.0);
+        let task = match goal {
+            TaskKind::Line => {
+                let mut cfg = ShotConfig::default();
+                if let Some(m) = self.model {
+                    cfg.problem.model = m;
+                }
+                if let Some(t) = &self.target {
+                    cfg.problem.target = match t[..] {
+                        [y] => y,
+                        _ => {
+                            return Err(CliError::input(format!(
+                                "--target: the line task's target is one number, y_T (m), got {} numbers",
+                                t.len()
+                            )))
+                        }
+                    };
+                }
+                if let Some(r) = self.rtol {
+                    cfg.solver.ode.rtol = r;
+                }
+                if let Some(a) = self.atol {
+                    cfg.solver.ode.atol = a;
+                }
+                match scheme {
+                    Scheme::Hybrid => TaskModel::LineHybrid(driven(&cfg, load)),
+                    _ => TaskModel::LinePredictive(driven(&cfg, load)),
+                }
+            }
+            TaskKind::Plane => {
+                let cfg = self.plane_config()?;
+                match scheme {
+                    Scheme::Hybrid => TaskModel::PlaneHybrid(driven(&cfg, load)),
+                    _ => TaskModel::PlanePredictive(driven(&cfg, load)),
+                }
+            }
+        };
+        let mut q = match &self.q {
+            Some(v) => vector(spec, v)?,
+            None => goal.default_q_for(scheme),
+        };
+        apply_sets(spec, &mut q, &self.set)?;
+        Ok(ResolvedDriven { q, task })
+    }
+
     /// Resolve the options for the plane task: its defaults with the
     /// options given on top.
     pub fn resolve_plane(&self) -> Result<ResolvedPlane, CliError> {
@@ -221,6 +336,20 @@ impl ModelArgs {
                 "--from reads a results folder, which holds a line-task experiment: it cannot be used with --goal plane",
             ));
         }
+        let cfg = self.plane_config()?;
+        let mut q: [f64; PLANE_N] = match &self.q {
+            Some(v) => vector(Plane::SPEC, v)?
+                .try_into()
+                .expect("n = 8 numbers checked"),
+            None => Plane::default_q().try_into().expect("n = 8"),
+        };
+        apply_sets(Plane::SPEC, &mut q, &self.set)?;
+        Ok(ResolvedPlane { q, cfg })
+    }
+
+    /// The plane task's configuration from the options: its defaults with
+    /// the model, target, tolerances and the plane's constants given.
+    fn plane_config(&self) -> Result<TaskConfig<Plane>, CliError> {
         let mut cfg = TaskConfig::<Plane>::default();
         if let Some(m) = self.model {
             cfg.problem.model = m;
@@ -263,13 +392,6 @@ impl ModelArgs {
                 friction,
             });
         }
-        let mut q: [f64; PLANE_N] = match &self.q {
-            Some(v) => vector(Plane::SPEC, v)?
-                .try_into()
-                .expect("n = 8 numbers checked"),
-            None => Plane::default_q().try_into().expect("n = 8"),
-        };
-        apply_sets(Plane::SPEC, &mut q, &self.set)?;
-        Ok(ResolvedPlane { q, cfg })
+        Ok(cfg)
     }
 }

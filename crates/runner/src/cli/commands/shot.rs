@@ -27,6 +27,7 @@ pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
     match args.resolve_task()? {
         ResolvedTask::Line(r) => line(&r, as_json),
         ResolvedTask::Plane(r) => plane_shot(&r, as_json),
+        ResolvedTask::Driven(r) => super::shot_driven::driven_shot(&r, as_json),
     }
 }
 

@@ -1,7 +1,9 @@
 //! `airgem solve`: find q* with g(q*) = target by varying m components (one
 //! for the line task, two for the plane task).
 
-use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedPlane, ResolvedTask};
+use crate::cli::commands::model_args::{
+    impedance_only, ModelArgs, Resolved, ResolvedPlane, ResolvedTask,
+};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, task_by_name};
 use crate::cli::parse::refused;
@@ -39,6 +41,7 @@ pub fn run(a: &SolveArgs) -> Result<String, CliError> {
     match a.model.resolve_task()? {
         ResolvedTask::Line(r) => line(a, &r),
         ResolvedTask::Plane(r) => plane(a, &r),
+        ResolvedTask::Driven(r) => Err(impedance_only("solve", &r)),
     }
 }
 

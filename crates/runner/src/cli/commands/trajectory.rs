@@ -1,7 +1,9 @@
 //! `airgem trajectory`: the motion on a uniform grid, as CSV or JSON (for
 //! the plane task the puck's path to rest as well).
 
-use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedPlane, ResolvedTask};
+use crate::cli::commands::model_args::{
+    impedance_only, ModelArgs, Resolved, ResolvedPlane, ResolvedTask,
+};
 use crate::cli::error::CliError;
 use airgem_core::error::ShotError;
 use airgem_core::goal::impedance;
@@ -81,6 +83,7 @@ pub fn run(a: &TrajectoryArgs, w: &mut dyn Write) -> Result<(), CliError> {
     let resolved = a.model.resolve_task()?;
     let t_end = match (a.t_end, &resolved) {
         (Some(t), _) => t,
+        (None, ResolvedTask::Driven(_)) => 3.0,
         (None, ResolvedTask::Line(_)) => 3.0,
         (None, ResolvedTask::Plane(r)) => plane_rest_time(r)?,
     };
@@ -99,6 +102,7 @@ pub fn run(a: &TrajectoryArgs, w: &mut dyn Write) -> Result<(), CliError> {
     }
     let input = |e: ShotError| CliError::input(format!("{} ({})", e, e.status()));
     match resolved {
+        ResolvedTask::Driven(r) => Err(impedance_only("trajectory", &r)),
         ResolvedTask::Line(r) => {
             let Resolved { q, cfg, .. } = *r;
             let pass = |sink: &mut dyn FnMut(Sample, [f64; 2])| {
