@@ -3,7 +3,7 @@
 //! byte-for-byte comparison of two datasets.
 
 use super::files::{all_files, assert_same_files, dataset_files, read, Files};
-use airgem_runner::store::Dataset;
+use airgem_runner::store::{Dataset, Rows};
 use std::fs;
 use std::path::Path;
 
@@ -142,4 +142,24 @@ pub fn report_outputs(out: &Path) -> Vec<(String, Vec<u8>)> {
         v.push((format!("{}.svg", f.name), read(&f.svg)));
     }
     v
+}
+
+/// Every shot row of `out`, level by level, through the dataset's
+/// validating reader (one `Rows` per level, its parts in order).
+pub fn level_rows(out: &Path) -> Vec<Rows> {
+    let ds = Dataset::open(out).unwrap();
+    let plan = *ds.plan();
+    (0..ds.record().levels().len())
+        .map(|level| {
+            let mut rows: Option<Rows> = None;
+            for k in 0..plan.chunks_per_level() {
+                let r = ds.read_part(&plan.chunk(level, k)).unwrap();
+                match &mut rows {
+                    None => rows = Some(r),
+                    Some(a) => a.append(r),
+                }
+            }
+            rows.unwrap()
+        })
+        .collect()
 }

@@ -5,7 +5,7 @@
 //! growth, corruption and a killed run.
 
 use airgem_runner::experiment::{Experiment, Manifest, Record};
-use airgem_runner::store::{Dataset, Rows};
+use airgem_runner::store::Dataset;
 use serde_json::{json, Value};
 use std::fs;
 use std::path::Path;
@@ -156,26 +156,6 @@ fn a_bad_plane_manifest_exits_2_and_creates_nothing() {
     assert!(!out.exists());
 }
 
-/// Every shot row of `out`, level by level, through the dataset's
-/// validating reader.
-fn all_rows(out: &Path) -> Vec<Rows> {
-    let ds = Dataset::open(out).unwrap();
-    let plan = *ds.plan();
-    (0..ds.record().levels().len())
-        .map(|level| {
-            let mut rows: Option<Rows> = None;
-            for k in 0..plan.chunks_per_level() {
-                let r = ds.read_part(&plan.chunk(level, k)).unwrap();
-                match &mut rows {
-                    None => rows = Some(r),
-                    Some(a) => a.append(r),
-                }
-            }
-            rows.unwrap()
-        })
-        .collect()
-}
-
 #[test]
 fn a_plane_run_writes_the_tasks_columns_and_verifies() {
     let tmp = TempDir::new().unwrap();
@@ -189,7 +169,7 @@ fn a_plane_run_writes_the_tasks_columns_and_verifies() {
     let ds = Dataset::open(&out).unwrap();
     let k = ds.record().gem.tangent_basis.len();
     assert_eq!(k, 6, "8 perturbed components, a 2-D goal");
-    let rows = all_rows(&out);
+    let rows = level_rows(&out);
     let names = rows[0].schema().names();
     let mut want: Vec<String> = [
         "noise",
@@ -282,7 +262,7 @@ fn the_plane_summary_equals_a_recomputation_from_its_rows() {
     run_no_report_ok(&m, &out, &[]);
     let ds = Dataset::open(&out).unwrap();
     let levels = airgem_runner::analysis::summarize(&ds).unwrap();
-    let rows = all_rows(&out);
+    let rows = level_rows(&out);
     let close = |a: f64, b: f64, what: &str| {
         assert!(
             (a - b).abs() <= 1e-10 * b.abs().max(1e-300),

@@ -10,9 +10,8 @@
 use airgem_core::task::{LineHybrid, LinePredictive, PlaneHybrid, Task};
 use airgem_runner::analysis::summarize;
 use airgem_runner::experiment::{Manifest, TaskModel};
-use airgem_runner::store::{Dataset, Rows};
+use airgem_runner::store::Dataset;
 use serde_json::{json, Value};
-use std::path::Path;
 use tempfile::TempDir;
 
 use crate::common::*;
@@ -54,25 +53,6 @@ fn parse_err(m: &Value) -> String {
         .err()
         .unwrap_or_else(|| panic!("accepted: {m}"))
         .to_string()
-}
-
-/// Every shot row of `out`, level by level, through the validating reader.
-fn level_rows(out: &Path) -> Vec<Rows> {
-    let ds = Dataset::open(out).unwrap();
-    let plan = *ds.plan();
-    (0..ds.record().levels().len())
-        .map(|level| {
-            let mut rows: Option<Rows> = None;
-            for k in 0..plan.chunks_per_level() {
-                let r = ds.read_part(&plan.chunk(level, k)).unwrap();
-                match &mut rows {
-                    None => rows = Some(r),
-                    Some(a) => a.append(r),
-                }
-            }
-            rows.unwrap()
-        })
-        .collect()
 }
 
 #[test]
