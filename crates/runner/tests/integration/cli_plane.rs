@@ -317,3 +317,86 @@ fn set_changes_one_component_of_the_from_folders_q_star() {
     ]));
     assert_eq!(set, given);
 }
+
+/// `--goal plane --from OUT` reads a plane folder: its solved q*, target,
+/// tolerances and constants; the shot there hits the folder's target, and
+/// options on top override. A line folder with `--goal plane`, or a plane
+/// folder without it, is a one-line error naming the folder's task.
+#[test]
+fn from_reads_a_plane_folders_q_star_target_and_constants() {
+    let tmp = TempDir::new().unwrap();
+    let m = write_manifest_one_line(
+        tmp.path(),
+        "m.json",
+        &json!({
+            "name": "from-plane",
+            "goal": "plane",
+            "plane": {"contact_friction": 0.1},
+            "target": [1.2, 4.5],
+            "solve": {"vary": ["kappa_a", "theta_o0"]},
+            "noise": {"sigma": {"kappa_o": 1e-3, "x_p0": 1e-3}, "relative": true},
+            "levels": [1.0],
+            "shots": 20,
+            "seed": 2
+        }),
+    );
+    let out = tmp.path().join("out");
+    run_no_report_ok(&m, &out, &[]);
+    let from = out.to_str().unwrap();
+    let v = json(&airgem(&[
+        "shot", "--goal", "plane", "--from", from, "--json",
+    ]));
+    let rec = airgem_runner::store::Dataset::open(&out)
+        .unwrap()
+        .record()
+        .clone();
+    let names = [
+        "kappa_o", "c_o", "kappa_a", "c_a", "theta_o0", "theta_a0", "x_p0", "y_p0",
+    ];
+    for (i, n) in names.iter().enumerate() {
+        assert_eq!(
+            v["q"][n].as_f64().unwrap().to_bits(),
+            rec.gem.q_star[i].to_bits(),
+            "{n}"
+        );
+    }
+    assert_eq!(v["contact_friction"], 0.1);
+    assert_eq!(v["target"], json!([1.2, 4.5]));
+    let e = v["goal_error"].as_array().unwrap();
+    let d = e[0].as_f64().unwrap().hypot(e[1].as_f64().unwrap());
+    assert!(d < 1e-8, "the folder's q* hits its target: {d} m off");
+    // Options on top of the folder's settings.
+    let moved = json(&airgem(&[
+        "shot",
+        "--goal",
+        "plane",
+        "--from",
+        from,
+        "--contact-friction",
+        "0",
+        "--set",
+        "xP0=0.09",
+        "--json",
+    ]));
+    assert_eq!(moved["contact_friction"], 0.0);
+    assert_eq!(moved["q"]["x_p0"], 0.09);
+    assert_eq!(moved["q"]["kappa_a"], v["q"]["kappa_a"]);
+    // The wrong task either way, named.
+    let o = airgem(&["shot", "--from", from]);
+    assert_one_line_error(
+        &o,
+        "holds a plane task experiment, not one of the line task (add --goal plane)",
+    );
+    let line = tmp.path().join("line");
+    let lm = write_manifest_one_line(
+        tmp.path(),
+        "l.json",
+        &crate::common::sixteen_parts("from-line", 3),
+    );
+    run_no_report_ok(&lm, &line, &[]);
+    let o = airgem(&["shot", "--goal", "plane", "--from", line.to_str().unwrap()]);
+    assert_one_line_error(
+        &o,
+        "holds a line task experiment, not one of the plane task",
+    );
+}

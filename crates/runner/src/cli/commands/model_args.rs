@@ -235,11 +235,20 @@ impl ModelArgs {
         };
         if let Some(rec) = &run {
             if rec.geometry.is_none() {
+                let hint = if rec.manifest.task == TaskKind::Plane
+                    && rec.manifest.scheme == Scheme::Impedance
+                {
+                    " (add --goal plane)".to_string()
+                } else {
+                    format!(": give its q* with --scheme {} --q …", rec.manifest.scheme)
+                };
                 return Err(CliError::input(format!(
-                    "--from: {} holds a {} task experiment, and --from reads line-task folders only: give its q* with --goal {} --q …",
-                    self.from.as_deref().unwrap_or(std::path::Path::new("")).display(),
-                    rec.manifest.task,
-                    rec.manifest.task
+                    "--from: {} holds a {} task experiment, not one of the line task{hint}",
+                    self.from
+                        .as_deref()
+                        .unwrap_or(std::path::Path::new(""))
+                        .display(),
+                    rec.manifest.spec().name,
                 )));
             }
         }
@@ -313,7 +322,7 @@ impl ModelArgs {
                 }
             }
             TaskKind::Plane => {
-                let cfg = self.plane_config()?;
+                let cfg = self.plane_config(None)?;
                 match scheme {
                     Scheme::Hybrid => TaskModel::PlaneHybrid(driven(&cfg, load)),
                     _ => TaskModel::PlanePredictive(driven(&cfg, load)),
@@ -331,26 +340,46 @@ impl ModelArgs {
     /// Resolve the options for the plane task: its defaults with the
     /// options given on top.
     pub fn resolve_plane(&self) -> Result<ResolvedPlane, CliError> {
-        if self.from.is_some() {
-            return Err(CliError::input(
-                "--from reads a results folder, which holds a line-task experiment: it cannot be used with --goal plane",
-            ));
-        }
-        let cfg = self.plane_config()?;
+        let run = match &self.from {
+            Some(out) => Some(Dataset::open(out)?.record().clone()),
+            None => None,
+        };
+        let from = match &run {
+            None => None,
+            Some(rec) => match rec.manifest.task_model() {
+                TaskModel::Plane(cfg) => {
+                    let q: [f64; PLANE_N] =
+                        rec.gem.q_star.clone().try_into().expect("n = 8 recorded");
+                    Some((q, cfg))
+                }
+                _ => {
+                    return Err(CliError::input(format!(
+                        "--from: {} holds a {} task experiment, not one of the plane task (impedance): leave out --goal plane",
+                        self.from.as_deref().unwrap_or(std::path::Path::new("")).display(),
+                        rec.manifest.spec().name,
+                    )))
+                }
+            },
+        };
+        let cfg = self.plane_config(from.as_ref().map(|f| f.1))?;
         let mut q: [f64; PLANE_N] = match &self.q {
             Some(v) => vector(Plane::SPEC, v)?
                 .try_into()
                 .expect("n = 8 numbers checked"),
-            None => Plane::default_q().try_into().expect("n = 8"),
+            None => match &from {
+                Some((q, _)) => *q,
+                None => Plane::default_q().try_into().expect("n = 8"),
+            },
         };
         apply_sets(Plane::SPEC, &mut q, &self.set)?;
         Ok(ResolvedPlane { q, cfg })
     }
 
-    /// The plane task's configuration from the options: its defaults with
-    /// the model, target, tolerances and the plane's constants given.
-    fn plane_config(&self) -> Result<TaskConfig<Plane>, CliError> {
-        let mut cfg = TaskConfig::<Plane>::default();
+    /// The plane task's configuration from the options: `base` (a results
+    /// folder's) or the defaults, with the model, target, tolerances and the
+    /// plane's constants given.
+    fn plane_config(&self, base: Option<TaskConfig<Plane>>) -> Result<TaskConfig<Plane>, CliError> {
+        let mut cfg = base.unwrap_or_default();
         if let Some(m) = self.model {
             cfg.problem.model = m;
         }
