@@ -423,38 +423,48 @@ pub(super) fn trials_heading(s: &mut String, rows: &[TrialSummary]) {
     let _ = writeln!(s, "Noise multipliers: {}.\n", levels.join(", "));
 }
 
+/// The first cells of a partition's row of the trials table, for every
+/// task: controller, level, sequences present/planned, ok trials and the
+/// failed trials by class ("0" without any).
+pub(crate) fn partition_cells(t: &TrialSummary) -> Vec<Cell> {
+    let failed: Vec<String> = Status::FAILURES
+        .iter()
+        .zip(t.failures)
+        .filter(|(_, c)| *c > 0)
+        .map(|(n, c)| format!("{n} {c}"))
+        .collect();
+    vec![
+        Cell::text(&t.name),
+        Cell::text(t.level.to_string()),
+        Cell::text(format!("{}/{}", t.present, t.sequences)),
+        Cell::text(t.ok.to_string()),
+        Cell::text(if failed.is_empty() {
+            "0".to_string()
+        } else {
+            failed.join(", ")
+        }),
+    ]
+}
+
 fn trials_table(s: &mut String, rows: &[TrialSummary]) -> Tally {
     trials_heading(s, rows);
     let mut tally = Tally::default();
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|t| {
-            let failed: Vec<String> = Status::FAILURES
-                .iter()
-                .zip(t.failures)
-                .filter(|(_, c)| *c > 0)
-                .map(|(n, c)| format!("{n} {c}"))
-                .collect();
             let mean = scaled(&t.mean_goal_error, MM_PER_M);
             let std = scaled(&t.std_goal_error, MM_PER_M);
             let (mean_cell, mean_step) = stat_cell(&mean);
             let (std_cell, std_step) = stat_cell(&std);
             let m = tally.mark(Against::Theory, &mean, mean.theory);
-            vec![
-                Cell::text(&t.name),
-                Cell::text(t.level.to_string()),
-                Cell::text(format!("{}/{}", t.present, t.sequences)),
-                Cell::text(t.ok.to_string()),
-                Cell::text(if failed.is_empty() {
-                    "0".to_string()
-                } else {
-                    failed.join(", ")
-                }),
+            let mut v = partition_cells(t);
+            v.extend([
                 mean_cell,
                 prediction(mean.theory, mean_step, m),
                 std_cell,
                 predictions(&mut tally, &std, std_step),
-            ]
+            ]);
+            v
         })
         .collect();
     let head = [

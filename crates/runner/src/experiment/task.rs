@@ -231,8 +231,8 @@ impl TaskModel {
     /// through the core's batch of SIMD lanes (bit for bit one shot at a
     /// time), appending to `out`.
     pub fn shoot(&self, qs: &[Vec<f64>], out: &mut Vec<Result<Outcome, ShotError>>) {
-        match self {
-            TaskModel::Line(cfg) => {
+        dispatch!(self, cfg,
+            line => {
                 let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
                 let mut shots = Vec::with_capacity(v.len());
                 shoot_batch_of::<Line>(cfg, &v, &mut shots);
@@ -241,13 +241,8 @@ impl TaskModel {
                         .iter()
                         .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
                 );
-            }
-            TaskModel::Plane(cfg) => ops::shoot(cfg, qs, out),
-            TaskModel::LinePredictive(cfg) => ops::shoot(cfg, qs, out),
-            TaskModel::LineHybrid(cfg) => ops::shoot(cfg, qs, out),
-            TaskModel::PlanePredictive(cfg) => ops::shoot(cfg, qs, out),
-            TaskModel::PlaneHybrid(cfg) => ops::shoot(cfg, qs, out),
-        }
+            },
+            generic => ops::shoot(cfg, qs, out))
     }
 
     /// Reject a task vector whose components are outside their own ranges
@@ -272,44 +267,34 @@ impl TaskModel {
 
     /// The value, Jacobian and Hessians at `q` (exact, by dual numbers).
     pub fn derivatives(&self, q: &[f64]) -> Result<Derivatives, ShotError> {
-        match self {
-            TaskModel::Line(cfg) => {
+        dispatch!(self, cfg,
+            line => {
                 let h = hessian(&TaskVector(to_array(q)), cfg)?;
                 Ok(Derivatives {
                     value: vec![h.value],
                     jacobian: vec![h.grad.to_vec()],
                     hessians: vec![vec2(&h.hessian)],
                 })
-            }
-            TaskModel::Plane(cfg) => ops::derivatives(cfg, q),
-            TaskModel::LinePredictive(cfg) => ops::derivatives(cfg, q),
-            TaskModel::LineHybrid(cfg) => ops::derivatives(cfg, q),
-            TaskModel::PlanePredictive(cfg) => ops::derivatives(cfg, q),
-            TaskModel::PlaneHybrid(cfg) => ops::derivatives(cfg, q),
-        }
+            },
+            generic => ops::derivatives(cfg, q))
     }
 
     /// g(q) and its Jacobian at `q` (m rows of n; exact, by dual numbers),
     /// without the Hessians [`TaskModel::derivatives`] also computes.
     pub fn jacobian(&self, q: &[f64]) -> Result<(Vec<f64>, Vec<Vec<f64>>), ShotError> {
-        match self {
-            TaskModel::Line(cfg) => {
+        dispatch!(self, cfg,
+            line => {
                 let g = airgem_core::gem::gradient(&TaskVector(to_array(q)), cfg)?;
                 Ok((vec![g.value], vec![g.grad.to_vec()]))
-            }
-            TaskModel::Plane(cfg) => ops::value_and_jacobian(cfg, q),
-            TaskModel::LinePredictive(cfg) => ops::value_and_jacobian(cfg, q),
-            TaskModel::LineHybrid(cfg) => ops::value_and_jacobian(cfg, q),
-            TaskModel::PlanePredictive(cfg) => ops::value_and_jacobian(cfg, q),
-            TaskModel::PlaneHybrid(cfg) => ops::value_and_jacobian(cfg, q),
-        }
+            },
+            generic => ops::value_and_jacobian(cfg, q))
     }
 
     /// Solve g(q*) = `target` from `q0` by varying the components `vary`
     /// (positions in q, m of them), to the core's default tolerance.
     pub fn solve(&self, q0: &[f64], target: &[f64], vary: &[usize]) -> Result<Vec<f64>, String> {
-        match self {
-            TaskModel::Line(cfg) => {
+        dispatch!(self, cfg,
+            line => {
                 let c = airgem_core::task::Component::ALL[vary[0]];
                 let s = solve_for_target(
                     &TaskVector(to_array(q0)),
@@ -321,13 +306,8 @@ impl TaskModel {
                 )
                 .map_err(|e| e.to_string())?;
                 Ok(s.q_star.0.to_vec())
-            }
-            TaskModel::Plane(cfg) => ops::solve(cfg, q0, target, vary),
-            TaskModel::LinePredictive(cfg) => ops::solve(cfg, q0, target, vary),
-            TaskModel::LineHybrid(cfg) => ops::solve(cfg, q0, target, vary),
-            TaskModel::PlanePredictive(cfg) => ops::solve(cfg, q0, target, vary),
-            TaskModel::PlaneHybrid(cfg) => ops::solve(cfg, q0, target, vary),
-        }
+            },
+            generic => ops::solve(cfg, q0, target, vary))
     }
 
     /// The goal moments of one level's noise `noise` about `q_star`, whose

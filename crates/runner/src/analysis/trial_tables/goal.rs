@@ -6,15 +6,14 @@
 
 use super::numbers::Cell;
 use super::{
-    completeness, coordinate_columns, coordinate_table, gain_cells, md_table, prediction,
-    predictions as marked_predictions, scaled, stat_cell, stat_columns, strings, trials_heading,
-    Against, Tally, MM_PER_M,
+    completeness, coordinate_columns, coordinate_table, gain_cells, md_table, partition_cells,
+    prediction, predictions as marked_predictions, scaled, stat_cell, stat_columns, strings,
+    trials_heading, Against, Tally, MM_PER_M,
 };
 use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::{CoordinateStats, GoalComponentStats, TrialSummary};
 use crate::experiment::record::Record;
-use airgem_core::status::Status;
 use std::fmt::Write as _;
 
 /// The suffix of goal component `j`'s columns (`x` of `x_final`).
@@ -212,25 +211,12 @@ fn goal_tables(s: &mut String, rec: &Record, rows: &[TrialSummary], m: usize) {
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|t| {
-            let failed: Vec<String> = Status::FAILURES
-                .iter()
-                .zip(t.failures)
-                .filter(|(_, c)| *c > 0)
-                .map(|(n, c)| format!("{n} {c}"))
-                .collect();
-            vec![
-                Cell::text(&t.name),
-                Cell::text(t.level.to_string()),
-                Cell::text(format!("{}/{}", t.present, t.sequences)),
-                Cell::text(t.ok.to_string()),
-                Cell::text(if failed.is_empty() {
-                    "0".to_string()
-                } else {
-                    failed.join(", ")
-                }),
+            let mut v = partition_cells(t);
+            v.extend([
                 stat_cell(&scaled(&t.mean_goal_error, MM_PER_M)).0,
                 stat_cell(&scaled(&t.std_goal_error, MM_PER_M)).0,
-            ]
+            ]);
+            v
         })
         .collect();
     let head = [
