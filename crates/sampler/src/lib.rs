@@ -37,4 +37,6 @@ pub use correlation::CORRELATION_TOLERANCE;
 pub use distribution::Distribution;
 pub use error::NoiseError;
 pub use noise::NoiseModel;
-pub use stream::{shot_rng, trial_rng, TrialNoise};
+pub use stream::{
+    disturbance_draw, disturbance_rng, shot_rng, trial_rng, DisturbanceDraw, TrialNoise,
+};

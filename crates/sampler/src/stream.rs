@@ -140,6 +140,46 @@ pub fn trial_rng(
     rng
 }
 
+/// What a shot's [`disturbance_rng`] decides, drawn in this order: the
+/// uniform that selects the shot for an unexpected load, the uniform that
+/// selects it for a force pulse, and the 64-bit key of its motor noise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DisturbanceDraw {
+    /// Uniform on [0, 1): the shot carries the load when below its fraction.
+    pub load: f64,
+    /// Uniform on [0, 1): the shot gets the pulse when below its fraction.
+    pub pulse: f64,
+    /// The key of the shot's motor noise inside the movement.
+    pub motor_key: u64,
+}
+
+/// The random generator of a shot's disturbances: the shot's own key
+/// ([`shot_rng`]'s, from (seed, level, shot)) on ChaCha stream 3, which no
+/// other stream uses (shot streams have id 0 and trial streams other keys),
+/// so adding a disturbance to a manifest never changes a shot's task
+/// vector.
+pub fn disturbance_rng(seed: u64, level: u64, shot: u64) -> ChaCha12Rng {
+    let mut rng = shot_rng(seed, level, shot);
+    rng.set_stream(3);
+    rng
+}
+
+/// A shot's [`DisturbanceDraw`]: all three numbers are always drawn, so a
+/// shot's selection for one disturbance does not depend on which others
+/// the manifest has.
+pub fn disturbance_draw(seed: u64, level: u64, shot: u64) -> DisturbanceDraw {
+    use rand::RngExt;
+    let mut rng = disturbance_rng(seed, level, shot);
+    let load = rng.random::<f64>();
+    let pulse = rng.random::<f64>();
+    let motor_key = rng.random::<u64>();
+    DisturbanceDraw {
+        load,
+        pulse,
+        motor_key,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -232,5 +272,30 @@ mod tests {
         }
         // Swapping sequence and trial gives another stream.
         assert_ne!(base, first(trial_rng(1, 2, 4, 3, TrialNoise::Process)));
+    }
+
+    #[test]
+    fn the_disturbance_stream_is_its_own_and_selects_a_fraction() {
+        use rand::RngExt;
+        // Not the shot's task-vector stream (stream 0 of the same key).
+        let mut shot = shot_rng(9, 2, 41);
+        let d = disturbance_draw(9, 2, 41);
+        assert_ne!(shot.random::<f64>(), d.load);
+        assert_eq!(d, disturbance_draw(9, 2, 41));
+        // Over 20 000 shots a fraction 0.25 selects 25% within 4.5 binomial
+        // SEs (sqrt(0.25 * 0.75 / 20000) = 0.0031), for both uniforms,
+        // independently (the joint selection 1/16 likewise).
+        let n = 20_000u64;
+        let draws: Vec<DisturbanceDraw> = (0..n).map(|s| disturbance_draw(1, 0, s)).collect();
+        let frac = |f: &dyn Fn(&DisturbanceDraw) -> bool| {
+            draws.iter().filter(|d| f(d)).count() as f64 / n as f64
+        };
+        let (a, b) = (frac(&|d| d.load < 0.25), frac(&|d| d.pulse < 0.25));
+        let both = frac(&|d| d.load < 0.25 && d.pulse < 0.25);
+        assert!((a - 0.25).abs() < 4.5 * 0.0031, "{a}");
+        assert!((b - 0.25).abs() < 4.5 * 0.0031, "{b}");
+        assert!((both - 0.0625).abs() < 4.5 * 0.0017, "{both}");
+        let keys: std::collections::HashSet<u64> = draws.iter().map(|d| d.motor_key).collect();
+        assert_eq!(keys.len(), n as usize);
     }
 }

@@ -9,6 +9,7 @@
 //! prediction of zero) is null, never NaN.
 
 use crate::analysis::goal_stats::{ComponentStats, GoalSummary};
+use crate::analysis::groups::{effort_columns, group_column, markdown_section};
 use crate::analysis::level::{Interval, LevelSummary};
 use crate::analysis::summary::{failures_note, incomplete_note, ucm_table};
 use crate::analysis::table::Columns;
@@ -40,9 +41,9 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
     let suffix = suffixes(rec);
     let pair = pairs(rec);
     let mut c: Columns<LevelSummary> = Columns::new();
-    c.u32("level", |l| l.level)
-        .f64("noise", |l| l.noise)
-        .u64("shots", |l| l.shots)
+    c.u32("level", |l| l.level).f64("noise", |l| l.noise);
+    group_column(&mut c, rec);
+    c.u64("shots", |l| l.shots)
         .u64("present", |l| l.present)
         .u64("ok", |l| l.ok)
         .failures(|l| l.failures);
@@ -145,6 +146,7 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         .with_interval("dvz", |l| l.dvz, |l| l.dvz_ci)
         .opt("dvz_baseline", |l| l.dvz_baseline)
         .opt("normal_tilt_deg", |l| l.normal_tilt_deg);
+    effort_columns(&mut c, rec);
     c
 }
 
@@ -244,6 +246,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         "GEM split and UCM (scaled coordinates, per degree of freedom)",
         levels,
     );
+    markdown_section(&mut s, rec, levels);
     failures_note(&mut s, levels);
     incomplete_note(
         &mut s,

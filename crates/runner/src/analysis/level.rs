@@ -24,6 +24,7 @@
 
 use crate::analysis::bootstrap::intervals;
 use crate::analysis::goal_stats::{ellipse, entries, matrix, ratios, ComponentStats, GoalSummary};
+pub use crate::analysis::groups::ShotGroup;
 pub use crate::analysis::level_sums::{dvz, dvz_of};
 use crate::analysis::level_sums::{split, BlockSums, RawSums};
 use crate::analysis::moments::{CoMoments, Moments};
@@ -122,6 +123,18 @@ pub struct LevelSummary {
     /// struck at another grid sample than q* did, so lie on another smooth
     /// piece of f than q* (see [`Piece`]); `None` for the exact strike.
     pub off_piece: Option<u64>,
+    /// Which shots these are: all, or one group of a disturbed experiment.
+    pub group: ShotGroup,
+    /// Mean effort ∫(M_O² + M_A²) dt of the ok shots of a predictive or
+    /// hybrid task, N² m² s (`None` for impedance).
+    pub mean_effort: Option<f64>,
+    /// 95% interval of `mean_effort` (x̄ ± 1.96 s/√n).
+    pub mean_effort_ci: Interval,
+    /// Mean peak moment of those shots, N m.
+    pub mean_peak_moment: Option<f64>,
+    /// A manifest with a `disturbance`: the undisturbed and the disturbed
+    /// shots' own summaries (in that order; empty otherwise).
+    pub groups: Vec<LevelSummary>,
 }
 
 /// The smooth piece of f that q* lies on, when f has pieces.
@@ -171,6 +184,8 @@ pub struct LevelStats {
     error_parts: Vec<Moments>,
     e: CoMoments,
     off_piece: u64,
+    effort: Moments,
+    peak_moment: Moments,
 }
 
 impl LevelStats {
@@ -192,6 +207,8 @@ impl LevelStats {
             error_parts: vec![Moments::default(); parts],
             e: CoMoments::new(parts),
             off_piece: 0,
+            effort: Moments::default(),
+            peak_moment: Moments::default(),
         }
     }
 
@@ -207,6 +224,10 @@ impl LevelStats {
             if let (Some(g), Some(y)) = (rows.goal_error[i], rows.y_final()[i]) {
                 self.goal.push(g);
                 self.y_final.push(y);
+            }
+            if let (Some(Some(e)), Some(Some(p))) = (rows.effort.get(i), rows.peak_moment.get(i)) {
+                self.effort.push(*e);
+                self.peak_moment.push(*p);
             }
             if piece.is_some_and(|p| rows.strike_time[i] != Some(p.strike_time)) {
                 self.off_piece += 1;
@@ -275,6 +296,8 @@ impl LevelStats {
         }
         self.e.merge(&o.e);
         self.off_piece += o.off_piece;
+        self.effort.merge(&o.effort);
+        self.peak_moment.merge(&o.peak_moment);
     }
 
     /// No rows?
@@ -307,6 +330,8 @@ pub struct LevelContext {
     pub geometry: Manifold,
     /// q*'s piece of f ([`Piece`]).
     pub piece: Option<Piece>,
+    /// The shots counted: all, or one group of a disturbed experiment.
+    pub group: ShotGroup,
 }
 
 impl UnitStats for LevelStats {
@@ -314,7 +339,9 @@ impl UnitStats for LevelStats {
 
     fn push(&mut self, ctx: &LevelContext, rows: &Rows, r: std::ops::Range<usize>) {
         for i in r {
-            self.push_row(&ctx.geometry, ctx.piece, rows, i);
+            if ctx.group.counts(rows, i) {
+                self.push_row(&ctx.geometry, ctx.piece, rows, i);
+            }
         }
     }
 
@@ -377,11 +404,22 @@ impl Blocked<LevelStats> {
     /// No shots yet, of a level of `shots` planned shots, split by
     /// `geometry`, counted against q*'s `piece` of f.
     pub fn for_level(geometry: &Manifold, piece: Option<Piece>, shots: u64) -> LevelAccumulator {
+        LevelAccumulator::for_group(geometry, piece, shots, ShotGroup::All)
+    }
+
+    /// [`LevelAccumulator::for_level`] counting only the shots of `group`.
+    pub fn for_group(
+        geometry: &Manifold,
+        piece: Option<Piece>,
+        shots: u64,
+        group: ShotGroup,
+    ) -> LevelAccumulator {
         let spec = geometry.spec;
         let zero = LevelStats::new(spec.n(), spec.m(), geometry.subset.len());
         let ctx = LevelContext {
             geometry: geometry.clone(),
             piece,
+            group,
         };
         Blocked::new(ctx, shots, 1, zero)
     }
@@ -484,6 +522,11 @@ impl Blocked<LevelStats> {
             goal: (goal_dims == 2).then(|| goal_summary(rec, level, &t, &boot[4..])),
             normal_tilt_deg,
             off_piece: piece.map(|_| t.off_piece),
+            group: self.context().group,
+            mean_effort: t.effort.mean(),
+            mean_effort_ci: t.effort.mean_interval(Z95),
+            mean_peak_moment: t.peak_moment.mean(),
+            groups: Vec::new(),
         }
     }
 }

@@ -6,6 +6,7 @@
 pub(crate) mod bootstrap;
 pub(crate) mod goal_stats;
 pub(crate) mod goal_tables;
+pub(crate) mod groups;
 pub(crate) mod level;
 pub(crate) mod level_sums;
 pub(crate) mod linear_theory;

@@ -85,6 +85,14 @@ impl Moments {
         (self.n > 0).then(|| self.m4 / self.n as f64)
     }
 
+    /// Large-sample `z`-interval of the mean, x̄ ± z s/√n (`None` below two
+    /// values).
+    pub fn mean_interval(&self, z: f64) -> Option<(f64, f64)> {
+        let (m, v) = (self.mean()?, self.variance()?);
+        let h = z * (v / self.count() as f64).sqrt();
+        Some((m - h, m + h))
+    }
+
     /// Large-sample `z`-interval of the variance from the fourth moment, on
     /// the log scale (where a sample variance is nearly symmetric):
     /// s² · exp(±z·se/s²) with se² = (m̂4 − s⁴(n−3)/(n−1))/n (`None` below

@@ -35,6 +35,29 @@ pub trait Accumulator: Send + Sized {
     }
 }
 
+/// Several accumulators fed the same rows (one pass over the parts for
+/// several analyses), merged element by element.
+#[derive(Clone, Debug)]
+pub struct Each<A>(pub Vec<A>);
+
+impl<A: Accumulator> Accumulator for Each<A> {
+    fn empty(&self) -> Self {
+        Each(self.0.iter().map(A::empty).collect())
+    }
+
+    fn update(&mut self, rows: &Rows) {
+        for a in &mut self.0 {
+            a.update(rows);
+        }
+    }
+
+    fn merge(&mut self, later: Self) {
+        for (a, b) in self.0.iter_mut().zip(later.0) {
+            a.merge(b);
+        }
+    }
+}
+
 /// `acc` with every part of the partition (`controller`, `level`) on disk
 /// folded in, in part order: each part read and verified (as rows of `R`),
 /// reduced to [`Accumulator::of_part`] in parallel, and merged in order.

@@ -4,9 +4,12 @@
 
 use crate::analysis::bootstrap::REPLICATES;
 use crate::analysis::goal_tables;
+use crate::analysis::groups::{
+    effort_columns, group_column, markdown_section, table_rows, ShotGroup,
+};
 pub use crate::analysis::level::LevelSummary;
 use crate::analysis::level::{Interval, LevelAccumulator, Piece};
-use crate::analysis::reduce::reduce;
+use crate::analysis::reduce::{reduce, Each};
 use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::{summarize_trials, TrialSummary};
 use crate::analysis::trial_tables;
@@ -25,11 +28,33 @@ pub fn summarize(ds: &Dataset) -> Result<Vec<LevelSummary>, DatasetError> {
     ds.refuse_strays()?;
     let rec = ds.record();
     let piece = Piece::of(rec);
+    let groups: &[ShotGroup] = if rec.manifest.disturbance.is_some() {
+        &[ShotGroup::All, ShotGroup::Undisturbed, ShotGroup::Disturbed]
+    } else {
+        &[ShotGroup::All]
+    };
     (0..rec.levels().len())
         .map(|level| {
-            let empty = LevelAccumulator::for_level(&rec.gem, piece, rec.manifest.units());
+            let units = rec.manifest.units();
+            let empty = Each(
+                groups
+                    .iter()
+                    .map(|g| LevelAccumulator::for_group(&rec.gem, piece, units, *g))
+                    .collect(),
+            );
             let acc = reduce::<Rows, _>(ds, 0, level, empty)?;
-            Ok(acc.finish(rec, level, rec.manifest.seed, REPLICATES))
+            let mut done = acc
+                .0
+                .iter()
+                .map(|a| a.finish(rec, level, rec.manifest.seed, REPLICATES));
+            let mut all = done.next().expect("the group of all shots comes first");
+            all.groups = done
+                .map(|mut g| {
+                    g.shots = g.present;
+                    g
+                })
+                .collect();
+            Ok(all)
         })
         .collect()
 }
@@ -122,9 +147,9 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         return goal_tables::columns(rec);
     }
     let mut c: Columns<LevelSummary> = Columns::new();
-    c.u32("level", |l| l.level)
-        .f64("noise", |l| l.noise)
-        .u64("shots", |l| l.shots)
+    c.u32("level", |l| l.level).f64("noise", |l| l.noise);
+    group_column(&mut c, rec);
+    c.u64("shots", |l| l.shots)
         .u64("present", |l| l.present)
         .u64("ok", |l| l.ok)
         .failures(|l| l.failures)
@@ -166,6 +191,7 @@ pub fn columns(rec: &Record) -> Columns<LevelSummary> {
         .with_interval("dvz", |l| l.dvz, |l| l.dvz_ci)
         .opt("dvz_baseline", |l| l.dvz_baseline)
         .opt("normal_tilt_deg", |l| l.normal_tilt_deg);
+    effort_columns(&mut c, rec);
     c
 }
 
@@ -177,7 +203,7 @@ pub fn encode_parquet(
     levels: &[LevelSummary],
     parts_digest: &str,
 ) -> std::io::Result<Vec<u8>> {
-    columns(rec).encode(levels, &rec.engine, parts_digest)
+    columns(rec).encode(&table_rows(levels), &rec.engine, parts_digest)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -271,6 +297,7 @@ pub fn markdown(rec: &Record, levels: &[LevelSummary]) -> String {
         );
     }
     ucm_table(&mut s, "GEM split and UCM (scaled coordinates)", levels);
+    markdown_section(&mut s, rec, levels);
     failures_note(&mut s, levels);
     let missing: u64 = levels
         .iter()

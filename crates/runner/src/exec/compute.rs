@@ -3,10 +3,11 @@
 
 use crate::exec::sequence::compute_trials;
 use crate::experiment::plan::Chunk;
-use crate::experiment::Experiment;
+use crate::experiment::{Experiment, Outcome, ShotDisturbance};
 use crate::store::schema::Rows;
 use crate::store::write::EncodedPart;
 use crate::store::{Dataset, DatasetError};
+use airgem_core::error::ShotError;
 use airgem_core::status::Status;
 use std::ops::Range;
 
@@ -33,9 +34,24 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
             q
         })
         .collect();
-    let mut shots = Vec::with_capacity(n);
-    exp.task.shoot(&qs, &mut shots);
+    let (shots, disturbed) = match &exp.manifest.disturbance {
+        None => {
+            let mut shots = Vec::with_capacity(n);
+            exp.task.shoot(&qs, &mut shots);
+            (shots, None)
+        }
+        Some(spec) => {
+            let seed = exp.manifest.seed;
+            let ds: Vec<ShotDisturbance> = range
+                .clone()
+                .map(|j| spec.of_shot(seed, level as u64, j))
+                .collect();
+            let shots = shoot_grouped(exp, &qs, &ds);
+            (shots, Some(ds.iter().map(|d| u32::from(d.any())).collect()))
+        }
+    };
     let mut rows = Rows::with_capacity(exp.spec(), n, exp.gem.tangent_basis.len());
+    rows.disturbed = disturbed;
     for ((j, q), shot) in range.zip(&qs).zip(shots) {
         rows.noise.push(mult);
         rows.shot.push(j);
@@ -55,6 +71,36 @@ pub fn compute(exp: &Experiment, level: usize, range: Range<u64>) -> Rows {
         }
     }
     rows
+}
+
+/// Shoot `qs` with shot `i` disturbed by `ds[i]`: the shots of each
+/// distinct disturbance together through the task's batch (whose lanes are
+/// bit for bit one shot at a time, so the grouping changes no result), the
+/// outcomes back in shot order.
+fn shoot_grouped(
+    exp: &Experiment,
+    qs: &[Vec<f64>],
+    ds: &[ShotDisturbance],
+) -> Vec<Result<Outcome, ShotError>> {
+    let mut out: Vec<Option<Result<Outcome, ShotError>>> = vec![None; qs.len()];
+    let mut kinds: Vec<ShotDisturbance> = Vec::new();
+    for d in ds {
+        if !kinds.contains(d) {
+            kinds.push(*d);
+        }
+    }
+    for kind in kinds {
+        let idx: Vec<usize> = (0..qs.len()).filter(|&i| ds[i] == kind).collect();
+        let group: Vec<Vec<f64>> = idx.iter().map(|&i| qs[i].clone()).collect();
+        let mut shots = Vec::with_capacity(group.len());
+        exp.task.shoot_disturbed(&kind, &group, &mut shots);
+        for (i, s) in idx.into_iter().zip(shots) {
+            out[i] = Some(s);
+        }
+    }
+    out.into_iter()
+        .map(|s| s.expect("every shot belongs to the group of its own disturbance"))
+        .collect()
 }
 
 /// Chunk `c` of `exp` in `ds`, encoded with its digest: its shot rows, or

@@ -1,6 +1,7 @@
 //! Experiment manifests: parsing with field paths in every error, semantic
 //! validation, defaults, the canonical form and its hash.
 
+use crate::experiment::disturbance::DisturbanceSpec;
 pub use crate::experiment::error::ManifestError;
 use crate::experiment::error::{decode_text, err, require_object};
 use crate::experiment::noise::NoiseSpec;
@@ -156,6 +157,8 @@ pub struct Manifest {
     pub atol: f64,
     /// Units per output file: shots, or whole sequences.
     pub chunk: u64,
+    /// Unexpected disturbances on a fraction of the shots.
+    pub disturbance: Option<DisturbanceSpec>,
     /// How the report draws the experiment (not part of its identity).
     pub report: ReportSpec,
 }
@@ -189,8 +192,9 @@ pub const MAX_LEVELS: usize = 10_000;
 pub const MAX_PARTS: u64 = 1_000_000;
 
 /// The top-level fields whose value, when not null, is a JSON object.
-const OBJECT_FIELDS: [&str; 6] = [
+const OBJECT_FIELDS: [&str; 7] = [
     "noise",
+    "disturbance",
     "q_star",
     "solve",
     "execution_noise",
@@ -366,6 +370,9 @@ impl Manifest {
             }
             if let Some(e) = &self.execution_noise {
                 m.insert("execution_noise".to_string(), e.canonical(spec));
+            }
+            if let Some(d) = &self.disturbance {
+                m.insert("disturbance".to_string(), d.canonical());
             }
         }
         v

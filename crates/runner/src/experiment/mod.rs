@@ -2,6 +2,7 @@
 //! the (solved) operating point, the noise model and the GEM geometry.
 
 pub(crate) mod derived;
+pub(crate) mod disturbance;
 pub(crate) mod error;
 pub(crate) mod manifest;
 mod manifest_task;
@@ -15,6 +16,7 @@ pub(crate) mod task;
 pub(crate) mod task_ops;
 pub(crate) mod validate;
 
+pub use disturbance::{DisturbanceSpec, LoadSpec, ShotDisturbance};
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;

@@ -7,6 +7,7 @@
 //! description there (what it means, its unit and its default), and the
 //! `schemars` attributes state what serde cannot (names, ranges).
 
+use crate::experiment::disturbance::RawDisturbance;
 use crate::experiment::manifest::{
     Linearization, DEFAULT_ATOL, DEFAULT_RTOL, DEFAULT_TARGET, MAX_CHUNK, MAX_LEVELS, MAX_NAME,
     MAX_SHOTS,
@@ -369,6 +370,12 @@ pub(crate) struct RawManifest {
     /// min(shots, 2000), or as many sequences as fit in 16,000 trials.
     #[schemars(range(min = 1, max = MAX_CHUNK))]
     pub(crate) chunk: Option<u64>,
+    /// Unexpected disturbances on a seeded fraction of the shots (a shot
+    /// experiment of the lagrange model only): `{"load": {"mass": kg,
+    /// "fraction": F}}`. A shot's selection comes from its own stream, so
+    /// the task vectors are the same with and without the section. Default:
+    /// none.
+    pub(crate) disturbance: Option<RawDisturbance>,
     /// How the report draws the experiment. Presentation only: not part of
     /// the hash or the identity. Default: the report chooses.
     pub(crate) report: Option<RawReport>,

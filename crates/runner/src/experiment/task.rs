@@ -18,18 +18,19 @@ use airgem_core::gem::moments::{linear_variance, RELATIVE_STEP};
 use airgem_core::gem::{
     default_tolerance, expand_with, hessian, quadratic_moments, solve_for_target, NoiseMoments,
 };
-use airgem_core::goal::{ShotConfig, TaskConfig};
+use airgem_core::goal::{Problem, ShotConfig, TaskConfig};
 use airgem_core::scheme::Scheme;
 use airgem_core::task::driven::{driven_config, Driven};
 use airgem_core::task::plane::{Plane, M as PLANE_M, N as PLANE_N};
 use airgem_core::task::{
-    Line, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive, Task, TaskKind, TaskSpec,
-    TaskVector, N_TASK,
+    Line, LineHybrid, LineLoaded, LinePredictive, PlaneHybrid, PlaneLoaded, PlanePredictive, Task,
+    TaskKind, TaskSpec, TaskVector, WithLoad, N_TASK,
 };
 use airgem_sampler::{Distribution, NamedComponent, NoiseError, NoiseModel};
 use rand_chacha::ChaCha12Rng;
 use std::collections::HashMap;
 
+use super::disturbance::ShotDisturbance;
 use super::task_ops::{self as ops, to_array};
 
 /// The most goal components of any task.
@@ -122,6 +123,27 @@ where
             load,
         },
     )
+}
+
+/// The configuration of the impedance task `cfg` whose true arm carries
+/// `load` kg at the mallet, which the impedance law knows nothing of.
+pub(crate) fn loaded<G: Task>(cfg: &TaskConfig<G>, load: f64) -> TaskConfig<WithLoad<G>>
+where
+    WithLoad<G>: Task<Target = G::Target>,
+{
+    let p = &cfg.problem;
+    TaskConfig {
+        problem: Problem {
+            model: p.model,
+            arm: p.arm,
+            puck: p.puck,
+            initial: p.initial,
+            horizon: p.horizon,
+            task: WithLoad { goal: p.task, load },
+            target: p.target,
+        },
+        solver: cfg.solver,
+    }
 }
 
 /// A task's shot configuration.
@@ -243,6 +265,40 @@ impl TaskModel {
                 );
             },
             generic => ops::shoot(cfg, qs, out))
+    }
+
+    /// Shoot every task vector of `qs` as [`TaskModel::shoot`] does, with
+    /// the true arm disturbed by `d` (the controller's internal model, if
+    /// any, does not know of it). An undisturbed `d` is [`TaskModel::shoot`]
+    /// itself, bit for bit.
+    pub fn shoot_disturbed(
+        &self,
+        d: &ShotDisturbance,
+        qs: &[Vec<f64>],
+        out: &mut Vec<Result<Outcome, ShotError>>,
+    ) {
+        if !d.any() {
+            return self.shoot(qs, out);
+        }
+        match self {
+            TaskModel::Line(cfg) => {
+                let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
+                let mut shots = Vec::with_capacity(v.len());
+                shoot_batch_of::<LineLoaded>(&loaded(cfg, d.load), &v, &mut shots);
+                out.extend(
+                    shots
+                        .iter()
+                        .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
+                );
+            }
+            TaskModel::Plane(cfg) => {
+                ops::shoot::<PlaneLoaded, PLANE_N, PLANE_M>(&loaded(cfg, d.load), qs, out)
+            }
+            TaskModel::LinePredictive(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
+            TaskModel::LineHybrid(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
+            TaskModel::PlanePredictive(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
+            TaskModel::PlaneHybrid(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
+        }
     }
 
     /// Reject a task vector whose components are outside their own ranges
@@ -373,6 +429,17 @@ impl TaskModel {
             _ => unreachable!("an experiment's noise is built for its own task"),
         }
     }
+}
+
+/// A plan task's configuration `cfg` with `load` kg at the true arm's
+/// mallet.
+fn with_load<G, K>(cfg: &TaskConfig<Driven<G, K>>, load: f64) -> TaskConfig<Driven<G, K>>
+where
+    Driven<G, K>: Task,
+{
+    let mut c = cfg.clone();
+    c.problem.task.load = load;
+    c
 }
 
 /// The derivatives at `p`, computed once per distinct point.

@@ -23,7 +23,9 @@ use airgem_core::goal::Shot;
 use airgem_core::goal::TaskConfig;
 use airgem_core::task::driven::{self, DrivenShot};
 use airgem_core::task::plane::{self, Plane, PlaneShot};
-use airgem_core::task::{Goal, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive};
+use airgem_core::task::{
+    loaded, Goal, LineHybrid, LinePredictive, PlaneHybrid, PlaneLoaded, PlanePredictive,
+};
 use airgem_sampler::NoiseModel;
 
 /// What the data path needs of a core task beyond its goal function: its
@@ -39,6 +41,16 @@ pub trait TaskOps<const N: usize, const M: usize>: Goal<N, M> + Batched<Vector =
 impl TaskOps<{ plane::N }, { plane::M }> for Plane {
     fn check(q: &[f64; plane::N], cfg: &TaskConfig<Plane>) -> Result<(), ShotError> {
         plane::validate(q, cfg)
+    }
+
+    fn outcome(s: &PlaneShot) -> Outcome {
+        plane_outcome(s)
+    }
+}
+
+impl TaskOps<{ plane::N }, { plane::M }> for PlaneLoaded {
+    fn check(q: &[f64; plane::N], cfg: &TaskConfig<PlaneLoaded>) -> Result<(), ShotError> {
+        plane::validate(q, &loaded::goal_config(cfg))
     }
 
     fn outcome(s: &PlaneShot) -> Outcome {

@@ -3,6 +3,7 @@
 //! levels, design, chunk, scale, subset, execution noise, linearization,
 //! tolerances, report.
 
+use crate::experiment::disturbance::DisturbanceSpec;
 use crate::experiment::error::{err, finite, ManifestError};
 use crate::experiment::manifest::{
     Design, Linearization, Manifest, ReportSpec, SolveSpec, DEFAULT_ATOL, DEFAULT_CHUNK,
@@ -81,6 +82,14 @@ impl Manifest {
         }
         let linearization = linearization(raw.linearization.as_deref(), &design)?;
         let (rtol, atol) = tolerances(raw.rtol, raw.atol)?;
+        let disturbance = match &raw.disturbance {
+            None => None,
+            Some(d) => Some(DisturbanceSpec::validate(
+                d,
+                matches!(design, Design::Sequence(_)),
+                model == ModelKind::Lagrange,
+            )?),
+        };
         let report = match raw.report {
             Some(r) => ReportSpec::validate(r, &subset, spec)?,
             None => ReportSpec::default(),
@@ -107,6 +116,7 @@ impl Manifest {
             rtol,
             atol,
             chunk,
+            disturbance,
             report,
         })
     }

@@ -192,6 +192,9 @@ pub enum RowsError {
         /// One past its last.
         end: u64,
     },
+    /// A `disturbed` value that is neither 0 nor 1.
+    #[error("disturbed column holds {0}, not 0 or 1")]
+    Disturbed(u32),
     /// A shot part's noise column is not its level's multiplier.
     #[error("noise column is not the level's multiplier {0}")]
     Noise(f64),

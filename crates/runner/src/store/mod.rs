@@ -210,6 +210,7 @@ impl Dataset {
             spec: self.record.gem.spec,
             tangent_dims: self.record.gem.tangent_basis.len(),
             rows_per_unit: self.record.manifest.rows_per_unit(),
+            disturbed: self.record.manifest.disturbance.is_some(),
         }
     }
 

@@ -68,6 +68,8 @@ pub struct Expect<'a> {
     pub tangent_dims: usize,
     /// Rows per unit: 1 for a shot, the trials of a sequence.
     pub rows_per_unit: u64,
+    /// Has the part the `disturbed` column?
+    pub disturbed: bool,
 }
 
 /// Read, verify and decode part `e.chunk`.
@@ -131,7 +133,7 @@ pub fn decode_part<R: PartRows>(bytes: Bytes, e: &Expect<'_>) -> Result<R, PartP
             file.num_rows(),
         )));
     }
-    let schema = Schema::new(R::LAYOUT, e.spec, e.tangent_dims);
+    let schema = Schema::new(R::LAYOUT, e.spec, e.tangent_dims).with_disturbed(e.disturbed);
     let columns = schema.columns();
     let columns: Vec<(&str, Kind)> = columns.iter().map(|(n, k)| (n.as_str(), *k)).collect();
     let cols = file.read(&columns, want_rows as usize).map_err(problem)?;

@@ -70,6 +70,10 @@ pub struct Rows {
     /// Shots of a predictive or hybrid task: the largest |M_O| or |M_A| up
     /// to the strike, N m (None if the shot failed).
     pub peak_moment: Vec<Option<f64>>,
+    /// Shots of a manifest with a `disturbance`: 1 if the shot was
+    /// disturbed, else 0 (`None`: the experiment has no disturbance, and
+    /// the rows no such column).
+    pub disturbed: Option<Vec<u32>>,
     /// Trials: |u_k|, the size of the correction applied after trial k in
     /// scaled coordinates (dimensionless; 0 after a failed trial).
     pub correction: Vec<f64>,
@@ -135,6 +139,7 @@ impl Rows {
             bounces: Vec::with_capacity(plane_shots),
             effort: Vec::with_capacity(driven_shots),
             peak_moment: Vec::with_capacity(driven_shots),
+            disturbed: None,
             correction: Vec::with_capacity(trials),
             status: Vec::with_capacity(n),
         }
@@ -153,6 +158,7 @@ impl Rows {
     /// The schema these rows are written with.
     pub fn schema(&self) -> Schema {
         Schema::new(self.layout, self.spec, self.tangent_coords.len())
+            .with_disturbed(self.disturbed.is_some())
     }
 
     /// The line task's goal column, y_final (the last goal component of any
@@ -299,6 +305,11 @@ impl Rows {
         join(&mut self.bounces, &mut other.bounces);
         join(&mut self.effort, &mut other.effort);
         join(&mut self.peak_moment, &mut other.peak_moment);
+        match (&mut self.disturbed, &mut other.disturbed) {
+            (Some(a), Some(b)) => a.append(b),
+            (a @ None, b @ Some(_)) if self.status.is_empty() => *a = b.take(),
+            _ => {}
+        }
         join(&mut self.correction, &mut other.correction);
         join(&mut self.status, &mut other.status);
     }
@@ -330,6 +341,7 @@ impl Rows {
                     Field::Bounces => Values::OptionalU32(&self.bounces),
                     Field::Effort => Values::OptionalF64(&self.effort),
                     Field::PeakMoment => Values::OptionalF64(&self.peak_moment),
+                    Field::Disturbed => Values::U32(self.disturbed.as_deref().unwrap_or(&[])),
                     Field::Correction => Values::F64(&self.correction),
                     Field::Status => Values::Status(&self.status),
                 };
@@ -373,6 +385,13 @@ impl Rows {
                     _ => rows.bounces = v,
                 },
                 (Kind::OptionalU32, _, _) => return Err(wrong("a nullable u32 column")),
+                (Kind::U32, _, Column::U32(v)) => {
+                    if let Some(bad) = v.iter().find(|&&d| d > 1) {
+                        return Err(RowsError::Disturbed(*bad));
+                    }
+                    rows.disturbed = Some(v)
+                }
+                (Kind::U32, _, _) => return Err(wrong("u32")),
                 (Kind::Utf8, _, Column::Utf8(v)) => {
                     rows.status = v
                         .iter()

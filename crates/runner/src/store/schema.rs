@@ -77,6 +77,8 @@ pub enum Field {
     /// The largest joint moment up to the strike (shots of the predictive
     /// and hybrid schemes).
     PeakMoment,
+    /// 1 if the shot was disturbed (a manifest with `disturbance`), else 0.
+    Disturbed,
     /// The size of the correction after the trial (trials).
     Correction,
     /// `ok` or the failure class.
@@ -144,6 +146,21 @@ impl Schema {
         }
     }
 
+    /// This schema with the `disturbed` column (before `status`) when
+    /// `disturbed` is true: the shots of a manifest with a `disturbance`.
+    pub fn with_disturbed(mut self, disturbed: bool) -> Schema {
+        if disturbed && !self.has_disturbed() {
+            let at = self.fields.len() - 1;
+            self.fields.insert(at, Field::Disturbed);
+        }
+        self
+    }
+
+    /// Does the schema have the `disturbed` column?
+    pub fn has_disturbed(&self) -> bool {
+        self.fields.contains(&Field::Disturbed)
+    }
+
     /// The layout.
     pub fn layout(&self) -> RowLayout {
         self.layout
@@ -183,6 +200,7 @@ impl Schema {
             Field::Bounces => "bounces".into(),
             Field::Effort => "effort".into(),
             Field::PeakMoment => "peak_moment".into(),
+            Field::Disturbed => "disturbed".into(),
             Field::Correction => "correction".into(),
             Field::Status => "status".into(),
         }
@@ -202,6 +220,7 @@ impl Schema {
             | Field::Effort
             | Field::PeakMoment => Kind::OptionalF64,
             Field::Stick | Field::Bounces => Kind::OptionalU32,
+            Field::Disturbed => Kind::U32,
             Field::Status => Kind::Utf8,
             _ => Kind::F64,
         }

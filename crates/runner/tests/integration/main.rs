@@ -9,6 +9,7 @@ mod common;
 mod cli;
 mod cli_plane;
 mod coverage;
+mod disturbance;
 mod eval;
 mod eval_parquet;
 mod execute;
