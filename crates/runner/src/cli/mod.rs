@@ -69,6 +69,10 @@ pub enum Command {
     Solve(commands::solve::SolveArgs),
     /// Print the JSON Schema of experiment manifests (docs/manifest.schema.json).
     Schema(commands::schema::SchemaArgs),
+    /// Finished shot experiments side by side (e.g. the control schemes of
+    /// the dynamic-dominance experiment): compare.md, compare.parquet and a
+    /// figure in --out.
+    Compare(commands::compare::CompareArgs),
 }
 
 /// Run the parsed command, returning its standard output.
@@ -90,6 +94,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Eval(a) => commands::eval::run(&a),
         Command::Solve(a) => commands::solve::run(&a),
         Command::Schema(a) => commands::schema::run(&a),
+        Command::Compare(a) => commands::compare::run(&a),
     }
 }
 

@@ -57,6 +57,9 @@ pub enum ReportError {
         /// The task's name (e.g. `line-predictive`).
         task: &'static str,
     },
+    /// `airgem compare` cannot compare these folders (the reason).
+    #[error("{0}")]
+    Compare(String),
     /// The bundled font could not be registered with the plotting library.
     #[error("the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
     Font,

@@ -25,8 +25,13 @@ pub(crate) struct StatPanel {
     pub empty: String,
 }
 
-/// The figure.
+/// The figure (also the side-by-side comparison of experiments, with its
+/// own name and legend: one column per experiment instead of controller).
 pub(crate) struct CorrectionFigure {
+    /// Basename of its files.
+    pub name: &'static str,
+    /// The legend row's entries.
+    pub legend: Vec<(Swatch, Rgb, String)>,
     /// The figure's title.
     pub title: String,
     /// Controller names and colours.
@@ -36,6 +41,28 @@ pub(crate) struct CorrectionFigure {
     /// Panels per row (one per coordinate: two for the line task's δ_P
     /// and δ_T).
     pub columns: usize,
+}
+
+/// The sequence figure's legend: the estimate with its interval, the
+/// linear expectation for N trials and the stationary value.
+pub(crate) fn correction_legend() -> Vec<(Swatch, Rgb, String)> {
+    vec![
+        (
+            Swatch::Dot(5),
+            C_GREY,
+            "estimate ± 95% bootstrap CI (colour: controller)".to_string(),
+        ),
+        (
+            Swatch::Triangle,
+            BLACK,
+            "linear expectation for N trials".to_string(),
+        ),
+        (
+            Swatch::Cross,
+            C_RED,
+            "linear stationary value (N → ∞)".to_string(),
+        ),
+    ]
 }
 
 /// Offsets along x of the estimate and of the predictions.
@@ -147,7 +174,7 @@ impl CorrectionFigure {
 
 impl Figure for CorrectionFigure {
     fn name(&self) -> &'static str {
-        "trials_correction"
+        self.name
     }
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = self.grid();
@@ -160,24 +187,7 @@ impl Figure for CorrectionFigure {
         root.fill(&WHITE)?;
         let root = root.titled(&self.title, (FONT, CAPTION + 2))?;
         let (legend, body) = root.split_vertically(LEGEND_ROW + 24);
-        let entries = vec![
-            (
-                Swatch::Dot(5),
-                C_GREY,
-                "estimate ± 95% bootstrap CI (colour: controller)".to_string(),
-            ),
-            (
-                Swatch::Triangle,
-                BLACK,
-                "linear expectation for N trials".to_string(),
-            ),
-            (
-                Swatch::Cross,
-                C_RED,
-                "linear stationary value (N → ∞)".to_string(),
-            ),
-        ];
-        legend_row(&legend, &entries)?;
+        legend_row(&legend, &self.legend)?;
         let cells = body.split_evenly(self.grid());
         for (cell, p) in cells.iter().zip(&self.panels) {
             panel(cell, p, &self.controllers)?;

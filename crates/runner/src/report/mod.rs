@@ -47,6 +47,7 @@
 
 mod backend;
 mod colour;
+pub mod compare;
 mod contents;
 mod data;
 mod document;

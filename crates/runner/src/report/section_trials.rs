@@ -8,7 +8,7 @@
 
 use super::fig_trials_dfa::{DfaCurve, DfaFigure, DfaPanel};
 use super::fig_trials_series::{SeriesFigure, SeriesLine, SeriesPanel};
-use super::fig_trials_stats::{CorrectionFigure, StatPanel};
+use super::fig_trials_stats::{correction_legend, CorrectionFigure, StatPanel};
 use super::section_trials_gem;
 use super::text_trials_plane as plane_text;
 use super::trials::controller_colour;
@@ -338,6 +338,8 @@ fn correction(
         }
     }
     let fig = CorrectionFigure {
+        name: "trials_correction",
+        legend: correction_legend(),
         title: format!("Inter-trial error correction at {level_label}"),
         controllers: rows
             .iter()

@@ -10,6 +10,7 @@ mod cli;
 mod cli_plane;
 mod coverage;
 mod disturbance;
+mod dynamic_dominance;
 mod eval;
 mod eval_parquet;
 mod execute;

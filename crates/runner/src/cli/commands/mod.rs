@@ -1,5 +1,6 @@
 //! One module per subcommand; each turns parsed arguments into output text.
 
+pub(crate) mod compare;
 pub(crate) mod eval;
 pub(crate) mod eval_csv;
 pub(crate) mod eval_parquet;
