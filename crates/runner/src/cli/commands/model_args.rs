@@ -40,9 +40,10 @@ pub struct ModelArgs {
     /// omega_a_f, t_f (hybrid: then kO, cO, kA, cA), then the puck's.
     #[arg(long)]
     pub scheme: Option<Scheme>,
-    /// Predictive and hybrid schemes: a point mass at the mallet, kg, that
-    /// the arm carries and its internal model does not know (an unexpected
-    /// load). Default 0.
+    /// A point mass at the mallet, kg, that the arm carries and its
+    /// controller does not know (an unexpected load): the predictive and
+    /// hybrid schemes on shot and eval, the impedance scheme on shot.
+    /// Default 0.
     #[arg(long, value_name = "KG")]
     pub load: Option<f64>,
     /// Dynamics model: lagrange (first principles) or thesis (Appendix A,
@@ -202,7 +203,7 @@ impl ModelArgs {
         }
         if self.load.is_some() {
             return Err(CliError::input(
-                "--load is an unexpected load on an arm driven by its internal model: give --scheme predictive or hybrid",
+                "--load on the impedance arm is taken by shot only (for eval, give --scheme predictive or hybrid; in a manifest, \"disturbance\")",
             ));
         }
         match self.task() {

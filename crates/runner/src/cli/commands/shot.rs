@@ -6,7 +6,9 @@ use crate::cli::names::{by_name, task_by_name};
 use airgem_core::goal::shoot;
 use airgem_core::numfmt::{exact, sig};
 use airgem_core::task::plane::{self, Plane};
-use airgem_core::task::{Line, Task, TaskSpec};
+use crate::experiment::task::loaded;
+use airgem_core::scheme::Scheme;
+use airgem_core::task::{Line, LineLoaded, PlaneLoaded, Task, TaskSpec};
 use clap::Args;
 use serde_json::json;
 
@@ -24,11 +26,31 @@ pub struct ShotArgs {
 
 /// Evaluate the shot and format it as text or JSON.
 pub fn run(args: &ModelArgs, as_json: bool) -> Result<String, CliError> {
+    // An impedance shot takes --load here (the other commands refuse it).
+    let impedance = args.scheme.unwrap_or_default() == Scheme::Impedance;
+    let (args, load) = match args.load.filter(|_| impedance) {
+        Some(l) if l.is_finite() && l >= 0.0 => {
+            let mut a = args.clone();
+            a.load = None;
+            (std::borrow::Cow::Owned(a), l)
+        }
+        Some(l) => {
+            return Err(CliError::input(format!(
+                "--load {l}: the point mass at the mallet must be finite and >= 0 kg"
+            )))
+        }
+        None => (std::borrow::Cow::Borrowed(args), 0.0),
+    };
     match args.resolve_task()? {
-        ResolvedTask::Line(r) => line(&r, as_json),
-        ResolvedTask::Plane(r) => plane_shot(&r, as_json),
+        ResolvedTask::Line(r) => line(&r, load, as_json),
+        ResolvedTask::Plane(r) => plane_shot(&r, load, as_json),
         ResolvedTask::Driven(r) => super::shot_driven::driven_shot(&r, as_json),
     }
+}
+
+/// An impedance shot's error as the CLI prints it.
+fn shot_error(e: airgem_core::error::ShotError) -> CliError {
+    CliError::input(format!("{} ({})", e, e.status()))
 }
 
 /// A signed number with 12 significant digits.
@@ -48,12 +70,18 @@ pub fn q_line(spec: &TaskSpec, q: &[f64]) -> String {
     format!("q            {} ({})\n", values.join(","), names.join(","))
 }
 
-fn line(r: &Resolved, as_json: bool) -> Result<String, CliError> {
+fn line(r: &Resolved, load: f64, as_json: bool) -> Result<String, CliError> {
     let Resolved { q, cfg, .. } = r;
-    let s = shoot(q, cfg).map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
+    let s = if load > 0.0 {
+        LineLoaded::shoot(q, &loaded(cfg, load))
+    } else {
+        shoot(q, cfg)
+    }
+    .map_err(shot_error)?;
     if as_json {
         let v = json!({
             "model": cfg.problem.model.name(),
+            "load": load,
             "q": by_name(&q.0),
             "target": cfg.problem.target,
             "y_final": s.y_final,
@@ -70,7 +98,7 @@ fn line(r: &Resolved, as_json: bool) -> Result<String, CliError> {
         return Ok(format!("{v}\n"));
     }
     Ok(format!(
-        "model        {}\n\
+        "model        {}{}\n\
          {}\
          y_final      {} m\n\
          goal_error   {} m (target {} m)\n\
@@ -80,6 +108,7 @@ fn line(r: &Resolved, as_json: bool) -> Result<String, CliError> {
          puck_speed   {} m/s\n\
          rhs_evals    {} ({} steps)\n",
         cfg.problem.model,
+        load_note(load),
         q_line(Line::SPEC, &q.0),
         sig(s.y_final, 12),
         signed(s.goal_error),
@@ -94,9 +123,23 @@ fn line(r: &Resolved, as_json: bool) -> Result<String, CliError> {
     ))
 }
 
-fn plane_shot(r: &ResolvedPlane, as_json: bool) -> Result<String, CliError> {
+/// The model line's note of an unexpected load.
+fn load_note(load: f64) -> String {
+    if load > 0.0 {
+        format!(", an unexpected {} kg at the mallet", exact(load))
+    } else {
+        String::new()
+    }
+}
+
+fn plane_shot(r: &ResolvedPlane, load: f64, as_json: bool) -> Result<String, CliError> {
     let ResolvedPlane { q, cfg } = r;
-    let s = plane::shoot(q, cfg).map_err(|e| CliError::input(format!("{} ({})", e, e.status())))?;
+    let s = if load > 0.0 {
+        PlaneLoaded::shoot(q, &loaded(cfg, load))
+    } else {
+        plane::shoot(q, cfg)
+    }
+    .map_err(shot_error)?;
     let task = &cfg.problem.task;
     let t = cfg.problem.target;
     if as_json {
@@ -106,6 +149,7 @@ fn plane_shot(r: &ResolvedPlane, as_json: bool) -> Result<String, CliError> {
         let v = json!({
             "goal": Plane::SPEC.name,
             "model": cfg.problem.model.name(),
+            "load": load,
             "q": task_by_name(Plane::SPEC, q),
             "target": t,
             "x_final": s.rest[0],
@@ -146,7 +190,7 @@ fn plane_shot(r: &ResolvedPlane, as_json: bool) -> Result<String, CliError> {
         None => "none".to_string(),
     };
     Ok(format!(
-        "goal         plane (model {})\n\
+        "goal         plane (model {}{})\n\
          {}\
          rest         {} m\n\
          goal_error   ({}, {}) m (target ({}, {}) m)\n\
@@ -159,6 +203,7 @@ fn plane_shot(r: &ResolvedPlane, as_json: bool) -> Result<String, CliError> {
          slide_time   {} s\n\
          rhs_evals    {} ({} steps)\n",
         cfg.problem.model,
+        load_note(load),
         q_line(Plane::SPEC, q),
         pair(s.rest, 12),
         signed(s.goal_error[0]),
