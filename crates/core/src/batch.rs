@@ -294,6 +294,15 @@ pub trait Batched: Task {
         let _ = (q, cfg, t);
         f64::INFINITY
     }
+    /// Prepare lane field `f` of the shot of `q` for the piece of smooth
+    /// right-hand side that starts at `t0` (s): the values that are
+    /// constant on each piece between breakpoints (a pulse's force, a
+    /// noise series' knot values). Called at the shot's start (t0 = 0) and
+    /// at every restart at a breakpoint; nothing by default.
+    #[inline(always)]
+    fn piece(q: &Self::Vector, cfg: &TaskConfig<Self>, f: &mut Self::Field<f64>, t0: f64) {
+        let _ = (q, cfg, f, t0);
+    }
     /// Validate q and give its contact geometry (Err: the shot ends here).
     fn start(q: &Self::Vector, cfg: &TaskConfig<Self>) -> Result<Self::Geometry<f64>, ShotError>;
     /// Set lane `i` of `g` to `v`.
@@ -833,7 +842,9 @@ impl<T: Batched, V: Lane> Lanes<T, V> {
         t0: f64,
         y0: &State<f64>,
     ) -> Result<(), ShotError> {
-        let field = T::get_field(&self.field, i);
+        let mut field = T::get_field(&self.field, i);
+        T::piece(q, cfg, &mut field, t0);
+        T::set_field(&mut self.field, i, &field);
         let b = T::next_breakpoint(q, cfg, t0);
         let inner = b < cfg.problem.horizon;
         let seg_end = if inner { b } else { cfg.problem.horizon };

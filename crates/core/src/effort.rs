@@ -19,7 +19,11 @@
 //! integration whose arm gains more energy than the moments gave it has
 //! gone wrong. [`balance_rule`] refuses T(t_s) - T(0) - W > [`ENERGY_SLACK`]
 //! (T(0) + int |P| dt), the passive rule's relative slack on the energy
-//! that went through the arm.
+//! that went through the arm. A force pulse at the mallet ([`crate::pulse`])
+//! adds its power F . v_B to P (its work W_F and int |F . v_B| dt are kept
+//! apart, [`Profile::pulse_work`]); the balance holds for any forces, so it
+//! is also the check of an impedance arm with a pulse or with motor noise,
+//! which are not passive.
 //!
 //! # How
 //!
@@ -40,6 +44,7 @@ use crate::goal::{solver_error, TaskConfig};
 use crate::load::Loaded;
 use crate::model::Dynamics;
 use crate::ode::{solve_pieces, Flow, NoEvent, Observer, StepView};
+use crate::pulse::{Pulse, PulseField};
 use crate::scheme::PlanScheme;
 use crate::task::driven::{law_of, plan_breakpoint, Driven, T_F};
 use crate::task::Task;
@@ -60,6 +65,11 @@ pub struct Profile {
     pub kinetic_start: f64,
     /// The true arm's kinetic energy in the contact state, J.
     pub kinetic_end: f64,
+    /// The work of the force pulse at the mallet, int F . v_B dt, J (0
+    /// without a pulse, [`crate::pulse`]).
+    pub pulse_work: f64,
+    /// int |F . v_B| dt, J.
+    pub pulse_abs_work: f64,
 }
 
 /// One sample of the moments (and of the motion they drive).
@@ -84,9 +94,9 @@ pub fn kinetic_energy(arm: &Arm, load: f64, y: &State<f64>) -> f64 {
 
 /// The energy balance of an actively driven arm (module documentation).
 pub fn balance_rule(p: &Profile) -> Result<(), Impossibility> {
-    let excess = p.kinetic_end - p.kinetic_start - p.work;
+    let excess = p.kinetic_end - p.kinetic_start - p.work - p.pulse_work;
     // A NaN (an overflowing moment) is no balance either.
-    if excess <= ENERGY_SLACK * (p.kinetic_start + p.abs_work) {
+    if excess <= ENERGY_SLACK * (p.kinetic_start + p.abs_work + p.pulse_abs_work) {
         Ok(())
     } else {
         Err(Impossibility::Work {
@@ -113,6 +123,8 @@ const GL_W: [f64; 4] = [
 
 struct Collect<'a, L> {
     law: &'a L,
+    arm: Arm,
+    pulse: Option<Pulse>,
     acc: Profile,
     grid: Option<(f64, u64, &'a mut Vec<TorqueSample>)>,
 }
@@ -120,6 +132,18 @@ struct Collect<'a, L> {
 impl<L: TorqueLaw<f64>> Collect<'_, L> {
     fn moments(&self, t: f64, y: &State<f64>) -> (f64, f64) {
         self.law.moments(t, y)
+    }
+
+    /// The pulse's power F . v_B at `t` in state `y`, W.
+    fn pulse_power(&self, t: f64, y: &State<f64>) -> f64 {
+        match &self.pulse {
+            Some(p) => {
+                let f = p.force_at(t);
+                let v = self.arm.mallet_velocity(y);
+                f[0] * v[0] + f[1] * v[1]
+            }
+            None => 0.0,
+        }
     }
 }
 
@@ -131,16 +155,23 @@ impl<L: TorqueLaw<f64>> Observer<f64, 4> for Collect<'_, L> {
         };
         let (t0, h) = (step.t0, step.t1 - step.t0);
         let (mut e, mut w, mut aw, mut peak) = (0.0, 0.0, 0.0, self.acc.peak);
+        let (mut pw, mut paw) = (0.0, 0.0);
         for (x, wt) in GL_X.iter().zip(GL_W) {
             for s in [-x, *x] {
                 let frac = 0.5 * (s + 1.0);
                 let y = d.eval_frac(frac);
-                let (mo, ma) = self.moments(t0 + frac * h, &y);
+                let t = t0 + frac * h;
+                let (mo, ma) = self.moments(t, &y);
                 let p = -(mo * y[1] + ma * (y[3] - y[1]));
                 e += wt * (mo * mo + ma * ma);
                 w += wt * p;
                 aw += wt * p.abs();
                 peak = peak.max(mo.abs()).max(ma.abs());
+                if self.pulse.is_some() {
+                    let pp = self.pulse_power(t, &y);
+                    pw += wt * pp;
+                    paw += wt * pp.abs();
+                }
             }
         }
         let (mo, ma) = self.moments(step.t1, step.y1);
@@ -148,6 +179,10 @@ impl<L: TorqueLaw<f64>> Observer<f64, 4> for Collect<'_, L> {
         self.acc.effort += 0.5 * h * e;
         self.acc.work += 0.5 * h * w;
         self.acc.abs_work += 0.5 * h * aw;
+        if self.pulse.is_some() {
+            self.acc.pulse_work += 0.5 * h * pw;
+            self.acc.pulse_abs_work += 0.5 * h * paw;
+        }
         if let Some((dt, next_k, out)) = &mut self.grid {
             loop {
                 let t = *next_k as f64 * *dt;
@@ -173,6 +208,8 @@ impl<L: TorqueLaw<f64>> Observer<f64, 4> for Collect<'_, L> {
 /// up to its contact at `t_end` (s) in state `strike` (module
 /// documentation). With `series = Some((dt, out))`, the moments are also
 /// sampled every `dt` s from 0 to `t_end` (and at `t_end`) into `out`.
+/// The moments are the law's (no motor noise: [`crate::task::noisy`]
+/// profiles a noisy shot with its applied moments).
 pub fn profile<G, K: PlanScheme>(
     q: &[f64],
     cfg: &TaskConfig<Driven<G, K>>,
@@ -183,59 +220,130 @@ pub fn profile<G, K: PlanScheme>(
 where
     Driven<G, K>: Task,
 {
-    let p = &cfg.problem;
     let law = law_of::<G, K, f64>(q, cfg);
-    let dynamics = Loaded { load: p.task.load };
-    let arm = p.arm;
-    let y0 = p.initial;
-    let (mo, ma) = law.moments(0.0, &y0);
-    let mut obs = Collect {
-        law: &law,
-        acc: Profile {
-            peak: mo.abs().max(ma.abs()),
-            kinetic_start: kinetic_energy(&arm, p.task.load, &y0),
-            kinetic_end: kinetic_energy(&arm, p.task.load, strike),
-            ..Profile::default()
-        },
-        grid: series.map(|(dt, out)| {
-            out.push(TorqueSample {
-                t: 0.0,
-                m_o: mo,
-                m_a: ma,
-                state: y0,
-            });
-            (dt, 1, out)
-        }),
-    };
+    driven_profile(q, cfg, &law, None, t_end, strike, series)
+}
+
+/// [`profile`] with the applied moments `law` (the plan law of `q`, or
+/// that law with motor noise) and the extra breakpoints `more` (a noise
+/// series' knots) besides the plan's end and the pulse's.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn driven_profile<G, K: PlanScheme, L: TorqueLaw<f64>>(
+    q: &[f64],
+    cfg: &TaskConfig<Driven<G, K>>,
+    law: &L,
+    more: Option<&dyn Fn(f64) -> f64>,
+    t_end: f64,
+    strike: &State<f64>,
+    series: Option<(f64, &mut Vec<TorqueSample>)>,
+) -> Result<Profile, ShotError>
+where
+    Driven<G, K>: Task,
+{
+    let p = &cfg.problem;
     let t_f = q[T_F];
-    if t_end > 0.0 {
-        let f = |t: f64, y: &State<f64>| dynamics.rhs(&arm, &law, t, y);
-        let sol = solve_pieces(
-            f,
-            0.0,
-            y0,
-            t_end,
-            |t| plan_breakpoint(t_f, t),
-            |_, _: &mut State<f64>| {},
-            &cfg.solver.ode,
-            &NoEvent,
-            &mut obs,
-        )
-        .map_err(solver_error)?;
-        if let Some((dt, next_k, out)) = &mut obs.grid {
-            let on_grid = (*next_k - 1) as f64 * *dt == t_end;
-            if !on_grid {
-                let (m_o, m_a) = law.moments(t_end, &sol.y);
+    let pulse = crate::pulse::active(p.task.pulse);
+    let b = |t: f64| {
+        let b = plan_breakpoint(t_f, t).min(crate::pulse::breakpoint(&pulse, t));
+        more.map_or(b, |m| b.min(m(t)))
+    };
+    let motion = Motion {
+        arm: p.arm,
+        dynamics: Loaded { load: p.task.load },
+        load: p.task.load,
+        pulse,
+    };
+    motion.profile(law, &p.initial, t_end, strike, b, &cfg.solver.ode, series)
+}
+
+/// The true arm a profile integrates: its links, its equations of motion,
+/// the point mass at B (for its kinetic energy) and the pulse at B.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Motion<D> {
+    /// The links.
+    pub arm: Arm,
+    /// The equations of motion.
+    pub dynamics: D,
+    /// The point mass at B, kg.
+    pub load: f64,
+    /// The pulse ([`crate::pulse::active`]).
+    pub pulse: Option<Pulse>,
+}
+
+impl<D: Dynamics> Motion<D> {
+    /// The profile of the motion under the applied moments `law` from
+    /// `initial` to the contact at `t_end` in state `strike`, cut at
+    /// `breakpoints` as the shot was (module documentation).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn profile<L: TorqueLaw<f64>, B: Fn(f64) -> f64>(
+        &self,
+        law: &L,
+        initial: &State<f64>,
+        t_end: f64,
+        strike: &State<f64>,
+        breakpoints: B,
+        opts: &crate::ode::Dop853,
+        series: Option<(f64, &mut Vec<TorqueSample>)>,
+    ) -> Result<Profile, ShotError> {
+        let arm = self.arm;
+        let y0 = *initial;
+        let (mo, ma) = law.moments(0.0, &y0);
+        let mut obs = Collect {
+            law,
+            arm,
+            pulse: self.pulse,
+            acc: Profile {
+                peak: mo.abs().max(ma.abs()),
+                kinetic_start: kinetic_energy(&arm, self.load, &y0),
+                kinetic_end: kinetic_energy(&arm, self.load, strike),
+                ..Profile::default()
+            },
+            grid: series.map(|(dt, out)| {
                 out.push(TorqueSample {
-                    t: t_end,
-                    m_o,
-                    m_a,
-                    state: sol.y,
+                    t: 0.0,
+                    m_o: mo,
+                    m_a: ma,
+                    state: y0,
                 });
+                (dt, 1, out)
+            }),
+        };
+        if t_end > 0.0 {
+            let pulse = self.pulse;
+            let dynamics = self.dynamics;
+            let f = |t: f64, y: &State<f64>| {
+                let (mo, ma) = law.moments(t, y);
+                let (mo, ma) = PulseField::<f64>::at(&pulse, t).apply(&arm, y, mo, ma);
+                let (a1, a2) = dynamics.accel(&arm, y, mo, ma);
+                [y[1], a1, y[3], a2]
+            };
+            let sol = solve_pieces(
+                f,
+                0.0,
+                y0,
+                t_end,
+                breakpoints,
+                |_, _: &mut State<f64>| {},
+                opts,
+                &NoEvent,
+                &mut obs,
+            )
+            .map_err(solver_error)?;
+            if let Some((dt, next_k, out)) = &mut obs.grid {
+                let on_grid = (*next_k - 1) as f64 * *dt == t_end;
+                if !on_grid {
+                    let (m_o, m_a) = law.moments(t_end, &sol.y);
+                    out.push(TorqueSample {
+                        t: t_end,
+                        m_o,
+                        m_a,
+                        state: sol.y,
+                    });
+                }
             }
         }
+        Ok(obs.acc)
     }
-    Ok(obs.acc)
 }
 
 #[cfg(test)]

@@ -37,6 +37,7 @@ pub mod numfmt;
 pub mod ode;
 pub mod plan;
 pub mod puck;
+pub mod pulse;
 pub mod ranges;
 pub mod scalar;
 pub mod scheme;

@@ -21,6 +21,9 @@
 //! The plan's end t_f is a breakpoint of the right-hand side (its jerk
 //! jumps there): the integration stops at t_f and restarts
 //! ([`crate::ode::solve_pieces`], [`crate::batch::Batched::next_breakpoint`]).
+//! A force pulse at the mallet ([`Driven::pulse`], [`crate::pulse`]) adds
+//! its onset and end as breakpoints ([`breakpoint`]); its work enters the
+//! energy balance.
 //!
 //! Invariant: a shot is `Ok` only if its inputs pass [`validate`] and its
 //! result passes the checks of an actively driven arm
@@ -37,7 +40,7 @@ use crate::batch::{shoot_one, Batched};
 use crate::bound::Impossibility;
 use crate::contact::{ContactEvent, ContactGuard};
 use crate::drive::{Drive, Gains, InternalModel};
-use crate::effort::{balance_rule, profile, TorqueSample};
+use crate::effort::{balance_rule, driven_profile, profile, TorqueSample};
 use crate::error::ShotError;
 use crate::goal::{
     solver_error, strike_gap, strike_time_correction, Problem, Shot, ShotOf, TaskConfig,
@@ -47,9 +50,11 @@ use crate::load::Loaded;
 use crate::model::{Dynamics, ModelKind};
 use crate::ode::{solve_pieces, DenseStep, Stats, Termination};
 use crate::plan::Plan;
+use crate::pulse::{self, Pulse, PulseField};
 use crate::scalar::Scalar;
 use crate::scheme::{Hybrid, PlanScheme, Predictive};
 use crate::strike::{Exit, Guard, SearchBudget, StrikeEvent, StrikeRule};
+use crate::torque::TorqueLaw;
 use std::sync::OnceLock;
 
 /// A goal's shot driven by the plan scheme `K` (module documentation).
@@ -66,6 +71,9 @@ pub struct Driven<G, K> {
     /// The true arm's point mass at the mallet B, kg (default 0): an
     /// unexpected load unless `model.load` allows for it.
     pub load: f64,
+    /// A force pulse at the mallet ([`crate::pulse`]; default none), which
+    /// the controller does not know of.
+    pub pulse: Option<Pulse>,
 }
 
 /// The line task driven by the predictive law (n = 6).
@@ -524,7 +532,18 @@ where
             ));
         }
     }
+    pulse::check(&t.pulse, p.model, true)?;
     G::start(&G::proxy(&q[puck_index::<K>()..]), &goal_config(cfg)).map(|_| ())
+}
+
+/// The first breakpoint after `t` (s) of the plan shot of `q` under `cfg`:
+/// the plan's end, or the pulse's onset or end.
+#[inline(always)]
+pub fn breakpoint<G, K>(q: &[f64], cfg: &TaskConfig<Driven<G, K>>, t: f64) -> f64
+where
+    Driven<G, K>: Task,
+{
+    plan_breakpoint(q[T_F], t).min(pulse::breakpoint(&pulse::active(cfg.problem.task.pulse), t))
 }
 
 /// The plan of `q` from the initial state `initial`.
@@ -602,15 +621,22 @@ where
         load: cfg.problem.task.load,
     };
     let arm = cfg.problem.arm;
-    let f = |t: f64, y: &State<S>| dynamics.rhs(&arm, &law, S::cst(t), y);
+    let pulse = pulse::active(cfg.problem.task.pulse);
+    let f = |t: f64, y: &State<S>| {
+        let (mo, ma) = law.moments(S::cst(t), y);
+        let (mo, ma) = PulseField::<S>::at(&pulse, t).apply(&arm, y, mo, ma);
+        let (a1, a2) = dynamics.accel(&arm, y, mo, ma);
+        [y[1], a1, y[3], a2]
+    };
     let t_f = q_re[T_F];
     let puck = &q[puck_index::<K>()..];
-    let jump = |_t_b: f64, y: &mut State<S>| {
-        if S::HAS_DERIVATIVES {
+    let jump = |t_b: f64, y: &mut State<S>| {
+        // The plan's end moves with t_f; the pulse's onset and end do not.
+        if S::HAS_DERIVATIVES && t_b == t_f {
             breakpoint_jump(&law, &arm, cfg.problem.task.load, y);
         }
     };
-    let (t, y, stats) = G::contact(f, |t| plan_breakpoint(t_f, t), jump, puck, &gcfg)?;
+    let (t, y, stats) = G::contact(f, |t| breakpoint(q_re, cfg, t), jump, puck, &gcfg)?;
     let y_re = y.map(|v| v.re());
     check_state(t.re(), &y_re)?;
     let prof = profile(q_re, cfg, t.re(), &y_re, None)?;
@@ -661,7 +687,7 @@ fn breakpoint_jump<S: Scalar, K: PlanScheme>(
     y[3] -= d2 * da[1];
 }
 
-fn check_state(t: f64, y: &State<f64>) -> Result<(), ShotError> {
+pub(crate) fn check_state(t: f64, y: &State<f64>) -> Result<(), ShotError> {
     if y.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
@@ -700,8 +726,26 @@ fn finish<G: DrivenGoal, K: PlanScheme>(
 where
     Driven<G, K>: Task<Target = G::Target>,
 {
+    finish_with(q, cfg, &law_of::<G, K, f64>(q, cfg), None, t, y, stats)
+}
+
+/// [`finish`] with the applied moments `law` (the plan law, or it with
+/// motor noise) and the extra breakpoints `more` (the noise's knots) for
+/// the profile: the effort, the peak and the work are `law`'s moments'.
+pub(crate) fn finish_with<G: DrivenGoal, K: PlanScheme, L: TorqueLaw<f64>>(
+    q: &[f64],
+    cfg: &TaskConfig<Driven<G, K>>,
+    law: &L,
+    more: Option<&dyn Fn(f64) -> f64>,
+    t: f64,
+    y: State<f64>,
+    stats: Stats,
+) -> Result<DrivenShot<G::Shot>, ShotError>
+where
+    Driven<G, K>: Task<Target = G::Target>,
+{
     check_state(t, &y)?;
-    let prof = profile(q, cfg, t, &y, None)?;
+    let prof = driven_profile(q, cfg, law, more, t, &y, None)?;
     balance_rule(&prof).map_err(|what| ShotError::Impossible { t, what })?;
     let gcfg = goal_config(cfg);
     let of = G::after(&gcfg, &q[puck_index::<K>()..], t, y, stats)?;
@@ -747,6 +791,24 @@ pub struct DriveField<V, K> {
     pub law: Drive<V, K>,
     /// The true arm's equations of motion (the same in every lane).
     pub dynamics: Loaded,
+    /// The force pulse at the mallet on each lane's current piece.
+    pub pulse: PulseField<V>,
+}
+
+impl<V: Lane, K: PlanScheme> DriveField<V, K> {
+    /// The law's joint moments (M_O, M_A) in every lane.
+    #[inline(always)]
+    pub fn moments(&self, t: V, y: &[V; 4]) -> (V, V) {
+        self.law.moments(t, y)
+    }
+
+    /// y' of the true arm under the joint moments (M_O, M_A) and the pulse.
+    #[inline(always)]
+    pub fn accel(&self, arm: &Arm, y: &[V; 4], mo: V, ma: V) -> [V; 4] {
+        let (mo, ma) = self.pulse.apply(arm, y, mo, ma);
+        let (a1, a2) = self.dynamics.accel(arm, y, mo, ma);
+        [y[1], a1, y[3], a2]
+    }
 }
 
 fn field_of<G, K: PlanScheme>(q: &[f64], cfg: &TaskConfig<Driven<G, K>>) -> DriveField<f64, K>
@@ -758,6 +820,7 @@ where
         dynamics: Loaded {
             load: cfg.problem.task.load,
         },
+        pulse: PulseField::at(&pulse::active(cfg.problem.task.pulse), 0.0),
     }
 }
 
@@ -776,6 +839,7 @@ fn set_field<V: Lane, K: PlanScheme>(f: &mut DriveField<V, K>, i: usize, v: &Dri
     l.model_arm = w.model_arm;
     l.model_load = w.model_load;
     f.dynamics = v.dynamics;
+    f.pulse.set(i, &v.pulse);
 }
 
 fn get_field<V: Lane, K: PlanScheme>(f: &DriveField<V, K>, i: usize) -> DriveField<f64, K> {
@@ -799,6 +863,7 @@ fn get_field<V: Lane, K: PlanScheme>(f: &DriveField<V, K>, i: usize) -> DriveFie
             kind: K::default(),
         },
         dynamics: f.dynamics,
+        pulse: f.pulse.get(i),
     }
 }
 
@@ -830,6 +895,7 @@ where
             kind: K::default(),
         },
         dynamics: Loaded { load: p.task.load },
+        pulse: PulseField::at(&pulse::active(p.task.pulse), 0.0),
     }
 }
 
@@ -951,10 +1017,20 @@ macro_rules! plan_task {
             }
             #[inline(always)]
             fn rhs<V: Lane>(arm: &Arm, f: &DriveField<V, $scheme>, t: V, y: &[V; 4]) -> [V; 4] {
-                f.dynamics.rhs(arm, &f.law, t, y)
+                let (mo, ma) = f.moments(t, y);
+                f.accel(arm, y, mo, ma)
             }
-            fn next_breakpoint(q: &[f64; $n], _cfg: &TaskConfig<Self>, t: f64) -> f64 {
-                plan_breakpoint(q[T_F], t)
+            fn next_breakpoint(q: &[f64; $n], cfg: &TaskConfig<Self>, t: f64) -> f64 {
+                breakpoint(q, cfg, t)
+            }
+            #[inline(always)]
+            fn piece(
+                _q: &[f64; $n],
+                cfg: &TaskConfig<Self>,
+                f: &mut DriveField<f64, $scheme>,
+                t0: f64,
+            ) {
+                f.pulse = PulseField::at(&pulse::active(cfg.problem.task.pulse), t0);
             }
             fn start(
                 q: &[f64; $n],
