@@ -2,6 +2,16 @@
 //! torque series, and the energy balance that replaces the passive arm's
 //! energy bound for an actively driven arm.
 //!
+//! Which moments: the moments the arm receives at its joints. Without
+//! motor noise those are the law's; with motor noise
+//! ([`crate::task::noisy`]) they are the applied, noisy moments
+//! tau_cmd (1 + c_sd eps) + sigma_0 eta ([`crate::noise`]): the effort, the
+//! peak and the work of a noisy shot are of those, not of the commanded
+//! ones. A force pulse at the mallet is no joint moment: it enters neither
+//! the effort nor the peak, only the balance (its own work). The torque
+//! series ([`crate::task::driven::torque_series`]) samples the noiseless
+//! law.
+//!
 //! # Why not the passive bound
 //!
 //! [`crate::bound`]'s rule, "the arm's energy at the strike is within its

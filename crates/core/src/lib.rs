@@ -33,6 +33,7 @@ pub mod interval;
 pub mod lanes;
 pub mod load;
 pub mod model;
+pub mod noise;
 pub mod numfmt;
 pub mod ode;
 pub mod plan;

@@ -699,7 +699,9 @@ pub(crate) fn check_state(t: f64, y: &State<f64>) -> Result<(), ShotError> {
 }
 
 /// One plan shot's record: the goal's shot and the effort of its moments up
-/// to the contact.
+/// to the contact. The moments are those applied at the joints: the law's,
+/// or with motor noise ([`crate::task::noisy`]) the noisy ones
+/// ([`crate::effort`]); a pulse at the mallet is not among them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DrivenShot<R> {
     /// The goal's shot ([`Shot`] for the line, [`PlaneShot`] for the plane).

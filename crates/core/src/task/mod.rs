@@ -30,11 +30,13 @@
 pub mod driven;
 pub mod line;
 pub mod loaded;
+pub mod noisy;
 pub mod plane;
 
 pub use driven::{Driven, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive};
 pub use line::{Component, Line, TaskVector, TaskVectorError, UnknownComponent, N_TASK};
 pub use loaded::{LineLoaded, PlaneLoaded, WithLoad};
+pub use noisy::{shoot_batch_noisy, shoot_batch_noisy_width, Keyed, Motor, Noisy};
 pub use plane::Plane;
 
 use crate::error::ShotError;
