@@ -11,12 +11,13 @@
 
 use airgem_core::batch::{shoot_batch_of_width, Batched, Width};
 use airgem_core::error::ShotError;
+use airgem_core::gem::jacobian;
 use airgem_core::goal::{shoot, TaskConfig};
 use airgem_core::model::ModelKind;
 use airgem_core::pulse::Pulse;
 use airgem_core::task::loaded;
 use airgem_core::task::{
-    LineHybrid, LineLoaded, LinePredictive, PlaneHybrid, PlaneLoaded, PlanePredictive, Task,
+    Goal, LineHybrid, LineLoaded, LinePredictive, PlaneHybrid, PlaneLoaded, PlanePredictive, Task,
     TaskVector,
 };
 
@@ -646,4 +647,86 @@ fn pulses_are_checked_with_typed_errors() {
         loaded::shoot_line_generic::<f64>(&q.0, &thesis),
         Err(ShotError::Unsupported { .. })
     ));
+}
+
+// ---------------------------------------------------------------------------
+// Derivatives.
+
+/// Richardson-extrapolated central differences of g along component i.
+fn richardson<T: Goal<N, M>, const N: usize, const M: usize>(
+    q: &[f64; N],
+    c: &TaskConfig<T>,
+    i: usize,
+    h: f64,
+) -> [f64; M] {
+    let at = |d: f64| {
+        let mut p = *q;
+        p[i] += d;
+        T::goal::<f64>(&p, c).unwrap()
+    };
+    let (p1, m1, p2, m2) = (at(h), at(-h), at(h / 2.0), at(-h / 2.0));
+    std::array::from_fn(|k| {
+        let d1 = (p1[k] - m1[k]) / (2.0 * h);
+        let d2 = (p2[k] - m2[k]) / h;
+        (4.0 * d2 - d1) / 3.0
+    })
+}
+
+/// The dual-number Jacobian of a pulsed shot against differences (scaled
+/// by the components' sizes, as `tests/schemes.rs`).
+fn check_jacobian<T: Goal<N, M>, const N: usize, const M: usize>(c: &TaskConfig<T>, q: &[f64]) {
+    let q: [f64; N] = arr(q);
+    let j = jacobian(&q, c).unwrap();
+    let typical = |v: f64| if v != 0.0 { v.abs() } else { 0.1 };
+    let mut worst = 0.0f64;
+    for i in 0..N {
+        let d = richardson(&q, c, i, 1e-4 * typical(q[i]));
+        for (k, dk) in d.iter().enumerate() {
+            let row = (0..N)
+                .map(|m| (j.jacobian[k][m] * typical(q[m])).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let err = (j.jacobian[k][i] - dk).abs() * typical(q[i]) / row;
+            worst = worst.max(err);
+            assert!(
+                err <= 1e-6,
+                "{}: d{k}/dq{i} dual {} differences {dk} ({err:e})",
+                T::SPEC.name,
+                j.jacobian[k][i]
+            );
+        }
+    }
+    println!(
+        "{} with a pulse: worst scaled Jacobian error {worst:.2e}",
+        T::SPEC.name
+    );
+}
+
+#[test]
+fn pulsed_jacobians_agree_with_central_differences() {
+    let pulse = Pulse {
+        force: [4.0, -3.0],
+        onset: 0.05,
+        duration: 0.1,
+    };
+    let mut c = tight13(TaskConfig::<LineLoaded>::default());
+    c.problem.task.pulse = Some(pulse);
+    check_jacobian::<LineLoaded, 7, 1>(&c, &TaskVector::TABLE3.0);
+    c.problem.task.load = 0.2;
+    check_jacobian::<LineLoaded, 7, 1>(&c, &TaskVector::TABLE3.0);
+    let mut c = tight13(TaskConfig::<PlaneLoaded>::default());
+    c.problem.task.pulse = Some(pulse);
+    check_jacobian::<PlaneLoaded, 8, 2>(&c, &PlaneLoaded::default_q());
+    let mut c = tight13(TaskConfig::<LinePredictive>::default());
+    c.problem.task.pulse = Some(pulse);
+    check_jacobian::<LinePredictive, 6, 1>(&c, &LinePredictive::default_q());
+    let mut c = tight13(TaskConfig::<PlaneHybrid>::default());
+    c.problem.task.pulse = Some(pulse);
+    check_jacobian::<PlaneHybrid, 11, 2>(&c, &PlaneHybrid::default_q());
+}
+
+fn tight13<T: Task>(mut cfg: TaskConfig<T>) -> TaskConfig<T> {
+    cfg.solver.ode.rtol = 1e-13;
+    cfg.solver.ode.atol = 1e-13;
+    cfg
 }
