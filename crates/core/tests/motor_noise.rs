@@ -14,8 +14,7 @@ use airgem_core::noise::{knot_values, MotorNoise};
 use airgem_core::pulse::Pulse;
 use airgem_core::task::noisy::{noisy_config, shoot_batch_noisy_width};
 use airgem_core::task::{
-    Keyed, LineHybrid, LineLoaded, LinePredictive, Motor, Noisy, PlaneHybrid, PlaneLoaded,
-    PlanePredictive, Task, TaskVector,
+    Keyed, LineLoaded, LinePredictive, Motor, Noisy, PlaneHybrid, PlaneLoaded, Task, TaskVector,
 };
 
 fn arr<const N: usize>(q: &[f64]) -> [f64; N] {
@@ -151,7 +150,7 @@ fn plan_vectors(q0: &[f64]) -> Vec<Vec<f64>> {
 }
 
 #[test]
-fn noisy_lanes_are_bit_identical_to_one_lane_for_every_task_and_key() {
+fn noisy_lanes_are_bit_identical_to_one_lane_for_both_goals_and_both_plan_schemes() {
     let pulse = Pulse {
         force: [3.0, -2.0],
         onset: 0.05,
@@ -192,9 +191,10 @@ fn noisy_lanes_are_bit_identical_to_one_lane_for_every_task_and_key() {
             check_task(&c, &qs, 8, |q, c| bits(&<$t>::shoot(q, c)));
         }};
     }
+    // Both goals and both plan schemes, in two of the four tasks (every
+    // (goal, scheme) pair shares its lane code with these; each task
+    // instantiated here costs minutes of release compile time on CI).
     driven!(LinePredictive, 6);
-    driven!(LineHybrid, 10);
-    driven!(PlanePredictive, 7);
     driven!(PlaneHybrid, 11);
 }
 

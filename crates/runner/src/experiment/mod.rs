@@ -16,7 +16,7 @@ pub(crate) mod task;
 pub(crate) mod task_ops;
 pub(crate) mod validate;
 
-pub use disturbance::{DisturbanceSpec, LoadSpec, ShotDisturbance};
+pub use disturbance::{DisturbanceSpec, LoadSpec, PulseSpec, ShotDisturbance};
 pub use manifest::{Manifest, ManifestError};
 pub use plan::{Chunk, Plan};
 pub use record::Record;

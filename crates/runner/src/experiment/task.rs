@@ -121,6 +121,7 @@ where
             scheme: K::default(),
             model: InternalModel::default(),
             load,
+            pulse: None,
         },
     )
 }
@@ -139,7 +140,11 @@ where
             puck: p.puck,
             initial: p.initial,
             horizon: p.horizon,
-            task: WithLoad { goal: p.task, load },
+            task: WithLoad {
+                goal: p.task,
+                load,
+                pulse: None,
+            },
             target: p.target,
         },
         solver: cfg.solver,
@@ -284,7 +289,7 @@ impl TaskModel {
             TaskModel::Line(cfg) => {
                 let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
                 let mut shots = Vec::with_capacity(v.len());
-                shoot_batch_of::<LineLoaded>(&loaded(cfg, d.load), &v, &mut shots);
+                shoot_batch_of::<LineLoaded>(&disturbed(cfg, d), &v, &mut shots);
                 out.extend(
                     shots
                         .iter()
@@ -292,12 +297,12 @@ impl TaskModel {
                 );
             }
             TaskModel::Plane(cfg) => {
-                ops::shoot::<PlaneLoaded, PLANE_N, PLANE_M>(&loaded(cfg, d.load), qs, out)
+                ops::shoot::<PlaneLoaded, PLANE_N, PLANE_M>(&disturbed(cfg, d), qs, out)
             }
-            TaskModel::LinePredictive(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
-            TaskModel::LineHybrid(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
-            TaskModel::PlanePredictive(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
-            TaskModel::PlaneHybrid(cfg) => ops::shoot(&with_load(cfg, d.load), qs, out),
+            TaskModel::LinePredictive(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
+            TaskModel::LineHybrid(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
+            TaskModel::PlanePredictive(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
+            TaskModel::PlaneHybrid(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
         }
     }
 
@@ -431,14 +436,27 @@ impl TaskModel {
     }
 }
 
-/// A plan task's configuration `cfg` with `load` kg at the true arm's
-/// mallet.
-fn with_load<G, K>(cfg: &TaskConfig<Driven<G, K>>, load: f64) -> TaskConfig<Driven<G, K>>
+/// A plan task's configuration `cfg` with the true arm disturbed by `d`.
+fn with_disturbance<G, K>(
+    cfg: &TaskConfig<Driven<G, K>>,
+    d: &ShotDisturbance,
+) -> TaskConfig<Driven<G, K>>
 where
     Driven<G, K>: Task,
 {
     let mut c = cfg.clone();
-    c.problem.task.load = load;
+    c.problem.task.load = d.load;
+    c.problem.task.pulse = d.pulse;
+    c
+}
+
+/// The impedance task `cfg` with the true arm disturbed by `d`.
+fn disturbed<G: Task>(cfg: &TaskConfig<G>, d: &ShotDisturbance) -> TaskConfig<WithLoad<G>>
+where
+    WithLoad<G>: Task<Target = G::Target>,
+{
+    let mut c = loaded(cfg, d.load);
+    c.problem.task.pulse = d.pulse;
     c
 }
 

@@ -234,3 +234,74 @@ fn a_predictive_run_with_a_load_is_the_cores_loaded_plan_shot() {
     assert!(g[1].mean_goal_error.unwrap() < g[0].mean_goal_error.unwrap() - 0.1);
     assert!(g[0].mean_effort.is_some() && levels[0].mean_effort_ci.is_some());
 }
+
+#[test]
+fn a_pulse_on_a_fraction_of_shots_is_the_cores_pulsed_shot_and_independent_of_the_load() {
+    use airgem_core::pulse::Pulse;
+    let tmp = TempDir::new().unwrap();
+    let pulse = Pulse {
+        force: [4.0, -1.0],
+        onset: 0.05,
+        duration: 0.1,
+    };
+    let mut m = loaded(200);
+    m["disturbance"]["pulse"] = json!({"force": pulse.force, "onset": pulse.onset,
+                                       "duration": pulse.duration, "fraction": 0.5});
+    let out = tmp.path().join("out");
+    run_no_report_ok(&write_manifest(tmp.path(), "m.json", &m), &out, &[]);
+    let ds = Dataset::open(&out).unwrap();
+    let rec = ds.record();
+    let spec = rec.manifest.disturbance.unwrap();
+    let TaskModel::Line(cfg) = rec.manifest.task_model() else {
+        panic!("the line task")
+    };
+    let p = &cfg.problem;
+    let rows = level_rows(&out);
+    let (mut pulsed, mut both) = (0, 0);
+    for (level, r) in rows.iter().enumerate() {
+        for i in 0..r.len() {
+            let d = spec.of_shot(rec.manifest.seed, level as u64, r.shot[i]);
+            assert_eq!(r.disturbed.as_ref().unwrap()[i], u32::from(d.any()));
+            let lcfg = TaskConfig::<LineLoaded> {
+                problem: Problem {
+                    model: p.model,
+                    arm: p.arm,
+                    puck: p.puck,
+                    initial: p.initial,
+                    horizon: p.horizon,
+                    task: WithLoad {
+                        goal: p.task,
+                        load: d.load,
+                        pulse: d.pulse,
+                    },
+                    target: p.target,
+                },
+                solver: cfg.solver,
+            };
+            let q = airgem_core::task::TaskVector(r.q_at(i).try_into().unwrap());
+            let want = LineLoaded::shoot(&q, &lcfg);
+            assert_eq!(
+                r.goal[0][i].map(f64::to_bits),
+                want.as_ref().ok().map(|s| s.y_final.to_bits())
+            );
+            pulsed += usize::from(d.pulse.is_some());
+            both += usize::from(d.pulse.is_some() && d.load > 0.0);
+        }
+    }
+    // 400 shots: half pulsed, and the load's 30% selected independently.
+    assert!(
+        (pulsed as f64 / 400.0 - 0.5).abs() < 4.0 * 0.025,
+        "{pulsed}"
+    );
+    assert!((both as f64 / 400.0 - 0.15).abs() < 4.0 * 0.018, "{both}");
+    let e = Manifest::parse(
+        &set_field(m.clone(), "/disturbance/pulse/duration", json!(0.0)).to_string(),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        e.contains("disturbance.pulse.duration") && e.contains("(0, 10]"),
+        "{e}"
+    );
+}

@@ -3,11 +3,11 @@
 use crate::cli::commands::model_args::{ModelArgs, Resolved, ResolvedPlane, ResolvedTask};
 use crate::cli::error::CliError;
 use crate::cli::names::{by_name, task_by_name};
+use crate::experiment::task::loaded;
 use airgem_core::goal::shoot;
 use airgem_core::numfmt::{exact, sig};
-use airgem_core::task::plane::{self, Plane};
-use crate::experiment::task::loaded;
 use airgem_core::scheme::Scheme;
+use airgem_core::task::plane::{self, Plane};
 use airgem_core::task::{Line, LineLoaded, PlaneLoaded, Task, TaskSpec};
 use clap::Args;
 use serde_json::json;
