@@ -139,6 +139,7 @@ fn a_loaded_run_keeps_its_task_vectors_and_every_disturbed_row_is_the_loaded_sho
             task: WithLoad {
                 goal: p.task,
                 load: MASS,
+                pulse: None,
             },
             target: p.target,
         },
