@@ -444,7 +444,7 @@ fn with_disturbance<G, K>(
 where
     Driven<G, K>: Task,
 {
-    let mut c = cfg.clone();
+    let mut c = *cfg;
     c.problem.task.load = d.load;
     c.problem.task.pulse = d.pulse;
     c

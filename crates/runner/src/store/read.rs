@@ -197,6 +197,7 @@ mod tests {
             spec: LINE,
             tangent_dims: 2,
             rows_per_unit: 1,
+            disturbed: false,
         };
         let rows = decode_part::<Rows>(Bytes::from(bytes.clone()), &e).unwrap();
         assert_eq!(rows.len(), 40);
@@ -254,6 +255,7 @@ mod tests {
             spec: LINE,
             tangent_dims: 2,
             rows_per_unit: 1,
+            disturbed: false,
         };
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
         let mut next = move || {

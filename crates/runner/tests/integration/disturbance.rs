@@ -150,8 +150,8 @@ fn a_loaded_run_keeps_its_task_vectors_and_every_disturbed_row_is_the_loaded_sho
         // The same task vectors, bit for bit, with and without the section.
         assert_eq!(r.q, r0.q);
         let d = r.disturbed.as_ref().unwrap();
-        for i in 0..r.len() {
-            if d[i] == 1 {
+        for (i, &di) in d.iter().enumerate() {
+            if di == 1 {
                 disturbed += 1;
                 let q = airgem_core::task::TaskVector(r.q_at(i).try_into().unwrap());
                 let shot = LineLoaded::shoot(&q, &lcfg).unwrap();
@@ -216,15 +216,15 @@ fn a_predictive_run_with_a_load_is_the_cores_loaded_plan_shot() {
     let TaskModel::LinePredictive(cfg) = ds.record().manifest.task_model() else {
         panic!("line-predictive")
     };
-    let mut lcfg = cfg.clone();
+    let mut lcfg = cfg;
     lcfg.problem.task.load = 0.3;
     let rows = level_rows(&out);
     let r = &rows[0];
     let d = r.disturbed.as_ref().unwrap();
-    assert!(d.iter().any(|v| *v == 1) && d.iter().any(|v| *v == 0));
-    for i in 0..r.len() {
+    assert!(d.contains(&1) && d.contains(&0));
+    for (i, &di) in d.iter().enumerate() {
         let q: [f64; 6] = r.q_at(i).try_into().unwrap();
-        let c = if d[i] == 1 { &lcfg } else { &cfg };
+        let c = if di == 1 { &lcfg } else { &cfg };
         let shot = LinePredictive::shoot(&q, c).unwrap();
         assert_eq!(r.goal[0][i].unwrap().to_bits(), shot.shot.y_final.to_bits());
         assert_eq!(r.effort[i].unwrap().to_bits(), shot.effort.to_bits());
