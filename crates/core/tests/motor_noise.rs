@@ -6,6 +6,12 @@
 //! boundary) in its goal and in its effort of the applied moments; and
 //! the goal's variance scales as c_sd^2 and sigma_0^2.
 
+//!
+//! Built only with `--features slow-tests` (crates/core/Cargo.toml): its
+//! noisy integrator for four tasks and every lane width took over 5 min to
+//! compile in CI's test profile, and no command reaches motor noise yet.
+#![cfg(feature = "slow-tests")]
+
 use airgem_core::batch::{shoot_batch_of_width, Batched, Width};
 use airgem_core::error::ShotError;
 use airgem_core::goal::{shoot, TaskConfig};
