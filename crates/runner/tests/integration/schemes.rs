@@ -497,9 +497,10 @@ fn the_one_shot_commands_without_a_scheme_say_so() {
             "`airgem trajectory` runs the impedance scheme only",
         ),
         (
-            vec!["shot", "--load", "0.2"],
-            "--load is an unexpected load",
+            vec!["eval", "--load", "0.2", "--in", "-"],
+            "--load on the impedance arm is taken by shot only",
         ),
+        (vec!["shot", "--load", "-0.2"], "must be finite and >= 0 kg"),
         (
             vec!["shot", "--scheme", "predictive", "--q", "1,2,3"],
             "expected 6 comma-separated numbers (thOf,thAf,wOf,wAf,tf,yP0)",
