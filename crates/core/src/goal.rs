@@ -163,6 +163,25 @@ impl<T: Task> TaskConfig<T> {
     pub fn strike_rule(&self) -> StrikeRule {
         self.solver.strike_rule(self.problem.model)
     }
+
+    /// The same problem and solver for another task type of the same
+    /// target, whose value is `task` (a task wrapped in a load, a scheme or
+    /// motor noise, or unwrapped again).
+    pub fn with_task<U: Task<Target = T::Target>>(&self, task: U) -> TaskConfig<U> {
+        let p = &self.problem;
+        TaskConfig {
+            problem: Problem {
+                model: p.model,
+                arm: p.arm,
+                puck: p.puck,
+                initial: p.initial,
+                horizon: p.horizon,
+                task,
+                target: p.target,
+            },
+            solver: self.solver,
+        }
+    }
 }
 
 /// One evaluated shot.

@@ -42,9 +42,7 @@ use crate::contact::{ContactEvent, ContactGuard};
 use crate::drive::{Drive, Gains, InternalModel};
 use crate::effort::{balance_rule, driven_profile, profile, TorqueSample};
 use crate::error::ShotError;
-use crate::goal::{
-    solver_error, strike_gap, strike_time_correction, Problem, Shot, ShotOf, TaskConfig,
-};
+use crate::goal::{solver_error, strike_gap, strike_time_correction, Shot, ShotOf, TaskConfig};
 use crate::lanes::Lane;
 use crate::load::Loaded;
 use crate::model::{Dynamics, ModelKind};
@@ -408,19 +406,7 @@ pub fn goal_config<G: Task, K>(cfg: &TaskConfig<Driven<G, K>>) -> TaskConfig<G>
 where
     Driven<G, K>: Task<Target = G::Target>,
 {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: p.task.goal,
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(cfg.problem.task.goal)
 }
 
 /// The configuration of a plan task with the goal's configuration `cfg`
@@ -432,19 +418,7 @@ pub fn driven_config<G: Task, K>(
 where
     Driven<G, K>: Task<Target = G::Target>,
 {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task,
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(task)
 }
 
 fn invalid(field: &'static str, value: f64, reason: &'static str) -> ShotError {

@@ -65,19 +65,7 @@ pub fn goal_config<G: Task>(cfg: &TaskConfig<WithLoad<G>>) -> TaskConfig<G>
 where
     WithLoad<G>: Task<Target = G::Target>,
 {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: crate::goal::Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: p.task.goal,
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(cfg.problem.task.goal)
 }
 
 /// Validate the load and the pulse of `cfg` (a load > 0 or a pulse that

@@ -44,7 +44,7 @@ use super::{Task, TaskSpec};
 use crate::arm::{Arm, State};
 use crate::batch::{shoot_batch_of_width, shoot_one, Batched, Width};
 use crate::error::ShotError;
-use crate::goal::{impedance, Problem, TaskConfig};
+use crate::goal::{impedance, TaskConfig};
 use crate::lanes::Lane;
 use crate::noise::{interpolate, KnotLanes, MotorNoise, NoiseSeries};
 use crate::ode::{DenseStep, Stats};
@@ -96,39 +96,15 @@ pub trait Motor: Batched {
 
 /// The noiseless task's configuration of `cfg`.
 pub fn inner_config<T: Task>(cfg: &TaskConfig<Noisy<T>>) -> TaskConfig<T> {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: p.task.task,
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(cfg.problem.task.task)
 }
 
 /// The noisy configuration of task configuration `cfg` with `noise`.
 pub fn noisy_config<T: Task>(cfg: &TaskConfig<T>, noise: MotorNoise) -> TaskConfig<Noisy<T>> {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: Noisy {
-                task: p.task,
-                noise,
-            },
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(Noisy {
+        task: cfg.problem.task,
+        noise,
+    })
 }
 
 /// Shoot every keyed vector of `shots` of task `T` under `cfg` with motor
