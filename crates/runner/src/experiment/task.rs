@@ -12,13 +12,15 @@
 //! but the line task runs through the generic [`super::task_ops`].
 
 use airgem_core::batch::shoot_batch_of;
+use airgem_core::batch::Batched;
 use airgem_core::drive::InternalModel;
 use airgem_core::error::ShotError;
 use airgem_core::gem::moments::{linear_variance, RELATIVE_STEP};
 use airgem_core::gem::{
     default_tolerance, expand_with, hessian, quadratic_moments, solve_for_target, NoiseMoments,
 };
-use airgem_core::goal::{Problem, ShotConfig, TaskConfig};
+use airgem_core::goal::{Shot, ShotConfig, TaskConfig};
+use airgem_core::pulse::Pulse;
 use airgem_core::scheme::Scheme;
 use airgem_core::task::driven::{driven_config, Driven};
 use airgem_core::task::plane::{Plane, M as PLANE_M, N as PLANE_N};
@@ -127,28 +129,39 @@ where
 }
 
 /// The configuration of the impedance task `cfg` whose true arm carries
-/// `load` kg at the mallet, which the impedance law knows nothing of.
-pub(crate) fn loaded<G: Task>(cfg: &TaskConfig<G>, load: f64) -> TaskConfig<WithLoad<G>>
+/// `load` kg at the mallet and gets `pulse`, which the impedance law knows
+/// nothing of.
+pub(crate) fn loaded<G: Task>(
+    cfg: &TaskConfig<G>,
+    load: f64,
+    pulse: Option<Pulse>,
+) -> TaskConfig<WithLoad<G>>
 where
     WithLoad<G>: Task<Target = G::Target>,
 {
-    let p = &cfg.problem;
-    TaskConfig {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: WithLoad {
-                goal: p.task,
-                load,
-                pulse: None,
-            },
-            target: p.target,
-        },
-        solver: cfg.solver,
-    }
+    cfg.with_task(WithLoad {
+        goal: cfg.problem.task,
+        load,
+        pulse,
+    })
+}
+
+/// Shoot the line task's vectors `qs` under `cfg` of a task `T` whose
+/// shot is the line task's (the line task, or it with a load), appending
+/// the outcomes to `out`.
+fn shoot_line<T: Batched<Vector = TaskVector, Shot = Shot>>(
+    cfg: &TaskConfig<T>,
+    qs: &[Vec<f64>],
+    out: &mut Vec<Result<Outcome, ShotError>>,
+) {
+    let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
+    let mut shots = Vec::with_capacity(v.len());
+    shoot_batch_of::<T>(cfg, &v, &mut shots);
+    out.extend(
+        shots
+            .iter()
+            .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
+    );
 }
 
 /// A task's shot configuration.
@@ -259,16 +272,7 @@ impl TaskModel {
     /// time), appending to `out`.
     pub fn shoot(&self, qs: &[Vec<f64>], out: &mut Vec<Result<Outcome, ShotError>>) {
         dispatch!(self, cfg,
-            line => {
-                let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
-                let mut shots = Vec::with_capacity(v.len());
-                shoot_batch_of::<Line>(cfg, &v, &mut shots);
-                out.extend(
-                    shots
-                        .iter()
-                        .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
-                );
-            },
+            line => shoot_line(cfg, qs, out),
             generic => ops::shoot(cfg, qs, out))
     }
 
@@ -287,17 +291,10 @@ impl TaskModel {
         }
         match self {
             TaskModel::Line(cfg) => {
-                let v: Vec<TaskVector> = qs.iter().map(|q| TaskVector(to_array(q))).collect();
-                let mut shots = Vec::with_capacity(v.len());
-                shoot_batch_of::<LineLoaded>(&disturbed(cfg, d), &v, &mut shots);
-                out.extend(
-                    shots
-                        .iter()
-                        .map(|s| s.as_ref().map(ops::line_outcome).map_err(Clone::clone)),
-                );
+                shoot_line::<LineLoaded>(&loaded(cfg, d.load, d.pulse), qs, out)
             }
             TaskModel::Plane(cfg) => {
-                ops::shoot::<PlaneLoaded, PLANE_N, PLANE_M>(&disturbed(cfg, d), qs, out)
+                ops::shoot::<PlaneLoaded, PLANE_N, PLANE_M>(&loaded(cfg, d.load, d.pulse), qs, out)
             }
             TaskModel::LinePredictive(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
             TaskModel::LineHybrid(cfg) => ops::shoot(&with_disturbance(cfg, d), qs, out),
@@ -446,16 +443,6 @@ where
 {
     let mut c = *cfg;
     c.problem.task.load = d.load;
-    c.problem.task.pulse = d.pulse;
-    c
-}
-
-/// The impedance task `cfg` with the true arm disturbed by `d`.
-fn disturbed<G: Task>(cfg: &TaskConfig<G>, d: &ShotDisturbance) -> TaskConfig<WithLoad<G>>
-where
-    WithLoad<G>: Task<Target = G::Target>,
-{
-    let mut c = loaded(cfg, d.load);
     c.problem.task.pulse = d.pulse;
     c
 }

@@ -4,7 +4,7 @@
 //! q, the selected fraction, the summary's groups against a recomputation
 //! from the rows, and bit identity across threads and resumes.
 
-use airgem_core::goal::{Problem, TaskConfig};
+use airgem_core::goal::TaskConfig;
 use airgem_core::task::{LineLoaded, LinePredictive, WithLoad};
 use airgem_runner::analysis::summarize;
 use airgem_runner::experiment::{Manifest, TaskModel};
@@ -128,23 +128,11 @@ fn a_loaded_run_keeps_its_task_vectors_and_every_disturbed_row_is_the_loaded_sho
     let TaskModel::Line(cfg) = ds.record().manifest.task_model() else {
         panic!("the line task")
     };
-    let p = &cfg.problem;
-    let lcfg = TaskConfig::<LineLoaded> {
-        problem: Problem {
-            model: p.model,
-            arm: p.arm,
-            puck: p.puck,
-            initial: p.initial,
-            horizon: p.horizon,
-            task: WithLoad {
-                goal: p.task,
-                load: MASS,
-                pulse: None,
-            },
-            target: p.target,
-        },
-        solver: cfg.solver,
-    };
+    let lcfg: TaskConfig<LineLoaded> = cfg.with_task(WithLoad {
+        goal: cfg.problem.task,
+        load: MASS,
+        pulse: None,
+    });
     let mut disturbed = 0usize;
     for (r, r0) in rows.iter().zip(&rows0) {
         // The same task vectors, bit for bit, with and without the section.
@@ -256,29 +244,17 @@ fn a_pulse_on_a_fraction_of_shots_is_the_cores_pulsed_shot_and_independent_of_th
     let TaskModel::Line(cfg) = rec.manifest.task_model() else {
         panic!("the line task")
     };
-    let p = &cfg.problem;
     let rows = level_rows(&out);
     let (mut pulsed, mut both) = (0, 0);
     for (level, r) in rows.iter().enumerate() {
         for i in 0..r.len() {
             let d = spec.of_shot(rec.manifest.seed, level as u64, r.shot[i]);
             assert_eq!(r.disturbed.as_ref().unwrap()[i], u32::from(d.any()));
-            let lcfg = TaskConfig::<LineLoaded> {
-                problem: Problem {
-                    model: p.model,
-                    arm: p.arm,
-                    puck: p.puck,
-                    initial: p.initial,
-                    horizon: p.horizon,
-                    task: WithLoad {
-                        goal: p.task,
-                        load: d.load,
-                        pulse: d.pulse,
-                    },
-                    target: p.target,
-                },
-                solver: cfg.solver,
-            };
+            let lcfg: TaskConfig<LineLoaded> = cfg.with_task(WithLoad {
+                goal: cfg.problem.task,
+                load: d.load,
+                pulse: d.pulse,
+            });
             let q = airgem_core::task::TaskVector(r.q_at(i).try_into().unwrap());
             let want = LineLoaded::shoot(&q, &lcfg);
             assert_eq!(

@@ -73,7 +73,7 @@ pub fn q_line(spec: &TaskSpec, q: &[f64]) -> String {
 fn line(r: &Resolved, load: f64, as_json: bool) -> Result<String, CliError> {
     let Resolved { q, cfg, .. } = r;
     let s = if load > 0.0 {
-        LineLoaded::shoot(q, &loaded(cfg, load))
+        LineLoaded::shoot(q, &loaded(cfg, load, None))
     } else {
         shoot(q, cfg)
     }
@@ -135,7 +135,7 @@ fn load_note(load: f64) -> String {
 fn plane_shot(r: &ResolvedPlane, load: f64, as_json: bool) -> Result<String, CliError> {
     let ResolvedPlane { q, cfg } = r;
     let s = if load > 0.0 {
-        PlaneLoaded::shoot(q, &loaded(cfg, load))
+        PlaneLoaded::shoot(q, &loaded(cfg, load, None))
     } else {
         plane::shoot(q, cfg)
     }
