@@ -10,8 +10,8 @@
 
 use crate::analysis::goal_stats::{ComponentStats, GoalSummary};
 use crate::analysis::groups::{effort_columns, group_column, markdown_section};
-use crate::analysis::level::{Interval, LevelSummary};
-use crate::analysis::summary::{failures_note, incomplete_note, ucm_table};
+use crate::analysis::level::LevelSummary;
+use crate::analysis::summary::{ci, failures_note, fixed_ci, incomplete_note, ucm_table};
 use crate::analysis::table::Columns;
 use crate::experiment::record::Record;
 use std::fmt::Write as _;
@@ -157,19 +157,9 @@ fn num(v: Option<f64>) -> String {
         .unwrap_or_else(|| "—".into())
 }
 
-fn ci(v: Interval) -> String {
-    v.map(|(a, b)| format!("[{a:.4e}, {b:.4e}]"))
-        .unwrap_or_else(|| "—".into())
-}
-
 fn fixed(v: Option<f64>) -> String {
     v.filter(|x| x.is_finite())
         .map(|x| format!("{x:.4}"))
-        .unwrap_or_else(|| "—".into())
-}
-
-fn fixed_ci(v: Interval) -> String {
-    v.map(|(a, b)| format!("[{a:.4}, {b:.4}]"))
         .unwrap_or_else(|| "—".into())
 }
 

@@ -6,6 +6,7 @@
 //! experiment without a disturbance is what it was before groups.
 
 use crate::analysis::level::LevelSummary;
+use crate::analysis::summary::{ci, opt};
 use crate::analysis::table::Columns;
 use crate::experiment::record::Record;
 use crate::experiment::task::scheme_of;
@@ -87,10 +88,6 @@ pub fn rms_goal_error(l: &LevelSummary) -> Option<f64> {
     Some((m * m + (n - 1.0) / n * s * s).sqrt())
 }
 
-fn sci(v: Option<f64>) -> String {
-    v.map_or_else(|| "—".into(), |x| format!("{x:.4e}"))
-}
-
 /// summary.md's section on a disturbed experiment's groups (nothing for
 /// an experiment without a disturbance): per level and group the shots,
 /// the goal error's mean and standard deviation with its interval, the
@@ -150,19 +147,17 @@ pub fn markdown_section(s: &mut String, rec: &Record, levels: &[LevelSummary]) {
                 g.group.name(),
                 g.present,
                 g.ok,
-                sci(g.mean_goal_error),
-                sci(g.std_goal_error),
-                g.std_goal_error_ci
-                    .map_or_else(|| "—".into(), |(a, b)| format!("[{a:.4e}, {b:.4e}]")),
+                opt(g.mean_goal_error),
+                opt(g.std_goal_error),
+                ci(g.std_goal_error_ci),
             );
             if effort {
                 let _ = write!(
                     s,
                     " {} | {} | {} |",
-                    sci(g.mean_effort),
-                    g.mean_effort_ci
-                        .map_or_else(|| "—".into(), |(a, b)| format!("[{a:.4e}, {b:.4e}]")),
-                    sci(g.mean_peak_moment)
+                    opt(g.mean_effort),
+                    ci(g.mean_effort_ci),
+                    opt(g.mean_peak_moment)
                 );
             }
             let r = if g.group == ShotGroup::All {
@@ -170,7 +165,7 @@ pub fn markdown_section(s: &mut String, rec: &Record, levels: &[LevelSummary]) {
             } else {
                 ""
             };
-            let _ = writeln!(s, " {} | {r} |", sci(rms_goal_error(g)));
+            let _ = writeln!(s, " {} | {r} |", opt(rms_goal_error(g)));
         }
     }
 }

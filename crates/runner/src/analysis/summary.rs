@@ -206,20 +206,24 @@ pub fn encode_parquet(
     columns(rec).encode(&table_rows(levels), &rec.engine, parts_digest)
 }
 
-fn opt(v: Option<f64>) -> String {
+/// A number of summary.md with five significant digits (`—` for none).
+pub(crate) fn opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "—".into())
 }
 
-fn ci(v: Interval) -> String {
+/// An interval of summary.md, as [`opt`] writes its ends.
+pub(crate) fn ci(v: Interval) -> String {
     v.map(|(a, b)| format!("[{a:.4e}, {b:.4e}]"))
         .unwrap_or_else(|| "—".into())
 }
 
-fn fixed(v: Option<f64>) -> String {
+/// A ratio or correlation of summary.md with four decimals.
+pub(crate) fn fixed(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "—".into())
 }
 
-fn fixed_ci(v: Interval) -> String {
+/// An interval of summary.md, as [`fixed`] writes its ends.
+pub(crate) fn fixed_ci(v: Interval) -> String {
     v.map(|(a, b)| format!("[{a:.4}, {b:.4}]"))
         .unwrap_or_else(|| "—".into())
 }

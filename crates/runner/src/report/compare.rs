@@ -17,6 +17,7 @@ use super::ReportError;
 use crate::analysis::groups::{rms_goal_error, ShotGroup};
 use crate::analysis::level::{Interval, LevelSummary, Z95};
 use crate::analysis::summarize;
+use crate::analysis::summary::{ci, fixed, fixed_ci, opt};
 use crate::analysis::table::Columns;
 use crate::analysis::trial_summary::Stat;
 use crate::store::confined::write_atomic;
@@ -165,14 +166,6 @@ pub fn columns() -> Columns<CompareRow> {
     c
 }
 
-fn sci(v: Option<f64>) -> String {
-    v.map_or_else(|| "—".into(), |x| format!("{x:.4e}"))
-}
-
-fn sci_ci(v: Interval) -> String {
-    v.map_or_else(|| "—".into(), |(a, b)| format!("[{a:.3e}, {b:.3e}]"))
-}
-
 /// `compare.md`.
 pub fn markdown(exps: &[Compared]) -> String {
     let mut s = String::new();
@@ -212,17 +205,16 @@ pub fn markdown(exps: &[Compared]) -> String {
             r.level,
             r.group.name(),
             l.ok,
-            sci(l.mean_goal_error),
-            sci_ci(mean_goal_error_ci(l)),
-            sci(l.std_goal_error),
-            sci_ci(l.std_goal_error_ci),
-            sci(rms_goal_error(l)),
+            opt(l.mean_goal_error),
+            ci(mean_goal_error_ci(l)),
+            opt(l.std_goal_error),
+            ci(l.std_goal_error_ci),
+            opt(rms_goal_error(l)),
             r.rms_ratio.map_or_else(|| "".into(), |x| format!("{x:.3}")),
-            l.dv.map_or_else(|| "—".into(), |x| format!("{x:.4}")),
-            l.dv_ci
-                .map_or_else(|| "—".into(), |(a, b)| format!("[{a:.4}, {b:.4}]")),
-            sci(l.mean_effort),
-            sci_ci(l.mean_effort_ci),
+            fixed(l.dv),
+            fixed_ci(l.dv_ci),
+            opt(l.mean_effort),
+            ci(l.mean_effort_ci),
         );
     }
     let _ = writeln!(s, "\nThe figure `figures/compare.svg` shows level {} of each experiment. ΔV is over all shots of the level (the UCM split's coordinates are each task's own, scaled as its manifest says, so ΔV compares the structure of each scheme's variability, not its size).", figure_level(exps));
