@@ -12,6 +12,7 @@
 //! compile in CI's test profile, and no command reaches motor noise yet.
 #![cfg(feature = "slow-tests")]
 
+mod common;
 use airgem_core::batch::{shoot_batch_of_width, Batched, Width};
 use airgem_core::error::ShotError;
 use airgem_core::goal::{shoot, TaskConfig};
@@ -22,6 +23,7 @@ use airgem_core::task::noisy::{noisy_config, shoot_batch_noisy_width};
 use airgem_core::task::{
     Keyed, LineLoaded, LinePredictive, Motor, Noisy, PlaneHybrid, PlaneLoaded, Task, TaskVector,
 };
+use common::{lagrangian, quintic};
 
 fn arr<const N: usize>(q: &[f64]) -> [f64; N] {
     q.try_into().unwrap()
@@ -258,39 +260,6 @@ fn noise_is_checked_with_typed_errors() {
 /// [th1, w1, th2, w2, effort].
 type State = [f64; 5];
 
-/// theta(t) = a + c3 t^3 + c4 t^4 + c5 t^5 with theta(T) = b, theta'(T) = v,
-/// theta''(T) = 0 (Cramer's rule).
-fn quintic(a: f64, b: f64, v: f64, tf: f64) -> [f64; 3] {
-    let m = [
-        [tf.powi(3), tf.powi(4), tf.powi(5)],
-        [3.0 * tf * tf, 4.0 * tf.powi(3), 5.0 * tf.powi(4)],
-        [6.0 * tf, 12.0 * tf * tf, 20.0 * tf.powi(3)],
-    ];
-    let r = [b - a, v, 0.0];
-    let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det3(m);
-    std::array::from_fn(|k| {
-        let mut mk = m;
-        for i in 0..3 {
-            mk[i][k] = r[i];
-        }
-        det3(mk) / d
-    })
-}
-
-/// The rods' mass matrix and velocity terms (L = m = 1, no load).
-fn lagrangian(y: &State) -> ([[f64; 2]; 2], [f64; 2]) {
-    let (sd, cd) = (y[0] - y[2]).sin_cos();
-    (
-        [[4.0 / 3.0, 0.5 * cd], [0.5 * cd, 1.0 / 3.0]],
-        [0.5 * sd * y[3] * y[3], -0.5 * sd * y[1] * y[1]],
-    )
-}
-
 /// The commanded moments: impedance (`plan` None) or the predictive plan
 /// of `q` (on its quintic while `before`).
 fn commanded(q: &[f64], plan: bool, initial: &State, t: f64, y: &State, before: bool) -> [f64; 2] {
@@ -316,7 +285,7 @@ fn commanded(q: &[f64], plan: bool, initial: &State, t: f64, y: &State, before: 
     });
     let yp = [p[0][0], p[0][1], p[0][0] + p[1][0], p[0][1] + p[1][1], 0.0];
     let a = [p[0][2], p[0][2] + p[1][2]];
-    let (mm, c) = lagrangian(&yp);
+    let (mm, c) = lagrangian(1.0, 1.0, 0.0, &yp);
     let q1 = mm[0][0] * a[0] + mm[0][1] * a[1] + c[0];
     let q2 = mm[1][0] * a[0] + mm[1][1] * a[1] + c[1];
     [-q1 - q2, -q2]
@@ -340,7 +309,7 @@ fn rhs(s: &Setup, k: u64, t: f64, y: &State, before: bool) -> State {
     let e: Vec<f64> = (0..4).map(|i| (1.0 - w) * a[i] + w * b[i]).collect();
     let mo = m[0] * (1.0 + s.noise.c_sd * e[0]) + s.noise.sigma_0 * e[2];
     let ma = m[1] * (1.0 + s.noise.c_sd * e[1]) + s.noise.sigma_0 * e[3];
-    let (mm, c) = lagrangian(y);
+    let (mm, c) = lagrangian(1.0, 1.0, 0.0, y);
     let r = [-mo + ma - c[0], -ma - c[1]];
     let det = mm[0][0] * mm[1][1] - mm[0][1] * mm[1][0];
     [

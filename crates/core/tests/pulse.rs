@@ -9,6 +9,7 @@
 //! The independent integration calls nothing of the engine's dynamics,
 //! plan, integrator, event search or impact.
 
+mod common;
 use airgem_core::batch::{shoot_batch_of_width, Batched, Width};
 use airgem_core::error::ShotError;
 use airgem_core::gem::jacobian;
@@ -20,6 +21,7 @@ use airgem_core::task::{
     Goal, LineHybrid, LineLoaded, LinePredictive, PlaneHybrid, PlaneLoaded, PlanePredictive, Task,
     TaskVector,
 };
+use common::{lagrangian, quintic};
 
 // ---------------------------------------------------------------------------
 // The independent model.
@@ -47,45 +49,6 @@ struct Setup<'a> {
     gravity: f64,
     /// Plane task: r_m + r_p (None: the line task).
     reach: Option<f64>,
-}
-
-/// Mass matrix and velocity terms of T = m L^2 (2/3 w1^2 + 1/2 cos d w1 w2
-/// + 1/6 w2^2) + 1/2 m_L L^2 (w1^2 + 2 cos d w1 w2 + w2^2).
-fn lagrangian(l: f64, m: f64, ml: f64, y: &State) -> ([[f64; 2]; 2], [f64; 2]) {
-    let (sd, cd) = (y[0] - y[2]).sin_cos();
-    let l2 = l * l;
-    let k = (0.5 * m + ml) * l2;
-    (
-        [
-            [(4.0 / 3.0 * m + ml) * l2, k * cd],
-            [k * cd, (m / 3.0 + ml) * l2],
-        ],
-        [k * sd * y[3] * y[3], -k * sd * y[1] * y[1]],
-    )
-}
-
-/// theta(t) = a + c3 t^3 + c4 t^4 + c5 t^5 with theta(T) = b, theta'(T) = v,
-/// theta''(T) = 0 (Cramer's rule).
-fn quintic(a: f64, b: f64, v: f64, tf: f64) -> [f64; 3] {
-    let m = [
-        [tf.powi(3), tf.powi(4), tf.powi(5)],
-        [3.0 * tf * tf, 4.0 * tf.powi(3), 5.0 * tf.powi(4)],
-        [6.0 * tf, 12.0 * tf * tf, 20.0 * tf.powi(3)],
-    ];
-    let r = [b - a, v, 0.0];
-    let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det3(m);
-    std::array::from_fn(|k| {
-        let mut mk = m;
-        for i in 0..3 {
-            mk[i][k] = r[i];
-        }
-        det3(mk) / d
-    })
 }
 
 /// (M_O, M_A) of the law at t in state y; `before`: on the plan's quintic.

@@ -13,6 +13,7 @@
 //! RK4 step, and the impact and slide laws. Nothing here calls the
 //! engine's dynamics, plan, integrator, event search, impact or slide.
 
+mod common;
 use airgem_core::batch::{shoot_batch_of_width, Width};
 use airgem_core::error::ShotError;
 use airgem_core::gem::jacobian;
@@ -25,6 +26,7 @@ use airgem_core::task::plane::{self, PlaneShot};
 use airgem_core::task::{
     Goal, LineHybrid, LinePredictive, PlaneHybrid, PlanePredictive, Task, TaskKind, TaskVector,
 };
+use common::{lagrangian, quintic};
 
 /// [th1, w1, th2, w2, effort]: the arm's state and the effort so far.
 type State = [f64; 5];
@@ -65,58 +67,6 @@ fn setup<T: Task>(cfg: &TaskConfig<T>, load: f64, model_load: f64, plane: bool) 
         gravity: p.puck.gravity,
         reach: plane.then_some(d.mallet_radius + d.puck_radius),
     }
-}
-
-/// Mass matrix and velocity terms of the Lagrangian of the rods and the
-/// load, written separately:
-///
-/// ```text
-/// T = m L^2 (2/3 w1^2 + 1/2 cos d w1 w2 + 1/6 w2^2)
-///   + 1/2 m_L L^2 (w1^2 + 2 cos d w1 w2 + w2^2)
-/// ```
-fn lagrangian(l: f64, m: f64, ml: f64, y: &State) -> ([[f64; 2]; 2], [f64; 2]) {
-    let (sd, cd) = (y[0] - y[2]).sin_cos();
-    let l2 = l * l;
-    let rods = [
-        [4.0 / 3.0 * m * l2, 0.5 * m * l2 * cd],
-        [0.5 * m * l2 * cd, m * l2 / 3.0],
-    ];
-    let point = [[ml * l2, ml * l2 * cd], [ml * l2 * cd, ml * l2]];
-    let mm = [
-        [rods[0][0] + point[0][0], rods[0][1] + point[0][1]],
-        [rods[1][0] + point[1][0], rods[1][1] + point[1][1]],
-    ];
-    // d/dt dT/dw - dT/dth beyond M a: rods m L^2/2 sin d (w2^2, -w1^2),
-    // load m_L L^2 sin d (w2^2, -w1^2).
-    let c = [
-        0.5 * m * l2 * sd * y[3] * y[3] + ml * l2 * sd * y[3] * y[3],
-        -0.5 * m * l2 * sd * y[1] * y[1] - ml * l2 * sd * y[1] * y[1],
-    ];
-    (mm, c)
-}
-
-/// theta(t) = a + c3 t^3 + c4 t^4 + c5 t^5 with theta(T) = b, theta'(T) = v,
-/// theta''(T) = 0 (Cramer's rule on the 3x3 system).
-fn quintic(a: f64, b: f64, v: f64, tf: f64) -> [f64; 3] {
-    let m = [
-        [tf.powi(3), tf.powi(4), tf.powi(5)],
-        [3.0 * tf * tf, 4.0 * tf.powi(3), 5.0 * tf.powi(4)],
-        [6.0 * tf, 12.0 * tf * tf, 20.0 * tf.powi(3)],
-    ];
-    let r = [b - a, v, 0.0];
-    let det3 = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det3(m);
-    std::array::from_fn(|k| {
-        let mut mk = m;
-        for i in 0..3 {
-            mk[i][k] = r[i];
-        }
-        det3(mk) / d
-    })
 }
 
 /// The independent plan: (theta, omega, alpha) of both joints at t, on the

@@ -107,3 +107,59 @@ impl Xorshift64Star {
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 }
+
+/// theta(t) = a + c3 t^3 + c4 t^4 + c5 t^5 with theta(T) = b, theta'(T) = v,
+/// theta''(T) = 0 (Cramer's rule on the 3x3 system): the coefficients
+/// [c3, c4, c5] of the independent integrations' joint plans.
+pub fn quintic(a: f64, b: f64, v: f64, tf: f64) -> [f64; 3] {
+    let m = [
+        [tf.powi(3), tf.powi(4), tf.powi(5)],
+        [3.0 * tf * tf, 4.0 * tf.powi(3), 5.0 * tf.powi(4)],
+        [6.0 * tf, 12.0 * tf * tf, 20.0 * tf.powi(3)],
+    ];
+    let r = [b - a, v, 0.0];
+    let det3 = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det3(m);
+    std::array::from_fn(|k| {
+        let mut mk = m;
+        for i in 0..3 {
+            mk[i][k] = r[i];
+        }
+        det3(mk) / d
+    })
+}
+
+/// The mass matrix and velocity terms of two uniform rods (length `l`,
+/// mass `m`) with a point mass `ml` at the mallet, at the state `y` =
+/// [th1, w1, th2, w2, …], so that M(d) [a1, a2] + C = Q; the rods' and the
+/// load's Lagrangians written separately (not in the engine's combined
+/// coefficients):
+///
+/// ```text
+/// T = m L^2 (2/3 w1^2 + 1/2 cos d w1 w2 + 1/6 w2^2)
+///   + 1/2 m_L L^2 (w1^2 + 2 cos d w1 w2 + w2^2),   d = th1 - th2.
+/// ```
+pub fn lagrangian(l: f64, m: f64, ml: f64, y: &[f64]) -> ([[f64; 2]; 2], [f64; 2]) {
+    let (sd, cd) = (y[0] - y[2]).sin_cos();
+    let l2 = l * l;
+    let rods = [
+        [4.0 / 3.0 * m * l2, 0.5 * m * l2 * cd],
+        [0.5 * m * l2 * cd, m * l2 / 3.0],
+    ];
+    let point = [[ml * l2, ml * l2 * cd], [ml * l2 * cd, ml * l2]];
+    let mm = [
+        [rods[0][0] + point[0][0], rods[0][1] + point[0][1]],
+        [rods[1][0] + point[1][0], rods[1][1] + point[1][1]],
+    ];
+    // d/dt dT/dw - dT/dth beyond M a: rods m L^2/2 sin d (w2^2, -w1^2),
+    // load m_L L^2 sin d (w2^2, -w1^2).
+    let c = [
+        0.5 * m * l2 * sd * y[3] * y[3] + ml * l2 * sd * y[3] * y[3],
+        -0.5 * m * l2 * sd * y[1] * y[1] - ml * l2 * sd * y[1] * y[1],
+    ];
+    (mm, c)
+}
